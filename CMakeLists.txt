@@ -20,8 +20,9 @@ if(LEAF_PROBE_WERROR)
   list(APPEND LEAF_PROBE_WARNINGS -Werror)
 endif()
 
-set(ROS_COMPONENTS roscpp roslib std_msgs std_srvs geometry_msgs sensor_msgs visualization_msgs tf2 tf2_ros tf2_eigen urdf
-                   pcl_conversions)
+set(ROS_COMPONENTS roscpp roslib std_msgs std_srvs geometry_msgs sensor_msgs visualization_msgs trajectory_msgs
+                   actionlib actionlib_msgs diagnostic_msgs diagnostic_updater message_filters rosgraph_msgs tf2 tf2_ros
+                   tf2_eigen urdf pcl_conversions)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 
 find_package(Eigen3 REQUIRED)
@@ -37,7 +38,8 @@ find_package(urdfdom REQUIRED)
 
 add_message_files(DIRECTORY msg)
 add_service_files(DIRECTORY srv)
-generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs)
+add_action_files(DIRECTORY action)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs actionlib_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -58,8 +60,11 @@ foreach(area ${CORE_AREAS})
 endforeach()
 add_library(leaf_probe_core SHARED ${CORE_SOURCES})
 target_include_directories(leaf_probe_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(leaf_probe_core PUBLIC ${PCL_DEFINITIONS}
-                                                 LEAF_PROBE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(leaf_probe_core PUBLIC ${PCL_DEFINITIONS})
+# The source folder is compiled into one translation unit only (common/package_paths.cpp), so that every other
+# object file is the same in any checkout and ccache shares it.
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/common/package_paths.cpp PROPERTIES COMPILE_DEFINITIONS
+                            LEAF_PROBE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(leaf_probe_core PRIVATE ${LEAF_PROBE_WARNINGS})
 target_link_libraries(leaf_probe_core PUBLIC Eigen3::Eigen yaml-cpp ${PCL_LIBRARIES} ${OpenCV_LIBS} octomap embree
                                              ${urdfdom_LIBRARIES} Boost::serialization FLANN::FLANN

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/sim/scene.h"
 
 #include <cmath>
@@ -44,7 +45,7 @@ void readPot(const YAML::Node& node, const std::string& file, const std::string&
 }  // namespace
 
 std::string sceneFilePath(const std::string& name) {
-  return std::string(LEAF_PROBE_SOURCE_DIR) + "/config/scenes/" + name + ".yaml";
+  return packageDir() + "/config/scenes/" + name + ".yaml";
 }
 
 Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& file) {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/roadmap.h"
@@ -16,8 +17,8 @@ using namespace leaf_probe;
 
 int main(int argc, char** argv) {
   po::options_description desc("build_roadmap: offline PRMCE roadmap build");
-  std::string config_file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/planner.yaml";
-  std::string robot_file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/robot.yaml";
+  std::string config_file = packageDir() + "/config/planner.yaml";
+  std::string robot_file = packageDir() + "/config/robot.yaml";
   std::string out;
   int nodes = -1, neighbours = -1, threads = -1;
   int64_t seed = -1;

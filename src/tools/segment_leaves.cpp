@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/cloud_io.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
@@ -11,7 +12,7 @@
 namespace po = boost::program_options;
 
 int main(int argc, char** argv) {
-  std::string cloud_path, out_path, config_path = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/perception.yaml";
+  std::string cloud_path, out_path, config_path = leaf_probe::packageDir() + "/config/perception.yaml";
   std::string image_path;
   double pixel_m = 0.0005;
   po::options_description options("segment_leaves: leaf segments and probing candidates of a plant cloud (metres)");

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/collision_model.h"
 #include "leaf_probe/robot/robot_config.h"
 
@@ -11,7 +12,7 @@ namespace leaf_probe {
 namespace {
 
 constexpr int kInputs = 4096;
-const std::string kRobotYaml = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/robot.yaml";
+const std::string kRobotYaml = packageDir() + "/config/robot.yaml";
 
 std::vector<JointVector> randomConfigurations(const JointLimits& ranges, unsigned seed) {
   std::mt19937 rng(seed);

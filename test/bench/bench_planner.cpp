@@ -26,6 +26,7 @@
 #include <sstream>
 #include <string>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -295,7 +296,7 @@ int main(int argc, char** argv) {
     }
   }
   ompl::msg::setLogLevel(ompl::msg::LOG_ERROR);
-  const std::string src = LEAF_PROBE_SOURCE_DIR;
+  const std::string src = packageDir();
   auto config = loadPlannerConfigFile(src + "/config/planner.yaml");
   RobotConfig robot;
   auto arm = CollisionModelArm::fromRobotConfigFile(src + "/config/robot.yaml", &robot);

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/collision_model.h"
 
 #include <gtest/gtest.h>
@@ -16,8 +17,8 @@
 namespace leaf_probe {
 namespace {
 
-const std::string kUrdfPath = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/urdf/ur10_leaf_probe.urdf";
-const std::string kRobotYaml = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/robot.yaml";
+const std::string kUrdfPath = packageDir() + "/config/urdf/ur10_leaf_probe.urdf";
+const std::string kRobotYaml = packageDir() + "/config/robot.yaml";
 
 std::string readFile(const std::string& path) {
   std::ifstream in(path);

@@ -1,4 +1,5 @@
 // Talks to the fake controller over TCP with plain POSIX sockets (no driver), on ephemeral ports.
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/driver/fake_ur_controller.h"
 
 #include <arpa/inet.h>
@@ -394,7 +395,7 @@ TEST(FakeUrControllerStartTest, PortInUseIsAClearError) {
 }
 
 TEST(FakeUrControllerStartTest, ShippedConfigLoads) {
-  const std::string file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/fake_ur_controller.yaml";
+  const std::string file = packageDir() + "/config/fake_ur_controller.yaml";
   auto root = loadYamlFile(file);
   ASSERT_TRUE(root.ok()) << root.error();
   auto config = loadFakeUrControllerConfig((*root)["fake_ur_controller"], file);

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/sim/kinect_model.h"
 
 #include <yaml-cpp/yaml.h>
@@ -157,7 +158,7 @@ namespace leaf_probe {
 namespace {
 
 TEST(KinectModelConfigTest, ShippedConfigLoadsWithTheDatasheetValues) {
-  const std::string file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/sim.yaml";
+  const std::string file = packageDir() + "/config/sim.yaml";
   auto root = loadYamlFile(file);
   ASSERT_TRUE(root.ok()) << root.error();
   auto config = loadKinectConfig((*root)["kinect"], file);

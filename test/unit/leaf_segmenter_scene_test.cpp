@@ -10,6 +10,7 @@
 #include <set>
 #include <tuple>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/sweep_assembler.h"
@@ -38,7 +39,7 @@ struct Config {
 };
 
 Config shippedConfig() {
-  const std::string path = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/perception.yaml";
+  const std::string path = packageDir() + "/config/perception.yaml";
   auto yaml = loadYamlFile(path);
   EXPECT_TRUE(yaml.ok());
   auto sweep = loadSweepAssemblerConfig((*yaml)["sweep_assembly"], path);

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 
 #include <gtest/gtest.h>
@@ -295,7 +296,7 @@ TEST(LeafSegmenter, NothingToFindComesWithAReason) {
 }
 
 TEST(LeafSegmenter, ShippedConfigLoadsAndTyposFail) {
-  auto yaml = loadYamlFile(std::string(LEAF_PROBE_SOURCE_DIR) + "/config/perception.yaml");
+  auto yaml = loadYamlFile(packageDir() + "/config/perception.yaml");
   ASSERT_TRUE(yaml.ok()) << yaml.error();
   auto config = loadLeafSegmenterConfig((*yaml)["leaf_segmentation"], "config/perception.yaml");
   ASSERT_TRUE(config.ok()) << config.error();

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/planner_config.h"
 
 #include <gtest/gtest.h>
@@ -5,7 +6,7 @@
 namespace leaf_probe {
 namespace {
 
-const std::string kShipped = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/planner.yaml";
+const std::string kShipped = packageDir() + "/config/planner.yaml";
 
 TEST(PlannerConfig, ShippedFileLoadsWithThePaperDefaults) {
   auto c = loadPlannerConfigFile(kShipped);
@@ -15,7 +16,7 @@ TEST(PlannerConfig, ShippedFileLoadsWithThePaperDefaults) {
   EXPECT_DOUBLE_EQ(c->roadmap.grid.cell_size_m, 0.04);
   EXPECT_EQ(c->roadmap_file.front(), '/');  // resolved against the config directory
   EXPECT_TRUE(validateGridConfig(c->roadmap.grid).ok());
-  auto small = loadPlannerConfigFile(std::string(LEAF_PROBE_SOURCE_DIR) + "/test/data/planner_small.yaml");
+  auto small = loadPlannerConfigFile(packageDir() + "/test/data/planner_small.yaml");
   ASSERT_TRUE(small.ok()) << small.error();
   EXPECT_EQ(small->roadmap.nodes, 300);
 }

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/probing/probe_pose_search.h"
 
 #include <gtest/gtest.h>
@@ -13,7 +14,7 @@ constexpr double kDegToRad = M_PI / 180.0;
 class ProbePoseSearchTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto robot = loadRobotConfigFile(std::string(LEAF_PROBE_SOURCE_DIR) + "/config/robot.yaml");
+    auto robot = loadRobotConfigFile(packageDir() + "/config/robot.yaml");
     ASSERT_TRUE(robot.ok()) << robot.error();
     limits_ = robot->limits;
     home_ = robot->home_rad;
@@ -143,7 +144,7 @@ TEST_F(ProbePoseSearchTest, ApproachMustBeCollisionFreeAllTheWay) {
 }
 
 TEST(ProbeSpecs, ShippedFileLoadsAndBadValuesAreNamed) {
-  const std::string file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/probes.yaml";
+  const std::string file = packageDir() + "/config/probes.yaml";
   auto yaml = loadYamlFile(file);
   ASSERT_TRUE(yaml.ok()) << yaml.error();
   auto specs = loadProbeSpecs(*yaml, file);

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/sim/profilometer_model.h"
 
 #include <yaml-cpp/yaml.h>
@@ -143,7 +144,7 @@ namespace leaf_probe {
 namespace {
 
 TEST(ProfilometerModelConfigTest, ShippedConfigLoadsWithTheDatasheetValues) {
-  const std::string file = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/sim.yaml";
+  const std::string file = packageDir() + "/config/sim.yaml";
   auto root = loadYamlFile(file);
   ASSERT_TRUE(root.ok()) << root.error();
   auto config = loadProfilometerConfig((*root)["profilometer"], file);

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/robot_config.h"
 
 #include <gtest/gtest.h>
@@ -7,7 +8,7 @@
 namespace leaf_probe {
 namespace {
 
-const std::string kRobotYaml = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/robot.yaml";
+const std::string kRobotYaml = packageDir() + "/config/robot.yaml";
 
 TEST(RobotConfig, ShippedFileLoadsAndIsConsistentWithTheUrdf) {
   auto config = loadRobotConfigFile(kRobotYaml);

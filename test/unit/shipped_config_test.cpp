@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/driver/fake_ur_controller.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
@@ -21,7 +22,7 @@ namespace leaf_probe {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kConfigDir = fs::path(LEAF_PROBE_SOURCE_DIR) / "config";
+const fs::path kConfigDir = fs::path(packageDir()) / "config";
 
 template <typename T>
 std::string errorOf(const Result<T>& r) {

@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 
 #include <gtest/gtest.h>
@@ -337,7 +338,7 @@ TEST(InterpolatePose, LinearAndSlerp) {
 }
 
 TEST(SweepAssemblerConfig, ShippedConfigLoads) {
-  auto yaml = loadYamlFile(std::string(LEAF_PROBE_SOURCE_DIR) + "/config/perception.yaml");
+  auto yaml = loadYamlFile(packageDir() + "/config/perception.yaml");
   ASSERT_TRUE(yaml.ok()) << yaml.error();
   auto config = loadSweepAssemblerConfig((*yaml)["sweep_assembly"], "config/perception.yaml");
   ASSERT_TRUE(config.ok()) << config.error();

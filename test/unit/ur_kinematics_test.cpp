@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 
 #include <gtest/gtest.h>
@@ -13,7 +14,7 @@
 namespace leaf_probe {
 namespace {
 
-const std::string kUrdfPath = std::string(LEAF_PROBE_SOURCE_DIR) + "/config/urdf/ur10_leaf_probe.urdf";
+const std::string kUrdfPath = packageDir() + "/config/urdf/ur10_leaf_probe.urdf";
 
 JointVector randomJoints(std::mt19937& rng, double lo = -2.0 * M_PI, double hi = 2.0 * M_PI) {
   std::uniform_real_distribution<double> u(lo, hi);

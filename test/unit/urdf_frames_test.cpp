@@ -1,3 +1,4 @@
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/urdf_frames.h"
 
 #include <gtest/gtest.h>
@@ -9,7 +10,7 @@ namespace leaf_probe {
 namespace {
 
 std::string shippedUrdf() {
-  std::ifstream in(std::string(LEAF_PROBE_SOURCE_DIR) + "/config/urdf/ur10_leaf_probe.urdf");
+  std::ifstream in(packageDir() + "/config/urdf/ur10_leaf_probe.urdf");
   std::stringstream s;
   s << in.rdbuf();
   return s.str();

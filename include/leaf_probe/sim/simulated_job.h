@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/probe_job.h"
@@ -14,7 +15,7 @@
 namespace leaf_probe {
 
 struct SimulatedJobOptions {
-  std::string config_dir = std::string(LEAF_PROBE_SOURCE_DIR) + "/config";
+  std::string config_dir = packageDir() + "/config";
   std::string scene = "mockup_four_plants";            ///< config/scenes/<name>.yaml, or a path
   std::string out;                                     ///< results folder; default results/<scene>
   bool resume = false;                                 ///< continue the job recorded in `out`
