@@ -1,5 +1,5 @@
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/sim/scene.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <cmath>
 
@@ -44,9 +44,7 @@ void readPot(const YAML::Node& node, const std::string& file, const std::string&
 
 }  // namespace
 
-std::string sceneFilePath(const std::string& name) {
-  return packageDir() + "/config/scenes/" + name + ".yaml";
-}
+std::string sceneFilePath(const std::string& name) { return packageDir() + "/config/scenes/" + name + ".yaml"; }
 
 Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& file) {
   SceneConfig config;

@@ -1,7 +1,7 @@
 // The production arm (URDF collision model) behind the planner's ArmModel seam: same frames and self-collision
 // as the robot model, and the grown-box self-collision test along edges is conservative against a dense sampling.
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <gtest/gtest.h>
 
@@ -15,8 +15,7 @@ namespace {
 class CollisionModelArmTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    auto arm =
-        CollisionModelArm::fromRobotConfigFile(packageDir() + "/config/robot.yaml", &robot_);
+    auto arm = CollisionModelArm::fromRobotConfigFile(packageDir() + "/config/robot.yaml", &robot_);
     ASSERT_TRUE(arm.ok()) << arm.error();
     arm_ = std::move(arm).value();
   }

@@ -1,6 +1,6 @@
 // Talks to the fake controller over TCP with plain POSIX sockets (no driver), on ephemeral ports.
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>

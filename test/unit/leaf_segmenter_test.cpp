@@ -1,5 +1,5 @@
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <gtest/gtest.h>
 #include <pcl/kdtree/kdtree_flann.h>

@@ -1,5 +1,5 @@
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/sim/profilometer_model.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <yaml-cpp/yaml.h>
 

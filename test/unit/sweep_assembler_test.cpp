@@ -1,5 +1,5 @@
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <gtest/gtest.h>
 #include <pcl/filters/voxel_grid.h>

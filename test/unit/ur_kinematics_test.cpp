@@ -1,5 +1,5 @@
-#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/robot/ur_kinematics.h"
+#include "leaf_probe/common/package_paths.h"
 
 #include <gtest/gtest.h>
 
