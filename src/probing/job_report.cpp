@@ -146,7 +146,7 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
   jsonDistribution(os, "angle_deg", f.angle_deg, false);
   os << "}, \"audit\": {\"paths\": " << audit.paths << ", \"samples\": " << audit.samples
      << ", \"colliding_paths\": " << audit.colliding_paths << ", \"validator_rejections\": " << s.validator_rejections
-     << "}, \"run_s\": " << audit.hardware_seconds << "}\n";
+     << "}, \"run_s\": " << audit.hardware_seconds << ", \"transport\": \"" << s.transport << "\"}\n";
   if (!os) return Error{path + ": write failed"};
   return Status::Ok();
 }

@@ -119,14 +119,12 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
 
 ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm,
                    const JointLimits& preferred, const SensingUnitFrames& frames, PrmcePlanner& planner,
-                   const SweepAssembler& assembler, const LeafSegmenter& segmenter, ChamberHardware& hardware,
-                   ResultsLog& log, ProbeJobHooks hooks)
+                   const LeafSegmenter& segmenter, ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks)
     : config_(config),
       probe_(probe),
       arm_(arm),
       frames_(frames),
       planner_(planner),
-      assembler_(assembler),
       segmenter_(segmenter),
       hardware_(hardware),
       log_(log),
@@ -222,9 +220,9 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
   return move;
 }
 
-Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what) {
+Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind) {
   if (hooks_.executing) hooks_.executing(path, what);
-  return hardware_.executePath(path);
+  return hardware_.executePath(path, kind);
 }
 
 std::optional<JointVector> ProbeJob::nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates) {
@@ -267,7 +265,6 @@ Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, con
 }
 
 Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points) {
-  pcl::PointCloud<pcl::PointXYZ> merged;
   for (size_t v = 0; v < config_.views.size(); ++v) {
     const ImagingView& view = config_.views[v];
     // The roll about the optical axis is free: take the collision-free solution nearest to the current joints.
@@ -281,46 +278,25 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
     const Move move = planMove(*q_view);
     if (!move.ok()) return Error{"no path to imaging view " + std::to_string(v + 1) + ": " + move.error};
     if (auto status = execute(move.path, "move to imaging view " + std::to_string(v + 1)); !status) return status;
-    auto capture = hardware_.captureDepth();
-    if (!capture) return Error{"Kinect: " + capture.error()};
-    auto flying = filterFlyingPixels(capture->image, config_.depth_filter);
-    if (!flying) return Error{"depth image: " + flying.error()};
-    auto points = backProject(capture->image, capture->T_base_camera);
-    if (!points) return Error{"depth image: " + points.error()};
-    // Self-filter: points on the robot or the known chamber parts are not obstacles (they are in the model).
-    std::vector<Obb> known = arm_.fixedBoxes();
-    std::vector<Obb> moving;
-    arm_.boxesInBase(hardware_.joints(), moving);
-    known.insert(known.end(), moving.begin(), moving.end());
-    size_t self_filtered = 0;
-    for (const auto& p : *points) {
-      const Eigen::Vector3d q = p.cast<double>();
-      if (std::any_of(known.begin(), known.end(),
-                      [&](const Obb& box) { return box.contains(q, config_.self_filter_margin_m); })) {
-        ++self_filtered;
-        continue;
-      }
-      merged.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-    }
-    auto regular = voxelGridSafe(merged, config_.map_voxel_size_m);
-    if (!regular) return Error{"voxel grid: " + regular.error()};
-    merged = **regular;
-    std::vector<Eigen::Vector3d> seen;
-    seen.reserve(merged.size());
-    for (const auto& p : merged) seen.emplace_back(p.x, p.y, p.z);
+    auto view_update = hardware_.captureView();
+    if (!view_update) return Error{"Kinect view " + std::to_string(v + 1) + ": " + view_update.error()};
     // What the arm has seen so far is an obstacle for the next move.
-    rebuildObstacles(seen);
+    rebuildObstacles(view_update->map_points);
     std::string joints;
     for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + fmt((*q_view)[j], 2);
     say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" + joints +
-        "], " + std::to_string(points->size()) + " points (" + std::to_string(*flying) +
-        " flying pixels removed), map " + std::to_string(merged.size()) + " points");
+        "], " + std::to_string(view_update->view_points) + " points (" + std::to_string(view_update->flying_pixels) +
+        " flying pixels, " + std::to_string(view_update->self_filtered) +
+        " on the robot or the chamber removed), map " + std::to_string(obstacles_.size()) + " points");
   }
   map_points = obstacles_;
   summary.map_points = map_points.size();
   // The results folder keeps the clouds the job used.
   const std::string map_file = (std::filesystem::path(log_.path()).parent_path() / "chamber_map.pcd").string();
-  if (pcl::io::savePCDFileBinary(map_file, merged) != 0) say("warning: could not write " + map_file);
+  pcl::PointCloud<pcl::PointXYZ> map_cloud;
+  for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
+  if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
   return Status::Ok();
 }
 
@@ -415,18 +391,14 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         break;
       }
       pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
-      auto profiles = hardware_.sweep(pass.motion);
-      if (!profiles) return Error{"profilometer: " + profiles.error()};
+      auto swept = hardware_.sweep(pass.motion, crop);
+      if (!swept) return Error{"profilometer: " + swept.error()};
       ++done;
-      auto assembled = assembler_.assemble(*profiles, pass.motion, crop);
-      if (!assembled) {
-        // A pass over a gap between leaves may see nothing; the plant fails only when no pass saw anything.
-        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": " + assembled.error());
-        continue;
+      for (const auto& w : swept->warnings) {
+        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
       }
-      for (const auto& w : assembled->warnings) say("scan: warning: " + w);
-      plant.scan_lines += assembled->lines_used;
-      scan += *assembled->cloud;
+      plant.scan_lines += swept->lines;
+      for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
     }
     if (done == passes.size()) break;
     if (done > 0) return Error{"pass " + std::to_string(done + 1) + " failed: " + error};
@@ -434,7 +406,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         " is not possible (" + error + ")" + (sweep_axis == 0 ? "; trying y" : ""));
   }
   if (scan.empty()) return Error{"no pass saw the plant" + (error.empty() ? "" : ": " + error)};
-  auto regular = voxelGridSafe(scan, assembler_.config().voxel_size_m);
+  auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
   if (!regular) return Error{"voxel grid: " + regular.error()};
   scan = **regular;
   plant.scan_points = scan.size();
@@ -480,10 +452,10 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
                              std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
   Status status = execute(move.path, "move to the approach pose of " + target);
-  if (status) status = execute(pose->approach_path, "final approach to " + target);
+  if (status) status = execute(pose->approach_path, "final approach to " + target, PathKind::kDense);
   if (status) status = hardware_.measure(probe_);
   const std::vector<JointVector> retreat(pose->approach_path.rbegin(), pose->approach_path.rend());
-  if (status) status = execute(retreat, "retreat from " + target);
+  if (status) status = execute(retreat, "retreat from " + target, PathKind::kDense);
   if (!status) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;
     attempt.reason = status.error();
@@ -565,21 +537,14 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   return Status::Ok();
 }
 
-Result<ProbeJobSummary> ProbeJob::run() {
-  ProbeJobSummary summary;
-  home_ = hardware_.joints();
-
-  auto t = Clock::now();
-  std::vector<Eigen::Vector3d> map_points;
-  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
-  summary.mapping_s = secondsSince(t);
-
-  t = Clock::now();
+Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
+                                                       const std::vector<Eigen::Vector3d>& map_points) {
+  const auto t = Clock::now();
   std::vector<Eigen::Vector3f> map_f;
   map_f.reserve(map_points.size());
   for (const auto& p : map_points) map_f.push_back(p.cast<float>());
   auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
-  if (!boxes) return Error{"plant separation: " + boxes.error()};
+  if (!boxes) return Error{boxes.error()};
   summary.plant_separation_ms = secondsSince(t) * 1e3;
   say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
   for (const PlantBox& b : *boxes) {
@@ -587,24 +552,32 @@ Result<ProbeJobSummary> ProbeJob::run() {
         fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " + fmt(b.max_m.z(), 2) +
         "), " + std::to_string(b.points) + " points");
   }
+  return boxes;
+}
 
-  t = Clock::now();
-  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans(boxes->size());
-  for (size_t i = 0; i < boxes->size(); ++i) {
+Status ProbeJob::scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox>& boxes,
+                            std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  const auto t = Clock::now();
+  scans.assign(boxes.size(), {});
+  for (size_t i = 0; i < boxes.size(); ++i) {
     PlantResult plant;
-    plant.box = (*boxes)[i];
+    plant.box = boxes[i];
     if (auto status = scanPlant(plant, scans[i]); !status) {
-      return Error{"scanning plant " + std::to_string(i) + ": " + status.error()};
+      return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
     }
-    say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes->size()) + ": " +
+    say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes.size()) + ": " +
         std::to_string(plant.scan_lines) + " lines, " + std::to_string(plant.scan_points) + " points");
     summary.plants.push_back(std::move(plant));
   }
   summary.scanning_s = secondsSince(t);
+  return Status::Ok();
+}
 
-  // Fusion: a Kinect point that a scanned point explains (one lies within the fusion radius) is replaced by the
-  // scan; the rest stays, above all what the profilometer cannot see from above (stems under the canopy, the
-  // undersides of leaves, shadows of the laser).
+void ProbeJob::fuseScans(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
+                         const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  // A Kinect point that a scanned point explains (one lies within the fusion radius) is replaced by the scan; the
+  // rest stays, above all what the profilometer cannot see from above (stems under the canopy, the undersides of
+  // leaves, shadows of the laser).
   const double radius = config_.fusion_radius_m;
   auto key = [radius](double x, double y, double z) {
     auto cell = [radius](double v) { return static_cast<int64_t>(std::floor(v / radius)) & 0x1FFFFF; };
@@ -630,7 +603,9 @@ Result<ProbeJobSummary> ProbeJob::run() {
   }
   rebuildObstacles(fused);
   summary.fused_points = fused.size();
+}
 
+void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
   for (size_t i = 0; i < summary.plants.size(); ++i) {
     auto segmentation = segmenter_.segment(scans[i]);
     if (!segmentation) {
@@ -645,15 +620,38 @@ Result<ProbeJobSummary> ProbeJob::run() {
         std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
         (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
   }
+}
 
-  if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
-
+Status ProbeJob::returnHome() {
   const Move back = planMove(home_);
-  if (back.ok()) {
-    if (auto status = execute(back.path, "return home"); !status) return Error{"returning home: " + status.error()};
-  } else {
+  if (!back.ok()) {
     say("warning: no path back home: " + back.error);
+    return Status::Ok();
   }
+  return execute(back.path, "return home");
+}
+
+Result<ProbeJobSummary> ProbeJob::run() {
+  ProbeJobSummary summary;
+  home_ = hardware_.joints();
+
+  // Stage 1: map the chamber from the Kinect views.
+  auto t = Clock::now();
+  std::vector<Eigen::Vector3d> map_points;
+  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
+  summary.mapping_s = secondsSince(t);
+  // Stage 2: one box per plant.
+  auto boxes = separatePlants(summary, map_points);
+  if (!boxes) return Error{"plant separation: " + boxes.error()};
+  // Stage 3: profilometer sweeps over each plant, fused with the map.
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  if (auto status = scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
+  fuseScans(summary, map_points, scans);
+  // Stage 4: leaf segments and probing candidates per plant.
+  segmentLeaves(summary, scans);
+  // Stage 5: probe every segment that can be reached.
+  if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
+  if (auto status = returnHome(); !status) return Error{"returning home: " + status.error()};
   summary.validator_rejections = validator_rejections_;
   summary.attempts = log_.attempts();
   return summary;

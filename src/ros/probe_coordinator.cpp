@@ -39,8 +39,8 @@ bool ProbeCoordinator::onRunJob(leaf_probe::RunJob::Request& request, leaf_probe
   options.out = request.results_dir;
   options.resume = request.resume;
   options.probe = request.probe;
-  options.plants = static_cast<int>(request.num_plants);
-  options.roadmap_nodes = roadmap_nodes_;
+  if (request.num_plants > 0) options.plants = static_cast<int>(request.num_plants);
+  if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
   if (max_candidates_per_segment_ > 0) {
     const int limit = max_candidates_per_segment_;
     options.job_overrides = [limit](ProbeJobConfig& c) { c.max_candidates_per_segment = limit; };

@@ -46,8 +46,8 @@ Status SimulatedChamber::executePath(const std::vector<JointVector>& path) {
 
 Result<DepthCapture> SimulatedChamber::captureDepth() {
   DepthCapture capture;
-  capture.T_base_camera = kinematics_.forward(q_) * frames_.T_flange_kinect;
-  DepthFrame frame = kinect_.render(capture.T_base_camera);
+  capture.q = q_;
+  DepthFrame frame = kinect_.render(kinematics_.forward(q_) * frames_.T_flange_kinect);
   const PinholeIntrinsics k = kinect_.intrinsics();
   capture.image.intrinsics = k;
   if (frame.depth_mm.type() != CV_16UC1 || frame.depth_mm.rows != k.height_px || frame.depth_mm.cols != k.width_px) {

@@ -9,8 +9,7 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/collision_model_arm.h"
-#include "leaf_probe/planning/planner_config.h"
-#include "leaf_probe/planning/roadmap.h"
+#include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/sim/ground_truth.h"
 #include "leaf_probe/sim/probe_scoring.h"
 #include "leaf_probe/sim/simulated_chamber.h"
@@ -51,84 +50,35 @@ std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spa
 }  // namespace
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
-  const auto started = std::chrono::steady_clock::now();
   auto log_line = [&](const std::string& text) {
     if (options.progress) options.progress(text);
   };
-  auto config_overrides = options.job_overrides;
-
-  // Configuration: every file strict; the first error stops the run before the arm moves.
-  auto job = [&]() -> Result<ProbeJobConfig> {
-    auto yaml = loadYamlFile(options.config_dir + "/job.yaml");
-    if (!yaml) return Error{yaml.error()};
-    return loadProbeJobConfig(*yaml, options.config_dir + "/job.yaml");
-  }();
-  if (!job) return Error{job.error()};
-  if (config_overrides) config_overrides(*job);
-  if (options.plants > 0) job->num_plants = options.plants;
-  if (!options.probe.empty()) job->probe = options.probe;
-  auto probes_yaml = loadYamlFile(options.config_dir + "/probes.yaml");
-  if (!probes_yaml) return Error{probes_yaml.error()};
-  auto probes = loadProbeSpecs(*probes_yaml, options.config_dir + "/probes.yaml");
-  if (!probes) return Error{probes.error()};
-  if (!probes->count(job->probe))
-    return Error{"unknown probe '" + job->probe + "' (see " + options.config_dir + "/probes.yaml)"};
-  const ProbeSpec probe = probes->at(job->probe);
-
-  RobotConfig robot;
-  auto arm = CollisionModelArm::fromRobotConfigFile(options.config_dir + "/robot.yaml", &robot);
-  if (!arm) return Error{arm.error()};
-  std::ifstream urdf_in(robot.urdf_path);
-  std::stringstream urdf_text;
-  urdf_text << urdf_in.rdbuf();
-  auto frames = sensingUnitFromUrdf(urdf_text.str());
-  if (!frames) return Error{robot.urdf_path + ": " + frames.error()};
-  auto planner_config = loadPlannerConfigFile(options.config_dir + "/planner.yaml");
-  if (!planner_config) return Error{planner_config.error()};
-  auto sweep_config = loadSection<SweepAssemblerConfig>(options.config_dir + "/perception.yaml", "sweep_assembly",
-                                                        &loadSweepAssemblerConfig);
-  if (!sweep_config) return Error{sweep_config.error()};
-  sweep_config->T_flange_scanner = frames->T_flange_profilometer;  // the URDF is the calibration's home
-  auto leaf_config = loadSection<LeafSegmenterConfig>(options.config_dir + "/perception.yaml", "leaf_segmentation",
-                                                      &loadLeafSegmenterConfig);
-  if (!leaf_config) return Error{leaf_config.error()};
-  auto kinect = loadSection<KinectConfig>(options.config_dir + "/sim.yaml", "kinect", &loadKinectConfig);
-  if (!kinect) return Error{kinect.error()};
-  auto profilometer =
-      loadSection<ProfilometerConfig>(options.config_dir + "/sim.yaml", "profilometer", &loadProfilometerConfig);
-  if (!profilometer) return Error{profilometer.error()};
-
   const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) return Error{scene_config.error()};
   auto scene = buildScene(*scene_config);
   if (!scene) return Error{scene.error()};
-  const std::string out = options.out.empty() ? "results/" + scene_config->name : options.out;
 
-  // Roadmap: loaded when it matches the robot model and parameters, else built once and kept.
-  RoadmapBuildConfig build = planner_config->roadmap;
-  build.sample_lower_rad = robot.sampling.lower;
-  build.sample_upper_rad = robot.sampling.upper;
-  std::string roadmap_file = planner_config->roadmap_file;
-  if (options.roadmap_nodes > 0) {
-    build.nodes = options.roadmap_nodes;
-    roadmap_file += ".n" + std::to_string(options.roadmap_nodes);
-  }
-  const uint64_t hash = roadmapHash(**arm, build);
-  auto roadmap = loadRoadmap(roadmap_file, hash, rebuildCommand(build, roadmap_file));
-  if (!roadmap) {
-    log_line("roadmap: " + roadmap.error());
-    log_line("roadmap: building N=" + std::to_string(build.nodes) + " K=" + std::to_string(build.neighbours) +
-             " (once; kept in " + roadmap_file + ")");
-    roadmap = buildRoadmap(**arm, build, stderrProgressBar());
-    if (!roadmap) return Error{"roadmap build: " + roadmap.error()};
-    std::error_code ec;
-    std::filesystem::create_directories(std::filesystem::path(roadmap_file).parent_path(), ec);
-    if (auto status = saveRoadmap(*roadmap, roadmap_file); !status) log_line("warning: " + status.error());
-  }
-  log_line("roadmap: " + std::to_string(roadmap->nodes.size()) + " nodes, " + std::to_string(roadmap->edges.size()) +
-           " edges");
-  PrmcePlanner planner(**arm, std::move(*roadmap), planner_config->online);
+  JobSetupOptions setup_options;
+  setup_options.config_dir = options.config_dir;
+  setup_options.out = options.out.empty() ? "results/" + scene_config->name : options.out;
+  setup_options.resume = options.resume;
+  setup_options.probe = options.probe;
+  setup_options.plants = options.plants;
+  setup_options.roadmap_nodes = options.roadmap_nodes;
+  setup_options.world = scene_config->name;
+  setup_options.job_overrides = options.job_overrides;
+  setup_options.progress = options.progress;
+  auto setup = prepareJob(setup_options);
+  if (!setup) return Error{setup.error()};
+  const std::string& out = setup->out;
+
+  auto kinect = loadSection<KinectConfig>(options.config_dir + "/sim.yaml", "kinect", &loadKinectConfig);
+  if (!kinect) return Error{kinect.error()};
+  auto profilometer =
+      loadSection<ProfilometerConfig>(options.config_dir + "/sim.yaml", "profilometer", &loadProfilometerConfig);
+  if (!profilometer) return Error{profilometer.error()};
+  const CollisionModelArm& arm = *setup->arm;
 
   auto truth = GroundTruth::create(*scene);
   if (!truth) return Error{"ground truth: " + truth.error()};
@@ -136,14 +86,16 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   const ObstaclePoints true_surfaces(surface_points);
   auto all_surfaces = GroundTruth::create(*scene, true);  // to name what an audited contact touches
   if (!all_surfaces) return Error{"ground truth: " + all_surfaces.error()};
-  const PathValidator audit(**arm);
-  auto hardware = SimulatedChamber::create(*scene, *frames, *kinect, *profilometer, robot.home_rad, robot.limits);
-  if (!hardware) return Error{hardware.error()};
-  auto log = ResultsLog::open(out, options.resume);
-  if (!log) return Error{log.error()};
+  const PathValidator audit(arm);
+  auto devices = SimulatedChamber::create(*scene, setup->frames, *kinect, *profilometer, setup->robot.home_rad,
+                                          setup->robot.limits);
+  if (!devices) return Error{devices.error()};
+  LocalChamberHardware hardware(**devices, arm, setup->localMapping(), *setup->assembler);
   log_line("scene " + scene_config->name + ": " + std::to_string(scene->plant_count) + " plants; results in " + out);
 
-  JobAudit totals;
+  JobRunContext context;
+  context.transport = "in_process";
+  JobAudit& totals = context.audit;
   ProbeJobHooks hooks;
   hooks.progress = log_line;
   hooks.executing = [&](const std::vector<JointVector>& path, const std::string& what) {
@@ -155,10 +107,10 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
       std::string detail;
       std::vector<Obb> boxes;
       for (const JointVector& q : path) {
-        (*arm)->boxesInBase(q, boxes);
+        arm.boxesInBase(q, boxes);
         for (size_t b = 0; b < boxes.size() && detail.empty(); ++b) {
           if (!true_surfaces.anyInside(boxes[b])) continue;
-          detail = "; the box on DH frame " + std::to_string((*arm)->boxes()[b].frame);
+          detail = "; the box on DH frame " + std::to_string(arm.boxes()[b].frame);
           for (const Eigen::Vector3d& p : surface_points) {
             if (!boxes[b].contains(p)) continue;
             const SurfaceQuery hit = (*all_surfaces)->closest(p, 0.01);
@@ -175,37 +127,19 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
     }
   };
   const UrKinematics kinematics;
+  const ProbeSpec probe = setup->probe;
+  const Eigen::Vector3d tip = setup->frames.tip_in_flange_m;
   hooks.score = [&](ProbeAttempt& attempt, const JointVector& q_probe) {
-    scoreAgainstGroundTruth(attempt, q_probe, kinematics, frames->tip_in_flange_m, probe, **truth);
+    scoreAgainstGroundTruth(attempt, q_probe, kinematics, tip, probe, **truth);
   };
 
-  SweepAssembler assembler(*sweep_config);
-  LeafSegmenter segmenter(*leaf_config);
-  ProbeJob probe_job(*job, probe, **arm, robot.sampling, *frames, planner, assembler, segmenter, **hardware, *log,
-                     hooks);
-  auto summary = probe_job.run();
-  if (!summary) {
-    return Error{summary.error() + " (rows recorded so far are in " + log->path() + "; --resume goes on)"};
-  }
-
-  // Clouds and ground truth beside the rows, so every run can be inspected and scored again.
-  for (const PlantResult& plant : summary->plants) {
-    if (plant.segmentation.cloud && !plant.segmentation.cloud->empty()) {
-      pcl::io::savePCDFileBinary(out + "/plant_" + std::to_string(plant.box.id) + "_scan.pcd",
-                                 *plant.segmentation.cloud);
-    }
-  }
+  auto run = runJob(*setup, hardware, hooks, context);
+  if (!run) return Error{run.error()};
   if (auto status = exportGroundTruth(*scene, out + "/ground_truth"); !status) log_line("warning: " + status.error());
-  totals.hardware_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const std::string report = formatJobReport(*summary, totals, scene_config->name, job->probe);
-  std::ofstream(out + "/summary.txt") << report;
-  if (auto status = writeJobSummaryJson(*summary, totals, out + "/summary.json"); !status) {
-    log_line("warning: " + status.error());
-  }
   SimulatedJobResult result;
-  result.summary = std::move(*summary);
+  result.summary = std::move(run->summary);
   result.audit = totals;
-  result.report = report;
+  result.report = run->report;
   result.results_dir = out;
   return result;
 }

@@ -33,10 +33,9 @@ int main(int argc, char** argv) {
       "out", po::value(&options.out), "results folder (default results/<scene>-<time>)")(
       "resume", po::bool_switch(&options.resume), "continue a job in --out, keeping its rows")(
       "probe", po::value(&options.probe), "probe spec name from probes.yaml (default: job.yaml)")(
-      "plants", po::value(&options.plants), "number of plants (default: job.yaml)")(
+      "plants", po::value<int>(), "number of plants, >= 1 (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
-      "nodes", po::value(&options.roadmap_nodes),
-      "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)");
+      "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -48,6 +47,17 @@ int main(int argc, char** argv) {
   if (vm.count("help")) {
     std::cout << desc;
     return 0;
+  }
+  // Given values are checked, never silently replaced by defaults.
+  if (vm.count("plants")) options.plants = vm["plants"].as<int>();
+  if (vm.count("nodes")) options.roadmap_nodes = vm["nodes"].as<int>();
+  if (vm.count("probe") && options.probe.empty()) {
+    std::cerr << "probe_job: --probe needs a probe name (see config/probes.yaml)\n";
+    return 2;
+  }
+  if ((options.plants && *options.plants < 1) || (options.roadmap_nodes && *options.roadmap_nodes < 1)) {
+    std::cerr << "probe_job: --plants and --nodes must be at least 1\n";
+    return 2;
   }
   if (options.out.empty()) options.out = "results/" + options.scene + "-" + timestamp();
   const auto started = std::chrono::steady_clock::now();

@@ -1,37 +1,54 @@
-// What a probing job needs from the robot and its sensors, behind one small interface: the simulated chamber
-// (sim/simulated_chamber.h) implements it for the embedded default and for tests, the ROS coordinator with the
-// UR driver, the Kinect and the profilometer for the real robot.
+// What a probing job needs from the robot and its sensing, behind one small interface. Two implementations:
+//  - LocalChamberHardware (probing/local_chamber_hardware.h): devices in this process (the simulated chamber),
+//    with the pipeline's own depth processing and sweep assembly: the fast path for tests and scripts/demo;
+//  - RosChamberHardware (ros/ros_chamber_hardware.h): the ur_driver action, kinect_mapper and sweep_assembler
+//    services over ROS: the product, used by sim.launch (mock hardware) and bringup.launch (the real robot).
+// The job cannot tell them apart.
 #pragma once
 
 #include <vector>
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
-#include "leaf_probe/perception/depth_image.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/probing/probe_spec.h"
 
 namespace leaf_probe {
 
-struct DepthCapture {
-  DepthImage image;
-  Isometry T_base_camera = Isometry::Identity();  ///< from the joint state at capture time and the hand-eye calib.
+/// How a path is to be executed: a planned path (few waypoints, blended joint moves) or a dense one (the
+/// straight approach and retreat, checked every few mm, to be followed closely).
+enum class PathKind { kPlanned, kDense };
+
+/// The chamber map after one more Kinect view.
+struct MapView {
+  std::vector<Eigen::Vector3d> map_points;  ///< the whole fused map (base_link), robot and chamber parts removed
+  size_t view_points = 0;                   ///< valid points of this view
+  size_t flying_pixels = 0;                 ///< removed by the flying-pixel filter
+  size_t self_filtered = 0;                 ///< on the robot or the known chamber parts
+};
+
+/// One assembled profilometer sweep.
+struct SweepScan {
+  std::vector<Eigen::Vector3f> points;  ///< base_link, cropped, not yet voxelised across sweeps
+  size_t lines = 0;
+  std::vector<std::string> warnings;
 };
 
 class ChamberHardware {
  public:
   virtual ~ChamberHardware() = default;
 
-  /// Current joint positions of the arm.
+  /// Current (measured) joint positions of the arm.
   virtual JointVector joints() const = 0;
-  /// Executes a checked joint path (first waypoint = current joints); fails on a protective stop, a dropped
-  /// connection or a path that does not start where the arm is.
-  virtual Status executePath(const std::vector<JointVector>& path) = 0;
-  /// One Kinect depth frame at the current pose.
-  virtual Result<DepthCapture> captureDepth() = 0;
-  /// Moves the flange along the straight sweep (starting at the current pose, which must equal
-  /// motion.T_base_flange_start) while the profilometer records; returns its lines.
-  virtual Result<std::vector<ScanProfile>> sweep(const SweepMotion& motion) = 0;
+  /// Executes a checked joint path whose first waypoint is the current joints; fails on a protective stop, a
+  /// dropped connection or a path that does not start where the arm is.
+  virtual Status executePath(const std::vector<JointVector>& path, PathKind kind) = 0;
+  /// Takes one Kinect view at the current pose and fuses it into the chamber map.
+  virtual Result<MapView> captureView() = 0;
+  /// Moves the flange along the straight sweep (from the current pose, which is motion.T_base_flange_start)
+  /// while the profilometer records, and assembles the lines inside `crop` into base_link. An empty scan (the
+  /// line saw nothing inside the crop) is an error naming why.
+  virtual Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) = 0;
   /// Triggers the instrument at the probing pose and waits `spec.dwell_s`.
   virtual Status measure(const ProbeSpec& spec) = 0;
 };

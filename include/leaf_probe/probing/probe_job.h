@@ -66,6 +66,8 @@ struct ProbeJobConfig {
   double scan_line_coverage_m = 0.14;  ///< usable line width at the canopy; more passes for wider plants
   /// A Kinect point with a scanned point this close is replaced by the scan (Kinect noise is ~1 cm at 1.3 m).
   double fusion_radius_m = 0.015;
+  /// Voxel grid over a plant's passes (perception.yaml sweep_assembly.voxel_size_m; not a job.yaml key).
+  double scan_voxel_size_m = 0.001;
 
   ProbePoseSearchConfig pose_search;
 };
@@ -91,8 +93,9 @@ struct ProbeJobSummary {
   double probing_s = 0.0;
   size_t segments = 0;
   size_t segments_probed = 0;
-  size_t validator_rejections = 0;     ///< planned paths the exact validator refused (never executed)
-  std::vector<ProbeAttempt> attempts;  ///< this run's and, on resume, earlier runs'
+  size_t validator_rejections = 0;       ///< planned paths the exact validator refused (never executed)
+  std::vector<ProbeAttempt> attempts;    ///< this run's and, on resume, earlier runs'
+  std::string transport = "in_process";  ///< how the job reached its hardware: "in_process" or "ros"
 };
 
 /// Hooks for callers: progress text, scoring of an attempt before it is written (ground truth in simulation),
@@ -107,8 +110,8 @@ class ProbeJob {
  public:
   /// `preferred`: the roadmap's sampling ranges; probing poses inside them are preferred.
   ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm, const JointLimits& preferred,
-           const SensingUnitFrames& frames, PrmcePlanner& planner, const SweepAssembler& assembler,
-           const LeafSegmenter& segmenter, ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks = {});
+           const SensingUnitFrames& frames, PrmcePlanner& planner, const LeafSegmenter& segmenter,
+           ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks = {});
 
   /// Runs the whole job. Fails only when the job cannot go on (no plants found, hardware failure, a write that
   /// failed); unreachable or blocked targets are recorded as attempts and the job goes on.
@@ -126,7 +129,7 @@ class ProbeJob {
   };
   /// Plans from the current joints with PRMCE and validates the result exactly against the obstacle points.
   Move planMove(const JointVector& goal);
-  Status execute(const std::vector<JointVector>& path, const std::string& what);
+  Status execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind = PathKind::kPlanned);
   /// Over the given flange poses, the collision-free IK solution nearest to the current joints.
   std::optional<JointVector> nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates);
   bool isValid(const JointVector& q) const;
@@ -135,7 +138,17 @@ class ProbeJob {
   void rebuildObstacles(const std::vector<Eigen::Vector3d>& points);
   void say(const std::string& text) const;
 
+  // The stages of run(), in order.
   Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);
+  Result<std::vector<PlantBox>> separatePlants(ProbeJobSummary& summary,
+                                               const std::vector<Eigen::Vector3d>& map_points);
+  Status scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox>& boxes,
+                    std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
+  /// The scans replace the Kinect points they explain; the result is what every later move is checked against.
+  void fuseScans(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
+                 const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
+  void segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
+  Status returnHome();
   struct SweepPass {
     Isometry T_base_scanner = Isometry::Identity();  ///< at the start of the line
     SweepMotion motion;                              ///< T_base_flange_start is set once the start is reached
@@ -159,7 +172,6 @@ class ProbeJob {
   const ArmModel& arm_;
   SensingUnitFrames frames_;
   PrmcePlanner& planner_;
-  const SweepAssembler& assembler_;
   const LeafSegmenter& segmenter_;
   ChamberHardware& hardware_;
   ResultsLog& log_;

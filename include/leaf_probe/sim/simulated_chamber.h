@@ -5,7 +5,7 @@
 
 #include <memory>
 
-#include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/chamber_devices.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/sim/kinect_model.h"
@@ -22,7 +22,7 @@ struct SimulatedChamberStats {
   double measure_time_s = 0.0;  ///< simulated instrument dwell time
 };
 
-class SimulatedChamber : public ChamberHardware {
+class SimulatedChamber : public ChamberDevices {
  public:
   static Result<std::unique_ptr<SimulatedChamber>> create(const Scene& scene, const SensingUnitFrames& frames,
                                                           const KinectConfig& kinect,

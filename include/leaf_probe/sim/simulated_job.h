@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "leaf_probe/common/package_paths.h"
@@ -20,8 +21,8 @@ struct SimulatedJobOptions {
   std::string out;                                     ///< results folder; default results/<scene>
   bool resume = false;                                 ///< continue the job recorded in `out`
   std::string probe;                                   ///< probe spec name; default from job.yaml
-  int plants = 0;                                      ///< number of plants; default from job.yaml
-  int roadmap_nodes = 0;                               ///< roadmap size; default from planner.yaml
+  std::optional<int> plants;                           ///< number of plants (>= 1); default from job.yaml
+  std::optional<int> roadmap_nodes;                    ///< roadmap size (>= 1); default from planner.yaml
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
 };

@@ -1,0 +1,80 @@
+// The composition root of a probing job, shared by every way of running one (the probe_job tool, the in-process
+// simulated chamber, the ROS coordinator on mock or real hardware): loads and checks every configuration file
+// before the arm moves, loads (or builds once) the roadmap, opens the results folder, and after the run writes the
+// clouds and the summary beside the rows. The hardware is injected: the job never knows which it drives.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/common/result.h"
+#include "leaf_probe/perception/leaf_segmenter.h"
+#include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/planning/collision_model_arm.h"
+#include "leaf_probe/planning/prmce_planner.h"
+#include "leaf_probe/probing/job_report.h"
+#include "leaf_probe/probing/local_chamber_hardware.h"
+#include "leaf_probe/probing/probe_job.h"
+#include "leaf_probe/robot/robot_config.h"
+
+namespace leaf_probe {
+
+struct JobSetupOptions {
+  std::string config_dir = configDir();
+  std::string out;                   ///< results folder (required)
+  bool resume = false;               ///< continue the job recorded in `out`; refused when it was another job
+  std::string probe;                 ///< probe spec name; empty = job.yaml
+  std::optional<int> plants;         ///< number of plants; unset = job.yaml (must be >= 1)
+  std::optional<int> roadmap_nodes;  ///< roadmap size; unset = planner.yaml (must be >= 1)
+  /// What the job runs against (scene name, "robot"): recorded with the results; a resume must match it.
+  std::string world;
+  std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
+  std::function<void(const std::string&)> progress;
+};
+
+/// Everything a job needs besides its hardware.
+struct JobSetup {
+  std::string config_dir;
+  std::string world;
+  ProbeJobConfig job;
+  ProbeSpec probe;
+  RobotConfig robot;
+  std::unique_ptr<CollisionModelArm> arm;
+  SensingUnitFrames frames;  ///< the pipeline's calibrated frames
+  SweepAssemblerConfig sweep;
+  std::unique_ptr<SweepAssembler> assembler;
+  std::unique_ptr<LeafSegmenter> segmenter;
+  std::unique_ptr<PrmcePlanner> planner;
+  std::string out;
+  std::unique_ptr<ResultsLog> log;
+  std::function<void(const std::string&)> progress;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  /// The mapping settings for a LocalChamberHardware (job.yaml mapping section, the calibrated Kinect mount).
+  LocalMappingConfig localMapping() const;
+};
+
+/// Loads and checks everything; the first error stops the job before the arm moves.
+Result<JobSetup> prepareJob(const JobSetupOptions& options);
+
+/// Where the job ran and what audited it, for the summary.
+struct JobRunContext {
+  std::string transport = "in_process";  ///< "in_process" or "ros"
+  JobAudit audit;                        ///< what an independent audit found (simulation); zeros elsewhere
+};
+
+struct JobRunResult {
+  ProbeJobSummary summary;
+  std::string report;  ///< summary.txt, as printed
+};
+
+/// Runs the job on `hardware` and writes plant_<i>_scan.pcd, summary.txt and summary.json into the results folder.
+/// `context` may be filled while the job runs (the hooks of an audit); its wall time is set here.
+Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& hooks,
+                            JobRunContext& context);
+
+}  // namespace leaf_probe

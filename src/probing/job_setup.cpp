@@ -1,0 +1,204 @@
+#include "leaf_probe/probing/job_setup.h"
+
+#include <pcl/io/pcd_io.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/planning/planner_config.h"
+#include "leaf_probe/planning/roadmap.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr const char* kIdentityFile = "job_identity.yaml";
+
+template <typename T>
+Result<T> loadSection(const std::string& file, const std::string& section,
+                      Result<T> (*loader)(const YAML::Node&, const std::string&)) {
+  auto yaml = loadYamlFile(file);
+  if (!yaml) return Error{yaml.error()};
+  return loader((*yaml)[section], file);
+}
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// FNV-1a over the configuration files that decide what a job does: a resumed job must be the same job.
+std::string configurationHash(const std::string& config_dir) {
+  uint64_t h = 1469598103934665603ull;
+  for (const char* name : {"job.yaml", "probes.yaml", "perception.yaml", "planner.yaml", "robot.yaml"}) {
+    for (const unsigned char c : readText(config_dir + "/" + name)) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  }
+  std::ostringstream os;
+  os << std::hex << h;
+  return os.str();
+}
+
+/// The identity of a job: what it ran against, with which probe and configuration. Written when a job starts; a
+/// resume of another job is refused.
+Status checkOrWriteIdentity(const std::string& out, bool resume, const std::map<std::string, std::string>& identity) {
+  const std::string file = out + "/" + kIdentityFile;
+  if (resume && std::filesystem::exists(file)) {
+    auto yaml = loadYamlFile(file);
+    if (!yaml) return Error{yaml.error()};
+    for (const auto& [key, value] : identity) {
+      const YAML::Node recorded = (*yaml)[key];
+      const std::string was = recorded ? recorded.as<std::string>() : "(not recorded)";
+      if (was != value) {
+        return Error{"--resume refused: " + out + " holds another job (" + key + " was '" + was + "', now '" + value +
+                     "'); use a new results folder"};
+      }
+    }
+    return Status::Ok();
+  }
+  std::ofstream os(file);
+  for (const auto& [key, value] : identity) os << key << ": \"" << value << "\"\n";
+  if (!os) return Error{file + ": cannot write"};
+  return Status::Ok();
+}
+
+}  // namespace
+
+LocalMappingConfig JobSetup::localMapping() const {
+  LocalMappingConfig c;
+  c.depth_filter = job.depth_filter;
+  c.voxel_size_m = job.map_voxel_size_m;
+  c.self_filter_margin_m = job.self_filter_margin_m;
+  c.T_flange_camera = frames.T_flange_kinect;
+  return c;
+}
+
+Result<JobSetup> prepareJob(const JobSetupOptions& options) {
+  JobSetup setup;
+  setup.config_dir = options.config_dir;
+  setup.world = options.world;
+  setup.progress = options.progress;
+  auto say = [&](const std::string& text) {
+    if (options.progress) options.progress(text);
+  };
+  if (options.out.empty()) return Error{"a results folder must be given (a job never writes where it was not told)"};
+  if (options.plants && *options.plants < 1) {
+    return Error{"the number of plants must be at least 1 (got " + std::to_string(*options.plants) + ")"};
+  }
+  if (options.roadmap_nodes && *options.roadmap_nodes < 1) {
+    return Error{"the roadmap needs at least 1 node (got " + std::to_string(*options.roadmap_nodes) + ")"};
+  }
+  const std::string& dir = options.config_dir;
+
+  // Configuration: every file strict; the first error stops the run before the arm moves.
+  auto job = [&]() -> Result<ProbeJobConfig> {
+    auto yaml = loadYamlFile(dir + "/job.yaml");
+    if (!yaml) return Error{yaml.error()};
+    return loadProbeJobConfig(*yaml, dir + "/job.yaml");
+  }();
+  if (!job) return Error{job.error()};
+  setup.job = *job;
+  if (options.job_overrides) options.job_overrides(setup.job);
+  if (options.plants) setup.job.num_plants = *options.plants;
+  if (!options.probe.empty()) setup.job.probe = options.probe;
+  auto probes_yaml = loadYamlFile(dir + "/probes.yaml");
+  if (!probes_yaml) return Error{probes_yaml.error()};
+  auto probes = loadProbeSpecs(*probes_yaml, dir + "/probes.yaml");
+  if (!probes) return Error{probes.error()};
+  if (!probes->count(setup.job.probe)) {
+    std::string known;
+    for (const auto& [name, spec] : *probes) known += (known.empty() ? "" : ", ") + name;
+    return Error{"unknown probe '" + setup.job.probe + "' (" + dir + "/probes.yaml has: " + known + ")"};
+  }
+  setup.probe = probes->at(setup.job.probe);
+
+  auto arm = CollisionModelArm::fromRobotConfigFile(dir + "/robot.yaml", &setup.robot);
+  if (!arm) return Error{arm.error()};
+  setup.arm = std::move(*arm);
+  auto frames = sensingUnitFromUrdf(readText(setup.robot.urdf_path));
+  if (!frames) return Error{setup.robot.urdf_path + ": " + frames.error()};
+  setup.frames = *frames;
+  auto planner_config = loadPlannerConfigFile(dir + "/planner.yaml");
+  if (!planner_config) return Error{planner_config.error()};
+  auto sweep = loadSection<SweepAssemblerConfig>(dir + "/perception.yaml", "sweep_assembly", &loadSweepAssemblerConfig);
+  if (!sweep) return Error{sweep.error()};
+  setup.sweep = *sweep;
+  setup.sweep.T_flange_scanner = setup.frames.T_flange_profilometer;  // the URDF is the calibration's home
+  setup.job.scan_voxel_size_m = setup.sweep.voxel_size_m;
+  setup.assembler = std::make_unique<SweepAssembler>(setup.sweep);
+  auto leaf = loadSection<LeafSegmenterConfig>(dir + "/perception.yaml", "leaf_segmentation", &loadLeafSegmenterConfig);
+  if (!leaf) return Error{leaf.error()};
+  setup.segmenter = std::make_unique<LeafSegmenter>(*leaf);
+
+  // Roadmap: loaded when it matches the robot model and parameters, else built once and kept.
+  RoadmapBuildConfig build = planner_config->roadmap;
+  build.sample_lower_rad = setup.robot.sampling.lower;
+  build.sample_upper_rad = setup.robot.sampling.upper;
+  std::string roadmap_file = planner_config->roadmap_file;
+  if (options.roadmap_nodes) {
+    build.nodes = *options.roadmap_nodes;
+    roadmap_file += ".n" + std::to_string(*options.roadmap_nodes);
+  }
+  const uint64_t hash = roadmapHash(*setup.arm, build);
+  auto roadmap = loadRoadmap(roadmap_file, hash, rebuildCommand(build, roadmap_file));
+  if (!roadmap) {
+    say("roadmap: " + roadmap.error());
+    say("roadmap: building N=" + std::to_string(build.nodes) + " K=" + std::to_string(build.neighbours) +
+        " (once; kept in " + roadmap_file + ")");
+    roadmap = buildRoadmap(*setup.arm, build, stderrProgressBar());
+    if (!roadmap) return Error{"roadmap build: " + roadmap.error()};
+    std::error_code ec;
+    std::filesystem::create_directories(std::filesystem::path(roadmap_file).parent_path(), ec);
+    if (auto status = saveRoadmap(*roadmap, roadmap_file); !status) say("warning: " + status.error());
+  }
+  say("roadmap: " + std::to_string(roadmap->nodes.size()) + " nodes, " + std::to_string(roadmap->edges.size()) +
+      " edges");
+  setup.planner = std::make_unique<PrmcePlanner>(*setup.arm, std::move(*roadmap), planner_config->online);
+
+  auto log = ResultsLog::open(options.out, options.resume);
+  if (!log) return Error{log.error()};
+  setup.log = std::make_unique<ResultsLog>(std::move(*log));
+  setup.out = options.out;
+  const std::map<std::string, std::string> identity = {{"world", options.world},
+                                                       {"probe", setup.job.probe},
+                                                       {"num_plants", std::to_string(setup.job.num_plants)},
+                                                       {"configuration", configurationHash(dir)}};
+  if (auto status = checkOrWriteIdentity(options.out, options.resume, identity); !status) return Error{status.error()};
+  return setup;
+}
+
+Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& hooks,
+                            JobRunContext& context) {
+  ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, *setup.planner,
+                     *setup.segmenter, hardware, *setup.log, hooks);
+  auto summary = probe_job.run();
+  if (!summary) {
+    return Error{summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)"};
+  }
+  summary->transport = context.transport;
+  // Clouds beside the rows, so every run can be inspected and scored again.
+  for (const PlantResult& plant : summary->plants) {
+    if (plant.segmentation.cloud && !plant.segmentation.cloud->empty()) {
+      pcl::io::savePCDFileBinary(setup.out + "/plant_" + std::to_string(plant.box.id) + "_scan.pcd",
+                                 *plant.segmentation.cloud);
+    }
+  }
+  context.audit.hardware_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - setup.started).count();
+  JobRunResult result;
+  result.report = formatJobReport(*summary, context.audit, setup.world, setup.job.probe);
+  std::ofstream(setup.out + "/summary.txt") << result.report;
+  if (auto status = writeJobSummaryJson(*summary, context.audit, setup.out + "/summary.json"); !status) {
+    if (setup.progress) setup.progress("warning: " + status.error());
+  }
+  result.summary = std::move(*summary);
+  return result;
+}
+
+}  // namespace leaf_probe
