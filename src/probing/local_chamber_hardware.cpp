@@ -8,11 +8,22 @@ LocalChamberHardware::LocalChamberHardware(ChamberDevices& devices, const ArmMod
                                            const LocalMappingConfig& mapping, const SweepAssembler& assembler)
     : devices_(devices), arm_(arm), mapping_(mapping), assembler_(assembler) {}
 
+namespace {
+Error cancelled() { return Error{"the job was cancelled"}; }
+}  // namespace
+
 Status LocalChamberHardware::executePath(const std::vector<JointVector>& path, PathKind /*kind*/) {
+  if (aborted_) return cancelled();
   return devices_.executePath(path);
 }
 
+Status LocalChamberHardware::measure(const ProbeSpec& spec) {
+  if (aborted_) return cancelled();
+  return devices_.measure(spec);
+}
+
 Result<MapView> LocalChamberHardware::captureView() {
+  if (aborted_) return cancelled();
   auto capture = devices_.captureDepth();
   if (!capture) return Error{capture.error()};
   MapView view;
@@ -52,6 +63,7 @@ Result<MapView> LocalChamberHardware::captureView() {
 }
 
 Result<SweepScan> LocalChamberHardware::sweep(const SweepMotion& motion, const CropBox& crop) {
+  if (aborted_) return cancelled();
   auto profiles = devices_.sweep(motion);
   if (!profiles) return Error{profiles.error()};
   SweepScan scan;

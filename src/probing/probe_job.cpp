@@ -143,6 +143,19 @@ void ProbeJob::say(const std::string& text) const {
   if (hooks_.progress) hooks_.progress(text);
 }
 
+void ProbeJob::report(JobStageEvent::Stage stage, int plant, int plants, int target, int targets) {
+  if (!hooks_.stage) return;
+  JobStageEvent e;
+  e.stage = stage;
+  e.plant = plant;
+  e.plants = plants;
+  e.target = target;
+  e.targets = targets;
+  e.attempted = attempted_;
+  e.probed = segments_probed_;
+  hooks_.stage(e);
+}
+
 void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
   obstacles_ = points;
   obstacle_index_ = std::make_unique<ObstaclePoints>(obstacles_);
@@ -471,9 +484,13 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
 Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   size_t attempt_number = 0;
-  for (const PlantResult& plant : summary.plants) {
+  for (size_t plant_index = 0; plant_index < summary.plants.size(); ++plant_index) {
+    const PlantResult& plant = summary.plants[plant_index];
     const LeafSegmentation& seg = plant.segmentation;
-    for (const LeafSegmentInfo& segment : seg.segments) {
+    for (size_t segment_index = 0; segment_index < seg.segments.size(); ++segment_index) {
+      const LeafSegmentInfo& segment = seg.segments[segment_index];
+      report(JobStageEvent::Stage::kProbing, static_cast<int>(plant_index + 1), static_cast<int>(summary.plants.size()),
+             static_cast<int>(segment_index + 1), static_cast<int>(seg.segments.size()));
       ++summary.segments;
       std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
       for (size_t i = 0; i < seg.candidates.size(); ++i) {
@@ -520,6 +537,7 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
             continue;
           }
           ++attempt_number;
+          ++attempted_;
           if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
           if (auto status = log_.append(attempt); !status) return status;
           say("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
@@ -530,7 +548,10 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
           if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
         }
       }
-      if (probed > 0) ++summary.segments_probed;
+      if (probed > 0) {
+        ++summary.segments_probed;
+        ++segments_probed_;
+      }
     }
   }
   summary.probing_s = secondsSince(started);
@@ -562,6 +583,7 @@ Status ProbeJob::scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox
   for (size_t i = 0; i < boxes.size(); ++i) {
     PlantResult plant;
     plant.box = boxes[i];
+    report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()));
     if (auto status = scanPlant(plant, scans[i]); !status) {
       return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
     }
@@ -636,21 +658,26 @@ Result<ProbeJobSummary> ProbeJob::run() {
   home_ = hardware_.joints();
 
   // Stage 1: map the chamber from the Kinect views.
+  report(JobStageEvent::Stage::kMapping);
   auto t = Clock::now();
   std::vector<Eigen::Vector3d> map_points;
   if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
   summary.mapping_s = secondsSince(t);
   // Stage 2: one box per plant.
+  report(JobStageEvent::Stage::kSeparating);
   auto boxes = separatePlants(summary, map_points);
   if (!boxes) return Error{"plant separation: " + boxes.error()};
   // Stage 3: profilometer sweeps over each plant, fused with the map.
   std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
   if (auto status = scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
   fuseScans(summary, map_points, scans);
   // Stage 4: leaf segments and probing candidates per plant.
+  report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
   segmentLeaves(summary, scans);
   // Stage 5: probe every segment that can be reached.
   if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
+  report(JobStageEvent::Stage::kFinishing);
   if (auto status = returnHome(); !status) return Error{"returning home: " + status.error()};
   summary.validator_rejections = validator_rejections_;
   summary.attempts = log_.attempts();

@@ -4,75 +4,258 @@
 
 #include <stdexcept>
 
+#include "leaf_probe/probing/job_setup.h"
+#include "leaf_probe/ros/params.h"
 #include "leaf_probe/sim/simulated_job.h"
 
 namespace leaf_probe {
 
-ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
-  std::string mode = "simulated";
-  pnh.param<std::string>("mode", mode, mode);
-  if (mode != "simulated") {
-    throw std::invalid_argument("~mode '" + mode +
-                                "' is not available: only 'simulated' runs today (the real-robot hardware adapter "
-                                "over ur_driver and the sensor nodes is not written yet)");
+namespace {
+
+uint8_t toRos(JobStageEvent::Stage stage) {
+  using S = JobStageEvent::Stage;
+  using F = leaf_probe::RunJobFeedback;
+  switch (stage) {
+    case S::kMapping:
+      return F::STAGE_MAPPING;
+    case S::kSeparating:
+      return F::STAGE_SEPARATING;
+    case S::kScanning:
+      return F::STAGE_SCANNING;
+    case S::kSegmenting:
+      return F::STAGE_SEGMENTING;
+    case S::kProbing:
+      return F::STAGE_PROBING;
+    case S::kFinishing:
+      return F::STAGE_FINISHING;
   }
-  pnh.param<std::string>("scene", scene_, "mockup_four_plants");
-  pnh.param<std::string>("config_dir", config_dir_, ros::package::getPath("leaf_probe") + "/config");
+  return F::STAGE_STARTING;
+}
+
+}  // namespace
+
+ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), server_(nh, "run_job", false) {
+  hardware_mode_ = pnh.param<std::string>("hardware", hardware_mode_);
+  if (hardware_mode_ != "ros" && hardware_mode_ != "in_process") {
+    throw std::invalid_argument("~hardware '" + hardware_mode_ + "' is neither 'ros' nor 'in_process'");
+  }
+  scene_ = pnh.param<std::string>("scene", scene_);
+  world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : scene_);
+  config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
   if (roadmap_nodes_ < 0 || max_candidates_per_segment_ < 0) {
     throw std::invalid_argument("~roadmap_nodes and ~max_candidates_per_segment must not be negative");
   }
+  ros_config_.instrument_service = pnh.param<std::string>("instrument_service", "");
+  auto connect = doubleParam(pnh, "connect_timeout_s", ros_config_.connect_timeout_s, 0.1, 3600.0);
+  if (!connect) throw std::invalid_argument(connect.error());
+  ros_config_.connect_timeout_s = *connect;
+  auto robot = loadRobotConfigFile(config_dir_ + "/robot.yaml");
+  if (!robot) throw std::invalid_argument(robot.error());
+  ros_config_.limits = robot->limits;
   progress_pub_ = pnh.advertise<leaf_probe::JobProgress>("progress", 100);
-  run_job_srv_ = nh.advertiseService("run_job", &ProbeCoordinator::onRunJob, this);
+  server_.registerGoalCallback([this](Server::GoalHandle g) { onGoal(g); });
+  server_.registerCancelCallback([this](Server::GoalHandle g) { onCancel(g); });
+  server_.start();
+  ROS_INFO_STREAM("probe_coordinator: ready (hardware " << hardware_mode_ << ", world '" << world_ << "')");
 }
 
-bool ProbeCoordinator::onRunJob(leaf_probe::RunJob::Request& request, leaf_probe::RunJob::Response& response) {
-  if (running_.exchange(true)) {
-    response.success = false;
-    response.message = "a job is already running";
-    return true;
+ProbeCoordinator::~ProbeCoordinator() {
+  {
+    std::lock_guard<std::mutex> lock(hardware_mutex_);
+    cancel_requested_ = true;
+    if (hardware_) hardware_->abort();
   }
+  if (worker_.joinable()) worker_.join();
+}
+
+void ProbeCoordinator::onGoal(Server::GoalHandle goal) {
+  leaf_probe::RunJobResult refused;
+  refused.success = false;
+  if (running_.exchange(true)) {
+    refused.message = "a job is already running; cancel it first";
+    goal.setRejected(refused, refused.message);
+    return;
+  }
+  const auto& g = *goal.getGoal();
+  if (g.results_dir.empty()) {
+    refused.message = "results_dir must be set (a job never writes into a folder it was not given)";
+    running_ = false;
+    goal.setRejected(refused, refused.message);
+    return;
+  }
+  if (!g.order.empty() && g.order != "paper" && g.order != "shortest") {
+    refused.message = "unknown visit order '" + g.order + "' (paper or shortest)";
+    running_ = false;
+    goal.setRejected(refused, refused.message);
+    return;
+  }
+  if (worker_.joinable()) worker_.join();
+  goal.setAccepted();
+  cancel_requested_ = false;
+  worker_ = std::thread([this, goal]() mutable { run(goal); });
+}
+
+void ProbeCoordinator::onCancel(Server::GoalHandle /*goal*/) {
+  std::lock_guard<std::mutex> lock(hardware_mutex_);
+  cancel_requested_ = true;
+  ROS_WARN("probe_coordinator: job cancelled; stopping the arm");
+  if (hardware_) hardware_->abort();
+}
+
+void ProbeCoordinator::progress(const std::string& text) {
+  leaf_probe::JobProgress msg;
+  msg.stage = text.substr(0, text.find(':'));
+  msg.done = ++steps_;
+  msg.message = text;
+  progress_pub_.publish(msg);
+  ROS_INFO_STREAM("probe_coordinator: " << text);
+}
+
+void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& handle) {
+  last_event_ = e;
+  leaf_probe::RunJobFeedback feedback;
+  feedback.stage = toRos(e.stage);
+  feedback.plant = static_cast<uint32_t>(e.plant);
+  feedback.plants = static_cast<uint32_t>(e.plants);
+  feedback.target = static_cast<uint32_t>(e.target);
+  feedback.targets = static_cast<uint32_t>(e.targets);
+  feedback.attempted = static_cast<uint32_t>(e.attempted);
+  feedback.probed = static_cast<uint32_t>(e.probed);
+  feedback.elapsed_s = (ros::WallTime::now() - started_).toSec();
+  feedback.remaining_s = -1.0;
+  if (e.stage == JobStageEvent::Stage::kProbing && e.plants > 0 && e.targets > 0) {
+    const double done = ((e.plant - 1) + static_cast<double>(e.target - 1) / e.targets) / e.plants;
+    if (e.plant == 1 && e.target == 1) probing_started_ = ros::WallTime::now();
+    if (done > 0.0) feedback.remaining_s = (ros::WallTime::now() - probing_started_).toSec() * (1.0 - done) / done;
+  }
+  feedback.text = e.stage == JobStageEvent::Stage::kProbing
+                      ? "plant " + std::to_string(e.plant) + "/" + std::to_string(e.plants) + ", segment " +
+                            std::to_string(e.target) + "/" + std::to_string(e.targets)
+                      : "";
+  handle.publishFeedback(feedback);
+}
+
+leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJobGoal& goal,
+                                                        Server::GoalHandle& handle) {
   SimulatedJobOptions options;
   options.config_dir = config_dir_;
   options.scene = scene_;
-  options.out = request.results_dir;
-  options.resume = request.resume;
-  options.probe = request.probe;
-  if (request.num_plants > 0) options.plants = static_cast<int>(request.num_plants);
+  options.out = goal.results_dir;
+  options.resume = goal.resume;
+  options.probe = goal.probe;
+  if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
-  if (max_candidates_per_segment_ > 0) {
-    const int limit = max_candidates_per_segment_;
-    options.job_overrides = [limit](ProbeJobConfig& c) { c.max_candidates_per_segment = limit; };
-  }
-  uint32_t steps = 0;
-  options.progress = [&](const std::string& text) {
-    leaf_probe::JobProgress msg;
-    msg.stage = text.substr(0, text.find(':'));
-    msg.done = ++steps;
-    msg.message = text;
-    progress_pub_.publish(msg);
-    ROS_INFO_STREAM("probe_coordinator: " << text);
+  const int limit = max_candidates_per_segment_;
+  const int per_segment = static_cast<int>(goal.probes_per_segment);
+  options.job_overrides = [limit, per_segment](ProbeJobConfig& c) {
+    if (limit > 0) c.max_candidates_per_segment = limit;
+    if (per_segment > 0) c.probes_per_segment = per_segment;
   };
-  if (options.out.empty()) {
-    response.success = false;
-    response.message = "results_dir must be set (a job never writes into a folder it was not given)";
-    running_ = false;
-    return true;
+  options.progress = [this](const std::string& text) { progress(text); };
+  options.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  options.hardware_ready = [this](ChamberHardware* hw) {
+    std::lock_guard<std::mutex> lock(hardware_mutex_);
+    hardware_ = hw;
+    if (hw && cancel_requested_) hw->abort();
+  };
+  leaf_probe::RunJobResult result;
+  result.results_dir = goal.results_dir;
+  auto run = runSimulatedJob(options);
+  if (!run) {
+    result.success = false;
+    result.message = run.error();
+    return result;
   }
-  auto result = runSimulatedJob(options);
+  result.attempted = static_cast<uint32_t>(run->summary.attempts.size());
+  result.segments = static_cast<uint32_t>(run->summary.segments);
+  result.probed = static_cast<uint32_t>(run->summary.segments_probed);
+  result.summary = run->report;
+  result.success = run->audit.colliding_paths == 0;
+  result.message = result.success ? "done" : "an executed path touched the true scene (see the summary)";
+  return result;
+}
+
+leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle) {
+  leaf_probe::RunJobResult result;
+  result.results_dir = goal.results_dir;
+  result.success = false;
+  JobSetupOptions options;
+  options.config_dir = config_dir_;
+  options.out = goal.results_dir;
+  options.resume = goal.resume;
+  options.probe = goal.probe;
+  if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
+  if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
+  options.world = world_;
+  const int limit = max_candidates_per_segment_;
+  const int per_segment = static_cast<int>(goal.probes_per_segment);
+  options.job_overrides = [limit, per_segment](ProbeJobConfig& c) {
+    if (limit > 0) c.max_candidates_per_segment = limit;
+    if (per_segment > 0) c.probes_per_segment = per_segment;
+  };
+  options.progress = [this](const std::string& text) { progress(text); };
+  auto setup = prepareJob(options);
+  if (!setup) {
+    result.message = setup.error();
+    return result;
+  }
+  auto hardware = RosChamberHardware::connect(nh_, ros_config_);
+  if (!hardware) {
+    result.message = "hardware: " + hardware.error();
+    return result;
+  }
+  {
+    std::lock_guard<std::mutex> lock(hardware_mutex_);
+    hardware_ = hardware->get();
+    if (cancel_requested_) hardware_->abort();
+  }
+  ProbeJobHooks hooks;
+  hooks.progress = options.progress;
+  hooks.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  JobRunContext context;
+  context.transport = "ros";
+  auto run = runJob(*setup, **hardware, hooks, context);
+  {
+    std::lock_guard<std::mutex> lock(hardware_mutex_);
+    hardware_ = nullptr;
+  }
+  if (!run) {
+    result.message = run.error();
+    return result;
+  }
+  result.attempted = static_cast<uint32_t>(run->summary.attempts.size());
+  result.segments = static_cast<uint32_t>(run->summary.segments);
+  result.probed = static_cast<uint32_t>(run->summary.segments_probed);
+  result.summary = run->report;
+  result.success = true;
+  result.message = "done";
+  return result;
+}
+
+void ProbeCoordinator::run(Server::GoalHandle goal) {
+  started_ = ros::WallTime::now();
+  steps_ = 0;
+  const leaf_probe::RunJobGoal g = *goal.getGoal();
+  ROS_INFO_STREAM("probe_coordinator: job into " << g.results_dir << (g.resume ? " (resume)" : ""));
+  leaf_probe::RunJobResult result = hardware_mode_ == "ros" ? runOverRos(g, goal) : runInProcess(g, goal);
+  bool cancelled = false;
+  {
+    std::lock_guard<std::mutex> lock(hardware_mutex_);
+    cancelled = cancel_requested_;
+  }
   running_ = false;
-  response.results_dir = options.out;
-  if (!result) {
-    response.success = false;
-    response.message = result.error();
-    return true;
+  if (cancelled) {
+    result.success = false;
+    result.message = "cancelled; every row so far is in " + g.results_dir + " (resume goes on): " + result.message;
+    goal.setCanceled(result, result.message);
+  } else if (result.success) {
+    goal.setSucceeded(result, result.message);
+  } else {
+    ROS_ERROR_STREAM("probe_coordinator: " << result.message);
+    goal.setAborted(result, result.message);
   }
-  response.attempted = static_cast<uint32_t>(result->summary.attempts.size());
-  response.probed = static_cast<uint32_t>(result->summary.segments_probed);
-  response.success = result->audit.colliding_paths == 0;
-  response.message = result->report;
-  return true;
 }
 
 }  // namespace leaf_probe

@@ -98,6 +98,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   JobAudit& totals = context.audit;
   ProbeJobHooks hooks;
   hooks.progress = log_line;
+  hooks.stage = options.stage;
   hooks.executing = [&](const std::vector<JointVector>& path, const std::string& what) {
     const ValidationReport report = audit.validate(path, true_surfaces);
     ++totals.paths;
@@ -133,7 +134,9 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
     scoreAgainstGroundTruth(attempt, q_probe, kinematics, tip, probe, **truth);
   };
 
+  if (options.hardware_ready) options.hardware_ready(&hardware);
   auto run = runJob(*setup, hardware, hooks, context);
+  if (options.hardware_ready) options.hardware_ready(nullptr);
   if (!run) return Error{run.error()};
   if (auto status = exportGroundTruth(*scene, out + "/ground_truth"); !status) log_line("warning: " + status.error());
   SimulatedJobResult result;

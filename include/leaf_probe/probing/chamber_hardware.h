@@ -51,6 +51,9 @@ class ChamberHardware {
   virtual Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) = 0;
   /// Triggers the instrument at the probing pose and waits `spec.dwell_s`.
   virtual Status measure(const ProbeSpec& spec) = 0;
+  /// Stops the arm at once and makes every later call fail (a cancelled job). Thread-safe: called from another
+  /// thread while a call is under way.
+  virtual void abort() = 0;
 };
 
 }  // namespace leaf_probe

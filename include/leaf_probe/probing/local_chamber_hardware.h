@@ -5,6 +5,7 @@
 // over ROS.
 #pragma once
 
+#include <atomic>
 #include <vector>
 
 #include "leaf_probe/perception/depth_image.h"
@@ -34,7 +35,8 @@ class LocalChamberHardware : public ChamberHardware {
   Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
   Result<MapView> captureView() override;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
-  Status measure(const ProbeSpec& spec) override { return devices_.measure(spec); }
+  Status measure(const ProbeSpec& spec) override;
+  void abort() override { aborted_ = true; }
 
  private:
   ChamberDevices& devices_;
@@ -43,6 +45,7 @@ class LocalChamberHardware : public ChamberHardware {
   const SweepAssembler& assembler_;
   UrKinematics kinematics_;
   std::vector<Eigen::Vector3d> map_;
+  std::atomic<bool> aborted_{false};
 };
 
 }  // namespace leaf_probe

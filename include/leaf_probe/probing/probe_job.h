@@ -98,10 +98,23 @@ struct ProbeJobSummary {
   std::string transport = "in_process";  ///< how the job reached its hardware: "in_process" or "ros"
 };
 
-/// Hooks for callers: progress text, scoring of an attempt before it is written (ground truth in simulation),
-/// and every path just before it is executed (independent collision audits).
+/// Where a job is, for progress displays (the coordinator's action feedback).
+struct JobStageEvent {
+  enum class Stage { kMapping, kSeparating, kScanning, kSegmenting, kProbing, kFinishing };
+  Stage stage = Stage::kMapping;
+  int plant = 0;  ///< 1-based; 0 = none
+  int plants = 0;
+  int target = 0;  ///< 1-based leaf segment within the plant being probed
+  int targets = 0;
+  size_t attempted = 0;
+  size_t probed = 0;  ///< segments probed so far
+};
+
+/// Hooks for callers: progress text, stage events, scoring of an attempt before it is written (ground truth in
+/// simulation), and every path just before it is executed (independent collision audits).
 struct ProbeJobHooks {
   std::function<void(const std::string&)> progress;
+  std::function<void(const JobStageEvent&)> stage;
   std::function<void(ProbeAttempt&, const JointVector& q_probe)> score;
   std::function<void(const std::vector<JointVector>& path, const std::string& what)> executing;
 };
@@ -137,6 +150,7 @@ class ProbeJob {
   std::string describeCollision(const JointVector& q) const;
   void rebuildObstacles(const std::vector<Eigen::Vector3d>& points);
   void say(const std::string& text) const;
+  void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0);
 
   // The stages of run(), in order.
   Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);
@@ -182,6 +196,8 @@ class ProbeJob {
   std::vector<Eigen::Vector3d> obstacles_;
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
+  size_t attempted_ = 0;                    ///< attempts recorded by this run (stage events)
+  size_t segments_probed_ = 0;              ///< segments probed by this run so far (stage events)
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
 };
 

@@ -1,34 +1,65 @@
-// probe_coordinator node: service `run_job` (leaf_probe/RunJob) runs a whole probing job and answers with what it
-// probed; `~progress` (leaf_probe/JobProgress) reports every step while it runs. Today the job runs against the
-// simulated chamber (the embedded default, ~mode simulated); the real-robot hardware adapter over the driver and
-// sensor nodes is not written yet, and ~mode robot is refused with that message.
+// probe_coordinator node: the action `run_job` (leaf_probe/RunJobAction) runs a whole probing job and reports as it
+// goes (feedback: stage, plant i of N, target k of M, counts, elapsed and remaining time; result: the summary and
+// the results folder). Cancelling stops the arm and keeps every row written; a goal while a job runs is rejected.
+//
+// ~hardware selects what the job drives:
+//  - "ros" (sim.launch, bringup.launch): the node suite, only through its topics, services and actions
+//    (ur_driver, kinect_mapper, sweep_assembler; RosChamberHardware);
+//  - "in_process": the simulated chamber inside this process (the fast path of scripts/demo, no other node).
+// Planning (PRMCE), probing-pose search and leaf segmentation run in this node on the same core as probe_job.
 #pragma once
 
+#include <actionlib/server/action_server.h>
 #include <leaf_probe/JobProgress.h>
-#include <leaf_probe/RunJob.h>
+#include <leaf_probe/RunJobAction.h>
 #include <ros/ros.h>
 
 #include <atomic>
+#include <mutex>
 #include <string>
+#include <thread>
+
+#include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/probe_job.h"
+#include "leaf_probe/ros/ros_chamber_hardware.h"
 
 namespace leaf_probe {
 
 class ProbeCoordinator {
  public:
-  /// Parameters: ~mode (simulated), ~scene (mockup_four_plants), ~config_dir (<package>/config),
-  /// ~roadmap_nodes (0 = planner.yaml), ~max_candidates_per_segment (0 = job.yaml).
   ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  ~ProbeCoordinator();
 
  private:
-  bool onRunJob(leaf_probe::RunJob::Request& request, leaf_probe::RunJob::Response& response);
+  using Server = actionlib::ActionServer<leaf_probe::RunJobAction>;
+  void onGoal(Server::GoalHandle goal);
+  void onCancel(Server::GoalHandle goal);
+  void run(Server::GoalHandle goal);
+  leaf_probe::RunJobResult runInProcess(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
+  leaf_probe::RunJobResult runOverRos(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
+  void progress(const std::string& text);
+  void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
 
-  std::string scene_;
+  ros::NodeHandle nh_;
+  std::string hardware_mode_ = "ros";
+  std::string scene_ = "mockup_four_plants";  ///< in_process: the simulated scene
+  std::string world_;                         ///< ros: what the job runs against, recorded with the results
   std::string config_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
-  std::atomic<bool> running_{false};
+  RosChamberHardwareConfig ros_config_;
+
+  Server server_;
   ros::Publisher progress_pub_;
-  ros::ServiceServer run_job_srv_;
+  std::thread worker_;
+  std::atomic<bool> running_{false};
+  std::mutex hardware_mutex_;
+  ChamberHardware* hardware_ = nullptr;  ///< the running job's hardware (to abort it)
+  bool cancel_requested_ = false;
+  ros::WallTime started_;
+  ros::WallTime probing_started_;
+  JobStageEvent last_event_;
+  uint32_t steps_ = 0;
 };
 
 }  // namespace leaf_probe

@@ -25,6 +25,9 @@ struct SimulatedJobOptions {
   std::optional<int> roadmap_nodes;                    ///< roadmap size (>= 1); default from planner.yaml
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
+  std::function<void(const JobStageEvent&)> stage;
+  /// Called with the job's hardware once it exists and with nullptr when the job has ended (abort() cancels it).
+  std::function<void(ChamberHardware*)> hardware_ready;
 };
 
 struct SimulatedJobResult {

@@ -1,0 +1,71 @@
+// The job's ChamberHardware over the node suite (the product): joint states and motion from ur_driver (topic
+// `joint_states`, action `execute_path`), Kinect views fused by kinect_mapper (service `capture_view`), sweeps as
+// driver motion while sweep_assembler buffers the profilometer's lines and places them by the measured poses
+// (service `assemble_sweep`), and an optional instrument trigger (std_srvs/Trigger). It works the same against
+// the mock hardware of sim.launch and the real robot of bringup.launch.
+#pragma once
+
+#include <actionlib/client/simple_action_client.h>
+#include <leaf_probe/ExecutePathAction.h>
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/robot/ur_kinematics.h"
+
+namespace leaf_probe {
+
+struct RosChamberHardwareConfig {
+  std::string joint_states_topic = "joint_states";
+  std::string execute_action = "execute_path";
+  std::string stop_service = "stop";
+  std::string capture_service = "capture_view";
+  std::string assemble_service = "assemble_sweep";
+  std::string instrument_service;   ///< std_srvs/Trigger called at every probing pose; empty = none
+  double connect_timeout_s = 30.0;  ///< for the driver's action server and the services to appear (ROS time)
+  /// A path must finish within its nominal duration times this plus the slack (ROS time).
+  double path_timeout_slack_s = 60.0;
+  double service_timeout_s = 60.0;  ///< capture_view and assemble_sweep (ROS time)
+  double sweep_step_m = 0.005;      ///< waypoint spacing of the straight sweep sent to the driver
+  double joint_state_max_age_s = 1.0;
+  JointLimits limits;  ///< IK of the sweep line
+};
+
+class RosChamberHardware : public ChamberHardware {
+ public:
+  /// Fails (with what is missing) when the driver or a service does not appear within connect_timeout_s.
+  static Result<std::unique_ptr<RosChamberHardware>> connect(ros::NodeHandle& nh,
+                                                             const RosChamberHardwareConfig& config);
+
+  JointVector joints() const override;
+  Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
+  Result<MapView> captureView() override;
+  Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
+  Status measure(const ProbeSpec& spec) override;
+  void abort() override;
+
+ private:
+  RosChamberHardware(ros::NodeHandle& nh, const RosChamberHardwareConfig& config);
+  void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
+  /// Sends the path and waits for the result; `times_s` (optional) are the waypoints' times from the start.
+  Status runPath(const std::vector<JointVector>& path, const std::vector<double>& times_s, uint8_t mode);
+  std::optional<JointVector> latestJoints(ros::Time* stamp = nullptr) const;
+
+  ros::NodeHandle nh_;
+  RosChamberHardwareConfig config_;
+  UrKinematics kinematics_;
+  ros::Subscriber joint_sub_;
+  std::unique_ptr<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>> execute_;
+  mutable std::mutex mutex_;
+  std::optional<JointVector> joints_;
+  ros::Time joints_stamp_;
+  std::atomic<bool> aborted_{false};
+};
+
+}  // namespace leaf_probe

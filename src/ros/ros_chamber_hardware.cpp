@@ -1,0 +1,240 @@
+#include "leaf_probe/ros/ros_chamber_hardware.h"
+
+#include <leaf_probe/AssembleSweep.h>
+#include <leaf_probe/CaptureView.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_srvs/Trigger.h>
+
+#include <cmath>
+
+#include "leaf_probe/ros/conversions.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr double kPollS = 0.01;
+constexpr double kMaxSweepJointStepRad = 0.2;  // a larger step between sweep waypoints is an IK branch switch
+
+Error cancelled() { return Error{"the job was cancelled"}; }
+
+std::vector<Eigen::Vector3d> pointsOf(const sensor_msgs::PointCloud2& cloud) {
+  std::vector<Eigen::Vector3d> points;
+  if (cloud.width * cloud.height == 0) return points;
+  points.reserve(cloud.width * cloud.height);
+  for (sensor_msgs::PointCloud2ConstIterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"); x != x.end();
+       ++x, ++y, ++z) {
+    if (std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z)) points.emplace_back(*x, *y, *z);
+  }
+  return points;
+}
+
+/// Time at which a trapezoidal (or triangular) profile of `speed` and `accel` over `length` reaches `s`.
+double timeAtDisplacement(double s, double length, double speed, double accel) {
+  const double ramp = speed * speed / (2.0 * accel);
+  if (2.0 * ramp > length) {  // triangular: never reaches full speed
+    const double half = length / 2.0;
+    const double peak_t = std::sqrt(2.0 * half / accel);
+    return s <= half ? std::sqrt(2.0 * s / accel) : 2.0 * peak_t - std::sqrt(2.0 * (length - s) / accel);
+  }
+  const double cruise_end = length - ramp;
+  if (s <= ramp) return std::sqrt(2.0 * s / accel);
+  if (s <= cruise_end) return speed / accel + (s - ramp) / speed;
+  return speed / accel + (cruise_end - ramp) / speed + speed / accel - std::sqrt(2.0 * (length - s) / accel);
+}
+
+template <typename Service>
+Status callService(const std::string& name, Service& srv, double timeout_s) {
+  if (!ros::service::waitForService(name, ros::Duration(timeout_s))) {
+    return Error{"service " + name + " is not available (is its node running?)"};
+  }
+  if (!ros::service::call(name, srv)) return Error{"service " + name + " failed (its node died or refused the call)"};
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<RosChamberHardware>> RosChamberHardware::connect(ros::NodeHandle& nh,
+                                                                        const RosChamberHardwareConfig& config) {
+  std::unique_ptr<RosChamberHardware> hw(new RosChamberHardware(nh, config));
+  if (!hw->execute_->waitForServer(ros::Duration(config.connect_timeout_s))) {
+    return Error{"the driver's action " + nh.resolveName(config.execute_action) + " did not appear within " +
+                 std::to_string(config.connect_timeout_s) + " s (is ur_driver running?)"};
+  }
+  const ros::Time deadline = ros::Time::now() + ros::Duration(config.connect_timeout_s);
+  while (!hw->latestJoints() && ros::ok() && ros::Time::now() < deadline) ros::Duration(kPollS).sleep();
+  if (!hw->latestJoints()) {
+    return Error{"no joint state on " + nh.resolveName(config.joint_states_topic) + " within " +
+                 std::to_string(config.connect_timeout_s) + " s"};
+  }
+  for (const std::string& service : {config.capture_service, config.assemble_service}) {
+    if (!ros::service::waitForService(nh.resolveName(service), ros::Duration(config.connect_timeout_s))) {
+      return Error{"service " + nh.resolveName(service) + " did not appear within " +
+                   std::to_string(config.connect_timeout_s) + " s"};
+    }
+  }
+  return hw;
+}
+
+RosChamberHardware::RosChamberHardware(ros::NodeHandle& nh, const RosChamberHardwareConfig& config)
+    : nh_(nh), config_(config) {
+  joint_sub_ = nh_.subscribe(config_.joint_states_topic, 10, &RosChamberHardware::onJointState, this);
+  // The client spins its own thread, so results arrive while the job's thread waits for them.
+  execute_ =
+      std::make_unique<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>>(nh_, config_.execute_action, true);
+}
+
+void RosChamberHardware::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
+  JointVector q;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
+    if (it == msg->name.end()) return;
+    const size_t index = static_cast<size_t>(it - msg->name.begin());
+    if (index >= msg->position.size() || !std::isfinite(msg->position[index])) return;
+    q[j] = msg->position[index];
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  joints_ = q;
+  joints_stamp_ = msg->header.stamp;
+}
+
+std::optional<JointVector> RosChamberHardware::latestJoints(ros::Time* stamp) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (stamp) *stamp = joints_stamp_;
+  return joints_;
+}
+
+JointVector RosChamberHardware::joints() const {
+  const auto q = latestJoints();
+  return q ? *q : JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const std::vector<double>& times_s,
+                                   uint8_t mode) {
+  if (aborted_) return cancelled();
+  if (path.empty()) return Error{"empty path"};
+  leaf_probe::ExecutePathGoal goal;
+  goal.mode = mode;
+  goal.speed_scale = 1.0;
+  goal.trajectory.joint_names.assign(kJointNames.begin(), kJointNames.end());
+  for (size_t i = 0; i < path.size(); ++i) {
+    trajectory_msgs::JointTrajectoryPoint point;
+    point.positions.assign(path[i].data(), path[i].data() + kNumJoints);
+    if (!times_s.empty()) point.time_from_start = ros::Duration(times_s[i]);
+    goal.trajectory.points.push_back(point);
+  }
+  execute_->sendGoal(goal);
+  // The driver times the motion out itself; this bound only catches a driver that never answers.
+  const double nominal_s = times_s.empty() ? 0.0 : times_s.back();
+  const ros::Time deadline = ros::Time::now() + ros::Duration(nominal_s * 2.0 + config_.path_timeout_slack_s);
+  while (ros::ok()) {
+    if (execute_->waitForResult(ros::Duration(kPollS * 10))) break;
+    if (aborted_) {
+      execute_->cancelGoal();
+      return cancelled();
+    }
+    if (!execute_->isServerConnected()) return Error{"the driver's action server went away (ur_driver died?)"};
+    if (ros::Time::now() > deadline) {
+      execute_->cancelGoal();
+      return Error{"the driver did not finish the path within " +
+                   std::to_string(nominal_s * 2.0 + config_.path_timeout_slack_s) + " s"};
+    }
+  }
+  const auto state = execute_->getState();
+  const auto result = execute_->getResult();
+  if (state == actionlib::SimpleClientGoalState::SUCCEEDED && result && result->success) return Status::Ok();
+  std::string why = result && !result->message.empty() ? result->message : state.toString() + " " + state.getText();
+  return Error{"ur_driver: " + why};
+}
+
+Status RosChamberHardware::executePath(const std::vector<JointVector>& path, PathKind kind) {
+  return runPath(
+      path, {},
+      kind == PathKind::kDense ? leaf_probe::ExecutePathGoal::MODE_SERVOJ : leaf_probe::ExecutePathGoal::MODE_MOVEJ);
+}
+
+Result<MapView> RosChamberHardware::captureView() {
+  if (aborted_) return cancelled();
+  leaf_probe::CaptureView srv;  // an empty imaging pose: the arm is already there
+  if (auto status = callService(nh_.resolveName(config_.capture_service), srv, config_.service_timeout_s); !status) {
+    return Error{status.error()};
+  }
+  if (!srv.response.success) return Error{"kinect_mapper: " + srv.response.message};
+  MapView view;
+  view.map_points = pointsOf(srv.response.cloud);
+  view.view_points = srv.response.points_added;
+  view.flying_pixels = srv.response.flying_pixels;
+  view.self_filtered = srv.response.self_filtered;
+  return view;
+}
+
+Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const CropBox& crop) {
+  if (aborted_) return cancelled();
+  const auto q_start = latestJoints();
+  if (!q_start) return Error{"no joint state"};
+  // The straight line as dense joint waypoints on the start's IK branch, timed by the commanded speed profile.
+  const Eigen::Vector3d direction = motion.direction_base.normalized();
+  const int steps = std::max(2, static_cast<int>(std::ceil(motion.length_m / config_.sweep_step_m)));
+  std::vector<JointVector> path{*q_start};
+  std::vector<double> times{0.0};
+  for (int i = 1; i <= steps; ++i) {
+    const double s = motion.length_m * i / steps;
+    Isometry T = motion.T_base_flange_start;
+    T.pretranslate(s * direction);
+    auto solutions = kinematics_.inverse(T, config_.limits);
+    if (!solutions) return Error{"sweep line leaves the workspace " + std::to_string(s) + " m along"};
+    const JointVector q = *nearestSolution(*solutions, path.back());
+    if ((q - path.back()).cwiseAbs().maxCoeff() > kMaxSweepJointStepRad) {
+      return Error{"sweep line passes a singularity " + std::to_string(s) + " m along"};
+    }
+    path.push_back(q);
+    times.push_back(timeAtDisplacement(s, motion.length_m, motion.speed_mps, motion.accel_mps2));
+  }
+  const ros::Time start = ros::Time::now();
+  if (auto status = runPath(path, times, leaf_probe::ExecutePathGoal::MODE_SERVOJ); !status) {
+    return Error{"sweep motion: " + status.error()};
+  }
+  const ros::Time end = ros::Time::now();
+  leaf_probe::AssembleSweep srv;
+  srv.request.start_stamp = start;
+  srv.request.end_stamp = end;
+  srv.request.placement = "measured_poses";  // the lines where the arm really was (tf from the joint states)
+  srv.request.crop_min = toRosPoint(crop.min_m);
+  srv.request.crop_max = toRosPoint(crop.max_m);
+  if (auto status = callService(nh_.resolveName(config_.assemble_service), srv, config_.service_timeout_s); !status) {
+    return Error{status.error()};
+  }
+  SweepScan scan;
+  if (!srv.response.success) {
+    // A pass over a gap between leaves may see nothing inside the crop: an empty scan, not a failure.
+    scan.warnings.push_back("sweep_assembler: " + srv.response.message);
+    return scan;
+  }
+  scan.lines = srv.response.lines;
+  scan.warnings = srv.response.warnings;
+  for (const Eigen::Vector3d& p : pointsOf(srv.response.cloud)) scan.points.push_back(p.cast<float>());
+  return scan;
+}
+
+Status RosChamberHardware::measure(const ProbeSpec& spec) {
+  if (aborted_) return cancelled();
+  if (!config_.instrument_service.empty()) {
+    std_srvs::Trigger srv;
+    if (auto status = callService(nh_.resolveName(config_.instrument_service), srv, config_.service_timeout_s);
+        !status) {
+      return status;
+    }
+    if (!srv.response.success) return Error{"instrument: " + srv.response.message};
+  }
+  ros::Duration(spec.dwell_s).sleep();  // ROS time: follows the simulation's clock
+  return aborted_ ? Status(cancelled()) : Status::Ok();
+}
+
+void RosChamberHardware::abort() {
+  aborted_ = true;
+  execute_->cancelAllGoals();
+  std_srvs::Trigger srv;
+  ros::service::call(nh_.resolveName(config_.stop_service), srv);  // stopj at once, also between goals
+}
+
+}  // namespace leaf_probe
