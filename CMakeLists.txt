@@ -52,7 +52,7 @@ include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 
 # ---------------------------------------------------------------------------------------------------------------
 # leaf_probe_core: every algorithm, free of roscpp and of message headers (checked by scripts/check_core_purity).
-set(CORE_AREAS common geometry robot planning perception probing calibration sim driver)
+set(CORE_AREAS common geometry robot planning perception probing calibration sim fake_ur driver)
 set(CORE_SOURCES)
 foreach(area ${CORE_AREAS})
   file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cpp)

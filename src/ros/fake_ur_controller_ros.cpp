@@ -1,7 +1,10 @@
 #include "leaf_probe/ros/fake_ur_controller_ros.h"
 
+#include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/JointState.h>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "leaf_probe/common/yaml_config.h"
@@ -9,7 +12,7 @@
 
 namespace leaf_probe {
 
-FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& /*nh*/, ros::NodeHandle& pnh) {
+FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const std::string file = configFilePath(pnh, "config", "fake_ur_controller.yaml");
   auto root = loadYamlFile(file);
   if (!root) throw std::runtime_error(root.error());
@@ -29,6 +32,23 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& /*nh*/, ros::NodeHandl
     }
   }
   useUrKinematics(*config);
+  auto time_scale = doubleParam(pnh, "time_scale", config->time_scale, 0.01, 100.0);
+  if (!time_scale) throw std::runtime_error(time_scale.error());
+  config->time_scale = *time_scale;
+  constexpr double kDefaultJointStatesRateHz = 125.0;
+  auto rate_hz = doubleParam(pnh, "joint_states_rate_hz", kDefaultJointStatesRateHz, 0.0, 1000.0);
+  if (!rate_hz) throw std::runtime_error(rate_hz.error());
+  bool use_sim_time = false;
+  ros::param::get("/use_sim_time", use_sim_time);
+  if (use_sim_time) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  if (*rate_hz > 0.0) {
+    joint_states_pub_ = pnh.advertise<sensor_msgs::JointState>("joint_states", 10);
+    joint_states_every_ = std::max(1, static_cast<int>(std::lround(config->control_rate_hz / *rate_hz)));
+  }
+  // Simulated time starts at the wall time of start-up: /clock = start + controller time.
+  start_wall_s_ = ros::WallTime::now().toSec();
+  use_sim_time_ = use_sim_time;
+  config->on_tick = [this](const FakeUrArmState& state) { onTick(state); };
   config->log = [](const std::string& line) {
     if (line.rfind("[error]", 0) == 0) {
       ROS_ERROR_STREAM(line);
@@ -46,20 +66,25 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& /*nh*/, ros::NodeHandl
   protective_stop_srv_ =
       pnh.advertiseService("inject_protective_stop", &FakeUrControllerRos::injectProtectiveStop, this);
   drop_srv_ = pnh.advertiseService("drop_connections", &FakeUrControllerRos::dropConnections, this);
-  constexpr double kDefaultJointStatesRateHz = 125.0;
-  auto rate_hz = doubleParam(pnh, "joint_states_rate_hz", kDefaultJointStatesRateHz, 0.0, 1000.0);
-  if (!rate_hz) throw std::runtime_error(rate_hz.error());
-  if (*rate_hz > 0.0) {
-    joint_states_pub_ = pnh.advertise<sensor_msgs::JointState>("joint_states", 10);
-    joint_states_timer_ =
-        pnh.createTimer(ros::Duration(1.0 / *rate_hz), &FakeUrControllerRos::publishJointStates, this);
-  }
+  ready_ = true;
 }
 
-void FakeUrControllerRos::publishJointStates(const ros::TimerEvent& /*event*/) {
-  const FakeUrArmState state = controller_->state();
+FakeUrControllerRos::~FakeUrControllerRos() {
+  ready_ = false;
+  if (controller_) controller_->stop();
+}
+
+void FakeUrControllerRos::onTick(const FakeUrArmState& state) {
+  if (!ready_) return;  // the control thread starts before the constructor has finished
+  const ros::Time sim_now(start_wall_s_ + state.time_s);
+  if (use_sim_time_) {
+    rosgraph_msgs::Clock clock;
+    clock.clock = sim_now;
+    clock_pub_.publish(clock);
+  }
+  if (joint_states_every_ <= 0 || ++tick_count_ % joint_states_every_ != 0) return;
   sensor_msgs::JointState msg;
-  msg.header.stamp = ros::Time::now();
+  msg.header.stamp = use_sim_time_ ? sim_now : ros::Time::now();
   msg.name.assign(kJointNames.begin(), kJointNames.end());
   msg.position.assign(state.q_actual.data(), state.q_actual.data() + kNumJoints);
   msg.velocity.assign(state.qd_actual.data(), state.qd_actual.data() + kNumJoints);

@@ -1,4 +1,4 @@
-#include "leaf_probe/driver/fake_ur_arm.h"
+#include "leaf_probe/fake_ur/fake_ur_arm.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Talks to the fake controller over TCP with plain POSIX sockets (no driver), on ephemeral ports.
-#include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/fake_ur/fake_ur_controller.h"
 #include "leaf_probe/common/package_paths.h"
 
 #include <arpa/inet.h>
@@ -13,7 +13,7 @@
 #include <cstring>
 
 #include "leaf_probe/common/yaml_config.h"
-#include "leaf_probe/driver/fake_ur_protocol.h"
+#include "leaf_probe/fake_ur/fake_ur_protocol.h"
 
 namespace leaf_probe {
 namespace {

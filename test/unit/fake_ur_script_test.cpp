@@ -1,4 +1,4 @@
-#include "leaf_probe/driver/fake_ur_script.h"
+#include "leaf_probe/fake_ur/fake_ur_script.h"
 
 #include <gtest/gtest.h>
 

@@ -7,7 +7,8 @@
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
-#include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/driver/ur_driver_config.h"
+#include "leaf_probe/fake_ur/fake_ur_controller.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -49,6 +50,8 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
        [](const YAML::Node& y, const std::string& f) {
          return errorOf(loadFakeUrControllerConfig(y["fake_ur_controller"], f));
        }},
+      {"ur_driver.yaml",
+       [](const YAML::Node& y, const std::string& f) { return errorOf(loadUrDriverConfig(y["ur_driver"], f)); }},
       {"sim.yaml",
        [](const YAML::Node& y, const std::string& f) {
          for (const auto& kv : y) {

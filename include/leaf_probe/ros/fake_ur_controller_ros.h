@@ -8,28 +8,36 @@
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
+#include <atomic>
 #include <memory>
 
-#include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/fake_ur/fake_ur_controller.h"
 
 namespace leaf_probe {
 
 class FakeUrControllerRos {
  public:
   /// Parameters: ~config (config/fake_ur_controller.yaml); ~port_base (int, overrides the file; 0 = ephemeral ports
-  /// for all four); ~joint_states_rate_hz (125; 0 = off).
+  /// for all four); ~joint_states_rate_hz (125; 0 = off); ~time_scale (1.0: simulated time advances time_scale x
+  /// wall time). With /use_sim_time true it publishes /clock from the simulated time (starting at the wall time of
+  /// start-up), every control tick.
   FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  ~FakeUrControllerRos();
 
  private:
   bool injectProtectiveStop(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool dropConnections(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
-  void publishJointStates(const ros::TimerEvent& event);
+  void onTick(const FakeUrArmState& state);
 
   std::unique_ptr<FakeUrController> controller_;
   ros::ServiceServer protective_stop_srv_, drop_srv_;
-  ros::Publisher joint_states_pub_;
-  ros::Timer joint_states_timer_;
+  ros::Publisher joint_states_pub_, clock_pub_;
+  std::atomic<bool> ready_{false};
+  bool use_sim_time_ = false;
+  double start_wall_s_ = 0.0;
+  int joint_states_every_ = 0;  // publish ~joint_states every n-th control tick
+  uint64_t tick_count_ = 0;
 };
 
 }  // namespace leaf_probe

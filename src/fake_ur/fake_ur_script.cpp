@@ -1,8 +1,9 @@
-#include "leaf_probe/driver/fake_ur_script.h"
+#include "leaf_probe/fake_ur/fake_ur_script.h"
 
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -100,6 +101,8 @@ Result<UrScriptValue> parseValue(const std::string& raw) {
   return v;
 }
 
+Status checkArguments(const UrScriptCommand& cmd);
+
 Result<UrScriptCommand> parseStatement(const std::string& line, int line_number) {
   const size_t open = line.find('(');
   if (open == std::string::npos || line.back() != ')') return Error{"expected a function call"};
@@ -116,7 +119,9 @@ Result<UrScriptCommand> parseStatement(const std::string& line, int line_number)
     auto value = parseValue(named ? a.substr(eq + 1) : a);
     if (!value) return Error{value.error()};
     if (named) {
-      cmd.named[trim(a.substr(0, eq))] = *value;
+      const std::string key = trim(a.substr(0, eq));
+      if (cmd.named.count(key)) return Error{"argument '" + key + "' given twice"};
+      cmd.named[key] = *value;
     } else {
       if (!cmd.named.empty()) return Error{"positional argument after a keyword argument"};
       cmd.positional.push_back(*value);
@@ -137,7 +142,139 @@ Result<UrScriptCommand> parseStatement(const std::string& line, int line_number)
       return Error{cmd.function + " needs a list of 6 numbers"};
     }
   }
+  if (auto s = checkArguments(cmd); !s) return Error{s.error()};
   return cmd;
+}
+
+/// Range of one argument: a scalar in [min, max] (min_open: > min), or a list of six whose entries are in
+/// [min, max]; for set_tcp / pose targets, the translation norm and rotation-vector norm are bounded separately.
+struct ArgumentSpec {
+  const char* name;
+  enum Kind { kScalar, kJoints, kTarget, kTcpPose, kText, kInteger, kBool, kAny } kind;
+  double min, max;
+  bool min_open = false;
+};
+
+constexpr double kMaxJointRad = 4.0 * M_PI;  // the arm checks its own limits after this sanity bound
+constexpr double kMaxPoseTranslationM = 5.0;
+constexpr double kMaxTcpTranslationM = 1.0;
+constexpr double kMaxRotationRad = 2.0 * M_PI + 1e-6;
+
+const std::map<std::string, std::vector<ArgumentSpec>>& argumentSpecs() {
+  using A = ArgumentSpec;
+  static const std::map<std::string, std::vector<ArgumentSpec>> kSpecs = {
+      {"movej",
+       {{"q", A::kTarget, -kMaxJointRad, kMaxJointRad},
+        {"a", A::kScalar, 0.0, 100.0, true},
+        {"v", A::kScalar, 0.0, 10.0, true},
+        {"t", A::kScalar, 0.0, 3600.0},
+        {"r", A::kScalar, 0.0, 2.0}}},
+      {"movel",
+       {{"pose", A::kTarget, -kMaxJointRad, kMaxJointRad},
+        {"a", A::kScalar, 0.0, 100.0, true},
+        {"v", A::kScalar, 0.0, 10.0, true},
+        {"t", A::kScalar, 0.0, 3600.0},
+        {"r", A::kScalar, 0.0, 2.0}}},
+      {"movep",
+       {{"pose", A::kTarget, -kMaxJointRad, kMaxJointRad},
+        {"a", A::kScalar, 0.0, 100.0, true},
+        {"v", A::kScalar, 0.0, 10.0, true},
+        {"r", A::kScalar, 0.0, 2.0}}},
+      {"servoj",
+       {{"q", A::kJoints, -kMaxJointRad, kMaxJointRad},
+        {"a", A::kScalar, 0.0, 100.0},
+        {"v", A::kScalar, 0.0, 10.0},
+        {"t", A::kScalar, 0.002, 10.0},
+        {"lookahead_time", A::kScalar, 0.03, 0.2},
+        {"gain", A::kScalar, 100.0, 2000.0}}},
+      {"speedj",
+       {{"qd", A::kJoints, -10.0, 10.0}, {"a", A::kScalar, 0.0, 100.0, true}, {"t", A::kScalar, 0.0, 3600.0}}},
+      {"stopj", {{"a", A::kScalar, 0.0, 100.0, true}}},
+      {"stopl", {{"a", A::kScalar, 0.0, 100.0, true}}},
+      {"sleep", {{"t", A::kScalar, 0.0, 3600.0}}},
+      {"sync", {}},
+      {"textmsg", {{"s1", A::kAny, 0, 0}, {"s2", A::kAny, 0, 0}}},
+      {"set_tcp", {{"pose", A::kTcpPose, 0, 0}}},
+      {"set_payload", {{"m", A::kScalar, 0.0, 50.0}, {"cog", A::kJoints, -2.0, 2.0}}},
+      {"set_digital_out", {{"n", A::kInteger, 0, 7}, {"b", A::kBool, 0, 1}}},
+      {"set_standard_digital_out", {{"n", A::kInteger, 0, 7}, {"b", A::kBool, 0, 1}}},
+      {"set_tool_digital_out", {{"n", A::kInteger, 0, 1}, {"b", A::kBool, 0, 1}}},
+  };
+  return kSpecs;
+}
+
+std::string formatNumber(double x) {
+  std::ostringstream out;
+  out << x;
+  return out.str();
+}
+
+Status checkArgument(const std::string& function, const ArgumentSpec& spec, const UrScriptValue& v) {
+  const std::string what = function + " argument '" + spec.name + "'";
+  const auto inRange = [&](double x) { return (spec.min_open ? x > spec.min : x >= spec.min) && x <= spec.max; };
+  const std::string range =
+      std::string(spec.min_open ? "(" : "[") + formatNumber(spec.min) + ", " + formatNumber(spec.max) + "]";
+  switch (spec.kind) {
+    case ArgumentSpec::kAny:
+      return Status::Ok();
+    case ArgumentSpec::kText:
+      return v.is_list ? Status(Error{what + " must be a string"}) : Status::Ok();
+    case ArgumentSpec::kScalar:
+    case ArgumentSpec::kInteger:
+    case ArgumentSpec::kBool:
+      if (v.is_list || v.numbers.size() != 1) return Error{what + " must be a number"};
+      if (!inRange(v.numbers[0])) return Error{what + " = " + formatNumber(v.numbers[0]) + " is outside " + range};
+      if (spec.kind != ArgumentSpec::kScalar && v.numbers[0] != std::floor(v.numbers[0])) {
+        return Error{what + " must be an integer"};
+      }
+      return Status::Ok();
+    case ArgumentSpec::kJoints:
+    case ArgumentSpec::kTarget:
+      if (!v.is_list || v.numbers.size() != static_cast<size_t>(kNumJoints)) {
+        return Error{function + " needs a list of 6 numbers"};
+      }
+      if (spec.kind == ArgumentSpec::kTarget && v.is_pose) {
+        const Eigen::Vector3d t(v.numbers[0], v.numbers[1], v.numbers[2]);
+        const Eigen::Vector3d r(v.numbers[3], v.numbers[4], v.numbers[5]);
+        if (t.norm() > kMaxPoseTranslationM) return Error{what + ": pose farther than 5 m from the base"};
+        if (r.norm() > kMaxRotationRad) return Error{what + ": rotation vector longer than 2 pi"};
+        return Status::Ok();
+      }
+      for (double x : v.numbers) {
+        if (!inRange(x)) return Error{what + ": value " + formatNumber(x) + " is outside " + range};
+      }
+      return Status::Ok();
+    case ArgumentSpec::kTcpPose: {
+      if (!v.is_pose || v.numbers.size() != 6) return Error{"set_tcp needs a pose p[x, y, z, rx, ry, rz]"};
+      const Eigen::Vector3d t(v.numbers[0], v.numbers[1], v.numbers[2]);
+      const Eigen::Vector3d r(v.numbers[3], v.numbers[4], v.numbers[5]);
+      if (t.norm() > kMaxTcpTranslationM) return Error{"set_tcp: TCP offset longer than 1 m"};
+      if (r.norm() > kMaxRotationRad) return Error{"set_tcp: rotation vector longer than 2 pi"};
+      return Status::Ok();
+    }
+  }
+  return Status::Ok();
+}
+
+/// Every argument of a supported function: known name or position, no duplicates, value in range.
+Status checkArguments(const UrScriptCommand& cmd) {
+  const auto& specs = argumentSpecs().at(cmd.function);
+  if (cmd.positional.size() > specs.size()) {
+    return Error{cmd.function + " takes at most " + std::to_string(specs.size()) + " arguments"};
+  }
+  for (const auto& [name, value] : cmd.named) {
+    size_t index = 0;
+    while (index < specs.size() && name != specs[index].name) ++index;
+    if (index == specs.size()) return Error{cmd.function + " has no argument '" + name + "'"};
+    if (index < cmd.positional.size()) return Error{cmd.function + " argument '" + name + "' given twice"};
+  }
+  for (size_t i = 0; i < specs.size(); ++i) {
+    const UrScriptValue* v = cmd.arg(specs[i].name, i);
+    if (v) {
+      if (auto s = checkArgument(cmd.function, specs[i], *v); !s) return s;
+    }
+  }
+  return Status::Ok();
 }
 
 }  // namespace

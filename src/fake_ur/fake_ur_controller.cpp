@@ -1,4 +1,4 @@
-#include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/fake_ur/fake_ur_controller.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -15,6 +15,7 @@
 #include <cstring>
 #include <deque>
 #include <iostream>
+#include <list>
 #include <map>
 #include <mutex>
 #include <set>
@@ -22,8 +23,8 @@
 #include <thread>
 
 #include "leaf_probe/common/yaml_config.h"
-#include "leaf_probe/driver/fake_ur_protocol.h"
-#include "leaf_probe/driver/fake_ur_script.h"
+#include "leaf_probe/fake_ur/fake_ur_protocol.h"
+#include "leaf_probe/fake_ur/fake_ur_script.h"
 
 namespace leaf_probe {
 namespace {
@@ -203,6 +204,10 @@ Result<FakeUrControllerConfig> loadFakeUrControllerConfig(const YAML::Node& node
   r.read("dashboard_port", c.dashboard_port, 0, 65535);
   r.read("control_rate_hz", c.control_rate_hz, 1.0, 1000.0);
   r.read("movel_reach_m", c.movel_reach_m, 0.1, 5.0);
+  r.read("time_scale", c.time_scale, 0.01, 100.0);
+  int max_clients = static_cast<int>(c.max_clients_per_port);
+  r.read("max_clients_per_port", max_clients, 1, 64);
+  c.max_clients_per_port = static_cast<size_t>(max_clients);
   std::array<double, kNumJoints> speed{}, initial{};
   for (int i = 0; i < kNumJoints; ++i) {
     speed[i] = c.arm.max_speed_rad_s[i];
@@ -248,9 +253,17 @@ struct FakeUrController::Impl {
   double wait_until_s = 0.0;
   bool brake_before_start = false;
 
-  std::mutex clients_mutex;
+  // Every client connection has its thread; a finished one marks itself done and is joined (its stack released) by
+  // the listener of its port, so connections do not accumulate threads or address space.
+  struct Client {
+    FakeUrPort kind;
+    int fd;
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  mutable std::mutex clients_mutex;
   std::set<int> client_fds;
-  std::vector<std::thread> client_threads;
+  std::list<Client> clients;
 
   explicit Impl(const FakeUrControllerConfig& c) : config(c), arm(c.arm) {}
 
@@ -409,14 +422,15 @@ struct FakeUrController::Impl {
 
   void controlLoop() {
     using Clock = std::chrono::steady_clock;
-    const auto period =
-        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / config.control_rate_hz));
+    // Each tick steps 1/rate s of simulated time; time_scale > 1 runs the ticks faster than wall time.
+    const auto period = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(1.0 / (config.control_rate_hz * config.time_scale)));
     auto next = Clock::now();
     while (running) {
       next += period;
       std::this_thread::sleep_until(next);                         // the simulated controller's clock, not a test wait
       if (Clock::now() - next > 10 * period) next = Clock::now();  // after a stall, do not race to catch up
-      std::lock_guard<std::mutex> lock(mutex);
+      std::unique_lock<std::mutex> lock(mutex);
       arm.step(1.0 / config.control_rate_hz);
       if (arm.state().safety_mode == UrSafetyMode::kProtectiveStop && program_active) {
         abortProgramLocked("protective stop");
@@ -433,11 +447,47 @@ struct FakeUrController::Impl {
       extras.program_running = program_active && !paused;
       ++tick;
       tick_cv.notify_all();
+      if (config.on_tick) {
+        const FakeUrArmState snapshot = arm.state();
+        lock.unlock();
+        config.on_tick(snapshot);
+      }
     }
   }
 
   // ---- clients ----
-  void serveClient(FakeUrPort kind, int fd) {
+  void serveClient(FakeUrPort kind, int fd, std::shared_ptr<std::atomic<bool>> done) {
+    serveConnection(kind, fd);
+    *done = true;
+  }
+
+  /// Joins the threads of finished connections (all of them when `all`).
+  void reapClients(bool all) {
+    std::list<Client> finished;
+    {
+      std::lock_guard<std::mutex> lock(clients_mutex);
+      for (auto it = clients.begin(); it != clients.end();) {
+        if (all || *it->done) {
+          auto next = std::next(it);
+          finished.splice(finished.end(), clients, it);
+          it = next;
+        } else {
+          ++it;
+        }
+      }
+    }
+    for (auto& c : finished) {
+      if (c.thread.joinable()) c.thread.join();
+    }
+  }
+
+  size_t clientsOn(FakeUrPort kind) const {
+    size_t n = 0;
+    for (const auto& c : clients) n += (c.kind == kind && !*c.done) ? 1 : 0;
+    return n;
+  }
+
+  void serveConnection(FakeUrPort kind, int fd) {
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
     switch (kind) {
@@ -457,8 +507,8 @@ struct FakeUrController::Impl {
     {
       std::lock_guard<std::mutex> lock(clients_mutex);
       client_fds.erase(fd);
+      ::close(fd);
     }
-    ::close(fd);
   }
 
   void handleScriptBytes(const std::string& bytes, ScriptFramer& framer, bool& alive) {
@@ -480,12 +530,16 @@ struct FakeUrController::Impl {
     bool alive = true;
     while (running && alive) {
       std::string bytes;
-      if (receiveSome(fd, bytes, kPollTimeoutMs) < 0) break;
+      // The state stream waits on the control tick (not on a poll period), so a packet leaves as soon as its tick
+      // is computed; incoming script bytes are read without blocking in between.
+      if (receiveSome(fd, bytes, stream_state ? 0 : kPollTimeoutMs) < 0) break;
       if (!bytes.empty()) handleScriptBytes(bytes, framer, alive);
       if (!stream_state) continue;
       std::vector<uint8_t> packet;
       {
-        std::lock_guard<std::mutex> lock(mutex);
+        std::unique_lock<std::mutex> lock(mutex);
+        tick_cv.wait_for(lock, std::chrono::milliseconds(kPollTimeoutMs),
+                         [&] { return tick != last_tick || !running; });
         if (tick == last_tick) continue;
         last_tick = tick;
         packet = encodeRealtimePacket(arm.state(), extras);
@@ -757,11 +811,23 @@ struct FakeUrController::Impl {
     }
   }
 
+  /// Beyond max_clients_per_port: the dashboard gets a reply line saying so, every port logs it and closes.
+  void refuse(FakeUrPort kind, int fd, size_t open) {
+    const std::string why = "too many clients on port " + std::to_string(ports[static_cast<int>(kind)]) + " (" +
+                            std::to_string(open) + " open, at most " + std::to_string(config.max_clients_per_port) +
+                            ")";
+    if (kind == FakeUrPort::kDashboard) sendText(fd, "Connection refused: " + why + "\n");
+    ::close(fd);
+    log("error", "refused a connection: " + why);
+  }
+
   void acceptLoop(FakeUrPort kind) {
     const int listen_fd = listen_fds[static_cast<int>(kind)];
     while (running) {
       pollfd pfd{listen_fd, POLLIN, 0};
-      if (::poll(&pfd, 1, kAcceptPollTimeoutMs) <= 0) continue;
+      const int ready = ::poll(&pfd, 1, kAcceptPollTimeoutMs);
+      reapClients(false);
+      if (ready <= 0) continue;
       const int fd = ::accept(listen_fd, nullptr, nullptr);
       if (fd < 0) continue;
       std::lock_guard<std::mutex> lock(clients_mutex);
@@ -769,14 +835,25 @@ struct FakeUrController::Impl {
         ::close(fd);
         break;
       }
+      const size_t open = clientsOn(kind);
+      if (open >= config.max_clients_per_port) {
+        refuse(kind, fd, open);
+        continue;
+      }
       client_fds.insert(fd);
-      client_threads.emplace_back(&Impl::serveClient, this, kind, fd);
+      auto done = std::make_shared<std::atomic<bool>>(false);
+      clients.push_back(Client{kind, fd, std::thread(), done});
+      clients.back().thread = std::thread(&Impl::serveClient, this, kind, fd, done);
     }
   }
 };
 
 Result<std::unique_ptr<FakeUrController>> FakeUrController::start(const FakeUrControllerConfig& config) {
   if (!(config.control_rate_hz > 0.0)) return Error{"fake_ur_controller: control_rate_hz must be positive"};
+  if (!(config.time_scale > 0.0 && config.time_scale <= 100.0)) {
+    return Error{"fake_ur_controller: time_scale must be in (0, 100]"};
+  }
+  if (config.max_clients_per_port < 1) return Error{"fake_ur_controller: max_clients_per_port must be >= 1"};
   std::unique_ptr<FakeUrController> controller(new FakeUrController());
   controller->impl_ = std::make_unique<Impl>(config);
   Impl& impl = *controller->impl_;
@@ -814,15 +891,11 @@ void FakeUrController::stop() {
     if (fd >= 0) ::close(fd);
     fd = -1;
   }
-  std::vector<std::thread> clients;
   {
     std::lock_guard<std::mutex> lock(impl.clients_mutex);
     for (int fd : impl.client_fds) ::shutdown(fd, SHUT_RDWR);
-    clients.swap(impl.client_threads);
   }
-  for (auto& t : clients) {
-    if (t.joinable()) t.join();
-  }
+  impl.reapClients(true);
 }
 
 int FakeUrController::port(FakeUrPort which) const { return impl_->ports[static_cast<int>(which)]; }
@@ -863,6 +936,11 @@ Status FakeUrController::setJointPositions(const JointVector& q) {
 size_t FakeUrController::clientCount() const {
   std::lock_guard<std::mutex> lock(impl_->clients_mutex);
   return impl_->client_fds.size();
+}
+
+size_t FakeUrController::clientThreadCount() const {
+  std::lock_guard<std::mutex> lock(impl_->clients_mutex);
+  return impl_->clients.size();
 }
 
 std::vector<std::string> FakeUrController::recentLog() const {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "leaf_probe/common/types.h"
-#include "leaf_probe/driver/fake_ur_arm.h"
+#include "leaf_probe/fake_ur/fake_ur_arm.h"
 
 namespace leaf_probe {
 

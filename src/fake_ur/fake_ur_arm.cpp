@@ -1,4 +1,4 @@
-#include "leaf_probe/driver/fake_ur_arm.h"
+#include "leaf_probe/fake_ur/fake_ur_arm.h"
 
 #include <algorithm>
 #include <cmath>
@@ -119,6 +119,9 @@ Status FakeUrArm::servoJ(const JointVector& q, double t) {
   std::string reason;
   if (!canMove(&reason)) return Error{"servoj refused: " + reason};
   if (!q.allFinite() || !std::isfinite(t) || t <= 0.0) return Error{"servoj: non-finite target or t <= 0"};
+  if ((q.array() < config_.lower_limit_rad.array()).any() || (q.array() > config_.upper_limit_rad.array()).any()) {
+    return Error{"servoj: target outside the joint limits"};
+  }
   const JointVector delta = q - state_.q_actual;
   // A constant-speed segment of at least t seconds within the speed limits.
   double duration = t;
@@ -210,7 +213,25 @@ void FakeUrArm::step(double dt) {
         const double change = std::clamp(diff, -accel_[i] * dt, accel_[i] * dt);
         qd[i] += change;
       }
-      state_.q_actual += 0.5 * (qd + state_.qd_actual) * dt;
+      JointVector q = state_.q_actual + 0.5 * (qd + state_.qd_actual) * dt;
+      // Joint limits: a joint that would reach its limit before the synchronised protective stop could halt it
+      // triggers the stop (the real controller's "joint position limit" protective stop); the limit itself is a
+      // hard bound.
+      bool limit_hit = false;
+      const double peak = qd.cwiseAbs().maxCoeff();
+      const double decel = config_.protective_stop_deceleration_rad_s2;
+      for (int i = 0; i < kNumJoints; ++i) {
+        const double stopping = std::abs(qd[i]) * peak / (2.0 * decel) + std::abs(qd[i]) * dt;
+        if ((qd[i] > 0.0 && q[i] + stopping >= config_.upper_limit_rad[i]) ||
+            (qd[i] < 0.0 && q[i] - stopping <= config_.lower_limit_rad[i])) {
+          limit_hit = true;
+        }
+        if (q[i] > config_.upper_limit_rad[i] || q[i] < config_.lower_limit_rad[i]) {
+          q[i] = std::clamp(q[i], config_.lower_limit_rad[i], config_.upper_limit_rad[i]);
+          qd[i] = 0.0;
+        }
+      }
+      state_.q_actual = q;
       state_.qdd_target = (qd - state_.qd_actual) / dt;
       state_.qd_actual = qd;
       state_.qd_target = qd;
@@ -218,6 +239,10 @@ void FakeUrArm::step(double dt) {
       if (motion_ == Motion::kSpeed && speed_time_left_ >= 0.0) {
         speed_time_left_ -= dt;
         if (speed_time_left_ <= 0.0) stopJ(config_.max_acceleration_rad_s2);
+      }
+      if (limit_hit && state_.safety_mode != UrSafetyMode::kProtectiveStop) {
+        protectiveStop();
+        return;
       }
       if (motion_ == Motion::kBrake && qd.cwiseAbs().maxCoeff() < kMinMoveRad) setIdle();
       return;

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "leaf_probe/common/result.h"
-#include "leaf_probe/driver/fake_ur_arm.h"
+#include "leaf_probe/fake_ur/fake_ur_arm.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 
 namespace YAML {
@@ -30,6 +30,11 @@ struct FakeUrControllerConfig {
   int rtde_port = 30004;
   int dashboard_port = 29999;
   double control_rate_hz = 125.0;  // CB3: simulation step and real-time packet rate
+  // Simulated time advances time_scale x wall time: each tick steps 1/control_rate_hz s of simulated time every
+  // 1/(control_rate_hz * time_scale) s of wall time.
+  double time_scale = 1.0;
+  // Connections open at once on one port; one more is refused (closed at once, logged; the dashboard is told why).
+  size_t max_clients_per_port = 8;
   // movel targets given as joint positions move joint-linearly; a (m/s^2) and v (m/s) map to rad/s^2 and rad/s
   // at this reach (the arm's tool travels ~1 m per radian of the leading joint).
   double movel_reach_m = 1.0;
@@ -38,6 +43,8 @@ struct FakeUrControllerConfig {
   std::function<Isometry(const JointVector&)> forward_kinematics;
   /// IK for movel/movep with a pose target (nearest solution to the seed); unset: such commands are errors.
   std::function<std::optional<JointVector>(const Isometry&, const JointVector&)> inverse_kinematics;
+  /// Called by the control thread after every tick (no lock held) with the new state; e.g. to publish a clock.
+  std::function<void(const FakeUrArmState&)> on_tick;
   /// Receives every log line ("[error] ..." / "[info] ..."); unset: stderr.
   std::function<void(const std::string&)> log;
 };
@@ -75,6 +82,8 @@ class FakeUrController {
   void dropConnections();
   Status setJointPositions(const JointVector& q);
   size_t clientCount() const;
+  /// Client threads not yet joined (finished ones are joined within ~50 ms); for leak tests.
+  size_t clientThreadCount() const;
   /// The last log lines (at most 100), oldest first.
   std::vector<std::string> recentLog() const;
 
