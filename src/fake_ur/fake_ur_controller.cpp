@@ -229,6 +229,7 @@ Result<FakeUrControllerConfig> loadFakeUrControllerConfig(const YAML::Node& node
 struct FakeUrController::Impl {
   FakeUrControllerConfig config;
   std::atomic<bool> running{true};
+  std::atomic<bool> streams_paused{false};  // test hook: connections stay open, no state packets
   std::thread control_thread;
   std::vector<std::thread> listener_threads;
   int listen_fds[4] = {-1, -1, -1, -1};
@@ -542,6 +543,7 @@ struct FakeUrController::Impl {
                          [&] { return tick != last_tick || !running; });
         if (tick == last_tick) continue;
         last_tick = tick;
+        if (streams_paused) continue;
         packet = encodeRealtimePacket(arm.state(), extras);
       }
       if (!sendAll(fd, packet.data(), packet.size())) break;
@@ -705,6 +707,7 @@ struct FakeUrController::Impl {
         std::lock_guard<std::mutex> lock(mutex);
         if (tick == last_tick) continue;
         last_tick = tick;
+        if (streams_paused) continue;
         for (auto& [id, recipe] : outputs) {
           recipe.phase += recipe.frequency_hz / config.control_rate_hz;
           if (recipe.phase < 1.0 - 1e-9) continue;
@@ -921,6 +924,8 @@ void FakeUrController::injectProtectiveStop() {
   impl_->abortProgramLocked("protective stop (injected)");
   impl_->logLocked("info", "protective stop injected");
 }
+
+void FakeUrController::pauseStateStreams(bool paused) { impl_->streams_paused = paused; }
 
 void FakeUrController::dropConnections() {
   std::lock_guard<std::mutex> lock(impl_->clients_mutex);

@@ -66,6 +66,7 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   protective_stop_srv_ =
       pnh.advertiseService("inject_protective_stop", &FakeUrControllerRos::injectProtectiveStop, this);
   drop_srv_ = pnh.advertiseService("drop_connections", &FakeUrControllerRos::dropConnections, this);
+  pause_srv_ = pnh.advertiseService("pause_state_streams", &FakeUrControllerRos::pauseStateStreams, this);
   ready_ = true;
 }
 
@@ -95,6 +96,13 @@ bool FakeUrControllerRos::injectProtectiveStop(std_srvs::Trigger::Request&, std_
   controller_->injectProtectiveStop();
   res.success = true;
   res.message = "protective stop injected";
+  return true;
+}
+
+bool FakeUrControllerRos::pauseStateStreams(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
+  controller_->pauseStateStreams(req.data);
+  res.success = true;
+  res.message = req.data ? "state streams paused" : "state streams resumed";
   return true;
 }
 

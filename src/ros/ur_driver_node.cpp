@@ -95,6 +95,8 @@ UrDriverNode::UrDriverNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : updater_
     if (port < 1 || port > 65535) throw std::runtime_error("port " + std::to_string(port) + " is not a TCP port");
   }
   overrideParam(pnh, "stale_after_s", config_.stale_after_s);
+  overrideParam(pnh, "receive_timeout_s", c.receive_timeout_s);
+  if (!(c.receive_timeout_s > 0.0)) throw std::runtime_error("~receive_timeout_s must be positive");
   overrideParam(pnh, "joint_speed_rad_s", config_.motion.joint_speed_rad_s);
   overrideParam(pnh, "joint_acceleration_rad_s2", config_.motion.joint_acceleration_rad_s2);
   overrideParam(pnh, "blend_radius_m", config_.motion.blend_radius_m);

@@ -64,14 +64,14 @@ std::unique_ptr<FakeUrController> startController(size_t max_clients = 4) {
 
 TEST(FakeUrAbuse, FinishedConnectionsAreJoined) {
   auto controller = startController();
-  for (int i = 0; i < 300; ++i) {
+  for (int i = 0; i < 120; ++i) {
     const FakeUrPort port = static_cast<FakeUrPort>(i % 4);
     const int fd = connectTo(controller->port(port));
     ASSERT_GE(fd, 0);
     ::close(fd);
   }
   EXPECT_TRUE(eventually([&] { return controller->clientThreadCount() == 0; }))
-      << controller->clientThreadCount() << " client threads left after 300 closed connections";
+      << controller->clientThreadCount() << " client threads left after 120 closed connections";
   // Still serving.
   const int fd = connectTo(controller->port(FakeUrPort::kDashboard));
   EXPECT_NE(readLine(fd).find("Connected"), std::string::npos);

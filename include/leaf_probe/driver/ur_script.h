@@ -34,7 +34,7 @@ struct MotionParameters {
   double servo_min_step_s = 0.008;  // one controller cycle (CB3)
   double servo_lookahead_s = 0.1;
   double servo_gain = 300.0;
-  double stop_acceleration_rad_s2 = 3.0;  // stopj a
+  double stop_acceleration_rad_s2 = 20.0;  // stopj a (cancel, stop service)
 };
 
 /// One program "def leaf_probe_path(): movej(...) ... end": blended movej through every waypoint.

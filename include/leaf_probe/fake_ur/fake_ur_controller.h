@@ -78,6 +78,8 @@ class FakeUrController {
 
   // Test hooks.
   void injectProtectiveStop();
+  /// Stops (true) or resumes sending state packets on 30003 and RTDE; connections stay open (a stale stream).
+  void pauseStateStreams(bool paused);
   /// Closes every client connection; the servers keep listening for new ones.
   void dropConnections();
   Status setJointPositions(const JointVector& q);

@@ -1,11 +1,13 @@
 // ROS shell of the fake UR controller: loads config/fake_ur_controller.yaml, serves the UR TCP ports, writes the
 // bound ports to private parameters (~urscript_port, ~realtime_port, ~rtde_port, ~dashboard_port) and offers the
-// test hooks as services (~inject_protective_stop, ~drop_connections; std_srvs/Trigger). It also publishes the
+// test hooks as services (~inject_protective_stop, ~drop_connections: std_srvs/Trigger; ~pause_state_streams:
+// std_srvs/SetBool). It also publishes the
 // simulated arm's true joint state on ~joint_states (not /joint_states, which is the driver's), e.g. to check the
 // driver against it or to drive robot_state_publisher without a driver.
 #pragma once
 
 #include <ros/ros.h>
+#include <std_srvs/SetBool.h>
 #include <std_srvs/Trigger.h>
 
 #include <atomic>
@@ -27,11 +29,12 @@ class FakeUrControllerRos {
  private:
   bool injectProtectiveStop(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool dropConnections(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  bool pauseStateStreams(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
 
   void onTick(const FakeUrArmState& state);
 
   std::unique_ptr<FakeUrController> controller_;
-  ros::ServiceServer protective_stop_srv_, drop_srv_;
+  ros::ServiceServer protective_stop_srv_, drop_srv_, pause_srv_;
   ros::Publisher joint_states_pub_, clock_pub_;
   std::atomic<bool> ready_{false};
   bool use_sim_time_ = false;
