@@ -3,3 +3,4 @@ uint32 id
 geometry_msgs/Point min_corner
 geometry_msgs/Point max_corner
 uint32 points
+geometry_msgs/Point centroid

@@ -8,6 +8,7 @@
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/driver/fake_ur_controller.h"
+#include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -35,7 +36,10 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
       {"robot.yaml", [](const YAML::Node& y, const std::string& f) { return errorOf(loadRobotConfig(y, f)); }},
       {"planner.yaml", [](const YAML::Node& y, const std::string& f) { return errorOf(loadPlannerConfig(y, f)); }},
       {"probes.yaml", [](const YAML::Node& y, const std::string& f) { return errorOf(loadProbeSpecs(y, f)); }},
-      {"job.yaml", [](const YAML::Node& y, const std::string& f) { return errorOf(loadProbeJobConfig(y, f)); }},
+      {"job.yaml",
+       [](const YAML::Node& y, const std::string& f) {
+         return errorOf(loadProbeJobConfig(y, f)) + errorOf(loadChamberMapperConfig(y, f));
+       }},
       {"perception.yaml",
        [](const YAML::Node& y, const std::string& f) {
          for (const auto& kv : y) {

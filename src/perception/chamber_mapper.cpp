@@ -1,0 +1,242 @@
+#include "leaf_probe/perception/chamber_mapper.h"
+
+#include <octomap/OcTree.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <chrono>
+#include <cmath>
+#include <utility>
+
+#include "leaf_probe/perception/sweep_assembler.h"
+
+namespace leaf_probe {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+/// A known box grown by the margin, with a bounding sphere for a cheap rejection first.
+struct GrownBox {
+  Eigen::Vector3f center;
+  Eigen::Matrix3f axes_transposed;
+  Eigen::Vector3f half_m;
+  float radius2_m2;
+
+  GrownBox(const Obb& box, double margin_m)
+      : center(box.center.cast<float>()),
+        axes_transposed(box.axes.transpose().cast<float>()),
+        half_m((box.half_extents_m.array() + margin_m).matrix().cast<float>()),
+        radius2_m2(half_m.squaredNorm()) {}
+
+  bool contains(const Eigen::Vector3f& p) const {
+    const Eigen::Vector3f d = p - center;
+    if (d.squaredNorm() > radius2_m2) return false;
+    return ((axes_transposed * d).array().abs() <= half_m.array()).all();
+  }
+};
+
+bool intrinsicsFinite(const PinholeIntrinsics& k) {
+  return std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) && std::isfinite(k.cy);
+}
+
+}  // namespace
+
+void readChamberMapperConfig(YamlReader& mapping, ChamberMapperConfig& c) {
+  mapping.read("voxel_size_m", c.map_voxel_size_m, 0.0005, 0.05);
+  mapping.read("self_filter_margin_m", c.self_filter_margin_m, 0.0, 0.2);
+  YamlReader depth = mapping.child("depth_filter");
+  depth.read("min_range_m", c.depth_filter.min_range_m, 0.0, 10.0);
+  depth.read("max_range_m", c.depth_filter.max_range_m, 0.0, 10.0);
+  depth.read("max_neighbour_difference_m", c.depth_filter.max_neighbour_difference_m, 0.001, 1.0);
+  if (c.depth_filter.min_range_m >= c.depth_filter.max_range_m) {
+    depth.fail("min_range_m", "must be less than max_range_m");
+  }
+  if (!mapping.has("octomap")) return;
+  YamlReader o = mapping.child("octomap");
+  OctomapConfig& m = c.octomap;
+  o.read("resolution_m", m.resolution_m, 0.001, 0.5);
+  o.read("hit_probability", m.hit_probability, 0.5001, 0.9999);
+  o.read("miss_probability", m.miss_probability, 0.0001, 0.4999);
+  o.read("clamping_min_probability", m.clamping_min_probability, 0.0001, 0.4999);
+  o.read("clamping_max_probability", m.clamping_max_probability, 0.5001, 0.9999);
+  o.read("occupancy_threshold", m.occupancy_threshold, 0.0001, 0.9999);
+  o.read("max_range_m", m.max_range_m, 0.1, 20.0);
+  if (m.occupancy_threshold <= m.clamping_min_probability || m.occupancy_threshold >= m.clamping_max_probability) {
+    o.fail("occupancy_threshold", "must lie between clamping_min_probability and clamping_max_probability");
+  }
+  if (m.occupancy_threshold >= m.hit_probability) {
+    o.fail("occupancy_threshold", "must be below hit_probability, or no cell ever becomes occupied");
+  }
+}
+
+Result<ChamberMapperConfig> loadChamberMapperConfig(const YAML::Node& root, const std::string& file) {
+  const YAML::Node& const_root = root;
+  if (!const_root.IsMap() || !const_root["job"]) return Error{file + ": no 'job' section (expected a job file)"};
+  const YAML::Node& job = const_root["job"];
+  if (!job.IsMap()) return Error{file + ": job must be a map"};
+  YamlReader mapping(job["mapping"], file, "job.mapping");
+  ChamberMapperConfig config;
+  readChamberMapperConfig(mapping, config);
+  mapping.has("views");  // the imaging poses belong to the job (loadProbeJobConfig)
+  if (auto status = mapping.finish(); !status) return Error{status.error()};
+  return config;
+}
+
+struct ChamberMapper::Tree {
+  explicit Tree(const OctomapConfig& c) : octree(c.resolution_m) {
+    octree.setProbHit(c.hit_probability);
+    octree.setProbMiss(c.miss_probability);
+    octree.setClampingThresMin(c.clamping_min_probability);
+    octree.setClampingThresMax(c.clamping_max_probability);
+    octree.setOccupancyThres(c.occupancy_threshold);
+  }
+  bool occupied(const Eigen::Vector3f& p) const {
+    const octomap::OcTreeNode* node = octree.search(p.x(), p.y(), p.z());
+    return node != nullptr && octree.isNodeOccupied(node);
+  }
+  octomap::OcTree octree;
+};
+
+ChamberMapper::ChamberMapper(ChamberMapperConfig config)
+    : config_(std::move(config)), tree_(std::make_unique<Tree>(config_.octomap)) {}
+ChamberMapper::~ChamberMapper() = default;
+ChamberMapper::ChamberMapper(ChamberMapper&&) noexcept = default;
+ChamberMapper& ChamberMapper::operator=(ChamberMapper&&) noexcept = default;
+
+Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometry& T_base_camera,
+                                          const std::vector<Obb>& known_boxes) {
+  const Clock::time_point start = Clock::now();
+  ViewUpdate update;
+  if (!intrinsicsFinite(image.intrinsics)) return Error{"camera intrinsics are not finite"};
+  if (!T_base_camera.matrix().allFinite()) return Error{"camera pose is not finite"};
+  DepthImage filtered = image;
+  auto flying = filterFlyingPixels(filtered, config_.depth_filter);
+  if (!flying) return Error{flying.error()};
+  update.flying_pixels = static_cast<size_t>(*flying);
+  auto projected = backProject(filtered, T_base_camera);
+  if (!projected) return Error{projected.error()};
+  update.pixels_valid = projected->size();
+  if (projected->empty()) {
+    return Error{"the depth image has no valid pixel between " + std::to_string(config_.depth_filter.min_range_m) +
+                 " and " + std::to_string(config_.depth_filter.max_range_m) + " m (" +
+                 std::to_string(update.flying_pixels) + " flying pixels removed): is the camera covered or blind?"};
+  }
+
+  // Self-filter: the robot and the chamber parts are in the planner's model already.
+  std::vector<GrownBox> boxes;
+  boxes.reserve(known_boxes.size());
+  for (const Obb& box : known_boxes) boxes.emplace_back(box, config_.self_filter_margin_m);
+  octomap::Pointcloud scan;
+  scan.reserve(projected->size());
+  std::vector<Eigen::Vector3f> accepted;
+  accepted.reserve(projected->size());
+  for (const Eigen::Vector3f& p : *projected) {
+    bool known = false;
+    for (const GrownBox& box : boxes) {
+      if (box.contains(p)) {
+        known = true;
+        break;
+      }
+    }
+    if (known) {
+      ++update.self_filtered;
+      continue;
+    }
+    accepted.push_back(p);
+    scan.push_back(p.x(), p.y(), p.z());
+  }
+  update.inserted = accepted.size();
+  update.filter_ms = msSince(start);
+
+  // Fuse: rays from the camera mark their end cells occupied and the cells they pass free. Discretised: one ray
+  // per end cell, so the cost follows the seen surface in cells, not the pixel count.
+  const Clock::time_point fuse_start = Clock::now();
+  const Eigen::Vector3d origin = T_base_camera.translation();
+  tree_->octree.insertPointCloud(scan, octomap::point3d(origin.x(), origin.y(), origin.z()),
+                                 config_.octomap.max_range_m, /*lazy_eval=*/true, /*discretize=*/true);
+  tree_->octree.updateInnerOccupancy();  // once per view instead of once per updated cell
+  tree_->octree.prune();                 // merges the clamped free space: fewer nodes to search and keep
+  pcl::PointCloud<pcl::PointXYZ> merged;
+  merged.reserve(points_.size() + accepted.size());
+  for (const Eigen::Vector3f& p : points_) {
+    if (tree_->occupied(p)) {
+      merged.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    } else {
+      ++update.cleared;
+    }
+  }
+  // A new point in a cell seen free more often than hit stays out until more views confirm it.
+  for (const Eigen::Vector3f& p : accepted) {
+    if (tree_->occupied(p)) {
+      merged.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    } else {
+      ++update.unconfirmed;
+    }
+  }
+  update.octomap_ms = msSince(fuse_start);
+
+  const Clock::time_point voxel_start = Clock::now();
+  std::vector<Eigen::Vector3f> regular_points;
+  if (!merged.empty()) {
+    merged.width = static_cast<uint32_t>(merged.size());
+    merged.height = 1;
+    auto regular = voxelGridSafe(merged, config_.map_voxel_size_m);
+    if (!regular) return Error{"voxel grid: " + regular.error()};
+    regular_points.reserve((*regular)->size());
+    for (const auto& p : **regular) regular_points.emplace_back(p.x, p.y, p.z);
+  }
+  points_.swap(regular_points);
+  update.voxel_ms = msSince(voxel_start);
+
+  update.map_points = points_.size();
+  for (auto it = tree_->octree.begin_leafs(), end = tree_->octree.end_leafs(); it != end; ++it) {
+    if (tree_->octree.isNodeOccupied(*it)) ++update.occupied_cells;
+  }
+  ++stats_.views;
+  stats_.flying_pixels += update.flying_pixels;
+  stats_.self_filtered += update.self_filtered;
+  stats_.inserted += update.inserted;
+  stats_.cleared += update.cleared;
+  update.total_ms = msSince(start);
+  return update;
+}
+
+std::vector<Eigen::Vector3d> ChamberMapper::points() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(points_.size());
+  for (const Eigen::Vector3f& p : points_) out.push_back(p.cast<double>());
+  return out;
+}
+
+std::vector<Eigen::Vector3d> ChamberMapper::occupiedCells(std::vector<double>* cell_sizes_m) const {
+  std::vector<Eigen::Vector3d> centres;
+  if (cell_sizes_m) cell_sizes_m->clear();
+  for (auto it = tree_->octree.begin_leafs(), end = tree_->octree.end_leafs(); it != end; ++it) {
+    if (!tree_->octree.isNodeOccupied(*it)) continue;
+    centres.emplace_back(it.getX(), it.getY(), it.getZ());
+    if (cell_sizes_m) cell_sizes_m->push_back(it.getSize());
+  }
+  return centres;
+}
+
+double ChamberMapper::occupancy(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = tree_->octree.search(p.x(), p.y(), p.z());
+  return node ? node->getOccupancy() : -1.0;
+}
+
+Status ChamberMapper::writeOctomap(const std::string& path) const {
+  if (!tree_->octree.writeBinaryConst(path)) return Error{path + ": cannot write the OctoMap"};
+  return Status::Ok();
+}
+
+void ChamberMapper::clear() {
+  tree_->octree.clear();
+  points_.clear();
+  stats_ = MapperStats{};
+}
+
+}  // namespace leaf_probe
