@@ -5,6 +5,7 @@
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <boost/bind/bind.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -201,7 +202,8 @@ KinectMapperNode::KinectMapperNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
         last_info_wall_ = ros::WallTime::now();
       }));
   sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(kSyncQueue), *image_sub_, *info_sub_);
-  sync_->registerCallback(boost::bind(&KinectMapperNode::onFrame, this, _1, _2));
+  sync_->registerCallback(
+      boost::bind(&KinectMapperNode::onFrame, this, boost::placeholders::_1, boost::placeholders::_2));
   if (self_filter_)
     joint_sub_ = sensor_nh.subscribe("joint_states", kJointStateQueue, &KinectMapperNode::onJointState, this);
   sensor_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &sensor_queue_);

@@ -1,0 +1,151 @@
+// segment_plants: plant separation (crop + k-means, one box per plant) of a recorded chamber cloud
+// (docs/perception.md). Prints JSON on stdout:
+//   {"plants": [{"id", "centroid": [x,y,z], "min": [x,y,z], "max": [x,y,z], "points"}], "timing_ms": {...}}
+//   segment_plants --cloud FILE --k N [--crop xmin,ymin,zmin,xmax,ymax,zmax] [--config config/job.yaml]
+// Exit status: 0 done, 1 the input cannot be separated (file, crop box, k, too few points), 2 bad arguments.
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <vector>
+
+#include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/perception/cloud_io.h"
+#include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/probing/probe_job.h"
+
+namespace po = boost::program_options;
+
+namespace {
+
+constexpr int kExitFailed = 1;
+constexpr int kExitUsage = 2;
+constexpr char kName[] = "segment_plants";
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+/// "xmin,ymin,zmin,xmax,ymax,zmax" (commas or spaces) -> 6 finite numbers, or an empty vector.
+std::vector<double> parseCrop(std::string text) {
+  for (char& c : text) {
+    if (c == ',') c = ' ';
+  }
+  std::istringstream in(text);
+  std::vector<double> values;
+  double v = 0.0;
+  while (in >> v) values.push_back(v);
+  if (!in.eof() || values.size() != 6) return {};
+  for (double x : values) {
+    if (!std::isfinite(x)) return {};
+  }
+  return values;
+}
+
+void vector3(std::ostream& os, const Eigen::Vector3d& v) {
+  os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string cloud_path, crop_text, config_path = leaf_probe::packageDir() + "/config/job.yaml";
+  int k = 0;
+  po::options_description options(
+      "segment_plants: split a chamber cloud (base_link, metres) into k plants by k-means and print one box per plant "
+      "as JSON");
+  options.add_options()("help,h", "show this help")("cloud", po::value(&cloud_path)->required(),
+                                                    "input cloud: .pcd, .ply, or XYZ text (x y z per line, metres)")(
+      "k", po::value(&k)->required(), "number of plants (>= 1)")(
+      "crop", po::value(&crop_text),
+      "plant volume xmin,ymin,zmin,xmax,ymax,zmax in metres (default: the config's plant_separation crop box)")(
+      "config", po::value(&config_path),
+      "job YAML whose job.plant_separation section is used (default config/job.yaml)");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, options), vm);
+    if (vm.count("help")) {
+      std::cout << options << "\n";
+      return 0;
+    }
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << kName << ": " << e.what() << "\n" << options << "\n";
+    return kExitUsage;
+  }
+  const Clock::time_point start = Clock::now();
+  auto yaml = leaf_probe::loadYamlFile(config_path);
+  if (!yaml) {
+    std::cerr << kName << ": " << yaml.error() << "\n";
+    return kExitUsage;
+  }
+  auto job = leaf_probe::loadProbeJobConfig(*yaml, config_path);
+  if (!job) {
+    std::cerr << kName << ": " << job.error() << "\n";
+    return kExitUsage;
+  }
+  leaf_probe::PlantClusteringConfig config = job->plants;
+  if (vm.count("crop")) {
+    const std::vector<double> crop = parseCrop(crop_text);
+    if (crop.empty()) {
+      std::cerr << kName << ": --crop '" << crop_text << "': expected six numbers xmin,ymin,zmin,xmax,ymax,zmax\n";
+      return kExitUsage;
+    }
+    config.crop_min_m = Eigen::Vector3d(crop[0], crop[1], crop[2]);
+    config.crop_max_m = Eigen::Vector3d(crop[3], crop[4], crop[5]);
+    if ((config.crop_min_m.array() >= config.crop_max_m.array()).any()) {
+      std::cerr << kName << ": --crop '" << crop_text << "': every minimum must be below its maximum\n";
+      return kExitFailed;
+    }
+  }
+  if (k < 1) {
+    std::cerr << kName << ": --k " << k << ": the number of plants must be at least 1\n";
+    return kExitFailed;
+  }
+
+  auto cloud = leaf_probe::loadCloud(cloud_path);
+  if (!cloud) {
+    std::cerr << kName << ": " << cloud.error() << "\n";
+    return kExitFailed;
+  }
+  const double load_ms = msSince(start);
+  std::vector<Eigen::Vector3f> points;
+  points.reserve((*cloud)->size());
+  size_t in_crop = 0;
+  const Eigen::Vector3f lo = config.crop_min_m.cast<float>(), hi = config.crop_max_m.cast<float>();
+  for (const auto& p : **cloud) {
+    points.emplace_back(p.x, p.y, p.z);
+    in_crop += points.back().allFinite() && (points.back().array() >= lo.array()).all() &&
+               (points.back().array() <= hi.array()).all();
+  }
+  if (static_cast<size_t>(k) > in_crop) {
+    std::cerr << kName << ": " << cloud_path << ": more plants (" << k << ") than points inside the crop box ("
+              << in_crop << " of " << points.size() << ")\n";
+    return kExitFailed;
+  }
+  const Clock::time_point cluster_start = Clock::now();
+  auto boxes = leaf_probe::clusterPlants(points, k, config);
+  const double cluster_ms = msSince(cluster_start);
+  if (!boxes) {
+    std::cerr << kName << ": " << cloud_path << ": " << boxes.error() << "\n";
+    return kExitFailed;
+  }
+  std::ostringstream os;
+  os << std::setprecision(6) << "{\"plants\": [";
+  for (size_t i = 0; i < boxes->size(); ++i) {
+    const leaf_probe::PlantBox& b = (*boxes)[i];
+    os << (i ? ", " : "") << "{\"id\": " << b.id << ", \"centroid\": ";
+    vector3(os, b.centroid_m);
+    os << ", \"min\": ";
+    vector3(os, b.min_m);
+    os << ", \"max\": ";
+    vector3(os, b.max_m);
+    os << ", \"points\": " << b.points << "}";
+  }
+  os << "], \"timing_ms\": {\"load\": " << load_ms << ", \"clustering\": " << cluster_ms
+     << ", \"total\": " << msSince(start) << "}}";
+  std::cout << os.str() << "\n";
+  return 0;
+}
