@@ -1,0 +1,284 @@
+// kinect_mapper: capture_view on sim_kinect's mock-up (scored against the scene's ground truth by ray casting) and
+// segment_plants finding its four plants; a second mapper on synthetic frames this test publishes itself (boxes
+// of known geometry): the fused cloud on the boxes' surfaces, a silent topic, a camera frame without tf, an empty
+// map and an imaging pose it must refuse.
+#include <geometry_msgs/TransformStamped.h>
+#include <gtest/gtest.h>
+#include <leaf_probe/CaptureView.h>
+#include <leaf_probe/SegmentPlants.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/image_encodings.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/static_transform_broadcaster.h>
+
+#include <atomic>
+#include <cstring>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "../support/synthetic_depth.h"
+#include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/ros/conversions.h"
+#include "leaf_probe/sim/ray_caster.h"
+#include "leaf_probe/sim/scene.h"
+#include "spin_until.h"
+
+namespace leaf_probe {
+namespace {
+
+constexpr double kStartupTimeoutS = 60.0;
+const char kSyntheticFrame[] = "synthetic_camera";
+const char kFrameWithoutTf[] = "camera_without_tf";
+
+std::vector<Eigen::Vector3f> pointsOf(const sensor_msgs::PointCloud2& cloud) {
+  std::vector<Eigen::Vector3f> out;
+  if (cloud.width * cloud.height == 0) return out;
+  for (sensor_msgs::PointCloud2ConstIterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"); x != x.end();
+       ++x, ++y, ++z) {
+    out.emplace_back(*x, *y, *z);
+  }
+  return out;
+}
+
+bool waitForService(const std::string& name) {
+  return ros::service::waitForService(name, ros::Duration(kStartupTimeoutS));
+}
+
+// ------------------------------------------------------------------------------------------------------------------
+// The mock-up seen from above by sim_kinect (fixed pose, static tf), arm at home for the self-filter.
+
+TEST(KinectMapperMockup, CaptureViewMapsTheSceneAndSegmentPlantsFindsTheFourPlants) {
+  ros::NodeHandle nh;
+  ASSERT_TRUE(waitForService("/capture_view"));
+  std::mutex mutex;
+  sensor_msgs::PointCloud2 latched;
+  bool got_cloud = false;
+  ros::Subscriber sub =
+      nh.subscribe<sensor_msgs::PointCloud2>("/chamber_cloud", 1, [&](const sensor_msgs::PointCloud2ConstPtr& msg) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (msg->width > 0) {
+          latched = *msg;
+          got_cloud = true;
+        }
+      });
+
+  leaf_probe::SegmentPlants before;
+  before.request.num_plants = 4;
+  ASSERT_TRUE(ros::service::call("/segment_plants", before));
+  EXPECT_FALSE(before.response.success);
+  EXPECT_NE(before.response.message.find("map is empty"), std::string::npos) << before.response.message;
+
+  leaf_probe::CaptureView capture;
+  const ros::Time call_time = ros::Time::now();
+  ASSERT_TRUE(ros::service::call("/capture_view", capture));
+  ASSERT_TRUE(capture.response.success) << capture.response.message;
+  EXPECT_GT(capture.response.stamp, call_time);
+  EXPECT_EQ(capture.response.cloud.header.frame_id, "base_link");
+  const std::vector<Eigen::Vector3f> cloud = pointsOf(capture.response.cloud);
+  ASSERT_EQ(cloud.size(), capture.response.total_points);
+  ASSERT_GT(cloud.size(), 5000u);
+  EXPECT_GT(capture.response.self_filtered, 0u);  // the chamber floor and walls are fixed boxes of the robot model
+  const Isometry T_base_camera = fromRos(capture.response.camera_pose);
+  EXPECT_LT((T_base_camera.translation() - Eigen::Vector3d(0.85, 0.0, 0.9)).norm(), 1e-6);
+  EXPECT_LT(T_base_camera.linear().col(2).dot(-Eigen::Vector3d::UnitZ()) - 1.0, 1e-6);  // looking down
+
+  // Scored against the world: each point lies on the scene's surface along its ray from the camera, within the
+  // Kinect noise at this range (sigma ~1 cm).
+  auto scene_config = loadSceneFile(sceneFilePath("mockup_four_plants"));
+  ASSERT_TRUE(scene_config.ok()) << scene_config.error();
+  auto scene = buildScene(*scene_config);
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  auto caster = RayCaster::create(scene->mesh);
+  ASSERT_TRUE(caster.ok()) << caster.error();
+  const Eigen::Vector3f origin = T_base_camera.translation().cast<float>();
+  size_t checked = 0, on_surface = 0;
+  for (size_t i = 0; i < cloud.size(); i += 7) {
+    const Eigen::Vector3f ray = cloud[i] - origin;
+    const RayHit hit = (*caster)->intersect(origin, ray.normalized());
+    ++checked;
+    on_surface += hit.hit && std::abs(hit.distance_m - ray.norm()) < 0.03f;
+  }
+  EXPECT_GT(static_cast<double>(on_surface) / checked, 0.97) << on_surface << " of " << checked;
+
+  ASSERT_TRUE(spinUntil(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return got_cloud;
+      },
+      10.0))
+      << "nothing latched on /chamber_cloud";
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(latched.width, capture.response.cloud.width);
+    EXPECT_EQ(latched.header.frame_id, "base_link");
+  }
+
+  leaf_probe::SegmentPlants plants;
+  plants.request.num_plants = 4;
+  ASSERT_TRUE(ros::service::call("/segment_plants", plants));
+  ASSERT_TRUE(plants.response.success) << plants.response.message;
+  ASSERT_EQ(plants.response.plants.size(), 4u);
+  EXPECT_EQ(plants.response.map_points, capture.response.total_points);
+  ASSERT_EQ(scene->plant_origins.size(), 4u);
+  std::vector<Eigen::Vector3d> truth = scene->plant_origins;
+  std::sort(truth.begin(), truth.end(), [](const auto& a, const auto& b) { return a.y() < b.y(); });
+  for (size_t i = 0; i < 4; ++i) {
+    const auto& region = plants.response.plants[i];
+    EXPECT_EQ(region.id, i);
+    const Eigen::Vector3d centroid = fromRos(region.centroid);
+    EXPECT_LT((centroid.head<2>() - truth[i].head<2>()).norm(), 0.06) << "plant " << i << ": " << centroid.transpose();
+    EXPECT_LE(region.min_corner.y, truth[i].y());
+    EXPECT_GE(region.max_corner.y, truth[i].y());
+    EXPECT_GT(region.points, 1000u);
+    if (i > 0) {
+      EXPECT_GT(region.centroid.y, plants.response.plants[i - 1].centroid.y);
+    }
+  }
+
+  leaf_probe::CaptureView move;
+  move.request.imaging_pose.positions = {0.0, -1.5, 1.5, 0.0, 1.5, 0.0};
+  ASSERT_TRUE(ros::service::call("/capture_view", move));
+  EXPECT_FALSE(move.response.success);
+  EXPECT_NE(move.response.message.find("imaging_pose is not supported"), std::string::npos) << move.response.message;
+}
+
+// ------------------------------------------------------------------------------------------------------------------
+// Synthetic frames: a floor and a box, seen from 0.9 m above (the second mapper, namespace /synthetic).
+
+class KinectMapperSynthetic : public ::testing::Test {
+ protected:
+  static constexpr double kBoxTopM = 0.3;
+  const std::vector<test::Aabb> scene_ = {{{-3.0, -3.0, -0.05}, {3.0, 3.0, 0.0}},
+                                          {{0.05, -0.1, 0.0}, {0.25, 0.1, kBoxTopM}}};
+
+  void SetUp() override {
+    T_base_camera_ = test::lookAt({0.0, 0.0, 0.9}, {0.1, 0.0, 0.0});
+    geometry_msgs::TransformStamped t = tf2::eigenToTransform(T_base_camera_);
+    t.header.frame_id = "base_link";
+    t.header.stamp = ros::Time::now();
+    t.child_frame_id = kSyntheticFrame;
+    broadcaster_.sendTransform(t);
+    const DepthImage depth = test::renderBoxes(scene_, T_base_camera_, test::kinectIntrinsics(0.5));
+    image_.encoding = sensor_msgs::image_encodings::TYPE_16UC1;
+    image_.width = static_cast<uint32_t>(depth.intrinsics.width_px);
+    image_.height = static_cast<uint32_t>(depth.intrinsics.height_px);
+    image_.step = image_.width * 2;
+    image_.data.resize(depth.depth_mm.size() * 2);
+    std::memcpy(image_.data.data(), depth.depth_mm.data(), image_.data.size());
+    const PinholeIntrinsics& k = depth.intrinsics;
+    info_.width = image_.width;
+    info_.height = image_.height;
+    info_.K = {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0};
+    image_pub_ = nh_.advertise<sensor_msgs::Image>("/synthetic/kinect2/sd/image_depth_rect", 2);
+    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>("/synthetic/kinect2/sd/camera_info", 2);
+    publisher_ = std::thread([this] {
+      ros::WallRate rate(10.0);
+      while (running_ && ros::ok()) {
+        if (publishing_) {
+          sensor_msgs::Image image = image_;
+          sensor_msgs::CameraInfo info = info_;
+          image.header.stamp = info.header.stamp = ros::Time::now();
+          image.header.frame_id = info.header.frame_id = frame_.load() ? kSyntheticFrame : kFrameWithoutTf;
+          info_pub_.publish(info);
+          image_pub_.publish(image);
+        }
+        rate.sleep();  // the frame clock of this fake camera, not a wait for a result
+      }
+    });
+    ASSERT_TRUE(waitForService("/synthetic/capture_view"));
+    std_srvs::Trigger clear;
+    ASSERT_TRUE(ros::service::call("/synthetic/clear_map", clear));
+    ASSERT_TRUE(clear.response.success);
+  }
+  void TearDown() override {
+    running_ = false;
+    publisher_.join();
+  }
+
+  leaf_probe::CaptureView capture() {
+    leaf_probe::CaptureView srv;
+    EXPECT_TRUE(ros::service::call("/synthetic/capture_view", srv));
+    return srv;
+  }
+
+  ros::NodeHandle nh_;
+  tf2_ros::StaticTransformBroadcaster broadcaster_;
+  Isometry T_base_camera_;
+  sensor_msgs::Image image_;
+  sensor_msgs::CameraInfo info_;
+  ros::Publisher image_pub_, info_pub_;
+  std::atomic<bool> running_{true}, publishing_{true}, frame_{true};
+  std::thread publisher_;
+};
+
+TEST_F(KinectMapperSynthetic, TheFusedCloudLiesOnTheBoxesSurfaces) {
+  const leaf_probe::CaptureView srv = capture();
+  ASSERT_TRUE(srv.response.success) << srv.response.message;
+  EXPECT_GT(srv.response.flying_pixels, 0u);  // the box's edges
+  EXPECT_EQ(srv.response.self_filtered, 0u);  // ~self_filter false
+  EXPECT_LT((fromRos(srv.response.camera_pose).matrix() - T_base_camera_.matrix()).norm(), 1e-6);
+  const std::vector<Eigen::Vector3f> cloud = pointsOf(srv.response.cloud);
+  ASSERT_EQ(cloud.size(), srv.response.total_points);
+  ASSERT_GT(cloud.size(), 10000u);
+  size_t on_top = 0;
+  for (const Eigen::Vector3f& p : cloud) {
+    double d = 1e9;
+    for (const auto& box : scene_) d = std::min(d, box.surfaceDistance(p.cast<double>()));
+    ASSERT_LT(d, 0.004) << p.transpose();
+    on_top += std::abs(p.z() - kBoxTopM) < 0.002;
+  }
+  EXPECT_GT(on_top, 1000u);
+}
+
+TEST_F(KinectMapperSynthetic, ASilentTopicIsATimeoutNamingTheTopic) {
+  publishing_ = false;
+  const leaf_probe::CaptureView srv = capture();
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_NE(srv.response.message.find("no Kinect frame on /synthetic/kinect2/sd/image_depth_rect within 1.00 s"),
+            std::string::npos)
+      << srv.response.message;
+}
+
+TEST_F(KinectMapperSynthetic, ACameraFrameWithoutTfIsATfErrorNamingFramesAndStamp) {
+  frame_ = false;
+  const leaf_probe::CaptureView srv = capture();
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_NE(
+      srv.response.message.find(std::string("no transform base_link <- ") + kFrameWithoutTf + " at the image stamp "),
+      std::string::npos)
+      << srv.response.message;
+  leaf_probe::SegmentPlants plants;
+  plants.request.num_plants = 1;
+  ASSERT_TRUE(ros::service::call("/synthetic/segment_plants", plants));
+  EXPECT_FALSE(plants.response.success);  // nothing was added
+  EXPECT_NE(plants.response.message.find("map is empty"), std::string::npos) << plants.response.message;
+}
+
+TEST_F(KinectMapperSynthetic, ClearMapEmptiesTheMap) {
+  ASSERT_TRUE(capture().response.success);
+  std_srvs::Trigger clear;
+  ASSERT_TRUE(ros::service::call("/synthetic/clear_map", clear));
+  EXPECT_TRUE(clear.response.success);
+  EXPECT_NE(clear.response.message.find("1 views"), std::string::npos) << clear.response.message;
+  leaf_probe::SegmentPlants plants;
+  plants.request.num_plants = 1;
+  ASSERT_TRUE(ros::service::call("/synthetic/segment_plants", plants));
+  EXPECT_FALSE(plants.response.success);
+  EXPECT_EQ(plants.response.map_points, 0u);
+}
+
+}  // namespace
+}  // namespace leaf_probe
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "kinect_mapper_itest");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
