@@ -15,7 +15,7 @@ ur_driver:
   # Motion (movej v/a are scaled by the goal's speed_scale).
   joint_speed_rad_s: 1.0
   joint_acceleration_rad_s2: 1.4
-  blend_radius_m: 0.02
+  blend_radius_m: 0.0          # > 0 rounds the corners the planner validated: keep 0 near plants
   blend_reach_m_per_rad: 0.1
   servo_speed_rad_s: 0.5
   servo_min_step_s: 0.008
@@ -25,7 +25,7 @@ ur_driver:
   # Path checks (config/robot.yaml operating limits).
   joint_lower_rad: [-6.283185, -6.283185, -6.283185, -6.283185, -6.283185, -6.283185]
   joint_upper_rad: [6.283185, 6.283185, 6.283185, 6.283185, 6.283185, 6.283185]
-  max_waypoint_jump_rad: 3.141593
+  max_waypoint_jump_rad: 6.283185  # planned roadmap edges are long; this catches garbage, not motion
   start_tolerance_rad: 0.02
   # Goal judgement.
   stale_after_s: 0.1

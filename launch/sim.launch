@@ -1,17 +1,43 @@
-<!-- The default job against the simulated chamber: the probe coordinator (which runs the job over the simulated
-     hardware), the robot model for rviz. Start a job with
-       rosservice call /run_job "{num_plants: 4, probe: raman_6mm, results_dir: /tmp/leaf_probe_run, resume: false}"
-     and follow it on /probe_coordinator/progress. -->
+<!-- The default job through the node suite against mock hardware: the fake UR controller (the arm moves in
+     simulated time inside its own speed and acceleration limits), the simulated Kinect and profilometer, the real
+     ur_driver talking to the controller over TCP, robot_state_publisher on the driver's joint_states, kinect_mapper,
+     sweep_assembler and probe_coordinator, which
+     drives all of them only through their topics, services and actions. Start a job with
+       rostopic pub -1 /run_job/goal leaf_probe/RunJobActionGoal "{goal: {results_dir: /tmp/leaf_probe_run}}"
+     or scripts/demo ros (which also waits for the result and prints it).
+     Simulated time runs time_scale times faster than the wall clock (/clock from the fake controller); 1 = real
+     time. -->
 <launch>
   <arg name="scene" default="mockup_four_plants"/>
+  <arg name="time_scale" default="4.0"/>
+  <arg name="port_base" default="30002" doc="URScript port of the fake controller; the others follow it"/>
   <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml (5000)"/>
+  <arg name="max_candidates_per_segment" default="0" doc="0 = config/job.yaml"/>
   <arg name="rviz" default="false"/>
-  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" output="screen" required="true">
-    <param name="mode" value="simulated"/>
-    <param name="scene" value="$(arg scene)"/>
-    <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
-  </node>
-  <include file="$(find leaf_probe)/launch/view.launch">
-    <arg name="rviz" value="$(arg rviz)"/>
+  <arg name="ground_truth_prefix" default=""/>
+
+  <param name="/use_sim_time" value="true"/>
+  <param name="robot_description" textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
+
+  <include file="$(find leaf_probe)/launch/sim_hardware.launch">
+    <arg name="scene" value="$(arg scene)"/>
+    <arg name="port_base" value="$(arg port_base)"/>
+    <arg name="time_scale" value="$(arg time_scale)"/>
+    <arg name="kinect_rate_hz" value="2"/>
+    <arg name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
   </include>
+  <include file="$(find leaf_probe)/launch/ur_driver.launch">
+    <arg name="robot_ip" value="127.0.0.1"/>
+    <arg name="urscript_port" value="$(arg port_base)"/>
+    <arg name="realtime_port" value="$(eval arg('port_base') + 1)"/>
+    <arg name="rtde_port" value="$(eval arg('port_base') + 2)"/>
+    <arg name="dashboard_port" value="$(eval arg('port_base') - 3)"/>
+  </include>
+  <include file="$(find leaf_probe)/launch/pipeline.launch">
+    <arg name="hardware" value="ros"/>
+    <arg name="world" value="$(arg scene) (simulated, node suite)"/>
+    <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
+    <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
+  </include>
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

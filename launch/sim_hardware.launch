@@ -7,8 +7,10 @@
   <arg name="ground_truth_prefix" default=""/>
   <arg name="port_base" default="30002"/>
   <arg name="kinect_rate_hz" default="15"/>
+  <arg name="time_scale" default="1.0" doc="simulated seconds per wall second (with /use_sim_time: /clock)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
+    <param name="time_scale" value="$(arg time_scale)"/>
   </node>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">
     <param name="scene" value="$(arg scene)"/>

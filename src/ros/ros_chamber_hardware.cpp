@@ -195,6 +195,7 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
     return Error{"sweep motion: " + status.error()};
   }
   const ros::Time end = ros::Time::now();
+  ros::Duration(config_.sweep_settle_s).sleep();  // the sensor's last lines are still on their way
   leaf_probe::AssembleSweep srv;
   srv.request.start_stamp = start;
   srv.request.end_stamp = end;

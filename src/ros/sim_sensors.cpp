@@ -234,6 +234,9 @@ std::optional<Isometry> SimProfilometer::scriptedPose(const ros::Time& t) const 
 }
 
 void SimProfilometer::run() {
+  // Under simulated time the clock is zero until the first /clock message.
+  while (running_ && ros::ok() && !ros::Time::waitForValid(ros::WallDuration(0.1))) {
+  }
   const double period = model_->linePeriodS();
   ros::Time next_line = ros::Time::now() - ros::Duration(tf_latency_s_);
   while (running_ && ros::ok()) {

@@ -190,7 +190,13 @@ void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*rece
     offset_valid_ = true;
   } else {
     const double dt = state.controller_time_s - last_controller_time_s_;
-    time_offset_s_ = std::min(sample, time_offset_s_ + kOffsetDriftPerS * dt);
+    if (ros::Time::isSimTime()) {
+      // Simulated time comes from the controller itself (/clock), over a slower path than the state packets: here
+      // `now` lags, so the largest offset seen (allowed to creep down) is the one with the least /clock delay.
+      time_offset_s_ = std::max(sample, time_offset_s_ - kOffsetDriftPerS * dt);
+    } else {
+      time_offset_s_ = std::min(sample, time_offset_s_ + kOffsetDriftPerS * dt);
+    }
   }
   last_controller_time_s_ = state.controller_time_s;
   sensor_msgs::JointState msg;

@@ -33,6 +33,8 @@ struct RosChamberHardwareConfig {
   double path_timeout_slack_s = 60.0;
   double service_timeout_s = 60.0;  ///< capture_view and assemble_sweep (ROS time)
   double sweep_step_m = 0.005;      ///< waypoint spacing of the straight sweep sent to the driver
+  /// After a sweep, wait this long (ROS time) for the profilometer's last lines to arrive before assembling.
+  double sweep_settle_s = 0.3;
   double joint_state_max_age_s = 1.0;
   JointLimits limits;  ///< IK of the sweep line
 };

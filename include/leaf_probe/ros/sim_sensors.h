@@ -75,7 +75,7 @@ class SimProfilometer {
   std::unique_ptr<SimWorld> world_;
   std::unique_ptr<ProfilometerModel> model_;
   std::string base_frame_, sensor_frame_;
-  double tf_latency_s_ = 0.03;
+  double tf_latency_s_ = 0.1;
   bool always_render_ = false;
   std::optional<Isometry> fixed_pose_;
   Eigen::Vector3d sweep_velocity_m_s_ = Eigen::Vector3d::Zero();

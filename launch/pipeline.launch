@@ -1,0 +1,27 @@
+<!-- The pipeline nodes of a probing job, shared by sim.launch (mock hardware) and bringup.launch (the real robot):
+     robot_state_publisher on the driver's joint_states, kinect_mapper, sweep_assembler and probe_coordinator (which
+     plans with PRMCE itself). The driver and the sensors come from the including file. -->
+<launch>
+  <arg name="hardware" default="ros"/>
+  <arg name="world" default="robot"/>
+  <arg name="roadmap_nodes" default="0"/>
+  <arg name="max_candidates_per_segment" default="0"/>
+  <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
+  <arg name="config_dir" default="$(find leaf_probe)/config"/>
+
+  <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
+  <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
+    <param name="config_dir" value="$(arg config_dir)"/>
+  </node>
+  <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="true" output="screen">
+    <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
+  </node>
+  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="true" output="screen">
+    <param name="hardware" value="$(arg hardware)"/>
+    <param name="world" value="$(arg world)"/>
+    <param name="config_dir" value="$(arg config_dir)"/>
+    <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
+    <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
+    <param name="instrument_service" value="$(arg instrument_service)"/>
+  </node>
+</launch>
