@@ -1,6 +1,7 @@
 #include "leaf_probe/probing/job_report.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cstdarg>
 #include <cstdio>
 #include <fstream>
@@ -149,6 +150,203 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
      << "}, \"run_s\": " << audit.hardware_seconds << "}\n";
   if (!os) return Error{path + ": write failed"};
   return Status::Ok();
+}
+
+}  // namespace leaf_probe
+
+namespace leaf_probe {
+
+namespace {
+
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string fixed(double v, int precision) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", precision, v);
+  return buffer;
+}
+
+bool contains(const std::string& text, const char* what) { return text.find(what) != std::string::npos; }
+
+/// The number right after `prefix` in `text`, or empty.
+std::string numberAfter(const std::string& text, const std::string& prefix) {
+  const size_t at = text.find(prefix);
+  if (at == std::string::npos) return "";
+  size_t end = at + prefix.size();
+  while (end < text.size() && std::isdigit(static_cast<unsigned char>(text[end]))) ++end;
+  return text.substr(at + prefix.size(), end - at - prefix.size());
+}
+
+constexpr size_t kReasonWidth = 28;
+
+}  // namespace
+
+std::vector<std::string> outlierFlags(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule) {
+  std::vector<double> tool, elbow;
+  for (const ProbeAttempt& a : attempts) {
+    if (a.outcome != ProbeOutcome::kProbed) continue;
+    tool.push_back(a.tool_travel_m);
+    elbow.push_back(a.elbow_travel_m);
+  }
+  const double tool_limit = std::min(rule.median_factor * medianOf(tool), rule.absolute_m);
+  const double elbow_limit = std::min(rule.median_factor * medianOf(elbow), rule.absolute_m);
+  std::vector<std::string> flags(attempts.size());
+  for (size_t i = 0; i < attempts.size(); ++i) {
+    const ProbeAttempt& a = attempts[i];
+    if (a.outcome != ProbeOutcome::kProbed) continue;
+    std::string flag;
+    if (a.tool_travel_m > tool_limit) flag = "tool " + fixed(a.tool_travel_m, 2) + " m > " + fixed(tool_limit, 2);
+    if (a.elbow_travel_m > elbow_limit) {
+      flag += (flag.empty() ? "" : ", ") + std::string("elbow ") + fixed(a.elbow_travel_m, 2) + " m > " +
+              fixed(elbow_limit, 2);
+    }
+    flags[i] = flag;
+  }
+  return flags;
+}
+
+std::string shortReason(const ProbeAttempt& a) {
+  const std::string& r = a.reason;
+  std::string out;
+  switch (a.outcome) {
+    case ProbeOutcome::kProbed: {
+      const std::string route = contains(r, "(direct)") ? "direct" : contains(r, "(via home)") ? "via home" : "roadmap";
+      const std::string waypoints = numberAfter(r, "path of ");
+      out = waypoints.empty() ? route : route + ", " + waypoints + " waypoints";
+      break;
+    }
+    case ProbeOutcome::kSkipped:
+      out = r.rfind("not needed", 0) == 0 ? "not needed: segment probed" : r;
+      break;
+    case ProbeOutcome::kUnreachable:
+      if (contains(r, "no IK solution")) {
+        out = "no IK solution";
+      } else if (contains(r, "in collision")) {
+        out = "every IK solution collides";
+      } else {
+        out = r;
+      }
+      break;
+    case ProbeOutcome::kNoPath: {
+      for (const char* status : {"start not connected", "goal not connected", "start in collision", "goal in collision",
+                                 "no path", "invalid input"}) {
+        if (r.rfind(status, 0) == 0) out = status;
+      }
+      if (out.empty()) out = r.rfind("validator rejected", 0) == 0 ? "validator rejected path" : r;
+      // "... (4 probing poses tried)": keep the count.
+      const size_t at = r.rfind(" probing poses tried");
+      if (at != std::string::npos) {
+        size_t begin = at;
+        while (begin > 0 && std::isdigit(static_cast<unsigned char>(r[begin - 1]))) --begin;
+        if (begin < at) out += ", " + r.substr(begin, at - begin) + " poses";
+      }
+      break;
+    }
+    case ProbeOutcome::kExecutionFailed:
+      out = r;
+      break;
+  }
+  if (out.size() > kReasonWidth) out = out.substr(0, kReasonWidth - 3) + "...";
+  return out;
+}
+
+std::string formatOutcomeTable(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule) {
+  const std::vector<std::string> flags = outlierFlags(attempts, rule);
+  const size_t flagged =
+      static_cast<size_t>(std::count_if(flags.begin(), flags.end(), [](const std::string& f) { return !f.empty(); }));
+  std::string out;
+  out += line("== probe attempts: %zu rows (row k = line k+1 of probe_attempts.csv), %zu flagged", attempts.size(),
+              flagged);
+  out += line("   ! = outlier: tool or elbow travel > %.3g x the median of the probed moves, or > %.3g m",
+              rule.median_factor, rule.absolute_m);
+  out += line("%4s %5s %4s %4s  %-16s %-*s %8s %7s %7s %7s %7s  %s", "row", "plant", "seg", "cand", "outcome",
+              static_cast<int>(kReasonWidth), "reason", "plan_ms", "tool_m", "elbow_m", "pos_mm", "ang_deg", "flag");
+  for (size_t i = 0; i < attempts.size(); ++i) {
+    const ProbeAttempt& a = attempts[i];
+    const bool probed = a.outcome == ProbeOutcome::kProbed;
+    const bool planned = probed || a.outcome == ProbeOutcome::kNoPath || a.outcome == ProbeOutcome::kExecutionFailed;
+    const std::string plan = planned ? fixed(a.planning.total_ms, 2) : "-";
+    const std::string tool = probed ? fixed(a.tool_travel_m, 2) : "-";
+    const std::string elbow = probed ? fixed(a.elbow_travel_m, 2) : "-";
+    const std::string pos = a.position_error_m ? fixed(*a.position_error_m * 1e3, 3) : "-";
+    const std::string ang = a.angle_error_deg ? fixed(*a.angle_error_deg, 2) : "-";
+    const std::string flag = flags[i].empty() ? "" : "! " + flags[i];
+    std::string row = line("%4zu %5d %4d %4d  %-16s %-*s %8s %7s %7s %7s %7s  %s", i + 1, a.plant_id, a.segment_id,
+                           a.candidate_id, toString(a.outcome), static_cast<int>(kReasonWidth), shortReason(a).c_str(),
+                           plan.c_str(), tool.c_str(), elbow.c_str(), pos.c_str(), ang.c_str(), flag.c_str());
+    // No trailing blanks on rows without a flag.
+    while (row.size() > 1 && row[row.size() - 2] == ' ') row.erase(row.size() - 2, 1);
+    out += row;
+  }
+  return out;
+}
+
+std::string formatOutliers(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule) {
+  const std::vector<std::string> flags = outlierFlags(attempts, rule);
+  const size_t n =
+      static_cast<size_t>(std::count_if(flags.begin(), flags.end(), [](const std::string& f) { return !f.empty(); }));
+  std::string out = line("outliers       %s (tool or elbow travel > %gx the median of the probed moves or > %g m)%s",
+                         n == 0 ? "none" : (std::to_string(n) + " probed moves").c_str(), rule.median_factor,
+                         rule.absolute_m, n == 0 ? "" : ":");
+  for (size_t i = 0; i < flags.size(); ++i) {
+    if (flags[i].empty()) continue;
+    out += line("  row %4zu     plant %d segment %-3d %s", i + 1, attempts[i].plant_id, attempts[i].segment_id,
+                flags[i].c_str());
+  }
+  return out;
+}
+
+}  // namespace leaf_probe
+
+namespace leaf_probe {
+
+std::string formatSegmentProgress(size_t k, size_t n, int plant_id, int segment_id,
+                                  const std::vector<ProbeAttempt>& rows, size_t candidates, bool probed,
+                                  double elapsed_s) {
+  size_t tried = 0, unreachable = 0, no_path = 0;
+  const ProbeAttempt* success = nullptr;
+  for (const ProbeAttempt& a : rows) {
+    if (a.outcome == ProbeOutcome::kSkipped) continue;  // recorded for completeness; its pass-1 try counts below
+    ++tried;
+    if (a.outcome == ProbeOutcome::kUnreachable) ++unreachable;
+    if (a.outcome == ProbeOutcome::kNoPath || a.outcome == ProbeOutcome::kExecutionFailed) ++no_path;
+    if (a.outcome == ProbeOutcome::kProbed) success = &a;
+  }
+  // Skipped rows are candidates pass 1 tried before another candidate of the segment succeeded.
+  for (const ProbeAttempt& a : rows) tried += a.outcome == ProbeOutcome::kSkipped;
+  const std::string of = std::to_string(tried) + " of " + std::to_string(candidates) + " tried";
+  std::string outcome, what;
+  if (candidates == 0) {
+    outcome = "no candidates";
+  } else if (probed && success) {
+    outcome = "probed";
+    what = "candidate " + std::to_string(success->candidate_id) + " (" + of + "), plan " +
+           fixed(success->planning.total_ms, 1) + " ms, tool " + fixed(success->tool_travel_m, 2) + " m";
+  } else if (probed || tried == 0) {
+    outcome = probed ? "probed" : "not probed";
+    what = "recorded by an earlier run";
+  } else if (no_path == 0) {
+    outcome = "unreachable";
+    what = of + ": none has a collision-free probing pose";
+  } else {
+    outcome = "blocked";
+    what = of + ": " + std::to_string(no_path) + " without a collision-free path";
+    if (unreachable > 0) what += ", " + std::to_string(unreachable) + " without a collision-free pose";
+  }
+  const double remaining_s = k > 0 ? elapsed_s / static_cast<double>(k) * static_cast<double>(n - std::min(k, n)) : 0;
+  const int width = static_cast<int>(std::to_string(n).size());
+  char head[128];
+  std::snprintf(head, sizeof(head), "segment %*zu/%zu  plant %d seg %2d  %-11s", width, k, n, plant_id, segment_id,
+                outcome.c_str());
+  std::string out = head;
+  if (!what.empty()) out += " " + what;
+  out += " | " + fixed(elapsed_s, 0) + " s, ~" + fixed(remaining_s, 0) + " s left";
+  return out;
 }
 
 }  // namespace leaf_probe

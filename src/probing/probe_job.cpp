@@ -10,6 +10,8 @@
 #include <pcl/io/pcd_io.h>
 
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/probing/job_report.h"
+#include "leaf_probe/probing/segmentation_export.h"
 
 namespace leaf_probe {
 
@@ -143,6 +145,14 @@ ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const A
 
 void ProbeJob::say(const std::string& text) const {
   if (hooks_.progress) hooks_.progress(text);
+}
+
+void ProbeJob::detail(const std::string& text) const {
+  if (hooks_.detail) {
+    hooks_.detail(text);
+  } else {
+    say(text);
+  }
 }
 
 void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
@@ -499,10 +509,13 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
 Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   size_t attempt_number = 0;
+  size_t total_segments = 0;
+  for (const PlantResult& plant : summary.plants) total_segments += plant.segmentation.segments.size();
   for (const PlantResult& plant : summary.plants) {
     const LeafSegmentation& seg = plant.segmentation;
     for (const LeafSegmentInfo& segment : seg.segments) {
       ++summary.segments;
+      const size_t rows_before = log_.attempts().size();
       std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
       for (size_t i = 0; i < seg.candidates.size(); ++i) {
         if (seg.candidates[i].segment == segment.id) candidates.emplace_back(i, &seg.candidates[i]);
@@ -524,6 +537,8 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
                 "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
             a.outcome = ProbeOutcome::kSkipped;
             if (auto status = log_.append(a); !status) return status;
+            detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
+                   " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
           }
           break;
         }
@@ -550,15 +565,19 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
           ++attempt_number;
           if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
           if (auto status = log_.append(attempt); !status) return status;
-          say("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
-              std::to_string(attempt.segment_id) + ": " + toString(attempt.outcome) +
-              (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
-                                                              " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
-                                                        : " - " + attempt.reason));
+          detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) +
+                 " segment " + std::to_string(attempt.segment_id) + " candidate " +
+                 std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
+                 (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
+                                                                 " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
+                                                           : " - " + attempt.reason));
           if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
         }
       }
       if (probed > 0) ++summary.segments_probed;
+      const std::vector<ProbeAttempt> rows(log_.attempts().begin() + rows_before, log_.attempts().end());
+      say("probing: " + formatSegmentProgress(summary.segments, total_segments, plant.box.id, segment.id, rows,
+                                              candidates.size(), probed > 0, secondsSince(started)));
     }
   }
   summary.probing_s = secondsSince(started);
@@ -644,6 +663,12 @@ Result<ProbeJobSummary> ProbeJob::run() {
     say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
         std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
         (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
+  }
+  std::vector<PlantSegmentation> exported;  // for the report's Figure 10
+  for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});
+  if (auto status = writeLeafSegmentations(std::filesystem::path(log_.path()).parent_path().string(), exported);
+      !status) {
+    say("warning: " + status.error());
   }
 
   if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};

@@ -3,6 +3,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/roadmap.h"
+#include "leaf_probe/probing/report_script.h"
 #include "leaf_probe/sim/ground_truth.h"
 #include "leaf_probe/sim/probe_scoring.h"
 #include "leaf_probe/sim/simulated_chamber.h"
@@ -52,7 +54,22 @@ std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spa
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   const auto started = std::chrono::steady_clock::now();
+  // Every line also goes to <results>/job.log once the folder exists (earlier lines wait in `pending`); detail
+  // lines (one per candidate tried) go only there.
+  std::ofstream job_log;
+  std::vector<std::string> pending;
+  auto to_job_log = [&](const std::string& text) {
+    char stamp[32];
+    std::snprintf(stamp, sizeof(stamp), "[%7.1f s] ",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+    if (job_log.is_open()) {
+      job_log << stamp << text << '\n' << std::flush;
+    } else {
+      pending.push_back(stamp + text);
+    }
+  };
   auto log_line = [&](const std::string& text) {
+    to_job_log(text);
     if (options.progress) options.progress(text);
   };
   auto config_overrides = options.job_overrides;
@@ -141,11 +158,15 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   if (!hardware) return Error{hardware.error()};
   auto log = ResultsLog::open(out, options.resume);
   if (!log) return Error{log.error()};
+  job_log.open(out + "/job.log", std::ios::app);
+  for (const std::string& line : pending) job_log << line << '\n';
+  pending.clear();
   log_line("scene " + scene_config->name + ": " + std::to_string(scene->plant_count) + " plants; results in " + out);
 
   JobAudit totals;
   ProbeJobHooks hooks;
   hooks.progress = log_line;
+  hooks.detail = to_job_log;
   hooks.executing = [&](const std::vector<JointVector>& path, const std::string& what) {
     const ValidationReport report = audit.validate(path, true_surfaces);
     ++totals.paths;
@@ -198,11 +219,22 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   if (auto status = exportGroundTruth(*scene, out + "/ground_truth"); !status) log_line("warning: " + status.error());
   totals.hardware_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const std::string report = formatJobReport(*summary, totals, scene_config->name, job->probe);
-  std::ofstream(out + "/summary.txt") << report;
+  std::ofstream(out + "/summary.txt") << report << formatOutliers(summary->attempts) << "\n"
+                                      << formatOutcomeTable(summary->attempts);
   if (auto status = writeJobSummaryJson(*summary, totals, out + "/summary.json"); !status) {
     log_line("warning: " + status.error());
   }
   SimulatedJobResult result;
+  result.outliers = formatOutliers(summary->attempts);
+  if (options.report) {
+    auto tables = runReportScript(packageDir() + "/scripts/report", out);
+    if (tables) {
+      result.report_tables = *tables;
+      log_line("report: " + out + "/report.html");
+    } else {
+      log_line("warning: " + tables.error());
+    }
+  }
   result.summary = std::move(*summary);
   result.audit = totals;
   result.report = report;

@@ -2,7 +2,7 @@
 // every reachable segment, write the results folder and print the summary, scored against the scene's ground
 // truth. The same ProbeJob runs on the real robot behind the ROS coordinator.
 //   probe_job [--scene mockup_four_plants] [--out DIR] [--resume] [--probe raman_6mm] [--plants 4]
-//             [--config-dir config] [--nodes N]
+//             [--config-dir config] [--nodes N] [--no-report]
 #include <boost/program_options.hpp>
 
 #include <chrono>
@@ -36,7 +36,8 @@ int main(int argc, char** argv) {
       "plants", po::value(&options.plants), "number of plants (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
       "nodes", po::value(&options.roadmap_nodes),
-      "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)");
+      "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)")(
+      "no-report", "do not run scripts/report (report.html and figures) at the end");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -49,6 +50,7 @@ int main(int argc, char** argv) {
     std::cout << desc;
     return 0;
   }
+  options.report = vm.count("no-report") == 0;
   if (options.out.empty()) options.out = "results/" + options.scene + "-" + timestamp();
   const auto started = std::chrono::steady_clock::now();
   options.progress = [&](const std::string& text) {
@@ -60,7 +62,11 @@ int main(int argc, char** argv) {
     std::cerr << "probe_job: " << result.error() << "\n";
     return 1;
   }
-  std::cout << result->report;
+  std::cout << result->report << result->outliers;
+  std::cout << "outcome table  one row per attempt in " << result->results_dir << "/summary.txt\n";
+  if (!result->report_tables.empty()) {
+    std::cout << "\n" << result->report_tables << "report in " << result->results_dir << "/report.html\n";
+  }
   std::cout << "results in " << result->results_dir << "\n";
   // An executed path that touched the true scene is a failure of the run, whatever else went well.
   return result->audit.colliding_paths == 0 ? 0 : 3;

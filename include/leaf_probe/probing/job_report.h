@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/probe_job.h"
@@ -26,5 +27,33 @@ Distribution distributionOf(std::vector<double> values);
 std::string formatJobReport(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& scene,
                             const std::string& probe);
 Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path);
+
+/// Which probed moves the outcome table (and scripts/report) flag: tool or elbow travel above `median_factor` times
+/// the median over the probed moves, or above `absolute_m`.
+struct OutlierRule {
+  double median_factor = 3.0;
+  double absolute_m = 2.0;
+};
+
+/// Per attempt (same order), why it is an outlier under `rule` ("tool 6.40 m > 2 m"), or empty.
+std::vector<std::string> outlierFlags(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule = {});
+
+/// The attempt's reason in a few words for a table ("direct, 2 waypoints", "goal not connected", "no IK solution").
+std::string shortReason(const ProbeAttempt& attempt);
+
+/// One row per attempt, in log order (row k is line k + 1 of probe_attempts.csv): plant, segment, candidate,
+/// outcome, short reason, planning ms, tool and elbow travel, probing errors, outlier flag; headed by the rule.
+std::string formatOutcomeTable(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule = {});
+
+/// The terminal line for one finished leaf segment: progress k/N, the segment's outcome (probed / blocked: a pose
+/// but no collision-free path / unreachable: no collision-free pose), candidates tried of those available, and the
+/// probing time elapsed and (extrapolated) remaining. `rows`: the attempts this run recorded for the segment;
+/// `probed`: the segment counts as probed (maybe by an earlier run on resume).
+std::string formatSegmentProgress(size_t k, size_t n, int plant_id, int segment_id,
+                                  const std::vector<ProbeAttempt>& rows, size_t candidates, bool probed,
+                                  double elapsed_s);
+
+/// The rule and one line per flagged row (for the terminal and the head of summary.txt).
+std::string formatOutliers(const std::vector<ProbeAttempt>& attempts, const OutlierRule& rule = {});
 
 }  // namespace leaf_probe

@@ -99,6 +99,8 @@ struct ProbeJobSummary {
 /// and every path just before it is executed (independent collision audits).
 struct ProbeJobHooks {
   std::function<void(const std::string&)> progress;
+  /// Per-candidate detail (every attempt with its full reason) for a log file; unset: goes to `progress`.
+  std::function<void(const std::string&)> detail;
   std::function<void(ProbeAttempt&, const JointVector& q_probe)> score;
   std::function<void(const std::vector<JointVector>& path, const std::string& what)> executing;
 };
@@ -134,6 +136,7 @@ class ProbeJob {
   std::string describeCollision(const JointVector& q) const;
   void rebuildObstacles(const std::vector<Eigen::Vector3d>& points);
   void say(const std::string& text) const;
+  void detail(const std::string& text) const;
 
   Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);
   struct SweepPass {

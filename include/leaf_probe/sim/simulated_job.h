@@ -1,7 +1,9 @@
 // The main job against the simulated chamber (the embedded default): loads every config file (strict), builds or
 // loads the roadmap, renders the scene into the simulated sensors, runs ProbeJob, audits every executed path
 // against the scene's true surfaces, scores each probe against ground truth and writes the results folder
-// (probe_attempts.csv, chamber_map.pcd, plant_<i>_scan.pcd, ground_truth_*, summary.txt, summary.json).
+// (probe_attempts.csv, chamber_map.pcd, plant_<i>_scan.pcd, plant_<i>_segments.pcd, segments.csv, candidates.csv,
+// ground_truth_*, summary.txt with the outcome table, summary.json, job.log with every progress and detail line,
+// and, from scripts/report, report.html and the figures).
 #pragma once
 
 #include <functional>
@@ -24,6 +26,7 @@ struct SimulatedJobOptions {
   int roadmap_nodes = 0;                               ///< roadmap size; default from planner.yaml
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
+  bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
 };
 
 struct SimulatedJobResult {
@@ -31,6 +34,8 @@ struct SimulatedJobResult {
   JobAudit audit;
   std::string report;
   std::string results_dir;
+  std::string outliers;       ///< one line naming the flagged moves of the outcome table (in summary.txt)
+  std::string report_tables;  ///< what scripts/report printed (Table 4 and 5 next to the paper's); empty if none
 };
 
 /// Fails for bad configuration or scene files, or when the job cannot go on (then the rows written so far stay).
