@@ -39,7 +39,7 @@ Result<std::string> runReportScript(const std::string& script, const std::string
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  std::vector<std::string> args = {python, script, results_dir};
+  std::vector<std::string> args = {python, script, results_dir, "--tables-only"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -60,7 +60,7 @@ Result<std::string> runReportScript(const std::string& script, const std::string
   }
   const std::string how = WIFEXITED(wstatus) ? "exit status " + std::to_string(WEXITSTATUS(wstatus))
                                              : "signal " + std::to_string(WTERMSIG(wstatus));
-  return Error{script + " failed (" + how + "; see " + log + "): " + lastLines(output.str(), 2)};
+  return Error{script + " failed (" + how + "; see " + log + "): " + lastLines(output.str(), 1)};
 }
 
 }  // namespace leaf_probe

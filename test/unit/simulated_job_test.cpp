@@ -68,9 +68,24 @@ TEST_F(SimulatedJobTest, ProbesArePlacedAtTheStandOffAlongTheTrueNormal) {
 TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
   ASSERT_TRUE(result_->ok()) << result_->error();
   for (const char* file : {"probe_attempts.csv", "chamber_map.pcd", "plant_0_scan.pcd", "summary.txt", "summary.json",
-                           "ground_truth_leaves.ply"}) {
+                           "ground_truth_leaves.ply", "plant_0_segments.pcd", "segments.csv", "candidates.csv",
+                           "job.log", "report.html", "fig10_plant_0.png", "travel_per_move.png"}) {
     EXPECT_TRUE(fs::exists(fs::path(out_) / file)) << file;
   }
+  EXPECT_NE((*result_)->report_tables.find("Table 4"), std::string::npos) << (*result_)->report_tables;
+  // summary.txt: the figures, then one row per attempt.
+  std::ifstream summary(fs::path(out_) / "summary.txt");
+  std::string text((std::istreambuf_iterator<char>(summary)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("== probe attempts: " + std::to_string((*result_)->summary.attempts.size()) + " rows"),
+            std::string::npos)
+      << text;
+  // job.log keeps a line for every attempt recorded.
+  std::ifstream log(fs::path(out_) / "job.log");
+  size_t attempt_lines = 0;
+  for (std::string line; std::getline(log, line);) {
+    attempt_lines += line.find("] probe ") != std::string::npos || line.find("] skipped: ") != std::string::npos;
+  }
+  EXPECT_EQ(attempt_lines, (*result_)->summary.attempts.size());
   auto rows = ResultsLog::readCsv((fs::path(out_) / "probe_attempts.csv").string());
   ASSERT_TRUE(rows.ok()) << rows.error();
   EXPECT_EQ(rows->size(), (*result_)->summary.attempts.size());
