@@ -11,8 +11,8 @@ namespace leaf_probe {
 /// Exit status of scripts/report when matplotlib or numpy cannot be imported.
 constexpr int kReportMissingLibraryExit = 3;
 
-/// Runs `python script results_dir --tables-only`, its stdout and stderr going to `<results_dir>/report.log`. Returns what it
-/// printed (Table 4 and Table 5, ours next to the paper's) or why there is no report.
+/// Runs `python script results_dir --tables-only`, its stdout and stderr going to `<results_dir>/report.log`. Returns
+/// what it printed (Table 4 and Table 5, ours next to the paper's) or why there is no report.
 Result<std::string> runReportScript(const std::string& script, const std::string& results_dir,
                                     const std::string& python = "/usr/bin/python3");
 
