@@ -2,6 +2,7 @@
 
 #include <ros/package.h>
 
+#include <cstdio>
 #include <stdexcept>
 
 #include "leaf_probe/sim/simulated_job.h"
@@ -50,6 +51,12 @@ bool ProbeCoordinator::onRunJob(leaf_probe::RunJob::Request& request, leaf_probe
     leaf_probe::JobProgress msg;
     msg.stage = text.substr(0, text.find(':'));
     msg.done = ++steps;
+    // Probing lines say "probing: segment k/N ...": progress in segments.
+    unsigned k = 0, n = 0;
+    if (msg.stage == "probing" && std::sscanf(text.c_str(), "probing: segment %u/%u", &k, &n) == 2) {
+      msg.done = k;
+      msg.total = n;
+    }
     msg.message = text;
     progress_pub_.publish(msg);
     ROS_INFO_STREAM("probe_coordinator: " << text);

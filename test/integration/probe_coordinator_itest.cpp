@@ -36,7 +36,13 @@ TEST(ProbeCoordinator, RunsTheSimulatedJobAndReportsProgress) {
   bool saw_mapping = false, saw_probe = false;
   for (const auto& p : progress) {
     saw_mapping |= p.stage == "mapping";
-    saw_probe |= p.stage.rfind("probe", 0) == 0;
+    if (p.stage == "probing") {
+      // One message per leaf segment: segment k of N.
+      saw_probe = true;
+      EXPECT_GT(p.total, 0u) << p.message;
+      EXPECT_GE(p.done, 1u) << p.message;
+      EXPECT_LE(p.done, p.total) << p.message;
+    }
   }
   EXPECT_TRUE(saw_mapping);
   EXPECT_TRUE(saw_probe);
