@@ -2,6 +2,7 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -9,6 +10,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/roadmap.h"
+#include "leaf_probe/probing/report_script.h"
 
 namespace leaf_probe {
 
@@ -70,6 +72,26 @@ Status checkOrWriteIdentity(const std::string& out, bool resume, const std::map<
 
 }  // namespace
 
+JobLog::JobLog() : started_(std::chrono::steady_clock::now()) {}
+
+void JobLog::open(const std::string& path) {
+  out_.open(path, std::ios::app);
+  for (const std::string& line : pending_) out_ << line << '\n';
+  out_ << std::flush;
+  pending_.clear();
+}
+
+void JobLog::write(const std::string& text) {
+  char stamp[32];
+  std::snprintf(stamp, sizeof(stamp), "[%7.1f s] ",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
+  if (out_.is_open()) {
+    out_ << stamp << text << '\n' << std::flush;
+  } else {
+    pending_.push_back(stamp + text);
+  }
+}
+
 LocalMappingConfig JobSetup::localMapping() const {
   LocalMappingConfig c;
   c.depth_filter = job.depth_filter;
@@ -83,10 +105,13 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   JobSetup setup;
   setup.config_dir = options.config_dir;
   setup.world = options.world;
-  setup.progress = options.progress;
-  auto say = [&](const std::string& text) {
-    if (options.progress) options.progress(text);
+  setup.report = options.report;
+  setup.job_log = std::make_shared<JobLog>();
+  setup.progress = [log = setup.job_log, progress = options.progress](const std::string& text) {
+    log->write(text);
+    if (progress) progress(text);
   };
+  auto say = setup.progress;
   if (options.out.empty()) return Error{"a results folder must be given (a job never writes where it was not told)"};
   if (options.plants && *options.plants < 1) {
     return Error{"the number of plants must be at least 1 (got " + std::to_string(*options.plants) + ")"};
@@ -165,6 +190,7 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   if (!log) return Error{log.error()};
   setup.log = std::make_unique<ResultsLog>(std::move(*log));
   setup.out = options.out;
+  setup.job_log->open(options.out + "/job.log");
   const std::map<std::string, std::string> identity = {{"world", options.world},
                                                        {"probe", setup.job.probe},
                                                        {"num_plants", std::to_string(setup.job.num_plants)},
@@ -173,8 +199,11 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   return setup;
 }
 
-Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& hooks,
+Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& caller_hooks,
                             JobRunContext& context) {
+  ProbeJobHooks hooks = caller_hooks;
+  hooks.progress = setup.progress;
+  hooks.detail = [log = setup.job_log](const std::string& text) { log->write(text); };
   ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, *setup.planner,
                      *setup.segmenter, hardware, *setup.log, hooks);
   auto summary = probe_job.run();
@@ -193,9 +222,20 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
       std::chrono::duration<double>(std::chrono::steady_clock::now() - setup.started).count();
   JobRunResult result;
   result.report = formatJobReport(*summary, context.audit, setup.world, setup.job.probe);
-  std::ofstream(setup.out + "/summary.txt") << result.report;
+  result.outliers = formatOutliers(summary->attempts);
+  std::ofstream(setup.out + "/summary.txt") << result.report << result.outliers << "\n"
+                                            << formatOutcomeTable(summary->attempts);
   if (auto status = writeJobSummaryJson(*summary, context.audit, setup.out + "/summary.json"); !status) {
-    if (setup.progress) setup.progress("warning: " + status.error());
+    setup.progress("warning: " + status.error());
+  }
+  if (setup.report) {
+    auto tables = runReportScript(packageDir() + "/scripts/report", setup.out);
+    if (tables) {
+      result.report_tables = *tables;
+      setup.progress("report: " + setup.out + "/report.html");
+    } else {
+      setup.progress("warning: " + tables.error());
+    }
   }
   result.summary = std::move(*summary);
   return result;

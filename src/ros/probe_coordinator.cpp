@@ -2,6 +2,7 @@
 
 #include <ros/package.h>
 
+#include <cstdio>
 #include <stdexcept>
 
 #include "leaf_probe/probing/job_setup.h"
@@ -44,6 +45,7 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
+  pnh.param("report", report_, true);
   if (roadmap_nodes_ < 0 || max_candidates_per_segment_ < 0) {
     throw std::invalid_argument("~roadmap_nodes and ~max_candidates_per_segment must not be negative");
   }
@@ -108,6 +110,12 @@ void ProbeCoordinator::progress(const std::string& text) {
   leaf_probe::JobProgress msg;
   msg.stage = text.substr(0, text.find(':'));
   msg.done = ++steps_;
+  // Probing lines say "probing: segment k/N ...": progress in segments.
+  unsigned k = 0, n = 0;
+  if (msg.stage == "probing" && std::sscanf(text.c_str(), "probing: segment %u/%u", &k, &n) == 2) {
+    msg.done = k;
+    msg.total = n;
+  }
   msg.message = text;
   progress_pub_.publish(msg);
   ROS_INFO_STREAM("probe_coordinator: " << text);
@@ -145,6 +153,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJob
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.probe = goal.probe;
+  options.report = report_;
   if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
   const int limit = max_candidates_per_segment_;
@@ -189,6 +198,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
   options.world = world_;
+  options.report = report_;
   const int limit = max_candidates_per_segment_;
   const int per_segment = static_cast<int>(goal.probes_per_segment);
   options.job_overrides = [limit, per_segment](ProbeJobConfig& c) {

@@ -3,6 +3,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -50,7 +51,8 @@ std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spa
 }  // namespace
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
-  auto log_line = [&](const std::string& text) {
+  // Until the results folder is open, lines go to the caller only; then also to job.log.
+  std::function<void(const std::string&)> log_line = [&](const std::string& text) {
     if (options.progress) options.progress(text);
   };
   const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
@@ -69,8 +71,10 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.world = scene_config->name;
   setup_options.job_overrides = options.job_overrides;
   setup_options.progress = options.progress;
+  setup_options.report = options.report;
   auto setup = prepareJob(setup_options);
   if (!setup) return Error{setup.error()};
+  log_line = setup->progress;
   const std::string& out = setup->out;
 
   auto kinect = loadSection<KinectConfig>(options.config_dir + "/sim.yaml", "kinect", &loadKinectConfig);
@@ -140,6 +144,8 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   if (!run) return Error{run.error()};
   if (auto status = exportGroundTruth(*scene, out + "/ground_truth"); !status) log_line("warning: " + status.error());
   SimulatedJobResult result;
+  result.outliers = run->outliers;
+  result.report_tables = run->report_tables;
   result.summary = std::move(run->summary);
   result.audit = totals;
   result.report = run->report;

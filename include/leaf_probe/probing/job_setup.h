@@ -5,10 +5,12 @@
 #pragma once
 
 #include <chrono>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/result.h"
@@ -34,6 +36,21 @@ struct JobSetupOptions {
   std::string world;
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
+  bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
+};
+
+/// `<results>/job.log`: every progress line and every candidate's detail, stamped with the time since the job
+/// started. Lines from before the folder exists wait until it does.
+class JobLog {
+ public:
+  JobLog();
+  void open(const std::string& path);
+  void write(const std::string& text);
+
+ private:
+  std::chrono::steady_clock::time_point started_;
+  std::ofstream out_;
+  std::vector<std::string> pending_;
 };
 
 /// Everything a job needs besides its hardware.
@@ -51,7 +68,9 @@ struct JobSetup {
   std::unique_ptr<PrmcePlanner> planner;
   std::string out;
   std::unique_ptr<ResultsLog> log;
-  std::function<void(const std::string&)> progress;
+  std::function<void(const std::string&)> progress;  ///< the caller's progress, also written to job.log
+  std::shared_ptr<JobLog> job_log;
+  bool report = true;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   /// The mapping settings for a LocalChamberHardware (job.yaml mapping section, the calibrated Kinect mount).
@@ -69,7 +88,9 @@ struct JobRunContext {
 
 struct JobRunResult {
   ProbeJobSummary summary;
-  std::string report;  ///< summary.txt, as printed
+  std::string report;         ///< the summary figures (the head of summary.txt), as printed
+  std::string outliers;       ///< one line naming the flagged moves of the outcome table (in summary.txt)
+  std::string report_tables;  ///< what scripts/report printed (Table 4 and 5 next to the paper's); empty if none
 };
 
 /// Runs the job on `hardware` and writes plant_<i>_scan.pcd, summary.txt and summary.json into the results folder.

@@ -115,6 +115,8 @@ struct JobStageEvent {
 struct ProbeJobHooks {
   std::function<void(const std::string&)> progress;
   std::function<void(const JobStageEvent&)> stage;
+  /// Per-candidate detail (every attempt with its full reason) for a log file; unset: goes to `progress`.
+  std::function<void(const std::string&)> detail;
   std::function<void(ProbeAttempt&, const JointVector& q_probe)> score;
   std::function<void(const std::vector<JointVector>& path, const std::string& what)> executing;
 };
@@ -151,6 +153,7 @@ class ProbeJob {
   void rebuildObstacles(const std::vector<Eigen::Vector3d>& points);
   void say(const std::string& text) const;
   void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0);
+  void detail(const std::string& text) const;
 
   // The stages of run(), in order.
   Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);

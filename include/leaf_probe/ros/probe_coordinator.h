@@ -47,6 +47,7 @@ class ProbeCoordinator {
   std::string config_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
+  bool report_ = true;  ///< ~report: scripts/report at the end of each job
   RosChamberHardwareConfig ros_config_;
 
   Server server_;
