@@ -341,12 +341,17 @@ Status KinectMapperNode::capture(leaf_probe::CaptureView::Response& response) {
           << seconds(update->total_ms) << " ms)";
   response.message = message.str();
   ROS_INFO_STREAM("capture_view: " << response.message);
-  publishMap(stamp);
+  cloud_pub_.publish(response.cloud);
+  publishCells(stamp);
   return Status::Ok();
 }
 
 void KinectMapperNode::publishMap(const ros::Time& stamp) {
   cloud_pub_.publish(toRosCloud(mapper_->pointsFloat(), base_frame_, stamp));
+  publishCells(stamp);
+}
+
+void KinectMapperNode::publishCells(const ros::Time& stamp) {
   visualization_msgs::MarkerArray array;
   visualization_msgs::Marker clear;
   clear.action = visualization_msgs::Marker::DELETEALL;

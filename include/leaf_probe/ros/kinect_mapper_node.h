@@ -70,7 +70,8 @@ class KinectMapperNode {
   Result<Isometry> cameraPose(const std::string& camera_frame, const ros::Time& stamp);
   Result<std::vector<Obb>> knownBoxes(const ros::Time& stamp);
   Status capture(leaf_probe::CaptureView::Response& response);
-  void publishMap(const ros::Time& stamp);
+  void publishMap(const ros::Time& stamp);    // chamber_cloud and the occupied cells
+  void publishCells(const ros::Time& stamp);  // the occupied cells only
 
   std::string base_frame_ = "base_link";
   double capture_timeout_s_ = 3.0;
