@@ -171,6 +171,16 @@ class KinectMapperSynthetic : public ::testing::Test {
     image_.step = image_.width * 2;
     image_.data.resize(depth.depth_mm.size() * 2);
     std::memcpy(image_.data.data(), depth.depth_mm.data(), image_.data.size());
+    // The same frame as 32FC1 metres (NaN = no return), as some drivers publish it.
+    image_metres_ = image_;
+    image_metres_.encoding = sensor_msgs::image_encodings::TYPE_32FC1;
+    image_metres_.step = image_.width * 4;
+    std::vector<float> metres(depth.depth_mm.size());
+    for (size_t i = 0; i < metres.size(); ++i) {
+      metres[i] = depth.depth_mm[i] > 0 ? depth.depth_mm[i] * 1e-3f : std::nanf("");
+    }
+    image_metres_.data.resize(metres.size() * 4);
+    std::memcpy(image_metres_.data.data(), metres.data(), image_metres_.data.size());
     const PinholeIntrinsics& k = depth.intrinsics;
     info_.width = image_.width;
     info_.height = image_.height;
@@ -181,7 +191,7 @@ class KinectMapperSynthetic : public ::testing::Test {
       ros::WallRate rate(10.0);
       while (running_ && ros::ok()) {
         if (publishing_) {
-          sensor_msgs::Image image = image_;
+          sensor_msgs::Image image = metres_ ? image_metres_ : image_;
           sensor_msgs::CameraInfo info = info_;
           image.header.stamp = info.header.stamp = ros::Time::now();
           image.header.frame_id = info.header.frame_id = frame_.load() ? kSyntheticFrame : kFrameWithoutTf;
@@ -201,6 +211,7 @@ class KinectMapperSynthetic : public ::testing::Test {
     publisher_.join();
   }
 
+  void checkGeometry(const leaf_probe::CaptureView& srv) const;
   leaf_probe::CaptureView capture() {
     leaf_probe::CaptureView srv;
     EXPECT_TRUE(ros::service::call("/synthetic/capture_view", srv));
@@ -210,15 +221,26 @@ class KinectMapperSynthetic : public ::testing::Test {
   ros::NodeHandle nh_;
   tf2_ros::StaticTransformBroadcaster broadcaster_;
   Isometry T_base_camera_;
-  sensor_msgs::Image image_;
+  sensor_msgs::Image image_, image_metres_;
   sensor_msgs::CameraInfo info_;
   ros::Publisher image_pub_, info_pub_;
-  std::atomic<bool> running_{true}, publishing_{true}, frame_{true};
+  std::atomic<bool> running_{true}, publishing_{true}, frame_{true}, metres_{false};
   std::thread publisher_;
 };
 
-TEST_F(KinectMapperSynthetic, TheFusedCloudLiesOnTheBoxesSurfaces) {
+TEST_F(KinectMapperSynthetic, TheFusedCloudLiesOnTheBoxesSurfaces) { checkGeometry(capture()); }
+
+TEST_F(KinectMapperSynthetic, DepthInMetresGivesTheSameMap) {
+  const size_t millimetres = capture().response.total_points;
+  std_srvs::Trigger clear;
+  ASSERT_TRUE(ros::service::call("/synthetic/clear_map", clear));
+  metres_ = true;
   const leaf_probe::CaptureView srv = capture();
+  checkGeometry(srv);
+  EXPECT_EQ(srv.response.total_points, millimetres);
+}
+
+void KinectMapperSynthetic::checkGeometry(const leaf_probe::CaptureView& srv) const {
   ASSERT_TRUE(srv.response.success) << srv.response.message;
   EXPECT_GT(srv.response.flying_pixels, 0u);  // the box's edges
   EXPECT_EQ(srv.response.self_filtered, 0u);  // ~self_filter false
@@ -258,6 +280,16 @@ TEST_F(KinectMapperSynthetic, ACameraFrameWithoutTfIsATfErrorNamingFramesAndStam
   ASSERT_TRUE(ros::service::call("/synthetic/segment_plants", plants));
   EXPECT_FALSE(plants.response.success);  // nothing was added
   EXPECT_NE(plants.response.message.find("map is empty"), std::string::npos) << plants.response.message;
+}
+
+TEST_F(KinectMapperSynthetic, TheSelfFilterWithoutJointStatesIsAnError) {
+  ASSERT_TRUE(waitForService("/nojoints/capture_view"));
+  leaf_probe::CaptureView srv;
+  ASSERT_TRUE(ros::service::call("/nojoints/capture_view", srv));
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_NE(srv.response.message.find("self-filter: no joint state received on /nobody_publishes_joint_states"),
+            std::string::npos)
+      << srv.response.message;
 }
 
 TEST_F(KinectMapperSynthetic, ClearMapEmptiesTheMap) {
