@@ -130,7 +130,7 @@ Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometr
   std::vector<GrownBox> boxes;
   boxes.reserve(known_boxes.size());
   for (const Obb& box : known_boxes) boxes.emplace_back(box, config_.self_filter_margin_m);
-  octomap::Pointcloud scan;
+  octomap::Pointcloud scan, known_scan;
   scan.reserve(projected->size());
   std::vector<Eigen::Vector3f> accepted;
   accepted.reserve(projected->size());
@@ -144,6 +144,7 @@ Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometr
     }
     if (known) {
       ++update.self_filtered;
+      known_scan.push_back(p.x(), p.y(), p.z());
       continue;
     }
     accepted.push_back(p);
@@ -152,14 +153,27 @@ Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometr
   update.inserted = accepted.size();
   update.filter_ms = msSince(start);
 
-  // Fuse: rays from the camera mark their end cells occupied and the cells they pass free. Discretised: one ray
-  // per end cell, so the cost follows the seen surface in cells, not the pixel count.
+  // Fuse: rays from the camera mark their end cells occupied and the cells they pass free (a cell that is an end
+  // cell of this view is never made free by it). Discretised: one ray per end cell, so the cost follows the seen
+  // surface in cells, not the pixel count. Rays to self-filtered points (the floor, a wall, the arm) are free space
+  // as well, up to their end cell, which is left as it was: most of what clears a moved object ends on the chamber.
   const Clock::time_point fuse_start = Clock::now();
-  const Eigen::Vector3d origin = T_base_camera.translation();
-  tree_->octree.insertPointCloud(scan, octomap::point3d(origin.x(), origin.y(), origin.z()),
-                                 config_.octomap.max_range_m, /*lazy_eval=*/true, /*discretize=*/true);
-  tree_->octree.updateInnerOccupancy();  // once per view instead of once per updated cell
-  tree_->octree.prune();                 // merges the clamped free space: fewer nodes to search and keep
+  const Eigen::Vector3d origin_m = T_base_camera.translation();
+  const octomap::point3d origin(origin_m.x(), origin_m.y(), origin_m.z());
+  octomap::KeySet free_cells, occupied_cells;
+  octomap::OcTree& tree = tree_->octree;
+  tree.computeDiscreteUpdate(scan, origin, free_cells, occupied_cells, config_.octomap.max_range_m);
+  if (known_scan.size() > 0) {
+    octomap::KeySet known_free, known_ends;
+    tree.computeDiscreteUpdate(known_scan, origin, known_free, known_ends, config_.octomap.max_range_m);
+    for (const octomap::OcTreeKey& key : known_free) {
+      if (!occupied_cells.count(key)) free_cells.insert(key);
+    }
+  }
+  for (const octomap::OcTreeKey& key : free_cells) tree.updateNode(key, false, /*lazy_eval=*/true);
+  for (const octomap::OcTreeKey& key : occupied_cells) tree.updateNode(key, true, /*lazy_eval=*/true);
+  tree.updateInnerOccupancy();  // once per view instead of once per updated cell
+  tree.prune();                 // merges the clamped free space: fewer nodes to search and keep
   pcl::PointCloud<pcl::PointXYZ> merged;
   merged.reserve(points_.size() + accepted.size());
   for (const Eigen::Vector3f& p : points_) {

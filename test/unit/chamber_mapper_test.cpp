@@ -187,6 +187,30 @@ TEST(ChamberMapper, AnObjectThatMovedIsClearedByTheViewsThatSeeThroughIt) {
   EXPECT_EQ(mapper.stats().cleared, second->cleared + third->cleared);
 }
 
+TEST(ChamberMapper, RaysToSelfFilteredSurfacesClearToo) {
+  // The floor is a known box (a fixed chamber part): its points never enter the map, but the rays that end on it
+  // still show the space above it free, so an object that moved away is cleared.
+  const Aabb object{{0.10, -0.05, 0.0}, {0.20, 0.05, 0.25}};
+  Obb floor;
+  floor.center = {0.0, 0.0, -0.025};
+  floor.half_extents_m = {3.0, 3.0, 0.025};
+  const Isometry T = lookAt(kEyeAbove, Eigen::Vector3d::Zero());
+  const PinholeIntrinsics k = kinectIntrinsics(kImageScale);
+  const Aabb above_margin{object.min_m + Eigen::Vector3d(0, 0, 0.04), object.max_m};
+
+  ChamberMapper mapper;
+  ASSERT_TRUE(mapper.addView(renderBoxes({kFloor, object}, T, k), T, {floor}).ok());
+  ASSERT_GT(pointsInside(mapper, above_margin), 500u);
+  for (const Eigen::Vector3d& p : mapper.points()) ASSERT_TRUE(object.contains(p, 0.002)) << p.transpose();
+  for (int view = 0; view < 2; ++view) {
+    auto update = mapper.addView(renderBoxes({kFloor}, T, k), T, {floor});
+    ASSERT_TRUE(update.ok()) << update.error();
+    EXPECT_EQ(update->inserted, 0u);  // only the floor is seen, and it is known
+  }
+  EXPECT_EQ(pointsInside(mapper, above_margin), 0u);
+  EXPECT_GT(mapper.stats().cleared, 500u);
+}
+
 TEST(ChamberMapper, PointsInsideKnownBoxesAndTheirMarginAreDropped) {
   const Aabb pillar{{0.10, -0.05, 0.0}, {0.20, 0.05, 0.25}};
   const Isometry T = lookAt(kEyeAbove, Eigen::Vector3d::Zero());
