@@ -26,13 +26,18 @@ struct View {
 
 // Floor, back and side walls of a 1 x 1.8 m chamber and four "plants" (boxes on pots) in a row; cameras at the
 // chamber's open front, like the job's three imaging views.
+const std::vector<Aabb> kChamber = {{{0.35, -0.9, -0.6}, {1.35, 0.9, -0.55}},
+                                    {{1.35, -0.9, -0.6}, {1.40, 0.9, 1.0}},
+                                    {{0.35, -0.95, -0.6}, {1.35, -0.9, 1.0}},
+                                    {{0.35, 0.9, -0.6}, {1.35, 0.95, 1.0}}};
+
 const std::vector<View>& views() {
   static const std::vector<View> kViews = [] {
-    const std::vector<Aabb> scene = {
-        {{0.35, -0.9, -0.6}, {1.35, 0.9, -0.55}},     {{1.35, -0.9, -0.6}, {1.40, 0.9, 1.0}},
-        {{0.35, -0.95, -0.6}, {1.35, -0.9, 1.0}},     {{0.35, 0.9, -0.6}, {1.35, 0.95, 1.0}},
-        {{0.72, -0.57, -0.55}, {0.98, -0.33, -0.07}}, {{0.72, -0.27, -0.55}, {0.98, -0.03, -0.10}},
-        {{0.72, 0.03, -0.55}, {0.98, 0.27, -0.12}},   {{0.72, 0.33, -0.55}, {0.98, 0.57, -0.08}}};
+    std::vector<Aabb> scene = kChamber;
+    scene.insert(scene.end(), {{{0.72, -0.57, -0.55}, {0.98, -0.33, -0.07}},
+                               {{0.72, -0.27, -0.55}, {0.98, -0.03, -0.10}},
+                               {{0.72, 0.03, -0.55}, {0.98, 0.27, -0.12}},
+                               {{0.72, 0.33, -0.55}, {0.98, 0.57, -0.08}}});
     const leaf_probe::PinholeIntrinsics k = leaf_probe::test::kinectIntrinsics();
     std::vector<View> out;
     for (const auto& [eye, target] :
@@ -47,18 +52,27 @@ const std::vector<View>& views() {
   return kViews;
 }
 
-// The robot's wrist near the camera and the mobile base: what the self-filter drops.
-std::vector<Obb> knownBoxes() {
+// The mobile base, and with `chamber` the floor and walls too (the fixed boxes of the robot model): what the
+// self-filter drops.
+std::vector<Obb> knownBoxes(bool chamber = false) {
   Obb base;
   base.center = {0.0, 0.0, -0.3};
   base.half_extents_m = {0.4, 0.35, 0.3};
-  return {base};
+  std::vector<Obb> boxes = {base};
+  if (!chamber) return boxes;
+  for (const Aabb& wall : kChamber) {
+    Obb box;
+    box.center = (wall.min_m + wall.max_m) / 2.0;
+    box.half_extents_m = (wall.max_m - wall.min_m) / 2.0;
+    boxes.push_back(box);
+  }
+  return boxes;
 }
 
 void BM_ChamberMapper(benchmark::State& state) {
   ChamberMapperConfig config;
   config.octomap.resolution_m = state.range(0) / 1000.0;
-  const std::vector<Obb> known = knownBoxes();
+  const std::vector<Obb> known = knownBoxes(state.range(1) != 0);
   size_t points = 0;
   double filter_ms = 0.0, octomap_ms = 0.0, voxel_ms = 0.0;
   for (auto _ : state) {
@@ -107,7 +121,12 @@ void BM_ClassicMergeNoOctomap(benchmark::State& state) {
   state.counters["map_points"] = static_cast<double>(points);
 }
 
-BENCHMARK(BM_ChamberMapper)->ArgName("octomap_mm")->Arg(10)->Arg(20)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ChamberMapper)
+    ->ArgNames({"octomap_mm", "chamber_known"})
+    ->Args({10, 0})
+    ->Args({20, 0})
+    ->Args({20, 1})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClassicMergeNoOctomap)->Unit(benchmark::kMillisecond);
 
 }  // namespace
