@@ -86,9 +86,10 @@ class ChamberMapper {
   ChamberMapper& operator=(ChamberMapper&&) noexcept;
 
   /// Filters, back-projects with `T_base_camera` (camera optical frame -> base_link), drops points inside
-  /// `known_boxes` (base_link) + margin, fuses the rest into the OctoMap from the camera origin and updates the
-  /// map. Fails, leaving the map unchanged, for a malformed image (size, intrinsics), a non-finite pose, or an
-  /// image without a single pixel in the depth range.
+  /// `known_boxes` (base_link) + margin, fuses the rest into the OctoMap from the camera origin (the rays to the
+  /// dropped points clear the cells they cross, their end cells are not updated) and updates the map. Fails, leaving
+  /// the map unchanged, for a malformed image (size, intrinsics), a non-finite pose, or an image without a single pixel
+  /// in the depth range.
   Result<ViewUpdate> addView(const DepthImage& image, const Isometry& T_base_camera,
                              const std::vector<Obb>& known_boxes);
 
