@@ -140,6 +140,15 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${name} leaf_probe_core ${TEST_ORACLE_LIBS} benchmark::benchmark)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
+
+  # ROS scenario benchmarks: test/bench/ros/<name>.cpp -> a node in the package (started by a launch file there).
+  file(GLOB ROS_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/bench/ros/*.cpp)
+  foreach(source ${ROS_BENCH_SOURCES})
+    get_filename_component(name ${source} NAME_WE)
+    add_executable(${name} ${source})
+    target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
+    target_link_libraries(${name} leaf_probe_ros)
+  endforeach()
 endif()
 
 install(TARGETS leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -1,4 +1,4 @@
-# Fake UR controller (driver area): ports of the real controller on 127.0.0.1, UR10 limits. Units in key names.
+# Fake UR controller (fake_ur area): ports of the real controller on 127.0.0.1, UR10 limits. Units in key names.
 fake_ur_controller:
   bind_address: 127.0.0.1
   urscript_port: 30002

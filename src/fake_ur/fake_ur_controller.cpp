@@ -32,6 +32,7 @@ namespace {
 constexpr int kPollTimeoutMs = 2;         // client loops: how often they look for a new control tick
 constexpr int kAcceptPollTimeoutMs = 50;  // listeners: how often they look at the stop flag
 constexpr size_t kMaxLogLines = 100;
+constexpr int kListenBacklog = 64;  // pending connections per port before the kernel drops SYNs
 constexpr size_t kMaxScriptBytes = 1 << 20;        // a client that sends more without a newline is dropped
 constexpr double kDefaultJointAcceleration = 1.4;  // URScript movej defaults (rad/s^2, rad/s)
 constexpr double kDefaultJointSpeed = 1.05;
@@ -83,7 +84,7 @@ Result<int> listenOn(const std::string& address, int port, int& bound_port) {
     ::close(fd);
     return Error{"bad bind address '" + address + "'"};
   }
-  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0 || ::listen(fd, 8) != 0) {
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0 || ::listen(fd, kListenBacklog) != 0) {
     const std::string reason = std::strerror(errno);
     ::close(fd);
     return Error{"cannot listen on " + address + ":" + std::to_string(port) + ": " + reason};

@@ -234,8 +234,7 @@ class MinimalControllerTest : public ::testing::Test {
 MinimalController* MinimalControllerTest::controller_ = nullptr;
 
 TEST_F(MinimalControllerTest, GarbageNeverCrashesTheDriverAndSendsNoMotion) {
-  ASSERT_TRUE(spinUntil([&] { return controller_->garbageConnections() >= 12 && status_.rejected_packets > 20; },
-                        60.0))
+  ASSERT_TRUE(spinUntil([&] { return controller_->garbageConnections() >= 12 && status_.rejected_packets > 20; }, 60.0))
       << controller_->garbageConnections() << " garbage connections, " << status_.rejected_packets << " rejected";
   // The driver is alive (still publishing status) and not ready.
   const int before = status_count_;
@@ -250,8 +249,8 @@ TEST_F(MinimalControllerTest, GarbageNeverCrashesTheDriverAndSendsNoMotion) {
   ASSERT_TRUE(spinUntil([&] { return client_->getState().isDone(); }, 10.0));
   EXPECT_EQ(client_->getResult()->code, Result::NOT_READY) << client_->getResult()->message;
   EXPECT_TRUE(controller_->programs().empty()) << "motion was sent to a controller answering garbage";
-  std::cout << "figure: " << controller_->garbageConnections() << " garbage connections, "
-            << status_.rejected_packets << " packets rejected, driver alive" << std::endl;
+  std::cout << "figure: " << controller_->garbageConnections() << " garbage connections, " << status_.rejected_packets
+            << " packets rejected, driver alive" << std::endl;
 }
 
 TEST_F(MinimalControllerTest, ExecutesAPathOnAnOlderController) {

@@ -29,8 +29,8 @@ TEST(UrDriverSimTime, StampsAndMotionFollowTheControllersClock) {
     }
   });
   leaf_probe::RobotStatus status;
-  auto status_sub = nh.subscribe<leaf_probe::RobotStatus>("robot_status", 10,
-                                                          [&](const leaf_probe::RobotStatusConstPtr& m) { status = *m; });
+  auto status_sub = nh.subscribe<leaf_probe::RobotStatus>(
+      "robot_status", 10, [&](const leaf_probe::RobotStatusConstPtr& m) { status = *m; });
   Client client(nh, "execute_path", false);
   ASSERT_TRUE(spinUntil([&] { return client.isServerConnected() && status.ready && count > 50; }, 30.0))
       << status.not_ready_reason;
