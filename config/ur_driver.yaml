@@ -21,6 +21,8 @@ ur_driver:
   servo_min_step_s: 0.008
   servo_lookahead_s: 0.1
   servo_gain: 300.0
+  tool_speed_m_s: 0.1             # movel (MODE_MOVEL)
+  tool_acceleration_m_s2: 1.2
   stop_acceleration_rad_s2: 20.0   # stopj on cancel / stop: 1 rad/s halts in 50 ms
   # Path checks (config/robot.yaml operating limits).
   joint_lower_rad: [-6.283185, -6.283185, -6.283185, -6.283185, -6.283185, -6.283185]

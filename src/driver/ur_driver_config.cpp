@@ -34,6 +34,8 @@ Result<UrDriverConfig> loadUrDriverConfig(const YAML::Node& node, const std::str
   r.read("servo_lookahead_s", m.servo_lookahead_s, 0.03, 0.2);
   r.read("servo_gain", m.servo_gain, 100.0, 2000.0);
   r.read("stop_acceleration_rad_s2", m.stop_acceleration_rad_s2, 0.1, 40.0);
+  r.read("tool_speed_m_s", m.tool_speed_m_s, 0.001, 3.0);
+  r.read("tool_acceleration_m_s2", m.tool_acceleration_m_s2, 0.001, 15.0);
 
   std::array<double, kNumJoints> lower{}, upper{};
   for (int i = 0; i < kNumJoints; ++i) {

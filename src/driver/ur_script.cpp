@@ -107,6 +107,24 @@ std::string servojProgram(const std::vector<JointVector>& path, const std::vecto
   return program;
 }
 
+std::string movelProgram(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale) {
+  const double s = clampScale(speed_scale);
+  const double a = p.tool_acceleration_m_s2 * s, v = p.tool_speed_m_s * s;
+  std::string program = "def leaf_probe_path():\n";
+  program += "  textmsg(\"leaf_probe: movel through " + std::to_string(path.size()) + " waypoints\")\n";
+  for (size_t i = 0; i < path.size(); ++i) {
+    double r = 0.0;
+    if (i > 0 && i + 1 < path.size()) {
+      const double before = (path[i] - path[i - 1]).cwiseAbs().maxCoeff();
+      const double after = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
+      r = std::min(p.blend_radius_m, 0.5 * std::min(before, after) * p.blend_reach_m_per_rad);
+    }
+    program += "  movel(" + jointList(path[i]) + ", a=" + number(a) + ", v=" + number(v) + ", r=" + number(r) + ")\n";
+  }
+  program += "end\n";
+  return program;
+}
+
 std::string stopjProgram(double acceleration_rad_s2) { return "stopj(" + number(acceleration_rad_s2) + ")\n"; }
 
 double estimateMovejDuration(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale) {

@@ -32,7 +32,7 @@ namespace {
 constexpr int kPollTimeoutMs = 2;         // client loops: how often they look for a new control tick
 constexpr int kAcceptPollTimeoutMs = 50;  // listeners: how often they look at the stop flag
 constexpr size_t kMaxLogLines = 100;
-constexpr int kListenBacklog = 64;  // pending connections per port before the kernel drops SYNs
+constexpr int kListenBacklog = 64;                 // pending connections per port before the kernel drops SYNs
 constexpr size_t kMaxScriptBytes = 1 << 20;        // a client that sends more without a newline is dropped
 constexpr double kDefaultJointAcceleration = 1.4;  // URScript movej defaults (rad/s^2, rad/s)
 constexpr double kDefaultJointSpeed = 1.05;

@@ -365,12 +365,20 @@ void UrDriverNode::execute(GoalHandle goal) {
   if (g->mode == leaf_probe::ExecutePathGoal::MODE_AUTO) {
     servo = path.size() >= static_cast<size_t>(config_.dense_min_waypoints) &&
             ur::largestStep(path) <= config_.dense_step_rad;
-  } else if (g->mode > leaf_probe::ExecutePathGoal::MODE_SERVOJ) {
+  } else if (g->mode > leaf_probe::ExecutePathGoal::MODE_MOVEL) {
     return finish(goal, Result_::REJECTED, "rejected: unknown mode " + std::to_string(g->mode), -1, 0);
   }
   std::string program;
   double expected_s = 0.0;
-  if (servo) {
+  const bool linear = g->mode == leaf_probe::ExecutePathGoal::MODE_MOVEL;
+  if (linear) {
+    program = ur::movelProgram(path, config_.motion, scale);
+    // Tool travel per joint radian is below ~1.3 m on a UR10: a generous bound of the straight-line time.
+    for (size_t i = 1; i < path.size(); ++i) {
+      expected_s += 1.3 * (path[i] - path[i - 1]).cwiseAbs().maxCoeff() / (config_.motion.tool_speed_m_s * scale) +
+                    config_.motion.tool_speed_m_s / config_.motion.tool_acceleration_m_s2;
+    }
+  } else if (servo) {
     program = ur::servojProgram(path, times, config_.motion, scale);
     for (double t : ur::servoStepTimes(path, times, config_.motion, scale)) expected_s += t;
   } else {
@@ -382,8 +390,11 @@ void UrDriverNode::execute(GoalHandle goal) {
   if (auto s = client_->sendScript(program); !s) {
     return finish(goal, Result_::CONNECTION_LOST, "program not sent: " + s.error(), -1, elapsed());
   }
-  ROS_INFO_STREAM("ur_driver: sent " << (servo ? "servoj" : "movej") << " program, " << path.size()
-                                     << " waypoints, expected " << expected_s << " s, timeout " << timeout_s << " s");
+  ROS_INFO_STREAM("ur_driver: sent " << (linear  ? "movel"
+                                         : servo ? "servoj"
+                                                 : "movej")
+                                     << " program, " << path.size() << " waypoints, expected " << expected_s
+                                     << " s, timeout " << timeout_s << " s");
 
   const JointVector& last = path.back();
   leaf_probe::ExecutePathFeedback feedback;

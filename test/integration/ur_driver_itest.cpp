@@ -169,6 +169,26 @@ TEST_F(UrDriverTest, ExecutesAMultiWaypointPath) {
   EXPECT_GE(feedback_index.back(), 3u);
 }
 
+TEST_F(UrDriverTest, DensePathsStreamServojAndMovelRuns) {
+  // AUTO on a dense path (40 steps of 0.005 rad): servoj; then MOVEL back along a coarse path.
+  auto dense = offsetPath(40, 0.005);
+  dense.mode = leaf_probe::ExecutePathGoal::MODE_AUTO;
+  const auto dense_last = dense.trajectory.points.back().positions;
+  client_->sendGoal(dense);
+  ASSERT_TRUE(waitResult(60.0));
+  EXPECT_EQ(client_->getResult()->code, Result::SUCCESS) << client_->getResult()->message;
+  spinUntil([] { return false; }, 0.1);
+  EXPECT_LT(maxDiff(last_true_.q, dense_last), 1e-3);
+  auto coarse = offsetPath(3, -0.1);
+  coarse.mode = leaf_probe::ExecutePathGoal::MODE_MOVEL;
+  const auto coarse_last = coarse.trajectory.points.back().positions;
+  client_->sendGoal(coarse);
+  ASSERT_TRUE(waitResult(60.0));
+  EXPECT_EQ(client_->getResult()->code, Result::SUCCESS) << client_->getResult()->message;
+  spinUntil([] { return false; }, 0.1);
+  EXPECT_LT(maxDiff(last_true_.q, coarse_last), 1e-3);
+}
+
 TEST_F(UrDriverTest, RejectsBadPathsWithoutMoving) {
   const auto q0 = currentJoints();
   auto expectRejected = [&](leaf_probe::ExecutePathGoal goal, const std::string& what, uint8_t code) {

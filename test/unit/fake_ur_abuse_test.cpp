@@ -64,10 +64,22 @@ std::unique_ptr<FakeUrController> startController(size_t max_clients = 4) {
 
 TEST(FakeUrAbuse, FinishedConnectionsAreJoined) {
   auto controller = startController();
+  // Each connection is served before it is closed (the dashboard's greeting, the real-time port's first bytes), so
+  // none is still waiting in the listen queue when the thread count is checked.
   for (int i = 0; i < 120; ++i) {
-    const FakeUrPort port = static_cast<FakeUrPort>(i % 4);
-    const int fd = connectTo(controller->port(port));
+    // Below the per-port bound (4 here), so no connection is refused: that is the next test.
+    ASSERT_TRUE(eventually([&] { return controller->clientCount() < 3; }));
+    const bool dashboard = i % 2 == 0;
+    const int fd = connectTo(controller->port(dashboard ? FakeUrPort::kDashboard : FakeUrPort::kRealtime));
     ASSERT_GE(fd, 0);
+    if (dashboard) {
+      ASSERT_NE(readLine(fd).find("Connected"), std::string::npos) << "connection " << i << " not served";
+    } else {
+      char header[4];
+      pollfd pfd{fd, POLLIN, 0};
+      ASSERT_EQ(::poll(&pfd, 1, 5000), 1) << "connection " << i << " not served";
+      ASSERT_GT(::recv(fd, header, sizeof(header), 0), 0);
+    }
     ::close(fd);
   }
   EXPECT_TRUE(eventually([&] { return controller->clientThreadCount() == 0; }))

@@ -91,6 +91,29 @@ TEST_P(UrClientBoth, ReadsStateMovesAndReconnects) {
 INSTANTIATE_TEST_SUITE_P(Interfaces, UrClientBoth,
                          ::testing::Values(UrStateInterface::kRealtime, UrStateInterface::kRtde));
 
+TEST(UrClient, ReconnectsAfterTheControllerRestarts) {
+  auto controller = startController();
+  UrClientConfig config = clientFor(*controller, UrStateInterface::kRealtime);
+  UrClient client(config);
+  client.start();
+  ASSERT_TRUE(waitUntil(client, [](const UrClientStatus& s) { return s.connected && s.state; }));
+  controller.reset();  // the controller goes away ...
+  ASSERT_TRUE(waitUntil(client, [](const UrClientStatus& s) { return !s.connected; }));
+  FakeUrControllerConfig again;  // ... and comes back on the same ports, its clock restarted
+  again.urscript_port = config.urscript_port;
+  again.realtime_port = config.realtime_port;
+  again.rtde_port = config.rtde_port;
+  again.dashboard_port = config.dashboard_port;
+  again.log = [](const std::string&) {};
+  auto restarted = FakeUrController::start(again);
+  ASSERT_TRUE(restarted.ok()) << restarted.error();
+  const uint64_t sequence = client.status().sequence;
+  EXPECT_TRUE(waitUntil(client, [&](const UrClientStatus& s) {
+    return s.connected && s.connections >= 2 && s.sequence > sequence;
+  })) << client.status().reason;
+  client.stop();
+}
+
 TEST(UrClient, WrongAddressOrPortIsAClearError) {
   UrClientConfig config;
   config.robot_ip = "not-an-ip";

@@ -80,6 +80,20 @@ TEST(UrScript, ServojProgramTimesStepsAndEndsWithStopj) {
   EXPECT_NEAR(times[3], 0.1, 1e-9);  // the path's own timing, stretched by the speed scale
 }
 
+TEST(UrScript, MovelProgramUsesToolSpeedsAndJointTargets) {
+  MotionParameters p;
+  const auto path = line(3, 0.1);
+  auto parsed = parseUrScript(movelProgram(path, p, 0.5));
+  ASSERT_TRUE(parsed.ok()) << parsed.error();
+  ASSERT_EQ(parsed->commands.size(), 4u);
+  const auto& c = parsed->commands[3];
+  EXPECT_EQ(c.function, "movel");
+  EXPECT_FALSE(c.arg("pose", 0)->is_pose);  // joint positions: the controller applies its own FK and TCP
+  EXPECT_NEAR(c.arg("pose", 0)->numbers[2], path[2][2], 1e-6);
+  EXPECT_NEAR(c.number("v", 2, -1), 0.5 * p.tool_speed_m_s, 1e-9);
+  EXPECT_NEAR(c.number("a", 1, -1), 0.5 * p.tool_acceleration_m_s2, 1e-9);
+}
+
 TEST(UrScript, StopjAndEstimates) {
   auto parsed = parseUrScript(stopjProgram(3.0));
   ASSERT_TRUE(parsed.ok());

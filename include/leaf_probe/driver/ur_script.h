@@ -34,6 +34,8 @@ struct MotionParameters {
   double servo_min_step_s = 0.008;  // one controller cycle (CB3)
   double servo_lookahead_s = 0.1;
   double servo_gain = 300.0;
+  double tool_speed_m_s = 0.1;             // movel v (the paper's sweep speed)
+  double tool_acceleration_m_s2 = 1.2;     // movel a
   double stop_acceleration_rad_s2 = 20.0;  // stopj a (cancel, stop service)
 };
 
@@ -43,6 +45,9 @@ std::string movejProgram(const std::vector<JointVector>& path, const MotionParam
 /// servo_speed_rad_s), never below servo_min_step_s; ends with stopj.
 std::string servojProgram(const std::vector<JointVector>& path, const std::vector<double>& step_times_s,
                           const MotionParameters& p, double speed_scale);
+/// One program of blended movel through the waypoints given as joint positions (the controller turns each into a
+/// tool pose with its own kinematics and TCP), tool speed and acceleration scaled by speed_scale.
+std::string movelProgram(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale);
 std::string stopjProgram(double acceleration_rad_s2);
 
 /// The servoj step times used by servojProgram.
