@@ -223,7 +223,7 @@ TEST_F(UrDriverTest, RejectsBadPathsWithoutMoving) {
 }
 
 TEST_F(UrDriverTest, SecondGoalIsRejectedAndCancelHaltsWithin100ms) {
-  auto goal = offsetPath(3, 0.6);
+  auto goal = offsetPath(2, 1.2);  // one 1.2 rad segment: a trapezoid that reaches the 1 rad/s cruise
   client_->sendGoal(goal);
   ASSERT_TRUE(waitMoving(0.95));  // cruising at the driver's joint speed (1 rad/s)
   Client second(nh_, "execute_path", false);

@@ -10,6 +10,7 @@
 #include <poll.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
+#include <std_srvs/Trigger.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -249,6 +250,13 @@ TEST_F(MinimalControllerTest, GarbageNeverCrashesTheDriverAndSendsNoMotion) {
   ASSERT_TRUE(spinUntil([&] { return client_->getState().isDone(); }, 10.0));
   EXPECT_EQ(client_->getResult()->code, Result::NOT_READY) << client_->getResult()->message;
   EXPECT_TRUE(controller_->programs().empty()) << "motion was sent to a controller answering garbage";
+  EXPECT_NE(client_->getResult()->message.find("not ready"), std::string::npos) << client_->getResult()->message;
+  // Nothing listens on the dashboard port (31199): a clear error, not a hang or a crash.
+  std_srvs::Trigger power_on;
+  ASSERT_TRUE(ros::service::call("power_on", power_on));
+  EXPECT_FALSE(power_on.response.success);
+  EXPECT_NE(power_on.response.message.find("127.0.0.1:31199"), std::string::npos) << power_on.response.message;
+  EXPECT_NE(power_on.response.message.find("refused"), std::string::npos) << power_on.response.message;
   std::cout << "figure: " << controller_->garbageConnections() << " garbage connections, " << status_.rejected_packets
             << " packets rejected, driver alive" << std::endl;
 }
