@@ -182,19 +182,9 @@ UrDriverNode::~UrDriverNode() {
 void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*received*/) {
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
-  // Controller time -> ROS time: the offset with the smallest transport delay seen so far, allowed to creep up
-  // with clock drift; re-learnt when the controller clock restarts (reconnect after a controller restart).
-  const double sample = now.toSec() - state.controller_time_s;
-  if (!offset_valid_ || state.controller_time_s < last_controller_time_s_) {
-    time_offset_s_ = sample;
-    offset_valid_ = true;
-  } else {
-    const double dt = state.controller_time_s - last_controller_time_s_;
-    time_offset_s_ = std::min(sample, time_offset_s_ + kOffsetDriftPerS * dt);
-  }
-  last_controller_time_s_ = state.controller_time_s;
+  const double stamp = clock_.map(state.controller_time_s, now.toSec());
   sensor_msgs::JointState msg;
-  msg.header.stamp = ros::Time(std::max(0.0, state.controller_time_s + time_offset_s_));
+  msg.header.stamp = ros::Time(std::max(0.0, stamp));
   msg.name = joint_names_;
   msg.position.assign(state.q_actual.data(), state.q_actual.data() + kNumJoints);
   msg.velocity.assign(state.qd_actual.data(), state.qd_actual.data() + kNumJoints);

@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "leaf_probe/driver/controller_clock.h"
 #include "leaf_probe/driver/ur_client.h"
 #include "leaf_probe/driver/ur_driver_config.h"
 
@@ -76,10 +77,7 @@ class UrDriverNode {
   std::atomic<bool> cancel_requested_{false};
   std::atomic<bool> stop_requested_{false};
 
-  // Controller time -> ROS time (state thread only).
-  double time_offset_s_ = 0.0;
-  double last_controller_time_s_ = -1.0;
-  bool offset_valid_ = false;
+  ControllerClock clock_;  // controller time -> ROS time (state thread only)
 };
 
 }  // namespace leaf_probe
