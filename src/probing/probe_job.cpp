@@ -156,558 +156,557 @@ void ProbeJob::report(JobStageEvent::Stage stage, int plant, int plants, int tar
   e.attempted = attempted_;
   e.probed = segments_probed_;
   hooks_.stage(e);
-  void ProbeJob::detail(const std::string& text) const {
-    if (hooks_.detail) {
-      hooks_.detail(text);
-    } else {
-      say(text);
-    }
-  }
+}
 
-  void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
-    obstacles_ = points;
-    obstacle_index_ = std::make_unique<ObstaclePoints>(obstacles_);
-    planner_.clearOccupancy();
-    planner_.addObstaclePoints(obstacles_);
+void ProbeJob::detail(const std::string& text) const {
+  if (hooks_.detail) {
+    hooks_.detail(text);
+  } else {
+    say(text);
   }
+}
 
-  bool ProbeJob::isValid(const JointVector& q) const {
-    if (arm_.inSelfCollision(q)) return false;
-    std::vector<Obb> boxes;
-    arm_.boxesInBase(q, boxes);
-    for (Obb& box : boxes) {
-      // Points sample the surfaces; a box can graze a surface between samples, so the test keeps a clearance of
-      // about the point spacing.
-      box.half_extents_m.array() += config_.clearance_m;
-      if (obstacle_index_->anyInside(box)) return false;
-    }
-    return true;
+void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
+  obstacles_ = points;
+  obstacle_index_ = std::make_unique<ObstaclePoints>(obstacles_);
+  planner_.clearOccupancy();
+  planner_.addObstaclePoints(obstacles_);
+}
+
+bool ProbeJob::isValid(const JointVector& q) const {
+  if (arm_.inSelfCollision(q)) return false;
+  std::vector<Obb> boxes;
+  arm_.boxesInBase(q, boxes);
+  for (Obb& box : boxes) {
+    // Points sample the surfaces; a box can graze a surface between samples, so the test keeps a clearance of
+    // about the point spacing.
+    box.half_extents_m.array() += config_.clearance_m;
+    if (obstacle_index_->anyInside(box)) return false;
   }
+  return true;
+}
 
-  std::string ProbeJob::describeCollision(const JointVector& q) const {
-    if (arm_.inSelfCollision(q)) {
-      const std::string detail = arm_.describeSelfCollision(q);
-      return detail.empty() ? "self-collision or collision with the chamber walls" : detail;
-    }
-    std::vector<Obb> boxes;
-    arm_.boxesInBase(q, boxes);
-    for (size_t b = 0; b < boxes.size(); ++b) {
-      for (const Eigen::Vector3d& p : obstacles_) {
-        if (boxes[b].contains(p)) {
-          return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " touches the point (" + fmt(p.x()) +
-                 ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
-        }
+std::string ProbeJob::describeCollision(const JointVector& q) const {
+  if (arm_.inSelfCollision(q)) {
+    const std::string detail = arm_.describeSelfCollision(q);
+    return detail.empty() ? "self-collision or collision with the chamber walls" : detail;
+  }
+  std::vector<Obb> boxes;
+  arm_.boxesInBase(q, boxes);
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    for (const Eigen::Vector3d& p : obstacles_) {
+      if (boxes[b].contains(p)) {
+        return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " touches the point (" + fmt(p.x()) +
+               ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
       }
     }
-    return "no collision";
   }
+  return "no collision";
+}
 
-  ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
-    Move move;
-    const JointVector start = hardware_.joints();
-    move.plan = planner_.plan(start, goal);
-    const bool not_connected =
-        move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kGoalNotConnected;
-    if (not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 && (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
-      // Poses outside the roadmap's sampling ranges (imaging views, sweeps) may not reach it directly; home is
-      // collision-free and well connected, so go through it.
-      PlanResult to_home = planner_.plan(start, home_);
-      PlanResult from_home = planner_.plan(home_, goal);
-      if (to_home.ok() && from_home.ok()) {
-        PlanResult via = to_home;
-        via.path.insert(via.path.end(), from_home.path.begin() + 1, from_home.path.end());
-        via.connect_ms += from_home.connect_ms;
-        via.search_ms += from_home.search_ms;
-        via.smoothing_ms += from_home.smoothing_ms;
-        via.total_ms += from_home.total_ms + move.plan.total_ms;
-        via.direct = false;
-        via.message = "via home";
-        move.plan = via;
-      }
+ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
+  Move move;
+  const JointVector start = hardware_.joints();
+  move.plan = planner_.plan(start, goal);
+  const bool not_connected =
+      move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kGoalNotConnected;
+  if (not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 && (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
+    // Poses outside the roadmap's sampling ranges (imaging views, sweeps) may not reach it directly; home is
+    // collision-free and well connected, so go through it.
+    PlanResult to_home = planner_.plan(start, home_);
+    PlanResult from_home = planner_.plan(home_, goal);
+    if (to_home.ok() && from_home.ok()) {
+      PlanResult via = to_home;
+      via.path.insert(via.path.end(), from_home.path.begin() + 1, from_home.path.end());
+      via.connect_ms += from_home.connect_ms;
+      via.search_ms += from_home.search_ms;
+      via.smoothing_ms += from_home.smoothing_ms;
+      via.total_ms += from_home.total_ms + move.plan.total_ms;
+      via.direct = false;
+      via.message = "via home";
+      move.plan = via;
     }
-    if (!move.plan.ok()) {
-      move.error = std::string(toString(move.plan.status)) + ": " + move.plan.message;
-      return move;
-    }
-    // Independent check against the points themselves, not the planner's grid.
-    const ValidationReport report = validator_.validate(move.plan.path, *obstacle_index_);
-    if (!report.ok()) {
-      ++validator_rejections_;
-      move.error = "validator rejected the planned path (" + std::to_string(report.obstacle_collisions) +
-                   " samples touch obstacle points, " + std::to_string(report.self_collisions) + " in self-collision)";
-      return move;
-    }
-    move.path = move.plan.path;
+  }
+  if (!move.plan.ok()) {
+    move.error = std::string(toString(move.plan.status)) + ": " + move.plan.message;
     return move;
   }
-
-  Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind) {
-    if (hooks_.executing) hooks_.executing(path, what);
-    return hardware_.executePath(path, kind);
+  // Independent check against the points themselves, not the planner's grid.
+  const ValidationReport report = validator_.validate(move.plan.path, *obstacle_index_);
+  if (!report.ok()) {
+    ++validator_rejections_;
+    move.error = "validator rejected the planned path (" + std::to_string(report.obstacle_collisions) +
+                 " samples touch obstacle points, " + std::to_string(report.self_collisions) + " in self-collision)";
+    return move;
   }
+  move.path = move.plan.path;
+  return move;
+}
 
-  std::optional<JointVector> ProbeJob::nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates) {
-    const JointVector reference = hardware_.joints();
-    std::optional<JointVector> best;
-    double best_distance = std::numeric_limits<double>::infinity();
-    for (const Isometry& T : T_base_flange_candidates) {
-      auto solutions = kinematics_.inverse(T, arm_.limits());
-      if (!solutions) continue;
-      for (const JointVector& q : *solutions) {
-        const double d = (q - reference).cwiseAbs().sum();
-        if (d < best_distance && isValid(q)) {
-          best = q;
-          best_distance = d;
-        }
+Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind) {
+  if (hooks_.executing) hooks_.executing(path, what);
+  return hardware_.executePath(path, kind);
+}
+
+std::optional<JointVector> ProbeJob::nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates) {
+  const JointVector reference = hardware_.joints();
+  std::optional<JointVector> best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Isometry& T : T_base_flange_candidates) {
+    auto solutions = kinematics_.inverse(T, arm_.limits());
+    if (!solutions) continue;
+    for (const JointVector& q : *solutions) {
+      const double d = (q - reference).cwiseAbs().sum();
+      if (d < best_distance && isValid(q)) {
+        best = q;
+        best_distance = d;
       }
     }
-    return best;
   }
+  return best;
+}
 
-  Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const {
-    const Isometry T_start = kinematics_.forward(q_start);
-    const int samples = std::max(2, static_cast<int>(std::ceil(length_m / kSweepCheckStepM)));
-    JointVector q_previous = q_start;
-    for (int i = 1; i <= samples; ++i) {
-      Isometry T = T_start;
-      T.pretranslate(length_m * i / samples * direction);
-      auto solutions = kinematics_.inverse(T, arm_.limits());
-      if (!solutions) return Error{"sweep line leaves the workspace"};
-      const JointVector q = *nearestSolution(*solutions, q_previous);
-      if ((q - q_previous).cwiseAbs().maxCoeff() > kMaxSweepJointStepRad) {
-        return Error{"sweep line passes a singularity " + fmt(length_m * i / samples, 2) + " m along"};
-      }
-      if (!isValid(q)) {
-        return Error{"sweep line collides " + fmt(length_m * i / samples, 2) + " m along: " + describeCollision(q)};
-      }
-      q_previous = q;
+Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const {
+  const Isometry T_start = kinematics_.forward(q_start);
+  const int samples = std::max(2, static_cast<int>(std::ceil(length_m / kSweepCheckStepM)));
+  JointVector q_previous = q_start;
+  for (int i = 1; i <= samples; ++i) {
+    Isometry T = T_start;
+    T.pretranslate(length_m * i / samples * direction);
+    auto solutions = kinematics_.inverse(T, arm_.limits());
+    if (!solutions) return Error{"sweep line leaves the workspace"};
+    const JointVector q = *nearestSolution(*solutions, q_previous);
+    if ((q - q_previous).cwiseAbs().maxCoeff() > kMaxSweepJointStepRad) {
+      return Error{"sweep line passes a singularity " + fmt(length_m * i / samples, 2) + " m along"};
     }
-    return Status::Ok();
+    if (!isValid(q)) {
+      return Error{"sweep line collides " + fmt(length_m * i / samples, 2) + " m along: " + describeCollision(q)};
+    }
+    q_previous = q;
   }
+  return Status::Ok();
+}
 
-  Status ProbeJob::mapChamber(ProbeJobSummary & summary, std::vector<Eigen::Vector3d> & map_points) {
-    for (size_t v = 0; v < config_.views.size(); ++v) {
-      const ImagingView& view = config_.views[v];
-      // The roll about the optical axis is free: take the collision-free solution nearest to the current joints.
-      std::vector<Isometry> flange_poses;
-      for (int roll = 0; roll < kViewRotations; ++roll) {
-        const Isometry T_base_camera = lookAt(view.eye_m, view.target_m, 2.0 * M_PI * roll / kViewRotations);
-        flange_poses.push_back(T_base_camera * frames_.T_flange_kinect.inverse());
-      }
-      const std::optional<JointVector> q_view = nearestValidSolution(flange_poses);
-      if (!q_view) return Error{"imaging view " + std::to_string(v + 1) + " is unreachable or in collision"};
-      const Move move = planMove(*q_view);
-      if (!move.ok()) return Error{"no path to imaging view " + std::to_string(v + 1) + ": " + move.error};
-      if (auto status = execute(move.path, "move to imaging view " + std::to_string(v + 1)); !status) return status;
-      auto view_update = hardware_.captureView();
-      if (!view_update) return Error{"Kinect view " + std::to_string(v + 1) + ": " + view_update.error()};
-      // What the arm has seen so far is an obstacle for the next move.
-      rebuildObstacles(view_update->map_points);
-      std::string joints;
-      for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + fmt((*q_view)[j], 2);
-      say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" + joints +
-          "], " + std::to_string(view_update->view_points) + " points (" + std::to_string(view_update->flying_pixels) +
-          " flying pixels, " + std::to_string(view_update->self_filtered) +
-          " on the robot or the chamber removed), map " + std::to_string(obstacles_.size()) + " points");
+Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points) {
+  for (size_t v = 0; v < config_.views.size(); ++v) {
+    const ImagingView& view = config_.views[v];
+    // The roll about the optical axis is free: take the collision-free solution nearest to the current joints.
+    std::vector<Isometry> flange_poses;
+    for (int roll = 0; roll < kViewRotations; ++roll) {
+      const Isometry T_base_camera = lookAt(view.eye_m, view.target_m, 2.0 * M_PI * roll / kViewRotations);
+      flange_poses.push_back(T_base_camera * frames_.T_flange_kinect.inverse());
     }
-    map_points = obstacles_;
-    summary.map_points = map_points.size();
-    // The results folder keeps the clouds the job used.
-    const std::string map_file = (std::filesystem::path(log_.path()).parent_path() / "chamber_map.pcd").string();
-    pcl::PointCloud<pcl::PointXYZ> map_cloud;
-    for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-    if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
-    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
-    return Status::Ok();
+    const std::optional<JointVector> q_view = nearestValidSolution(flange_poses);
+    if (!q_view) return Error{"imaging view " + std::to_string(v + 1) + " is unreachable or in collision"};
+    const Move move = planMove(*q_view);
+    if (!move.ok()) return Error{"no path to imaging view " + std::to_string(v + 1) + ": " + move.error};
+    if (auto status = execute(move.path, "move to imaging view " + std::to_string(v + 1)); !status) return status;
+    auto view_update = hardware_.captureView();
+    if (!view_update) return Error{"Kinect view " + std::to_string(v + 1) + ": " + view_update.error()};
+    // What the arm has seen so far is an obstacle for the next move.
+    rebuildObstacles(view_update->map_points);
+    std::string joints;
+    for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + fmt((*q_view)[j], 2);
+    say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" + joints +
+        "], " + std::to_string(view_update->view_points) + " points (" + std::to_string(view_update->flying_pixels) +
+        " flying pixels, " + std::to_string(view_update->self_filtered) +
+        " on the robot or the chamber removed), map " + std::to_string(obstacles_.size()) + " points");
   }
+  map_points = obstacles_;
+  summary.map_points = map_points.size();
+  // The results folder keeps the clouds the job used.
+  const std::string map_file = (std::filesystem::path(log_.path()).parent_path() / "chamber_map.pcd").string();
+  pcl::PointCloud<pcl::PointXYZ> map_cloud;
+  for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
+  if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
+  return Status::Ok();
+}
 
-  std::vector<ProbeJob::SweepPass> ProbeJob::sweepPasses(const PlantBox& box, int sweep_axis) const {
-    // The scanner looks down; its line (x axis) runs across the sweep direction, one pass per line width.
-    const int line_axis = 1 - sweep_axis;
-    const double width = box.max_m[line_axis] - box.min_m[line_axis];
-    const int passes = std::max(1, static_cast<int>(std::ceil(width / config_.scan_line_coverage_m)));
-    std::vector<SweepPass> out;
-    for (int pass = 0; pass < passes; ++pass) {
-      SweepPass p;
-      p.T_base_scanner.linear().col(0) = Eigen::Vector3d::Unit(line_axis);
-      p.T_base_scanner.linear().col(2) = -Eigen::Vector3d::UnitZ();
-      p.T_base_scanner.linear().col(1) = p.T_base_scanner.linear().col(2).cross(p.T_base_scanner.linear().col(0));
-      Eigen::Vector3d origin;
-      origin[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
-      origin[line_axis] = box.min_m[line_axis] + width * (pass + 0.5) / passes;
-      origin.z() = box.max_m.z() + config_.scan_canopy_range_m;
-      p.T_base_scanner.translation() = origin;
-      p.motion.direction_base = Eigen::Vector3d::Unit(sweep_axis);
-      p.motion.length_m = (box.max_m[sweep_axis] - box.min_m[sweep_axis]) + 2.0 * config_.scan_margin_m;
-      p.motion.speed_mps = config_.scan_speed_mps;
-      p.motion.accel_mps2 = p.motion.decel_mps2 = config_.scan_accel_mps2;
-      out.push_back(p);
-    }
-    return out;
+std::vector<ProbeJob::SweepPass> ProbeJob::sweepPasses(const PlantBox& box, int sweep_axis) const {
+  // The scanner looks down; its line (x axis) runs across the sweep direction, one pass per line width.
+  const int line_axis = 1 - sweep_axis;
+  const double width = box.max_m[line_axis] - box.min_m[line_axis];
+  const int passes = std::max(1, static_cast<int>(std::ceil(width / config_.scan_line_coverage_m)));
+  std::vector<SweepPass> out;
+  for (int pass = 0; pass < passes; ++pass) {
+    SweepPass p;
+    p.T_base_scanner.linear().col(0) = Eigen::Vector3d::Unit(line_axis);
+    p.T_base_scanner.linear().col(2) = -Eigen::Vector3d::UnitZ();
+    p.T_base_scanner.linear().col(1) = p.T_base_scanner.linear().col(2).cross(p.T_base_scanner.linear().col(0));
+    Eigen::Vector3d origin;
+    origin[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
+    origin[line_axis] = box.min_m[line_axis] + width * (pass + 0.5) / passes;
+    origin.z() = box.max_m.z() + config_.scan_canopy_range_m;
+    p.T_base_scanner.translation() = origin;
+    p.motion.direction_base = Eigen::Vector3d::Unit(sweep_axis);
+    p.motion.length_m = (box.max_m[sweep_axis] - box.min_m[sweep_axis]) + 2.0 * config_.scan_margin_m;
+    p.motion.speed_mps = config_.scan_speed_mps;
+    p.motion.accel_mps2 = p.motion.decel_mps2 = config_.scan_accel_mps2;
+    out.push_back(p);
   }
+  return out;
+}
 
-  std::vector<JointVector> ProbeJob::sweepStarts(const SweepPass& pass) const {
-    // The line may run either way: the scanner turned half a turn about its own optical axis.
-    std::vector<JointVector> starts;
-    const Isometry T_scanner_flange = frames_.T_flange_profilometer.inverse();
-    for (int r = 0; r < kScanRotations; ++r) {
-      const Isometry T = pass.T_base_scanner *
-                         Eigen::AngleAxisd(2.0 * M_PI * r / kScanRotations, Eigen::Vector3d::UnitZ()) *
-                         T_scanner_flange;
-      auto solutions = kinematics_.inverse(T, arm_.limits());
-      if (solutions) starts.insert(starts.end(), solutions->begin(), solutions->end());
-    }
-    const JointVector q_now = hardware_.joints();
-    std::sort(starts.begin(), starts.end(), [&](const JointVector& a, const JointVector& b) {
-      return (a - q_now).cwiseAbs().sum() < (b - q_now).cwiseAbs().sum();
-    });
-    return starts;
+std::vector<JointVector> ProbeJob::sweepStarts(const SweepPass& pass) const {
+  // The line may run either way: the scanner turned half a turn about its own optical axis.
+  std::vector<JointVector> starts;
+  const Isometry T_scanner_flange = frames_.T_flange_profilometer.inverse();
+  for (int r = 0; r < kScanRotations; ++r) {
+    const Isometry T = pass.T_base_scanner *
+                       Eigen::AngleAxisd(2.0 * M_PI * r / kScanRotations, Eigen::Vector3d::UnitZ()) * T_scanner_flange;
+    auto solutions = kinematics_.inverse(T, arm_.limits());
+    if (solutions) starts.insert(starts.end(), solutions->begin(), solutions->end());
   }
+  const JointVector q_now = hardware_.joints();
+  std::sort(starts.begin(), starts.end(), [&](const JointVector& a, const JointVector& b) {
+    return (a - q_now).cwiseAbs().sum() < (b - q_now).cwiseAbs().sum();
+  });
+  return starts;
+}
 
-  Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
-    // Any IK branch of the start will do as long as the whole straight sweep from it is collision-free and the
-    // planner reaches it: try them nearest to the current joints first.
-    const std::vector<JointVector> starts = sweepStarts(pass);
-    std::string error = "no IK solution";
-    int planned = 0;
-    for (const JointVector& candidate : starts) {
-      if (planned >= kMaxStartsToPlan) break;
-      if (!isValid(candidate)) {
-        error = "start pose collides: " + describeCollision(candidate);
-        continue;
-      }
-      if (auto checked = checkSweepLine(candidate, pass.motion.length_m, pass.motion.direction_base); !checked) {
-        error = checked.error();
-        continue;
-      }
-      ++planned;
-      const Move move = planMove(candidate);
-      if (!move.ok()) {
-        error = "no path to the sweep start: " + move.error;
-        continue;
-      }
-      if (auto status = execute(move.path, "move to a sweep start"); !status) return Error{status.error()};
-      return candidate;
+Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
+  // Any IK branch of the start will do as long as the whole straight sweep from it is collision-free and the
+  // planner reaches it: try them nearest to the current joints first.
+  const std::vector<JointVector> starts = sweepStarts(pass);
+  std::string error = "no IK solution";
+  int planned = 0;
+  for (const JointVector& candidate : starts) {
+    if (planned >= kMaxStartsToPlan) break;
+    if (!isValid(candidate)) {
+      error = "start pose collides: " + describeCollision(candidate);
+      continue;
     }
-    const Eigen::Vector3d o = pass.T_base_scanner.translation();
-    return Error{"no collision-free sweep with the scanner at (" + fmt(o.x()) + ", " + fmt(o.y()) + ", " + fmt(o.z()) +
-                 ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
-  }
-
-  Status ProbeJob::scanPlant(PlantResult & plant, pcl::PointCloud<pcl::PointXYZ> & scan) {
-    const PlantBox& box = plant.box;
-    CropBox crop;
-    crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
-    crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
-    crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
-    // Sweep along base x (the paper's choice) or along base y, whichever the arm reaches from where it is.
-    std::string error;
-    for (int sweep_axis : {0, 1}) {
-      const std::vector<SweepPass> passes = sweepPasses(box, sweep_axis);
-      size_t done = 0;
-      for (size_t i = 0; i < passes.size(); ++i) {
-        SweepPass pass = passes[i];
-        auto q_start = moveToSweepStart(pass);
-        if (!q_start) {
-          error = q_start.error();
-          break;
-        }
-        pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
-        auto swept = hardware_.sweep(pass.motion, crop);
-        if (!swept) return Error{"profilometer: " + swept.error()};
-        ++done;
-        for (const auto& w : swept->warnings) {
-          say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
-        }
-        plant.scan_lines += swept->lines;
-        for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-      }
-      if (done == passes.size()) break;
-      if (done > 0) return Error{"pass " + std::to_string(done + 1) + " failed: " + error};
-      say("scan: plant " + std::to_string(box.id) + ": sweeping along " + (sweep_axis == 0 ? "x" : "y") +
-          " is not possible (" + error + ")" + (sweep_axis == 0 ? "; trying y" : ""));
+    if (auto checked = checkSweepLine(candidate, pass.motion.length_m, pass.motion.direction_base); !checked) {
+      error = checked.error();
+      continue;
     }
-    if (scan.empty()) return Error{"no pass saw the plant" + (error.empty() ? "" : ": " + error)};
-    auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
-    if (!regular) return Error{"voxel grid: " + regular.error()};
-    scan = **regular;
-    plant.scan_points = scan.size();
-    return Status::Ok();
-  }
-
-  ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
-                                          const ProbeTarget& candidate, bool preferred_only) {
-    ProbeAttempt attempt;
-    attempt.plant_id = plant.box.id;
-    attempt.segment_id = static_cast<int>(segment.id);
-    attempt.candidate_id = static_cast<int>(index);
-    attempt.target_m = candidate.position;
-    attempt.normal = candidate.normal;
-    auto poses = pose_search_.findRanked(
-        candidate.position, candidate.normal, probe_, hardware_.joints(),
-        [this](const JointVector& q) { return isValid(q); }, config_.poses_per_candidate, nullptr, preferred_only);
-    if (!poses) {
-      attempt.outcome = ProbeOutcome::kUnreachable;
-      attempt.reason = poses.error();
-      return attempt;
-    }
-    // The best pose the planner reaches (each costs one query, ~ms).
-    const ProbePose* pose = nullptr;
-    Move move;
-    for (const ProbePose& p : *poses) {
-      move = planMove(p.q_approach);
-      pose = &p;
-      if (move.ok()) break;
-    }
-    attempt.joint_goal = pose->q_probe;
-    const PlanResult& plan = move.plan;
-    attempt.planning = {plan.connect_ms, plan.search_ms, plan.smoothing_ms, plan.total_ms};
+    ++planned;
+    const Move move = planMove(candidate);
     if (!move.ok()) {
-      attempt.outcome = ProbeOutcome::kNoPath;
-      attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
-      return attempt;
+      error = "no path to the sweep start: " + move.error;
+      continue;
     }
-    std::vector<JointVector> path = move.path;
-    path.insert(path.end(), pose->approach_path.begin() + 1, pose->approach_path.end());
-    attempt.tool_travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
-    attempt.elbow_travel_m = pointTravel(arm_, path, kElbowFrame, Eigen::Vector3d::Zero());
-    const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
-                               std::to_string(attempt.segment_id) + " candidate " +
-                               std::to_string(attempt.candidate_id);
-    Status status = execute(move.path, "move to the approach pose of " + target);
-    if (status) status = execute(pose->approach_path, "final approach to " + target, PathKind::kDense);
-    if (status) status = hardware_.measure(probe_);
-    const std::vector<JointVector> retreat(pose->approach_path.rbegin(), pose->approach_path.rend());
-    if (status) status = execute(retreat, "retreat from " + target, PathKind::kDense);
-    if (!status) {
-      attempt.outcome = ProbeOutcome::kExecutionFailed;
-      attempt.reason = status.error();
-      return attempt;
+    if (auto status = execute(move.path, "move to a sweep start"); !status) return Error{status.error()};
+    return candidate;
+  }
+  const Eigen::Vector3d o = pass.T_base_scanner.translation();
+  return Error{"no collision-free sweep with the scanner at (" + fmt(o.x()) + ", " + fmt(o.y()) + ", " + fmt(o.z()) +
+               ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
+}
+
+Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan) {
+  const PlantBox& box = plant.box;
+  CropBox crop;
+  crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
+  crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
+  crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
+  // Sweep along base x (the paper's choice) or along base y, whichever the arm reaches from where it is.
+  std::string error;
+  for (int sweep_axis : {0, 1}) {
+    const std::vector<SweepPass> passes = sweepPasses(box, sweep_axis);
+    size_t done = 0;
+    for (size_t i = 0; i < passes.size(); ++i) {
+      SweepPass pass = passes[i];
+      auto q_start = moveToSweepStart(pass);
+      if (!q_start) {
+        error = q_start.error();
+        break;
+      }
+      pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
+      auto swept = hardware_.sweep(pass.motion, crop);
+      if (!swept) return Error{"profilometer: " + swept.error()};
+      ++done;
+      for (const auto& w : swept->warnings) {
+        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
+      }
+      plant.scan_lines += swept->lines;
+      for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
     }
-    attempt.outcome = ProbeOutcome::kProbed;
-    attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
-                     (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "");
-    if (hooks_.score) hooks_.score(attempt, pose->q_probe);
+    if (done == passes.size()) break;
+    if (done > 0) return Error{"pass " + std::to_string(done + 1) + " failed: " + error};
+    say("scan: plant " + std::to_string(box.id) + ": sweeping along " + (sweep_axis == 0 ? "x" : "y") +
+        " is not possible (" + error + ")" + (sweep_axis == 0 ? "; trying y" : ""));
+  }
+  if (scan.empty()) return Error{"no pass saw the plant" + (error.empty() ? "" : ": " + error)};
+  auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
+  if (!regular) return Error{"voxel grid: " + regular.error()};
+  scan = **regular;
+  plant.scan_points = scan.size();
+  return Status::Ok();
+}
+
+ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
+                                        const ProbeTarget& candidate, bool preferred_only) {
+  ProbeAttempt attempt;
+  attempt.plant_id = plant.box.id;
+  attempt.segment_id = static_cast<int>(segment.id);
+  attempt.candidate_id = static_cast<int>(index);
+  attempt.target_m = candidate.position;
+  attempt.normal = candidate.normal;
+  auto poses = pose_search_.findRanked(
+      candidate.position, candidate.normal, probe_, hardware_.joints(),
+      [this](const JointVector& q) { return isValid(q); }, config_.poses_per_candidate, nullptr, preferred_only);
+  if (!poses) {
+    attempt.outcome = ProbeOutcome::kUnreachable;
+    attempt.reason = poses.error();
     return attempt;
   }
+  // The best pose the planner reaches (each costs one query, ~ms).
+  const ProbePose* pose = nullptr;
+  Move move;
+  for (const ProbePose& p : *poses) {
+    move = planMove(p.q_approach);
+    pose = &p;
+    if (move.ok()) break;
+  }
+  attempt.joint_goal = pose->q_probe;
+  const PlanResult& plan = move.plan;
+  attempt.planning = {plan.connect_ms, plan.search_ms, plan.smoothing_ms, plan.total_ms};
+  if (!move.ok()) {
+    attempt.outcome = ProbeOutcome::kNoPath;
+    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
+    return attempt;
+  }
+  std::vector<JointVector> path = move.path;
+  path.insert(path.end(), pose->approach_path.begin() + 1, pose->approach_path.end());
+  attempt.tool_travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
+  attempt.elbow_travel_m = pointTravel(arm_, path, kElbowFrame, Eigen::Vector3d::Zero());
+  const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
+                             std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
+  Status status = execute(move.path, "move to the approach pose of " + target);
+  if (status) status = execute(pose->approach_path, "final approach to " + target, PathKind::kDense);
+  if (status) status = hardware_.measure(probe_);
+  const std::vector<JointVector> retreat(pose->approach_path.rbegin(), pose->approach_path.rend());
+  if (status) status = execute(retreat, "retreat from " + target, PathKind::kDense);
+  if (!status) {
+    attempt.outcome = ProbeOutcome::kExecutionFailed;
+    attempt.reason = status.error();
+    return attempt;
+  }
+  attempt.outcome = ProbeOutcome::kProbed;
+  attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
+                   (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "");
+  if (hooks_.score) hooks_.score(attempt, pose->q_probe);
+  return attempt;
+}
 
-  Status ProbeJob::probeSegments(ProbeJobSummary & summary) {
-    const auto started = Clock::now();
-    size_t attempt_number = 0;
-    size_t total_segments = 0;
-    for (const PlantResult& plant : summary.plants) total_segments += plant.segmentation.segments.size();
-    for (size_t plant_index = 0; plant_index < summary.plants.size(); ++plant_index) {
-      const PlantResult& plant = summary.plants[plant_index];
-      const LeafSegmentation& seg = plant.segmentation;
-      for (size_t segment_index = 0; segment_index < seg.segments.size(); ++segment_index) {
-        const LeafSegmentInfo& segment = seg.segments[segment_index];
-        report(JobStageEvent::Stage::kProbing, static_cast<int>(plant_index + 1),
-               static_cast<int>(summary.plants.size()), static_cast<int>(segment_index + 1),
-               static_cast<int>(seg.segments.size()));
-        ++summary.segments;
-        const size_t rows_before = log_.attempts().size();
-        std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
-        for (size_t i = 0; i < seg.candidates.size(); ++i) {
-          if (seg.candidates[i].segment == segment.id) candidates.emplace_back(i, &seg.candidates[i]);
-        }
-        std::stable_sort(candidates.begin(), candidates.end(),
-                         [](const auto& a, const auto& b) { return a.second->rms_m < b.second->rms_m; });
-        if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-          candidates.resize(config_.max_candidates_per_segment);
-        }
-        int probed = 0;
-        // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
-        // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
-        // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
-        std::vector<ProbeAttempt> deferred;
-        for (bool preferred_only : {true, false}) {
-          if (!preferred_only && probed >= config_.probes_per_segment) {
-            for (ProbeAttempt& a : deferred) {
-              a.reason =
-                  "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
-              a.outcome = ProbeOutcome::kSkipped;
-              if (auto status = log_.append(a); !status) return status;
-              detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
-                     " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
-            }
-            break;
+Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  size_t attempt_number = 0;
+  size_t total_segments = 0;
+  for (const PlantResult& plant : summary.plants) total_segments += plant.segmentation.segments.size();
+  for (size_t plant_index = 0; plant_index < summary.plants.size(); ++plant_index) {
+    const PlantResult& plant = summary.plants[plant_index];
+    const LeafSegmentation& seg = plant.segmentation;
+    for (size_t segment_index = 0; segment_index < seg.segments.size(); ++segment_index) {
+      const LeafSegmentInfo& segment = seg.segments[segment_index];
+      report(JobStageEvent::Stage::kProbing, static_cast<int>(plant_index + 1), static_cast<int>(summary.plants.size()),
+             static_cast<int>(segment_index + 1), static_cast<int>(seg.segments.size()));
+      ++summary.segments;
+      const size_t rows_before = log_.attempts().size();
+      std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
+      for (size_t i = 0; i < seg.candidates.size(); ++i) {
+        if (seg.candidates[i].segment == segment.id) candidates.emplace_back(i, &seg.candidates[i]);
+      }
+      std::stable_sort(candidates.begin(), candidates.end(),
+                       [](const auto& a, const auto& b) { return a.second->rms_m < b.second->rms_m; });
+      if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+        candidates.resize(config_.max_candidates_per_segment);
+      }
+      int probed = 0;
+      // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
+      // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
+      // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
+      std::vector<ProbeAttempt> deferred;
+      for (bool preferred_only : {true, false}) {
+        if (!preferred_only && probed >= config_.probes_per_segment) {
+          for (ProbeAttempt& a : deferred) {
+            a.reason =
+                "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
+            a.outcome = ProbeOutcome::kSkipped;
+            if (auto status = log_.append(a); !status) return status;
+            detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
+                   " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
           }
-          for (const auto& [index, candidate] : candidates) {
-            if (probed >= config_.probes_per_segment) break;
-            ProbeAttempt key;
-            key.plant_id = plant.box.id;
-            key.segment_id = static_cast<int>(segment.id);
-            key.candidate_id = static_cast<int>(index);
-            if (log_.done(key)) {
-              // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
-              if (!preferred_only) continue;
-              for (const auto& previous : log_.attempts()) {
-                if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
-              }
-              continue;
+          break;
+        }
+        for (const auto& [index, candidate] : candidates) {
+          if (probed >= config_.probes_per_segment) break;
+          ProbeAttempt key;
+          key.plant_id = plant.box.id;
+          key.segment_id = static_cast<int>(segment.id);
+          key.candidate_id = static_cast<int>(index);
+          if (log_.done(key)) {
+            // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
+            if (!preferred_only) continue;
+            for (const auto& previous : log_.attempts()) {
+              if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
             }
-            ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
-            if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
-                attempt.outcome != ProbeOutcome::kExecutionFailed) {
-              deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
-              continue;
-            }
-            ++attempt_number;
-            ++attempted_;
-            if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
-            if (auto status = log_.append(attempt); !status) return status;
-            detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) +
-                   " segment " + std::to_string(attempt.segment_id) + " candidate " +
-                   std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
-                   (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
-                                                                   " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
-                                                             : " - " + attempt.reason));
-            if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
+            continue;
           }
+          ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
+          if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
+              attempt.outcome != ProbeOutcome::kExecutionFailed) {
+            deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
+            continue;
+          }
+          ++attempt_number;
+          ++attempted_;
+          if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
+          if (auto status = log_.append(attempt); !status) return status;
+          detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) +
+                 " segment " + std::to_string(attempt.segment_id) + " candidate " +
+                 std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
+                 (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
+                                                                 " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
+                                                           : " - " + attempt.reason));
+          if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
         }
-        if (probed > 0) {
-          ++summary.segments_probed;
-          ++segments_probed_;
+      }
+      if (probed > 0) {
+        ++summary.segments_probed;
+        ++segments_probed_;
+      }
+      const std::vector<ProbeAttempt> rows(log_.attempts().begin() + rows_before, log_.attempts().end());
+      say("probing: " + formatSegmentProgress(summary.segments, total_segments, plant.box.id, segment.id, rows,
+                                              candidates.size(), probed > 0, secondsSince(started)));
+    }
+  }
+  summary.probing_s = secondsSince(started);
+  return Status::Ok();
+}
+
+Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
+                                                       const std::vector<Eigen::Vector3d>& map_points) {
+  const auto t = Clock::now();
+  std::vector<Eigen::Vector3f> map_f;
+  map_f.reserve(map_points.size());
+  for (const auto& p : map_points) map_f.push_back(p.cast<float>());
+  auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
+  if (!boxes) return Error{boxes.error()};
+  summary.plant_separation_ms = secondsSince(t) * 1e3;
+  say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
+  for (const PlantBox& b : *boxes) {
+    say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) + ", " +
+        fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " + fmt(b.max_m.z(), 2) +
+        "), " + std::to_string(b.points) + " points");
+  }
+  return boxes;
+}
+
+Status ProbeJob::scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox>& boxes,
+                            std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  const auto t = Clock::now();
+  scans.assign(boxes.size(), {});
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    PlantResult plant;
+    plant.box = boxes[i];
+    report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()));
+    if (auto status = scanPlant(plant, scans[i]); !status) {
+      return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
+    }
+    say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes.size()) + ": " +
+        std::to_string(plant.scan_lines) + " lines, " + std::to_string(plant.scan_points) + " points");
+    summary.plants.push_back(std::move(plant));
+  }
+  summary.scanning_s = secondsSince(t);
+  return Status::Ok();
+}
+
+void ProbeJob::fuseScans(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
+                         const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  // A Kinect point that a scanned point explains (one lies within the fusion radius) is replaced by the scan; the
+  // rest stays, above all what the profilometer cannot see from above (stems under the canopy, the undersides of
+  // leaves, shadows of the laser).
+  const double radius = config_.fusion_radius_m;
+  auto key = [radius](double x, double y, double z) {
+    auto cell = [radius](double v) { return static_cast<int64_t>(std::floor(v / radius)) & 0x1FFFFF; };
+    return (cell(x) << 42) | (cell(y) << 21) | cell(z);
+  };
+  std::unordered_set<int64_t> explained;
+  for (const auto& scan : scans) {
+    for (const auto& p : scan) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz)
+            explained.insert(key(p.x + dx * radius, p.y + dy * radius, p.z + dz * radius));
         }
-        const std::vector<ProbeAttempt> rows(log_.attempts().begin() + rows_before, log_.attempts().end());
-        say("probing: " + formatSegmentProgress(summary.segments, total_segments, plant.box.id, segment.id, rows,
-                                                candidates.size(), probed > 0, secondsSince(started)));
       }
     }
-    summary.probing_s = secondsSince(started);
+  }
+  std::vector<Eigen::Vector3d> fused;
+  for (const auto& p : map_points) {
+    if (!explained.count(key(p.x(), p.y(), p.z()))) fused.push_back(p);
+  }
+  for (const auto& scan : scans) {
+    for (const auto& s : scan) fused.emplace_back(s.x, s.y, s.z);
+  }
+  rebuildObstacles(fused);
+  summary.fused_points = fused.size();
+}
+
+void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  for (size_t i = 0; i < summary.plants.size(); ++i) {
+    auto segmentation = segmenter_.segment(scans[i]);
+    if (!segmentation) {
+      say("leaves: plant " + std::to_string(i) + ": " + segmentation.error());
+      summary.leaf_segmentation_ms.push_back(0.0);
+      continue;
+    }
+    summary.plants[i].segmentation = std::move(*segmentation);
+    const LeafSegmentation& s = summary.plants[i].segmentation;
+    summary.leaf_segmentation_ms.push_back(s.timings.total_ms);
+    say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
+        std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
+        (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
+  }
+  std::vector<PlantSegmentation> exported;  // for the report's Figure 10
+  for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});
+  if (auto status = writeLeafSegmentations(std::filesystem::path(log_.path()).parent_path().string(), exported);
+      !status) {
+    say("warning: " + status.error());
+  }
+}
+
+Status ProbeJob::returnHome() {
+  const Move back = planMove(home_);
+  if (!back.ok()) {
+    say("warning: no path back home: " + back.error);
     return Status::Ok();
   }
+  return execute(back.path, "return home");
+}
 
-  Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary & summary,
-                                                         const std::vector<Eigen::Vector3d>& map_points) {
-    const auto t = Clock::now();
-    std::vector<Eigen::Vector3f> map_f;
-    map_f.reserve(map_points.size());
-    for (const auto& p : map_points) map_f.push_back(p.cast<float>());
-    auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
-    if (!boxes) return Error{boxes.error()};
-    summary.plant_separation_ms = secondsSince(t) * 1e3;
-    say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
-    for (const PlantBox& b : *boxes) {
-      say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) + ", " +
-          fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " +
-          fmt(b.max_m.z(), 2) + "), " + std::to_string(b.points) + " points");
-    }
-    return boxes;
-  }
+Result<ProbeJobSummary> ProbeJob::run() {
+  ProbeJobSummary summary;
+  home_ = hardware_.joints();
 
-  Status ProbeJob::scanPlants(ProbeJobSummary & summary, const std::vector<PlantBox>& boxes,
-                              std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
-    const auto t = Clock::now();
-    scans.assign(boxes.size(), {});
-    for (size_t i = 0; i < boxes.size(); ++i) {
-      PlantResult plant;
-      plant.box = boxes[i];
-      report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()));
-      if (auto status = scanPlant(plant, scans[i]); !status) {
-        return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
-      }
-      say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes.size()) + ": " +
-          std::to_string(plant.scan_lines) + " lines, " + std::to_string(plant.scan_points) + " points");
-      summary.plants.push_back(std::move(plant));
-    }
-    summary.scanning_s = secondsSince(t);
-    return Status::Ok();
-  }
-
-  void ProbeJob::fuseScans(ProbeJobSummary & summary, const std::vector<Eigen::Vector3d>& map_points,
-                           const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
-    // A Kinect point that a scanned point explains (one lies within the fusion radius) is replaced by the scan; the
-    // rest stays, above all what the profilometer cannot see from above (stems under the canopy, the undersides of
-    // leaves, shadows of the laser).
-    const double radius = config_.fusion_radius_m;
-    auto key = [radius](double x, double y, double z) {
-      auto cell = [radius](double v) { return static_cast<int64_t>(std::floor(v / radius)) & 0x1FFFFF; };
-      return (cell(x) << 42) | (cell(y) << 21) | cell(z);
-    };
-    std::unordered_set<int64_t> explained;
-    for (const auto& scan : scans) {
-      for (const auto& p : scan) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dz = -1; dz <= 1; ++dz)
-              explained.insert(key(p.x + dx * radius, p.y + dy * radius, p.z + dz * radius));
-          }
-        }
-      }
-    }
-    std::vector<Eigen::Vector3d> fused;
-    for (const auto& p : map_points) {
-      if (!explained.count(key(p.x(), p.y(), p.z()))) fused.push_back(p);
-    }
-    for (const auto& scan : scans) {
-      for (const auto& s : scan) fused.emplace_back(s.x, s.y, s.z);
-    }
-    rebuildObstacles(fused);
-    summary.fused_points = fused.size();
-  }
-
-  void ProbeJob::segmentLeaves(ProbeJobSummary & summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
-    for (size_t i = 0; i < summary.plants.size(); ++i) {
-      auto segmentation = segmenter_.segment(scans[i]);
-      if (!segmentation) {
-        say("leaves: plant " + std::to_string(i) + ": " + segmentation.error());
-        summary.leaf_segmentation_ms.push_back(0.0);
-        continue;
-      }
-      summary.plants[i].segmentation = std::move(*segmentation);
-      const LeafSegmentation& s = summary.plants[i].segmentation;
-      summary.leaf_segmentation_ms.push_back(s.timings.total_ms);
-      say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
-          std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
-          (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
-    }
-    std::vector<PlantSegmentation> exported;  // for the report's Figure 10
-    for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});
-    if (auto status = writeLeafSegmentations(std::filesystem::path(log_.path()).parent_path().string(), exported);
-        !status) {
-      say("warning: " + status.error());
-    }
-  }
-
-  Status ProbeJob::returnHome() {
-    const Move back = planMove(home_);
-    if (!back.ok()) {
-      say("warning: no path back home: " + back.error);
-      return Status::Ok();
-    }
-    return execute(back.path, "return home");
-  }
-
-  Result<ProbeJobSummary> ProbeJob::run() {
-    ProbeJobSummary summary;
-    home_ = hardware_.joints();
-
-    // Stage 1: map the chamber from the Kinect views.
-    report(JobStageEvent::Stage::kMapping);
-    auto t = Clock::now();
-    std::vector<Eigen::Vector3d> map_points;
-    if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
-    summary.mapping_s = secondsSince(t);
-    // Stage 2: one box per plant.
-    report(JobStageEvent::Stage::kSeparating);
-    auto boxes = separatePlants(summary, map_points);
-    if (!boxes) return Error{"plant separation: " + boxes.error()};
-    // Stage 3: profilometer sweeps over each plant, fused with the map.
-    std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
-    report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
-    if (auto status = scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
-    fuseScans(summary, map_points, scans);
-    // Stage 4: leaf segments and probing candidates per plant.
-    report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
-    segmentLeaves(summary, scans);
-    // Stage 5: probe every segment that can be reached.
-    if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
-    report(JobStageEvent::Stage::kFinishing);
-    if (auto status = returnHome(); !status) return Error{"returning home: " + status.error()};
-    summary.validator_rejections = validator_rejections_;
-    summary.attempts = log_.attempts();
-    return summary;
-  }
+  // Stage 1: map the chamber from the Kinect views.
+  report(JobStageEvent::Stage::kMapping);
+  auto t = Clock::now();
+  std::vector<Eigen::Vector3d> map_points;
+  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
+  summary.mapping_s = secondsSince(t);
+  // Stage 2: one box per plant.
+  report(JobStageEvent::Stage::kSeparating);
+  auto boxes = separatePlants(summary, map_points);
+  if (!boxes) return Error{"plant separation: " + boxes.error()};
+  // Stage 3: profilometer sweeps over each plant, fused with the map.
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
+  if (auto status = scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
+  fuseScans(summary, map_points, scans);
+  // Stage 4: leaf segments and probing candidates per plant.
+  report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
+  segmentLeaves(summary, scans);
+  // Stage 5: probe every segment that can be reached.
+  if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
+  report(JobStageEvent::Stage::kFinishing);
+  if (auto status = returnHome(); !status) return Error{"returning home: " + status.error()};
+  summary.validator_rejections = validator_rejections_;
+  summary.attempts = log_.attempts();
+  return summary;
+}
 
 }  // namespace leaf_probe

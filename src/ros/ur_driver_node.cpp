@@ -182,25 +182,10 @@ UrDriverNode::~UrDriverNode() {
 void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*received*/) {
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
-  // Controller time -> ROS time: the offset with the smallest transport delay seen so far, allowed to creep up
-  // with clock drift; re-learnt when the controller clock restarts (reconnect after a controller restart).
-  const double sample = now.toSec() - state.controller_time_s;
-  if (!offset_valid_ || state.controller_time_s < last_controller_time_s_) {
-    time_offset_s_ = sample;
-    offset_valid_ = true;
-  } else {
-    const double dt = state.controller_time_s - last_controller_time_s_;
-    if (ros::Time::isSimTime()) {
-      // Simulated time comes from the controller itself (/clock), over a slower path than the state packets: here
-      // `now` lags, so the largest offset seen (allowed to creep down) is the one with the least /clock delay.
-      time_offset_s_ = std::max(sample, time_offset_s_ - kOffsetDriftPerS * dt);
-    } else {
-      time_offset_s_ = std::min(sample, time_offset_s_ + kOffsetDriftPerS * dt);
-    }
-  }
-  last_controller_time_s_ = state.controller_time_s;
+  clock_.setLocalClockFromController(ros::Time::isSimTime());
+  const double stamp = clock_.map(state.controller_time_s, now.toSec());
   sensor_msgs::JointState msg;
-  msg.header.stamp = ros::Time(std::max(0.0, state.controller_time_s + time_offset_s_));
+  msg.header.stamp = ros::Time(std::max(0.0, stamp));
   msg.name = joint_names_;
   msg.position.assign(state.q_actual.data(), state.q_actual.data() + kNumJoints);
   msg.velocity.assign(state.qd_actual.data(), state.qd_actual.data() + kNumJoints);
@@ -371,12 +356,20 @@ void UrDriverNode::execute(GoalHandle goal) {
   if (g->mode == leaf_probe::ExecutePathGoal::MODE_AUTO) {
     servo = path.size() >= static_cast<size_t>(config_.dense_min_waypoints) &&
             ur::largestStep(path) <= config_.dense_step_rad;
-  } else if (g->mode > leaf_probe::ExecutePathGoal::MODE_SERVOJ) {
+  } else if (g->mode > leaf_probe::ExecutePathGoal::MODE_MOVEL) {
     return finish(goal, Result_::REJECTED, "rejected: unknown mode " + std::to_string(g->mode), -1, 0);
   }
   std::string program;
   double expected_s = 0.0;
-  if (servo) {
+  const bool linear = g->mode == leaf_probe::ExecutePathGoal::MODE_MOVEL;
+  if (linear) {
+    program = ur::movelProgram(path, config_.motion, scale);
+    // Tool travel per joint radian is below ~1.3 m on a UR10: a generous bound of the straight-line time.
+    for (size_t i = 1; i < path.size(); ++i) {
+      expected_s += 1.3 * (path[i] - path[i - 1]).cwiseAbs().maxCoeff() / (config_.motion.tool_speed_m_s * scale) +
+                    config_.motion.tool_speed_m_s / config_.motion.tool_acceleration_m_s2;
+    }
+  } else if (servo) {
     program = ur::servojProgram(path, times, config_.motion, scale);
     for (double t : ur::servoStepTimes(path, times, config_.motion, scale)) expected_s += t;
   } else {
@@ -388,8 +381,11 @@ void UrDriverNode::execute(GoalHandle goal) {
   if (auto s = client_->sendScript(program); !s) {
     return finish(goal, Result_::CONNECTION_LOST, "program not sent: " + s.error(), -1, elapsed());
   }
-  ROS_INFO_STREAM("ur_driver: sent " << (servo ? "servoj" : "movej") << " program, " << path.size()
-                                     << " waypoints, expected " << expected_s << " s, timeout " << timeout_s << " s");
+  ROS_INFO_STREAM("ur_driver: sent " << (linear  ? "movel"
+                                         : servo ? "servoj"
+                                                 : "movej")
+                                     << " program, " << path.size() << " waypoints, expected " << expected_s
+                                     << " s, timeout " << timeout_s << " s");
 
   const JointVector& last = path.back();
   leaf_probe::ExecutePathFeedback feedback;
