@@ -14,6 +14,14 @@ job:
       min_range_m: 0.5             # Kinect V2 working range
       max_range_m: 4.5
       max_neighbour_difference_m: 0.02   # flying pixels: max depth difference in the 3x3 window
+    octomap:                       # views fused from the camera origin: space seen free clears what was there
+      resolution_m: 0.02           # ~ Kinect depth noise at 1.3 m; 1 cm costs ~10x more
+      hit_probability: 0.7
+      miss_probability: 0.35       # a cell hit once is cleared by two later views that see through it
+      clamping_min_probability: 0.1192
+      clamping_max_probability: 0.971
+      occupancy_threshold: 0.5
+      max_range_m: 4.5
     # Kinect imaging poses: the camera at eye_m looking at target_m (paper: three views, ~1.3 m from the plants).
     views:
       - {eye_m: [0.45, -0.30, 0.70], target_m: [0.85, -0.25, -0.30]}

@@ -94,9 +94,7 @@ void JobLog::write(const std::string& text) {
 
 LocalMappingConfig JobSetup::localMapping() const {
   LocalMappingConfig c;
-  c.depth_filter = job.depth_filter;
-  c.voxel_size_m = job.map_voxel_size_m;
-  c.self_filter_margin_m = job.self_filter_margin_m;
+  c.mapper = job.mapper;
   c.T_flange_camera = frames.T_flange_kinect;
   return c;
 }

@@ -6,7 +6,7 @@ namespace leaf_probe {
 
 LocalChamberHardware::LocalChamberHardware(ChamberDevices& devices, const ArmModel& arm,
                                            const LocalMappingConfig& mapping, const SweepAssembler& assembler)
-    : devices_(devices), arm_(arm), mapping_(mapping), assembler_(assembler) {}
+    : devices_(devices), arm_(arm), mapping_(mapping), assembler_(assembler), mapper_(mapping.mapper) {}
 
 namespace {
 Error cancelled() { return Error{"the job was cancelled"}; }
@@ -26,39 +26,20 @@ Result<MapView> LocalChamberHardware::captureView() {
   if (aborted_) return cancelled();
   auto capture = devices_.captureDepth();
   if (!capture) return Error{capture.error()};
-  MapView view;
-  auto flying = filterFlyingPixels(capture->image, mapping_.depth_filter);
-  if (!flying) return Error{"depth image: " + flying.error()};
-  view.flying_pixels = *flying;
   // The pipeline's belief of where the camera was: forward kinematics of the reported joints times the calibrated
-  // mount.
+  // mount. Points on the robot (at those joints) or the known chamber parts are not obstacles: they are in the model.
   const Isometry T_base_camera = kinematics_.forward(capture->q) * mapping_.T_flange_camera;
-  auto points = backProject(capture->image, T_base_camera);
-  if (!points) return Error{"depth image: " + points.error()};
-  view.view_points = points->size();
-  // Self-filter: points on the robot or the known chamber parts are not obstacles (they are in the model).
   std::vector<Obb> known = arm_.fixedBoxes();
   std::vector<Obb> moving;
   arm_.boxesInBase(capture->q, moving);
   known.insert(known.end(), moving.begin(), moving.end());
-  pcl::PointCloud<pcl::PointXYZ> merged;
-  merged.reserve(map_.size() + points->size());
-  for (const Eigen::Vector3d& p : map_) merged.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  for (const auto& p : *points) {
-    const Eigen::Vector3d q = p.cast<double>();
-    if (std::any_of(known.begin(), known.end(),
-                    [&](const Obb& box) { return box.contains(q, mapping_.self_filter_margin_m); })) {
-      ++view.self_filtered;
-      continue;
-    }
-    merged.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  }
-  auto regular = voxelGridSafe(merged, mapping_.voxel_size_m);
-  if (!regular) return Error{"voxel grid: " + regular.error()};
-  map_.clear();
-  map_.reserve((*regular)->size());
-  for (const auto& p : **regular) map_.emplace_back(p.x, p.y, p.z);
-  view.map_points = map_;
+  auto update = mapper_.addView(capture->image, T_base_camera, known);
+  if (!update) return Error{"depth image: " + update.error()};
+  MapView view;
+  view.map_points = mapper_.points();
+  view.view_points = update->pixels_valid;
+  view.flying_pixels = update->flying_pixels;
+  view.self_filtered = update->self_filtered;
   return view;
 }
 

@@ -70,12 +70,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   r.read("poses_per_candidate", c.poses_per_candidate, 1, 100);
 
   YamlReader mapping = r.child("mapping");
-  mapping.read("voxel_size_m", c.map_voxel_size_m, 0.0005, 0.05);
-  mapping.read("self_filter_margin_m", c.self_filter_margin_m, 0.0, 0.2);
-  YamlReader depth = mapping.child("depth_filter");
-  depth.read("min_range_m", c.depth_filter.min_range_m, 0.0, 10.0);
-  depth.read("max_range_m", c.depth_filter.max_range_m, 0.0, 10.0);
-  depth.read("max_neighbour_difference_m", c.depth_filter.max_neighbour_difference_m, 0.001, 1.0);
+  readChamberMapperConfig(mapping, c.mapper);
   YAML::Node views = mapping.raw("views");
   if (!views || !views.IsSequence() || views.size() == 0) {
     mapping.fail("views", "expected a list of {eye_m: [x, y, z], target_m: [x, y, z]}");

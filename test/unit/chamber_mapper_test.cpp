@@ -342,11 +342,11 @@ TEST(ChamberMapperConfig, TheShippedJobFileGivesTheSameMappingAsTheJobsLoader) {
   ASSERT_TRUE(mapper.ok()) << mapper.error();
   auto job = loadProbeJobConfig(*yaml, file);
   ASSERT_TRUE(job.ok()) << job.error();
-  EXPECT_EQ(mapper->map_voxel_size_m, job->map_voxel_size_m);
-  EXPECT_EQ(mapper->self_filter_margin_m, job->self_filter_margin_m);
-  EXPECT_EQ(mapper->depth_filter.min_range_m, job->depth_filter.min_range_m);
-  EXPECT_EQ(mapper->depth_filter.max_range_m, job->depth_filter.max_range_m);
-  EXPECT_EQ(mapper->depth_filter.max_neighbour_difference_m, job->depth_filter.max_neighbour_difference_m);
+  EXPECT_EQ(mapper->map_voxel_size_m, job->mapper.map_voxel_size_m);
+  EXPECT_EQ(mapper->self_filter_margin_m, job->mapper.self_filter_margin_m);
+  EXPECT_EQ(mapper->depth_filter.min_range_m, job->mapper.depth_filter.min_range_m);
+  EXPECT_EQ(mapper->depth_filter.max_range_m, job->mapper.depth_filter.max_range_m);
+  EXPECT_EQ(mapper->depth_filter.max_neighbour_difference_m, job->mapper.depth_filter.max_neighbour_difference_m);
 }
 
 }  // namespace

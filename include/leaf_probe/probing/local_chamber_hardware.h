@@ -1,14 +1,14 @@
 // The job's ChamberHardware over devices in this process (the simulated chamber, or any directly driven robot and
-// sensors): depth frames become the chamber map with the pipeline's own processing (flying-pixel filter,
-// back-projection with the calibrated camera mount, self-filter, voxel grid), profilometer lines become a cloud
-// with the pipeline's sweep assembly (paper Eq. 1 and 2). The same steps kinect_mapper and sweep_assembler do
+// sensors): depth frames become the chamber map with the pipeline's own ChamberMapper (flying-pixel filter,
+// back-projection with the calibrated camera mount, self-filter, OctoMap fusion, voxel grid), profilometer lines become
+// a cloud with the pipeline's sweep assembly (paper Eq. 1 and 2). The same steps kinect_mapper and sweep_assembler do
 // over ROS.
 #pragma once
 
 #include <atomic>
 #include <vector>
 
-#include "leaf_probe/perception/depth_image.h"
+#include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/arm_model.h"
 #include "leaf_probe/probing/chamber_devices.h"
@@ -18,11 +18,7 @@
 namespace leaf_probe {
 
 struct LocalMappingConfig {
-  DepthFilterConfig depth_filter;
-  double voxel_size_m = 0.002;
-  /// Points within this distance of the robot's or the fixed chamber's boxes are dropped: the planner knows those
-  /// parts already, and Kinect noise (~1 cm) must not turn a wall into an obstacle cloud.
-  double self_filter_margin_m = 0.03;
+  ChamberMapperConfig mapper;
   Isometry T_flange_camera = Isometry::Identity();  ///< the calibrated Kinect mount
 };
 
@@ -44,7 +40,7 @@ class LocalChamberHardware : public ChamberHardware {
   LocalMappingConfig mapping_;
   const SweepAssembler& assembler_;
   UrKinematics kinematics_;
-  std::vector<Eigen::Vector3d> map_;
+  ChamberMapper mapper_;
   std::atomic<bool> aborted_{false};
 };
 

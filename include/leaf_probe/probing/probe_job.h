@@ -19,6 +19,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "leaf_probe/common/result.h"
+#include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/perception/depth_image.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/plant_clustering.h"
@@ -51,11 +52,7 @@ struct ProbeJobConfig {
 
   // Mapping (paper: three views from about 1.3 m, 2 mm voxel grid).
   std::vector<ImagingView> views;
-  double map_voxel_size_m = 0.002;
-  /// Points within this distance of the robot's boxes or the fixed chamber boxes are dropped from the map: the
-  /// planner knows those parts already, and Kinect noise (~1 cm) must not turn a wall into an obstacle cloud.
-  double self_filter_margin_m = 0.03;
-  DepthFilterConfig depth_filter;
+  ChamberMapperConfig mapper;  ///< depth filter, 2 mm voxel map, self-filter, OctoMap (also kinect_mapper's)
   PlantClusteringConfig plants;
 
   // Scanning (paper: 0.1 m/s sweeps at 2000 Hz from above).
