@@ -6,6 +6,14 @@ job:
   max_candidates_per_segment: 8    # candidates tried on one segment before moving on
   poses_per_candidate: 4           # best-ranked collision-free probing poses tried with the planner per candidate
   clearance_m: 0.003               # exact tests keep the robot this far from every mapped or scanned point
+  order: shortest                  # visit order: paper (plant by plant, segment by segment) or shortest (tour by
+                                   # joint motion time between the targets' probing poses, docs/probing.md)
+  order_time_limit_ms: 200         # the tour search is anytime: the best tour found by then is used
+  long_move_m: 1.0                 # probe moves with more tool travel are flagged in probe_attempts.csv (long_move)
+  motion:                          # the pipeline's estimate of move durations (synchronised trapezoid per joint)
+    max_joint_speed_rad_s: [2.094, 2.094, 3.142, 3.142, 3.142, 3.142]   # UR10: 120 / 180 deg/s
+    max_joint_acceleration_rad_s2: [15.0, 15.0, 15.0, 15.0, 15.0, 15.0]
+    dense_step_rad: 0.05           # paths with smaller steps (straight approaches) are followed as one motion
 
   mapping:
     voxel_size_m: 0.002            # paper: 2 mm VoxelGrid whenever a view is merged
@@ -43,3 +51,4 @@ job:
     approach_distance_m: 0.15      # the planner plans to the tip backed off this far along the probe axis
     approach_step_m: 0.005         # the straight final approach is checked every 5 mm
     max_wrist_rotation_rad: 3.1416 # the last joint turns at most this far per move (sensor cables)
+    motion_time_weight_m_per_s: 0.5  # continuity: ranking adds this x the joint motion time from where the arm is

@@ -49,6 +49,21 @@ bool spheresApart(const Obb& a, const Obb& b) {
   const double r = a.half_extents_m.norm() + b.half_extents_m.norm();
   return (a.center - b.center).squaredNorm() > r * r;
 }
+
+/// Distance from a point to a box (0 inside).
+double pointBoxDistance(const Eigen::Vector3d& p, const Obb& box) {
+  const Eigen::Vector3d local = box.axes.transpose() * (p - box.center);
+  return (local.cwiseAbs() - box.half_extents_m).cwiseMax(0.0).norm();
+}
+
+/// A lower bound on the distance between two boxes (<= 0: they may touch): each box lies inside the sphere about
+/// its centre through its corners, so the distance is at least (centre of one to the other box) - its radius, the
+/// larger of the two ways round. Never looser than the gap between the two spheres, and much tighter when one box
+/// is long or flat (links, walls, the mobile base).
+double gapLowerBound(const Obb& a, const Obb& b) {
+  return std::max(pointBoxDistance(a.center, b) - a.half_extents_m.norm(),
+                  pointBoxDistance(b.center, a) - b.half_extents_m.norm());
+}
 }  // namespace
 
 bool CollisionModelArm::inSelfCollision(const std::vector<Obb>& moving_in_base) const {
@@ -99,7 +114,7 @@ bool CollisionModelArm::edgeSelfCollisionFree(const JointVector& a, const JointV
   // Tests one pair at sample i; returns false on collision, else schedules its next test.
   auto test = [&](size_t p, int i, Obb grown, const Obb& other) {
     grown.half_extents_m.array() += 0.5 * step[p];
-    const double gap = (grown.center - other.center).norm() - grown.half_extents_m.norm() - other.half_extents_m.norm();
+    const double gap = gapLowerBound(grown, other);
     if (gap > 0.0) {
       next[p] = i + std::max(1, step[p] > 0.0 ? static_cast<int>(std::min(gap / step[p], 1e6)) : segments + 1);
       return true;

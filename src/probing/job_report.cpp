@@ -23,14 +23,16 @@ std::string line(const char* format, ...) {
 }
 
 struct Figures {
-  Distribution total, connect, search, smoothing, tool, elbow, position_mm, angle_deg;
+  Distribution total, connect, search, smoothing, tool, elbow, position_mm, angle_deg, motion;
+  double tool_total_m = 0.0, motion_total_s = 0.0;
+  size_t long_moves = 0;
   std::map<std::string, size_t> outcomes;
   size_t scored = 0;
 };
 
 Figures figuresOf(const ProbeJobSummary& s) {
   Figures f;
-  std::vector<double> total, connect, search, smoothing, tool, elbow, position_mm, angle_deg;
+  std::vector<double> total, connect, search, smoothing, tool, elbow, position_mm, angle_deg, motion;
   for (const ProbeAttempt& a : s.attempts) {
     ++f.outcomes[toString(a.outcome)];
     if (a.outcome != ProbeOutcome::kProbed) continue;
@@ -40,6 +42,10 @@ Figures figuresOf(const ProbeJobSummary& s) {
     smoothing.push_back(a.planning.smoothing_ms);
     tool.push_back(a.tool_travel_m);
     elbow.push_back(a.elbow_travel_m);
+    motion.push_back(a.motion_s);
+    f.tool_total_m += a.tool_travel_m;
+    f.motion_total_s += a.motion_s;
+    f.long_moves += !a.long_move.empty();
     if (a.position_error_m && a.angle_error_deg) {
       position_mm.push_back(*a.position_error_m * 1e3);
       angle_deg.push_back(*a.angle_error_deg);
@@ -51,6 +57,7 @@ Figures figuresOf(const ProbeJobSummary& s) {
   f.smoothing = distributionOf(smoothing);
   f.tool = distributionOf(tool);
   f.elbow = distributionOf(elbow);
+  f.motion = distributionOf(motion);
   f.position_mm = distributionOf(position_mm);
   f.angle_deg = distributionOf(angle_deg);
   f.scored = position_mm.size();
@@ -103,6 +110,10 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
   out += line("  stages mean  connect %.3f / search %.3f / smoothing %.3f (paper 139 / 1.2 / 277)", f.connect.mean,
               f.search.mean, f.smoothing.mean);
   out += line("travel m       tool mean %.2f, elbow mean %.2f per move (paper 1.06 / 0.92)", f.tool.mean, f.elbow.mean);
+  out += line("order          %s; tool travel total %.2f m, per move median %.2f p95 %.2f max %.2f; %zu long moves",
+              toString(s.order), f.tool_total_m, f.tool.median, f.tool.p95, f.tool.max, f.long_moves);
+  out += line("motion s       probe moves total %.1f, per move mean %.2f p95 %.2f (estimate, UR10 limits); whole job %.1f",
+              f.motion_total_s, f.motion.mean, f.motion.p95, s.robot_motion_s);
   if (f.scored > 0) {
     out += line(
         "probing error  position mean %.3f mm (max %.3f), angle mean %.3f deg (max %.3f) over %zu probes "
@@ -141,7 +152,12 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
   os << "}, \"travel_m\": {";
   jsonDistribution(os, "tool", f.tool);
   jsonDistribution(os, "elbow", f.elbow, false);
-  os << "}, \"probing_error\": {";
+  os << ", \"tool_total\": " << f.tool_total_m << ", \"long_moves\": " << f.long_moves;
+  os << "}, \"order\": \"" << toString(s.order) << "\", \"order_unplaced\": " << s.order_unplaced
+     << ", \"order_ms\": " << s.order_ms << ", \"motion_s\": {\"total\": " << f.motion_total_s
+     << ", \"mean\": " << f.motion.mean << ", \"p95\": " << f.motion.p95 << ", \"median\": " << f.motion.median
+     << ", \"max\": " << f.motion.max << ", \"job_total\": " << s.robot_motion_s << "}";
+  os << ", \"probing_error\": {";
   jsonDistribution(os, "position_mm", f.position_mm);
   jsonDistribution(os, "angle_deg", f.angle_deg, false);
   os << "}, \"audit\": {\"paths\": " << audit.paths << ", \"samples\": " << audit.samples

@@ -113,6 +113,27 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   pose.read("approach_step_m", c.pose_search.approach_step_m, 0.0005, 0.05);
   r.read("clearance_m", c.clearance_m, 0.0, 0.05);
   pose.read("max_wrist_rotation_rad", c.pose_search.max_wrist_rotation_rad, 0.1, 2.0 * M_PI);
+  pose.read("motion_time_weight_m_per_s", c.pose_search.motion_time_weight_m_per_s, 0.0, 100.0);
+
+  std::string order = toString(c.order);
+  r.readEnum("order", order, {"paper", "shortest"});
+  if (auto kind = visitOrderFromString(order)) c.order = *kind;
+  r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
+  r.read("long_move_m", c.long_move_m, 0.0, 100.0);
+  YamlReader motion = r.child("motion");
+  std::array<double, kNumJoints> speed, accel;
+  for (int j = 0; j < kNumJoints; ++j) {
+    speed[j] = c.motion.max_speed_rad_s[j];
+    accel[j] = c.motion.max_acceleration_rad_s2[j];
+  }
+  motion.read("max_joint_speed_rad_s", speed);
+  motion.read("max_joint_acceleration_rad_s2", accel);
+  motion.read("dense_step_rad", c.motion.dense_step_rad, 0.0, 1.0);
+  for (int j = 0; j < kNumJoints; ++j) {
+    c.motion.max_speed_rad_s[j] = speed[j];
+    c.motion.max_acceleration_rad_s2[j] = accel[j];
+  }
+  if (auto status = validateMotionLimits(c.motion); !status) motion.fail("max_joint_speed_rad_s", status.error());
   if (auto status = top.finish(); !status) return Error{status.error()};
   return c;
 }
@@ -136,6 +157,7 @@ ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const A
         ProbePoseSearchConfig c = config.pose_search;
         c.tip_in_flange_m = frames.tip_in_flange_m;
         c.preferred = preferred;
+        c.motion = config.motion;
         return c;
       }()) {
   rebuildObstacles({});
@@ -224,6 +246,7 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
 
 Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what) {
   if (hooks_.executing) hooks_.executing(path, what);
+  robot_motion_s_ += pathTime(path, config_.motion);
   return hardware_.executePath(path);
 }
 
@@ -417,6 +440,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
       pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
       auto profiles = hardware_.sweep(pass.motion);
       if (!profiles) return Error{"profilometer: " + profiles.error()};
+      robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
       ++done;
       auto assembled = assembler_.assemble(*profiles, pass.motion, crop);
       if (!assembled) {
@@ -477,6 +501,8 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   path.insert(path.end(), pose->approach_path.begin() + 1, pose->approach_path.end());
   attempt.tool_travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
   attempt.elbow_travel_m = pointTravel(arm_, path, kElbowFrame, Eigen::Vector3d::Zero());
+  attempt.motion_s = pathTime(move.path, config_.motion) + pathTime(pose->approach_path, config_.motion);
+  if (attempt.tool_travel_m > config_.long_move_m) attempt.long_move = longMoveReason(move.path, plan);
   const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
                              std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
   Status status = execute(move.path, "move to the approach pose of " + target);
@@ -496,12 +522,119 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   return attempt;
 }
 
+std::string ProbeJob::longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const {
+  std::vector<std::string> why;
+  if (plan.message == "via home") why.push_back("via home (start or goal not connected to the roadmap)");
+  if (plan.message.find("retreat") != std::string::npos) why.push_back("via a retreat waypoint");
+  const JointVector& a = path.front();
+  const JointVector& b = path.back();
+  // A joint that turns by more than a quarter turn between two probing poses changes the IK branch (shoulder,
+  // elbow or wrist flip) or spins the wrist.
+  constexpr double kBranchChangeRad = M_PI / 2.0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (std::abs(b[j] - a[j]) > kBranchChangeRad) {
+      why.push_back(std::string(j >= 3 ? "wrist " + std::to_string(j - 2) : "joint " + std::to_string(j + 1)) +
+                    " turns " + fmt(b[j] - a[j], 2) + " rad");
+    }
+  }
+  const Eigen::Vector3d tip_a = kinematics_.forward(a) * frames_.tip_in_flange_m;
+  const Eigen::Vector3d tip_b = kinematics_.forward(b) * frames_.tip_in_flange_m;
+  const double straight_m = (tip_b - tip_a).norm();
+  const double travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
+  if (!plan.direct && travel_m > 1.5 * straight_m + 0.2) {
+    why.push_back("detour: " + std::to_string(path.size()) + " waypoints for a tip " + fmt(straight_m, 2) + " m away");
+  }
+  if (why.empty()) why.push_back("the target is " + fmt(straight_m, 2) + " m from the previous pose");
+  std::string out;
+  for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
+  return out;
+}
+
+std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  summary.order = config_.order;
+  std::vector<std::pair<size_t, size_t>> paper;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
+  }
+  if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
+  // One probing configuration per target: that of its first candidate (lowest RMS first) with a collision-free
+  // pose, inside the roadmap ranges if any, chosen near the arm's current configuration like the attempt will.
+  const JointVector q_now = hardware_.joints();
+  std::vector<std::optional<JointVector>> q(paper.size());
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
+    const size_t id = seg.segments[paper[t].second].id;
+    std::vector<const ProbeTarget*> candidates;
+    for (const ProbeTarget& c : seg.candidates) {
+      if (c.segment == id) candidates.push_back(&c);
+    }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const ProbeTarget* a, const ProbeTarget* b) { return a->rms_m < b->rms_m; });
+    if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+      candidates.resize(config_.max_candidates_per_segment);
+    }
+    for (bool preferred_only : {true, false}) {
+      for (const ProbeTarget* c : candidates) {
+        auto poses = pose_search_.findRanked(
+            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1, nullptr,
+            preferred_only);
+        if (poses) {
+          q[t] = poses->front().q_approach;
+          break;
+        }
+      }
+      if (q[t]) break;
+    }
+  }
+  VisitProblem problem;
+  const size_t n = paper.size();
+  problem.between = Eigen::MatrixXd::Zero(n, n);
+  for (size_t i = 0; i < n; ++i) {
+    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion)
+                                      : std::numeric_limits<double>::infinity());
+    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
+    for (size_t j = 0; j < n; ++j) {
+      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion);
+    }
+  }
+  VisitOrderConfig order_config;
+  order_config.time_limit_ms = config_.order_time_limit_ms;
+  auto tour = planVisitOrder(problem, order_config);
+  if (!tour) {
+    say("order: " + tour.error() + "; keeping the paper's order");
+    return paper;
+  }
+  std::vector<std::pair<size_t, size_t>> ordered;
+  for (size_t t : tour->order) ordered.push_back(paper[t]);
+  std::string unplaced;
+  for (size_t t : tour->skipped) {
+    ordered.push_back(paper[t]);  // still attempted (and recorded), last
+    unplaced += " " + std::to_string(summary.plants[paper[t].first].box.id) + "/" +
+                std::to_string(summary.plants[paper[t].first].segmentation.segments[paper[t].second].id);
+  }
+  summary.order_unplaced = tour->skipped.size();
+  summary.order_ms = secondsSince(started) * 1e3;
+  std::vector<size_t> paper_placed;
+  for (size_t i = 0; i < n; ++i) {
+    if (q[i]) paper_placed.push_back(i);
+  }
+  say("order: shortest: " + std::to_string(tour->order.size()) + " targets, estimated motion " + fmt(tour->cost, 1) +
+      " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
+      fmt(tourCost(problem, paper_placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements" +
+      (tour->converged ? "" : " (time limit)") + ", " + fmt(summary.order_ms, 0) + " ms" +
+      (unplaced.empty() ? "" : "; without a probing pose, visited last (plant/segment):" + unplaced));
+  return ordered;
+}
+
 Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   size_t attempt_number = 0;
-  for (const PlantResult& plant : summary.plants) {
+  for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
+    const PlantResult& plant = summary.plants[plant_index];
     const LeafSegmentation& seg = plant.segmentation;
-    for (const LeafSegmentInfo& segment : seg.segments) {
+    {
+      const LeafSegmentInfo& segment = seg.segments[segment_index];
       ++summary.segments;
       std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
       for (size_t i = 0; i < seg.candidates.size(); ++i) {
@@ -553,8 +686,10 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
           say("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
               std::to_string(attempt.segment_id) + ": " + toString(attempt.outcome) +
               (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
-                                                              " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
-                                                        : " - " + attempt.reason));
+                                                              " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m, " +
+                                                              fmt(attempt.motion_s, 2) + " s)"
+                                                        : " - " + attempt.reason) +
+              (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
           if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
         }
       }
@@ -655,6 +790,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
     say("warning: no path back home: " + back.error);
   }
   summary.validator_rejections = validator_rejections_;
+  summary.robot_motion_s = robot_motion_s_;
   summary.attempts = log_.attempts();
   return summary;
 }

@@ -120,6 +120,9 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
       const auto origins = kinematics_.frameOrigins(q);
       double cost = (q - reference).cwiseAbs().sum() * kJointTieBreakMPerRad;
       for (int f = 0; f < kNumFrames; ++f) cost += (origins[f] - reference_origins[f]).norm();
+      if (config_.motion_time_weight_m_per_s > 0.0) {
+        cost += config_.motion_time_weight_m_per_s * moveTime(reference, q, config_.motion);
+      }
       if (!config_.preferred.contains(q)) {
         if (preferred_only) continue;
         cost += kOutsidePreferredPenaltyM;

@@ -11,8 +11,14 @@ namespace {
 constexpr const char* kHeader =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
+    "position_error_m,angle_error_deg,motion_s,long_move";
+constexpr size_t kColumns = 27;
+// Files written before motion_s and long_move were added are read back (resume) and rewritten with them.
+constexpr const char* kHeaderV1 =
+    "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
+    "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
     "position_error_m,angle_error_deg";
-constexpr size_t kColumns = 25;
+constexpr size_t kColumnsV1 = 25;
 
 std::string csvQuote(const std::string& text) {
   std::string out = "\"";
@@ -83,7 +89,10 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::string line;
-  if (!std::getline(in, line) || line != kHeader) return Error{path + ": not a probe attempts file (header differs)"};
+  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV1)) {
+    return Error{path + ": not a probe attempts file (header differs)"};
+  }
+  const size_t columns = line == kHeader ? kColumns : kColumnsV1;
   std::vector<ProbeAttempt> attempts;
   int line_number = 1;
   while (std::getline(in, line)) {
@@ -92,9 +101,9 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
     const auto f = splitCsvLine(line);
     const std::string where = path + ":" + std::to_string(line_number) + ": ";
     // A last line cut short by a crash is dropped (its attempt is redone on resume), anything else is an error.
-    if (f.size() != kColumns) {
+    if (f.size() != columns) {
       if (in.peek() == EOF) break;
-      return Error{where + "expected " + std::to_string(kColumns) + " columns, found " + std::to_string(f.size())};
+      return Error{where + "expected " + std::to_string(columns) + " columns, found " + std::to_string(f.size())};
     }
     try {
       ProbeAttempt a;
@@ -117,6 +126,10 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
       a.elbow_travel_m = std::stod(f[22]);
       a.position_error_m = parseOptional(f[23]);
       a.angle_error_deg = parseOptional(f[24]);
+      if (columns == kColumns) {
+        a.motion_s = std::stod(f[25]);
+        a.long_move = f[26];
+      }
       attempts.push_back(a);
     } catch (const std::exception&) {
       return Error{where + "malformed number"};
@@ -175,6 +188,7 @@ Status ResultsLog::append(const ProbeAttempt& a) {
   if (a.position_error_m) row << *a.position_error_m;
   row << ',';
   if (a.angle_error_deg) row << *a.angle_error_deg;
+  row << ',' << a.motion_s << ',' << csvQuote(a.long_move);
   out_ << row.str() << '\n';
   out_.flush();
   if (!out_) return Error{path_ + ": write failed (disk full?)"};

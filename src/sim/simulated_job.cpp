@@ -67,6 +67,11 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   if (config_overrides) config_overrides(*job);
   if (options.plants > 0) job->num_plants = options.plants;
   if (!options.probe.empty()) job->probe = options.probe;
+  if (!options.order.empty()) {
+    auto order = visitOrderFromString(options.order);
+    if (!order) return Error{order.error()};
+    job->order = *order;
+  }
   auto probes_yaml = loadYamlFile(options.config_dir + "/probes.yaml");
   if (!probes_yaml) return Error{probes_yaml.error()};
   auto probes = loadProbeSpecs(*probes_yaml, options.config_dir + "/probes.yaml");

@@ -2,6 +2,7 @@
 // every reachable segment, write the results folder and print the summary, scored against the scene's ground
 // truth. The same ProbeJob runs on the real robot behind the ROS coordinator.
 //   probe_job [--scene mockup_four_plants] [--out DIR] [--resume] [--probe raman_6mm] [--plants 4]
+//             [--order paper|shortest]
 //             [--config-dir config] [--nodes N]
 #include <boost/program_options.hpp>
 
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
       "resume", po::bool_switch(&options.resume), "continue a job in --out, keeping its rows")(
       "probe", po::value(&options.probe), "probe spec name from probes.yaml (default: job.yaml)")(
       "plants", po::value(&options.plants), "number of plants (default: job.yaml)")(
+      "order", po::value(&options.order), "visit order: paper or shortest (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
       "nodes", po::value(&options.roadmap_nodes),
       "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)");

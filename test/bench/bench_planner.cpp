@@ -431,6 +431,22 @@ int main(int argc, char** argv) {
   }
   const Stats tool_s = stats(tool), elbow_s = stats(elbow), total_s = stats(total);
 
+  // Where a direct-path test goes: the whole EdgeChecker test against the scene, and its self-collision part alone
+  // (the same test against an empty grid), on every move.
+  std::vector<double> direct_full_us, direct_self_us;
+  {
+    const OccupancyGrid empty(planner.occupancy().geometry());
+    std::vector<Obb> scratch;
+    for (const auto& [a, b] : moves) {
+      t0 = Clock::now();
+      planner.checker().checkEdge(a, b, planner.occupancy(), scratch);
+      direct_full_us.push_back(ms(t0) * 1e3);
+      t0 = Clock::now();
+      planner.checker().checkEdge(a, b, empty, scratch);
+      direct_self_us.push_back(ms(t0) * 1e3);
+    }
+  }
+
   // Peers on the same checker, on the first peer_queries moves.
   std::vector<std::pair<JointVector, JointVector>> peer_moves(
       moves.begin(), moves.begin() + std::min<long>(peer_queries, static_cast<long>(moves.size())));
@@ -490,6 +506,8 @@ int main(int argc, char** argv) {
       << ", \"direct_paths\": " << direct << ", \"failures\": " << fails.str() << ", \"total_ms\": " << json(total_s)
       << ", \"connect_ms\": " << json(stats(connect)) << ", \"search_ms\": " << json(stats(search))
       << ", \"smoothing_ms\": " << json(stats(smoothing)) << "},\n"
+      << "  \"direct_test_us\": {\"full\": " << json(stats(direct_full_us))
+      << ", \"self_collision_only\": " << json(stats(direct_self_us)) << "},\n"
       << "  \"travel_m\": {\"tool_mean\": " << tool_s.mean << ", \"elbow_mean\": " << elbow_s.mean
       << ", \"tool_median\": " << tool_s.median << "},\n"
       << "  \"validator_collisions\": " << collisions << ",\n"

@@ -71,5 +71,26 @@ TEST_F(CollisionModelArmTest, EdgeSelfCollisionTestIsConservative) {
   EXPECT_GT(colliding_edges, 10);  // the test exercised collisions
 }
 
+TEST_F(CollisionModelArmTest, SkippingSamplesGivesTheVerdictOfTestingEverySample) {
+  // The pair gap only decides which samples are skipped; a skipped sample could not have collided. So the
+  // verdict equals that of the base implementation, which tests every sample with inSelfCollisionNear().
+  std::mt19937 rng(5);
+  const MotionBound bound(*arm_);
+  std::vector<Obb> scratch;
+  int colliding = 0;
+  for (int i = 0; i < 300; ++i) {
+    const JointVector a = sample(rng);
+    JointVector dq;
+    for (int j = 0; j < kNumJoints; ++j) dq[j] = std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+    const int segments = 1 + static_cast<int>(bound.maxMotion(dq) / 0.01);
+    const bool skipping = arm_->edgeSelfCollisionFree(a, a + dq, segments, bound, scratch);
+    const bool every = arm_->ArmModel::edgeSelfCollisionFree(a, a + dq, segments, bound, scratch);
+    EXPECT_EQ(skipping, every) << "edge " << i;
+    colliding += !every;
+  }
+  EXPECT_GT(colliding, 10);
+  EXPECT_LT(colliding, 290);
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -37,6 +37,8 @@ class ResultsLogTest : public ::testing::Test {
     a.planning = {0.3, 0.05, 0.2, 0.55};
     a.tool_travel_m = 0.9;
     a.elbow_travel_m = 0.7;
+    a.motion_s = 1.25 + candidate;
+    if (candidate == 0) a.long_move = "via home, \"far\"";
     return a;
   }
 
@@ -59,6 +61,10 @@ TEST_F(ResultsLogTest, RoundTripsEveryField) {
   EXPECT_EQ(a.reason, "reason, with a comma and \"quotes\"");
   EXPECT_EQ(a.outcome, ProbeOutcome::kProbed);
   EXPECT_NEAR(*a.angle_error_deg, 0.12, 1e-9);
+  EXPECT_NEAR(a.motion_s, 1.25, 1e-9);
+  EXPECT_EQ(a.long_move, "via home, \"far\"");
+  EXPECT_NEAR((*read)[1].motion_s, 2.25, 1e-9);
+  EXPECT_EQ((*read)[1].long_move, "");
   EXPECT_FALSE((*read)[1].joint_goal.has_value());
   EXPECT_FALSE((*read)[1].position_error_m.has_value());
   EXPECT_EQ((*read)[1].outcome, ProbeOutcome::kNoPath);
@@ -89,6 +95,24 @@ TEST_F(ResultsLogTest, ResumeKeepsRowsAndDropsATruncatedLastLine) {
   auto read = ResultsLog::readCsv(log->path());
   ASSERT_TRUE(read.ok()) << read.error();
   EXPECT_EQ(read->size(), 3u);
+}
+
+TEST_F(ResultsLogTest, ResumesAFileWrittenBeforeTheMotionColumns) {
+  std::filesystem::create_directories(dir_);
+  std::ofstream(dir_ / "probe_attempts.csv")
+      << "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
+         "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
+         "position_error_m,angle_error_deg\n"
+      << "1,3,0,0.8,0.1,-0.1,0,0,1,,,,,,,unreachable,\"no IK\",0,0,0,0,0,0,,\n";
+  auto log = ResultsLog::open(dir_.string(), true);
+  ASSERT_TRUE(log.ok()) << log.error();
+  ASSERT_EQ(log->attempts().size(), 1u);
+  EXPECT_EQ(log->attempts()[0].outcome, ProbeOutcome::kUnreachable);
+  EXPECT_EQ(log->attempts()[0].motion_s, 0.0);
+  ASSERT_TRUE(log->append(attempt(1, ProbeOutcome::kProbed)).ok());
+  auto read = ResultsLog::readCsv(log->path());  // rewritten with the current header
+  ASSERT_TRUE(read.ok()) << read.error();
+  EXPECT_EQ(read->size(), 2u);
 }
 
 TEST_F(ResultsLogTest, RejectsForeignFiles) {

@@ -30,7 +30,8 @@ class CollisionModelArm : public ArmModel {
   /// "collide".)
   bool inSelfCollisionNear(const JointVector& q, const JointVector& dq_segment, const MotionBound& bound,
                            std::vector<Obb>& scratch) const override;
-  /// As the default, but a pair whose bounding spheres are `gap` apart is not tested again for the next
+  /// As the default, but a pair whose boxes are at least `gap` apart (a lower bound: centre of one box to the
+  /// other box minus its corner radius, either way round) is not tested again for the next
   /// gap / (its relative motion per step) samples: the gap cannot close sooner.
   bool edgeSelfCollisionFree(const JointVector& a, const JointVector& b, int segments, const MotionBound& bound,
                              std::vector<Obb>& scratch) const override;

@@ -24,11 +24,13 @@
 #include "leaf_probe/perception/plant_clustering.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/arm_model.h"
+#include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/planning/prmce_planner.h"
 #include "leaf_probe/probing/chamber_hardware.h"
 #include "leaf_probe/probing/probe_pose_search.h"
 #include "leaf_probe/probing/results_log.h"
+#include "leaf_probe/probing/visit_order.h"
 #include "leaf_probe/robot/urdf_frames.h"
 
 namespace leaf_probe {
@@ -68,6 +70,12 @@ struct ProbeJobConfig {
   double fusion_radius_m = 0.015;
 
   ProbePoseSearchConfig pose_search;
+
+  // Visit order and motion (probing/visit_order.h, planning/motion_time.h).
+  VisitOrderKind order = VisitOrderKind::kShortest;  ///< paper: plant by plant, segment by segment
+  double order_time_limit_ms = 200.0;                ///< the tour search is anytime
+  double long_move_m = 1.0;  ///< probe moves with more tool travel are flagged in the log with the reason
+  MotionLimits motion;       ///< the pipeline's estimate of each move's duration
 };
 
 /// Reads the `job:` section of config/job.yaml (strict).
@@ -92,6 +100,10 @@ struct ProbeJobSummary {
   size_t segments = 0;
   size_t segments_probed = 0;
   size_t validator_rejections = 0;     ///< planned paths the exact validator refused (never executed)
+  VisitOrderKind order = VisitOrderKind::kShortest;  ///< the visit order used
+  size_t order_unplaced = 0;  ///< targets without a probing pose when the tour was planned (visited last)
+  double order_ms = 0.0;      ///< probing poses of the targets + tour search
+  double robot_motion_s = 0.0;  ///< estimated duration of every executed path (all stages, return home)
   std::vector<ProbeAttempt> attempts;  ///< this run's and, on resume, earlier runs'
 };
 
@@ -150,6 +162,11 @@ class ProbeJob {
   /// The straight sweep from q_start, sampled densely, stays on one IK branch and collision-free.
   Status checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const;
   Status probeSegments(ProbeJobSummary& summary);
+  /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
+  /// one probing configuration per segment (targets without one are visited last, and reported).
+  std::vector<std::pair<size_t, size_t>> visitOrder(ProbeJobSummary& summary);
+  /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
+  std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
   ProbeAttempt attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
                                 const ProbeTarget& candidate, bool preferred_only);
@@ -170,6 +187,7 @@ class ProbeJob {
   std::vector<Eigen::Vector3d> obstacles_;
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
+  double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
 };
 

@@ -6,7 +6,9 @@
 // probe pose gives the flange pose by Eq. 4 (T_base_flange = T_base_probe * Trans(-tip)), which goes through the
 // analytic IK. Among the collision-free solutions whose wrist 3 turns at most max_wrist_rotation_rad (cable twist)
 // the one the arm reaches with the least travel wins: the summed displacement of the DH frame origins from the
-// reference (the planner's edge metric), preferring solutions inside the roadmap's sampling ranges. (The paper
+// reference (the planner's edge metric) plus, weighted, the joint motion time from the reference (continuity: no
+// wrist turn or branch change beyond what the pose needs), preferring solutions inside the roadmap's sampling
+// ranges. (The paper
 // ranks by the least wrist-3 rotation; with every IK branch and 2 pi variant in play that alone picks far-away
 // branches.)
 //
@@ -20,6 +22,7 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/probing/probe_spec.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 
@@ -35,6 +38,11 @@ struct ProbePoseSearchConfig {
   /// Solutions inside these ranges are preferred (the roadmap's sampling ranges: the planner connects there).
   JointLimits preferred;
   Eigen::Vector3d tip_in_flange_m{0.0866, 0.0268, 0.2485};  ///< TCP calibration result (paper)
+  /// Continuity: the ranking adds this many metres per second of the synchronised joint motion time from the
+  /// reference (planning/motion_time.h), so a solution that spins a wrist or swings a joint further than another
+  /// loses to it even when the frame origins move alike. 0 = frame-origin travel only.
+  double motion_time_weight_m_per_s = 0.0;
+  MotionLimits motion;
 };
 
 struct ProbePose {

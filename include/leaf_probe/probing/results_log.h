@@ -39,6 +39,9 @@ struct ProbeAttempt {
   PlanningStageTimes planning;
   double tool_travel_m = 0.0;   ///< path length of the flange origin
   double elbow_travel_m = 0.0;  ///< path length of the elbow (DH frame 3 origin)
+  /// Estimated duration of the move to the probing pose (planned path + final approach; planning/motion_time.h).
+  double motion_s = 0.0;
+  std::string long_move;  ///< why the move is longer than the job's long_move_m; empty when it is not
   /// Against simulator ground truth when available: |tip-to-leaf distance - stand-off| and the angle between the
   /// probe axis and the required direction.
   std::optional<double> position_error_m;

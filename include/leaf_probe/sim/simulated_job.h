@@ -21,6 +21,7 @@ struct SimulatedJobOptions {
   bool resume = false;                                 ///< continue the job recorded in `out`
   std::string probe;                                   ///< probe spec name; default from job.yaml
   int plants = 0;                                      ///< number of plants; default from job.yaml
+  std::string order;                                   ///< visit order, paper|shortest; default from job.yaml
   int roadmap_nodes = 0;                               ///< roadmap size; default from planner.yaml
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
