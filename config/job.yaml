@@ -9,6 +9,7 @@ job:
   order: shortest                  # visit order: paper (plant by plant, segment by segment) or shortest (tour by
                                    # joint motion time between the targets' probing poses, docs/probing.md)
   order_time_limit_ms: 200         # the tour search is anytime: the best tour found by then is used
+  order_tip_weight_s_per_m: 2.0    # tour cost = joint motion time + this x the distance between the leaf points
   long_move_m: 1.0                 # probe moves with more tool travel are flagged in probe_attempts.csv (long_move)
   motion:                          # the pipeline's estimate of move durations (synchronised trapezoid per joint)
     max_joint_speed_rad_s: [2.094, 2.094, 3.142, 3.142, 3.142, 3.142]   # UR10: 120 / 180 deg/s

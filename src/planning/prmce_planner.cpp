@@ -34,9 +34,11 @@ struct EdgeUnblocked {
   const uint32_t* counts = nullptr;
   uint32_t num_roadmap_edges = 0;
   boost::property_map<BoostGraph, boost::edge_index_t>::const_type index;
+  const std::vector<char>* query_removed = nullptr;  ///< per query edge: found in collision
   bool operator()(const EdgeDesc& e) const {
     const uint32_t i = boost::get(index, e);
-    return i >= num_roadmap_edges || counts[i] == 0;
+    if (i >= num_roadmap_edges) return !(*query_removed)[i - num_roadmap_edges];
+    return counts[i] == 0;
   }
 };
 
@@ -395,35 +397,30 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     }
     return false;
   };
-  struct Candidates {
-    std::vector<uint32_t> nodes;
-    size_t next = 0;
-    int connected = 0;
+  // Lazy connections: both ends get an unchecked edge to each of their nearest roadmap nodes that still has a free
+  // roadmap edge; A* runs on them and only the connection edges on the path it finds are checked (a refused one
+  // is removed and the search repeated). So a query checks about one connection per end, not every candidate.
+  struct QueryEdge {
+    Vertex end;
+    uint32_t node;
+    enum State : char { kUnchecked, kFree, kRemoved } state = kUnchecked;
   };
-  Candidates cs{nearestNodes(start, config_.connect_neighbours)}, cg{nearestNodes(goal, config_.connect_neighbours)};
-  // Adds up to `want` more connections from `v` (configuration q) to its candidates.
-  auto connect = [&](Vertex v, const JointVector& q, Candidates& c, int want) {
-    int added = 0;
-    for (;;) {
-      if (added >= want) break;
-      if (c.next >= c.nodes.size()) break;
-      const uint32_t node = c.nodes[c.next++];
+  std::vector<QueryEdge> query_edges;
+  std::vector<char> removed;
+  auto addCandidates = [&](Vertex v, const JointVector& q) {
+    size_t added = 0;
+    for (uint32_t node : nearestNodes(q, config_.connect_neighbours)) {
       if (!hasFreeEdge(node)) continue;  // a dead end: all its roadmap edges are blocked
-      // The edge test is symmetric, so a cached verdict for (q, node) holds whichever end q was.
-      const ConnectionKey key{q, node};
-      auto cached = connection_cache_.find(key);
-      const bool free =
-          cached != connection_cache_.end() ? cached->second : segmentFree(q, roadmap_.nodes[node], r, true);
-      if (cached == connection_cache_.end()) {
-        if (connection_cache_.size() >= kMaxCachedConnections) connection_cache_.clear();
-        connection_cache_.emplace(key, free);
-      }
-      if (!free) continue;
+      auto cached = connection_cache_.find(ConnectionKey{q, node});
+      if (cached != connection_cache_.end() && !cached->second) continue;  // known to collide
+      QueryEdge e{v, node};
+      if (cached != connection_cache_.end()) e.state = QueryEdge::kFree;
       boost::add_edge(v, node, EdgeProps(referenceDistance(node_refs_[v], node_refs_[node]), next_query_edge++),
                       graph_->g);
+      query_edges.push_back(e);
+      removed.push_back(0);
       ++added;
     }
-    c.connected += added;
     return added;
   };
   struct Cleanup {
@@ -434,31 +431,38 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       boost::clear_vertex(b, g);
     }
   } cleanup{graph_->g, sv, gv};
-
-  connect(sv, start, cs, config_.connect_edges);
-  connect(gv, goal, cg, config_.connect_edges);
+  const size_t start_candidates = addCandidates(sv, start);
+  const size_t goal_candidates = addCandidates(gv, goal);
+  // Checks a query edge (cached: the edge test is symmetric, so a verdict for (q, node) holds whichever end q was).
+  auto check = [&](size_t e) {
+    QueryEdge& qe = query_edges[e];
+    if (qe.state != QueryEdge::kUnchecked) return qe.state == QueryEdge::kFree;
+    const JointVector& q = qe.end == sv ? start : goal;
+    const bool free = segmentFree(q, roadmap_.nodes[qe.node], r, true);
+    if (connection_cache_.size() >= kMaxCachedConnections) connection_cache_.clear();
+    connection_cache_.emplace(ConnectionKey{q, qe.node}, free);
+    qe.state = free ? QueryEdge::kFree : QueryEdge::kRemoved;
+    removed[e] = !free;
+    return free;
+  };
+  // True if some edge of `end` is free, checking its unchecked ones nearest first until one is.
+  auto connectable = [&](Vertex end) {
+    for (size_t e = 0; e < query_edges.size(); ++e) {
+      if (query_edges[e].end == end && check(e)) return true;
+    }
+    return false;
+  };
   r.connect_ms = msSince(ts);
 
-  EdgeUnblocked pred{block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(graph_->g))};
+  EdgeUnblocked pred{block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(graph_->g)), &removed};
   boost::filtered_graph<BoostGraph, EdgeUnblocked> fg(graph_->g, pred);
-  bool found = false;
+  // Each refused connection costs one more A* run; after a few, every remaining candidate is checked at once (as
+  // an eager connection would) so that the searches stay bounded where many connections collide.
+  constexpr int kMaxLazyRefusals = 2;
+  int refusals = 0;
   for (;;) {
-    if (cs.connected == 0 || cg.connected == 0) {
-      // Keep trying the remaining candidates before giving up.
-      ts = Clock::now();
-      if (cs.connected == 0) connect(sv, start, cs, 1);
-      if (cg.connected == 0) connect(gv, goal, cg, 1);
-      r.connect_ms += msSince(ts);
-      if (cs.connected == 0) {
-        return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
-                                                          std::to_string(cs.nodes.size()) + " nearest roadmap nodes");
-      }
-      if (cg.connected == 0) {
-        return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
-                                                         std::to_string(cg.nodes.size()) + " nearest roadmap nodes");
-      }
-    }
     ts = Clock::now();
+    bool found = false;
     try {
       boost::astar_search(fg, sv, RefHeuristic(&node_refs_, node_refs_[gv]),
                           boost::predecessor_map(boost::make_iterator_property_map(
@@ -472,16 +476,50 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       found = true;
     }
     r.search_ms += msSince(ts);
-    if (found) break;
-    // No path with the current connections: add more, if any candidates remain.
     ts = Clock::now();
-    const int more = connect(sv, start, cs, config_.connect_edges) + connect(gv, goal, cg, config_.connect_edges);
-    r.connect_ms += msSince(ts);
-    if (more == 0) {
+    if (!found) {
+      // Say which end is cut off, as the eager connection did: an end none of whose candidates is free.
+      const bool start_ok = connectable(sv);
+      const bool goal_ok = start_ok && connectable(gv);
+      r.connect_ms += msSince(ts);
+      if (!start_ok) {
+        return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
+                                                          std::to_string(start_candidates) + " nearest roadmap nodes");
+      }
+      if (!goal_ok) {
+        return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
+                                                         std::to_string(goal_candidates) + " nearest roadmap nodes");
+      }
       return finish(PlanStatus::kNoPath, "the unblocked roadmap does not connect start and goal (" +
                                              std::to_string(blocked_edges_) + " of " + std::to_string(num_edges) +
                                              " edges blocked)");
     }
+    // The path's first and last edges are query edges: check them (each at most once per query).
+    const Vertex first = [&] {
+      Vertex v = gv;
+      while (graph_->pred[v] != sv) v = graph_->pred[v];
+      return v;
+    }();
+    const Vertex last = graph_->pred[gv];
+    auto edgeOf = [&](Vertex end, Vertex node) {
+      for (size_t e = 0; e < query_edges.size(); ++e) {
+        if (query_edges[e].end == end && query_edges[e].node == node && !removed[e]) return e;
+      }
+      return query_edges.size();
+    };
+    const size_t e_start = edgeOf(sv, first), e_goal = edgeOf(gv, last);
+    const bool ok = e_start < query_edges.size() && e_goal < query_edges.size() && check(e_start) && check(e_goal);
+    if (ok) {
+      r.connect_ms += msSince(ts);
+      break;
+    }
+    if (e_start >= query_edges.size() || e_goal >= query_edges.size()) {
+      return finish(PlanStatus::kNoPath, "internal error: the path does not start and end on query edges");
+    }
+    if (++refusals == kMaxLazyRefusals) {
+      for (size_t e = 0; e < query_edges.size(); ++e) check(e);
+    }
+    r.connect_ms += msSince(ts);
   }
 
   std::vector<Vertex> vertices;

@@ -139,18 +139,22 @@ bool SweptVolume::edgeCells(const JointVector& a, const JointVector& b, bool che
 EdgeChecker::EdgeChecker(const ArmModel& arm, const SweptVolumeConfig& config)
     : arm_(&arm), config_(config), bound_(arm) {}
 
+namespace {
+/// True if no cell the box (grown by `inflation_m`) touches is occupied.
+bool boxFree(const Obb& box, const OccupancyGrid& grid, double inflation_m = 0.0) {
+  ObbRowRasterizer raster(box, grid.geometry(), inflation_m);
+  if (raster.outsideGrid()) return true;
+  int i0, j0, k0, i1, j1, k1;
+  raster.cellRange(i0, j0, k0, i1, j1, k1);
+  if (grid.countInRange(i0, j0, k0, i1, j1, k1) == 0) return true;  // nothing occupied near this box
+  return raster.forEachRow([&](int j, int k, int ri0, int ri1) { return grid.countInRow(ri0, ri1, j, k) == 0; });
+}
+}  // namespace
+
 bool EdgeChecker::boxesFree(const std::vector<Obb>& boxes, const std::vector<double>& inflation,
                             const OccupancyGrid& grid) const {
-  const GridGeometry& g = grid.geometry();
   for (size_t b = 0; b < boxes.size(); ++b) {
-    ObbRowRasterizer raster(boxes[b], g, inflation.empty() ? 0.0 : inflation[b]);
-    if (raster.outsideGrid()) continue;
-    int i0, j0, k0, i1, j1, k1;
-    raster.cellRange(i0, j0, k0, i1, j1, k1);
-    if (grid.countInRange(i0, j0, k0, i1, j1, k1) == 0) continue;  // nothing occupied near this box
-    const bool free =
-        raster.forEachRow([&](int j, int k, int ri0, int ri1) { return grid.countInRow(ri0, ri1, j, k) == 0; });
-    if (!free) return false;
+    if (!boxFree(boxes[b], grid, inflation.empty() ? 0.0 : inflation[b])) return false;
   }
   return true;
 }
@@ -161,8 +165,81 @@ bool EdgeChecker::configFree(const JointVector& q, const OccupancyGrid& grid, st
   return boxesFree(scratch, {}, grid);
 }
 
+namespace {
+/// True if no occupied cell lies in the world-axis cell range of `box` grown by `grow_m` (conservative: the
+/// range contains every cell the grown box touches); boxes wholly outside the grid are free (not represented).
+bool aabbFree(const Obb& box, double grow_m, const OccupancyGrid& grid) {
+  constexpr double kToleranceCells = 1e-6;  // wider than the rasteriser's: a superset of the cells it visits
+  const GridGeometry& g = grid.geometry();
+  const Eigen::Vector3d extent = box.axes.cwiseAbs() * (box.half_extents_m.array() + grow_m).matrix();
+  const Eigen::Vector3d lo = (box.center - extent - g.origin()) / g.cellSize();
+  const Eigen::Vector3d hi = (box.center + extent - g.origin()) / g.cellSize();
+  if (!lo.allFinite() || !hi.allFinite()) return false;
+  const Eigen::Vector3i& d = g.dims();
+  int r[6];
+  for (int axis = 0; axis < 3; ++axis) {
+    r[axis] = std::max(0, static_cast<int>(std::floor(lo[axis] - kToleranceCells)));
+    r[axis + 3] = std::min(d[axis] - 1, static_cast<int>(std::floor(hi[axis] + kToleranceCells)));
+    if (r[axis] > r[axis + 3]) return true;
+  }
+  return grid.countInRange(r[0], r[1], r[2], r[3], r[4], r[5]) == 0;
+}
+}  // namespace
+
 EdgeChecker::Verdict EdgeChecker::checkEdge(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
                                             std::vector<Obb>& scratch, double max_sample_motion_m) const {
+  const int m =
+      guardSegments(bound_, a, b, max_sample_motion_m > 0.0 ? max_sample_motion_m : config_.max_sample_motion_m);
+  const JointVector dq = (b - a) / m;
+  const size_t nb = bound_.numBoxes();
+  if (grid.numOccupied() > 0 && nb > 64) return checkEdgeEverySample(a, b, grid, scratch, max_sample_motion_m);
+  if (grid.numOccupied() > 0) {
+    // The guard samples, tested hierarchically: a span of samples lo..hi is free for a box when the box at the
+    // middle sample c, grown to contain every per-sample grown box of the span (its motion over |s - c| segments
+    // plus the per-sample growth, which reaches sqrt(3)/2 segments of motion from the box at a corner), has no
+    // occupied cell in its world-axis cell range. Spans not cleared are halved, breadth first (coarse to fine);
+    // single samples get the exact per-sample test. Boxes far from every obstacle (most of the arm) are cleared
+    // for the whole edge at once; the verdict equals testing every sample (checkEdgeEverySample).
+    constexpr double kCornerReach = 0.8660254037844387;  // sqrt(3) / 2
+    std::vector<double> per_segment(nb);
+    for (size_t i = 0; i < nb; ++i) per_segment[i] = bound_.boxMotion(i, dq);
+    struct Span {
+      int lo, hi;
+      uint64_t boxes;
+    };
+    std::vector<Span> queue{{0, m, nb == 64 ? ~0ull : (1ull << nb) - 1}};
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const Span span = queue[head];
+      const int c = span.lo + (span.hi - span.lo) / 2;
+      arm_->boxesInBase(lerp(a, b, static_cast<double>(c) / m), scratch);
+      if (span.lo == span.hi) {
+        for (size_t i = 0; i < nb; ++i) {
+          if (!(span.boxes >> i & 1)) continue;
+          scratch[i].half_extents_m.array() += 0.5 * per_segment[i];
+          if (!boxFree(scratch[i], grid)) return Verdict::kOccupied;
+        }
+        continue;
+      }
+      const double reach = std::max(c - span.lo, span.hi - c) + kCornerReach;
+      uint64_t left = 0;
+      for (size_t i = 0; i < nb; ++i) {
+        if ((span.boxes >> i & 1) && !aabbFree(scratch[i], per_segment[i] * reach, grid)) left |= 1ull << i;
+      }
+      if (left == 0) continue;
+      queue.push_back({span.lo, c, left});
+      queue.push_back({c + 1, span.hi, left});
+    }
+  }
+  if (!arm_->edgeSelfCollisionFree(a, b, guardSegments(bound_, a, b, config_.self_collision_motion_m), bound_,
+                                   scratch)) {
+    return Verdict::kSelfCollision;
+  }
+  return Verdict::kFree;
+}
+
+EdgeChecker::Verdict EdgeChecker::checkEdgeEverySample(const JointVector& a, const JointVector& b,
+                                                       const OccupancyGrid& grid, std::vector<Obb>& scratch,
+                                                       double max_sample_motion_m) const {
   const int m =
       guardSegments(bound_, a, b, max_sample_motion_m > 0.0 ? max_sample_motion_m : config_.max_sample_motion_m);
   const JointVector dq = (b - a) / m;

@@ -112,8 +112,9 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
   out += line("travel m       tool mean %.2f, elbow mean %.2f per move (paper 1.06 / 0.92)", f.tool.mean, f.elbow.mean);
   out += line("order          %s; tool travel total %.2f m, per move median %.2f p95 %.2f max %.2f; %zu long moves",
               toString(s.order), f.tool_total_m, f.tool.median, f.tool.p95, f.tool.max, f.long_moves);
-  out += line("motion s       probe moves total %.1f, per move mean %.2f p95 %.2f (estimate, UR10 limits); whole job %.1f",
-              f.motion_total_s, f.motion.mean, f.motion.p95, s.robot_motion_s);
+  out +=
+      line("motion s       probe moves total %.1f, per move mean %.2f p95 %.2f (estimate, UR10 limits); whole job %.1f",
+           f.motion_total_s, f.motion.mean, f.motion.p95, s.robot_motion_s);
   if (f.scored > 0) {
     out += line(
         "probing error  position mean %.3f mm (max %.3f), angle mean %.3f deg (max %.3f) over %zu probes "

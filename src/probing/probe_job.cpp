@@ -119,6 +119,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   r.readEnum("order", order, {"paper", "shortest"});
   if (auto kind = visitOrderFromString(order)) c.order = *kind;
   r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
+  r.read("order_tip_weight_s_per_m", c.order_tip_weight_s_per_m, 0.0, 100.0);
   r.read("long_move_m", c.long_move_m, 0.0, 100.0);
   YamlReader motion = r.child("motion");
   std::array<double, kNumJoints> speed, accel;
@@ -481,17 +482,40 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
     attempt.reason = poses.error();
     return attempt;
   }
-  // The best pose the planner reaches (each costs one query, ~ms).
+  // Of the ranked poses the planner reaches (each costs one query, ~ms), the one whose path is quickest and
+  // shortest for the tool (estimated time + order_tip_weight_s_per_m x tool travel): a pose whose path swings
+  // through home or another branch loses to one a little further down the ranking. A direct path ends the search.
   const ProbePose* pose = nullptr;
   Move move;
+  PlanningStageTimes planning;
+  double best_cost = std::numeric_limits<double>::infinity();
   for (const ProbePose& p : *poses) {
-    move = planMove(p.q_approach);
-    pose = &p;
-    if (move.ok()) break;
+    Move m = planMove(p.q_approach);
+    planning.connect_ms += m.plan.connect_ms;
+    planning.search_ms += m.plan.search_ms;
+    planning.smoothing_ms += m.plan.smoothing_ms;
+    planning.total_ms += m.plan.total_ms;
+    if (!m.ok()) {
+      if (!pose) {
+        pose = &p;
+        move = std::move(m);
+      }
+      continue;
+    }
+    const double cost =
+        pathTime(m.path, config_.motion) +
+        config_.order_tip_weight_s_per_m * pointTravel(arm_, m.path, kFlangeFrame, frames_.tip_in_flange_m);
+    const bool direct = m.plan.direct;
+    if (cost < best_cost) {
+      best_cost = cost;
+      pose = &p;
+      move = std::move(m);
+    }
+    if (direct) break;
   }
   attempt.joint_goal = pose->q_probe;
   const PlanResult& plan = move.plan;
-  attempt.planning = {plan.connect_ms, plan.search_ms, plan.smoothing_ms, plan.total_ms};
+  attempt.planning = planning;  // every query of this attempt
   if (!move.ok()) {
     attempt.outcome = ProbeOutcome::kNoPath;
     attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
@@ -550,6 +574,62 @@ std::string ProbeJob::longMoveReason(const std::vector<JointVector>& path, const
   return out;
 }
 
+std::vector<const ProbeTarget*> ProbeJob::segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const {
+  const size_t id = seg.segments[segment_index].id;
+  std::vector<const ProbeTarget*> candidates;
+  for (const ProbeTarget& c : seg.candidates) {
+    if (c.segment == id) candidates.push_back(&c);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const ProbeTarget* a, const ProbeTarget* b) { return a->rms_m < b->rms_m; });
+  if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+    candidates.resize(config_.max_candidates_per_segment);
+  }
+  return candidates;
+}
+
+std::vector<size_t> ProbeJob::shortestTour(const std::vector<std::optional<JointVector>>& q,
+                                           const std::vector<Eigen::Vector3d>& tips, const std::string& what,
+                                           std::vector<size_t>* unplaced) {
+  const JointVector q_now = hardware_.joints();
+  const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
+  const size_t n = q.size();
+  // Joint motion time between the probing configurations, plus the straight distance between the leaf points
+  // weighted: far targets mean roadmap paths with waypoints to stop at and longer tool travel.
+  const double w = config_.order_tip_weight_s_per_m;
+  VisitProblem problem;
+  problem.between = Eigen::MatrixXd::Zero(n, n);
+  for (size_t i = 0; i < n; ++i) {
+    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion) + w * (tips[i] - tip_now).norm()
+                                      : std::numeric_limits<double>::infinity());
+    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
+    for (size_t j = 0; j < n; ++j) {
+      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion) + w * (tips[i] - tips[j]).norm();
+    }
+  }
+  VisitOrderConfig order_config;
+  order_config.time_limit_ms = config_.order_time_limit_ms;
+  std::vector<size_t> identity(n);
+  for (size_t i = 0; i < n; ++i) identity[i] = i;
+  auto tour = planVisitOrder(problem, order_config);
+  if (!tour) {
+    say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
+    return identity;
+  }
+  std::vector<size_t> placed;
+  for (size_t i = 0; i < n; ++i) {
+    if (q[i]) placed.push_back(i);
+  }
+  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, estimated motion " +
+      fmt(tour->cost, 1) + " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
+      fmt(tourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
+      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
+  std::vector<size_t> ordered = tour->order;
+  ordered.insert(ordered.end(), tour->skipped.begin(), tour->skipped.end());  // still attempted (and recorded)
+  if (unplaced) *unplaced = tour->skipped;
+  return ordered;
+}
+
 std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   summary.order = config_.order;
@@ -558,142 +638,156 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
     for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
   }
   if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
-  // One probing configuration per target: that of its first candidate (lowest RMS first) with a collision-free
-  // pose, inside the roadmap ranges if any, chosen near the arm's current configuration like the attempt will.
+  // One probing configuration per target, cheaply: the best-ranked IK solution of its first candidate (lowest
+  // RMS), inside the roadmap ranges if there is one, near the arm's current configuration, without collision
+  // checks (an estimate; the attempt checks). No IK solution at all: unreachable, visited last and reported.
   const JointVector q_now = hardware_.joints();
+  const auto any = [](const JointVector&) { return true; };
   std::vector<std::optional<JointVector>> q(paper.size());
+  std::vector<Eigen::Vector3d> tips(paper.size(), Eigen::Vector3d::Zero());
   for (size_t t = 0; t < paper.size(); ++t) {
-    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
-    const size_t id = seg.segments[paper[t].second].id;
-    std::vector<const ProbeTarget*> candidates;
-    for (const ProbeTarget& c : seg.candidates) {
-      if (c.segment == id) candidates.push_back(&c);
-    }
-    std::stable_sort(candidates.begin(), candidates.end(),
-                     [](const ProbeTarget* a, const ProbeTarget* b) { return a->rms_m < b->rms_m; });
-    if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-      candidates.resize(config_.max_candidates_per_segment);
-    }
+    const auto candidates = segmentCandidates(summary.plants[paper[t].first].segmentation, paper[t].second);
+    if (candidates.empty()) continue;
+    tips[t] = candidates.front()->position;
     for (bool preferred_only : {true, false}) {
-      for (const ProbeTarget* c : candidates) {
-        auto poses = pose_search_.findRanked(
-            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1, nullptr,
-            preferred_only);
-        if (poses) {
-          q[t] = poses->front().q_approach;
-          break;
-        }
+      auto poses = pose_search_.findRanked(candidates.front()->position, candidates.front()->normal, probe_, q_now, any,
+                                           1, nullptr, preferred_only);
+      if (poses) {
+        q[t] = poses->front().q_approach;
+        break;
       }
-      if (q[t]) break;
     }
   }
-  VisitProblem problem;
-  const size_t n = paper.size();
-  problem.between = Eigen::MatrixXd::Zero(n, n);
-  for (size_t i = 0; i < n; ++i) {
-    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion)
-                                      : std::numeric_limits<double>::infinity());
-    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
-    for (size_t j = 0; j < n; ++j) {
-      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion);
-    }
-  }
-  VisitOrderConfig order_config;
-  order_config.time_limit_ms = config_.order_time_limit_ms;
-  auto tour = planVisitOrder(problem, order_config);
-  if (!tour) {
-    say("order: " + tour.error() + "; keeping the paper's order");
-    return paper;
-  }
+  std::vector<size_t> unplaced;
   std::vector<std::pair<size_t, size_t>> ordered;
-  for (size_t t : tour->order) ordered.push_back(paper[t]);
-  std::string unplaced;
-  for (size_t t : tour->skipped) {
-    ordered.push_back(paper[t]);  // still attempted (and recorded), last
-    unplaced += " " + std::to_string(summary.plants[paper[t].first].box.id) + "/" +
-                std::to_string(summary.plants[paper[t].first].segmentation.segments[paper[t].second].id);
+  for (size_t t : shortestTour(q, tips, "shortest", &unplaced)) ordered.push_back(paper[t]);
+  std::string names;
+  for (size_t t : unplaced) {
+    const PlantResult& plant = summary.plants[paper[t].first];
+    names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
   }
-  summary.order_unplaced = tour->skipped.size();
+  if (!names.empty()) say("order: no IK solution for the first candidate, visited last (plant/segment):" + names);
+  summary.order_unplaced = unplaced.size();
   summary.order_ms = secondsSince(started) * 1e3;
-  std::vector<size_t> paper_placed;
-  for (size_t i = 0; i < n; ++i) {
-    if (q[i]) paper_placed.push_back(i);
-  }
-  say("order: shortest: " + std::to_string(tour->order.size()) + " targets, estimated motion " + fmt(tour->cost, 1) +
-      " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
-      fmt(tourCost(problem, paper_placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements" +
-      (tour->converged ? "" : " (time limit)") + ", " + fmt(summary.order_ms, 0) + " ms" +
-      (unplaced.empty() ? "" : "; without a probing pose, visited last (plant/segment):" + unplaced));
   return ordered;
 }
 
 Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   size_t attempt_number = 0;
-  for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
-    const PlantResult& plant = summary.plants[plant_index];
+  struct SegmentWork {
+    size_t plant = 0, segment = 0;
+    std::vector<const ProbeTarget*> candidates;
+    int probed = 0;
+    bool second_pass = false;
+    std::vector<ProbeAttempt> deferred;  ///< pass-1 failures, recorded by pass 2 or as skipped
+  };
+  // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
+  // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
+  // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
+  auto runPass = [&](SegmentWork& w, bool preferred_only) -> Status {
+    const PlantResult& plant = summary.plants[w.plant];
+    const LeafSegmentInfo& segment = plant.segmentation.segments[w.segment];
     const LeafSegmentation& seg = plant.segmentation;
-    {
-      const LeafSegmentInfo& segment = seg.segments[segment_index];
-      ++summary.segments;
-      std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
-      for (size_t i = 0; i < seg.candidates.size(); ++i) {
-        if (seg.candidates[i].segment == segment.id) candidates.emplace_back(i, &seg.candidates[i]);
+    w.second_pass = w.second_pass || !preferred_only;
+    for (const ProbeTarget* candidate : w.candidates) {
+      if (w.probed >= config_.probes_per_segment) break;
+      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+      ProbeAttempt key;
+      key.plant_id = plant.box.id;
+      key.segment_id = static_cast<int>(segment.id);
+      key.candidate_id = static_cast<int>(index);
+      if (log_.done(key)) {
+        // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
+        if (!preferred_only) continue;
+        for (const auto& previous : log_.attempts()) {
+          if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++w.probed;
+        }
+        continue;
       }
-      std::stable_sort(candidates.begin(), candidates.end(),
-                       [](const auto& a, const auto& b) { return a.second->rms_m < b.second->rms_m; });
-      if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-        candidates.resize(config_.max_candidates_per_segment);
+      ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
+      if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
+          attempt.outcome != ProbeOutcome::kExecutionFailed) {
+        w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
+        continue;
       }
-      int probed = 0;
-      // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
-      // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
-      // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
-      std::vector<ProbeAttempt> deferred;
-      for (bool preferred_only : {true, false}) {
-        if (!preferred_only && probed >= config_.probes_per_segment) {
-          for (ProbeAttempt& a : deferred) {
-            a.reason =
-                "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
-            a.outcome = ProbeOutcome::kSkipped;
-            if (auto status = log_.append(a); !status) return status;
-          }
+      ++attempt_number;
+      if (attempt.outcome == ProbeOutcome::kProbed) ++w.probed;
+      if (auto status = log_.append(attempt); !status) return status;
+      say("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
+          std::to_string(attempt.segment_id) + ": " + toString(attempt.outcome) +
+          (attempt.outcome == ProbeOutcome::kProbed
+               ? " (planning " + fmt(attempt.planning.total_ms) + " ms, tool " + fmt(attempt.tool_travel_m, 2) +
+                     " m, " + fmt(attempt.motion_s, 2) + " s)"
+               : " - " + attempt.reason) +
+          (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
+      if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
+    }
+    return Status::Ok();
+  };
+  auto finishSegment = [&](SegmentWork& w) -> Status {
+    if (!w.second_pass) {
+      for (ProbeAttempt& a : w.deferred) {
+        a.reason = "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
+        a.outcome = ProbeOutcome::kSkipped;
+        if (auto status = log_.append(a); !status) return status;
+      }
+    }
+    if (w.probed > 0) ++summary.segments_probed;
+    return Status::Ok();
+  };
+
+  std::vector<SegmentWork> work;
+  for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
+    SegmentWork w;
+    w.plant = plant_index;
+    w.segment = segment_index;
+    w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    work.push_back(std::move(w));
+    ++summary.segments;
+  }
+  if (config_.order == VisitOrderKind::kPaper) {
+    // Segment by segment, both passes.
+    for (SegmentWork& w : work) {
+      if (auto status = runPass(w, true); !status) return status;
+      if (w.probed < config_.probes_per_segment) {
+        if (auto status = runPass(w, false); !status) return status;
+      }
+      if (auto status = finishSegment(w); !status) return status;
+    }
+  } else {
+    // Pass 1 along the tour; then the segments pass 1 could not probe, which need other IK branches, in a tour of
+    // their own (one swing over to those branches instead of one per segment), from where the arm is then.
+    for (SegmentWork& w : work) {
+      if (auto status = runPass(w, true); !status) return status;
+    }
+    std::vector<size_t> left;
+    std::vector<std::optional<JointVector>> q;
+    std::vector<Eigen::Vector3d> tips;
+    const JointVector q_now = hardware_.joints();
+    for (size_t i = 0; i < work.size(); ++i) {
+      if (work[i].probed >= config_.probes_per_segment || work[i].deferred.empty()) continue;
+      left.push_back(i);
+      // Its probing configuration as pass 2 will find it (checked: these are few).
+      std::optional<JointVector> qi;
+      tips.push_back(work[i].candidates.front()->position);
+      for (const ProbeTarget* c : work[i].candidates) {
+        auto poses = pose_search_.findRanked(
+            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1);
+        if (poses) {
+          qi = poses->front().q_approach;
           break;
         }
-        for (const auto& [index, candidate] : candidates) {
-          if (probed >= config_.probes_per_segment) break;
-          ProbeAttempt key;
-          key.plant_id = plant.box.id;
-          key.segment_id = static_cast<int>(segment.id);
-          key.candidate_id = static_cast<int>(index);
-          if (log_.done(key)) {
-            // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
-            if (!preferred_only) continue;
-            for (const auto& previous : log_.attempts()) {
-              if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
-            }
-            continue;
-          }
-          ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
-          if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
-              attempt.outcome != ProbeOutcome::kExecutionFailed) {
-            deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
-            continue;
-          }
-          ++attempt_number;
-          if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
-          if (auto status = log_.append(attempt); !status) return status;
-          say("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
-              std::to_string(attempt.segment_id) + ": " + toString(attempt.outcome) +
-              (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
-                                                              " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m, " +
-                                                              fmt(attempt.motion_s, 2) + " s)"
-                                                        : " - " + attempt.reason) +
-              (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
-          if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
-        }
       }
-      if (probed > 0) ++summary.segments_probed;
+      q.push_back(qi);
+    }
+    if (!left.empty()) {
+      for (size_t k : shortestTour(q, tips, "other IK branches", nullptr)) {
+        if (auto status = runPass(work[left[k]], false); !status) return status;
+      }
+    }
+    for (SegmentWork& w : work) {
+      if (auto status = finishSegment(w); !status) return status;
     }
   }
   summary.probing_s = secondsSince(started);

@@ -49,9 +49,8 @@ Result<VisitTour> planVisitOrder(const VisitProblem& problem, const VisitOrderCo
   }
   if (!(config.time_limit_ms >= 0.0)) return Error{"visit order: the time limit must be >= 0 ms"};
   if (config.max_segment_length < 1) return Error{"visit order: max_segment_length must be >= 1"};
-  const auto deadline =
-      started + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(
-                    std::min(config.time_limit_ms, 1e9)));
+  const auto deadline = started + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double, std::milli>(std::min(config.time_limit_ms, 1e9)));
   const CostModel cost(problem, config.unreachable_penalty);
 
   VisitTour tour;

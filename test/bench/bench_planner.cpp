@@ -2,6 +2,7 @@
 // above the canopy) with OMPL RRTConnect, PRM and LazyPRM on the very same validity checker and edge test.
 //   bench_planner [--quick] [--json FILE] [--queries N] [--nodes N] [--neighbours K] [--seed S]
 #include <sys/resource.h>
+#include <time.h>
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -51,6 +52,12 @@ constexpr int kElbowFrame = 2;  // DH frame 2 origin sits at the elbow joint
 constexpr int kFlangeFrame = 6;
 
 double ms(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+/// CPU time of this thread, ms: on a shared machine wall times include the time the thread waited for a core.
+double threadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 struct Stats {
   double median = 0, p95 = 0, mean = 0;
@@ -384,11 +391,20 @@ int main(int argc, char** argv) {
 
   // Ours.
   PathValidator validator(**arm);
-  std::vector<double> total, connect, search, smoothing, tool, elbow, tool_per_query;
+  std::vector<double> total, total_cpu, connect, search, smoothing, tool, elbow, tool_per_query;
   int successes = 0, collisions = 0, direct = 0;
   std::map<std::string, int> failures;
   for (const auto& [a, b] : moves) {
+    const double cpu0 = threadCpuMs();
     const PlanResult r = planner.plan(a, b);
+    total_cpu.push_back(threadCpuMs() - cpu0);
+    if (std::getenv("BENCH_SLOW") && total_cpu.back() > std::atof(std::getenv("BENCH_SLOW"))) {
+      std::cerr << "slow: " << total_cpu.back() << " ms CPU, " << r.total_ms << " ms, " << toString(r.status)
+                << (r.direct ? " direct" : "") << ", edge checks " << r.edge_checks << ", connect " << r.connect_ms
+                << " search " << r.search_ms << " smoothing " << r.smoothing_ms << ", waypoints " << r.roadmap_waypoints
+                << " -> " << r.path.size() << ", " << r.message << ", joint motion " << (b - a).cwiseAbs().sum()
+                << " rad\n";
+    }
     total.push_back(r.total_ms);
     connect.push_back(r.connect_ms);
     search.push_back(r.search_ms);
@@ -504,8 +520,8 @@ int main(int argc, char** argv) {
       << "  \"planning\": {\"queries\": " << moves.size()
       << ", \"success_rate\": " << static_cast<double>(successes) / static_cast<double>(moves.size())
       << ", \"direct_paths\": " << direct << ", \"failures\": " << fails.str() << ", \"total_ms\": " << json(total_s)
-      << ", \"connect_ms\": " << json(stats(connect)) << ", \"search_ms\": " << json(stats(search))
-      << ", \"smoothing_ms\": " << json(stats(smoothing)) << "},\n"
+      << ", \"total_cpu_ms\": " << json(stats(total_cpu)) << ", \"connect_ms\": " << json(stats(connect))
+      << ", \"search_ms\": " << json(stats(search)) << ", \"smoothing_ms\": " << json(stats(smoothing)) << "},\n"
       << "  \"direct_test_us\": {\"full\": " << json(stats(direct_full_us))
       << ", \"self_collision_only\": " << json(stats(direct_self_us)) << "},\n"
       << "  \"travel_m\": {\"tool_mean\": " << tool_s.mean << ", \"elbow_mean\": " << elbow_s.mean

@@ -25,9 +25,8 @@ planner:
     threads: 2
     max_attempts_per_node: 1000
   online:
-    # k-NN roadmap nodes examined when connecting the start or the goal, and connections kept per end.
+    # k-NN roadmap nodes the start and the goal get (unchecked) edges to; only those on A*'s path are checked.
     connect_neighbours: 20
-    connect_edges: 3
     # After the paper's shortcut rule: corner-cutting passes (0 = the paper's smoothing only).
     corner_cutting_passes: 2
     # Extension: retreat waypoints lifting the probe tip by these heights when an end cannot be connected, m

@@ -30,8 +30,10 @@ TEST(PlannerConfig, UnknownKeysAndBadValuesAreErrorsNamingTheKey) {
   EXPECT_NE(range.error().find("cell_size_m"), std::string::npos) << range.error();
   auto bounds = loadPlannerConfig(YAML::Load("planner: {grid: {min_m: [1, 0, 0], max_m: [0, 1, 1]}}"), "p.yaml");
   EXPECT_FALSE(bounds.ok());
-  auto edges = loadPlannerConfig(YAML::Load("planner: {online: {connect_neighbours: 2, connect_edges: 5}}"), "p.yaml");
-  EXPECT_FALSE(edges.ok());
+  // Removed with the lazy connections: an old file naming it is refused with the key, not silently obeyed.
+  auto edges = loadPlannerConfig(YAML::Load("planner: {online: {connect_edges: 3}}"), "p.yaml");
+  ASSERT_FALSE(edges.ok());
+  EXPECT_NE(edges.error().find("connect_edges"), std::string::npos) << edges.error();
   EXPECT_FALSE(loadPlannerConfig(YAML::Load("planner: {online: {escape_lifts_m: [0.1, -1]}}"), "p.yaml").ok());
   auto top = loadPlannerConfig(YAML::Load("planer: {}"), "p.yaml");
   EXPECT_FALSE(top.ok());

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 namespace leaf_probe {
 namespace {
@@ -65,6 +66,34 @@ TEST_F(SimulatedJobTest, ProbesArePlacedAtTheStandOffAlongTheTrueNormal) {
   EXPECT_LT(angles[angles.size() / 2], 1.5);
 }
 
+TEST_F(SimulatedJobTest, ReportsTheOrderAndMotionTimeOfEveryProbeMove) {
+  ASSERT_TRUE(result_->ok()) << result_->error();
+  EXPECT_EQ((*result_)->summary.order, VisitOrderKind::kShortest);  // config/job.yaml
+  for (const ProbeAttempt& a : (*result_)->summary.attempts) {
+    if (a.outcome != ProbeOutcome::kProbed) continue;
+    EXPECT_GT(a.motion_s, 0.0);
+    EXPECT_EQ(a.long_move.empty(), a.tool_travel_m <= 1.0) << a.long_move;  // job.long_move_m
+  }
+  std::ifstream json(out_ + "/summary.json");
+  const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"order\": \"shortest\""), std::string::npos);
+  EXPECT_NE(text.find("\"motion_s\": {\"total\": "), std::string::npos);
+  EXPECT_GT((*result_)->summary.robot_motion_s, 0.0);
+}
+
+TEST(ProbeJobConfig, UnknownOrderNameIsAnError) {
+  auto bad = loadProbeJobConfig(YAML::Load("job: {order: fastest, mapping: {views: [{eye_m: [0.45, 0, 0.75], "
+                                           "target_m: [0.85, 0, -0.3]}]}}"),
+                                "job.yaml");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().find("order"), std::string::npos) << bad.error();
+  auto good = loadProbeJobConfig(YAML::Load("job: {order: paper, mapping: {views: [{eye_m: [0.45, 0, 0.75], "
+                                            "target_m: [0.85, 0, -0.3]}]}}"),
+                                 "job.yaml");
+  ASSERT_TRUE(good.ok()) << good.error();
+  EXPECT_EQ(good->order, VisitOrderKind::kPaper);
+}
+
 TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
   ASSERT_TRUE(result_->ok()) << result_->error();
   for (const char* file : {"probe_attempts.csv", "chamber_map.pcd", "plant_0_scan.pcd", "summary.txt", "summary.json",
@@ -99,6 +128,11 @@ TEST(SimulatedJob, BadInputStopsBeforeTheArmMoves) {
   ASSERT_FALSE(unknown_probe.ok());
   EXPECT_NE(unknown_probe.error().find("probes.yaml"), std::string::npos) << unknown_probe.error();
   o.probe.clear();
+  o.order = "fastest";
+  auto unknown_order = runSimulatedJob(o);
+  ASSERT_FALSE(unknown_order.ok());
+  EXPECT_NE(unknown_order.error().find("fastest"), std::string::npos) << unknown_order.error();
+  o.order.clear();
   o.scene = "no_such_scene";
   EXPECT_FALSE(runSimulatedJob(o).ok());
   EXPECT_FALSE(fs::exists(fs::path(o.out) / "probe_attempts.csv"));

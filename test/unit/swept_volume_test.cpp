@@ -161,5 +161,52 @@ TEST(EdgeChecker, AgreesWithSweptVolumeForSingleOccupiedCells) {
   }
 }
 
+TEST(EdgeChecker, HierarchicalTestGivesTheVerdictOfTestingEverySample) {
+  // Clustered obstacles (a few blobs of cells) and long edges: spans far from the blobs are cleared at once, spans
+  // near them are halved down to single samples; the verdict must equal the flat per-sample test.
+  testing_arm::TestArm arm;
+  GridGeometry g(workspaceGrid());
+  SweptVolumeConfig config;
+  EdgeChecker checker(arm, config);
+  std::vector<Obb> boxes;
+  std::mt19937 rng(31);
+  OccupancyGrid occ(g);
+  int occupied = 0, free = 0;
+  for (int scene = 0; scene < 6; ++scene) {
+    occ.clearAll();
+    std::vector<uint32_t> cells;
+    for (int blob = 0; blob < 10; ++blob) {
+      const Eigen::Vector3i c(std::uniform_int_distribution<int>(0, g.dims().x() - 1)(rng),
+                              std::uniform_int_distribution<int>(0, g.dims().y() - 1)(rng),
+                              std::uniform_int_distribution<int>(0, g.dims().z() - 1)(rng));
+      for (int i = -3; i <= 3; ++i) {
+        for (int j = -3; j <= 3; ++j) {
+          for (int k = -2; k <= 2; ++k) {
+            const Eigen::Vector3i p = c + Eigen::Vector3i(i, j, k);
+            if ((p.array() >= 0).all() && (p.array() < g.dims().array()).all())
+              cells.push_back(g.index(p.x(), p.y(), p.z()));
+          }
+        }
+      }
+    }
+    occ.setOccupied(cells);
+    for (int trial = 0; trial < 60; ++trial) {
+      const JointVector a = randomConfig(rng);
+      JointVector dq;
+      for (int j = 0; j < kNumJoints; ++j) dq[j] = std::uniform_real_distribution<double>(-1.2, 1.2)(rng);
+      const JointVector b = a + dq;
+      for (double guard : {0.0, config.max_sample_motion_m / 4.0}) {
+        const auto hierarchical = checker.checkEdge(a, b, occ, boxes, guard);
+        const auto flat = checker.checkEdgeEverySample(a, b, occ, boxes, guard);
+        EXPECT_EQ(hierarchical, flat) << "scene " << scene << " edge " << trial << " guard " << guard;
+        occupied += flat == EdgeChecker::Verdict::kOccupied;
+        free += flat == EdgeChecker::Verdict::kFree;
+      }
+    }
+  }
+  EXPECT_GT(occupied, 50);
+  EXPECT_GT(free, 50);
+}
+
 }  // namespace
 }  // namespace leaf_probe

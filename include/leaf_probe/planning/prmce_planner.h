@@ -22,8 +22,9 @@
 namespace leaf_probe {
 
 struct PlannerOnlineConfig {
-  int connect_neighbours = 20;  ///< k-NN candidates examined when connecting start/goal to the roadmap
-  int connect_edges = 3;        ///< successful connections kept per end before searching (more on failure)
+  /// k-NN roadmap nodes the start and the goal get unchecked edges to; A* runs on them and only the connection
+  /// edges on its path are checked (lazily; a refused one is removed and the search repeated).
+  int connect_neighbours = 20;
   /// Extension beyond the paper, after its shortcut rule: passes of corner cutting (each interior waypoint w is
   /// replaced by points a quarter/half way towards its neighbours when the straight cut between them is free).
   /// 0 = exactly the paper's smoothing.

@@ -77,12 +77,17 @@ class EdgeChecker {
 
   /// True if no box of q touches an occupied cell (self-collision is not tested here).
   bool configFree(const JointVector& q, const OccupancyGrid& grid, std::vector<Obb>& scratch) const;
-  /// Checks the edge a -> b at every guard sample, coarse to fine: grown boxes against occupancy, then against
-  /// each other and the fixed chamber parts.
+  /// Checks the edge a -> b at every guard sample, coarse to fine: grown boxes against occupancy (spans of
+  /// samples far from every occupied cell are cleared at once per box), then against each other and the fixed
+  /// chamber parts.
   /// `max_sample_motion_m` > 0 overrides the configured guard (finer steps grow the boxes less: a refinement
   /// that stays conservative).
   Verdict checkEdge(const JointVector& a, const JointVector& b, const OccupancyGrid& grid, std::vector<Obb>& scratch,
                     double max_sample_motion_m = 0.0) const;
+  /// The same verdict from testing every guard sample in coarse-to-fine order, without the hierarchy over spans of
+  /// samples that checkEdge() uses (reference for tests and the benchmark).
+  Verdict checkEdgeEverySample(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
+                               std::vector<Obb>& scratch, double max_sample_motion_m = 0.0) const;
   const SweptVolumeConfig& config() const { return config_; }
   const MotionBound& motionBound() const { return bound_; }
 

@@ -74,6 +74,8 @@ struct ProbeJobConfig {
   // Visit order and motion (probing/visit_order.h, planning/motion_time.h).
   VisitOrderKind order = VisitOrderKind::kShortest;  ///< paper: plant by plant, segment by segment
   double order_time_limit_ms = 200.0;                ///< the tour search is anytime
+  /// Tour cost: joint motion time between probing configurations + this x the leaf points' distance.
+  double order_tip_weight_s_per_m = 2.0;
   double long_move_m = 1.0;  ///< probe moves with more tool travel are flagged in the log with the reason
   MotionLimits motion;       ///< the pipeline's estimate of each move's duration
 };
@@ -99,11 +101,11 @@ struct ProbeJobSummary {
   double probing_s = 0.0;
   size_t segments = 0;
   size_t segments_probed = 0;
-  size_t validator_rejections = 0;     ///< planned paths the exact validator refused (never executed)
+  size_t validator_rejections = 0;                   ///< planned paths the exact validator refused (never executed)
   VisitOrderKind order = VisitOrderKind::kShortest;  ///< the visit order used
-  size_t order_unplaced = 0;  ///< targets without a probing pose when the tour was planned (visited last)
-  double order_ms = 0.0;      ///< probing poses of the targets + tour search
-  double robot_motion_s = 0.0;  ///< estimated duration of every executed path (all stages, return home)
+  size_t order_unplaced = 0;           ///< targets without a probing pose when the tour was planned (visited last)
+  double order_ms = 0.0;               ///< probing poses of the targets + tour search
+  double robot_motion_s = 0.0;         ///< estimated duration of every executed path (all stages, return home)
   std::vector<ProbeAttempt> attempts;  ///< this run's and, on resume, earlier runs'
 };
 
@@ -165,6 +167,14 @@ class ProbeJob {
   /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
   /// one probing configuration per segment (targets without one are visited last, and reported).
   std::vector<std::pair<size_t, size_t>> visitOrder(ProbeJobSummary& summary);
+  /// Indices into `q` (one probing configuration per target; none = unplaced, visited last) in tour order from the
+  /// current joints, ending near home.
+  std::vector<size_t> shortestTour(const std::vector<std::optional<JointVector>>& q,
+                                   const std::vector<Eigen::Vector3d>& tips, const std::string& what,
+                                   std::vector<size_t>* unplaced);
+  /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
+  /// max_candidates_per_segment.
+  std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.

@@ -36,8 +36,8 @@ struct VisitTour {
   std::vector<size_t> skipped;  ///< unreachable targets, ascending
   double cost = 0.0;            ///< of `order` from the start (and to the end)
   double nearest_neighbour_cost = 0.0;
-  int improvements = 0;     ///< local-search moves applied
-  bool converged = false;   ///< local optimum reached before the time limit
+  int improvements = 0;    ///< local-search moves applied
+  bool converged = false;  ///< local optimum reached before the time limit
   double elapsed_ms = 0.0;
 };
 
