@@ -456,10 +456,13 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
 
   EdgeUnblocked pred{block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(graph_->g)), &removed};
   boost::filtered_graph<BoostGraph, EdgeUnblocked> fg(graph_->g, pred);
-  // Each refused connection costs one more A* run; after a few, every remaining candidate is checked at once (as
-  // an eager connection would) so that the searches stay bounded where many connections collide.
+  // Each refused connection costs one more A* run; after a few, each end keeps only its nearest kEagerEdges free
+  // connections, checked at once as an eager connection would (the others are set aside, unchecked, and brought
+  // back only if A* then finds no path), so that searches and checks stay bounded where many connections collide.
   constexpr int kMaxLazyRefusals = 2;
+  constexpr int kEagerEdges = 3;
   int refusals = 0;
+  bool set_aside = false;
   for (;;) {
     ts = Clock::now();
     bool found = false;
@@ -477,6 +480,14 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     }
     r.search_ms += msSince(ts);
     ts = Clock::now();
+    if (!found && set_aside) {
+      set_aside = false;
+      for (size_t e = 0; e < query_edges.size(); ++e) {
+        if (query_edges[e].state == QueryEdge::kUnchecked) removed[e] = 0;
+      }
+      r.connect_ms += msSince(ts);
+      continue;
+    }
     if (!found) {
       // Say which end is cut off, as the eager connection did: an end none of whose candidates is free.
       const bool start_ok = connectable(sv);
@@ -517,7 +528,18 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       return finish(PlanStatus::kNoPath, "internal error: the path does not start and end on query edges");
     }
     if (++refusals == kMaxLazyRefusals) {
-      for (size_t e = 0; e < query_edges.size(); ++e) check(e);
+      for (Vertex end : {sv, gv}) {
+        int free = 0;
+        for (size_t e = 0; e < query_edges.size(); ++e) {
+          if (query_edges[e].end != end) continue;
+          if (free < kEagerEdges) {
+            free += check(e);
+          } else if (query_edges[e].state == QueryEdge::kUnchecked) {
+            removed[e] = 1;  // set aside
+            set_aside = true;
+          }
+        }
+      }
     }
     r.connect_ms += msSince(ts);
   }

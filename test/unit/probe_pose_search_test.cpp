@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/robot/robot_config.h"
 
@@ -157,6 +159,31 @@ TEST(ProbeSpecs, ShippedFileLoadsAndBadValuesAreNamed) {
   EXPECT_NE(bad.error().find("probes.x.standoff_m"), std::string::npos) << bad.error();
   EXPECT_NE(bad.error().find("unknown key 'probes.x.stand_off'"), std::string::npos) << bad.error();
   EXPECT_FALSE(loadProbeSpecs(YAML::Load("probes: {}"), "p.yaml").ok());
+}
+
+TEST_F(ProbePoseSearchTest, MotionTimeWeightNeverPicksASlowerMoveFromTheReference) {
+  // The weighted ranking minimises cost + w * time: its winner cannot need more joint motion time than the
+  // unweighted winner (else the unweighted one would have cost less in the weighted sum too).
+  ProbePoseSearchConfig weighted = config_;
+  weighted.motion_time_weight_m_per_s = 2.0;
+  ProbePoseSearch plain(kinematics_, limits_, config_), timed(kinematics_, limits_, weighted);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> x(0.7, 1.0), y(-0.5, 0.5), z(-0.2, 0.0), tilt(-0.4, 0.4);
+  ProbeSpec raman;
+  int faster = 0, compared = 0;
+  for (int i = 0; i < 30; ++i) {
+    const Eigen::Vector3d target(x(rng), y(rng), z(rng));
+    const Eigen::Vector3d normal = Eigen::Vector3d(tilt(rng), tilt(rng), 1.0).normalized();
+    auto a = plain.find(target, normal, raman, home_, always_valid_);
+    auto b = timed.find(target, normal, raman, home_, always_valid_);
+    if (!a.ok() || !b.ok()) continue;
+    ++compared;
+    const double ta = moveTime(home_, a->q_probe, weighted.motion), tb = moveTime(home_, b->q_probe, weighted.motion);
+    EXPECT_LE(tb, ta + 1e-9) << "target " << i;
+    faster += tb < ta - 1e-6;
+  }
+  EXPECT_GT(compared, 20);
+  EXPECT_GT(faster, 0);  // the weight changed some choices
 }
 
 }  // namespace
