@@ -212,7 +212,53 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
   move.plan = planner_.plan(start, goal);
   const bool not_connected =
       move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kGoalNotConnected;
-  if (not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 && (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
+  const auto tool_travel = [&](const PlanResult& p) {
+    return p.ok() ? pointTravel(arm_, p.path, kFlangeFrame, frames_.tip_in_flange_m)
+                  : std::numeric_limits<double>::infinity();
+  };
+  const bool long_move = move.plan.ok() && tool_travel(move.plan) > config_.long_move_m;
+  if ((not_connected || long_move) && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
+      (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
+    // Two poses outside the roadmap's ranges (another IK branch) are often close to each other, while the roadmap
+    // path between them swings the arm through its own region: try over the top, the tool lifted straight up at
+    // both ends, each of the three legs planned (usually direct); it replaces a long path only when shorter.
+    constexpr double kLiftsM[] = {0.10, 0.20};
+    constexpr double kMaxLiftJointStepRad = 0.5;  // larger: the lifted pose is on another branch
+    auto lifted = [&](const JointVector& q, double h) -> std::optional<JointVector> {
+      Isometry T = kinematics_.forward(q);
+      T.translation().z() += h;
+      auto solutions = kinematics_.inverse(T, arm_.limits());
+      if (!solutions) return std::nullopt;
+      auto up = nearestSolution(*solutions, q);
+      if (!up || (*up - q).cwiseAbs().maxCoeff() > kMaxLiftJointStepRad || !isValid(*up)) return std::nullopt;
+      return up;
+    };
+    for (double h : kLiftsM) {
+      const auto start_up = lifted(start, h), goal_up = lifted(goal, h);
+      if (!start_up || !goal_up) continue;
+      PlanResult legs[3] = {planner_.plan(start, *start_up), planner_.plan(*start_up, *goal_up),
+                            planner_.plan(*goal_up, goal)};
+      PlanResult over = legs[0];
+      over.total_ms += move.plan.total_ms;
+      bool ok = legs[0].ok();
+      for (int i = 1; i < 3 && ok; ++i) {
+        ok = legs[i].ok();
+        if (!ok) break;
+        over.path.insert(over.path.end(), legs[i].path.begin() + 1, legs[i].path.end());
+        over.connect_ms += legs[i].connect_ms;
+        over.search_ms += legs[i].search_ms;
+        over.smoothing_ms += legs[i].smoothing_ms;
+        over.total_ms += legs[i].total_ms;
+      }
+      if (!ok) continue;
+      over.direct = false;
+      over.message = "over the top";
+      if (tool_travel(over) < tool_travel(move.plan)) move.plan = over;
+      break;
+    }
+  }
+  if (!move.plan.ok() && not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
+      (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
     // Poses outside the roadmap's sampling ranges (imaging views, sweeps) may not reach it directly; home is
     // collision-free and well connected, so go through it.
     PlanResult to_home = planner_.plan(start, home_);
@@ -549,6 +595,7 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
 std::string ProbeJob::longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const {
   std::vector<std::string> why;
   if (plan.message == "via home") why.push_back("via home (start or goal not connected to the roadmap)");
+  if (plan.message == "over the top") why.push_back("over the top (start or goal not connected to the roadmap)");
   if (plan.message.find("retreat") != std::string::npos) why.push_back("via a retreat waypoint");
   const JointVector& a = path.front();
   const JointVector& b = path.back();
