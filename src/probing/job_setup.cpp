@@ -130,6 +130,11 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   if (options.job_overrides) options.job_overrides(setup.job);
   if (options.plants) setup.job.num_plants = *options.plants;
   if (!options.probe.empty()) setup.job.probe = options.probe;
+  if (!options.order.empty()) {
+    auto order = visitOrderFromString(options.order);
+    if (!order) return Error{order.error()};
+    setup.job.order = *order;
+  }
   auto probes_yaml = loadYamlFile(dir + "/probes.yaml");
   if (!probes_yaml) return Error{probes_yaml.error()};
   auto probes = loadProbeSpecs(*probes_yaml, dir + "/probes.yaml");

@@ -110,6 +110,28 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   pose.read("approach_step_m", c.pose_search.approach_step_m, 0.0005, 0.05);
   r.read("clearance_m", c.clearance_m, 0.0, 0.05);
   pose.read("max_wrist_rotation_rad", c.pose_search.max_wrist_rotation_rad, 0.1, 2.0 * M_PI);
+  pose.read("motion_time_weight_m_per_s", c.pose_search.motion_time_weight_m_per_s, 0.0, 100.0);
+
+  std::string order = toString(c.order);
+  r.readEnum("order", order, {"paper", "shortest"});
+  if (auto kind = visitOrderFromString(order)) c.order = *kind;
+  r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
+  r.read("order_tip_weight_s_per_m", c.order_tip_weight_s_per_m, 0.0, 100.0);
+  r.read("long_move_m", c.long_move_m, 0.0, 100.0);
+  YamlReader motion = r.child("motion");
+  std::array<double, kNumJoints> speed, accel;
+  for (int j = 0; j < kNumJoints; ++j) {
+    speed[j] = c.motion.max_speed_rad_s[j];
+    accel[j] = c.motion.max_acceleration_rad_s2[j];
+  }
+  motion.read("max_joint_speed_rad_s", speed);
+  motion.read("max_joint_acceleration_rad_s2", accel);
+  motion.read("dense_step_rad", c.motion.dense_step_rad, 0.0, 1.0);
+  for (int j = 0; j < kNumJoints; ++j) {
+    c.motion.max_speed_rad_s[j] = speed[j];
+    c.motion.max_acceleration_rad_s2[j] = accel[j];
+  }
+  if (auto status = validateMotionLimits(c.motion); !status) motion.fail("max_joint_speed_rad_s", status.error());
   if (auto status = top.finish(); !status) return Error{status.error()};
   return c;
 }
@@ -131,6 +153,7 @@ ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const A
         ProbePoseSearchConfig c = config.pose_search;
         c.tip_in_flange_m = frames.tip_in_flange_m;
         c.preferred = preferred;
+        c.motion = config.motion;
         return c;
       }()) {
   rebuildObstacles({});
@@ -205,7 +228,53 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
   move.plan = planner_.plan(start, goal);
   const bool not_connected =
       move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kGoalNotConnected;
-  if (not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 && (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
+  const auto tool_travel = [&](const PlanResult& p) {
+    return p.ok() ? pointTravel(arm_, p.path, kFlangeFrame, frames_.tip_in_flange_m)
+                  : std::numeric_limits<double>::infinity();
+  };
+  const bool long_move = move.plan.ok() && tool_travel(move.plan) > config_.long_move_m;
+  if ((not_connected || long_move) && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
+      (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
+    // Two poses outside the roadmap's ranges (another IK branch) are often close to each other, while the roadmap
+    // path between them swings the arm through its own region: try over the top, the tool lifted straight up at
+    // both ends, each of the three legs planned (usually direct); it replaces a long path only when shorter.
+    constexpr double kLiftsM[] = {0.10, 0.20};
+    constexpr double kMaxLiftJointStepRad = 0.5;  // larger: the lifted pose is on another branch
+    auto lifted = [&](const JointVector& q, double h) -> std::optional<JointVector> {
+      Isometry T = kinematics_.forward(q);
+      T.translation().z() += h;
+      auto solutions = kinematics_.inverse(T, arm_.limits());
+      if (!solutions) return std::nullopt;
+      auto up = nearestSolution(*solutions, q);
+      if (!up || (*up - q).cwiseAbs().maxCoeff() > kMaxLiftJointStepRad || !isValid(*up)) return std::nullopt;
+      return up;
+    };
+    for (double h : kLiftsM) {
+      const auto start_up = lifted(start, h), goal_up = lifted(goal, h);
+      if (!start_up || !goal_up) continue;
+      PlanResult legs[3] = {planner_.plan(start, *start_up), planner_.plan(*start_up, *goal_up),
+                            planner_.plan(*goal_up, goal)};
+      PlanResult over = legs[0];
+      over.total_ms += move.plan.total_ms;
+      bool ok = legs[0].ok();
+      for (int i = 1; i < 3 && ok; ++i) {
+        ok = legs[i].ok();
+        if (!ok) break;
+        over.path.insert(over.path.end(), legs[i].path.begin() + 1, legs[i].path.end());
+        over.connect_ms += legs[i].connect_ms;
+        over.search_ms += legs[i].search_ms;
+        over.smoothing_ms += legs[i].smoothing_ms;
+        over.total_ms += legs[i].total_ms;
+      }
+      if (!ok) continue;
+      over.direct = false;
+      over.message = "over the top";
+      if (tool_travel(over) < tool_travel(move.plan)) move.plan = over;
+      break;
+    }
+  }
+  if (!move.plan.ok() && not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
+      (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
     // Poses outside the roadmap's sampling ranges (imaging views, sweeps) may not reach it directly; home is
     // collision-free and well connected, so go through it.
     PlanResult to_home = planner_.plan(start, home_);
@@ -240,6 +309,7 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
 
 Status ProbeJob::execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind) {
   if (hooks_.executing) hooks_.executing(path, what);
+  robot_motion_s_ += pathTime(path, config_.motion);
   return hardware_.executePath(path, kind);
 }
 
@@ -411,6 +481,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
       pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
       auto swept = hardware_.sweep(pass.motion, crop);
       if (!swept) return Error{"profilometer: " + swept.error()};
+      robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
       ++done;
       for (const auto& w : swept->warnings) {
         say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
@@ -447,17 +518,40 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
     attempt.reason = poses.error();
     return attempt;
   }
-  // The best pose the planner reaches (each costs one query, ~ms).
+  // Of the ranked poses the planner reaches (each costs one query, ~ms), the one whose path is quickest and
+  // shortest for the tool (estimated time + order_tip_weight_s_per_m x tool travel): a pose whose path swings
+  // through home or another branch loses to one a little further down the ranking. A direct path ends the search.
   const ProbePose* pose = nullptr;
   Move move;
+  PlanningStageTimes planning;
+  double best_cost = std::numeric_limits<double>::infinity();
   for (const ProbePose& p : *poses) {
-    move = planMove(p.q_approach);
-    pose = &p;
-    if (move.ok()) break;
+    Move m = planMove(p.q_approach);
+    planning.connect_ms += m.plan.connect_ms;
+    planning.search_ms += m.plan.search_ms;
+    planning.smoothing_ms += m.plan.smoothing_ms;
+    planning.total_ms += m.plan.total_ms;
+    if (!m.ok()) {
+      if (!pose) {
+        pose = &p;
+        move = std::move(m);
+      }
+      continue;
+    }
+    const double cost =
+        pathTime(m.path, config_.motion) +
+        config_.order_tip_weight_s_per_m * pointTravel(arm_, m.path, kFlangeFrame, frames_.tip_in_flange_m);
+    const bool direct = m.plan.direct;
+    if (cost < best_cost) {
+      best_cost = cost;
+      pose = &p;
+      move = std::move(m);
+    }
+    if (direct) break;
   }
   attempt.joint_goal = pose->q_probe;
   const PlanResult& plan = move.plan;
-  attempt.planning = {plan.connect_ms, plan.search_ms, plan.smoothing_ms, plan.total_ms};
+  attempt.planning = planning;  // every query of this attempt
   if (!move.ok()) {
     attempt.outcome = ProbeOutcome::kNoPath;
     attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
@@ -467,6 +561,8 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   path.insert(path.end(), pose->approach_path.begin() + 1, pose->approach_path.end());
   attempt.tool_travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
   attempt.elbow_travel_m = pointTravel(arm_, path, kElbowFrame, Eigen::Vector3d::Zero());
+  attempt.motion_s = pathTime(move.path, config_.motion) + pathTime(pose->approach_path, config_.motion);
+  if (attempt.tool_travel_m > config_.long_move_m) attempt.long_move = longMoveReason(move.path, plan);
   const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
                              std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
   Status status = execute(move.path, "move to the approach pose of " + target);
@@ -486,86 +582,276 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   return attempt;
 }
 
+std::string ProbeJob::longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const {
+  std::vector<std::string> why;
+  if (plan.message == "via home") why.push_back("via home (start or goal not connected to the roadmap)");
+  if (plan.message == "over the top") why.push_back("over the top (start or goal not connected to the roadmap)");
+  if (plan.message.find("retreat") != std::string::npos) why.push_back("via a retreat waypoint");
+  const JointVector& a = path.front();
+  const JointVector& b = path.back();
+  // A joint that turns by more than a quarter turn between two probing poses changes the IK branch (shoulder,
+  // elbow or wrist flip) or spins the wrist.
+  constexpr double kBranchChangeRad = M_PI / 2.0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (std::abs(b[j] - a[j]) > kBranchChangeRad) {
+      why.push_back(std::string(j >= 3 ? "wrist " + std::to_string(j - 2) : "joint " + std::to_string(j + 1)) +
+                    " turns " + fmt(b[j] - a[j], 2) + " rad");
+    }
+  }
+  const Eigen::Vector3d tip_a = kinematics_.forward(a) * frames_.tip_in_flange_m;
+  const Eigen::Vector3d tip_b = kinematics_.forward(b) * frames_.tip_in_flange_m;
+  const double straight_m = (tip_b - tip_a).norm();
+  const double travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
+  if (!plan.direct && travel_m > 1.5 * straight_m + 0.2) {
+    why.push_back("detour: " + std::to_string(path.size()) + " waypoints for a tip " + fmt(straight_m, 2) + " m away");
+  }
+  if (why.empty()) why.push_back("the target is " + fmt(straight_m, 2) + " m from the previous pose");
+  std::string out;
+  for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
+  return out;
+}
+
+std::vector<const ProbeTarget*> ProbeJob::segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const {
+  const size_t id = seg.segments[segment_index].id;
+  std::vector<const ProbeTarget*> candidates;
+  for (const ProbeTarget& c : seg.candidates) {
+    if (c.segment == id) candidates.push_back(&c);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const ProbeTarget* a, const ProbeTarget* b) { return a->rms_m < b->rms_m; });
+  if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+    candidates.resize(config_.max_candidates_per_segment);
+  }
+  return candidates;
+}
+
+std::vector<size_t> ProbeJob::shortestTour(const std::vector<std::optional<JointVector>>& q,
+                                           const std::vector<Eigen::Vector3d>& tips, const std::string& what,
+                                           std::vector<size_t>* unplaced) {
+  const JointVector q_now = hardware_.joints();
+  const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
+  const size_t n = q.size();
+  // Joint motion time between the probing configurations, plus the straight distance between the leaf points
+  // weighted: far targets mean roadmap paths with waypoints to stop at and longer tool travel.
+  const double w = config_.order_tip_weight_s_per_m;
+  VisitProblem problem;
+  problem.between = Eigen::MatrixXd::Zero(n, n);
+  for (size_t i = 0; i < n; ++i) {
+    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion) + w * (tips[i] - tip_now).norm()
+                                      : std::numeric_limits<double>::infinity());
+    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
+    for (size_t j = 0; j < n; ++j) {
+      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion) + w * (tips[i] - tips[j]).norm();
+    }
+  }
+  VisitOrderConfig order_config;
+  order_config.time_limit_ms = config_.order_time_limit_ms;
+  std::vector<size_t> identity(n);
+  for (size_t i = 0; i < n; ++i) identity[i] = i;
+  auto tour = planVisitOrder(problem, order_config);
+  if (!tour) {
+    say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
+    return identity;
+  }
+  std::vector<size_t> placed;
+  for (size_t i = 0; i < n; ++i) {
+    if (q[i]) placed.push_back(i);
+  }
+  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, estimated motion " +
+      fmt(tour->cost, 1) + " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
+      fmt(tourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
+      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
+  std::vector<size_t> ordered = tour->order;
+  ordered.insert(ordered.end(), tour->skipped.begin(), tour->skipped.end());  // still attempted (and recorded)
+  if (unplaced) *unplaced = tour->skipped;
+  return ordered;
+}
+
+std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  summary.order = config_.order;
+  std::vector<std::pair<size_t, size_t>> paper;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
+  }
+  if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
+  // One probing configuration per target, cheaply: the best-ranked IK solution of its first candidate (lowest
+  // RMS), inside the roadmap ranges if there is one, near the arm's current configuration, without collision
+  // checks (an estimate; the attempt checks). No IK solution at all: unreachable, visited last and reported.
+  const JointVector q_now = hardware_.joints();
+  const auto any = [](const JointVector&) { return true; };
+  std::vector<std::optional<JointVector>> q(paper.size());
+  std::vector<Eigen::Vector3d> tips(paper.size(), Eigen::Vector3d::Zero());
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const auto candidates = segmentCandidates(summary.plants[paper[t].first].segmentation, paper[t].second);
+    if (candidates.empty()) continue;
+    tips[t] = candidates.front()->position;
+    for (bool preferred_only : {true, false}) {
+      auto poses = pose_search_.findRanked(candidates.front()->position, candidates.front()->normal, probe_, q_now, any,
+                                           1, nullptr, preferred_only);
+      if (poses) {
+        q[t] = poses->front().q_approach;
+        break;
+      }
+    }
+  }
+  std::vector<size_t> unplaced;
+  std::vector<std::pair<size_t, size_t>> ordered;
+  for (size_t t : shortestTour(q, tips, "shortest", &unplaced)) ordered.push_back(paper[t]);
+  std::string names;
+  for (size_t t : unplaced) {
+    const PlantResult& plant = summary.plants[paper[t].first];
+    names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
+  }
+  if (!names.empty()) say("order: no IK solution for the first candidate, visited last (plant/segment):" + names);
+  summary.order_unplaced = unplaced.size();
+  summary.order_ms = secondsSince(started) * 1e3;
+  return ordered;
+}
+
 Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   size_t attempt_number = 0;
-  size_t total_segments = 0;
-  for (const PlantResult& plant : summary.plants) total_segments += plant.segmentation.segments.size();
-  for (size_t plant_index = 0; plant_index < summary.plants.size(); ++plant_index) {
-    const PlantResult& plant = summary.plants[plant_index];
+  struct SegmentWork {
+    size_t plant = 0, segment = 0;
+    std::vector<const ProbeTarget*> candidates;
+    int probed = 0;
+    bool second_pass = false;
+    bool reported = false;               ///< its line of the terminal stream was printed
+    std::vector<ProbeAttempt> deferred;  ///< pass-1 failures, recorded by pass 2 or as skipped
+  };
+  std::vector<SegmentWork> work;
+  size_t segments_done = 0;
+  // One line per segment once it is done (the rows of each candidate go to the detail log).
+  auto segmentDone = [&](SegmentWork& w) {
+    if (w.reported) return;
+    w.reported = true;
+    ++segments_done;
+    if (w.probed > 0) ++segments_probed_;
+    const PlantResult& plant = summary.plants[w.plant];
+    const int segment_id = static_cast<int>(plant.segmentation.segments[w.segment].id);
+    std::vector<ProbeAttempt> rows;
+    for (const ProbeAttempt& r : log_.attempts()) {
+      if (r.plant_id == plant.box.id && r.segment_id == segment_id) rows.push_back(r);
+    }
+    say("probing: " + formatSegmentProgress(segments_done, work.size(), plant.box.id, segment_id, rows,
+                                            w.candidates.size(), w.probed > 0, secondsSince(started)));
+  };
+  // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
+  // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
+  // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
+  auto runPass = [&](SegmentWork& w, bool preferred_only) -> Status {
+    const PlantResult& plant = summary.plants[w.plant];
+    const LeafSegmentInfo& segment = plant.segmentation.segments[w.segment];
     const LeafSegmentation& seg = plant.segmentation;
-    for (size_t segment_index = 0; segment_index < seg.segments.size(); ++segment_index) {
-      const LeafSegmentInfo& segment = seg.segments[segment_index];
-      report(JobStageEvent::Stage::kProbing, static_cast<int>(plant_index + 1), static_cast<int>(summary.plants.size()),
-             static_cast<int>(segment_index + 1), static_cast<int>(seg.segments.size()));
-      ++summary.segments;
-      const size_t rows_before = log_.attempts().size();
-      std::vector<std::pair<size_t, const ProbeTarget*>> candidates;
-      for (size_t i = 0; i < seg.candidates.size(); ++i) {
-        if (seg.candidates[i].segment == segment.id) candidates.emplace_back(i, &seg.candidates[i]);
+    report(JobStageEvent::Stage::kProbing, static_cast<int>(w.plant + 1), static_cast<int>(summary.plants.size()),
+           static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()));
+    w.second_pass = w.second_pass || !preferred_only;
+    for (const ProbeTarget* candidate : w.candidates) {
+      if (w.probed >= config_.probes_per_segment) break;
+      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+      ProbeAttempt key;
+      key.plant_id = plant.box.id;
+      key.segment_id = static_cast<int>(segment.id);
+      key.candidate_id = static_cast<int>(index);
+      if (log_.done(key)) {
+        // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
+        if (!preferred_only) continue;
+        for (const auto& previous : log_.attempts()) {
+          if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++w.probed;
+        }
+        continue;
       }
-      std::stable_sort(candidates.begin(), candidates.end(),
-                       [](const auto& a, const auto& b) { return a.second->rms_m < b.second->rms_m; });
-      if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-        candidates.resize(config_.max_candidates_per_segment);
+      ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
+      if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
+          attempt.outcome != ProbeOutcome::kExecutionFailed) {
+        w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
+        continue;
       }
-      int probed = 0;
-      // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
-      // needed only when pass 1 probed too little, allows any IK branch and records every attempt. Each candidate
-      // gets one row: pass-1 failures that pass 2 does not retry are recorded as skipped, with their reason.
-      std::vector<ProbeAttempt> deferred;
-      for (bool preferred_only : {true, false}) {
-        if (!preferred_only && probed >= config_.probes_per_segment) {
-          for (ProbeAttempt& a : deferred) {
-            a.reason =
-                "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
-            a.outcome = ProbeOutcome::kSkipped;
-            if (auto status = log_.append(a); !status) return status;
-            detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
-                   " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
-          }
+      ++attempt_number;
+      ++attempted_;
+      if (attempt.outcome == ProbeOutcome::kProbed) ++w.probed;
+      if (auto status = log_.append(attempt); !status) return status;
+      detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
+             std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id) + ": " +
+             toString(attempt.outcome) +
+             (attempt.outcome == ProbeOutcome::kProbed
+                  ? " (planning " + fmt(attempt.planning.total_ms) + " ms, tool " + fmt(attempt.tool_travel_m, 2) +
+                        " m, " + fmt(attempt.motion_s, 2) + " s)"
+                  : " - " + attempt.reason) +
+             (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
+      if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
+    }
+    return Status::Ok();
+  };
+  auto finishSegment = [&](SegmentWork& w) -> Status {
+    if (!w.second_pass) {
+      for (ProbeAttempt& a : w.deferred) {
+        a.reason = "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
+        a.outcome = ProbeOutcome::kSkipped;
+        if (auto status = log_.append(a); !status) return status;
+        detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
+               " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
+      }
+    }
+    if (w.probed > 0) ++summary.segments_probed;
+    return Status::Ok();
+  };
+
+  for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
+    SegmentWork w;
+    w.plant = plant_index;
+    w.segment = segment_index;
+    w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    work.push_back(std::move(w));
+    ++summary.segments;
+  }
+  if (config_.order == VisitOrderKind::kPaper) {
+    // Segment by segment, both passes.
+    for (SegmentWork& w : work) {
+      if (auto status = runPass(w, true); !status) return status;
+      if (w.probed < config_.probes_per_segment) {
+        if (auto status = runPass(w, false); !status) return status;
+      }
+      if (auto status = finishSegment(w); !status) return status;
+      segmentDone(w);
+    }
+  } else {
+    // Pass 1 along the tour; then the segments pass 1 could not probe, which need other IK branches, in a tour of
+    // their own (one swing over to those branches instead of one per segment), from where the arm is then.
+    for (SegmentWork& w : work) {
+      if (auto status = runPass(w, true); !status) return status;
+      if (w.probed >= config_.probes_per_segment || w.deferred.empty()) segmentDone(w);
+    }
+    std::vector<size_t> left;
+    std::vector<std::optional<JointVector>> q;
+    std::vector<Eigen::Vector3d> tips;
+    const JointVector q_now = hardware_.joints();
+    for (size_t i = 0; i < work.size(); ++i) {
+      if (work[i].probed >= config_.probes_per_segment || work[i].deferred.empty()) continue;
+      left.push_back(i);
+      // Its probing configuration as pass 2 will find it (checked: these are few).
+      std::optional<JointVector> qi;
+      tips.push_back(work[i].candidates.front()->position);
+      for (const ProbeTarget* c : work[i].candidates) {
+        auto poses = pose_search_.findRanked(
+            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1);
+        if (poses) {
+          qi = poses->front().q_approach;
           break;
         }
-        for (const auto& [index, candidate] : candidates) {
-          if (probed >= config_.probes_per_segment) break;
-          ProbeAttempt key;
-          key.plant_id = plant.box.id;
-          key.segment_id = static_cast<int>(segment.id);
-          key.candidate_id = static_cast<int>(index);
-          if (log_.done(key)) {
-            // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
-            if (!preferred_only) continue;
-            for (const auto& previous : log_.attempts()) {
-              if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
-            }
-            continue;
-          }
-          ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
-          if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
-              attempt.outcome != ProbeOutcome::kExecutionFailed) {
-            deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
-            continue;
-          }
-          ++attempt_number;
-          ++attempted_;
-          if (attempt.outcome == ProbeOutcome::kProbed) ++probed;
-          if (auto status = log_.append(attempt); !status) return status;
-          detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) +
-                 " segment " + std::to_string(attempt.segment_id) + " candidate " +
-                 std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
-                 (attempt.outcome == ProbeOutcome::kProbed ? " (planning " + fmt(attempt.planning.total_ms) +
-                                                                 " ms, tool " + fmt(attempt.tool_travel_m, 2) + " m)"
-                                                           : " - " + attempt.reason));
-          if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
-        }
       }
-      if (probed > 0) {
-        ++summary.segments_probed;
-        ++segments_probed_;
+      q.push_back(qi);
+    }
+    if (!left.empty()) {
+      for (size_t k : shortestTour(q, tips, "other IK branches", nullptr)) {
+        if (auto status = runPass(work[left[k]], false); !status) return status;
+        segmentDone(work[left[k]]);
       }
-      const std::vector<ProbeAttempt> rows(log_.attempts().begin() + rows_before, log_.attempts().end());
-      say("probing: " + formatSegmentProgress(summary.segments, total_segments, plant.box.id, segment.id, rows,
-                                              candidates.size(), probed > 0, secondsSince(started)));
+    }
+    for (SegmentWork& w : work) {
+      if (auto status = finishSegment(w); !status) return status;
+      segmentDone(w);
     }
   }
   summary.probing_s = secondsSince(started);
@@ -700,6 +986,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
   report(JobStageEvent::Stage::kFinishing);
   if (auto status = returnHome(); !status) return Error{"returning home: " + status.error()};
   summary.validator_rejections = validator_rejections_;
+  summary.robot_motion_s = robot_motion_s_;
   summary.attempts = log_.attempts();
   return summary;
 }

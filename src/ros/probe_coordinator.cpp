@@ -153,6 +153,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJob
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.probe = goal.probe;
+  options.order = goal.order;
   options.report = report_;
   if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
@@ -195,6 +196,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.probe = goal.probe;
+  options.order = goal.order;
   if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
   options.world = world_;

@@ -66,6 +66,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.out = options.out.empty() ? "results/" + scene_config->name : options.out;
   setup_options.resume = options.resume;
   setup_options.probe = options.probe;
+  setup_options.order = options.order;
   setup_options.plants = options.plants;
   setup_options.roadmap_nodes = options.roadmap_nodes;
   setup_options.world = scene_config->name;

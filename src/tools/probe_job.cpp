@@ -2,7 +2,7 @@
 // every reachable segment, write the results folder and print the summary, scored against the scene's ground
 // truth. The same ProbeJob runs on the real robot behind the ROS coordinator.
 //   probe_job [--scene mockup_four_plants] [--out DIR] [--resume] [--probe raman_6mm] [--plants 4]
-//             [--config-dir config] [--nodes N] [--no-report]
+//             [--order paper|shortest] [--config-dir config] [--nodes N] [--no-report]
 #include <boost/program_options.hpp>
 
 #include <chrono>
@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
       "resume", po::bool_switch(&options.resume), "continue a job in --out, keeping its rows")(
       "probe", po::value(&options.probe), "probe spec name from probes.yaml (default: job.yaml)")(
       "plants", po::value<int>(), "number of plants, >= 1 (default: job.yaml)")(
+      "order", po::value(&options.order), "visit order: paper or shortest (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
       "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)")(
       "no-report", "do not run scripts/report (report.html and figures) at the end");

@@ -25,11 +25,13 @@
 #include "leaf_probe/perception/plant_clustering.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/arm_model.h"
+#include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/planning/prmce_planner.h"
 #include "leaf_probe/probing/chamber_hardware.h"
 #include "leaf_probe/probing/probe_pose_search.h"
 #include "leaf_probe/probing/results_log.h"
+#include "leaf_probe/probing/visit_order.h"
 #include "leaf_probe/robot/urdf_frames.h"
 
 namespace leaf_probe {
@@ -67,6 +69,14 @@ struct ProbeJobConfig {
   double scan_voxel_size_m = 0.001;
 
   ProbePoseSearchConfig pose_search;
+
+  // Visit order and motion (probing/visit_order.h, planning/motion_time.h).
+  VisitOrderKind order = VisitOrderKind::kShortest;  ///< paper: plant by plant, segment by segment
+  double order_time_limit_ms = 200.0;                ///< the tour search is anytime
+  /// Tour cost: joint motion time between probing configurations + this x the leaf points' distance.
+  double order_tip_weight_s_per_m = 2.0;
+  double long_move_m = 1.0;  ///< probe moves with more tool travel are flagged in the log with the reason
+  MotionLimits motion;       ///< the pipeline's estimate of each move's duration
 };
 
 /// Reads the `job:` section of config/job.yaml (strict).
@@ -90,7 +100,11 @@ struct ProbeJobSummary {
   double probing_s = 0.0;
   size_t segments = 0;
   size_t segments_probed = 0;
-  size_t validator_rejections = 0;       ///< planned paths the exact validator refused (never executed)
+  size_t validator_rejections = 0;                   ///< planned paths the exact validator refused (never executed)
+  VisitOrderKind order = VisitOrderKind::kShortest;  ///< the visit order used
+  size_t order_unplaced = 0;             ///< targets without a probing pose when the tour was planned (visited last)
+  double order_ms = 0.0;                 ///< probing poses of the targets + tour search
+  double robot_motion_s = 0.0;           ///< estimated duration of every executed path (all stages, return home)
   std::vector<ProbeAttempt> attempts;    ///< this run's and, on resume, earlier runs'
   std::string transport = "in_process";  ///< how the job reached its hardware: "in_process" or "ros"
 };
@@ -177,6 +191,19 @@ class ProbeJob {
   /// The straight sweep from q_start, sampled densely, stays on one IK branch and collision-free.
   Status checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const;
   Status probeSegments(ProbeJobSummary& summary);
+  /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
+  /// one probing configuration per segment (targets without one are visited last, and reported).
+  std::vector<std::pair<size_t, size_t>> visitOrder(ProbeJobSummary& summary);
+  /// Indices into `q` (one probing configuration per target; none = unplaced, visited last) in tour order from the
+  /// current joints, ending near home.
+  std::vector<size_t> shortestTour(const std::vector<std::optional<JointVector>>& q,
+                                   const std::vector<Eigen::Vector3d>& tips, const std::string& what,
+                                   std::vector<size_t>* unplaced);
+  /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
+  /// max_candidates_per_segment.
+  std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
+  /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
+  std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
   ProbeAttempt attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
                                 const ProbeTarget& candidate, bool preferred_only);
@@ -196,8 +223,9 @@ class ProbeJob {
   std::vector<Eigen::Vector3d> obstacles_;
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
-  size_t attempted_ = 0;                    ///< attempts recorded by this run (stage events)
-  size_t segments_probed_ = 0;              ///< segments probed by this run so far (stage events)
+  size_t attempted_ = 0;        ///< attempts recorded by this run (stage events)
+  size_t segments_probed_ = 0;  ///< segments probed by this run so far (stage events)
+  double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
 };
 

@@ -25,6 +25,7 @@ struct SimulatedJobOptions {
   std::string probe;                                   ///< probe spec name; default from job.yaml
   std::optional<int> plants;                           ///< number of plants (>= 1); default from job.yaml
   std::optional<int> roadmap_nodes;                    ///< roadmap size (>= 1); default from planner.yaml
+  std::string order;                                   ///< visit order, paper|shortest; default from job.yaml
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
   std::function<void(const JobStageEvent&)> stage;
