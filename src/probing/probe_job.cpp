@@ -173,6 +173,8 @@ void ProbeJob::report(JobStageEvent::Stage stage, int plant, int plants, int tar
   e.targets = targets;
   e.attempted = attempted_;
   e.probed = segments_probed_;
+  e.segments_done = segments_done_;
+  e.segments_total = segments_total_;
   hooks_.stage(e);
 }
 
@@ -721,12 +723,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     std::vector<ProbeAttempt> deferred;  ///< pass-1 failures, recorded by pass 2 or as skipped
   };
   std::vector<SegmentWork> work;
-  size_t segments_done = 0;
   // One line per segment once it is done (the rows of each candidate go to the detail log).
   auto segmentDone = [&](SegmentWork& w) {
     if (w.reported) return;
     w.reported = true;
-    ++segments_done;
+    ++segments_done_;
     if (w.probed > 0) ++segments_probed_;
     const PlantResult& plant = summary.plants[w.plant];
     const int segment_id = static_cast<int>(plant.segmentation.segments[w.segment].id);
@@ -734,7 +735,7 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     for (const ProbeAttempt& r : log_.attempts()) {
       if (r.plant_id == plant.box.id && r.segment_id == segment_id) rows.push_back(r);
     }
-    say("probing: " + formatSegmentProgress(segments_done, work.size(), plant.box.id, segment_id, rows,
+    say("probing: " + formatSegmentProgress(segments_done_, work.size(), plant.box.id, segment_id, rows,
                                             w.candidates.size(), w.probed > 0, secondsSince(started)));
   };
   // Pass 1 tries only probing poses inside the roadmap's ranges (short moves) and records successes; pass 2,
@@ -806,6 +807,8 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     work.push_back(std::move(w));
     ++summary.segments;
   }
+  segments_total_ = work.size();
+  segments_done_ = 0;
   if (config_.order == VisitOrderKind::kPaper) {
     // Segment by segment, both passes.
     for (SegmentWork& w : work) {

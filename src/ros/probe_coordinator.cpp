@@ -133,9 +133,11 @@ void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& ha
   feedback.probed = static_cast<uint32_t>(e.probed);
   feedback.elapsed_s = (ros::WallTime::now() - started_).toSec();
   feedback.remaining_s = -1.0;
-  if (e.stage == JobStageEvent::Stage::kProbing && e.plants > 0 && e.targets > 0) {
-    const double done = ((e.plant - 1) + static_cast<double>(e.target - 1) / e.targets) / e.plants;
-    if (e.plant == 1 && e.target == 1) probing_started_ = ros::WallTime::now();
+  if (e.stage == JobStageEvent::Stage::kProbing && e.segments_total > 0) {
+    if (!probing_seen_) probing_started_ = ros::WallTime::now();
+    probing_seen_ = true;
+    // Extrapolated from the segments finished so far.
+    const double done = static_cast<double>(e.segments_done) / e.segments_total;
     if (done > 0.0) feedback.remaining_s = (ros::WallTime::now() - probing_started_).toSec() * (1.0 - done) / done;
   }
   feedback.text = e.stage == JobStageEvent::Stage::kProbing
@@ -249,6 +251,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
 void ProbeCoordinator::run(Server::GoalHandle goal) {
   started_ = ros::WallTime::now();
   steps_ = 0;
+  probing_seen_ = false;
   const leaf_probe::RunJobGoal g = *goal.getGoal();
   ROS_INFO_STREAM("probe_coordinator: job into " << g.results_dir << (g.resume ? " (resume)" : ""));
   leaf_probe::RunJobResult result = hardware_mode_ == "ros" ? runOverRos(g, goal) : runInProcess(g, goal);

@@ -292,6 +292,8 @@ void UrDriverNode::finish(GoalHandle& goal, uint8_t code, const std::string& mes
   result.message = message;
   result.final_joint_error_rad = error_rad;
   result.duration_s = duration_s;
+  // Free the slot before the result goes out: a client may send its next goal the moment it sees the result.
+  goal_active_ = false;
   if (result.success) {
     ROS_INFO_STREAM("ur_driver: path done: " << message);
     goal.setSucceeded(result, message);
@@ -302,7 +304,6 @@ void UrDriverNode::finish(GoalHandle& goal, uint8_t code, const std::string& mes
     ROS_ERROR_STREAM("ur_driver: path failed (code " << int(code) << "): " << message);
     goal.setAborted(result, message);
   }
-  goal_active_ = false;
 }
 
 void UrDriverNode::execute(GoalHandle goal) {

@@ -118,7 +118,9 @@ struct JobStageEvent {
   int target = 0;  ///< 1-based leaf segment within the plant being probed
   int targets = 0;
   size_t attempted = 0;
-  size_t probed = 0;  ///< segments probed so far
+  size_t probed = 0;          ///< segments probed so far
+  size_t segments_done = 0;   ///< leaf segments finished (probed or given up) by this run, any plant
+  size_t segments_total = 0;  ///< leaf segments to visit (all plants); 0 before the probing stage
 };
 
 /// Hooks for callers: progress text, stage events, scoring of an attempt before it is written (ground truth in
@@ -225,6 +227,8 @@ class ProbeJob {
   size_t validator_rejections_ = 0;
   size_t attempted_ = 0;        ///< attempts recorded by this run (stage events)
   size_t segments_probed_ = 0;  ///< segments probed by this run so far (stage events)
+  size_t segments_done_ = 0;    ///< segments finished by this run so far (stage events)
+  size_t segments_total_ = 0;   ///< segments the probing stage visits (stage events)
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
 };

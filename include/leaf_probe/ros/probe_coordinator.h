@@ -59,6 +59,7 @@ class ProbeCoordinator {
   bool cancel_requested_ = false;
   ros::WallTime started_;
   ros::WallTime probing_started_;
+  bool probing_seen_ = false;
   JobStageEvent last_event_;
   uint32_t steps_ = 0;
 };
