@@ -117,7 +117,8 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
   return out;
 }
 
-Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const std::string& path) {
+Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const std::string& path,
+                           const std::string& extra_fields) {
   const Figures f = figuresOf(s);
   std::ofstream os(path);
   if (!os) return Error{path + ": cannot write"};
@@ -146,7 +147,9 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
   jsonDistribution(os, "angle_deg", f.angle_deg, false);
   os << "}, \"audit\": {\"paths\": " << audit.paths << ", \"samples\": " << audit.samples
      << ", \"colliding_paths\": " << audit.colliding_paths << ", \"validator_rejections\": " << s.validator_rejections
-     << "}, \"run_s\": " << audit.hardware_seconds << "}\n";
+     << "}, \"run_s\": " << audit.hardware_seconds;
+  if (!extra_fields.empty()) os << ", " << extra_fields;
+  os << "}\n";
   if (!os) return Error{path + ": write failed"};
   return Status::Ok();
 }

@@ -116,7 +116,7 @@ DepthFrame KinectModel::render(const Isometry& T_base_camera) {
         z += uniform(rng_) * far_jump;
       }
       const double sigma = noiseSigma(z);
-      z += sigma * std::clamp(gauss(rng_), -kNoiseClipSigmas, kNoiseClipSigmas);
+      z += sigma * std::clamp(gauss(rng_), -kNoiseClipSigmas, kNoiseClipSigmas) + depth_bias_m_;
       if (z < config_.min_range_m || z > config_.max_range_m) continue;
       out[u] = static_cast<uint16_t>(std::lround(z * kMmPerM));
     }

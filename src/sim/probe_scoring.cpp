@@ -4,7 +4,7 @@
 
 namespace leaf_probe {
 
-void scoreAgainstGroundTruth(ProbeAttempt& attempt, const JointVector& q_probe, const UrKinematics& kinematics,
+void scoreAgainstGroundTruth(ProbeAttempt& attempt, const Isometry& T_base_flange,
                              const Eigen::Vector3d& tip_in_flange_m, const ProbeSpec& spec, const GroundTruth& truth) {
   const SurfaceQuery leaf = truth.closest(attempt.target_m, kOnLeafToleranceM);
   if (!leaf.found) {
@@ -13,7 +13,6 @@ void scoreAgainstGroundTruth(ProbeAttempt& attempt, const JointVector& q_probe, 
   }
   // A probe sees its footprint, not one facet of the simulated leaf sheet.
   const Eigen::Vector3d leaf_normal = truth.footprintNormal(leaf.point, leaf.normal, leaf.label, kFootprintRadiusM);
-  const Isometry T_base_flange = kinematics.forward(q_probe);
   const Eigen::Vector3d tip = T_base_flange * tip_in_flange_m;
   const Eigen::Vector3d axis = T_base_flange.linear().col(2);
   // Distance from the tip along the probe axis to the true leaf plane at the target.

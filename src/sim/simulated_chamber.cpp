@@ -1,53 +1,137 @@
 #include "leaf_probe/sim/simulated_chamber.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 namespace leaf_probe {
 
 namespace {
-constexpr double kPathStartToleranceRad = 1e-6;
+// A controller accepts a path whose first waypoint is within this of where its encoders say the arm is.
+constexpr double kPathStartToleranceRad = 1e-3;
 constexpr double kPoseToleranceM = 1e-6;
+// The world's joint-space profile for timing (UR10 movej defaults).
+constexpr double kJointSpeedRadps = 1.0;
+constexpr double kJointAccelRadps2 = 1.4;
+// Moving-average quadrature points of the controller's blend.
+constexpr int kBlendSamples = 24;
+// IR image of the target: intensities and noise (8 bit).
+constexpr double kIrBlack = 25.0, kIrWhite = 210.0, kIrBackground = 70.0, kIrNoise = 2.0;
+constexpr int kIrSupersampling = 3;
+
+double trapezoidDisplacement(double length_m, double v, double a, double t, double* duration) {
+  double t_acc = v / a;
+  double d_acc = 0.5 * a * t_acc * t_acc;
+  double v_peak = v;
+  if (2.0 * d_acc > length_m) {  // triangular: never reaches the commanded speed
+    t_acc = std::sqrt(length_m / a);
+    v_peak = a * t_acc;
+    d_acc = 0.5 * length_m;
+  }
+  const double t_cruise = (length_m - 2.0 * d_acc) / v_peak;
+  const double total = 2.0 * t_acc + t_cruise;
+  if (duration) *duration = total;
+  if (t <= 0.0) return 0.0;
+  if (t < t_acc) return 0.5 * a * t * t;
+  if (t < t_acc + t_cruise) return d_acc + v_peak * (t - t_acc);
+  if (t < total) {
+    const double r = total - t;
+    return length_m - 0.5 * a * r * r;
+  }
+  return length_m;
+}
+
+double jointMoveTime(double distance_rad) {
+  const double t_acc = kJointSpeedRadps / kJointAccelRadps2;
+  const double d_acc = 0.5 * kJointAccelRadps2 * t_acc * t_acc;
+  if (2.0 * d_acc > distance_rad) return 2.0 * std::sqrt(distance_rad / kJointAccelRadps2);
+  return 2.0 * t_acc + (distance_rad - 2.0 * d_acc) / kJointSpeedRadps;
+}
+
 }  // namespace
 
-Result<std::unique_ptr<SimulatedChamber>> SimulatedChamber::create(const Scene& scene, const SensingUnitFrames& frames,
-                                                                   const KinectConfig& kinect,
+double controllerDisplacement(double length_m, double speed_mps, double accel_mps2, double blend_s, double t_s,
+                              double* duration_s) {
+  double trapezoid_s = 0.0;
+  trapezoidDisplacement(length_m, speed_mps, accel_mps2, 0.0, &trapezoid_s);
+  if (duration_s) *duration_s = trapezoid_s + blend_s;
+  if (blend_s <= 0.0) return trapezoidDisplacement(length_m, speed_mps, accel_mps2, t_s, nullptr);
+  if (t_s <= 0.0) return 0.0;
+  if (t_s >= trapezoid_s + blend_s) return length_m;
+  // Moving average of the trapezoid over the blend window (midpoint rule): a jerk-limited S-curve.
+  double sum = 0.0;
+  for (int k = 0; k < kBlendSamples; ++k) {
+    const double tau = t_s - blend_s * (k + 0.5) / kBlendSamples;
+    sum += trapezoidDisplacement(length_m, speed_mps, accel_mps2, tau, nullptr);
+  }
+  return sum / kBlendSamples;
+}
+
+Result<std::unique_ptr<SimulatedChamber>> SimulatedChamber::create(const Scene& scene, const SensingUnitFrames& belief,
+                                                                   const WorldConfig& world, const KinectConfig& kinect,
                                                                    const ProfilometerConfig& profilometer,
                                                                    const JointVector& start,
                                                                    const JointLimits& limits) {
   if (!start.allFinite() || !limits.contains(start)) return Error{"start configuration is outside the joint limits"};
+  if (!world.T_flange_kinect.matrix().allFinite() || !world.T_flange_profilometer.matrix().allFinite() ||
+      !world.tip_in_flange_m.allFinite()) {
+    return Error{"world: the true mounts are not finite"};
+  }
   auto caster = RayCaster::create(scene.mesh);
   if (!caster) return Error{"ray caster: " + caster.error()};
   return std::unique_ptr<SimulatedChamber>(
-      new SimulatedChamber(frames, limits, start, std::move(*caster), kinect, profilometer));
+      new SimulatedChamber(belief, world, limits, start, std::move(*caster), kinect, profilometer));
 }
 
-SimulatedChamber::SimulatedChamber(const SensingUnitFrames& frames, const JointLimits& limits, const JointVector& start,
-                                   std::unique_ptr<RayCaster> caster, const KinectConfig& kinect,
-                                   const ProfilometerConfig& profilometer)
-    : frames_(frames),
+SimulatedChamber::SimulatedChamber(const SensingUnitFrames& belief, const WorldConfig& world, const JointLimits& limits,
+                                   const JointVector& start, std::unique_ptr<RayCaster> caster,
+                                   const KinectConfig& kinect, const ProfilometerConfig& profilometer)
+    : belief_(belief),
+      world_(world),
       limits_(limits),
-      q_(start),
+      q_cmd_(start),
       caster_(std::move(caster)),
       kinect_(kinect, *caster_),
-      profilometer_(profilometer, *caster_) {}
+      profilometer_(profilometer, *caster_),
+      rng_(world.seed) {
+  kinect_.setDepthBias(world.kinect_depth_bias_m);
+}
+
+JointVector SimulatedChamber::joints() const {
+  JointVector q = q_cmd_;  // the encoders read the command they were servoed to, plus noise
+  if (world_.encoder_noise_rad > 0.0) {
+    std::normal_distribution<double> noise(0.0, world_.encoder_noise_rad);
+    for (int i = 0; i < kNumJoints; ++i) q(i) += noise(rng_);
+  }
+  return q;
+}
 
 Status SimulatedChamber::executePath(const std::vector<JointVector>& path) {
   if (path.empty()) return Error{"empty path"};
-  if ((path.front() - q_).cwiseAbs().maxCoeff() > kPathStartToleranceRad) {
+  if ((path.front() - q_cmd_).cwiseAbs().maxCoeff() > kPathStartToleranceRad) {
     return Error{"path does not start at the current joint positions"};
   }
   for (const JointVector& q : path) {
     if (!q.allFinite() || !limits_.contains(q)) return Error{"path leaves the joint limits"};
   }
-  q_ = path.back();
+  JointVector previous = q_cmd_;
+  for (const JointVector& q : path) {
+    const double t = jointMoveTime((q - previous).cwiseAbs().maxCoeff());
+    stats_.motion_time_s += t;
+    clock_s_ += t;
+    previous = q;
+  }
+  q_cmd_ = path.back();
   ++stats_.paths_executed;
   return Status::Ok();
 }
 
 Result<DepthCapture> SimulatedChamber::captureDepth() {
   DepthCapture capture;
-  capture.T_base_camera = kinematics_.forward(q_) * frames_.T_flange_kinect;
-  DepthFrame frame = kinect_.render(capture.T_base_camera);
+  // What the driver says (tf from the reported joints and the pipeline's hand-eye calibration) ...
+  capture.T_base_camera = kinematics_.forward(joints()) * belief_.T_flange_kinect;
+  // ... and what the camera really sees.
+  DepthFrame frame = kinect_.render(trueFlange() * world_.T_flange_kinect);
   const PinholeIntrinsics k = kinect_.intrinsics();
   capture.image.intrinsics = k;
   if (frame.depth_mm.type() != CV_16UC1 || frame.depth_mm.rows != k.height_px || frame.depth_mm.cols != k.width_px) {
@@ -58,41 +142,131 @@ Result<DepthCapture> SimulatedChamber::captureDepth() {
   return capture;
 }
 
+ScanProfile SimulatedChamber::scanAt(const Isometry& T_base_flange_true, int64_t index, double stamp_s) {
+  ProfileLine line = profilometer_.scan(T_base_flange_true * world_.T_flange_profilometer);
+  ScanProfile profile;
+  profile.line_index = index;
+  profile.stamp_s = stamp_s;
+  profile.points = std::move(line.points);
+  return profile;
+}
+
 Result<std::vector<ScanProfile>> SimulatedChamber::sweep(const SweepMotion& motion) {
-  const Isometry T_now = kinematics_.forward(q_);
-  if ((T_now.matrix() - motion.T_base_flange_start.matrix()).cwiseAbs().maxCoeff() > kPoseToleranceM) {
+  const Isometry T_cmd_start = kinematics_.forward(q_cmd_);
+  if ((T_cmd_start.matrix() - motion.T_base_flange_start.matrix()).cwiseAbs().maxCoeff() > kPoseToleranceM) {
     return Error{"sweep must start at the current flange pose"};
   }
   if (!(motion.length_m > 0.0) || !(motion.speed_mps > 0.0)) return Error{"sweep length and speed must be positive"};
   const Eigen::Vector3d direction = motion.direction_base.normalized();
-  std::vector<ScanProfile> profiles;
+  double duration_s = 0.0;
+  controllerDisplacement(motion.length_m, motion.speed_mps, world_.controller_accel_mps2, world_.controller_blend_s,
+                         0.0, &duration_s);
+  // The controller tracks its straight line in joint space (its own kinematic model), the encoders' offsets put
+  // the real arm elsewhere; the profilometer starts late and jitters, and reports nominal line times.
+  std::normal_distribution<double> jitter(0.0, 1.0);
   const double period_s = profilometer_.linePeriodS();
+  std::vector<ScanProfile> profiles;
+  JointVector q_branch = q_cmd_;
   for (int64_t n = 0;; ++n) {
-    const double t = n * period_s;
-    const double s = sweepDisplacement(motion, t);
-    Isometry T_base_flange = motion.T_base_flange_start;
-    T_base_flange.pretranslate(s * direction);
-    ProfileLine line = profilometer_.scan(T_base_flange * frames_.T_flange_profilometer);
-    ScanProfile profile;
-    profile.line_index = n;
-    profile.stamp_s = profilometer_.reportedStamp(t);
-    profile.points = std::move(line.points);
-    profiles.push_back(std::move(profile));
-    if (s >= motion.length_m) break;
+    const double t_nominal = n * period_s;
+    const double t_true = world_.profilometer_start_delay_s + t_nominal + world_.profilometer_jitter_s * jitter(rng_);
+    if (t_nominal > duration_s) break;
+    const double s = controllerDisplacement(motion.length_m, motion.speed_mps, world_.controller_accel_mps2,
+                                            world_.controller_blend_s, t_true);
+    Isometry T_cmd = T_cmd_start;
+    T_cmd.pretranslate(s * direction);
+    auto solutions = kinematics_.inverse(T_cmd, limits_);
+    if (!solutions) return Error{"sweep leaves the workspace " + std::to_string(s) + " m along: " + solutions.error()};
+    q_branch = *nearestSolution(*solutions, q_branch);
+    const Isometry T_true = kinematics_.forward(q_branch - world_.encoder_offset_rad);
+    profiles.push_back(scanAt(T_true, n, clock_s_ + t_nominal));
   }
   stats_.profile_lines += profiles.size();
+  stats_.motion_time_s += duration_s;
+  clock_s_ += duration_s;
   // The arm ends at the far end of the line, on the IK branch it started on.
-  Isometry T_end = motion.T_base_flange_start;
+  Isometry T_end = T_cmd_start;
   T_end.pretranslate(motion.length_m * direction);
   auto solutions = kinematics_.inverse(T_end, limits_);
   if (!solutions) return Error{"sweep end is unreachable: " + solutions.error()};
-  q_ = *nearestSolution(*solutions, q_);
+  q_cmd_ = *nearestSolution(*solutions, q_branch);
   return profiles;
 }
 
 Status SimulatedChamber::measure(const ProbeSpec& spec) {
   stats_.measure_time_s += spec.dwell_s;
+  clock_s_ += spec.dwell_s;
+  TrueMeasurement m;
+  m.T_base_flange = trueFlange();
+  m.tip_m = m.T_base_flange * world_.tip_in_flange_m;
+  last_measurement_ = m;
   return Status::Ok();
+}
+
+Result<ScanProfile> SimulatedChamber::profileAtRest() {
+  ScanProfile profile = scanAt(trueFlange(), 0, clock_s_);
+  ++stats_.profile_lines;
+  return profile;
+}
+
+Status SimulatedChamber::jogTipTo(const Eigen::Vector3d& point_base, const Eigen::Matrix3d& R_base_flange) {
+  if (!point_base.allFinite() || !R_base_flange.allFinite()) return Error{"jog target is not finite"};
+  std::normal_distribution<double> touch(0.0, world_.tcp_touch_sigma_m);
+  const Eigen::Vector3d miss(touch(rng_), touch(rng_), touch(rng_));
+  Isometry T_true = Isometry::Identity();
+  T_true.linear() = R_base_flange;
+  T_true.translation() = point_base + miss - R_base_flange * world_.tip_in_flange_m;
+  auto solutions = kinematics_.inverse(T_true, limits_);
+  if (!solutions) return Error{"jog target is unreachable: " + solutions.error()};
+  const JointVector q_cmd = *nearestSolution(*solutions, trueJoints()) + world_.encoder_offset_rad;
+  if (!limits_.contains(q_cmd)) return Error{"jog target is outside the joint limits"};
+  stats_.motion_time_s += jointMoveTime((q_cmd - q_cmd_).cwiseAbs().maxCoeff());
+  q_cmd_ = q_cmd;
+  return Status::Ok();
+}
+
+Result<cv::Mat> SimulatedChamber::captureIntensity() {
+  const Isometry T_base_camera = trueFlange() * world_.T_flange_kinect;
+  cv::Mat depth_m;
+  const DepthFrame truth = kinect_.renderTrue(T_base_camera, depth_m);
+  const PinholeIntrinsics k = kinect_.intrinsics();
+  cv::Mat image(k.height_px, k.width_px, CV_8UC1);
+  std::normal_distribution<double> noise(0.0, kIrNoise);
+  const Isometry T_target_camera =
+      target_ ? Isometry(target_->T_base_target.inverse() * T_base_camera) : Isometry::Identity();
+  for (int v = 0; v < k.height_px; ++v) {
+    for (int u = 0; u < k.width_px; ++u) {
+      double value = kIrBackground;
+      if (target_ && truth.labels.at<int>(v, u) == static_cast<int>(target_->label)) {
+        const ChessboardTarget& t = *target_;
+        double sum = 0.0;
+        for (int a = 0; a < kIrSupersampling; ++a) {
+          for (int b = 0; b < kIrSupersampling; ++b) {
+            const Eigen::Vector3d ray((u - 0.5 + (a + 0.5) / kIrSupersampling - k.cx) / k.fx,
+                                      (v - 0.5 + (b + 0.5) / kIrSupersampling - k.cy) / k.fy, 1.0);
+            const Eigen::Vector3d o = T_target_camera.translation();
+            const Eigen::Vector3d d = T_target_camera.linear() * ray;
+            double sample = kIrBackground;
+            if (std::abs(d.z()) > 1e-12) {
+              const double s = -o.z() / d.z();
+              const Eigen::Vector3d p = o + s * d;
+              const double x = p.x() / t.square_m, y = p.y() / t.square_m;
+              const bool on_squares = x >= -1.0 && y >= -1.0 && x < t.inner_cols && y < t.inner_rows;
+              const bool on_board = x >= -2.0 && y >= -2.0 && x < t.inner_cols + 1.0 && y < t.inner_rows + 1.0;
+              if (s > 0.0 && on_board) {
+                const long parity = static_cast<long>(std::floor(x)) + static_cast<long>(std::floor(y));
+                sample = (on_squares && parity % 2 == 0) ? kIrBlack : kIrWhite;
+              }
+            }
+            sum += sample;
+          }
+        }
+        value = sum / (kIrSupersampling * kIrSupersampling);
+      }
+      image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(value + noise(rng_));
+    }
+  }
+  return image;
 }
 
 }  // namespace leaf_probe

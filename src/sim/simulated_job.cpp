@@ -5,8 +5,10 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
+#include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -48,6 +50,44 @@ std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spa
   return points;
 }
 
+std::string jsonNumber(double v) {
+  std::ostringstream os;
+  os << std::setprecision(6) << v;
+  return os.str();
+}
+
+/// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
+/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders).
+std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
+                             const std::vector<std::string>& files) {
+  std::ostringstream os;
+  os << "\"calibration\": {\"files\": [";
+  for (size_t i = 0; i < files.size(); ++i) os << (i ? ", " : "") << "\"" << files[i] << "\"";
+  os << "], \"cad\": " << (files.empty() ? "true" : "false")
+     << ", \"tcp_error_mm\": " << jsonNumber((belief.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
+     << ", \"kinect_error_mm\": " << jsonNumber(translationError(belief.T_flange_kinect, world.T_flange_kinect) * 1e3)
+     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(belief.T_flange_kinect, world.T_flange_kinect))
+     << ", \"profilometer_error_mm\": "
+     << jsonNumber(translationError(belief.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
+     << ", \"profilometer_error_deg\": "
+     << jsonNumber(rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer)) << "}";
+  os << ", \"world\": {\"tcp_error_mm\": " << jsonNumber((cad.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
+     << ", \"kinect_error_mm\": " << jsonNumber(translationError(cad.T_flange_kinect, world.T_flange_kinect) * 1e3)
+     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(cad.T_flange_kinect, world.T_flange_kinect))
+     << ", \"profilometer_error_mm\": "
+     << jsonNumber(translationError(cad.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
+     << ", \"profilometer_error_deg\": "
+     << jsonNumber(rotationErrorDeg(cad.T_flange_profilometer, world.T_flange_profilometer))
+     << ", \"start_delay_s\": " << jsonNumber(world.profilometer_start_delay_s)
+     << ", \"jitter_s\": " << jsonNumber(world.profilometer_jitter_s)
+     << ", \"encoder_noise_rad\": " << jsonNumber(world.encoder_noise_rad)
+     << ", \"encoder_offset_max_rad\": " << jsonNumber(world.encoder_offset_rad.cwiseAbs().maxCoeff())
+     << ", \"controller_accel_mps2\": " << jsonNumber(world.controller_accel_mps2)
+     << ", \"controller_blend_s\": " << jsonNumber(world.controller_blend_s)
+     << ", \"kinect_depth_bias_mm\": " << jsonNumber(world.kinect_depth_bias_m * 1e3) << "}";
+  return os.str();
+}
+
 }  // namespace
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
@@ -81,14 +121,29 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   std::ifstream urdf_in(robot.urdf_path);
   std::stringstream urdf_text;
   urdf_text << urdf_in.rdbuf();
-  auto frames = sensingUnitFromUrdf(urdf_text.str());
-  if (!frames) return Error{robot.urdf_path + ": " + frames.error()};
+  auto cad_frames = sensingUnitFromUrdf(urdf_text.str());
+  if (!cad_frames) return Error{robot.urdf_path + ": " + cad_frames.error()};
+  // What the pipeline believes: its calibration files over the URDF's CAD values.
+  const std::string calibration_dir =
+      options.calibration_dir.empty() ? options.config_dir + "/calibration" : options.calibration_dir;
+  std::vector<std::string> calibration_files;
+  Result<SensingUnitFrames> frames = *cad_frames;
+  if (calibration_dir != "cad") {
+    std::vector<std::string> warnings;
+    frames = applyCalibration(*cad_frames, calibration_dir, &calibration_files, &warnings);
+    if (!frames) return Error{frames.error()};
+    for (const std::string& w : warnings) log_line("warning: " + w);
+  }
+  // What is true: the world (never read by the pipeline; used to produce data and to score).
+  auto world = loadSection<WorldConfig>(options.config_dir + "/sim.yaml", "world", &loadWorldConfig);
+  if (!world) return Error{world.error()};
+  if (options.world_overrides) options.world_overrides(*world);
   auto planner_config = loadPlannerConfigFile(options.config_dir + "/planner.yaml");
   if (!planner_config) return Error{planner_config.error()};
   auto sweep_config = loadSection<SweepAssemblerConfig>(options.config_dir + "/perception.yaml", "sweep_assembly",
                                                         &loadSweepAssemblerConfig);
   if (!sweep_config) return Error{sweep_config.error()};
-  sweep_config->T_flange_scanner = frames->T_flange_profilometer;  // the URDF is the calibration's home
+  sweep_config->T_flange_scanner = frames->T_flange_profilometer;  // the calibration, not the truth
   auto leaf_config = loadSection<LeafSegmenterConfig>(options.config_dir + "/perception.yaml", "leaf_segmentation",
                                                       &loadLeafSegmenterConfig);
   if (!leaf_config) return Error{leaf_config.error()};
@@ -137,7 +192,8 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   auto all_surfaces = GroundTruth::create(*scene, true);  // to name what an audited contact touches
   if (!all_surfaces) return Error{"ground truth: " + all_surfaces.error()};
   const PathValidator audit(**arm);
-  auto hardware = SimulatedChamber::create(*scene, *frames, *kinect, *profilometer, robot.home_rad, robot.limits);
+  auto hardware =
+      SimulatedChamber::create(*scene, *frames, *world, *kinect, *profilometer, robot.home_rad, robot.limits);
   if (!hardware) return Error{hardware.error()};
   auto log = ResultsLog::open(out, options.resume);
   if (!log) return Error{log.error()};
@@ -174,9 +230,11 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
                std::to_string(report.samples) + " samples)" + detail);
     }
   };
-  const UrKinematics kinematics;
-  hooks.score = [&](ProbeAttempt& attempt, const JointVector& q_probe) {
-    scoreAgainstGroundTruth(attempt, q_probe, kinematics, frames->tip_in_flange_m, probe, **truth);
+  SimulatedChamber& chamber = **hardware;
+  hooks.score = [&](ProbeAttempt& attempt, const JointVector&) {
+    // Where the probe really was when the instrument fired (true joints, true tip), not where the job thinks.
+    if (!chamber.lastMeasurement()) return;
+    scoreAgainstGroundTruth(attempt, chamber.lastMeasurement()->T_base_flange, world->tip_in_flange_m, probe, **truth);
   };
 
   SweepAssembler assembler(*sweep_config);
@@ -199,7 +257,9 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   totals.hardware_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   const std::string report = formatJobReport(*summary, totals, scene_config->name, job->probe);
   std::ofstream(out + "/summary.txt") << report;
-  if (auto status = writeJobSummaryJson(*summary, totals, out + "/summary.json"); !status) {
+  if (auto status = writeJobSummaryJson(*summary, totals, out + "/summary.json",
+                                        worldSummaryJson(*world, *cad_frames, *frames, calibration_files));
+      !status) {
     log_line("warning: " + status.error());
   }
   SimulatedJobResult result;
@@ -207,6 +267,8 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   result.audit = totals;
   result.report = report;
   result.results_dir = out;
+  result.calibration_files = calibration_files;
+  result.world = *world;
   return result;
 }
 

@@ -5,6 +5,7 @@
 #include <functional>
 #include <map>
 
+#include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/driver/fake_ur_controller.h"
@@ -17,6 +18,7 @@
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 namespace {
@@ -53,10 +55,18 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
        [](const YAML::Node& y, const std::string& f) {
          for (const auto& kv : y) {
            const std::string key = kv.first.as<std::string>();
-           if (key != "kinect" && key != "profilometer") return f + ": unknown section '" + key + "'";
+           if (key != "kinect" && key != "profilometer" && key != "world") {
+             return f + ": unknown section '" + key + "'";
+           }
          }
-         return errorOf(loadKinectConfig(y["kinect"], f)) + errorOf(loadProfilometerConfig(y["profilometer"], f));
+         return errorOf(loadKinectConfig(y["kinect"], f)) + errorOf(loadProfilometerConfig(y["profilometer"], f)) +
+                errorOf(loadWorldConfig(y["world"], f));
        }},
+      {"calibration/tcp.yaml", [](const YAML::Node&, const std::string& f) { return errorOf(loadTcpCalibration(f)); }},
+      {"calibration/kinect_handeye.yaml",
+       [](const YAML::Node&, const std::string& f) { return errorOf(loadMountCalibration(f, "kinect_handeye")); }},
+      {"calibration/profilometer.yaml",
+       [](const YAML::Node&, const std::string& f) { return errorOf(loadMountCalibration(f, "profilometer")); }},
   };
   return table;
 }

@@ -25,6 +25,8 @@ Distribution distributionOf(std::vector<double> values);
 
 std::string formatJobReport(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& scene,
                             const std::string& probe);
-Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path);
+/// `extra_fields`: further top-level members, already JSON (`"key": value, ...`), e.g. the calibration and world.
+Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path,
+                           const std::string& extra_fields = "");
 
 }  // namespace leaf_probe

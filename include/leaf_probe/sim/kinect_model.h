@@ -49,6 +49,8 @@ class KinectModel {
   DepthFrame renderTrue(const Isometry& T_base_camera, cv::Mat& depth_m) const;
 
   const KinectConfig& config() const { return config_; }
+  /// A systematic time-of-flight offset: every measured depth reads this much too far (world error source).
+  void setDepthBias(double bias_m) { depth_bias_m_ = bias_m; }
 
  private:
   double noiseSigma(double z_m) const;
@@ -58,6 +60,7 @@ class KinectModel {
   PinholeIntrinsics intrinsics_;
   std::vector<Eigen::Vector3f> rays_camera_;  // per pixel, unnormalised with z = 1
   std::mt19937 rng_;
+  double depth_bias_m_ = 0.0;
 };
 
 }  // namespace leaf_probe

@@ -2,6 +2,7 @@
 // loads the roadmap, renders the scene into the simulated sensors, runs ProbeJob, audits every executed path
 // against the scene's true surfaces, scores each probe against ground truth and writes the results folder
 // (probe_attempts.csv, chamber_map.pcd, plant_<i>_scan.pcd, ground_truth_*, summary.txt, summary.json).
+// The pipeline believes its calibration files; the chamber is the world of config/sim.yaml's `world` section.
 #pragma once
 
 #include <functional>
@@ -11,18 +12,23 @@
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/probe_job.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 
 struct SimulatedJobOptions {
   std::string config_dir = packageDir() + "/config";
-  std::string scene = "mockup_four_plants";            ///< config/scenes/<name>.yaml, or a path
-  std::string out;                                     ///< results folder; default results/<scene>
-  bool resume = false;                                 ///< continue the job recorded in `out`
-  std::string probe;                                   ///< probe spec name; default from job.yaml
-  int plants = 0;                                      ///< number of plants; default from job.yaml
-  int roadmap_nodes = 0;                               ///< roadmap size; default from planner.yaml
+  std::string scene = "mockup_four_plants";  ///< config/scenes/<name>.yaml, or a path
+  std::string out;                           ///< results folder; default results/<scene>
+  bool resume = false;                       ///< continue the job recorded in `out`
+  std::string probe;                         ///< probe spec name; default from job.yaml
+  int plants = 0;                            ///< number of plants; default from job.yaml
+  int roadmap_nodes = 0;                     ///< roadmap size; default from planner.yaml
+  /// The pipeline's calibration files (tcp.yaml, kinect_handeye.yaml, profilometer.yaml); default
+  /// <config_dir>/calibration; "cad": none, the URDF's CAD values (to show what the calibration is worth).
+  std::string calibration_dir;
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
+  std::function<void(WorldConfig&)> world_overrides;   ///< adjust the simulated world's truth (tests)
   std::function<void(const std::string&)> progress;
 };
 
@@ -31,6 +37,8 @@ struct SimulatedJobResult {
   JobAudit audit;
   std::string report;
   std::string results_dir;
+  std::vector<std::string> calibration_files;  ///< empty: CAD values
+  WorldConfig world;
 };
 
 /// Fails for bad configuration or scene files, or when the job cannot go on (then the rows written so far stay).

@@ -1,0 +1,73 @@
+// Calibration session folders: what a guided routine recorded, per sample, so that the same folder can be solved
+// again offline. One folder per calibration:
+//   tcp:          tcp_poses.yaml              tcp_session: {poses: [{xyz_m, quaternion_xyzw}, ...]}
+//   hand-eye:     handeye_samples.yaml        handeye_session: {target: {inner_cols, inner_rows, square_m},
+//                                               intrinsics: {width_px, height_px, fx, fy, cx, cy},
+//                                               samples: [{image, xyz_m, quaternion_xyzw}, ...]}
+//                 + the IR images (8-bit PNG) the samples name
+//   profilometer: profilometer_samples.yaml   profilometer_session: {initial: {xyz_m, quaternion_xyzw},
+//                                               lines: [{plate, xyz_m, quaternion_xyzw}, ...]}
+//                 + profilometer_points.csv   line,x_m,z_m   (valid points per line, profilometer_optical_frame)
+// Poses are the flange in base_link as the robot reported them. Readers are strict and name what is missing.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "leaf_probe/calibration/calibration_files.h"
+#include "leaf_probe/calibration/handeye_calibration.h"
+#include "leaf_probe/calibration/profilometer_calibration.h"
+#include "leaf_probe/calibration/tcp_calibration.h"
+#include "leaf_probe/common/camera.h"
+
+namespace leaf_probe {
+
+constexpr const char* kTcpSessionFile = "tcp_poses.yaml";
+constexpr const char* kHandEyeSessionFile = "handeye_samples.yaml";
+constexpr const char* kProfilometerSessionFile = "profilometer_samples.yaml";
+constexpr const char* kProfilometerPointsFile = "profilometer_points.csv";
+
+struct HandEyeSession {
+  ChessboardSpec target;
+  PinholeIntrinsics intrinsics;
+  std::vector<Isometry> T_base_flange;
+  std::vector<std::string> images;  ///< file names inside the session folder
+};
+
+struct ProfilometerSession {
+  Isometry initial_T_flange_scanner = Isometry::Identity();  ///< the CAD guess
+  std::vector<PlateObservation> plates;
+};
+
+Status writeTcpSession(const std::string& dir, const std::vector<Isometry>& T_base_flange);
+Result<std::vector<Isometry>> readTcpSession(const std::string& dir);
+/// Writes the yaml; the images must be written by the caller (cv::imwrite) under the names given.
+Status writeHandEyeSession(const std::string& dir, const HandEyeSession& session);
+Result<HandEyeSession> readHandEyeSession(const std::string& dir);
+Status writeProfilometerSession(const std::string& dir, const ProfilometerSession& session);
+Result<ProfilometerSession> readProfilometerSession(const std::string& dir);
+
+// Solving a session folder into a calibration file (what the calibrate_* tools do).
+struct TcpSolution {
+  TcpCalibrationResult result;
+  TcpCalibrationFile file;
+};
+struct HandEyeSolution {
+  HandEyeResult result;
+  MountCalibrationFile file;
+  int images = 0, detected = 0;
+  std::vector<std::string> missed;  ///< images without the target
+  double reprojection_rms_px = 0.0;
+};
+struct ProfilometerSolution {
+  ProfilometerCalibrationResult result;
+  MountCalibrationFile file;
+};
+
+Result<TcpSolution> solveTcpSession(const std::string& dir);
+Result<HandEyeSolution> solveHandEyeSession(const std::string& dir);
+Result<ProfilometerSolution> solveProfilometerSession(const std::string& dir);
+
+}  // namespace leaf_probe

@@ -1,0 +1,64 @@
+// Guided calibration routines run against the simulated world: each builds its calibration scene (a calibration
+// point, a chessboard, a flat plate in several poses), generates a pose set (reachable inside the joint limits,
+// aimed with the CAD mounts as an operator would), moves the simulated arm through it, records the reported
+// flange pose and the sensor data per sample into a session folder (calibration/calibration_session.h), which the
+// calibrate_* tools then solve. The world's truth never enters the session.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "leaf_probe/calibration/calibration_session.h"
+#include "leaf_probe/robot/ur_kinematics.h"
+#include "leaf_probe/robot/urdf_frames.h"
+#include "leaf_probe/sim/kinect_model.h"
+#include "leaf_probe/sim/profilometer_model.h"
+#include "leaf_probe/sim/world.h"
+
+namespace leaf_probe {
+
+struct CalibrationRoutineSetup {
+  WorldConfig world;      ///< the truth the simulated arm and sensors follow
+  SensingUnitFrames cad;  ///< what the operator aims with (the URDF's CAD mounts)
+  KinectConfig kinect;
+  ProfilometerConfig profilometer;
+  JointVector start = JointVector::Zero();
+  JointLimits limits;
+  std::function<void(const std::string&)> progress;
+};
+
+struct CalibrationRoutineConfig {
+  // TCP: the probe tip on a fixed point, the probe tilted and turned (paper: 8 poses).
+  Eigen::Vector3d tcp_point_m{0.70, 0.10, -0.20};
+  int tcp_poses = 8;
+  double tcp_min_tilt_deg = 10.0, tcp_max_tilt_deg = 35.0;
+  // Hand-eye: a chessboard on a stand, seen from several directions.
+  Isometry T_base_target = Isometry::Identity();  ///< set by the constructor
+  ChessboardSpec target;
+  int handeye_poses = 12;
+  double handeye_min_distance_m = 0.70, handeye_max_distance_m = 0.95;
+  double handeye_max_tilt_deg = 25.0;
+  // Profilometer: a flat plate in several poses, several non-collinear lines each (paper: 9 planes x 6 lines).
+  int plates = 9;
+  int lines_per_plate = 6;
+  double plate_size_m = 0.40;
+  Eigen::Vector3d plate_centre_m{0.80, 0.0, -0.30};
+  double plate_max_tilt_deg = 30.0;
+  double scan_range_m = 0.30;
+  double line_max_tilt_deg = 35.0;
+  unsigned seed = 3;
+
+  CalibrationRoutineConfig();
+};
+
+/// The true pose of plate k (its z axis the normal), for tests and the report.
+Isometry platePose(const CalibrationRoutineConfig& config, int k);
+
+Status runTcpRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& config,
+                     const std::string& session_dir);
+Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& config,
+                         const std::string& session_dir);
+Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& config,
+                              const std::string& session_dir);
+
+}  // namespace leaf_probe

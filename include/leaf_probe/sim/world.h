@@ -1,0 +1,66 @@
+// The simulated world's truth, apart from what the pipeline believes (config/sim.yaml, section `world`): where the
+// probe tip, the Kinect and the profilometer really sit on the flange, and the error sources of the real hardware
+// (joint encoder offsets and noise, the controller's own Cartesian motion profile, the profilometer's start delay
+// and line jitter, the Kinect's depth bias). The simulated chamber produces data from this truth only; the
+// pipeline reads its calibration files (config/calibration/*.yaml) and never this section; the truth scores.
+#pragma once
+
+#include <string>
+
+#include "leaf_probe/common/result.h"
+#include "leaf_probe/common/types.h"
+
+namespace YAML {
+class Node;
+}
+
+namespace leaf_probe {
+
+struct WorldConfig {
+  /// True mounts (flange = DH frame 6). Defaults: a few mm and a few tenths of a degree off the URDF's CAD values.
+  Eigen::Vector3d tip_in_flange_m{0.0884, 0.0249, 0.2513};
+  Isometry T_flange_kinect = Isometry::Identity();        ///< kinect2_ir_optical_frame
+  Isometry T_flange_profilometer = Isometry::Identity();  ///< profilometer_optical_frame
+
+  /// Encoders: reported joint = true joint + offset + N(0, noise). The controller servos the reported joints to
+  /// the command, so the arm really stands at command - offset.
+  JointVector encoder_offset_rad = JointVector::Zero();
+  double encoder_noise_rad = 2e-5;
+
+  /// The controller's own Cartesian profile for straight moves: it accelerates with its own limit (not the one the
+  /// pipeline assumes) and blends the speed changes over `controller_blend_s` (jerk limitation).
+  double controller_accel_mps2 = 0.8;
+  double controller_blend_s = 0.04;
+
+  /// Profilometer: the first line is taken this long after the motion starts, every line with this jitter
+  /// (the sensor reports nominal line times).
+  double profilometer_start_delay_s = 0.004;
+  double profilometer_jitter_s = 0.0002;
+
+  /// Kinect: every depth reads this much too far (time-of-flight offset).
+  double kinect_depth_bias_m = 0.004;
+
+  /// TCP calibration by hand: how far the operator leaves the tip from the calibration point (per axis, sigma).
+  double tcp_touch_sigma_m = 0.0001;
+
+  unsigned seed = 7;
+
+  WorldConfig();
+};
+
+/// Reads the `world:` section (strict). Mounts as {xyz_m: [..], rpy_deg: [..]} (URDF convention, R = Rz Ry Rx).
+Result<WorldConfig> loadWorldConfig(const YAML::Node& node, const std::string& file);
+
+/// An exact world: the CAD mounts given, no error sources (tests and "perfect knowledge" runs).
+WorldConfig perfectWorld(const Eigen::Vector3d& tip_in_flange_m, const Isometry& T_flange_kinect,
+                         const Isometry& T_flange_profilometer);
+
+/// URDF-style pose helpers (rpy in radians).
+Isometry poseFromXyzRpy(const Eigen::Vector3d& xyz_m, const Eigen::Vector3d& rpy_rad);
+Eigen::Vector3d rpyFromRotation(const Eigen::Matrix3d& R);
+
+/// Translation distance (m) and rotation angle (deg) between two poses.
+double translationError(const Isometry& a, const Isometry& b);
+double rotationErrorDeg(const Isometry& a, const Isometry& b);
+
+}  // namespace leaf_probe

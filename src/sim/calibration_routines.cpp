@@ -1,0 +1,230 @@
+#include "leaf_probe/sim/calibration_routines.h"
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+
+#include "leaf_probe/sim/simulated_chamber.h"
+
+namespace leaf_probe {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+constexpr int kMaxTriesPerPose = 50;
+
+/// A rotation whose z axis is `z` and whose x axis is the base x (or y) projected, turned by `spin` about z.
+Eigen::Matrix3d frameWithZ(const Eigen::Vector3d& z_axis, double spin_rad) {
+  const Eigen::Vector3d z = z_axis.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.x() * z;
+  if (x.norm() < 0.1) x = Eigen::Vector3d::UnitY() - z.y() * z;
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R * Eigen::AngleAxisd(spin_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+/// `axis` tilted by `tilt` towards azimuth `azimuth` (about an axis perpendicular to it).
+Eigen::Vector3d tilted(const Eigen::Vector3d& axis, double tilt_rad, double azimuth_rad) {
+  const Eigen::Matrix3d F = frameWithZ(axis, azimuth_rad);
+  return (std::cos(tilt_rad) * F.col(2) + std::sin(tilt_rad) * F.col(0)).normalized();
+}
+
+void addRectangle(TriangleMesh& mesh, const Isometry& T, double x0, double y0, double x1, double y1, LabelId label) {
+  std::vector<Eigen::Vector3f> grid;
+  for (double y : {y0, y1}) {
+    for (double x : {x0, x1}) grid.push_back((T * Eigen::Vector3d(x, y, 0.0)).cast<float>());
+  }
+  mesh.addGrid(grid, 2, 2, label);
+}
+
+Scene sceneWith(const std::string& name, const std::function<void(TriangleMesh&)>& build) {
+  Scene scene;
+  scene.config.name = name;
+  SurfaceLabel label;
+  label.kind = SurfaceKind::kWall;
+  label.name = name;
+  scene.labels.push_back(label);
+  build(scene.mesh);
+  return scene;
+}
+
+Result<std::unique_ptr<SimulatedChamber>> chamberFor(const CalibrationRoutineSetup& setup, const Scene& scene) {
+  return SimulatedChamber::create(scene, setup.cad, setup.world, setup.kinect, setup.profilometer, setup.start,
+                                  setup.limits);
+}
+
+/// Moves the simulated arm to the IK solution of T_base_flange nearest to where it is.
+Status moveTo(SimulatedChamber& chamber, const UrKinematics& kinematics, const JointLimits& limits,
+              const Isometry& T_base_flange) {
+  auto solutions = kinematics.inverse(T_base_flange, limits);
+  if (!solutions || solutions->empty()) return Error{"unreachable"};
+  const JointVector now = chamber.joints();
+  const JointVector goal = *nearestSolution(*solutions, now);
+  return chamber.executePath({now, goal});
+}
+
+void say(const CalibrationRoutineSetup& setup, const std::string& text) {
+  if (setup.progress) setup.progress(text);
+}
+
+}  // namespace
+
+CalibrationRoutineConfig::CalibrationRoutineConfig() {
+  // A board on a stand in front of the robot, facing it and up.
+  const Eigen::Vector3d normal = Eigen::Vector3d(-0.6, 0.0, 1.0).normalized();
+  T_base_target.linear() = frameWithZ(normal, 0.0);
+  T_base_target.translation() = Eigen::Vector3d(0.95, -0.16, -0.40);
+}
+
+Isometry platePose(const CalibrationRoutineConfig& c, int k) {
+  Isometry T = Isometry::Identity();
+  // Plate 0 level, the others tilted by 15..30 deg towards azimuths 40 deg apart (normals span 3D).
+  const double tilt = k == 0 ? 0.0 : (15.0 + 15.0 * (k % 2)) * kDegToRad * c.plate_max_tilt_deg / 30.0;
+  const Eigen::Vector3d n = tilted(Eigen::Vector3d::UnitZ(), tilt, k * 40.0 * kDegToRad);
+  T.linear() = frameWithZ(n, 0.3 * k);
+  T.translation() = c.plate_centre_m + Eigen::Vector3d(0.04 * std::cos(k), 0.06 * std::sin(1.7 * k), 0.03 * (k % 3));
+  return T;
+}
+
+Status runTcpRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& c, const std::string& dir) {
+  const Scene scene = sceneWith("tcp_calibration_post", [&](TriangleMesh& m) {
+    m.addBox(c.tcp_point_m + Eigen::Vector3d(-0.01, -0.01, -0.15), c.tcp_point_m + Eigen::Vector3d(0.01, 0.01, -0.02),
+             0);
+  });
+  auto chamber = chamberFor(setup, scene);
+  if (!chamber) return Error{chamber.error()};
+  const UrKinematics kinematics;
+  std::mt19937 rng(c.seed);
+  std::uniform_real_distribution<double> tilt(c.tcp_min_tilt_deg, c.tcp_max_tilt_deg), spin(-60.0, 60.0);
+  std::vector<Isometry> poses;
+  for (int i = 0; i < c.tcp_poses; ++i) {
+    bool done = false;
+    for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
+      // The probe points down onto the calibration point, tilted towards an azimuth that goes round.
+      const Eigen::Vector3d axis = tilted(-Eigen::Vector3d::UnitZ(), tilt(rng) * kDegToRad,
+                                          (360.0 * i / c.tcp_poses + 7.0 * attempt) * kDegToRad);
+      const Eigen::Matrix3d R = frameWithZ(axis, spin(rng) * kDegToRad);
+      if ((*chamber)->jogTipTo(c.tcp_point_m, R)) done = true;
+    }
+    if (!done) return Error{"TCP routine: no reachable orientation for pose " + std::to_string(i)};
+    poses.push_back(kinematics.forward((*chamber)->joints()));
+  }
+  say(setup, "tcp: " + std::to_string(poses.size()) + " poses with the tip on the calibration point");
+  return writeTcpSession(dir, poses);
+}
+
+Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& c,
+                         const std::string& dir) {
+  ChessboardTarget target;
+  target.T_base_target = c.T_base_target;
+  target.inner_cols = c.target.inner_cols;
+  target.inner_rows = c.target.inner_rows;
+  target.square_m = c.target.square_m;
+  target.label = 0;
+  const double sq = c.target.square_m;
+  const Scene scene = sceneWith("chessboard", [&](TriangleMesh& m) {
+    addRectangle(m, c.T_base_target, -2.0 * sq, -2.0 * sq, (c.target.inner_cols + 1) * sq,
+                 (c.target.inner_rows + 1) * sq, 0);
+  });
+  auto chamber = chamberFor(setup, scene);
+  if (!chamber) return Error{chamber.error()};
+  (*chamber)->setTarget(target);
+  const UrKinematics kinematics;
+  const Eigen::Vector3d centre =
+      c.T_base_target * Eigen::Vector3d((c.target.inner_cols - 1) * sq / 2, (c.target.inner_rows - 1) * sq / 2, 0.0);
+  const Eigen::Vector3d normal = c.T_base_target.linear().col(2);
+  std::mt19937 rng(c.seed);
+  std::uniform_real_distribution<double> distance(c.handeye_min_distance_m, c.handeye_max_distance_m);
+  std::uniform_real_distribution<double> tilt(0.3 * c.handeye_max_tilt_deg, c.handeye_max_tilt_deg);
+  std::uniform_real_distribution<double> spin(-40.0, 40.0), aim(-0.03, 0.03);
+  HandEyeSession session;
+  session.target = c.target;
+  session.intrinsics = (*chamber)->kinectIntrinsics();
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  for (int i = 0; i < c.handeye_poses; ++i) {
+    bool done = false;
+    for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
+      const Eigen::Vector3d direction =
+          tilted(normal, tilt(rng) * kDegToRad, (360.0 * i / c.handeye_poses + 11.0 * attempt) * kDegToRad);
+      const Eigen::Vector3d eye = centre + distance(rng) * direction;
+      const Eigen::Vector3d look = centre + Eigen::Vector3d(aim(rng), aim(rng), aim(rng)) - eye;
+      Isometry T_base_camera = Isometry::Identity();
+      T_base_camera.linear() = frameWithZ(look, spin(rng) * kDegToRad);
+      T_base_camera.translation() = eye;
+      // The operator aims with the CAD mount; the camera really sits where the world says.
+      done = moveTo(**chamber, kinematics, setup.limits, T_base_camera * setup.cad.T_flange_kinect.inverse()).ok();
+    }
+    if (!done) return Error{"hand-eye routine: no reachable view for pose " + std::to_string(i)};
+    auto image = (*chamber)->captureIntensity();
+    if (!image) return Error{image.error()};
+    char name[32];
+    std::snprintf(name, sizeof(name), "ir_%03d.png", i);
+    if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
+    session.images.push_back(name);
+    session.T_base_flange.push_back(kinematics.forward((*chamber)->joints()));
+  }
+  say(setup, "hand-eye: " + std::to_string(session.images.size()) + " IR images of the chessboard");
+  return writeHandEyeSession(dir, session);
+}
+
+Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& c,
+                              const std::string& dir) {
+  const UrKinematics kinematics;
+  ProfilometerSession session;
+  session.initial_T_flange_scanner = setup.cad.T_flange_profilometer;
+  std::mt19937 rng(c.seed);
+  std::uniform_real_distribution<double> tilt(0.4 * c.line_max_tilt_deg, c.line_max_tilt_deg), offset(-0.05, 0.05);
+  JointVector q = setup.start;
+  for (int k = 0; k < c.plates; ++k) {
+    // The operator puts the plate in its k-th pose; the arm scans it.
+    const Isometry T_plate = platePose(c, k);
+    const double h = 0.5 * c.plate_size_m;
+    const Scene scene = sceneWith("plate", [&](TriangleMesh& m) { addRectangle(m, T_plate, -h, -h, h, h, 0); });
+    CalibrationRoutineSetup here = setup;
+    here.start = q;
+    here.world.seed = setup.world.seed + 100 * k;
+    auto chamber = chamberFor(here, scene);
+    if (!chamber) return Error{chamber.error()};
+    const Eigen::Vector3d n = T_plate.linear().col(2);
+    PlateObservation plate;
+    for (int j = 0; j < c.lines_per_plate; ++j) {
+      bool done = false;
+      for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
+        // Lines in different directions (spin over half a turn) and places on the plate, the sensor tilted.
+        const Eigen::Vector3d z = -tilted(n, tilt(rng) * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
+        Isometry T_base_scanner = Isometry::Identity();
+        T_base_scanner.linear() = frameWithZ(z, (180.0 * j / c.lines_per_plate + 5.0 * attempt) * kDegToRad);
+        const Eigen::Vector3d spot = T_plate * Eigen::Vector3d(offset(rng), offset(rng), 0.0);
+        T_base_scanner.translation() = spot - c.scan_range_m * z;
+        if (!moveTo(**chamber, kinematics, setup.limits, T_base_scanner * setup.cad.T_flange_profilometer.inverse())) {
+          continue;
+        }
+        auto profile = (*chamber)->profileAtRest();
+        if (!profile) return Error{profile.error()};
+        ProfileSample line;
+        line.T_base_flange = kinematics.forward((*chamber)->joints());
+        for (const Eigen::Vector3f& p : profile->points) {
+          if (p.allFinite()) line.points.push_back(p.cast<double>());
+        }
+        if (line.points.size() < 100) continue;  // the line missed the plate: the operator tries again
+        plate.lines.push_back(std::move(line));
+        done = true;
+      }
+      if (!done) {
+        return Error{"profilometer routine: no line on plate pose " + std::to_string(k) + " for line " +
+                     std::to_string(j)};
+      }
+    }
+    q = (*chamber)->trueJoints() + setup.world.encoder_offset_rad;
+    session.plates.push_back(std::move(plate));
+  }
+  say(setup,
+      "profilometer: " + std::to_string(c.plates) + " plate poses x " + std::to_string(c.lines_per_plate) + " lines");
+  return writeProfilometerSession(dir, session);
+}
+
+}  // namespace leaf_probe

@@ -1,0 +1,139 @@
+// Calibration files and session folders: round trips, strict loading, and clear errors for missing files, missing
+// keys and NaN poses.
+#include "leaf_probe/calibration/calibration_session.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+namespace leaf_probe {
+namespace {
+
+namespace fs = std::filesystem;
+
+class CalibrationFilesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = (fs::temp_directory_path() / ("leaf_probe_calibration_files_" +
+                                         std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())))
+               .string();
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void write(const std::string& name, const std::string& text) { std::ofstream(dir_ + "/" + name) << text; }
+  std::string dir_;
+};
+
+Isometry somePose() {
+  Isometry T = Isometry::Identity();
+  T.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.07, -0.002, 0.09);
+  return T;
+}
+
+TEST_F(CalibrationFilesTest, MountFilesRoundTripAndOverrideTheCadFrames) {
+  TcpCalibrationFile tcp;
+  tcp.tip_in_flange_m = Eigen::Vector3d(0.088, 0.025, 0.251);
+  tcp.poses = 8;
+  ASSERT_TRUE(writeTcpCalibration(tcp, dir_ + "/tcp.yaml").ok());
+  MountCalibrationFile kinect;
+  kinect.child = "kinect2_ir_optical_frame";
+  kinect.T_parent_child = somePose();
+  ASSERT_TRUE(writeMountCalibration(kinect, "kinect_handeye", dir_ + "/kinect_handeye.yaml").ok());
+  MountCalibrationFile prof;
+  prof.child = "profilometer_optical_frame";
+  prof.T_parent_child = somePose().inverse();
+  prof.iterations = 4;
+  ASSERT_TRUE(writeMountCalibration(prof, "profilometer", dir_ + "/profilometer.yaml").ok());
+
+  SensingUnitFrames cad;
+  std::vector<std::string> used, warnings;
+  auto frames = applyCalibration(cad, dir_, &used, &warnings);
+  ASSERT_TRUE(frames.ok()) << frames.error();
+  EXPECT_EQ(used.size(), 3u);
+  EXPECT_LT((frames->tip_in_flange_m - tcp.tip_in_flange_m).norm(), 1e-9);
+  EXPECT_LT((frames->T_flange_kinect.matrix() - kinect.T_parent_child.matrix()).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((frames->T_flange_profilometer.matrix() - prof.T_parent_child.matrix()).cwiseAbs().maxCoeff(), 1e-8);
+  // Identity CAD frames are far from these results: warnings with the numbers.
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings.front().find("mm and"), std::string::npos) << warnings.front();
+}
+
+TEST_F(CalibrationFilesTest, MissingFilesAndKeysAreNamed) {
+  auto frames = applyCalibration(SensingUnitFrames(), dir_);
+  ASSERT_FALSE(frames.ok());
+  EXPECT_NE(frames.error().find("tcp.yaml"), std::string::npos) << frames.error();
+  write("kinect_handeye.yaml", "kinect_handeye:\n  child: kinect2_ir_optical_frame\n  xyz_m: [0, 0, 0]\n");
+  auto k = loadMountCalibration(dir_ + "/kinect_handeye.yaml", "kinect_handeye");
+  ASSERT_FALSE(k.ok());
+  EXPECT_NE(k.error().find("quaternion_xyzw"), std::string::npos) << k.error();
+  write("profilometer.yaml",
+        "profilometer:\n  child: profilometer_optical_frame\n  xyz_m: [0, 0, 0]\n  quaternion_xyzw: [0, 0, 0, 1]\n"
+        "  typo: 1\n");
+  auto p = loadMountCalibration(dir_ + "/profilometer.yaml", "profilometer");
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().find("typo"), std::string::npos) << p.error();
+}
+
+TEST_F(CalibrationFilesTest, SessionsRoundTripAndNameWhatIsMissing) {
+  ASSERT_TRUE(writeTcpSession(dir_ + "/tcp", {somePose(), somePose().inverse()}).ok());
+  auto poses = readTcpSession(dir_ + "/tcp");
+  ASSERT_TRUE(poses.ok()) << poses.error();
+  ASSERT_EQ(poses->size(), 2u);
+  EXPECT_LT(((*poses)[1].matrix() - somePose().inverse().matrix()).cwiseAbs().maxCoeff(), 1e-8);
+
+  auto missing = readTcpSession(dir_ + "/nothing_here");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("does not exist"), std::string::npos);
+  fs::create_directories(dir_ + "/empty");
+  auto empty = solveProfilometerSession(dir_ + "/empty");
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().find("missing profilometer_samples.yaml"), std::string::npos) << empty.error();
+
+  ProfilometerSession s;
+  s.initial_T_flange_scanner = somePose();
+  s.plates.resize(2);
+  s.plates[1].lines.push_back({somePose(), {Eigen::Vector3d(0.01, 0, 0.3), Eigen::Vector3d(0.02, 0, 0.31)}});
+  ASSERT_TRUE(writeProfilometerSession(dir_ + "/prof", s).ok());
+  auto back = readProfilometerSession(dir_ + "/prof");
+  ASSERT_TRUE(back.ok()) << back.error();
+  ASSERT_EQ(back->plates.size(), 2u);
+  ASSERT_EQ(back->plates[1].lines.size(), 1u);
+  EXPECT_NEAR(back->plates[1].lines[0].points[1].z(), 0.31, 1e-9);
+  fs::remove(dir_ + "/prof/" + kProfilometerPointsFile);
+  auto no_points = readProfilometerSession(dir_ + "/prof");
+  ASSERT_FALSE(no_points.ok());
+  EXPECT_NE(no_points.error().find(kProfilometerPointsFile), std::string::npos);
+}
+
+TEST_F(CalibrationFilesTest, NanPosesInASessionAreNamed) {
+  fs::create_directories(dir_ + "/tcp");
+  write("tcp/tcp_poses.yaml",
+        "tcp_session:\n  poses:\n    - {xyz_m: [0, 0, 0], quaternion_xyzw: [0, 0, 0, 1]}\n"
+        "    - {xyz_m: [.nan, 0, 0], quaternion_xyzw: [0, 0, 0, 1]}\n");
+  auto poses = readTcpSession(dir_ + "/tcp");
+  ASSERT_FALSE(poses.ok());
+  EXPECT_NE(poses.error().find("poses[1]"), std::string::npos) << poses.error();
+  EXPECT_NE(poses.error().find("xyz_m: expected finite numbers"), std::string::npos) << poses.error();
+}
+
+TEST_F(CalibrationFilesTest, AHandEyeSessionWithoutTheTargetInAnyImageSaysSo) {
+  HandEyeSession s;
+  s.intrinsics = {64, 48, 50.0, 50.0, 31.5, 23.5};
+  s.images = {"a.png"};
+  s.T_base_flange = {somePose()};
+  ASSERT_TRUE(writeHandEyeSession(dir_ + "/he", s).ok());
+  auto missing_image = solveHandEyeSession(dir_ + "/he");
+  ASSERT_FALSE(missing_image.ok());
+  EXPECT_NE(missing_image.error().find("a.png, which is missing"), std::string::npos) << missing_image.error();
+  cv::imwrite(dir_ + "/he/a.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(90)));
+  auto blank = solveHandEyeSession(dir_ + "/he");
+  ASSERT_FALSE(blank.ok());
+  EXPECT_NE(blank.error().find("seen in none of the 1 images"), std::string::npos) << blank.error();
+}
+
+}  // namespace
+}  // namespace leaf_probe
