@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
       "probe", po::value(&options.probe), "probe spec name from probes.yaml (default: job.yaml)")(
       "plants", po::value(&options.plants), "number of plants (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
+      "calibration", po::value(&options.calibration_dir),
+      "calibration files the pipeline believes (default config/calibration; 'cad': the URDF's CAD values)")(
       "nodes", po::value(&options.roadmap_nodes),
       "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)");
   po::variables_map vm;

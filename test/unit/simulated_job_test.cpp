@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace leaf_probe {
 namespace {
@@ -89,6 +90,29 @@ TEST_F(SimulatedJobTest, ResumeKeepsEveryRowAndRedoesNothing) {
   ASSERT_TRUE(resumed.ok()) << resumed.error();
   EXPECT_EQ(resumed->summary.attempts.size(), before);
   EXPECT_EQ(resumed->summary.segments_probed, (*result_)->summary.segments_probed);
+}
+
+TEST_F(SimulatedJobTest, SummarySaysWhatItWasMeasuredAgainst) {
+  ASSERT_TRUE(result_->ok()) << result_->error();
+  EXPECT_EQ((*result_)->calibration_files.size(), 3u) << "the job believes config/calibration/*.yaml";
+  std::ifstream in(fs::path(out_) / "summary.json");
+  std::stringstream json;
+  json << in.rdbuf();
+  for (const char* key : {"\"calibration\": {\"files\": [", "kinect_handeye.yaml", "\"world\": {\"tcp_error_mm\"",
+                          "\"kinect_error_mm\"", "\"profilometer_error_mm\"", "\"profilometer_error_deg\"",
+                          "\"start_delay_s\"", "\"jitter_s\"", "\"encoder_noise_rad\""}) {
+    EXPECT_NE(json.str().find(key), std::string::npos) << key << " in " << json.str();
+  }
+}
+
+TEST(SimulatedJob, AMissingCalibrationFileIsNamed) {
+  SimulatedJobOptions o;
+  o.out = (fs::temp_directory_path() / "leaf_probe_simulated_job_nocal").string();
+  o.calibration_dir = (fs::temp_directory_path() / "leaf_probe_no_calibration_here").string();
+  auto r = runSimulatedJob(o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("tcp.yaml"), std::string::npos) << r.error();
+  EXPECT_FALSE(fs::exists(fs::path(o.out) / "probe_attempts.csv"));
 }
 
 TEST(SimulatedJob, BadInputStopsBeforeTheArmMoves) {
