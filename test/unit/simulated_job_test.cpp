@@ -50,20 +50,26 @@ TEST_F(SimulatedJobTest, ProbesMostSegmentsWithoutTouchingThePlants) {
 }
 
 TEST_F(SimulatedJobTest, ProbesArePlacedAtTheStandOffAlongTheTrueNormal) {
+  // Against the honest world (config/sim.yaml: true mounts mm off the CAD values, encoder offsets, the controller's
+  // own sweep profile, profilometer start delay and jitter), with the calibration files the job believes.
   ASSERT_TRUE(result_->ok()) << result_->error();
   std::vector<double> angles;
+  double position_sum = 0.0;
   size_t probed = 0;
   for (const ProbeAttempt& a : (*result_)->summary.attempts) {
     if (a.outcome != ProbeOutcome::kProbed) continue;
     ++probed;
     ASSERT_TRUE(a.position_error_m.has_value()) << "probed target off every true leaf: " << a.reason;
-    EXPECT_LT(*a.position_error_m, 0.0005);
+    EXPECT_LT(*a.position_error_m, 0.003);
+    position_sum += *a.position_error_m;
     angles.push_back(*a.angle_error_deg);
   }
   ASSERT_GT(probed, 0u);
+  EXPECT_LT(position_sum / probed, 0.0015) << "the paper's 1.5 mm";
   std::sort(angles.begin(), angles.end());
-  // Against the mean true normal over the probe's footprint on the coarse simulated leaf sheets.
-  EXPECT_LT(angles[angles.size() / 2], 1.5);
+  // Against the mean true normal over the probe's footprint on the coarse simulated leaf sheets; sweeps in opposite
+  // directions disagree by twice the start delay times the speed (0.8 mm), which roughens the fused normals.
+  EXPECT_LT(angles[angles.size() / 2], 2.5);
 }
 
 TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
