@@ -56,12 +56,76 @@ YAML::Node sensorSection(ros::NodeHandle& pnh, const std::string& section, std::
   if (!root) throw std::runtime_error(root.error());
   for (const auto& kv : *root) {
     const std::string key = kv.first.as<std::string>();
-    if (key != "kinect" && key != "profilometer") throw std::runtime_error(file + ": unknown key '" + key + "'");
+    if (key != "kinect" && key != "profilometer" && key != "world") {
+      throw std::runtime_error(file + ": unknown key '" + key + "'");
+    }
   }
   return (*root)[section];
 }
 
+constexpr double kTruthBufferS = 2.0;
+
+/// ~pose_source: "truth" (default) or "tf".
+bool useTruth(ros::NodeHandle& pnh) {
+  const std::string source = stringParam(pnh, "pose_source", "truth");
+  if (source != "truth" && source != "tf") {
+    throw std::runtime_error(pnh.getNamespace() + "/pose_source must be 'truth' or 'tf', got '" + source + "'");
+  }
+  return source == "truth";
+}
+
 }  // namespace
+
+TrueArm::TrueArm(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  std::string file;
+  const YAML::Node section = sensorSection(pnh, "world", file);
+  auto world = loadWorldConfig(section, file);
+  if (!world) throw std::runtime_error(world.error());
+  world_ = *world;
+  const std::string topic = stringParam(pnh, "truth_joint_states", "/fake_ur_controller/joint_states");
+  sub_ = nh.subscribe(topic, 50, &TrueArm::onJointState, this);
+}
+
+void TrueArm::onJointState(const sensor_msgs::JointState& msg) {
+  JointVector q;
+  for (int j = 0; j < kNumJoints; ++j) {
+    bool found = false;
+    for (size_t i = 0; i < msg.name.size() && i < msg.position.size(); ++i) {
+      if (msg.name[i] == kJointNames[j]) {
+        q(j) = msg.position[i];
+        found = true;
+        break;
+      }
+    }
+    if (!found) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "true joint states lack " << kJointNames[j]);
+      return;
+    }
+  }
+  const ros::Time stamp = msg.header.stamp.isZero() ? ros::Time::now() : msg.header.stamp;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!states_.empty() && stamp < states_.back().first) states_.clear();  // time jumped back (sim time restart)
+  states_.emplace_back(stamp, q);
+  while (!states_.empty() && (stamp - states_.front().first).toSec() > kTruthBufferS) states_.pop_front();
+}
+
+std::optional<Isometry> TrueArm::flangeAt(const ros::Time& t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (size_t i = 1; i < states_.size(); ++i) {
+    if (states_[i].first < t) continue;
+    if (states_[i - 1].first > t) return std::nullopt;
+    const double span = (states_[i].first - states_[i - 1].first).toSec();
+    const double f = span > 0.0 ? (t - states_[i - 1].first).toSec() / span : 1.0;
+    return kinematics_.forward(states_[i - 1].second + f * (states_[i].second - states_[i - 1].second));
+  }
+  return std::nullopt;
+}
+
+std::optional<std::pair<ros::Time, Isometry>> TrueArm::latestFlange() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (states_.empty()) return std::nullopt;
+  return std::make_pair(states_.back().first, kinematics_.forward(states_.back().second));
+}
 
 sensor_msgs::Image toRosDepthImage(const cv::Mat& depth_mm, const std::string& frame, const ros::Time& stamp) {
   sensor_msgs::Image msg;
@@ -153,6 +217,10 @@ SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(t
   camera_frame_ = stringParam(pnh, "camera_frame", "kinect2_ir_optical_frame");
   kinect_ = std::make_unique<KinectModel>(*config, *world_->caster);
   fixed_pose_ = fixedPoseParam(pnh);
+  if (!fixed_pose_ && useTruth(pnh)) {
+    arm_ = std::make_unique<TrueArm>(nh, pnh);
+    kinect_->setDepthBias(arm_->world().kinect_depth_bias_m);
+  }
   if (fixed_pose_)
     static_broadcaster_.sendTransform(toTransform(*fixed_pose_, base_frame_, camera_frame_, ros::Time::now()));
   image_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_depth_rect", 2);
@@ -165,6 +233,18 @@ void SimKinect::render(const ros::TimerEvent& /*event*/) {
     const ros::Time stamp = ros::Time::now();
     image_pub_.publish(toRosDepthImage(kinect_->render(*fixed_pose_).depth_mm, camera_frame_, stamp));
     info_pub_.publish(toRosCameraInfo(kinect_->intrinsics(), camera_frame_, stamp));
+    return;
+  }
+  if (arm_) {
+    // The true camera: the arm's true joints and the world's mount, never the pipeline's tf.
+    const auto flange = arm_->latestFlange();
+    if (!flange) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "sim_kinect: no true joint states yet");
+      return;
+    }
+    const DepthFrame frame = kinect_->render(flange->second * arm_->world().T_flange_kinect);
+    image_pub_.publish(toRosDepthImage(frame.depth_mm, camera_frame_, flange->first));
+    info_pub_.publish(toRosCameraInfo(kinect_->intrinsics(), camera_frame_, flange->first));
     return;
   }
   geometry_msgs::TransformStamped T;
@@ -196,6 +276,10 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
   sensor_frame_ = stringParam(pnh, "sensor_frame", "profilometer_optical_frame");
   model_ = std::make_unique<ProfilometerModel>(*config, *world_->caster);
   fixed_pose_ = fixedPoseParam(pnh);
+  if (!fixed_pose_ && useTruth(pnh)) {
+    arm_ = std::make_unique<TrueArm>(nh, pnh);
+    rng_.seed(arm_->world().seed);
+  }
   auto velocity = doubleListParam(pnh, "sweep_velocity_m_s", {0.0, 0.0, 0.0}, 3);
   if (!velocity) throw std::runtime_error(velocity.error());
   sweep_velocity_m_s_ = Eigen::Vector3d((*velocity)[0], (*velocity)[1], (*velocity)[2]);
@@ -251,6 +335,18 @@ void SimProfilometer::run() {
       if (const auto scripted = scriptedPose(next_line)) {
         const ProfileLine line = model_->scan(*scripted);
         profile_pub_.publish(toRosProfile(line, sensor_frame_, ros::Time(model_->reportedStamp(next_line.toSec()))));
+        continue;
+      }
+      if (arm_) {
+        // The true scanner at the line's true acquisition time; the sensor stamps it the start delay early,
+        // with jitter (world truth).
+        const auto flange = arm_->flangeAt(next_line);
+        if (!flange) continue;  // no true joint state around this instant: no line
+        const WorldConfig& w = arm_->world();
+        const ProfileLine line = model_->scan(*flange * w.T_flange_profilometer);
+        const double jitter = w.profilometer_jitter_s * std::normal_distribution<double>(0.0, 1.0)(rng_);
+        const ros::Time stamp(std::max(0.0, next_line.toSec() - w.profilometer_start_delay_s + jitter));
+        profile_pub_.publish(toRosProfile(line, sensor_frame_, stamp));
         continue;
       }
       // The scanner pose at the line's true acquisition time (tf interpolates between joint states).

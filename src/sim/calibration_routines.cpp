@@ -1,7 +1,10 @@
 #include "leaf_probe/sim/calibration_routines.h"
 
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
@@ -225,6 +228,101 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
   say(setup,
       "profilometer: " + std::to_string(c.plates) + " plate poses x " + std::to_string(c.lines_per_plate) + " lines");
   return writeProfilometerSession(dir, session);
+}
+
+namespace {
+void appendf(std::string& out, const char* format, ...) __attribute__((format(printf, 2, 3)));
+void appendf(std::string& out, const char* format, ...) {
+  char buf[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof(buf), format, args);
+  va_end(args);
+  out += buf;
+}
+}  // namespace
+
+Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
+                                                     const CalibrationRoutineConfig& config,
+                                                     const std::string& out_dir) {
+  SimCalibrationReport report;
+  const std::string sessions = out_dir + "/sessions";
+  if (auto s = runTcpRoutine(setup, config, sessions + "/tcp"); !s) return Error{s.error()};
+  if (auto s = runHandEyeRoutine(setup, config, sessions + "/handeye"); !s) return Error{s.error()};
+  if (auto s = runProfilometerRoutine(setup, config, sessions + "/profilometer"); !s) return Error{s.error()};
+
+  auto tcp = solveTcpSession(sessions + "/tcp");
+  if (!tcp) return Error{tcp.error()};
+  auto handeye = solveHandEyeSession(sessions + "/handeye");
+  if (!handeye) return Error{handeye.error()};
+  auto prof = solveProfilometerSession(sessions + "/profilometer");
+  if (!prof) return Error{prof.error()};
+  for (const std::string& w : handeye->result.warnings) appendf(report.table, "hand-eye warning: %s\n", w.c_str());
+  for (const std::string& w : prof->result.warnings) appendf(report.table, "profilometer warning: %s\n", w.c_str());
+
+  tcp->file.source = "simulated calibration routine, session " + sessions + "/tcp";
+  handeye->file.source = "simulated calibration routine, session " + sessions + "/handeye";
+  prof->file.source = "simulated calibration routine, session " + sessions + "/profilometer";
+  if (auto s = writeTcpCalibration(tcp->file, out_dir + "/" + kTcpCalibrationFile); !s) return Error{s.error()};
+  if (auto s = writeMountCalibration(handeye->file, "kinect_handeye", out_dir + "/" + kKinectCalibrationFile); !s) {
+    return Error{s.error()};
+  }
+  if (auto s = writeMountCalibration(prof->file, "profilometer", out_dir + "/" + kProfilometerCalibrationFile); !s) {
+    return Error{s.error()};
+  }
+  const std::string convergence = formatConvergenceTable(prof->result);
+  std::ofstream(out_dir + "/profilometer_convergence.txt") << convergence;
+  if (auto s = writeConvergencePlot(prof->result, out_dir + "/profilometer_convergence.png"); !s)
+    return Error{s.error()};
+
+  const WorldConfig& w = setup.world;
+  const SensingUnitFrames* cad = &setup.cad;
+  const double tcp_mm = (tcp->result.tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
+  const double tcp_cad_mm = (cad->tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
+  const Isometry& X_k = handeye->result.T_flange_camera;
+  const Isometry& X_p = prof->result.T_flange_scanner;
+  const double he_mm = translationError(X_k, w.T_flange_kinect) * 1e3;
+  const double he_deg = rotationErrorDeg(X_k, w.T_flange_kinect);
+  const double pr_mm = translationError(X_p, w.T_flange_profilometer) * 1e3;
+  const double pr_deg = rotationErrorDeg(X_p, w.T_flange_profilometer);
+  const double rms_mm = prof->result.iterations.back().rms_m * 1e3;
+
+  appendf(report.table, "\nprofilometer convergence (RMS point-to-plane, mm):\n%s", convergence.c_str());
+  appendf(report.table, "\n%-14s %12s %12s %12s %12s  %s\n", "calibration", "error mm", "error deg", "CAD mm",
+          "CAD deg", "figures");
+  appendf(report.table, "%-14s %12.3f %12s %12.3f %12s  SE %.3f/%.3f/%.3f mm (paper 0.16/0.16/0.17)\n", "tcp", tcp_mm,
+          "-", tcp_cad_mm, "-", tcp->file.standard_error_mm.x(), tcp->file.standard_error_mm.y(),
+          tcp->file.standard_error_mm.z());
+  appendf(report.table,
+          "%-14s %12.3f %12.3f %12.3f %12.3f  %d poses, residual %.3f mm / %.3f deg, reprojection %.3f px\n", "kinect",
+          he_mm, he_deg, translationError(cad->T_flange_kinect, w.T_flange_kinect) * 1e3,
+          rotationErrorDeg(cad->T_flange_kinect, w.T_flange_kinect), handeye->result.samples,
+          handeye->result.residual_mm, handeye->result.residual_deg, handeye->reprojection_rms_px);
+  appendf(report.table, "%-14s %12.3f %12.3f %12.3f %12.3f  %d iterations, RMS %.3f mm (paper 0.39)\n", "profilometer",
+          pr_mm, pr_deg, translationError(cad->T_flange_profilometer, w.T_flange_profilometer) * 1e3,
+          rotationErrorDeg(cad->T_flange_profilometer, w.T_flange_profilometer), prof->result.solver_iterations,
+          rms_mm);
+
+  std::ofstream json(out_dir + "/calibration_report.json");
+  json << "{\"tcp\": {\"error_mm\": " << tcp_mm << ", \"cad_error_mm\": " << tcp_cad_mm << ", \"standard_error_mm\": ["
+       << tcp->file.standard_error_mm.x() << ", " << tcp->file.standard_error_mm.y() << ", "
+       << tcp->file.standard_error_mm.z() << "]}, \"handeye\": {\"error_mm\": " << he_mm
+       << ", \"error_deg\": " << he_deg << ", \"residual_mm\": " << handeye->result.residual_mm
+       << ", \"residual_deg\": " << handeye->result.residual_deg << ", \"poses\": " << handeye->result.samples
+       << "}, \"profilometer\": {\"error_mm\": " << pr_mm << ", \"error_deg\": " << pr_deg
+       << ", \"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
+       << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines << "}}\n";
+  if (!json) return Error{out_dir + "/calibration_report.json: write failed"};
+  report.tcp = *tcp;
+  report.handeye = *handeye;
+  report.profilometer = *prof;
+  report.tcp_error_mm = tcp_mm;
+  report.tcp_cad_error_mm = tcp_cad_mm;
+  report.handeye_error_mm = he_mm;
+  report.handeye_error_deg = he_deg;
+  report.profilometer_error_mm = pr_mm;
+  report.profilometer_error_deg = pr_deg;
+  return report;
 }
 
 }  // namespace leaf_probe

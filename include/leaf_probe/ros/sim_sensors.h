@@ -1,6 +1,11 @@
-// ROS shells of the simulated chamber's sensors: sim_kinect renders Kinect V2 depth frames at the camera pose
-// from tf (published as iai_kinect2 does), sim_profilometer renders one PointCloud2 profile per laser line at the
-// scanner pose from tf, interpolated at each line's acquisition time, so it follows the arm as it moves.
+// ROS shells of the simulated chamber's sensors: sim_kinect renders Kinect V2 depth frames (published as
+// iai_kinect2 does), sim_profilometer one PointCloud2 profile per laser line, interpolated at each line's
+// acquisition time, so it follows the arm as it moves. Where they render (~pose_source):
+//  - "truth" (default): the simulated arm's true joints (the fake controller's ~joint_states) and the world's true
+//    mounts (config/sim.yaml, section world), with the world's Kinect depth bias and profilometer start delay and
+//    jitter; the pipeline's tf (robot_state_publisher + URDF/calibration) is its belief and is not used;
+//  - "tf": the pose tf gives (replaying a real robot, or a test that moves a frame itself).
+// Both follow ros::Time, so they run on sim time (/use_sim_time with a /clock).
 #pragma once
 
 #include <ros/ros.h>
@@ -17,9 +22,17 @@
 #include <optional>
 #include <thread>
 
+#include <sensor_msgs/JointState.h>
+
+#include <deque>
+#include <mutex>
+#include <random>
+
+#include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 
@@ -36,11 +49,32 @@ struct SimWorld {
   static std::unique_ptr<SimWorld> fromParams(ros::NodeHandle& pnh);
 };
 
+/// The simulated arm's true joint states (~truth_joint_states, default /fake_ur_controller/joint_states), buffered
+/// for 2 s, and the world's truth: the true flange pose at any recent time (linear interpolation).
+class TrueArm {
+ public:
+  TrueArm(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  /// T_base_flange at `t`; nullopt when no joint state brackets t (or, with latest, none at all).
+  std::optional<Isometry> flangeAt(const ros::Time& t) const;
+  std::optional<std::pair<ros::Time, Isometry>> latestFlange() const;
+  const WorldConfig& world() const { return world_; }
+
+ private:
+  void onJointState(const sensor_msgs::JointState& msg);
+
+  WorldConfig world_;
+  UrKinematics kinematics_;
+  ros::Subscriber sub_;
+  mutable std::mutex mutex_;
+  std::deque<std::pair<ros::Time, JointVector>> states_;
+};
+
 class SimKinect {
  public:
   /// Parameters: ~scene (mockup_four_plants), ~config (config/sim.yaml, section kinect), ~rate_hz (15),
   /// ~base_frame (base_link), ~camera_frame (kinect2_ir_optical_frame), ~ground_truth_prefix ("" = none),
-  /// ~fixed_pose ([x, y, z, roll, pitch, yaw] m/rad; unset = the pose from tf; set: used and broadcast as static tf).
+  /// ~fixed_pose ([x, y, z, roll, pitch, yaw] m/rad; set: used and broadcast as static tf), ~pose_source (truth |
+  /// tf), ~truth_joint_states.
   SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
@@ -50,6 +84,7 @@ class SimKinect {
   std::unique_ptr<KinectModel> kinect_;
   std::string base_frame_, camera_frame_;
   std::optional<Isometry> fixed_pose_;
+  std::unique_ptr<TrueArm> arm_;  ///< set when ~pose_source is truth
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
@@ -63,7 +98,8 @@ class SimProfilometer {
   /// (profilometer_optical_frame), ~tf_latency_s (0.03: lines are rendered this far behind now, so the arm's tf
   /// is known at their time), ~always_render (false: only while someone subscribes), ~fixed_pose (as sim_kinect),
   /// ~sweep_velocity_m_s ([vx, vy, vz]; with ~fixed_pose the scanner moves from it at this velocity and starts over
-  /// every ~sweep_length_m, broadcasting its pose on tf at 100 Hz: a stand-alone sweep without an arm).
+  /// every ~sweep_length_m, broadcasting its pose on tf at 100 Hz: a stand-alone sweep without an arm),
+  /// ~pose_source (truth | tf), ~truth_joint_states.
   SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   ~SimProfilometer();
 
@@ -78,6 +114,8 @@ class SimProfilometer {
   double tf_latency_s_ = 0.03;
   bool always_render_ = false;
   std::optional<Isometry> fixed_pose_;
+  std::unique_ptr<TrueArm> arm_;  ///< set when ~pose_source is truth
+  std::mt19937 rng_{1};
   Eigen::Vector3d sweep_velocity_m_s_ = Eigen::Vector3d::Zero();
   double sweep_length_m_ = 0.3;
   ros::Time sweep_start_;

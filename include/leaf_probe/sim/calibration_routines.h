@@ -61,4 +61,20 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
 Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const CalibrationRoutineConfig& config,
                               const std::string& session_dir);
 
+/// All three routines into `out_dir`/sessions/{tcp,handeye,profilometer}, solved into `out_dir`/{tcp,kinect_handeye,
+/// profilometer}.yaml, profilometer_convergence.{txt,png}, compared with the world truth (and the CAD values) and
+/// reported in `out_dir`/calibration_report.json. `table` is the printed comparison.
+struct SimCalibrationReport {
+  TcpSolution tcp;
+  HandEyeSolution handeye;
+  ProfilometerSolution profilometer;
+  double tcp_error_mm = 0.0, tcp_cad_error_mm = 0.0;
+  double handeye_error_mm = 0.0, handeye_error_deg = 0.0;
+  double profilometer_error_mm = 0.0, profilometer_error_deg = 0.0;
+  std::string table;
+};
+Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
+                                                     const CalibrationRoutineConfig& config,
+                                                     const std::string& out_dir);
+
 }  // namespace leaf_probe
