@@ -89,8 +89,8 @@ TEST(SimulatedChamber, ReportsWhatADriverWouldAndSeesFromTheTruth) {
   WorldConfig world;  // defaults: offsets, noise, true mounts
   auto robot = loadRobotConfigFile(packageDir() + "/config/robot.yaml");
   ASSERT_TRUE(robot.ok());
-  auto chamber = SimulatedChamber::create(scene, cad, world, KinectConfig(), ProfilometerConfig(), robot->home_rad,
-                                          robot->limits);
+  auto chamber =
+      SimulatedChamber::create(scene, cad, world, KinectConfig(), ProfilometerConfig(), robot->home_rad, robot->limits);
   ASSERT_TRUE(chamber.ok()) << chamber.error();
   SimulatedChamber& c = **chamber;
   const JointVector reported = c.joints();
