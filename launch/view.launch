@@ -6,7 +6,12 @@
   <arg name="joint_source" default="joint_state_source" doc="joint_state_source | none"/>
   <arg name="positions" default="[0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]"/>
 
-  <param name="robot_description" textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
+  <arg name="calibration" default="$(find leaf_probe)/config/calibration"
+       doc="calibration files for the sensor and probe-tip joints (tf then carries them); empty: the URDF's CAD values"/>
+  <param if="$(eval calibration == '')" name="robot_description"
+         textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
+  <param unless="$(eval calibration == '')" name="robot_description"
+         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node if="$(eval joint_source == 'joint_state_source')" name="joint_state_source" pkg="leaf_probe"
         type="joint_state_source">

@@ -8,4 +8,4 @@ kinect_handeye:
   residual_deg: 0.08077
   samples: 12
   method: "cv::calibrateHandEye PARK"
-  source: "calibrate_sim (simulated world), session results/calibration/sessions/handeye"
+  source: "simulated calibration routine, session results/calibration/sessions/handeye"

@@ -10,4 +10,4 @@ profilometer:
   lines: 54
   points: 43200
   method: "planar constraints (Carlson et al. 2015): PCA planes + least squares, SO(3) projection"
-  source: "calibrate_sim (simulated world), session results/calibration/sessions/profilometer"
+  source: "simulated calibration routine, session results/calibration/sessions/profilometer"

@@ -4,4 +4,4 @@ tcp:
   standard_error_mm: [0.03723, 0.0291, 0.03528]
   residual_rms_mm: 0.1362
   poses: 8
-  source: "calibrate_sim (simulated world), session results/calibration/sessions/tcp"
+  source: "simulated calibration routine, session results/calibration/sessions/tcp"

@@ -1,5 +1,6 @@
 #include "leaf_probe/calibration/calibration_files.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -156,6 +157,39 @@ std::string farFromCadWarning(const std::string& what, const Isometry& result, c
   os << std::setprecision(3) << what << " is " << d * 1e3 << " mm and " << a << " deg from the CAD guess (more than "
      << kFarFromCadM * 1e3 << " mm or " << kFarFromCadDeg << " deg): check the session";
   return os.str();
+}
+
+Result<std::string> urdfWithCalibration(const std::string& urdf_xml, const SensingUnitFrames& frames) {
+  Isometry tip = Isometry::Identity();
+  tip.translation() = frames.tip_in_flange_m;
+  std::string out = urdf_xml;
+  for (const auto& [child, T] :
+       {std::make_pair(std::string("kinect2_ir_optical_frame"), frames.T_flange_kinect),
+        std::make_pair(std::string("profilometer_optical_frame"), frames.T_flange_profilometer),
+        std::make_pair(std::string("probe_tip"), tip)}) {
+    const size_t at = out.find("<child link=\"" + child + "\"/>");
+    if (at == std::string::npos) return Error{"URDF has no joint to '" + child + "'"};
+    const size_t begin = out.rfind("<joint", at), end = out.find("</joint>", at);
+    if (begin == std::string::npos || end == std::string::npos) return Error{"URDF: malformed joint to " + child};
+    const size_t origin = out.find("<origin", begin);
+    if (origin == std::string::npos || origin > end) return Error{"URDF: the joint to " + child + " has no origin"};
+    const size_t origin_end = out.find("/>", origin);
+    const Eigen::Matrix3d& R = T.linear();
+    const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+    std::ostringstream os;
+    os << std::setprecision(12) << "<origin xyz=\"" << T.translation().x() << " " << T.translation().y() << " "
+       << T.translation().z() << "\" rpy=\"" << std::atan2(R(2, 1), R(2, 2)) << " " << pitch << " "
+       << std::atan2(R(1, 0), R(0, 0)) << "\"/>";
+    out.replace(origin, origin_end + 2 - origin, os.str());
+  }
+  auto check = sensingUnitFromUrdf(out);
+  if (!check) return Error{"calibrated URDF: " + check.error()};
+  if ((check->T_flange_kinect.matrix() - frames.T_flange_kinect.matrix()).cwiseAbs().maxCoeff() > 1e-9 ||
+      (check->T_flange_profilometer.matrix() - frames.T_flange_profilometer.matrix()).cwiseAbs().maxCoeff() > 1e-9 ||
+      (check->tip_in_flange_m - frames.tip_in_flange_m).norm() > 1e-9) {
+    return Error{"calibrated URDF does not reproduce the calibration (are the sensor joints nested?)"};
+  }
+  return out;
 }
 
 Result<SensingUnitFrames> applyCalibration(const SensingUnitFrames& cad, const std::string& dir,

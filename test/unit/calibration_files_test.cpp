@@ -2,11 +2,14 @@
 // keys and NaN poses.
 #include "leaf_probe/calibration/calibration_session.h"
 
+#include "leaf_probe/common/package_paths.h"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 namespace leaf_probe {
 namespace {
@@ -60,6 +63,25 @@ TEST_F(CalibrationFilesTest, MountFilesRoundTripAndOverrideTheCadFrames) {
   // Identity CAD frames are far from these results: warnings with the numbers.
   ASSERT_FALSE(warnings.empty());
   EXPECT_NE(warnings.front().find("mm and"), std::string::npos) << warnings.front();
+}
+
+TEST(CalibratedUrdf, CarriesTheCalibrationIntoTheSensorJoints) {
+  std::ifstream in(packageDir() + "/config/urdf/ur10_leaf_probe.urdf");
+  std::stringstream urdf;
+  urdf << in.rdbuf();
+  auto cad = sensingUnitFromUrdf(urdf.str());
+  ASSERT_TRUE(cad.ok()) << cad.error();
+  SensingUnitFrames calibrated = *cad;
+  calibrated.T_flange_kinect = somePose();
+  calibrated.T_flange_profilometer = somePose().inverse();
+  calibrated.tip_in_flange_m += Eigen::Vector3d(0.002, -0.001, 0.003);
+  auto text = urdfWithCalibration(urdf.str(), calibrated);
+  ASSERT_TRUE(text.ok()) << text.error();
+  auto back = sensingUnitFromUrdf(*text);
+  ASSERT_TRUE(back.ok()) << back.error();
+  EXPECT_LT((back->T_flange_kinect.matrix() - calibrated.T_flange_kinect.matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((back->tip_in_flange_m - calibrated.tip_in_flange_m).norm(), 1e-9);
+  EXPECT_FALSE(urdfWithCalibration("<robot name=\"x\"/>", calibrated).ok());
 }
 
 TEST_F(CalibrationFilesTest, MissingFilesAndKeysAreNamed) {

@@ -58,6 +58,11 @@ Result<SensingUnitFrames> applyCalibration(const SensingUnitFrames& cad, const s
                                            std::vector<std::string>* used = nullptr,
                                            std::vector<std::string>* warnings = nullptr);
 
+/// The URDF with the origins of the fixed joints to kinect2_ir_optical_frame, profilometer_optical_frame and
+/// probe_tip replaced by `frames` (so robot_state_publisher's tf carries the calibration). Checked by parsing the
+/// result back; errors name a joint that is missing.
+Result<std::string> urdfWithCalibration(const std::string& urdf_xml, const SensingUnitFrames& frames);
+
 /// How far a calibration result is from the CAD guess, as a warning ("" when within 20 mm and 5 deg).
 std::string farFromCadWarning(const std::string& what, const Isometry& result, const Isometry& cad);
 
