@@ -1,21 +1,25 @@
 <!-- The simulated hardware of the chamber, for sim.launch to include: the fake UR controller on the real
-     controller's ports, the Kinect V2 and the profilometer rendered from a scene at the poses tf gives (the real
-     ur_driver + robot_state_publisher + the URDF provide those). The scene's ground truth is written to
+     controller's ports, the Kinect V2 and the profilometer rendered from a scene at the TRUE poses: the fake
+     controller's joint states and the world's mounts (config/sim.yaml, world); pose_source:=tf renders at the poses
+     tf gives instead (the driver + robot_state_publisher + the calibrated URDF: the pipeline's belief). The scene's ground truth is written to
      $(arg ground_truth_prefix)_{leaves,scene}.ply and _labels.yaml when the prefix is set. -->
 <launch>
   <arg name="scene" default="mockup_four_plants"/>
   <arg name="ground_truth_prefix" default=""/>
   <arg name="port_base" default="30002"/>
   <arg name="kinect_rate_hz" default="15"/>
+  <arg name="pose_source" default="truth" doc="truth | tf"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
   </node>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">
     <param name="scene" value="$(arg scene)"/>
     <param name="rate_hz" value="$(arg kinect_rate_hz)"/>
+    <param name="pose_source" value="$(arg pose_source)"/>
     <param name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">
     <param name="scene" value="$(arg scene)"/>
+    <param name="pose_source" value="$(arg pose_source)"/>
   </node>
 </launch>

@@ -260,6 +260,16 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
   for (const std::string& w : handeye->result.warnings) appendf(report.table, "hand-eye warning: %s\n", w.c_str());
   for (const std::string& w : prof->result.warnings) appendf(report.table, "profilometer warning: %s\n", w.c_str());
 
+  {
+    Isometry tip_cad = Isometry::Identity(), tip_new = Isometry::Identity();
+    tip_cad.translation() = setup.cad.tip_in_flange_m;
+    tip_new.translation() = tcp->result.tip_in_flange_m;
+    for (const std::string& w :
+         {farFromCadWarning("the probe tip", tip_new, tip_cad),
+          farFromCadWarning("the Kinect mount", handeye->result.T_flange_camera, setup.cad.T_flange_kinect)}) {
+      if (!w.empty()) appendf(report.table, "warning: %s\n", w.c_str());
+    }
+  }
   tcp->file.source = "simulated calibration routine, session " + sessions + "/tcp";
   handeye->file.source = "simulated calibration routine, session " + sessions + "/handeye";
   prof->file.source = "simulated calibration routine, session " + sessions + "/profilometer";

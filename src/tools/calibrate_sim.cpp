@@ -41,8 +41,11 @@ int fail(const std::string& message) {
 int main(int argc, char** argv) {
   po::options_description options("calibrate_sim: all three calibration routines against the simulated world");
   std::string out, config_dir = packageDir() + "/config";
+  unsigned seed = 0;
   options.add_options()("help,h", "this help")("out", po::value(&out), "output folder")(
-      "config", po::value(&config_dir)->default_value(config_dir), "config folder (robot.yaml, sim.yaml)");
+      "config", po::value(&config_dir)->default_value(config_dir), "config folder (robot.yaml, sim.yaml)")(
+      "seed", po::value(&seed)->default_value(0),
+      "0: the shipped seeds; else reseeds the routines and the world's noise");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, options), vm);
@@ -80,7 +83,11 @@ int main(int argc, char** argv) {
   setup.start = robot->home_rad;
   setup.limits = robot->limits;
   setup.progress = [](const std::string& s) { std::printf("%s\n", s.c_str()); };
-  const CalibrationRoutineConfig routine;
+  CalibrationRoutineConfig routine;
+  if (seed != 0) {
+    routine.seed = seed;
+    setup.world.seed = seed + 1000;
+  }
 
   auto report = runSimulatedCalibration(setup, routine, out);
   if (!report) return fail(report.error());
