@@ -2,12 +2,12 @@
 profilometer:
   parent: flange
   child: profilometer_optical_frame
-  xyz_m: [0.07857040297, -0.002285558991, 0.09118738562]
-  quaternion_xyzw: [0.000246319494811, -0.00330700331065, -0.709553555981, 0.704643707309]
-  rms_mm: 0.01883
-  iterations: 4
+  xyz_m: [0.07854198627, -0.002287842562, 0.09126088136]
+  quaternion_xyzw: [0.000238658621743, -0.00333719144361, -0.709549475985, 0.704647676023]
+  rms_mm: 0.02112
+  iterations: 3
   planes: 9
-  lines: 54
-  points: 43200
+  lines: 90
+  points: 72000
   method: "planar constraints (Carlson et al. 2015): PCA planes + least squares, SO(3) projection"
   source: "simulated calibration routine, session results/calibration/sessions/profilometer"

@@ -297,7 +297,7 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
   const double pr_deg = rotationErrorDeg(X_p, w.T_flange_profilometer);
   const double rms_mm = prof->result.iterations.back().rms_m * 1e3;
 
-  appendf(report.table, "\nprofilometer convergence (RMS point-to-plane, mm):\n%s", convergence.c_str());
+  report.table += "\nprofilometer convergence (RMS point-to-plane, mm):\n" + convergence;
   appendf(report.table, "\n%-14s %12s %12s %12s %12s  %s\n", "calibration", "error mm", "error deg", "CAD mm",
           "CAD deg", "figures");
   appendf(report.table, "%-14s %12.3f %12s %12.3f %12s  SE %.3f/%.3f/%.3f mm (paper 0.16/0.16/0.17)\n", "tcp", tcp_mm,

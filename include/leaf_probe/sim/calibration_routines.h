@@ -35,12 +35,12 @@ struct CalibrationRoutineConfig {
   // Hand-eye: a chessboard on a stand, seen from several directions.
   Isometry T_base_target = Isometry::Identity();  ///< set by the constructor
   ChessboardSpec target;
-  int handeye_poses = 12;
+  int handeye_poses = 16;
   double handeye_min_distance_m = 0.70, handeye_max_distance_m = 0.95;
   double handeye_max_tilt_deg = 25.0;
   // Profilometer: a flat plate in several poses, several non-collinear lines each (paper: 9 planes x 6 lines).
   int plates = 9;
-  int lines_per_plate = 6;
+  int lines_per_plate = 10;
   double plate_size_m = 0.40;
   Eigen::Vector3d plate_centre_m{0.80, 0.0, -0.30};
   double plate_max_tilt_deg = 30.0;
