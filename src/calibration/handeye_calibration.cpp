@@ -36,8 +36,9 @@ Result<TargetDetection> detectChessboard(const cv::Mat& image, const ChessboardS
   }
   const cv::Size pattern(spec.inner_cols, spec.inner_rows);
   std::vector<cv::Point2f> corners;
-  if (!cv::findChessboardCorners(image, pattern, corners,
-                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+  if (!cv::findChessboardCorners(
+          image, pattern, corners,
+          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
     return Error{"no chessboard (" + std::to_string(spec.inner_cols) + "x" + std::to_string(spec.inner_rows) +
                  " inner corners) seen in the image"};
   }

@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <random>
 
 #include "leaf_probe/sim/simulated_chamber.h"
@@ -116,7 +115,6 @@ TEST(ChessboardDetection, FindsTheBoardInTheSimulatedIrImageAtItsTruePose) {
   auto image = (*chamber)->captureIntensity();
   ASSERT_TRUE(image.ok()) << image.error();
   ChessboardSpec spec{target.inner_cols, target.inner_rows, target.square_m};
-  cv::imwrite("/tmp/world_ir_debug.png", *image);
   auto det = detectChessboard(*image, spec, (*chamber)->kinectIntrinsics());
   ASSERT_TRUE(det.ok()) << det.error();
   const Isometry truth = ((*chamber)->trueFlange() * world.T_flange_kinect).inverse() * target.T_base_target;
