@@ -43,6 +43,28 @@ Status writeFile(const std::string& path, const std::string& text) {
 
 }  // namespace
 
+Isometry readXyzQuaternionPose(YamlReader& r) {
+  std::vector<double> xyz, q;
+  if (!r.has("xyz_m")) r.fail("xyz_m", "is missing");
+  if (!r.has("quaternion_xyzw")) r.fail("quaternion_xyzw", "is missing");
+  r.read("xyz_m", xyz, 3);
+  r.read("quaternion_xyzw", q, 4);
+  Isometry T = Isometry::Identity();
+  if (xyz.size() != 3 || q.size() != 4) return T;
+  for (double v : xyz) {
+    if (!std::isfinite(v)) r.fail("xyz_m", "is not finite (NaN pose)");
+  }
+  const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
+  if (!std::isfinite(quat.norm())) {
+    r.fail("quaternion_xyzw", "is not finite (NaN pose)");
+    return T;
+  }
+  if (std::abs(quat.norm() - 1.0) > kUnitQuaternionTolerance) r.fail("quaternion_xyzw", "is not a unit quaternion");
+  T.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
+  T.linear() = quat.normalized().toRotationMatrix();
+  return T;
+}
+
 Result<TcpCalibrationFile> loadTcpCalibration(const std::string& path) {
   auto yaml = loadYamlFile(path);
   if (!yaml) return Error{yaml.error()};
@@ -71,14 +93,10 @@ Result<MountCalibrationFile> loadMountCalibration(const std::string& path, const
   if (!(*yaml)[section]) return Error{path + ": no '" + section + "' section"};
   YamlReader r((*yaml)[section], path, section);
   MountCalibrationFile c;
-  std::vector<double> xyz, q;
-  for (const char* key : {"xyz_m", "quaternion_xyzw", "child"}) {
-    if (!(*yaml)[section][key]) r.fail(key, "is missing");
-  }
+  if (!(*yaml)[section]["child"]) r.fail("child", "is missing");
   r.read("parent", c.parent);
   r.read("child", c.child);
-  r.read("xyz_m", xyz, 3);
-  r.read("quaternion_xyzw", q, 4);
+  c.T_parent_child = readXyzQuaternionPose(r);
   r.read("residual_mm", c.residual_mm, 0.0, 1e6);
   r.read("residual_deg", c.residual_deg, 0.0, 360.0);
   r.read("rms_mm", c.residual_mm, 0.0, 1e6);
@@ -90,20 +108,7 @@ Result<MountCalibrationFile> loadMountCalibration(const std::string& path, const
   r.read("method", c.method);
   r.read("source", c.source);
   if (c.parent != "flange") r.fail("parent", "must be 'flange' (DH frame 6)");
-  if (xyz.size() == 3) {
-    c.T_parent_child.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
-    if (!c.T_parent_child.translation().allFinite() || c.T_parent_child.translation().norm() > 2.0) {
-      r.fail("xyz_m", "must be finite and within 2 m of the flange");
-    }
-  }
-  if (q.size() == 4) {
-    const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
-    if (!std::isfinite(quat.norm()) || std::abs(quat.norm() - 1.0) > kUnitQuaternionTolerance) {
-      r.fail("quaternion_xyzw", "must be a unit quaternion");
-    } else {
-      c.T_parent_child.linear() = quat.normalized().toRotationMatrix();
-    }
-  }
+  if (c.T_parent_child.translation().norm() > 2.0) r.fail("xyz_m", "must be within 2 m of the flange");
   if (auto s = r.finish(); !s) return Error{s.error()};
   return c;
 }

@@ -24,29 +24,6 @@ std::string poseYaml(const Isometry& T) {
   return os.str();
 }
 
-/// Reads {xyz_m, quaternion_xyzw} from `r`; errors name the key.
-Isometry readPose(YamlReader& r) {
-  std::vector<double> xyz, q;
-  if (!r.has("xyz_m")) r.fail("xyz_m", "is missing");
-  if (!r.has("quaternion_xyzw")) r.fail("quaternion_xyzw", "is missing");
-  r.read("xyz_m", xyz, 3);
-  r.read("quaternion_xyzw", q, 4);
-  Isometry T = Isometry::Identity();
-  if (xyz.size() != 3 || q.size() != 4) return T;
-  for (double v : xyz) {
-    if (!std::isfinite(v)) r.fail("xyz_m", "is not finite (NaN pose)");
-  }
-  const Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
-  if (!std::isfinite(quat.norm())) {
-    r.fail("quaternion_xyzw", "is not finite (NaN pose)");
-    return T;
-  }
-  if (std::abs(quat.norm() - 1.0) > 1e-6) r.fail("quaternion_xyzw", "is not a unit quaternion");
-  T.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
-  T.linear() = quat.normalized().toRotationMatrix();
-  return T;
-}
-
 Result<YAML::Node> sessionSection(const std::string& dir, const char* file, const char* section) {
   const std::string path = dir + "/" + file;
   if (!fs::is_directory(dir)) return Error{"session folder " + dir + " does not exist"};
@@ -87,7 +64,7 @@ Result<std::vector<Isometry>> readTcpSession(const std::string& dir) {
   std::vector<Isometry> poses;
   for (size_t i = 0; list && list.IsSequence() && i < list.size(); ++i) {
     YamlReader p(list[i], path, "tcp_session.poses[" + std::to_string(i) + "]");
-    poses.push_back(readPose(p));
+    poses.push_back(readXyzQuaternionPose(p));
     if (auto s = p.finish(); !s) return Error{s.error()};
   }
   if (auto s = r.finish(); !s) return Error{s.error()};
@@ -139,7 +116,7 @@ Result<HandEyeSession> readHandEyeSession(const std::string& dir) {
     std::string image;
     if (!p.has("image")) p.fail("image", "is missing");
     p.read("image", image);
-    s.T_base_flange.push_back(readPose(p));
+    s.T_base_flange.push_back(readXyzQuaternionPose(p));
     if (!image.empty() && !fs::exists(dir + "/" + image)) p.fail("image", "names " + image + ", which is missing");
     s.images.push_back(image);
     if (auto st = p.finish(); !st) return Error{st.error()};
@@ -177,7 +154,7 @@ Result<ProfilometerSession> readProfilometerSession(const std::string& dir) {
   if (!r.has("initial")) r.fail("initial", "is missing (the CAD guess)");
   {
     YamlReader init = r.child("initial");
-    s.initial_T_flange_scanner = readPose(init);
+    s.initial_T_flange_scanner = readXyzQuaternionPose(init);
   }
   const YAML::Node list = r.raw("lines");
   if (!list || !list.IsSequence()) r.fail("lines", "is missing (a list of {plate, xyz_m, quaternion_xyzw})");
@@ -187,7 +164,7 @@ Result<ProfilometerSession> readProfilometerSession(const std::string& dir) {
     int plate = -1;
     if (!p.has("plate")) p.fail("plate", "is missing");
     p.read("plate", plate, 0, 10000);
-    lines.emplace_back(plate, readPose(p));
+    lines.emplace_back(plate, readXyzQuaternionPose(p));
     if (auto st = p.finish(); !st) return Error{st.error()};
   }
   if (auto st = r.finish(); !st) return Error{st.error()};

@@ -14,6 +14,7 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/robot/urdf_frames.h"
 
 namespace leaf_probe {
@@ -50,6 +51,9 @@ Result<TcpCalibrationFile> loadTcpCalibration(const std::string& path);
 Result<MountCalibrationFile> loadMountCalibration(const std::string& path, const std::string& section);
 Status writeTcpCalibration(const TcpCalibrationFile& c, const std::string& path);
 Status writeMountCalibration(const MountCalibrationFile& c, const std::string& section, const std::string& path);
+
+/// Reads {xyz_m, quaternion_xyzw} (both required, finite, a unit quaternion) through `r`; errors name the key.
+Isometry readXyzQuaternionPose(YamlReader& r);
 
 /// The frames the pipeline uses: the URDF's CAD values overridden by the three files in `dir`; `used` lists the
 /// files read. Errors name a missing or malformed file. A result far (> 20 mm or > 5 deg) from the CAD value is a
