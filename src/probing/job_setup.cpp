@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/roadmap.h"
@@ -149,15 +150,25 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   auto arm = CollisionModelArm::fromRobotConfigFile(dir + "/robot.yaml", &setup.robot);
   if (!arm) return Error{arm.error()};
   setup.arm = std::move(*arm);
-  auto frames = sensingUnitFromUrdf(readText(setup.robot.urdf_path));
-  if (!frames) return Error{setup.robot.urdf_path + ": " + frames.error()};
-  setup.frames = *frames;
+  auto cad = sensingUnitFromUrdf(readText(setup.robot.urdf_path));
+  if (!cad) return Error{setup.robot.urdf_path + ": " + cad.error()};
+  setup.cad_frames = *cad;
+  setup.frames = *cad;
+  // What the pipeline believes: its calibration files over the URDF's CAD values.
+  const std::string calibration_dir = options.calibration_dir.empty() ? dir + "/calibration" : options.calibration_dir;
+  if (calibration_dir != "cad") {
+    std::vector<std::string> warnings;
+    auto calibrated = applyCalibration(*cad, calibration_dir, &setup.calibration_files, &warnings);
+    if (!calibrated) return Error{calibrated.error()};
+    setup.frames = *calibrated;
+    for (const std::string& w : warnings) say("warning: " + w);
+  }
   auto planner_config = loadPlannerConfigFile(dir + "/planner.yaml");
   if (!planner_config) return Error{planner_config.error()};
   auto sweep = loadSection<SweepAssemblerConfig>(dir + "/perception.yaml", "sweep_assembly", &loadSweepAssemblerConfig);
   if (!sweep) return Error{sweep.error()};
   setup.sweep = *sweep;
-  setup.sweep.T_flange_scanner = setup.frames.T_flange_profilometer;  // the URDF is the calibration's home
+  setup.sweep.T_flange_scanner = setup.frames.T_flange_profilometer;  // the calibration, not the truth
   setup.job.scan_voxel_size_m = setup.sweep.voxel_size_m;
   setup.assembler = std::make_unique<SweepAssembler>(setup.sweep);
   auto leaf = loadSection<LeafSegmenterConfig>(dir + "/perception.yaml", "leaf_segmentation", &loadLeafSegmenterConfig);
@@ -228,7 +239,9 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   result.outliers = formatOutliers(summary->attempts);
   std::ofstream(setup.out + "/summary.txt") << result.report << result.outliers << "\n"
                                             << formatOutcomeTable(summary->attempts);
-  if (auto status = writeJobSummaryJson(*summary, context.audit, setup.out + "/summary.json"); !status) {
+  if (auto status =
+          writeJobSummaryJson(*summary, context.audit, setup.out + "/summary.json", context.summary_json_extra);
+      !status) {
     setup.progress("warning: " + status.error());
   }
   if (setup.report) {

@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
+#include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/probing/job_setup.h"
@@ -48,6 +50,44 @@ std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spa
   return points;
 }
 
+std::string jsonNumber(double v) {
+  std::ostringstream os;
+  os << std::setprecision(6) << v;
+  return os.str();
+}
+
+/// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
+/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders).
+std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
+                             const std::vector<std::string>& files) {
+  std::ostringstream os;
+  os << "\"calibration\": {\"files\": [";
+  for (size_t i = 0; i < files.size(); ++i) os << (i ? ", " : "") << "\"" << files[i] << "\"";
+  os << "], \"cad\": " << (files.empty() ? "true" : "false")
+     << ", \"tcp_error_mm\": " << jsonNumber((belief.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
+     << ", \"kinect_error_mm\": " << jsonNumber(translationError(belief.T_flange_kinect, world.T_flange_kinect) * 1e3)
+     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(belief.T_flange_kinect, world.T_flange_kinect))
+     << ", \"profilometer_error_mm\": "
+     << jsonNumber(translationError(belief.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
+     << ", \"profilometer_error_deg\": "
+     << jsonNumber(rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer)) << "}";
+  os << ", \"world\": {\"tcp_error_mm\": " << jsonNumber((cad.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
+     << ", \"kinect_error_mm\": " << jsonNumber(translationError(cad.T_flange_kinect, world.T_flange_kinect) * 1e3)
+     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(cad.T_flange_kinect, world.T_flange_kinect))
+     << ", \"profilometer_error_mm\": "
+     << jsonNumber(translationError(cad.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
+     << ", \"profilometer_error_deg\": "
+     << jsonNumber(rotationErrorDeg(cad.T_flange_profilometer, world.T_flange_profilometer))
+     << ", \"start_delay_s\": " << jsonNumber(world.profilometer_start_delay_s)
+     << ", \"jitter_s\": " << jsonNumber(world.profilometer_jitter_s)
+     << ", \"encoder_noise_rad\": " << jsonNumber(world.encoder_noise_rad)
+     << ", \"encoder_offset_max_rad\": " << jsonNumber(world.encoder_offset_rad.cwiseAbs().maxCoeff())
+     << ", \"controller_accel_mps2\": " << jsonNumber(world.controller_accel_mps2)
+     << ", \"controller_blend_s\": " << jsonNumber(world.controller_blend_s)
+     << ", \"kinect_depth_bias_mm\": " << jsonNumber(world.kinect_depth_bias_m * 1e3) << "}";
+  return os.str();
+}
+
 }  // namespace
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
@@ -55,6 +95,10 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   std::function<void(const std::string&)> log_line = [&](const std::string& text) {
     if (options.progress) options.progress(text);
   };
+  // What is true: the world (never read by the pipeline; used to produce data and to score).
+  auto world = loadSection<WorldConfig>(options.config_dir + "/sim.yaml", "world", &loadWorldConfig);
+  if (!world) return Error{world.error()};
+  if (options.world_overrides) options.world_overrides(*world);
   const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) return Error{scene_config.error()};
@@ -67,6 +111,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.resume = options.resume;
   setup_options.probe = options.probe;
   setup_options.order = options.order;
+  setup_options.calibration_dir = options.calibration_dir;
   setup_options.plants = options.plants;
   setup_options.roadmap_nodes = options.roadmap_nodes;
   setup_options.world = scene_config->name;
@@ -92,7 +137,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   auto all_surfaces = GroundTruth::create(*scene, true);  // to name what an audited contact touches
   if (!all_surfaces) return Error{"ground truth: " + all_surfaces.error()};
   const PathValidator audit(arm);
-  auto devices = SimulatedChamber::create(*scene, setup->frames, *kinect, *profilometer, setup->robot.home_rad,
+  auto devices = SimulatedChamber::create(*scene, setup->frames, *world, *kinect, *profilometer, setup->robot.home_rad,
                                           setup->robot.limits);
   if (!devices) return Error{devices.error()};
   LocalChamberHardware hardware(**devices, arm, setup->localMapping(), *setup->assembler);
@@ -132,14 +177,16 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
                std::to_string(report.samples) + " samples)" + detail);
     }
   };
-  const UrKinematics kinematics;
+  SimulatedChamber& chamber = **devices;
   const ProbeSpec probe = setup->probe;
-  const Eigen::Vector3d tip = setup->frames.tip_in_flange_m;
-  hooks.score = [&](ProbeAttempt& attempt, const JointVector& q_probe) {
-    scoreAgainstGroundTruth(attempt, q_probe, kinematics, tip, probe, **truth);
+  hooks.score = [&](ProbeAttempt& attempt, const JointVector&) {
+    // Where the probe really was when the instrument fired (true joints, true tip), not where the job thinks.
+    if (!chamber.lastMeasurement()) return;
+    scoreAgainstGroundTruth(attempt, chamber.lastMeasurement()->T_base_flange, world->tip_in_flange_m, probe, **truth);
   };
 
   if (options.hardware_ready) options.hardware_ready(&hardware);
+  context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files);
   auto run = runJob(*setup, hardware, hooks, context);
   if (options.hardware_ready) options.hardware_ready(nullptr);
   if (!run) return Error{run.error()};
@@ -147,10 +194,14 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   SimulatedJobResult result;
   result.outliers = run->outliers;
   result.report_tables = run->report_tables;
+  result.calibration_files = setup->calibration_files;
+  result.world = *world;
   result.summary = std::move(run->summary);
   result.audit = totals;
   result.report = run->report;
   result.results_dir = out;
+  result.calibration_files = calibration_files;
+  result.world = *world;
   return result;
 }
 

@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
       "plants", po::value<int>(), "number of plants, >= 1 (default: job.yaml)")(
       "order", po::value(&options.order), "visit order: paper or shortest (default: job.yaml)")(
       "config-dir", po::value(&options.config_dir), "folder with robot, planner, perception, sim, probes, job YAML")(
+      "calibration", po::value(&options.calibration_dir),
+      "calibration files the pipeline believes (default config/calibration; 'cad': the URDF's CAD values)")(
       "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)")(
       "no-report", "do not run scripts/report (report.html and figures) at the end");
   po::variables_map vm;

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 
 namespace leaf_probe {
 namespace {
@@ -50,20 +51,26 @@ TEST_F(SimulatedJobTest, ProbesMostSegmentsWithoutTouchingThePlants) {
 }
 
 TEST_F(SimulatedJobTest, ProbesArePlacedAtTheStandOffAlongTheTrueNormal) {
+  // Against the honest world (config/sim.yaml: true mounts mm off the CAD values, encoder offsets, the controller's
+  // own sweep profile, profilometer start delay and jitter), with the calibration files the job believes.
   ASSERT_TRUE(result_->ok()) << result_->error();
   std::vector<double> angles;
+  double position_sum = 0.0;
   size_t probed = 0;
   for (const ProbeAttempt& a : (*result_)->summary.attempts) {
     if (a.outcome != ProbeOutcome::kProbed) continue;
     ++probed;
     ASSERT_TRUE(a.position_error_m.has_value()) << "probed target off every true leaf: " << a.reason;
-    EXPECT_LT(*a.position_error_m, 0.0005);
+    EXPECT_LT(*a.position_error_m, 0.003);
+    position_sum += *a.position_error_m;
     angles.push_back(*a.angle_error_deg);
   }
   ASSERT_GT(probed, 0u);
+  EXPECT_LT(position_sum / probed, 0.0015) << "the paper's 1.5 mm";
   std::sort(angles.begin(), angles.end());
-  // Against the mean true normal over the probe's footprint on the coarse simulated leaf sheets.
-  EXPECT_LT(angles[angles.size() / 2], 1.5);
+  // Against the mean true normal over the probe's footprint on the coarse simulated leaf sheets; sweeps in opposite
+  // directions disagree by twice the start delay times the speed (0.8 mm), which roughens the fused normals.
+  EXPECT_LT(angles[angles.size() / 2], 2.5);
 }
 
 TEST_F(SimulatedJobTest, ReportsTheOrderAndMotionTimeOfEveryProbeMove) {
@@ -133,6 +140,29 @@ TEST_F(SimulatedJobTest, ResumeKeepsEveryRowAndRedoesNothing) {
   ASSERT_TRUE(resumed.ok()) << resumed.error();
   EXPECT_EQ(resumed->summary.attempts.size(), before);
   EXPECT_EQ(resumed->summary.segments_probed, (*result_)->summary.segments_probed);
+}
+
+TEST_F(SimulatedJobTest, SummarySaysWhatItWasMeasuredAgainst) {
+  ASSERT_TRUE(result_->ok()) << result_->error();
+  EXPECT_EQ((*result_)->calibration_files.size(), 3u) << "the job believes config/calibration/*.yaml";
+  std::ifstream in(fs::path(out_) / "summary.json");
+  std::stringstream json;
+  json << in.rdbuf();
+  for (const char* key : {"\"calibration\": {\"files\": [", "kinect_handeye.yaml", "\"world\": {\"tcp_error_mm\"",
+                          "\"kinect_error_mm\"", "\"profilometer_error_mm\"", "\"profilometer_error_deg\"",
+                          "\"start_delay_s\"", "\"jitter_s\"", "\"encoder_noise_rad\""}) {
+    EXPECT_NE(json.str().find(key), std::string::npos) << key << " in " << json.str();
+  }
+}
+
+TEST(SimulatedJob, AMissingCalibrationFileIsNamed) {
+  SimulatedJobOptions o;
+  o.out = (fs::temp_directory_path() / "leaf_probe_simulated_job_nocal").string();
+  o.calibration_dir = (fs::temp_directory_path() / "leaf_probe_no_calibration_here").string();
+  auto r = runSimulatedJob(o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("tcp.yaml"), std::string::npos) << r.error();
+  EXPECT_FALSE(fs::exists(fs::path(o.out) / "probe_attempts.csv"));
 }
 
 TEST(SimulatedJob, BadInputStopsBeforeTheArmMoves) {

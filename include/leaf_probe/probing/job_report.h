@@ -26,7 +26,9 @@ Distribution distributionOf(std::vector<double> values);
 
 std::string formatJobReport(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& scene,
                             const std::string& probe);
-Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path);
+/// `extra_fields`: further top-level members, already JSON (`"key": value, ...`), e.g. the calibration and world.
+Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path,
+                           const std::string& extra_fields = "");
 
 /// Which probed moves the outcome table (and scripts/report) flag: tool or elbow travel above `median_factor` times
 /// the median over the probed moves, or above `absolute_m`.

@@ -62,7 +62,9 @@ struct JobSetup {
   ProbeSpec probe;
   RobotConfig robot;
   std::unique_ptr<CollisionModelArm> arm;
-  SensingUnitFrames frames;  ///< the pipeline's calibrated frames
+  SensingUnitFrames cad_frames;                ///< the URDF's CAD values
+  SensingUnitFrames frames;                    ///< what the pipeline believes: the calibration over the CAD values
+  std::vector<std::string> calibration_files;  ///< the files applied; empty: CAD values
   SweepAssemblerConfig sweep;
   std::unique_ptr<SweepAssembler> assembler;
   std::unique_ptr<LeafSegmenter> segmenter;
@@ -85,6 +87,7 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options);
 struct JobRunContext {
   std::string transport = "in_process";  ///< "in_process" or "ros"
   JobAudit audit;                        ///< what an independent audit found (simulation); zeros elsewhere
+  std::string summary_json_extra;        ///< more `"key": value` pairs for summary.json (the simulated world)
 };
 
 struct JobRunResult {

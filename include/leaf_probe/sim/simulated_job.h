@@ -4,6 +4,7 @@
 // (probe_attempts.csv, chamber_map.pcd, plant_<i>_scan.pcd, plant_<i>_segments.pcd, segments.csv, candidates.csv,
 // ground_truth_*, summary.txt with the outcome table, summary.json, job.log with every progress and detail line,
 // and, from scripts/report, report.html and the figures).
+// The pipeline believes its calibration files; the chamber is the world of config/sim.yaml's `world` section.
 #pragma once
 
 #include <functional>
@@ -14,19 +15,24 @@
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/probe_job.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 
 struct SimulatedJobOptions {
   std::string config_dir = packageDir() + "/config";
-  std::string scene = "mockup_four_plants";            ///< config/scenes/<name>.yaml, or a path
-  std::string out;                                     ///< results folder; default results/<scene>
-  bool resume = false;                                 ///< continue the job recorded in `out`
-  std::string probe;                                   ///< probe spec name; default from job.yaml
-  std::optional<int> plants;                           ///< number of plants (>= 1); default from job.yaml
-  std::optional<int> roadmap_nodes;                    ///< roadmap size (>= 1); default from planner.yaml
-  std::string order;                                   ///< visit order, paper|shortest; default from job.yaml
+  std::string scene = "mockup_four_plants";  ///< config/scenes/<name>.yaml, or a path
+  std::string out;                           ///< results folder; default results/<scene>
+  bool resume = false;                       ///< continue the job recorded in `out`
+  std::string probe;                         ///< probe spec name; default from job.yaml
+  std::optional<int> plants;                 ///< number of plants (>= 1); default from job.yaml
+  std::optional<int> roadmap_nodes;          ///< roadmap size (>= 1); default from planner.yaml
+  std::string order;                         ///< visit order, paper|shortest; default from job.yaml
+  /// The pipeline's calibration files (tcp.yaml, kinect_handeye.yaml, profilometer.yaml); default
+  /// <config_dir>/calibration; "cad": none, the URDF's CAD values (to show what the calibration is worth).
+  std::string calibration_dir;
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
+  std::function<void(WorldConfig&)> world_overrides;   ///< adjust the simulated world's truth (tests)
   std::function<void(const std::string&)> progress;
   std::function<void(const JobStageEvent&)> stage;
   /// Called with the job's hardware once it exists and with nullptr when the job has ended (abort() cancels it).
@@ -41,6 +47,8 @@ struct SimulatedJobResult {
   std::string results_dir;
   std::string outliers;       ///< one line naming the flagged moves of the outcome table (in summary.txt)
   std::string report_tables;  ///< what scripts/report printed (Table 4 and 5 next to the paper's); empty if none
+  std::vector<std::string> calibration_files;  ///< empty: CAD values
+  WorldConfig world;
 };
 
 /// Fails for bad configuration or scene files, or when the job cannot go on (then the rows written so far stay).
