@@ -31,6 +31,7 @@ find_package(Boost REQUIRED COMPONENTS serialization program_options)
 find_package(Threads REQUIRED)
 find_package(MPI COMPONENTS C)
 find_package(PCL REQUIRED COMPONENTS common io kdtree search features filters segmentation sample_consensus octree)
+find_package(ZLIB REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(octomap REQUIRED)
 find_package(embree 3 REQUIRED)
@@ -41,9 +42,19 @@ add_service_files(DIRECTORY srv)
 add_action_files(DIRECTORY action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs actionlib_msgs)
 
+# Core areas (folders src/<area>/), one library each (see below); listed here for catkin's exports.
+set(CORE_AREAS common geometry robot planning perception probing calibration sim driver fake_ur)
+set(LEAF_PROBE_AREA_LIBRARIES)
+foreach(area ${CORE_AREAS})
+  file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cpp)
+  if(area_sources)
+    list(APPEND LEAF_PROBE_AREA_LIBRARIES leaf_probe_${area})
+  endif()
+endforeach()
+
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES leaf_probe_core leaf_probe_ros
+  LIBRARIES ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_ros
   CATKIN_DEPENDS ${ROS_COMPONENTS} message_runtime)
 
 # Third-party headers come through imported targets, whose include directories are SYSTEM, so that -Werror
@@ -51,24 +62,47 @@ catkin_package(
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 
 # ---------------------------------------------------------------------------------------------------------------
-# leaf_probe_core: every algorithm, free of roscpp and of message headers (checked by scripts/check_core_purity).
-set(CORE_AREAS common geometry robot planning perception probing calibration sim driver)
-set(CORE_SOURCES)
+# Core libraries, free of roscpp and of message headers (checked by scripts/checks/core_purity): one shared
+# library leaf_probe_<area> per folder src/<area>/, each linking only its own dependencies (LEAF_PROBE_DEPS_<area>:
+# other areas and third-party targets). A new area is one word in CORE_AREAS (plus its deps line; an area
+# without one links leaf_probe_common only). leaf_probe_core is the umbrella target that links all of them.
+# PCL is linked by component target (pcl_common, ...): ${PCL_LIBRARIES} would add VTK and Qt to every user.
+# Perception instantiates PCL's algorithm templates itself (PCL_NO_PRECOMPILE) and links PCL's small core only.
+set(LEAF_PROBE_PCL_CORE pcl_common pcl_kdtree pcl_search pcl_octree FLANN::FLANN)
+set(LEAF_PROBE_DEPS_common Eigen3::Eigen yaml-cpp Threads::Threads)
+set(LEAF_PROBE_DEPS_geometry leaf_probe_common)
+set(LEAF_PROBE_DEPS_robot leaf_probe_common leaf_probe_geometry ${urdfdom_LIBRARIES})
+set(LEAF_PROBE_DEPS_planning leaf_probe_common leaf_probe_geometry leaf_probe_robot FLANN::FLANN)
+set(LEAF_PROBE_DEPS_perception leaf_probe_common ${LEAF_PROBE_PCL_CORE} opencv_core ZLIB::ZLIB)
+set(LEAF_PROBE_DEPS_probing leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_robot pcl_io)
+set(LEAF_PROBE_DEPS_calibration leaf_probe_common)
+set(LEAF_PROBE_DEPS_sim leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_probing
+                        leaf_probe_robot embree opencv_core opencv_imgproc opencv_imgcodecs pcl_io)
+set(LEAF_PROBE_DEPS_driver leaf_probe_common leaf_probe_robot)
+set(LEAF_PROBE_DEPS_fake_ur leaf_probe_common leaf_probe_robot)
 foreach(area ${CORE_AREAS})
   file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cpp)
-  list(APPEND CORE_SOURCES ${area_sources})
+  if(NOT area_sources)
+    continue()
+  endif()
+  set(lib leaf_probe_${area})
+  add_library(${lib} SHARED ${area_sources})
+  target_include_directories(${lib} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_compile_options(${lib} PRIVATE ${LEAF_PROBE_WARNINGS})
+  # Every dependency must be declared: an undefined symbol fails the library's own link.
+  target_link_options(${lib} PRIVATE LINKER:--no-undefined LINKER:--as-needed)
+  if(DEFINED LEAF_PROBE_DEPS_${area})
+    target_link_libraries(${lib} PUBLIC ${LEAF_PROBE_DEPS_${area}})
+  else()
+    target_link_libraries(${lib} PUBLIC leaf_probe_common)
+  endif()
 endforeach()
-add_library(leaf_probe_core SHARED ${CORE_SOURCES})
-target_include_directories(leaf_probe_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_definitions(leaf_probe_core PUBLIC ${PCL_DEFINITIONS})
+add_library(leaf_probe_core INTERFACE)
+target_link_libraries(leaf_probe_core INTERFACE ${LEAF_PROBE_AREA_LIBRARIES})
 # The source folder is compiled into one translation unit only (common/package_paths.cpp), so that every other
 # object file is the same in any checkout and ccache shares it.
 set_source_files_properties(${PROJECT_SOURCE_DIR}/src/common/package_paths.cpp PROPERTIES COMPILE_DEFINITIONS
                             LEAF_PROBE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_compile_options(leaf_probe_core PRIVATE ${LEAF_PROBE_WARNINGS})
-target_link_libraries(leaf_probe_core PUBLIC Eigen3::Eigen yaml-cpp ${PCL_LIBRARIES} ${OpenCV_LIBS} octomap embree
-                                             ${urdfdom_LIBRARIES} Boost::serialization FLANN::FLANN
-                                             Threads::Threads)
 
 # ---------------------------------------------------------------------------------------------------------------
 # leaf_probe_ros: message conversions and parameter loading.
@@ -89,12 +123,20 @@ foreach(source ${NODE_SOURCES})
 endforeach()
 
 # Command-line tools: src/tools/<name>.cpp -> <name> (ROS-free).
+set(LEAF_PROBE_TOOL_AREAS_segment_leaves common perception)
 file(GLOB TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(source ${TOOL_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
-  target_link_libraries(${name} leaf_probe_core Boost::program_options)
+  # LEAF_PROBE_TOOL_AREAS_<name>: the areas a tool uses (default: all of them).
+  if(DEFINED LEAF_PROBE_TOOL_AREAS_${name})
+    list(TRANSFORM LEAF_PROBE_TOOL_AREAS_${name} PREPEND leaf_probe_ OUTPUT_VARIABLE tool_libs)
+  else()
+    set(tool_libs leaf_probe_core)
+  endif()
+  target_link_libraries(${name} ${tool_libs} Boost::program_options)
+  target_link_options(${name} PRIVATE LINKER:--as-needed)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 endforeach()
 
@@ -142,6 +184,6 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
 endif()
 
-install(TARGETS leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/leaf_probe/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

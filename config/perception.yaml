@@ -25,8 +25,8 @@ leaf_segmentation:
   rg_curvature_threshold: 1.0     # PCL default (curvature test on, non-limiting)
   rg_min_cluster_points_at_1mm: 1000   # Table 2; scaled by (1 mm / voxel_size_m)^2
   rg_max_cluster_points_at_1mm: 10000  # Table 2; scaled by (1 mm / voxel_size_m)^2
-  segment_box_min_m: [-10.0, -10.0, -0.34]  # position filter: segments above the pot rims (z = -0.35) only
-  segment_box_max_m: [10.0, 10.0, 10.0]
+  segment_box_min_m: [-1000.0, -1000.0, -1000.0]  # optional position filter on segment centroids (base_link);
+  segment_box_max_m: [1000.0, 1000.0, 1000.0]     # off: pot rims, stems and soil are rejected by their shape
   sv_voxel_resolution_m: 0.001    # Table 3 (keep equal to voxel_size_m)
   sv_seed_resolution_m: 0.02      # Table 3
   sv_spatial_importance: 0.5      # Table 3
@@ -38,3 +38,10 @@ leaf_segmentation:
   threads: 0                      # 0 = all cores
   max_extent_m: 20.0              # scale check: a larger cloud is taken for millimetres
   max_median_spacing_m: 0.05      # scale check: coarser spacing is taken for millimetres
+  probe_footprint_m: 0.015        # probe footprint diameter (config/probes.yaml footprint_diameter_m: raman_15mm)
+  patch_margin_m: 0.002           # the flat patch has radius footprint / 2 + margin, inside the leaf
+  max_patch_curvature_per_m: 30.0 # larger principal curvature over the patch: a tube (stem, petiole, rim, stake)
+  max_normal_tilt_deg: 70.0       # patch normal within this angle of normal_up (the probe comes from above)
+  reject_narrow_segments: true    # segments narrower than the patch diameter are rejected
+  auto_resolution: false          # true: voxel, neighbours, supervoxel sizes, RMS limit from the data's spacing/noise
+  noise_rms_factor: 1.5           # auto_resolution: RMS limit >= this x the measured noise

@@ -1,24 +1,31 @@
 #include "leaf_probe/perception/cloud_io.h"
 
-#include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
+#include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <limits>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <vector>
 
 namespace leaf_probe {
 
 namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// Our own readers (PCL's pcl_io drags VTK into every user, and aborts on hostile counts): every count in a header
+// is checked against the bytes the file holds before anything is allocated.
+constexpr uint64_t kMaxPoints = 500'000'000;
+constexpr int kMaxHeaderLines = 1000;
 
 std::string lowerExtension(const std::string& path) {
   const size_t dot = path.find_last_of('.');
@@ -27,6 +34,155 @@ std::string lowerExtension(const std::string& path) {
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
+
+Result<std::string> readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{path + ": cannot open file"};
+  std::ostringstream data;
+  data << in.rdbuf();
+  if (in.bad()) return Error{path + ": read error"};
+  return data.str();
+}
+
+/// A non-negative decimal integer, nothing else (no sign, no exponent, no trailing characters).
+bool parseCount(const std::string& text, uint64_t& value) {
+  if (text.empty() || text.size() > 19) return false;
+  value = 0;
+  for (char c : text) {
+    if (c < '0' || c > '9') return false;
+    value = value * 10 + static_cast<uint64_t>(c - '0');
+  }
+  return true;
+}
+
+std::vector<std::string> tokens(const std::string& line) {
+  std::istringstream in(line);
+  std::vector<std::string> out;
+  for (std::string t; in >> t;) out.push_back(t);
+  return out;
+}
+
+/// Reads header lines from `data` at `pos` (advanced past the line).
+bool nextLine(const std::string& data, size_t& pos, std::string& line) {
+  if (pos >= data.size()) return false;
+  size_t end = data.find('\n', pos);
+  if (end == std::string::npos) end = data.size();
+  line.assign(data, pos, end - pos);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  pos = end + 1;
+  return true;
+}
+
+/// Fast whitespace-separated number scanning over the data section of text formats.
+class TextScanner {
+ public:
+  TextScanner(const std::string& data, size_t pos)
+      : p_(data.c_str() + std::min(pos, data.size())), end_(data.c_str() + data.size()) {}
+  bool number(double& value) {
+    while (p_ < end_ && std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    if (p_ >= end_) return false;
+    char* stop = nullptr;
+    value = std::strtod(p_, &stop);
+    if (stop == p_) return false;
+    p_ = stop;
+    return true;
+  }
+  /// Skips to the start of the next line.
+  void endLine() {
+    while (p_ < end_ && *p_ != '\n') ++p_;
+    if (p_ < end_) ++p_;
+  }
+  bool atEnd() {
+    while (p_ < end_ && std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+    return p_ >= end_;
+  }
+
+ private:
+  const char* p_;
+  const char* end_;
+};
+
+enum class ScalarType { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kInt64, kUint64, kFloat32, kFloat64 };
+
+size_t scalarSize(ScalarType t) {
+  switch (t) {
+    case ScalarType::kInt8:
+    case ScalarType::kUint8:
+      return 1;
+    case ScalarType::kInt16:
+    case ScalarType::kUint16:
+      return 2;
+    case ScalarType::kInt32:
+    case ScalarType::kUint32:
+    case ScalarType::kFloat32:
+      return 4;
+    default:
+      return 8;
+  }
+}
+
+double readScalar(const unsigned char* p, ScalarType t, bool swap) {
+  unsigned char b[8];
+  const size_t n = scalarSize(t);
+  for (size_t i = 0; i < n; ++i) b[i] = swap ? p[n - 1 - i] : p[i];
+  switch (t) {
+    case ScalarType::kInt8:
+      return static_cast<int8_t>(b[0]);
+    case ScalarType::kUint8:
+      return b[0];
+    case ScalarType::kInt16: {
+      int16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
+    }
+    case ScalarType::kUint16: {
+      uint16_t v;
+      std::memcpy(&v, b, 2);
+      return v;
+    }
+    case ScalarType::kInt32: {
+      int32_t v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case ScalarType::kUint32: {
+      uint32_t v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case ScalarType::kInt64: {
+      int64_t v;
+      std::memcpy(&v, b, 8);
+      return static_cast<double>(v);
+    }
+    case ScalarType::kUint64: {
+      uint64_t v;
+      std::memcpy(&v, b, 8);
+      return static_cast<double>(v);
+    }
+    case ScalarType::kFloat32: {
+      float v;
+      std::memcpy(&v, b, 4);
+      return v;
+    }
+    case ScalarType::kFloat64: {
+      double v;
+      std::memcpy(&v, b, 8);
+      return v;
+    }
+  }
+  return 0.0;
+}
+
+Result<Cloud::Ptr> makeCloud(uint64_t points) {
+  auto cloud = std::make_shared<Cloud>();
+  cloud->resize(static_cast<size_t>(points));
+  cloud->width = static_cast<uint32_t>(points);
+  cloud->height = 1;
+  return cloud;
+}
+
+// ------------------------------------------------------------------------------------------------- XYZ text
 
 Result<Cloud::Ptr> loadXyzText(const std::string& path) {
   std::ifstream in(path);
@@ -39,17 +195,419 @@ Result<Cloud::Ptr> loadXyzText(const std::string& path) {
     const size_t first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
     std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    double x = 0.0, y = 0.0, z = 0.0;
-    if (!(fields >> x >> y >> z)) {
-      return Error{path + ":" + std::to_string(line_number) + ": expected at least three numbers (x y z in metres)"};
+    const char* p = line.c_str();
+    double xyz[3];
+    for (double& v : xyz) {
+      char* stop = nullptr;
+      v = std::strtod(p, &stop);
+      if (stop == p) {
+        return Error{path + ":" + std::to_string(line_number) + ": expected at least three numbers (x y z in metres)"};
+      }
+      p = stop;
     }
-    cloud->push_back(pcl::PointXYZ(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)));
+    if (cloud->size() >= kMaxPoints) return Error{path + ": more than " + std::to_string(kMaxPoints) + " points"};
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(xyz[0]), static_cast<float>(xyz[1]), static_cast<float>(xyz[2])));
   }
+  if (in.bad()) return Error{path + ": read error"};
   cloud->width = static_cast<uint32_t>(cloud->size());
   cloud->height = 1;
   return cloud;
 }
+
+// ------------------------------------------------------------------------------------------------------ PCD
+
+// LZF decompression (the format of PCD binary_compressed); false on corrupt input.
+bool lzfDecompress(const unsigned char* in, size_t in_size, unsigned char* out, size_t out_size) {
+  size_t ip = 0, op = 0;
+  while (ip < in_size) {
+    const unsigned ctrl = in[ip++];
+    if (ctrl < 32) {  // literal run of ctrl + 1 bytes
+      const size_t len = ctrl + 1;
+      if (ip + len > in_size || op + len > out_size) return false;
+      std::memcpy(out + op, in + ip, len);
+      ip += len;
+      op += len;
+    } else {  // back reference
+      size_t len = ctrl >> 5;
+      if (len == 7) {
+        if (ip >= in_size) return false;
+        len += in[ip++];
+      }
+      len += 2;
+      if (ip >= in_size) return false;
+      const size_t back = ((ctrl & 0x1f) << 8) + in[ip++] + 1;
+      if (back > op || op + len > out_size) return false;
+      for (size_t i = 0; i < len; ++i, ++op) out[op] = out[op - back];
+    }
+  }
+  return op == out_size;
+}
+
+struct PcdField {
+  std::string name;
+  ScalarType type = ScalarType::kFloat32;
+  uint64_t count = 1;
+  size_t offset = 0;  ///< bytes from the start of a point record
+};
+
+Result<Cloud::Ptr> loadPcd(const std::string& path) {
+  auto data = readFile(path);
+  if (!data) return Error{data.error()};
+  const std::string& d = *data;
+  auto bad = [&](const std::string& why) { return Error{path + ": not a valid PCD file: " + why}; };
+  std::vector<std::string> names, sizes, types, counts;
+  uint64_t width = 0, height = 1, points = 0;
+  bool have_width = false, have_points = false, have_version = false;
+  std::string format;
+  size_t pos = 0;
+  std::string line;
+  for (int n = 0; format.empty(); ++n) {
+    if (n >= kMaxHeaderLines || !nextLine(d, pos, line)) return bad("header without a DATA line");
+    std::vector<std::string> t = tokens(line);
+    if (t.empty() || t[0][0] == '#') continue;
+    const std::string key = t[0];
+    t.erase(t.begin());
+    if (key == "VERSION") {
+      have_version = true;
+    } else if (key == "FIELDS") {
+      names = t;
+    } else if (key == "SIZE") {
+      sizes = t;
+    } else if (key == "TYPE") {
+      types = t;
+    } else if (key == "COUNT") {
+      counts = t;
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      uint64_t v = 0;
+      if (t.size() != 1 || !parseCount(t[0], v))
+        return bad(key + " must be one non-negative integer, not '" + line + "'");
+      (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = v;
+      have_width |= key == "WIDTH";
+      have_points |= key == "POINTS";
+    } else if (key == "VIEWPOINT") {
+      continue;
+    } else if (key == "DATA") {
+      if (t.size() != 1) return bad("DATA needs one of ascii, binary, binary_compressed");
+      format = t[0];
+    } else {
+      return bad("unknown header line '" + line + "'");
+    }
+  }
+  if (!have_version && names.empty()) return bad("header not recognised");
+  if (names.empty()) return bad("no FIELDS line");
+  if (counts.empty()) counts.assign(names.size(), "1");
+  if (sizes.size() != names.size() || types.size() != names.size() || counts.size() != names.size()) {
+    return bad("FIELDS, SIZE, TYPE and COUNT must list the same number of entries");
+  }
+  if (!have_width) return bad("no WIDTH line");
+  if (width > kMaxPoints || height > kMaxPoints || width * height > kMaxPoints) return bad("WIDTH x HEIGHT too large");
+  if (!have_points) points = width * height;
+  if (points != width * height) {
+    return bad("POINTS " + std::to_string(points) + " differs from WIDTH x HEIGHT = " + std::to_string(width * height));
+  }
+  std::vector<PcdField> fields(names.size());
+  size_t stride = 0;
+  int xyz[3] = {-1, -1, -1};
+  for (size_t i = 0; i < names.size(); ++i) {
+    PcdField& f = fields[i];
+    f.name = names[i];
+    uint64_t size = 0;
+    if (!parseCount(sizes[i], size) || !parseCount(counts[i], f.count) || f.count == 0 || f.count > 100000 ||
+        types[i].size() != 1) {
+      return bad("field '" + f.name + "' has a bad SIZE, TYPE or COUNT");
+    }
+    const char type = types[i][0];
+    if (type == 'F' && size == 4)
+      f.type = ScalarType::kFloat32;
+    else if (type == 'F' && size == 8)
+      f.type = ScalarType::kFloat64;
+    else if (type == 'I' && size == 1)
+      f.type = ScalarType::kInt8;
+    else if (type == 'I' && size == 2)
+      f.type = ScalarType::kInt16;
+    else if (type == 'I' && size == 4)
+      f.type = ScalarType::kInt32;
+    else if (type == 'I' && size == 8)
+      f.type = ScalarType::kInt64;
+    else if (type == 'U' && size == 1)
+      f.type = ScalarType::kUint8;
+    else if (type == 'U' && size == 2)
+      f.type = ScalarType::kUint16;
+    else if (type == 'U' && size == 4)
+      f.type = ScalarType::kUint32;
+    else if (type == 'U' && size == 8)
+      f.type = ScalarType::kUint64;
+    else
+      return bad("field '" + f.name + "' has an unsupported TYPE " + types[i] + " / SIZE " + sizes[i]);
+    f.offset = stride;
+    stride += static_cast<size_t>(size * f.count);
+    for (int a = 0; a < 3; ++a) {
+      if (f.name == std::string(1, static_cast<char>('x' + a))) xyz[a] = static_cast<int>(i);
+    }
+  }
+  if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the pcd file has no x/y/z fields"};
+  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
+  auto tooMany = [&](uint64_t at_most) {
+    return bad("the header says " + std::to_string(points) + " points but the data holds at most " +
+               std::to_string(at_most));
+  };
+  Cloud::Ptr cloud;
+  if (format == "ascii") {
+    // Each point needs at least one character and a separator per value.
+    uint64_t values = 0;
+    for (const auto& f : fields) values += f.count;
+    if (points > remaining / (2 * values) + 1) return tooMany(remaining / (2 * values) + 1);
+    cloud = *makeCloud(points);
+    TextScanner scan(d, pos);
+    for (uint64_t p = 0; p < points; ++p) {
+      float out[3] = {0, 0, 0};
+      for (size_t i = 0; i < fields.size(); ++i) {
+        for (uint64_t c = 0; c < fields[i].count; ++c) {
+          double v = 0.0;
+          if (!scan.number(v))
+            return bad("point " + std::to_string(p) + " of " + std::to_string(points) +
+                       " is missing or not a number (truncated file?)");
+          for (int a = 0; a < 3; ++a) {
+            if (static_cast<int>(i) == xyz[a] && c == 0) out[a] = static_cast<float>(v);
+          }
+        }
+      }
+      (*cloud)[p] = pcl::PointXYZ(out[0], out[1], out[2]);
+    }
+  } else if (format == "binary") {
+    if (stride == 0 || points > remaining / stride) return tooMany(stride ? remaining / stride : 0);
+    cloud = *makeCloud(points);
+    const auto* base = reinterpret_cast<const unsigned char*>(d.data() + pos);
+    for (uint64_t p = 0; p < points; ++p) {
+      const unsigned char* rec = base + p * stride;
+      (*cloud)[p] =
+          pcl::PointXYZ(static_cast<float>(readScalar(rec + fields[xyz[0]].offset, fields[xyz[0]].type, false)),
+                        static_cast<float>(readScalar(rec + fields[xyz[1]].offset, fields[xyz[1]].type, false)),
+                        static_cast<float>(readScalar(rec + fields[xyz[2]].offset, fields[xyz[2]].type, false)));
+    }
+  } else if (format == "binary_compressed") {
+    if (remaining < 8) return bad("binary_compressed data without its sizes");
+    uint32_t compressed = 0, uncompressed = 0;
+    std::memcpy(&compressed, d.data() + pos, 4);
+    std::memcpy(&uncompressed, d.data() + pos + 4, 4);
+    if (compressed > remaining - 8) return bad("compressed size " + std::to_string(compressed) + " exceeds the file");
+    if (static_cast<uint64_t>(uncompressed) != points * stride) {
+      return bad("uncompressed size " + std::to_string(uncompressed) + " is not POINTS x point size " +
+                 std::to_string(points * stride));
+    }
+    // LZF expands at most ~ 1 + 1/32 per input byte ... and compresses at most 256:1 (back references).
+    if (static_cast<uint64_t>(uncompressed) > 300ull * compressed + 64) return bad("implausible compression ratio");
+    std::vector<unsigned char> raw(uncompressed);
+    if (!lzfDecompress(reinterpret_cast<const unsigned char*>(d.data() + pos + 8), compressed, raw.data(),
+                       raw.size())) {
+      return bad("corrupt compressed data");
+    }
+    cloud = *makeCloud(points);
+    // Column-major: all values of field 0, then of field 1, ...
+    float* out[3] = {nullptr, nullptr, nullptr};
+    (void)out;
+    for (int a = 0; a < 3; ++a) {
+      const PcdField& f = fields[xyz[a]];
+      const size_t size = scalarSize(f.type);
+      const unsigned char* column = raw.data() + f.offset * points;
+      for (uint64_t p = 0; p < points; ++p) {
+        (*cloud)[p].data[a] = static_cast<float>(readScalar(column + p * size * f.count, f.type, false));
+      }
+    }
+  } else {
+    return bad("unknown DATA format '" + format + "'");
+  }
+  if (height > 1 && cloud->size() == width * height) {
+    cloud->width = static_cast<uint32_t>(width);
+    cloud->height = static_cast<uint32_t>(height);
+  }
+  return cloud;
+}
+
+// ------------------------------------------------------------------------------------------------------ PLY
+
+struct PlyProperty {
+  std::string name;
+  ScalarType type = ScalarType::kFloat32;
+  bool list = false;
+  ScalarType count_type = ScalarType::kUint8;
+};
+
+struct PlyElement {
+  std::string name;
+  uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+bool plyType(const std::string& name, ScalarType& type) {
+  static const std::pair<const char*, ScalarType> kTypes[] = {
+      {"char", ScalarType::kInt8},      {"int8", ScalarType::kInt8},       {"uchar", ScalarType::kUint8},
+      {"uint8", ScalarType::kUint8},    {"short", ScalarType::kInt16},     {"int16", ScalarType::kInt16},
+      {"ushort", ScalarType::kUint16},  {"uint16", ScalarType::kUint16},   {"int", ScalarType::kInt32},
+      {"int32", ScalarType::kInt32},    {"uint", ScalarType::kUint32},     {"uint32", ScalarType::kUint32},
+      {"float", ScalarType::kFloat32},  {"float32", ScalarType::kFloat32}, {"double", ScalarType::kFloat64},
+      {"float64", ScalarType::kFloat64}};
+  for (const auto& [n, t] : kTypes) {
+    if (name == n) {
+      type = t;
+      return true;
+    }
+  }
+  return false;
+}
+
+Result<Cloud::Ptr> loadPly(const std::string& path) {
+  auto data = readFile(path);
+  if (!data) return Error{data.error()};
+  const std::string& d = *data;
+  auto bad = [&](const std::string& why) { return Error{path + ": not a valid PLY file: " + why}; };
+  size_t pos = 0;
+  std::string line;
+  if (!nextLine(d, pos, line) || line != "ply") return bad("header not recognised (no 'ply' line)");
+  std::string format;
+  std::vector<PlyElement> elements;
+  for (int n = 0;; ++n) {
+    if (n >= kMaxHeaderLines || !nextLine(d, pos, line)) return bad("header without end_header");
+    const std::vector<std::string> t = tokens(line);
+    if (t.empty()) continue;
+    if (t[0] == "end_header") break;
+    if (t[0] == "comment" || t[0] == "obj_info") continue;
+    if (t[0] == "format") {
+      if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian")) {
+        return bad("unsupported format line '" + line + "'");
+      }
+      format = t[1];
+    } else if (t[0] == "element") {
+      PlyElement e;
+      if (t.size() != 3 || !parseCount(t[2], e.count)) {
+        return bad("'" + line + "': an element needs a name and a non-negative integer count");
+      }
+      if (e.count > kMaxPoints) return bad("'" + line + "': more than " + std::to_string(kMaxPoints) + " entries");
+      e.name = t[1];
+      elements.push_back(e);
+    } else if (t[0] == "property") {
+      if (elements.empty()) return bad("property before any element");
+      PlyProperty p;
+      bool ok = false;
+      if (t.size() == 5 && t[1] == "list") {
+        p.list = true;
+        ok = plyType(t[2], p.count_type) && plyType(t[3], p.type);
+        p.name = t[4];
+      } else if (t.size() == 3) {
+        ok = plyType(t[1], p.type);
+        p.name = t[2];
+      }
+      if (!ok) return bad("unsupported property line '" + line + "'");
+      elements.back().properties.push_back(p);
+    } else {
+      return bad("unknown header line '" + line + "'");
+    }
+  }
+  if (format.empty()) return bad("no format line");
+  const PlyElement* vertex = nullptr;
+  for (const auto& e : elements) {
+    if (e.name == "vertex") vertex = &e;
+  }
+  if (!vertex) return bad("no vertex element");
+  int xyz[3] = {-1, -1, -1};
+  for (size_t i = 0; i < vertex->properties.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      if (!vertex->properties[i].list && vertex->properties[i].name == std::string(1, static_cast<char>('x' + a))) {
+        xyz[a] = static_cast<int>(i);
+      }
+    }
+  }
+  if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the ply file has no x/y/z fields"};
+  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
+  Cloud::Ptr cloud;
+  auto tooMany = [&](uint64_t at_most) {
+    return bad("the header says " + std::to_string(vertex->count) + " vertices but the data holds at most " +
+               std::to_string(at_most));
+  };
+  if (format == "ascii") {
+    const uint64_t at_most = remaining / (2 * vertex->properties.size()) + 1;
+    if (vertex->count > at_most) return tooMany(at_most);
+    cloud = *makeCloud(vertex->count);
+    TextScanner scan(d, pos);
+    for (const auto& e : elements) {
+      for (uint64_t k = 0; k < e.count; ++k) {
+        if (&e != vertex) {  // one line per entry
+          if (scan.atEnd()) return bad("element '" + e.name + "' is truncated");
+          scan.endLine();
+          continue;
+        }
+        float out[3] = {0, 0, 0};
+        for (size_t i = 0; i < e.properties.size(); ++i) {
+          double v = 0.0;
+          if (!scan.number(v)) {
+            return bad("vertex " + std::to_string(k) + " of " + std::to_string(e.count) +
+                       " is missing or not a number (truncated file?)");
+          }
+          uint64_t items = 0;
+          if (e.properties[i].list) {
+            if (!(v >= 0.0 && v < 1e6)) return bad("bad list length");
+            items = static_cast<uint64_t>(v);
+            for (uint64_t j = 0; j < items; ++j) {
+              if (!scan.number(v)) return bad("truncated list");
+            }
+            continue;
+          }
+          for (int a = 0; a < 3; ++a) {
+            if (static_cast<int>(i) == xyz[a]) out[a] = static_cast<float>(v);
+          }
+        }
+        (*cloud)[k] = pcl::PointXYZ(out[0], out[1], out[2]);
+      }
+      if (&e == vertex) break;
+    }
+    return cloud;
+  }
+  const bool swap = format == "binary_big_endian";
+  const auto* base = reinterpret_cast<const unsigned char*>(d.data() + pos);
+  size_t at = 0;
+  for (const auto& e : elements) {
+    size_t fixed = 0;
+    bool has_list = false;
+    for (const auto& p : e.properties) {
+      fixed += p.list ? scalarSize(p.count_type) : scalarSize(p.type);
+      has_list |= p.list;
+    }
+    if (&e == vertex) {
+      if (fixed == 0) return tooMany(0);
+      if (vertex->count > (remaining - at) / fixed) return tooMany((remaining - at) / fixed);
+      cloud = *makeCloud(vertex->count);
+    } else if (!has_list) {
+      if (fixed != 0 && e.count > (remaining - at) / fixed) return bad("element '" + e.name + "' is truncated");
+      at += static_cast<size_t>(e.count) * fixed;
+      continue;
+    }
+    for (uint64_t k = 0; k < e.count; ++k) {
+      float out[3] = {0, 0, 0};
+      for (size_t i = 0; i < e.properties.size(); ++i) {
+        const PlyProperty& p = e.properties[i];
+        const size_t size = p.list ? scalarSize(p.count_type) : scalarSize(p.type);
+        if (size > remaining - at) return bad("element '" + e.name + "' is truncated");
+        const double v = readScalar(base + at, p.list ? p.count_type : p.type, swap);
+        at += size;
+        if (p.list) {
+          if (!(v >= 0.0)) return bad("bad list length in element '" + e.name + "'");
+          const double bytes = v * static_cast<double>(scalarSize(p.type));
+          if (bytes > static_cast<double>(remaining - at)) return bad("element '" + e.name + "' is truncated");
+          at += static_cast<size_t>(bytes);
+          continue;
+        }
+        for (int a = 0; a < 3; ++a) {
+          if (static_cast<int>(i) == xyz[a]) out[a] = static_cast<float>(v);
+        }
+      }
+      if (&e == vertex) (*cloud)[k] = pcl::PointXYZ(out[0], out[1], out[2]);
+    }
+    if (&e == vertex) break;
+  }
+  return cloud;
+}
+
+// ------------------------------------------------------------------------------------------------ JSON, PNG
 
 void appendVector(std::ostringstream& os, const Eigen::Vector3d& v) {
   os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
@@ -70,59 +628,103 @@ std::string escape(const std::string& text) {
   return out;
 }
 
-cv::Scalar segmentColour(uint32_t id) {
-  // Golden-ratio hues, avoiding red (rejected points) and white (candidates).
+using Rgb = std::array<uint8_t, 3>;
+
+Rgb segmentColour(uint32_t id) {
+  // Golden-ratio hues, avoiding red (rejected points) and white (candidates); HSV (s 200/255, v 230/255) to RGB.
   const double hue = std::fmod(40.0 + id * 137.508, 300.0) + 30.0;
-  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar(hue / 2.0, 200, 230));
-  cv::Mat bgr;
-  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
-  const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
-  return cv::Scalar(c[0], c[1], c[2]);
+  const double v = 230.0, s = 200.0 / 255.0;
+  const double c = v * s;
+  const double h = hue / 60.0;
+  const double x = c * (1.0 - std::abs(std::fmod(h, 2.0) - 1.0));
+  double r = 0, g = 0, b = 0;
+  if (h < 1)
+    r = c, g = x;
+  else if (h < 2)
+    r = x, g = c;
+  else if (h < 3)
+    g = c, b = x;
+  else if (h < 4)
+    g = x, b = c;
+  else if (h < 5)
+    r = x, b = c;
+  else
+    r = c, b = x;
+  const double m = v - c;
+  return {static_cast<uint8_t>(std::lround(r + m)), static_cast<uint8_t>(std::lround(g + m)),
+          static_cast<uint8_t>(std::lround(b + m))};
 }
 
-// PCL's readers crash on some malformed headers, so the header is checked before PCL sees the file.
-Status checkHeader(const std::string& path, const std::string& ext) {
-  constexpr int kMaxHeaderLines = 200;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{path + ": cannot open file"};
-  bool magic = false, fields = false, end = false;
-  std::string line;
-  for (int n = 0; n < kMaxHeaderLines && std::getline(in, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream tokens(line);
-    std::string key;
-    tokens >> key;
-    if (ext == "ply") {
-      if (n == 0) magic = key == "ply";
-      if (key == "property") {
-        std::string type, name;
-        tokens >> type >> name;
-        fields |= name == "x";
-      }
-      if (key == "end_header") {
-        end = true;
-        break;
-      }
-    } else {
-      magic |= key == "VERSION";
-      if (key == "FIELDS") {
-        std::string name;
-        bool x = false, y = false, z = false;
-        while (tokens >> name) {
-          x |= name == "x";
-          y |= name == "y";
-          z |= name == "z";
-        }
-        fields = x && y && z;
-      }
-      if (key == "DATA") {
-        end = true;
-        break;
+struct Image {
+  int width, height;
+  std::vector<uint8_t> rgb;
+  Image(int w, int h) : width(w), height(h), rgb(static_cast<size_t>(w) * h * 3, 0) {}
+  void set(int u, int v, const Rgb& c) {
+    if (u < 0 || v < 0 || u >= width || v >= height) return;
+    std::memcpy(&rgb[(static_cast<size_t>(v) * width + u) * 3], c.data(), 3);
+  }
+  void line(int u0, int v0, int u1, int v1, const Rgb& c) {
+    const int du = std::abs(u1 - u0), dv = -std::abs(v1 - v0);
+    const int su = u0 < u1 ? 1 : -1, sv = v0 < v1 ? 1 : -1;
+    for (int err = du + dv;;) {
+      set(u0, v0, c);
+      if (u0 == u1 && v0 == v1) break;
+      const int e2 = 2 * err;
+      if (e2 >= dv) err += dv, u0 += su;
+      if (e2 <= du) err += du, v0 += sv;
+    }
+  }
+  void disc(int u, int v, int r, const Rgb& c) {
+    for (int dv = -r; dv <= r; ++dv) {
+      for (int du = -r; du <= r; ++du) {
+        if (du * du + dv * dv <= r * r) set(u + du, v + dv, c);
       }
     }
   }
-  if (!magic || !end) return Error{path + ": not a valid " + ext + " file (header not recognised)"};
-  if (!fields) return Error{path + ": the " + ext + " file has no x/y/z fields"};
+};
+
+void appendChunk(std::string& png, const char* type, const std::string& data) {
+  const uint32_t n = static_cast<uint32_t>(data.size());
+  const unsigned char len[4] = {static_cast<unsigned char>(n >> 24), static_cast<unsigned char>(n >> 16),
+                                static_cast<unsigned char>(n >> 8), static_cast<unsigned char>(n)};
+  png.append(reinterpret_cast<const char*>(len), 4);
+  const std::string body = std::string(type, 4) + data;
+  png += body;
+  const uLong crc = crc32(0L, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()));
+  const unsigned char c[4] = {static_cast<unsigned char>(crc >> 24), static_cast<unsigned char>(crc >> 16),
+                              static_cast<unsigned char>(crc >> 8), static_cast<unsigned char>(crc)};
+  png.append(reinterpret_cast<const char*>(c), 4);
+}
+
+Status writePng(const Image& image, const std::string& path) {
+  std::string raw;
+  raw.reserve(static_cast<size_t>(image.height) * (image.width * 3 + 1));
+  for (int v = 0; v < image.height; ++v) {
+    raw += '\0';  // filter: none
+    raw.append(reinterpret_cast<const char*>(&image.rgb[static_cast<size_t>(v) * image.width * 3]),
+               static_cast<size_t>(image.width) * 3);
+  }
+  uLongf size = compressBound(static_cast<uLong>(raw.size()));
+  std::string packed(size, '\0');
+  if (compress2(reinterpret_cast<Bytef*>(packed.data()), &size, reinterpret_cast<const Bytef*>(raw.data()),
+                static_cast<uLong>(raw.size()), 6) != Z_OK) {
+    return Error{path + ": cannot compress the image"};
+  }
+  packed.resize(size);
+  std::string png("\x89PNG\r\n\x1a\n", 8);
+  std::string header(13, '\0');
+  for (int i = 0; i < 4; ++i) {
+    header[i] = static_cast<char>(static_cast<uint32_t>(image.width) >> (24 - 8 * i));
+    header[4 + i] = static_cast<char>(static_cast<uint32_t>(image.height) >> (24 - 8 * i));
+  }
+  header[8] = 8;  // bit depth
+  header[9] = 2;  // colour type: RGB
+  appendChunk(png, "IHDR", header);
+  appendChunk(png, "IDAT", packed);
+  appendChunk(png, "IEND", "");
+  std::ofstream out(path, std::ios::binary);
+  out.write(png.data(), static_cast<std::streamsize>(png.size()));
+  if (!out) return Error{path + ": cannot write the image"};
   return Status::Ok();
 }
 
@@ -130,13 +732,9 @@ Status checkHeader(const std::string& path, const std::string& ext) {
 
 Result<Cloud::Ptr> loadCloud(const std::string& path) {
   const std::string ext = lowerExtension(path);
-  if (ext != "pcd" && ext != "ply") return loadXyzText(path);
-  if (auto status = checkHeader(path, ext); !status) return Error{status.error()};
-  auto cloud = std::make_shared<Cloud>();
-  // PCL prints its own diagnostics; the return code decides.
-  const int status = ext == "pcd" ? pcl::io::loadPCDFile(path, *cloud) : pcl::io::loadPLYFile(path, *cloud);
-  if (status < 0) return Error{path + ": cannot read the " + ext + " file (malformed, or no x/y/z fields)"};
-  return cloud;
+  if (ext == "pcd") return loadPcd(path);
+  if (ext == "ply") return loadPly(path);
+  return loadXyzText(path);
 }
 
 std::string toJson(const LeafSegmentation& result) {
@@ -148,7 +746,8 @@ std::string toJson(const LeafSegmentation& result) {
     os << (i ? ",\n" : "\n") << "    {\"id\": " << s.id << ", \"points\": " << s.points
        << ", \"area_m2\": " << s.area_m2 << ", \"centroid\": ";
     appendVector(os, s.centroid);
-    os << '}';
+    os << ", \"length_m\": " << s.length_m << ", \"width_m\": " << s.width_m << ", \"elongation\": " << s.elongation
+       << '}';
   }
   os << (result.segments.empty() ? "],\n" : "\n  ],\n") << "  \"candidates\": [";
   for (size_t i = 0; i < result.candidates.size(); ++i) {
@@ -157,7 +756,10 @@ std::string toJson(const LeafSegmentation& result) {
     appendVector(os, c.position);
     os << ", \"normal\": ";
     appendVector(os, c.normal);
-    os << ", \"rms_m\": " << c.rms_m << ", \"supervoxel_points\": " << c.supervoxel_points << '}';
+    os << ", \"rms_m\": " << c.rms_m << ", \"supervoxel_points\": " << c.supervoxel_points
+       << ", \"patch_radius_m\": " << c.patch_radius_m << ", \"patch_rms_m\": " << c.patch_rms_m
+       << ", \"patch_curvature_per_m\": " << c.patch_curvature_per_m << ", \"edge_distance_m\": " << c.edge_distance_m
+       << ", \"score\": " << c.score << '}';
   }
   const auto& t = result.timings;
   os << (result.candidates.empty() ? "],\n" : "\n  ],\n") << "  \"timing_ms\": {\"preprocess\": " << t.preprocess_ms
@@ -166,7 +768,23 @@ std::string toJson(const LeafSegmentation& result) {
      << ", \"total\": " << t.total_ms << "},\n";
   os << "  \"points\": " << (result.cloud ? result.cloud->size() : 0) << ",\n";
   os << "  \"rejected_clusters\": {\"size\": " << result.rejected_clusters_size
-     << ", \"position\": " << result.rejected_clusters_position << "},\n";
+     << ", \"position\": " << result.rejected_clusters_position << ", \"shape\": " << result.rejected_clusters_shape
+     << "},\n";
+  const auto& r = result.rejected_candidates;
+  os << "  \"rejected_candidates\": {\"small_or_rough_supervoxel\": " << r.small_or_rough_supervoxel
+     << ", \"near_edge\": " << r.near_edge << ", \"rough_patch\": " << r.rough_patch
+     << ", \"curved_patch\": " << r.curved_patch << ", \"tilted\": " << r.tilted << "},\n";
+  const auto& f = result.figures;
+  os << "  \"measured\": {\"spacing_m\": " << f.spacing_m << ", \"noise_m\": " << f.noise_m
+     << ", \"samples\": " << f.samples << "},\n";
+  const auto& u = result.parameters;
+  os << "  \"parameters\": {\"auto_resolution\": " << (u.auto_resolution ? "true" : "false")
+     << ", \"voxel_size_m\": " << u.voxel_size_m << ", \"normal_neighbours\": " << u.normal_neighbours
+     << ", \"rg_neighbours\": " << u.rg_neighbours << ", \"min_cluster_points\": " << u.min_cluster_points
+     << ", \"max_cluster_points\": " << u.max_cluster_points
+     << ", \"sv_voxel_resolution_m\": " << u.sv_voxel_resolution_m
+     << ", \"sv_seed_resolution_m\": " << u.sv_seed_resolution_m << ", \"sv_min_points\": " << u.sv_min_points
+     << ", \"max_plane_rms_m\": " << u.max_plane_rms_m << ", \"patch_radius_m\": " << u.patch_radius_m << "},\n";
   os << "  \"warnings\": [";
   for (size_t i = 0; i < result.warnings.size(); ++i) os << (i ? ", " : "") << '"' << escape(result.warnings[i]) << '"';
   os << "],\n  \"empty_reason\": \"" << escape(result.empty_reason) << "\"\n}\n";
@@ -190,41 +808,40 @@ Status writeTopViewPng(const LeafSegmentation& result, const std::string& path, 
   const int width = static_cast<int>((x_hi - x_lo) / scale) + 2 * kMarginPixels + 1;
   const int height = static_cast<int>((y_hi - y_lo) / scale) + 2 * kMarginPixels + 1;
   auto pixel = [&](double x, double y) {
-    return cv::Point(static_cast<int>((x - x_lo) / scale) + kMarginPixels,
-                     height - 1 - (static_cast<int>((y - y_lo) / scale) + kMarginPixels));
+    return std::array<int, 2>{static_cast<int>((x - x_lo) / scale) + kMarginPixels,
+                              height - 1 - (static_cast<int>((y - y_lo) / scale) + kMarginPixels)};
   };
-  cv::Mat image(height, width, CV_8UC3, cv::Scalar(0, 0, 0));
-  cv::Mat top(height, width, CV_32F, cv::Scalar(-std::numeric_limits<float>::max()));
+  Image image(width, height);
+  std::vector<float> top(static_cast<size_t>(width) * height, -std::numeric_limits<float>::max());
   // Highest point wins, as seen from above; a point covers about one voxel.
   const int radius = std::max(0, static_cast<int>(std::lround(0.5 * 0.001 / scale)));
+  const Rgb red = {255, 0, 0};
   for (size_t i = 0; i < result.cloud->size(); ++i) {
     const auto& p = (*result.cloud)[i];
-    const cv::Point c = pixel(p.x, p.y);
+    const auto c = pixel(p.x, p.y);
     const int label = i < result.labels.size() ? result.labels[i] : -1;
-    const cv::Scalar colour = label >= 0 ? segmentColour(static_cast<uint32_t>(label)) : cv::Scalar(0, 0, 255);
+    const Rgb colour = label >= 0 ? segmentColour(static_cast<uint32_t>(label)) : red;
     for (int dy = -radius; dy <= radius; ++dy) {
       for (int dx = -radius; dx <= radius; ++dx) {
-        const int u = c.x + dx, v = c.y + dy;
-        if (u < 0 || v < 0 || u >= width || v >= height || top.at<float>(v, u) > p.z) continue;
-        top.at<float>(v, u) = p.z;
-        image.at<cv::Vec3b>(v, u) = cv::Vec3b(colour[0], colour[1], colour[2]);
+        const int u = c[0] + dx, v = c[1] + dy;
+        if (u < 0 || v < 0 || u >= width || v >= height) continue;
+        float& z = top[static_cast<size_t>(v) * width + u];
+        if (z > p.z) continue;
+        z = p.z;
+        image.set(u, v, colour);
       }
     }
   }
   const int dot = std::max(2, static_cast<int>(std::lround(0.0015 / scale)));
   const double arrow_m = 0.01;
+  const Rgb white = {255, 255, 255};
   for (const auto& c : result.candidates) {
-    const cv::Point from = pixel(c.position.x(), c.position.y());
-    const cv::Point to = pixel(c.position.x() + arrow_m * c.normal.x(), c.position.y() + arrow_m * c.normal.y());
-    cv::line(image, from, to, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-    cv::circle(image, from, dot, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA);
+    const auto from = pixel(c.position.x(), c.position.y());
+    const auto to = pixel(c.position.x() + arrow_m * c.normal.x(), c.position.y() + arrow_m * c.normal.y());
+    image.line(from[0], from[1], to[0], to[1], white);
+    image.disc(from[0], from[1], dot, white);
   }
-  try {
-    if (!cv::imwrite(path, image)) return Error{path + ": cannot write the image"};
-  } catch (const cv::Exception& e) {
-    return Error{path + ": cannot write the image: " + e.what()};
-  }
-  return Status::Ok();
+  return writePng(image, path);
 }
 
 }  // namespace leaf_probe

@@ -1,10 +1,5 @@
 #include "leaf_probe/perception/leaf_segmenter.h"
 
-#include <pcl/features/normal_3d.h>
-#include <pcl/search/kdtree.h>
-#include <pcl/segmentation/region_growing.h>
-#include <pcl/segmentation/supervoxel_clustering.h>
-
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <atomic>
@@ -12,14 +7,17 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <queue>
 #include <sstream>
 #include <thread>
+#include <unordered_map>
 #include <utility>
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
+#include "leaf_segmenter_pcl.h"
 
 namespace leaf_probe {
 
@@ -126,20 +124,6 @@ Result<Prepared> prepare(const Cloud& input, const LeafSegmenterConfig& config, 
   return prepared;
 }
 
-// Median nearest-neighbour distance of a sample of points (the tree must hold `cloud`).
-double medianSpacing(const Cloud& cloud, const pcl::search::KdTree<pcl::PointXYZ>& tree) {
-  const size_t step = std::max<size_t>(1, cloud.size() / kSpacingSamples);
-  std::vector<float> spacing;
-  pcl::Indices k_indices(2);
-  std::vector<float> k_sqr(2);
-  for (size_t i = 0; i < cloud.size(); i += step) {
-    if (tree.nearestKSearch(cloud[i], 2, k_indices, k_sqr) == 2) spacing.push_back(std::sqrt(k_sqr[1]));
-  }
-  if (spacing.empty()) return 0.0;
-  std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
-  return spacing[spacing.size() / 2];
-}
-
 Status checkSpacing(double spacing, const LeafSegmenterConfig& config, std::vector<std::string>& warnings) {
   if (spacing > config.max_median_spacing_m) {
     return Error{"leaf segmentation: median point spacing is " + fmt(spacing) + " (limit " +
@@ -211,26 +195,6 @@ struct Clusters {
   size_t total = 0;
 };
 
-std::vector<pcl::PointIndices> pclRegionGrowing(const Cloud::Ptr& cloud, const Normals::Ptr& normals,
-                                                const LeafSegmenterConfig& config) {
-  pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
-  rg.setMinClusterSize(config.minClusterPoints());
-  rg.setMaxClusterSize(config.maxClusterPoints());
-  rg.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-  rg.setNumberOfNeighbours(static_cast<unsigned>(config.rg_neighbours));
-  rg.setInputCloud(cloud);
-  rg.setInputNormals(normals);
-  rg.setSmoothModeFlag(true);
-  rg.setSmoothnessThreshold(static_cast<float>(config.rg_smoothness_deg * kDegToRad));
-  rg.setCurvatureTestFlag(true);
-  rg.setCurvatureThreshold(static_cast<float>(config.rg_curvature_threshold));
-  rg.setResidualTestFlag(true);
-  rg.setResidualThreshold(static_cast<float>(config.rg_residual_threshold_m));
-  std::vector<pcl::PointIndices> clusters;
-  rg.extract(clusters);
-  return clusters;
-}
-
 Clusters filterClusters(std::vector<pcl::PointIndices> clusters, const Cloud::Ptr& cloud,
                         const LeafSegmenterConfig& config) {
   Clusters result;
@@ -256,79 +220,345 @@ Clusters filterClusters(std::vector<pcl::PointIndices> clusters, const Cloud::Pt
   return result;
 }
 
+// Points bucketed in cubic cells (sorted by cell key) for radius queries.
+class PointGrid {
+ public:
+  PointGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
+    entries_.reserve(subset.size());
+    for (int i : subset) entries_.push_back({key(cellOf(cloud[i].getVector3fMap())), i});
+    std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
+  }
+  /// Calls fn(index, squared distance) for every point within `radius` of q.
+  template <typename Fn>
+  void forEachWithin(const Eigen::Vector3f& q, double radius, Fn fn) const {
+    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius)));
+    const Eigen::Array3i hi = cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius)));
+    const float r2 = static_cast<float>(radius * radius);
+    for (int z = lo.z(); z <= hi.z(); ++z) {
+      for (int y = lo.y(); y <= hi.y(); ++y) {
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+          const uint64_t k = key(Eigen::Array3i(x, y, z));
+          auto it = std::lower_bound(entries_.begin(), entries_.end(), k,
+                                     [](const Entry& e, uint64_t v) { return e.key < v; });
+          for (; it != entries_.end() && it->key == k; ++it) {
+            const float d2 = (cloud_[it->index].getVector3fMap() - q).squaredNorm();
+            if (d2 <= r2) fn(it->index, d2);
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  struct Entry {
+    uint64_t key;
+    int index;
+  };
+  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const {
+    return (p.array().cast<double>() / cell_).floor().cast<int>();
+  }
+  static uint64_t key(const Eigen::Array3i& c) {
+    constexpr int64_t kOffset = 1 << 20;
+    auto part = [](int v) { return static_cast<uint64_t>((static_cast<int64_t>(v) + kOffset) & 0x1fffff); };
+    return (part(c.x()) << 42) | (part(c.y()) << 21) | part(c.z());
+  }
+  const Cloud& cloud_;
+  double cell_;
+  std::vector<Entry> entries_;
+};
+
+// Median spacing and noise of a sample of points: the nearest-neighbour distance and the RMS distance of the 16
+// nearest neighbours from their least-squares plane (corrected for the 3 fitted degrees of freedom).
+CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
+  constexpr int kNoiseNeighbours = 16;
+  CloudFigures figures;
+  if (cloud.size() < static_cast<size_t>(kNoiseNeighbours) + 1) return figures;
+  std::vector<int> all(cloud.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const size_t step = std::max<size_t>(1, cloud.size() / kSpacingSamples);
+  double cell = std::max(1e-4, cell_guess_m) * 2.0;
+  for (int attempt = 0; attempt < 6; ++attempt, cell *= 2.0) {
+    const PointGrid grid(cloud, all, cell);
+    std::vector<double> spacing, noise;
+    size_t short_of_neighbours = 0;
+    std::vector<std::pair<float, int>> near;
+    for (size_t i = 0; i < cloud.size(); i += step) {
+      near.clear();
+      grid.forEachWithin(cloud[i].getVector3fMap(), cell, [&](int j, float d2) { near.emplace_back(d2, j); });
+      if (near.size() < static_cast<size_t>(kNoiseNeighbours)) {
+        ++short_of_neighbours;
+        continue;
+      }
+      std::partial_sort(near.begin(), near.begin() + kNoiseNeighbours, near.end());
+      spacing.push_back(std::sqrt(near[1].first));
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (int k = 0; k < kNoiseNeighbours; ++k) mean += cloud[near[k].second].getVector3fMap().cast<double>();
+      mean /= kNoiseNeighbours;
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (int k = 0; k < kNoiseNeighbours; ++k) {
+        const Eigen::Vector3d d = cloud[near[k].second].getVector3fMap().cast<double>() - mean;
+        cov.noalias() += d * d.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+      noise.push_back(std::sqrt(std::max(0.0, solver.eigenvalues()(0)) / (kNoiseNeighbours - 3)));
+    }
+    // Most samples need their 16 neighbours inside the cell cube; otherwise the cells are too small.
+    if (short_of_neighbours * 4 > spacing.size() + short_of_neighbours) continue;
+    if (spacing.empty()) break;
+    auto median = [](std::vector<double>& v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    figures.samples = spacing.size();
+    figures.spacing_m = median(spacing);
+    figures.noise_m = median(noise);
+    return figures;
+  }
+  return figures;
+}
+
 struct PlaneFit {
   Eigen::Vector3d centroid;
   Eigen::Vector3d normal;
   double rms_m;
+  Eigen::Matrix3d axes;  ///< columns: normal, then the two in-plane axes (largest spread first)
 };
 
-PlaneFit fitPlane(const Cloud& cloud, const std::vector<int>& indices) {
+template <typename Points>
+PlaneFit fitPlanePoints(const Points& points) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (int i : indices) mean += cloud[i].getVector3fMap().cast<double>();
-  mean /= static_cast<double>(indices.size());
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
-  for (int i : indices) {
-    const Eigen::Vector3d d = cloud[i].getVector3fMap().cast<double>() - mean;
-    covariance.noalias() += d * d.transpose();
-  }
-  covariance /= static_cast<double>(indices.size());
+  for (const auto& p : points) covariance.noalias() += (p - mean) * (p - mean).transpose();
+  covariance /= static_cast<double>(points.size());
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+  PlaneFit fit;
+  fit.centroid = mean;
+  fit.normal = solver.eigenvectors().col(0);
   // The RMS point-to-plane distance of the least-squares plane is the root of the smallest eigenvalue.
-  return {mean, solver.eigenvectors().col(0), std::sqrt(std::max(0.0, solver.eigenvalues()(0)))};
+  fit.rms_m = std::sqrt(std::max(0.0, solver.eigenvalues()(0)));
+  fit.axes.col(0) = solver.eigenvectors().col(0);
+  fit.axes.col(1) = solver.eigenvectors().col(2);
+  fit.axes.col(2) = solver.eigenvectors().col(1);
+  return fit;
 }
 
-// VCCS on one segment, a plane fit per supervoxel, and the candidates it yields (in cloud coordinates).
-std::vector<ProbeTarget> segmentCandidates(const Cloud& cloud, const Normals* normals, const LeafSegmentInfo& segment,
-                                           const LeafSegmenterConfig& config, const Eigen::Vector3d& up) {
+PlaneFit fitPlane(const Cloud& cloud, const std::vector<int>& indices) {
+  std::vector<Eigen::Vector3d> points;
+  points.reserve(indices.size());
+  for (int i : indices) points.push_back(cloud[i].getVector3fMap().cast<double>());
+  return fitPlanePoints(points);
+}
+
+// Largest absolute principal curvature of the quadric h = a u^2 + b uv + c v^2 + d u + e v + f fitted to the
+// points in the plane's frame (u, v in-plane, h along the normal).
+double patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane) {
+  if (points.size() < 10) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d local = plane.axes.transpose() * (p - plane.centroid);
+    const double h = local(0), u = local(1), v = local(2);
+    Eigen::Matrix<double, 6, 1> row;
+    row << u * u, u * v, v * v, u, v, 1.0;
+    ata.noalias() += row * row.transpose();
+    atb.noalias() += row * h;
+  }
+  const Eigen::Matrix<double, 6, 1> q = ata.ldlt().solve(atb);
+  if (!q.allFinite()) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix2d hessian;
+  hessian << 2.0 * q(0), q(1), q(1), 2.0 * q(2);
+  const Eigen::Vector2d k = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(hessian).eigenvalues();
+  return std::max(std::abs(k(0)), std::abs(k(1)));
+}
+
+// Per point of the segment (same order as segment.indices): the distance to the segment's edge along the
+// surface. Edge points have an angular gap of more than 90 degrees among their segment neighbours within 2.5
+// voxels, projected on their tangent plane (as pcl::BoundaryEstimation); distances spread from them by Dijkstra
+// over the segment's shared neighbour lists.
+std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, const NeighbourLists& lists,
+                                 const std::vector<int>& labels, const LeafSegmentInfo& segment, double voxel_m) {
+  const size_t n = segment.indices.size();
+  std::vector<float> distance(n, std::numeric_limits<float>::infinity());
+  const double radius = 2.5 * voxel_m;
+  const PointGrid grid(cloud, segment.indices, radius);
+  using Item = std::pair<float, int>;  // distance, position in segment.indices
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  std::vector<float> angles;
+  for (size_t k = 0; k < n; ++k) {
+    const int i = segment.indices[k];
+    const Eigen::Vector3f p = cloud[i].getVector3fMap();
+    const Eigen::Vector3f normal = normals[i].getNormalVector3fMap();
+    const Eigen::Vector3f e1 = normal.unitOrthogonal();
+    const Eigen::Vector3f e2 = normal.cross(e1);
+    angles.clear();
+    grid.forEachWithin(p, radius, [&](int j, float d2) {
+      if (d2 <= 0.0f) return;
+      const Eigen::Vector3f d = cloud[j].getVector3fMap() - p;
+      angles.push_back(std::atan2(d.dot(e2), d.dot(e1)));
+    });
+    bool edge = angles.size() < 3;
+    if (!edge) {
+      std::sort(angles.begin(), angles.end());
+      float gap = angles.front() + 2.0f * static_cast<float>(M_PI) - angles.back();
+      for (size_t a = 1; a < angles.size(); ++a) gap = std::max(gap, angles[a] - angles[a - 1]);
+      edge = gap > 0.5f * static_cast<float>(M_PI);
+    }
+    if (edge) {
+      distance[k] = 0.0f;
+      queue.push({0.0f, static_cast<int>(k)});
+    }
+  }
+  // Position of each cloud index in the segment, for the neighbour lists.
+  const int id = static_cast<int>(segment.id);
+  std::unordered_map<int, int> position;
+  position.reserve(n * 2);
+  for (size_t k = 0; k < n; ++k) position[segment.indices[k]] = static_cast<int>(k);
+  while (!queue.empty()) {
+    const auto [d, k] = queue.top();
+    queue.pop();
+    if (d > distance[k]) continue;
+    const int i = segment.indices[k];
+    const int* row = lists.row(i);
+    const float* sqr = lists.sqrRow(i);
+    for (int j = 1; j < lists.counts[i]; ++j) {
+      if (labels[row[j]] != id) continue;
+      const int m = position[row[j]];
+      const float nd = d + std::sqrt(sqr[j]);
+      if (nd < distance[m]) {
+        distance[m] = nd;
+        queue.push({nd, m});
+      }
+    }
+  }
+  return distance;
+}
+
+struct SegmentCandidates {
+  std::vector<ProbeTarget> targets;
+  CandidateRejections rejected;
+};
+
+// VCCS on one segment and a plane fit per supervoxel (paper); then the probe-scale test at the supervoxel's most
+// central member: edge distance, patch flatness, curvature and tilt. `normals` may be null (plain pipeline: no
+// probe-scale test, the paper's target = the point closest to the supervoxel centroid).
+SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const NeighbourLists* lists,
+                                    const std::vector<int>& labels, const PointGrid* grid,
+                                    const LeafSegmentInfo& segment, const LeafSegmenterConfig& config,
+                                    const Eigen::Vector3d& up) {
+  SegmentCandidates out;
   auto sub_cloud = std::make_shared<Cloud>();
   sub_cloud->reserve(segment.indices.size());
   for (int i : segment.indices) sub_cloud->push_back(cloud[i]);
-  pcl::SupervoxelClustering<pcl::PointXYZ> vccs(static_cast<float>(config.sv_voxel_resolution_m),
-                                                static_cast<float>(config.sv_seed_resolution_m));
-  vccs.setUseSingleCameraTransform(config.sv_use_single_camera_transform);
-  vccs.setInputCloud(sub_cloud);
+  Normals::Ptr sub_normals;
   if (normals) {
-    auto sub_normals = std::make_shared<Normals>();
+    sub_normals = std::make_shared<Normals>();
     sub_normals->reserve(segment.indices.size());
     for (int i : segment.indices) sub_normals->push_back((*normals)[i]);
-    vccs.setNormalCloud(sub_normals);
   }
-  vccs.setSpatialImportance(static_cast<float>(config.sv_spatial_importance));
-  vccs.setNormalImportance(static_cast<float>(config.sv_normal_importance));
-  vccs.setColorImportance(static_cast<float>(config.sv_color_importance));
-  std::map<std::uint32_t, pcl::Supervoxel<pcl::PointXYZ>::Ptr> supervoxels;
-  vccs.extract(supervoxels);
-  const pcl::PointCloud<pcl::PointXYZL>::Ptr labeled = vccs.getLabeledCloud();
-
-  std::map<std::uint32_t, std::vector<int>> members;
-  for (size_t i = 0; i < labeled->size(); ++i) {
-    const std::uint32_t label = (*labeled)[i].label;
-    if (label != 0) members[label].push_back(static_cast<int>(i));
-  }
-  std::vector<ProbeTarget> candidates;
-  for (const auto& [label, indices] : members) {
-    if (indices.size() < static_cast<size_t>(std::max(3, config.sv_min_points))) continue;
+  const std::vector<std::vector<int>> supervoxels = detail::supervoxelMembers(sub_cloud, sub_normals, config);
+  const bool probe_scale = normals && lists && grid;
+  std::vector<float> edge;
+  if (probe_scale) edge = edgeDistances(cloud, *normals, *lists, labels, segment, config.voxel_size_m);
+  const double radius = config.patchRadius();
+  const double cos_tilt = std::cos(config.max_normal_tilt_deg * kDegToRad);
+  std::vector<Eigen::Vector3d> patch;
+  for (const auto& indices : supervoxels) {
+    if (indices.size() < static_cast<size_t>(std::max(3, config.sv_min_points))) {
+      ++out.rejected.small_or_rough_supervoxel;
+      continue;
+    }
     const PlaneFit plane = fitPlane(*sub_cloud, indices);
-    if (!(plane.rms_m < config.max_plane_rms_m)) continue;
-    int closest = indices.front();
+    if (!(plane.rms_m < config.max_plane_rms_m)) {
+      ++out.rejected.small_or_rough_supervoxel;
+      continue;
+    }
+    // Paper's target: the member closest to the centroid; probe-scale: the most central member (largest edge
+    // distance), closer to the centroid on ties.
+    int chosen = indices.front();
     float best = std::numeric_limits<float>::max();
+    float best_edge = -1.0f;
     const Eigen::Vector3f centroid = plane.centroid.cast<float>();
     for (int i : indices) {
       const float d = ((*sub_cloud)[i].getVector3fMap() - centroid).squaredNorm();
-      if (d < best) {
+      const float e = probe_scale ? std::min(edge[i], static_cast<float>(2.0 * radius)) : 0.0f;
+      if (e > best_edge || (e == best_edge && d < best)) {
         best = d;
-        closest = i;
+        best_edge = e;
+        chosen = i;
       }
     }
     ProbeTarget candidate;
     candidate.segment = segment.id;
-    candidate.position = (*sub_cloud)[closest].getVector3fMap().cast<double>();
+    candidate.position = (*sub_cloud)[chosen].getVector3fMap().cast<double>();
     candidate.normal = plane.normal.dot(up) < 0.0 ? -plane.normal : plane.normal;
     candidate.rms_m = plane.rms_m;
     candidate.supervoxel_points = indices.size();
-    candidates.push_back(candidate);
+    if (!probe_scale) {
+      out.targets.push_back(candidate);
+      continue;
+    }
+    candidate.edge_distance_m = std::isfinite(edge[chosen]) ? edge[chosen] : segment.length_m;
+    if (candidate.edge_distance_m < radius) {
+      ++out.rejected.near_edge;
+      continue;
+    }
+    // The patch holds every point of the cloud within the radius, whatever its segment: another organ inside the
+    // footprint makes it rough.
+    auto gather = [&](double r) {
+      patch.clear();
+      grid->forEachWithin(candidate.position.cast<float>(), r,
+                          [&](int j, float) { patch.push_back(cloud[j].getVector3fMap().cast<double>()); });
+    };
+    gather(radius);
+    const PlaneFit fit = fitPlanePoints(patch);
+    candidate.patch_rms_m = fit.rms_m;
+    candidate.patch_curvature_per_m = patchCurvature(patch, fit);
+    const Eigen::Vector3d normal = fit.normal.dot(up) < 0.0 ? -fit.normal : fit.normal;
+    if (!(fit.rms_m < config.max_plane_rms_m)) {
+      ++out.rejected.rough_patch;
+      continue;
+    }
+    if (!(candidate.patch_curvature_per_m <= config.max_patch_curvature_per_m)) {
+      ++out.rejected.curved_patch;
+      continue;
+    }
+    if (normal.dot(up) < cos_tilt) {
+      ++out.rejected.tilted;
+      continue;
+    }
+    candidate.normal = normal;
+    candidate.patch_radius_m = radius;
+    // Grow the patch while it stays flat and inside the leaf (up to twice the required radius).
+    for (double r = radius * 1.25; r <= 2.0 * radius + 1e-9 && r <= candidate.edge_distance_m; r += 0.25 * radius) {
+      gather(r);
+      if (!(fitPlanePoints(patch).rms_m < config.max_plane_rms_m)) break;
+      candidate.patch_radius_m = r;
+    }
+    candidate.score = candidate.patch_radius_m / radius + std::min(candidate.edge_distance_m, 3.0 * radius) / radius -
+                      candidate.patch_rms_m / config.max_plane_rms_m -
+                      candidate.patch_curvature_per_m / config.max_patch_curvature_per_m;
+    out.targets.push_back(candidate);
   }
-  return candidates;
+  std::stable_sort(out.targets.begin(), out.targets.end(),
+                   [](const ProbeTarget& a, const ProbeTarget& b) { return a.score > b.score; });
+  return out;
+}
+
+// Principal extents of a segment (4 sigma along the first two principal axes).
+void segmentShape(const Cloud& cloud, LeafSegmentInfo& segment) {
+  if (segment.indices.size() < 3) return;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  for (int i : segment.indices) {
+    const Eigen::Vector3d d = cloud[i].getVector3fMap().cast<double>() - segment.centroid;
+    covariance.noalias() += d * d.transpose();
+  }
+  covariance /= static_cast<double>(segment.indices.size());
+  const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(covariance).eigenvalues();
+  segment.length_m = 4.0 * std::sqrt(std::max(0.0, ev(2)));
+  segment.width_m = 4.0 * std::sqrt(std::max(0.0, ev(1)));
+  segment.elongation = segment.width_m > 0.0 ? segment.length_m / segment.width_m : 0.0;
 }
 
 LeafSegmentInfo makeSegment(const Cloud& cloud, std::vector<int> indices, uint32_t id, double voxel_size_m) {
@@ -339,6 +569,7 @@ LeafSegmentInfo makeSegment(const Cloud& cloud, std::vector<int> indices, uint32
   for (int i : indices) segment.centroid += cloud[i].getVector3fMap().cast<double>();
   segment.centroid /= static_cast<double>(std::max<size_t>(1, indices.size()));
   segment.indices = std::move(indices);
+  segmentShape(cloud, segment);
   return segment;
 }
 
@@ -349,12 +580,66 @@ void explainEmpty(LeafSegmentation& result, const Clusters& clusters, const Leaf
                           std::to_string(config.minClusterPoints()) + ".." + std::to_string(config.maxClusterPoints()) +
                           " points, " + std::to_string(clusters.rejected_position) + " outside the position box";
   } else if (result.candidates.empty()) {
-    result.empty_reason = "no probing candidate: no supervoxel of " + std::to_string(result.segments.size()) +
-                          " segment(s) has a plane-fit RMS below " + fmt(config.max_plane_rms_m) + " m";
+    const CandidateRejections& r = result.rejected_candidates;
+    result.empty_reason = "no probing candidate in " + std::to_string(result.segments.size()) +
+                          " segment(s): supervoxels too small or with a plane-fit RMS above " +
+                          fmt(config.max_plane_rms_m) + " m: " + std::to_string(r.small_or_rough_supervoxel) +
+                          "; probe patch (radius " + fmt(config.patchRadius()) + " m) near the edge " +
+                          std::to_string(r.near_edge) + ", rough " + std::to_string(r.rough_patch) + ", curved " +
+                          std::to_string(r.curved_patch) + ", tilted " + std::to_string(r.tilted);
   }
 }
 
 }  // namespace
+
+LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const CloudFigures& figures,
+                                         std::vector<std::string>* warnings) {
+  LeafSegmenterConfig c = base;
+  auto warn = [&](const std::string& text) {
+    if (warnings) warnings->push_back(text);
+  };
+  if (figures.samples == 0 || !(figures.spacing_m > 0.0)) {
+    warn("auto resolution: the point spacing could not be measured; the configured parameters are used");
+    return c;
+  }
+  // Voxel: the data's spacing when it is coarser than the configured voxel (a finer grid only adds empty cells).
+  const double spacing = std::ceil(figures.spacing_m * 1e4) * 1e-4;
+  if (spacing > 1.2 * base.voxel_size_m) c.voxel_size_m = spacing;
+  c.sv_voxel_resolution_m = c.voxel_size_m;
+  // Normals: the PCA normal of k points at spacing s with noise sigma errs by about 2 sqrt(pi) sigma / (s k)
+  // radians; k is chosen so that this is a quarter of the smoothness angle (never below the configured count).
+  const double smooth_rad = base.rg_smoothness_deg * kDegToRad;
+  const double ratio = figures.noise_m / c.voxel_size_m;
+  const int k_noise = static_cast<int>(std::ceil(2.0 * std::sqrt(M_PI) * ratio / (0.25 * smooth_rad)));
+  c.normal_neighbours = std::clamp(k_noise, base.normal_neighbours, 80);
+  c.exact_neighbours = c.exact_neighbours || c.normal_neighbours > base.normal_neighbours;
+  // Supervoxels: seeds at least 8 voxels and two probe patches apart; the minimum size keeps its area.
+  c.sv_seed_resolution_m = std::max({base.sv_seed_resolution_m, 8.0 * c.voxel_size_m, 2.0 * base.patchRadius()});
+  const double area_scale = (base.voxel_size_m / c.voxel_size_m) * (base.voxel_size_m / c.voxel_size_m);
+  c.sv_min_points = std::max(8, static_cast<int>(std::lround(base.sv_min_points * area_scale)));
+  // Flatness cannot be checked below the noise.
+  c.max_plane_rms_m = std::max(base.max_plane_rms_m, base.noise_rms_factor * figures.noise_m);
+  if (c.max_plane_rms_m > base.max_plane_rms_m) {
+    warn("auto resolution: measured noise " + fmt(figures.noise_m) + " m exceeds what the " +
+         fmt(base.max_plane_rms_m) + " m flatness limit can tell apart; the RMS limit is raised to " +
+         fmt(c.max_plane_rms_m) + " m (flatness is checked only to the noise)");
+  }
+  // Outside what the method can handle.
+  const double radius = base.patchRadius();
+  if (c.voxel_size_m > 0.4 * radius) {
+    warn("point spacing " + fmt(c.voxel_size_m) + " m is coarse for the probe patch (radius " + fmt(radius) +
+         " m): fewer than ~20 points per patch, flatness and curvature tests are unreliable");
+  }
+  if (figures.noise_m > 0.25 * radius) {
+    warn("noise " + fmt(figures.noise_m) + " m is large against the probe patch (radius " + fmt(radius) +
+         " m): tubes and leaves cannot be told apart reliably");
+  }
+  if (c.normal_neighbours >= 80) {
+    warn("noise " + fmt(figures.noise_m) + " m against spacing " + fmt(c.voxel_size_m) +
+         " m needs more than 80 neighbours per normal; region growing will fragment");
+  }
+  return c;
+}
 
 int LeafSegmenterConfig::minClusterPoints() const {
   const double scale = (kReferenceVoxelM / voxel_size_m) * (kReferenceVoxelM / voxel_size_m);
@@ -392,6 +677,13 @@ Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, cons
   r.read("threads", c.threads, 0, 256);
   r.read("max_extent_m", c.max_extent_m, 0.01, 1000.0);
   r.read("max_median_spacing_m", c.max_median_spacing_m, 1e-4, 10.0);
+  r.read("probe_footprint_m", c.probe_footprint_m, 0.0, 0.2);
+  r.read("patch_margin_m", c.patch_margin_m, 0.0, 0.1);
+  r.read("max_patch_curvature_per_m", c.max_patch_curvature_per_m, 0.0, 1e4);
+  r.read("max_normal_tilt_deg", c.max_normal_tilt_deg, 0.0, 90.0);
+  r.read("reject_narrow_segments", c.reject_narrow_segments);
+  r.read("auto_resolution", c.auto_resolution);
+  r.read("noise_rms_factor", c.noise_rms_factor, 0.5, 10.0);
   if (c.rg_min_cluster_points_at_1mm > c.rg_max_cluster_points_at_1mm) {
     r.fail("rg_min_cluster_points_at_1mm", "must not exceed rg_max_cluster_points_at_1mm");
   }
@@ -417,17 +709,45 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   if (!prepared) return Error{prepared.error()};
   result.cloud = prepared->cloud;
   result.warnings = std::move(prepared->warnings);
+  // The data's own spacing and noise decide the resolution-dependent parameters (auto) or are checked against them.
+  result.figures = measureFigures(*result.cloud, config_.voxel_size_m);
+  LeafSegmenterConfig config_used = config_;
+  if (config_.auto_resolution) {
+    config_used = deriveConfigFromData(config_, result.figures, &result.warnings);
+    if (config_used.voxel_size_m != config_.voxel_size_m) result.cloud = voxelGridFast(input, config_used.voxel_size_m);
+  } else if (result.figures.samples > 0) {
+    if (result.figures.spacing_m > 1.5 * config_.voxel_size_m ||
+        config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
+      result.warnings.push_back("measured spacing " + fmt(result.figures.spacing_m) + " m and noise " +
+                                fmt(result.figures.noise_m) + " m do not suit voxel_size_m " +
+                                fmt(config_.voxel_size_m) + " m / max_plane_rms_m " + fmt(config_.max_plane_rms_m) +
+                                " m; run with auto_resolution (segment_leaves --auto)");
+    }
+  }
+  const LeafSegmenterConfig& config = config_used;
+  EffectiveParameters& used = result.parameters;
+  used.auto_resolution = config.auto_resolution;
+  used.voxel_size_m = config.voxel_size_m;
+  used.normal_neighbours = config.normal_neighbours;
+  used.rg_neighbours = config.rg_neighbours;
+  used.min_cluster_points = config.minClusterPoints();
+  used.max_cluster_points = config.maxClusterPoints();
+  used.sv_voxel_resolution_m = config.sv_voxel_resolution_m;
+  used.sv_seed_resolution_m = config.sv_seed_resolution_m;
+  used.sv_min_points = config.sv_min_points;
+  used.max_plane_rms_m = config.max_plane_rms_m;
+  used.patch_radius_m = config.patchRadius();
   const Cloud::Ptr& cloud = result.cloud;
   result.labels.assign(cloud->size(), -1);
-  const int threads = threadCount(config_.threads);
-  const Eigen::Vector3d up = upVector(config_);
+  const int threads = threadCount(config.threads);
+  const Eigen::Vector3d up = upVector(config);
 
   result.timings.preprocess_ms = msSince(start);
   auto t = Clock::now();
   // One set of neighbour lists serves the spacing check, the normals and region growing.
   const NeighbourLists lists =
-      computeNeighbourLists(*cloud, config_.voxel_size_m, std::max(config_.normal_neighbours, config_.rg_neighbours),
-                            threads, config_.exact_neighbours);
+      computeNeighbourLists(*cloud, config.voxel_size_m, std::max(config.normal_neighbours, config.rg_neighbours),
+                            threads, config.exact_neighbours);
   std::vector<float> spacing;
   size_t sampled = 0;
   for (size_t i = 0; i < cloud->size(); i += std::max<size_t>(1, cloud->size() / kSpacingSamples)) {
@@ -437,15 +757,15 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   // Without exact neighbours the search stops a few voxels out: many lonely points mean a much coarser scan.
   if (spacing.size() * 2 < sampled) {
     result.warnings.push_back(std::to_string(sampled - spacing.size()) + " of " + std::to_string(sampled) +
-                              " sampled points have no neighbour within a few voxels of " + fmt(config_.voxel_size_m) +
+                              " sampled points have no neighbour within a few voxels of " + fmt(config.voxel_size_m) +
                               " m; set voxel_size_m to the scan resolution");
   } else if (!spacing.empty()) {
     std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
-    if (auto status = checkSpacing(spacing[spacing.size() / 2], config_, result.warnings); !status) {
+    if (auto status = checkSpacing(spacing[spacing.size() / 2], config, result.warnings); !status) {
       return Error{status.error()};
     }
   }
-  if (cloud->size() < static_cast<size_t>(config_.normal_neighbours) + 1) {
+  if (cloud->size() < static_cast<size_t>(config.normal_neighbours) + 1) {
     result.empty_reason = "no leaf segment: only " + std::to_string(cloud->size()) + " point(s) after the voxel grid";
     result.timings.total_ms = msSince(start);
     return result;
@@ -454,21 +774,21 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
 
   t = Clock::now();
   auto normals = std::make_shared<Normals>();
-  normalsFromLists(*cloud, lists, config_.normal_neighbours, up, threads, *normals);
+  normalsFromLists(*cloud, lists, config.normal_neighbours, up, threads, *normals);
   result.timings.normals_ms = msSince(t);
 
   t = Clock::now();
   RegionGrowingParams params;
-  params.neighbours = config_.rg_neighbours;
-  params.smoothness_deg = config_.rg_smoothness_deg;
-  params.curvature_threshold = config_.rg_curvature_threshold;
-  params.residual_threshold_m = config_.rg_residual_threshold_m;
+  params.neighbours = config.rg_neighbours;
+  params.smoothness_deg = config.rg_smoothness_deg;
+  params.curvature_threshold = config.rg_curvature_threshold;
+  params.residual_threshold_m = config.rg_residual_threshold_m;
   const SmoothRegions regions = growSmoothRegionLabels(*cloud, *normals, lists, params);
   // Only regions within the size limits become index lists (most regions are a few points of rough surfaces).
   std::vector<pcl::PointIndices> sized;
   std::vector<int> slot(regions.sizes.size(), -1);
   for (size_t r = 0; r < regions.sizes.size(); ++r) {
-    if (regions.sizes[r] < config_.minClusterPoints() || regions.sizes[r] > config_.maxClusterPoints()) continue;
+    if (regions.sizes[r] < config.minClusterPoints() || regions.sizes[r] > config.maxClusterPoints()) continue;
     slot[r] = static_cast<int>(sized.size());
     sized.emplace_back();
     sized.back().indices.reserve(static_cast<size_t>(regions.sizes[r]));
@@ -476,15 +796,21 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   for (size_t i = 0; i < regions.labels.size(); ++i) {
     if (slot[regions.labels[i]] >= 0) sized[slot[regions.labels[i]]].indices.push_back(static_cast<int>(i));
   }
-  Clusters clusters = filterClusters(std::move(sized), cloud, config_);
+  Clusters clusters = filterClusters(std::move(sized), cloud, config);
   clusters.total = regions.sizes.size();
   clusters.rejected_size = static_cast<size_t>(std::count(slot.begin(), slot.end(), -1));
   result.rejected_clusters_size = clusters.rejected_size;
   result.rejected_clusters_position = clusters.rejected_position;
   for (const auto& cluster : clusters.kept) {
     const auto id = static_cast<uint32_t>(result.segments.size());
-    result.segments.push_back(makeSegment(*cloud, cluster.indices, id, config_.voxel_size_m));
-    for (int i : cluster.indices) result.labels[i] = static_cast<int>(id);
+    LeafSegmentInfo segment = makeSegment(*cloud, cluster.indices, id, config.voxel_size_m);
+    // By shape: a segment narrower than the probe patch (rim strips, petioles, thin stems) cannot hold one.
+    if (config.reject_narrow_segments && segment.width_m < 2.0 * config.patchRadius()) {
+      ++result.rejected_clusters_shape;
+      continue;
+    }
+    for (int i : segment.indices) result.labels[i] = static_cast<int>(id);
+    result.segments.push_back(std::move(segment));
   }
   result.timings.region_growing_ms = msSince(t);
 
@@ -494,16 +820,26 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
   std::sort(order.begin(), order.end(),
             [&](size_t a, size_t b) { return result.segments[a].points > result.segments[b].points; });
-  std::vector<std::vector<ProbeTarget>> per_segment(result.segments.size());
+  std::vector<SegmentCandidates> per_segment(result.segments.size());
+  std::vector<int> all(cloud->size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const PointGrid grid(*cloud, all, config.patchRadius());
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    per_segment[s] = segmentCandidates(*cloud, normals.get(), result.segments[s], config_, up);
+    per_segment[s] =
+        segmentCandidates(*cloud, normals.get(), &lists, result.labels, &grid, result.segments[s], config, up);
   });
-  for (auto& candidates : per_segment) {
-    result.candidates.insert(result.candidates.end(), candidates.begin(), candidates.end());
+  for (auto& found : per_segment) {
+    result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
+    CandidateRejections& r = result.rejected_candidates;
+    r.small_or_rough_supervoxel += found.rejected.small_or_rough_supervoxel;
+    r.near_edge += found.rejected.near_edge;
+    r.rough_patch += found.rejected.rough_patch;
+    r.curved_patch += found.rejected.curved_patch;
+    r.tilted += found.rejected.tilted;
   }
   result.timings.supervoxels_ms = msSince(t);
-  explainEmpty(result, clusters, config_);
+  explainEmpty(result, clusters, config);
   result.timings.total_ms = msSince(start);
   return result;
 }
@@ -517,12 +853,8 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
   const Cloud::Ptr& cloud = result.cloud;
   result.labels.assign(cloud->size(), -1);
   const Eigen::Vector3d up = upVector(config);
-  {
-    pcl::search::KdTree<pcl::PointXYZ> tree;
-    tree.setInputCloud(cloud);
-    if (auto status = checkSpacing(medianSpacing(*cloud, tree), config, result.warnings); !status) {
-      return Error{status.error()};
-    }
+  if (auto status = checkSpacing(detail::pclMedianSpacing(cloud, kSpacingSamples), config, result.warnings); !status) {
+    return Error{status.error()};
   }
   if (cloud->size() < static_cast<size_t>(config.normal_neighbours) + 1) {
     result.empty_reason = "no leaf segment: too few points";
@@ -532,16 +864,12 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
 
   auto t = Clock::now();
   auto normals = std::make_shared<Normals>();
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimator;
-  estimator.setInputCloud(cloud);
-  estimator.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
-  estimator.setKSearch(config.normal_neighbours);
-  estimator.compute(*normals);
+  detail::pclNormals(cloud, config.normal_neighbours, *normals);
   orientNormals(*normals, up);
   result.timings.normals_ms = msSince(t);
 
   t = Clock::now();
-  const Clusters clusters = filterClusters(pclRegionGrowing(cloud, normals, config), cloud, config);
+  const Clusters clusters = filterClusters(detail::pclRegionGrowing(cloud, normals, config), cloud, config);
   for (const auto& cluster : clusters.kept) {
     const auto id = static_cast<uint32_t>(result.segments.size());
     result.segments.push_back(makeSegment(*cloud, cluster.indices, id, config.voxel_size_m));
@@ -551,8 +879,8 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
 
   t = Clock::now();
   for (const auto& segment : result.segments) {
-    auto candidates = segmentCandidates(*cloud, nullptr, segment, config, up);
-    result.candidates.insert(result.candidates.end(), candidates.begin(), candidates.end());
+    auto found = segmentCandidates(*cloud, nullptr, nullptr, result.labels, nullptr, segment, config, up);
+    result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
   }
   result.timings.supervoxels_ms = msSince(t);
   explainEmpty(result, clusters, config);

@@ -1,3 +1,6 @@
+// PCL's algorithm templates are instantiated here (not taken from libpcl_features/filters/segmentation, whose
+// load-time relocations cost ~50 ms per process start): the perception library links PCL's small core only.
+#define PCL_NO_PRECOMPILE
 #include "leaf_probe/perception/sweep_assembler.h"
 
 #include <pcl/filters/voxel_grid.h>

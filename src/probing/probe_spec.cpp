@@ -8,6 +8,7 @@ namespace {
 constexpr double kMinApproachAngleDeg = 30.0;  // flatter than this the probe body would touch the leaf
 constexpr double kMaxStandoffM = 0.1;
 constexpr double kMaxDwellS = 600.0;
+constexpr double kMaxFootprintM = 0.2;
 }  // namespace
 
 Result<std::map<std::string, ProbeSpec>> loadProbeSpecs(const YAML::Node& root, const std::string& file) {
@@ -25,6 +26,7 @@ Result<std::map<std::string, ProbeSpec>> loadProbeSpecs(const YAML::Node& root, 
       r.read("approach_angle_deg", spec.approach_angle_deg, kMinApproachAngleDeg, 90.0);
       r.read("standoff_m", spec.standoff_m, 0.0, kMaxStandoffM);
       r.read("dwell_s", spec.dwell_s, 0.0, kMaxDwellS);
+      r.read("footprint_diameter_m", spec.footprint_diameter_m, 0.0, kMaxFootprintM);
       specs[name] = spec;
     }
   }

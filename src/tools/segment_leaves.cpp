@@ -1,5 +1,6 @@
 // segment_leaves: leaf segmentation and probing candidates of one plant cloud (docs/perception.md).
 //   segment_leaves --cloud plant.pcd --out result.json [--config config/perception.yaml] [--image top.png]
+//                  [--auto] [--probe raman_6mm [--probes config/probes.yaml]]
 #include <boost/program_options.hpp>
 #include <fstream>
 #include <iostream>
@@ -13,7 +14,7 @@ namespace po = boost::program_options;
 
 int main(int argc, char** argv) {
   std::string cloud_path, out_path, config_path = leaf_probe::packageDir() + "/config/perception.yaml";
-  std::string image_path;
+  std::string image_path, probe_name, probes_path = leaf_probe::packageDir() + "/config/probes.yaml";
   double pixel_m = 0.0005;
   po::options_description options("segment_leaves: leaf segments and probing candidates of a plant cloud (metres)");
   options.add_options()("help,h", "show this help")("cloud", po::value(&cloud_path)->required(),
@@ -21,7 +22,10 @@ int main(int argc, char** argv) {
       "out", po::value(&out_path)->required(), "output JSON file")("config", po::value(&config_path),
                                                                    "perception YAML (section leaf_segmentation)")(
       "image", po::value(&image_path), "optional top-view PNG (segments coloured, rejected red, candidates white)")(
-      "pixel-m", po::value(&pixel_m), "top-view pixel size in metres (default 0.0005)");
+      "pixel-m", po::value(&pixel_m), "top-view pixel size in metres (default 0.0005)")(
+      "auto", "derive voxel size, neighbours, supervoxel sizes and the RMS limit from the cloud's spacing and noise")(
+      "probe", po::value(&probe_name), "probe name in the probes file: its footprint_diameter_m sets the patch size")(
+      "probes", po::value(&probes_path), "probe specifications (default config/probes.yaml)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, options), vm);
@@ -43,6 +47,27 @@ int main(int argc, char** argv) {
   if (!config) {
     std::cerr << "segment_leaves: " << config.error() << "\n";
     return 2;
+  }
+  if (vm.count("auto")) config->auto_resolution = true;
+  if (!probe_name.empty()) {
+    // Only the footprint is needed here; the probing library validates the whole file (shipped_config_test).
+    auto probes = leaf_probe::loadYamlFile(probes_path);
+    if (!probes) {
+      std::cerr << "segment_leaves: " << probes.error() << "\n";
+      return 2;
+    }
+    const YAML::Node footprint = (*probes)["probes"][probe_name]["footprint_diameter_m"];
+    if (!footprint || !footprint.IsScalar()) {
+      std::cerr << "segment_leaves: " << probes_path << ": no probes." << probe_name << ".footprint_diameter_m\n";
+      return 2;
+    }
+    try {
+      config->probe_footprint_m = footprint.as<double>();
+    } catch (const YAML::Exception&) {
+      std::cerr << "segment_leaves: " << probes_path << ": probes." << probe_name
+                << ".footprint_diameter_m is not a number\n";
+      return 2;
+    }
   }
   auto cloud = leaf_probe::loadCloud(cloud_path);
   if (!cloud) {
@@ -69,7 +94,9 @@ int main(int argc, char** argv) {
     }
   }
   std::cout << (*cloud)->size() << " points -> " << result->cloud->size() << " voxels, " << result->segments.size()
-            << " segments, " << result->candidates.size() << " candidates in " << result->timings.total_ms << " ms -> "
+            << " segments, " << result->candidates.size() << " candidates in " << result->timings.total_ms << " ms"
+            << " (spacing " << result->figures.spacing_m << " m, noise " << result->figures.noise_m << " m, voxel "
+            << result->parameters.voxel_size_m << " m, RMS limit " << result->parameters.max_plane_rms_m << " m) -> "
             << out_path << "\n";
   return 0;
 }

@@ -1,8 +1,11 @@
 // Leaf segmentation and probing candidates (paper "Leaf segmentation and extraction of probing points and
-// directions", Tables 2 and 3): PCA normals, region growing with smoothness constraint (PCL), filtering by size
-// and position, VCCS supervoxels (PCL) per leaf segment, a plane fit per supervoxel, and a probing target (the
-// input point closest to the supervoxel centroid) with the plane normal as direction for every supervoxel whose
-// plane-fit RMS is small enough.
+// directions", Tables 2 and 3): PCA normals, region growing with smoothness constraint, filtering by size (and
+// optionally position), VCCS supervoxels per leaf segment and a plane fit per supervoxel; then a probe-scale test
+// of what the candidate is: a patch of the probe's footprint plus a margin around the most central point of the
+// supervoxel must be flat to the RMS limit, nearly planar (not a tube: stems, petioles, rims, stakes), face the
+// probe (normal within max_normal_tilt_deg of normal_up) and lie inside the leaf (distance to the segment's
+// edge); narrow segments (no room for the patch) are rejected. Resolution-dependent parameters can be derived
+// from the measured point spacing and noise (auto_resolution).
 //
 // The PCL algorithm headers stay in src/perception/leaf_segmenter.cpp; this header exposes plain structs.
 #pragma once
@@ -67,10 +70,59 @@ struct LeafSegmenterConfig {
   double max_extent_m = 20.0;
   double max_median_spacing_m = 0.05;
 
+  // Probe-scale candidate test. The patch radius is probe_footprint_m / 2 + patch_margin_m.
+  /// Diameter of the probe's footprint on the leaf (config/probes.yaml footprint_diameter_m of the probe used).
+  double probe_footprint_m = 0.015;
+  double patch_margin_m = 0.002;
+  /// Largest principal curvature over the patch (quadric fit): tubes (stems, petioles, rims, stakes) exceed it.
+  double max_patch_curvature_per_m = 30.0;
+  /// Largest angle between the patch normal and normal_up (the probe approaches from above).
+  double max_normal_tilt_deg = 70.0;
+  /// Segments narrower than the patch diameter (4 sigma across, PCA) cannot hold a candidate and are rejected.
+  bool reject_narrow_segments = true;
+
+  /// Derive voxel size, neighbour counts, supervoxel sizes and the RMS limit from the measured point spacing and
+  /// noise of the input (deriveConfigFromData); the figures are reported either way.
+  bool auto_resolution = false;
+  /// auto_resolution: the RMS limit is at least this many times the measured noise.
+  double noise_rms_factor = 1.5;
+
+  /// Patch radius of the probe-scale test.
+  double patchRadius() const { return 0.5 * probe_footprint_m + patch_margin_m; }
+
   /// Effective region-growing cluster limits at this config's voxel size.
   int minClusterPoints() const;
   int maxClusterPoints() const;
 };
+
+/// Point spacing and noise measured on a cloud (after the configured voxel grid).
+struct CloudFigures {
+  double spacing_m = 0.0;  ///< median nearest-neighbour distance
+  double noise_m = 0.0;    ///< median RMS distance of points from their local plane (16 nearest neighbours)
+  size_t samples = 0;
+};
+
+/// The parameters the segmenter ran with, as reported in the output.
+struct EffectiveParameters {
+  bool auto_resolution = false;
+  double voxel_size_m = 0.0;
+  int normal_neighbours = 0;
+  int rg_neighbours = 0;
+  int min_cluster_points = 0;
+  int max_cluster_points = 0;
+  double sv_voxel_resolution_m = 0.0;
+  double sv_seed_resolution_m = 0.0;
+  int sv_min_points = 0;
+  double max_plane_rms_m = 0.0;
+  double patch_radius_m = 0.0;
+};
+
+/// Resolution-dependent parameters for data of this spacing and noise: voxel = max(configured, spacing);
+/// normal neighbours enough for a normal error well inside the smoothness angle at this noise; exact neighbours;
+/// supervoxel voxel = voxel, seed >= 8 voxels and >= 2 patch radii; sv_min_points scaled by the voxel area; RMS
+/// limit >= noise_rms_factor x noise. Warnings say when the data is outside what the method can handle.
+LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const CloudFigures& figures,
+                                         std::vector<std::string>* warnings = nullptr);
 
 /// Reads the `leaf_segmentation` section of config/perception.yaml.
 Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, const std::string& file);
@@ -81,14 +133,34 @@ struct LeafSegmentInfo {
   double area_m2 = 0.0;  ///< points x voxel area
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   std::vector<int> indices;  ///< into LeafSegmentation::cloud
+  double length_m = 0.0;     ///< 4 sigma along the first principal axis
+  double width_m = 0.0;      ///< 4 sigma along the second
+  double elongation = 0.0;   ///< length / width
 };
 
 struct ProbeTarget {
   uint32_t segment = 0;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< an input point (closest to the supervoxel centroid)
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< fitted plane normal, oriented along normal_up
-  double rms_m = 0.0;
+  double rms_m = 0.0;                                  ///< plane-fit RMS of the supervoxel (paper)
   size_t supervoxel_points = 0;
+  /// Probe-scale patch around `position`: the largest radius (>= the required one) over which it stays flat to the
+  /// RMS limit, its RMS and largest principal curvature at the required radius, the distance to the segment's
+  /// edge (along the surface), and the ranking score (larger is better: large, flat, central).
+  double patch_radius_m = 0.0;
+  double patch_rms_m = 0.0;
+  double patch_curvature_per_m = 0.0;
+  double edge_distance_m = 0.0;
+  double score = 0.0;
+};
+
+/// Why supervoxels did not become candidates (counts).
+struct CandidateRejections {
+  size_t small_or_rough_supervoxel = 0;  ///< paper test: too few points or plane-fit RMS above the limit
+  size_t near_edge = 0;                  ///< edge distance below the patch radius
+  size_t rough_patch = 0;                ///< patch RMS above the limit
+  size_t curved_patch = 0;               ///< tube-like: principal curvature above the limit
+  size_t tilted = 0;                     ///< normal too far from normal_up
 };
 
 struct SegmentationTimings {
@@ -96,7 +168,7 @@ struct SegmentationTimings {
   double neighbours_ms = 0.0;  ///< shared k-nearest-neighbour lists (ours only; PCL's are inside its stages)
   double normals_ms = 0.0;
   double region_growing_ms = 0.0;
-  double supervoxels_ms = 0.0;  ///< supervoxels, plane fits and targets
+  double supervoxels_ms = 0.0;  ///< supervoxels, plane fits, probe-scale tests and targets
   double total_ms = 0.0;
 };
 
@@ -110,6 +182,10 @@ struct LeafSegmentation {
   SegmentationTimings timings;
   size_t rejected_clusters_size = 0;
   size_t rejected_clusters_position = 0;
+  size_t rejected_clusters_shape = 0;  ///< narrower than the probe patch
+  CandidateRejections rejected_candidates;
+  CloudFigures figures;
+  EffectiveParameters parameters;
   /// Why there are no segments or no candidates (empty otherwise), and other non-fatal findings.
   std::string empty_reason;
   std::vector<std::string> warnings;

@@ -18,9 +18,12 @@ struct ProbeSpec {
   double standoff_m = 0.006;
   /// How long the instrument measures once the probe is in place.
   double dwell_s = 1.0;
+  /// Diameter of the leaf area the instrument covers (lens spot, clip window); the leaf segmenter needs a flat
+  /// patch this large plus a margin (LeafSegmenterConfig::probe_footprint_m).
+  double footprint_diameter_m = 0.006;
 };
 
-/// Reads `probes: {name: {approach_angle_deg, standoff_m, dwell_s}, ...}`; fails on unknown keys or bad ranges.
+/// Reads `probes: {name: {approach_angle_deg, standoff_m, dwell_s, footprint_diameter_m}, ...}`; fails on unknown keys or bad ranges.
 Result<std::map<std::string, ProbeSpec>> loadProbeSpecs(const YAML::Node& root, const std::string& file);
 
 }  // namespace leaf_probe
