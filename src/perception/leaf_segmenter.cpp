@@ -64,6 +64,23 @@ void parallelFor(size_t n, int threads, Fn fn) {
   for (auto& t : pool) t.join();
 }
 
+detail::PclStageParams pclParams(const LeafSegmenterConfig& c) {
+  detail::PclStageParams p;
+  p.sv_voxel_resolution_m = c.sv_voxel_resolution_m;
+  p.sv_seed_resolution_m = c.sv_seed_resolution_m;
+  p.sv_spatial_importance = c.sv_spatial_importance;
+  p.sv_normal_importance = c.sv_normal_importance;
+  p.sv_color_importance = c.sv_color_importance;
+  p.sv_use_single_camera_transform = c.sv_use_single_camera_transform;
+  p.min_cluster_points = c.minClusterPoints();
+  p.max_cluster_points = c.maxClusterPoints();
+  p.rg_neighbours = c.rg_neighbours;
+  p.rg_smoothness_deg = c.rg_smoothness_deg;
+  p.rg_curvature_threshold = c.rg_curvature_threshold;
+  p.rg_residual_threshold_m = c.rg_residual_threshold_m;
+  return p;
+}
+
 Eigen::Vector3d upVector(const LeafSegmenterConfig& config) {
   Eigen::Vector3d up(config.normal_up[0], config.normal_up[1], config.normal_up[2]);
   return up.norm() > 1e-9 ? up.normalized() : Eigen::Vector3d::UnitZ();
@@ -267,7 +284,7 @@ class PointGrid {
   std::vector<Entry> entries_;
 };
 
-// Median spacing and noise of a sample of points: the nearest-neighbour distance and the RMS distance of the 16
+// Median spacing and noise of a sample of points: the surface area per point and the RMS distance of the 16
 // nearest neighbours from their least-squares plane (corrected for the 3 fitted degrees of freedom).
 CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
   constexpr int kNoiseNeighbours = 16;
@@ -290,7 +307,9 @@ CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
         continue;
       }
       std::partial_sort(near.begin(), near.begin() + kNoiseNeighbours, near.end());
-      spacing.push_back(std::sqrt(near[1].first));
+      // Area per point: 16 neighbours within the 16th neighbour's distance r cover pi r^2 of surface (the nearest
+      // neighbour distance of irregular samples is well below their spacing).
+      spacing.push_back(std::sqrt(M_PI * near[kNoiseNeighbours - 1].first / kNoiseNeighbours));
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (int k = 0; k < kNoiseNeighbours; ++k) mean += cloud[near[k].second].getVector3fMap().cast<double>();
       mean /= kNoiseNeighbours;
@@ -457,7 +476,8 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
     sub_normals->reserve(segment.indices.size());
     for (int i : segment.indices) sub_normals->push_back((*normals)[i]);
   }
-  const std::vector<std::vector<int>> supervoxels = detail::supervoxelMembers(sub_cloud, sub_normals, config);
+  const std::vector<std::vector<int>> supervoxels =
+      detail::supervoxelMembers(sub_cloud, sub_normals, pclParams(config));
   const bool probe_scale = normals && lists && grid;
   std::vector<float> edge;
   if (probe_scale) edge = edgeDistances(cloud, *normals, *lists, labels, segment, config.voxel_size_m);
@@ -869,7 +889,7 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
   result.timings.normals_ms = msSince(t);
 
   t = Clock::now();
-  const Clusters clusters = filterClusters(detail::pclRegionGrowing(cloud, normals, config), cloud, config);
+  const Clusters clusters = filterClusters(detail::pclRegionGrowing(cloud, normals, pclParams(config)), cloud, config);
   for (const auto& cluster : clusters.kept) {
     const auto id = static_cast<uint32_t>(result.segments.size());
     result.segments.push_back(makeSegment(*cloud, cluster.indices, id, config.voxel_size_m));

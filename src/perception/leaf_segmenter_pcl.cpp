@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 
 // VCCS's voxel container for PointXYZ is an explicit specialisation that PCL defines in libpcl_segmentation
 // (declared in supervoxel_clustering.hpp); without that library it is defined here: a voxel's data is the mean of
@@ -41,7 +42,7 @@ constexpr double kDegToRad = M_PI / 180.0;
 
 std::vector<std::vector<int>> supervoxelMembers(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
                                                 const pcl::PointCloud<pcl::Normal>::Ptr& normals,
-                                                const LeafSegmenterConfig& config) {
+                                                const PclStageParams& config) {
   pcl::SupervoxelClustering<pcl::PointXYZ> vccs(static_cast<float>(config.sv_voxel_resolution_m),
                                                 static_cast<float>(config.sv_seed_resolution_m));
   vccs.setUseSingleCameraTransform(config.sv_use_single_camera_transform);
@@ -74,10 +75,10 @@ void pclNormals(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, int k, pcl::Po
 
 std::vector<pcl::PointIndices> pclRegionGrowing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
                                                 const pcl::PointCloud<pcl::Normal>::Ptr& normals,
-                                                const LeafSegmenterConfig& config) {
+                                                const PclStageParams& config) {
   pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
-  rg.setMinClusterSize(config.minClusterPoints());
-  rg.setMaxClusterSize(config.maxClusterPoints());
+  rg.setMinClusterSize(config.min_cluster_points);
+  rg.setMaxClusterSize(config.max_cluster_points);
   rg.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
   rg.setNumberOfNeighbours(static_cast<unsigned>(config.rg_neighbours));
   rg.setInputCloud(cloud);
