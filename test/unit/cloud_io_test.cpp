@@ -114,3 +114,104 @@ TEST_F(CloudIo, JsonAndTopView) {
 
 }  // namespace
 }  // namespace leaf_probe
+
+namespace leaf_probe {
+namespace {
+
+// Hostile and truncated headers: every one must give an error (not a crash, not an abort from a huge allocation).
+TEST_F(CloudIo, HostileHeadersAreErrors) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"neg.ply",
+       "ply\nformat ascii 1.0\nelement vertex -5\nproperty float x\nproperty float y\nproperty float z\n"
+       "end_header\n1 2 3\n"},
+      {"huge.ply",
+       "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n0123456789ab"},
+      {"huge_ascii.ply",
+       "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
+       "property float z\nend_header\n1 2 3\n"},
+      {"overflow.ply",
+       "ply\nformat ascii 1.0\nelement vertex 99999999999999999999999\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n"},
+      {"faces_first.ply",
+       "ply\nformat binary_little_endian 1.0\nelement face 3000000000\n"
+       "property list uchar int vertex_indices\nelement vertex 1\nproperty float x\n"
+       "property float y\nproperty float z\nend_header\n\x03"},
+      {"list_len.ply",
+       "ply\nformat ascii 1.0\nelement vertex 1\nproperty list uchar float x\nproperty float y\n"
+       "property float z\nend_header\n255 1 2\n"},
+      {"no_end.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"},
+      {"bad_type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n"},
+      {"no_format.ply",
+       "ply\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n"},
+      {"neg.pcd",
+       "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH -1\nHEIGHT 1\nPOINTS -1\n"
+       "DATA ascii\n1 2 3\n"},
+      {"huge.pcd",
+       "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 4000000000\nHEIGHT 1\n"
+       "POINTS 4000000000\nDATA binary\nabcdefghijkl"},
+      {"mismatch.pcd",
+       "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\n"
+       "POINTS 11\nDATA ascii\n1 2 3\n"},
+      {"lists.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nDATA ascii\n1 2 3\n"},
+      {"size.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nWIDTH 1\nHEIGHT 1\nDATA ascii\n1 2 3\n"},
+      {"count.pcd",
+       "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 4000000000\nWIDTH 1\nHEIGHT 1\n"
+       "DATA binary\nabcdefghijkl"},
+      {"compressed.pcd",
+       "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 100\nHEIGHT 1\n"
+       "DATA binary_compressed\n\xff\xff\xff\x7f\xb0\x04\x00\x00"},
+      {"no_data.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\n"},
+      {"bad.xyz", "1 2 3\n4 5\n"},
+  };
+  for (const auto& [name, text] : cases) {
+    {
+      std::ofstream out(path(name), std::ios::binary);
+      out << text;
+    }
+    auto loaded = loadCloud(path(name));
+    EXPECT_FALSE(loaded.ok()) << name << " was accepted with " << (loaded.ok() ? (*loaded)->size() : 0) << " points";
+    if (!loaded.ok()) {
+      EXPECT_NE(loaded.error().find(path(name)), std::string::npos) << loaded.error();
+    }
+  }
+}
+
+// Every truncation of valid files (ASCII, binary and compressed PCD, ASCII and binary PLY) is read or refused,
+// never a crash; a truncation that is accepted still holds every point, and the complete file reads back exactly.
+TEST_F(CloudIo, TruncatedFilesNeverCrash) {
+  ASSERT_EQ(pcl::io::savePCDFileBinary(path("b.pcd"), cloud_), 0);
+  ASSERT_EQ(pcl::io::savePCDFileASCII(path("a.pcd"), cloud_), 0);
+  ASSERT_EQ(pcl::io::savePCDFileBinaryCompressed(path("c.pcd"), cloud_), 0);
+  ASSERT_EQ(pcl::io::savePLYFileBinary(path("b.ply"), cloud_), 0);
+  ASSERT_EQ(pcl::io::savePLYFileASCII(path("a.ply"), cloud_), 0);
+  for (const char* name : {"b.pcd", "a.pcd", "c.pcd", "b.ply", "a.ply"}) {
+    std::ifstream in(path(name), std::ios::binary);
+    const std::string full((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto loaded = loadCloud(path(name));
+    ASSERT_TRUE(loaded.ok()) << name << ": " << loaded.error();
+    expectSameCloud(**loaded);
+    const std::string ext = std::string(name).substr(2);
+    size_t accepted = 0;
+    const size_t step = std::max<size_t>(1, full.size() / 300);
+    for (size_t cut = 0; cut + 1 < full.size(); cut += step) {
+      const std::string cut_name = "cut" + std::to_string(cut) + "." + ext;
+      {
+        std::ofstream out(path(cut_name), std::ios::binary);
+        out << full.substr(0, cut);
+      }
+      auto partial = loadCloud(path(cut_name));
+      if (partial.ok()) {
+        ++accepted;
+        EXPECT_EQ((*partial)->size(), cloud_.size()) << name << " cut at " << cut << " read with missing points";
+      }
+    }
+    // Binary PCD needs every byte (text may lose its last digits, PLY trailing elements after the vertices).
+    if (ext == "pcd" && name[0] != 'a') {
+      EXPECT_EQ(accepted, 0u) << name;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace leaf_probe

@@ -23,9 +23,12 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kMaxSurfaceDistanceM = 0.0005;
 constexpr double kMinScoredLeafAreaM2 = 10e-4;  // 10 cm^2
 
-LeafSegmenterConfig plantConfig(const SyntheticPlant& plant) {
+// The defaults: pot rim, soil and stem are rejected by their shape, not by a position box.
+LeafSegmenterConfig plantConfig(const SyntheticPlant&) { return LeafSegmenterConfig(); }
+
+// The paper's pipeline needs the position box (segments above the pot rim only) to keep candidates off the pot.
+LeafSegmenterConfig boxConfig(const SyntheticPlant& plant) {
   LeafSegmenterConfig config;
-  // Position filter: only segments clearly above the pot rim (the chamber config does the same).
   config.segment_box_min_m = {-10.0, -10.0, plant.pot_centre.z() + 0.01};
   return config;
 }
@@ -130,7 +133,7 @@ TEST(LeafSegmenter, SegmentsAreConsistent) {
   SyntheticPlantOptions options;
   options.seed = 5;
   const SyntheticPlant plant = test::makeSyntheticPlant(options);
-  const LeafSegmenterConfig config = plantConfig(plant);
+  const LeafSegmenterConfig config = boxConfig(plant);  // the position box stays available
   const auto result = LeafSegmenter(config).segment(plant.cloud);
   ASSERT_TRUE(result.ok()) << result.error();
   ASSERT_EQ(result->labels.size(), result->cloud->size());
@@ -148,6 +151,10 @@ TEST(LeafSegmenter, SegmentsAreConsistent) {
   EXPECT_GT(result->rejected_clusters_size + result->rejected_clusters_position, 0u) << "the pot must be rejected";
   for (const auto& c : result->candidates) {
     EXPECT_LT(c.rms_m, config.max_plane_rms_m);
+    EXPECT_LT(c.patch_rms_m, config.max_plane_rms_m);
+    EXPECT_GE(c.patch_radius_m, config.patchRadius());
+    EXPECT_GE(c.edge_distance_m, config.patchRadius());
+    EXPECT_LE(c.patch_curvature_per_m, config.max_patch_curvature_per_m);
     EXPECT_NEAR(c.normal.norm(), 1.0, 1e-9);
     EXPECT_GT(c.normal.z(), 0.0);
     EXPECT_LT(c.segment, result->segments.size());
@@ -159,7 +166,8 @@ TEST(LeafSegmenter, PlainPclPipelineFindsTheSameSegments) {
   SyntheticPlantOptions options;
   options.seed = 7;
   const SyntheticPlant plant = test::makeSyntheticPlant(options);
-  LeafSegmenterConfig config = plantConfig(plant);
+  LeafSegmenterConfig config = boxConfig(plant);
+  config.reject_narrow_segments = false;  // the paper's pipeline has no shape filter
   const auto plain = segmentLeavesPlainPcl(plant.cloud, config);
   ASSERT_TRUE(plain.ok()) << plain.error();
   ASSERT_GE(plain->segments.size(), 5u);
@@ -226,9 +234,10 @@ TEST(LeafSegmenter, EmptyAndInvalidCloudsAreErrors) {
 }
 
 pcl::PointCloud<pcl::PointXYZ> flatPatch(double size, double spacing, double scale) {
+  // Samples at voxel centres (a lattice on the voxel borders would alias into merged and empty voxels).
   pcl::PointCloud<pcl::PointXYZ> cloud;
-  for (double x = 0.0; x < size; x += spacing) {
-    for (double y = 0.0; y < size; y += spacing) {
+  for (double x = 0.5 * spacing; x < size; x += spacing) {
+    for (double y = 0.5 * spacing; y < size; y += spacing) {
       cloud.push_back(pcl::PointXYZ(x * scale, y * scale, (0.2 + 0.01 * x) * scale));
     }
   }
@@ -293,6 +302,45 @@ TEST(LeafSegmenter, NothingToFindComesWithAReason) {
   ASSERT_EQ(result->segments.size(), 1u) << result->empty_reason;
   EXPECT_FALSE(result->candidates.empty()) << result->empty_reason;
   EXPECT_TRUE(result->empty_reason.empty());
+}
+
+// A flat strip 30 mm wide: a 15 mm footprint (patch radius 9.5 mm) fits along its middle, a 30 mm one does not;
+// the same strip tilted 80 degrees from the horizontal faces away from a probe coming from above.
+pcl::PointCloud<pcl::PointXYZ> strip(double width, double tilt_rad) {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (double x = 0.0005; x < 0.12; x += 0.001) {
+    for (double y = 0.0005; y < width; y += 0.001) {
+      cloud.push_back(pcl::PointXYZ(0.5f + static_cast<float>(x), static_cast<float>(y * std::cos(tilt_rad)),
+                                    static_cast<float>(0.1 + y * std::sin(tilt_rad))));
+    }
+  }
+  return cloud;
+}
+
+TEST(LeafSegmenter, ProbeFootprintDecidesWhereCandidatesFit) {
+  LeafSegmenterConfig config;
+  auto result = LeafSegmenter(config).segment(strip(0.03, 0.0));
+  ASSERT_TRUE(result.ok()) << result.error();
+  ASSERT_EQ(result->segments.size(), 1u) << result->empty_reason;
+  EXPECT_NEAR(result->segments[0].width_m, 0.03 * 4.0 / std::sqrt(12.0), 0.002);  // 4 sigma of a uniform width
+  ASSERT_FALSE(result->candidates.empty()) << result->empty_reason;
+  double previous = std::numeric_limits<double>::infinity();
+  for (const auto& c : result->candidates) {
+    EXPECT_GE(c.edge_distance_m, config.patchRadius());
+    EXPECT_NEAR(c.position.y(), 0.015, 0.015 - config.patchRadius() + 0.001) << "inside the strip by the radius";
+    EXPECT_LE(c.score, previous) << "ranked by score";
+    previous = c.score;
+  }
+  config.probe_footprint_m = 0.03;
+  result = LeafSegmenter(config).segment(strip(0.03, 0.0));
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_TRUE(result->candidates.empty()) << "a 30 mm footprint plus margin does not fit on a 30 mm strip";
+  EXPECT_FALSE(result->empty_reason.empty());
+  config = LeafSegmenterConfig();
+  result = LeafSegmenter(config).segment(strip(0.05, 80.0 * M_PI / 180.0));
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_TRUE(result->candidates.empty());
+  EXPECT_GT(result->rejected_candidates.tilted, 0u);
 }
 
 TEST(LeafSegmenter, ShippedConfigLoadsAndTyposFail) {

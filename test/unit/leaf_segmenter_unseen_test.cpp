@@ -113,7 +113,7 @@ void expectLeavesOnly(const std::string& what, const Score& s) {
 // Profilometer-like top views at 1 mm of pots whose rims sit at other heights than the shipped scenes, with torus
 // rims of 3..5 mm, stakes and 1.2..2 cm stems, segmented with the shipped config (no position box).
 TEST(LeafSegmenterUnseen, TopViewOtherPotHeightsShippedConfig) {
-  Score score;
+  Score score, paper;
   const double rim_heights[] = {-0.20, -0.45, 0.05};
   for (unsigned seed : {1u, 2u, 3u}) {
     ScanSceneOptions o;
@@ -132,8 +132,15 @@ TEST(LeafSegmenterUnseen, TopViewOtherPotHeightsShippedConfig) {
     const auto result = LeafSegmenter(shippedConfig()).segment(scene.cloud);
     ASSERT_TRUE(result.ok()) << result.error();
     scoreScene(scene, *result, 0.0005, score);
+    // For comparison (not asserted): the paper's pipeline (plain PCL, RMS test on supervoxels only).
+    const auto plain = segmentLeavesPlainPcl(scene.cloud, shippedConfig());
+    ASSERT_TRUE(plain.ok()) << plain.error();
+    scoreScene(scene, *plain, 0.0005, paper);
   }
   expectLeavesOnly("top view 1 mm, other pot heights", score);
+  std::printf(
+      "  paper's pipeline on the same clouds: %zu candidates, %zu off leaf (stem %zu, pot %zu, stake %zu, soil %zu)\n",
+      paper.candidates, paper.offLeaf(), paper.on_stem, paper.on_pot, paper.on_stake, paper.on_soil);
 }
 
 // The same plants seen coarsely from above (2.5 mm, 0.3 mm noise), with --auto.
@@ -179,6 +186,14 @@ TEST(LeafSegmenterUnseen, PhotogrammetryMaizeAuto) {
     EXPECT_NEAR(result->figures.noise_m, o.noise_m, 0.5 * o.noise_m);
     EXPECT_FALSE(result->warnings.empty()) << "1 mm noise exceeds the paper's 0.5 mm RMS limit: say so";
     scoreScene(scene, *result, 3.0 * o.noise_m + 0.0005, score);
+    // For comparison (not asserted): only the resolution changed, as the old docs advised.
+    LeafSegmenterConfig resolution_only = shippedConfig();
+    resolution_only.voxel_size_m = resolution_only.sv_voxel_resolution_m = 0.0025;
+    resolution_only.rg_max_cluster_points_at_1mm = 40000;
+    const auto plain = LeafSegmenter(resolution_only).segment(scene.cloud);
+    ASSERT_TRUE(plain.ok()) << plain.error();
+    std::printf("  resolution only (2.5 mm): %zu segments, %zu candidates\n", plain->segments.size(),
+                plain->candidates.size());
   }
   expectLeavesOnly("photogrammetry 2.4 mm, 1 mm noise, auto", score);
 }
