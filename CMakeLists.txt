@@ -182,6 +182,12 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${name} leaf_probe_core ${TEST_ORACLE_LIBS} benchmark::benchmark)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
   endforeach()
+  # Whole-process baseline of segment_leaves: the paper's pipeline as a plain PCL program, linked as PCL users do.
+  add_executable(plain_pcl_segment_leaves ${PROJECT_SOURCE_DIR}/test/bench/baseline/plain_pcl_segment_leaves.cpp)
+  target_compile_options(plain_pcl_segment_leaves PRIVATE ${LEAF_PROBE_WARNINGS})
+  target_include_directories(plain_pcl_segment_leaves SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(plain_pcl_segment_leaves ${PCL_LIBRARIES})
+  set_target_properties(plain_pcl_segment_leaves PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
 endif()
 
 install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

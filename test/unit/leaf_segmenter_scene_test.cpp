@@ -61,9 +61,10 @@ double percentile(std::vector<double> v, double q) {
 }
 
 // Sweeps every plant of the scene, segments it and scores the candidates.
-SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm) {
+SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm, bool test_scene) {
   SceneScore score;
-  auto scene_config = loadSceneFile(sceneFilePath(name));
+  auto scene_config =
+      loadSceneFile(test_scene ? packageDir() + "/test/data/scenes/" + name + ".yaml" : sceneFilePath(name));
   EXPECT_TRUE(scene_config.ok()) << scene_config.error();
   auto scene = buildScene(*scene_config);
   EXPECT_TRUE(scene.ok()) << scene.error();
@@ -127,6 +128,19 @@ SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm) {
     auto result = segmenter.segment(merged);
     EXPECT_TRUE(result.ok()) << name << " plant " << plant << ": " << result.error();
     if (!result.ok()) continue;
+    if (test_scene) {
+      // For comparison (not asserted): the paper's pipeline (plain PCL) on the same cloud.
+      auto plain = segmentLeavesPlainPcl(merged, config.segmenter);
+      if (plain.ok()) {
+        size_t off = 0;
+        for (const auto& c : plain->candidates) {
+          const SurfaceQuery q = (*truth)->closest(c.position, 0.05);
+          off += !q.found || scene->labels[q.label].kind != SurfaceKind::kLeaf;
+        }
+        std::printf("  plant %d: paper's pipeline %zu candidates, %zu off leaf; ours %zu\n", plant,
+                    plain->candidates.size(), off, result->candidates.size());
+      }
+    }
     score.segments += result->segments.size();
     std::set<LabelId> hit;
     for (const auto& c : result->candidates) {
@@ -182,12 +196,13 @@ SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm) {
 struct SceneCase {
   std::string name;
   int max_cluster_points_at_1mm;
+  bool test_scene = false;  ///< test/data/scenes/ (unlike the shipped scenes) instead of config/scenes/
 };
 
 class SceneGroundTruth : public ::testing::TestWithParam<SceneCase> {};
 
 TEST_P(SceneGroundTruth, CandidatesLieOnLeavesWithTrueNormals) {
-  const SceneScore score = scoreScene(GetParam().name, GetParam().max_cluster_points_at_1mm);
+  const SceneScore score = scoreScene(GetParam().name, GetParam().max_cluster_points_at_1mm, GetParam().test_scene);
   ASSERT_GT(score.candidates, 0u);
   EXPECT_EQ(score.off_leaf, 0u) << "candidates on stems, pots, soil or walls";
   EXPECT_EQ(score.far, 0u) << "candidates more than 0.5 mm from their leaf";
@@ -199,7 +214,8 @@ TEST_P(SceneGroundTruth, CandidatesLieOnLeavesWithTrueNormals) {
 
 INSTANTIATE_TEST_SUITE_P(Scenes, SceneGroundTruth,
                          ::testing::Values(SceneCase{"soybean_trifoliate", 30000}, SceneCase{"maize_twisted", 30000},
-                                           SceneCase{"mockup_four_plants", 10000}),
+                                           SceneCase{"mockup_four_plants", 10000},
+                                           SceneCase{"pots_other_heights", 30000, true}),
                          [](const ::testing::TestParamInfo<SceneCase>& info) { return info.param.name; });
 
 }  // namespace
