@@ -10,7 +10,6 @@
 #include <queue>
 #include <sstream>
 #include <thread>
-#include <unordered_map>
 #include <utility>
 
 #include "leaf_probe/common/yaml_config.h"
@@ -293,8 +292,8 @@ CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
   std::vector<int> all(cloud.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const size_t step = std::max<size_t>(1, cloud.size() / kSpacingSamples);
-  double cell = std::max(1e-4, cell_guess_m) * 2.0;
-  for (int attempt = 0; attempt < 6; ++attempt, cell *= 2.0) {
+  double cell = std::max(1e-4, cell_guess_m) * 4.0;
+  for (int attempt = 0; attempt < 5; ++attempt, cell *= 2.0) {
     const PointGrid grid(cloud, all, cell);
     std::vector<double> spacing, noise;
     size_t short_of_neighbours = 0;
@@ -330,7 +329,11 @@ CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
     };
     figures.samples = spacing.size();
     figures.spacing_m = median(spacing);
-    figures.noise_m = median(noise);
+    // Noise from the smoother quarter of the surface (rough soil, edges and tubes would dominate a median), scaled
+    // so that a surface of pure noise gives its sigma (the 25th percentile of a chi with 13 degrees of freedom is
+    // 0.85 of its typical value).
+    std::nth_element(noise.begin(), noise.begin() + noise.size() / 4, noise.end());
+    figures.noise_m = noise[noise.size() / 4] / 0.85;
     return figures;
   }
   return figures;
@@ -394,16 +397,18 @@ double patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit
 
 // Per point of the segment (same order as segment.indices): the distance to the segment's edge along the
 // surface. Edge points have an angular gap of more than 90 degrees among their segment neighbours within 2.5
-// voxels, projected on their tangent plane (as pcl::BoundaryEstimation); distances spread from them by Dijkstra
-// over the segment's shared neighbour lists.
+// voxels, projected on their tangent plane (the test of pcl::BoundaryEstimation); distances spread from them by
+// Dijkstra over the shared neighbour lists. `position` maps a cloud index to its place in segment.indices.
 std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, const NeighbourLists& lists,
-                                 const std::vector<int>& labels, const LeafSegmentInfo& segment, double voxel_m) {
+                                 const std::vector<int>& labels, const std::vector<int>& position,
+                                 const LeafSegmentInfo& segment, double voxel_m) {
   const size_t n = segment.indices.size();
+  const int id = static_cast<int>(segment.id);
   std::vector<float> distance(n, std::numeric_limits<float>::infinity());
   const double radius = 2.5 * voxel_m;
   const PointGrid grid(cloud, segment.indices, radius);
   using Item = std::pair<float, int>;  // distance, position in segment.indices
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  std::vector<Item> heap;
   std::vector<float> angles;
   for (size_t k = 0; k < n; ++k) {
     const int i = segment.indices[k];
@@ -426,14 +431,10 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
     }
     if (edge) {
       distance[k] = 0.0f;
-      queue.push({0.0f, static_cast<int>(k)});
+      heap.push_back({0.0f, static_cast<int>(k)});
     }
   }
-  // Position of each cloud index in the segment, for the neighbour lists.
-  const int id = static_cast<int>(segment.id);
-  std::unordered_map<int, int> position;
-  position.reserve(n * 2);
-  for (size_t k = 0; k < n; ++k) position[segment.indices[k]] = static_cast<int>(k);
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue(std::greater<Item>(), std::move(heap));
   while (!queue.empty()) {
     const auto [d, k] = queue.top();
     queue.pop();
@@ -463,9 +464,9 @@ struct SegmentCandidates {
 // central member: edge distance, patch flatness, curvature and tilt. `normals` may be null (plain pipeline: no
 // probe-scale test, the paper's target = the point closest to the supervoxel centroid).
 SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const NeighbourLists* lists,
-                                    const std::vector<int>& labels, const PointGrid* grid,
-                                    const LeafSegmentInfo& segment, const LeafSegmenterConfig& config,
-                                    const Eigen::Vector3d& up) {
+                                    const std::vector<int>& labels, const std::vector<int>& position,
+                                    const PointGrid* grid, const LeafSegmentInfo& segment,
+                                    const LeafSegmenterConfig& config, const Eigen::Vector3d& up) {
   SegmentCandidates out;
   auto sub_cloud = std::make_shared<Cloud>();
   sub_cloud->reserve(segment.indices.size());
@@ -480,7 +481,7 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
       detail::supervoxelMembers(sub_cloud, sub_normals, pclParams(config));
   const bool probe_scale = normals && lists && grid;
   std::vector<float> edge;
-  if (probe_scale) edge = edgeDistances(cloud, *normals, *lists, labels, segment, config.voxel_size_m);
+  if (probe_scale) edge = edgeDistances(cloud, *normals, *lists, labels, position, segment, config.voxel_size_m);
   const double radius = config.patchRadius();
   const double cos_tilt = std::cos(config.max_normal_tilt_deg * kDegToRad);
   std::vector<Eigen::Vector3d> patch;
@@ -844,10 +845,14 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   std::vector<int> all(cloud->size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const PointGrid grid(*cloud, all, config.patchRadius());
+  std::vector<int> position(cloud->size(), -1);  // place of each point in its segment's index list
+  for (const auto& segment : result.segments) {
+    for (size_t k = 0; k < segment.indices.size(); ++k) position[segment.indices[k]] = static_cast<int>(k);
+  }
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    per_segment[s] =
-        segmentCandidates(*cloud, normals.get(), &lists, result.labels, &grid, result.segments[s], config, up);
+    per_segment[s] = segmentCandidates(*cloud, normals.get(), &lists, result.labels, position, &grid,
+                                       result.segments[s], config, up);
   });
   for (auto& found : per_segment) {
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
@@ -899,7 +904,7 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
 
   t = Clock::now();
   for (const auto& segment : result.segments) {
-    auto found = segmentCandidates(*cloud, nullptr, nullptr, result.labels, nullptr, segment, config, up);
+    auto found = segmentCandidates(*cloud, nullptr, nullptr, result.labels, {}, nullptr, segment, config, up);
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
   }
   result.timings.supervoxels_ms = msSince(t);

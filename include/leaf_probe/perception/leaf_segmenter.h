@@ -98,7 +98,7 @@ struct LeafSegmenterConfig {
 /// Point spacing and noise measured on a cloud (after the configured voxel grid).
 struct CloudFigures {
   double spacing_m = 0.0;  ///< median surface area per point, as a spacing: sqrt(pi r16^2 / 16)
-  double noise_m = 0.0;    ///< median RMS distance of points from their local plane (16 nearest neighbours)
+  double noise_m = 0.0;    ///< RMS distance of points from their local plane (16 nearest neighbours), smoother quarter
   size_t samples = 0;
 };
 
