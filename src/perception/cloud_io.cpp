@@ -769,13 +769,14 @@ std::string toJson(const LeafSegmentation& result) {
   os << "  \"points\": " << (result.cloud ? result.cloud->size() : 0) << ",\n";
   os << "  \"rejected_clusters\": {\"size\": " << result.rejected_clusters_size
      << ", \"position\": " << result.rejected_clusters_position << ", \"shape\": " << result.rejected_clusters_shape
-     << "},\n";
+     << ", \"soil\": " << result.rejected_clusters_soil << "},\n";
   const auto& r = result.rejected_candidates;
   os << "  \"rejected_candidates\": {\"small_or_rough_supervoxel\": " << r.small_or_rough_supervoxel
      << ", \"near_edge\": " << r.near_edge << ", \"rough_patch\": " << r.rough_patch
      << ", \"curved_patch\": " << r.curved_patch << ", \"tilted\": " << r.tilted << "},\n";
   const auto& f = result.figures;
   os << "  \"measured\": {\"spacing_m\": " << f.spacing_m << ", \"noise_m\": " << f.noise_m
+     << ", \"soil_found\": " << (f.soil_found ? "true" : "false") << ", \"soil_height_m\": " << f.soil_height_m
      << ", \"samples\": " << f.samples << "},\n";
   const auto& u = result.parameters;
   os << "  \"parameters\": {\"auto_resolution\": " << (u.auto_resolution ? "true" : "false")

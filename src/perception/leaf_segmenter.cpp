@@ -567,6 +567,48 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
   return out;
 }
 
+// The soil (or a pot's flat top) as found in the cloud: the 3-bin window of heights (along up) holding the most
+// near-horizontal points (normal within 20 deg of up), accepted when it holds >= 15 % of them, lies in the lowest
+// 30 % of the cloud's height range and has >= 5 cm of cloud above it.
+void findSoil(const Cloud& cloud, const Normals& normals, const Eigen::Vector3d& up, double bin_m,
+              CloudFigures& figures) {
+  const Eigen::Vector3f upf = up.cast<float>();
+  const float cos_horizontal = std::cos(static_cast<float>(20.0 * kDegToRad));
+  std::vector<float> heights;
+  float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const float h = cloud[i].getVector3fMap().dot(upf);
+    lo = std::min(lo, h);
+    hi = std::max(hi, h);
+    if (normals[i].getNormalVector3fMap().dot(upf) > cos_horizontal) heights.push_back(h);
+  }
+  if (heights.size() < 100 || hi - lo < 0.05f) return;
+  const int bins = static_cast<int>((hi - lo) / bin_m) + 1;
+  std::vector<size_t> count(static_cast<size_t>(bins) + 2, 0);
+  for (float h : heights) ++count[static_cast<size_t>((h - lo) / bin_m) + 1];
+  size_t best = 0;
+  int best_bin = 0;
+  for (int b = 1; b <= bins; ++b) {
+    const size_t window = count[b - 1] + count[b] + count[b + 1];
+    if (window > best) {
+      best = window;
+      best_bin = b;
+    }
+  }
+  const double centre = lo + (best_bin - 0.5) * bin_m;
+  if (best * 100 < heights.size() * 15 || centre > lo + 0.3 * (hi - lo) || hi - centre < 0.05) return;
+  double sum = 0.0;
+  size_t n = 0;
+  for (float h : heights) {
+    if (std::abs(h - centre) <= 1.5 * bin_m) {
+      sum += h;
+      ++n;
+    }
+  }
+  figures.soil_found = true;
+  figures.soil_height_m = sum / static_cast<double>(std::max<size_t>(1, n));
+}
+
 // Principal extents of a segment (4 sigma along the first two principal axes).
 void segmentShape(const Cloud& cloud, LeafSegmentInfo& segment) {
   if (segment.indices.size() < 3) return;
@@ -599,7 +641,9 @@ void explainEmpty(LeafSegmentation& result, const Clusters& clusters, const Leaf
     result.empty_reason = "no leaf segment: region growing found " + std::to_string(clusters.total) + " cluster(s); " +
                           std::to_string(clusters.rejected_size) + " outside " +
                           std::to_string(config.minClusterPoints()) + ".." + std::to_string(config.maxClusterPoints()) +
-                          " points, " + std::to_string(clusters.rejected_position) + " outside the position box";
+                          " points, " + std::to_string(clusters.rejected_position) + " outside the position box, " +
+                          std::to_string(result.rejected_clusters_soil) + " at the soil, " +
+                          std::to_string(result.rejected_clusters_shape) + " narrower than the probe patch";
   } else if (result.candidates.empty()) {
     const CandidateRejections& r = result.rejected_candidates;
     result.empty_reason = "no probing candidate in " + std::to_string(result.segments.size()) +
@@ -703,6 +747,7 @@ Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, cons
   r.read("max_patch_curvature_per_m", c.max_patch_curvature_per_m, 0.0, 1e4);
   r.read("max_normal_tilt_deg", c.max_normal_tilt_deg, 0.0, 90.0);
   r.read("reject_narrow_segments", c.reject_narrow_segments);
+  r.read("soil_clearance_m", c.soil_clearance_m, 0.0, 1.0);
   r.read("auto_resolution", c.auto_resolution);
   r.read("noise_rms_factor", c.noise_rms_factor, 0.5, 10.0);
   if (c.rg_min_cluster_points_at_1mm > c.rg_max_cluster_points_at_1mm) {
@@ -796,6 +841,7 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   t = Clock::now();
   auto normals = std::make_shared<Normals>();
   normalsFromLists(*cloud, lists, config.normal_neighbours, up, threads, *normals);
+  findSoil(*cloud, *normals, up, std::max(0.002, 3.0 * result.figures.noise_m), result.figures);
   result.timings.normals_ms = msSince(t);
 
   t = Clock::now();
@@ -825,6 +871,12 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   for (const auto& cluster : clusters.kept) {
     const auto id = static_cast<uint32_t>(result.segments.size());
     LeafSegmentInfo segment = makeSegment(*cloud, cluster.indices, id, config.voxel_size_m);
+    // By position relative to the soil found in the cloud.
+    if (result.figures.soil_found &&
+        segment.centroid.dot(up) < result.figures.soil_height_m + config.soil_clearance_m) {
+      ++result.rejected_clusters_soil;
+      continue;
+    }
     // By shape: a segment narrower than the probe patch (rim strips, petioles, thin stems) cannot hold one.
     if (config.reject_narrow_segments && segment.width_m < 2.0 * config.patchRadius()) {
       ++result.rejected_clusters_shape;

@@ -177,6 +177,7 @@ TEST(LeafSegmenterUnseen, PhotogrammetryMaizeAuto) {
     LeafSegmenterConfig config = shippedConfig();
     config.auto_resolution = true;
     config.rg_max_cluster_points_at_1mm = 40000;  // long maize blades exceed Table 2's 1 dm^2 (species tuning)
+    config.probe_footprint_m = 0.015;             // --probe raman_15mm: a 6 mm patch holds ~12 points at 2.4 mm
     const ScanScene scene = test::makeScanScene(o);
     const auto result = LeafSegmenter(config).segment(scene.cloud);
     ASSERT_TRUE(result.ok()) << result.error();
@@ -213,13 +214,19 @@ TEST(LeafSegmenterUnseen, MismatchedDataIsReported) {
 
 TEST(LeafSegmenterUnseen, DerivedParametersFollowSpacingAndNoise) {
   const LeafSegmenterConfig base;
-  CloudFigures clean{0.001, 5e-6, 1000};
+  CloudFigures clean;
+  clean.spacing_m = 0.001;
+  clean.noise_m = 5e-6;
+  clean.samples = 1000;
   LeafSegmenterConfig c = deriveConfigFromData(base, clean);
   EXPECT_DOUBLE_EQ(c.voxel_size_m, base.voxel_size_m);
   EXPECT_EQ(c.normal_neighbours, base.normal_neighbours);
   EXPECT_DOUBLE_EQ(c.max_plane_rms_m, base.max_plane_rms_m);
   std::vector<std::string> warnings;
-  CloudFigures phone{0.0024, 0.001, 1000};
+  CloudFigures phone;
+  phone.spacing_m = 0.0024;
+  phone.noise_m = 0.001;
+  phone.samples = 1000;
   c = deriveConfigFromData(base, phone, &warnings);
   EXPECT_NEAR(c.voxel_size_m, 0.0024, 1e-4);
   EXPECT_DOUBLE_EQ(c.sv_voxel_resolution_m, c.voxel_size_m);

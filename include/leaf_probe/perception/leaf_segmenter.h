@@ -72,7 +72,7 @@ struct LeafSegmenterConfig {
 
   // Probe-scale candidate test. The patch radius is probe_footprint_m / 2 + patch_margin_m.
   /// Diameter of the probe's footprint on the leaf (config/probes.yaml footprint_diameter_m of the probe used).
-  double probe_footprint_m = 0.015;
+  double probe_footprint_m = 0.006;
   double patch_margin_m = 0.002;
   /// Largest principal curvature over the patch (quadric fit): tubes (stems, petioles, rims, stakes) exceed it.
   double max_patch_curvature_per_m = 30.0;
@@ -80,6 +80,9 @@ struct LeafSegmenterConfig {
   double max_normal_tilt_deg = 70.0;
   /// Segments narrower than the patch diameter (4 sigma across, PCA) cannot hold a candidate and are rejected.
   bool reject_narrow_segments = true;
+  /// Soil found in the cloud (the dominant level of near-horizontal points in the lowest 30 % of the plant, with
+  /// at least 5 cm of plant above it): segments whose centroid is less than this above it are rejected.
+  double soil_clearance_m = 0.015;
 
   /// Derive voxel size, neighbour counts, supervoxel sizes and the RMS limit from the measured point spacing and
   /// noise of the input (deriveConfigFromData); the figures are reported either way.
@@ -97,8 +100,10 @@ struct LeafSegmenterConfig {
 
 /// Point spacing and noise measured on a cloud (after the configured voxel grid).
 struct CloudFigures {
-  double spacing_m = 0.0;  ///< median surface area per point, as a spacing: sqrt(pi r16^2 / 16)
-  double noise_m = 0.0;    ///< RMS distance of points from their local plane (16 nearest neighbours), smoother quarter
+  bool soil_found = false;
+  double soil_height_m = 0.0;  ///< along normal_up
+  double spacing_m = 0.0;      ///< median surface area per point, as a spacing: sqrt(pi r16^2 / 16)
+  double noise_m = 0.0;  ///< RMS distance of points from their local plane (16 nearest neighbours), smoother quarter
   size_t samples = 0;
 };
 
@@ -183,6 +188,7 @@ struct LeafSegmentation {
   size_t rejected_clusters_size = 0;
   size_t rejected_clusters_position = 0;
   size_t rejected_clusters_shape = 0;  ///< narrower than the probe patch
+  size_t rejected_clusters_soil = 0;   ///< at the level of the soil found in the cloud
   CandidateRejections rejected_candidates;
   CloudFigures figures;
   EffectiveParameters parameters;

@@ -23,7 +23,8 @@ struct ProbeSpec {
   double footprint_diameter_m = 0.006;
 };
 
-/// Reads `probes: {name: {approach_angle_deg, standoff_m, dwell_s, footprint_diameter_m}, ...}`; fails on unknown keys or bad ranges.
+/// Reads `probes: {name: {approach_angle_deg, standoff_m, dwell_s, footprint_diameter_m}, ...}`; fails on unknown keys
+/// or bad ranges.
 Result<std::map<std::string, ProbeSpec>> loadProbeSpecs(const YAML::Node& root, const std::string& file);
 
 }  // namespace leaf_probe
