@@ -39,9 +39,9 @@ leaf_segmentation:
   max_extent_m: 20.0              # scale check: a larger cloud is taken for millimetres
   max_median_spacing_m: 0.05      # scale check: coarser spacing is taken for millimetres
   probe_footprint_m: 0.006        # probe footprint diameter (config/probes.yaml footprint_diameter_m of job.yaml's raman_6mm)
-  patch_margin_m: 0.002           # the flat patch has radius footprint / 2 + margin, inside the leaf
-  max_patch_curvature_per_m: 30.0 # larger principal curvature over the patch: a tube (stem, petiole, rim, stake)
-  max_normal_tilt_deg: 70.0       # patch normal within this angle of normal_up (the probe comes from above)
+  patch_margin_m: 0.001           # the flat patch has radius footprint / 2 + margin (4 mm), inside the leaf
+  max_patch_curvature_per_m: 60.0 # larger principal curvature over the patch: a tube (stem, petiole, rim, stake)
+  max_normal_tilt_deg: 75.0       # patch normal within this angle of normal_up (the probe comes from above)
   reject_narrow_segments: true    # segments narrower than the patch diameter are rejected
   soil_clearance_m: 0.015         # segments less than this above the soil found in the cloud are rejected
   auto_resolution: false          # true: voxel, neighbours, supervoxel sizes, RMS limit from the data's spacing/noise

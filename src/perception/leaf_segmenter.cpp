@@ -551,11 +551,14 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
     }
     candidate.normal = normal;
     candidate.patch_radius_m = radius;
-    // Grow the patch while it stays flat and inside the leaf (up to twice the required radius).
+    // Grow the patch while it stays flat and inside the leaf (up to twice the required radius); the direction is
+    // the normal of the largest flat patch (a probe-sized average, steadier than the required radius alone).
     for (double r = radius * 1.25; r <= 2.0 * radius + 1e-9 && r <= candidate.edge_distance_m; r += 0.25 * radius) {
       gather(r);
-      if (!(fitPlanePoints(patch).rms_m < config.max_plane_rms_m)) break;
+      const PlaneFit grown = fitPlanePoints(patch);
+      if (!(grown.rms_m < config.max_plane_rms_m)) break;
       candidate.patch_radius_m = r;
+      candidate.normal = grown.normal.dot(up) < 0.0 ? -grown.normal : grown.normal;
     }
     candidate.score = candidate.patch_radius_m / radius + std::min(candidate.edge_distance_m, 3.0 * radius) / radius -
                       candidate.patch_rms_m / config.max_plane_rms_m -
@@ -569,18 +572,20 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
 
 // The soil (or a pot's flat top) as found in the cloud: the 3-bin window of heights (along up) holding the most
 // near-horizontal points (normal within 20 deg of up), accepted when it holds >= 15 % of them, lies in the lowest
-// 30 % of the cloud's height range and has >= 5 cm of cloud above it.
+// 30 % of their height range with >= 5 cm above it, and surrounds the plant.
 void findSoil(const Cloud& cloud, const Normals& normals, const Eigen::Vector3d& up, double bin_m,
               CloudFigures& figures) {
   const Eigen::Vector3f upf = up.cast<float>();
   const float cos_horizontal = std::cos(static_cast<float>(20.0 * kDegToRad));
+  // Heights of near-horizontal points only (pot walls below the soil, seen by photogrammetry, do not count).
   std::vector<float> heights;
   float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
   for (size_t i = 0; i < cloud.size(); ++i) {
+    if (normals[i].getNormalVector3fMap().dot(upf) <= cos_horizontal) continue;
     const float h = cloud[i].getVector3fMap().dot(upf);
     lo = std::min(lo, h);
     hi = std::max(hi, h);
-    if (normals[i].getNormalVector3fMap().dot(upf) > cos_horizontal) heights.push_back(h);
+    heights.push_back(h);
   }
   if (heights.size() < 100 || hi - lo < 0.05f) return;
   const int bins = static_cast<int>((hi - lo) / bin_m) + 1;
@@ -597,14 +602,26 @@ void findSoil(const Cloud& cloud, const Normals& normals, const Eigen::Vector3d&
   }
   const double centre = lo + (best_bin - 0.5) * bin_m;
   if (best * 100 < heights.size() * 15 || centre > lo + 0.3 * (hi - lo) || hi - centre < 0.05) return;
+  // Soil lies all around the plant: the level's points must cover at least 6 of 8 sectors around the cloud's
+  // centre (a large flat leaf at the bottom of a scan that misses the soil covers one or two).
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  for (const auto& p : cloud) centroid += p.getVector3fMap();
+  centroid /= static_cast<float>(cloud.size());
+  const Eigen::Vector3f e1 = upf.unitOrthogonal(), e2 = upf.cross(e1);
+  std::array<size_t, 8> sectors{};
   double sum = 0.0;
   size_t n = 0;
-  for (float h : heights) {
-    if (std::abs(h - centre) <= 1.5 * bin_m) {
-      sum += h;
-      ++n;
-    }
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const float h = cloud[i].getVector3fMap().dot(upf);
+    if (std::abs(h - centre) > 1.5 * bin_m || normals[i].getNormalVector3fMap().dot(upf) <= cos_horizontal) continue;
+    sum += h;
+    ++n;
+    const Eigen::Vector3f d = cloud[i].getVector3fMap() - centroid;
+    const double azimuth = std::atan2(d.dot(e2), d.dot(e1)) + M_PI;
+    ++sectors[std::min<size_t>(7, static_cast<size_t>(azimuth / (0.25 * M_PI)))];
   }
+  const auto covered = std::count_if(sectors.begin(), sectors.end(), [&](size_t c) { return c * 100 >= n; });
+  if (covered < 6) return;
   figures.soil_found = true;
   figures.soil_height_m = sum / static_cast<double>(std::max<size_t>(1, n));
 }
@@ -682,6 +699,8 @@ LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const 
   c.sv_seed_resolution_m = std::max({base.sv_seed_resolution_m, 8.0 * c.voxel_size_m, 2.0 * base.patchRadius()});
   const double area_scale = (base.voxel_size_m / c.voxel_size_m) * (base.voxel_size_m / c.voxel_size_m);
   c.sv_min_points = std::max(8, static_cast<int>(std::lround(base.sv_min_points * area_scale)));
+  // The patch must hold enough points to measure its flatness and curvature: radius >= 2.5 voxels (~20 points).
+  if (base.patchRadius() < 2.5 * c.voxel_size_m) c.patch_margin_m = 2.5 * c.voxel_size_m - 0.5 * base.probe_footprint_m;
   // Flatness cannot be checked below the noise.
   c.max_plane_rms_m = std::max(base.max_plane_rms_m, base.noise_rms_factor * figures.noise_m);
   if (c.max_plane_rms_m > base.max_plane_rms_m) {
@@ -691,9 +710,10 @@ LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const 
   }
   // Outside what the method can handle.
   const double radius = base.patchRadius();
-  if (c.voxel_size_m > 0.4 * radius) {
+  if (c.patchRadius() > radius) {
     warn("point spacing " + fmt(c.voxel_size_m) + " m is coarse for the probe patch (radius " + fmt(radius) +
-         " m): fewer than ~20 points per patch, flatness and curvature tests are unreliable");
+         " m): the patch radius is raised to " + fmt(c.patchRadius()) +
+         " m (2.5 voxels) so that its flatness and curvature can be measured");
   }
   if (figures.noise_m > 0.25 * radius) {
     warn("noise " + fmt(figures.noise_m) + " m is large against the probe patch (radius " + fmt(radius) +

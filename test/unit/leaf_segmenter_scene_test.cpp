@@ -142,6 +142,13 @@ SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm, bo
       }
     }
     score.segments += result->segments.size();
+    const CandidateRejections& rc = result->rejected_candidates;
+    std::printf(
+        "  %s plant %d: soil %s at %.3f m; clusters rejected: size %zu, soil %zu, shape %zu; supervoxels "
+        "rejected: small/rough %zu, near edge %zu, rough patch %zu, curved %zu, tilted %zu\n",
+        name.c_str(), plant, result->figures.soil_found ? "found" : "not found", result->figures.soil_height_m,
+        result->rejected_clusters_size, result->rejected_clusters_soil, result->rejected_clusters_shape,
+        rc.small_or_rough_supervoxel, rc.near_edge, rc.rough_patch, rc.curved_patch, rc.tilted);
     std::set<LabelId> hit;
     for (const auto& c : result->candidates) {
       ++score.candidates;

@@ -73,15 +73,16 @@ struct LeafSegmenterConfig {
   // Probe-scale candidate test. The patch radius is probe_footprint_m / 2 + patch_margin_m.
   /// Diameter of the probe's footprint on the leaf (config/probes.yaml footprint_diameter_m of the probe used).
   double probe_footprint_m = 0.006;
-  double patch_margin_m = 0.002;
+  double patch_margin_m = 0.001;
   /// Largest principal curvature over the patch (quadric fit): tubes (stems, petioles, rims, stakes) exceed it.
-  double max_patch_curvature_per_m = 30.0;
+  double max_patch_curvature_per_m = 60.0;
   /// Largest angle between the patch normal and normal_up (the probe approaches from above).
-  double max_normal_tilt_deg = 70.0;
+  double max_normal_tilt_deg = 75.0;
   /// Segments narrower than the patch diameter (4 sigma across, PCA) cannot hold a candidate and are rejected.
   bool reject_narrow_segments = true;
   /// Soil found in the cloud (the dominant level of near-horizontal points in the lowest 30 % of the plant, with
-  /// at least 5 cm of plant above it): segments whose centroid is less than this above it are rejected.
+  /// at least 5 cm of plant above it, all around the plant): segments whose centroid is less than this above it
+  /// are rejected.
   double soil_clearance_m = 0.015;
 
   /// Derive voxel size, neighbour counts, supervoxel sizes and the RMS limit from the measured point spacing and
