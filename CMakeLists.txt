@@ -150,7 +150,8 @@ if(CATKIN_ENABLE_TESTING)
   find_package(orocos_kdl REQUIRED)
   find_package(kdl_parser REQUIRED)
   find_package(benchmark REQUIRED)
-  set(TEST_ORACLE_LIBS fcl ${OMPL_LIBRARIES} ${orocos_kdl_LIBRARIES} ${kdl_parser_LIBRARIES})
+  # PCL's algorithm libraries are oracles too (region_growing_test compares with pcl::RegionGrowing).
+  set(TEST_ORACLE_LIBS fcl ${OMPL_LIBRARIES} ${orocos_kdl_LIBRARIES} ${kdl_parser_LIBRARIES} ${PCL_LIBRARIES})
   set(TEST_ORACLE_INCLUDES ${OMPL_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS} ${kdl_parser_INCLUDE_DIRS})
 
   file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/*_test.cpp)

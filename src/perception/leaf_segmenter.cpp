@@ -810,6 +810,13 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
                                 " m; run with auto_resolution (segment_leaves --auto)");
     }
   }
+  if (config_used.patchRadius() < 2.5 * config_used.voxel_size_m) {
+    // The patch must hold enough points (~20) to measure its flatness and curvature.
+    config_used.patch_margin_m = 2.5 * config_used.voxel_size_m - 0.5 * config_used.probe_footprint_m;
+    result.warnings.push_back("the probe patch is raised to a radius of " + fmt(config_used.patchRadius()) +
+                              " m (2.5 voxels of " + fmt(config_used.voxel_size_m) +
+                              " m) so that its flatness and curvature can be measured");
+  }
   const LeafSegmenterConfig& config = config_used;
   EffectiveParameters& used = result.parameters;
   used.auto_resolution = config.auto_resolution;
