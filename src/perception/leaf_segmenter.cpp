@@ -463,8 +463,7 @@ struct SegmentCandidates {
 // VCCS on one segment and a plane fit per supervoxel (paper); then the probe-scale test at the supervoxel's most
 // central member: edge distance, patch flatness, curvature and tilt. `normals` may be null (plain pipeline: no
 // probe-scale test, the paper's target = the point closest to the supervoxel centroid).
-SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const NeighbourLists* lists,
-                                    const std::vector<int>& labels, const std::vector<int>& position,
+SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const std::vector<float>* edges,
                                     const PointGrid* grid, const LeafSegmentInfo& segment,
                                     const LeafSegmenterConfig& config, const Eigen::Vector3d& up) {
   SegmentCandidates out;
@@ -479,9 +478,9 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
   }
   const std::vector<std::vector<int>> supervoxels =
       detail::supervoxelMembers(sub_cloud, sub_normals, pclParams(config));
-  const bool probe_scale = normals && lists && grid;
-  std::vector<float> edge;
-  if (probe_scale) edge = edgeDistances(cloud, *normals, *lists, labels, position, segment, config.voxel_size_m);
+  const bool probe_scale = normals && edges && grid;
+  static const std::vector<float> kNoEdges;
+  const std::vector<float>& edge = probe_scale ? *edges : kNoEdges;
   const double radius = config.patchRadius();
   const double cos_tilt = std::cos(config.max_normal_tilt_deg * kDegToRad);
   std::vector<Eigen::Vector3d> patch;
@@ -916,22 +915,53 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
 
   t = Clock::now();
   // Largest segments first so the parallel workers finish together.
-  std::vector<size_t> order(result.segments.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](size_t a, size_t b) { return result.segments[a].points > result.segments[b].points; });
-  std::vector<SegmentCandidates> per_segment(result.segments.size());
-  std::vector<int> all(cloud->size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  const PointGrid grid(*cloud, all, config.patchRadius());
+  auto largestFirst = [&]() {
+    std::vector<size_t> order(result.segments.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](size_t a, size_t b) { return result.segments[a].points > result.segments[b].points; });
+    return order;
+  };
+  // Distances to each segment's edge; a segment with no point a patch radius inside it (a rim ring, a strip)
+  // is narrow wherever it is and cannot hold a candidate.
   std::vector<int> position(cloud->size(), -1);  // place of each point in its segment's index list
   for (const auto& segment : result.segments) {
     for (size_t k = 0; k < segment.indices.size(); ++k) position[segment.indices[k]] = static_cast<int>(k);
   }
+  std::vector<std::vector<float>> edges(result.segments.size());
+  std::vector<size_t> order = largestFirst();
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    per_segment[s] = segmentCandidates(*cloud, normals.get(), &lists, result.labels, position, &grid,
-                                       result.segments[s], config, up);
+    edges[s] = edgeDistances(*cloud, *normals, lists, result.labels, position, result.segments[s], config.voxel_size_m);
+  });
+  if (config.reject_narrow_segments) {
+    std::vector<LeafSegmentInfo> kept;
+    std::vector<std::vector<float>> kept_edges;
+    for (size_t s = 0; s < result.segments.size(); ++s) {
+      float deepest = 0.0f;
+      for (float e : edges[s]) deepest = std::max(deepest, std::isfinite(e) ? e : std::numeric_limits<float>::max());
+      LeafSegmentInfo& segment = result.segments[s];
+      if (deepest < config.patchRadius()) {
+        ++result.rejected_clusters_shape;
+        for (int i : segment.indices) result.labels[i] = -1;
+        continue;
+      }
+      segment.id = static_cast<uint32_t>(kept.size());
+      for (int i : segment.indices) result.labels[i] = static_cast<int>(segment.id);
+      kept.push_back(std::move(segment));
+      kept_edges.push_back(std::move(edges[s]));
+    }
+    result.segments = std::move(kept);
+    edges = std::move(kept_edges);
+    order = largestFirst();
+  }
+  std::vector<SegmentCandidates> per_segment(result.segments.size());
+  std::vector<int> all(cloud->size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const PointGrid grid(*cloud, all, config.patchRadius());
+  parallelFor(order.size(), threads, [&](size_t k) {
+    const size_t s = order[k];
+    per_segment[s] = segmentCandidates(*cloud, normals.get(), &edges[s], &grid, result.segments[s], config, up);
   });
   for (auto& found : per_segment) {
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
@@ -983,7 +1013,7 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
 
   t = Clock::now();
   for (const auto& segment : result.segments) {
-    auto found = segmentCandidates(*cloud, nullptr, nullptr, result.labels, {}, nullptr, segment, config, up);
+    auto found = segmentCandidates(*cloud, nullptr, nullptr, nullptr, segment, config, up);
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
   }
   result.timings.supervoxels_ms = msSince(t);
