@@ -52,7 +52,7 @@ TEST_F(LeafSegmenterTest, SegmentsASyntheticPlant) {
   for (const auto& s : srv.response.segments) {
     EXPECT_EQ(s.plant_id, 3u);
     EXPECT_NEAR(s.area_m2, s.points * 1e-6, 1e-12);
-    EXPECT_GT(s.centroid.z, options.pot_centre.z());  // the shipped position filter drops the pot
+    EXPECT_GT(s.centroid.z, options.pot_centre.z());  // the pot rim and soil are rejected by shape and size
   }
   for (const auto& c : srv.response.candidates) {
     EXPECT_LT(c.segment_id, srv.response.segments.size());
