@@ -200,8 +200,6 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   result.audit = totals;
   result.report = run->report;
   result.results_dir = out;
-  result.calibration_files = calibration_files;
-  result.world = *world;
   return result;
 }
 

@@ -12,6 +12,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/robot/robot_config.h"
+#include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
 namespace leaf_probe {
@@ -99,7 +100,9 @@ TEST(SimulatedChamber, ReportsWhatADriverWouldAndSeesFromTheTruth) {
   auto capture = c.captureDepth();
   ASSERT_TRUE(capture.ok()) << capture.error();
   const Isometry true_camera = c.trueFlange() * world.T_flange_kinect;
-  EXPECT_GT(translationError(capture->T_base_camera, true_camera), 0.002) << "tf says the CAD mount";
+  // The pipeline's camera pose from the reported joints and its belief (the CAD mount) is off the truth.
+  const Isometry believed_camera = UrKinematics().forward(capture->q) * cad.T_flange_kinect;
+  EXPECT_GT(translationError(believed_camera, true_camera), 0.002) << "the CAD mount is not the true one";
   ASSERT_TRUE(c.measure(ProbeSpec()).ok());
   ASSERT_TRUE(c.lastMeasurement().has_value());
   EXPECT_LT((c.lastMeasurement()->tip_m - c.trueFlange() * world.tip_in_flange_m).norm(), 1e-12);

@@ -27,10 +27,13 @@ namespace leaf_probe {
 
 struct JobSetupOptions {
   std::string config_dir = configDir();
-  std::string out;                   ///< results folder (required)
-  bool resume = false;               ///< continue the job recorded in `out`; refused when it was another job
-  std::string probe;                 ///< probe spec name; empty = job.yaml
-  std::string order;                 ///< visit order, paper or shortest; empty = job.yaml
+  std::string out;      ///< results folder (required)
+  bool resume = false;  ///< continue the job recorded in `out`; refused when it was another job
+  std::string probe;    ///< probe spec name; empty = job.yaml
+  std::string order;    ///< visit order, paper or shortest; empty = job.yaml
+  /// The calibration files the pipeline believes (tcp.yaml, kinect_handeye.yaml, profilometer.yaml); empty =
+  /// <config_dir>/calibration; "cad": none, the URDF's CAD values.
+  std::string calibration_dir;
   std::optional<int> plants;         ///< number of plants; unset = job.yaml (must be >= 1)
   std::optional<int> roadmap_nodes;  ///< roadmap size; unset = planner.yaml (must be >= 1)
   /// What the job runs against (scene name, "robot"): recorded with the results; a resume must match it.
