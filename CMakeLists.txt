@@ -124,6 +124,7 @@ foreach(source ${NODE_SOURCES})
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
   target_link_libraries(${name} leaf_probe_ros)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
 # Command-line tools: src/tools/<name>.cpp -> <name> (ROS-free).
@@ -202,6 +203,7 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(plain_pcl_segment_leaves SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(plain_pcl_segment_leaves ${PCL_LIBRARIES})
   set_target_properties(plain_pcl_segment_leaves PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench)
+  install(TARGETS plain_pcl_segment_leaves RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
 install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -27,7 +27,7 @@ ur_driver:
   # Path checks (config/robot.yaml operating limits).
   joint_lower_rad: [-6.283185, -6.283185, -6.283185, -6.283185, -6.283185, -6.283185]
   joint_upper_rad: [6.283185, 6.283185, 6.283185, 6.283185, 6.283185, 6.283185]
-  max_waypoint_jump_rad: 6.283185  # planned roadmap edges are long; this catches garbage, not motion
+  max_waypoint_jump_rad: 3.141593
   start_tolerance_rad: 0.02
   # Goal judgement.
   stale_after_s: 0.1

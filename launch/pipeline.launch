@@ -8,6 +8,7 @@
   <arg name="max_candidates_per_segment" default="0"/>
   <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"/>
+  <arg name="report" default="true"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
@@ -23,5 +24,6 @@
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <param name="instrument_service" value="$(arg instrument_service)"/>
+    <param name="report" value="$(arg report)"/>
   </node>
 </launch>

@@ -15,9 +15,15 @@
   <arg name="max_candidates_per_segment" default="0" doc="0 = config/job.yaml"/>
   <arg name="rviz" default="false"/>
   <arg name="ground_truth_prefix" default=""/>
+  <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
 
   <param name="/use_sim_time" value="true"/>
-  <param name="robot_description" textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
+  <arg name="calibration" default="$(find leaf_probe)/config/calibration"
+       doc="calibration files the pipeline believes (tf of the sensors and the probe tip); empty: the URDF's CAD values"/>
+  <param if="$(eval calibration == '')" name="robot_description"
+         textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
+  <param unless="$(eval calibration == '')" name="robot_description"
+         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
 
   <include file="$(find leaf_probe)/launch/sim_hardware.launch">
     <arg name="scene" value="$(arg scene)"/>
@@ -38,6 +44,7 @@
     <arg name="world" value="$(arg scene) (simulated, node suite)"/>
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
+    <arg name="report" value="$(arg report)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

@@ -14,7 +14,9 @@ namespace leaf_probe {
 namespace {
 
 constexpr double kPollS = 0.01;
-constexpr double kMaxSweepJointStepRad = 0.2;  // a larger step between sweep waypoints is an IK branch switch
+constexpr double kMaxSweepJointStepRad = 0.2;
+constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)  // a larger step between
+                                             // sweep waypoints is an IK branch switch
 
 Error cancelled() { return Error{"the job was cancelled"}; }
 
@@ -147,7 +149,18 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
   return Error{"ur_driver: " + why};
 }
 
-Status RosChamberHardware::executePath(const std::vector<JointVector>& path, PathKind kind) {
+Status RosChamberHardware::executePath(const std::vector<JointVector>& planned, PathKind kind) {
+  // Roadmap edges can turn a joint further than the driver accepts between two waypoints (a safety check against
+  // garbage paths); split them on the same joint-space line, which is what the planner validated.
+  std::vector<JointVector> path;
+  for (size_t i = 0; i < planned.size(); ++i) {
+    if (i > 0) {
+      const JointVector step = planned[i] - planned[i - 1];
+      const int pieces = static_cast<int>(std::ceil(step.cwiseAbs().maxCoeff() / kMaxWaypointStepRad));
+      for (int k = 1; k < pieces; ++k) path.push_back(planned[i - 1] + step * (static_cast<double>(k) / pieces));
+    }
+    path.push_back(planned[i]);
+  }
   return runPath(
       path, {},
       kind == PathKind::kDense ? leaf_probe::ExecutePathGoal::MODE_SERVOJ : leaf_probe::ExecutePathGoal::MODE_MOVEJ);

@@ -1,0 +1,34 @@
+<!-- The probing job on the real robot (README "Running on the UR10"): ur_driver to the UR10 controller at robot_ip,
+     the pipeline nodes (robot_state_publisher with the calibrated URDF, kinect_mapper, sweep_assembler,
+     probe_coordinator over ROS) and the sensors' topics remapped to what their drivers publish:
+       - Kinect V2 through iai_kinect2's kinect2_bridge (started separately): depth_topic (16UC1, mm) and info_topic;
+       - the profilometer's driver: profiles_topic (sensor_msgs/PointCloud2, one line per message, stamped at
+         acquisition, frame profilometer_optical_frame);
+       - the instrument: instrument_service (std_srvs/Trigger at every probing pose), empty = none.
+     Then start a job with scripts/run_job RESULTS_DIR. -->
+<launch>
+  <arg name="robot_ip" doc="the UR10 controller's address"/>
+  <arg name="state_interface" default="realtime" doc="realtime (30003) | rtde (30004)"/>
+  <arg name="depth_topic" default="/kinect2/sd/image_depth_rect"/>
+  <arg name="info_topic" default="/kinect2/sd/camera_info"/>
+  <arg name="profiles_topic" default="/profiles"/>
+  <arg name="instrument_service" default=""/>
+  <arg name="calibration" default="$(find leaf_probe)/config/calibration"/>
+  <arg name="rviz" default="false"/>
+
+  <param name="robot_description"
+         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
+  <include file="$(find leaf_probe)/launch/ur_driver.launch">
+    <arg name="robot_ip" value="$(arg robot_ip)"/>
+    <arg name="state_interface" value="$(arg state_interface)"/>
+  </include>
+  <remap from="kinect2/sd/image_depth_rect" to="$(arg depth_topic)"/>
+  <remap from="kinect2/sd/camera_info" to="$(arg info_topic)"/>
+  <remap from="profiles" to="$(arg profiles_topic)"/>
+  <include file="$(find leaf_probe)/launch/pipeline.launch">
+    <arg name="hardware" value="ros"/>
+    <arg name="world" value="robot $(arg robot_ip)"/>
+    <arg name="instrument_service" value="$(arg instrument_service)"/>
+  </include>
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
+</launch>

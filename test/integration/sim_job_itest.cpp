@@ -1,0 +1,75 @@
+// The probing job through the node suite: the run_job action drives ur_driver, kinect_mapper and sweep_assembler
+// against the fake controller and the simulated sensors; the results folder says it ran over ROS and holds the rows.
+#include <actionlib/client/simple_action_client.h>
+#include <gtest/gtest.h>
+#include <leaf_probe/RunJobAction.h>
+#include <ros/ros.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Client = actionlib::SimpleActionClient<leaf_probe::RunJobAction>;
+constexpr double kStartupTimeoutS = 120.0;  // wall: the coordinator may build the roadmap first
+constexpr double kJobTimeoutS = 500.0;      // wall
+
+std::string readFile(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+TEST(SimJob, RunsThroughTheNodeSuite) {
+  // Simulated time: wait for the controller's /clock before any timeout is computed.
+  const ros::WallTime clock_deadline = ros::WallTime::now() + ros::WallDuration(kStartupTimeoutS);
+  while (ros::Time::now().isZero() && ros::WallTime::now() < clock_deadline) ros::WallDuration(0.01).sleep();
+  ASSERT_FALSE(ros::Time::now().isZero()) << "no /clock: the fake controller did not start";
+  Client client("run_job", true);
+  const ros::WallTime server_deadline = ros::WallTime::now() + ros::WallDuration(kStartupTimeoutS);
+  while (!client.isServerConnected() && ros::WallTime::now() < server_deadline) ros::WallDuration(0.05).sleep();
+  ASSERT_TRUE(client.isServerConnected()) << "run_job did not appear: probe_coordinator did not start";
+
+  const fs::path dir = fs::temp_directory_path() / "leaf_probe_sim_job_itest";
+  fs::remove_all(dir);
+  leaf_probe::RunJobGoal goal;
+  goal.results_dir = dir.string();
+  size_t feedback = 0;
+  client.sendGoal(goal, Client::SimpleDoneCallback(), Client::SimpleActiveCallback(),
+                  [&](const leaf_probe::RunJobFeedbackConstPtr&) { ++feedback; });
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJobTimeoutS);
+  while (!client.getState().isDone() && ros::WallTime::now() < deadline) ros::WallDuration(0.1).sleep();
+  ASSERT_TRUE(client.getState().isDone()) << "the job did not finish within " << kJobTimeoutS << " s";
+  ASSERT_EQ(client.getState(), actionlib::SimpleClientGoalState::SUCCEEDED) << client.getResult()->message;
+  const auto result = client.getResult();
+  EXPECT_GE(result->probed, 8u) << result->summary;
+  EXPECT_GE(result->attempted, result->probed);
+  EXPECT_GT(feedback, 10u);
+
+  const std::string json = readFile(dir / "summary.json");
+  EXPECT_NE(json.find("\"transport\": \"ros\""), std::string::npos) << json;
+  const std::string csv = readFile(dir / "probe_attempts.csv");
+  EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), result->attempted + 1) << "header + rows";
+  EXPECT_TRUE(fs::exists(dir / "chamber_map.pcd"));
+  EXPECT_TRUE(fs::exists(dir / "job.log"));
+  size_t scans = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    scans += name.rfind("plant_", 0) == 0 && name.find("_scan.pcd") != std::string::npos;
+  }
+  EXPECT_EQ(scans, 4u) << "one profilometer scan per plant of the mock-up";
+  fs::remove_all(dir);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "sim_job_itest");
+  ros::AsyncSpinner spinner(1);
+  spinner.start();
+  return RUN_ALL_TESTS();
+}
