@@ -147,11 +147,9 @@ void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& ha
   handle.publishFeedback(feedback);
 }
 
-leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJobGoal& goal,
-                                                        Server::GoalHandle& handle) {
-  SimulatedJobOptions options;
+template <typename Options>
+void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, Options& options) {
   options.config_dir = config_dir_;
-  options.scene = scene_;
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.probe = goal.probe;
@@ -166,6 +164,13 @@ leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJob
     if (per_segment > 0) c.probes_per_segment = per_segment;
   };
   options.progress = [this](const std::string& text) { progress(text); };
+}
+
+leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJobGoal& goal,
+                                                        Server::GoalHandle& handle) {
+  SimulatedJobOptions options;
+  options.scene = scene_;
+  fillOptions(goal, options);
   options.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
   options.hardware_ready = [this](ChamberHardware* hw) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
@@ -194,22 +199,8 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   result.results_dir = goal.results_dir;
   result.success = false;
   JobSetupOptions options;
-  options.config_dir = config_dir_;
-  options.out = goal.results_dir;
-  options.resume = goal.resume;
-  options.probe = goal.probe;
-  options.order = goal.order;
-  if (goal.num_plants > 0) options.plants = static_cast<int>(goal.num_plants);
-  if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
+  fillOptions(goal, options);
   options.world = world_;
-  options.report = report_;
-  const int limit = max_candidates_per_segment_;
-  const int per_segment = static_cast<int>(goal.probes_per_segment);
-  options.job_overrides = [limit, per_segment](ProbeJobConfig& c) {
-    if (limit > 0) c.max_candidates_per_segment = limit;
-    if (per_segment > 0) c.probes_per_segment = per_segment;
-  };
-  options.progress = [this](const std::string& text) { progress(text); };
   auto setup = prepareJob(options);
   if (!setup) {
     result.message = setup.error();

@@ -37,6 +37,9 @@ class ProbeCoordinator {
   void run(Server::GoalHandle goal);
   leaf_probe::RunJobResult runInProcess(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
   leaf_probe::RunJobResult runOverRos(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
+  /// The job options a goal and the node's parameters give (SimulatedJobOptions or JobSetupOptions).
+  template <typename Options>
+  void fillOptions(const leaf_probe::RunJobGoal& goal, Options& options);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
 
