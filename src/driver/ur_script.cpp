@@ -61,11 +61,13 @@ double largestStep(const std::vector<JointVector>& path) {
   return step;
 }
 
-std::string movejProgram(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale) {
-  const double s = clampScale(speed_scale);
-  const double a = p.joint_acceleration_rad_s2 * s, v = p.joint_speed_rad_s * s;
+namespace {
+/// One blended `command` (movej or movel) per waypoint; blends shrink to half the shorter neighbouring step.
+std::string blendedProgram(const char* command, const std::vector<JointVector>& path, double a, double v,
+                           const MotionParameters& p) {
   std::string program = "def leaf_probe_path():\n";
-  program += "  textmsg(\"leaf_probe: movej through " + std::to_string(path.size()) + " waypoints\")\n";
+  program +=
+      "  textmsg(\"leaf_probe: " + std::string(command) + " through " + std::to_string(path.size()) + " waypoints\")\n";
   for (size_t i = 0; i < path.size(); ++i) {
     double r = 0.0;
     if (i > 0 && i + 1 < path.size()) {
@@ -73,10 +75,17 @@ std::string movejProgram(const std::vector<JointVector>& path, const MotionParam
       const double after = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
       r = std::min(p.blend_radius_m, 0.5 * std::min(before, after) * p.blend_reach_m_per_rad);
     }
-    program += "  movej(" + jointList(path[i]) + ", a=" + number(a) + ", v=" + number(v) + ", r=" + number(r) + ")\n";
+    program += "  " + std::string(command) + "(" + jointList(path[i]) + ", a=" + number(a) + ", v=" + number(v) +
+               ", r=" + number(r) + ")\n";
   }
   program += "end\n";
   return program;
+}
+}  // namespace
+
+std::string movejProgram(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale) {
+  const double s = clampScale(speed_scale);
+  return blendedProgram("movej", path, p.joint_acceleration_rad_s2 * s, p.joint_speed_rad_s * s, p);
 }
 
 std::vector<double> servoStepTimes(const std::vector<JointVector>& path, const std::vector<double>& step_times_s,
@@ -109,20 +118,7 @@ std::string servojProgram(const std::vector<JointVector>& path, const std::vecto
 
 std::string movelProgram(const std::vector<JointVector>& path, const MotionParameters& p, double speed_scale) {
   const double s = clampScale(speed_scale);
-  const double a = p.tool_acceleration_m_s2 * s, v = p.tool_speed_m_s * s;
-  std::string program = "def leaf_probe_path():\n";
-  program += "  textmsg(\"leaf_probe: movel through " + std::to_string(path.size()) + " waypoints\")\n";
-  for (size_t i = 0; i < path.size(); ++i) {
-    double r = 0.0;
-    if (i > 0 && i + 1 < path.size()) {
-      const double before = (path[i] - path[i - 1]).cwiseAbs().maxCoeff();
-      const double after = (path[i + 1] - path[i]).cwiseAbs().maxCoeff();
-      r = std::min(p.blend_radius_m, 0.5 * std::min(before, after) * p.blend_reach_m_per_rad);
-    }
-    program += "  movel(" + jointList(path[i]) + ", a=" + number(a) + ", v=" + number(v) + ", r=" + number(r) + ")\n";
-  }
-  program += "end\n";
-  return program;
+  return blendedProgram("movel", path, p.tool_acceleration_m_s2 * s, p.tool_speed_m_s * s, p);
 }
 
 std::string stopjProgram(double acceleration_rad_s2) { return "stopj(" + number(acceleration_rad_s2) + ")\n"; }
