@@ -30,7 +30,7 @@ ur_driver:
   max_waypoint_jump_rad: 3.141593
   start_tolerance_rad: 0.02
   # Goal judgement.
-  stale_after_s: 0.1
+  stale_after_s: 0.25            # no state for this long blocks and aborts motion (125 Hz: 31 packets)
   goal_tolerance_rad: 0.001
   still_speed_rad_s: 0.005
   settle_samples: 3
