@@ -143,6 +143,7 @@ foreach(source ${TOOL_SOURCES})
   target_link_libraries(${name} ${tool_libs} Boost::program_options)
   target_link_options(${name} PRIVATE LINKER:--as-needed)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -209,3 +210,5 @@ endif()
 install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/leaf_probe/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The launch files build robot_description with this wrapper around the calibrated_urdf tool.
+install(PROGRAMS scripts/calibrated_urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)

@@ -44,6 +44,7 @@ job:
     min_points_per_plant: 30
     max_kmeans_points: 20000           # k-means on a random subsample; all points then join the nearest centre
     box_quantile: 0.995                # boxes span this central fraction of their cluster per axis
+    separation_gap_m: 0.03             # cross-check of num_plants: groups this far apart from above are plants
     seed: 1
 
   scanning:

@@ -17,7 +17,7 @@
   <arg name="rviz" default="false"/>
 
   <param name="robot_description"
-         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
+         command="$(find leaf_probe)/scripts/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="$(arg robot_ip)"/>
     <arg name="state_interface" value="$(arg state_interface)"/>

@@ -23,7 +23,7 @@
   <param if="$(eval calibration == '')" name="robot_description"
          textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
   <param unless="$(eval calibration == '')" name="robot_description"
-         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
+         command="$(find leaf_probe)/scripts/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
 
   <include file="$(find leaf_probe)/launch/sim_hardware.launch">
     <arg name="scene" value="$(arg scene)"/>
@@ -39,6 +39,9 @@
     <arg name="rtde_port" value="$(eval arg('port_base') + 2)"/>
     <arg name="dashboard_port" value="$(eval arg('port_base') - 3)"/>
   </include>
+  <!-- The fake controller shares this PC's cores with the whole pipeline: under load its state stream can pause a
+       few hundred ms without the link being dead. The real controller keeps config/ur_driver.yaml's limit. -->
+  <param name="ur_driver/stale_after_s" value="1.0"/>
   <include file="$(find leaf_probe)/launch/pipeline.launch">
     <arg name="hardware" value="ros"/>
     <arg name="world" value="$(arg scene) (simulated, node suite)"/>

@@ -11,7 +11,7 @@
   <param if="$(eval calibration == '')" name="robot_description"
          textfile="$(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf"/>
   <param unless="$(eval calibration == '')" name="robot_description"
-         command="$(find leaf_probe)/build/bin/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
+         command="$(find leaf_probe)/scripts/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node if="$(eval joint_source == 'joint_state_source')" name="joint_state_source" pkg="leaf_probe"
         type="joint_state_source">

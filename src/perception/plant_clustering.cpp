@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <iterator>
 #include <limits>
 #include <numeric>
 #include <random>
 #include <string>
+#include <unordered_map>
 
 namespace leaf_probe {
 
@@ -104,6 +106,46 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
   });
   for (size_t i = 0; i < boxes.size(); ++i) boxes[i].id = static_cast<int>(i);
   return boxes;
+}
+
+int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const PlantClusteringConfig& config) {
+  // Top-view occupancy at half the gap: two groups further apart than the gap never share or touch a cell.
+  const double cell = std::max(config.separation_gap_m / 2.0, 1e-3);
+  const Eigen::Vector3f lo = config.crop_min_m.cast<float>();
+  const Eigen::Vector3f hi = config.crop_max_m.cast<float>();
+  auto key = [](int64_t x, int64_t y) { return (x << 32) ^ (y & 0xffffffff); };
+  std::unordered_map<int64_t, int> cell_points;
+  for (const Eigen::Vector3f& p : cloud_base) {
+    if (!p.allFinite() || (p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+    ++cell_points[key(static_cast<int64_t>(std::floor(p.x() / cell)), static_cast<int64_t>(std::floor(p.y() / cell)))];
+  }
+  // 8-connected components of occupied cells, by flood fill.
+  std::unordered_map<int64_t, bool> visited;
+  int plants = 0;
+  for (const auto& [start_key, unused] : cell_points) {
+    (void)unused;
+    if (visited[start_key]) continue;
+    const int64_t sx = start_key >> 32;
+    const int64_t sy = static_cast<int32_t>(start_key & 0xffffffff);
+    std::vector<std::pair<int64_t, int64_t>> stack{{sx, sy}};
+    visited[start_key] = true;
+    int points = 0;
+    while (!stack.empty()) {
+      const auto [x, y] = stack.back();
+      stack.pop_back();
+      points += cell_points.at(key(x, y));
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          const int64_t k = key(x + dx, y + dy);
+          if (!cell_points.count(k) || visited[k]) continue;
+          visited[k] = true;
+          stack.emplace_back(x + dx, y + dy);
+        }
+      }
+    }
+    if (points >= config.min_points_per_plant) ++plants;
+  }
+  return plants;
 }
 
 }  // namespace leaf_probe

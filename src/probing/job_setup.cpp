@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <sstream>
 
 #include "leaf_probe/calibration/calibration_files.h"
@@ -69,6 +70,20 @@ Status checkOrWriteIdentity(const std::string& out, bool resume, const std::map<
   for (const auto& [key, value] : identity) os << key << ": \"" << value << "\"\n";
   if (!os) return Error{file + ": cannot write"};
   return Status::Ok();
+}
+
+/// A short, stable name of a job's identity, stamped on every row of its results log.
+std::string jobId(const std::map<std::string, std::string>& identity) {
+  uint64_t h = 1469598103934665603ull;  // FNV-1a
+  for (const auto& [key, value] : identity) {
+    for (const unsigned char c : key + "=" + value + ";") {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  }
+  std::ostringstream os;
+  os << std::hex << std::setw(16) << std::setfill('0') << h;
+  return os.str().substr(0, 12);
 }
 
 }  // namespace
@@ -200,16 +215,24 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
       " edges");
   setup.planner = std::make_unique<PrmcePlanner>(*setup.arm, std::move(*roadmap), planner_config->online);
 
-  auto log = ResultsLog::open(options.out, options.resume);
-  if (!log) return Error{log.error()};
-  setup.log = std::make_unique<ResultsLog>(std::move(*log));
-  setup.out = options.out;
-  setup.job_log->open(options.out + "/job.log");
+  // The identity is checked before the log is opened: a refused resume leaves the folder as it was.
   const std::map<std::string, std::string> identity = {{"world", options.world},
                                                        {"probe", setup.job.probe},
                                                        {"num_plants", std::to_string(setup.job.num_plants)},
                                                        {"configuration", configurationHash(dir)}};
-  if (auto status = checkOrWriteIdentity(options.out, options.resume, identity); !status) return Error{status.error()};
+  std::error_code ec;
+  std::filesystem::create_directories(options.out, ec);
+  if (ec) return Error{options.out + ": cannot create results folder: " + ec.message()};
+  if (options.resume || !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
+    if (auto status = checkOrWriteIdentity(options.out, options.resume, identity); !status) {
+      return Error{status.error()};
+    }
+  }
+  auto log = ResultsLog::open(options.out, options.resume, {setup.job.probe, jobId(identity)});
+  if (!log) return Error{log.error()};
+  setup.log = std::make_unique<ResultsLog>(std::move(*log));
+  setup.out = options.out;
+  setup.job_log->open(options.out + "/job.log");
   return setup;
 }
 

@@ -94,6 +94,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   plants.read("seed", c.plants.seed);
   plants.read("max_kmeans_points", c.plants.max_kmeans_points, 100, 10000000);
   plants.read("box_quantile", c.plants.box_quantile, 0.5, 1.0);
+  plants.read("separation_gap_m", c.plants.separation_gap_m, 0.002, 0.5);
 
   YamlReader scan = r.child("scanning");
   scan.read("canopy_range_m", c.scan_canopy_range_m, 0.155, 0.445);
@@ -869,6 +870,14 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
   for (const auto& p : map_points) map_f.push_back(p.cast<float>());
   auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
   if (!boxes) return Error{boxes.error()};
+  // k-means returns as many plants as asked for. More groups separated by clear gaps than plants means a wrong
+  // --plants or something else inside the crop box (a wall strip, a stray object); fewer proves nothing (pots and
+  // leaves of neighbouring plants touch), so only more is reported.
+  if (const int seen = countSeparatePlants(map_f, config_.plants); seen > config_.num_plants) {
+    say("plants: WARNING: asked for " + std::to_string(config_.num_plants) + " plants, but the map shows " +
+        std::to_string(seen) + " groups of points " + fmt(config_.plants.separation_gap_m * 100.0, 0) +
+        " cm or more apart from above; check --plants, or the crop box for a wall or stray object inside it");
+  }
   summary.plant_separation_ms = secondsSince(t) * 1e3;
   say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
   for (const PlantBox& b : *boxes) {

@@ -11,9 +11,15 @@ namespace {
 constexpr const char* kHeader =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
+    "position_error_m,angle_error_deg,motion_s,long_move,probe,job_id";
+constexpr size_t kColumns = 29;
+// Older files (before the identity columns, before motion_s and long_move) are read back (resume) and rewritten
+// with the current header.
+constexpr const char* kHeaderV2 =
+    "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
+    "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
     "position_error_m,angle_error_deg,motion_s,long_move";
-constexpr size_t kColumns = 27;
-// Files written before motion_s and long_move were added are read back (resume) and rewritten with them.
+constexpr size_t kColumnsV2 = 27;
 constexpr const char* kHeaderV1 =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
@@ -89,10 +95,10 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::string line;
-  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV1)) {
+  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV2 && line != kHeaderV1)) {
     return Error{path + ": not a probe attempts file (header differs)"};
   }
-  const size_t columns = line == kHeader ? kColumns : kColumnsV1;
+  const size_t columns = line == kHeader ? kColumns : line == kHeaderV2 ? kColumnsV2 : kColumnsV1;
   std::vector<ProbeAttempt> attempts;
   int line_number = 1;
   while (std::getline(in, line)) {
@@ -126,9 +132,13 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
       a.elbow_travel_m = std::stod(f[22]);
       a.position_error_m = parseOptional(f[23]);
       a.angle_error_deg = parseOptional(f[24]);
-      if (columns == kColumns) {
+      if (columns >= kColumnsV2) {
         a.motion_s = std::stod(f[25]);
         a.long_move = f[26];
+      }
+      if (columns >= kColumns) {
+        a.probe = f[27];
+        a.job_id = f[28];
       }
       attempts.push_back(a);
     } catch (const std::exception&) {
@@ -138,11 +148,12 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   return attempts;
 }
 
-Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume) {
+Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume, JobRowIdentity identity) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Error{dir + ": cannot create results folder: " + ec.message()};
   ResultsLog log;
+  log.identity_ = std::move(identity);
   log.path_ = (std::filesystem::path(dir) / "probe_attempts.csv").string();
   const bool exists = std::filesystem::exists(log.path_);
   if (exists && !resume) {
@@ -173,7 +184,10 @@ Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume) {
   return log;
 }
 
-Status ResultsLog::append(const ProbeAttempt& a) {
+Status ResultsLog::append(const ProbeAttempt& attempt) {
+  ProbeAttempt a = attempt;
+  if (a.probe.empty()) a.probe = identity_.probe;
+  if (a.job_id.empty()) a.job_id = identity_.job_id;
   std::ostringstream row;
   row << std::setprecision(9);
   row << a.plant_id << ',' << a.segment_id << ',' << a.candidate_id << ',' << a.target_m.x() << ',' << a.target_m.y()
@@ -188,7 +202,7 @@ Status ResultsLog::append(const ProbeAttempt& a) {
   if (a.position_error_m) row << *a.position_error_m;
   row << ',';
   if (a.angle_error_deg) row << *a.angle_error_deg;
-  row << ',' << a.motion_s << ',' << csvQuote(a.long_move);
+  row << ',' << a.motion_s << ',' << csvQuote(a.long_move) << ',' << csvQuote(a.probe) << ',' << csvQuote(a.job_id);
   out_ << row.str() << '\n';
   out_.flush();
   if (!out_) return Error{path_ + ": write failed (disk full?)"};

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -174,6 +175,8 @@ KinectMapperNode::KinectMapperNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   capture_timeout_s_ = checkedDouble(pnh, "capture_timeout_s", capture_timeout_s_, 0.01, kMaxTimeoutS);
   tf_timeout_s_ = checkedDouble(pnh, "tf_timeout_s", tf_timeout_s_, 0.0, kMaxTimeoutS);
   joint_state_max_age_s_ = checkedDouble(pnh, "joint_state_max_age_s", joint_state_max_age_s_, 0.0, kMaxTimeoutS);
+  still_translation_m_ = checkedDouble(pnh, "still_translation_m", still_translation_m_, 1e-5, 1.0);
+  still_rotation_deg_ = checkedDouble(pnh, "still_rotation_deg", still_rotation_deg_, 1e-4, 90.0);
   self_filter_ = boolParam(pnh, "self_filter", true);
   if (self_filter_) {
     auto arm = CollisionModelArm::fromRobotConfigFile(config_dir + "/robot.yaml");
@@ -313,14 +316,38 @@ bool KinectMapperNode::onCaptureView(leaf_probe::CaptureView::Request& request,
 }
 
 Status KinectMapperNode::capture(leaf_probe::CaptureView::Response& response) {
-  const ros::Time call_time = ros::Time::now();
-  auto frame = waitForFrameAfter(call_time);
-  if (!frame) return Error{frame.error()};
+  // The first frame stamped after the call whose camera pose (tf at the stamp) is where the camera is now: a
+  // frame whose pose at its stamp differs was taken while the arm moved, or the image and joint-state clocks
+  // disagree; either way its points would land in the wrong place (walls not filtered, phantom plants).
+  const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(capture_timeout_s_);
+  ros::Time after = ros::Time::now();
+  std::optional<Frame> frame;
+  Result<Isometry> T_base_camera = Error{"no frame"};
+  for (;;) {
+    auto next = waitForFrameAfter(after);
+    if (!next) return Error{next.error()};
+    T_base_camera = cameraPose(next->image->header.frame_id, next->image->header.stamp);
+    if (!T_base_camera) return Error{T_base_camera.error()};
+    auto T_latest = cameraPose(next->image->header.frame_id, ros::Time(0));
+    if (!T_latest) return Error{T_latest.error()};
+    const double moved_m = (T_latest->translation() - T_base_camera->translation()).norm();
+    const double turned_deg =
+        Eigen::AngleAxisd(T_latest->linear().transpose() * T_base_camera->linear()).angle() * 180.0 / M_PI;
+    if (moved_m <= still_translation_m_ && turned_deg <= still_rotation_deg_) {
+      frame = *next;
+      break;
+    }
+    if (ros::WallTime::now() > give_up) {
+      return Error{"the camera was not at rest: at the last frame's stamp " + stamped(next->image->header.stamp) +
+                   " tf puts it " + seconds(moved_m * 1e3) + " mm and " + seconds(turned_deg) +
+                   " deg from where it is now (is the arm still moving, or do the image and joint-state clocks "
+                   "disagree?)"};
+    }
+    after = next->image->header.stamp;
+  }
   const ros::Time stamp = frame->image->header.stamp;
   auto image = depthImageFromRos(*frame->image, *frame->info);
   if (!image) return Error{image.error()};
-  auto T_base_camera = cameraPose(frame->image->header.frame_id, stamp);
-  if (!T_base_camera) return Error{T_base_camera.error()};
   auto boxes = knownBoxes(stamp);
   if (!boxes) return Error{boxes.error()};
   auto update = mapper_->addView(*image, *T_base_camera, *boxes);

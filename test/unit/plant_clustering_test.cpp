@@ -99,5 +99,21 @@ TEST(PlantClustering, ReportsBadInput) {
   EXPECT_FALSE(clusterPlants(mockupCloud(1, 120), 4 * 4, config).ok());
 }
 
+TEST(PlantClustering, CountsPlantsSeparatedByGapsFromAbove) {
+  const PlantClusteringConfig config;
+  EXPECT_EQ(countSeparatePlants(mockupCloud(3, 3000), config), 4);  // 6 cm gaps between the canopies
+  // Two canopies that overlap from above are one group: the count is a cross-check, not a replacement for k.
+  std::vector<Eigen::Vector3f> touching = mockupCloud(3, 3000);
+  for (Eigen::Vector3f& p : touching) {
+    if (p.y() > -0.3f && p.y() < 0.0f && p.z() > -0.5f && p.z() < 0.5f) p.y() += 0.08f;  // plant 2 onto plant 3
+  }
+  EXPECT_EQ(countSeparatePlants(touching, config), 3);
+  // A few stray points (a wall pixel, sensor noise) are not a plant.
+  std::vector<Eigen::Vector3f> strays = mockupCloud(3, 3000);
+  for (int i = 0; i < 10; ++i) strays.emplace_back(1.2f, 0.8f, 0.0f + 0.01f * i);
+  EXPECT_EQ(countSeparatePlants(strays, config), 4);
+  EXPECT_EQ(countSeparatePlants({}, config), 0);
+}
+
 }  // namespace
 }  // namespace leaf_probe

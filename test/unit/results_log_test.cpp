@@ -46,7 +46,7 @@ class ResultsLogTest : public ::testing::Test {
 };
 
 TEST_F(ResultsLogTest, RoundTripsEveryField) {
-  auto log = ResultsLog::open(dir_.string(), false);
+  auto log = ResultsLog::open(dir_.string(), false, {"raman_6mm", "0123456789ab"});
   ASSERT_TRUE(log.ok()) << log.error();
   ASSERT_TRUE(log->append(attempt(0, ProbeOutcome::kProbed)).ok());
   ASSERT_TRUE(log->append(attempt(1, ProbeOutcome::kNoPath)).ok());
@@ -68,6 +68,10 @@ TEST_F(ResultsLogTest, RoundTripsEveryField) {
   EXPECT_FALSE((*read)[1].joint_goal.has_value());
   EXPECT_FALSE((*read)[1].position_error_m.has_value());
   EXPECT_EQ((*read)[1].outcome, ProbeOutcome::kNoPath);
+  for (const ProbeAttempt& row : *read) {  // every row says which job wrote it
+    EXPECT_EQ(row.probe, "raman_6mm");
+    EXPECT_EQ(row.job_id, "0123456789ab");
+  }
 }
 
 TEST_F(ResultsLogTest, NeverOverwritesWithoutResume) {

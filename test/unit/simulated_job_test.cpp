@@ -125,6 +125,11 @@ TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
   auto rows = ResultsLog::readCsv((fs::path(out_) / "probe_attempts.csv").string());
   ASSERT_TRUE(rows.ok()) << rows.error();
   EXPECT_EQ(rows->size(), (*result_)->summary.attempts.size());
+  for (const ProbeAttempt& row : *rows) {  // each row names the probe and the job (job_identity.yaml) it belongs to
+    EXPECT_FALSE(row.probe.empty());
+    EXPECT_EQ(row.job_id.size(), 12u);
+    EXPECT_EQ(row.job_id, rows->front().job_id);
+  }
 }
 
 TEST_F(SimulatedJobTest, ResumeKeepsEveryRowAndRedoesNothing) {

@@ -25,6 +25,9 @@ struct PlantClusteringConfig {
   /// pixel inside the crop box) do not stretch it.
   double box_quantile = 0.995;
   unsigned seed = 1;  ///< k-means++ seeding is random: a fixed seed makes runs repeatable
+  /// Cross-check of the user's plant count: groups of points seen from above that are at least this far apart
+  /// count as separate plants (countSeparatePlants).
+  double separation_gap_m = 0.03;
 };
 
 struct PlantBox {
@@ -39,5 +42,12 @@ struct PlantBox {
 /// is too small to be a plant.
 Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& cloud_base, int num_plants,
                                             const PlantClusteringConfig& config);
+
+/// An independent count for the user's number of plants (k-means always returns k clusters): the groups of
+/// cropped points that are separated from each other, seen from above, by at least config.separation_gap_m, with
+/// at least min_points_per_plant points each. Plants whose pots or leaves touch from above count as one, so only a
+/// count above k says something (a wrong k, or a wall strip or stray object inside the crop box): a warning, never
+/// an override of the user's k.
+int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const PlantClusteringConfig& config);
 
 }  // namespace leaf_probe

@@ -46,18 +46,28 @@ struct ProbeAttempt {
   /// probe axis and the required direction.
   std::optional<double> position_error_m;
   std::optional<double> angle_error_deg;
+  /// Which job wrote the row: the probe used and a hash of the job's identity (world, probe, plant count,
+  /// configuration; job_identity.yaml holds the values). Set by ResultsLog when empty.
+  std::string probe;
+  std::string job_id;
 
   /// Identifies the target across runs (for resuming).
   std::tuple<int, int, int> key() const { return {plant_id, segment_id, candidate_id}; }
+};
+
+/// What every row of a job's log is stamped with (ProbeAttempt::probe, job_id).
+struct JobRowIdentity {
+  std::string probe;
+  std::string job_id;
 };
 
 class ResultsLog {
  public:
   /// Opens (creating the folder) `<dir>/probe_attempts.csv`. With `resume`, rows already there are read back and
   /// kept; otherwise an existing file is an error (nothing is ever overwritten).
-  static Result<ResultsLog> open(const std::string& dir, bool resume);
+  static Result<ResultsLog> open(const std::string& dir, bool resume, JobRowIdentity identity = {});
 
-  /// Appends one row and flushes it to disk.
+  /// Appends one row (stamped with the log's identity where the attempt has none) and flushes it to disk.
   Status append(const ProbeAttempt& attempt);
 
   /// Attempts recorded so far, including those read back on resume.
@@ -70,6 +80,7 @@ class ResultsLog {
 
  private:
   std::string path_;
+  JobRowIdentity identity_;
   std::ofstream out_;
   std::vector<ProbeAttempt> attempts_;
   std::set<std::tuple<int, int, int>> done_;

@@ -78,6 +78,9 @@ class KinectMapperNode {
   double tf_timeout_s_ = 0.5;
   bool self_filter_ = true;
   double joint_state_max_age_s_ = 1.0;
+  /// A frame counts as taken at rest when the camera's tf at its stamp and the latest tf agree this closely.
+  double still_translation_m_ = 0.002;
+  double still_rotation_deg_ = 0.2;
   int default_num_plants_ = 4;
   PlantClusteringConfig plants_config_;
   std::unique_ptr<ChamberMapper> mapper_;
