@@ -1,6 +1,6 @@
 <!-- The probing job on the real robot (README "Running on the UR10"): ur_driver to the UR10 controller at robot_ip,
      the pipeline nodes (robot_state_publisher with the calibrated URDF, kinect_mapper, sweep_assembler,
-     probe_coordinator over ROS) and the sensors' topics remapped to what their drivers publish:
+     prmce_planner, leaf_segmenter, probe_coordinator over ROS) and the sensors' topics remapped to what their drivers publish:
        - Kinect V2 through iai_kinect2's kinect2_bridge (started separately): depth_topic (16UC1, mm) and info_topic;
        - the profilometer's driver: profiles_topic (sensor_msgs/PointCloud2, one line per message, stamped at
          acquisition, frame profilometer_optical_frame);

@@ -1,6 +1,9 @@
 <!-- The pipeline nodes of a probing job, shared by sim.launch (mock hardware) and bringup.launch (the real robot):
-     robot_state_publisher on the driver's joint_states, kinect_mapper, sweep_assembler and probe_coordinator (which
-     plans with PRMCE itself). The driver and the sensors come from the including file. -->
+     robot_state_publisher on the driver's joint_states, kinect_mapper, sweep_assembler, prmce_planner (the job's
+     plan_path; its occupancy is exactly the job's fused points, sent with add_obstacle_points, so it does not listen
+     to chamber_cloud), leaf_segmenter (segment_leaves) and probe_coordinator. planning:=in_process or
+     segmentation:=in_process keep that stage inside probe_coordinator instead. The driver and the sensors come from
+     the including file. -->
 <launch>
   <arg name="hardware" default="ros"/>
   <arg name="world" default="robot"/>
@@ -9,12 +12,28 @@
   <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"/>
   <arg name="report" default="true"/>
+  <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
+  <arg name="segmentation" default="service" doc="service: leaf_segmenter's segment_leaves; in_process: inside probe_coordinator"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
     <param name="config_dir" value="$(arg config_dir)"/>
   </node>
   <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="true" output="screen">
+    <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
+  </node>
+  <!-- The job's roadmap: the same planner.yaml, robot.yaml and size as probe_coordinator's prepareJob (the
+       coordinator checks the hash); built once if missing, then kept in the roadmap cache. -->
+  <node if="$(eval hardware == 'ros' and planning == 'service')" name="prmce_planner" pkg="leaf_probe"
+        type="prmce_planner" required="true" output="screen">
+    <param name="planner_config" value="$(arg config_dir)/planner.yaml"/>
+    <param name="robot_config" value="$(arg config_dir)/robot.yaml"/>
+    <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
+    <param name="build_missing_roadmap" value="true"/>
+    <rosparam param="cloud_topics">[]</rosparam>
+  </node>
+  <node if="$(eval hardware == 'ros' and segmentation == 'service')" name="leaf_segmenter" pkg="leaf_probe"
+        type="leaf_segmenter" required="true" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
   <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="true" output="screen">
@@ -25,5 +44,7 @@
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <param name="instrument_service" value="$(arg instrument_service)"/>
     <param name="report" value="$(arg report)"/>
+    <param name="planning" value="$(arg planning)"/>
+    <param name="segmentation" value="$(arg segmentation)"/>
   </node>
 </launch>

@@ -1,8 +1,8 @@
 <!-- The default job through the node suite against mock hardware: the fake UR controller (the arm moves in
      simulated time inside its own speed and acceleration limits), the simulated Kinect and profilometer, the real
      ur_driver talking to the controller over TCP, robot_state_publisher on the driver's joint_states, kinect_mapper,
-     sweep_assembler and probe_coordinator, which
-     drives all of them only through their topics, services and actions. Start a job with
+     sweep_assembler, prmce_planner, leaf_segmenter and probe_coordinator, which drives all of them only through
+     their topics, services and actions. Start a job with
        rostopic pub -1 /run_job/goal leaf_probe/RunJobActionGoal "{goal: {results_dir: /tmp/leaf_probe_run}}"
      or scripts/demo ros (which also waits for the result and prints it).
      Simulated time runs time_scale times faster than the wall clock (/clock from the fake controller); 1 = real
@@ -11,7 +11,9 @@
   <arg name="scene" default="mockup_four_plants"/>
   <arg name="time_scale" default="4.0"/>
   <arg name="port_base" default="30002" doc="URScript port of the fake controller; the others follow it"/>
-  <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml (5000)"/>
+  <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml (5000); prmce_planner and the job use the same"/>
+  <arg name="planning" default="service" doc="service (prmce_planner) | in_process (inside probe_coordinator)"/>
+  <arg name="segmentation" default="service" doc="service (leaf_segmenter) | in_process (inside probe_coordinator)"/>
   <arg name="max_candidates_per_segment" default="0" doc="0 = config/job.yaml"/>
   <arg name="rviz" default="false"/>
   <arg name="ground_truth_prefix" default=""/>
@@ -45,6 +47,8 @@
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <arg name="report" value="$(arg report)"/>
+    <arg name="planning" value="$(arg planning)"/>
+    <arg name="segmentation" value="$(arg segmentation)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

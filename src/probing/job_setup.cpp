@@ -218,8 +218,12 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   ProbeJobHooks hooks = caller_hooks;
   hooks.progress = setup.progress;
   hooks.detail = [log = setup.job_log](const std::string& text) { log->write(text); };
-  ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, *setup.planner,
-                     *setup.segmenter, hardware, *setup.log, hooks);
+  InProcessMotionPlanner local_planner(*setup.planner);
+  InProcessLeafSegmentation local_segmentation(*setup.segmenter);
+  MotionPlanner& planner = setup.motion_planner ? *setup.motion_planner : local_planner;
+  LeafSegmentationProvider& segmentation = setup.leaf_segmentation ? *setup.leaf_segmentation : local_segmentation;
+  ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, planner, segmentation,
+                     hardware, *setup.log, hooks);
   auto summary = probe_job.run();
   if (!summary) {
     return Error{summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)"};

@@ -137,8 +137,8 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
 }
 
 ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm,
-                   const JointLimits& preferred, const SensingUnitFrames& frames, PrmcePlanner& planner,
-                   const LeafSegmenter& segmenter, ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks)
+                   const JointLimits& preferred, const SensingUnitFrames& frames, MotionPlanner& planner,
+                   LeafSegmentationProvider& segmenter, ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks)
     : config_(config),
       probe_(probe),
       arm_(arm),
@@ -189,8 +189,12 @@ void ProbeJob::detail(const std::string& text) const {
 void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
   obstacles_ = points;
   obstacle_index_ = std::make_unique<ObstaclePoints>(obstacles_);
-  planner_.clearOccupancy();
-  planner_.addObstaclePoints(obstacles_);
+  // A failure (the planner node cannot be reached) makes the planner refuse every plan until the next rebuild.
+  Status cleared = planner_.clearOccupancy();
+  if (cleared) {
+    if (auto added = planner_.addObstaclePoints(obstacles_); !added) cleared = Error{added.error()};
+  }
+  if (!cleared) say("warning: the planner's occupancy could not be set: " + cleared.error());
 }
 
 bool ProbeJob::isValid(const JointVector& q) const {
@@ -932,7 +936,7 @@ void ProbeJob::fuseScans(ProbeJobSummary& summary, const std::vector<Eigen::Vect
 
 void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
   for (size_t i = 0; i < summary.plants.size(); ++i) {
-    auto segmentation = segmenter_.segment(scans[i]);
+    auto segmentation = segmenter_.segment(scans[i], static_cast<uint32_t>(summary.plants[i].box.id));
     if (!segmentation) {
       say("leaves: plant " + std::to_string(i) + ": " + segmentation.error());
       summary.leaf_segmentation_ms.push_back(0.0);

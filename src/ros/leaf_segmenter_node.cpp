@@ -8,6 +8,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/ros/service_conversions.h"
 
 namespace leaf_probe {
 
@@ -127,26 +128,8 @@ bool LeafSegmenterNode::onSegmentLeaves(leaf_probe::SegmentLeaves::Request& requ
     ROS_WARN_STREAM(response.message);
     return true;
   }
-  response.success = true;
-  response.runtime_ms = result->timings.total_ms;
-  for (const auto& s : result->segments) {
-    leaf_probe::LeafSegment msg;
-    msg.plant_id = request.plant_id;
-    msg.id = s.id;
-    msg.points = static_cast<uint32_t>(s.points);
-    msg.area_m2 = s.area_m2;
-    msg.centroid = toRosPoint(s.centroid);
-    response.segments.push_back(msg);
-  }
-  for (const auto& c : result->candidates) {
-    leaf_probe::ProbeCandidate msg;
-    msg.plant_id = request.plant_id;
-    msg.segment_id = c.segment;
-    msg.position = toRosPoint(c.position);
-    msg.normal = toRosVector(c.normal);
-    msg.rms_m = c.rms_m;
-    response.candidates.push_back(msg);
-  }
+  toRos(*result, request.plant_id, response);
+  response.voxel_cloud.header = request.cloud.header;
   response.message = std::to_string(result->segments.size()) + " segment(s), " +
                      std::to_string(result->candidates.size()) + " candidate(s)";
   if (!result->empty_reason.empty()) response.message += "; " + result->empty_reason;

@@ -8,6 +8,7 @@
 
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/ros/service_conversions.h"
 
 namespace leaf_probe {
 
@@ -43,6 +44,13 @@ PrmcePlannerNode::PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   if (!config) throw std::runtime_error(config.error());
   config_ = *config;
   pnh.param("roadmap_file", config_.roadmap_file, config_.roadmap_file);
+  int roadmap_nodes = 0;
+  pnh.param("roadmap_nodes", roadmap_nodes, 0);
+  if (roadmap_nodes < 0) throw std::runtime_error("~roadmap_nodes must not be negative");
+  if (roadmap_nodes > 0) {  // as prepareJob (probing/job_setup.cpp): the same file for the same size
+    config_.roadmap.nodes = roadmap_nodes;
+    config_.roadmap_file += ".n" + std::to_string(roadmap_nodes);
+  }
   RobotConfig robot;
   auto arm = CollisionModelArm::fromRobotConfigFile(robot_file, &robot);
   if (!arm) throw std::runtime_error(arm.error());
@@ -82,6 +90,7 @@ PrmcePlannerNode::PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   for (const std::string& t : topics) cloud_subs_.push_back(nh.subscribe(t, 2, &PrmcePlannerNode::onCloud, this));
   plan_srv_ = nh.advertiseService("plan_path", &PrmcePlannerNode::onPlan, this);
   clear_srv_ = nh.advertiseService("clear_occupancy", &PrmcePlannerNode::onClear, this);
+  add_srv_ = nh.advertiseService("add_obstacle_points", &PrmcePlannerNode::onAddPoints, this);
   publishRoadmap();
   publishOccupancy();
 }
@@ -108,6 +117,7 @@ void PrmcePlannerNode::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
     xyz.push_back(*z);
   }
   const PointInsertStats s = planner_->addObstaclePoints(xyz.data(), xyz.size() / 3, 3);
+  ++occupancy_revision_;
   if (s.non_finite > 0 || s.outside_grid > 0) {
     ROS_INFO_STREAM_THROTTLE(5.0, "prmce_planner: cloud of " << s.points << " points: " << s.non_finite
                                                              << " non-finite skipped, " << s.outside_grid
@@ -126,20 +136,50 @@ bool PrmcePlannerNode::onPlan(leaf_probe::PlanPath::Request& req, leaf_probe::Pl
     res.message = "invalid request: " + (start ? goal.error() : start.error());
     return true;
   }
+  res.occupancy_revision = occupancy_revision_;
+  if (req.occupancy_revision != 0 && req.occupancy_revision != occupancy_revision_) {
+    res.success = false;
+    res.status = leaf_probe::PlanPath::Response::STALE_OCCUPANCY;
+    res.message = "the occupancy is at revision " + std::to_string(occupancy_revision_) + ", the request expects " +
+                  std::to_string(req.occupancy_revision) + " (another client or a cloud topic changed it)";
+    return true;
+  }
   const PlanResult r = planner_->plan(*start, *goal);
-  res.success = r.ok();
-  res.message = std::string(toString(r.status)) + ": " + r.message;
-  res.times.connect_ms = r.connect_ms;
-  res.times.search_ms = r.search_ms;
-  res.times.smoothing_ms = r.smoothing_ms;
-  res.times.total_ms = r.total_ms;
-  for (const JointVector& q : r.path) res.path.push_back(toRos(q));
+  toRos(r, res);
   if (r.ok()) publishPath(r.path);
   return true;
 }
 
 bool PrmcePlannerNode::onClear(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
   planner_->clearOccupancy();
+  ++occupancy_revision_;
+  publishOccupancy();
+  return true;
+}
+
+bool PrmcePlannerNode::onAddPoints(leaf_probe::AddObstaclePoints::Request& req,
+                                   leaf_probe::AddObstaclePoints::Response& res) {
+  const ros::WallTime t0 = ros::WallTime::now();
+  res.roadmap_hash = planner_->roadmap().hash;
+  res.roadmap_nodes = planner_->roadmap().nodes.size();
+  auto points = fromRosXyz(req.points_xyz);
+  if (!points) {
+    res.success = false;
+    res.message = "add_obstacle_points: " + points.error();
+    return true;
+  }
+  if (req.clear_first) planner_->clearOccupancy();
+  const PointInsertStats s = planner_->addObstaclePoints(*points);
+  ++occupancy_revision_;
+  res.success = true;
+  res.points = s.points;
+  res.non_finite = s.non_finite;
+  res.outside_grid = s.outside_grid;
+  res.newly_occupied = s.newly_occupied;
+  res.occupied_cells = planner_->occupancy().occupiedCells().size();
+  res.blocked_edges = planner_->numBlockedEdges();
+  res.occupancy_revision = occupancy_revision_;
+  res.update_ms = (ros::WallTime::now() - t0).toSec() * 1e3;
   publishOccupancy();
   return true;
 }

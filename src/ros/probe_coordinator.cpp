@@ -53,6 +53,16 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   auto connect = doubleParam(pnh, "connect_timeout_s", ros_config_.connect_timeout_s, 0.1, 3600.0);
   if (!connect) throw std::invalid_argument(connect.error());
   ros_config_.connect_timeout_s = *connect;
+  planning_mode_ = pnh.param<std::string>("planning", planning_mode_);
+  segmentation_mode_ = pnh.param<std::string>("segmentation", segmentation_mode_);
+  for (const std::string* mode : {&planning_mode_, &segmentation_mode_}) {
+    if (*mode != "service" && *mode != "in_process") {
+      throw std::invalid_argument("~planning and ~segmentation are 'service' or 'in_process' (got '" + *mode + "')");
+    }
+  }
+  auto services_timeout = doubleParam(pnh, "services_timeout_s", services_config_.connect_timeout_s, 0.1, 3600.0);
+  if (!services_timeout) throw std::invalid_argument(services_timeout.error());
+  services_config_.connect_timeout_s = *services_timeout;
   auto robot = loadRobotConfigFile(config_dir_ + "/robot.yaml");
   if (!robot) throw std::invalid_argument(robot.error());
   ros_config_.limits = robot->limits;
@@ -60,7 +70,9 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   server_.registerGoalCallback([this](Server::GoalHandle g) { onGoal(g); });
   server_.registerCancelCallback([this](Server::GoalHandle g) { onCancel(g); });
   server_.start();
-  ROS_INFO_STREAM("probe_coordinator: ready (hardware " << hardware_mode_ << ", world '" << world_ << "')");
+  ROS_INFO_STREAM("probe_coordinator: ready (hardware " << hardware_mode_ << ", world '" << world_ << "', planning "
+                                                        << planning_mode_ << ", segmentation " << segmentation_mode_
+                                                        << ")");
 }
 
 ProbeCoordinator::~ProbeCoordinator() {
@@ -201,9 +213,18 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   JobSetupOptions options;
   fillOptions(goal, options);
   options.world = world_;
+  JobServices services;
+  if (auto status = connectJobServices(services); !status) {
+    result.message = status.error();
+    return result;
+  }
   auto setup = prepareJob(options);
   if (!setup) {
     result.message = setup.error();
+    return result;
+  }
+  if (auto status = useJobServices(services, *setup); !status) {
+    result.message = status.error();
     return result;
   }
   auto hardware = RosChamberHardware::connect(nh_, ros_config_);
@@ -226,6 +247,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     hardware_ = nullptr;
   }
+  reportTransport(services, *setup);
   if (!run) {
     result.message = run.error();
     return result;
@@ -237,6 +259,46 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   result.success = true;
   result.message = "done";
   return result;
+}
+
+Status ProbeCoordinator::connectJobServices(JobServices& services) {
+  // Before prepareJob: prmce_planner's services appear once its roadmap is loaded (or built and saved), so the job
+  // then loads the same file instead of building it a second time.
+  if (planning_mode_ == "service") {
+    progress("planning: waiting for prmce_planner (" + nh_.resolveName(services_config_.plan_service) + ")");
+    auto planner = RosMotionPlanner::connect(nh_, services_config_);
+    if (!planner) return Error{"planning: " + planner.error()};
+    services.planner = std::move(*planner);
+  }
+  if (segmentation_mode_ == "service") {
+    auto segmentation = RosLeafSegmentation::connect(nh_, services_config_);
+    if (!segmentation) return Error{"segmentation: " + segmentation.error()};
+    services.segmentation = std::move(*segmentation);
+  }
+  return Status::Ok();
+}
+
+Status ProbeCoordinator::useJobServices(JobServices& services, JobSetup& setup) {
+  if (services.planner) {
+    const Roadmap& roadmap = setup.planner->roadmap();
+    if (auto status = services.planner->checkRoadmap(roadmap.hash, roadmap.nodes.size()); !status) {
+      return Error{"planning: " + status.error()};
+    }
+    setup.motion_planner = services.planner.get();
+  }
+  if (services.segmentation) setup.leaf_segmentation = services.segmentation.get();
+  setup.progress(
+      "planning: " + std::string(services.planner ? "prmce_planner's plan_path service" : "in process") +
+      "; leaf segmentation: " + (services.segmentation ? "leaf_segmenter's segment_leaves service" : "in process"));
+  return Status::Ok();
+}
+
+void ProbeCoordinator::reportTransport(const JobServices& services, JobSetup& setup) {
+  if (services.planner) {
+    setup.progress("transport: " + services.planner->planTimes().report());
+    setup.progress("transport: " + services.planner->obstacleTimes().report());
+  }
+  if (services.segmentation) setup.progress("transport: " + services.segmentation->segmentTimes().report());
 }
 
 void ProbeCoordinator::run(Server::GoalHandle goal) {

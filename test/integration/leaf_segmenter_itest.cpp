@@ -1,13 +1,18 @@
 // leaf_segmenter: segment_leaves on a synthetic plant returns segments and candidates on leaves and publishes
-// markers; bad clouds give success = false with a message, and the node keeps serving.
+// markers; bad clouds give success = false with a message, and the node keeps serving. The job's transport
+// (RosLeafSegmentation) returns exactly what the in-process LeafSegmenter with the same configuration returns.
 #include <gtest/gtest.h>
 #include <leaf_probe/SegmentLeaves.h>
 #include <pcl_conversions/pcl_conversions.h>
+#include <ros/package.h>
 #include <ros/ros.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "../support/synthetic_plant.h"
 
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/perception/leaf_segmenter.h"
+#include "leaf_probe/ros/ros_job_services.h"
 #include "spin_until.h"
 
 namespace {
@@ -101,6 +106,78 @@ TEST_F(LeafSegmenterTest, BadCloudsAreRefusedWithAReason) {
   ASSERT_TRUE(client_.call(mm));
   EXPECT_FALSE(mm.response.success);
   EXPECT_NE(mm.response.message.find("millimetres"), std::string::npos) << mm.response.message;
+}
+
+TEST_F(LeafSegmenterTest, JobTransportMatchesTheInProcessSegmenter) {
+  leaf_probe::RosJobServicesConfig transport;
+  transport.connect_timeout_s = kStartupTimeoutS;
+  auto remote = leaf_probe::RosLeafSegmentation::connect(nh_, transport);
+  ASSERT_TRUE(remote.ok()) << remote.error();
+  const std::string file = ros::package::getPath("leaf_probe") + "/config/perception.yaml";
+  auto yaml = leaf_probe::loadYamlFile(file);
+  ASSERT_TRUE(yaml.ok()) << yaml.error();
+  auto config = leaf_probe::loadLeafSegmenterConfig((*yaml)["leaf_segmentation"], file);
+  ASSERT_TRUE(config.ok()) << config.error();
+  const leaf_probe::LeafSegmenter local(*config);
+
+  leaf_probe::test::SyntheticPlantOptions options;
+  options.spacing_m = 0.001;
+  const auto plant = leaf_probe::test::makeSyntheticPlant(options);
+  auto want = local.segment(plant.cloud);
+  ASSERT_TRUE(want.ok()) << want.error();
+  auto got = (*remote)->segment(plant.cloud, 2);
+  ASSERT_TRUE(got.ok()) << got.error();
+  ASSERT_FALSE(want->candidates.empty());
+
+  ASSERT_EQ(got->cloud->size(), want->cloud->size());
+  for (size_t i = 0; i < want->cloud->size(); ++i) {
+    ASSERT_EQ((*got->cloud)[i].getVector3fMap(), (*want->cloud)[i].getVector3fMap()) << "point " << i;
+  }
+  EXPECT_EQ(got->labels, want->labels);
+  ASSERT_EQ(got->segments.size(), want->segments.size());
+  for (size_t i = 0; i < want->segments.size(); ++i) {
+    const auto &g = got->segments[i], &w = want->segments[i];
+    EXPECT_EQ(g.id, w.id);
+    EXPECT_EQ(g.points, w.points);
+    EXPECT_EQ(g.area_m2, w.area_m2);
+    EXPECT_EQ(g.centroid, w.centroid);
+    EXPECT_EQ(g.indices, w.indices);
+    EXPECT_EQ(g.length_m, w.length_m);
+    EXPECT_EQ(g.width_m, w.width_m);
+    EXPECT_EQ(g.elongation, w.elongation);
+  }
+  ASSERT_EQ(got->candidates.size(), want->candidates.size());
+  for (size_t i = 0; i < want->candidates.size(); ++i) {
+    const auto &g = got->candidates[i], &w = want->candidates[i];
+    EXPECT_EQ(g.segment, w.segment);
+    EXPECT_EQ(g.position, w.position);
+    EXPECT_EQ(g.normal, w.normal);
+    EXPECT_EQ(g.rms_m, w.rms_m);
+    EXPECT_EQ(g.supervoxel_points, w.supervoxel_points);
+    EXPECT_EQ(g.patch_radius_m, w.patch_radius_m);
+    EXPECT_EQ(g.patch_rms_m, w.patch_rms_m);
+    EXPECT_EQ(g.patch_curvature_per_m, w.patch_curvature_per_m);
+    EXPECT_EQ(g.edge_distance_m, w.edge_distance_m);
+    EXPECT_EQ(g.score, w.score);
+  }
+  EXPECT_GT(got->timings.total_ms, 0.0);  // measured in the node: not equal to ours
+  EXPECT_EQ(got->rejected_clusters_size, want->rejected_clusters_size);
+  EXPECT_EQ(got->rejected_clusters_shape, want->rejected_clusters_shape);
+  EXPECT_EQ(got->rejected_clusters_soil, want->rejected_clusters_soil);
+  EXPECT_EQ(got->rejected_candidates.near_edge, want->rejected_candidates.near_edge);
+  EXPECT_EQ(got->rejected_candidates.tilted, want->rejected_candidates.tilted);
+  EXPECT_EQ(got->figures.spacing_m, want->figures.spacing_m);
+  EXPECT_EQ(got->figures.soil_found, want->figures.soil_found);
+  EXPECT_EQ(got->parameters.voxel_size_m, want->parameters.voxel_size_m);
+  EXPECT_EQ(got->parameters.patch_radius_m, want->parameters.patch_radius_m);
+  EXPECT_EQ(got->empty_reason, want->empty_reason);
+  EXPECT_EQ(got->warnings, want->warnings);
+  EXPECT_EQ((*remote)->segmentTimes().round_trip_ms.size(), 1u);
+
+  // A refused cloud comes back as an error with the node's reason.
+  auto refused = (*remote)->segment(pcl::PointCloud<pcl::PointXYZ>(), 4);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("leaf_segmenter"), std::string::npos) << refused.error();
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // prmce_planner: serves plan_path (a free query succeeds, bad input gets a reason), avoids a path blocked by an
 // obstacle cloud (the returned path is checked with the exact OBB validator against the very points), and
-// clear_occupancy restores the direct path.
+// clear_occupancy restores the direct path. The job's transport (RosMotionPlanner over add_obstacle_points and
+// plan_path) gives exactly what the in-process planner on the same roadmap and points gives, refuses a plan once
+// the node's occupancy changed behind it (stale revision), and refuses a node planning on another roadmap.
 #include <gtest/gtest.h>
 
 #include <leaf_probe/PlanPath.h>
@@ -16,7 +18,11 @@
 
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/path_validator.h"
+#include "leaf_probe/planning/planner_config.h"
+#include "leaf_probe/planning/prmce_planner.h"
+#include "leaf_probe/planning/roadmap.h"
 #include "leaf_probe/ros/conversions.h"
+#include "leaf_probe/ros/ros_job_services.h"
 
 #include "spin_until.h"
 
@@ -147,6 +153,92 @@ TEST_F(PrmcePlannerTest, PlansAvoidsBlockedPathsAndClears) {
   }
   EXPECT_GT(direct_ok, 0) << "no free query succeeded";
   EXPECT_EQ(avoided, 1) << "no blocked path was avoided";
+}
+
+TEST_F(PrmcePlannerTest, JobTransportMatchesTheInProcessPlanner) {
+  ASSERT_TRUE(ros::service::waitForService("add_obstacle_points", ros::Duration(kStartupTimeoutS)))
+      << "add_obstacle_points did not appear: prmce_planner did not start";
+  // The in-process planner on the very roadmap file the node loaded.
+  auto config = loadPlannerConfigFile(ros::package::getPath("leaf_probe") + "/test/data/planner_small.yaml");
+  ASSERT_TRUE(config.ok()) << config.error();
+  RoadmapBuildConfig build = config->roadmap;
+  build.sample_lower_rad = robot_.sampling.lower;
+  build.sample_upper_rad = robot_.sampling.upper;
+  std::string roadmap_file;
+  ASSERT_TRUE(nh_.getParam("prmce_planner/roadmap_file", roadmap_file));
+  auto roadmap = loadRoadmap(roadmap_file, roadmapHash(*arm_, build), "");
+  ASSERT_TRUE(roadmap.ok()) << roadmap.error();
+  const uint64_t hash = roadmap->hash;
+  const size_t nodes = roadmap->nodes.size();
+  PrmcePlanner local(*arm_, std::move(roadmap).value(), config->online);
+
+  RosJobServicesConfig transport;
+  transport.connect_timeout_s = 10.0;
+  auto connected = RosMotionPlanner::connect(nh_, transport);
+  ASSERT_TRUE(connected.ok()) << connected.error();
+  RosMotionPlanner& remote = **connected;
+  const Status other = remote.checkRoadmap(hash ^ 1u, nodes);
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.error().find("another roadmap"), std::string::npos) << other.error();
+  ASSERT_TRUE(remote.checkRoadmap(hash, nodes).ok());
+
+  // Obstacles around the probe halfway along a few motions, as the job's fused points would be.
+  std::mt19937 rng(11);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<std::pair<JointVector, JointVector>> queries;
+  for (int i = 0; i < 30; ++i) queries.emplace_back(randomFree(rng), randomFree(rng));
+  for (int i = 0; i < 4; ++i) {
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(0.5 * (queries[i].first + queries[i].second), boxes);
+    for (double d = -0.03; d <= 0.03; d += 0.015) points.push_back(boxes[probe_].center + Eigen::Vector3d(d, d, -d));
+  }
+  local.clearOccupancy();
+  const PointInsertStats expected = local.addObstaclePoints(points);
+  ASSERT_TRUE(remote.clearOccupancy().ok());
+  auto added = remote.addObstaclePoints(points);
+  ASSERT_TRUE(added.ok()) << added.error();
+  EXPECT_EQ(added->points, expected.points);
+  EXPECT_EQ(added->newly_occupied, expected.newly_occupied);
+  EXPECT_EQ(added->outside_grid, expected.outside_grid);
+  ASSERT_GT(expected.newly_occupied, 0u);
+
+  size_t succeeded = 0, indirect = 0;
+  for (const auto& [a, b] : queries) {
+    const PlanResult want = local.plan(a, b);
+    const PlanResult got = remote.plan(a, b);
+    EXPECT_EQ(got.status, want.status) << got.message;
+    EXPECT_EQ(got.message, want.message);
+    EXPECT_EQ(got.path, want.path) << "the service returned another path";
+    EXPECT_EQ(got.direct, want.direct);
+    EXPECT_EQ(got.roadmap_waypoints, want.roadmap_waypoints);
+    EXPECT_EQ(got.edge_checks, want.edge_checks);
+    EXPECT_GE(got.total_ms, 0.0);
+    succeeded += want.ok();
+    indirect += want.ok() && !want.direct;
+  }
+  EXPECT_GT(succeeded, 5u);
+  EXPECT_GT(indirect, 0u) << "no query went through the roadmap: the comparison says little";
+  EXPECT_EQ(remote.planTimes().round_trip_ms.size(), queries.size());
+
+  // Another client changes the occupancy: the job's next plan is refused as stale, not planned on it.
+  publishCloud({Eigen::Vector3d(0.5, 0.5, 0.5)});
+  PlanResult stale;
+  ASSERT_TRUE(spinUntil(
+      [&] {
+        stale = remote.plan(queries[0].first, queries[0].second);
+        return !stale.ok();
+      },
+      10.0))
+      << "the cloud topic's change went unnoticed";
+  EXPECT_NE(stale.message.find("stale"), std::string::npos) << stale.message;
+  // Until the job sets its occupancy again, nothing is planned.
+  EXPECT_FALSE(remote.plan(queries[0].first, queries[0].second).ok());
+  ASSERT_TRUE(remote.clearOccupancy().ok());
+  ASSERT_TRUE(remote.addObstaclePoints(points).ok());
+  local.clearOccupancy();
+  local.addObstaclePoints(points);
+  EXPECT_EQ(remote.plan(queries[1].first, queries[1].second).path,
+            local.plan(queries[1].first, queries[1].second).path);
 }
 
 }  // namespace

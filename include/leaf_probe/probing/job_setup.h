@@ -19,7 +19,9 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/prmce_planner.h"
 #include "leaf_probe/probing/job_report.h"
+#include "leaf_probe/probing/leaf_segmentation_provider.h"
 #include "leaf_probe/probing/local_chamber_hardware.h"
+#include "leaf_probe/probing/motion_planner.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/robot/robot_config.h"
 
@@ -72,6 +74,10 @@ struct JobSetup {
   std::unique_ptr<SweepAssembler> assembler;
   std::unique_ptr<LeafSegmenter> segmenter;
   std::unique_ptr<PrmcePlanner> planner;
+  /// The job's planning and segmentation (probe_coordinator: the prmce_planner and leaf_segmenter services; not
+  /// owned); null = `planner` and `segmenter` above, in this process.
+  MotionPlanner* motion_planner = nullptr;
+  LeafSegmentationProvider* leaf_segmentation = nullptr;
   std::string out;
   std::unique_ptr<ResultsLog> log;
   std::function<void(const std::string&)> progress;  ///< the caller's progress, also written to job.log

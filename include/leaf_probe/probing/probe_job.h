@@ -29,6 +29,8 @@
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/planning/prmce_planner.h"
 #include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/leaf_segmentation_provider.h"
+#include "leaf_probe/probing/motion_planner.h"
 #include "leaf_probe/probing/probe_pose_search.h"
 #include "leaf_probe/probing/results_log.h"
 #include "leaf_probe/probing/visit_order.h"
@@ -138,7 +140,7 @@ class ProbeJob {
  public:
   /// `preferred`: the roadmap's sampling ranges; probing poses inside them are preferred.
   ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm, const JointLimits& preferred,
-           const SensingUnitFrames& frames, PrmcePlanner& planner, const LeafSegmenter& segmenter,
+           const SensingUnitFrames& frames, MotionPlanner& planner, LeafSegmentationProvider& segmenter,
            ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks = {});
 
   /// Runs the whole job. Fails only when the job cannot go on (no plants found, hardware failure, a write that
@@ -214,8 +216,8 @@ class ProbeJob {
   ProbeSpec probe_;
   const ArmModel& arm_;
   SensingUnitFrames frames_;
-  PrmcePlanner& planner_;
-  const LeafSegmenter& segmenter_;
+  MotionPlanner& planner_;
+  LeafSegmentationProvider& segmenter_;
   ChamberHardware& hardware_;
   ResultsLog& log_;
   ProbeJobHooks hooks_;

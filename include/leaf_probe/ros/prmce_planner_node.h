@@ -1,7 +1,9 @@
-// prmce_planner node: holds the PRMCE planner (core), fills its occupancy from obstacle clouds, serves plan_path and
-// clear_occupancy, and publishes rviz markers (roadmap, blocked edges, occupied cells, last path).
+// prmce_planner node: holds the PRMCE planner (core), fills its occupancy from obstacle clouds or from a client's
+// points (add_obstacle_points, acknowledged with a revision), serves plan_path and clear_occupancy, and publishes rviz
+// markers (roadmap, blocked edges, occupied cells, last path).
 #pragma once
 
+#include <leaf_probe/AddObstaclePoints.h>
 #include <leaf_probe/PlanPath.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -21,7 +23,11 @@ class PrmcePlannerNode {
  public:
   /// Parameters: ~planner_config (default <pkg>/config/planner.yaml), ~robot_config (<pkg>/config/robot.yaml),
   /// ~roadmap_file (overrides the config's), ~build_missing_roadmap (bool, default false: a missing file is an
-  /// error; true builds it first), ~cloud_topics (list, default [chamber_cloud]), ~frame_id (default base_link).
+  /// error; true builds it first), ~roadmap_nodes (0 = the config's N; else N and the file <roadmap_file>.n<N>, as
+  /// the job's prepareJob), ~cloud_topics (list, default [chamber_cloud]; [] when a job sets the occupancy through
+  /// add_obstacle_points), ~frame_id (default base_link).
+  /// Every change of the occupancy (cloud, clear_occupancy, add_obstacle_points) raises its revision; plan_path
+  /// requests naming another revision are refused as stale.
   /// Throws std::runtime_error (reported by runNode) when the configuration or the roadmap is refused.
   PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
@@ -29,6 +35,7 @@ class PrmcePlannerNode {
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg);
   bool onPlan(leaf_probe::PlanPath::Request& req, leaf_probe::PlanPath::Response& res);
   bool onClear(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
+  bool onAddPoints(leaf_probe::AddObstaclePoints::Request& req, leaf_probe::AddObstaclePoints::Response& res);
   void publishRoadmap();
   void publishOccupancy();
   void publishPath(const std::vector<JointVector>& path);
@@ -38,7 +45,8 @@ class PrmcePlannerNode {
   std::unique_ptr<CollisionModelArm> arm_;
   std::unique_ptr<PrmcePlanner> planner_;
   std::vector<ros::Subscriber> cloud_subs_;
-  ros::ServiceServer plan_srv_, clear_srv_;
+  ros::ServiceServer plan_srv_, clear_srv_, add_srv_;
+  uint64_t occupancy_revision_ = 1;
   ros::Publisher roadmap_pub_, markers_pub_, path_pub_;
   std::vector<Eigen::Vector3d> node_flange_;  // flange position of every roadmap node, for markers
 };

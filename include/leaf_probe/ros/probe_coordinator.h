@@ -6,7 +6,9 @@
 //  - "ros" (sim.launch, bringup.launch): the node suite, only through its topics, services and actions
 //    (ur_driver, kinect_mapper, sweep_assembler; RosChamberHardware);
 //  - "in_process": the simulated chamber inside this process (the fast path of scripts/demo, no other node).
-// Planning (PRMCE), probing-pose search and leaf segmentation run in this node on the same core as probe_job.
+// With "ros", planning and leaf segmentation go through the prmce_planner and leaf_segmenter services
+// (RosMotionPlanner, RosLeafSegmentation; ~planning / ~segmentation "in_process" keeps them in this node); probing-
+// pose search and the exact validation of every path run in this node on the same core as probe_job.
 #pragma once
 
 #include <actionlib/server/action_server.h>
@@ -20,8 +22,10 @@
 #include <thread>
 
 #include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
+#include "leaf_probe/ros/ros_job_services.h"
 
 namespace leaf_probe {
 
@@ -40,6 +44,14 @@ class ProbeCoordinator {
   /// The job options a goal and the node's parameters give (SimulatedJobOptions or JobSetupOptions).
   template <typename Options>
   void fillOptions(const leaf_probe::RunJobGoal& goal, Options& options);
+  /// ros: the planner and segmenter services the job uses (null: in this node), connected before the job starts.
+  struct JobServices {
+    std::unique_ptr<RosMotionPlanner> planner;
+    std::unique_ptr<RosLeafSegmentation> segmentation;
+  };
+  Status connectJobServices(JobServices& services);
+  Status useJobServices(JobServices& services, JobSetup& setup);
+  void reportTransport(const JobServices& services, JobSetup& setup);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
 
@@ -52,6 +64,9 @@ class ProbeCoordinator {
   int max_candidates_per_segment_ = 0;
   bool report_ = true;  ///< ~report: scripts/report at the end of each job
   RosChamberHardwareConfig ros_config_;
+  std::string planning_mode_ = "service";      ///< ~planning: "service" (prmce_planner) or "in_process"
+  std::string segmentation_mode_ = "service";  ///< ~segmentation: "service" (leaf_segmenter) or "in_process"
+  RosJobServicesConfig services_config_;
 
   Server server_;
   ros::Publisher progress_pub_;
