@@ -62,18 +62,18 @@ PrmcePlannerNode::PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   pnh.param("build_missing_roadmap", build_missing, false);
   const uint64_t hash = roadmapHash(*arm_, config_.roadmap);
   const std::string hint = rebuildCommand(config_.roadmap, config_.roadmap_file);
-  if (build_missing && !std::filesystem::exists(config_.roadmap_file)) {
-    ROS_WARN_STREAM("prmce_planner: no roadmap at " << config_.roadmap_file
-                                                    << "; building it (N=" << config_.roadmap.nodes
-                                                    << ", K=" << config_.roadmap.neighbours << ")");
-    Result<Roadmap> built = buildRoadmap(*arm_, config_.roadmap);
-    if (!built) throw std::runtime_error(built.error());
-    std::error_code ec;
-    std::filesystem::create_directories(std::filesystem::path(config_.roadmap_file).parent_path(), ec);
-    if (Status s = saveRoadmap(*built, config_.roadmap_file); !s) throw std::runtime_error(s.error());
-  }
   const ros::WallTime t0 = ros::WallTime::now();
   Result<Roadmap> roadmap = loadRoadmap(config_.roadmap_file, hash, hint);
+  if (!roadmap && build_missing) {
+    // Missing, or built for another robot model or other parameters (as the job's prepareJob does): build it once.
+    ROS_WARN_STREAM("prmce_planner: " << roadmap.error() << "; building it (N=" << config_.roadmap.nodes
+                                      << ", K=" << config_.roadmap.neighbours << ") into " << config_.roadmap_file);
+    roadmap = buildRoadmap(*arm_, config_.roadmap);
+    if (!roadmap) throw std::runtime_error(roadmap.error());
+    std::error_code ec;
+    std::filesystem::create_directories(std::filesystem::path(config_.roadmap_file).parent_path(), ec);
+    if (Status s = saveRoadmap(*roadmap, config_.roadmap_file); !s) throw std::runtime_error(s.error());
+  }
   if (!roadmap) throw std::runtime_error(roadmap.error());
   ROS_INFO_STREAM("prmce_planner: loaded " << roadmap->nodes.size() << " nodes, " << roadmap->edges.size()
                                            << " edges in " << (ros::WallTime::now() - t0).toSec() << " s");

@@ -22,13 +22,12 @@ namespace leaf_probe {
 class PrmcePlannerNode {
  public:
   /// Parameters: ~planner_config (default <pkg>/config/planner.yaml), ~robot_config (<pkg>/config/robot.yaml),
-  /// ~roadmap_file (overrides the config's), ~build_missing_roadmap (bool, default false: a missing file is an
-  /// error; true builds it first), ~roadmap_nodes (0 = the config's N; else N and the file <roadmap_file>.n<N>, as
-  /// the job's prepareJob), ~cloud_topics (list, default [chamber_cloud]; [] when a job sets the occupancy through
-  /// add_obstacle_points), ~frame_id (default base_link).
-  /// Every change of the occupancy (cloud, clear_occupancy, add_obstacle_points) raises its revision; plan_path
-  /// requests naming another revision are refused as stale.
-  /// Throws std::runtime_error (reported by runNode) when the configuration or the roadmap is refused.
+  /// ~roadmap_file (overrides the config's), ~build_missing_roadmap (bool, default false: a missing or refused
+  /// file is an error; true builds and saves it first), ~roadmap_nodes (0 = the config's N; else N and the file
+  /// <roadmap_file>.n<N>, as the job's prepareJob), ~cloud_topics (list, default [chamber_cloud]; [] when a job sets
+  /// the occupancy through add_obstacle_points), ~frame_id (default base_link). Every change of the occupancy (cloud,
+  /// clear_occupancy, add_obstacle_points) raises its revision; plan_path requests naming another revision are refused
+  /// as stale. Throws std::runtime_error (reported by runNode) when the configuration or the roadmap is refused.
   PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
