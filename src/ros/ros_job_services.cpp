@@ -168,11 +168,14 @@ Status RosMotionPlanner::checkRoadmap(uint64_t roadmap_hash, size_t roadmap_node
 }
 
 Status RosMotionPlanner::clearOccupancy() {
+  job_points_.clear();
+  job_occupancy_known_ = true;
   auto u = update(true, {});
   return u ? Status::Ok() : Status(Error{u.error()});
 }
 
 Result<PointInsertStats> RosMotionPlanner::addObstaclePoints(const std::vector<Eigen::Vector3d>& points) {
+  job_points_.insert(job_points_.end(), points.begin(), points.end());
   auto u = update(false, points);
   if (!u) return Error{u.error()};
   return u->stats;
@@ -181,29 +184,40 @@ Result<PointInsertStats> RosMotionPlanner::addObstaclePoints(const std::vector<E
 PlanResult RosMotionPlanner::plan(const JointVector& start, const JointVector& goal) {
   PlanResult failed;
   failed.status = PlanStatus::kInvalidInput;
-  if (!occupancy_error_.empty()) {
-    failed.message = "not planned: prmce_planner's occupancy is not the job's (" + occupancy_error_ + ")";
-    return failed;
+  // The node's occupancy is not the job's (an update failed, or it changed behind the job): send the job's points
+  // again, once, and plan only when that was acknowledged.
+  const auto resync = [&]() -> bool {
+    if (!job_occupancy_known_) return false;
+    ++resyncs_;
+    return update(true, job_points_).ok();
+  };
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (!occupancy_error_.empty() && !resync()) {
+      failed.message = "not planned: prmce_planner's occupancy is not the job's (" + occupancy_error_ + ")";
+      return failed;
+    }
+    leaf_probe::PlanPath srv;
+    srv.request.start = toRos(start);
+    srv.request.goal = toRos(goal);
+    srv.request.occupancy_revision = revision_;
+    const Clock::time_point t0 = Clock::now();
+    if (auto status = callWithTimeout(nh_, plan_client_, config_.plan_service, srv, config_.plan_timeout_s); !status) {
+      failed.message = status.error();
+      return failed;
+    }
+    const double round_trip_ms = msSince(t0);
+    auto result = fromRos(srv.response);
+    if (!result) {
+      failed.message = "prmce_planner: " + result.error();
+      if (srv.response.status != leaf_probe::PlanPath::Response::STALE_OCCUPANCY) return failed;
+      occupancy_error_ = result.error();
+      continue;
+    }
+    plan_times_.round_trip_ms.push_back(round_trip_ms);
+    plan_times_.server_ms.push_back(result->total_ms);
+    return std::move(result).value();
   }
-  leaf_probe::PlanPath srv;
-  srv.request.start = toRos(start);
-  srv.request.goal = toRos(goal);
-  srv.request.occupancy_revision = revision_;
-  const Clock::time_point t0 = Clock::now();
-  if (auto status = callWithTimeout(nh_, plan_client_, config_.plan_service, srv, config_.plan_timeout_s); !status) {
-    failed.message = status.error();
-    return failed;
-  }
-  const double round_trip_ms = msSince(t0);
-  auto result = fromRos(srv.response);
-  if (!result) {
-    if (srv.response.status == leaf_probe::PlanPath::Response::STALE_OCCUPANCY) occupancy_error_ = result.error();
-    failed.message = "prmce_planner: " + result.error();
-    return failed;
-  }
-  plan_times_.round_trip_ms.push_back(round_trip_ms);
-  plan_times_.server_ms.push_back(result->total_ms);
-  return std::move(result).value();
+  return failed;
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -220,25 +220,26 @@ TEST_F(PrmcePlannerTest, JobTransportMatchesTheInProcessPlanner) {
   EXPECT_GT(indirect, 0u) << "no query went through the roadmap: the comparison says little";
   EXPECT_EQ(remote.planTimes().round_trip_ms.size(), queries.size());
 
-  // Another client changes the occupancy: the job's next plan is refused as stale, not planned on it.
-  publishCloud({Eigen::Vector3d(0.5, 0.5, 0.5)});
-  PlanResult stale;
-  ASSERT_TRUE(spinUntil(
-      [&] {
-        stale = remote.plan(queries[0].first, queries[0].second);
-        return !stale.ok();
-      },
-      10.0))
-      << "the cloud topic's change went unnoticed";
-  EXPECT_NE(stale.message.find("stale"), std::string::npos) << stale.message;
-  // Until the job sets its occupancy again, nothing is planned.
-  EXPECT_FALSE(remote.plan(queries[0].first, queries[0].second).ok());
-  ASSERT_TRUE(remote.clearOccupancy().ok());
-  ASSERT_TRUE(remote.addObstaclePoints(points).ok());
-  local.clearOccupancy();
-  local.addObstaclePoints(points);
+  // Another client changes the node's occupancy: the job's next plan is refused as stale by the node, the job's
+  // points are sent again, and the plan runs on them (the in-process planner's answer), not on the changed grid.
+  spinUntil([] { return false; }, 0.5);  // take in the markers of the updates above first
+  const int markers_before = marker_msgs_;
+  std::vector<Eigen::Vector3d> intruder;
+  {
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(0.5 * (queries[5].first + queries[5].second), boxes);
+    for (double d = -0.03; d <= 0.03; d += 0.01) intruder.push_back(boxes[probe_].center + Eigen::Vector3d(d, -d, d));
+  }
+  publishCloud(intruder);
+  ASSERT_TRUE(spinUntil([&] { return marker_msgs_ > markers_before; }, 10.0)) << "the cloud did not reach the node";
+  const PlanResult after = remote.plan(queries[5].first, queries[5].second);
+  EXPECT_EQ(remote.resyncs(), 1u) << "the node's stale occupancy was not noticed";
+  const PlanResult want = local.plan(queries[5].first, queries[5].second);
+  EXPECT_EQ(after.status, want.status) << after.message;
+  EXPECT_EQ(after.path, want.path) << "planned on the changed occupancy";
   EXPECT_EQ(remote.plan(queries[1].first, queries[1].second).path,
             local.plan(queries[1].first, queries[1].second).path);
+  EXPECT_EQ(remote.resyncs(), 1u);
 }
 
 }  // namespace

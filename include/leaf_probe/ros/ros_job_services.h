@@ -1,7 +1,8 @@
 // The job's planning and segmentation over the node suite (the product's default in probe_coordinator):
 //  - RosMotionPlanner (MotionPlanner): prmce_planner's `add_obstacle_points` (the job's fused points, exactly;
 //    acknowledged with the occupancy's revision) and `plan_path` (naming that revision: a plan never runs against
-//    occupancy the job has not seen acknowledged); the node must plan on the job's roadmap (hash checked);
+//    occupancy the job has not seen acknowledged: a stale node gets the job's points again, then the plan is asked
+//    again); the node must plan on the job's roadmap (hash checked);
 //  - RosLeafSegmentation (LeafSegmentationProvider): leaf_segmenter's `segment_leaves`, the whole LeafSegmentation
 //    back (ros/service_conversions.h).
 // Every call has a wall-clock timeout; a missing, dead or silent service is an error naming it. Each call's round
@@ -53,6 +54,8 @@ class RosMotionPlanner : public MotionPlanner {
   PlanResult plan(const JointVector& start, const JointVector& goal) override;
 
   const ServiceCallTimes& planTimes() const { return plan_times_; }
+  /// Times the job's points were sent again because the node's occupancy was not the job's (stale or failed).
+  size_t resyncs() const { return resyncs_; }
   const ServiceCallTimes& obstacleTimes() const { return obstacle_times_; }
 
  private:
@@ -68,6 +71,9 @@ class RosMotionPlanner : public MotionPlanner {
   RosJobServicesConfig config_;
   ros::ServiceClient plan_client_, obstacles_client_;
   uint64_t revision_ = 0;
+  std::vector<Eigen::Vector3d> job_points_;  ///< the occupancy the job set (clear + every add since)
+  bool job_occupancy_known_ = false;
+  size_t resyncs_ = 0;
   std::string occupancy_error_ = "the occupancy was never set";  ///< empty: plans may run
   ServiceCallTimes plan_times_, obstacle_times_;
 };
