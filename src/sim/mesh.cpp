@@ -20,6 +20,8 @@ const char* toString(SurfaceKind kind) {
       return "stem";
     case SurfaceKind::kLeaf:
       return "leaf";
+    case SurfaceKind::kBlock:
+      return "block";
   }
   return "unknown";
 }
@@ -52,6 +54,13 @@ void TriangleMesh::addBox(const Eigen::Vector3d& min, const Eigen::Vector3d& max
     triangles.emplace_back(base + f[0], base + f[1], base + f[2]);
     triangle_labels.push_back(label);
   }
+}
+
+void TriangleMesh::addBox(const Isometry& T_base_box, const Eigen::Vector3d& size_m, LabelId label) {
+  const size_t first = vertices.size();
+  addBox(-0.5 * size_m, 0.5 * size_m, label);
+  for (size_t i = first; i < vertices.size(); ++i)
+    vertices[i] = (T_base_box * vertices[i].cast<double>()).cast<float>();
 }
 
 void TriangleMesh::addGrid(const std::vector<Eigen::Vector3f>& grid, int rows, int cols, LabelId label) {

@@ -93,6 +93,22 @@ Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& f
       config.pots.push_back(pot);
     }
   }
+  const YAML::Node blocks = r.raw("blocks");
+  if (blocks && !blocks.IsSequence()) {
+    r.fail("blocks", "expected a list of {name, size_m, centre_m, rpy_deg}");
+  } else if (blocks) {
+    for (size_t i = 0; i < blocks.size(); ++i) {
+      YamlReader b(blocks[i], file, "scene.blocks[" + std::to_string(i) + "]");
+      BlockConfig block;
+      b.read("name", block.name);
+      readVector3(b, "size_m", block.size_m);
+      readVector3(b, "centre_m", block.centre_m);
+      readVector3(b, "rpy_deg", block.rpy_deg);
+      if (!(block.size_m.array() > 0.0).all()) b.fail("size_m", "must be positive on every axis");
+      if (auto status = b.finish(); !status) errors.push_back(status.error());
+      config.blocks.push_back(block);
+    }
+  }
   if (auto status = top.finish(); !status) errors.insert(errors.begin(), status.error());
   if (!errors.empty()) {
     std::string all;
@@ -132,6 +148,17 @@ Result<Scene> buildScene(const SceneConfig& config) {
   }
   if (ch.mobile_base) {
     scene.mesh.addBox(ch.mobile_base_min_m, ch.mobile_base_max_m, label(SurfaceKind::kMobileBase, -1, "mobile_base"));
+  }
+  for (const BlockConfig& block : config.blocks) {
+    constexpr double kDegToRad = M_PI / 180.0;
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(block.rpy_deg.z() * kDegToRad, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(block.rpy_deg.y() * kDegToRad, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(block.rpy_deg.x() * kDegToRad, Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    Isometry T_base_block = Isometry::Identity();
+    T_base_block.linear() = R;
+    T_base_block.translation() = block.centre_m;
+    scene.mesh.addBox(T_base_block, block.size_m, label(SurfaceKind::kBlock, -1, block.name));
   }
   for (size_t i = 0; i < config.pots.size(); ++i) {
     const PotConfig& pot = config.pots[i];

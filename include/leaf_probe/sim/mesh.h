@@ -11,7 +11,7 @@
 
 namespace leaf_probe {
 
-enum class SurfaceKind : uint8_t { kFloor, kWall, kMobileBase, kPot, kSoil, kStem, kLeaf };
+enum class SurfaceKind : uint8_t { kFloor, kWall, kMobileBase, kPot, kSoil, kStem, kLeaf, kBlock };
 
 const char* toString(SurfaceKind kind);
 
@@ -36,6 +36,8 @@ struct TriangleMesh {
   Eigen::Vector3f normal(size_t i) const;
   /// Axis-aligned box with outward normals.
   void addBox(const Eigen::Vector3d& min, const Eigen::Vector3d& max, LabelId label);
+  /// Box of `size_m` (along its own axes) centred at the origin of `T_base_box`, outward normals.
+  void addBox(const Isometry& T_base_box, const Eigen::Vector3d& size_m, LabelId label);
   /// Regular grid of (rows x cols) vertices, row-major, becomes 2*(rows-1)*(cols-1) triangles.
   void addGrid(const std::vector<Eigen::Vector3f>& grid, int rows, int cols, LabelId label);
   /// Generalised cylinder around a polyline (tube) with `sides` facets, radii per polyline point.

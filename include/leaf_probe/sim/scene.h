@@ -33,10 +33,21 @@ struct PotConfig {
   PlantSpec plant;
 };
 
+/// A rigid box standing in the chamber (the paper's calibration block): `size_m` along its own axes, centred at
+/// `centre_m`, turned by `rpy_deg` (URDF convention, R = Rz Ry Rx). Scene YAML: `blocks: [{name, size_m, centre_m,
+/// rpy_deg}]`.
+struct BlockConfig {
+  std::string name = "block";
+  Eigen::Vector3d size_m{0.09, 0.09, 0.03};
+  Eigen::Vector3d centre_m{0.8, 0.0, 0.0};
+  Eigen::Vector3d rpy_deg = Eigen::Vector3d::Zero();
+};
+
 struct SceneConfig {
   std::string name;
   ChamberConfig chamber;
   std::vector<PotConfig> pots;
+  std::vector<BlockConfig> blocks;
 };
 
 /// Strict loader: unknown keys, unknown species, pots outside the chamber or overlapping each other are errors
