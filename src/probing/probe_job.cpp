@@ -962,6 +962,28 @@ Status ProbeJob::returnHome() {
   return execute(back.path, "return home");
 }
 
+Result<SweepScan> ProbeJob::sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop) {
+  SweepPass pass;
+  pass.T_base_scanner = T_base_scanner;
+  pass.motion = motion;
+  auto q_start = moveToSweepStart(pass);
+  if (!q_start) return Error{q_start.error()};
+  pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
+  auto swept = hardware_.sweep(pass.motion, crop);
+  if (!swept) return Error{"profilometer: " + swept.error()};
+  robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
+  return swept;
+}
+
+ProbeAttempt ProbeJob::probeTarget(const ProbeTarget& target) {
+  PlantResult plant;
+  LeafSegmentInfo segment;
+  segment.id = target.segment;
+  ProbeAttempt attempt = attemptCandidate(plant, segment, 0, target, true);
+  if (attempt.outcome == ProbeOutcome::kProbed || attempt.outcome == ProbeOutcome::kExecutionFailed) return attempt;
+  return attemptCandidate(plant, segment, 0, target, false);
+}
+
 Result<ProbeJobSummary> ProbeJob::run() {
   ProbeJobSummary summary;
   home_ = hardware_.joints();

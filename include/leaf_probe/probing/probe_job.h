@@ -148,6 +148,21 @@ class ProbeJob {
   /// The fused obstacle points (base_link) after run(): what the exact validator checked against.
   const std::vector<Eigen::Vector3d>& obstaclePoints() const { return obstacles_; }
 
+  // --- Single steps, for routines other than the whole job (probing/accuracy_test.h), planned, validated and
+  // executed exactly as run() does them. ---
+  /// Starts a routine at the current joints: they become home (the via-home and over-the-top fallbacks, the return).
+  void beginRoutine() { home_ = hardware_.joints(); }
+  /// What every later move is planned and validated against (base_link).
+  void setObstacles(const std::vector<Eigen::Vector3d>& points) { rebuildObstacles(points); }
+  /// Plans to a collision-free start of the straight sweep with the scanner at `T_base_scanner` (or turned half a
+  /// turn about its optical axis), moves there and sweeps `motion` (its T_base_flange_start is set here).
+  Result<SweepScan> sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop);
+  /// Probes one target as the job probes a candidate (pose search, plan, validate, approach, measure, retreat):
+  /// first with poses inside the roadmap ranges, then with any IK branch. The attempt says what happened.
+  ProbeAttempt probeTarget(const ProbeTarget& target);
+  /// Plans and moves back to where beginRoutine() was called.
+  Status goHome() { return returnHome(); }
+
  private:
   struct Move {
     std::vector<JointVector> path;
