@@ -48,7 +48,19 @@ Result<SweepScan> LocalChamberHardware::sweep(const SweepMotion& motion, const C
   auto profiles = devices_.sweep(motion);
   if (!profiles) return Error{profiles.error()};
   SweepScan scan;
-  auto assembled = assembler_.assemble(*profiles, motion, crop);
+  Result<AssembledSweep> assembled = Error{"not assembled"};
+  if (assembler_.placement() == SweepPlacement::kMeasuredPoses) {
+    // The flange poses the reported joints give (the pipeline's kinematics), as sweep_assembler does from
+    // joint_states over ROS.
+    const std::vector<StampedJoints> states = devices_.sweepJointStates();
+    if (states.empty()) return Error{"measured_poses placement: the devices reported no joint states during the sweep"};
+    std::vector<StampedPose> poses;
+    poses.reserve(states.size());
+    for (const StampedJoints& state : states) poses.push_back({state.stamp_s, kinematics_.forward(state.q)});
+    assembled = assembler_.assemble(*profiles, poses, crop);
+  } else {
+    assembled = assembler_.assemble(*profiles, motion, crop);
+  }
   if (!assembled) {
     // A pass over a gap between leaves may see nothing inside the crop: an empty scan, not a failure.
     scan.warnings.push_back(assembled.error());

@@ -10,6 +10,7 @@ namespace {
 // A controller accepts a path whose first waypoint is within this of where its encoders say the arm is.
 constexpr double kPathStartToleranceRad = 1e-3;
 constexpr double kPoseToleranceM = 1e-6;
+constexpr double kJointStateRateHz = 125.0;  // the UR controller's real-time state stream
 // The world's joint-space profile for timing (UR10 movej defaults).
 constexpr double kJointSpeedRadps = 1.0;
 constexpr double kJointAccelRadps2 = 1.4;
@@ -180,6 +181,27 @@ Result<std::vector<ScanProfile>> SimulatedChamber::sweep(const SweepMotion& moti
     q_branch = *nearestSolution(*solutions, q_branch);
     const Isometry T_true = kinematics_.forward(q_branch - world_.encoder_offset_rad);
     profiles.push_back(scanAt(T_true, n, clock_s_ + t_nominal));
+  }
+  // What the driver publishes meanwhile: the reported joints (the command the encoders are servoed to, plus their
+  // noise) at the controller's state rate, stamped on the same clock as the lines' nominal stamps.
+  sweep_joint_states_.clear();
+  std::normal_distribution<double> encoder(0.0, 1.0);
+  JointVector q_state = q_cmd_;
+  for (int64_t k = 0;; ++k) {
+    const double t = k / kJointStateRateHz;
+    const double s = controllerDisplacement(motion.length_m, motion.speed_mps, world_.controller_accel_mps2,
+                                            world_.controller_blend_s, std::min(t, duration_s));
+    Isometry T_cmd = T_cmd_start;
+    T_cmd.pretranslate(s * direction);
+    auto solutions = kinematics_.inverse(T_cmd, limits_);
+    if (!solutions) break;
+    q_state = *nearestSolution(*solutions, q_state);
+    StampedJoints state;
+    state.stamp_s = clock_s_ + t;
+    state.q = q_state;
+    for (int i = 0; i < kNumJoints; ++i) state.q(i) += world_.encoder_noise_rad * encoder(rng_);
+    sweep_joint_states_.push_back(state);
+    if (t >= duration_s) break;
   }
   stats_.profile_lines += profiles.size();
   stats_.motion_time_s += duration_s;

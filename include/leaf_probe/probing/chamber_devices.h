@@ -19,6 +19,12 @@ struct DepthCapture {
   JointVector q = JointVector::Zero();
 };
 
+/// Joint positions as the arm reported them at a time (seconds, the profiles' clock).
+struct StampedJoints {
+  double stamp_s = 0.0;
+  JointVector q = JointVector::Zero();
+};
+
 class ChamberDevices {
  public:
   virtual ~ChamberDevices() = default;
@@ -31,6 +37,10 @@ class ChamberDevices {
   /// Moves the flange along the straight sweep (from the current pose) while the profilometer records; returns the
   /// lines with the sensor's own stamps (seconds from the start command).
   virtual Result<std::vector<ScanProfile>> sweep(const SweepMotion& motion) = 0;
+  /// The joint positions the arm reported during the last sweep, stamped on the profiles' clock (what a driver
+  /// publishes as joint states); empty when the devices do not record them (then only the speed-profile placement
+  /// of the lines is possible).
+  virtual std::vector<StampedJoints> sweepJointStates() const { return {}; }
   /// Triggers the instrument and waits `spec.dwell_s`.
   virtual Status measure(const ProbeSpec& spec) = 0;
 };

@@ -70,6 +70,8 @@ class SimulatedChamber : public ChamberDevices {
   Result<DepthCapture> captureDepth() override;
   Result<std::vector<ScanProfile>> sweep(const SweepMotion& motion) override;
   Status measure(const ProbeSpec& spec) override;
+  /// Reported joints (command + encoder noise) at the driver's state rate during the last sweep.
+  std::vector<StampedJoints> sweepJointStates() const override { return sweep_joint_states_; }
 
   // --- calibration routines (sim side of the teach pendant and of sensor triggers) ---
   /// One profilometer line with the arm at rest.
@@ -107,6 +109,7 @@ class SimulatedChamber : public ChamberDevices {
   ProfilometerModel profilometer_;
   std::optional<ChessboardTarget> target_;
   std::optional<TrueMeasurement> last_measurement_;
+  std::vector<StampedJoints> sweep_joint_states_;
   mutable std::mt19937 rng_;
   double clock_s_ = 0.0;
   SimulatedChamberStats stats_;
