@@ -14,12 +14,14 @@
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/planner_config.h"
+#include "leaf_probe/probing/accuracy_test.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/probing/probe_spec.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
+#include "leaf_probe/sim/simulated_accuracy.h"
 #include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
@@ -68,6 +70,15 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
          }
          return errorOf(loadKinectConfig(y["kinect"], f)) + errorOf(loadProfilometerConfig(y["profilometer"], f)) +
                 errorOf(loadWorldConfig(y["world"], f));
+       }},
+      {"accuracy.yaml",
+       [](const YAML::Node& y, const std::string& f) {
+         for (const auto& kv : y) {
+           const std::string key = kv.first.as<std::string>();
+           if (key != "accuracy" && key != "placement") return f + ": unknown section '" + key + "'";
+         }
+         return errorOf(loadAccuracyTestConfig(y["accuracy"], f)) +
+                errorOf(loadAccuracyPlacementConfig(y["placement"], f));
        }},
       {"calibration/tcp.yaml", [](const YAML::Node&, const std::string& f) { return errorOf(loadTcpCalibration(f)); }},
       {"calibration/kinect_handeye.yaml",
