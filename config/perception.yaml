@@ -3,7 +3,9 @@
 # Profilometer sweep assembly (paper Eq. 1 and 2).
 sweep_assembly:
   scan_rate_hz: 2000.0            # Keyence LJ-V7300 at its maximum rate
-  placement: speed_profile        # speed_profile (paper Eq. 1) | measured_poses (flange poses at each stamp)
+  placement: measured_poses       # speed_profile (paper Eq. 1) | measured_poses (flange poses at each stamp): the
+                                  # ROS transport always asks for measured_poses; the controller's own sweep profile
+                                  # puts Eq. 1 ~2 mm off along the sweep (scripts/accuracy, docs/probing.md)
   min_range_m: 0.155              # valid depth window along the scanner's optical z
   max_range_m: 0.445
   voxel_size_m: 0.001             # paper: 1 mm VoxelGrid
