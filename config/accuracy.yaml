@@ -3,7 +3,7 @@
 accuracy:
   face_size_m: 0.09                # paper: 90 mm x 90 mm square face of a calibration block
   block_thickness_m: 0.03
-  face_centre_m: [0.85, 0.0, 0.0]  # where the operator puts the face centroid (nominal)
+  face_centre_m: [0.80, 0.0, 0.0]  # where the operator puts the face centroid (nominal)
   orientations: [x0, x+30, x-30, x+60, x-60, y0, y+30, y-30, y+60, y-60]  # paper Fig. 13: about base X and Y
   repeats: 3                       # paper: three
   probe: raman_6mm                 # probed perpendicularly (approach 90 deg), a name from config/probes.yaml

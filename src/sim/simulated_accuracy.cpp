@@ -329,14 +329,16 @@ Result<SimulatedAccuracyResult> runSimulatedAccuracy(const SimulatedAccuracyOpti
   result.table = formatAccuracyTable(result.report);
   if (options.sources) {
     const SensingUnitFrames calibration = setup->frames;
+    const std::vector<AccuracyOrientation>& source_orientations =
+        options.sources_orientations.empty() ? config->orientations : options.sources_orientations;
     for (Source s : {Source::kNone, Source::kTcp, Source::kKinect, Source::kProfilometer, Source::kTiming,
                      Source::kController, Source::kEncoders, Source::kAll}) {
       ErrorSourceRow row;
       row.source = sourceName(s);
       const WorldConfig w = worldWith(s, *world, setup->cad_frames, setup->job);
-      row.calibrated = runReport(c, w, beliefWith(s, true, setup->cad_frames, calibration), config->orientations,
+      row.calibrated = runReport(c, w, beliefWith(s, true, setup->cad_frames, calibration), source_orientations,
                                  options.sources_repeats, std::string("source ") + row.source + " (calibrated)");
-      row.cad = runReport(c, w, beliefWith(s, false, setup->cad_frames, calibration), config->orientations,
+      row.cad = runReport(c, w, beliefWith(s, false, setup->cad_frames, calibration), source_orientations,
                           options.sources_repeats, std::string("source ") + row.source + " (CAD)");
       result.sources.push_back(std::move(row));
     }

@@ -17,13 +17,14 @@ using namespace leaf_probe;
 
 int main(int argc, char** argv) {
   SimulatedAccuracyOptions options;
-  std::string orientations;
+  std::string orientations, source_orientations;
   po::options_description desc("accuracy_test: the paper's probing-accuracy test against the simulated chamber");
   desc.add_options()("help,h", "show this help")("out", po::value(&options.out), "results folder (required, new)")(
       "orientations", po::value(&orientations), "comma-separated, e.g. x0,x+30,y-60 (default: accuracy.yaml)")(
       "repeats", po::value<int>(), "repeats per orientation (default: accuracy.yaml)")(
       "sources", po::bool_switch(&options.sources), "also the table of each error source alone")(
       "sources-repeats", po::value(&options.sources_repeats), "repeats per orientation in that table (default 1)")(
+      "sources-orientations", po::value(&source_orientations), "orientations of that table (default: the test's)")(
       "calibration", po::value(&options.calibration_dir),
       "calibration files the pipeline believes (default config/calibration; 'cad': the URDF's CAD values)")(
       "placement", po::value(&options.placement),
@@ -53,15 +54,18 @@ int main(int argc, char** argv) {
     std::cerr << "accuracy_test: --repeats, --sources-repeats and --nodes must be at least 1\n";
     return 2;
   }
-  std::stringstream list(orientations);
-  for (std::string item; std::getline(list, item, ',');) {
-    if (item.empty()) continue;
-    auto o = parseOrientation(item);
-    if (!o) {
-      std::cerr << "accuracy_test: " << o.error() << "\n";
-      return 2;
+  for (auto [text, into] : {std::make_pair(&orientations, &options.orientations),
+                            std::make_pair(&source_orientations, &options.sources_orientations)}) {
+    std::stringstream list(*text);
+    for (std::string item; std::getline(list, item, ',');) {
+      if (item.empty()) continue;
+      auto o = parseOrientation(item);
+      if (!o) {
+        std::cerr << "accuracy_test: " << o.error() << "\n";
+        return 2;
+      }
+      into->push_back(*o);
     }
-    options.orientations.push_back(*o);
   }
   const auto started = std::chrono::steady_clock::now();
   options.progress = [&](const std::string& text) {

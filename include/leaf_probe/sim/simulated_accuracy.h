@@ -38,8 +38,9 @@ struct SimulatedAccuracyOptions {
   std::vector<AccuracyOrientation> orientations;  ///< empty: accuracy.yaml
   std::function<void(WorldConfig&)> world_overrides;
   std::function<void(const std::string&)> progress;
-  bool sources = false;     ///< also the table of each error source alone
-  int sources_repeats = 1;  ///< repeats per orientation in that table
+  bool sources = false;                                   ///< also the table of each error source alone
+  int sources_repeats = 1;                                ///< repeats per orientation in that table
+  std::vector<AccuracyOrientation> sources_orientations;  ///< orientations of that table; empty: the test's
 };
 
 struct ErrorSourceRow {
