@@ -11,7 +11,6 @@
 #include <Eigen/Eigenvalues>
 
 #include "leaf_probe/common/yaml_config.h"
-#include "leaf_probe/perception/sweep_assembler.h"
 
 namespace leaf_probe {
 
@@ -180,6 +179,9 @@ Result<FaceEstimate> extractFace(const std::vector<Eigen::Vector3f>& points_f, c
   // RANSAC over planes within the allowed deviation from the nominal normal; most inliers wins.
   std::mt19937 rng(config.seed);
   std::uniform_int_distribution<size_t> pick(0, points.size() - 1);
+  // Hypotheses are counted on at most kRansacSamples points; the refinement uses every point.
+  constexpr size_t kRansacSamples = 20000;
+  const size_t stride = std::max<size_t>(1, points.size() / kRansacSamples);
   size_t best_count = 0;
   Eigen::Vector3d best_n = n0, best_p = points.front();
   for (int it = 0; it < config.ransac_iterations; ++it) {
@@ -192,17 +194,18 @@ Result<FaceEstimate> extractFace(const std::vector<Eigen::Vector3f>& points_f, c
     if (n.dot(n0) < 0) n = -n;
     if (n.dot(n0) < min_cos) continue;
     size_t count = 0;
-    for (const auto& p : points) count += std::abs((p - a).dot(n)) <= config.plane_inlier_m;
+    for (size_t i = 0; i < points.size(); i += stride)
+      count += std::abs((points[i] - a).dot(n)) <= config.plane_inlier_m;
     if (count > best_count) {
       best_count = count;
       best_n = n;
       best_p = a;
     }
   }
-  if (best_count < std::max<size_t>(3, needed)) {
+  if (best_count * stride < std::max<size_t>(3, needed)) {
     return Error{"no plane within " + fmt(config.max_normal_deviation_deg, 0) + " deg of the nominal face holds " +
                  std::to_string(needed) + " of the " + std::to_string(points.size()) + " scan points (best " +
-                 std::to_string(best_count) + ")"};
+                 std::to_string(best_count * stride) + ")"};
   }
   // Least squares on the inliers, twice (the refined plane may gather a few more).
   Eigen::Vector3d centre = best_p, normal = best_n;
@@ -441,18 +444,8 @@ AccuracyTrial AccuracyRoutine::runTrial(const AccuracyOrientation& orientation,
     (void)job_.goHome();
     return finish("scan: " + scan.error());
   }
-  // The job's 1 mm voxel grid over the sweep (perception.yaml sweep_assembly.voxel_size_m).
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  for (const auto& p : scan->points) cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  auto regular = voxelGridSafe(cloud, job_config_.scan_voxel_size_m);
-  if (!regular) {
-    (void)job_.goHome();
-    return finish("voxel grid: " + regular.error());
-  }
-  std::vector<Eigen::Vector3f> points;
-  points.reserve((*regular)->size());
-  for (const auto& p : **regular) points.emplace_back(p.x, p.y, p.z);
-  auto face = extractFace(points, nominalFacePose(config_, orientation), config_);
+  // The sweep comes on the job's 1 mm voxel grid (perception.yaml sweep_assembly.voxel_size_m).
+  auto face = extractFace(scan->points, nominalFacePose(config_, orientation), config_);
   if (!face) {
     (void)job_.goHome();
     return finish("face: " + face.error());
@@ -465,8 +458,8 @@ AccuracyTrial AccuracyRoutine::runTrial(const AccuracyOrientation& orientation,
     trial.face_errors = e;
   }
   std::vector<Eigen::Vector3d> obstacles;
-  obstacles.reserve(points.size());
-  for (const auto& p : points) obstacles.push_back(p.cast<double>());
+  obstacles.reserve(scan->points.size());
+  for (const auto& p : scan->points) obstacles.push_back(p.cast<double>());
   job_.setObstacles(obstacles);
   ProbeTarget target;
   target.position = face->centroid;
