@@ -1,5 +1,6 @@
 // The accuracy routine in process against the simulated chamber (small roadmap): one slanted orientation, scored
 // against the world's truth, within the project's bound; an out-of-reach block is reported per orientation.
+// Folders carry the process id: helpers of other worktrees run their tests in the same /tmp at the same time.
 #include "leaf_probe/sim/simulated_accuracy.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,8 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+
+#include <unistd.h>
 
 namespace leaf_probe {
 namespace {
@@ -26,7 +29,8 @@ std::string readText(const std::string& path) {
 }
 
 TEST(SimulatedAccuracy, OneSlantedOrientationWithinTheBound) {
-  const std::string out = (fs::temp_directory_path() / "leaf_probe_simulated_accuracy_test").string();
+  const std::string out =
+      (fs::temp_directory_path() / ("leaf_probe_simulated_accuracy_test_" + std::to_string(::getpid()))).string();
   fs::remove_all(out);
   SimulatedAccuracyOptions options;
   options.out = out;
@@ -53,7 +57,7 @@ TEST(SimulatedAccuracy, OneSlantedOrientationWithinTheBound) {
 
 TEST(SimulatedAccuracy, AnUnreachableBlockIsReportedPerOrientation) {
   // A copy of the configuration with the block far outside the arm's reach (the roadmap file stays the shared one).
-  const fs::path dir = fs::temp_directory_path() / "leaf_probe_simulated_accuracy_far";
+  const fs::path dir = fs::temp_directory_path() / ("leaf_probe_simulated_accuracy_far_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   fs::copy(configDir(), dir / "config", fs::copy_options::recursive);
