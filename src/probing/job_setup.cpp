@@ -255,8 +255,15 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   // Clouds beside the rows, so every run can be inspected and scored again.
   for (const PlantResult& plant : summary->plants) {
     if (plant.segmentation.cloud && !plant.segmentation.cloud->empty()) {
-      pcl::io::savePCDFileBinary(setup.out + "/plant_" + std::to_string(plant.box.id) + "_scan.pcd",
-                                 *plant.segmentation.cloud);
+      const std::string file = setup.out + "/plant_" + std::to_string(plant.box.id) + "_scan.pcd";
+      const auto warn = [&](const std::string& why) {
+        if (setup.progress) setup.progress("warning: " + file + ": not written" + why);
+      };
+      try {  // PCL throws when the file cannot be opened; the rows are already safe, so a failed copy only warns
+        if (pcl::io::savePCDFileBinary(file, *plant.segmentation.cloud) != 0) warn("");
+      } catch (const std::exception& e) {
+        warn(std::string(" (") + e.what() + ")");
+      }
     }
   }
   context.audit.hardware_seconds =

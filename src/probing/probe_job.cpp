@@ -391,7 +391,11 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
   pcl::PointCloud<pcl::PointXYZ> map_cloud;
   for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
-  if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
+  try {  // PCL throws when the file cannot be opened
+    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
+  } catch (const std::exception& e) {
+    say("warning: could not write " + map_file + " (" + e.what() + ")");
+  }
   return Status::Ok();
 }
 
