@@ -9,6 +9,8 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/job_setup.h"
+#include "leaf_probe/probing/leaf_segmentation_provider.h"
+#include "leaf_probe/probing/motion_planner.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
 namespace leaf_probe {
@@ -174,8 +176,10 @@ AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingU
       LocalChamberHardware hardware(chamber, *c.setup.arm, mapping, assembler);
       ProbeJobHooks hooks;
       hooks.progress = [&](const std::string& text) { c.setup.job_log->write(text); };
-      ProbeJob job(c.setup.job, c.setup.probe, *c.setup.arm, c.setup.robot.sampling, belief, *c.setup.planner,
-                   *c.setup.segmenter, hardware, *c.setup.log, hooks);
+      InProcessMotionPlanner planner(*c.setup.planner);
+      InProcessLeafSegmentation segmentation(*c.setup.segmenter);
+      ProbeJob job(c.setup.job, c.setup.probe, *c.setup.arm, c.setup.robot.sampling, belief, planner, segmentation,
+                   hardware, *c.setup.log, hooks);
       AccuracyRoutine routine(c.config, c.setup.job, c.setup.probe, job);
       FaceTruth truth;
       truth.centroid_m = T_face.translation();
