@@ -9,6 +9,8 @@
   <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"/>
   <arg name="report" default="true"/>
+  <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
+  <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
@@ -25,5 +27,7 @@
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <param name="instrument_service" value="$(arg instrument_service)"/>
     <param name="report" value="$(arg report)"/>
+    <param name="audit_service" value="$(arg audit_service)"/>
+    <param name="score_service" value="$(arg score_service)"/>
   </node>
 </launch>

@@ -45,6 +45,8 @@
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <arg name="report" value="$(arg report)"/>
+    <arg name="audit_service" value="/sim_auditor/report"/>
+    <arg name="score_service" value="/sim_auditor/score_probe"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

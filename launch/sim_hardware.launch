@@ -2,7 +2,9 @@
      controller's ports, the Kinect V2 and the profilometer rendered from a scene at the TRUE poses: the fake
      controller's joint states and the world's mounts (config/sim.yaml, world); pose_source:=tf renders at the poses
      tf gives instead (the driver + robot_state_publisher + the calibrated URDF: the pipeline's belief). The scene's ground truth is written to
-     $(arg ground_truth_prefix)_{leaves,scene}.ply and _labels.yaml when the prefix is set. -->
+     $(arg ground_truth_prefix)_{leaves,scene}.ply and _labels.yaml when the prefix is set. sim_auditor audits the
+     arm's true motion (the fake controller's joint states) against the true scene and scores probes (docs/sim.md):
+     services sim_auditor/report and sim_auditor/score_probe. -->
 <launch>
   <arg name="scene" default="mockup_four_plants"/>
   <arg name="ground_truth_prefix" default=""/>
@@ -19,6 +21,10 @@
     <param name="rate_hz" value="$(arg kinect_rate_hz)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
     <param name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
+  </node>
+  <!-- Scores, never feeds the pipeline: the contact audit of the arm's true motion and the true probing error. -->
+  <node name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
+    <param name="scene" value="$(arg scene)"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">
     <param name="scene" value="$(arg scene)"/>

@@ -225,6 +225,7 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
     return Error{summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)"};
   }
   summary->transport = context.transport;
+  if (context.finish_audit) context.finish_audit(context.audit);
   // Clouds beside the rows, so every run can be inspected and scored again.
   for (const PlantResult& plant : summary->plants) {
     if (plant.segmentation.cloud && !plant.segmentation.cloud->empty()) {

@@ -1,5 +1,7 @@
 #include "leaf_probe/ros/probe_coordinator.h"
 
+#include <leaf_probe/AuditReport.h>
+#include <leaf_probe/ScoreProbe.h>
 #include <ros/package.h>
 
 #include <cstdio>
@@ -50,6 +52,8 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
     throw std::invalid_argument("~roadmap_nodes and ~max_candidates_per_segment must not be negative");
   }
   ros_config_.instrument_service = pnh.param<std::string>("instrument_service", "");
+  audit_service_ = pnh.param<std::string>("audit_service", "");
+  score_service_ = pnh.param<std::string>("score_service", "");
   auto connect = doubleParam(pnh, "connect_timeout_s", ros_config_.connect_timeout_s, 0.1, 3600.0);
   if (!connect) throw std::invalid_argument(connect.error());
   ros_config_.connect_timeout_s = *connect;
@@ -221,6 +225,22 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   hooks.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
   JobRunContext context;
   context.transport = "ros";
+  if (!audit_service_.empty()) {
+    if (auto status = resetAudit(); !status) {
+      std::lock_guard<std::mutex> lock(hardware_mutex_);
+      hardware_ = nullptr;
+      result.message = status.error();
+      return result;
+    }
+    context.finish_audit = [this, say = setup->progress](JobAudit& audit) { fetchAudit(audit, say); };
+  }
+  if (!score_service_.empty()) {
+    RosChamberHardware* hw = hardware->get();
+    const ProbeSpec spec = setup->probe;
+    hooks.score = [this, hw, spec](ProbeAttempt& attempt, const JointVector&) {
+      scoreProbe(attempt, hw->lastMeasureStamp(), spec);
+    };
+  }
   auto run = runJob(*setup, **hardware, hooks, context);
   {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
@@ -234,9 +254,64 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   result.segments = static_cast<uint32_t>(run->summary.segments);
   result.probed = static_cast<uint32_t>(run->summary.segments_probed);
   result.summary = run->report;
-  result.success = true;
-  result.message = "done";
+  result.success = context.audit.colliding_paths == 0;
+  result.message = result.success ? "done" : "the true arm touched the true scene (see the summary)";
   return result;
+}
+
+Status ProbeCoordinator::resetAudit() {
+  const std::string name = nh_.resolveName(audit_service_);
+  if (!ros::service::waitForService(name, ros::Duration(ros_config_.connect_timeout_s))) {
+    return Error{"audit service " + name + " did not appear within " + std::to_string(ros_config_.connect_timeout_s) +
+                 " s (is sim_auditor running?)"};
+  }
+  leaf_probe::AuditReport srv;
+  srv.request.reset = true;
+  if (!ros::service::call(name, srv)) return Error{"audit service " + name + " failed (sim_auditor died?)"};
+  return Status::Ok();
+}
+
+void ProbeCoordinator::fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say) {
+  const std::string name = nh_.resolveName(audit_service_);
+  leaf_probe::AuditReport srv;
+  if (!ros::service::call(name, srv) || !srv.response.success) {
+    say("warning: audit: " + name + " did not answer" +
+        (srv.response.message.empty() ? std::string() : ": " + srv.response.message) +
+        "; the summary's audit counts nothing");
+    return;
+  }
+  const auto& r = srv.response;
+  audit.paths = r.motions;
+  audit.samples = r.samples;
+  audit.colliding_paths = r.colliding_motions;
+  for (const std::string& contact : r.contacts) say("AUDIT: the true arm touches the true scene: " + contact);
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "audit: %u motions of the true arm, %u with a contact; %u configurations checked from %u true "
+                "samples over %.1f s (largest gap %.3f s, largest step %.1f mm)",
+                r.motions, r.colliding_motions, r.samples, r.true_samples, r.audited_s, r.max_gap_s,
+                r.max_step_m * 1e3);
+  say(line);
+}
+
+void ProbeCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec) {
+  leaf_probe::ScoreProbe srv;
+  srv.request.stamp = stamp;
+  srv.request.target.x = attempt.target_m.x();
+  srv.request.target.y = attempt.target_m.y();
+  srv.request.target.z = attempt.target_m.z();
+  srv.request.standoff_m = spec.standoff_m;
+  srv.request.approach_angle_deg = spec.approach_angle_deg;
+  if (!ros::service::call(nh_.resolveName(score_service_), srv)) {
+    attempt.reason += "; not scored (" + nh_.resolveName(score_service_) + " did not answer)";
+    return;
+  }
+  if (!srv.response.success) {
+    attempt.reason += "; not scored: " + srv.response.message;
+    return;
+  }
+  attempt.position_error_m = srv.response.position_error_m;
+  attempt.angle_error_deg = srv.response.angle_error_deg;
 }
 
 void ProbeCoordinator::run(Server::GoalHandle goal) {

@@ -240,6 +240,7 @@ Status RosChamberHardware::measure(const ProbeSpec& spec) {
     }
     if (!srv.response.success) return Error{"instrument: " + srv.response.message};
   }
+  measured_at_ = ros::Time::now() + ros::Duration(spec.dwell_s / 2.0);
   ros::Duration(spec.dwell_s).sleep();  // ROS time: follows the simulation's clock
   return aborted_ ? Status(cancelled()) : Status::Ok();
 }

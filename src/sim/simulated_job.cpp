@@ -14,6 +14,7 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/sim/ground_truth.h"
+#include "leaf_probe/sim/motion_audit.h"
 #include "leaf_probe/sim/probe_scoring.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
@@ -29,25 +30,6 @@ Result<T> loadSection(const std::string& file, const std::string& section,
   auto yaml = loadYamlFile(file);
   if (!yaml) return Error{yaml.error()};
   return loader((*yaml)[section], file);
-}
-
-/// Points on every surface of the scene (leaves, stems, pots, walls), at most `spacing` apart.
-std::vector<Eigen::Vector3d> sampleSurfaces(const TriangleMesh& mesh, double spacing) {
-  std::vector<Eigen::Vector3d> points;
-  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-    const auto& tri = mesh.triangles[t];
-    const Eigen::Vector3d a = mesh.vertices[tri[0]].cast<double>();
-    const Eigen::Vector3d b = mesh.vertices[tri[1]].cast<double>();
-    const Eigen::Vector3d c = mesh.vertices[tri[2]].cast<double>();
-    const double longest = std::max({(b - a).norm(), (c - a).norm(), (c - b).norm()});
-    const int n = std::max(1, static_cast<int>(std::ceil(longest / spacing)));
-    for (int i = 0; i <= n; ++i) {
-      for (int j = 0; j <= n - i; ++j) {
-        points.push_back(a + (b - a) * (static_cast<double>(i) / n) + (c - a) * (static_cast<double>(j) / n));
-      }
-    }
-  }
-  return points;
 }
 
 std::string jsonNumber(double v) {
@@ -132,11 +114,15 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
 
   auto truth = GroundTruth::create(*scene);
   if (!truth) return Error{"ground truth: " + truth.error()};
-  const std::vector<Eigen::Vector3d> surface_points = sampleSurfaces(scene->mesh, kAuditSpacingM);
-  const ObstaclePoints true_surfaces(surface_points);
-  auto all_surfaces = GroundTruth::create(*scene, true);  // to name what an audited contact touches
-  if (!all_surfaces) return Error{"ground truth: " + all_surfaces.error()};
-  const PathValidator audit(arm);
+  auto true_surfaces = TrueSurfaces::create(*scene, kAuditSpacingM);  // every surface, named in a contact
+  if (!true_surfaces) return Error{true_surfaces.error()};
+  // The audit checks the true robot geometry (the sensing unit at the world's mounts), not the pipeline's model.
+  std::ifstream urdf_file(setup->robot.urdf_path);
+  std::stringstream urdf_text;
+  urdf_text << urdf_file.rdbuf();
+  auto true_arm = trueArmModel(urdf_text.str(), *world, setup->robot.limits);
+  if (!true_arm) return Error{true_arm.error()};
+  const PathValidator audit(**true_arm);
   auto devices = SimulatedChamber::create(*scene, setup->frames, *world, *kinect, *profilometer, setup->robot.home_rad,
                                           setup->robot.limits);
   if (!devices) return Error{devices.error()};
@@ -150,28 +136,18 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   hooks.progress = log_line;
   hooks.stage = options.stage;
   hooks.executing = [&](const std::vector<JointVector>& path, const std::string& what) {
-    const ValidationReport report = audit.validate(path, true_surfaces);
+    const ValidationReport report = audit.validate(path, (*true_surfaces)->points());
     ++totals.paths;
     totals.samples += report.samples;
     if (!report.ok()) {
       ++totals.colliding_paths;
       std::string detail;
-      std::vector<Obb> boxes;
       for (const JointVector& q : path) {
-        arm.boxesInBase(q, boxes);
-        for (size_t b = 0; b < boxes.size() && detail.empty(); ++b) {
-          if (!true_surfaces.anyInside(boxes[b])) continue;
-          detail = "; the box on DH frame " + std::to_string(arm.boxes()[b].frame);
-          for (const Eigen::Vector3d& p : surface_points) {
-            if (!boxes[b].contains(p)) continue;
-            const SurfaceQuery hit = (*all_surfaces)->closest(p, 0.01);
-            detail += " touches " + (hit.found ? (*all_surfaces)->labels()[hit.label].name : std::string("?")) +
-                      " at (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " + std::to_string(p.z()) +
-                      ")";
-            break;
-          }
+        detail = (*true_surfaces)->describeContact(**true_arm, q);
+        if (!detail.empty()) {
+          detail = "; " + detail;
+          break;
         }
-        if (!detail.empty()) break;
       }
       log_line("AUDIT: " + what + " touches the true scene (" + std::to_string(report.obstacle_collisions) + " of " +
                std::to_string(report.samples) + " samples)" + detail);

@@ -18,6 +18,7 @@
 #include "leaf_probe/probing/probe_spec.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/kinect_model.h"
+#include "leaf_probe/sim/motion_audit.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
 #include "leaf_probe/sim/world.h"
@@ -68,6 +69,13 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
          }
          return errorOf(loadKinectConfig(y["kinect"], f)) + errorOf(loadProfilometerConfig(y["profilometer"], f)) +
                 errorOf(loadWorldConfig(y["world"], f));
+       }},
+      {"sim_auditor.yaml",
+       [](const YAML::Node& y, const std::string& f) {
+         for (const auto& kv : y) {
+           if (kv.first.as<std::string>() != "sim_auditor") return f + ": unknown section '" + kv.first.as<std::string>() + "'";
+         }
+         return errorOf(loadMotionAuditorConfig(y["sim_auditor"], f));
        }},
       {"calibration/tcp.yaml", [](const YAML::Node&, const std::string& f) { return errorOf(loadTcpCalibration(f)); }},
       {"calibration/kinect_handeye.yaml",

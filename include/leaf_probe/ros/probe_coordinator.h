@@ -7,6 +7,10 @@
 //    (ur_driver, kinect_mapper, sweep_assembler; RosChamberHardware);
 //  - "in_process": the simulated chamber inside this process (the fast path of scripts/demo, no other node).
 // Planning (PRMCE), probing-pose search and leaf segmentation run in this node on the same core as probe_job.
+//
+// In simulation (sim.launch only) ~audit_service and ~score_service name the sim_auditor's services: the audit is
+// reset when a job starts and fetched when it ends (summary "audit": motions of the true arm, contacts), and every
+// probe is scored at the instant the instrument fired (summary "probing_error"). Unset (bringup.launch): no audit.
 #pragma once
 
 #include <actionlib/server/action_server.h>
@@ -15,11 +19,13 @@
 #include <ros/ros.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
 
 #include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 
@@ -42,6 +48,12 @@ class ProbeCoordinator {
   void fillOptions(const leaf_probe::RunJobGoal& goal, Options& options);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
+  /// The sim_auditor's counts start anew (a job starts); fails when ~audit_service does not answer.
+  Status resetAudit();
+  /// The sim_auditor's counts since resetAudit() into `audit`; every contact goes to the job's progress.
+  void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
+  /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
+  void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
 
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
@@ -52,6 +64,8 @@ class ProbeCoordinator {
   int max_candidates_per_segment_ = 0;
   bool report_ = true;  ///< ~report: scripts/report at the end of each job
   RosChamberHardwareConfig ros_config_;
+  std::string audit_service_;  ///< ~audit_service: sim_auditor's report (simulation only); empty = none
+  std::string score_service_;  ///< ~score_service: sim_auditor's score_probe (simulation only); empty = none
 
   Server server_;
   ros::Publisher progress_pub_;

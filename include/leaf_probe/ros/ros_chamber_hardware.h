@@ -51,6 +51,8 @@ class RosChamberHardware : public ChamberHardware {
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
   Status measure(const ProbeSpec& spec) override;
   void abort() override;
+  /// ROS time in the middle of the last measurement's dwell (the arm at rest at the probing pose); zero before any.
+  ros::Time lastMeasureStamp() const { return measured_at_; }
 
  private:
   RosChamberHardware(ros::NodeHandle& nh, const RosChamberHardwareConfig& config);
@@ -68,6 +70,7 @@ class RosChamberHardware : public ChamberHardware {
   std::optional<JointVector> joints_;
   ros::Time joints_stamp_;
   std::atomic<bool> aborted_{false};
+  ros::Time measured_at_;
 };
 
 }  // namespace leaf_probe

@@ -1,0 +1,47 @@
+// sim_auditor node (simulated hardware only, launch/sim_hardware.launch): the contact audit of the arm's TRUE
+// executed motion and the probing error against the true scene, for the ROS path of a simulated job. It subscribes
+// to the fake controller's joint states (the arm's truth, not the driver's report), checks every sample, finely
+// interpolated, with the true robot geometry against every true surface (core: MotionAuditor, sim/motion_audit.h),
+// and answers
+//  - `~report` (leaf_probe/AuditReport): motions, checked samples, contacts and what each touched; reset on request;
+//  - `~score_probe` (leaf_probe/ScoreProbe): the probe's true position and angle error at a given instant.
+// The probe_coordinator of sim.launch asks both (its ~audit_service, ~score_service); the pipeline never sees the
+// truth otherwise.
+//
+// Parameters: ~scene (name of config/scenes or a path; default mockup_four_plants), ~config (sim.yaml: the world's
+// true mounts), ~auditor_config (sim_auditor.yaml), ~robot_config (robot.yaml: URDF and joint limits),
+// ~truth_joint_states (default /fake_ur_controller/joint_states).
+#pragma once
+
+#include <leaf_probe/AuditReport.h>
+#include <leaf_probe/ScoreProbe.h>
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+
+#include <memory>
+
+#include "leaf_probe/sim/motion_audit.h"
+
+namespace leaf_probe {
+
+class SimAuditorNode {
+ public:
+  SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+
+ private:
+  void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
+  bool onReport(leaf_probe::AuditReport::Request& req, leaf_probe::AuditReport::Response& res);
+  bool onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::ScoreProbe::Response& res);
+
+  Scene scene_;
+  WorldConfig world_;
+  std::unique_ptr<CollisionModelArm> arm_;
+  std::unique_ptr<TrueSurfaces> surfaces_;
+  std::unique_ptr<GroundTruth> leaves_;
+  std::unique_ptr<MotionAuditor> auditor_;
+  size_t contacts_logged_ = 0;
+  ros::Subscriber sub_;
+  ros::ServiceServer report_srv_, score_srv_;
+};
+
+}  // namespace leaf_probe

@@ -1,0 +1,143 @@
+#include "leaf_probe/ros/sim_auditor.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/robot/robot_config.h"
+#include "leaf_probe/ros/params.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr int kJointStateQueue = 20000;  // never drop a true sample while a check runs (the gap would grow)
+
+std::string stringParam(ros::NodeHandle& pnh, const std::string& key, const std::string& fallback) {
+  std::string value;
+  return pnh.getParam(key, value) && !value.empty() ? value : fallback;
+}
+
+/// The one section `section` of a YAML file; other top-level keys are errors unless listed in `others`.
+YAML::Node sectionOf(const std::string& file, const std::string& section, const std::vector<std::string>& others) {
+  auto root = loadYamlFile(file);
+  if (!root) throw std::runtime_error(root.error());
+  for (const auto& kv : *root) {
+    const std::string key = kv.first.as<std::string>();
+    if (key != section && std::find(others.begin(), others.end(), key) == others.end()) {
+      throw std::runtime_error(file + ": unknown key '" + key + "'");
+    }
+  }
+  return (*root)[section];
+}
+
+}  // namespace
+
+SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  const std::string scene_param = stringParam(pnh, "scene", "mockup_four_plants");
+  const std::string scene_file = std::filesystem::exists(scene_param) ? scene_param : sceneFilePath(scene_param);
+  auto scene_config = loadSceneFile(scene_file);
+  if (!scene_config) throw std::runtime_error(scene_config.error());
+  auto scene = buildScene(*scene_config);
+  if (!scene) throw std::runtime_error(scene_file + ": " + scene.error());
+  scene_ = std::move(*scene);
+
+  const std::string sim_file = configFilePath(pnh, "config", "sim.yaml");
+  auto world = loadWorldConfig(sectionOf(sim_file, "world", {"kinect", "profilometer"}), sim_file);
+  if (!world) throw std::runtime_error(world.error());
+  world_ = *world;
+  const std::string auditor_file = configFilePath(pnh, "auditor_config", "sim_auditor.yaml");
+  auto config = loadMotionAuditorConfig(sectionOf(auditor_file, "sim_auditor", {}), auditor_file);
+  if (!config) throw std::runtime_error(config.error());
+
+  auto robot = loadRobotConfigFile(configFilePath(pnh, "robot_config", "robot.yaml"));
+  if (!robot) throw std::runtime_error(robot.error());
+  std::ifstream urdf_file(robot->urdf_path);
+  std::stringstream urdf;
+  urdf << urdf_file.rdbuf();
+  auto arm = trueArmModel(urdf.str(), world_, robot->limits);
+  if (!arm) throw std::runtime_error(arm.error());
+  arm_ = std::move(*arm);
+  auto surfaces = TrueSurfaces::create(scene_, config->surface_spacing_m);
+  if (!surfaces) throw std::runtime_error(surfaces.error());
+  surfaces_ = std::move(*surfaces);
+  auto leaves = GroundTruth::create(scene_);
+  if (!leaves) throw std::runtime_error("ground truth: " + leaves.error());
+  leaves_ = std::move(*leaves);
+  auditor_ = std::make_unique<MotionAuditor>(*config, *arm_, *surfaces_, *leaves_, world_);
+
+  const std::string topic = stringParam(pnh, "truth_joint_states", "/fake_ur_controller/joint_states");
+  sub_ = nh.subscribe(topic, kJointStateQueue, &SimAuditorNode::onJointState, this,
+                      ros::TransportHints().tcpNoDelay());
+  report_srv_ = pnh.advertiseService("report", &SimAuditorNode::onReport, this);
+  score_srv_ = pnh.advertiseService("score_probe", &SimAuditorNode::onScore, this);
+  ROS_INFO_STREAM("sim_auditor: scene '" << scene_.config.name << "', true joints from " << nh.resolveName(topic)
+                                         << ", " << surfaces_->points().size() << " true surface points, step "
+                                         << config->max_step_m * 1e3 << " mm");
+}
+
+void SimAuditorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
+  JointVector q;
+  for (int j = 0; j < kNumJoints; ++j) {
+    const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
+    const size_t index = static_cast<size_t>(it - msg->name.begin());
+    if (it == msg->name.end() || index >= msg->position.size()) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "sim_auditor: true joint states lack " << kJointNames[j]);
+      return;
+    }
+    q(j) = msg->position[index];
+  }
+  const ros::Time stamp = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
+  auditor_->addSample(stamp.toSec(), q);
+  const auto& contacts = auditor_->report().contacts;
+  for (; contacts_logged_ < contacts.size(); ++contacts_logged_) {
+    ROS_WARN_STREAM("sim_auditor: CONTACT in motion " << contacts[contacts_logged_].motion << " at t = "
+                                                      << contacts[contacts_logged_].time_s << " s: "
+                                                      << contacts[contacts_logged_].detail);
+  }
+}
+
+bool SimAuditorNode::onReport(leaf_probe::AuditReport::Request& req, leaf_probe::AuditReport::Response& res) {
+  const MotionAuditReport& r = auditor_->report();
+  res.success = r.true_samples > 0;
+  res.message = res.success ? "audited " + std::to_string(r.motions) + " motions, " +
+                                  std::to_string(r.colliding_motions) + " with a contact"
+                            : "no true joint state received yet";
+  res.motions = static_cast<uint32_t>(r.motions);
+  res.samples = static_cast<uint32_t>(r.samples);
+  res.true_samples = static_cast<uint32_t>(r.true_samples);
+  res.colliding_motions = static_cast<uint32_t>(r.colliding_motions);
+  res.contact_samples = static_cast<uint32_t>(r.contact_samples);
+  res.max_gap_s = r.max_gap_s;
+  res.max_step_m = r.max_step_m;
+  res.audited_s = r.last_s - r.first_s;
+  for (const AuditContact& c : r.contacts) {
+    res.contacts.push_back("motion " + std::to_string(c.motion) + " at t = " + std::to_string(c.time_s) +
+                           " s: " + c.detail);
+  }
+  if (req.reset) {
+    auditor_->resetCounts();
+    contacts_logged_ = 0;
+  }
+  return true;
+}
+
+bool SimAuditorNode::onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::ScoreProbe::Response& res) {
+  ProbeSpec spec;
+  spec.standoff_m = req.standoff_m;
+  spec.approach_angle_deg = req.approach_angle_deg;
+  auto score = auditor_->scoreProbe(req.stamp.toSec(), Eigen::Vector3d(req.target.x, req.target.y, req.target.z), spec);
+  res.success = score.ok();
+  if (!score) {
+    res.message = score.error();
+    return true;
+  }
+  res.position_error_m = score->position_error_m;
+  res.angle_error_deg = score->angle_error_deg;
+  res.message = "scored";
+  return true;
+}
+
+}  // namespace leaf_probe
