@@ -9,17 +9,18 @@
   <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"/>
   <arg name="report" default="true"/>
+  <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
   <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
   <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
-  <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
+  <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
     <param name="config_dir" value="$(arg config_dir)"/>
   </node>
-  <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="true" output="screen">
+  <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
-  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="true" output="screen">
+  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
     <param name="hardware" value="$(arg hardware)"/>
     <param name="world" value="$(arg world)"/>
     <param name="config_dir" value="$(arg config_dir)"/>

@@ -16,6 +16,7 @@
   <arg name="rviz" default="false"/>
   <arg name="ground_truth_prefix" default=""/>
   <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
+  <arg name="pipeline_required" default="true" doc="false: a pipeline node may die without ending the launch (fault tests)"/>
 
   <param name="/use_sim_time" value="true"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
@@ -45,6 +46,7 @@
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <arg name="report" value="$(arg report)"/>
+    <arg name="required" value="$(arg pipeline_required)"/>
     <arg name="audit_service" value="/sim_auditor/report"/>
     <arg name="score_service" value="/sim_auditor/score_probe"/>
   </include>

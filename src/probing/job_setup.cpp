@@ -222,7 +222,10 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
                      *setup.segmenter, hardware, *setup.log, hooks);
   auto summary = probe_job.run();
   if (!summary) {
-    return Error{summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)"};
+    const std::string why =
+        summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)";
+    setup.job_log->write("job stopped: " + why);
+    return Error{why};
   }
   summary->transport = context.transport;
   if (context.finish_audit) context.finish_audit(context.audit);

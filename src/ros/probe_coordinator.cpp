@@ -35,6 +35,15 @@ uint8_t toRos(JobStageEvent::Stage stage) {
   return F::STAGE_STARTING;
 }
 
+/// What the operator must do after a fault the job cannot clear itself (appended to the job's error), or "".
+std::string remedyFor(const std::string& error) {
+  if (error.find("protective stop") != std::string::npos) {
+    return "; clear the cause, unlock the stop (service unlock_protective_stop of ur_driver), then send the goal "
+           "again with resume: true";
+  }
+  return "";
+}
+
 }  // namespace
 
 ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), server_(nh, "run_job", false) {
@@ -247,7 +256,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
     hardware_ = nullptr;
   }
   if (!run) {
-    result.message = run.error();
+    result.message = run.error() + remedyFor(run.error());
     return result;
   }
   result.attempted = static_cast<uint32_t>(run->summary.attempts.size());

@@ -69,8 +69,7 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   auditor_ = std::make_unique<MotionAuditor>(*config, *arm_, *surfaces_, *leaves_, world_);
 
   const std::string topic = stringParam(pnh, "truth_joint_states", "/fake_ur_controller/joint_states");
-  sub_ = nh.subscribe(topic, kJointStateQueue, &SimAuditorNode::onJointState, this,
-                      ros::TransportHints().tcpNoDelay());
+  sub_ = nh.subscribe(topic, kJointStateQueue, &SimAuditorNode::onJointState, this, ros::TransportHints().tcpNoDelay());
   report_srv_ = pnh.advertiseService("report", &SimAuditorNode::onReport, this);
   score_srv_ = pnh.advertiseService("score_probe", &SimAuditorNode::onScore, this);
   ROS_INFO_STREAM("sim_auditor: scene '" << scene_.config.name << "', true joints from " << nh.resolveName(topic)
@@ -93,9 +92,9 @@ void SimAuditorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) 
   auditor_->addSample(stamp.toSec(), q);
   const auto& contacts = auditor_->report().contacts;
   for (; contacts_logged_ < contacts.size(); ++contacts_logged_) {
-    ROS_WARN_STREAM("sim_auditor: CONTACT in motion " << contacts[contacts_logged_].motion << " at t = "
-                                                      << contacts[contacts_logged_].time_s << " s: "
-                                                      << contacts[contacts_logged_].detail);
+    ROS_WARN_STREAM("sim_auditor: CONTACT in motion " << contacts[contacts_logged_].motion
+                                                      << " at t = " << contacts[contacts_logged_].time_s
+                                                      << " s: " << contacts[contacts_logged_].detail);
   }
 }
 

@@ -226,9 +226,19 @@ SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(t
   image_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_depth_rect", 2);
   info_pub_ = nh.advertise<sensor_msgs::CameraInfo>("kinect2/sd/camera_info", 2);
   timer_ = nh.createTimer(ros::Duration(1.0 / *rate_hz), &SimKinect::render, this);
+  pause_srv_ = pnh.advertiseService("pause", &SimKinect::onPause, this);
+}
+
+bool SimKinect::onPause(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
+  paused_ = req.data;
+  res.success = true;
+  res.message = req.data ? "the Kinect is silent" : "the Kinect publishes again";
+  ROS_WARN_STREAM("sim_kinect: " << res.message);
+  return true;
 }
 
 void SimKinect::render(const ros::TimerEvent& /*event*/) {
+  if (paused_) return;
   if (fixed_pose_) {
     const ros::Time stamp = ros::Time::now();
     image_pub_.publish(toRosDepthImage(kinect_->render(*fixed_pose_).depth_mm, camera_frame_, stamp));

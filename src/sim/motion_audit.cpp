@@ -78,9 +78,9 @@ std::string TrueSurfaces::describeContact(const ArmModel& arm, const JointVector
   arm.boxesInBase(q, boxes);
   for (size_t b = 0; b < boxes.size(); ++b) {
     if (!points_.anyInside(boxes[b])) continue;
-    const std::string box = b < box_names.size() ? "the box of " + box_names[b] + " (DH frame " +
-                                                       std::to_string(arm.boxes()[b].frame) + ")"
-                                                 : "the box on DH frame " + std::to_string(arm.boxes()[b].frame);
+    const std::string box =
+        b < box_names.size() ? "the box of " + box_names[b] + " (DH frame " + std::to_string(arm.boxes()[b].frame) + ")"
+                             : "the box on DH frame " + std::to_string(arm.boxes()[b].frame);
     for (const Eigen::Vector3d& p : samples_) {
       if (!boxes[b].contains(p)) continue;
       const SurfaceQuery hit = all_->closest(p, kNameRadiusM);
@@ -167,8 +167,8 @@ void MotionAuditor::check(const JointVector& a, const JointVector& b, double t_s
     AuditContact contact;
     contact.motion = report_.motions;
     contact.time_s = t_s;
-    contact.detail = scene ? surfaces_.describeContact(arm_, q, box_names_)
-                           : "self-collision: " + arm_.describeSelfCollision(q);
+    contact.detail =
+        scene ? surfaces_.describeContact(arm_, q, box_names_) : "self-collision: " + arm_.describeSelfCollision(q);
     report_.contacts.push_back(contact);
   }
 }
@@ -227,9 +227,9 @@ Result<ProbeScore> MotionAuditor::scoreProbe(double t_s, const Eigen::Vector3d& 
   const auto q = jointsAt(t_s);
   if (!q) {
     return Error{"no true joint sample around t = " + std::to_string(t_s) + " s (kept: " +
-                 (history_.empty() ? std::string("none")
-                                   : std::to_string(history_.front().first) + " .. " +
-                                         std::to_string(history_.back().first)) +
+                 (history_.empty()
+                      ? std::string("none")
+                      : std::to_string(history_.front().first) + " .. " + std::to_string(history_.back().first)) +
                  ")"};
   }
   ProbeAttempt attempt;

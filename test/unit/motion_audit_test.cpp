@@ -28,8 +28,8 @@ std::string readText(const std::string& path) {
 void addPlate(Scene& scene, const Eigen::Vector3d& centre, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
               double half_m, SurfaceKind kind, const std::string& name) {
   const LabelId label = static_cast<LabelId>(scene.labels.size());
-  scene.labels.push_back(SurfaceLabel{kind, kind == SurfaceKind::kLeaf ? 0 : -1, kind == SurfaceKind::kLeaf ? 0 : -1,
-                                      name});
+  scene.labels.push_back(
+      SurfaceLabel{kind, kind == SurfaceKind::kLeaf ? 0 : -1, kind == SurfaceKind::kLeaf ? 0 : -1, name});
   constexpr int kRows = 9;
   std::vector<Eigen::Vector3f> grid;
   for (int r = 0; r < kRows; ++r) {

@@ -73,7 +73,8 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
       {"sim_auditor.yaml",
        [](const YAML::Node& y, const std::string& f) {
          for (const auto& kv : y) {
-           if (kv.first.as<std::string>() != "sim_auditor") return f + ": unknown section '" + kv.first.as<std::string>() + "'";
+           if (kv.first.as<std::string>() != "sim_auditor")
+             return f + ": unknown section '" + kv.first.as<std::string>() + "'";
          }
          return errorOf(loadMotionAuditorConfig(y["sim_auditor"], f));
        }},

@@ -12,6 +12,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/SetBool.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -74,11 +75,13 @@ class SimKinect {
   /// Parameters: ~scene (mockup_four_plants), ~config (config/sim.yaml, section kinect), ~rate_hz (15),
   /// ~base_frame (base_link), ~camera_frame (kinect2_ir_optical_frame), ~ground_truth_prefix ("" = none),
   /// ~fixed_pose ([x, y, z, roll, pitch, yaw] m/rad; set: used and broadcast as static tf), ~pose_source (truth |
-  /// tf), ~truth_joint_states.
+  /// tf), ~truth_joint_states. Service ~pause (std_srvs/SetBool): true silences the camera (a fault to test with),
+  /// false lets it publish again.
   SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
   void render(const ros::TimerEvent& event);
+  bool onPause(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
 
   std::unique_ptr<SimWorld> world_;
   std::unique_ptr<KinectModel> kinect_;
@@ -90,6 +93,8 @@ class SimKinect {
   tf2_ros::TransformListener tf_listener_;
   ros::Publisher image_pub_, info_pub_;
   ros::Timer timer_;
+  ros::ServiceServer pause_srv_;
+  std::atomic<bool> paused_{false};
 };
 
 class SimProfilometer {

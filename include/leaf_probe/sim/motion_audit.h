@@ -80,13 +80,13 @@ struct AuditContact {
 };
 
 struct MotionAuditReport {
-  size_t motions = 0;            ///< motions started (cut at standstills)
-  size_t samples = 0;            ///< configurations checked (true samples and interpolated ones)
-  size_t true_samples = 0;       ///< joint samples received
-  size_t colliding_motions = 0;  ///< motions with at least one checked configuration in contact
-  size_t contact_samples = 0;    ///< checked configurations in contact (scene or self)
-  double max_gap_s = 0.0;        ///< largest time between two true samples while the arm moved
-  double max_step_m = 0.0;       ///< largest motion of a tracked point between two checks
+  size_t motions = 0;                  ///< motions started (cut at standstills)
+  size_t samples = 0;                  ///< configurations checked (true samples and interpolated ones)
+  size_t true_samples = 0;             ///< joint samples received
+  size_t colliding_motions = 0;        ///< motions with at least one checked configuration in contact
+  size_t contact_samples = 0;          ///< checked configurations in contact (scene or self)
+  double max_gap_s = 0.0;              ///< largest time between two true samples while the arm moved
+  double max_step_m = 0.0;             ///< largest motion of a tracked point between two checks
   double first_s = 0.0, last_s = 0.0;  ///< stream time of the first and last sample
   std::vector<AuditContact> contacts;  ///< the first contact of each colliding motion (at most max_contacts)
 };
