@@ -175,12 +175,11 @@ void MotionAuditor::check(const JointVector& a, const JointVector& b, double t_s
 
 void MotionAuditor::addSample(double t_s, const JointVector& q) {
   if (!q.allFinite() || !std::isfinite(t_s)) return;
-  ++report_.true_samples;
+  if (++report_.true_samples == 1) report_.first_s = t_s;  // the first since the counts started
   if (history_.empty() || t_s < history_.back().first) {
     // The first sample, or a restarted clock: nothing to interpolate from.
     history_.clear();
     history_.emplace_back(t_s, q);
-    if (report_.true_samples == 1) report_.first_s = t_s;
     report_.last_s = t_s;
     moving_ = false;
     return;

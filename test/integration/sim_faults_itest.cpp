@@ -206,7 +206,7 @@ TEST_F(SimFaults, ProtectiveStopWhileProbing) {
 
   // The operator clears the stop; the resumed job goes on from the rows recorded and finishes.
   std_srvs::Trigger unlock;
-  ASSERT_TRUE(ros::service::call("/ur_driver/unlock_protective_stop", unlock)) << "no unlock service";
+  ASSERT_TRUE(ros::service::call("unlock_protective_stop", unlock)) << "no unlock service";
   EXPECT_TRUE(unlock.response.success) << unlock.response.message;
   EXPECT_EQ(resumeAndFinish(dir), State::SUCCEEDED) << message();
   const std::string after = readFile(dir / "probe_attempts.csv");

@@ -120,6 +120,10 @@ TEST_F(MotionAuditTest, FreeMotionsAreCountedAndSplitAtStandstill) {
   EXPECT_GE(r.samples, 250u);
   auditor.resetCounts();
   EXPECT_EQ(auditor.report().motions, 0u);
+  // Counting anew: the audited span starts at the first sample after the reset.
+  move(0.0, 0.3, 0.5);
+  EXPECT_EQ(auditor.report().motions, 1u);
+  EXPECT_NEAR(auditor.report().last_s - auditor.report().first_s, 62 * 0.008, 1e-9);  // 62 steps of 8 ms
 }
 
 TEST_F(MotionAuditTest, ContactBetweenTwoSparseSamplesIsFoundAndNamed) {
