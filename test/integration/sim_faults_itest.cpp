@@ -1,5 +1,5 @@
 // Faults during a reduced job through the whole node suite (sim.launch with one plant, see sim_faults_*.test): a
-// pipeline node dying mid-job, a protective stop while probing, a silent Kinect while mapping. Each must end the
+// pipeline node dying mid-job, a protective stop as probing starts, a silent Kinect while mapping. Each must end the
 // job with an error that names the cause, keep every row written, leave the arm standing, and leave the coordinator
 // ready for the next goal. One test per .test file (--gtest_filter).
 #include <actionlib/client/simple_action_client.h>
@@ -190,8 +190,9 @@ TEST_F(SimFaults, ProtectiveStopWhileProbing) {
   const fs::path dir = fs::temp_directory_path() / "leaf_probe_fault_stop";
   fs::remove_all(dir);
   send(dir, false);
-  ASSERT_TRUE(waitFor([&] { return stage_ == Feedback::STAGE_PROBING && attempted_ >= 1; }, kStageTimeoutS))
-      << "the job never recorded a probe attempt: " << message();
+  // The stop comes as probing starts: the attempt under way (or the next) fails and is recorded.
+  ASSERT_TRUE(waitFor([&] { return stage_ == Feedback::STAGE_PROBING; }, kStageTimeoutS))
+      << "the job never reached the probing stage: " << message();
   std_srvs::Trigger stop;
   ASSERT_TRUE(ros::service::call("/fake_ur_controller/inject_protective_stop", stop));
   EXPECT_EQ(finish(), State::ABORTED) << message();
@@ -201,7 +202,7 @@ TEST_F(SimFaults, ProtectiveStopWhileProbing) {
   EXPECT_NE(text.find("resume"), std::string::npos) << text;
   const std::string csv = readFile(dir / "probe_attempts.csv");
   const size_t rows = rowsOf(csv);
-  EXPECT_GE(rows, 1u) << "the attempts before the stop are kept";
+  EXPECT_GE(rows, 1u) << "the attempt the stop ended is recorded";
   expectArmStandsStill();
 
   // The operator clears the stop; the resumed job goes on from the rows recorded and finishes.
