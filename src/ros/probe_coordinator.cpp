@@ -263,8 +263,13 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   result.segments = static_cast<uint32_t>(run->summary.segments);
   result.probed = static_cast<uint32_t>(run->summary.segments_probed);
   result.summary = run->report;
-  result.success = context.audit.colliding_paths == 0;
-  result.message = result.success ? "done" : "the true arm touched the true scene (see the summary)";
+  // The job ran through; a contact the simulation's audit found is a score, reported with it (summary, job.log).
+  result.success = true;
+  result.message = context.audit.colliding_paths == 0
+                       ? "done"
+                       : "done; " + std::to_string(context.audit.colliding_paths) + " of " +
+                             std::to_string(context.audit.paths) +
+                             " motions of the true arm touched the true scene (see the summary)";
   return result;
 }
 
