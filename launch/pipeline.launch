@@ -14,29 +14,33 @@
   <arg name="report" default="true"/>
   <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
   <arg name="segmentation" default="service" doc="service: leaf_segmenter's segment_leaves; in_process: inside probe_coordinator"/>
+  <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
+  <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
+  <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
-  <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="true" output="screen">
+  <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
     <param name="config_dir" value="$(arg config_dir)"/>
   </node>
-  <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="true" output="screen">
+  <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
   <!-- The job's roadmap: the same planner.yaml, robot.yaml and size as probe_coordinator's prepareJob (the
        coordinator checks the hash); built once if missing, then kept in the roadmap cache. -->
   <node if="$(eval hardware == 'ros' and planning == 'service')" name="prmce_planner" pkg="leaf_probe"
-        type="prmce_planner" required="true" output="screen">
+        type="prmce_planner" required="$(arg required)" output="screen">
     <param name="planner_config" value="$(arg config_dir)/planner.yaml"/>
     <param name="robot_config" value="$(arg config_dir)/robot.yaml"/>
+    <param name="calibration_dir" value="$(arg config_dir)/calibration"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="build_missing_roadmap" value="true"/>
     <rosparam param="cloud_topics">[]</rosparam>
   </node>
   <node if="$(eval hardware == 'ros' and segmentation == 'service')" name="leaf_segmenter" pkg="leaf_probe"
-        type="leaf_segmenter" required="true" output="screen">
+        type="leaf_segmenter" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
-  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="true" output="screen">
+  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
     <param name="hardware" value="$(arg hardware)"/>
     <param name="world" value="$(arg world)"/>
     <param name="config_dir" value="$(arg config_dir)"/>
@@ -46,5 +50,7 @@
     <param name="report" value="$(arg report)"/>
     <param name="planning" value="$(arg planning)"/>
     <param name="segmentation" value="$(arg segmentation)"/>
+    <param name="audit_service" value="$(arg audit_service)"/>
+    <param name="score_service" value="$(arg score_service)"/>
   </node>
 </launch>

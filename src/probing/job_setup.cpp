@@ -162,22 +162,17 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   }
   setup.probe = probes->at(setup.job.probe);
 
-  auto arm = CollisionModelArm::fromRobotConfigFile(dir + "/robot.yaml", &setup.robot);
+  // What the pipeline believes: its calibration files over the URDF's CAD values, in its tf and its boxes alike.
+  const std::string calibration_dir = options.calibration_dir.empty() ? dir + "/calibration" : options.calibration_dir;
+  std::vector<std::string> warnings;
+  auto arm = pipelineArmModel(dir + "/robot.yaml", calibration_dir, &setup.robot, &setup.frames,
+                              &setup.calibration_files, &warnings);
   if (!arm) return Error{arm.error()};
   setup.arm = std::move(*arm);
+  for (const std::string& w : warnings) say("warning: " + w);
   auto cad = sensingUnitFromUrdf(readText(setup.robot.urdf_path));
   if (!cad) return Error{setup.robot.urdf_path + ": " + cad.error()};
   setup.cad_frames = *cad;
-  setup.frames = *cad;
-  // What the pipeline believes: its calibration files over the URDF's CAD values.
-  const std::string calibration_dir = options.calibration_dir.empty() ? dir + "/calibration" : options.calibration_dir;
-  if (calibration_dir != "cad") {
-    std::vector<std::string> warnings;
-    auto calibrated = applyCalibration(*cad, calibration_dir, &setup.calibration_files, &warnings);
-    if (!calibrated) return Error{calibrated.error()};
-    setup.frames = *calibrated;
-    for (const std::string& w : warnings) say("warning: " + w);
-  }
   auto planner_config = loadPlannerConfigFile(dir + "/planner.yaml");
   if (!planner_config) return Error{planner_config.error()};
   auto sweep = loadSection<SweepAssemblerConfig>(dir + "/perception.yaml", "sweep_assembly", &loadSweepAssemblerConfig);
@@ -236,6 +231,33 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   return setup;
 }
 
+Result<std::unique_ptr<CollisionModelArm>> pipelineArmModel(const std::string& robot_yaml,
+                                                            const std::string& calibration_dir, RobotConfig* robot_out,
+                                                            SensingUnitFrames* frames_out,
+                                                            std::vector<std::string>* calibration_files,
+                                                            std::vector<std::string>* warnings) {
+  auto robot = loadRobotConfigFile(robot_yaml);
+  if (!robot) return Error{robot.error()};
+  const std::string urdf_xml = readText(robot->urdf_path);
+  if (urdf_xml.empty()) return Error{robot_yaml + ": cannot read URDF " + robot->urdf_path};
+  auto frames = sensingUnitFromUrdf(urdf_xml);
+  if (!frames) return Error{robot->urdf_path + ": " + frames.error()};
+  std::string urdf = urdf_xml;
+  if (calibration_dir != "cad") {
+    auto calibrated = applyCalibration(*frames, calibration_dir, calibration_files, warnings);
+    if (!calibrated) return Error{calibrated.error()};
+    *frames = *calibrated;
+    auto calibrated_urdf = urdfWithCalibration(urdf_xml, *frames);
+    if (!calibrated_urdf) return Error{robot->urdf_path + " with " + calibration_dir + ": " + calibrated_urdf.error()};
+    urdf = *calibrated_urdf;
+  }
+  auto model = CollisionModel::fromUrdfString(urdf);
+  if (!model) return Error{robot->urdf_path + ": " + model.error()};
+  if (robot_out) *robot_out = *robot;
+  if (frames_out) *frames_out = *frames;
+  return std::make_unique<CollisionModelArm>(std::move(*model), urdf, robot->limits);
+}
+
 Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& caller_hooks,
                             JobRunContext& context) {
   ProbeJobHooks hooks = caller_hooks;
@@ -249,9 +271,13 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
                      hardware, *setup.log, hooks);
   auto summary = probe_job.run();
   if (!summary) {
-    return Error{summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)"};
+    const std::string why =
+        summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)";
+    setup.job_log->write("job stopped: " + why);
+    return Error{why};
   }
   summary->transport = context.transport;
+  if (context.finish_audit) context.finish_audit(context.audit);
   // Clouds beside the rows, so every run can be inspected and scored again.
   for (const PlantResult& plant : summary->plants) {
     if (plant.segmentation.cloud && !plant.segmentation.cloud->empty()) {

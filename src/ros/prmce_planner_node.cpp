@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 #include "leaf_probe/ros/service_conversions.h"
@@ -51,8 +52,11 @@ PrmcePlannerNode::PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     config_.roadmap.nodes = roadmap_nodes;
     config_.roadmap_file += ".n" + std::to_string(roadmap_nodes);
   }
+  // The job's robot (probing/job_setup.h): the calibrated mounts and tip, so the roadmap is the job's.
+  std::string calibration_dir = (std::filesystem::path(robot_file).parent_path() / "calibration").string();
+  pnh.param("calibration_dir", calibration_dir, calibration_dir);
   RobotConfig robot;
-  auto arm = CollisionModelArm::fromRobotConfigFile(robot_file, &robot);
+  auto arm = pipelineArmModel(robot_file, calibration_dir, &robot);
   if (!arm) throw std::runtime_error(arm.error());
   arm_ = std::move(arm).value();
   config_.roadmap.sample_lower_rad = robot.sampling.lower;

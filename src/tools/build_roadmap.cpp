@@ -11,6 +11,7 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/roadmap.h"
+#include "leaf_probe/probing/job_setup.h"
 
 namespace po = boost::program_options;
 using namespace leaf_probe;
@@ -20,10 +21,14 @@ int main(int argc, char** argv) {
   std::string config_file = packageDir() + "/config/planner.yaml";
   std::string robot_file = packageDir() + "/config/robot.yaml";
   std::string out;
+  std::string calibration;
   int nodes = -1, neighbours = -1, threads = -1;
   int64_t seed = -1;
   desc.add_options()("help,h", "show this help")("config", po::value(&config_file), "planner YAML")(
-      "robot", po::value(&robot_file), "robot YAML (URDF, sampling ranges)")("nodes", po::value(&nodes), "N")(
+      "robot", po::value(&robot_file), "robot YAML (URDF, sampling ranges)")(
+      "calibration", po::value(&calibration),
+      "calibration folder whose mounts and tip the arm's boxes carry, as the job's (default: calibration/ beside "
+      "the robot YAML; cad = the URDF's values)")("nodes", po::value(&nodes), "N")(
       "neighbours", po::value(&neighbours), "K")("seed", po::value(&seed), "random seed")(
       "threads", po::value(&threads), "worker threads")("out", po::value(&out), "output file (default: config)");
   po::variables_map vm;
@@ -43,8 +48,9 @@ int main(int argc, char** argv) {
     std::cerr << "build_roadmap: " << config.error() << "\n";
     return 1;
   }
+  if (calibration.empty()) calibration = (std::filesystem::path(robot_file).parent_path() / "calibration").string();
   RobotConfig robot;
-  auto arm = CollisionModelArm::fromRobotConfigFile(robot_file, &robot);
+  auto arm = pipelineArmModel(robot_file, calibration, &robot);  // the job's robot (probing/job_setup.h)
   if (!arm) {
     std::cerr << "build_roadmap: " << arm.error() << "\n";
     return 1;

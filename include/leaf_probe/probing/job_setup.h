@@ -92,11 +92,24 @@ struct JobSetup {
 /// Loads and checks everything; the first error stops the job before the arm moves.
 Result<JobSetup> prepareJob(const JobSetupOptions& options);
 
+/// The robot the pipeline believes: robot.yaml's URDF with the sensor mounts and probe tip of the calibration files
+/// in `calibration_dir` ("cad": the URDF's own values), so its collision boxes sit where its tf says. The job
+/// (prepareJob) and the prmce_planner node build their arm with this, so their roadmaps agree.
+Result<std::unique_ptr<CollisionModelArm>> pipelineArmModel(const std::string& robot_yaml,
+                                                            const std::string& calibration_dir,
+                                                            RobotConfig* robot_out = nullptr,
+                                                            SensingUnitFrames* frames_out = nullptr,
+                                                            std::vector<std::string>* calibration_files = nullptr,
+                                                            std::vector<std::string>* warnings = nullptr);
+
 /// Where the job ran and what audited it, for the summary.
 struct JobRunContext {
   std::string transport = "in_process";  ///< "in_process" or "ros"
   JobAudit audit;                        ///< what an independent audit found (simulation); zeros elsewhere
   std::string summary_json_extra;        ///< more `"key": value` pairs for summary.json (the simulated world)
+  /// Called once the job has run, before the summary is written: an audit kept outside this process (the
+  /// simulation's sim_auditor node) fills `audit` here.
+  std::function<void(JobAudit&)> finish_audit;
 };
 
 struct JobRunResult {

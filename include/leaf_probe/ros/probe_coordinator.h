@@ -9,6 +9,10 @@
 // With "ros", planning and leaf segmentation go through the prmce_planner and leaf_segmenter services
 // (RosMotionPlanner, RosLeafSegmentation; ~planning / ~segmentation "in_process" keeps them in this node); probing-
 // pose search and the exact validation of every path run in this node on the same core as probe_job.
+//
+// In simulation (sim.launch only) ~audit_service and ~score_service name the sim_auditor's services: the audit is
+// reset when a job starts and fetched when it ends (summary "audit": motions of the true arm, contacts), and every
+// probe is scored at the instant the instrument fired (summary "probing_error"). Unset (bringup.launch): no audit.
 #pragma once
 
 #include <actionlib/server/action_server.h>
@@ -17,12 +21,14 @@
 #include <ros/ros.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
 
 #include "leaf_probe/probing/chamber_hardware.h"
 #include "leaf_probe/probing/job_setup.h"
+#include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 #include "leaf_probe/ros/ros_job_services.h"
@@ -54,6 +60,12 @@ class ProbeCoordinator {
   void reportTransport(const JobServices& services, JobSetup& setup);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
+  /// The sim_auditor's counts start anew (a job starts); fails when ~audit_service does not answer.
+  Status resetAudit();
+  /// The sim_auditor's counts since resetAudit() into `audit`; every contact goes to the job's progress.
+  void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
+  /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
+  void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
 
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
@@ -67,6 +79,8 @@ class ProbeCoordinator {
   std::string planning_mode_ = "service";      ///< ~planning: "service" (prmce_planner) or "in_process"
   std::string segmentation_mode_ = "service";  ///< ~segmentation: "service" (leaf_segmenter) or "in_process"
   RosJobServicesConfig services_config_;
+  std::string audit_service_;  ///< ~audit_service: sim_auditor's report (simulation only); empty = none
+  std::string score_service_;  ///< ~score_service: sim_auditor's score_probe (simulation only); empty = none
 
   Server server_;
   ros::Publisher progress_pub_;
