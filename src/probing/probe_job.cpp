@@ -506,6 +506,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
 
 ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
                                         const ProbeTarget& candidate, bool preferred_only) {
+  last_motion_ = {};
   ProbeAttempt attempt;
   attempt.plant_id = plant.box.id;
   attempt.segment_id = static_cast<int>(segment.id);
@@ -561,6 +562,7 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   }
   std::vector<JointVector> path = move.path;
   path.insert(path.end(), pose->approach_path.begin() + 1, pose->approach_path.end());
+  last_motion_ = {pose->q_approach, path};
   attempt.tool_travel_m = pointTravel(arm_, path, kFlangeFrame, frames_.tip_in_flange_m);
   attempt.elbow_travel_m = pointTravel(arm_, path, kElbowFrame, Eigen::Vector3d::Zero());
   attempt.motion_s = pathTime(move.path, config_.motion) + pathTime(pose->approach_path, config_.motion);
@@ -773,6 +775,7 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
       ++attempted_;
       if (attempt.outcome == ProbeOutcome::kProbed) ++w.probed;
       if (auto status = log_.append(attempt); !status) return status;
+      if (hooks_.attempt_recorded) hooks_.attempt_recorded(attempt, last_motion_);
       detail("probe " + std::to_string(attempt_number) + ": plant " + std::to_string(attempt.plant_id) + " segment " +
              std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id) + ": " +
              toString(attempt.outcome) +
@@ -791,6 +794,7 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
         a.reason = "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
         a.outcome = ProbeOutcome::kSkipped;
         if (auto status = log_.append(a); !status) return status;
+        if (hooks_.attempt_recorded) hooks_.attempt_recorded(a, {});
         detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
                " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
       }
@@ -870,6 +874,7 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
   auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
   if (!boxes) return Error{boxes.error()};
   summary.plant_separation_ms = secondsSince(t) * 1e3;
+  if (hooks_.plants_found) hooks_.plants_found(*boxes);
   say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
   for (const PlantBox& b : *boxes) {
     say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) + ", " +
@@ -941,6 +946,7 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
     summary.plants[i].segmentation = std::move(*segmentation);
     const LeafSegmentation& s = summary.plants[i].segmentation;
     summary.leaf_segmentation_ms.push_back(s.timings.total_ms);
+    if (hooks_.plant_segmented) hooks_.plant_segmented(summary.plants[i]);
     say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
         std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
         (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));

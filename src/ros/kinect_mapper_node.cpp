@@ -18,6 +18,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/conversions.h"
+#include "leaf_probe/ros/marker_conversions.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
@@ -435,7 +436,8 @@ bool KinectMapperNode::onSegmentPlants(leaf_probe::SegmentPlants::Request& reque
     box.scale.x = size.x();
     box.scale.y = size.y();
     box.scale.z = size.z();
-    box.color = colour(0.1f, 0.9f, 0.2f, kPlantBoxAlpha);
+    box.color = toRos(distinctColour(b.id));  // the shared palette: plant k as in job_markers
+    box.color.a = kPlantBoxAlpha;
     array.markers.push_back(box);
     visualization_msgs::Marker label = box;
     label.ns = "plant_labels";

@@ -7,6 +7,7 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/conversions.h"
+#include "leaf_probe/ros/marker_conversions.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
@@ -36,14 +37,8 @@ std_msgs::ColorRGBA colour(float r, float g, float b, float a = 1.0f) {
 }
 
 std_msgs::ColorRGBA segmentColour(int id) {
-  // Golden-ratio hues, away from red (rejected) and white (candidates).
-  const double hue = std::fmod(70.0 + id * 137.508, 270.0) + 60.0;
-  const double h = hue / 60.0;
-  const double x = 1.0 - std::abs(std::fmod(h, 2.0) - 1.0);
-  const int sector = static_cast<int>(h) % 6;
-  const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
-  return colour(static_cast<float>(rgb[sector][0]), static_cast<float>(rgb[sector][1]),
-                static_cast<float>(rgb[sector][2]));
+  // The palette every marker publisher and the report share (golden-ratio hues, no red: red marks rejected points).
+  return toRos(distinctColour(id));
 }
 
 visualization_msgs::MarkerArray makeMarkers(const LeafSegmentation& result, const std_msgs::Header& header) {
@@ -65,7 +60,7 @@ visualization_msgs::MarkerArray makeMarkers(const LeafSegmentation& result, cons
     q.y = p.y;
     q.z = p.z;
     points.points.push_back(q);
-    points.colors.push_back(result.labels[i] >= 0 ? segmentColour(result.labels[i]) : colour(1.0f, 0.0f, 0.0f));
+    points.colors.push_back(result.labels[i] >= 0 ? segmentColour(result.labels[i]) : toRos(rejectedColour()));
   }
   array.markers.push_back(points);
 

@@ -37,6 +37,8 @@ visualization_msgs::Marker marker(const std::string& frame, const std::string& n
 
 PrmcePlannerNode::PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   pnh.param("frame_id", frame_id_, frame_id_);
+  pnh.param("blocked_edges", blocked_edges_, blocked_edges_);
+  pnh.param("blocked_edge_width_m", blocked_edge_width_m_, blocked_edge_width_m_);
   const std::string planner_file = configFilePath(pnh, "planner_config", "planner.yaml");
   const std::string robot_file = configFilePath(pnh, "robot_config", "robot.yaml");
   Result<PlannerConfig> config = loadPlannerConfigFile(planner_file);
@@ -166,8 +168,10 @@ void PrmcePlannerNode::publishOccupancy() {
   cells.scale.x = cells.scale.y = cells.scale.z = occ.geometry().cellSize();
   for (uint32_t c : occ.occupiedCells()) cells.points.push_back(toRosPoint(occ.geometry().cellCenter(c)));
   visualization_msgs::Marker blocked =
-      marker(frame_id_, "blocked_edges", visualization_msgs::Marker::LINE_LIST, 1.0f, 0.0f, 0.0f, 0.6f);
-  for (size_t e = 0; e < rm.edges.size(); ++e) {
+      marker(frame_id_, "blocked_edges", visualization_msgs::Marker::LINE_LIST, 1.0f, 0.0f, 0.0f, 0.35f);
+  blocked.scale.x = blocked_edge_width_m_;
+  if (!blocked_edges_) blocked.action = visualization_msgs::Marker::DELETE;
+  for (size_t e = 0; e < rm.edges.size() && blocked_edges_; ++e) {
     if (!planner_->edgeBlocked(e)) continue;
     blocked.points.push_back(toRosPoint(node_flange_[rm.edges[e][0]]));
     blocked.points.push_back(toRosPoint(node_flange_[rm.edges[e][1]]));

@@ -3,9 +3,13 @@
 #include <ros/package.h>
 
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "leaf_probe/probing/job_setup.h"
+#include "leaf_probe/robot/urdf_frames.h"
+#include "leaf_probe/ros/marker_conversions.h"
 #include "leaf_probe/ros/params.h"
 #include "leaf_probe/sim/simulated_job.h"
 
@@ -33,6 +37,13 @@ uint8_t toRos(JobStageEvent::Stage stage) {
   return F::STAGE_STARTING;
 }
 
+std::string readTextFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 }  // namespace
 
 ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), server_(nh, "run_job", false) {
@@ -57,6 +68,11 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   if (!robot) throw std::invalid_argument(robot.error());
   ros_config_.limits = robot->limits;
   progress_pub_ = pnh.advertise<leaf_probe::JobProgress>("progress", 100);
+  markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("job_markers", 1, true);
+  pnh.param("markers_period_s", markers_period_s_, markers_period_s_);
+  if (auto cad = sensingUnitFromUrdf(readTextFile(robot->urdf_path))) cad_tip_in_flange_m_ = cad->tip_in_flange_m;
+  markers_timer_ = nh.createWallTimer(ros::WallDuration(std::max(0.05, markers_period_s_)),
+                                      [this](const ros::WallTimerEvent&) { publishMarkers(false); });
   server_.registerGoalCallback([this](Server::GoalHandle g) { onGoal(g); });
   server_.registerCancelCallback([this](Server::GoalHandle g) { onCancel(g); });
   server_.start();
@@ -172,6 +188,8 @@ leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJob
   options.scene = scene_;
   fillOptions(goal, options);
   options.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  startMarkers(cad_tip_in_flange_m_);
+  options.observers = markerHooks();
   options.hardware_ready = [this](ChamberHardware* hw) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     hardware_ = hw;
@@ -219,6 +237,14 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   ProbeJobHooks hooks;
   hooks.progress = options.progress;
   hooks.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  startMarkers(setup->frames.tip_in_flange_m);
+  {
+    const ProbeJobHooks display = markerHooks();
+    hooks.plants_found = display.plants_found;
+    hooks.plant_segmented = display.plant_segmented;
+    hooks.attempt_recorded = display.attempt_recorded;
+    hooks.executing = display.executing;
+  }
   JobRunContext context;
   context.transport = "ros";
   auto run = runJob(*setup, **hardware, hooks, context);
@@ -239,6 +265,51 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   return result;
 }
 
+void ProbeCoordinator::startMarkers(const Eigen::Vector3d& tip_in_flange_m) {
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    JobMarkerConfig config;
+    config.tip_in_flange_m = tip_in_flange_m;
+    markers_ = JobMarkers(config);
+    markers_dirty_ = true;
+  }
+  publishMarkers(true);
+}
+
+ProbeJobHooks ProbeCoordinator::markerHooks() {
+  // Called on the job's thread; the timer publishes (large clouds are not serialised on every event).
+  ProbeJobHooks hooks;
+  auto update = [this](auto&& change) {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    change(markers_);
+    markers_dirty_ = true;
+  };
+  hooks.plants_found = [update](const std::vector<PlantBox>& boxes) {
+    update([&](JobMarkers& m) { m.setPlants(boxes); });
+  };
+  hooks.plant_segmented = [update](const PlantResult& plant) {
+    update([&](JobMarkers& m) { m.setSegmentation(plant.box.id, plant.segmentation); });
+  };
+  hooks.attempt_recorded = [update](const ProbeAttempt& attempt, const AttemptMotion& motion) {
+    update([&](JobMarkers& m) { m.addAttempt(attempt, motion); });
+  };
+  hooks.executing = [update](const std::vector<JointVector>& path, const std::string&) {
+    update([&](JobMarkers& m) { m.setCurrentPath(path); });
+  };
+  return hooks;
+}
+
+void ProbeCoordinator::publishMarkers(bool force) {
+  std::vector<MarkerData> markers;
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    if (!markers_dirty_ && !force) return;
+    markers_dirty_ = false;
+    markers = markers_.markers();
+  }
+  markers_pub_.publish(toRos(markers, "base_link", ros::Time::now()));
+}
+
 void ProbeCoordinator::run(Server::GoalHandle goal) {
   started_ = ros::WallTime::now();
   steps_ = 0;
@@ -251,6 +322,7 @@ void ProbeCoordinator::run(Server::GoalHandle goal) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     cancelled = cancel_requested_;
   }
+  publishMarkers(false);  // what the job ended with, before the result goes out
   running_ = false;
   if (cancelled) {
     result.success = false;

@@ -185,6 +185,16 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
     scoreAgainstGroundTruth(attempt, chamber.lastMeasurement()->T_base_flange, world->tip_in_flange_m, probe, **truth);
   };
 
+  hooks.plants_found = options.observers.plants_found;
+  hooks.plant_segmented = options.observers.plant_segmented;
+  hooks.attempt_recorded = options.observers.attempt_recorded;
+  if (options.observers.executing) {
+    hooks.executing = [audit_path = hooks.executing, observer = options.observers.executing](
+                          const std::vector<JointVector>& path, const std::string& what) {
+      audit_path(path, what);
+      observer(path, what);
+    };
+  }
   if (options.hardware_ready) options.hardware_ready(&hardware);
   context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files);
   auto run = runJob(*setup, hardware, hooks, context);

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 #include <leaf_probe/RunJobAction.h>
 #include <ros/ros.h>
+#include <visualization_msgs/MarkerArray.h>
 
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 namespace {
@@ -38,6 +40,20 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   leaf_probe::RunJobGoal goal;
   goal.results_dir = dir.string();
   size_t feedback = 0;
+  // job_markers (probe_coordinator): published while the job runs, the last one holding every attempt.
+  std::mutex markers_mutex;
+  size_t marker_msgs_with_outcomes = 0, last_boxes = 0, last_outcomes = 0;
+  ros::NodeHandle nh;
+  ros::Subscriber markers = nh.subscribe<visualization_msgs::MarkerArray>(
+      "job_markers", 5, [&](const visualization_msgs::MarkerArray::ConstPtr& msg) {
+        std::lock_guard<std::mutex> lock(markers_mutex);
+        last_boxes = last_outcomes = 0;
+        for (const auto& m : msg->markers) {
+          last_boxes += m.ns == "plant_boxes";
+          if (m.ns == "outcomes") last_outcomes += m.points.size();
+        }
+        marker_msgs_with_outcomes += last_outcomes > 0;
+      });
   client.sendGoal(goal, Client::SimpleDoneCallback(), Client::SimpleActiveCallback(),
                   [&](const leaf_probe::RunJobFeedbackConstPtr&) { ++feedback; });
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJobTimeoutS);
@@ -48,6 +64,13 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   EXPECT_GE(result->probed, 8u) << result->summary;
   EXPECT_GE(result->attempted, result->probed);
   EXPECT_GT(feedback, 10u);
+  {
+    ros::WallDuration(1.0).sleep();  // the last job_markers went out before the result; let it arrive
+    std::lock_guard<std::mutex> lock(markers_mutex);
+    EXPECT_GT(marker_msgs_with_outcomes, 1u) << "job_markers were not updated during probing";
+    EXPECT_EQ(last_boxes, 4u) << "plant boxes of the mock-up in job_markers";
+    EXPECT_EQ(last_outcomes, result->attempted) << "one outcome marker point per attempt";
+  }
 
   const std::string json = readFile(dir / "summary.json");
   EXPECT_NE(json.find("\"transport\": \"ros\""), std::string::npos) << json;

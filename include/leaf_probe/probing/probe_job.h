@@ -123,6 +123,12 @@ struct JobStageEvent {
   size_t segments_total = 0;  ///< leaf segments to visit (all plants); 0 before the probing stage
 };
 
+/// The motion of one probe attempt, for displays (ProbeJobHooks::attempt_recorded); empty when nothing was planned.
+struct AttemptMotion {
+  std::optional<JointVector> q_approach;  ///< the approach pose of the chosen probing pose
+  std::vector<JointVector> path;          ///< the planned path to the approach pose, then the final approach
+};
+
 /// Hooks for callers: progress text, stage events, scoring of an attempt before it is written (ground truth in
 /// simulation), and every path just before it is executed (independent collision audits).
 struct ProbeJobHooks {
@@ -132,6 +138,11 @@ struct ProbeJobHooks {
   std::function<void(const std::string&)> detail;
   std::function<void(ProbeAttempt&, const JointVector& q_probe)> score;
   std::function<void(const std::vector<JointVector>& path, const std::string& what)> executing;
+  /// Observers for displays (rviz), all optional: the plant boxes once found, each plant once segmented, every
+  /// attempt once written to the results log (with its motion when one was planned; skipped rows have none).
+  std::function<void(const std::vector<PlantBox>&)> plants_found;
+  std::function<void(const PlantResult&)> plant_segmented;
+  std::function<void(const ProbeAttempt&, const AttemptMotion&)> attempt_recorded;
 };
 
 class ProbeJob {
@@ -231,6 +242,7 @@ class ProbeJob {
   size_t segments_total_ = 0;   ///< segments the probing stage visits (stage events)
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
+  AttemptMotion last_motion_;               ///< of the latest attemptCandidate (attempt_recorded)
 };
 
 }  // namespace leaf_probe

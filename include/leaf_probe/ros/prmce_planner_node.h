@@ -22,6 +22,8 @@ class PrmcePlannerNode {
   /// Parameters: ~planner_config (default <pkg>/config/planner.yaml), ~robot_config (<pkg>/config/robot.yaml),
   /// ~roadmap_file (overrides the config's), ~build_missing_roadmap (bool, default false: a missing file is an
   /// error; true builds it first), ~cloud_topics (list, default [chamber_cloud]), ~frame_id (default base_link).
+  /// ~blocked_edges (bool, default false: the blocked_edges marker is empty; thousands of lines hide the scene),
+  /// ~blocked_edge_width_m (default 0.001).
   /// Throws std::runtime_error (reported by runNode) when the configuration or the roadmap is refused.
   PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
@@ -34,6 +36,8 @@ class PrmcePlannerNode {
   void publishPath(const std::vector<JointVector>& path);
 
   std::string frame_id_ = "base_link";
+  bool blocked_edges_ = false;
+  double blocked_edge_width_m_ = 0.001;
   PlannerConfig config_;
   std::unique_ptr<CollisionModelArm> arm_;
   std::unique_ptr<PrmcePlanner> planner_;

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "leaf_probe/probing/chamber_hardware.h"
+#include "leaf_probe/probing/job_markers.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 
@@ -42,6 +43,10 @@ class ProbeCoordinator {
   void fillOptions(const leaf_probe::RunJobGoal& goal, Options& options);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
+  /// Display hooks: the job's plants, segmentations, attempts and executed paths into `job_markers`.
+  ProbeJobHooks markerHooks();
+  void startMarkers(const Eigen::Vector3d& tip_in_flange_m);
+  void publishMarkers(bool force);
 
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
@@ -65,6 +70,15 @@ class ProbeCoordinator {
   bool probing_seen_ = false;
   JobStageEvent last_event_;
   uint32_t steps_ = 0;
+
+  // job_markers (latched): what the running or last job showed, republished at most every markers_period_s_.
+  ros::Publisher markers_pub_;
+  ros::WallTimer markers_timer_;
+  std::mutex markers_mutex_;
+  JobMarkers markers_;
+  bool markers_dirty_ = false;
+  double markers_period_s_ = 0.5;
+  Eigen::Vector3d cad_tip_in_flange_m_ = Eigen::Vector3d::Zero();  ///< the URDF's (in_process: no calibration here)
 };
 
 }  // namespace leaf_probe

@@ -37,6 +37,9 @@ struct SimulatedJobOptions {
   std::function<void(const JobStageEvent&)> stage;
   /// Called with the job's hardware once it exists and with nullptr when the job has ended (abort() cancels it).
   std::function<void(ChamberHardware*)> hardware_ready;
+  /// Display observers passed to the job (plants_found, plant_segmented, attempt_recorded; executing after the
+  /// audit's own); its other hooks are set here.
+  ProbeJobHooks observers;
   bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
 };
 

@@ -1,0 +1,248 @@
+#include "leaf_probe/probing/job_markers.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr double kGoldenRatioConjugate = 0.61803398875;
+constexpr double kRedBelow = 0.06;  // hues kept clear of red (rejected points)
+constexpr double kRedAbove = 0.9;
+constexpr double kValues[] = {1.0, 0.78, 0.9};
+constexpr double kSaturations[] = {0.85, 0.65, 1.0};
+
+Rgba hsv(double h, double s, double v) {
+  // As matplotlib.colors.hsv_to_rgb.
+  const int i = static_cast<int>(h * 6.0) % 6;
+  const double f = h * 6.0 - std::floor(h * 6.0);
+  const double p = v * (1.0 - s), q = v * (1.0 - s * f), t = v * (1.0 - s * (1.0 - f));
+  const double rgb[6][3] = {{v, t, p}, {q, v, p}, {p, v, t}, {p, q, v}, {t, p, v}, {v, p, q}};
+  return {static_cast<float>(rgb[i][0]), static_cast<float>(rgb[i][1]), static_cast<float>(rgb[i][2]), 1.0f};
+}
+
+Rgba hex(unsigned rgb) {
+  return {((rgb >> 16) & 0xff) / 255.0f, ((rgb >> 8) & 0xff) / 255.0f, (rgb & 0xff) / 255.0f, 1.0f};
+}
+
+std::vector<Rgba> distinctColours(int n) {
+  std::vector<Rgba> out;
+  double hue = 0.12;
+  for (int i = 1; static_cast<int>(out.size()) < n; ++i) {
+    hue = std::fmod(hue + kGoldenRatioConjugate, 1.0);
+    if (hue < kRedBelow || hue > kRedAbove) continue;
+    out.push_back(hsv(hue, kSaturations[(i / 3) % 3], kValues[i % 3]));
+  }
+  return out;
+}
+
+}  // namespace
+
+Rgba distinctColour(int index) { return distinctColours(std::max(0, index) + 1).back(); }
+
+Rgba rejectedColour() { return hex(0xe41a1c); }
+
+Rgba outcomeColour(ProbeOutcome outcome) {
+  switch (outcome) {
+    case ProbeOutcome::kProbed:
+      return hex(0x2ca02c);
+    case ProbeOutcome::kSkipped:
+      return hex(0xb0b0b0);
+    case ProbeOutcome::kUnreachable:
+      return hex(0xff7f0e);
+    case ProbeOutcome::kNoPath:
+      return hex(0x9467bd);
+    case ProbeOutcome::kExecutionFailed:
+      return hex(0x000000);
+  }
+  return hex(0xb0b0b0);
+}
+
+JobMarkers::JobMarkers(const JobMarkerConfig& config) : config_(config) {}
+
+void JobMarkers::setPlants(const std::vector<PlantBox>& boxes) { boxes_ = boxes; }
+
+void JobMarkers::setSegmentation(int plant_id, const std::vector<Eigen::Vector3f>& points,
+                                 const std::vector<int>& labels, const std::vector<ProbeTarget>& candidates) {
+  Plant& plant = plants_[plant_id];
+  plant.points = points;
+  plant.labels = labels;
+  plant.candidates = candidates;
+}
+
+void JobMarkers::setSegmentation(int plant_id, const LeafSegmentation& segmentation) {
+  std::vector<Eigen::Vector3f> points;
+  if (segmentation.cloud) {
+    points.reserve(segmentation.cloud->size());
+    for (const auto& p : *segmentation.cloud) points.emplace_back(p.x, p.y, p.z);
+  }
+  setSegmentation(plant_id, points, segmentation.labels, segmentation.candidates);
+}
+
+void JobMarkers::addAttempt(const ProbeAttempt& attempt, const AttemptMotion& motion) {
+  Attempt& a = attempts_[attempt.key()];
+  a.row = attempt;
+  a.approach_tip.reset();
+  if (motion.q_approach) a.approach_tip = kinematics_.forward(*motion.q_approach) * config_.tip_in_flange_m;
+  if (!motion.path.empty()) probe_path_ = tipPath(motion.path);
+}
+
+void JobMarkers::setCurrentPath(const std::vector<JointVector>& path) { current_path_ = tipPath(path); }
+
+void JobMarkers::clear() {
+  boxes_.clear();
+  plants_.clear();
+  attempts_.clear();
+  current_path_.clear();
+  probe_path_.clear();
+}
+
+std::vector<Eigen::Vector3d> JobMarkers::tipPath(const std::vector<JointVector>& path) const {
+  std::vector<Eigen::Vector3d> tips;
+  const int n = std::max(1, config_.path_samples_per_segment);
+  for (size_t s = 0; s < path.size(); ++s) {
+    const int samples = s + 1 < path.size() ? n : 1;
+    for (int i = 0; i < samples; ++i) {
+      const JointVector q =
+          s + 1 < path.size() ? JointVector(path[s] + (path[s + 1] - path[s]) * (static_cast<double>(i) / n)) : path[s];
+      tips.push_back(kinematics_.forward(q) * config_.tip_in_flange_m);
+    }
+  }
+  return tips;
+}
+
+std::vector<MarkerData> JobMarkers::markers() const {
+  using Type = MarkerData::Type;
+  std::vector<MarkerData> out;
+  for (size_t i = 0; i < boxes_.size(); ++i) {
+    const PlantBox& b = boxes_[i];
+    MarkerData box;
+    box.ns = job_markers::kPlantBoxes;
+    box.id = b.id;
+    box.type = Type::kCube;
+    box.position = (b.min_m + b.max_m) / 2.0;
+    box.scale = (b.max_m - b.min_m).cwiseMax(Eigen::Vector3d::Constant(1e-3));
+    box.colour = distinctColour(b.id);  // as kinect_mapper's plant boxes
+    box.colour.a = static_cast<float>(config_.box_alpha);
+    out.push_back(box);
+    MarkerData label;
+    label.ns = job_markers::kPlantLabels;
+    label.id = b.id;
+    label.type = Type::kText;
+    label.position = Eigen::Vector3d(box.position.x(), box.position.y(), b.max_m.z() + 0.04);
+    label.scale = Eigen::Vector3d::Constant(0.04);  // text height in z
+    label.text = "plant " + std::to_string(b.id);
+    out.push_back(label);
+  }
+
+  for (const auto& [plant_id, plant] : plants_) {
+    if (!plant.points.empty() && plant.labels.size() == plant.points.size()) {
+      // Colour by rank of the segment id, as the report's Figure 10 does.
+      std::set<int> ids;
+      for (int l : plant.labels) {
+        if (l >= 0) ids.insert(l);
+      }
+      const std::vector<Rgba> palette = distinctColours(static_cast<int>(ids.size()));
+      std::map<int, Rgba> colour_of;
+      int rank = 0;
+      for (int id : ids) colour_of[id] = palette[rank++];
+      MarkerData points;
+      points.ns = job_markers::kSegments;
+      points.id = plant_id;
+      points.type = Type::kPoints;
+      points.scale = Eigen::Vector3d::Constant(config_.point_size_m);
+      for (size_t i = 0; i < plant.points.size(); ++i) {
+        points.points.push_back(plant.points[i].cast<double>());
+        points.colours.push_back(plant.labels[i] >= 0 ? colour_of[plant.labels[i]] : rejectedColour());
+      }
+      out.push_back(std::move(points));
+    }
+    if (!plant.candidates.empty()) {
+      MarkerData spheres;
+      spheres.ns = job_markers::kCandidates;
+      spheres.id = plant_id;
+      spheres.type = Type::kSphereList;
+      spheres.scale = Eigen::Vector3d::Constant(config_.candidate_size_m);
+      MarkerData normals;
+      normals.ns = job_markers::kCandidateNormals;
+      normals.id = plant_id;
+      normals.type = Type::kLineList;
+      normals.scale = Eigen::Vector3d::Constant(config_.line_width_m / 2.0);
+      for (const ProbeTarget& c : plant.candidates) {
+        spheres.points.push_back(c.position);
+        normals.points.push_back(c.position);
+        normals.points.push_back(c.position + config_.normal_length_m * c.normal.normalized());
+      }
+      out.push_back(std::move(spheres));
+      out.push_back(std::move(normals));
+    }
+  }
+
+  std::map<ProbeOutcome, MarkerData> outcomes;
+  MarkerData poses;
+  poses.ns = job_markers::kProbePoses;
+  poses.type = Type::kLineList;
+  poses.scale = Eigen::Vector3d::Constant(config_.line_width_m);
+  MarkerData approaches;
+  approaches.ns = job_markers::kApproaches;
+  approaches.type = Type::kLineList;
+  approaches.scale = Eigen::Vector3d::Constant(config_.line_width_m);
+  for (const auto& [key, a] : attempts_) {
+    const ProbeAttempt& row = a.row;
+    auto it = outcomes.find(row.outcome);
+    if (it == outcomes.end()) {
+      MarkerData m;
+      m.ns = job_markers::kOutcomes;
+      m.id = static_cast<int>(row.outcome);
+      m.type = Type::kSphereList;
+      m.scale = Eigen::Vector3d::Constant(config_.outcome_size_m);
+      m.colour = outcomeColour(row.outcome);
+      m.text = toString(row.outcome);
+      it = outcomes.emplace(row.outcome, m).first;
+    }
+    it->second.points.push_back(row.target_m);
+    const Rgba colour = outcomeColour(row.outcome);
+    if (row.joint_goal) {
+      const Isometry T = kinematics_.forward(*row.joint_goal);
+      const Eigen::Vector3d tip = T * config_.tip_in_flange_m;
+      poses.points.push_back(T.translation());
+      poses.points.push_back(tip);
+      poses.colours.push_back(colour);
+      poses.colours.push_back(colour);
+    }
+    if (row.outcome != ProbeOutcome::kSkipped) {
+      const Eigen::Vector3d from =
+          a.approach_tip ? *a.approach_tip : Eigen::Vector3d(row.target_m + config_.approach_distance_m * row.normal);
+      approaches.points.push_back(from);
+      approaches.points.push_back(row.target_m);
+      approaches.colours.push_back(colour);
+      approaches.colours.push_back(colour);
+    }
+  }
+  for (auto& [outcome, m] : outcomes) out.push_back(std::move(m));
+  if (!poses.points.empty()) out.push_back(std::move(poses));
+  if (!approaches.points.empty()) out.push_back(std::move(approaches));
+  if (current_path_.size() >= 2) {
+    MarkerData line;
+    line.ns = job_markers::kCurrentPath;
+    line.type = Type::kLineStrip;
+    line.scale = Eigen::Vector3d::Constant(config_.path_width_m);
+    line.colour = {0.0f, 0.9f, 1.0f, 1.0f};
+    line.points = current_path_;
+    out.push_back(std::move(line));
+  }
+  if (probe_path_.size() >= 2) {
+    MarkerData line;
+    line.ns = job_markers::kProbePath;
+    line.type = Type::kLineStrip;
+    line.scale = Eigen::Vector3d::Constant(config_.path_width_m);
+    line.colour = {1.0f, 0.84f, 0.0f, 1.0f};
+    line.points = probe_path_;
+    out.push_back(std::move(line));
+  }
+  return out;
+}
+
+}  // namespace leaf_probe
