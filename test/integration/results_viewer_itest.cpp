@@ -27,13 +27,15 @@ namespace {
 namespace fs = std::filesystem;
 constexpr double kStartupTimeoutS = 30.0;
 
-/// The viewer as its own process (rosrun), stopped by its pid.
+/// The viewer as its own process, stopped by its pid.
 class Viewer {
  public:
   explicit Viewer(const std::string& dir) {
     pid_ = fork();
     if (pid_ == 0) {
-      execlp("rosrun", "rosrun", "leaf_probe", "results_viewer", ("_dir:=" + dir).c_str(), nullptr);
+      // Beside this test's executable (devel/lib/leaf_probe), as rostest finds both.
+      const std::string exe = (fs::read_symlink("/proc/self/exe").parent_path() / "results_viewer").string();
+      execl(exe.c_str(), exe.c_str(), ("_dir:=" + dir).c_str(), "__name:=results_viewer", nullptr);
       _exit(127);
     }
   }
