@@ -153,7 +153,9 @@ std::vector<MarkerData> JobMarkers::markers() const {
       points.id = plant_id;
       points.type = Type::kPoints;
       points.scale = Eigen::Vector3d::Constant(config_.point_size_m);
-      for (size_t i = 0; i < plant.points.size(); ++i) {
+      const size_t limit = std::max<size_t>(1, config_.max_points_per_plant);
+      const size_t stride = (plant.points.size() + limit - 1) / limit;
+      for (size_t i = 0; i < plant.points.size(); i += stride) {
         points.points.push_back(plant.points[i].cast<double>());
         points.colours.push_back(plant.labels[i] >= 0 ? colour_of[plant.labels[i]] : rejectedColour());
       }

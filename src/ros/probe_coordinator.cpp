@@ -2,6 +2,7 @@
 
 #include <ros/package.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -300,6 +301,9 @@ ProbeJobHooks ProbeCoordinator::markerHooks() {
 }
 
 void ProbeCoordinator::publishMarkers(bool force) {
+  // Nobody watching: nothing is built (the picture goes out once someone subscribes, within one period).
+  if (!force && markers_pub_.getNumSubscribers() == 0) return;
+  const ros::WallTime t0 = ros::WallTime::now();
   std::vector<MarkerData> markers;
   {
     std::lock_guard<std::mutex> lock(markers_mutex_);
@@ -308,6 +312,22 @@ void ProbeCoordinator::publishMarkers(bool force) {
     markers = markers_.markers();
   }
   markers_pub_.publish(toRos(markers, "base_link", ros::Time::now()));
+  const double ms = (ros::WallTime::now() - t0).toSec() * 1e3;
+  std::lock_guard<std::mutex> lock(markers_mutex_);
+  markers_publish_ms_.push_back(ms);
+}
+
+void ProbeCoordinator::reportMarkerTimes() {
+  std::vector<double> ms;
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    ms.swap(markers_publish_ms_);
+  }
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  ROS_INFO_STREAM("probe_coordinator: job_markers published " << ms.size() << " times, building and sending took "
+                                                              << ms[ms.size() / 2] << " ms median (" << ms.front()
+                                                              << " .. " << ms.back() << " ms)");
 }
 
 void ProbeCoordinator::run(Server::GoalHandle goal) {
@@ -323,6 +343,7 @@ void ProbeCoordinator::run(Server::GoalHandle goal) {
     cancelled = cancel_requested_;
   }
   publishMarkers(false);  // what the job ended with, before the result goes out
+  reportMarkerTimes();
   running_ = false;
   if (cancelled) {
     result.success = false;

@@ -77,6 +77,9 @@ struct JobMarkerConfig {
   /// Approach drawn along the normal when the approach pose is unknown (a finished job's folder).
   double approach_distance_m = 0.10;
   int path_samples_per_segment = 10;  ///< tool tip samples between two waypoints of a path
+  /// Segment points drawn per plant at most (every k-th point beyond it): a display, not the data; keeps the
+  /// message small enough to republish during a job.
+  size_t max_points_per_plant = 10000;
 };
 
 /// Accumulates what the job has shown so far; markers() is the whole picture (a display replaces what it had).

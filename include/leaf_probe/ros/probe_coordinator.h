@@ -47,6 +47,7 @@ class ProbeCoordinator {
   ProbeJobHooks markerHooks();
   void startMarkers(const Eigen::Vector3d& tip_in_flange_m);
   void publishMarkers(bool force);
+  void reportMarkerTimes();  ///< one log line: how often and how long job_markers took (then forgotten)
 
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
@@ -78,6 +79,7 @@ class ProbeCoordinator {
   JobMarkers markers_;
   bool markers_dirty_ = false;
   double markers_period_s_ = 0.5;
+  std::vector<double> markers_publish_ms_;                         ///< wall time of each publish of this job
   Eigen::Vector3d cad_tip_in_flange_m_ = Eigen::Vector3d::Zero();  ///< the URDF's (in_process: no calibration here)
 };
 
