@@ -230,6 +230,10 @@ Result<ResultsFolder> readResultsFolder(const std::string& dir) {
     }
   }
   if (folder.plants.empty()) folder.warnings.push_back(dir + ": no plant_<id>_scan.pcd or plant_<id>_segments.pcd");
+  for (const auto& [id, plant] : folder.plants) {
+    const std::string segments = (root / ("plant_" + std::to_string(id) + "_segments.pcd")).string();
+    if (!fs::exists(segments)) folder.warnings.push_back(segments + ": missing (no segments shown for this plant)");
+  }
   readCandidates((root / "candidates.csv").string(), folder.plants, folder.warnings);
   folder.attempts = readAttemptsLenient((root / "probe_attempts.csv").string(), folder.warnings);
   return folder;

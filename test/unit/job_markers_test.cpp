@@ -257,23 +257,26 @@ TEST_F(ResultsFolderTest, BadFilesAreAWarningEachAndTheRestIsShown) {
   const auto size = fs::file_size(file("plant_1_segments.pcd"));
   fs::resize_file(file("plant_1_segments.pcd"), size - 50);
   fs::remove(file("candidates.csv"));
+  fs::remove(file("plant_0_segments.pcd"));  // plant 0 keeps its scan: its box, no segments
 
   auto folder = readResultsFolder(dir_.string());
   ASSERT_TRUE(folder.ok()) << folder.error();
   std::string all;
   for (const std::string& w : folder->warnings) all += w + "\n";
-  ASSERT_EQ(folder->warnings.size(), 4u) << all;
+  ASSERT_EQ(folder->warnings.size(), 5u) << all;
+  EXPECT_NE(all.find("plant_0_segments.pcd: missing"), std::string::npos) << all;
   EXPECT_NE(all.find("probe_attempts.csv:3:"), std::string::npos) << all;
   EXPECT_NE(all.find("probe_attempts.csv:6: row cut short"), std::string::npos) << all;
   EXPECT_NE(all.find("plant_1_segments.pcd"), std::string::npos) << all;
   EXPECT_NE(all.find("candidates.csv: missing"), std::string::npos) << all;
-  // The other rows, plant 0's segmentation and both scans are there.
+  // The other rows and both scans (so both boxes) are there.
   ASSERT_EQ(folder->attempts.size(), 3u);
   EXPECT_EQ(folder->attempts[0].outcome, ProbeOutcome::kProbed);
   EXPECT_EQ(folder->attempts[1].outcome, ProbeOutcome::kSkipped);
   EXPECT_EQ(folder->attempts[2].outcome, ProbeOutcome::kNoPath);
-  EXPECT_EQ(folder->plants.at(0).points.size(), 35u);
+  EXPECT_TRUE(folder->plants.at(0).points.empty());
   EXPECT_TRUE(folder->plants.at(1).points.empty());
+  EXPECT_EQ(folder->plants.at(0).scan.size(), 40u);
   EXPECT_EQ(folder->plantBoxes().size(), 2u);
   JobMarkers markers;
   for (const ProbeAttempt& a : folder->attempts) markers.addAttempt(a);
