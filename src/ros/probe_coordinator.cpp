@@ -4,10 +4,15 @@
 #include <leaf_probe/ScoreProbe.h>
 #include <ros/package.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include "leaf_probe/probing/job_setup.h"
+#include "leaf_probe/robot/urdf_frames.h"
+#include "leaf_probe/ros/marker_conversions.h"
 #include "leaf_probe/ros/params.h"
 #include "leaf_probe/sim/simulated_job.h"
 
@@ -42,6 +47,13 @@ std::string remedyFor(const std::string& error) {
            "again with resume: true";
   }
   return "";
+}
+
+std::string readTextFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace
@@ -80,6 +92,11 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   if (!robot) throw std::invalid_argument(robot.error());
   ros_config_.limits = robot->limits;
   progress_pub_ = pnh.advertise<leaf_probe::JobProgress>("progress", 100);
+  markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("job_markers", 1, true);
+  pnh.param("markers_period_s", markers_period_s_, markers_period_s_);
+  if (auto cad = sensingUnitFromUrdf(readTextFile(robot->urdf_path))) cad_tip_in_flange_m_ = cad->tip_in_flange_m;
+  markers_timer_ = nh.createWallTimer(ros::WallDuration(std::max(0.05, markers_period_s_)),
+                                      [this](const ros::WallTimerEvent&) { publishMarkers(false); });
   server_.registerGoalCallback([this](Server::GoalHandle g) { onGoal(g); });
   server_.registerCancelCallback([this](Server::GoalHandle g) { onCancel(g); });
   server_.start();
@@ -197,6 +214,8 @@ leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJob
   options.scene = scene_;
   fillOptions(goal, options);
   options.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  startMarkers(cad_tip_in_flange_m_);
+  options.observers = markerHooks();
   options.hardware_ready = [this](ChamberHardware* hw) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     hardware_ = hw;
@@ -253,6 +272,14 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   ProbeJobHooks hooks;
   hooks.progress = options.progress;
   hooks.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  startMarkers(setup->frames.tip_in_flange_m);
+  {
+    const ProbeJobHooks display = markerHooks();
+    hooks.plants_found = display.plants_found;
+    hooks.plant_segmented = display.plant_segmented;
+    hooks.attempt_recorded = display.attempt_recorded;
+    hooks.executing = display.executing;
+  }
   JobRunContext context;
   context.transport = "ros";
   if (!audit_service_.empty()) {
@@ -333,6 +360,8 @@ void ProbeCoordinator::reportTransport(const JobServices& services, JobSetup& se
     setup.progress("transport: " + services.planner->obstacleTimes().report());
   }
   if (services.segmentation) setup.progress("transport: " + services.segmentation->segmentTimes().report());
+}
+
 Status ProbeCoordinator::resetAudit() {
   const std::string name = nh_.resolveName(audit_service_);
   if (!ros::service::waitForService(name, ros::Duration(ros_config_.connect_timeout_s))) {
@@ -386,6 +415,68 @@ void ProbeCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp,
   }
   attempt.position_error_m = srv.response.position_error_m;
   attempt.angle_error_deg = srv.response.angle_error_deg;
+void ProbeCoordinator::startMarkers(const Eigen::Vector3d& tip_in_flange_m) {
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    JobMarkerConfig config;
+    config.tip_in_flange_m = tip_in_flange_m;
+    markers_ = JobMarkers(config);
+    markers_dirty_ = true;
+  }
+  publishMarkers(true);
+}
+
+ProbeJobHooks ProbeCoordinator::markerHooks() {
+  // Called on the job's thread; the timer publishes (large clouds are not serialised on every event).
+  ProbeJobHooks hooks;
+  auto update = [this](auto&& change) {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    change(markers_);
+    markers_dirty_ = true;
+  };
+  hooks.plants_found = [update](const std::vector<PlantBox>& boxes) {
+    update([&](JobMarkers& m) { m.setPlants(boxes); });
+  };
+  hooks.plant_segmented = [update](const PlantResult& plant) {
+    update([&](JobMarkers& m) { m.setSegmentation(plant.box.id, plant.segmentation); });
+  };
+  hooks.attempt_recorded = [update](const ProbeAttempt& attempt, const AttemptMotion& motion) {
+    update([&](JobMarkers& m) { m.addAttempt(attempt, motion); });
+  };
+  hooks.executing = [update](const std::vector<JointVector>& path, const std::string&) {
+    update([&](JobMarkers& m) { m.setCurrentPath(path); });
+  };
+  return hooks;
+}
+
+void ProbeCoordinator::publishMarkers(bool force) {
+  // Nobody watching: nothing is built (the picture goes out once someone subscribes, within one period).
+  if (!force && markers_pub_.getNumSubscribers() == 0) return;
+  const ros::WallTime t0 = ros::WallTime::now();
+  std::vector<MarkerData> markers;
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    if (!markers_dirty_ && !force) return;
+    markers_dirty_ = false;
+    markers = markers_.markers();
+  }
+  markers_pub_.publish(toRos(markers, "base_link", ros::Time::now()));
+  const double ms = (ros::WallTime::now() - t0).toSec() * 1e3;
+  std::lock_guard<std::mutex> lock(markers_mutex_);
+  markers_publish_ms_.push_back(ms);
+}
+
+void ProbeCoordinator::reportMarkerTimes() {
+  std::vector<double> ms;
+  {
+    std::lock_guard<std::mutex> lock(markers_mutex_);
+    ms.swap(markers_publish_ms_);
+  }
+  if (ms.empty()) return;
+  std::sort(ms.begin(), ms.end());
+  ROS_INFO_STREAM("probe_coordinator: job_markers published " << ms.size() << " times, building and sending took "
+                                                              << ms[ms.size() / 2] << " ms median (" << ms.front()
+                                                              << " .. " << ms.back() << " ms)");
 }
 
 void ProbeCoordinator::run(Server::GoalHandle goal) {
@@ -400,6 +491,8 @@ void ProbeCoordinator::run(Server::GoalHandle goal) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     cancelled = cancel_requested_;
   }
+  publishMarkers(false);  // what the job ended with, before the result goes out
+  reportMarkerTimes();
   running_ = false;
   if (cancelled) {
     result.success = false;

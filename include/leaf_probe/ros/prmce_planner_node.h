@@ -28,6 +28,9 @@ class PrmcePlannerNode {
   /// the occupancy through add_obstacle_points), ~frame_id (default base_link). Every change of the occupancy (cloud,
   /// clear_occupancy, add_obstacle_points) raises its revision; plan_path requests naming another revision are refused
   /// as stale. Throws std::runtime_error (reported by runNode) when the configuration or the roadmap is refused.
+  /// ~blocked_edges (bool, default false: the blocked_edges marker is empty; thousands of lines hide the scene),
+  /// ~blocked_edge_width_m (default 0.001), ~calibration_dir (default calibration/ beside ~robot_config; "cad" =
+  /// the URDF's mounts): the arm is the job's (pipelineArmModel), so the roadmap hashes agree.
   PrmcePlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
@@ -40,6 +43,8 @@ class PrmcePlannerNode {
   void publishPath(const std::vector<JointVector>& path);
 
   std::string frame_id_ = "base_link";
+  bool blocked_edges_ = false;
+  double blocked_edge_width_m_ = 0.001;
   PlannerConfig config_;
   std::unique_ptr<CollisionModelArm> arm_;
   std::unique_ptr<PrmcePlanner> planner_;

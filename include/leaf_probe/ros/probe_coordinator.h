@@ -29,6 +29,7 @@
 #include "leaf_probe/probing/chamber_hardware.h"
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/probing/job_report.h"
+#include "leaf_probe/probing/job_markers.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 #include "leaf_probe/ros/ros_job_services.h"
@@ -66,6 +67,11 @@ class ProbeCoordinator {
   void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
   /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
   void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
+  /// Display hooks: the job's plants, segmentations, attempts and executed paths into `job_markers`.
+  ProbeJobHooks markerHooks();
+  void startMarkers(const Eigen::Vector3d& tip_in_flange_m);
+  void publishMarkers(bool force);
+  void reportMarkerTimes();  ///< one log line: how often and how long job_markers took (then forgotten)
 
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
@@ -94,6 +100,16 @@ class ProbeCoordinator {
   bool probing_seen_ = false;
   JobStageEvent last_event_;
   uint32_t steps_ = 0;
+
+  // job_markers (latched): what the running or last job showed, republished at most every markers_period_s_.
+  ros::Publisher markers_pub_;
+  ros::WallTimer markers_timer_;
+  std::mutex markers_mutex_;
+  JobMarkers markers_;
+  bool markers_dirty_ = false;
+  double markers_period_s_ = 0.5;
+  std::vector<double> markers_publish_ms_;                         ///< wall time of each publish of this job
+  Eigen::Vector3d cad_tip_in_flange_m_ = Eigen::Vector3d::Zero();  ///< the URDF's (in_process: no calibration here)
 };
 
 }  // namespace leaf_probe
