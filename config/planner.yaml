@@ -29,6 +29,9 @@ planner:
     connect_neighbours: 20
     # After the paper's shortcut rule: corner-cutting passes (0 = the paper's smoothing only).
     corner_cutting_passes: 2
+    # Extension: a last pass joins each waypoint to the farthest later one with a free straight segment (fewer
+    # stops: the driver moves waypoint to waypoint from rest to rest).
+    farthest_shortcut: true
     # Extension: retreat waypoints lifting the probe tip by these heights when an end cannot be connected, m
     # ([] = off).
     escape_lifts_m: [0.05, 0.10, 0.20]

@@ -41,6 +41,7 @@ Result<PlannerConfig> loadPlannerConfig(const YAML::Node& root, const std::strin
     YamlReader o = r.child("online");
     o.read("connect_neighbours", c.online.connect_neighbours, 1, 1000);
     o.read("corner_cutting_passes", c.online.corner_cutting_passes, 0, 10);
+    o.read("farthest_shortcut", c.online.farthest_shortcut);
     o.read("escape_lifts_m", c.online.escape_lifts_m);
     for (double h : c.online.escape_lifts_m) {
       if (!(h > 0.0 && h <= 0.5)) o.fail("escape_lifts_m", "every lift must lie in (0, 0.5] m");

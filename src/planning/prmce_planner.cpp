@@ -274,6 +274,19 @@ void PrmcePlanner::cutCorners(std::vector<JointVector>& path, PlanResult& result
   }
 }
 
+void PrmcePlanner::shortcutFarthest(std::vector<JointVector>& path, PlanResult& result) {
+  // From each waypoint, the farthest later waypoint reachable by a free straight segment (checked like every other
+  // segment) replaces everything between them. Neighbours need no check: their segment is already on the path.
+  for (size_t i = 0; i + 2 < path.size(); ++i) {
+    for (size_t j = path.size() - 1; j >= i + 2; --j) {
+      if (segmentFree(path[i], path[j], result)) {
+        path.erase(path.begin() + static_cast<std::ptrdiff_t>(i + 1), path.begin() + static_cast<std::ptrdiff_t>(j));
+        break;
+      }
+    }
+  }
+}
+
 PlanResult PrmcePlanner::plan(const JointVector& start, const JointVector& goal) {
   const Clock::time_point t0 = Clock::now();
   PlanResult r;
@@ -333,6 +346,11 @@ PlanResult PrmcePlanner::plan(const JointVector& start, const JointVector& goal)
     if (start_escape || goal_escape) {
       r.direct = false;
       r.message += " via a retreat waypoint";
+    }
+    if (config_.farthest_shortcut && r.path.size() > 3) {
+      const Clock::time_point ts = Clock::now();
+      shortcutFarthest(r.path, r);
+      r.smoothing_ms += msSince(ts);
     }
   } else {
     r.path.clear();
@@ -463,7 +481,31 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   constexpr int kEagerEdges = 3;
   int refusals = 0;
   bool set_aside = false;
+  // An end none of whose connections is free or unchecked is cut off: say so at once (an A* towards it would
+  // explore the whole reachable roadmap before giving up, once per remaining round).
+  auto hasLiveEdge = [&](Vertex end, bool counting_set_aside) {
+    for (size_t e = 0; e < query_edges.size(); ++e) {
+      if (query_edges[e].end != end) continue;
+      if (counting_set_aside ? query_edges[e].state != QueryEdge::kRemoved : !removed[e]) return true;
+    }
+    return false;
+  };
   for (;;) {
+    if (!hasLiveEdge(sv, true)) {
+      return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
+                                                        std::to_string(start_candidates) + " nearest roadmap nodes");
+    }
+    if (!hasLiveEdge(gv, true)) {
+      return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
+                                                       std::to_string(goal_candidates) + " nearest roadmap nodes");
+    }
+    if (set_aside && (!hasLiveEdge(sv, false) || !hasLiveEdge(gv, false))) {
+      // An end left with set-aside connections only: bring them back rather than search without that end.
+      set_aside = false;
+      for (size_t e = 0; e < query_edges.size(); ++e) {
+        if (query_edges[e].state == QueryEdge::kUnchecked) removed[e] = 0;
+      }
+    }
     ts = Clock::now();
     bool found = false;
     try {

@@ -234,12 +234,21 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
     return p.ok() ? pointTravel(arm_, p.path, kFlangeFrame, frames_.tip_in_flange_m)
                   : std::numeric_limits<double>::infinity();
   };
+  // The job's cost of a path: its motion time (rest to rest at each waypoint) plus the tool travel, weighted as the
+  // tour and the pose choice weigh it.
+  const auto cost = [&](const PlanResult& p) {
+    return p.ok() ? pathTime(p.path, config_.motion) + config_.order_tip_weight_s_per_m * tool_travel(p)
+                  : std::numeric_limits<double>::infinity();
+  };
   const bool long_move = move.plan.ok() && tool_travel(move.plan) > config_.long_move_m;
-  if ((not_connected || long_move) && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
+  // A roadmap path with stops between two poses near the canopy (the conservative grid refuses the straight move)
+  // is often slower than lifting the tool, crossing and lowering it.
+  const bool many_stops = move.plan.ok() && !move.plan.direct && move.plan.path.size() > 3;
+  if ((not_connected || long_move || many_stops) && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
       (goal - home_).cwiseAbs().maxCoeff() > 1e-9) {
     // Two poses outside the roadmap's ranges (another IK branch) are often close to each other, while the roadmap
     // path between them swings the arm through its own region: try over the top, the tool lifted straight up at
-    // both ends, each of the three legs planned (usually direct); it replaces a long path only when shorter.
+    // both ends, each of the three legs planned (usually direct); it replaces the path when its cost is lower.
     constexpr double kLiftsM[] = {0.10, 0.20};
     constexpr double kMaxLiftJointStepRad = 0.5;  // larger: the lifted pose is on another branch
     auto lifted = [&](const JointVector& q, double h) -> std::optional<JointVector> {
@@ -271,8 +280,11 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
       if (!ok) continue;
       over.direct = false;
       over.message = "over the top";
-      if (tool_travel(over) < tool_travel(move.plan)) move.plan = over;
-      break;
+      if (cost(over) < cost(move.plan)) {
+        move.plan = over;
+      } else if (move.plan.ok()) {
+        move.plan.total_ms = over.total_ms;  // the time spent on the alternative counts
+      }
     }
   }
   if (!move.plan.ok() && not_connected && (start - home_).cwiseAbs().maxCoeff() > 1e-9 &&
@@ -579,7 +591,12 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   }
   attempt.outcome = ProbeOutcome::kProbed;
   attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
-                   (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "");
+                   (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "") +
+                   (plan.message == "over the top" ? " (over the top)" : "") + "; move " +
+                   fmt(pathTime(move.path, config_.motion), 2) + " s " +
+                   fmt(pointTravel(arm_, move.path, kFlangeFrame, frames_.tip_in_flange_m), 3) + " m, approach " +
+                   fmt(pathTime(pose->approach_path, config_.motion), 2) + " s " +
+                   fmt(pointTravel(arm_, pose->approach_path, kFlangeFrame, frames_.tip_in_flange_m), 3) + " m";
   if (hooks_.score) hooks_.score(attempt, pose->q_probe);
   return attempt;
 }

@@ -29,6 +29,7 @@
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
+#include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/prmce_planner.h"
@@ -275,7 +276,8 @@ long peakRssBytes() {
 int main(int argc, char** argv) {
   bool quick = false;
   std::string json_file;
-  int queries = -1, nodes = -1, neighbours = -1, peer_queries = -1, corner_passes = -1;
+  int queries = -1, nodes = -1, neighbours = -1, peer_queries = -1, corner_passes = -1, farthest = -1;
+  bool variants = false;
   uint64_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -296,9 +298,13 @@ int main(int argc, char** argv) {
       seed = std::stoull(next());
     else if (arg == "--corner-passes")
       corner_passes = std::stoi(next());
+    else if (arg == "--farthest-shortcut")
+      farthest = std::stoi(next());
+    else if (arg == "--variants")
+      variants = true;
     else {
       std::cerr << "usage: bench_planner [--quick] [--json FILE] [--queries N] [--peer-queries N] [--nodes N] "
-                   "[--neighbours K] [--seed S] [--corner-passes N]\n";
+                   "[--neighbours K] [--seed S] [--corner-passes N] [--farthest-shortcut 0|1] [--variants]\n";
       return 2;
     }
   }
@@ -347,6 +353,7 @@ int main(int argc, char** argv) {
   std::filesystem::remove(file);
   PlannerOnlineConfig online = config->online;
   if (corner_passes >= 0) online.corner_cutting_passes = corner_passes;
+  if (farthest >= 0) online.farthest_shortcut = farthest != 0;
   PrmcePlanner planner(**arm, std::move(loaded).value(), online);
 
   // Blocking 5000 occupied cells (random distinct cells), then the scene.
@@ -391,7 +398,7 @@ int main(int argc, char** argv) {
 
   // Ours.
   PathValidator validator(**arm);
-  std::vector<double> total, total_cpu, connect, search, smoothing, tool, elbow, tool_per_query;
+  std::vector<double> total, total_cpu, connect, search, smoothing, tool, elbow, tool_per_query, motion, waypoints;
   int successes = 0, collisions = 0, direct = 0;
   std::map<std::string, int> failures;
   for (const auto& [a, b] : moves) {
@@ -444,8 +451,57 @@ int main(int argc, char** argv) {
     tool.push_back(pointTravel(**arm, r.path, kFlangeFrame, config->tool_point_in_flange_m));
     elbow.push_back(pointTravel(**arm, r.path, kElbowFrame, Eigen::Vector3d::Zero()));
     tool_per_query.back() = tool.back();
+    motion.push_back(pathTime(r.path, MotionLimits{}));  // waypoint to waypoint, rest to rest (the driver's movej)
+    waypoints.push_back(static_cast<double>(r.path.size()));
   }
   const Stats tool_s = stats(tool), elbow_s = stats(elbow), total_s = stats(total);
+
+  // --variants: the same moves on the same roadmap and scene with the online stages switched, side by side (thread
+  // CPU time, waypoints, motion time, tool travel, validator collisions).
+  std::ostringstream variant_json;
+  if (variants) {
+    struct Variant {
+      const char* name;
+      int corner_passes;
+      bool farthest;
+    };
+    const Variant list[] = {{"paper_smoothing_only", 0, false},
+                            {"corner_cutting", config->online.corner_cutting_passes, false},
+                            {"farthest_shortcut", 0, true},
+                            {"corner_cutting_and_farthest_shortcut", config->online.corner_cutting_passes, true}};
+    variant_json << "{";
+    bool first_variant = true;
+    for (const Variant& v : list) {
+      PlannerOnlineConfig c = online;
+      c.corner_cutting_passes = v.corner_passes;
+      c.farthest_shortcut = v.farthest;
+      PrmcePlanner p(**arm, planner.roadmap(), c);
+      p.addObstaclePoints(scene);
+      std::vector<double> cpu, wp, mot, tl;
+      int bad = 0, ok = 0;
+      for (const auto& [a, b] : moves) {
+        const double cpu0 = threadCpuMs();
+        const PlanResult r = p.plan(a, b);
+        cpu.push_back(threadCpuMs() - cpu0);
+        if (!r.ok()) continue;
+        ++ok;
+        bad += !validator.validate(r.path, obstacles).ok();
+        wp.push_back(static_cast<double>(r.path.size()));
+        mot.push_back(pathTime(r.path, MotionLimits{}));
+        tl.push_back(pointTravel(**arm, r.path, kFlangeFrame, config->tool_point_in_flange_m));
+      }
+      const Stats cs = stats(cpu), ws = stats(wp), ms_ = stats(mot), ts = stats(tl);
+      std::cerr << "variant " << v.name << ": cpu median " << cs.median << " p95 " << cs.p95 << " ms, waypoints mean "
+                << ws.mean << ", motion mean " << ms_.mean << " s, tool mean " << ts.mean << " m, successes " << ok
+                << ", validator collisions " << bad << "\n";
+      variant_json << (first_variant ? "" : ", ") << "\"" << v.name << "\": {\"total_cpu_ms\": " << json(cs)
+                   << ", \"waypoints\": " << json(ws) << ", \"motion_s\": " << json(ms_) << ", \"tool_m\": " << json(ts)
+                   << ", \"successes\": " << ok << ", \"validator_collisions\": " << bad << "}";
+      first_variant = false;
+      collisions += bad;
+    }
+    variant_json << "}";
+  }
 
   // Where a direct-path test goes: the whole EdgeChecker test against the scene, and its self-collision part alone
   // (the same test against an empty grid), on every move.
@@ -526,8 +582,10 @@ int main(int argc, char** argv) {
       << ", \"self_collision_only\": " << json(stats(direct_self_us)) << "},\n"
       << "  \"travel_m\": {\"tool_mean\": " << tool_s.mean << ", \"elbow_mean\": " << elbow_s.mean
       << ", \"tool_median\": " << tool_s.median << "},\n"
+      << "  \"motion_s\": " << json(stats(motion)) << ", \"waypoints\": " << json(stats(waypoints)) << ",\n"
       << "  \"validator_collisions\": " << collisions << ",\n"
-      << "  \"peers\": " << peers.str() << ",\n"
+      << (variants ? "  \"variants\": " + variant_json.str() + ",\n" : std::string()) << "  \"peers\": " << peers.str()
+      << ",\n"
       << "  \"peer_queries\": " << peer_moves.size() << ", \"peer_time_limit_s\": " << peer_time_s << "\n}\n";
   std::cout << out.str();
   if (!json_file.empty()) std::ofstream(json_file) << out.str();

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "planning_test_arm.h"
 
@@ -108,7 +109,10 @@ double pathLength(const ArmModel& arm, const std::vector<JointVector>& path) {
 TEST_F(PlannerTest, PaperSmoothingOnlyRemovesWaypointsAndCornerCuttingOnlyShortens) {
   PlannerOnlineConfig paper;
   paper.corner_cutting_passes = 0;
-  PrmcePlanner plain(*arm_, *roadmap_, paper), cut(*arm_, *roadmap_);
+  paper.farthest_shortcut = false;
+  PlannerOnlineConfig cutting;
+  cutting.farthest_shortcut = false;
+  PrmcePlanner plain(*arm_, *roadmap_, paper), cut(*arm_, *roadmap_, cutting);
   std::mt19937 rng(31);
   std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
   std::vector<Eigen::Vector3d> obstacles;
@@ -135,6 +139,52 @@ TEST_F(PlannerTest, PaperSmoothingOnlyRemovesWaypointsAndCornerCuttingOnlyShorte
     ++compared;
   }
   EXPECT_GT(compared, 3);
+}
+
+TEST_F(PlannerTest, FarthestShortcutLeavesNoFreeShortcutAndOnlyRemovesStops) {
+  PlannerOnlineConfig off;
+  off.farthest_shortcut = false;
+  PrmcePlanner without(*arm_, *roadmap_, off), with(*arm_, *roadmap_);
+  std::mt19937 rng(43);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  std::vector<Eigen::Vector3d> obstacles;
+  for (int b = 0; b < 4; ++b) {
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+    for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
+      if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
+    }
+  }
+  without.addObstaclePoints(obstacles);
+  with.addObstaclePoints(obstacles);
+  PathValidator validator(*arm_);
+  const ObstaclePoints index(obstacles);
+  const MotionLimits limits;
+  std::vector<Obb> scratch;
+  int compared = 0, fewer = 0;
+  for (int q = 0; q < 60; ++q) {
+    const JointVector a = roadmap_->nodes[node(rng)], b = roadmap_->nodes[node(rng)];
+    const PlanResult r0 = without.plan(a, b), r1 = with.plan(a, b);
+    ASSERT_EQ(r0.ok(), r1.ok());
+    if (!r1.ok() || r1.direct) continue;
+    ++compared;
+    // The same path with waypoints removed: never more stops, never longer, never slower.
+    EXPECT_LE(r1.path.size(), r0.path.size());
+    fewer += r1.path.size() < r0.path.size();
+    EXPECT_LE(pathLength(*arm_, r1.path), pathLength(*arm_, r0.path) + 1e-9);
+    EXPECT_LE(pathTime(r1.path, limits), pathTime(r0.path, limits) + 1e-9);
+    EXPECT_TRUE(validator.validate(r1.path, index).ok());
+    // No waypoint is joined by a free straight segment to a waypoint two or more further on.
+    for (size_t i = 0; i + 2 < r1.path.size(); ++i) {
+      for (size_t k = i + 2; k < r1.path.size(); ++k) {
+        EXPECT_NE(with.checker().checkEdge(r1.path[i], r1.path[k], with.occupancy(), scratch),
+                  EdgeChecker::Verdict::kFree)
+            << "query " << q << ": waypoints " << i << " and " << k << " of " << r1.path.size();
+      }
+    }
+  }
+  EXPECT_GT(compared, 3);
+  EXPECT_GT(fewer, 0);  // the pass does remove stops the paper's rule and corner cutting leave
 }
 
 TEST_F(PlannerTest, BadInputGetsAClearReason) {

@@ -29,6 +29,10 @@ struct PlannerOnlineConfig {
   /// replaced by points a quarter/half way towards its neighbours when the straight cut between them is free).
   /// 0 = exactly the paper's smoothing.
   int corner_cutting_passes = 2;
+  /// Extension: a last shortcut pass over the whole path (retreat waypoints included) that joins each waypoint to
+  /// the farthest later one with a free straight segment, so the arm stops at fewer waypoints (the driver executes
+  /// waypoint to waypoint, from rest to rest). Off = the paper's and the corner cutting's result as is.
+  bool farthest_shortcut = true;
   /// Extension: when the start or the goal cannot be connected, retreat waypoints are tried that lift the tool
   /// point straight up by these heights (joint step from the damped pseudo-inverse of the tool-point Jacobian),
   /// each checked like any other segment. Empty = off.
@@ -102,6 +106,7 @@ class PrmcePlanner {
   std::vector<JointVector> escapes(const JointVector& q, PlanResult& r);
   void smooth(std::vector<JointVector>& path, PlanResult& result);
   void cutCorners(std::vector<JointVector>& path, PlanResult& result);
+  void shortcutFarthest(std::vector<JointVector>& path, PlanResult& result);
 
   struct Graph;
   const ArmModel* arm_;
