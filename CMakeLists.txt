@@ -77,7 +77,7 @@ set(LEAF_PROBE_DEPS_perception leaf_probe_common leaf_probe_geometry ${LEAF_PROB
                                octomap)
 set(LEAF_PROBE_DEPS_probing leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_robot
                             leaf_probe_calibration pcl_io)
-set(LEAF_PROBE_DEPS_calibration leaf_probe_common leaf_probe_robot opencv_core opencv_imgproc opencv_imgcodecs
+set(LEAF_PROBE_DEPS_calibration leaf_probe_common leaf_probe_robot leaf_probe_planning opencv_core opencv_imgproc opencv_imgcodecs
                                 opencv_calib3d)
 set(LEAF_PROBE_DEPS_sim leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_probing
                         leaf_probe_robot leaf_probe_calibration embree opencv_core opencv_imgproc opencv_imgcodecs

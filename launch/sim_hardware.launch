@@ -10,6 +10,7 @@
   <arg name="kinect_rate_hz" default="15"/>
   <arg name="time_scale" default="1.0" doc="simulated seconds per wall second (with /use_sim_time: /clock)"/>
   <arg name="pose_source" default="truth" doc="truth | tf"/>
+  <arg name="fixture" default="" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
@@ -19,9 +20,11 @@
     <param name="rate_hz" value="$(arg kinect_rate_hz)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
     <param name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
+    <param name="fixture" value="$(arg fixture)"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">
     <param name="scene" value="$(arg scene)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
+    <param name="fixture" value="$(arg fixture)"/>
   </node>
 </launch>

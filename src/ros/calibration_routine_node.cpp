@@ -1,26 +1,270 @@
 #include "leaf_probe/ros/calibration_routine_node.h"
 
+#include <actionlib/client/simple_action_client.h>
+#include <leaf_probe/ExecutePathAction.h>
+#include <ros/callback_queue.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/JointState.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/image_encodings.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
 
-CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& /*nh*/, ros::NodeHandle& pnh) {
-  if (!pnh.getParam("out_dir", out_dir_) || out_dir_.empty()) {
-    throw std::runtime_error(pnh.getNamespace() + "/out_dir is required (where sessions and results go)");
-  }
-  auto robot = loadRobotConfigFile(configFilePath(pnh, "robot", "robot.yaml"));
-  if (!robot) throw std::runtime_error(robot.error());
-  std::ifstream in(robot->urdf_path);
+namespace {
+
+constexpr double kPollS = 0.01;
+constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)
+constexpr double kStaleJointsS = 1.0;
+constexpr int kSensorSpinnerThreads = 2;
+
+std::string stringParam(ros::NodeHandle& pnh, const std::string& key, const std::string& fallback) {
+  std::string value;
+  return pnh.getParam(key, value) && !value.empty() ? value : fallback;
+}
+
+SensingUnitFrames cadFromRobot(const RobotConfig& robot) {
+  std::ifstream in(robot.urdf_path);
   std::stringstream urdf;
   urdf << in.rdbuf();
   auto cad = sensingUnitFromUrdf(urdf.str());
-  if (!cad) throw std::runtime_error(robot->urdf_path + ": " + cad.error());
+  if (!cad) throw std::runtime_error(robot.urdf_path + ": " + cad.error());
+  return *cad;
+}
+
+}  // namespace
+
+/// The robot through ur_driver (execute_path, joint_states) and the sensors' topics. Sensor callbacks run on their
+/// own queue and spinner, so a routine can wait for data inside a service call.
+class RosCalibrationRig : public CalibrationRig {
+ public:
+  RosCalibrationRig(ros::NodeHandle& nh, ros::NodeHandle& pnh, double settle_s) : settle_s_(settle_s) {
+    auto wait = doubleParam(pnh, "wait_s", 30.0, 0.1, 3600.0);
+    if (!wait) throw std::runtime_error(wait.error());
+    wait_s_ = *wait;
+    sensors_ = ros::NodeHandle(nh);
+    sensors_.setCallbackQueue(&queue_);
+    joint_sub_ =
+        sensors_.subscribe(stringParam(pnh, "joint_states", "joint_states"), 20, &RosCalibrationRig::onJoints, this);
+    // The images and profiles are subscribed only while a sample waits for one: a simulated sensor renders only
+    // for subscribers, and the profilometer's 2000 lines/s are not needed between samples.
+    ir_topic_ = nh.resolveName(stringParam(pnh, "ir_image", "kinect2/sd/image_ir_rect"));
+    info_topic_ = nh.resolveName(stringParam(pnh, "camera_info", "kinect2/sd/camera_info"));
+    profile_topic_ = nh.resolveName(stringParam(pnh, "profiles", "profiles"));
+    spinner_ = std::make_unique<ros::AsyncSpinner>(kSensorSpinnerThreads, &queue_);
+    spinner_->start();
+    action_name_ = nh.resolveName(stringParam(pnh, "execute_action", "execute_path"));
+    execute_ = std::make_unique<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>>(nh, action_name_, true);
+  }
+  ~RosCalibrationRig() override { spinner_->stop(); }
+
+  Result<JointVector> joints() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!joints_) return Error{"no joint state on " + joint_sub_.getTopic() + " (is ur_driver running?)"};
+    if ((ros::Time::now() - joints_stamp_).toSec() > kStaleJointsS) {
+      return Error{"the joint states on " + joint_sub_.getTopic() + " are stale"};
+    }
+    return *joints_;
+  }
+
+  Status move(const std::vector<JointVector>& planned) override {
+    if (!execute_->waitForServer(ros::Duration(wait_s_))) {
+      return Error{"the driver's action " + action_name_ + " is not available (is ur_driver running?)"};
+    }
+    leaf_probe::ExecutePathGoal goal;
+    goal.mode = leaf_probe::ExecutePathGoal::MODE_MOVEJ;
+    goal.speed_scale = 1.0;
+    goal.trajectory.joint_names.assign(kJointNames.begin(), kJointNames.end());
+    for (size_t i = 0; i < planned.size(); ++i) {
+      // Split long joint-space steps on the same straight line (what the check validated).
+      if (i > 0) {
+        const JointVector step = planned[i] - planned[i - 1];
+        const int pieces = static_cast<int>(std::ceil(step.cwiseAbs().maxCoeff() / kMaxWaypointStepRad));
+        for (int k = 1; k < pieces; ++k) addPoint(goal, planned[i - 1] + step * (static_cast<double>(k) / pieces));
+      }
+      addPoint(goal, planned[i]);
+    }
+    execute_->sendGoal(goal);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0 * wait_s_);
+    while (!execute_->waitForResult(ros::Duration(0.1))) {
+      if (!ros::ok()) return Error{"shutting down"};
+      if (ros::WallTime::now() > deadline) {
+        execute_->cancelGoal();
+        return Error{"ur_driver did not finish the move in time"};
+      }
+    }
+    const auto state = execute_->getState();
+    const auto result = execute_->getResult();
+    if (state != actionlib::SimpleClientGoalState::SUCCEEDED || !result || !result->success) {
+      return Error{"ur_driver: " + (result && !result->message.empty() ? result->message : state.toString())};
+    }
+    stopped_at_ = ros::Time::now();
+    return Status::Ok();
+  }
+
+  Result<cv::Mat> irImage() override {
+    auto msg = waitFor<sensor_msgs::Image>(ir_topic_, ir_, &RosCalibrationRig::onIr, 2);
+    if (!msg) return Error{msg.error()};
+    const sensor_msgs::Image& m = **msg;
+    if (m.encoding != sensor_msgs::image_encodings::MONO8 && m.encoding != sensor_msgs::image_encodings::MONO16) {
+      return Error{ir_topic_ + ": encoding " + m.encoding + ", expected mono8 or mono16"};
+    }
+    cv::Mat image(static_cast<int>(m.height), static_cast<int>(m.width), CV_8UC1);
+    for (int v = 0; v < image.rows; ++v) {
+      const uint8_t* row = m.data.data() + static_cast<size_t>(v) * m.step;
+      for (int u = 0; u < image.cols; ++u) {
+        if (m.encoding == sensor_msgs::image_encodings::MONO8) {
+          image.at<uint8_t>(v, u) = row[u];
+        } else {  // the Kinect V2's IR is 16 bit; scale like iai_kinect2's viewer
+          uint16_t value;
+          std::memcpy(&value, row + 2 * u, sizeof(value));
+          image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(value / 256.0);
+        }
+      }
+    }
+    return image;
+  }
+
+  Result<PinholeIntrinsics> irIntrinsics() override {
+    ros::Subscriber sub = sensors_.subscribe(info_topic_, 2, &RosCalibrationRig::onInfo, this);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s_);
+    while (ros::ok() && ros::WallTime::now() < deadline) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (info_) {
+          PinholeIntrinsics k;
+          k.width_px = static_cast<int>(info_->width);
+          k.height_px = static_cast<int>(info_->height);
+          k.fx = info_->K[0];
+          k.cx = info_->K[2];
+          k.fy = info_->K[4];
+          k.cy = info_->K[5];
+          return k;
+        }
+      }
+      ros::WallDuration(kPollS).sleep();
+    }
+    return Error{"no camera_info on " + info_topic_ + " within " + std::to_string(wait_s_) + " s"};
+  }
+
+  Result<std::vector<Eigen::Vector3d>> profile() override {
+    auto msg = waitFor<sensor_msgs::PointCloud2>(profile_topic_, profile_, &RosCalibrationRig::onProfile, 200);
+    if (!msg) return Error{msg.error()};
+    std::vector<Eigen::Vector3d> points;
+    const sensor_msgs::PointCloud2& cloud = **msg;
+    if (cloud.width * cloud.height == 0) return points;
+    for (sensor_msgs::PointCloud2ConstIterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"); x != x.end();
+         ++x, ++y, ++z) {
+      if (std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z)) points.emplace_back(*x, *y, *z);
+    }
+    return points;
+  }
+
+ private:
+  static void addPoint(leaf_probe::ExecutePathGoal& goal, const JointVector& q) {
+    trajectory_msgs::JointTrajectoryPoint point;
+    point.positions.assign(q.data(), q.data() + kNumJoints);
+    goal.trajectory.points.push_back(point);
+  }
+
+  /// Subscribes to `topic` until a message stamped at least settle_s after the arm stopped arrives in `slot`.
+  template <typename Msg>
+  Result<boost::shared_ptr<const Msg>> waitFor(const std::string& topic, boost::shared_ptr<const Msg>& slot,
+                                               void (RosCalibrationRig::*callback)(const boost::shared_ptr<const Msg>&),
+                                               uint32_t queue) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      slot.reset();
+    }
+    ros::Subscriber sub = sensors_.subscribe(topic, queue, callback, this);
+    const ros::Time after = stopped_at_ + ros::Duration(settle_s_);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(wait_s_);
+    while (ros::ok() && ros::WallTime::now() < deadline) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (slot && slot->header.stamp >= after) return slot;
+      }
+      ros::WallDuration(kPollS).sleep();
+    }
+    return Error{"nothing on " + topic + " within " + std::to_string(wait_s_) + " s after the arm stopped" +
+                 (sub.getNumPublishers() == 0 ? " (no publisher: is the sensor driver running?)" : "")};
+  }
+
+  void onJoints(const sensor_msgs::JointState::ConstPtr& msg) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
+      if (it == msg->name.end()) return;
+      const size_t index = static_cast<size_t>(it - msg->name.begin());
+      if (index >= msg->position.size() || !std::isfinite(msg->position[index])) return;
+      q[j] = msg->position[index];
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    joints_ = q;
+    joints_stamp_ = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
+  }
+  void onIr(const sensor_msgs::Image::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ir_ = msg;
+  }
+  void onInfo(const sensor_msgs::CameraInfo::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    info_ = msg;
+  }
+  void onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    profile_ = msg;
+  }
+
+  double settle_s_;
+  double wait_s_ = 30.0;
+  std::string action_name_;
+  ros::CallbackQueue queue_;
+  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  ros::NodeHandle sensors_;
+  ros::Subscriber joint_sub_;
+  std::string ir_topic_, info_topic_, profile_topic_;
+  std::unique_ptr<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>> execute_;
+  std::mutex mutex_;
+  std::optional<JointVector> joints_;
+  ros::Time joints_stamp_;
+  sensor_msgs::Image::ConstPtr ir_;
+  sensor_msgs::CameraInfo::ConstPtr info_;
+  sensor_msgs::PointCloud2::ConstPtr profile_;
+  ros::Time stopped_at_;
+};
+
+CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  if (!pnh.getParam("out_dir", out_dir_) || out_dir_.empty()) {
+    throw std::runtime_error(pnh.getNamespace() + "/out_dir is required (where sessions and results go)");
+  }
+  const std::string mode = stringParam(pnh, "mode", "simulated_world");
+  if (mode == "driver") {
+    setupDriver(nh, pnh);
+    return;
+  }
+  if (mode != "simulated_world") {
+    throw std::runtime_error(pnh.getNamespace() + "/mode must be 'simulated_world' or 'driver', got '" + mode + "'");
+  }
+  RobotConfig robot_config;
+  auto arm = CollisionModelArm::fromRobotConfigFile(configFilePath(pnh, "robot", "robot.yaml"), &robot_config);
+  if (!arm) throw std::runtime_error(arm.error());
+  arm_ = std::move(*arm);
+  const RobotConfig* robot = &robot_config;
+  const SensingUnitFrames cad = cadFromRobot(*robot);
   const std::string sim_file = configFilePath(pnh, "config", "sim.yaml");
   auto sim = loadYamlFile(sim_file);
   if (!sim) throw std::runtime_error(sim.error());
@@ -31,13 +275,198 @@ CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& /*nh*/, ros::Nod
   auto profilometer = loadProfilometerConfig((*sim)["profilometer"], sim_file);
   if (!profilometer) throw std::runtime_error(profilometer.error());
   setup_.world = *world;
-  setup_.cad = *cad;
+  setup_.cad = cad;
   setup_.kinect = *kinect;
   setup_.profilometer = *profilometer;
   setup_.start = robot->home_rad;
   setup_.limits = robot->limits;
   setup_.progress = [](const std::string& s) { ROS_INFO_STREAM("calibration_routine: " << s); };
+  setup_.arm = arm_.get();
   run_all_ = pnh.advertiseService("run_all", &CalibrationRoutineNode::runAll, this);
+}
+
+CalibrationRoutineNode::~CalibrationRoutineNode() = default;
+
+void CalibrationRoutineNode::setupDriver(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  RobotConfig robot;
+  auto arm = CollisionModelArm::fromRobotConfigFile(configFilePath(pnh, "robot", "robot.yaml"), &robot);
+  if (!arm) throw std::runtime_error(arm.error());
+  arm_ = std::move(*arm);
+  cad_ = cadFromRobot(robot);
+  home_ = robot.home_rad;
+  auto routine = loadCalibrationRoutineFile(configFilePath(pnh, "routine_config", "calibration_routine.yaml"));
+  if (!routine) throw std::runtime_error(routine.error());
+  routine_ = *routine;
+  int n = 0;
+  if (pnh.getParam("handeye_poses", n) && n > 0) routine_.routine.handeye_poses = n;
+  if (pnh.getParam("lines_per_plate", n) && n > 0) routine_.routine.lines_per_plate = n;
+  install_dir_ = stringParam(pnh, "install_dir", configDir() + "/calibration");
+  tcp_taught_file_ = stringParam(pnh, "tcp_taught_file", out_dir_ + "/tcp_taught_joints.yaml");
+  pnh.param("force", force_, false);
+  const std::string truth = stringParam(pnh, "world_truth", "");
+  if (!truth.empty()) {
+    auto sim = loadYamlFile(truth);
+    if (!sim) throw std::runtime_error(sim.error());
+    auto world = loadWorldConfig((*sim)["world"], truth);
+    if (!world) throw std::runtime_error(world.error());
+    truth_ = *world;
+  }
+  check_ = std::make_unique<CalibrationMotionCheck>(
+      *arm_, fixtureSurfacePoints(routine_.fixture, routine_.routine.obstacle_spacing_m), routine_.routine.clearance_m);
+  rig_ = std::make_unique<RosCalibrationRig>(nh, pnh, routine_.routine.settle_s);
+  services_.push_back(pnh.advertiseService("run_handeye", &CalibrationRoutineNode::runHandEye, this));
+  services_.push_back(pnh.advertiseService("run_profilometer", &CalibrationRoutineNode::runProfilometer, this));
+  services_.push_back(pnh.advertiseService("run_tcp", &CalibrationRoutineNode::runTcp, this));
+  services_.push_back(pnh.advertiseService("record_tcp_pose", &CalibrationRoutineNode::recordTcpPose, this));
+  ROS_INFO_STREAM("calibration_routine: through ur_driver; fixture: "
+                  << (routine_.fixture.chessboard ? "a chessboard, " : "") << routine_.fixture.plates.size()
+                  << " plates; calibration files go to " << install_dir_ << (force_ ? " (forced)" : ""));
+}
+
+Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
+                                                   const std::function<Status(const std::string&)>& record) {
+  std::unique_lock<std::mutex> lock(busy_, std::try_to_lock);
+  if (!lock.owns_lock()) return Error{"another routine is running"};
+  const std::string session = out_dir_ + "/sessions/" + name;
+  std::error_code ec;
+  std::filesystem::remove_all(session, ec);
+  if (auto s = record(session); !s) return Error{s.error()};
+  const std::string source = "guided routine through ur_driver, session " + session;
+  std::ostringstream text, json;
+  std::optional<InstallDecision> decision;
+  if (name == "tcp") {
+    auto tcp = solveTcpSession(session);
+    if (!tcp) return Error{tcp.error()};
+    tcp->file.source = source;
+    auto d = installTcpCalibration(tcp->file, install_dir_ + "/" + kTcpCalibrationFile, force_);
+    if (!d) return Error{d.error()};
+    decision = *d;
+    const Eigen::Vector3d& p = tcp->result.tip_in_flange_m;
+    text << "tip in flange [" << p.x() << ", " << p.y() << ", " << p.z() << "] m, residual "
+         << tcp->file.residual_rms_mm << " mm, standard errors " << tcp->file.standard_error_mm.transpose() << " mm";
+    json << "\"residual_mm\": " << tcp->file.residual_rms_mm << ", \"poses\": " << tcp->file.poses;
+    if (truth_) {
+      const double e = (p - truth_->tip_in_flange_m).norm() * 1e3;
+      text << "; against the world truth " << e << " mm";
+      json << ", \"error_mm\": " << e;
+    }
+  } else if (name == "handeye") {
+    auto he = solveHandEyeSession(session);
+    if (!he) return Error{he.error()};
+    he->file.source = source;
+    for (const std::string& w : he->result.warnings) text << "warning: " << w << "\n";
+    if (!he->missed.empty()) text << he->missed.size() << " images without the target\n";
+    auto d = installMountCalibration(he->file, "kinect_handeye", install_dir_ + "/" + kKinectCalibrationFile, force_);
+    if (!d) return Error{d.error()};
+    decision = *d;
+    text << he->result.samples << " poses, residual " << he->result.residual_mm << " mm / " << he->result.residual_deg
+         << " deg, reprojection " << he->reprojection_rms_px << " px";
+    json << "\"residual_mm\": " << he->result.residual_mm << ", \"residual_deg\": " << he->result.residual_deg
+         << ", \"poses\": " << he->result.samples;
+    if (truth_) {
+      const double mm = translationError(he->result.T_flange_camera, truth_->T_flange_kinect) * 1e3;
+      const double deg = rotationErrorDeg(he->result.T_flange_camera, truth_->T_flange_kinect);
+      const double cad_mm = translationError(cad_.T_flange_kinect, truth_->T_flange_kinect) * 1e3;
+      text << "; against the world truth " << mm << " mm, " << deg << " deg (CAD: " << cad_mm << " mm)";
+      json << ", \"error_mm\": " << mm << ", \"error_deg\": " << deg << ", \"cad_error_mm\": " << cad_mm;
+    }
+  } else {
+    auto prof = solveProfilometerSession(session);
+    if (!prof) return Error{prof.error()};
+    prof->file.source = source;
+    for (const std::string& w : prof->result.warnings) text << "warning: " << w << "\n";
+    std::ofstream(out_dir_ + "/profilometer_convergence.txt") << formatConvergenceTable(prof->result);
+    if (auto s = writeConvergencePlot(prof->result, out_dir_ + "/profilometer_convergence.png"); !s) {
+      return Error{s.error()};
+    }
+    auto d =
+        installMountCalibration(prof->file, "profilometer", install_dir_ + "/" + kProfilometerCalibrationFile, force_);
+    if (!d) return Error{d.error()};
+    decision = *d;
+    const double rms_mm = prof->result.iterations.back().rms_m * 1e3;
+    text << prof->result.planes << " plates, " << prof->result.lines << " lines, " << prof->result.solver_iterations
+         << " iterations, RMS " << rms_mm << " mm";
+    json << "\"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
+         << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines;
+    if (truth_) {
+      const Isometry& X = prof->result.T_flange_scanner;
+      const double mm = translationError(X, truth_->T_flange_profilometer) * 1e3;
+      const double deg = rotationErrorDeg(X, truth_->T_flange_profilometer);
+      const double cad_mm = translationError(cad_.T_flange_profilometer, truth_->T_flange_profilometer) * 1e3;
+      text << "; against the world truth " << mm << " mm, " << deg << " deg (CAD: " << cad_mm << " mm)";
+      json << ", \"error_mm\": " << mm << ", \"error_deg\": " << deg << ", \"cad_error_mm\": " << cad_mm;
+    }
+  }
+  json << ", \"installed\": " << (decision->written ? "true" : "false");
+  writeTruthReport(name, json.str());
+  text << "\n" << decision->what;
+  return text.str();
+}
+
+void CalibrationRoutineNode::writeTruthReport(const std::string& key, const std::string& fields) {
+  truth_report_[key] = fields;
+  std::ofstream json(out_dir_ + "/calibration_report.json");
+  json << "{";
+  bool first = true;
+  for (const auto& [k, v] : truth_report_) {
+    json << (first ? "" : ", ") << "\"" << k << "\": {" << v << "}";
+    first = false;
+  }
+  json << "}\n";
+}
+
+namespace {
+bool answer(const Result<std::string>& r, std_srvs::Trigger::Response& res, const std::string& what) {
+  res.success = r.ok();
+  res.message = r ? *r : r.error();
+  if (r) {
+    ROS_INFO_STREAM("calibration_routine: " << what << ": " << *r);
+  } else {
+    ROS_ERROR_STREAM("calibration_routine: " << what << ": " << r.error());
+  }
+  return true;
+}
+}  // namespace
+
+bool CalibrationRoutineNode::runHandEye(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  GuidedRoutineContext c{rig_.get(), check_.get(), cad_, home_,
+                         [](const std::string& s) { ROS_INFO_STREAM("calibration_routine: " << s); }};
+  return answer(
+      guided("handeye",
+             [&](const std::string& dir) { return runGuidedHandEye(c, routine_.fixture, routine_.routine, dir); }),
+      res, "hand-eye");
+}
+
+bool CalibrationRoutineNode::runProfilometer(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  GuidedRoutineContext c{rig_.get(), check_.get(), cad_, home_,
+                         [](const std::string& s) { ROS_INFO_STREAM("calibration_routine: " << s); }};
+  return answer(
+      guided("profilometer",
+             [&](const std::string& dir) { return runGuidedProfilometer(c, routine_.fixture, routine_.routine, dir); }),
+      res, "profilometer");
+}
+
+bool CalibrationRoutineNode::runTcp(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  GuidedRoutineContext c{rig_.get(), check_.get(), cad_, home_,
+                         [](const std::string& s) { ROS_INFO_STREAM("calibration_routine: " << s); }};
+  auto taught = readTaughtJoints(tcp_taught_file_);
+  if (!taught) return answer(Error{taught.error()}, res, "tcp");
+  return answer(guided("tcp", [&](const std::string& dir) { return runGuidedTcp(c, *taught, routine_.routine, dir); }),
+                res, "tcp");
+}
+
+bool CalibrationRoutineNode::recordTcpPose(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  auto q = rig_->joints();
+  if (!q) return answer(Error{q.error()}, res, "record_tcp_pose");
+  std::vector<JointVector> taught;
+  if (std::filesystem::exists(tcp_taught_file_)) {
+    auto old = readTaughtJoints(tcp_taught_file_);
+    if (!old) return answer(Error{old.error()}, res, "record_tcp_pose");
+    taught = *old;
+  }
+  taught.push_back(*q);
+  if (auto s = writeTaughtJoints(tcp_taught_file_, taught); !s) return answer(Error{s.error()}, res, "record_tcp_pose");
+  return answer(std::to_string(taught.size()) + " taught poses in " + tcp_taught_file_, res, "record_tcp_pose");
 }
 
 bool CalibrationRoutineNode::runAll(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {

@@ -10,6 +10,7 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/sim/calibration_routines.h"
 #include "leaf_probe/sim/ground_truth.h"
 
 namespace leaf_probe {
@@ -190,6 +191,15 @@ std::unique_ptr<SimWorld> SimWorld::fromParams(ros::NodeHandle& pnh) {
   if (!scene) throw std::runtime_error(path + ": " + scene.error());
   auto world = std::make_unique<SimWorld>();
   world->scene = std::move(*scene);
+  const std::string fixture = stringParam(pnh, "fixture", "");
+  if (!fixture.empty()) {
+    auto file = loadCalibrationRoutineFile(fixture);
+    if (!file) throw std::runtime_error(file.error());
+    world->chessboard = addFixtureToScene(world->scene, file->fixture);
+    ROS_INFO_STREAM(pnh.getNamespace() << ": calibration fixture of " << fixture << " in the world ("
+                                       << (world->chessboard ? "a chessboard, " : "") << file->fixture.plates.size()
+                                       << " plates" << (file->fixture.tcp_point_m ? ", the TCP post" : "") << ")");
+  }
   auto caster = RayCaster::create(world->scene.mesh);
   if (!caster) throw std::runtime_error(caster.error());
   world->caster = std::move(*caster);
@@ -225,6 +235,7 @@ SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(t
     static_broadcaster_.sendTransform(toTransform(*fixed_pose_, base_frame_, camera_frame_, ros::Time::now()));
   image_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_depth_rect", 2);
   info_pub_ = nh.advertise<sensor_msgs::CameraInfo>("kinect2/sd/camera_info", 2);
+  if (world_->chessboard) ir_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_ir_rect", 2);
   timer_ = nh.createTimer(ros::Duration(1.0 / *rate_hz), &SimKinect::render, this);
 }
 
@@ -233,6 +244,7 @@ void SimKinect::render(const ros::TimerEvent& /*event*/) {
     const ros::Time stamp = ros::Time::now();
     image_pub_.publish(toRosDepthImage(kinect_->render(*fixed_pose_).depth_mm, camera_frame_, stamp));
     info_pub_.publish(toRosCameraInfo(kinect_->intrinsics(), camera_frame_, stamp));
+    publishIr(*fixed_pose_, stamp);
     return;
   }
   if (arm_) {
@@ -242,9 +254,11 @@ void SimKinect::render(const ros::TimerEvent& /*event*/) {
       ROS_WARN_STREAM_THROTTLE(5.0, "sim_kinect: no true joint states yet");
       return;
     }
-    const DepthFrame frame = kinect_->render(flange->second * arm_->world().T_flange_kinect);
+    const Isometry T_base_camera = flange->second * arm_->world().T_flange_kinect;
+    const DepthFrame frame = kinect_->render(T_base_camera);
     image_pub_.publish(toRosDepthImage(frame.depth_mm, camera_frame_, flange->first));
     info_pub_.publish(toRosCameraInfo(kinect_->intrinsics(), camera_frame_, flange->first));
+    publishIr(T_base_camera, flange->first);
     return;
   }
   geometry_msgs::TransformStamped T;
@@ -260,6 +274,23 @@ void SimKinect::render(const ros::TimerEvent& /*event*/) {
   const DepthFrame frame = kinect_->render(T_base_camera);
   image_pub_.publish(toRosDepthImage(frame.depth_mm, camera_frame_, stamp));
   info_pub_.publish(toRosCameraInfo(kinect_->intrinsics(), camera_frame_, stamp));
+  publishIr(T_base_camera, stamp);
+}
+
+void SimKinect::publishIr(const Isometry& T_base_camera, const ros::Time& stamp) {
+  if (!world_->chessboard || ir_pub_.getNumSubscribers() == 0) return;
+  const cv::Mat ir = renderIntensity(*kinect_, T_base_camera, world_->chessboard, ir_rng_);
+  sensor_msgs::Image msg;
+  msg.header.stamp = stamp;
+  msg.header.frame_id = camera_frame_;
+  msg.height = static_cast<uint32_t>(ir.rows);
+  msg.width = static_cast<uint32_t>(ir.cols);
+  msg.encoding = sensor_msgs::image_encodings::MONO8;
+  msg.step = static_cast<uint32_t>(ir.cols);
+  msg.data.resize(static_cast<size_t>(msg.step) * msg.height);
+  for (int v = 0; v < ir.rows; ++v)
+    std::memcpy(msg.data.data() + static_cast<size_t>(v) * msg.step, ir.ptr<uint8_t>(v), msg.step);
+  ir_pub_.publish(msg);
 }
 
 SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(tf_buffer_) {

@@ -1,5 +1,6 @@
 #include "leaf_probe/sim/calibration_routines.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -59,14 +60,29 @@ Result<std::unique_ptr<SimulatedChamber>> chamberFor(const CalibrationRoutineSet
                                   setup.limits);
 }
 
-/// Moves the simulated arm to the IK solution of T_base_flange nearest to where it is.
+/// Moves the simulated arm to the IK solution of T_base_flange nearest to where it is (with `check`: the nearest
+/// collision-free one, reached by a checked move).
 Status moveTo(SimulatedChamber& chamber, const UrKinematics& kinematics, const JointLimits& limits,
-              const Isometry& T_base_flange) {
+              const Isometry& T_base_flange, const CalibrationMotionCheck* check = nullptr,
+              const JointVector& home = JointVector::Zero()) {
   auto solutions = kinematics.inverse(T_base_flange, limits);
   if (!solutions || solutions->empty()) return Error{"unreachable"};
   const JointVector now = chamber.joints();
-  const JointVector goal = *nearestSolution(*solutions, now);
-  return chamber.executePath({now, goal});
+  if (!check) return chamber.executePath({now, *nearestSolution(*solutions, now)});
+  std::vector<JointVector> free;
+  for (const JointVector& q : *solutions) {
+    if (check->valid(q)) free.push_back(q);
+  }
+  if (free.empty()) return Error{"in collision"};
+  auto path = check->path(now, *nearestSolution(free, now), home);
+  if (!path) return Error{path.error()};
+  return chamber.executePath(*path);
+}
+
+std::optional<CalibrationMotionCheck> checkFor(const CalibrationRoutineSetup& setup, const CalibrationFixture& object) {
+  if (!setup.arm) return std::nullopt;
+  constexpr double kSpacingM = 0.01, kClearanceM = 0.02;
+  return CalibrationMotionCheck(*setup.arm, fixtureSurfacePoints(object, kSpacingM), kClearanceM);
 }
 
 void say(const CalibrationRoutineSetup& setup, const std::string& text) {
@@ -80,6 +96,85 @@ CalibrationRoutineConfig::CalibrationRoutineConfig() {
   const Eigen::Vector3d normal = Eigen::Vector3d(-0.6, 0.0, 1.0).normalized();
   T_base_target.linear() = frameWithZ(normal, 0.0);
   T_base_target.translation() = Eigen::Vector3d(0.95, -0.16, -0.40);
+}
+
+std::optional<ChessboardTarget> addFixtureToScene(Scene& scene, const CalibrationFixture& fixture) {
+  auto add_label = [&](const std::string& name) {
+    SurfaceLabel label;
+    label.kind = SurfaceKind::kWall;
+    label.name = name;
+    scene.labels.push_back(label);
+    return static_cast<LabelId>(scene.labels.size() - 1);
+  };
+  std::optional<ChessboardTarget> target;
+  if (fixture.chessboard) {
+    const FixtureChessboard& b = *fixture.chessboard;
+    const double sq = b.spec.square_m;
+    ChessboardTarget t;
+    t.T_base_target = b.T_base_target;
+    t.inner_cols = b.spec.inner_cols;
+    t.inner_rows = b.spec.inner_rows;
+    t.square_m = sq;
+    t.label = add_label("calibration_chessboard");
+    addRectangle(scene.mesh, b.T_base_target, -2.0 * sq, -2.0 * sq, (b.spec.inner_cols + 1) * sq,
+                 (b.spec.inner_rows + 1) * sq, t.label);
+    target = t;
+  }
+  if (!fixture.plates.empty()) {
+    const LabelId label = add_label("calibration_plate");
+    const double h = 0.5 * fixture.plate_size_m;
+    for (const FixturePlate& p : fixture.plates) addRectangle(scene.mesh, fixturePlatePose(p), -h, -h, h, h, label);
+  }
+  if (fixture.tcp_point_m) {
+    const Eigen::Vector3d& c = *fixture.tcp_point_m;
+    scene.mesh.addBox(c + Eigen::Vector3d(-0.01, -0.01, -0.15), c + Eigen::Vector3d(0.01, 0.01, -0.02),
+                      add_label("calibration_post"));
+  }
+  return target;
+}
+
+Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& setup, const Eigen::Vector3d& point,
+                                                int count, unsigned seed) {
+  if (!setup.arm) return Error{"teaching TCP poses needs the arm model (setup.arm)"};
+  CalibrationRoutineConfig c;
+  // The operator jogs from home in a natural arm configuration: the solution nearest to home that is free of
+  // self-collision and reachable from home (the post itself is touched by design, so it is not an obstacle here).
+  const CalibrationMotionCheck check(*setup.arm, {}, 0.0);
+  const UrKinematics kinematics;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> tilt(c.tcp_min_tilt_deg, c.tcp_max_tilt_deg), spin(-60.0, 60.0);
+  std::normal_distribution<double> touch(0.0, setup.world.tcp_touch_sigma_m);
+  std::vector<JointVector> taught;
+  for (int i = 0; i < count; ++i) {
+    bool done = false;
+    for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
+      const Eigen::Vector3d axis =
+          tilted(-Eigen::Vector3d::UnitZ(), tilt(rng) * kDegToRad, (360.0 * i / count + 7.0 * attempt) * kDegToRad);
+      Isometry T = Isometry::Identity();
+      T.linear() = frameWithZ(axis, spin(rng) * kDegToRad);
+      const Eigen::Vector3d miss(touch(rng), touch(rng), touch(rng));
+      T.translation() = point + miss - T.linear() * setup.world.tip_in_flange_m;  // the TRUE tip on the point
+      auto solutions = kinematics.inverse(T, setup.limits);
+      if (!solutions) continue;
+      // Nearest to home first; the (costlier) move check only until one passes.
+      std::vector<JointVector> free;
+      for (const JointVector& q : *solutions) {
+        if (check.valid(q)) free.push_back(q);
+      }
+      std::sort(free.begin(), free.end(), [&](const JointVector& a, const JointVector& b) {
+        return (a - setup.start).cwiseAbs().maxCoeff() < (b - setup.start).cwiseAbs().maxCoeff();
+      });
+      constexpr size_t kMovesChecked = 2;
+      for (size_t k = 0; k < free.size() && k < kMovesChecked && !done; ++k) {
+        if (check.path(setup.start, free[k], setup.start)) {
+          taught.push_back(free[k]);
+          done = true;
+        }
+      }
+    }
+    if (!done) return Error{"teaching TCP pose " + std::to_string(i) + ": no reachable orientation"};
+  }
+  return taught;
 }
 
 Isometry platePose(const CalibrationRoutineConfig& c, int k) {
@@ -110,7 +205,10 @@ Status runTcpRoutine(const CalibrationRoutineSetup& setup, const CalibrationRout
       const Eigen::Vector3d axis = tilted(-Eigen::Vector3d::UnitZ(), tilt(rng) * kDegToRad,
                                           (360.0 * i / c.tcp_poses + 7.0 * attempt) * kDegToRad);
       const Eigen::Matrix3d R = frameWithZ(axis, spin(rng) * kDegToRad);
-      if ((*chamber)->jogTipTo(c.tcp_point_m, R)) done = true;
+      // The tip touches the post by design: only the arm's self-collision and the chamber parts are checked.
+      if ((*chamber)->jogTipTo(c.tcp_point_m, R) && (!setup.arm || !setup.arm->inSelfCollision((*chamber)->joints()))) {
+        done = true;
+      }
     }
     if (!done) return Error{"TCP routine: no reachable orientation for pose " + std::to_string(i)};
     poses.push_back(kinematics.forward((*chamber)->joints()));
@@ -135,6 +233,9 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
   auto chamber = chamberFor(setup, scene);
   if (!chamber) return Error{chamber.error()};
   (*chamber)->setTarget(target);
+  CalibrationFixture board;
+  board.chessboard = FixtureChessboard{c.target, c.T_base_target};
+  const auto check = checkFor(setup, board);
   const UrKinematics kinematics;
   const Eigen::Vector3d centre =
       c.T_base_target * Eigen::Vector3d((c.target.inner_cols - 1) * sq / 2, (c.target.inner_rows - 1) * sq / 2, 0.0);
@@ -159,7 +260,9 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
       T_base_camera.linear() = frameWithZ(look, spin(rng) * kDegToRad);
       T_base_camera.translation() = eye;
       // The operator aims with the CAD mount; the camera really sits where the world says.
-      done = moveTo(**chamber, kinematics, setup.limits, T_base_camera * setup.cad.T_flange_kinect.inverse()).ok();
+      done = moveTo(**chamber, kinematics, setup.limits, T_base_camera * setup.cad.T_flange_kinect.inverse(),
+                    check ? &*check : nullptr, setup.start)
+                 .ok();
     }
     if (!done) return Error{"hand-eye routine: no reachable view for pose " + std::to_string(i)};
     auto image = (*chamber)->captureIntensity();
@@ -193,6 +296,10 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
     auto chamber = chamberFor(here, scene);
     if (!chamber) return Error{chamber.error()};
     const Eigen::Vector3d n = T_plate.linear().col(2);
+    CalibrationFixture object;
+    object.plates.push_back({T_plate.translation(), n});
+    object.plate_size_m = c.plate_size_m;
+    const auto check = checkFor(setup, object);
     PlateObservation plate;
     for (int j = 0; j < c.lines_per_plate; ++j) {
       bool done = false;
@@ -203,7 +310,8 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
         T_base_scanner.linear() = frameWithZ(z, (180.0 * j / c.lines_per_plate + 5.0 * attempt) * kDegToRad);
         const Eigen::Vector3d spot = T_plate * Eigen::Vector3d(offset(rng), offset(rng), 0.0);
         T_base_scanner.translation() = spot - c.scan_range_m * z;
-        if (!moveTo(**chamber, kinematics, setup.limits, T_base_scanner * setup.cad.T_flange_profilometer.inverse())) {
+        if (!moveTo(**chamber, kinematics, setup.limits, T_base_scanner * setup.cad.T_flange_profilometer.inverse(),
+                    check ? &*check : nullptr, setup.start)) {
           continue;
         }
         auto profile = (*chamber)->profileAtRest();

@@ -226,19 +226,23 @@ Status SimulatedChamber::jogTipTo(const Eigen::Vector3d& point_base, const Eigen
 }
 
 Result<cv::Mat> SimulatedChamber::captureIntensity() {
-  const Isometry T_base_camera = trueFlange() * world_.T_flange_kinect;
+  return renderIntensity(kinect_, trueFlange() * world_.T_flange_kinect, target_, rng_);
+}
+
+cv::Mat renderIntensity(const KinectModel& kinect, const Isometry& T_base_camera,
+                        const std::optional<ChessboardTarget>& target, std::mt19937& rng) {
   cv::Mat depth_m;
-  const DepthFrame truth = kinect_.renderTrue(T_base_camera, depth_m);
-  const PinholeIntrinsics k = kinect_.intrinsics();
+  const DepthFrame truth = kinect.renderTrue(T_base_camera, depth_m);
+  const PinholeIntrinsics k = kinect.intrinsics();
   cv::Mat image(k.height_px, k.width_px, CV_8UC1);
   std::normal_distribution<double> noise(0.0, kIrNoise);
   const Isometry T_target_camera =
-      target_ ? Isometry(target_->T_base_target.inverse() * T_base_camera) : Isometry::Identity();
+      target ? Isometry(target->T_base_target.inverse() * T_base_camera) : Isometry::Identity();
   for (int v = 0; v < k.height_px; ++v) {
     for (int u = 0; u < k.width_px; ++u) {
       double value = kIrBackground;
-      if (target_ && truth.labels.at<int>(v, u) == static_cast<int>(target_->label)) {
-        const ChessboardTarget& t = *target_;
+      if (target && truth.labels.at<int>(v, u) == static_cast<int>(target->label)) {
+        const ChessboardTarget& t = *target;
         double sum = 0.0;
         for (int a = 0; a < kIrSupersampling; ++a) {
           for (int b = 0; b < kIrSupersampling; ++b) {
@@ -263,7 +267,7 @@ Result<cv::Mat> SimulatedChamber::captureIntensity() {
         }
         value = sum / (kIrSupersampling * kIrSupersampling);
       }
-      image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(value + noise(rng_));
+      image.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(value + noise(rng));
     }
   }
   return image;

@@ -5,7 +5,11 @@
 //    "profilometer": {"error_mm", "error_deg", "iterations", "rms_mm"}}
 //   calibrate_sim --out results/calibration        (scripts/calibrate --sim --out DIR)
 // DIR gets sessions/{tcp,handeye,profilometer}/, tcp.yaml, kinect_handeye.yaml, profilometer.yaml,
-// profilometer_convergence.{txt,png}, calibration_report.json.
+// profilometer_convergence.{txt,png}, calibration_report.json. Every pose and move is collision-checked (the arm and
+// the chamber parts of robot.yaml, the routine's calibration object).
+//   calibrate_sim --teach-tcp FILE [--poses 8]    writes taught TCP joints for the guided routine through ur_driver
+// in simulation (sim_calibrate.launch tcp_taught_file:=FILE): the TRUE tip on config/calibration_routine.yaml's
+// tcp_point_m, as the fake controller reports the joints.
 #include <boost/program_options.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +20,7 @@
 #include "leaf_probe/calibration/calibration_session.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/calibration_routines.h"
 
@@ -40,12 +45,15 @@ int fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   po::options_description options("calibrate_sim: all three calibration routines against the simulated world");
-  std::string out, config_dir = packageDir() + "/config";
+  std::string out, config_dir = packageDir() + "/config", teach;
   unsigned seed = 0;
+  int poses = 8;
   options.add_options()("help,h", "this help")("out", po::value(&out), "output folder")(
       "config", po::value(&config_dir)->default_value(config_dir), "config folder (robot.yaml, sim.yaml)")(
       "seed", po::value(&seed)->default_value(0),
-      "0: the shipped seeds; else reseeds the routines and the world's noise");
+      "0: the shipped seeds; else reseeds the routines and the world's noise")(
+      "teach-tcp", po::value(&teach), "write taught TCP joints (calibration_routine ~tcp_taught_file) and exit")(
+      "poses", po::value(&poses)->default_value(8), "with --teach-tcp: how many");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, options), vm);
@@ -58,13 +66,15 @@ int main(int argc, char** argv) {
     std::cout << options;
     return 0;
   }
-  if (out.empty()) {
+  if (out.empty() && teach.empty()) {
     std::cerr << "calibrate_sim: --out is required\n" << options;
     return 2;
   }
 
-  auto robot = loadRobotConfigFile(config_dir + "/robot.yaml");
-  if (!robot) return fail(robot.error());
+  RobotConfig robot_config;
+  auto arm = CollisionModelArm::fromRobotConfigFile(config_dir + "/robot.yaml", &robot_config);
+  if (!arm) return fail(arm.error());
+  const RobotConfig* robot = &robot_config;
   auto cad = sensingUnitFromUrdf(readFile(robot->urdf_path));
   if (!cad) return fail(robot->urdf_path + ": " + cad.error());
   auto sim = loadYamlFile(config_dir + "/sim.yaml");
@@ -83,12 +93,24 @@ int main(int argc, char** argv) {
   setup.start = robot->home_rad;
   setup.limits = robot->limits;
   setup.progress = [](const std::string& s) { std::printf("%s\n", s.c_str()); };
+  setup.arm = arm->get();
   CalibrationRoutineConfig routine;
   if (seed != 0) {
     routine.seed = seed;
     setup.world.seed = seed + 1000;
   }
 
+  if (!teach.empty()) {
+    auto file = loadCalibrationRoutineFile(config_dir + "/calibration_routine.yaml");
+    if (!file) return fail(file.error());
+    if (!file->fixture.tcp_point_m)
+      return fail(config_dir + "/calibration_routine.yaml: fixture.tcp_point_m is not set");
+    auto taught = teachTcpJoints(setup, *file->fixture.tcp_point_m, poses, seed == 0 ? 5 : seed);
+    if (!taught) return fail(taught.error());
+    if (auto s = writeTaughtJoints(teach, *taught); !s) return fail(s.error());
+    std::printf("wrote %zu taught TCP poses to %s\n", taught->size(), teach.c_str());
+    return 0;
+  }
   auto report = runSimulatedCalibration(setup, routine, out);
   if (!report) return fail(report.error());
   std::printf("%s", report->table.c_str());

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "leaf_probe/calibration/calibration_files.h"
+#include "leaf_probe/calibration/guided_routine.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/driver/ur_driver_config.h"
@@ -69,6 +70,8 @@ const std::map<std::string, std::function<std::string(const YAML::Node&, const s
          return errorOf(loadKinectConfig(y["kinect"], f)) + errorOf(loadProfilometerConfig(y["profilometer"], f)) +
                 errorOf(loadWorldConfig(y["world"], f));
        }},
+      {"calibration_routine.yaml",
+       [](const YAML::Node& y, const std::string& f) { return errorOf(loadCalibrationRoutineConfig(y, f)); }},
       {"calibration/tcp.yaml", [](const YAML::Node&, const std::string& f) { return errorOf(loadTcpCalibration(f)); }},
       {"calibration/kinect_handeye.yaml",
        [](const YAML::Node&, const std::string& f) { return errorOf(loadMountCalibration(f, "kinect_handeye")); }},

@@ -1,30 +1,80 @@
-// calibration_routine: the guided calibration routines as a ROS service against the simulated world. ~run_all
+// calibration_routine: the guided calibration routines as ROS services.
+//
+// ~mode "simulated_world" (default): against the in-process simulated world (sim/calibration_routines.h). ~run_all
 // (std_srvs/Trigger) moves the simulated arm through the TCP, hand-eye and profilometer pose sets, records the
 // session folders under ~out_dir/sessions, solves them, writes ~out_dir/{tcp,kinect_handeye,profilometer}.yaml and
-// calibration_report.json, and answers with the table against the world truth. The same session folders can be
-// re-solved offline with the calibrate_* tools.
+// calibration_report.json, and answers with the table against the world truth.
 // Parameters: ~out_dir (required), ~config (config/sim.yaml: kinect, profilometer, world), ~robot
 // (config/robot.yaml).
+//
+// ~mode "driver": on the robot (or the fake controller and the simulated sensors) through ur_driver
+// (calibration/guided_routine.h). Services (std_srvs/Trigger):
+//   ~run_handeye       views of the fixture's chessboard in the Kinect IR image  -> kinect_handeye.yaml
+//   ~run_profilometer  lines on the fixture's plates                             -> profilometer.yaml
+//   ~record_tcp_pose   appends the current joints to ~tcp_taught_file (the operator jogged the tip onto the point)
+//   ~run_tcp           replays ~tcp_taught_file (approached from above), records the reported poses -> tcp.yaml
+// Each records ~out_dir/sessions/<name>, solves it with the calibrate_* solvers and installs the file into
+// ~install_dir only when it is better by its own residual than the file there (or ~force). Every pose and move is
+// collision-checked against config/robot.yaml's arm and chamber parts and the fixture (with its clearance).
+// Parameters: ~out_dir (required), ~routine_config (config/calibration_routine.yaml), ~robot (config/robot.yaml),
+// ~install_dir (config/calibration), ~force (false), ~tcp_taught_file (~out_dir/tcp_taught_joints.yaml),
+// ~handeye_poses / ~lines_per_plate (> 0: override the file), ~execute_action (execute_path), ~joint_states
+// (joint_states), ~ir_image (kinect2/sd/image_ir_rect), ~camera_info (kinect2/sd/camera_info), ~profiles
+// (profiles), ~wait_s (30: longest wait for a sensor datum or the driver, wall seconds), ~world_truth ("": a
+// config/sim.yaml whose world the results are compared with, simulation only; written to
+// ~out_dir/calibration_report.json).
 #pragma once
 
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include "leaf_probe/calibration/guided_routine.h"
+#include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/sim/calibration_routines.h"
 
 namespace leaf_probe {
 
+class RosCalibrationRig;
+
 class CalibrationRoutineNode {
  public:
   CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  ~CalibrationRoutineNode();
 
  private:
   bool runAll(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  void setupDriver(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  bool runHandEye(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  bool runProfilometer(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  bool runTcp(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  bool recordTcpPose(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
+  /// One guided routine: record (`record`), solve and install; the answer's text.
+  Result<std::string> guided(const std::string& name, const std::function<Status(const std::string&)>& record);
+  void writeTruthReport(const std::string& key, const std::string& json_fields);
 
   CalibrationRoutineSetup setup_;
   CalibrationRoutineConfig config_;
   std::string out_dir_;
   ros::ServiceServer run_all_;
+
+  // driver mode
+  std::unique_ptr<RosCalibrationRig> rig_;
+  std::unique_ptr<CollisionModelArm> arm_;
+  std::unique_ptr<CalibrationMotionCheck> check_;
+  CalibrationRoutineFile routine_;
+  SensingUnitFrames cad_;
+  JointVector home_ = JointVector::Zero();
+  std::string install_dir_, tcp_taught_file_;
+  bool force_ = false;
+  std::optional<WorldConfig> truth_;
+  std::map<std::string, std::string> truth_report_;  ///< calibration_report.json's sections
+  std::mutex busy_;
+  std::vector<ros::ServiceServer> services_;
 };
 
 }  // namespace leaf_probe

@@ -32,6 +32,7 @@
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
+#include "leaf_probe/sim/simulated_chamber.h"
 #include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
@@ -42,9 +43,12 @@ sensor_msgs::CameraInfo toRosCameraInfo(const PinholeIntrinsics& k, const std::s
 sensor_msgs::PointCloud2 toRosProfile(const ProfileLine& line, const std::string& frame, const ros::Time& stamp);
 
 /// Loads the scene named by ~scene (a name under config/scenes or a path to a YAML file) and builds its ray caster.
-/// Optionally writes the ground truth (~ground_truth_prefix). Throws std::runtime_error with the reason on failure.
+/// Optionally writes the ground truth (~ground_truth_prefix). ~fixture (a config/calibration_routine.yaml path):
+/// its calibration fixture (chessboard, plates, TCP post) is put into the world. Throws std::runtime_error with the
+/// reason on failure.
 struct SimWorld {
   Scene scene;
+  std::optional<ChessboardTarget> chessboard;  ///< the fixture's board, seen in the IR image
   std::unique_ptr<RayCaster> caster;
   static std::unique_ptr<SimWorld> fromParams(ros::NodeHandle& pnh);
 };
@@ -74,11 +78,13 @@ class SimKinect {
   /// Parameters: ~scene (mockup_four_plants), ~config (config/sim.yaml, section kinect), ~rate_hz (15),
   /// ~base_frame (base_link), ~camera_frame (kinect2_ir_optical_frame), ~ground_truth_prefix ("" = none),
   /// ~fixed_pose ([x, y, z, roll, pitch, yaw] m/rad; set: used and broadcast as static tf), ~pose_source (truth |
-  /// tf), ~truth_joint_states.
+  /// tf), ~truth_joint_states, ~fixture (a calibration fixture in the world; with a chessboard the IR image
+  /// kinect2/sd/image_ir_rect, mono8, is published too, while someone subscribes).
   SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
   void render(const ros::TimerEvent& event);
+  void publishIr(const Isometry& T_base_camera, const ros::Time& stamp);
 
   std::unique_ptr<SimWorld> world_;
   std::unique_ptr<KinectModel> kinect_;
@@ -88,7 +94,8 @@ class SimKinect {
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  ros::Publisher image_pub_, info_pub_;
+  ros::Publisher image_pub_, info_pub_, ir_pub_;
+  std::mt19937 ir_rng_{7};
   ros::Timer timer_;
 };
 

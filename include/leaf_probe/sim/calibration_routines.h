@@ -9,10 +9,12 @@
 #include <string>
 
 #include "leaf_probe/calibration/calibration_session.h"
+#include "leaf_probe/calibration/guided_routine.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
+#include "leaf_probe/sim/simulated_chamber.h"
 #include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
@@ -25,6 +27,9 @@ struct CalibrationRoutineSetup {
   JointVector start = JointVector::Zero();
   JointLimits limits;
   std::function<void(const std::string&)> progress;
+  /// When set, every pose and move is collision-checked (CalibrationMotionCheck: the arm, the chamber parts and the
+  /// routine's calibration object); a pose that fails is replaced by the next candidate, as on the robot.
+  const ArmModel* arm = nullptr;
 };
 
 struct CalibrationRoutineConfig {
@@ -50,6 +55,18 @@ struct CalibrationRoutineConfig {
 
   CalibrationRoutineConfig();
 };
+
+/// Puts a calibration fixture (calibration/guided_routine.h) into a scene as the world's truth: the chessboard on
+/// its own label (returned, for the IR image), the plates and the TCP post as walls. The ROS simulation
+/// (sim_kinect, sim_profilometer ~fixture) renders it; the guided routine only knows the fixture file.
+std::optional<ChessboardTarget> addFixtureToScene(Scene& scene, const CalibrationFixture& fixture);
+
+/// Joint configurations with the TRUE probe tip on `point_m` (the operator's eye on a teach pendant), `count` of
+/// them tilted 10-35 deg and turned as runTcpRoutine's, as the fake controller reports them (its joints are the
+/// true ones): the taught file for the guided TCP routine through ur_driver in simulation. Needs setup.arm (the
+/// poses are free of self-collision).
+Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& setup, const Eigen::Vector3d& point_m,
+                                                int count, unsigned seed);
 
 /// The true pose of plate k (its z axis the normal), for tests and the report.
 Isometry platePose(const CalibrationRoutineConfig& config, int k);

@@ -112,6 +112,11 @@ class SimulatedChamber : public ChamberDevices {
   SimulatedChamberStats stats_;
 };
 
+/// The Kinect IR (intensity) image from T_base_camera: the target's squares where the target's label is seen
+/// (3x3 supersampling), the background elsewhere, noise added. CV_8UC1.
+cv::Mat renderIntensity(const KinectModel& kinect, const Isometry& T_base_camera,
+                        const std::optional<ChessboardTarget>& target, std::mt19937& rng);
+
 /// The controller's displacement along a straight move of `length_m` at `speed_mps` (world profile: trapezoid
 /// with `accel_mps2`, smoothed by a moving average over `blend_s`); 0 before, length after. `duration_s` is set.
 double controllerDisplacement(double length_m, double speed_mps, double accel_mps2, double blend_s, double t_s,

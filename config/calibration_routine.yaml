@@ -1,0 +1,39 @@
+# The guided calibration routines on the robot (calibration_routine ~mode driver, launch/calibrate.launch;
+# docs/calibration.md). The fixture is where the lab put the calibration objects, in base_link, metres: the
+# routine aims at them with the URDF's CAD mounts and keeps the arm clear of them (every pose and move is checked
+# against the arm model and the chamber parts of robot.yaml and these surfaces). launch/sim_calibrate.launch puts
+# the same fixture into the simulated world. Measure the positions to a centimetre or so; the calibrations do not
+# use them beyond aiming, the collision check and picking each plate's points.
+fixture:
+  chessboard:                        # 9 x 6 inner corners, 40 mm squares, printed flat on a rigid board
+    inner_cols: 9
+    inner_rows: 6
+    square_m: 0.04
+    origin_m: [0.85, -0.15, -0.45]   # the inner corner (0, 0): the black square diagonal to it is outside
+    normal: [-0.6, 0.0, 1.0]         # the printed side faces the robot and up
+    x_axis: [0.0, -1.0, 0.0]         # along the inner columns
+  plates:                            # flat plates (planar constraints), at least 3, normals spanning 3D
+    size_m: 0.22
+    centres_m: [[0.80, 0.25, -0.40], [0.80, 0.55, -0.40], [1.10, 0.25, -0.40], [1.10, 0.55, -0.40],
+                [0.55, 0.40, -0.40]]
+    normals: [[0.0, 0.0, 1.0], [-0.423, 0.0, 0.906], [0.0, 0.423, 0.906], [0.0, -0.423, 0.906],
+              [0.423, 0.0, 0.906]]
+  tcp_point_m: [0.60, 0.0, -0.25]    # the tip of the TCP calibration post
+routine:
+  handeye_poses: 16
+  handeye_min_distance_m: 0.70
+  handeye_max_distance_m: 0.95
+  handeye_max_tilt_deg: 25.0
+  handeye_max_spin_deg: 40.0
+  lines_per_plate: 10
+  scan_range_m: 0.30
+  line_max_tilt_deg: 35.0
+  spot_offset_m: 0.03
+  plane_tolerance_m: 0.015
+  min_points_per_line: 100
+  tcp_approach_m: 0.05
+  clearance_m: 0.02
+  obstacle_spacing_m: 0.01
+  max_tries_per_pose: 50
+  settle_s: 0.3
+  seed: 3

@@ -1,0 +1,45 @@
+<!-- The guided calibration routines on the robot (docs/calibration.md): ur_driver to the UR10 and the
+     calibration_routine node (~mode driver), which moves the arm through collision-checked pose sets around the
+     calibration fixture of routine_config, records the sessions under out_dir, solves them and installs
+     config/calibration/*.yaml only when better by their own residuals (force:=true: always). The Kinect
+     (kinect2_bridge: kinect2/sd/image_ir_rect, kinect2/sd/camera_info) and the profilometer (profiles) are the
+     lab's drivers; start them beside this launch, or remap the topics (ir_image, camera_info, profiles).
+       roslaunch leaf_probe calibrate.launch robot_ip:=192.168.1.10 out_dir:=/data/calibration_2026_12_15
+       rosservice call /calibration_routine/run_profilometer
+       rosservice call /calibration_routine/run_handeye
+       rosservice call /calibration_routine/record_tcp_pose    (once per taught pose, tip on the point)
+       rosservice call /calibration_routine/run_tcp -->
+<launch>
+  <arg name="robot_ip" default="192.168.1.10"/>
+  <arg name="out_dir" doc="sessions, convergence plot and the results (required)"/>
+  <arg name="routine_config" default="$(find leaf_probe)/config/calibration_routine.yaml"/>
+  <arg name="install_dir" default="$(find leaf_probe)/config/calibration"/>
+  <arg name="force" default="false"/>
+  <arg name="tcp_taught_file" default=""/>
+  <arg name="urscript_port" default="30002"/>
+  <arg name="dashboard_port" default="29999"/>
+  <arg name="world_truth" default="" doc="simulation only: a config/sim.yaml to compare the results with"/>
+  <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
+  <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
+  <arg name="start_driver" default="true"/>
+
+  <include if="$(arg start_driver)" file="$(find leaf_probe)/launch/ur_driver.launch">
+    <arg name="robot_ip" value="$(arg robot_ip)"/>
+    <arg name="urscript_port" value="$(arg urscript_port)"/>
+    <arg name="realtime_port" value="$(eval arg('urscript_port') + 1)"/>
+    <arg name="rtde_port" value="$(eval arg('urscript_port') + 2)"/>
+    <arg name="dashboard_port" value="$(arg dashboard_port)"/>
+  </include>
+  <node name="calibration_routine" pkg="leaf_probe" type="calibration_routine" output="screen" required="true">
+    <param name="mode" value="driver"/>
+    <param name="out_dir" value="$(arg out_dir)"/>
+    <param name="routine_config" value="$(arg routine_config)"/>
+    <param name="install_dir" value="$(arg install_dir)"/>
+    <param name="force" value="$(arg force)"/>
+    <param name="tcp_taught_file" value="$(arg tcp_taught_file)"/>
+    <param name="world_truth" value="$(arg world_truth)"/>
+    <param name="handeye_poses" value="$(arg handeye_poses)"/>
+    <param name="lines_per_plate" value="$(arg lines_per_plate)"/>
+    <param name="execute_action" value="execute_path"/>
+  </node>
+</launch>
