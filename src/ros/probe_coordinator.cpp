@@ -415,6 +415,8 @@ void ProbeCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp,
   }
   attempt.position_error_m = srv.response.position_error_m;
   attempt.angle_error_deg = srv.response.angle_error_deg;
+}
+
 void ProbeCoordinator::startMarkers(const Eigen::Vector3d& tip_in_flange_m) {
   {
     std::lock_guard<std::mutex> lock(markers_mutex_);
