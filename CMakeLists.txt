@@ -210,5 +210,7 @@ endif()
 install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/leaf_probe/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-# The launch files build robot_description with this wrapper around the calibrated_urdf tool.
+# The launch files build robot_description with this wrapper around the calibrated_urdf tool; they find it as
+# $(find leaf_probe)/scripts/calibrated_urdf, so it goes beside them in share/, not to bin/.
+#catkin_lint: ignore_once wrong_bin_install_destination
 install(PROGRAMS scripts/calibrated_urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)

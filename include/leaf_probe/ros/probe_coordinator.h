@@ -27,9 +27,9 @@
 #include <thread>
 
 #include "leaf_probe/probing/chamber_hardware.h"
-#include "leaf_probe/probing/job_setup.h"
-#include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/probing/job_markers.h"
+#include "leaf_probe/probing/job_report.h"
+#include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 #include "leaf_probe/ros/ros_job_services.h"
