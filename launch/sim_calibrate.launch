@@ -23,6 +23,7 @@
     <arg name="port_base" value="$(arg port_base)"/>
     <arg name="time_scale" value="$(arg time_scale)"/>
     <arg name="kinect_rate_hz" value="5"/>
+    <arg name="audit" value="false"/>  <!-- no leaves to score; the routine checks its own moves -->
   </include>
   <include file="$(find leaf_probe)/launch/calibrate.launch">
     <arg name="robot_ip" value="127.0.0.1"/>

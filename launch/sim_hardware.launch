@@ -13,6 +13,7 @@
   <arg name="time_scale" default="1.0" doc="simulated seconds per wall second (with /use_sim_time: /clock)"/>
   <arg name="pose_source" default="truth" doc="truth | tf"/>
   <arg name="fixture" default="" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world"/>
+  <arg name="audit" default="true" doc="sim_auditor (needs leaves in the scene to score probes against)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
@@ -25,7 +26,7 @@
     <param name="fixture" value="$(arg fixture)"/>
   </node>
   <!-- Scores, never feeds the pipeline: the contact audit of the arm's true motion and the true probing error. -->
-  <node name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
+  <node if="$(arg audit)" name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
     <param name="scene" value="$(arg scene)"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">

@@ -502,6 +502,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         break;
       }
       pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
+      pass.motion.q_start = *q_start;
       auto swept = hardware_.sweep(pass.motion, crop);
       if (!swept) return Error{"profilometer: " + swept.error()};
       robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
@@ -1009,6 +1010,7 @@ Result<SweepScan> ProbeJob::sweepFrom(const Isometry& T_base_scanner, SweepMotio
   auto q_start = moveToSweepStart(pass);
   if (!q_start) return Error{q_start.error()};
   pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
+  pass.motion.q_start = *q_start;
   auto swept = hardware_.sweep(pass.motion, crop);
   if (!swept) return Error{"profilometer: " + swept.error()};
   robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);

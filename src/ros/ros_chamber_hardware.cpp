@@ -196,7 +196,10 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
     T.pretranslate(s * direction);
     auto solutions = kinematics_.inverse(T, config_.limits);
     if (!solutions) return Error{"sweep line leaves the workspace " + std::to_string(s) + " m along"};
-    const JointVector q = *nearestSolution(*solutions, path.back());
+    // The first step continues the branch the job checked the line on (measured joints near a wrist singularity
+    // could pick another one), the rest the previous waypoint.
+    const JointVector& seed = i == 1 && motion.q_start ? *motion.q_start : path.back();
+    const JointVector q = *nearestSolution(*solutions, seed);
     if ((q - path.back()).cwiseAbs().maxCoeff() > kMaxSweepJointStepRad) {
       return Error{"sweep line passes a singularity " + std::to_string(s) + " m along"};
     }

@@ -21,6 +21,7 @@
 #include "leaf_probe/planning/planner_config.h"
 #include "leaf_probe/planning/prmce_planner.h"
 #include "leaf_probe/planning/roadmap.h"
+#include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/ros_job_services.h"
 
@@ -37,8 +38,9 @@ class PrmcePlannerTest : public ::testing::Test {
     cloud_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("test_obstacles", 1, true);
     markers_sub_ = nh_.subscribe("prmce_planner/markers", 5, &PrmcePlannerTest::onMarkers, this);
     RobotConfig robot;
-    auto arm =
-        CollisionModelArm::fromRobotConfigFile(ros::package::getPath("leaf_probe") + "/config/robot.yaml", &robot);
+    // The node's arm: the job's (robot.yaml with the shipped calibration files).
+    const std::string config_dir = ros::package::getPath("leaf_probe") + "/config";
+    auto arm = pipelineArmModel(config_dir + "/robot.yaml", config_dir + "/calibration", &robot);
     ASSERT_TRUE(arm.ok()) << arm.error();
     arm_ = std::move(arm).value();
     robot_ = robot;

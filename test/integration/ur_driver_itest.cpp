@@ -239,6 +239,9 @@ TEST_F(UrDriverTest, SecondGoalIsRejectedAndCancelHaltsWithin100ms) {
   const ros::WallTime cancelled = ros::WallTime::now();
   client_->cancelGoal();
   ASSERT_TRUE(waitResult(10.0));
+  // The driver reports the cancel once its own still threshold is met; the true joints reach exact standstill a
+  // sample or two later, so the record runs on a little past the result (the halt time is still measured).
+  spinUntil([&] { return (ros::WallTime::now() - cancelled).toSec() > 0.2; }, 1.0);
   recording_ = false;
   EXPECT_EQ(client_->getResult()->code, Result::CANCELLED) << client_->getResult()->message;
   double halted_after = 1e9;

@@ -17,6 +17,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct SweepMotion {
   double speed_mps = 0.1;
   double accel_mps2 = 0.5;
   double decel_mps2 = 0.5;
+  /// The start configuration the line was checked from (its IK branch); a driver following the line in joint space
+  /// continues on this branch rather than guessing it from measured joints near a wrist singularity.
+  std::optional<JointVector> q_start;
 };
 
 struct StampedPose {
