@@ -9,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
+#include "leaf_probe/calibration/guided_routine.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
 namespace leaf_probe {
@@ -17,22 +18,9 @@ namespace {
 constexpr double kDegToRad = M_PI / 180.0;
 constexpr int kMaxTriesPerPose = 50;
 
-/// A rotation whose z axis is `z` and whose x axis is the base x (or y) projected, turned by `spin` about z.
-Eigen::Matrix3d frameWithZ(const Eigen::Vector3d& z_axis, double spin_rad) {
-  const Eigen::Vector3d z = z_axis.normalized();
-  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z.x() * z;
-  if (x.norm() < 0.1) x = Eigen::Vector3d::UnitY() - z.y() * z;
-  x.normalize();
-  Eigen::Matrix3d R;
-  R.col(0) = x;
-  R.col(1) = z.cross(x);
-  R.col(2) = z;
-  return R * Eigen::AngleAxisd(spin_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-}
-
 /// `axis` tilted by `tilt` towards azimuth `azimuth` (about an axis perpendicular to it).
 Eigen::Vector3d tilted(const Eigen::Vector3d& axis, double tilt_rad, double azimuth_rad) {
-  const Eigen::Matrix3d F = frameWithZ(axis, azimuth_rad);
+  const Eigen::Matrix3d F = calibrationFrameWithZ(axis, azimuth_rad);
   return (std::cos(tilt_rad) * F.col(2) + std::sin(tilt_rad) * F.col(0)).normalized();
 }
 
@@ -94,7 +82,7 @@ void say(const CalibrationRoutineSetup& setup, const std::string& text) {
 CalibrationRoutineConfig::CalibrationRoutineConfig() {
   // A board on a stand in front of the robot, facing it and up.
   const Eigen::Vector3d normal = Eigen::Vector3d(-0.6, 0.0, 1.0).normalized();
-  T_base_target.linear() = frameWithZ(normal, 0.0);
+  T_base_target.linear() = calibrationFrameWithZ(normal, 0.0);
   T_base_target.translation() = Eigen::Vector3d(0.95, -0.16, -0.40);
 }
 
@@ -151,7 +139,7 @@ Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& s
       const Eigen::Vector3d axis =
           tilted(-Eigen::Vector3d::UnitZ(), tilt(rng) * kDegToRad, (360.0 * i / count + 7.0 * attempt) * kDegToRad);
       Isometry T = Isometry::Identity();
-      T.linear() = frameWithZ(axis, spin(rng) * kDegToRad);
+      T.linear() = calibrationFrameWithZ(axis, spin(rng) * kDegToRad);
       const Eigen::Vector3d miss(touch(rng), touch(rng), touch(rng));
       T.translation() = point + miss - T.linear() * setup.world.tip_in_flange_m;  // the TRUE tip on the point
       auto solutions = kinematics.inverse(T, setup.limits);
@@ -182,7 +170,7 @@ Isometry platePose(const CalibrationRoutineConfig& c, int k) {
   // Plate 0 level, the others tilted by 15..30 deg towards azimuths 40 deg apart (normals span 3D).
   const double tilt = k == 0 ? 0.0 : (15.0 + 15.0 * (k % 2)) * kDegToRad * c.plate_max_tilt_deg / 30.0;
   const Eigen::Vector3d n = tilted(Eigen::Vector3d::UnitZ(), tilt, k * 40.0 * kDegToRad);
-  T.linear() = frameWithZ(n, 0.3 * k);
+  T.linear() = calibrationFrameWithZ(n, 0.3 * k);
   T.translation() = c.plate_centre_m + Eigen::Vector3d(0.04 * std::cos(k), 0.06 * std::sin(1.7 * k), 0.03 * (k % 3));
   return T;
 }
@@ -204,7 +192,7 @@ Status runTcpRoutine(const CalibrationRoutineSetup& setup, const CalibrationRout
       // The probe points down onto the calibration point, tilted towards an azimuth that goes round.
       const Eigen::Vector3d axis = tilted(-Eigen::Vector3d::UnitZ(), tilt(rng) * kDegToRad,
                                           (360.0 * i / c.tcp_poses + 7.0 * attempt) * kDegToRad);
-      const Eigen::Matrix3d R = frameWithZ(axis, spin(rng) * kDegToRad);
+      const Eigen::Matrix3d R = calibrationFrameWithZ(axis, spin(rng) * kDegToRad);
       // The tip touches the post by design: only the arm's self-collision and the chamber parts are checked.
       if ((*chamber)->jogTipTo(c.tcp_point_m, R) && (!setup.arm || !setup.arm->inSelfCollision((*chamber)->joints()))) {
         done = true;
@@ -257,7 +245,7 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
       const Eigen::Vector3d eye = centre + distance(rng) * direction;
       const Eigen::Vector3d look = centre + Eigen::Vector3d(aim(rng), aim(rng), aim(rng)) - eye;
       Isometry T_base_camera = Isometry::Identity();
-      T_base_camera.linear() = frameWithZ(look, spin(rng) * kDegToRad);
+      T_base_camera.linear() = calibrationFrameWithZ(look, spin(rng) * kDegToRad);
       T_base_camera.translation() = eye;
       // The operator aims with the CAD mount; the camera really sits where the world says.
       done = moveTo(**chamber, kinematics, setup.limits, T_base_camera * setup.cad.T_flange_kinect.inverse(),
@@ -307,7 +295,7 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
         // Lines in different directions (spin over half a turn) and places on the plate, the sensor tilted.
         const Eigen::Vector3d z = -tilted(n, tilt(rng) * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
         Isometry T_base_scanner = Isometry::Identity();
-        T_base_scanner.linear() = frameWithZ(z, (180.0 * j / c.lines_per_plate + 5.0 * attempt) * kDegToRad);
+        T_base_scanner.linear() = calibrationFrameWithZ(z, (180.0 * j / c.lines_per_plate + 5.0 * attempt) * kDegToRad);
         const Eigen::Vector3d spot = T_plate * Eigen::Vector3d(offset(rng), offset(rng), 0.0);
         T_base_scanner.translation() = spot - c.scan_range_m * z;
         if (!moveTo(**chamber, kinematics, setup.limits, T_base_scanner * setup.cad.T_flange_profilometer.inverse(),
