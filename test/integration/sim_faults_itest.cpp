@@ -78,6 +78,12 @@ class SimFaults : public testing::Test {
     ASSERT_TRUE(client_->isServerConnected()) << "run_job did not appear: probe_coordinator did not start";
   }
 
+  void TearDown() override {
+    // The spinner threads must not call into members the fixture's destructor frees (an abort at exit otherwise).
+    truth_sub_.shutdown();
+    client_.reset();
+  }
+
   void onTruth(const sensor_msgs::JointState::ConstPtr& msg) {
     if (msg->position.size() < static_cast<size_t>(leaf_probe::kNumJoints)) return;
     std::lock_guard<std::mutex> lock(mutex_);
