@@ -20,6 +20,7 @@
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/robot/robot_config.h"
+#include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
@@ -204,16 +205,10 @@ class RosCalibrationRig : public CalibrationRig {
   }
 
   void onJoints(const sensor_msgs::JointState::ConstPtr& msg) {
-    JointVector q;
-    for (int j = 0; j < kNumJoints; ++j) {
-      const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
-      if (it == msg->name.end()) return;
-      const size_t index = static_cast<size_t>(it - msg->name.begin());
-      if (index >= msg->position.size() || !std::isfinite(msg->position[index])) return;
-      q[j] = msg->position[index];
-    }
+    const auto q = jointsFromRos(*msg);
+    if (!q) return;  // an incomplete message is not the arm's state
     std::lock_guard<std::mutex> lock(mutex_);
-    joints_ = q;
+    joints_ = *q;
     joints_stamp_ = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
   }
   void onIr(const sensor_msgs::Image::ConstPtr& msg) {

@@ -63,4 +63,24 @@ geometry_msgs::Pose toRos(const Isometry& T) {
   return msg;
 }
 
+Result<JointVector> jointsFromRos(const sensor_msgs::JointState& msg) {
+  if (msg.name.size() != msg.position.size()) {
+    return Error{"joint_states has " + std::to_string(msg.name.size()) + " names but " +
+                 std::to_string(msg.position.size()) + " positions"};
+  }
+  JointVector q;
+  for (int j = 0; j < kNumJoints; ++j) {
+    bool found = false;
+    for (size_t i = 0; i < msg.name.size(); ++i) {
+      if (msg.name[i] != kJointNames[j]) continue;
+      if (!std::isfinite(msg.position[i]))
+        return Error{std::string("joint_states: ") + kJointNames[j] + " is not finite"};
+      q[j] = msg.position[i];
+      found = true;
+    }
+    if (!found) return Error{std::string("joint_states has no ") + kJointNames[j]};
+  }
+  return q;
+}
+
 }  // namespace leaf_probe

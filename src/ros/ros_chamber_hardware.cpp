@@ -87,16 +87,10 @@ RosChamberHardware::RosChamberHardware(ros::NodeHandle& nh, const RosChamberHard
 }
 
 void RosChamberHardware::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
-  JointVector q;
-  for (int j = 0; j < kNumJoints; ++j) {
-    const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
-    if (it == msg->name.end()) return;
-    const size_t index = static_cast<size_t>(it - msg->name.begin());
-    if (index >= msg->position.size() || !std::isfinite(msg->position[index])) return;
-    q[j] = msg->position[index];
-  }
+  const auto q = jointsFromRos(*msg);
+  if (!q) return;  // an incomplete message is not the arm's state
   std::lock_guard<std::mutex> lock(mutex_);
-  joints_ = q;
+  joints_ = *q;
   joints_stamp_ = msg->header.stamp;
 }
 

@@ -7,6 +7,7 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/robot/robot_config.h"
+#include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
@@ -78,18 +79,13 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 }
 
 void SimAuditorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
-  JointVector q;
-  for (int j = 0; j < kNumJoints; ++j) {
-    const auto it = std::find(msg->name.begin(), msg->name.end(), kJointNames[j]);
-    const size_t index = static_cast<size_t>(it - msg->name.begin());
-    if (it == msg->name.end() || index >= msg->position.size()) {
-      ROS_WARN_STREAM_THROTTLE(5.0, "sim_auditor: true joint states lack " << kJointNames[j]);
-      return;
-    }
-    q(j) = msg->position[index];
+  const auto q = jointsFromRos(*msg);
+  if (!q) {
+    ROS_WARN_STREAM_THROTTLE(5.0, "sim_auditor: true " << q.error());
+    return;
   }
   const ros::Time stamp = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
-  auditor_->addSample(stamp.toSec(), q);
+  auditor_->addSample(stamp.toSec(), *q);
   const auto& contacts = auditor_->report().contacts;
   for (; contacts_logged_ < contacts.size(); ++contacts_logged_) {
     ROS_WARN_STREAM("sim_auditor: CONTACT in motion " << contacts[contacts_logged_].motion

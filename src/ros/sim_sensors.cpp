@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 #include "leaf_probe/sim/calibration_routines.h"
 #include "leaf_probe/sim/ground_truth.h"
@@ -88,25 +89,15 @@ TrueArm::TrueArm(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 }
 
 void TrueArm::onJointState(const sensor_msgs::JointState& msg) {
-  JointVector q;
-  for (int j = 0; j < kNumJoints; ++j) {
-    bool found = false;
-    for (size_t i = 0; i < msg.name.size() && i < msg.position.size(); ++i) {
-      if (msg.name[i] == kJointNames[j]) {
-        q(j) = msg.position[i];
-        found = true;
-        break;
-      }
-    }
-    if (!found) {
-      ROS_WARN_STREAM_THROTTLE(5.0, "true joint states lack " << kJointNames[j]);
-      return;
-    }
+  const auto q = jointsFromRos(msg);
+  if (!q) {
+    ROS_WARN_STREAM_THROTTLE(5.0, "true " << q.error());
+    return;
   }
   const ros::Time stamp = msg.header.stamp.isZero() ? ros::Time::now() : msg.header.stamp;
   std::lock_guard<std::mutex> lock(mutex_);
   if (!states_.empty() && stamp < states_.back().first) states_.clear();  // time jumped back (sim time restart)
-  states_.emplace_back(stamp, q);
+  states_.emplace_back(stamp, *q);
   while (!states_.empty() && (stamp - states_.front().first).toSec() > kTruthBufferS) states_.pop_front();
 }
 

@@ -5,6 +5,7 @@
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Vector3.h>
 #include <leaf_probe/JointConfiguration.h>
+#include <sensor_msgs/JointState.h>
 
 #include <Eigen/Core>
 
@@ -16,6 +17,9 @@ namespace leaf_probe {
 /// Fails for a wrong joint count or non-finite values, naming what is wrong.
 Result<JointVector> fromRos(const leaf_probe::JointConfiguration& msg);
 leaf_probe::JointConfiguration toRos(const JointVector& q);
+/// The six arm joints of a joint_states message, by name (any order, extra joints ignored); fails naming a missing
+/// or non-finite joint, or names and positions of different lengths.
+Result<JointVector> jointsFromRos(const sensor_msgs::JointState& msg);
 
 Eigen::Vector3d fromRos(const geometry_msgs::Point& p);
 Eigen::Vector3d fromRos(const geometry_msgs::Vector3& v);
