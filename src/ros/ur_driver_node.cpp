@@ -184,6 +184,17 @@ void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*rece
   if (now.isZero()) return;  // sim time before the first /clock
   clock_.setLocalClockFromController(ros::Time::isSimTime());
   const double stamp = clock_.map(state.controller_time_s, now.toSec());
+  if (clock_.offsetJumps() != clock_jumps_seen_) {
+    clock_jumps_seen_ = clock_.offsetJumps();
+    ROS_WARN_STREAM(
+        "ur_driver: controller clock offset re-learnt (controller restarted or its clock moved); "
+        "joint_states stamps now controller time + "
+        << clock_.offset_s() << " s");
+  } else if (std::abs(clock_.disagreement_s()) > 0.02) {
+    ROS_WARN_STREAM_THROTTLE(5.0, "ur_driver: recent state packets disagree with the stamp offset by "
+                                      << 1e3 * clock_.disagreement_s()
+                                      << " ms (a backlog of state packets or of /clock); stamps keep the offset");
+  }
   sensor_msgs::JointState msg;
   msg.header.stamp = ros::Time(std::max(0.0, stamp));
   msg.name = joint_names_;

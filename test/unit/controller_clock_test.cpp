@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 namespace leaf_probe {
@@ -55,6 +57,62 @@ TEST(ControllerClock, UnderSimulatedTimeFollowsTheLeastDelayedClockMessage) {
     if (i > 200) worst_error = std::max(worst_error, std::abs(stamp - (epoch + t)));
   }
   EXPECT_LT(worst_error, 0.002);  // the min filter of wall time would sit at the worst delay (~0.1 s) instead
+}
+
+}  // namespace
+}  // namespace leaf_probe
+
+namespace leaf_probe {
+namespace {
+
+// Simulated time as the fake controller makes it: /clock ticks with the controller (8 ms), so `now` is the epoch
+// plus the controller time of the last /clock received (0-2 ticks behind), and a burst of state packets can sit in a
+// backlog (a loaded start-up: every node starting at once).
+double simulatedNow(double epoch, double tick_s, double controller_s, int clock_lag_ticks) {
+  const double ticks = std::floor(controller_s / tick_s + 1e-9) - clock_lag_ticks;
+  return epoch + std::max(0.0, ticks) * tick_s;
+}
+
+TEST(ControllerClock, UnderSimulatedTimeABacklogOfStatePacketsDoesNotShiftTheStamps) {
+  ControllerClock clock;
+  clock.setLocalClockFromController(true);
+  std::mt19937 rng(11);
+  std::discrete_distribution<int> lag({0.5, 0.4, 0.1});  // /clock 0, 1 or 2 ticks behind the packet
+  const double epoch = 1.7e9, tick = 0.008;
+  double worst_after = 0.0, worst_during = 0.0;
+  for (int i = 0; i < 3000; ++i) {
+    const double c = tick * i;
+    double receipt_c = c;  // controller time at which the driver reads the packet
+    // Packets of 0.5 s..1.0 s are read in one burst at 1.1 s; later ones at 20 s..20.3 s at 20.4 s.
+    if (c >= 0.5 && c < 1.0) receipt_c = 1.1;
+    if (c >= 20.0 && c < 20.3) receipt_c = 20.4;
+    const double stamp = clock.map(c, simulatedNow(epoch, tick, receipt_c, lag(rng)));
+    const double error = std::abs(stamp - (epoch + c));
+    if (c > 6.0) worst_after = std::max(worst_after, error);  // the start-up burst is re-learnt after two windows
+    if (c >= 20.0 && c < 21.0) worst_during = std::max(worst_during, error);
+  }
+  EXPECT_LE(worst_after, tick + 1e-9);  // within one tick of the true time (the quantisation of /clock itself)
+  EXPECT_LE(worst_during, tick + 1e-9);
+  EXPECT_EQ(clock.offsetJumps(), 1u);  // the start-up burst only; the one at 20 s is a transient
+  // The max filter this replaces kept the burst's 0.6 s for the rest of the run.
+}
+
+TEST(ControllerClock, UnderSimulatedTimeAShiftThatPersistsIsTakenAfterTwoWindows) {
+  ControllerClock::SimConfig sim;
+  ControllerClock clock(1e-4, sim);
+  clock.setLocalClockFromController(true);
+  const double epoch = 1000.0, tick = 0.008;
+  double stamp_at_5s = 0.0, stamp_at_9s = 0.0;
+  for (int i = 0; i < 1500; ++i) {
+    const double c = tick * i;
+    const double shift = c >= 4.0 ? 0.1 : 0.0;  // e.g. the controller's clock was set: every sample moves by 0.1 s
+    const double stamp = clock.map(c, epoch + c + shift);
+    if (i == static_cast<int>(5.0 / tick)) stamp_at_5s = stamp - (epoch + c);
+    if (i == static_cast<int>(9.0 / tick)) stamp_at_9s = stamp - (epoch + c);
+  }
+  EXPECT_LT(std::abs(stamp_at_5s), 0.01);  // slewing, not jumping, while it may be a backlog
+  EXPECT_NEAR(stamp_at_9s, 0.1, 1e-9);     // the whole window agrees: taken
+  EXPECT_EQ(clock.offsetJumps(), 1u);
 }
 
 }  // namespace

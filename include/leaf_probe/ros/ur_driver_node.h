@@ -78,6 +78,7 @@ class UrDriverNode {
   std::atomic<bool> stop_requested_{false};
 
   ControllerClock clock_;  // controller time -> ROS time (state thread only)
+  size_t clock_jumps_seen_ = 0;
 };
 
 }  // namespace leaf_probe
