@@ -47,18 +47,17 @@ double ControllerClock::mapSim(double controller_time_s, double sample) {
       std::min(samples.size() - 1, static_cast<size_t>(sim_.quantile * static_cast<double>(samples.size())));
   std::nth_element(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(k), samples.end());
   const double target = samples[k];
-  const bool window_full = controller_time_s - window_.front().first >= 0.5 * sim_.window_s;
+  const bool learning = controller_time_s - window_.front().first < sim_.learn_s;
 
   disagreement_s_ = target - offset_s_;
-  const double jump_after_s = sim_.jump_after_s > 0.0 ? sim_.jump_after_s : 2.0 * sim_.window_s;
   if (std::abs(disagreement_s_) > sim_.jump_threshold_s) {
     if (far_since_s_ < 0.0) far_since_s_ = controller_time_s;
   } else {
     far_since_s_ = -1.0;
   }
-  if (!window_full) {
+  if (learning) {
     offset_s_ = target;  // still learning: the first samples decide
-  } else if (far_since_s_ >= 0.0 && controller_time_s - far_since_s_ >= jump_after_s) {
+  } else if (far_since_s_ >= 0.0 && controller_time_s - far_since_s_ >= sim_.jump_after_s) {
     offset_s_ = target;  // the whole window has moved: a real shift, not a backlog
     far_since_s_ = -1.0;
     ++jumps_;

@@ -43,20 +43,24 @@ TEST(ControllerClock, FollowsDriftAndRelearnsAfterARestart) {
 namespace leaf_probe {
 namespace {
 
-TEST(ControllerClock, UnderSimulatedTimeFollowsTheLeastDelayedClockMessage) {
-  // /clock is the controller's time plus a fixed epoch, delivered late: `now` lags the true time by the delay.
+TEST(ControllerClock, UnderSimulatedTimeStampsSitOnTheTrueOffsetDespiteLateClockAndBackloggedPackets) {
+  // /clock is the controller's time plus a fixed epoch, received 0-8 ticks late; now and then a packet is read late.
+  // The lag histogram is the one measured from the driver on this machine (mockup job, time scale 4, load 11).
   ControllerClock clock;
   clock.setLocalClockFromController(true);
   std::mt19937 rng(7);
-  std::exponential_distribution<double> clock_delay(50.0);  // mean 20 ms, long tail (a loaded machine)
-  const double epoch = 1.7e9;
+  std::discrete_distribution<int> clock_lag({57, 17, 9, 5, 4, 3, 2, 1, 1});
+  std::bernoulli_distribution backlogged(0.016);
+  const double epoch = 1.7e9, tick = 0.008;
   double worst_error = 0.0;
-  for (int i = 0; i < 2000; ++i) {
-    const double t = 0.008 * i;
-    const double stamp = clock.map(t, epoch + t - clock_delay(rng));
-    if (i > 200) worst_error = std::max(worst_error, std::abs(stamp - (epoch + t)));
+  for (int i = 0; i < 5000; ++i) {
+    const double c = tick * i;
+    const double late_by = backlogged(rng) ? 2 * tick : 0.0;
+    const double now = epoch + c + late_by - tick * clock_lag(rng);
+    const double stamp = clock.map(c, now);
+    if (c > 2.0) worst_error = std::max(worst_error, std::abs(stamp - (epoch + c)));
   }
-  EXPECT_LT(worst_error, 0.002);  // the min filter of wall time would sit at the worst delay (~0.1 s) instead
+  EXPECT_LT(worst_error, 1e-6);  // the running maximum sat at the backlog (+16 ms), a minimum at the clock lag
 }
 
 }  // namespace
@@ -77,7 +81,7 @@ TEST(ControllerClock, UnderSimulatedTimeABacklogOfStatePacketsDoesNotShiftTheSta
   ControllerClock clock;
   clock.setLocalClockFromController(true);
   std::mt19937 rng(11);
-  std::discrete_distribution<int> lag({0.5, 0.4, 0.1});  // /clock 0, 1 or 2 ticks behind the packet
+  std::discrete_distribution<int> lag({57, 17, 9, 5, 4, 3, 2, 1, 1});  // /clock 0-8 ticks behind (as measured)
   const double epoch = 1.7e9, tick = 0.008;
   double worst_after = 0.0, worst_during = 0.0;
   for (int i = 0; i < 3000; ++i) {
@@ -88,30 +92,30 @@ TEST(ControllerClock, UnderSimulatedTimeABacklogOfStatePacketsDoesNotShiftTheSta
     if (c >= 20.0 && c < 20.3) receipt_c = 20.4;
     const double stamp = clock.map(c, simulatedNow(epoch, tick, receipt_c, lag(rng)));
     const double error = std::abs(stamp - (epoch + c));
-    if (c > 6.0) worst_after = std::max(worst_after, error);  // the start-up burst is re-learnt after two windows
+    if (c > 14.0) worst_after = std::max(worst_after, error);  // the start-up burst is re-learnt after jump_after_s
     if (c >= 20.0 && c < 21.0) worst_during = std::max(worst_during, error);
   }
-  EXPECT_LE(worst_after, tick + 1e-9);  // within one tick of the true time (the quantisation of /clock itself)
-  EXPECT_LE(worst_during, tick + 1e-9);
-  EXPECT_EQ(clock.offsetJumps(), 1u);  // the start-up burst only; the one at 20 s is a transient
+  EXPECT_LT(worst_after, 1e-3);
+  EXPECT_LT(worst_during, 1e-3);       // slewing at 1 ms/s for the burst's length
+  EXPECT_LE(clock.offsetJumps(), 1u);  // at most for the start-up burst; the one at 20 s is a transient
   // The max filter this replaces kept the burst's 0.6 s for the rest of the run.
 }
 
-TEST(ControllerClock, UnderSimulatedTimeAShiftThatPersistsIsTakenAfterTwoWindows) {
+TEST(ControllerClock, UnderSimulatedTimeAShiftThatPersistsIsTaken) {
   ControllerClock::SimConfig sim;
   ControllerClock clock(1e-4, sim);
   clock.setLocalClockFromController(true);
   const double epoch = 1000.0, tick = 0.008;
-  double stamp_at_5s = 0.0, stamp_at_9s = 0.0;
-  for (int i = 0; i < 1500; ++i) {
+  double stamp_at_5s = 0.0, stamp_at_30s = 0.0;
+  for (int i = 0; i < 5000; ++i) {
     const double c = tick * i;
     const double shift = c >= 4.0 ? 0.1 : 0.0;  // e.g. the controller's clock was set: every sample moves by 0.1 s
     const double stamp = clock.map(c, epoch + c + shift);
     if (i == static_cast<int>(5.0 / tick)) stamp_at_5s = stamp - (epoch + c);
-    if (i == static_cast<int>(9.0 / tick)) stamp_at_9s = stamp - (epoch + c);
+    if (i == static_cast<int>(30.0 / tick)) stamp_at_30s = stamp - (epoch + c);
   }
   EXPECT_LT(std::abs(stamp_at_5s), 0.01);  // slewing, not jumping, while it may be a backlog
-  EXPECT_NEAR(stamp_at_9s, 0.1, 1e-9);     // the whole window agrees: taken
+  EXPECT_NEAR(stamp_at_30s, 0.1, 1e-9);    // the window quantile moved and stayed: taken
   EXPECT_EQ(clock.offsetJumps(), 1u);
 }
 

@@ -7,9 +7,9 @@
 // Simulated clock (/clock published by the controller itself): `now` is the last /clock message received, so a sample
 // is epoch + (packet delay - /clock delay), and either delay can be the larger. Neither extreme is safe: the largest
 // sample is a packet that sat in a backlog (one hiccup at start-up kept every stamp 0.56 s late for a whole job), the
-// smallest is a late /clock. The offset follows a high quantile of a sliding window of samples instead, slew-limited
-// so that a transient backlog moves the stamps by at most slew_s_per_s; a shift that persists for two windows is
-// taken at once (and reported by offsetJumps()).
+// smallest is a late /clock. The offset follows a quantile of a long sliding window of samples instead, slew-limited
+// so that a transient backlog moves the stamps by at most slew_s_per_s; a shift that persists (jump_after_s) is taken
+// at once and counted by offsetJumps().
 #pragma once
 
 #include <cstddef>
@@ -20,13 +20,15 @@ namespace leaf_probe {
 class ControllerClock {
  public:
   struct SimConfig {
-    double window_s = 2.0;       // controller seconds of samples in the window
-    double quantile = 0.95;      // of the window's samples; above the typical /clock lag, below backlog spikes
-    double slew_s_per_s = 1e-3;  // largest change of the offset per controller second while the window disagrees
-    // A disagreement above jump_threshold_s lasting this long is taken at once (0: two windows; a backlog's samples
-    // stay in the window for a window plus the backlog's own length).
-    double jump_after_s = 0.0;
+    // Samples of the last window_s controller seconds; their `quantile` is the target offset. Measured on this machine
+    // (mockup job, time scale 4, load 11): 57 % of samples at the true offset, 41 % below it (/clock 1-8 ticks late),
+    // 1.6 % above it (backlogged packets), in bursts. A long window and a middle-high quantile sit on the true level.
+    double window_s = 30.0;
+    double quantile = 0.75;
+    double learn_s = 2.0;        // until the window spans this long, the offset follows the target freely
+    double slew_s_per_s = 1e-3;  // afterwards it moves at most this much per controller second towards the target
     double jump_threshold_s = 0.02;
+    double jump_after_s = 10.0;  // a disagreement above jump_threshold_s lasting this long is taken at once
   };
 
   explicit ControllerClock(double drift_per_s = 1e-4) : drift_per_s_(drift_per_s) {}
