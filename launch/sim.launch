@@ -45,6 +45,8 @@
   <!-- The fake controller shares this PC's cores with the whole pipeline: under load its state stream can pause a
        few hundred ms without the link being dead. The real controller keeps config/ur_driver.yaml's limit. -->
   <param name="ur_driver/stale_after_s" value="1.0"/>
+  <!-- The fake controller is the clock (/clock = epoch + controller time): the driver stamps exactly. -->
+  <param name="ur_driver/clock_epoch_param" value="/fake_ur_controller/clock_epoch_s"/>
   <include file="$(find leaf_probe)/launch/pipeline.launch">
     <arg name="hardware" value="ros"/>
     <arg name="world" value="$(arg scene) (simulated, node suite)"/>

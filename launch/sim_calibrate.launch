@@ -17,6 +17,8 @@
   <arg name="lines_per_plate" default="0"/>
 
   <param name="/use_sim_time" value="true"/>
+  <!-- The fake controller is the clock (/clock = epoch + controller time): the driver stamps exactly. -->
+  <param name="ur_driver/clock_epoch_param" value="/fake_ur_controller/clock_epoch_s"/>
   <include file="$(find leaf_probe)/launch/sim_hardware.launch">
     <arg name="scene" value="empty_chamber"/>
     <arg name="fixture" value="$(arg routine_config)"/>

@@ -15,6 +15,13 @@ void ControllerClock::setLocalClockFromController(bool from_controller) {
 }
 
 double ControllerClock::map(double controller_time_s, double local_receipt_s) {
+  if (local_from_controller_ && declared_epoch_s_) {
+    offset_s_ = *declared_epoch_s_;
+    disagreement_s_ = 0.0;
+    last_controller_s_ = controller_time_s;
+    valid_ = true;
+    return controller_time_s + offset_s_;
+  }
   const double sample = local_receipt_s - controller_time_s;
   const bool restarted = valid_ && controller_time_s < last_controller_s_;
   if (!valid_ || restarted) {

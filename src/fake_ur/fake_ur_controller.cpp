@@ -448,12 +448,14 @@ struct FakeUrController::Impl {
       }
       extras.program_running = program_active && !paused;
       ++tick;
-      tick_cv.notify_all();
+      // Time first, then the state at that time (as a simulator publishes /clock before the data of the step): a
+      // client that reads the state packet then usually finds the clock already at the packet's time.
       if (config.on_tick) {
         const FakeUrArmState snapshot = arm.state();
         lock.unlock();
         config.on_tick(snapshot);
       }
+      tick_cv.notify_all();
     }
   }
 

@@ -48,6 +48,8 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   // Simulated time starts at the wall time of start-up: /clock = start + controller time.
   start_wall_s_ = ros::WallTime::now().toSec();
   use_sim_time_ = use_sim_time;
+  // The controller is the clock: a driver told this parameter (ur_driver ~clock_epoch_param) stamps its states exactly.
+  if (use_sim_time) pnh.setParam("clock_epoch_s", start_wall_s_);
   config->on_tick = [this](const FakeUrArmState& state) { onTick(state); };
   config->log = [](const std::string& line) {
     if (line.rfind("[error]", 0) == 0) {

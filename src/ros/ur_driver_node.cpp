@@ -95,6 +95,7 @@ UrDriverNode::UrDriverNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : updater_
     if (port < 1 || port > 65535) throw std::runtime_error("port " + std::to_string(port) + " is not a TCP port");
   }
   overrideParam(pnh, "stale_after_s", config_.stale_after_s);
+  pnh.param<std::string>("clock_epoch_param", clock_epoch_param_, "");
   overrideParam(pnh, "receive_timeout_s", c.receive_timeout_s);
   if (!(c.receive_timeout_s > 0.0)) throw std::runtime_error("~receive_timeout_s must be positive");
   overrideParam(pnh, "joint_speed_rad_s", config_.motion.joint_speed_rad_s);
@@ -183,6 +184,18 @@ void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*rece
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
   clock_.setLocalClockFromController(ros::Time::isSimTime());
+  if (ros::Time::isSimTime() && !clock_epoch_param_.empty() && !clock_.epochDeclared() &&
+      ros::WallTime::now().toSec() >= clock_epoch_next_try_s_) {
+    double epoch = 0.0;
+    if (ros::param::get(clock_epoch_param_, epoch)) {
+      clock_.setDeclaredEpoch(epoch);
+      ROS_INFO_STREAM("ur_driver: simulated clock = controller time + " << std::fixed << epoch << " s (from "
+                                                                        << clock_epoch_param_ << ")");
+    } else {
+      clock_epoch_next_try_s_ = ros::WallTime::now().toSec() + 1.0;
+      ROS_WARN_STREAM_THROTTLE(5.0, "ur_driver: no " << clock_epoch_param_ << " yet; estimating the clock offset");
+    }
+  }
   const double stamp = clock_.map(state.controller_time_s, now.toSec());
   if (clock_.offsetJumps() != clock_jumps_seen_) {
     clock_jumps_seen_ = clock_.offsetJumps();

@@ -8,6 +8,9 @@
 
 #include <cmath>
 #include <iostream>
+#include <map>
+#include <mutex>
+#include <vector>
 
 #include "spin_until.h"
 
@@ -19,11 +22,19 @@ using Client = actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>;
 TEST(UrDriverSimTime, StampsAndMotionFollowTheControllersClock) {
   ros::NodeHandle nh;
   ASSERT_TRUE(ros::Time::isSimTime());
+  // The controller's own joint stream (truth, stamped with its clock): a driver state with the same joints must carry
+  // the same stamp, since the declared epoch makes the mapping exact (a late /clock or a packet backlog would not).
+  std::map<std::vector<double>, double> truth_stamps;
+  std::vector<std::pair<std::vector<double>, double>> driver_stamps;
+  auto truth_sub = nh.subscribe<sensor_msgs::JointState>(
+      "fake_ur_controller/joint_states", 1000,
+      [&](const sensor_msgs::JointStateConstPtr& m) { truth_stamps[m->position] = m->header.stamp.toSec(); });
   sensor_msgs::JointState last;
   double worst_stamp_offset_s = 0.0;
   int count = 0;
-  auto sub = nh.subscribe<sensor_msgs::JointState>("joint_states", 100, [&](const sensor_msgs::JointStateConstPtr& m) {
+  auto sub = nh.subscribe<sensor_msgs::JointState>("joint_states", 1000, [&](const sensor_msgs::JointStateConstPtr& m) {
     last = *m;
+    driver_stamps.emplace_back(m->position, m->header.stamp.toSec());
     if (++count > 20) {
       worst_stamp_offset_s = std::max(worst_stamp_offset_s, std::abs((ros::Time::now() - m->header.stamp).toSec()));
     }
@@ -63,6 +74,23 @@ TEST(UrDriverSimTime, StampsAndMotionFollowTheControllersClock) {
   EXPECT_LT(r->final_joint_error_rad, 1e-3);
   EXPECT_GT(r->duration_s, 1.2 * wall_s) << "duration_s must be in (faster) ROS time";
   std::cout << "figure: path " << r->duration_s << " s ROS time in " << wall_s << " s wall" << std::endl;
+
+  spinUntil([] { return false; }, 0.5);  // the last states of both streams
+  size_t matched = 0, moving = 0;
+  double worst_mismatch_s = 0.0;
+  std::map<std::vector<double>, int> seen;
+  for (const auto& d : driver_stamps) ++seen[d.first];
+  for (const auto& [q, stamp] : driver_stamps) {
+    const auto it = truth_stamps.find(q);
+    if (it == truth_stamps.end() || seen[q] != 1) continue;  // standing still: the same joints at many instants
+    ++matched;
+    worst_mismatch_s = std::max(worst_mismatch_s, std::abs(stamp - it->second));
+    moving += 1;
+  }
+  EXPECT_GT(moving, 100u) << "too few moving states matched between the driver and the controller's stream";
+  EXPECT_LT(worst_mismatch_s, 1e-6) << "driver stamps differ from the controller's clock";
+  std::cout << "figure: " << matched << " moving states, worst |driver stamp - controller stamp| " << worst_mismatch_s
+            << " s" << std::endl;
 }
 
 }  // namespace

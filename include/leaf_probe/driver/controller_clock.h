@@ -14,15 +14,17 @@
 
 #include <cstddef>
 #include <deque>
+#include <optional>
 
 namespace leaf_probe {
 
 class ControllerClock {
  public:
   struct SimConfig {
-    // Samples of the last window_s controller seconds; their `quantile` is the target offset. Measured on this machine
-    // (mockup job, time scale 4, load 11): 57 % of samples at the true offset, 41 % below it (/clock 1-8 ticks late),
-    // 1.6 % above it (backlogged packets), in bursts. A long window and a middle-high quantile sit on the true level.
+    // Samples of the last window_s controller seconds; their `quantile` is the target offset. Measured from the driver
+    // on this machine (mockup job, time scale 4, load ~20): only 5 % of samples at the true offset, the mode one tick
+    // (8 ms) below it (/clock 1-9 ticks late), backlogged packets above it in bursts. So an estimate sits about a tick
+    // early; a controller that declares its clock epoch (setDeclaredEpoch) is mapped exactly instead.
     double window_s = 30.0;
     double quantile = 0.75;
     double learn_s = 2.0;        // until the window spans this long, the offset follows the target freely
@@ -40,6 +42,10 @@ class ControllerClock {
   /// Under simulated time the local clock is the controller's own (/clock), which reaches us by another route than
   /// the state packets; see the class comment.
   void setLocalClockFromController(bool from_controller);
+  /// When the local clock is the controller's own and the controller declares the epoch (local = epoch + controller
+  /// time, as the fake controller does for /clock), the mapping is exact and nothing is estimated.
+  void setDeclaredEpoch(std::optional<double> epoch_s) { declared_epoch_s_ = epoch_s; }
+  bool epochDeclared() const { return declared_epoch_s_.has_value(); }
   double offset_s() const { return offset_s_; }
   /// Window quantile minus the offset in use (simulated clock): how far the recent samples disagree with the stamps.
   double disagreement_s() const { return disagreement_s_; }
@@ -56,6 +62,7 @@ class ControllerClock {
   double last_controller_s_ = 0.0;
   bool valid_ = false;
   bool local_from_controller_ = false;
+  std::optional<double> declared_epoch_s_;
   // Simulated clock: (controller time, sample) in arrival order.
   std::deque<std::pair<double, double>> window_;
   double disagreement_s_ = 0.0;

@@ -79,6 +79,8 @@ class UrDriverNode {
 
   ControllerClock clock_;  // controller time -> ROS time (state thread only)
   size_t clock_jumps_seen_ = 0;
+  std::string clock_epoch_param_;      // sim only: parameter holding the controller's clock epoch ("" : estimate)
+  double clock_epoch_next_try_s_ = 0;  // wall time of the next look-up while it is missing
 };
 
 }  // namespace leaf_probe
