@@ -95,6 +95,7 @@ UrDriverNode::UrDriverNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : updater_
     if (port < 1 || port > 65535) throw std::runtime_error("port " + std::to_string(port) + " is not a TCP port");
   }
   overrideParam(pnh, "stale_after_s", config_.stale_after_s);
+  pnh.param<std::string>("clock_epoch_param", clock_epoch_param_, "");
   overrideParam(pnh, "receive_timeout_s", c.receive_timeout_s);
   if (!(c.receive_timeout_s > 0.0)) throw std::runtime_error("~receive_timeout_s must be positive");
   overrideParam(pnh, "joint_speed_rad_s", config_.motion.joint_speed_rad_s);
@@ -183,7 +184,30 @@ void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*rece
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
   clock_.setLocalClockFromController(ros::Time::isSimTime());
+  if (ros::Time::isSimTime() && !clock_epoch_param_.empty() && !clock_.epochDeclared() &&
+      ros::WallTime::now().toSec() >= clock_epoch_next_try_s_) {
+    double epoch = 0.0;
+    if (ros::param::get(clock_epoch_param_, epoch)) {
+      clock_.setDeclaredEpoch(epoch);
+      ROS_INFO_STREAM("ur_driver: simulated clock = controller time + " << std::fixed << epoch << " s (from "
+                                                                        << clock_epoch_param_ << ")");
+    } else {
+      clock_epoch_next_try_s_ = ros::WallTime::now().toSec() + 1.0;
+      ROS_WARN_STREAM_THROTTLE(5.0, "ur_driver: no " << clock_epoch_param_ << " yet; estimating the clock offset");
+    }
+  }
   const double stamp = clock_.map(state.controller_time_s, now.toSec());
+  if (clock_.offsetJumps() != clock_jumps_seen_) {
+    clock_jumps_seen_ = clock_.offsetJumps();
+    ROS_WARN_STREAM(
+        "ur_driver: controller clock offset re-learnt (controller restarted or its clock moved); "
+        "joint_states stamps now controller time + "
+        << clock_.offset_s() << " s");
+  } else if (std::abs(clock_.disagreement_s()) > 0.02) {
+    ROS_WARN_STREAM_THROTTLE(5.0, "ur_driver: recent state packets disagree with the stamp offset by "
+                                      << 1e3 * clock_.disagreement_s()
+                                      << " ms (a backlog of state packets or of /clock); stamps keep the offset");
+  }
   sensor_msgs::JointState msg;
   msg.header.stamp = ros::Time(std::max(0.0, stamp));
   msg.name = joint_names_;
