@@ -105,6 +105,13 @@ Result<MountCalibrationFile> loadMountCalibration(const std::string& path, const
   r.read("iterations", c.iterations, 0, 100000);
   r.read("planes", c.planes, 0, 100000);
   r.read("points", c.points, 0, 2000000000);
+  if (r.has("time_offset_s")) {
+    double offset = 0.0;
+    r.read("time_offset_s", offset, -1.0, 1.0);
+    c.time_offset_s = offset;
+  }
+  r.read("time_offset_se_s", c.time_offset_se_s, 0.0, 1.0);
+  r.read("sweeps", c.sweeps, 0, 100000);
   r.read("method", c.method);
   r.read("source", c.source);
   if (c.parent != "flange") r.fail("parent", "must be 'flange' (DH frame 6)");
@@ -144,6 +151,12 @@ Status writeMountCalibration(const MountCalibrationFile& c, const std::string& s
        << "  planes: " << c.planes << "\n"
        << "  lines: " << c.samples << "\n"
        << "  points: " << c.points << "\n";
+    if (c.time_offset_s) {
+      os << std::setprecision(6) << "  time_offset_s: " << *c.time_offset_s << "\n"
+         << "  time_offset_se_s: " << c.time_offset_se_s << "\n"
+         << "  sweeps: " << c.sweeps << "\n"
+         << std::setprecision(4);
+    }
   } else {
     os << "  residual_mm: " << c.residual_mm << "\n"
        << "  residual_deg: " << c.residual_deg << "\n"
@@ -152,6 +165,13 @@ Status writeMountCalibration(const MountCalibrationFile& c, const std::string& s
   os << "  method: " << quoted(c.method) << "\n"
      << "  source: " << quoted(c.source) << "\n";
   return writeFile(path, os.str());
+}
+
+Result<double> profilometerTimeOffset(const std::string& dir) {
+  if (dir == "cad" || dir.empty()) return 0.0;
+  auto file = loadMountCalibration(dir + "/" + kProfilometerCalibrationFile, "profilometer");
+  if (!file) return Error{"calibration: " + file.error()};
+  return file->time_offset_s.value_or(0.0);
 }
 
 std::string farFromCadWarning(const std::string& what, const Isometry& result, const Isometry& cad) {

@@ -1,8 +1,10 @@
 #include "leaf_probe/calibration/calibration_session.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -41,6 +43,60 @@ Status writeText(const std::string& path, const std::string& text) {
   if (!os) return Error{path + ": cannot write"};
   os << text;
   if (!os) return Error{path + ": write failed"};
+  return Status::Ok();
+}
+
+/// Rows of a numeric CSV with a fixed header: the first column is the sweep index (< sweeps), then `columns` numbers.
+Status readSweepCsv(const std::string& path, const std::string& header, size_t columns, size_t sweeps,
+                    const std::function<void(size_t, const std::vector<double>&)>& row_fn) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": missing (the session lists sweeps)"};
+  std::string row;
+  std::getline(in, row);
+  if (row != header) return Error{path + ": the header must be " + header};
+  std::vector<double> values(columns);
+  for (int n = 2; std::getline(in, row); ++n) {
+    if (row.empty()) continue;
+    std::istringstream is(row);
+    long sweep = -1;
+    char c = 0;
+    is >> sweep;
+    bool ok = static_cast<bool>(is) && sweep >= 0 && sweep < static_cast<long>(sweeps);
+    for (size_t k = 0; ok && k < columns; ++k) {
+      is >> c >> values[k];
+      ok = static_cast<bool>(is) && c == ',' && std::isfinite(values[k]);
+    }
+    if (!ok) {
+      return Error{path + ":" + std::to_string(n) + ": malformed row (" + header + ", finite, a sweep of " +
+                   std::to_string(sweeps) + ")"};
+    }
+    row_fn(static_cast<size_t>(sweep), values);
+  }
+  return Status::Ok();
+}
+
+Status readSweepFiles(const std::string& dir, std::vector<CalibrationSweep>& sweeps) {
+  auto lines = readSweepCsv(dir + "/" + kProfilometerSweepLinesFile, "sweep,stamp_s,x_m,z_m", 3, sweeps.size(),
+                            [&](size_t i, const std::vector<double>& v) {
+                              auto& l = sweeps[i].lines;
+                              if (l.empty() || l.back().stamp_s != v[0]) l.push_back({v[0], {}});
+                              l.back().points.emplace_back(v[1], 0.0, v[2]);
+                            });
+  if (!lines) return lines;
+  auto poses = readSweepCsv(dir + "/" + kProfilometerSweepPosesFile, "sweep,stamp_s,x_m,y_m,z_m,qx,qy,qz,qw", 8,
+                            sweeps.size(), [&](size_t i, const std::vector<double>& v) {
+                              StampedFlangePose p;
+                              p.stamp_s = v[0];
+                              p.T_base_flange.translation() = Eigen::Vector3d(v[1], v[2], v[3]);
+                              p.T_base_flange.linear() =
+                                  Eigen::Quaterniond(v[7], v[4], v[5], v[6]).normalized().toRotationMatrix();
+                              sweeps[i].poses.push_back(p);
+                            });
+  if (!poses) return poses;
+  for (auto& sweep : sweeps) {
+    std::stable_sort(sweep.poses.begin(), sweep.poses.end(),
+                     [](const StampedFlangePose& a, const StampedFlangePose& b) { return a.stamp_s < b.stamp_s; });
+  }
   return Status::Ok();
 }
 
@@ -139,6 +195,27 @@ Status writeProfilometerSession(const std::string& dir, const ProfilometerSessio
       ++line;
     }
   }
+  if (!s.sweeps.empty()) {
+    std::ostringstream lines, poses;
+    lines << "sweep,stamp_s,x_m,z_m\n" << std::setprecision(12);
+    poses << "sweep,stamp_s,x_m,y_m,z_m,qx,qy,qz,qw\n" << std::setprecision(12);
+    yaml << "  sweeps:\n";
+    for (size_t i = 0; i < s.sweeps.size(); ++i) {
+      const CalibrationSweep& sweep = s.sweeps[i];
+      yaml << "    - {plate: " << sweep.plate << "}\n";
+      for (const TimedProfileLine& l : sweep.lines) {
+        for (const auto& p : l.points) lines << i << "," << l.stamp_s << "," << p.x() << "," << p.z() << "\n";
+      }
+      for (const StampedFlangePose& p : sweep.poses) {
+        const Eigen::Quaterniond q(p.T_base_flange.linear());
+        const Eigen::Vector3d t = p.T_base_flange.translation();
+        poses << i << "," << p.stamp_s << "," << t.x() << "," << t.y() << "," << t.z() << "," << q.x() << "," << q.y()
+              << "," << q.z() << "," << q.w() << "\n";
+      }
+    }
+    if (auto st = writeText(dir + "/" + kProfilometerSweepLinesFile, lines.str()); !st) return st;
+    if (auto st = writeText(dir + "/" + kProfilometerSweepPosesFile, poses.str()); !st) return st;
+  }
   if (auto st = writeText(dir + "/" + kProfilometerSessionFile, yaml.str()); !st) return st;
   return writeText(dir + "/" + kProfilometerPointsFile, csv.str());
 }
@@ -167,7 +244,20 @@ Result<ProfilometerSession> readProfilometerSession(const std::string& dir) {
     lines.emplace_back(plate, readXyzQuaternionPose(p));
     if (auto st = p.finish(); !st) return Error{st.error()};
   }
+  const YAML::Node sweeps = r.raw("sweeps");
+  for (size_t i = 0; sweeps && sweeps.IsSequence() && i < sweeps.size(); ++i) {
+    YamlReader p(sweeps[i], path, "profilometer_session.sweeps[" + std::to_string(i) + "]");
+    CalibrationSweep sweep;
+    if (!p.has("plate")) p.fail("plate", "is missing");
+    p.read("plate", sweep.plate, 0, 10000);
+    if (auto st = p.finish(); !st) return Error{st.error()};
+    s.sweeps.push_back(std::move(sweep));
+  }
+  if (sweeps && !sweeps.IsSequence()) r.fail("sweeps", "must be a list of {plate}");
   if (auto st = r.finish(); !st) return Error{st.error()};
+  if (!s.sweeps.empty()) {
+    if (auto st = readSweepFiles(dir, s.sweeps); !st) return Error{st.error()};
+  }
   std::vector<std::vector<Eigen::Vector3d>> points(lines.size());
   std::ifstream in(points_path);
   std::string row;
@@ -264,6 +354,17 @@ Result<ProfilometerSolution> solveProfilometerSession(const std::string& dir) {
   s.file.points = result->points;
   s.file.method = "planar constraints (Carlson et al. 2015): PCA planes + least squares, SO(3) projection";
   s.file.source = "calibrate_profilometer --session " + dir;
+  if (!session->sweeps.empty()) {
+    // The start delay with the mount just found (the static lines do not depend on it).
+    auto offset = calibrateProfilometerTimeOffset(session->sweeps, result->T_flange_scanner);
+    if (!offset) return Error{offset.error() + " (session " + dir + ")"};
+    s.time_offset = *offset;
+    s.file.time_offset_s = offset->time_offset_s;
+    s.file.time_offset_se_s = offset->standard_error_s;
+    s.file.sweeps = offset->sweeps;
+    s.file.method += "; time offset: moving sweeps on one plane per plate";
+    for (const std::string& w : offset->warnings) s.result.warnings.push_back("time offset: " + w);
+  }
   return s;
 }
 

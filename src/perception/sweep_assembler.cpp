@@ -282,7 +282,8 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   raw->reserve(order.size() * (profiles[order.front()].points.size() + 1));
   for (size_t idx : order) {
     const ScanProfile& profile = profiles[idx];
-    const double t = static_cast<double>(profile.line_index) * period_s;  // t = (n - 1) / f
+    // t = (n - 1) / f, plus the calibrated start delay
+    const double t = static_cast<double>(profile.line_index) * period_s + config_.time_offset_s;
     if (t > t_end + period_s) ++after_end;
     Isometry T_base_flange = motion.T_base_flange_start;
     T_base_flange.pretranslate(sweepDisplacement(motion, t) * direction);
@@ -325,7 +326,8 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   raw->reserve(order.size() * (profiles[order.front()].points.size() + 1));
   for (size_t idx : order) {
     const ScanProfile& profile = profiles[idx];
-    auto T_base_flange = interpolatePose(sorted_poses, profile.stamp_s, config_.max_pose_extrapolation_s);
+    auto T_base_flange =
+        interpolatePose(sorted_poses, profile.stamp_s + config_.time_offset_s, config_.max_pose_extrapolation_s);
     if (!T_base_flange || !std::isfinite(profile.stamp_s)) {
       ++outside;
       continue;

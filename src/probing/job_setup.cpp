@@ -179,6 +179,11 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   if (!sweep) return Error{sweep.error()};
   setup.sweep = *sweep;
   setup.sweep.T_flange_scanner = setup.frames.T_flange_profilometer;  // the calibration, not the truth
+  if (auto offset = profilometerTimeOffset(calibration_dir); !offset) {
+    return Error{offset.error()};
+  } else {
+    setup.sweep.time_offset_s = *offset;  // the profilometer's calibrated start delay (0 when not calibrated)
+  }
   setup.job.scan_voxel_size_m = setup.sweep.voxel_size_m;
   setup.assembler = std::make_unique<SweepAssembler>(setup.sweep);
   auto leaf = loadSection<LeafSegmenterConfig>(dir + "/perception.yaml", "leaf_segmentation", &loadLeafSegmenterConfig);

@@ -77,6 +77,65 @@ void say(const CalibrationRoutineSetup& setup, const std::string& text) {
   if (setup.progress) setup.progress(text);
 }
 
+/// A sweep across plate k there and back at the job's speed, the scanner looking at the plate (aimed with the CAD
+/// mount), its line across the sweep; the lines as the profilometer stamped them and the flange poses of the joint
+/// states the controller reported meanwhile.
+Result<std::vector<CalibrationSweep>> recordSweepPair(SimulatedChamber& chamber, const CalibrationRoutineSetup& setup,
+                                                      const CalibrationRoutineConfig& c, const UrKinematics& kinematics,
+                                                      const Isometry& T_plate, const CalibrationMotionCheck* check,
+                                                      int k) {
+  const Eigen::Vector3d n = T_plate.linear().col(2);
+  const double cross = c.sweep_cross_deg * kDegToRad;
+  for (int attempt = 0; attempt < kMaxTriesPerPose; ++attempt) {
+    const double heading = (40.0 * k + 29.0 * attempt) * kDegToRad;
+    const Eigen::Vector3d t = T_plate.linear() * Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
+    const Eigen::Vector3d d = std::cos(cross) * t + std::sin(cross) * n;
+    Isometry T_scanner = Isometry::Identity();
+    T_scanner.linear().col(2) = -n;
+    T_scanner.linear().col(0) = n.cross(t).normalized();
+    T_scanner.linear().col(1) = T_scanner.linear().col(2).cross(T_scanner.linear().col(0));
+    T_scanner.translation() = T_plate.translation() + c.scan_range_m * n - 0.5 * c.sweep_length_m * d;
+    const Isometry T_start = T_scanner * setup.cad.T_flange_profilometer.inverse();
+    Isometry T_end = T_start;
+    T_end.pretranslate(c.sweep_length_m * d);
+    // Both ends reachable on one IK branch, the start reached by a checked move.
+    if (!kinematics.inverse(T_end, setup.limits)) continue;
+    if (!moveTo(chamber, kinematics, setup.limits, T_start, check, setup.start)) continue;
+    std::vector<CalibrationSweep> out;
+    bool ok = true;
+    for (int direction : {+1, -1}) {
+      SweepMotion motion;
+      motion.T_base_flange_start = direction > 0 ? T_start : T_end;
+      motion.direction_base = direction * d;
+      motion.length_m = c.sweep_length_m;
+      motion.speed_mps = c.sweep_speed_mps;
+      motion.accel_mps2 = motion.decel_mps2 = c.sweep_accel_mps2;
+      auto profiles = chamber.sweep(motion);
+      if (!profiles) {
+        ok = false;
+        break;
+      }
+      CalibrationSweep sweep;
+      sweep.plate = k;
+      for (const StampedJoints& state : chamber.sweepJointStates()) {
+        sweep.poses.push_back({state.stamp_s, kinematics.forward(state.q)});
+      }
+      for (size_t j = 0; j < profiles->size(); j += static_cast<size_t>(c.sweep_line_stride)) {
+        TimedProfileLine line;
+        line.stamp_s = (*profiles)[j].stamp_s;
+        const auto& points = (*profiles)[j].points;
+        for (size_t i = 0; i < points.size(); i += static_cast<size_t>(c.sweep_point_stride)) {
+          if (points[i].allFinite()) line.points.push_back(points[i].cast<double>());
+        }
+        if (!line.points.empty()) sweep.lines.push_back(std::move(line));
+      }
+      out.push_back(std::move(sweep));
+    }
+    if (ok) return out;
+  }
+  return Error{"profilometer routine: no reachable sweep across plate pose " + std::to_string(k)};
+}
+
 }  // namespace
 
 CalibrationRoutineConfig::CalibrationRoutineConfig() {
@@ -318,11 +377,16 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
                      std::to_string(j)};
       }
     }
+    if (k < c.time_offset_plates) {
+      auto sweeps = recordSweepPair(**chamber, setup, c, kinematics, T_plate, check ? &*check : nullptr, k);
+      if (!sweeps) return Error{sweeps.error()};
+      for (CalibrationSweep& sweep : *sweeps) session.sweeps.push_back(std::move(sweep));
+    }
     q = (*chamber)->trueJoints() + setup.world.encoder_offset_rad;
     session.plates.push_back(std::move(plate));
   }
-  say(setup,
-      "profilometer: " + std::to_string(c.plates) + " plate poses x " + std::to_string(c.lines_per_plate) + " lines");
+  say(setup, "profilometer: " + std::to_string(c.plates) + " plate poses x " + std::to_string(c.lines_per_plate) +
+                 " lines, " + std::to_string(session.sweeps.size()) + " sweeps for the time offset");
   return writeProfilometerSession(dir, session);
 }
 
@@ -408,6 +472,18 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
           pr_mm, pr_deg, translationError(cad->T_flange_profilometer, w.T_flange_profilometer) * 1e3,
           rotationErrorDeg(cad->T_flange_profilometer, w.T_flange_profilometer), prof->result.solver_iterations,
           rms_mm);
+  // The start delay: the world's against the calibrated one (uncalibrated: 0).
+  const double offset_s = prof->time_offset ? prof->time_offset->time_offset_s : 0.0;
+  const double offset_error_s = offset_s - w.profilometer_start_delay_s;
+  if (prof->time_offset) {
+    appendf(report.table,
+            "%-14s %9.4f ms %12s %9.4f ms %12s  %.4f ms (SE %.4f ms, world %.4f ms, jitter %.3f ms), %d sweeps, RMS "
+            "%.4f -> %.4f mm\n",
+            "start delay", offset_error_s * 1e3, "-", -w.profilometer_start_delay_s * 1e3, "-", offset_s * 1e3,
+            prof->time_offset->standard_error_s * 1e3, w.profilometer_start_delay_s * 1e3,
+            w.profilometer_jitter_s * 1e3, prof->time_offset->sweeps, prof->time_offset->rms_zero_m * 1e3,
+            prof->time_offset->rms_m * 1e3);
+  }
 
   std::ofstream json(out_dir + "/calibration_report.json");
   json << "{\"tcp\": {\"error_mm\": " << tcp_mm << ", \"cad_error_mm\": " << tcp_cad_mm << ", \"standard_error_mm\": ["
@@ -417,7 +493,11 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
        << ", \"residual_deg\": " << handeye->result.residual_deg << ", \"poses\": " << handeye->result.samples
        << "}, \"profilometer\": {\"error_mm\": " << pr_mm << ", \"error_deg\": " << pr_deg
        << ", \"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
-       << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines << "}}\n";
+       << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines
+       << ", \"time_offset_s\": " << offset_s << ", \"time_offset_error_s\": " << offset_error_s
+       << ", \"time_offset_standard_error_s\": "
+       << (prof->time_offset ? prof->time_offset->standard_error_s : 0.0)
+       << ", \"sweeps\": " << (prof->time_offset ? prof->time_offset->sweeps : 0) << "}}\n";
   if (!json) return Error{out_dir + "/calibration_report.json: write failed"};
   report.tcp = *tcp;
   report.handeye = *handeye;
@@ -428,6 +508,7 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
   report.handeye_error_deg = he_deg;
   report.profilometer_error_mm = pr_mm;
   report.profilometer_error_deg = pr_deg;
+  report.time_offset_error_s = offset_error_s;
   return report;
 }
 

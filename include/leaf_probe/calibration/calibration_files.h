@@ -4,11 +4,12 @@
 //   kinect_handeye.yaml  kinect_handeye: {parent, child, xyz_m, quaternion_xyzw, residual_mm, residual_deg,
 //                                          samples, method, source}
 //   profilometer.yaml    profilometer: {parent, child, xyz_m, quaternion_xyzw, rms_mm, iterations, planes,
-//                                       lines, points, source}
+//                                       lines, points, [time_offset_s, time_offset_se_s, sweeps], source}
 // Strict: unknown keys are errors, xyz_m / quaternion_xyzw / tip_in_flange_m are required; the quaternion must be
 // unit length (1e-6).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,11 @@ struct MountCalibrationFile {
   int iterations = 0;         ///< profilometer only
   int planes = 0;             ///< profilometer only
   int points = 0;             ///< profilometer only
+  /// Profilometer only: line stamps + this = when the line was taken, on the joint states' clock (absent: 0, not
+  /// calibrated); its standard error and the sweeps it came from.
+  std::optional<double> time_offset_s;
+  double time_offset_se_s = 0.0;
+  int sweeps = 0;
   std::string method;
   std::string source;
 };
@@ -61,6 +67,10 @@ Isometry readXyzQuaternionPose(YamlReader& r);
 Result<SensingUnitFrames> applyCalibration(const SensingUnitFrames& cad, const std::string& dir,
                                            std::vector<std::string>* used = nullptr,
                                            std::vector<std::string>* warnings = nullptr);
+
+/// The profilometer's calibrated time offset in `dir`/profilometer.yaml (0 when the file has none, or dir is "cad");
+/// errors name a malformed file.
+Result<double> profilometerTimeOffset(const std::string& dir);
 
 /// The URDF with the origins of the fixed joints to kinect2_ir_optical_frame, profilometer_optical_frame and
 /// probe_tip replaced by `frames` (so robot_state_publisher's tf carries the calibration). Checked by parsing the

@@ -8,9 +8,13 @@
 //   profilometer: profilometer_samples.yaml   profilometer_session: {initial: {xyz_m, quaternion_xyzw},
 //                                               lines: [{plate, xyz_m, quaternion_xyzw}, ...]}
 //                 + profilometer_points.csv   line,x_m,z_m   (valid points per line, profilometer_optical_frame)
+//                 optional, for the time offset (calibration/profilometer_time_offset.h): `sweeps: [{plate}, ...]`
+//                 in the yaml + profilometer_sweep_lines.csv  sweep,stamp_s,x_m,z_m (points of the moving lines)
+//                 + profilometer_sweep_poses.csv  sweep,stamp_s,x_m,y_m,z_m,qx,qy,qz,qw (reported flange poses)
 // Poses are the flange in base_link as the robot reported them. Readers are strict and name what is missing.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +23,7 @@
 #include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/calibration/handeye_calibration.h"
 #include "leaf_probe/calibration/profilometer_calibration.h"
+#include "leaf_probe/calibration/profilometer_time_offset.h"
 #include "leaf_probe/calibration/tcp_calibration.h"
 #include "leaf_probe/common/camera.h"
 
@@ -28,6 +33,8 @@ constexpr const char* kTcpSessionFile = "tcp_poses.yaml";
 constexpr const char* kHandEyeSessionFile = "handeye_samples.yaml";
 constexpr const char* kProfilometerSessionFile = "profilometer_samples.yaml";
 constexpr const char* kProfilometerPointsFile = "profilometer_points.csv";
+constexpr const char* kProfilometerSweepLinesFile = "profilometer_sweep_lines.csv";
+constexpr const char* kProfilometerSweepPosesFile = "profilometer_sweep_poses.csv";
 
 struct HandEyeSession {
   ChessboardSpec target;
@@ -39,6 +46,7 @@ struct HandEyeSession {
 struct ProfilometerSession {
   Isometry initial_T_flange_scanner = Isometry::Identity();  ///< the CAD guess
   std::vector<PlateObservation> plates;
+  std::vector<CalibrationSweep> sweeps;  ///< moving sweeps for the time offset (none: not calibrated)
 };
 
 Status writeTcpSession(const std::string& dir, const std::vector<Isometry>& T_base_flange);
@@ -63,6 +71,7 @@ struct HandEyeSolution {
 };
 struct ProfilometerSolution {
   ProfilometerCalibrationResult result;
+  std::optional<TimeOffsetResult> time_offset;  ///< when the session has sweeps
   MountCalibrationFile file;
 };
 

@@ -83,6 +83,10 @@ struct SweepAssemblerConfig {
   /// Lines this far outside the measured pose interval are dropped (measured_poses only).
   double max_pose_extrapolation_s = 0.005;
   Isometry T_flange_scanner = Isometry::Identity();
+  /// Profilometer time offset (start delay): a line stamped t (line index n) was taken at t + time_offset_s (Eq. 1:
+  /// at n / f + time_offset_s after the motion started). Not read from perception.yaml: the profilometer calibration
+  /// (config/calibration/profilometer.yaml, `time_offset_s`) sets it.
+  double time_offset_s = 0.0;
 };
 
 Result<SweepAssemblerConfig> loadSweepAssemblerConfig(const YAML::Node& node, const std::string& file);

@@ -51,6 +51,15 @@ struct CalibrationRoutineConfig {
   double plate_max_tilt_deg = 30.0;
   double scan_range_m = 0.30;
   double line_max_tilt_deg = 35.0;
+  // Profilometer time offset: on the first plates, a sweep there and back (the job's speed), crossing the plate at
+  // sweep_cross_deg (towards / away from it), every line_stride-th line and point_stride-th point recorded.
+  int time_offset_plates = 4;
+  double sweep_length_m = 0.12;
+  double sweep_speed_mps = 0.1;
+  double sweep_accel_mps2 = 0.5;
+  double sweep_cross_deg = 25.0;
+  int sweep_line_stride = 10;
+  int sweep_point_stride = 8;
   unsigned seed = 3;
 
   CalibrationRoutineConfig();
@@ -88,6 +97,7 @@ struct SimCalibrationReport {
   double tcp_error_mm = 0.0, tcp_cad_error_mm = 0.0;
   double handeye_error_mm = 0.0, handeye_error_deg = 0.0;
   double profilometer_error_mm = 0.0, profilometer_error_deg = 0.0;
+  double time_offset_error_s = 0.0;  ///< calibrated start delay minus the world's
   std::string table;
 };
 Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
