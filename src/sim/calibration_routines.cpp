@@ -495,8 +495,7 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
        << ", \"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
        << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines
        << ", \"time_offset_s\": " << offset_s << ", \"time_offset_error_s\": " << offset_error_s
-       << ", \"time_offset_standard_error_s\": "
-       << (prof->time_offset ? prof->time_offset->standard_error_s : 0.0)
+       << ", \"time_offset_standard_error_s\": " << (prof->time_offset ? prof->time_offset->standard_error_s : 0.0)
        << ", \"sweeps\": " << (prof->time_offset ? prof->time_offset->sweeps : 0) << "}}\n";
   if (!json) return Error{out_dir + "/calibration_report.json: write failed"};
   report.tcp = *tcp;

@@ -136,9 +136,8 @@ Isometry placeFace(const Isometry& nominal, const AccuracyPlacementConfig& place
 }
 
 /// Every orientation x repeats against `world`, the pipeline believing `belief`.
-AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingUnitFrames& belief,
-                         double time_offset_s, const std::vector<AccuracyOrientation>& orientations, int repeats,
-                         const std::string& what) {
+AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingUnitFrames& belief, double time_offset_s,
+                         const std::vector<AccuracyOrientation>& orientations, int repeats, const std::string& what) {
   AccuracyReport report;
   SweepAssemblerConfig sweep = c.setup.sweep;
   sweep.T_flange_scanner = belief.T_flange_profilometer;
@@ -331,8 +330,8 @@ Result<SimulatedAccuracyResult> runSimulatedAccuracy(const SimulatedAccuracyOpti
   c.say("accuracy: " + std::to_string(config->orientations.size()) + " orientations x " +
         std::to_string(config->repeats) + " repeats, probe " + config->probe + ", calibration " +
         (setup->calibration_files.empty() ? std::string("CAD values") : setup->calibration_files.front() + " ..."));
-  result.report =
-      runReport(c, *world, setup->frames, setup->sweep.time_offset_s, config->orientations, config->repeats, "accuracy");
+  result.report = runReport(c, *world, setup->frames, setup->sweep.time_offset_s, config->orientations, config->repeats,
+                            "accuracy");
   result.table = formatAccuracyTable(result.report);
   if (options.sources) {
     const SensingUnitFrames calibration = setup->frames;
@@ -345,9 +344,8 @@ Result<SimulatedAccuracyResult> runSimulatedAccuracy(const SimulatedAccuracyOpti
       const WorldConfig w = worldWith(s, *world, setup->cad_frames, setup->job);
       // The calibrated start delay belongs to the timing source (as the mounts to theirs).
       const double offset = (s == Source::kTiming || s == Source::kAll) ? setup->sweep.time_offset_s : 0.0;
-      row.calibrated = runReport(c, w, beliefWith(s, true, setup->cad_frames, calibration), offset,
-                                 source_orientations, options.sources_repeats,
-                                 std::string("source ") + row.source + " (calibrated)");
+      row.calibrated = runReport(c, w, beliefWith(s, true, setup->cad_frames, calibration), offset, source_orientations,
+                                 options.sources_repeats, std::string("source ") + row.source + " (calibrated)");
       row.cad = runReport(c, w, beliefWith(s, false, setup->cad_frames, calibration), 0.0, source_orientations,
                           options.sources_repeats, std::string("source ") + row.source + " (CAD)");
       result.sources.push_back(std::move(row));

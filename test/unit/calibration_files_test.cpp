@@ -51,6 +51,20 @@ TEST_F(CalibrationFilesTest, MountFilesRoundTripAndOverrideTheCadFrames) {
   prof.T_parent_child = somePose().inverse();
   prof.iterations = 4;
   ASSERT_TRUE(writeMountCalibration(prof, "profilometer", dir_ + "/profilometer.yaml").ok());
+  // Without a time offset the file has none, and the job uses 0; with one it comes back.
+  auto no_offset = profilometerTimeOffset(dir_);
+  ASSERT_TRUE(no_offset.ok()) << no_offset.error();
+  EXPECT_EQ(*no_offset, 0.0);
+  prof.time_offset_s = 0.0041234;
+  prof.time_offset_se_s = 2e-6;
+  prof.sweeps = 8;
+  ASSERT_TRUE(writeMountCalibration(prof, "profilometer", dir_ + "/profilometer.yaml").ok());
+  auto offset = profilometerTimeOffset(dir_);
+  ASSERT_TRUE(offset.ok()) << offset.error();
+  EXPECT_NEAR(*offset, 0.0041234, 1e-9);
+  auto prof_back = loadMountCalibration(dir_ + "/profilometer.yaml", "profilometer");
+  ASSERT_TRUE(prof_back.ok()) << prof_back.error();
+  EXPECT_EQ(prof_back->sweeps, 8);
 
   SensingUnitFrames cad;
   std::vector<std::string> used, warnings;
@@ -125,6 +139,34 @@ TEST_F(CalibrationFilesTest, SessionsRoundTripAndNameWhatIsMissing) {
   ASSERT_EQ(back->plates.size(), 2u);
   ASSERT_EQ(back->plates[1].lines.size(), 1u);
   EXPECT_NEAR(back->plates[1].lines[0].points[1].z(), 0.31, 1e-9);
+  EXPECT_TRUE(back->sweeps.empty());
+
+  // Sweeps for the time offset: lines grouped by stamp, poses sorted by stamp.
+  CalibrationSweep sweep;
+  sweep.plate = 1;
+  sweep.lines = {{0.25, {Eigen::Vector3d(0.01, 0, 0.3), Eigen::Vector3d(0.02, 0, 0.29)}},
+                 {0.255, {Eigen::Vector3d(0.0, 0, 0.31)}}};
+  sweep.poses = {{0.2, somePose()}, {0.3, somePose().inverse()}};
+  s.sweeps = {sweep, sweep};
+  ASSERT_TRUE(writeProfilometerSession(dir_ + "/prof", s).ok());
+  auto with_sweeps = readProfilometerSession(dir_ + "/prof");
+  ASSERT_TRUE(with_sweeps.ok()) << with_sweeps.error();
+  ASSERT_EQ(with_sweeps->sweeps.size(), 2u);
+  ASSERT_EQ(with_sweeps->sweeps[1].lines.size(), 2u);
+  EXPECT_EQ(with_sweeps->sweeps[1].lines[0].points.size(), 2u);
+  EXPECT_NEAR(with_sweeps->sweeps[1].lines[1].stamp_s, 0.255, 1e-12);
+  ASSERT_EQ(with_sweeps->sweeps[1].poses.size(), 2u);
+  EXPECT_LT(
+      (with_sweeps->sweeps[1].poses[1].T_base_flange.matrix() - somePose().inverse().matrix()).cwiseAbs().maxCoeff(),
+      1e-9);
+  std::ofstream(dir_ + "/prof/" + kProfilometerSweepPosesFile)
+      << "sweep,stamp_s,x_m,y_m,z_m,qx,qy,qz,qw\n7,0.1,0,0,0,0,0,0,1\n";
+  auto bad_sweep = readProfilometerSession(dir_ + "/prof");
+  ASSERT_FALSE(bad_sweep.ok());
+  EXPECT_NE(bad_sweep.error().find(std::string(kProfilometerSweepPosesFile) + ":2: malformed row"), std::string::npos)
+      << bad_sweep.error();
+  s.sweeps.clear();
+  ASSERT_TRUE(writeProfilometerSession(dir_ + "/prof", s).ok());
   fs::remove(dir_ + "/prof/" + kProfilometerPointsFile);
   auto no_points = readProfilometerSession(dir_ + "/prof");
   ASSERT_FALSE(no_points.ok());

@@ -41,6 +41,8 @@ class CalibrationRoutinesTest : public ::testing::Test {
         cad->T_flange_profilometer * poseFromXyzRpy({-0.0024, 0.0031, 0.0027}, {0.35 * kDeg, 0.4 * kDeg, 0.5 * kDeg});
     w.encoder_offset_rad << -4e-5, 5e-5, -3e-5, 6e-5, -5e-5, 4e-5;
     w.encoder_noise_rad = 2e-5;
+    w.profilometer_start_delay_s = -0.0065;  // the lines stamped late (the shipped world: 4 ms early)
+    w.profilometer_jitter_s = 0.0003;
     w.seed = 19;
     config_.seed = 11;
   }
@@ -80,6 +82,12 @@ TEST_F(CalibrationRoutinesTest, ProfilometerWithinThreeTenthsOfAMillimetreAndATe
   EXPECT_LE(rotationErrorDeg(s->result.T_flange_scanner, setup_.world.T_flange_profilometer), 0.1);
   // The CAD guess was worse than the result by far.
   EXPECT_GT(s->result.iterations.front().rms_m, 3.0 * s->result.iterations.back().rms_m);
+  // The start delay from the sweeps there and back, within a tenth of a millisecond (0.01 mm at 0.1 m/s).
+  ASSERT_TRUE(s->time_offset.has_value());
+  EXPECT_EQ(s->time_offset->sweeps, 2 * config_.time_offset_plates);
+  EXPECT_NEAR(s->time_offset->time_offset_s, setup_.world.profilometer_start_delay_s, 1e-4);
+  ASSERT_TRUE(s->file.time_offset_s.has_value());
+  EXPECT_EQ(*s->file.time_offset_s, s->time_offset->time_offset_s);
 }
 
 }  // namespace

@@ -189,6 +189,38 @@ TEST(SweepAssembler, MeasuredPosesGiveTheSameCloud) {
               0.01 * reference->cloud->size());
 }
 
+TEST(SweepAssembler, TheCalibratedTimeOffsetPlacesLinesWhereTheyWereTaken) {
+  // One line stamped 0.5 s into the sweep but taken 4 ms later: both placements put it at the pose of 0.504 s.
+  SweepAssemblerConfig config = testConfig();
+  config.time_offset_s = 0.004;
+  const SweepMotion motion = testMotion();
+  ScanProfile line;
+  line.line_index = static_cast<int64_t>(0.5 * config.scan_rate_hz);
+  line.stamp_s = 0.5;
+  line.points = {Eigen::Vector3f(0.01f, 0.0f, 0.3f)};
+  const Eigen::Vector3d expected =
+      flangeAt(motion, 0.504) * config.T_flange_scanner * line.points.front().cast<double>();
+  std::vector<StampedPose> poses;
+  for (double t = 0.0; t < 1.4; t += 1.0 / 125.0) poses.push_back({t, flangeAt(motion, t)});
+  for (const char* placement : {"speed_profile", "measured_poses"}) {
+    config.placement = placement;
+    const SweepAssembler assembler(config);
+    const auto result = assembler.placement() == SweepPlacement::kSpeedProfile ? assembler.assemble({line}, motion)
+                                                                               : assembler.assemble({line}, poses);
+    ASSERT_TRUE(result.ok()) << result.error();
+    ASSERT_EQ(result->cloud->size(), 1u);
+    EXPECT_LT((result->cloud->front().getVector3fMap().cast<double>() - expected).norm(), 2e-6) << placement;
+    // Without the offset the point lies 0.4 mm back along the sweep (0.1 m/s).
+    SweepAssemblerConfig plain = config;
+    plain.time_offset_s = 0.0;
+    const SweepAssembler uncalibrated(plain);
+    const auto off = assembler.placement() == SweepPlacement::kSpeedProfile ? uncalibrated.assemble({line}, motion)
+                                                                            : uncalibrated.assemble({line}, poses);
+    ASSERT_TRUE(off.ok());
+    EXPECT_GT((off->cloud->front().getVector3fMap().cast<double>() - expected).norm(), 3e-4) << placement;
+  }
+}
+
 TEST(SweepAssembler, InvalidPointsAreDropped) {
   const Plane plane;
   const SweepAssemblerConfig config = testConfig();
