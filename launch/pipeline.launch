@@ -24,6 +24,7 @@
   </node>
   <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
+    <param name="calibration_dir" value="$(arg config_dir)/calibration"/>
   </node>
   <!-- The job's roadmap: the same planner.yaml, robot.yaml and size as probe_coordinator's prepareJob (the
        coordinator checks the hash); built once if missing, then kept in the roadmap cache. -->

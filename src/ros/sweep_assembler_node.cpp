@@ -7,6 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
@@ -46,6 +47,16 @@ SweepAssemblerNode::SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh
   pnh.param("base_frame", base_frame_, base_frame_);
   pnh.param("flange_frame", flange_frame_, flange_frame_);
   pnh.param("use_tf_scanner_transform", use_tf_scanner_transform_, use_tf_scanner_transform_);
+  // The profilometer's calibrated start delay (config/calibration/profilometer.yaml time_offset_s); none: 0.
+  std::string calibration_dir;
+  pnh.param("calibration_dir", calibration_dir, calibration_dir);
+  auto offset = profilometerTimeOffset(calibration_dir);
+  if (!offset) throw std::invalid_argument(offset.error());
+  config_.time_offset_s = *offset;
+  if (config_.time_offset_s != 0.0) {
+    ROS_INFO_STREAM("sweep_assembler: profilometer time offset " << config_.time_offset_s * 1e3 << " ms ("
+                                                                 << calibration_dir << ")");
+  }
   auto lines = doubleParam(pnh, "buffer_lines", static_cast<double>(buffer_lines_), 1.0, kMaxBufferLines);
   if (!lines) throw std::invalid_argument(lines.error());
   buffer_lines_ = static_cast<size_t>(*lines);
@@ -66,9 +77,11 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   std::vector<sensor_msgs::PointCloud2::ConstPtr> window;
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    // Lines taken in the window: a line stamped t was taken at t + time_offset_s.
     for (const auto& msg : buffer_) {
-      const bool after_start = msg->header.stamp >= request.start_stamp;
-      const bool before_end = request.end_stamp.isZero() || msg->header.stamp <= request.end_stamp;
+      const double taken_s = msg->header.stamp.toSec() + config_.time_offset_s;
+      const bool after_start = request.start_stamp.isZero() || taken_s >= request.start_stamp.toSec();
+      const bool before_end = request.end_stamp.isZero() || taken_s <= request.end_stamp.toSec();
       if (after_start && before_end) window.push_back(msg);
     }
   }
@@ -131,8 +144,14 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     size_t missing = 0;
     for (const auto& profile : profiles) {
       try {
-        const auto T = tf_buffer_.lookupTransform(base_frame_, flange_frame_, ros::Time(profile.stamp_s));
-        poses.push_back({profile.stamp_s, tf2::transformToEigen(T)});
+        // The flange where the line was taken (its stamp + the calibrated offset).
+        const double taken_s = profile.stamp_s + config.time_offset_s;
+        if (taken_s <= 0.0) {
+          ++missing;
+          continue;
+        }
+        const auto T = tf_buffer_.lookupTransform(base_frame_, flange_frame_, ros::Time(taken_s));
+        poses.push_back({taken_s, tf2::transformToEigen(T)});
       } catch (const tf2::TransformException&) {
         ++missing;
       }

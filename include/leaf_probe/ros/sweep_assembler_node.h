@@ -23,7 +23,8 @@ class SweepAssemblerNode {
  public:
   /// Parameters: ~config_file (default <package>/config/perception.yaml, section sweep_assembly), ~base_frame
   /// (base_link), ~flange_frame (flange), ~buffer_lines (40000 = 20 s at 2 kHz), ~use_tf_scanner_transform (true:
-  /// T_flange_scanner from tf when available, else the config's).
+  /// T_flange_scanner from tf when available, else the config's), ~calibration_dir (the profilometer's time offset
+  /// from its profilometer.yaml; empty: none).
   SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
