@@ -21,6 +21,7 @@
   <arg name="world_truth" default="" doc="simulation only: a config/sim.yaml to compare the results with"/>
   <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
   <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
+  <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
   <arg name="start_driver" default="true"/>
 
   <include if="$(arg start_driver)" file="$(find leaf_probe)/launch/ur_driver.launch">
@@ -40,6 +41,7 @@
     <param name="world_truth" value="$(arg world_truth)"/>
     <param name="handeye_poses" value="$(arg handeye_poses)"/>
     <param name="lines_per_plate" value="$(arg lines_per_plate)"/>
+    <param name="time_offset_plates" value="$(arg time_offset_plates)"/>
     <param name="execute_action" value="execute_path"/>
   </node>
 </launch>

@@ -15,6 +15,7 @@
   <arg name="tcp_taught_file" default=""/>
   <arg name="handeye_poses" default="0"/>
   <arg name="lines_per_plate" default="0"/>
+  <arg name="time_offset_plates" default="-1"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find leaf_probe)/launch/sim_hardware.launch">
@@ -37,5 +38,6 @@
     <arg name="world_truth" value="$(find leaf_probe)/config/sim.yaml"/>
     <arg name="handeye_poses" value="$(arg handeye_poses)"/>
     <arg name="lines_per_plate" value="$(arg lines_per_plate)"/>
+    <arg name="time_offset_plates" value="$(arg time_offset_plates)"/>
   </include>
 </launch>

@@ -1,5 +1,6 @@
 #include "leaf_probe/calibration/guided_routine.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -100,6 +101,121 @@ std::optional<JointVector> validSolution(const GuidedRoutineContext& c, const Ur
   return nearestSolution(free, reference);
 }
 
+/// Time from the start at which a trapezoidal profile (symmetric acceleration) has covered s of length.
+double timeAtDisplacement(double s, double length, double speed, double accel) {
+  const double ramp = speed * speed / (2.0 * accel);
+  if (2.0 * ramp > length) {
+    const double half = length / 2.0, peak_t = std::sqrt(2.0 * half / accel);
+    return s <= half ? std::sqrt(2.0 * s / accel) : 2.0 * peak_t - std::sqrt(2.0 * std::max(0.0, length - s) / accel);
+  }
+  const double cruise_end = length - ramp;
+  if (s <= ramp) return std::sqrt(2.0 * s / accel);
+  if (s <= cruise_end) return speed / accel + (s - ramp) / speed;
+  return speed / accel + (cruise_end - ramp) / speed + speed / accel -
+         std::sqrt(2.0 * std::max(0.0, length - s) / accel);
+}
+
+constexpr double kSweepStepM = 0.005;          // joint waypoints along a calibration sweep
+constexpr double kMaxSweepJointStepRad = 0.2;  // a larger step between them is a branch switch
+
+/// The sweep's lines kept: every stride-th, its points on the plate (CAD mount, the pose at the stamp).
+CalibrationSweep keptSweep(const RecordedSweep& recorded, const GuidedRoutineContext& c,
+                           const GuidedRoutineConfig& config, const Isometry& T_plate, double radius, int plate) {
+  const UrKinematics kinematics;
+  CalibrationSweep sweep;
+  sweep.plate = plate;
+  for (const auto& [stamp, q] : recorded.joint_states) sweep.poses.push_back({stamp, kinematics.forward(q)});
+  std::stable_sort(sweep.poses.begin(), sweep.poses.end(),
+                   [](const StampedFlangePose& a, const StampedFlangePose& b) { return a.stamp_s < b.stamp_s; });
+  for (size_t j = 0; j < recorded.lines.size(); j += static_cast<size_t>(config.sweep_line_stride)) {
+    const TimedProfileLine& line = recorded.lines[j];
+    Isometry T_flange;
+    if (!interpolateFlangePose(sweep.poses, line.stamp_s, &T_flange)) continue;
+    const Isometry T_plate_scanner = T_plate.inverse() * T_flange * c.cad.T_flange_profilometer;
+    TimedProfileLine kept;
+    kept.stamp_s = line.stamp_s;
+    for (size_t i = 0; i < line.points.size(); i += static_cast<size_t>(config.sweep_point_stride)) {
+      const Eigen::Vector3d local = T_plate_scanner * line.points[i];
+      if (std::abs(local.z()) <= config.plane_tolerance_m && local.head<2>().norm() <= radius) {
+        kept.points.push_back(line.points[i]);
+      }
+    }
+    if (!kept.points.empty()) sweep.lines.push_back(std::move(kept));
+  }
+  return sweep;
+}
+
+/// A sweep there and back across plate k: reachable on one IK branch, every waypoint collision-free.
+Result<std::vector<CalibrationSweep>> guidedSweepPair(const GuidedRoutineContext& c, const GuidedRoutineConfig& config,
+                                                      const Isometry& T_plate, double radius, int k, int* rejected) {
+  const UrKinematics kinematics;
+  const Eigen::Vector3d n = T_plate.linear().col(2);
+  const double cross = config.sweep_cross_deg * kDegToRad;
+  const int steps = std::max(2, static_cast<int>(std::ceil(config.sweep_length_m / kSweepStepM)));
+  for (int attempt = 0; attempt < config.max_tries_per_pose; ++attempt) {
+    const double heading = (40.0 * k + 29.0 * attempt) * kDegToRad;
+    const Eigen::Vector3d t = T_plate.linear() * Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
+    const Eigen::Vector3d d = std::cos(cross) * t + std::sin(cross) * n;
+    Isometry T_scanner = Isometry::Identity();
+    T_scanner.linear().col(2) = -n;
+    T_scanner.linear().col(0) = n.cross(t).normalized();
+    T_scanner.linear().col(1) = T_scanner.linear().col(2).cross(T_scanner.linear().col(0));
+    T_scanner.translation() = T_plate.translation() + config.scan_range_m * n - 0.5 * config.sweep_length_m * d;
+    const Isometry T_start = T_scanner * c.cad.T_flange_profilometer.inverse();
+    auto now = c.rig->joints();
+    if (!now) return Error{now.error()};
+    const auto q_start = validSolution(c, kinematics, T_start, *now);
+    if (!q_start || !c.check->path(*now, *q_start, c.home)) {
+      ++*rejected;
+      continue;
+    }
+    CalibrationSweepMotion forward;
+    forward.T_base_flange_start = T_start;
+    forward.direction_base = d;
+    forward.length_m = config.sweep_length_m;
+    forward.speed_mps = config.sweep_speed_mps;
+    forward.accel_mps2 = config.sweep_accel_mps2;
+    forward.path = {*q_start};
+    forward.times_s = {0.0};
+    bool free = true;
+    for (int i = 1; i <= steps && free; ++i) {
+      const double s_m = config.sweep_length_m * i / steps;
+      Isometry T = T_start;
+      T.pretranslate(s_m * d);
+      auto solutions = kinematics.inverse(T, c.check->arm().limits());
+      if (!solutions || solutions->empty()) {
+        free = false;
+        break;
+      }
+      const JointVector q = *nearestSolution(*solutions, forward.path.back());
+      free = (q - forward.path.back()).cwiseAbs().maxCoeff() <= kMaxSweepJointStepRad && c.check->valid(q);
+      forward.path.push_back(q);
+      forward.times_s.push_back(
+          timeAtDisplacement(s_m, config.sweep_length_m, config.sweep_speed_mps, config.sweep_accel_mps2));
+    }
+    if (!free) {
+      ++*rejected;
+      continue;
+    }
+    if (auto s = moveChecked(c, *q_start); !s)
+      return Error{"profilometer sweep, plate " + std::to_string(k) + ": " + s.error()};
+    // Back along the same waypoints (the profile is symmetric: the same times).
+    CalibrationSweepMotion backward = forward;
+    backward.T_base_flange_start = kinematics.forward(forward.path.back());
+    backward.direction_base = -d;
+    std::reverse(backward.path.begin(), backward.path.end());
+    std::vector<CalibrationSweep> out;
+    for (const CalibrationSweepMotion* motion : {&forward, &backward}) {
+      auto recorded = c.rig->sweep(*motion);
+      if (!recorded) return Error{"profilometer sweep, plate " + std::to_string(k) + ": " + recorded.error()};
+      out.push_back(keptSweep(*recorded, c, config, T_plate, radius, k));
+    }
+    return out;
+  }
+  return Error{"profilometer routine: no reachable, collision-free sweep across plate " + std::to_string(k) + " (" +
+               std::to_string(*rejected) + " candidates rejected)"};
+}
+
 std::string fmt(double v, int digits = 3) {
   std::ostringstream os;
   os << std::fixed << std::setprecision(digits) << v;
@@ -183,6 +299,13 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   r.read("spot_offset_m", c.spot_offset_m, 0.0, 0.5);
   r.read("plane_tolerance_m", c.plane_tolerance_m, 0.001, 0.1);
   r.read("min_points_per_line", c.min_points_per_line, 20, 100000);
+  r.read("time_offset_plates", c.time_offset_plates, 0, 1000);
+  r.read("sweep_length_m", c.sweep_length_m, 0.02, 1.0);
+  r.read("sweep_speed_mps", c.sweep_speed_mps, 0.005, 1.0);
+  r.read("sweep_accel_mps2", c.sweep_accel_mps2, 0.01, 10.0);
+  r.read("sweep_cross_deg", c.sweep_cross_deg, 5.0, 60.0);
+  r.read("sweep_line_stride", c.sweep_line_stride, 1, 10000);
+  r.read("sweep_point_stride", c.sweep_point_stride, 1, 10000);
   r.read("tcp_approach_m", c.tcp_approach_m, 0.01, 0.3);
   r.read("clearance_m", c.clearance_m, 0.0, 0.2);
   r.read("obstacle_spacing_m", c.obstacle_spacing_m, 0.002, 0.1);
@@ -441,6 +564,11 @@ Status runGuidedProfilometer(const GuidedRoutineContext& c, const CalibrationFix
                      " (" + std::to_string(rejected) + " poses unreachable or in collision, " +
                      std::to_string(short_lines) + " lines off the plate)"};
       }
+    }
+    if (static_cast<int>(k) < config.time_offset_plates) {
+      auto sweeps = guidedSweepPair(c, config, T_plate, radius, static_cast<int>(k), &rejected);
+      if (!sweeps) return Error{sweeps.error()};
+      for (CalibrationSweep& sweep : *sweeps) session.sweeps.push_back(std::move(sweep));
     }
     say(c, "profilometer: plate " + std::to_string(k + 1) + "/" + std::to_string(fixture.plates.size()) + ", " +
                std::to_string(plate.lines.size()) + " lines");

@@ -174,7 +174,80 @@ class RosCalibrationRig : public CalibrationRig {
     return points;
   }
 
+  /// The straight line as a timed servoj path through ur_driver, the profiles and joint states recorded meanwhile
+  /// (from the first line after subscribing until settle_s after the driver reported the end).
+  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
+    if (!execute_->waitForServer(ros::Duration(wait_s_))) {
+      return Error{"the driver's action " + action_name_ + " is not available (is ur_driver running?)"};
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      recorded_ = RecordedSweep();
+      recording_ = true;
+    }
+    ros::Subscriber sub = sensors_.subscribe(profile_topic_, kSweepQueue, &RosCalibrationRig::onSweepProfile, this);
+    const auto stop = [this]() {
+      std::lock_guard<std::mutex> lock(mutex_);
+      recording_ = false;
+    };
+    const ros::WallTime first_deadline = ros::WallTime::now() + ros::WallDuration(wait_s_);
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!recorded_.lines.empty()) break;
+      }
+      if (!ros::ok() || ros::WallTime::now() > first_deadline) {
+        stop();
+        return Error{"no profile on " + profile_topic_ + " within " + std::to_string(wait_s_) + " s"};
+      }
+      ros::WallDuration(kPollS).sleep();
+    }
+    leaf_probe::ExecutePathGoal goal;
+    goal.mode = leaf_probe::ExecutePathGoal::MODE_SERVOJ;
+    goal.speed_scale = 1.0;
+    goal.trajectory.joint_names.assign(kJointNames.begin(), kJointNames.end());
+    for (size_t i = 0; i < motion.path.size(); ++i) {
+      addPoint(goal, motion.path[i]);
+      if (i < motion.times_s.size()) goal.trajectory.points.back().time_from_start = ros::Duration(motion.times_s[i]);
+    }
+    execute_->sendGoal(goal);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0 * wait_s_);
+    while (!execute_->waitForResult(ros::Duration(0.1))) {
+      if (!ros::ok() || ros::WallTime::now() > deadline) {
+        execute_->cancelGoal();
+        stop();
+        return Error{"ur_driver did not finish the sweep in time"};
+      }
+    }
+    const auto state = execute_->getState();
+    const auto result = execute_->getResult();
+    if (state != actionlib::SimpleClientGoalState::SUCCEEDED || !result || !result->success) {
+      stop();
+      return Error{"ur_driver: " + (result && !result->message.empty() ? result->message : state.toString())};
+    }
+    ros::Duration(settle_s_).sleep();  // the last lines are still on their way
+    stop();
+    stopped_at_ = ros::Time::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    return recorded_;
+  }
+
  private:
+  static constexpr uint32_t kSweepQueue = 4000;
+
+  void onSweepProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+    TimedProfileLine line;
+    line.stamp_s = msg->header.stamp.toSec();
+    if (msg->width * msg->height > 0) {
+      for (sensor_msgs::PointCloud2ConstIterator<float> x(*msg, "x"), y(*msg, "y"), z(*msg, "z"); x != x.end();
+           ++x, ++y, ++z) {
+        if (std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z)) line.points.emplace_back(*x, *y, *z);
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (recording_) recorded_.lines.push_back(std::move(line));
+  }
+
   static void addPoint(leaf_probe::ExecutePathGoal& goal, const JointVector& q) {
     trajectory_msgs::JointTrajectoryPoint point;
     point.positions.assign(q.data(), q.data() + kNumJoints);
@@ -210,6 +283,7 @@ class RosCalibrationRig : public CalibrationRig {
     std::lock_guard<std::mutex> lock(mutex_);
     joints_ = *q;
     joints_stamp_ = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
+    if (recording_) recorded_.joint_states.emplace_back(joints_stamp_.toSec(), *q);
   }
   void onIr(const sensor_msgs::Image::ConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -238,6 +312,8 @@ class RosCalibrationRig : public CalibrationRig {
   ros::Time joints_stamp_;
   sensor_msgs::Image::ConstPtr ir_;
   sensor_msgs::CameraInfo::ConstPtr info_;
+  bool recording_ = false;  // a sweep is being recorded (profiles and joint states)
+  RecordedSweep recorded_;
   sensor_msgs::PointCloud2::ConstPtr profile_;
   ros::Time stopped_at_;
 };
@@ -295,6 +371,7 @@ void CalibrationRoutineNode::setupDriver(ros::NodeHandle& nh, ros::NodeHandle& p
   int n = 0;
   if (pnh.getParam("handeye_poses", n) && n > 0) routine_.routine.handeye_poses = n;
   if (pnh.getParam("lines_per_plate", n) && n > 0) routine_.routine.lines_per_plate = n;
+  if (pnh.getParam("time_offset_plates", n) && n >= 0) routine_.routine.time_offset_plates = n;
   install_dir_ = stringParam(pnh, "install_dir", configDir() + "/calibration");
   tcp_taught_file_ = stringParam(pnh, "tcp_taught_file", out_dir_ + "/tcp_taught_joints.yaml");
   pnh.param("force", force_, false);
@@ -383,6 +460,15 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
          << " iterations, RMS " << rms_mm << " mm";
     json << "\"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
          << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines;
+    if (prof->time_offset) {
+      text << "; time offset " << prof->time_offset->time_offset_s * 1e3 << " ms (SE "
+           << prof->time_offset->standard_error_s * 1e3 << " ms, " << prof->time_offset->sweeps << " sweeps)";
+      json << ", \"time_offset_s\": " << prof->time_offset->time_offset_s
+           << ", \"sweeps\": " << prof->time_offset->sweeps;
+      if (truth_) {
+        json << ", \"time_offset_error_s\": " << prof->time_offset->time_offset_s - truth_->profilometer_start_delay_s;
+      }
+    }
     if (truth_) {
       const Isometry& X = prof->result.T_flange_scanner;
       const double mm = translationError(X, truth_->T_flange_profilometer) * 1e3;

@@ -41,7 +41,32 @@ class ChamberRig : public CalibrationRig {
     }
     return points;
   }
+  /// The chamber follows the line with its own controller profile; the rig hands back what the sensors stamped.
+  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
+    ++sweeps;
+    SweepMotion m;
+    m.T_base_flange_start = motion.T_base_flange_start;
+    m.direction_base = motion.direction_base;
+    m.length_m = motion.length_m;
+    m.speed_mps = motion.speed_mps;
+    m.accel_mps2 = m.decel_mps2 = motion.accel_mps2;
+    auto profiles = chamber_.sweep(m);
+    if (!profiles) return Error{profiles.error()};
+    RecordedSweep out;
+    for (const ScanProfile& p : *profiles) {
+      TimedProfileLine line;
+      line.stamp_s = p.stamp_s;
+      for (const Eigen::Vector3f& q : p.points) {
+        if (q.allFinite()) line.points.push_back(q.cast<double>());
+      }
+      out.lines.push_back(std::move(line));
+    }
+    for (const StampedJoints& state : chamber_.sweepJointStates())
+      out.joint_states.emplace_back(state.stamp_s, state.q);
+    return out;
+  }
   int moves = 0;
+  int sweeps = 0;
 
  private:
   SimulatedChamber& chamber_;
@@ -88,6 +113,8 @@ class GuidedRoutineTest : public ::testing::Test {
                                    poseFromXyzRpy({0.0028, -0.0021, -0.0033}, {-0.3 * kDeg, 0.45 * kDeg, -0.35 * kDeg});
     world_.encoder_offset_rad << 3e-5, -4e-5, 5e-5, -3e-5, 4e-5, -6e-5;
     world_.encoder_noise_rad = 2e-5;
+    world_.profilometer_start_delay_s = 0.0083;  // the shipped world: 4 ms
+    world_.profilometer_jitter_s = 0.0003;
     world_.seed = 31;
   }
   static void TearDownTestSuite() {
@@ -135,14 +162,22 @@ TEST_F(GuidedRoutineTest, ProfilometerThroughTheRigWithinTheIssueFigures) {
   ChamberRig rig(*sim);
   const CalibrationMotionCheck check(*arm_, fixtureSurfacePoints(file_.fixture, 0.01), 0.02);
   const std::string session = dir_ + "/profilometer";
-  ASSERT_TRUE(runGuidedProfilometer(context(rig, check), file_.fixture, file_.routine, session).ok());
+  GuidedRoutineConfig routine = file_.routine;
+  routine.time_offset_plates = 2;
+  auto status = runGuidedProfilometer(context(rig, check), file_.fixture, routine, session);
+  ASSERT_TRUE(status.ok()) << status.error();
   EXPECT_GE(rig.moves, 4 * file_.routine.lines_per_plate);
+  EXPECT_EQ(rig.sweeps, 4);
   auto s = solveProfilometerSession(session);
   ASSERT_TRUE(s.ok()) << s.error();
   EXPECT_EQ(s->result.planes, 4);
   EXPECT_LE(s->result.solver_iterations, 10);
   EXPECT_LE(translationError(s->result.T_flange_scanner, world_.T_flange_profilometer), 0.0003);
   EXPECT_LE(rotationErrorDeg(s->result.T_flange_scanner, world_.T_flange_profilometer), 0.1);
+  // The start delay from the sweeps there and back over two plates.
+  ASSERT_TRUE(s->time_offset.has_value());
+  EXPECT_EQ(s->time_offset->sweeps, 4);
+  EXPECT_NEAR(s->time_offset->time_offset_s, world_.profilometer_start_delay_s, 1e-4);
 }
 
 TEST_F(GuidedRoutineTest, HandEyeThroughTheRigWithinTheIssueFigures) {

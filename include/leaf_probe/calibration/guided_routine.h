@@ -63,6 +63,15 @@ struct GuidedRoutineConfig {
   double spot_offset_m = 0.03;       ///< the line's aim point within this of the plate centre (each axis)
   double plane_tolerance_m = 0.015;  ///< points farther from the plate's nominal plane (CAD mount) are dropped
   int min_points_per_line = 100;     ///< a line with fewer points on its plate is tried again elsewhere
+  // profilometer time offset: on the first time_offset_plates plates (0: none), a moving sweep there and back
+  // (calibration/profilometer_time_offset.h), crossing the plate at sweep_cross_deg, the scanner at scan_range_m
+  int time_offset_plates = 0;
+  double sweep_length_m = 0.12;
+  double sweep_speed_mps = 0.1;
+  double sweep_accel_mps2 = 0.5;
+  double sweep_cross_deg = 25.0;
+  int sweep_line_stride = 10;  ///< every n-th line of a sweep is recorded
+  int sweep_point_stride = 8;  ///< and every n-th point of it
   // TCP: taught poses are approached from this far above (base z); moves between them go 4 times as high
   double tcp_approach_m = 0.05;
   // motion
@@ -89,6 +98,23 @@ Isometry fixturePlatePose(const FixturePlate& plate);
 /// A rotation whose z axis is `z` and whose x axis is the base x (or y) projected, turned by `spin` about z.
 Eigen::Matrix3d calibrationFrameWithZ(const Eigen::Vector3d& z_axis, double spin_rad);
 
+/// A straight flange line at a speed (the job's trapezoidal profile): the joint waypoints along it (first = the
+/// current joints, on one IK branch, collision-checked) with their times from the start.
+struct CalibrationSweepMotion {
+  Isometry T_base_flange_start = Isometry::Identity();
+  Eigen::Vector3d direction_base = Eigen::Vector3d::UnitX();
+  double length_m = 0.12, speed_mps = 0.1, accel_mps2 = 0.5;
+  std::vector<JointVector> path;
+  std::vector<double> times_s;
+};
+
+/// What the rig recorded during a sweep: the profilometer's lines as stamped (valid points, profilometer frame)
+/// and the joint states the robot reported, stamped on the same clock.
+struct RecordedSweep {
+  std::vector<TimedProfileLine> lines;
+  std::vector<std::pair<double, JointVector>> joint_states;
+};
+
 /// What a routine needs from the robot and the sensors. Every call blocks until done or failed.
 class CalibrationRig {
  public:
@@ -102,6 +128,11 @@ class CalibrationRig {
   virtual Result<PinholeIntrinsics> irIntrinsics() = 0;
   /// One profilometer line taken after the arm stopped: valid points in profilometer_optical_frame.
   virtual Result<std::vector<Eigen::Vector3d>> profile() = 0;
+  /// Follows `motion` while recording (for the time offset); a rig that cannot says so.
+  virtual Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) {
+    (void)motion;
+    return Error{"this rig cannot record moving sweeps (set routine.time_offset_plates: 0)"};
+  }
 };
 
 /// Collision checks of the routine's poses and moves: the arm model (self-collision, the chamber's fixed parts) and
@@ -142,7 +173,8 @@ struct GuidedRoutineContext {
 /// Hand-eye views of the fixture's chessboard: `session_dir` gets handeye_samples.yaml and ir_NNN.png.
 Status runGuidedHandEye(const GuidedRoutineContext& context, const CalibrationFixture& fixture,
                         const GuidedRoutineConfig& config, const std::string& session_dir);
-/// Profilometer lines on every plate of the fixture: profilometer_samples.yaml + profilometer_points.csv.
+/// Profilometer lines on every plate of the fixture: profilometer_samples.yaml + profilometer_points.csv; with
+/// config.time_offset_plates, also sweeps there and back over those plates (the session's sweeps).
 Status runGuidedProfilometer(const GuidedRoutineContext& context, const CalibrationFixture& fixture,
                              const GuidedRoutineConfig& config, const std::string& session_dir);
 /// Replays taught joint configurations (each with the probe tip on the calibration point), approached from above:
