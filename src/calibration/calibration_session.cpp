@@ -36,6 +36,13 @@ Result<YAML::Node> sessionSection(const std::string& dir, const char* file, cons
   return (*yaml)[section];
 }
 
+/// A stamp to the microsecond whatever its epoch (a robot's clock: 1.8e9 s).
+std::string stampText(double stamp_s) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(6) << stamp_s;
+  return os.str();
+}
+
 Status writeText(const std::string& path, const std::string& text) {
   std::error_code ec;
   fs::create_directories(fs::path(path).parent_path(), ec);
@@ -197,20 +204,21 @@ Status writeProfilometerSession(const std::string& dir, const ProfilometerSessio
   }
   if (!s.sweeps.empty()) {
     std::ostringstream lines, poses;
-    lines << "sweep,stamp_s,x_m,z_m\n" << std::setprecision(12);
+    lines << "sweep,stamp_s,x_m,z_m\n" << std::setprecision(9);
     poses << "sweep,stamp_s,x_m,y_m,z_m,qx,qy,qz,qw\n" << std::setprecision(12);
     yaml << "  sweeps:\n";
     for (size_t i = 0; i < s.sweeps.size(); ++i) {
       const CalibrationSweep& sweep = s.sweeps[i];
       yaml << "    - {plate: " << sweep.plate << "}\n";
       for (const TimedProfileLine& l : sweep.lines) {
-        for (const auto& p : l.points) lines << i << "," << l.stamp_s << "," << p.x() << "," << p.z() << "\n";
+        const std::string stamp = stampText(l.stamp_s);
+        for (const auto& p : l.points) lines << i << "," << stamp << "," << p.x() << "," << p.z() << "\n";
       }
       for (const StampedFlangePose& p : sweep.poses) {
         const Eigen::Quaterniond q(p.T_base_flange.linear());
         const Eigen::Vector3d t = p.T_base_flange.translation();
-        poses << i << "," << p.stamp_s << "," << t.x() << "," << t.y() << "," << t.z() << "," << q.x() << "," << q.y()
-              << "," << q.z() << "," << q.w() << "\n";
+        poses << i << "," << stampText(p.stamp_s) << "," << t.x() << "," << t.y() << "," << t.z() << "," << q.x() << ","
+              << q.y() << "," << q.z() << "," << q.w() << "\n";
       }
     }
     if (auto st = writeText(dir + "/" + kProfilometerSweepLinesFile, lines.str()); !st) return st;

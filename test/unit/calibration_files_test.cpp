@@ -144,9 +144,10 @@ TEST_F(CalibrationFilesTest, SessionsRoundTripAndNameWhatIsMissing) {
   // Sweeps for the time offset: lines grouped by stamp, poses sorted by stamp.
   CalibrationSweep sweep;
   sweep.plate = 1;
-  sweep.lines = {{0.25, {Eigen::Vector3d(0.01, 0, 0.3), Eigen::Vector3d(0.02, 0, 0.29)}},
-                 {0.255, {Eigen::Vector3d(0.0, 0, 0.31)}}};
-  sweep.poses = {{0.2, somePose()}, {0.3, somePose().inverse()}};
+  // Stamps of a robot's clock (1.8e9 s): kept to the microsecond.
+  sweep.lines = {{1797364768.250000, {Eigen::Vector3d(0.01, 0, 0.3), Eigen::Vector3d(0.02, 0, 0.29)}},
+                 {1797364768.250500, {Eigen::Vector3d(0.0, 0, 0.31)}}};
+  sweep.poses = {{1797364768.2, somePose()}, {1797364768.3, somePose().inverse()}};
   s.sweeps = {sweep, sweep};
   ASSERT_TRUE(writeProfilometerSession(dir_ + "/prof", s).ok());
   auto with_sweeps = readProfilometerSession(dir_ + "/prof");
@@ -154,7 +155,7 @@ TEST_F(CalibrationFilesTest, SessionsRoundTripAndNameWhatIsMissing) {
   ASSERT_EQ(with_sweeps->sweeps.size(), 2u);
   ASSERT_EQ(with_sweeps->sweeps[1].lines.size(), 2u);
   EXPECT_EQ(with_sweeps->sweeps[1].lines[0].points.size(), 2u);
-  EXPECT_NEAR(with_sweeps->sweeps[1].lines[1].stamp_s, 0.255, 1e-12);
+  EXPECT_NEAR(with_sweeps->sweeps[1].lines[1].stamp_s, 1797364768.2505, 2e-6);
   ASSERT_EQ(with_sweeps->sweeps[1].poses.size(), 2u);
   EXPECT_LT(
       (with_sweeps->sweeps[1].poses[1].T_base_flange.matrix() - somePose().inverse().matrix()).cwiseAbs().maxCoeff(),
