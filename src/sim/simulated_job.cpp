@@ -41,7 +41,7 @@ std::string jsonNumber(double v) {
 /// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
 /// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders).
 std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
-                             const std::vector<std::string>& files) {
+                             const std::vector<std::string>& files, double time_offset_s) {
   std::ostringstream os;
   os << "\"calibration\": {\"files\": [";
   for (size_t i = 0; i < files.size(); ++i) os << (i ? ", " : "") << "\"" << files[i] << "\"";
@@ -52,7 +52,10 @@ std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& 
      << ", \"profilometer_error_mm\": "
      << jsonNumber(translationError(belief.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
      << ", \"profilometer_error_deg\": "
-     << jsonNumber(rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer)) << "}";
+     << jsonNumber(rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer))
+     << ", \"profilometer_time_offset_s\": " << jsonNumber(time_offset_s)
+     << ", \"profilometer_time_offset_error_s\": " << jsonNumber(time_offset_s - world.profilometer_start_delay_s)
+     << "}";
   os << ", \"world\": {\"tcp_error_mm\": " << jsonNumber((cad.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
      << ", \"kinect_error_mm\": " << jsonNumber(translationError(cad.T_flange_kinect, world.T_flange_kinect) * 1e3)
      << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(cad.T_flange_kinect, world.T_flange_kinect))
@@ -172,7 +175,8 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
     };
   }
   if (options.hardware_ready) options.hardware_ready(&hardware);
-  context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files);
+  context.summary_json_extra =
+      worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files, setup->sweep.time_offset_s);
   auto run = runJob(*setup, hardware, hooks, context);
   if (options.hardware_ready) options.hardware_ready(nullptr);
   if (!run) return Error{run.error()};

@@ -153,9 +153,10 @@ TEST_F(SimulatedJobTest, SummarySaysWhatItWasMeasuredAgainst) {
   std::ifstream in(fs::path(out_) / "summary.json");
   std::stringstream json;
   json << in.rdbuf();
-  for (const char* key : {"\"calibration\": {\"files\": [", "kinect_handeye.yaml", "\"world\": {\"tcp_error_mm\"",
-                          "\"kinect_error_mm\"", "\"profilometer_error_mm\"", "\"profilometer_error_deg\"",
-                          "\"start_delay_s\"", "\"jitter_s\"", "\"encoder_noise_rad\""}) {
+  for (const char* key :
+       {"\"calibration\": {\"files\": [", "kinect_handeye.yaml", "\"world\": {\"tcp_error_mm\"", "\"kinect_error_mm\"",
+        "\"profilometer_error_mm\"", "\"profilometer_error_deg\"", "\"start_delay_s\"", "\"jitter_s\"",
+        "\"encoder_noise_rad\"", "\"profilometer_time_offset_s\"", "\"profilometer_time_offset_error_s\""}) {
     EXPECT_NE(json.str().find(key), std::string::npos) << key << " in " << json.str();
   }
 }
