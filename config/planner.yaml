@@ -35,3 +35,5 @@ planner:
     # Extension: retreat waypoints lifting the probe tip by these heights when an end cannot be connected, m
     # ([] = off).
     escape_lifts_m: [0.05, 0.10, 0.20]
+    # Verdicts of online segment checks kept while the cells they depend on are unchanged (0 = off).
+    segment_cache_entries: 20000

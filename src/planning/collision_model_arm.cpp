@@ -103,6 +103,61 @@ bool CollisionModelArm::edgeSelfCollisionFree(const JointVector& a, const JointV
                                               const MotionBound& bound, std::vector<Obb>& scratch) const {
   const JointVector dq = (b - a) / segments;
   const size_t np = moving_pairs_.size(), nf = fixed_pairs_.size();
+  // Per-thread buffers: no allocation per edge once warm (the roadmap build calls this from several threads).
+  struct Span {
+    int lo, hi;
+    uint32_t first, count;  ///< the pairs still live in this span: live[first .. first + count)
+  };
+  thread_local std::vector<double> step;
+  thread_local std::vector<uint32_t> live;
+  thread_local std::vector<Span> queue;
+  step.resize(np + nf);
+  for (size_t p = 0; p < np; ++p) {
+    const Pair& pr = moving_pairs_[p];
+    step[p] = bound.boxMotion(pr.distal, dq, boxes_[pr.proximal].frame + 1, boxes_[pr.distal].frame);
+  }
+  for (size_t f = 0; f < nf; ++f) step[np + f] = bound.boxMotion(fixed_pairs_[f].first, dq);
+  live.resize(np + nf);
+  for (size_t p = 0; p < np + nf; ++p) live[p] = static_cast<uint32_t>(p);
+  queue.clear();
+  queue.push_back({0, segments, 0, static_cast<uint32_t>(np + nf)});
+  // Pair p's tested box and the other one at the placed sample.
+  auto boxes = [&](size_t p) -> std::pair<const Obb&, const Obb&> {
+    if (p < np) return {scratch[moving_pairs_[p].distal], scratch[moving_pairs_[p].proximal]};
+    return {scratch[fixed_pairs_[p - np].first], model_.fixedBoxes()[fixed_pairs_[p - np].second]};
+  };
+  // True if the tested box grown by `grow` misses the other one.
+  auto apart = [](const Obb& tested, const Obb& other, double grow) {
+    Obb grown = tested;
+    grown.half_extents_m.array() += grow;
+    return gapLowerBound(grown, other) > 0.0 || !intersects(grown, other);
+  };
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const Span span = queue[head];
+    const int c = span.lo + (span.hi - span.lo) / 2;
+    boxesInBase(a + dq * c, scratch);
+    // Samples lo..hi lie within max(c - lo, hi - c) steps of c; each is tested grown by half a step.
+    const double reach = std::max(c - span.lo, span.hi - c) + 0.5;
+    const uint32_t first_out = static_cast<uint32_t>(live.size());
+    for (uint32_t k = span.first; k < span.first + span.count; ++k) {
+      const uint32_t p = live[k];
+      const auto [tested, other] = boxes(p);
+      if (apart(tested, other, step[p] * reach)) continue;                           // clear for the whole span
+      if (span.lo == span.hi || !apart(tested, other, 0.5 * step[p])) return false;  // the per-sample test at c
+      live.push_back(p);
+    }
+    const uint32_t count = static_cast<uint32_t>(live.size()) - first_out;
+    if (count == 0) continue;
+    if (c > span.lo) queue.push_back({span.lo, c - 1, first_out, count});
+    if (c < span.hi) queue.push_back({c + 1, span.hi, first_out, count});
+  }
+  return true;
+}
+
+bool CollisionModelArm::edgeSelfCollisionFreeSkipping(const JointVector& a, const JointVector& b, int segments,
+                                                      const MotionBound& bound, std::vector<Obb>& scratch) const {
+  const JointVector dq = (b - a) / segments;
+  const size_t np = moving_pairs_.size(), nf = fixed_pairs_.size();
   // Per pair: motion of the tested box per step (relative to the other box) and the next sample to test.
   std::vector<double> step(np + nf);
   std::vector<int> next(np + nf, 0);

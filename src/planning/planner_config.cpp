@@ -43,6 +43,7 @@ Result<PlannerConfig> loadPlannerConfig(const YAML::Node& root, const std::strin
     o.read("corner_cutting_passes", c.online.corner_cutting_passes, 0, 10);
     o.read("farthest_shortcut", c.online.farthest_shortcut);
     o.read("escape_lifts_m", c.online.escape_lifts_m);
+    o.read("segment_cache_entries", c.online.segment_cache_entries, 0, 10000000);
     for (double h : c.online.escape_lifts_m) {
       if (!(h > 0.0 && h <= 0.5)) o.fail("escape_lifts_m", "every lift must lie in (0, 0.5] m");
     }

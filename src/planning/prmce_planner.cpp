@@ -17,8 +17,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 // Guard refinement for connection and retreat edges found occupied at the normal guard.
 constexpr double kRefineFactor = 4.0;
-// Bounds the connection cache in long sessions without occupancy changes.
-constexpr size_t kMaxCachedConnections = 100000;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 using EdgeProps = boost::property<boost::edge_weight_t, double, boost::property<boost::edge_index_t, uint32_t>>;
@@ -130,15 +128,106 @@ PrmcePlanner::PrmcePlanner(const ArmModel& arm, Roadmap roadmap, const PlannerOn
 
 PrmcePlanner::~PrmcePlanner() = default;
 
-size_t PrmcePlanner::ConnectionKeyHash::operator()(const ConnectionKey& k) const {
-  uint64_t h = 1469598103934665603ull ^ k.node;
-  for (int j = 0; j < kNumJoints; ++j) {
-    uint64_t bits;
-    std::memcpy(&bits, &k.q[j], sizeof(bits));
-    h = (h ^ bits) * 1099511628211ull;
-    h ^= h >> 29;
+size_t PrmcePlanner::SegmentKeyHash::operator()(const SegmentKey& k) const {
+  uint64_t h = 1469598103934665603ull;
+  for (const JointVector* q : {&k.a, &k.b}) {
+    for (int j = 0; j < kNumJoints; ++j) {
+      uint64_t bits;
+      std::memcpy(&bits, &(*q)[j], sizeof(bits));
+      h = (h ^ bits) * 1099511628211ull;
+      h ^= h >> 29;
+    }
   }
   return static_cast<size_t>(h);
+}
+
+PrmcePlanner::SegmentKey PrmcePlanner::segmentKey(const JointVector& a, const JointVector& b) const {
+  // The edge test is symmetric (it samples the same straight segment), so either direction's verdict holds.
+  const bool swap = std::lexicographical_compare(b.data(), b.data() + kNumJoints, a.data(), a.data() + kNumJoints);
+  return swap ? SegmentKey{b, a} : SegmentKey{a, b};
+}
+
+uint32_t PrmcePlanner::occupiedIn(const CellRange& r) const {
+  if (r.empty()) return 0;
+  return occupancy_.countInRange(r.lo[0], r.lo[1], r.lo[2], r.hi[0], r.hi[1], r.hi[2]);
+}
+
+void PrmcePlanner::fillRegion(const JointVector& a, const JointVector& b, SegmentEntry& e) {
+  checker_.regionOfEdge(a, b, scratch_, region_scratch_, occupancy_.geometry());
+  e.region.clear();
+  e.region.reserve(region_scratch_.size() + 1);
+  CellRange all;
+  bool any = false;
+  for (const CellRange& r : region_scratch_) {
+    if (r.empty()) continue;
+    for (int axis = 0; axis < 3; ++axis) {
+      all.lo[axis] = any ? std::min(all.lo[axis], r.lo[axis]) : r.lo[axis];
+      all.hi[axis] = any ? std::max(all.hi[axis], r.hi[axis]) : r.hi[axis];
+    }
+    any = true;
+  }
+  e.region.push_back({all, occupiedIn(all)});
+  for (const CellRange& r : region_scratch_) {
+    if (!r.empty()) e.region.push_back({r, occupiedIn(r)});
+  }
+}
+
+void PrmcePlanner::invalidateSegments(const std::vector<uint32_t>& cells, bool added) {
+  if (cells.empty() || segment_cache_.empty()) return;
+  using V = EdgeChecker::Verdict;
+  const GridGeometry& g = occupancy_.geometry();
+  // Bounding cell box of the changed cells: entries whose region misses it are not affected.
+  CellRange changed;
+  for (size_t n = 0; n < cells.size(); ++n) {
+    const uint32_t c = cells[n];
+    const int idx[3] = {static_cast<int>(c % static_cast<uint32_t>(g.dims().x())),
+                        static_cast<int>(c / static_cast<uint32_t>(g.dims().x()) % static_cast<uint32_t>(g.dims().y())),
+                        static_cast<int>(c / static_cast<uint32_t>(g.dims().x() * g.dims().y()))};
+    for (int axis = 0; axis < 3; ++axis) {
+      changed.lo[axis] = n ? std::min(changed.lo[axis], idx[axis]) : idx[axis];
+      changed.hi[axis] = n ? std::max(changed.hi[axis], idx[axis]) : idx[axis];
+    }
+  }
+  auto overlaps = [&](const CellRange& r) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (r.hi[axis] < changed.lo[axis] || r.lo[axis] > changed.hi[axis]) return false;
+    }
+    return true;
+  };
+  for (auto it = segment_cache_.begin(); it != segment_cache_.end();) {
+    SegmentEntry& e = it->second;
+    bool erase = false;
+    if (added) {
+      // Occupied and self-colliding verdicts hold under more obstacles; a free one fails when a cell it depends on
+      // became occupied (its count there grew).
+      if (!e.region.empty() && overlaps(e.region[0].cells) && occupiedIn(e.region[0].cells) != e.region[0].occupied) {
+        bool grown = false;
+        for (size_t i = 1; i < e.region.size() && !grown; ++i) {
+          grown = occupiedIn(e.region[i].cells) != e.region[i].occupied;
+        }
+        if (grown) {
+          if (e.plain == V::kFree) {
+            erase = true;
+          } else {
+            e.refined = -1;  // the refined free verdict is gone; the occupied plain one still holds
+            e.region.clear();
+          }
+        } else {
+          e.region[0].occupied = occupiedIn(e.region[0].cells);  // new cells only outside the per-box ranges
+        }
+      }
+    } else {
+      // Freed cells: an occupied verdict may no longer hold (unless the self test already failed); free ones
+      // hold, their counts are refreshed so that later additions are seen.
+      const bool self = e.plain == V::kSelfCollision || e.refined == static_cast<int8_t>(V::kSelfCollision);
+      if (e.plain == V::kOccupied && !self) {
+        erase = true;
+      } else {
+        for (RegionBox& r : e.region) r.occupied = occupiedIn(r.cells);
+      }
+    }
+    it = erase ? segment_cache_.erase(it) : std::next(it);
+  }
 }
 
 void PrmcePlanner::block(const std::vector<uint32_t>& cells) {
@@ -153,7 +242,7 @@ void PrmcePlanner::block(const std::vector<uint32_t>& cells) {
     for (uint64_t i = off[c]; i < off[c + 1]; ++i) newly += (count[edges[i]]++ == 0);
   }
   blocked_edges_ += newly;
-  if (!cells.empty()) connection_cache_.clear();
+  invalidateSegments(cells, true);
 }
 
 void PrmcePlanner::unblock(const std::vector<uint32_t>& cells) {
@@ -165,7 +254,7 @@ void PrmcePlanner::unblock(const std::vector<uint32_t>& cells) {
     for (uint64_t i = off[c]; i < off[c + 1]; ++i) freed += (--count[edges[i]] == 0);
   }
   blocked_edges_ -= freed;
-  if (!cells.empty()) connection_cache_.clear();
+  invalidateSegments(cells, false);
 }
 
 PointInsertStats PrmcePlanner::addObstaclePoints(const float* xyz, size_t count, size_t stride_floats) {
@@ -196,20 +285,58 @@ void PrmcePlanner::clearCells(const std::vector<uint32_t>& cells) {
 }
 
 void PrmcePlanner::clearOccupancy() {
+  const std::vector<uint32_t> cells = occupancy_.occupiedCells();
   occupancy_.clearAll();
   std::fill(block_count_.begin(), block_count_.end(), 0);
   blocked_edges_ = 0;
-  connection_cache_.clear();
+  invalidateSegments(cells, false);
+}
+
+int PrmcePlanner::cachedSegmentFree(const JointVector& a, const JointVector& b, bool refine) const {
+  using V = EdgeChecker::Verdict;
+  const auto it = segment_cache_.find(segmentKey(a, b));
+  if (it == segment_cache_.end()) return -1;
+  const SegmentEntry& e = it->second;
+  if (e.plain != V::kOccupied) return e.plain == V::kFree;
+  if (!refine) return 0;
+  return e.refined < 0 ? -1 : e.refined == static_cast<int8_t>(V::kFree);
 }
 
 bool PrmcePlanner::segmentFree(const JointVector& a, const JointVector& b, PlanResult& result, bool refine) {
-  ++result.edge_checks;
-  EdgeChecker::Verdict v = checker_.checkEdge(a, b, occupancy_, scratch_);
-  if (v == EdgeChecker::Verdict::kOccupied && refine) {
+  using V = EdgeChecker::Verdict;
+  const double refined_guard = checker_.config().max_sample_motion_m / kRefineFactor;
+  if (config_.segment_cache_entries <= 0) {
     ++result.edge_checks;
-    v = checker_.checkEdge(a, b, occupancy_, scratch_, checker_.config().max_sample_motion_m / kRefineFactor);
+    V v = checker_.checkEdge(a, b, occupancy_, scratch_);
+    if (v == V::kOccupied && refine) {
+      ++result.edge_checks;
+      v = checker_.checkEdge(a, b, occupancy_, scratch_, refined_guard);
+    }
+    return v == V::kFree;
   }
-  return v == EdgeChecker::Verdict::kFree;
+  // The same answers as without the cache: the plain verdict, and for `refine` the refined one after an occupied
+  // plain verdict.
+  const SegmentKey key = segmentKey(a, b);
+  auto it = segment_cache_.find(key);
+  if (it == segment_cache_.end()) {
+    if (segment_cache_.size() >= static_cast<size_t>(config_.segment_cache_entries)) segment_cache_.clear();
+    ++result.edge_checks;
+    SegmentEntry e;
+    e.plain = checker_.checkEdge(a, b, occupancy_, scratch_);
+    it = segment_cache_.emplace(key, std::move(e)).first;
+    if (it->second.plain == V::kFree) fillRegion(a, b, it->second);
+  } else {
+    ++result.cached_checks;
+  }
+  SegmentEntry& e = it->second;
+  if (e.plain != V::kOccupied || !refine) return e.plain == V::kFree;
+  if (e.refined < 0) {
+    ++result.edge_checks;
+    const V v = checker_.checkEdge(a, b, occupancy_, scratch_, refined_guard);
+    e.refined = static_cast<int8_t>(v);
+    if (v == V::kFree) fillRegion(a, b, e);
+  }
+  return e.refined == static_cast<int8_t>(V::kFree);
 }
 
 std::vector<uint32_t> PrmcePlanner::nearestNodes(const JointVector& q, int k) const {
@@ -324,6 +451,7 @@ PlanResult PrmcePlanner::plan(const JointVector& start, const JointVector& goal)
       PlanResult sub;
       planValidated(start_side ? e : s, start_side ? g : e, sub);
       r.edge_checks += sub.edge_checks;
+      r.cached_checks += sub.cached_checks;
       r.connect_ms += sub.connect_ms;
       r.search_ms += sub.search_ms;
       r.smoothing_ms += sub.smoothing_ms;
@@ -331,6 +459,7 @@ PlanResult PrmcePlanner::plan(const JointVector& start, const JointVector& goal)
       (start_side ? s : g) = e;
       (start_side ? start_escape : goal_escape) = true;
       sub.edge_checks = r.edge_checks;
+      sub.cached_checks = r.cached_checks;
       sub.connect_ms = r.connect_ms;
       sub.search_ms = r.search_ms;
       sub.smoothing_ms = r.smoothing_ms;
@@ -429,10 +558,10 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     size_t added = 0;
     for (uint32_t node : nearestNodes(q, config_.connect_neighbours)) {
       if (!hasFreeEdge(node)) continue;  // a dead end: all its roadmap edges are blocked
-      auto cached = connection_cache_.find(ConnectionKey{q, node});
-      if (cached != connection_cache_.end() && !cached->second) continue;  // known to collide
+      const int cached = cachedSegmentFree(q, roadmap_.nodes[node], true);
+      if (cached == 0) continue;  // known to collide
       QueryEdge e{v, node};
-      if (cached != connection_cache_.end()) e.state = QueryEdge::kFree;
+      if (cached == 1) e.state = QueryEdge::kFree;
       boost::add_edge(v, node, EdgeProps(referenceDistance(node_refs_[v], node_refs_[node]), next_query_edge++),
                       graph_->g);
       query_edges.push_back(e);
@@ -451,14 +580,12 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   } cleanup{graph_->g, sv, gv};
   const size_t start_candidates = addCandidates(sv, start);
   const size_t goal_candidates = addCandidates(gv, goal);
-  // Checks a query edge (cached: the edge test is symmetric, so a verdict for (q, node) holds whichever end q was).
+  // Checks a query edge (through the segment cache: a verdict for (q, node) holds whichever end q was).
   auto check = [&](size_t e) {
     QueryEdge& qe = query_edges[e];
     if (qe.state != QueryEdge::kUnchecked) return qe.state == QueryEdge::kFree;
     const JointVector& q = qe.end == sv ? start : goal;
     const bool free = segmentFree(q, roadmap_.nodes[qe.node], r, true);
-    if (connection_cache_.size() >= kMaxCachedConnections) connection_cache_.clear();
-    connection_cache_.emplace(ConnectionKey{q, qe.node}, free);
     qe.state = free ? QueryEdge::kFree : QueryEdge::kRemoved;
     removed[e] = !free;
     return free;

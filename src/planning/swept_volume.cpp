@@ -166,25 +166,50 @@ bool EdgeChecker::configFree(const JointVector& q, const OccupancyGrid& grid, st
 }
 
 namespace {
-/// True if no occupied cell lies in the world-axis cell range of `box` grown by `grow_m` (conservative: the
-/// range contains every cell the grown box touches); boxes wholly outside the grid are free (not represented).
-bool aabbFree(const Obb& box, double grow_m, const OccupancyGrid& grid) {
+/// The world-axis cell range of `box` grown by `grow_m` (conservative: it contains every cell the grown box
+/// touches). False if the box is not finite; `out` is empty when the box lies wholly outside the grid.
+bool aabbCells(const Obb& box, double grow_m, const GridGeometry& g, CellRange& out) {
   constexpr double kToleranceCells = 1e-6;  // wider than the rasteriser's: a superset of the cells it visits
-  const GridGeometry& g = grid.geometry();
   const Eigen::Vector3d extent = box.axes.cwiseAbs() * (box.half_extents_m.array() + grow_m).matrix();
   const Eigen::Vector3d lo = (box.center - extent - g.origin()) / g.cellSize();
   const Eigen::Vector3d hi = (box.center + extent - g.origin()) / g.cellSize();
   if (!lo.allFinite() || !hi.allFinite()) return false;
   const Eigen::Vector3i& d = g.dims();
-  int r[6];
-  for (int axis = 0; axis < 3; ++axis) {
-    r[axis] = std::max(0, static_cast<int>(std::floor(lo[axis] - kToleranceCells)));
-    r[axis + 3] = std::min(d[axis] - 1, static_cast<int>(std::floor(hi[axis] + kToleranceCells)));
-    if (r[axis] > r[axis + 3]) return true;
+  for (int axis = 0; axis < 3; ++axis) {  // clamped before the cast (far boxes stay empty, never overflow)
+    const double n = d[axis];
+    out.lo[axis] = std::max(0, static_cast<int>(std::floor(std::clamp(lo[axis] - kToleranceCells, -1.0, n))));
+    out.hi[axis] = std::min(d[axis] - 1, static_cast<int>(std::floor(std::clamp(hi[axis] + kToleranceCells, -1.0, n))));
   }
-  return grid.countInRange(r[0], r[1], r[2], r[3], r[4], r[5]) == 0;
+  return true;
+}
+
+/// True if no occupied cell lies in the world-axis cell range of `box` grown by `grow_m`; boxes wholly outside the
+/// grid are free (not represented).
+bool aabbFree(const Obb& box, double grow_m, const OccupancyGrid& grid) {
+  CellRange r;
+  if (!aabbCells(box, grow_m, grid.geometry(), r)) return false;
+  if (r.empty()) return true;
+  return grid.countInRange(r.lo[0], r.lo[1], r.lo[2], r.hi[0], r.hi[1], r.hi[2]) == 0;
 }
 }  // namespace
+
+void EdgeChecker::regionOfEdge(const JointVector& a, const JointVector& b, std::vector<Obb>& scratch,
+                               std::vector<CellRange>& out, const GridGeometry& grid) const {
+  // checkEdge looks only at cells of boxes at guard samples s/M grown by at most (|s - c| + sqrt(3)/2) segments of
+  // motion around the middle sample c = floor(M/2); every such box lies in the box at t = 1/2 grown by half the
+  // edge's motion plus (1/2 + 1/2 + sqrt(3)/2) < 2 segments. A finer guard (more segments) only shrinks that.
+  const int m = guardSegments(bound_, a, b, config_.max_sample_motion_m);
+  const JointVector dq = b - a;
+  arm_->boxesInBase(lerp(a, b, 0.5), scratch);
+  out.resize(scratch.size());
+  for (size_t i = 0; i < scratch.size(); ++i) {
+    const double motion = bound_.boxMotion(i, dq);
+    if (!aabbCells(scratch[i], 0.5 * motion + 2.0 * motion / m, grid, out[i])) {
+      out[i].lo[0] = out[i].lo[1] = out[i].lo[2] = 0;  // not finite: the whole grid
+      for (int axis = 0; axis < 3; ++axis) out[i].hi[axis] = grid.dims()[axis] - 1;
+    }
+  }
+}
 
 EdgeChecker::Verdict EdgeChecker::checkEdge(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
                                             std::vector<Obb>& scratch, double max_sample_motion_m) const {

@@ -1,6 +1,7 @@
 // PRMCE scenario benchmark (paper-like: four pots in a row, plants ~0.28 m tall, moves between probe-like goals
 // above the canopy) with OMPL RRTConnect, PRM and LazyPRM on the very same validity checker and edge test.
-//   bench_planner [--quick] [--json FILE] [--queries N] [--nodes N] [--neighbours K] [--seed S]
+//   bench_planner [--quick] [--json FILE] [--queries N] [--nodes N] [--neighbours K] [--seed S] [--variants]
+//                 [--compare] [--roadmap-cache FILE]
 #include <sys/resource.h>
 #include <time.h>
 
@@ -23,6 +24,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <sstream>
 #include <string>
@@ -265,6 +267,31 @@ PeerResult runPeer(const std::string& name, const CollisionModelArm& arm, const 
   return out;
 }
 
+// The production arm with the previous edge self-collision test (sample skipping by the pair gap): the baseline
+// of --compare. Same geometry and identity, so the same roadmap.
+class SkippingSelfTestArm : public ArmModel {
+ public:
+  explicit SkippingSelfTestArm(const CollisionModelArm& arm) : arm_(arm) {}
+  std::array<Isometry, kNumFrames> framesInBase(const JointVector& q) const override { return arm_.framesInBase(q); }
+  const std::vector<ArmBox>& boxes() const override { return arm_.boxes(); }
+  bool inSelfCollision(const JointVector& q) const override { return arm_.inSelfCollision(q); }
+  bool inSelfCollision(const std::vector<Obb>& boxes) const override { return arm_.inSelfCollision(boxes); }
+  const JointLimits& limits() const override { return arm_.limits(); }
+  const std::string& identity() const override { return arm_.identity(); }
+  const std::vector<Obb>& fixedBoxes() const override { return arm_.fixedBoxes(); }
+  bool inSelfCollisionNear(const JointVector& q, const JointVector& dq, const MotionBound& bound,
+                           std::vector<Obb>& scratch) const override {
+    return arm_.inSelfCollisionNear(q, dq, bound, scratch);
+  }
+  bool edgeSelfCollisionFree(const JointVector& a, const JointVector& b, int segments, const MotionBound& bound,
+                             std::vector<Obb>& scratch) const override {
+    return arm_.edgeSelfCollisionFreeSkipping(a, b, segments, bound, scratch);
+  }
+
+ private:
+  const CollisionModelArm& arm_;
+};
+
 long peakRssBytes() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -277,8 +304,9 @@ int main(int argc, char** argv) {
   bool quick = false;
   std::string json_file;
   int queries = -1, nodes = -1, neighbours = -1, peer_queries = -1, corner_passes = -1, farthest = -1;
-  bool variants = false;
+  bool variants = false, compare = false;
   uint64_t seed = 1;
+  std::string roadmap_cache;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto next = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
@@ -302,9 +330,14 @@ int main(int argc, char** argv) {
       farthest = std::stoi(next());
     else if (arg == "--variants")
       variants = true;
+    else if (arg == "--compare")
+      compare = true;
+    else if (arg == "--roadmap-cache")
+      roadmap_cache = next();
     else {
       std::cerr << "usage: bench_planner [--quick] [--json FILE] [--queries N] [--peer-queries N] [--nodes N] "
-                   "[--neighbours K] [--seed S] [--corner-passes N] [--farthest-shortcut 0|1] [--variants]\n";
+                   "[--neighbours K] [--seed S] [--corner-passes N] [--farthest-shortcut 0|1] [--variants] "
+                   "[--compare] [--roadmap-cache FILE]\n";
       return 2;
     }
   }
@@ -327,9 +360,20 @@ int main(int argc, char** argv) {
   if (peer_queries < 0) peer_queries = quick ? 15 : 100;
   const double peer_time_s = quick ? 0.3 : 1.0;
 
-  // Offline: build, save, load.
-  std::cerr << "building roadmap N=" << build.nodes << " K=" << build.neighbours << "\n";
-  Result<Roadmap> built = buildRoadmap(**arm, build, stderrProgressBar());
+  // Offline: build, save, load. With --roadmap-cache FILE, a file with the right hash is loaded instead of built
+  // (build time and file size are then those of the cached file; a missing or refused file is built and saved).
+  Result<Roadmap> built = Error{"not built"};
+  if (!roadmap_cache.empty()) {
+    built = loadRoadmap(roadmap_cache, roadmapHash(**arm, build), rebuildCommand(build, roadmap_cache));
+    if (!built) std::cerr << built.error() << "\n";
+  }
+  if (!built) {
+    std::cerr << "building roadmap N=" << build.nodes << " K=" << build.neighbours << "\n";
+    built = buildRoadmap(**arm, build, stderrProgressBar());
+    if (built && !roadmap_cache.empty()) {
+      if (Status s = saveRoadmap(*built, roadmap_cache); !s) std::cerr << s.error() << "\n";
+    }
+  }
   if (!built) {
     std::cerr << "bench_planner: " << built.error() << "\n";
     return 1;
@@ -398,6 +442,7 @@ int main(int argc, char** argv) {
 
   // Ours.
   PathValidator validator(**arm);
+  std::vector<double> checks, cached_checks;
   std::vector<double> total, total_cpu, connect, search, smoothing, tool, elbow, tool_per_query, motion, waypoints;
   int successes = 0, collisions = 0, direct = 0;
   std::map<std::string, int> failures;
@@ -407,12 +452,15 @@ int main(int argc, char** argv) {
     total_cpu.push_back(threadCpuMs() - cpu0);
     if (std::getenv("BENCH_SLOW") && total_cpu.back() > std::atof(std::getenv("BENCH_SLOW"))) {
       std::cerr << "slow: " << total_cpu.back() << " ms CPU, " << r.total_ms << " ms, " << toString(r.status)
-                << (r.direct ? " direct" : "") << ", edge checks " << r.edge_checks << ", connect " << r.connect_ms
-                << " search " << r.search_ms << " smoothing " << r.smoothing_ms << ", waypoints " << r.roadmap_waypoints
-                << " -> " << r.path.size() << ", " << r.message << ", joint motion " << (b - a).cwiseAbs().sum()
-                << " rad\n";
+                << (r.direct ? " direct" : "") << ", edge checks " << r.edge_checks << " (cached " << r.cached_checks
+                << ")"
+                << ", connect " << r.connect_ms << " search " << r.search_ms << " smoothing " << r.smoothing_ms
+                << ", waypoints " << r.roadmap_waypoints << " -> " << r.path.size() << ", " << r.message
+                << ", joint motion " << (b - a).cwiseAbs().sum() << " rad\n";
     }
     total.push_back(r.total_ms);
+    checks.push_back(static_cast<double>(r.edge_checks));
+    cached_checks.push_back(static_cast<double>(r.cached_checks));
     connect.push_back(r.connect_ms);
     search.push_back(r.search_ms);
     smoothing.push_back(r.smoothing_ms);
@@ -503,12 +551,78 @@ int main(int argc, char** argv) {
     variant_json << "}";
   }
 
+  // --compare: the baseline (previous edge self-collision test, no segment cache), the new self test without the
+  // cache, and the default planner, on the same roadmap, scene and moves, interleaved move by move (the order
+  // rotating), so that the load of a shared machine falls on all alike. Thread CPU time per query; every variant
+  // must return the very same paths (the changes only make checks cheaper).
+  std::ostringstream compare_json;
+  int compare_mismatches = 0, cache_differences = 0, compare_collisions = 0;
+  if (compare) {
+    const SkippingSelfTestArm skipping_arm(**arm);
+    PlannerOnlineConfig no_cache = online;
+    no_cache.segment_cache_entries = 0;
+    struct Entry {
+      const char* name;
+      std::unique_ptr<PrmcePlanner> planner;
+      std::vector<double> cpu, checks, cached;
+    };
+    Entry list[3] = {{"baseline_skipping_self_test_no_cache", nullptr, {}, {}, {}},
+                     {"hierarchical_self_test_no_cache", nullptr, {}, {}, {}},
+                     {"hierarchical_self_test_and_segment_cache", nullptr, {}, {}, {}}};
+    list[0].planner = std::make_unique<PrmcePlanner>(skipping_arm, planner.roadmap(), no_cache);
+    list[1].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), no_cache);
+    list[2].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), online);
+    for (Entry& e : list) e.planner->addObstaclePoints(scene);
+    for (size_t m = 0; m < moves.size(); ++m) {
+      PlanResult results[3];
+      for (size_t k = 0; k < 3; ++k) {
+        const size_t v = (m + k) % 3;
+        const double cpu0 = threadCpuMs();
+        results[v] = list[v].planner->plan(moves[m].first, moves[m].second);
+        list[v].cpu.push_back(threadCpuMs() - cpu0);
+        list[v].checks.push_back(static_cast<double>(results[v].edge_checks));
+        list[v].cached.push_back(static_cast<double>(results[v].cached_checks));
+      }
+      // The new self test gives the old verdicts, so the same paths. With the cache a candidate connection known
+      // to collide is not offered to A* at all (as the connection cache before did), which can change the lazy
+      // search's course: those paths may differ, and are validated.
+      if (results[1].status != results[0].status || results[1].path != results[0].path) {
+        ++compare_mismatches;
+        std::cerr << "compare: move " << m << ": " << list[1].name << " differs from the baseline\n";
+      }
+      if (results[2].status != results[0].status || results[2].path != results[0].path) {
+        ++cache_differences;
+        if (results[2].ok()) compare_collisions += !validator.validate(results[2].path, obstacles).ok();
+      }
+    }
+    compare_json << "{";
+    for (size_t v = 0; v < 3; ++v) {
+      const Stats cs = stats(list[v].cpu);
+      std::cerr << "compare " << list[v].name << ": cpu median " << cs.median << " p95 " << cs.p95 << " mean "
+                << cs.mean << " ms, edge checks mean " << stats(list[v].checks).mean << ", cached mean "
+                << stats(list[v].cached).mean << "\n";
+      compare_json << (v ? ", " : "") << "\"" << list[v].name << "\": {\"total_cpu_ms\": " << json(cs)
+                   << ", \"edge_checks\": " << json(stats(list[v].checks))
+                   << ", \"cached_checks\": " << json(stats(list[v].cached)) << "}";
+    }
+    compare_json << ", \"path_mismatches_new_self_test\": " << compare_mismatches
+                 << ", \"moves_differing_with_cache\": " << cache_differences
+                 << ", \"validator_collisions_of_those\": " << compare_collisions << "}";
+    std::cerr << "compare: " << compare_mismatches << " moves differ with the new self test, " << cache_differences
+              << " with the cache (" << compare_collisions << " validator collisions)\n";
+    collisions += compare_collisions;
+  }
+
   // Where a direct-path test goes: the whole EdgeChecker test against the scene, and its self-collision part alone
   // (the same test against an empty grid), on every move.
-  std::vector<double> direct_full_us, direct_self_us;
+  // The self-collision part is also timed with the previous implementation (sample skipping by the pair gap),
+  // on the same edges and sample counts, after checking that both give the same verdict.
+  std::vector<double> direct_full_us, direct_self_us, direct_self_skipping_us;
+  int self_verdict_mismatches = 0;
   {
     const OccupancyGrid empty(planner.occupancy().geometry());
     std::vector<Obb> scratch;
+    const MotionBound& bound = planner.checker().motionBound();
     for (const auto& [a, b] : moves) {
       t0 = Clock::now();
       planner.checker().checkEdge(a, b, planner.occupancy(), scratch);
@@ -516,6 +630,13 @@ int main(int argc, char** argv) {
       t0 = Clock::now();
       planner.checker().checkEdge(a, b, empty, scratch);
       direct_self_us.push_back(ms(t0) * 1e3);
+      const int segments = std::clamp(
+          static_cast<int>(std::ceil(bound.maxMotion(b - a) / config->roadmap.swept.self_collision_motion_m)), 1,
+          1 << 16);
+      t0 = Clock::now();
+      const bool skipping = (*arm)->edgeSelfCollisionFreeSkipping(a, b, segments, bound, scratch);
+      direct_self_skipping_us.push_back(ms(t0) * 1e3);
+      self_verdict_mismatches += skipping != (*arm)->edgeSelfCollisionFree(a, b, segments, bound, scratch);
     }
   }
 
@@ -577,17 +698,21 @@ int main(int argc, char** argv) {
       << ", \"success_rate\": " << static_cast<double>(successes) / static_cast<double>(moves.size())
       << ", \"direct_paths\": " << direct << ", \"failures\": " << fails.str() << ", \"total_ms\": " << json(total_s)
       << ", \"total_cpu_ms\": " << json(stats(total_cpu)) << ", \"connect_ms\": " << json(stats(connect))
-      << ", \"search_ms\": " << json(stats(search)) << ", \"smoothing_ms\": " << json(stats(smoothing)) << "},\n"
+      << ", \"search_ms\": " << json(stats(search)) << ", \"smoothing_ms\": " << json(stats(smoothing))
+      << ", \"edge_checks\": " << json(stats(checks)) << ", \"cached_checks\": " << json(stats(cached_checks)) << "},\n"
       << "  \"direct_test_us\": {\"full\": " << json(stats(direct_full_us))
-      << ", \"self_collision_only\": " << json(stats(direct_self_us)) << "},\n"
+      << ", \"self_collision_only\": " << json(stats(direct_self_us))
+      << ", \"self_collision_only_skipping\": " << json(stats(direct_self_skipping_us))
+      << ", \"self_verdict_mismatches\": " << self_verdict_mismatches << "},\n"
       << "  \"travel_m\": {\"tool_mean\": " << tool_s.mean << ", \"elbow_mean\": " << elbow_s.mean
       << ", \"tool_median\": " << tool_s.median << "},\n"
       << "  \"motion_s\": " << json(stats(motion)) << ", \"waypoints\": " << json(stats(waypoints)) << ",\n"
       << "  \"validator_collisions\": " << collisions << ",\n"
-      << (variants ? "  \"variants\": " + variant_json.str() + ",\n" : std::string()) << "  \"peers\": " << peers.str()
+      << (variants ? "  \"variants\": " + variant_json.str() + ",\n" : std::string())
+      << (compare ? "  \"compare\": " + compare_json.str() + ",\n" : std::string()) << "  \"peers\": " << peers.str()
       << ",\n"
       << "  \"peer_queries\": " << peer_moves.size() << ", \"peer_time_limit_s\": " << peer_time_s << "\n}\n";
   std::cout << out.str();
   if (!json_file.empty()) std::ofstream(json_file) << out.str();
-  return collisions == 0 ? 0 : 3;
+  return collisions == 0 && self_verdict_mismatches == 0 && compare_mismatches == 0 ? 0 : 3;
 }

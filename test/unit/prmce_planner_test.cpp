@@ -285,5 +285,175 @@ TEST_F(PlannerTest, FullyBlockedWorkspaceReportsNoConnection) {
   EXPECT_GT(failures, 0);
 }
 
+// Start/goal roadmap nodes whose direct path is free on an empty grid.
+std::pair<JointVector, JointVector> directPair(PrmcePlanner& planner, const Roadmap& roadmap, std::mt19937& rng) {
+  std::uniform_int_distribution<size_t> node(0, roadmap.nodes.size() - 1);
+  for (;;) {
+    const JointVector start = roadmap.nodes[node(rng)], goal = roadmap.nodes[node(rng)];
+    if (start != goal && planner.plan(start, goal).direct) return {start, goal};
+  }
+}
+
+TEST_F(PlannerTest, CachedFreeSegmentIsCheckedAgainOnlyWhenItsCellsBecomeOccupied) {
+  PrmcePlanner planner(*arm_, *roadmap_);
+  std::mt19937 rng(8);
+  PathValidator validator(*arm_);
+  const GridGeometry g(roadmap_->config.grid);
+  int tested = 0;
+  for (int trial = 0; trial < 30 && tested < 3; ++trial) {
+    planner.clearOccupancy();
+    const auto [start, goal] = directPair(planner, *roadmap_, rng);
+    // The direct verdict is cached: asked again, nothing is checked.
+    PlanResult again = planner.plan(start, goal);
+    ASSERT_TRUE(again.direct);
+    EXPECT_EQ(again.edge_checks, 0u);
+    EXPECT_EQ(again.cached_checks, 1u);
+    // A point in a cell outside the segment's region keeps the verdict.
+    std::vector<CellRange> region;
+    std::vector<Obb> scratch;
+    planner.checker().regionOfEdge(start, goal, scratch, region, g);
+    std::vector<Eigen::Vector3d> far;
+    for (uint32_t c = 0; c < g.numCells() && far.empty(); c += 101) {
+      const Eigen::Vector3i idx(
+          static_cast<int>(c % static_cast<uint32_t>(g.dims().x())),
+          static_cast<int>(c / static_cast<uint32_t>(g.dims().x()) % static_cast<uint32_t>(g.dims().y())),
+          static_cast<int>(c / static_cast<uint32_t>(g.dims().x() * g.dims().y())));
+      bool in = false;
+      for (const CellRange& r : region) {
+        in = in || ((idx.array() >= Eigen::Array3i(r.lo[0], r.lo[1], r.lo[2])).all() &&
+                    (idx.array() <= Eigen::Array3i(r.hi[0], r.hi[1], r.hi[2])).all());
+      }
+      if (!in) far.push_back(g.origin() + (idx.cast<double>().array() + 0.5).matrix() * g.cellSize());
+    }
+    if (far.empty()) continue;
+    ASSERT_EQ(planner.addObstaclePoints(far).newly_occupied, 1u);
+    again = planner.plan(start, goal);
+    ASSERT_TRUE(again.direct);
+    EXPECT_EQ(again.cached_checks, 1u);
+    EXPECT_EQ(again.edge_checks, 0u);
+    // An obstacle on the flange's path halfway along the motion: the cached free verdict must go (a stale one
+    // would return the direct path through the obstacle).
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(0.5 * (start + goal), boxes);
+    const auto pts = blob(boxes.back().center, 0.03, rng, 50);
+    ASSERT_GT(planner.addObstaclePoints(pts).newly_occupied, 0u);
+    const PlanResult detour = planner.plan(start, goal);
+    EXPECT_FALSE(detour.direct);
+    EXPECT_GE(detour.edge_checks, 1u);
+    if (detour.ok()) {
+      EXPECT_TRUE(validator.validate(detour.path, ObstaclePoints(pts)).ok());
+    }
+    ++tested;
+  }
+  EXPECT_GE(tested, 2);
+}
+
+TEST_F(PlannerTest, CachedOccupiedSegmentIsCheckedAgainWhenItsCellsAreCleared) {
+  PrmcePlanner planner(*arm_, *roadmap_);
+  std::mt19937 rng(12);
+  const GridGeometry g(roadmap_->config.grid);
+  int tested = 0;
+  for (int trial = 0; trial < 30 && tested < 3; ++trial) {
+    planner.clearOccupancy();
+    const auto [start, goal] = directPair(planner, *roadmap_, rng);
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(0.5 * (start + goal), boxes);
+    std::vector<uint32_t> cells;
+    for (const Eigen::Vector3d& p : blob(boxes.back().center, 0.03, rng, 50)) {
+      uint32_t c;
+      if (g.cellOf(p.x(), p.y(), p.z(), c)) cells.push_back(c);
+    }
+    ASSERT_GT(planner.addOccupiedCells(cells), 0u);
+    if (planner.plan(start, goal).direct) continue;  // not expected: the obstacle sits on the flange's path
+    EXPECT_FALSE(planner.plan(start, goal).direct);  // the occupied verdict, from the cache or not
+    // Freed cells (not clearOccupancy): the occupied verdict must go, and the direct path come back.
+    planner.clearCells(cells);
+    const PlanResult r = planner.plan(start, goal);
+    EXPECT_TRUE(r.direct);
+    EXPECT_GE(r.edge_checks, 1u);
+    ++tested;
+  }
+  EXPECT_GE(tested, 2);
+}
+
+TEST_F(PlannerTest, SegmentCacheGivesTheUncachedDirectVerdictsUnderChangingOccupancy) {
+  // Two planners, with and without the cache, see the same occupancy updates (points added, cells cleared, the
+  // whole grid cleared and refilled, as the job does) and the same moves (a move's goal is the next one's start,
+  // so connections are asked for again). The direct-path verdict is the first check of every query and the
+  // cache must give it exactly as a fresh check would; every cached planner's path is valid for the points the
+  // grid holds at that moment.
+  PlannerOnlineConfig off;
+  off.segment_cache_entries = 0;
+  PrmcePlanner cached(*arm_, *roadmap_), fresh(*arm_, *roadmap_, off);
+  std::mt19937 rng(21);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  const GridGeometry g(roadmap_->config.grid);
+  PathValidator validator(*arm_);
+  std::vector<Eigen::Vector3d> points;  // what the grid holds
+  size_t queries = 0, from_cache = 0, direct = 0, roadmap_paths = 0;
+  JointVector at = roadmap_->nodes[node(rng)];
+  for (int step = 0; step < 40; ++step) {
+    const int op = step % 4;
+    if (op == 0 || op == 1) {  // a blob near where the arm goes
+      std::vector<Obb> boxes;
+      arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+      std::vector<Eigen::Vector3d> pts;
+      for (const Eigen::Vector3d& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.1), 0.06, rng, 200)) {
+        uint32_t c;
+        if (g.cellOf(p.x(), p.y(), p.z(), c)) pts.push_back(p);
+      }
+      cached.addObstaclePoints(pts);
+      fresh.addObstaclePoints(pts);
+      points.insert(points.end(), pts.begin(), pts.end());
+    } else if (op == 2 && !points.empty()) {  // free the cells of a random half of the points
+      std::vector<uint32_t> cells;
+      std::vector<Eigen::Vector3d> kept;
+      std::vector<char> freed(g.numCells(), 0);
+      for (const Eigen::Vector3d& p : points) {
+        uint32_t c = 0;
+        ASSERT_TRUE(g.cellOf(p.x(), p.y(), p.z(), c));
+        if (!freed[c] && rng() % 2) {
+          freed[c] = 1;
+          cells.push_back(c);
+        }
+      }
+      for (const Eigen::Vector3d& p : points) {
+        uint32_t c = 0;
+        g.cellOf(p.x(), p.y(), p.z(), c);
+        if (!freed[c]) kept.push_back(p);
+      }
+      cached.clearCells(cells);
+      fresh.clearCells(cells);
+      points = kept;
+    } else {  // clear everything and refill with what was there
+      cached.clearOccupancy();
+      fresh.clearOccupancy();
+      cached.addObstaclePoints(points);
+      fresh.addObstaclePoints(points);
+    }
+    const ObstaclePoints index(points);
+    for (int q = 0; q < 8; ++q) {
+      const JointVector goal = roadmap_->nodes[node(rng)];
+      const PlanResult a = cached.plan(at, goal), b = fresh.plan(at, goal);
+      ++queries;
+      from_cache += a.cached_checks;
+      EXPECT_EQ(a.direct, b.direct) << "step " << step << " query " << q;
+      if (a.status == PlanStatus::kStartInCollision || a.status == PlanStatus::kGoalInCollision ||
+          a.status == PlanStatus::kInvalidInput) {
+        EXPECT_EQ(a.status, b.status);
+      }
+      if (a.ok()) {
+        direct += a.direct;
+        roadmap_paths += !a.direct;
+        EXPECT_TRUE(validator.validate(a.path, index).ok()) << "step " << step << " query " << q;
+        at = goal;
+      }
+    }
+  }
+  EXPECT_GT(from_cache, 20u);  // the cache was used
+  EXPECT_GT(direct, 10u);
+  EXPECT_GT(roadmap_paths, 10u);
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -208,5 +208,62 @@ TEST(EdgeChecker, HierarchicalTestGivesTheVerdictOfTestingEverySample) {
   EXPECT_GT(free, 50);
 }
 
+TEST(EdgeChecker, CellsOutsideTheEdgeRegionNeverChangeItsVerdict) {
+  // regionOfEdge bounds every cell checkEdge can look at (either guard): occupying cells outside it leaves the
+  // verdict as it was, whatever else is occupied; cells inside it do change verdicts (so the test is not
+  // vacuous). The planner's segment cache relies on this to keep verdicts across occupancy updates.
+  testing_arm::TestArm arm;
+  GridGeometry g(workspaceGrid());
+  SweptVolumeConfig config;
+  EdgeChecker checker(arm, config);
+  std::vector<Obb> boxes;
+  std::vector<CellRange> region;
+  std::mt19937 rng(41);
+  std::uniform_int_distribution<uint32_t> any_cell(0, g.numCells() - 1);
+  int changed_by_inside = 0, free_before = 0, outside_tested = 0;
+  for (int trial = 0; trial < 120; ++trial) {
+    const JointVector a = randomConfig(rng);
+    JointVector dq;
+    for (int j = 0; j < kNumJoints; ++j) dq[j] = std::uniform_real_distribution<double>(-0.6, 0.6)(rng);
+    const JointVector b = a + dq;
+    checker.regionOfEdge(a, b, boxes, region, g);
+    ASSERT_EQ(region.size(), arm.boxes().size());
+    auto inRegion = [&](uint32_t c) {
+      const int idx[3] = {
+          static_cast<int>(c % static_cast<uint32_t>(g.dims().x())),
+          static_cast<int>(c / static_cast<uint32_t>(g.dims().x()) % static_cast<uint32_t>(g.dims().y())),
+          static_cast<int>(c / static_cast<uint32_t>(g.dims().x() * g.dims().y()))};
+      for (const CellRange& r : region) {
+        bool in = true;
+        for (int axis = 0; axis < 3; ++axis) in = in && idx[axis] >= r.lo[axis] && idx[axis] <= r.hi[axis];
+        if (in) return true;
+      }
+      return false;
+    };
+    // Some occupancy near the edge (a few cells of its region) and elsewhere.
+    OccupancyGrid occ(g);
+    std::vector<uint32_t> inside, outside;
+    for (int draw = 0; draw < 6000; ++draw) {
+      const uint32_t c = any_cell(rng);
+      (inRegion(c) ? inside : outside).push_back(c);
+    }
+    if (inside.size() < 4) continue;
+    occ.setOccupied({inside.begin(), inside.begin() + static_cast<long>(trial % 4)});
+    for (double guard : {0.0, config.max_sample_motion_m / 4.0}) {
+      OccupancyGrid more = occ;
+      const EdgeChecker::Verdict before = checker.checkEdge(a, b, more, boxes, guard);
+      free_before += before == EdgeChecker::Verdict::kFree;
+      more.setOccupied(outside);
+      outside_tested += !outside.empty();
+      EXPECT_EQ(checker.checkEdge(a, b, more, boxes, guard), before) << "edge " << trial << " guard " << guard;
+      more.setOccupied(inside);
+      changed_by_inside += checker.checkEdge(a, b, more, boxes, guard) != before;
+    }
+  }
+  EXPECT_GT(outside_tested, 60);
+  EXPECT_GT(free_before, 40);
+  EXPECT_GT(changed_by_inside, 20);
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -30,11 +30,18 @@ class CollisionModelArm : public ArmModel {
   /// "collide".)
   bool inSelfCollisionNear(const JointVector& q, const JointVector& dq_segment, const MotionBound& bound,
                            std::vector<Obb>& scratch) const override;
-  /// As the default, but a pair whose boxes are at least `gap` apart (a lower bound: centre of one box to the
-  /// other box minus its corner radius, either way round) is not tested again for the next
-  /// gap / (its relative motion per step) samples: the gap cannot close sooner.
+  /// The verdict of the default (every sample tested with inSelfCollisionNear), found hierarchically over spans of
+  /// samples shared by all pairs: at a span's middle sample each pair's tested box is grown to cover every sample
+  /// of the span (its relative motion over the span plus the per-sample growth); a pair separated there (gap lower
+  /// bound, then the exact OBB test) is cleared for the whole span, the others get the per-sample test at the
+  /// middle and go on in both halves, breadth first. Boxes are placed once per visited span for all pairs.
   bool edgeSelfCollisionFree(const JointVector& a, const JointVector& b, int segments, const MotionBound& bound,
                              std::vector<Obb>& scratch) const override;
+  /// The previous implementation (reference for tests and the benchmark): a pair whose boxes are at least `gap`
+  /// apart (a lower bound: centre of one box to the other box minus its corner radius, either way round) is not
+  /// tested again for the next gap / (its relative motion per step) samples: the gap cannot close sooner.
+  bool edgeSelfCollisionFreeSkipping(const JointVector& a, const JointVector& b, int segments, const MotionBound& bound,
+                                     std::vector<Obb>& scratch) const;
   const JointLimits& limits() const override { return limits_; }
   const std::string& identity() const override { return identity_; }
   const std::vector<Obb>& fixedBoxes() const override { return model_.fixedBoxes(); }

@@ -38,6 +38,11 @@ struct PlannerOnlineConfig {
   /// each checked like any other segment. Empty = off.
   std::vector<double> escape_lifts_m{0.05, 0.10, 0.20};
   Eigen::Vector3d tool_point_in_flange_m{0.0866, 0.0268, 0.2485};  ///< the point lifted (probe tip), flange frame
+  /// Verdicts of online segment checks (direct paths, connections, shortcuts, cuts, retreats) kept for later
+  /// queries while the cells they depend on do not change: a free verdict until a cell in its region
+  /// (EdgeChecker::regionOfEdge) becomes occupied, an occupied one until cells are cleared, a self-collision for
+  /// ever. At most this many (the cache is emptied when full); 0 = off (every segment is checked each time).
+  int segment_cache_entries = 20000;
 };
 
 enum class PlanStatus {
@@ -59,6 +64,7 @@ struct PlanResult {
   bool direct = false;            ///< the straight joint-space path was free
   size_t roadmap_waypoints = 0;   ///< path length before smoothing
   size_t edge_checks = 0;         ///< online edge checks performed
+  size_t cached_checks = 0;       ///< segment verdicts taken from the segment cache instead (not in edge_checks)
   double connect_ms = 0.0;        ///< direct-path test + connecting start and goal (paper stage 1)
   double search_ms = 0.0;         ///< A* (stage 2)
   double smoothing_ms = 0.0;      ///< shortcut smoothing (stage 3)
@@ -93,6 +99,8 @@ class PrmcePlanner {
   const EdgeChecker& checker() const { return checker_; }
   bool edgeBlocked(size_t edge) const { return block_count_[edge] != 0; }
   size_t numBlockedEdges() const { return blocked_edges_; }
+  /// Segment verdicts held by the segment cache.
+  size_t numCachedSegments() const { return segment_cache_.size(); }
 
  private:
   void block(const std::vector<uint32_t>& cells);
@@ -100,6 +108,10 @@ class PrmcePlanner {
   /// With `refine`, an edge found occupied is checked again with a 4x finer guard (less growth) before it is
   /// given up: used for connections and retreats, whose ends often sit within a cell of an obstacle.
   bool segmentFree(const JointVector& a, const JointVector& b, PlanResult& result, bool refine = false);
+  /// What segmentFree(a, b, refine) would answer from the cache alone: 1 free, 0 not free, -1 not known.
+  int cachedSegmentFree(const JointVector& a, const JointVector& b, bool refine) const;
+  /// Cache upkeep after cells became occupied (`added`) or were freed.
+  void invalidateSegments(const std::vector<uint32_t>& cells, bool added);
   std::vector<uint32_t> nearestNodes(const JointVector& q, int k) const;
   void planValidated(const JointVector& start, const JointVector& goal, PlanResult& r);
   /// Retreat configurations from q (tool point lifted), each valid, free and reachable by a free segment.
@@ -120,17 +132,31 @@ class PrmcePlanner {
   std::unique_ptr<Graph> graph_;
   std::vector<Obb> scratch_;
   std::vector<uint32_t> changed_;
-  // Verdicts of connection edges (configuration, roadmap node) under the current occupancy: a move's goal is the
-  // next move's start, so its connections are asked for twice. Cleared whenever the occupancy changes.
-  struct ConnectionKey {
-    JointVector q;
-    uint32_t node;
-    bool operator==(const ConnectionKey& o) const { return node == o.node && q == o.q; }
+  // Segment cache (config segment_cache_entries). A segment is keyed by its two ends in a canonical order (the edge
+  // test is symmetric); a move's goal is the next move's start, so its connections are asked for again, and the
+  // smoothing passes and retreat sub-queries ask for segments already checked.
+  struct SegmentKey {
+    JointVector a, b;
+    bool operator==(const SegmentKey& o) const { return a == o.a && b == o.b; }
   };
-  struct ConnectionKeyHash {
-    size_t operator()(const ConnectionKey& k) const;
+  struct SegmentKeyHash {
+    size_t operator()(const SegmentKey& k) const;
   };
-  std::unordered_map<ConnectionKey, bool, ConnectionKeyHash> connection_cache_;
+  struct RegionBox {
+    CellRange cells;
+    uint32_t occupied;  ///< occupied cells in `cells` when the entry was made or last refreshed
+  };
+  struct SegmentEntry {
+    EdgeChecker::Verdict plain = EdgeChecker::Verdict::kFree;  ///< verdict at the configured guard
+    int8_t refined = -1;  ///< verdict at the refined guard (when plain is kOccupied and refinement ran), -1 unknown
+    /// Only for entries holding a free verdict: [0] the union of the per-box ranges, then one per box.
+    std::vector<RegionBox> region;
+  };
+  SegmentKey segmentKey(const JointVector& a, const JointVector& b) const;
+  void fillRegion(const JointVector& a, const JointVector& b, SegmentEntry& e);
+  uint32_t occupiedIn(const CellRange& r) const;
+  std::unordered_map<SegmentKey, SegmentEntry, SegmentKeyHash> segment_cache_;
+  std::vector<CellRange> region_scratch_;
 };
 
 }  // namespace leaf_probe

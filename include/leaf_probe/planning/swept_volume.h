@@ -66,6 +66,13 @@ class SweptVolume {
   MotionBound bound_;
 };
 
+/// An inclusive box of grid cells (i, j, k ranges, clamped to the grid; empty when lo > hi on some axis).
+struct CellRange {
+  int lo[3] = {0, 0, 0};
+  int hi[3] = {-1, -1, -1};
+  bool empty() const { return lo[0] > hi[0] || lo[1] > hi[1] || lo[2] > hi[2]; }
+};
+
 /// Online collision test of configurations and straight edges against an occupancy grid, with the same
 /// conservative sampling as SweptVolume: occupancy and self-collision are tested on boxes grown by half their
 /// motion bound between samples, so nothing that happens between two samples is missed.
@@ -88,6 +95,11 @@ class EdgeChecker {
   /// samples that checkEdge() uses (reference for tests and the benchmark).
   Verdict checkEdgeEverySample(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
                                std::vector<Obb>& scratch, double max_sample_motion_m = 0.0) const;
+  /// Per box, a world-axis cell range that contains every cell checkEdge(a, b) can look at, for the configured
+  /// guard and any finer one (the refinement): the occupancy part of a verdict depends only on these cells, so a
+  /// verdict stays valid while none of them changes (the planner's segment cache keys its invalidation on them).
+  void regionOfEdge(const JointVector& a, const JointVector& b, std::vector<Obb>& scratch, std::vector<CellRange>& out,
+                    const GridGeometry& grid) const;
   const SweptVolumeConfig& config() const { return config_; }
   const MotionBound& motionBound() const { return bound_; }
 
