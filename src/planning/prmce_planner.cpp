@@ -285,11 +285,22 @@ void PrmcePlanner::clearCells(const std::vector<uint32_t>& cells) {
 }
 
 void PrmcePlanner::clearOccupancy() {
-  const std::vector<uint32_t> cells = occupancy_.occupiedCells();
   occupancy_.clearAll();
   std::fill(block_count_.begin(), block_count_.end(), 0);
   blocked_edges_ = 0;
-  invalidateSegments(cells, false);
+  // Every occupied verdict may be wrong now (self-collisions stay); free ones hold, and nothing is occupied in
+  // their regions any more.
+  using V = EdgeChecker::Verdict;
+  for (auto it = segment_cache_.begin(); it != segment_cache_.end();) {
+    SegmentEntry& e = it->second;
+    const bool self = e.plain == V::kSelfCollision || e.refined == static_cast<int8_t>(V::kSelfCollision);
+    if (e.plain == V::kOccupied && !self) {
+      it = segment_cache_.erase(it);
+      continue;
+    }
+    for (RegionBox& r : e.region) r.occupied = 0;
+    ++it;
+  }
 }
 
 int PrmcePlanner::cachedSegmentFree(const JointVector& a, const JointVector& b, bool refine) const {

@@ -503,6 +503,14 @@ int main(int argc, char** argv) {
     waypoints.push_back(static_cast<double>(r.path.size()));
   }
   const Stats tool_s = stats(tool), elbow_s = stats(elbow), total_s = stats(total);
+  // What the segment cache adds to an occupancy rebuild as the job does it (clear, then every point again) once
+  // the queries have filled it: the cache is re-counted on both calls.
+  const size_t cached_segments = planner.numCachedSegments();
+  t0 = Clock::now();
+  planner.clearOccupancy();
+  planner.addObstaclePoints(scene);
+  const double rebuild_ms = ms(t0);
+  const size_t cached_after_rebuild = planner.numCachedSegments();
 
   // --variants: the same moves on the same roadmap and scene with the online stages switched, side by side (thread
   // CPU time, waypoints, motion time, tool travel, validator collisions).
@@ -595,7 +603,21 @@ int main(int argc, char** argv) {
         if (results[2].ok()) compare_collisions += !validator.validate(results[2].path, obstacles).ok();
       }
     }
-    compare_json << "{";
+    // An occupancy rebuild as the job does it (clear, every point again, then the summed-volume table that the
+    // next query would build anyway) without and with the filled cache.
+    double rebuild_ms[3] = {0, 0, 0};
+    for (size_t v = 1; v < 3; ++v) {
+      const size_t before = list[v].planner->numCachedSegments();
+      t0 = Clock::now();
+      list[v].planner->clearOccupancy();
+      list[v].planner->addObstaclePoints(scene);
+      list[v].planner->occupancy().countInRange(0, 0, 0, 0, 0, 0);
+      rebuild_ms[v] = ms(t0);
+      std::cerr << "compare " << list[v].name << ": rebuild " << rebuild_ms[v] << " ms, cached segments " << before
+                << " -> " << list[v].planner->numCachedSegments() << "\n";
+    }
+    compare_json << "{\"rebuild_no_cache_ms\": " << rebuild_ms[1] << ", \"rebuild_with_cache_ms\": " << rebuild_ms[2]
+                 << ", ";
     for (size_t v = 0; v < 3; ++v) {
       const Stats cs = stats(list[v].cpu);
       std::cerr << "compare " << list[v].name << ": cpu median " << cs.median << " p95 " << cs.p95 << " mean "
@@ -693,7 +715,9 @@ int main(int argc, char** argv) {
       << ", \"unblock_5000_cells_ms\": " << unblock_ms
       << ", \"edges_blocked_by_5000_random_cells\": " << blocked_by_5000 << ", \"scene_points\": " << scene.size()
       << ", \"scene_insert_ms\": " << scene_ms << ", \"scene_occupied_cells\": " << planner.occupancy().numOccupied()
-      << ", \"scene_blocked_edges\": " << planner.numBlockedEdges() << "},\n"
+      << ", \"scene_blocked_edges\": " << planner.numBlockedEdges() << ", \"rebuild_after_queries_ms\": " << rebuild_ms
+      << ", \"cached_segments_before_rebuild\": " << cached_segments
+      << ", \"cached_segments_after_rebuild\": " << cached_after_rebuild << "},\n"
       << "  \"planning\": {\"queries\": " << moves.size()
       << ", \"success_rate\": " << static_cast<double>(successes) / static_cast<double>(moves.size())
       << ", \"direct_paths\": " << direct << ", \"failures\": " << fails.str() << ", \"total_ms\": " << json(total_s)
