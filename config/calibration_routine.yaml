@@ -20,11 +20,13 @@ fixture:
               [0.423, 0.0, 0.906]]
   tcp_point_m: [0.60, 0.0, -0.25]    # the tip of the TCP calibration post
 routine:
-  handeye_poses: 16
-  handeye_min_distance_m: 0.70
-  handeye_max_distance_m: 0.95
-  handeye_max_tilt_deg: 25.0
-  handeye_max_spin_deg: 40.0
+  handeye_poses: 15                  # the best-conditioned 15 of the reachable candidate views
+  handeye_candidates: 300
+  handeye_min_distance_m: 0.55
+  handeye_max_distance_m: 0.90
+  handeye_min_tilt_deg: 5.0
+  handeye_max_tilt_deg: 40.0
+  handeye_max_spin_deg: 60.0
   lines_per_plate: 10
   scan_range_m: 0.30
   line_max_tilt_deg: 35.0

@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "leaf_probe/calibration/handeye_views.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -175,7 +176,9 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   r.read("handeye_poses", c.handeye_poses, 3, 200);
   r.read("handeye_min_distance_m", c.handeye_min_distance_m, 0.2, 3.0);
   r.read("handeye_max_distance_m", c.handeye_max_distance_m, 0.2, 3.0);
+  r.read("handeye_min_tilt_deg", c.handeye_min_tilt_deg, 0.0, 60.0);
   r.read("handeye_max_tilt_deg", c.handeye_max_tilt_deg, 1.0, 60.0);
+  r.read("handeye_candidates", c.handeye_candidates, 3, 5000);
   r.read("handeye_max_spin_deg", c.handeye_max_spin_deg, 0.0, 180.0);
   r.read("lines_per_plate", c.lines_per_plate, 2, 100);
   r.read("scan_range_m", c.scan_range_m, 0.05, 2.0);
@@ -192,6 +195,10 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   if (c.handeye_min_distance_m > c.handeye_max_distance_m) {
     r.fail("handeye_min_distance_m", "must not exceed handeye_max_distance_m");
   }
+  if (c.handeye_min_tilt_deg > c.handeye_max_tilt_deg) {
+    r.fail("handeye_min_tilt_deg", "must not exceed handeye_max_tilt_deg");
+  }
+  if (c.handeye_candidates < c.handeye_poses) r.fail("handeye_candidates", "must be at least handeye_poses");
   if (auto s = top.finish(); !s) return Error{s.error()};
   return out;
 }
@@ -312,68 +319,86 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
                         const GuidedRoutineConfig& config, const std::string& dir) {
   if (!fixture.chessboard) return Error{"hand-eye routine: the fixture has no chessboard (fixture.chessboard)"};
   const FixtureChessboard& board = *fixture.chessboard;
-  const double sq = board.spec.square_m;
-  const Eigen::Vector3d centre = board.T_base_target * Eigen::Vector3d((board.spec.inner_cols - 1) * sq / 2,
-                                                                       (board.spec.inner_rows - 1) * sq / 2, 0.0);
-  const Eigen::Vector3d normal = board.T_base_target.linear().col(2);
   const UrKinematics kinematics;
-  std::mt19937 rng(config.seed);
-  std::uniform_real_distribution<double> distance(config.handeye_min_distance_m, config.handeye_max_distance_m);
-  std::uniform_real_distribution<double> tilt(0.3 * config.handeye_max_tilt_deg, config.handeye_max_tilt_deg);
-  std::uniform_real_distribution<double> spin(-config.handeye_max_spin_deg, config.handeye_max_spin_deg);
-  std::uniform_real_distribution<double> aim(-0.03, 0.03);
   auto intrinsics = c.rig->irIntrinsics();
   if (!intrinsics) return Error{"hand-eye routine: " + intrinsics.error()};
+  // Many candidate views (the board well inside the image with the CAD mount); the reachable, collision-free ones
+  // (IK nearest home) are the pool the best-conditioned set is taken from.
+  HandEyeViewRanges ranges;
+  ranges.min_distance_m = config.handeye_min_distance_m;
+  ranges.max_distance_m = config.handeye_max_distance_m;
+  ranges.min_tilt_deg = config.handeye_min_tilt_deg;
+  ranges.max_tilt_deg = config.handeye_max_tilt_deg;
+  ranges.max_spin_deg = config.handeye_max_spin_deg;
+  const std::vector<Isometry> views = handEyeCandidateViews(board.spec, board.T_base_target, *intrinsics, ranges,
+                                                            config.handeye_candidates, config.seed);
+  std::vector<Isometry> flanges;
+  std::vector<JointVector> goals;
+  for (const Isometry& T_base_camera : views) {
+    const Isometry T_base_flange = T_base_camera * c.cad.T_flange_kinect.inverse();
+    if (const auto q = validSolution(c, kinematics, T_base_flange, c.home)) {
+      flanges.push_back(T_base_flange);
+      goals.push_back(*q);
+    }
+  }
+  const size_t wanted = static_cast<size_t>(config.handeye_poses);
+  if (flanges.size() < wanted) {
+    return Error{"hand-eye routine: only " + std::to_string(flanges.size()) + " of " + std::to_string(views.size()) +
+                 " candidate views are reachable and collision-free, " + std::to_string(wanted) +
+                 " wanted (handeye_candidates, the fixture's chessboard pose)"};
+  }
   HandEyeSession session;
   session.target = board.spec;
   session.intrinsics = *intrinsics;
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
+  std::vector<size_t> visited;
+  std::vector<bool> excluded(flanges.size(), false);
   int rejected = 0;
-  for (int i = 0; i < config.handeye_poses; ++i) {
+  std::string last_error;
+  while (visited.size() < wanted) {
     auto now = c.rig->joints();
     if (!now) return Error{now.error()};
-    std::optional<JointVector> goal;
-    std::string last_error = "unreachable";
-    for (int attempt = 0; attempt < config.max_tries_per_pose && !goal; ++attempt) {
-      const Eigen::Vector3d direction =
-          tilted(normal, tilt(rng) * kDegToRad, (360.0 * i / config.handeye_poses + 11.0 * attempt) * kDegToRad);
-      const Eigen::Vector3d eye = centre + distance(rng) * direction;
-      const Eigen::Vector3d look = centre + Eigen::Vector3d(aim(rng), aim(rng), aim(rng)) - eye;
-      Isometry T_base_camera = Isometry::Identity();
-      T_base_camera.linear() = calibrationFrameWithZ(look, spin(rng) * kDegToRad);
-      T_base_camera.translation() = eye;
-      const auto q = validSolution(c, kinematics, T_base_camera * c.cad.T_flange_kinect.inverse(), *now);
-      if (!q) {
-        ++rejected;
-        continue;
-      }
-      if (auto p = c.check->path(*now, *q, c.home); !p) {
-        last_error = p.error();
-        ++rejected;
-        continue;
-      }
-      goal = q;
+    // Re-selected after every view and every refused move: the views taken stay, the rest is the best completion.
+    const std::vector<size_t> chosen = selectHandEyeViews(flanges, config.handeye_poses, visited, excluded);
+    std::optional<size_t> next;
+    for (size_t k = visited.size(); k < chosen.size(); ++k) {
+      const size_t i = chosen[k];
+      if (!next || (goals[i] - *now).cwiseAbs().maxCoeff() < (goals[*next] - *now).cwiseAbs().maxCoeff()) next = i;
     }
-    if (!goal) {
-      return Error{"hand-eye routine: no reachable collision-free view for pose " + std::to_string(i) + " (" +
-                   last_error + ")"};
+    if (!next) {
+      return Error{"hand-eye routine: no collision-free move to " + std::to_string(wanted - visited.size()) +
+                   " more views (" + std::to_string(visited.size()) + " taken; last: " + last_error + ")"};
     }
-    if (auto s = moveChecked(c, *goal); !s)
-      return Error{"hand-eye routine, pose " + std::to_string(i) + ": " + s.error()};
+    auto path = c.check->path(*now, goals[*next], c.home);
+    if (!path) {
+      last_error = path.error();
+      excluded[*next] = true;
+      ++rejected;
+      continue;
+    }
+    if (auto s = c.rig->move(*path); !s) {
+      return Error{"hand-eye routine, view " + std::to_string(visited.size()) + ": " + s.error()};
+    }
+    const size_t i = visited.size();
+    visited.push_back(*next);
     auto q = c.rig->joints();
     if (!q) return Error{q.error()};
     auto image = c.rig->irImage();
-    if (!image) return Error{"hand-eye routine, pose " + std::to_string(i) + ": " + image.error()};
+    if (!image) return Error{"hand-eye routine, view " + std::to_string(i) + ": " + image.error()};
     char name[32];
-    std::snprintf(name, sizeof(name), "ir_%03d.png", i);
+    std::snprintf(name, sizeof(name), "ir_%03zu.png", i);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
     session.images.push_back(name);
     session.T_base_flange.push_back(kinematics.forward(*q));
-    say(c, "hand-eye: view " + std::to_string(i + 1) + "/" + std::to_string(config.handeye_poses));
+    say(c, "hand-eye: view " + std::to_string(i + 1) + "/" + std::to_string(wanted));
   }
-  say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images (" + std::to_string(rejected) +
-             " candidate views unreachable or in collision)");
+  std::vector<Isometry> planned;
+  for (size_t i : visited) planned.push_back(flanges[i]);
+  say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images, chosen from " +
+             std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) +
+             " candidate views (conditioning " + fmt(handEyeConditioning(planned)) + "; " + std::to_string(rejected) +
+             " moves refused)");
   return writeHandEyeSession(dir, session);
 }
 

@@ -225,43 +225,62 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
   board.chessboard = FixtureChessboard{c.target, c.T_base_target};
   const auto check = checkFor(setup, board);
   const UrKinematics kinematics;
-  const Eigen::Vector3d centre =
-      c.T_base_target * Eigen::Vector3d((c.target.inner_cols - 1) * sq / 2, (c.target.inner_rows - 1) * sq / 2, 0.0);
-  const Eigen::Vector3d normal = c.T_base_target.linear().col(2);
-  std::mt19937 rng(c.seed);
-  std::uniform_real_distribution<double> distance(c.handeye_min_distance_m, c.handeye_max_distance_m);
-  std::uniform_real_distribution<double> tilt(0.3 * c.handeye_max_tilt_deg, c.handeye_max_tilt_deg);
-  std::uniform_real_distribution<double> spin(-40.0, 40.0), aim(-0.03, 0.03);
   HandEyeSession session;
   session.target = c.target;
   session.intrinsics = (*chamber)->kinectIntrinsics();
+  // Candidate views aimed with the CAD mount; the reachable (and, with the arm model, collision-free) ones are the
+  // pool the best-conditioned set is chosen from; a view whose move fails is dropped and the set re-chosen.
+  const std::vector<Isometry> views = handEyeCandidateViews(c.target, c.T_base_target, session.intrinsics,
+                                                            c.handeye_views, c.handeye_candidates, c.seed);
+  std::vector<Isometry> flanges;
+  for (const Isometry& T_base_camera : views) {
+    const Isometry T_base_flange = T_base_camera * setup.cad.T_flange_kinect.inverse();
+    auto solutions = kinematics.inverse(T_base_flange, setup.limits);
+    if (!solutions || solutions->empty()) continue;
+    const bool free = !check || std::any_of(solutions->begin(), solutions->end(),
+                                            [&](const JointVector& q) { return check->valid(q); });
+    if (free) flanges.push_back(T_base_flange);
+  }
+  const size_t wanted = static_cast<size_t>(c.handeye_poses);
+  if (flanges.size() < wanted) {
+    return Error{"hand-eye routine: only " + std::to_string(flanges.size()) + " reachable views of " +
+                 std::to_string(views.size()) + " candidates"};
+  }
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  for (int i = 0; i < c.handeye_poses; ++i) {
-    bool done = false;
-    for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
-      const Eigen::Vector3d direction =
-          tilted(normal, tilt(rng) * kDegToRad, (360.0 * i / c.handeye_poses + 11.0 * attempt) * kDegToRad);
-      const Eigen::Vector3d eye = centre + distance(rng) * direction;
-      const Eigen::Vector3d look = centre + Eigen::Vector3d(aim(rng), aim(rng), aim(rng)) - eye;
-      Isometry T_base_camera = Isometry::Identity();
-      T_base_camera.linear() = calibrationFrameWithZ(look, spin(rng) * kDegToRad);
-      T_base_camera.translation() = eye;
-      // The operator aims with the CAD mount; the camera really sits where the world says.
-      done = moveTo(**chamber, kinematics, setup.limits, T_base_camera * setup.cad.T_flange_kinect.inverse(),
-                    check ? &*check : nullptr, setup.start)
-                 .ok();
+  std::vector<size_t> visited;
+  std::vector<bool> excluded(flanges.size(), false);
+  while (visited.size() < wanted) {
+    const std::vector<size_t> chosen = selectHandEyeViews(flanges, c.handeye_poses, visited, excluded);
+    if (chosen.size() <= visited.size()) {
+      return Error{"hand-eye routine: no reachable view for pose " + std::to_string(visited.size())};
     }
-    if (!done) return Error{"hand-eye routine: no reachable view for pose " + std::to_string(i)};
+    // The chosen view nearest (flange position) to where the arm is.
+    const Eigen::Vector3d here = kinematics.forward((*chamber)->joints()).translation();
+    size_t next = chosen[visited.size()];
+    for (size_t k = visited.size(); k < chosen.size(); ++k) {
+      if ((flanges[chosen[k]].translation() - here).norm() < (flanges[next].translation() - here).norm()) {
+        next = chosen[k];
+      }
+    }
+    if (!moveTo(**chamber, kinematics, setup.limits, flanges[next], check ? &*check : nullptr, setup.start)) {
+      excluded[next] = true;
+      continue;
+    }
+    visited.push_back(next);
     auto image = (*chamber)->captureIntensity();
     if (!image) return Error{image.error()};
     char name[32];
-    std::snprintf(name, sizeof(name), "ir_%03d.png", i);
+    std::snprintf(name, sizeof(name), "ir_%03zu.png", visited.size() - 1);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
     session.images.push_back(name);
     session.T_base_flange.push_back(kinematics.forward((*chamber)->joints()));
   }
-  say(setup, "hand-eye: " + std::to_string(session.images.size()) + " IR images of the chessboard");
+  std::vector<Isometry> planned;
+  for (size_t i : visited) planned.push_back(flanges[i]);
+  say(setup, "hand-eye: " + std::to_string(session.images.size()) + " IR images of the chessboard, chosen from " +
+                 std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) +
+                 " candidate views (conditioning " + std::to_string(handEyeConditioning(planned)) + ")");
   return writeHandEyeSession(dir, session);
 }
 

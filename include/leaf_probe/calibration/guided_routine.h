@@ -51,11 +51,14 @@ struct CalibrationFixture {
 };
 
 struct GuidedRoutineConfig {
-  // hand-eye views of the chessboard (as calibration_routines.h: distances, tilt off the board normal, turn)
-  int handeye_poses = 16;
-  double handeye_min_distance_m = 0.70, handeye_max_distance_m = 0.95;
-  double handeye_max_tilt_deg = 25.0;
-  double handeye_max_spin_deg = 40.0;
+  // hand-eye views of the chessboard (calibration/handeye_views.h): `handeye_candidates` candidate views (distance,
+  // tilt off the board normal, turn about the optical axis; the board well inside the image), of which the
+  // reachable, collision-free ones are the pool the best-conditioned `handeye_poses` are chosen from
+  int handeye_poses = 15;
+  int handeye_candidates = 300;
+  double handeye_min_distance_m = 0.55, handeye_max_distance_m = 0.90;
+  double handeye_min_tilt_deg = 5.0, handeye_max_tilt_deg = 40.0;
+  double handeye_max_spin_deg = 60.0;
   // profilometer lines on every plate
   int lines_per_plate = 10;
   double scan_range_m = 0.30;

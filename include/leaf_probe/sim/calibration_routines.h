@@ -10,6 +10,7 @@
 
 #include "leaf_probe/calibration/calibration_session.h"
 #include "leaf_probe/calibration/guided_routine.h"
+#include "leaf_probe/calibration/handeye_views.h"
 #include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/sim/kinect_model.h"
@@ -40,9 +41,11 @@ struct CalibrationRoutineConfig {
   // Hand-eye: a chessboard on a stand, seen from several directions.
   Isometry T_base_target = Isometry::Identity();  ///< set by the constructor
   ChessboardSpec target;
-  int handeye_poses = 16;
-  double handeye_min_distance_m = 0.70, handeye_max_distance_m = 0.95;
-  double handeye_max_tilt_deg = 25.0;
+  // The best-conditioned `handeye_poses` of the reachable, collision-free ones among `handeye_candidates` views
+  // (calibration/handeye_views.h).
+  int handeye_poses = 15;
+  int handeye_candidates = 300;
+  HandEyeViewRanges handeye_views;
   // Profilometer: a flat plate in several poses, several non-collinear lines each (paper: 9 planes x 6 lines).
   int plates = 9;
   int lines_per_plate = 10;
