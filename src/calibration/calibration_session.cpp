@@ -1,6 +1,8 @@
 #include "leaf_probe/calibration/calibration_session.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -217,7 +219,8 @@ Result<HandEyeSolution> solveHandEyeSession(const std::string& dir) {
   if (!session) return Error{session.error()};
   HandEyeSolution s;
   std::vector<HandEyeSample> samples;
-  double sum_sq = 0.0;
+  std::vector<double> reprojection;
+  std::vector<std::string> names;
   for (size_t i = 0; i < session->images.size(); ++i) {
     ++s.images;
     const cv::Mat image = cv::imread(dir + "/" + session->images[i], cv::IMREAD_GRAYSCALE);
@@ -228,15 +231,62 @@ Result<HandEyeSolution> solveHandEyeSession(const std::string& dir) {
       continue;
     }
     ++s.detected;
-    sum_sq += det->reprojection_rms_px * det->reprojection_rms_px;
+    reprojection.push_back(det->reprojection_rms_px);
+    names.push_back(session->images[i]);
     samples.push_back({session->T_base_flange[i], det->T_camera_target});
   }
   if (samples.empty())
     return Error{"hand-eye calibration: the target is seen in none of the " + std::to_string(s.images) + " images of " +
                  dir};
-  s.reprojection_rms_px = std::sqrt(sum_sq / samples.size());
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  // Detection quality: a view whose corners fit its own board pose much worse than the others is left out.
+  constexpr double kMinReprojectionLimitPx = 0.3, kMinPoseLimitMm = 1.0, kOutlierFactor = 3.0;
+  constexpr size_t kMinKept = 3;
+  auto drop = [&](const std::vector<double>& score, double limit, const char* what) {
+    std::vector<HandEyeSample> kept_samples;
+    std::vector<double> kept_reprojection;
+    std::vector<std::string> kept_names;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      if (score[i] > limit) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf), ": %s %.3f > %.3f", what, score[i], limit);
+        s.rejected.push_back(names[i] + buf);
+      } else {
+        kept_samples.push_back(samples[i]);
+        kept_reprojection.push_back(reprojection[i]);
+        kept_names.push_back(names[i]);
+      }
+    }
+    samples = std::move(kept_samples);
+    reprojection = std::move(kept_reprojection);
+    names = std::move(kept_names);
+  };
+  if (samples.size() > kMinKept) {
+    drop(reprojection, std::max(kOutlierFactor * median(reprojection), kMinReprojectionLimitPx), "reprojection px");
+  }
   auto result = calibrateHandEyePark(samples);
   if (!result) return Error{result.error()};
+  // Consistency: a view whose target lands far from the others' in base (a wrong detection or a bad flange pose).
+  if (samples.size() > kMinKept) {
+    const double limit = std::max(kOutlierFactor * median(result->sample_residual_mm), kMinPoseLimitMm);
+    const size_t before = samples.size();
+    const std::vector<double> residual = result->sample_residual_mm;
+    if (std::count_if(residual.begin(), residual.end(), [&](double r) { return r <= limit; }) >=
+        static_cast<long>(kMinKept)) {
+      drop(residual, limit, "target pose off the others' mm");
+    }
+    if (samples.size() != before) {
+      result = calibrateHandEyePark(samples);
+      if (!result) return Error{result.error()};
+    }
+  }
+  double sum_sq = 0.0;
+  for (double r : reprojection) sum_sq += r * r;
+  s.view_reprojection_px = reprojection;
+  s.reprojection_rms_px = std::sqrt(sum_sq / samples.size());
   s.result = *result;
   s.file.child = "kinect2_ir_optical_frame";
   s.file.T_parent_child = result->T_flange_camera;

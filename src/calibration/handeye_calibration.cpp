@@ -1,5 +1,7 @@
 #include "leaf_probe/calibration/handeye_calibration.h"
 
+#include "leaf_probe/calibration/handeye_views.h"
+
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
@@ -42,7 +44,20 @@ Result<TargetDetection> detectChessboard(const cv::Mat& image, const ChessboardS
     return Error{"no chessboard (" + std::to_string(spec.inner_cols) + "x" + std::to_string(spec.inner_rows) +
                  " inner corners) seen in the image"};
   }
-  cv::cornerSubPix(image, corners, cv::Size(4, 4), cv::Size(-1, -1),
+  // The refinement window: a little under half the smallest corner spacing in the image (a window reaching the
+  // next corner pulls the estimate), 2..8 px half-width.
+  double spacing = 1e9;
+  for (int j = 0; j < spec.inner_rows; ++j) {
+    for (int i = 0; i < spec.inner_cols; ++i) {
+      const cv::Point2f& p = corners[j * spec.inner_cols + i];
+      if (i + 1 < spec.inner_cols)
+        spacing = std::min(spacing, double(cv::norm(corners[j * spec.inner_cols + i + 1] - p)));
+      if (j + 1 < spec.inner_rows)
+        spacing = std::min(spacing, double(cv::norm(corners[(j + 1) * spec.inner_cols + i] - p)));
+    }
+  }
+  const int half = std::clamp(static_cast<int>(0.4 * spacing), 2, 8);
+  cv::cornerSubPix(image, corners, cv::Size(half, half), cv::Size(-1, -1),
                    cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
   // The square diagonally outside corner (0, 0) is black; OpenCV may start from the opposite end.
   auto intensity = [&](const cv::Point2f& p) {
@@ -132,6 +147,11 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A);
     result.axis_spread = svd.singularValues()(1) / std::sqrt(static_cast<double>(axes.size()));
   }
+  {
+    std::vector<Isometry> flanges;
+    for (const HandEyeSample& s : samples) flanges.push_back(s.T_base_flange);
+    result.conditioning = handEyeConditioning(flanges);
+  }
   char buf[200];
   if (n < config.recommended_poses) {
     std::snprintf(buf, sizeof(buf), "only %d poses (%d or more recommended)", n, config.recommended_poses);
@@ -145,6 +165,12 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
   if (result.axis_spread < config.min_axis_spread) {
     std::snprintf(buf, sizeof(buf), "degenerate poses: the rotations are (nearly) about one axis (spread %.3f < %.3f)",
                   result.axis_spread, config.min_axis_spread);
+    result.warnings.emplace_back(buf);
+  }
+  if (result.conditioning < config.min_conditioning) {
+    std::snprintf(buf, sizeof(buf),
+                  "poorly conditioned poses: conditioning %.3f < %.3f (larger rotations about more axes needed)",
+                  result.conditioning, config.min_conditioning);
     result.warnings.emplace_back(buf);
   }
 
@@ -188,6 +214,7 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
   double sum_d = 0.0, sum_a = 0.0;
   for (const Isometry& T : targets) {
     sum_d += (T.translation() - mean).squaredNorm();
+    result.sample_residual_mm.push_back((T.translation() - mean).norm() * 1e3);
     const double a = Eigen::AngleAxisd(R_mean.transpose() * T.linear()).angle() * kRadToDeg;
     sum_a += a * a;
   }

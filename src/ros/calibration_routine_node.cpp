@@ -351,6 +351,7 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
     he->file.source = source;
     for (const std::string& w : he->result.warnings) text << "warning: " << w << "\n";
     if (!he->missed.empty()) text << he->missed.size() << " images without the target\n";
+    for (const std::string& r : he->rejected) text << "view left out: " << r << "\n";
     auto d = installMountCalibration(he->file, "kinect_handeye", install_dir_ + "/" + kKinectCalibrationFile, force_);
     if (!d) return Error{d.error()};
     decision = *d;

@@ -373,6 +373,7 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
   auto prof = solveProfilometerSession(sessions + "/profilometer");
   if (!prof) return Error{prof.error()};
   for (const std::string& w : handeye->result.warnings) appendf(report.table, "hand-eye warning: %s\n", w.c_str());
+  for (const std::string& v : handeye->rejected) appendf(report.table, "hand-eye view left out: %s\n", v.c_str());
   for (const std::string& w : prof->result.warnings) appendf(report.table, "profilometer warning: %s\n", w.c_str());
 
   {

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (const std::string& m : solution->missed) std::printf("no target: %s\n", m.c_str());
+  for (const std::string& m : solution->rejected) std::printf("view left out: %s\n", m.c_str());
   const HandEyeResult& r = solution->result;
   const Isometry& X = r.T_flange_camera;
   const Eigen::Vector3d rpy = rpyFromRotation(X.linear()) * 180.0 / M_PI;
@@ -46,8 +47,10 @@ int main(int argc, char** argv) {
               solution->reprojection_rms_px);
   std::printf("T_flange_kinect: xyz (m) %.5f %.5f %.5f  rpy (deg) %.3f %.3f %.3f\n", X.translation().x(),
               X.translation().y(), X.translation().z(), rpy.x(), rpy.y(), rpy.z());
-  std::printf("residuals: target in base scatters %.3f mm, %.3f deg RMS; largest rotation %.1f deg, axis spread %.3f\n",
-              r.residual_mm, r.residual_deg, r.max_rotation_deg, r.axis_spread);
+  std::printf(
+      "residuals: target in base scatters %.3f mm, %.3f deg RMS; largest rotation %.1f deg, axis spread %.3f, "
+      "conditioning %.3f\n",
+      r.residual_mm, r.residual_deg, r.max_rotation_deg, r.axis_spread, r.conditioning);
   for (const std::string& w : r.warnings) std::printf("warning: %s\n", w.c_str());
   if (auto status = writeMountCalibration(solution->file, "kinect_handeye", out); !status) {
     std::cerr << "calibrate_handeye: " << status.error() << "\n";

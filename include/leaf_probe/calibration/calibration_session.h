@@ -59,6 +59,10 @@ struct HandEyeSolution {
   MountCalibrationFile file;
   int images = 0, detected = 0;
   std::vector<std::string> missed;  ///< images without the target
+  /// Views with the target found but left out: a reprojection RMS above max(3 x the median, 0.3 px), or the
+  /// target's pose in base more than max(3 x the median, 1 mm) from the others' after a first solve (re-solved).
+  std::vector<std::string> rejected;
+  std::vector<double> view_reprojection_px;  ///< per image used
   double reprojection_rms_px = 0.0;
 };
 struct ProfilometerSolution {

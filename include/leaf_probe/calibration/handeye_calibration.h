@@ -43,6 +43,7 @@ struct HandEyeConfig {
   int recommended_poses = 8;       ///< fewer is a warning
   double min_rotation_deg = 15.0;  ///< largest relative rotation between two samples below this: warning
   double min_axis_spread = 0.2;    ///< second singular value of the relative rotation axes: below, a warning
+  double min_conditioning = 0.05;  ///< handEyeConditioning below this: a warning (the translation is ill-posed)
 };
 
 struct HandEyeResult {
@@ -52,6 +53,8 @@ struct HandEyeResult {
   int samples = 0;
   double max_rotation_deg = 0.0;
   double axis_spread = 0.0;
+  double conditioning = 0.0;               ///< handEyeConditioning of the flange poses (calibration/handeye_views.h)
+  std::vector<double> sample_residual_mm;  ///< per sample: its target origin in base from the mean
   std::vector<std::string> warnings;
 };
 
