@@ -61,13 +61,15 @@ TEST_F(CalibrationRoutinesTest, TcpWithinATenthOfAMillimetreOrSo) {
   EXPECT_EQ(s->result.num_poses, config_.tcp_poses);
 }
 
-TEST_F(CalibrationRoutinesTest, HandEyeWithinTwoMillimetresAndHalfADegree) {
+TEST_F(CalibrationRoutinesTest, HandEyeFromFifteenViewsWithinTheIssueFigures) {
   ASSERT_TRUE(runHandEyeRoutine(setup_, config_, dir_ + "/handeye").ok());
   auto s = solveHandEyeSession(dir_ + "/handeye");
   ASSERT_TRUE(s.ok()) << s.error();
+  EXPECT_EQ(config_.handeye_poses, 15);
   EXPECT_EQ(s->detected, config_.handeye_poses) << (s->missed.empty() ? "" : s->missed.front());
-  EXPECT_LE(translationError(s->result.T_flange_camera, setup_.world.T_flange_kinect), 0.002);
-  EXPECT_LE(rotationErrorDeg(s->result.T_flange_camera, setup_.world.T_flange_kinect), 0.5);
+  EXPECT_TRUE(s->rejected.empty()) << s->rejected.front();
+  EXPECT_LE(translationError(s->result.T_flange_camera, setup_.world.T_flange_kinect), 0.0005);
+  EXPECT_LE(rotationErrorDeg(s->result.T_flange_camera, setup_.world.T_flange_kinect), 0.1);
 }
 
 TEST_F(CalibrationRoutinesTest, ProfilometerWithinThreeTenthsOfAMillimetreAndATenthOfADegree) {

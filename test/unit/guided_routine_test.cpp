@@ -56,7 +56,7 @@ fixture:
     centres_m: [[0.75, -0.30, -0.35], [1.05, -0.30, -0.38], [0.90, -0.60, -0.36], [0.60, -0.55, -0.40]]
     normals: [[0.1, 0.0, 1.0], [0.0, 0.5, 1.0], [-0.45, 0.1, 1.0], [0.3, -0.4, 1.0]]
   tcp_point_m: [0.62, 0.20, -0.22]
-routine: {handeye_poses: 12, lines_per_plate: 8, seed: 23}
+routine: {handeye_poses: 15, lines_per_plate: 8, seed: 23}
 )";
 
 class GuidedRoutineTest : public ::testing::Test {
@@ -154,9 +154,9 @@ TEST_F(GuidedRoutineTest, HandEyeThroughTheRigWithinTheIssueFigures) {
   ASSERT_TRUE(runGuidedHandEye(context(rig, check), file_.fixture, file_.routine, session).ok());
   auto s = solveHandEyeSession(session);
   ASSERT_TRUE(s.ok()) << s.error();
-  EXPECT_GE(s->detected, file_.routine.handeye_poses - 1);
-  EXPECT_LE(translationError(s->result.T_flange_camera, world_.T_flange_kinect), 0.002);
-  EXPECT_LE(rotationErrorDeg(s->result.T_flange_camera, world_.T_flange_kinect), 0.5);
+  EXPECT_EQ(s->detected, file_.routine.handeye_poses) << (s->missed.empty() ? "" : s->missed.front());
+  EXPECT_LE(translationError(s->result.T_flange_camera, world_.T_flange_kinect), 0.0005);
+  EXPECT_LE(rotationErrorDeg(s->result.T_flange_camera, world_.T_flange_kinect), 0.1);
 }
 
 TEST_F(GuidedRoutineTest, TcpFromTaughtPosesWithinTheIssueFigures) {
