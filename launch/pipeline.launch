@@ -17,6 +17,7 @@
   <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
   <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
   <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
+  <arg name="world_truth" default="" doc="simulation only: the sim.yaml whose world (error sources) summary.json states"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
@@ -52,5 +53,6 @@
     <param name="segmentation" value="$(arg segmentation)"/>
     <param name="audit_service" value="$(arg audit_service)"/>
     <param name="score_service" value="$(arg score_service)"/>
+    <param name="world_truth" value="$(arg world_truth)"/>
   </node>
 </launch>

@@ -19,6 +19,8 @@
   <arg name="ground_truth_prefix" default=""/>
   <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
   <arg name="pipeline_required" default="true" doc="false: a pipeline node may die without ending the launch (fault tests)"/>
+  <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
+       doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
 
   <param name="/use_sim_time" value="true"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
@@ -34,6 +36,7 @@
     <arg name="time_scale" value="$(arg time_scale)"/>
     <arg name="kinect_rate_hz" value="2"/>
     <arg name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
+    <arg name="world" value="$(arg world)"/>
   </include>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="127.0.0.1"/>
@@ -56,6 +59,7 @@
     <arg name="required" value="$(arg pipeline_required)"/>
     <arg name="audit_service" value="/sim_auditor/report"/>
     <arg name="score_service" value="/sim_auditor/score_probe"/>
+    <arg name="world_truth" value="$(arg world)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

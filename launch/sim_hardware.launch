@@ -1,5 +1,6 @@
 <!-- The simulated hardware of the chamber, for sim.launch to include: the fake UR controller on the real
-     controller's ports, the Kinect V2 and the profilometer rendered from a scene at the TRUE poses: the fake
+     controller's ports (reporting the joints with the world's encoder offsets and noise; its ~joint_states are the
+     true joints), the Kinect V2 and the profilometer rendered from a scene at the TRUE poses: the fake
      controller's joint states and the world's mounts (config/sim.yaml, world); pose_source:=tf renders at the poses
      tf gives instead (the driver + robot_state_publisher + the calibrated URDF: the pipeline's belief). The scene's ground truth is written to
      $(arg ground_truth_prefix)_{leaves,scene}.ply and _labels.yaml when the prefix is set. sim_auditor audits the
@@ -14,8 +15,11 @@
   <arg name="pose_source" default="truth" doc="truth | tf"/>
   <arg name="fixture" default="" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world"/>
   <arg name="audit" default="true" doc="sim_auditor (needs leaves in the scene to score probes against)"/>
+  <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
+       doc="the world whose encoder offsets and noise the fake controller reports with (empty: exact encoders)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
+    <param name="world" value="$(arg world)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
   </node>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">

@@ -18,6 +18,7 @@
 #include <list>
 #include <map>
 #include <mutex>
+#include <random>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -240,6 +241,8 @@ struct FakeUrController::Impl {
   std::condition_variable tick_cv;
   uint64_t tick = 0;
   FakeUrArm arm;
+  FakeUrArmState reported;  // arm.state() as the encoders read it (updated every tick)
+  std::mt19937 encoder_rng;
   UrStateExtras extras;
   std::deque<std::string> log_lines;
 
@@ -267,7 +270,23 @@ struct FakeUrController::Impl {
   std::set<int> client_fds;
   std::list<Client> clients;
 
-  explicit Impl(const FakeUrControllerConfig& c) : config(c), arm(c.arm) {}
+  explicit Impl(const FakeUrControllerConfig& c) : config(c), arm(c.arm), encoder_rng(c.encoder_seed) {
+    updateReportedLocked();
+  }
+
+  // ---- encoders (called with mutex held) ----
+  /// Reported = true + offset + noise; the targets as commanded (true target + offset).
+  void updateReportedLocked() {
+    reported = arm.state();
+    reported.q_actual += config.encoder_offset_rad;
+    reported.q_target += config.encoder_offset_rad;
+    if (config.encoder_noise_rad > 0.0) {
+      std::normal_distribution<double> noise(0.0, config.encoder_noise_rad);
+      for (int i = 0; i < kNumJoints; ++i) reported.q_actual[i] += noise(encoder_rng);
+    }
+  }
+  /// A joint command in the reported frame to where the arm really goes.
+  JointVector trueTarget(const JointVector& commanded) const { return commanded - config.encoder_offset_rad; }
 
   void log(const std::string& level, const std::string& message) {
     const std::string line = "[" + level + "] fake_ur_controller: " + message;
@@ -306,7 +325,7 @@ struct FakeUrController::Impl {
     const double now = arm.state().time_s;
     const std::string& f = c.function;
     if (f == "movej") {
-      return arm.moveJ(jointsOf(*c.arg("q", 0)), c.number("a", 1, kDefaultJointAcceleration),
+      return arm.moveJ(trueTarget(jointsOf(*c.arg("q", 0))), c.number("a", 1, kDefaultJointAcceleration),
                        c.number("v", 2, kDefaultJointSpeed), c.number("t", 3, 0.0));
     }
     if (f == "movel" || f == "movep") {
@@ -315,18 +334,18 @@ struct FakeUrController::Impl {
       if (target.is_pose) {
         if (!config.inverse_kinematics)
           return Error{f + " with a pose target needs inverse kinematics (not configured)"};
-        auto solution = config.inverse_kinematics(poseFromVector(target.numbers), arm.state().q_actual);
+        auto solution = config.inverse_kinematics(poseFromVector(target.numbers), reported.q_actual);
         if (!solution) return Error{f + ": pose unreachable"};
         q = *solution;
       }
       const double reach = config.movel_reach_m;
-      return arm.moveJ(q, c.number("a", 1, kDefaultToolAcceleration) / reach,
+      return arm.moveJ(trueTarget(q), c.number("a", 1, kDefaultToolAcceleration) / reach,
                        c.number("v", 2, kDefaultToolSpeed) / reach, c.number("t", 3, 0.0));
     }
     if (f == "servoj") {
       const double t = c.number("t", 3, kDefaultServoTimeS);
       wait_until_s = now + t;
-      return arm.servoJ(jointsOf(*c.arg("q", 0)), t);
+      return arm.servoJ(trueTarget(jointsOf(*c.arg("q", 0))), t);
     }
     if (f == "speedj") {
       const double t = c.number("t", 2, 0.0);
@@ -438,7 +457,8 @@ struct FakeUrController::Impl {
         abortProgramLocked("protective stop");
       }
       advanceProgramLocked();
-      const FakeUrArmState& s = arm.state();
+      updateReportedLocked();
+      const FakeUrArmState& s = reported;  // the controller's TCP pose is computed from its encoders
       if (config.forward_kinematics) {
         const Isometry T = config.forward_kinematics(s.q_actual) * T_flange_tcp;
         const Eigen::Matrix<double, 6, 1> pose = poseVector(T);
@@ -545,7 +565,7 @@ struct FakeUrController::Impl {
         if (tick == last_tick) continue;
         last_tick = tick;
         if (streams_paused) continue;
-        packet = encodeRealtimePacket(arm.state(), extras);
+        packet = encodeRealtimePacket(reported, extras);
       }
       if (!sendAll(fd, packet.data(), packet.size())) break;
     }
@@ -716,7 +736,7 @@ struct FakeUrController::Impl {
           std::vector<uint8_t> payload;
           if (version >= 2) putU8(payload, id);
           for (size_t i = 0; i < recipe.names.size(); ++i) {
-            appendRtdeValue(recipe.names[i], recipe.types[i], arm.state(), extras, payload);
+            appendRtdeValue(recipe.names[i], recipe.types[i], reported, extras, payload);
           }
           packages.push_back(rtdePackage(rtde::kDataPackage, payload));
         }
@@ -909,6 +929,11 @@ FakeUrArmState FakeUrController::state() const {
   return impl_->arm.state();
 }
 
+FakeUrArmState FakeUrController::reportedState() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return impl_->reported;
+}
+
 bool FakeUrController::programRunning() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   return impl_->program_active && !impl_->paused;
@@ -936,7 +961,9 @@ void FakeUrController::dropConnections() {
 Status FakeUrController::setJointPositions(const JointVector& q) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   impl_->abortProgramLocked("joint positions set");
-  return impl_->arm.setJointPositions(q);
+  Status status = impl_->arm.setJointPositions(q);
+  impl_->updateReportedLocked();
+  return status;
 }
 
 size_t FakeUrController::clientCount() const {

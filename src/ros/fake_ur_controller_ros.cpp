@@ -9,6 +9,7 @@
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 
@@ -32,6 +33,21 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
     }
   }
   useUrKinematics(*config);
+  // ~world: a sim.yaml whose `world` section's encoder offsets and noise the controller reports with (the truth stays
+  // on ~joint_states for the simulated sensors and the auditor); empty: exact encoders.
+  const std::string world_file = pnh.param<std::string>("world", "");
+  if (!world_file.empty()) {
+    auto sim = loadYamlFile(world_file);
+    if (!sim) throw std::runtime_error(sim.error());
+    auto world = loadWorldConfig((*sim)["world"], world_file);
+    if (!world) throw std::runtime_error(world.error());
+    config->encoder_offset_rad = world->encoder_offset_rad;
+    config->encoder_noise_rad = world->encoder_noise_rad;
+    config->encoder_seed = world->seed;
+    ROS_INFO_STREAM("fake_ur_controller: encoders of " << world_file << ": offsets up to "
+                                                       << world->encoder_offset_rad.cwiseAbs().maxCoeff()
+                                                       << " rad, noise " << world->encoder_noise_rad << " rad");
+  }
   auto time_scale = doubleParam(pnh, "time_scale", config->time_scale, 0.01, 100.0);
   if (!time_scale) throw std::runtime_error(time_scale.error());
   config->time_scale = *time_scale;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/ros/marker_conversions.h"
@@ -65,6 +66,7 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   }
   scene_ = pnh.param<std::string>("scene", scene_);
   world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : scene_);
+  world_truth_ = pnh.param<std::string>("world_truth", "");
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
@@ -282,6 +284,17 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   }
   JobRunContext context;
   context.transport = "ros";
+  if (!world_truth_.empty()) {
+    // Simulation: the error sources in force (the same sim.yaml as the fake controller's encoders and the sensors').
+    auto sim = loadYamlFile(world_truth_);
+    auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
+    if (!world) {
+      result.message = "~world_truth: " + world.error();
+      return result;
+    }
+    context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files,
+                                                  "fake_ur_controller (its own joint-space profile)");
+  }
   if (!audit_service_.empty()) {
     if (auto status = resetAudit(); !status) {
       std::lock_guard<std::mutex> lock(hardware_mutex_);

@@ -131,7 +131,7 @@ Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& s
   const UrKinematics kinematics;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> tilt(c.tcp_min_tilt_deg, c.tcp_max_tilt_deg), spin(-60.0, 60.0);
-  std::normal_distribution<double> touch(0.0, setup.world.tcp_touch_sigma_m);
+  std::normal_distribution<double> touch(0.0, setup.world.tcp_touch_sigma_m), encoder(0.0, 1.0);
   std::vector<JointVector> taught;
   for (int i = 0; i < count; ++i) {
     bool done = false;
@@ -155,7 +155,10 @@ Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& s
       constexpr size_t kMovesChecked = 2;
       for (size_t k = 0; k < free.size() && k < kMovesChecked && !done; ++k) {
         if (check.path(setup.start, free[k], setup.start)) {
-          taught.push_back(free[k]);
+          // What the pendant shows: the encoders' reading of the true joints.
+          JointVector reported = free[k] + setup.world.encoder_offset_rad;
+          for (int j = 0; j < kNumJoints; ++j) reported[j] += setup.world.encoder_noise_rad * encoder(rng);
+          taught.push_back(reported);
           done = true;
         }
       }

@@ -38,10 +38,10 @@ std::string jsonNumber(double v) {
   return os.str();
 }
 
-/// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
-/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders).
+}  // namespace
+
 std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
-                             const std::vector<std::string>& files) {
+                             const std::vector<std::string>& files, const std::string& controller) {
   std::ostringstream os;
   os << "\"calibration\": {\"files\": [";
   for (size_t i = 0; i < files.size(); ++i) os << (i ? ", " : "") << "\"" << files[i] << "\"";
@@ -64,13 +64,12 @@ std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& 
      << ", \"jitter_s\": " << jsonNumber(world.profilometer_jitter_s)
      << ", \"encoder_noise_rad\": " << jsonNumber(world.encoder_noise_rad)
      << ", \"encoder_offset_max_rad\": " << jsonNumber(world.encoder_offset_rad.cwiseAbs().maxCoeff())
-     << ", \"controller_accel_mps2\": " << jsonNumber(world.controller_accel_mps2)
-     << ", \"controller_blend_s\": " << jsonNumber(world.controller_blend_s)
+     << ", \"controller_accel_mps2\": " << (controller.empty() ? jsonNumber(world.controller_accel_mps2) : "null")
+     << ", \"controller_blend_s\": " << (controller.empty() ? jsonNumber(world.controller_blend_s) : "null")
+     << (controller.empty() ? "" : ", \"controller\": \"" + controller + "\"")
      << ", \"kinect_depth_bias_mm\": " << jsonNumber(world.kinect_depth_bias_m * 1e3) << "}";
   return os.str();
 }
-
-}  // namespace
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   // Until the results folder is open, lines go to the caller only; then also to job.log.

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 
 #include "leaf_probe/common/yaml_config.h"
@@ -148,6 +149,53 @@ TEST_F(FakeUrControllerTest, MoveJOverTcpConvergesOnTheRealtimePort) {
   const double t1 = readBigEndianDouble(packet.data() + ur_realtime::kTimeOffset);
   ASSERT_TRUE(realtime.readRealtime(packet));
   EXPECT_NEAR(readBigEndianDouble(packet.data() + ur_realtime::kTimeOffset) - t1, 0.008, 1e-9);
+}
+
+TEST(FakeUrControllerEncoders, ReportTrueJointsPlusOffsetAndNoiseAndServoTheReportedOnes) {
+  FakeUrControllerConfig config;
+  config.urscript_port = config.realtime_port = config.rtde_port = config.dashboard_port = 0;
+  config.log = [](const std::string&) {};
+  config.time_scale = 10.0;
+  config.encoder_offset_rad << 4e-4, -3e-4, 2e-4, -5e-4, 6e-4, -1e-4;
+  config.encoder_noise_rad = 5e-5;
+  auto started = FakeUrController::start(config);
+  ASSERT_TRUE(started.ok()) << started.error();
+  FakeUrController& controller = **started;
+  Client script(controller.port(FakeUrPort::kUrScript));
+  Client realtime(controller.port(FakeUrPort::kRealtime));
+  ASSERT_TRUE(script.connected() && realtime.connected());
+  std::vector<uint8_t> packet;
+  ASSERT_TRUE(realtime.readRealtime(packet));
+  // A command in the reported frame: the arm really goes to goal - offset, the encoders read goal (+ noise).
+  const JointVector goal = qActual(packet) + JointVector::Constant(0.05);
+  char line[256];
+  std::snprintf(line, sizeof(line), "movej([%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], a=8.0, v=3.0)\n", goal[0], goal[1],
+                goal[2], goal[3], goal[4], goal[5]);
+  ASSERT_TRUE(script.send(line));
+  bool arrived = false;
+  for (int i = 0; i < 2000 && !arrived; ++i) {
+    ASSERT_TRUE(realtime.readRealtime(packet));
+    arrived = !controller.state().moving &&
+              (controller.state().q_actual - (goal - config.encoder_offset_rad)).cwiseAbs().maxCoeff() < 1e-6;
+  }
+  ASSERT_TRUE(arrived);
+  // At rest: the reported joints scatter about goal with the noise; their mean is goal.
+  Eigen::Matrix<double, 6, 1> sum = Eigen::Matrix<double, 6, 1>::Zero(), sum_sq = sum;
+  constexpr int kPackets = 200;
+  for (int i = 0; i < kPackets; ++i) {
+    ASSERT_TRUE(realtime.readRealtime(packet));
+    const JointVector d = qActual(packet) - goal;
+    sum += d;
+    sum_sq += d.cwiseProduct(d);
+  }
+  const Eigen::Matrix<double, 6, 1> mean = sum / kPackets;
+  const Eigen::Matrix<double, 6, 1> sigma = (sum_sq / kPackets - mean.cwiseProduct(mean)).cwiseSqrt();
+  EXPECT_LT(mean.cwiseAbs().maxCoeff(), 5.0 * config.encoder_noise_rad / std::sqrt(kPackets));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(sigma[i], config.encoder_noise_rad, 0.3 * config.encoder_noise_rad) << i;
+  // The truth is apart from what is reported by the offset (up to the noise).
+  const JointVector reported = controller.reportedState().q_actual, truth = controller.state().q_actual;
+  EXPECT_LT((reported - truth - config.encoder_offset_rad).cwiseAbs().maxCoeff(), 6.0 * config.encoder_noise_rad);
+  EXPECT_LT((controller.reportedState().q_target - goal).cwiseAbs().maxCoeff(), 1e-6);  // goal as printed: 6 digits
 }
 
 TEST_F(FakeUrControllerTest, MalformedScriptIsLoggedAndServerKeepsServing) {

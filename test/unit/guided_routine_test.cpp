@@ -169,7 +169,7 @@ TEST_F(GuidedRoutineTest, TcpFromTaughtPosesWithinTheIssueFigures) {
   setup.arm = arm_;
   auto taught = teachTcpJoints(setup, *file_.fixture.tcp_point_m, 8, 41);
   ASSERT_TRUE(taught.ok()) << taught.error();
-  for (JointVector& q : *taught) q += world_.encoder_offset_rad;  // what the controller reported while teaching
+  // teachTcpJoints gives what the controller reported while teaching (true + encoder offset + noise).
   auto sim = chamber(world_);
   ASSERT_NE(sim, nullptr);
   ChamberRig rig(*sim);

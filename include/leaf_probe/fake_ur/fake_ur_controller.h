@@ -39,11 +39,18 @@ struct FakeUrControllerConfig {
   // at this reach (the arm's tool travels ~1 m per radian of the leading joint).
   double movel_reach_m = 1.0;
   FakeUrArmConfig arm;
+  /// The joint encoders (the simulated world's, config/sim.yaml `world`): the controller reports joint positions
+  /// (real-time q_actual, RTDE actual_q, actual_TCP_pose) = true + offset + N(0, noise), fresh noise every tick, and
+  /// servos the reported joints to the command, so the arm really stands at command - offset (joint targets of
+  /// movej/movel/servoj are commands in the reported frame; the target joints are reported as commanded). Zero: exact.
+  JointVector encoder_offset_rad = JointVector::Zero();
+  double encoder_noise_rad = 0.0;
+  unsigned encoder_seed = 7;
   /// T_base_flange for actual_TCP_pose (times the set_tcp offset); unset: the pose is reported as zeros.
   std::function<Isometry(const JointVector&)> forward_kinematics;
   /// IK for movel/movep with a pose target (nearest solution to the seed); unset: such commands are errors.
   std::function<std::optional<JointVector>(const Isometry&, const JointVector&)> inverse_kinematics;
-  /// Called by the control thread after every tick (no lock held) with the new state; e.g. to publish a clock.
+  /// Called by the control thread after every tick (no lock held) with the new TRUE state; e.g. to publish a clock.
   std::function<void(const FakeUrArmState&)> on_tick;
   /// Receives every log line ("[error] ..." / "[info] ..."); unset: stderr.
   std::function<void(const std::string&)> log;
@@ -71,7 +78,10 @@ class FakeUrController {
   void stop();
 
   int port(FakeUrPort which) const;
+  /// The TRUE state of the simulated arm (simulation truth: the sim sensors and the auditor use it).
   FakeUrArmState state() const;
+  /// The state as the controller reports it to clients (encoder offset and noise of the last tick).
+  FakeUrArmState reportedState() const;
   bool programRunning() const;
   /// Runs a URScript program as if received on port 30002 (same parser, same errors).
   Status submitScript(const std::string& program);
@@ -82,6 +92,7 @@ class FakeUrController {
   void pauseStateStreams(bool paused);
   /// Closes every client connection; the servers keep listening for new ones.
   void dropConnections();
+  /// Teleports the TRUE joints (the reported ones follow with the encoder offset).
   Status setJointPositions(const JointVector& q);
   size_t clientCount() const;
   /// Client threads not yet joined (finished ones are joined within ~50 ms); for leak tests.

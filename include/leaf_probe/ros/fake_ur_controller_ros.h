@@ -22,7 +22,8 @@ class FakeUrControllerRos {
   /// Parameters: ~config (config/fake_ur_controller.yaml); ~port_base (int, overrides the file; 0 = ephemeral ports
   /// for all four); ~joint_states_rate_hz (125; 0 = off); ~time_scale (1.0: simulated time advances time_scale x
   /// wall time). With /use_sim_time true it publishes /clock from the simulated time (starting at the wall time of
-  /// start-up), every control tick.
+  /// start-up), every control tick. ~world (a sim.yaml; empty = exact encoders): the controller reports the joints
+  /// with that world's encoder offsets and noise; ~joint_states stays the truth.
   FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   ~FakeUrControllerRos();
 

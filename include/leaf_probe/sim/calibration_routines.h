@@ -65,9 +65,9 @@ struct CalibrationRoutineConfig {
 std::optional<ChessboardTarget> addFixtureToScene(Scene& scene, const CalibrationFixture& fixture);
 
 /// Joint configurations with the TRUE probe tip on `point_m` (the operator's eye on a teach pendant), `count` of
-/// them tilted 10-35 deg and turned as runTcpRoutine's, as the fake controller reports them (its joints are the
-/// true ones): the taught file for the guided TCP routine through ur_driver in simulation. Needs setup.arm (the
-/// poses are free of self-collision).
+/// them tilted 10-35 deg and turned as runTcpRoutine's, as the controller reports them while the operator records
+/// them (true + the world's encoder offset + noise, as the fake controller does): the taught file for the guided
+/// TCP routine through ur_driver in simulation. Needs setup.arm (the poses are free of self-collision).
 Result<std::vector<JointVector>> teachTcpJoints(const CalibrationRoutineSetup& setup, const Eigen::Vector3d& point_m,
                                                 int count, unsigned seed);
 

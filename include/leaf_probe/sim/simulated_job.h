@@ -57,4 +57,12 @@ struct SimulatedJobResult {
 /// Fails for bad configuration or scene files, or when the job cannot go on (then the rows written so far stay).
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options);
 
+/// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
+/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders), as `"key": {..}`
+/// members; also written by probe_coordinator over ROS when it is given the world (~world_truth). `controller`
+/// non-empty: the arm does not follow the world's controller profile (the fake UR controller has its own), so
+/// controller_accel_mps2 / controller_blend_s are null and "controller" says what moves the arm.
+std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
+                             const std::vector<std::string>& files, const std::string& controller = "");
+
 }  // namespace leaf_probe
