@@ -18,6 +18,7 @@
   <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
   <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
   <arg name="world_truth" default="" doc="simulation only: the sim.yaml whose world (error sources) summary.json states"/>
+  <arg name="world_encoders" default="true" doc="simulation only: false = the fake controller's encoders are exact"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
@@ -54,5 +55,6 @@
     <param name="audit_service" value="$(arg audit_service)"/>
     <param name="score_service" value="$(arg score_service)"/>
     <param name="world_truth" value="$(arg world_truth)"/>
+    <param name="world_encoders" value="$(arg world_encoders)"/>
   </node>
 </launch>

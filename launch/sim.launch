@@ -21,6 +21,7 @@
   <arg name="pipeline_required" default="true" doc="false: a pipeline node may die without ending the launch (fault tests)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
+  <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
 
   <param name="/use_sim_time" value="true"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
@@ -37,6 +38,7 @@
     <arg name="kinect_rate_hz" value="2"/>
     <arg name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
     <arg name="world" value="$(arg world)"/>
+    <arg name="encoders" value="$(arg encoders)"/>
   </include>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="127.0.0.1"/>
@@ -60,6 +62,7 @@
     <arg name="audit_service" value="/sim_auditor/report"/>
     <arg name="score_service" value="/sim_auditor/score_probe"/>
     <arg name="world_truth" value="$(arg world)"/>
+    <arg name="world_encoders" value="$(arg encoders)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

@@ -15,6 +15,8 @@
   <arg name="tcp_taught_file" default=""/>
   <arg name="handeye_poses" default="0"/>
   <arg name="lines_per_plate" default="0"/>
+  <arg name="encoders" default="true"
+       doc="the fake controller reports the joints with sim.yaml's encoder offsets and noise (false: the true joints)"/>
 
   <param name="/use_sim_time" value="true"/>
   <include file="$(find leaf_probe)/launch/sim_hardware.launch">
@@ -24,6 +26,7 @@
     <arg name="time_scale" value="$(arg time_scale)"/>
     <arg name="kinect_rate_hz" value="5"/>
     <arg name="audit" value="false"/>  <!-- no leaves to score; the routine checks its own moves -->
+    <arg name="encoders" value="$(arg encoders)"/>
   </include>
   <include file="$(find leaf_probe)/launch/calibrate.launch">
     <arg name="robot_ip" value="127.0.0.1"/>

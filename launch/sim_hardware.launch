@@ -16,10 +16,11 @@
   <arg name="fixture" default="" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world"/>
   <arg name="audit" default="true" doc="sim_auditor (needs leaves in the scene to score probes against)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
-       doc="the world whose encoder offsets and noise the fake controller reports with (empty: exact encoders)"/>
+       doc="the world whose encoder offsets and noise the fake controller reports with"/>
+  <arg name="encoders" default="true" doc="false: the fake controller reports the true joints (exact encoders)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
-    <param name="world" value="$(arg world)"/>
+    <param if="$(arg encoders)" name="world" value="$(arg world)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
   </node>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">

@@ -332,9 +332,19 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
   ranges.max_spin_deg = config.handeye_max_spin_deg;
   const std::vector<Isometry> views = handEyeCandidateViews(board.spec, board.T_base_target, *intrinsics, ranges,
                                                             config.handeye_candidates, config.seed);
+  // The other fixture objects (plates, the TCP post) must not hide the board.
+  CalibrationFixture others = fixture;
+  others.chessboard.reset();
+  const std::vector<Eigen::Vector3d> occluders = fixtureSurfacePoints(others, config.obstacle_spacing_m);
+  constexpr double kSightClearanceM = 0.02;
   std::vector<Isometry> flanges;
   std::vector<JointVector> goals;
+  int occluded = 0;
   for (const Isometry& T_base_camera : views) {
+    if (handEyeViewOccluded(board.spec, board.T_base_target, T_base_camera, occluders, kSightClearanceM)) {
+      ++occluded;
+      continue;
+    }
     const Isometry T_base_flange = T_base_camera * c.cad.T_flange_kinect.inverse();
     if (const auto q = validSolution(c, kinematics, T_base_flange, c.home)) {
       flanges.push_back(T_base_flange);
@@ -354,7 +364,7 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
   std::filesystem::create_directories(dir, ec);
   std::vector<size_t> visited;
   std::vector<bool> excluded(flanges.size(), false);
-  int rejected = 0;
+  int rejected = 0, unclean = 0;
   std::string last_error;
   while (visited.size() < wanted) {
     auto now = c.rig->joints();
@@ -381,11 +391,21 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
       return Error{"hand-eye routine, view " + std::to_string(visited.size()) + ": " + s.error()};
     }
     const size_t i = visited.size();
-    visited.push_back(*next);
     auto q = c.rig->joints();
     if (!q) return Error{q.error()};
     auto image = c.rig->irImage();
     if (!image) return Error{"hand-eye routine, view " + std::to_string(i) + ": " + image.error()};
+    // The board must be seen whole and clean (something the routine does not know of may hide part of it): else
+    // the view is dropped and another chosen.
+    constexpr double kMaxViewReprojectionPx = 0.3;
+    if (auto det = detectChessboard(*image, board.spec, *intrinsics);
+        !det || det->reprojection_rms_px > kMaxViewReprojectionPx) {
+      excluded[*next] = true;
+      ++unclean;
+      last_error = det ? "reprojection " + fmt(det->reprojection_rms_px) + " px" : det.error();
+      continue;
+    }
+    visited.push_back(*next);
     char name[32];
     std::snprintf(name, sizeof(name), "ir_%03zu.png", i);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
@@ -396,9 +416,10 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
   std::vector<Isometry> planned;
   for (size_t i : visited) planned.push_back(flanges[i]);
   say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images, chosen from " +
-             std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) +
-             " candidate views (conditioning " + fmt(handEyeConditioning(planned)) + "; " + std::to_string(rejected) +
-             " moves refused)");
+             std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) + " candidate views, " +
+             std::to_string(occluded) + " with the board hidden by the fixture (conditioning " +
+             fmt(handEyeConditioning(planned)) + "; " + std::to_string(rejected) + " moves refused, " +
+             std::to_string(unclean) + " views without a clean board, replaced)");
   return writeHandEyeSession(dir, session);
 }
 

@@ -80,6 +80,26 @@ std::vector<Isometry> handEyeCandidateViews(const ChessboardSpec& spec, const Is
   return views;
 }
 
+bool handEyeViewOccluded(const ChessboardSpec& spec, const Isometry& T_base_target, const Isometry& T_base_camera,
+                         const std::vector<Eigen::Vector3d>& obstacles, double radius_m) {
+  const Eigen::Vector3d eye = T_base_camera.translation();
+  std::vector<Eigen::Vector3d> corners;
+  for (int j = 0; j < spec.inner_rows; ++j) {
+    for (int i = 0; i < spec.inner_cols; ++i) {
+      corners.push_back(T_base_target * Eigen::Vector3d(i * spec.square_m, j * spec.square_m, 0.0));
+    }
+  }
+  for (const Eigen::Vector3d& p : obstacles) {
+    for (const Eigen::Vector3d& c : corners) {
+      const Eigen::Vector3d d = c - eye;
+      const double s = std::clamp((p - eye).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      // Not at the board itself: the last 2 cm of the sight line are the board's neighbourhood.
+      if (s * d.norm() < d.norm() - 0.02 && (eye + s * d - p).norm() < radius_m) return true;
+    }
+  }
+  return false;
+}
+
 double handEyeConditioning(const std::vector<Isometry>& poses) {
   Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
   size_t pairs = 0;

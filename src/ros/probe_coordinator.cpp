@@ -67,6 +67,7 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   scene_ = pnh.param<std::string>("scene", scene_);
   world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : scene_);
   world_truth_ = pnh.param<std::string>("world_truth", "");
+  pnh.param("world_encoders", world_encoders_, true);
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
@@ -291,6 +292,10 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
     if (!world) {
       result.message = "~world_truth: " + world.error();
       return result;
+    }
+    if (!world_encoders_) {  // the fake controller reports the true joints
+      world->encoder_offset_rad.setZero();
+      world->encoder_noise_rad = 0.0;
     }
     context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files,
                                                   "fake_ur_controller (its own joint-space profile)");

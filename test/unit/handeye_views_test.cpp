@@ -196,6 +196,28 @@ TEST(HandEyeViews, FixedViewsStayAndExcludedOnesAreNotTaken) {
   EXPECT_EQ(selectHandEyeViews(std::vector<Isometry>(flanges.begin(), flanges.begin() + 5), 10).size(), 5u);
 }
 
+TEST(HandEyeViews, AnObjectOnTheSightLinesHidesTheBoard) {
+  const double sq = kSpec.square_m;
+  const Eigen::Vector3d centre =
+      kTarget * Eigen::Vector3d((kSpec.inner_cols - 1) * sq / 2, (kSpec.inner_rows - 1) * sq / 2, 0.0);
+  Isometry camera = Isometry::Identity();
+  camera.translation() = centre + 0.7 * kTarget.linear().col(2);
+  // A small plate half way, across the line of sight; then the same plate 0.4 m to the side.
+  std::vector<Eigen::Vector3d> plate, aside;
+  const Eigen::Vector3d mid = 0.5 * (centre + camera.translation());
+  for (int i = -3; i <= 3; ++i) {
+    for (int j = -3; j <= 3; ++j) {
+      const Eigen::Vector3d p = mid + 0.01 * i * kTarget.linear().col(0) + 0.01 * j * kTarget.linear().col(1);
+      plate.push_back(p);
+      aside.push_back(p + 0.4 * kTarget.linear().col(0));
+    }
+  }
+  EXPECT_TRUE(handEyeViewOccluded(kSpec, kTarget, camera, plate, 0.02));
+  EXPECT_FALSE(handEyeViewOccluded(kSpec, kTarget, camera, aside, 0.02));
+  // Points on the board itself do not hide it.
+  EXPECT_FALSE(handEyeViewOccluded(kSpec, kTarget, camera, {centre}, 0.02));
+}
+
 TEST(HandEyeViews, RotationsAboutOneAxisAreIllConditionedAndWarnedAbout) {
   std::vector<HandEyeSample> samples;
   std::vector<Isometry> flanges;

@@ -34,6 +34,12 @@ std::vector<Isometry> handEyeCandidateViews(const ChessboardSpec& spec, const Is
                                             const PinholeIntrinsics& intrinsics, const HandEyeViewRanges& ranges,
                                             int count, unsigned seed);
 
+/// Whether anything of `obstacles` (other objects: plates, posts, map points; not the board) lies within
+/// `radius_m` of a sight line from the camera at T_base_camera to the board's inner corners: such a view would
+/// show the board partly hidden (a wrong or missing detection).
+bool handEyeViewOccluded(const ChessboardSpec& spec, const Isometry& T_base_target, const Isometry& T_base_camera,
+                         const std::vector<Eigen::Vector3d>& obstacles, double radius_m);
+
 /// The smallest eigenvalue of the mean over all pairs i < j of (I - R_ij)^T (I - R_ij), R_ij the relative rotation
 /// of flange poses i and j (0 for fewer than 3 poses or rotations about one axis; at most 4).
 double handEyeConditioning(const std::vector<Isometry>& T_base_flange);

@@ -78,6 +78,7 @@ class ProbeCoordinator {
   std::string scene_ = "mockup_four_plants";  ///< in_process: the simulated scene
   std::string world_;                         ///< ros: what the job runs against, recorded with the results
   std::string world_truth_;                   ///< ros, simulation: the sim.yaml whose world goes into summary.json
+  bool world_encoders_ = true;                ///< false: its encoder errors are not in force (exact fake encoders)
   std::string config_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
