@@ -241,6 +241,13 @@ CalibrationMotionCheck::CalibrationMotionCheck(const ArmModel& arm, std::vector<
       validator_(arm),
       clearance_m_(clearance_m) {}
 
+void CalibrationMotionCheck::setMapPoints(const std::vector<Eigen::Vector3d>& points) {
+  map_ = points;
+  std::vector<Eigen::Vector3d> all = obstacles_;
+  all.insert(all.end(), map_.begin(), map_.end());
+  index_ = ObstaclePoints(all);
+}
+
 bool CalibrationMotionCheck::valid(const JointVector& q) const { return why(q).empty(); }
 
 std::string CalibrationMotionCheck::why(const JointVector& q) const {
@@ -300,6 +307,23 @@ std::optional<std::vector<JointVector>> CalibrationMotionCheck::leg(const JointV
 Result<std::vector<JointVector>> CalibrationMotionCheck::path(const JointVector& from, const JointVector& to,
                                                               const JointVector& home) const {
   if (const std::string w = why(to); !w.empty()) return Error{"the goal collides: " + w};
+  if (straightFree(from, to)) return std::vector<JointVector>{from, to};
+  std::string planned = "";
+  if (planner_) {
+    auto p = planner_(from, to);
+    constexpr double kEndToleranceRad = 1e-6;
+    if (!p) {
+      planned = "; the planner: " + p.error();
+    } else if (p->size() < 2 || (p->front() - from).cwiseAbs().maxCoeff() > kEndToleranceRad ||
+               (p->back() - to).cwiseAbs().maxCoeff() > kEndToleranceRad) {
+      planned = "; the planner's path does not run from the start to the goal";
+    } else if (const ValidationReport r = validator_.validate(*p, index_); !r.ok()) {
+      planned = "; the planner's path collides (" + std::to_string(r.obstacle_collisions) + " samples touch the " +
+                "fixture or the map, " + std::to_string(r.self_collisions) + " in self-collision)";
+    } else {
+      return *p;
+    }
+  }
   if (auto direct = leg(from, to)) return *direct;
   if (valid(home)) {
     auto first = leg(from, home);
@@ -312,7 +336,7 @@ Result<std::vector<JointVector>> CalibrationMotionCheck::path(const JointVector&
   const ValidationReport direct = validator_.validate({from, to}, index_);
   return Error{"no collision-free move to the goal (straight in joints: " + std::to_string(direct.obstacle_collisions) +
                " samples touch the fixture or the map, " + std::to_string(direct.self_collisions) +
-               " in self-collision; nor straight in Cartesian space, nor via home)"};
+               " in self-collision; nor straight in Cartesian space, nor via home" + planned + ")"};
 }
 
 Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture& fixture,

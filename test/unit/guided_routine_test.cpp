@@ -237,6 +237,65 @@ TEST_F(GuidedRoutineTest, ABetterFileIsKeptUnlessForced) {
   EXPECT_TRUE(better->written);
 }
 
+TEST_F(GuidedRoutineTest, AMapBlocksStraightMovesAndAPlannerPathIsUsedOnlyWhenFree) {
+  // A move of the base joint from home; a blocker (a live map's points) where the flange passes half way.
+  const UrKinematics kinematics;
+  const JointVector from = home_;
+  JointVector to = home_, mid = home_;
+  to[0] += 1.4;
+  mid[0] += 0.7;
+  const Eigen::Vector3d at = kinematics.forward(mid).translation();
+  std::vector<Eigen::Vector3d> blocker;
+  for (int i = -1; i <= 1; ++i) {
+    for (int j = -1; j <= 1; ++j) {
+      for (int k = -1; k <= 1; ++k) blocker.push_back(at + 0.02 * Eigen::Vector3d(i, j, k));
+    }
+  }
+  CalibrationMotionCheck check(*arm_, {}, 0.02);
+  auto free_move = check.path(from, to, home_);
+  ASSERT_TRUE(free_move.ok()) << free_move.error();
+  EXPECT_EQ(free_move->size(), 2u);  // straight in joints
+  check.setMapPoints(blocker);
+  EXPECT_FALSE(check.valid(mid));
+  ASSERT_TRUE(check.valid(from)) << check.why(from);
+  ASSERT_TRUE(check.valid(to)) << check.why(to);
+  // Round it: lift the shoulder (the side that raises the flange), turn, lower.
+  JointVector up = from;
+  up[1] += 0.5;
+  if (kinematics.forward(up).translation().z() < kinematics.forward(from).translation().z()) up[1] = from[1] - 0.5;
+  JointVector over = up;
+  over[0] = to[0];
+  const std::vector<JointVector> around{from, up, over, to};
+  int calls = 0;
+  check.setPlanner([&](const JointVector& a, const JointVector& b) -> Result<std::vector<JointVector>> {
+    ++calls;
+    EXPECT_LT((a - from).norm(), 1e-12);
+    EXPECT_LT((b - to).norm(), 1e-12);
+    return around;
+  });
+  auto planned = check.path(from, to, home_);
+  ASSERT_TRUE(planned.ok()) << planned.error();
+  EXPECT_EQ(calls, 1);
+  ASSERT_EQ(planned->size(), around.size());
+  for (size_t i = 0; i < around.size(); ++i) EXPECT_LT(((*planned)[i] - around[i]).norm(), 1e-12);
+  // A planner whose path runs through the blocker is not used.
+  check.setPlanner([&](const JointVector& a, const JointVector& b) -> Result<std::vector<JointVector>> {
+    return std::vector<JointVector>{a, mid, b};
+  });
+  auto refused = check.path(from, to, home_);
+  if (refused.ok()) {
+    for (const JointVector& q : *refused) EXPECT_TRUE(check.valid(q));
+    EXPECT_FALSE(refused->size() == 3 && ((*refused)[1] - mid).norm() < 1e-12);
+  } else {
+    EXPECT_NE(refused.error().find("the planner's path collides"), std::string::npos) << refused.error();
+  }
+  // Clearing the map frees the straight move again.
+  check.setMapPoints({});
+  auto again = check.path(from, to, home_);
+  ASSERT_TRUE(again.ok()) << again.error();
+  EXPECT_EQ(again->size(), 2u);
+}
+
 TEST_F(GuidedRoutineTest, BadFixtureFilesNameWhatIsWrong) {
   auto mismatch = loadCalibrationRoutineConfig(
       YAML::Load("fixture: {plates: {centres_m: [[1, 0, 0], [1, 1, 0]], normals: [[0, 0, 1]]}}"), "f.yaml");

@@ -107,6 +107,11 @@ class CalibrationRig {
   virtual Result<std::vector<Eigen::Vector3d>> profile() = 0;
 };
 
+/// A planner for the moves the straight ones cannot make (e.g. PRMCE against the fixture and a live map:
+/// prmceCalibrationPlanner): a joint path from -> to, or why not. Its paths are checked like every other move.
+using CalibrationPathPlanner =
+    std::function<Result<std::vector<JointVector>>(const JointVector& from, const JointVector& to)>;
+
 /// Collision checks of the routine's poses and moves: the arm model (self-collision, the chamber's fixed parts) and
 /// obstacle points (the fixture, a map) with a clearance; a move is straight in joint space, else the flange straight
 /// in Cartesian space (IK steps on the nearest branch), each checked densely by the PathValidator, else the same
@@ -117,7 +122,11 @@ class CalibrationMotionCheck {
   bool valid(const JointVector& q) const;
   /// What collides in q ("" when nothing).
   std::string why(const JointVector& q) const;
+  /// Straight in joints, else the planner's path (when set), else straight in Cartesian space, else via home.
   Result<std::vector<JointVector>> path(const JointVector& from, const JointVector& to, const JointVector& home) const;
+  void setPlanner(CalibrationPathPlanner planner) { planner_ = std::move(planner); }
+  /// Replaces the map part of the obstacles (a live map, e.g. the Kinect's cloud in base_link); the fixture's stay.
+  void setMapPoints(const std::vector<Eigen::Vector3d>& points);
   /// A straight move checked against the arm model only (the last centimetres onto the TCP point).
   bool armOnlyFree(const JointVector& from, const JointVector& to) const;
   const ArmModel& arm() const { return *arm_; }
@@ -127,7 +136,9 @@ class CalibrationMotionCheck {
   std::optional<std::vector<JointVector>> leg(const JointVector& from, const JointVector& to) const;
 
   const ArmModel* arm_;
-  std::vector<Eigen::Vector3d> obstacles_;
+  std::vector<Eigen::Vector3d> obstacles_;  ///< the fixture's (given at construction)
+  std::vector<Eigen::Vector3d> map_;        ///< setMapPoints
+  CalibrationPathPlanner planner_;
   ObstaclePoints index_;
   ObstaclePoints none_;
   PathValidator validator_;
