@@ -28,6 +28,9 @@
     <arg name="audit" value="false"/>  <!-- no leaves to score; the routine checks its own moves -->
     <arg name="encoders" value="$(arg encoders)"/>
   </include>
+  <!-- As sim.launch: the fake controller shares this PC's cores; under load its state stream can pause a few hundred
+       ms without the link being dead (the real controller keeps config/ur_driver.yaml's limit). -->
+  <param name="ur_driver/stale_after_s" value="1.0"/>
   <include file="$(find leaf_probe)/launch/calibrate.launch">
     <arg name="robot_ip" value="127.0.0.1"/>
     <arg name="urscript_port" value="$(arg port_base)"/>
