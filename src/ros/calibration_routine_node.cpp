@@ -30,6 +30,7 @@ namespace {
 constexpr double kPollS = 0.01;
 constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)
 constexpr double kStaleJointsS = 1.0;
+constexpr double kJointsWaitS = 5.0;  // wall time for a (fresh) joint state before giving up
 constexpr int kSensorSpinnerThreads = 2;
 
 std::string stringParam(ros::NodeHandle& pnh, const std::string& key, const std::string& fallback) {
@@ -73,12 +74,19 @@ class RosCalibrationRig : public CalibrationRig {
   ~RosCalibrationRig() override { spinner_->stop(); }
 
   Result<JointVector> joints() override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!joints_) return Error{"no joint state on " + joint_sub_.getTopic() + " (is ur_driver running?)"};
-    if ((ros::Time::now() - joints_stamp_).toSec() > kStaleJointsS) {
-      return Error{"the joint states on " + joint_sub_.getTopic() + " are stale"};
+    // Just after start-up, or with the PC loaded, the driver's stream can lag: wait a little for a fresh state.
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJointsWaitS);
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (joints_ && (ros::Time::now() - joints_stamp_).toSec() <= kStaleJointsS) return *joints_;
+        if (ros::WallTime::now() > deadline) {
+          if (!joints_) return Error{"no joint state on " + joint_sub_.getTopic() + " (is ur_driver running?)"};
+          return Error{"the joint states on " + joint_sub_.getTopic() + " are stale"};
+        }
+      }
+      ros::WallDuration(kPollS).sleep();
     }
-    return *joints_;
   }
 
   Status move(const std::vector<JointVector>& planned) override {
