@@ -74,6 +74,9 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
 
   const std::string json = readFile(dir / "summary.json");
   EXPECT_NE(json.find("\"transport\": \"ros\""), std::string::npos) << json;
+  // The world's error sources in force over ROS: the fake controller's encoders (config/sim.yaml: 2e-5 rad noise).
+  EXPECT_NE(json.find("\"encoder_noise_rad\": 2e-05"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"controller\": \"fake_ur_controller"), std::string::npos) << json;
   const std::string csv = readFile(dir / "probe_attempts.csv");
   EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), result->attempted + 1) << "header + rows";
   EXPECT_TRUE(fs::exists(dir / "chamber_map.pcd"));
