@@ -16,6 +16,8 @@
   <arg name="handeye_poses" default="0"/>
   <arg name="lines_per_plate" default="0"/>
   <arg name="time_offset_plates" default="-1"/>
+  <arg name="encoders" default="true"
+       doc="the fake controller reports the joints with sim.yaml's encoder offsets and noise (false: the true joints)"/>
 
   <param name="/use_sim_time" value="true"/>
   <!-- The fake controller is the clock (/clock = epoch + controller time): the driver stamps exactly. -->
@@ -27,7 +29,11 @@
     <arg name="time_scale" value="$(arg time_scale)"/>
     <arg name="kinect_rate_hz" value="5"/>
     <arg name="audit" value="false"/>  <!-- no leaves to score; the routine checks its own moves -->
+    <arg name="encoders" value="$(arg encoders)"/>
   </include>
+  <!-- As sim.launch: the fake controller shares this PC's cores; under load its state stream can pause a few hundred
+       ms without the link being dead (the real controller keeps config/ur_driver.yaml's limit). -->
+  <param name="ur_driver/stale_after_s" value="1.0"/>
   <include file="$(find leaf_probe)/launch/calibrate.launch">
     <arg name="robot_ip" value="127.0.0.1"/>
     <arg name="urscript_port" value="$(arg port_base)"/>

@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 
+#include "leaf_probe/calibration/handeye_views.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -291,7 +292,9 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   r.read("handeye_poses", c.handeye_poses, 3, 200);
   r.read("handeye_min_distance_m", c.handeye_min_distance_m, 0.2, 3.0);
   r.read("handeye_max_distance_m", c.handeye_max_distance_m, 0.2, 3.0);
+  r.read("handeye_min_tilt_deg", c.handeye_min_tilt_deg, 0.0, 60.0);
   r.read("handeye_max_tilt_deg", c.handeye_max_tilt_deg, 1.0, 60.0);
+  r.read("handeye_candidates", c.handeye_candidates, 3, 5000);
   r.read("handeye_max_spin_deg", c.handeye_max_spin_deg, 0.0, 180.0);
   r.read("lines_per_plate", c.lines_per_plate, 2, 100);
   r.read("scan_range_m", c.scan_range_m, 0.05, 2.0);
@@ -315,6 +318,10 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   if (c.handeye_min_distance_m > c.handeye_max_distance_m) {
     r.fail("handeye_min_distance_m", "must not exceed handeye_max_distance_m");
   }
+  if (c.handeye_min_tilt_deg > c.handeye_max_tilt_deg) {
+    r.fail("handeye_min_tilt_deg", "must not exceed handeye_max_tilt_deg");
+  }
+  if (c.handeye_candidates < c.handeye_poses) r.fail("handeye_candidates", "must be at least handeye_poses");
   if (auto s = top.finish(); !s) return Error{s.error()};
   return out;
 }
@@ -356,6 +363,13 @@ CalibrationMotionCheck::CalibrationMotionCheck(const ArmModel& arm, std::vector<
       none_(std::vector<Eigen::Vector3d>{}),
       validator_(arm),
       clearance_m_(clearance_m) {}
+
+void CalibrationMotionCheck::setMapPoints(const std::vector<Eigen::Vector3d>& points) {
+  map_ = points;
+  std::vector<Eigen::Vector3d> all = obstacles_;
+  all.insert(all.end(), map_.begin(), map_.end());
+  index_ = ObstaclePoints(all);
+}
 
 bool CalibrationMotionCheck::valid(const JointVector& q) const { return why(q).empty(); }
 
@@ -416,6 +430,23 @@ std::optional<std::vector<JointVector>> CalibrationMotionCheck::leg(const JointV
 Result<std::vector<JointVector>> CalibrationMotionCheck::path(const JointVector& from, const JointVector& to,
                                                               const JointVector& home) const {
   if (const std::string w = why(to); !w.empty()) return Error{"the goal collides: " + w};
+  if (straightFree(from, to)) return std::vector<JointVector>{from, to};
+  std::string planned = "";
+  if (planner_) {
+    auto p = planner_(from, to);
+    constexpr double kEndToleranceRad = 1e-6;
+    if (!p) {
+      planned = "; the planner: " + p.error();
+    } else if (p->size() < 2 || (p->front() - from).cwiseAbs().maxCoeff() > kEndToleranceRad ||
+               (p->back() - to).cwiseAbs().maxCoeff() > kEndToleranceRad) {
+      planned = "; the planner's path does not run from the start to the goal";
+    } else if (const ValidationReport r = validator_.validate(*p, index_); !r.ok()) {
+      planned = "; the planner's path collides (" + std::to_string(r.obstacle_collisions) + " samples touch the " +
+                "fixture or the map, " + std::to_string(r.self_collisions) + " in self-collision)";
+    } else {
+      return *p;
+    }
+  }
   if (auto direct = leg(from, to)) return *direct;
   if (valid(home)) {
     auto first = leg(from, home);
@@ -428,75 +459,114 @@ Result<std::vector<JointVector>> CalibrationMotionCheck::path(const JointVector&
   const ValidationReport direct = validator_.validate({from, to}, index_);
   return Error{"no collision-free move to the goal (straight in joints: " + std::to_string(direct.obstacle_collisions) +
                " samples touch the fixture or the map, " + std::to_string(direct.self_collisions) +
-               " in self-collision; nor straight in Cartesian space, nor via home)"};
+               " in self-collision; nor straight in Cartesian space, nor via home" + planned + ")"};
 }
 
 Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture& fixture,
                         const GuidedRoutineConfig& config, const std::string& dir) {
   if (!fixture.chessboard) return Error{"hand-eye routine: the fixture has no chessboard (fixture.chessboard)"};
   const FixtureChessboard& board = *fixture.chessboard;
-  const double sq = board.spec.square_m;
-  const Eigen::Vector3d centre = board.T_base_target * Eigen::Vector3d((board.spec.inner_cols - 1) * sq / 2,
-                                                                       (board.spec.inner_rows - 1) * sq / 2, 0.0);
-  const Eigen::Vector3d normal = board.T_base_target.linear().col(2);
   const UrKinematics kinematics;
-  std::mt19937 rng(config.seed);
-  std::uniform_real_distribution<double> distance(config.handeye_min_distance_m, config.handeye_max_distance_m);
-  std::uniform_real_distribution<double> tilt(0.3 * config.handeye_max_tilt_deg, config.handeye_max_tilt_deg);
-  std::uniform_real_distribution<double> spin(-config.handeye_max_spin_deg, config.handeye_max_spin_deg);
-  std::uniform_real_distribution<double> aim(-0.03, 0.03);
   auto intrinsics = c.rig->irIntrinsics();
   if (!intrinsics) return Error{"hand-eye routine: " + intrinsics.error()};
+  // Many candidate views (the board well inside the image with the CAD mount); the reachable, collision-free ones
+  // (IK nearest home) are the pool the best-conditioned set is taken from.
+  HandEyeViewRanges ranges;
+  ranges.min_distance_m = config.handeye_min_distance_m;
+  ranges.max_distance_m = config.handeye_max_distance_m;
+  ranges.min_tilt_deg = config.handeye_min_tilt_deg;
+  ranges.max_tilt_deg = config.handeye_max_tilt_deg;
+  ranges.max_spin_deg = config.handeye_max_spin_deg;
+  const std::vector<Isometry> views = handEyeCandidateViews(board.spec, board.T_base_target, *intrinsics, ranges,
+                                                            config.handeye_candidates, config.seed);
+  // The other fixture objects (plates, the TCP post) must not hide the board.
+  CalibrationFixture others = fixture;
+  others.chessboard.reset();
+  const std::vector<Eigen::Vector3d> occluders = fixtureSurfacePoints(others, config.obstacle_spacing_m);
+  constexpr double kSightClearanceM = 0.02;
+  std::vector<Isometry> flanges;
+  std::vector<JointVector> goals;
+  int occluded = 0;
+  for (const Isometry& T_base_camera : views) {
+    if (handEyeViewOccluded(board.spec, board.T_base_target, T_base_camera, occluders, kSightClearanceM)) {
+      ++occluded;
+      continue;
+    }
+    const Isometry T_base_flange = T_base_camera * c.cad.T_flange_kinect.inverse();
+    if (const auto q = validSolution(c, kinematics, T_base_flange, c.home)) {
+      flanges.push_back(T_base_flange);
+      goals.push_back(*q);
+    }
+  }
+  const size_t wanted = static_cast<size_t>(config.handeye_poses);
+  if (flanges.size() < wanted) {
+    return Error{"hand-eye routine: only " + std::to_string(flanges.size()) + " of " + std::to_string(views.size()) +
+                 " candidate views are reachable and collision-free, " + std::to_string(wanted) +
+                 " wanted (handeye_candidates, the fixture's chessboard pose)"};
+  }
   HandEyeSession session;
   session.target = board.spec;
   session.intrinsics = *intrinsics;
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
-  int rejected = 0;
-  for (int i = 0; i < config.handeye_poses; ++i) {
+  std::vector<size_t> visited;
+  std::vector<bool> excluded(flanges.size(), false);
+  int rejected = 0, unclean = 0;
+  std::string last_error;
+  while (visited.size() < wanted) {
     auto now = c.rig->joints();
     if (!now) return Error{now.error()};
-    std::optional<JointVector> goal;
-    std::string last_error = "unreachable";
-    for (int attempt = 0; attempt < config.max_tries_per_pose && !goal; ++attempt) {
-      const Eigen::Vector3d direction =
-          tilted(normal, tilt(rng) * kDegToRad, (360.0 * i / config.handeye_poses + 11.0 * attempt) * kDegToRad);
-      const Eigen::Vector3d eye = centre + distance(rng) * direction;
-      const Eigen::Vector3d look = centre + Eigen::Vector3d(aim(rng), aim(rng), aim(rng)) - eye;
-      Isometry T_base_camera = Isometry::Identity();
-      T_base_camera.linear() = calibrationFrameWithZ(look, spin(rng) * kDegToRad);
-      T_base_camera.translation() = eye;
-      const auto q = validSolution(c, kinematics, T_base_camera * c.cad.T_flange_kinect.inverse(), *now);
-      if (!q) {
-        ++rejected;
-        continue;
-      }
-      if (auto p = c.check->path(*now, *q, c.home); !p) {
-        last_error = p.error();
-        ++rejected;
-        continue;
-      }
-      goal = q;
+    // Re-selected after every view and every refused move: the views taken stay, the rest is the best completion.
+    const std::vector<size_t> chosen = selectHandEyeViews(flanges, config.handeye_poses, visited, excluded);
+    std::optional<size_t> next;
+    for (size_t k = visited.size(); k < chosen.size(); ++k) {
+      const size_t i = chosen[k];
+      if (!next || (goals[i] - *now).cwiseAbs().maxCoeff() < (goals[*next] - *now).cwiseAbs().maxCoeff()) next = i;
     }
-    if (!goal) {
-      return Error{"hand-eye routine: no reachable collision-free view for pose " + std::to_string(i) + " (" +
-                   last_error + ")"};
+    if (!next) {
+      return Error{"hand-eye routine: no collision-free move to " + std::to_string(wanted - visited.size()) +
+                   " more views (" + std::to_string(visited.size()) + " taken; last: " + last_error + ")"};
     }
-    if (auto s = moveChecked(c, *goal); !s)
-      return Error{"hand-eye routine, pose " + std::to_string(i) + ": " + s.error()};
+    auto path = c.check->path(*now, goals[*next], c.home);
+    if (!path) {
+      last_error = path.error();
+      excluded[*next] = true;
+      ++rejected;
+      continue;
+    }
+    if (auto s = c.rig->move(*path); !s) {
+      return Error{"hand-eye routine, view " + std::to_string(visited.size()) + ": " + s.error()};
+    }
+    const size_t i = visited.size();
     auto q = c.rig->joints();
     if (!q) return Error{q.error()};
     auto image = c.rig->irImage();
-    if (!image) return Error{"hand-eye routine, pose " + std::to_string(i) + ": " + image.error()};
+    if (!image) return Error{"hand-eye routine, view " + std::to_string(i) + ": " + image.error()};
+    // The board must be seen whole and clean (something the routine does not know of may hide part of it): else
+    // the view is dropped and another chosen.
+    constexpr double kMaxViewReprojectionPx = 0.3;
+    if (auto det = detectChessboard(*image, board.spec, *intrinsics);
+        !det || det->reprojection_rms_px > kMaxViewReprojectionPx) {
+      excluded[*next] = true;
+      ++unclean;
+      last_error = det ? "reprojection " + fmt(det->reprojection_rms_px) + " px" : det.error();
+      continue;
+    }
+    visited.push_back(*next);
     char name[32];
-    std::snprintf(name, sizeof(name), "ir_%03d.png", i);
+    std::snprintf(name, sizeof(name), "ir_%03zu.png", i);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
     session.images.push_back(name);
     session.T_base_flange.push_back(kinematics.forward(*q));
-    say(c, "hand-eye: view " + std::to_string(i + 1) + "/" + std::to_string(config.handeye_poses));
+    say(c, "hand-eye: view " + std::to_string(i + 1) + "/" + std::to_string(wanted));
   }
-  say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images (" + std::to_string(rejected) +
-             " candidate views unreachable or in collision)");
+  std::vector<Isometry> planned;
+  for (size_t i : visited) planned.push_back(flanges[i]);
+  say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images, chosen from " +
+             std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) + " candidate views, " +
+             std::to_string(occluded) + " with the board hidden by the fixture (conditioning " +
+             fmt(handEyeConditioning(planned)) + "; " + std::to_string(rejected) + " moves refused, " +
+             std::to_string(unclean) + " views without a clean board, replaced)");
   return writeHandEyeSession(dir, session);
 }
 

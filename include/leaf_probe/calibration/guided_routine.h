@@ -51,11 +51,14 @@ struct CalibrationFixture {
 };
 
 struct GuidedRoutineConfig {
-  // hand-eye views of the chessboard (as calibration_routines.h: distances, tilt off the board normal, turn)
-  int handeye_poses = 16;
-  double handeye_min_distance_m = 0.70, handeye_max_distance_m = 0.95;
-  double handeye_max_tilt_deg = 25.0;
-  double handeye_max_spin_deg = 40.0;
+  // hand-eye views of the chessboard (calibration/handeye_views.h): `handeye_candidates` candidate views (distance,
+  // tilt off the board normal, turn about the optical axis; the board well inside the image), of which the
+  // reachable, collision-free ones are the pool the best-conditioned `handeye_poses` are chosen from
+  int handeye_poses = 15;
+  int handeye_candidates = 300;
+  double handeye_min_distance_m = 0.55, handeye_max_distance_m = 0.90;
+  double handeye_min_tilt_deg = 5.0, handeye_max_tilt_deg = 40.0;
+  double handeye_max_spin_deg = 60.0;
   // profilometer lines on every plate
   int lines_per_plate = 10;
   double scan_range_m = 0.30;
@@ -135,6 +138,11 @@ class CalibrationRig {
   }
 };
 
+/// A planner for the moves the straight ones cannot make (e.g. PRMCE against the fixture and a live map:
+/// prmceCalibrationPlanner): a joint path from -> to, or why not. Its paths are checked like every other move.
+using CalibrationPathPlanner =
+    std::function<Result<std::vector<JointVector>>(const JointVector& from, const JointVector& to)>;
+
 /// Collision checks of the routine's poses and moves: the arm model (self-collision, the chamber's fixed parts) and
 /// obstacle points (the fixture, a map) with a clearance; a move is straight in joint space, else the flange straight
 /// in Cartesian space (IK steps on the nearest branch), each checked densely by the PathValidator, else the same
@@ -145,7 +153,11 @@ class CalibrationMotionCheck {
   bool valid(const JointVector& q) const;
   /// What collides in q ("" when nothing).
   std::string why(const JointVector& q) const;
+  /// Straight in joints, else the planner's path (when set), else straight in Cartesian space, else via home.
   Result<std::vector<JointVector>> path(const JointVector& from, const JointVector& to, const JointVector& home) const;
+  void setPlanner(CalibrationPathPlanner planner) { planner_ = std::move(planner); }
+  /// Replaces the map part of the obstacles (a live map, e.g. the Kinect's cloud in base_link); the fixture's stay.
+  void setMapPoints(const std::vector<Eigen::Vector3d>& points);
   /// A straight move checked against the arm model only (the last centimetres onto the TCP point).
   bool armOnlyFree(const JointVector& from, const JointVector& to) const;
   const ArmModel& arm() const { return *arm_; }
@@ -155,7 +167,9 @@ class CalibrationMotionCheck {
   std::optional<std::vector<JointVector>> leg(const JointVector& from, const JointVector& to) const;
 
   const ArmModel* arm_;
-  std::vector<Eigen::Vector3d> obstacles_;
+  std::vector<Eigen::Vector3d> obstacles_;  ///< the fixture's (given at construction)
+  std::vector<Eigen::Vector3d> map_;        ///< setMapPoints
+  CalibrationPathPlanner planner_;
   ObstaclePoints index_;
   ObstaclePoints none_;
   PathValidator validator_;
