@@ -10,6 +10,9 @@ job:
                                    # joint motion time between the targets' probing poses, docs/probing.md)
   order_time_limit_ms: 200         # the tour search is anytime: the best tour found by then is used
   order_tip_weight_s_per_m: 2.0    # tour cost = joint motion time + this x the distance between the leaf points
+  order_choices_per_target: 6      # shortest: distinct probing poses per target the tour chooses from (1 = greedy)
+  order_choice_separation_rad: 0.3 # ... each differs from the others by more than this in some joint
+  order_candidates_per_target: 1   # ... of this many candidates (1: the one the paper's order probes first)
   long_move_m: 1.0                 # probe moves with more tool travel are flagged in probe_attempts.csv (long_move)
   motion:                          # the pipeline's estimate of move durations (synchronised trapezoid per joint)
     max_joint_speed_rad_s: [2.094, 2.094, 3.142, 3.142, 3.142, 3.142]   # UR10: 120 / 180 deg/s

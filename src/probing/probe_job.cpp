@@ -118,6 +118,9 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   if (auto kind = visitOrderFromString(order)) c.order = *kind;
   r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
   r.read("order_tip_weight_s_per_m", c.order_tip_weight_s_per_m, 0.0, 100.0);
+  r.read("order_choices_per_target", c.order_choices_per_target, 1, 100);
+  r.read("order_choice_separation_rad", c.order_choice_separation_rad, 0.0, M_PI);
+  r.read("order_candidates_per_target", c.order_candidates_per_target, 1, 100);
   r.read("long_move_m", c.long_move_m, 0.0, 100.0);
   YamlReader motion = r.child("motion");
   std::array<double, kNumJoints> speed, accel;
@@ -527,7 +530,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
 }
 
 ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
-                                        const ProbeTarget& candidate, bool preferred_only) {
+                                        const ProbeTarget& candidate, bool preferred_only, const JointVector* hint) {
   last_motion_ = {};
   ProbeAttempt attempt;
   attempt.plant_id = plant.box.id;
@@ -536,7 +539,7 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
   auto poses = pose_search_.findRanked(
-      candidate.position, candidate.normal, probe_, hardware_.joints(),
+      candidate.position, candidate.normal, probe_, hint ? *hint : hardware_.joints(),
       [this](const JointVector& q) { return isValid(q); }, config_.poses_per_candidate, nullptr, preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
@@ -706,35 +709,85 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
     for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
   }
   if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
-  // One probing configuration per target, cheaply: the best-ranked IK solution of its first candidate (lowest
-  // RMS), inside the roadmap ranges if there is one, near the arm's current configuration, without collision
-  // checks (an estimate; the attempt checks). No IK solution at all: unreachable, visited last and reported.
+  // Choices per target: distinct collision-checked probing poses inside the roadmap ranges (rotations about the
+  // probe axis, wrist postures) of its first candidates that have one (lowest RMS first). The tour picks the order
+  // and one choice per target together (planClusteredVisitOrder: the cost of an order is that of its best choices);
+  // the attempt tries the chosen pose first. No choice at all: visited last (pass 2 tries other IK branches), and
+  // reported.
+  order_hints_.clear();
   const JointVector q_now = hardware_.joints();
-  const auto any = [](const JointVector&) { return true; };
-  std::vector<std::optional<JointVector>> q(paper.size());
-  std::vector<Eigen::Vector3d> tips(paper.size(), Eigen::Vector3d::Zero());
+  const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
+  const auto valid = [this](const JointVector& x) { return isValid(x); };
+  struct Choice {
+    size_t candidate;
+    JointVector q_probe, q_approach;
+    Eigen::Vector3d tip;
+  };
+  std::vector<Choice> nodes;
+  ClusteredVisitProblem problem;
+  problem.first_node.push_back(0);
   for (size_t t = 0; t < paper.size(); ++t) {
-    const auto candidates = segmentCandidates(summary.plants[paper[t].first].segmentation, paper[t].second);
-    if (candidates.empty()) continue;
-    tips[t] = candidates.front()->position;
-    for (bool preferred_only : {true, false}) {
-      auto poses = pose_search_.findRanked(candidates.front()->position, candidates.front()->normal, probe_, q_now, any,
-                                           1, nullptr, preferred_only);
-      if (poses) {
-        q[t] = poses->front().q_approach;
-        break;
+    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
+    int with_pose = 0;
+    for (const ProbeTarget* c : segmentCandidates(seg, paper[t].second)) {
+      if (with_pose >= config_.order_candidates_per_target) break;
+      auto poses = pose_search_.findRanked(c->position, c->normal, probe_, q_now, valid,
+                                           static_cast<size_t>(config_.order_choices_per_target), nullptr, true,
+                                           config_.order_choice_separation_rad);
+      if (!poses) continue;
+      ++with_pose;
+      for (const ProbePose& p : *poses) {
+        nodes.push_back({static_cast<size_t>(c - seg.candidates.data()), p.q_probe, p.q_approach,
+                         kinematics_.forward(p.q_approach) * frames_.tip_in_flange_m});
       }
     }
+    problem.first_node.push_back(nodes.size());
   }
-  std::vector<size_t> unplaced;
+  // Cost of a move: the joint motion time between the approach configurations (where a move starts and ends) plus
+  // the tip's straight distance, weighted: far targets mean roadmap paths with stops and longer tool travel.
+  const double w = config_.order_tip_weight_s_per_m;
+  problem.between = Eigen::MatrixXd::Zero(nodes.size(), nodes.size());
+  for (size_t a = 0; a < nodes.size(); ++a) {
+    problem.from_start.push_back(moveTime(q_now, nodes[a].q_approach, config_.motion) +
+                                 w * (nodes[a].tip - tip_now).norm());
+    problem.to_end.push_back(moveTime(nodes[a].q_approach, home_, config_.motion));
+    for (size_t b = 0; b < nodes.size(); ++b) {
+      problem.between(a, b) =
+          moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion) + w * (nodes[a].tip - nodes[b].tip).norm();
+    }
+  }
+  VisitOrderConfig order_config;
+  order_config.time_limit_ms = config_.order_time_limit_ms;
+  auto tour = planClusteredVisitOrder(problem, order_config);
+  if (!tour) {
+    say("order: " + tour.error() + "; keeping the paper's order");
+    return paper;
+  }
+  std::vector<size_t> placed;
+  for (size_t t = 0; t < paper.size(); ++t) {
+    if (problem.first_node[t + 1] > problem.first_node[t]) placed.push_back(t);
+  }
+  say("order: shortest: " + std::to_string(tour->order.size()) + " targets, " + std::to_string(nodes.size()) +
+      " probing-pose choices, estimated motion " + fmt(tour->cost, 1) + " s (nearest neighbour " +
+      fmt(tour->nearest_neighbour_cost, 1) + " s, paper order with the best choices " +
+      fmt(clusteredTourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
+      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
   std::vector<std::pair<size_t, size_t>> ordered;
-  for (size_t t : shortestTour(q, tips, "shortest", &unplaced)) ordered.push_back(paper[t]);
+  for (size_t k = 0; k < tour->order.size(); ++k) {
+    const auto target = paper[tour->order[k]];
+    ordered.push_back(target);
+    order_hints_[target] = {nodes[tour->choice[k]].candidate, nodes[tour->choice[k]].q_probe};
+  }
+  const std::vector<size_t>& unplaced = tour->skipped;
+  for (size_t t : unplaced) ordered.push_back(paper[t]);  // still attempted (and recorded)
   std::string names;
   for (size_t t : unplaced) {
     const PlantResult& plant = summary.plants[paper[t].first];
     names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
   }
-  if (!names.empty()) say("order: no IK solution for the first candidate, visited last (plant/segment):" + names);
+  if (!names.empty()) {
+    say("order: no collision-free probing pose inside the roadmap ranges, visited last (plant/segment):" + names);
+  }
   summary.order_unplaced = unplaced.size();
   summary.order_ms = secondsSince(started) * 1e3;
   return ordered;
@@ -792,7 +845,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
         }
         continue;
       }
-      ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
+      // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose.
+      const auto hint = order_hints_.find({w.plant, w.segment});
+      const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
+      ProbeAttempt attempt =
+          attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
       if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
           attempt.outcome != ProbeOutcome::kExecutionFailed) {
         w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
@@ -835,6 +892,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     w.plant = plant_index;
     w.segment = segment_index;
     w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    if (auto hint = order_hints_.find({plant_index, segment_index}); hint != order_hints_.end()) {
+      const ProbeTarget* chosen = &summary.plants[plant_index].segmentation.candidates[hint->second.first];
+      std::stable_partition(w.candidates.begin(), w.candidates.end(),
+                            [&](const ProbeTarget* c) { return c == chosen; });
+    }
     work.push_back(std::move(w));
     ++summary.segments;
   }

@@ -88,7 +88,8 @@ std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const Pro
 Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d& target, const Eigen::Vector3d& normal,
                                                            const ProbeSpec& spec, const JointVector& reference,
                                                            const ValidityCheck& is_valid, size_t max_results,
-                                                           ProbePoseSearchStats* stats, bool preferred_only) const {
+                                                           ProbePoseSearchStats* stats, bool preferred_only,
+                                                           double min_separation_rad) const {
   if (!target.allFinite() || !normal.allFinite() || normal.norm() < kMinNormalNorm) {
     return Error{"probe target or normal is not finite or the normal is zero"};
   }
@@ -134,6 +135,11 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
   std::vector<ProbePose> found;
   for (const Ranked& r : ranked) {
     if (found.size() >= max_results) break;
+    if (min_separation_rad > 0.0 && std::any_of(found.begin(), found.end(), [&](const ProbePose& f) {
+          return (f.q_probe - r.q).cwiseAbs().maxCoeff() <= min_separation_rad;
+        })) {
+      continue;
+    }
     if (!is_valid(r.q)) {
       ++s.invalid_solutions;
       continue;

@@ -58,6 +58,25 @@ TEST_F(ProbePoseSearchTest, PerpendicularProbePlacesTheTipAtTheStandOffAlongTheN
   EXPECT_TRUE(limits_.contains(pose->q_probe));
 }
 
+TEST_F(ProbePoseSearchTest, SeparatedResultsAreDistinctChoicesOfTheSameTarget) {
+  ProbePoseSearch search(kinematics_, limits_, config_);
+  const Eigen::Vector3d target(0.8, 0.15, -0.1), normal = Eigen::Vector3d::UnitZ();
+  constexpr double kSeparationRad = 0.3;
+  auto close = search.findRanked(target, normal, ProbeSpec{}, home_, always_valid_, 5);
+  auto apart = search.findRanked(target, normal, ProbeSpec{}, home_, always_valid_, 5, nullptr, false, kSeparationRad);
+  ASSERT_TRUE(close.ok() && apart.ok());
+  ASSERT_EQ(apart->size(), 5u);
+  // The best is the same; without separation the next ones are its 10 deg neighbours about the probe axis.
+  EXPECT_EQ(apart->front().q_probe, close->front().q_probe);
+  EXPECT_LE(((*close)[1].q_probe - (*close)[0].q_probe).cwiseAbs().maxCoeff(), kSeparationRad);
+  for (size_t a = 0; a < apart->size(); ++a) {
+    EXPECT_LT((tipOf((*apart)[a].q_probe) - (target + ProbeSpec{}.standoff_m * normal)).norm(), 1e-9);
+    for (size_t b = 0; b < a; ++b) {
+      EXPECT_GT(((*apart)[a].q_probe - (*apart)[b].q_probe).cwiseAbs().maxCoeff(), kSeparationRad) << a << " " << b;
+    }
+  }
+}
+
 TEST_F(ProbePoseSearchTest, ChoosesTheLeastTravelWithinTheWristBand) {
   ProbePoseSearch search(kinematics_, limits_, config_);
   const Eigen::Vector3d target(0.8, 0.15, -0.1), normal = Eigen::Vector3d::UnitZ();

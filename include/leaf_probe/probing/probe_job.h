@@ -13,6 +13,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,13 @@ struct ProbeJobConfig {
   double order_time_limit_ms = 200.0;                ///< the tour search is anytime
   /// Tour cost: joint motion time between probing configurations + this x the leaf points' distance.
   double order_tip_weight_s_per_m = 2.0;
+  /// The shortest order's choices per target (the tour picks one with the order): up to this many collision-checked
+  /// probing poses inside the roadmap ranges, pairwise more than order_choice_separation_rad apart in some joint
+  /// (other rotations about the probe axis, other wrist postures), of the first order_candidates_per_target
+  /// candidates that have one (1: the candidate the paper's order probes first). 1 choice = greedy continuity.
+  int order_choices_per_target = 6;
+  double order_choice_separation_rad = 0.3;
+  int order_candidates_per_target = 1;
   double long_move_m = 1.0;  ///< probe moves with more tool travel are flagged in the log with the reason
   MotionLimits motion;       ///< the pipeline's estimate of each move's duration
 };
@@ -235,8 +243,9 @@ class ProbeJob {
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
+  /// `hint`: the probing configuration the tour chose; the pose search ranks near it instead of near the arm.
   ProbeAttempt attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
-                                const ProbeTarget& candidate, bool preferred_only);
+                                const ProbeTarget& candidate, bool preferred_only, const JointVector* hint = nullptr);
 
   ProbeJobConfig config_;
   ProbeSpec probe_;
@@ -260,6 +269,8 @@ class ProbeJob {
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
   AttemptMotion last_motion_;               ///< of the latest attemptCandidate (attempt_recorded)
+  /// The shortest order's choice per (plant index, segment index): candidate index and probing configuration.
+  std::map<std::pair<size_t, size_t>, std::pair<size_t, JointVector>> order_hints_;
 };
 
 }  // namespace leaf_probe

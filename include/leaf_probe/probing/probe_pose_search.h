@@ -75,11 +75,14 @@ class ProbePoseSearch {
                                         const ProbeSpec& spec) const;
 
   /// Up to `max_results` collision-free probing poses, best first, or the reason there is none. With
-  /// `preferred_only`, solutions outside the preferred ranges are not considered.
+  /// `preferred_only`, solutions outside the preferred ranges are not considered. With `min_separation_rad` > 0
+  /// a solution is kept only if some joint differs by more than that from every one kept before it (distinct
+  /// choices: other rotations about the probe axis, other branches, rather than neighbours of the best).
   Result<std::vector<ProbePose>> findRanked(const Eigen::Vector3d& target, const Eigen::Vector3d& normal,
                                             const ProbeSpec& spec, const JointVector& reference,
                                             const ValidityCheck& is_valid, size_t max_results,
-                                            ProbePoseSearchStats* stats = nullptr, bool preferred_only = false) const;
+                                            ProbePoseSearchStats* stats = nullptr, bool preferred_only = false,
+                                            double min_separation_rad = 0.0) const;
 
   /// The best collision-free probing pose, or the reason there is none (unreachable, all in collision, bad input).
   Result<ProbePose> find(const Eigen::Vector3d& target, const Eigen::Vector3d& normal, const ProbeSpec& spec,
