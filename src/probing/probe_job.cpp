@@ -764,14 +764,34 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
     return paper;
   }
   std::vector<size_t> placed;
+  // A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
+  // target is reached once, at best by its cheapest arrival (from the start or from another target's choice).
+  double bound_s = 0.0;
   for (size_t t = 0; t < paper.size(); ++t) {
-    if (problem.first_node[t + 1] > problem.first_node[t]) placed.push_back(t);
+    if (problem.first_node[t + 1] == problem.first_node[t]) continue;
+    placed.push_back(t);
+    double arrival = std::numeric_limits<double>::infinity();
+    for (size_t b = problem.first_node[t]; b < problem.first_node[t + 1]; ++b) {
+      arrival = std::min(arrival, moveTime(q_now, nodes[b].q_approach, config_.motion));
+      for (size_t a = 0; a < nodes.size(); ++a) {
+        if (a < problem.first_node[t] || a >= problem.first_node[t + 1]) {
+          arrival = std::min(arrival, moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion));
+        }
+      }
+    }
+    bound_s += arrival;
+  }
+  double tour_motion_s = 0.0;  // the chosen tour's joint motion time alone (without the tip-distance term)
+  for (size_t k = 0; k < tour->choice.size(); ++k) {
+    tour_motion_s += moveTime(k == 0 ? q_now : nodes[tour->choice[k - 1]].q_approach, nodes[tour->choice[k]].q_approach,
+                              config_.motion);
   }
   say("order: shortest: " + std::to_string(tour->order.size()) + " targets, " + std::to_string(nodes.size()) +
       " probing-pose choices, estimated motion " + fmt(tour->cost, 1) + " s (nearest neighbour " +
       fmt(tour->nearest_neighbour_cost, 1) + " s, paper order with the best choices " +
       fmt(clusteredTourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
-      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
+      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)") +
+      "; its joint motion " + fmt(tour_motion_s, 1) + " s, any order over these choices >= " + fmt(bound_s, 1) + " s");
   std::vector<std::pair<size_t, size_t>> ordered;
   for (size_t k = 0; k < tour->order.size(); ++k) {
     const auto target = paper[tour->order[k]];
