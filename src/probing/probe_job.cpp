@@ -659,62 +659,13 @@ std::vector<const ProbeTarget*> ProbeJob::segmentCandidates(const LeafSegmentati
   return candidates;
 }
 
-std::vector<size_t> ProbeJob::shortestTour(const std::vector<std::optional<JointVector>>& q,
-                                           const std::vector<Eigen::Vector3d>& tips, const std::string& what,
-                                           std::vector<size_t>* unplaced) {
-  const JointVector q_now = hardware_.joints();
-  const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
-  const size_t n = q.size();
-  // Joint motion time between the probing configurations, plus the straight distance between the leaf points
-  // weighted: far targets mean roadmap paths with waypoints to stop at and longer tool travel.
-  const double w = config_.order_tip_weight_s_per_m;
-  VisitProblem problem;
-  problem.between = Eigen::MatrixXd::Zero(n, n);
-  for (size_t i = 0; i < n; ++i) {
-    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion) + w * (tips[i] - tip_now).norm()
-                                      : std::numeric_limits<double>::infinity());
-    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
-    for (size_t j = 0; j < n; ++j) {
-      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion) + w * (tips[i] - tips[j]).norm();
-    }
-  }
-  VisitOrderConfig order_config;
-  order_config.time_limit_ms = config_.order_time_limit_ms;
-  std::vector<size_t> identity(n);
-  for (size_t i = 0; i < n; ++i) identity[i] = i;
-  auto tour = planVisitOrder(problem, order_config);
-  if (!tour) {
-    say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
-    return identity;
-  }
-  std::vector<size_t> placed;
-  for (size_t i = 0; i < n; ++i) {
-    if (q[i]) placed.push_back(i);
-  }
-  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, estimated motion " +
-      fmt(tour->cost, 1) + " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
-      fmt(tourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
-      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
-  std::vector<size_t> ordered = tour->order;
-  ordered.insert(ordered.end(), tour->skipped.begin(), tour->skipped.end());  // still attempted (and recorded)
-  if (unplaced) *unplaced = tour->skipped;
-  return ordered;
-}
-
-std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& summary) {
-  const auto started = Clock::now();
-  summary.order = config_.order;
-  std::vector<std::pair<size_t, size_t>> paper;
-  for (size_t p = 0; p < summary.plants.size(); ++p) {
-    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
-  }
-  if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
-  // Choices per target: distinct collision-checked probing poses inside the roadmap ranges (rotations about the
-  // probe axis, wrist postures) of its first candidates that have one (lowest RMS first). The tour picks the order
-  // and one choice per target together (planClusteredVisitOrder: the cost of an order is that of its best choices);
-  // the attempt tries the chosen pose first. No choice at all: visited last (pass 2 tries other IK branches), and
-  // reported.
-  order_hints_.clear();
+std::vector<size_t> ProbeJob::choiceTour(const std::vector<std::pair<size_t, size_t>>& paper,
+                                         const ProbeJobSummary& summary, bool preferred_only, const std::string& what,
+                                         std::vector<size_t>* unplaced) {
+  // Choices per target: distinct collision-checked probing poses (inside the roadmap ranges in pass 1; any IK branch
+  // in pass 2) of its first candidates that have one (lowest RMS first). The tour picks the order and one choice
+  // per target together (planClusteredVisitOrder: the cost of an order is that of its best choices); the attempt
+  // tries the chosen pose first. No choice at all: visited last, and reported.
   const JointVector q_now = hardware_.joints();
   const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
   const auto valid = [this](const JointVector& x) { return isValid(x); };
@@ -728,12 +679,13 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
   problem.first_node.push_back(0);
   for (size_t t = 0; t < paper.size(); ++t) {
     const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
+    order_hints_.erase(paper[t]);
     int with_pose = 0;
     for (const ProbeTarget* c : segmentCandidates(seg, paper[t].second)) {
       if (with_pose >= config_.order_candidates_per_target) break;
       auto poses = pose_search_.findRanked(c->position, c->normal, probe_, q_now, valid,
-                                           static_cast<size_t>(config_.order_choices_per_target), nullptr, true,
-                                           config_.order_choice_separation_rad);
+                                           static_cast<size_t>(config_.order_choices_per_target), nullptr,
+                                           preferred_only, config_.order_choice_separation_rad);
       if (!poses) continue;
       ++with_pose;
       for (const ProbePose& p : *poses) {
@@ -760,8 +712,10 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
   order_config.time_limit_ms = config_.order_time_limit_ms;
   auto tour = planClusteredVisitOrder(problem, order_config);
   if (!tour) {
-    say("order: " + tour.error() + "; keeping the paper's order");
-    return paper;
+    say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
+    std::vector<size_t> identity(paper.size());
+    for (size_t t = 0; t < paper.size(); ++t) identity[t] = t;
+    return identity;
   }
   std::vector<size_t> placed;
   // A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
@@ -786,28 +740,43 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
     tour_motion_s += moveTime(k == 0 ? q_now : nodes[tour->choice[k - 1]].q_approach, nodes[tour->choice[k]].q_approach,
                               config_.motion);
   }
-  say("order: shortest: " + std::to_string(tour->order.size()) + " targets, " + std::to_string(nodes.size()) +
+  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, " + std::to_string(nodes.size()) +
       " probing-pose choices, estimated motion " + fmt(tour->cost, 1) + " s (nearest neighbour " +
       fmt(tour->nearest_neighbour_cost, 1) + " s, paper order with the best choices " +
       fmt(clusteredTourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
       fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)") +
       "; its joint motion " + fmt(tour_motion_s, 1) + " s, any order over these choices >= " + fmt(bound_s, 1) + " s");
-  std::vector<std::pair<size_t, size_t>> ordered;
+  std::vector<size_t> ordered;
   for (size_t k = 0; k < tour->order.size(); ++k) {
-    const auto target = paper[tour->order[k]];
-    ordered.push_back(target);
-    order_hints_[target] = {nodes[tour->choice[k]].candidate, nodes[tour->choice[k]].q_probe};
+    ordered.push_back(tour->order[k]);
+    order_hints_[paper[tour->order[k]]] = {nodes[tour->choice[k]].candidate, nodes[tour->choice[k]].q_probe};
   }
-  const std::vector<size_t>& unplaced = tour->skipped;
-  for (size_t t : unplaced) ordered.push_back(paper[t]);  // still attempted (and recorded)
+  for (size_t t : tour->skipped) ordered.push_back(t);  // still attempted (and recorded)
+  if (unplaced) *unplaced = tour->skipped;
   std::string names;
-  for (size_t t : unplaced) {
+  for (size_t t : tour->skipped) {
     const PlantResult& plant = summary.plants[paper[t].first];
     names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
   }
   if (!names.empty()) {
-    say("order: no collision-free probing pose inside the roadmap ranges, visited last (plant/segment):" + names);
+    say("order: " + what + ": no collision-free probing pose" + (preferred_only ? " inside the roadmap ranges" : "") +
+        ", visited last (plant/segment):" + names);
   }
+  return ordered;
+}
+
+std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  summary.order = config_.order;
+  std::vector<std::pair<size_t, size_t>> paper;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
+  }
+  if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
+  order_hints_.clear();
+  std::vector<size_t> unplaced;
+  std::vector<std::pair<size_t, size_t>> ordered;
+  for (size_t t : choiceTour(paper, summary, true, "shortest", &unplaced)) ordered.push_back(paper[t]);
   summary.order_unplaced = unplaced.size();
   summary.order_ms = secondsSince(started) * 1e3;
   return ordered;
@@ -865,9 +834,9 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
         }
         continue;
       }
-      // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose.
+      // Each pass tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose.
       const auto hint = order_hints_.find({w.plant, w.segment});
-      const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
+      const bool hinted = hint != order_hints_.end() && hint->second.first == index;
       ProbeAttempt attempt =
           attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
       if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
@@ -940,29 +909,23 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
       if (w.probed >= config_.probes_per_segment || w.deferred.empty()) segmentDone(w);
     }
     std::vector<size_t> left;
-    std::vector<std::optional<JointVector>> q;
-    std::vector<Eigen::Vector3d> tips;
-    const JointVector q_now = hardware_.joints();
+    std::vector<std::pair<size_t, size_t>> targets;
     for (size_t i = 0; i < work.size(); ++i) {
       if (work[i].probed >= config_.probes_per_segment || work[i].deferred.empty()) continue;
       left.push_back(i);
-      // Its probing configuration as pass 2 will find it (checked: these are few).
-      std::optional<JointVector> qi;
-      tips.push_back(work[i].candidates.front()->position);
-      for (const ProbeTarget* c : work[i].candidates) {
-        auto poses = pose_search_.findRanked(
-            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1);
-        if (poses) {
-          qi = poses->front().q_approach;
-          break;
-        }
-      }
-      q.push_back(qi);
+      targets.emplace_back(work[i].plant, work[i].segment);
     }
     if (!left.empty()) {
-      for (size_t k : shortestTour(q, tips, "other IK branches", nullptr)) {
-        if (auto status = runPass(work[left[k]], false); !status) return status;
-        segmentDone(work[left[k]]);
+      // Their choices on any IK branch, chosen with the order (as pass 1's), from where the arm is now.
+      for (size_t k : choiceTour(targets, summary, false, "other IK branches", nullptr)) {
+        SegmentWork& w = work[left[k]];
+        if (auto hint = order_hints_.find({w.plant, w.segment}); hint != order_hints_.end()) {
+          const ProbeTarget* chosen = &summary.plants[w.plant].segmentation.candidates[hint->second.first];
+          std::stable_partition(w.candidates.begin(), w.candidates.end(),
+                                [&](const ProbeTarget* c) { return c == chosen; });
+        }
+        if (auto status = runPass(w, false); !status) return status;
+        segmentDone(w);
       }
     }
     for (SegmentWork& w : work) {

@@ -232,11 +232,12 @@ class ProbeJob {
   /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
   /// one probing configuration per segment (targets without one are visited last, and reported).
   std::vector<std::pair<size_t, size_t>> visitOrder(ProbeJobSummary& summary);
-  /// Indices into `q` (one probing configuration per target; none = unplaced, visited last) in tour order from the
-  /// current joints, ending near home.
-  std::vector<size_t> shortestTour(const std::vector<std::optional<JointVector>>& q,
-                                   const std::vector<Eigen::Vector3d>& tips, const std::string& what,
-                                   std::vector<size_t>* unplaced);
+  /// Indices into `targets` ((plant index, segment index)) in the order of a tour from the current joints that
+  /// chooses each target's probing pose with the order (order_choices_per_target collision-checked poses, inside
+  /// the roadmap ranges with `preferred_only`); the choices go to order_hints_. Targets without a choice come last
+  /// (to `unplaced` and the log).
+  std::vector<size_t> choiceTour(const std::vector<std::pair<size_t, size_t>>& targets, const ProbeJobSummary& summary,
+                                 bool preferred_only, const std::string& what, std::vector<size_t>* unplaced);
   /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
   /// max_candidates_per_segment.
   std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
