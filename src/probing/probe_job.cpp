@@ -819,21 +819,28 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     report(JobStageEvent::Stage::kProbing, static_cast<int>(w.plant + 1), static_cast<int>(summary.plants.size()),
            static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()));
     w.second_pass = w.second_pass || !preferred_only;
-    for (const ProbeTarget* candidate : w.candidates) {
-      if (w.probed >= config_.probes_per_segment) break;
-      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+    const auto keyOf = [&](const ProbeTarget* candidate) {
       ProbeAttempt key;
       key.plant_id = plant.box.id;
       key.segment_id = static_cast<int>(segment.id);
-      key.candidate_id = static_cast<int>(index);
-      if (log_.done(key)) {
-        // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
-        if (!preferred_only) continue;
+      key.candidate_id = static_cast<int>(candidate - seg.candidates.data());
+      return key;
+    };
+    if (preferred_only) {
+      // On resume, what an earlier run probed counts before anything is tried (the tour may put another
+      // candidate first this time); only pass 1 counts it, once.
+      for (const ProbeTarget* candidate : w.candidates) {
+        const ProbeAttempt key = keyOf(candidate);
+        if (!log_.done(key)) continue;
         for (const auto& previous : log_.attempts()) {
           if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++w.probed;
         }
-        continue;
       }
+    }
+    for (const ProbeTarget* candidate : w.candidates) {
+      if (w.probed >= config_.probes_per_segment) break;
+      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+      if (log_.done(keyOf(candidate))) continue;  // recorded by pass 1 or by an earlier run
       // Each pass tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose.
       const auto hint = order_hints_.find({w.plant, w.segment});
       const bool hinted = hint != order_hints_.end() && hint->second.first == index;
