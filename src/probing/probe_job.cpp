@@ -841,9 +841,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
       if (w.probed >= config_.probes_per_segment) break;
       const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
       if (log_.done(keyOf(candidate))) continue;  // recorded by pass 1 or by an earlier run
-      // Each pass tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose.
+      // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose. Pass 2
+      // ranks near where the arm is (other IK branches: a choice ranked near the tour's pose may sit a 2 pi wrist
+      // turn or a base swing away from the arm when an earlier target of the tour was not probed).
       const auto hint = order_hints_.find({w.plant, w.segment});
-      const bool hinted = hint != order_hints_.end() && hint->second.first == index;
+      const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
       ProbeAttempt attempt =
           attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
       if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
