@@ -118,6 +118,9 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   if (auto kind = visitOrderFromString(order)) c.order = *kind;
   r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
   r.read("order_tip_weight_s_per_m", c.order_tip_weight_s_per_m, 0.0, 100.0);
+  r.read("order_choices_per_target", c.order_choices_per_target, 1, 100);
+  r.read("order_choice_separation_rad", c.order_choice_separation_rad, 0.0, M_PI);
+  r.read("order_candidates_per_target", c.order_candidates_per_target, 1, 100);
   r.read("long_move_m", c.long_move_m, 0.0, 100.0);
   YamlReader motion = r.child("motion");
   std::array<double, kNumJoints> speed, accel;
@@ -527,7 +530,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
 }
 
 ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
-                                        const ProbeTarget& candidate, bool preferred_only) {
+                                        const ProbeTarget& candidate, bool preferred_only, const JointVector* hint) {
   last_motion_ = {};
   ProbeAttempt attempt;
   attempt.plant_id = plant.box.id;
@@ -536,7 +539,7 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
   auto poses = pose_search_.findRanked(
-      candidate.position, candidate.normal, probe_, hardware_.joints(),
+      candidate.position, candidate.normal, probe_, hint ? *hint : hardware_.joints(),
       [this](const JointVector& q) { return isValid(q); }, config_.poses_per_candidate, nullptr, preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
@@ -656,45 +659,109 @@ std::vector<const ProbeTarget*> ProbeJob::segmentCandidates(const LeafSegmentati
   return candidates;
 }
 
-std::vector<size_t> ProbeJob::shortestTour(const std::vector<std::optional<JointVector>>& q,
-                                           const std::vector<Eigen::Vector3d>& tips, const std::string& what,
-                                           std::vector<size_t>* unplaced) {
+std::vector<size_t> ProbeJob::choiceTour(const std::vector<std::pair<size_t, size_t>>& paper,
+                                         const ProbeJobSummary& summary, bool preferred_only, const std::string& what,
+                                         std::vector<size_t>* unplaced) {
+  // Choices per target: distinct collision-checked probing poses (inside the roadmap ranges in pass 1; any IK branch
+  // in pass 2) of its first candidates that have one (lowest RMS first). The tour picks the order and one choice
+  // per target together (planClusteredVisitOrder: the cost of an order is that of its best choices); the attempt
+  // tries the chosen pose first. No choice at all: visited last, and reported.
   const JointVector q_now = hardware_.joints();
   const Eigen::Vector3d tip_now = kinematics_.forward(q_now) * frames_.tip_in_flange_m;
-  const size_t n = q.size();
-  // Joint motion time between the probing configurations, plus the straight distance between the leaf points
-  // weighted: far targets mean roadmap paths with waypoints to stop at and longer tool travel.
+  const auto valid = [this](const JointVector& x) { return isValid(x); };
+  struct Choice {
+    size_t candidate;
+    JointVector q_probe, q_approach;
+    Eigen::Vector3d tip;
+  };
+  std::vector<Choice> nodes;
+  ClusteredVisitProblem problem;
+  problem.first_node.push_back(0);
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
+    order_hints_.erase(paper[t]);
+    int with_pose = 0;
+    for (const ProbeTarget* c : segmentCandidates(seg, paper[t].second)) {
+      if (with_pose >= config_.order_candidates_per_target) break;
+      auto poses = pose_search_.findRanked(c->position, c->normal, probe_, q_now, valid,
+                                           static_cast<size_t>(config_.order_choices_per_target), nullptr,
+                                           preferred_only, config_.order_choice_separation_rad);
+      if (!poses) continue;
+      ++with_pose;
+      for (const ProbePose& p : *poses) {
+        nodes.push_back({static_cast<size_t>(c - seg.candidates.data()), p.q_probe, p.q_approach,
+                         kinematics_.forward(p.q_approach) * frames_.tip_in_flange_m});
+      }
+    }
+    problem.first_node.push_back(nodes.size());
+  }
+  // Cost of a move: the joint motion time between the approach configurations (where a move starts and ends) plus
+  // the tip's straight distance, weighted: far targets mean roadmap paths with stops and longer tool travel.
   const double w = config_.order_tip_weight_s_per_m;
-  VisitProblem problem;
-  problem.between = Eigen::MatrixXd::Zero(n, n);
-  for (size_t i = 0; i < n; ++i) {
-    problem.from_start.push_back(q[i] ? moveTime(q_now, *q[i], config_.motion) + w * (tips[i] - tip_now).norm()
-                                      : std::numeric_limits<double>::infinity());
-    problem.to_end.push_back(q[i] ? moveTime(*q[i], home_, config_.motion) : 0.0);
-    for (size_t j = 0; j < n; ++j) {
-      if (q[i] && q[j]) problem.between(i, j) = moveTime(*q[i], *q[j], config_.motion) + w * (tips[i] - tips[j]).norm();
+  problem.between = Eigen::MatrixXd::Zero(nodes.size(), nodes.size());
+  for (size_t a = 0; a < nodes.size(); ++a) {
+    problem.from_start.push_back(moveTime(q_now, nodes[a].q_approach, config_.motion) +
+                                 w * (nodes[a].tip - tip_now).norm());
+    problem.to_end.push_back(moveTime(nodes[a].q_approach, home_, config_.motion));
+    for (size_t b = 0; b < nodes.size(); ++b) {
+      problem.between(a, b) =
+          moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion) + w * (nodes[a].tip - nodes[b].tip).norm();
     }
   }
   VisitOrderConfig order_config;
   order_config.time_limit_ms = config_.order_time_limit_ms;
-  std::vector<size_t> identity(n);
-  for (size_t i = 0; i < n; ++i) identity[i] = i;
-  auto tour = planVisitOrder(problem, order_config);
+  auto tour = planClusteredVisitOrder(problem, order_config);
   if (!tour) {
     say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
+    std::vector<size_t> identity(paper.size());
+    for (size_t t = 0; t < paper.size(); ++t) identity[t] = t;
     return identity;
   }
   std::vector<size_t> placed;
-  for (size_t i = 0; i < n; ++i) {
-    if (q[i]) placed.push_back(i);
+  // A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
+  // target is reached once, at best by its cheapest arrival (from the start or from another target's choice).
+  double bound_s = 0.0;
+  for (size_t t = 0; t < paper.size(); ++t) {
+    if (problem.first_node[t + 1] == problem.first_node[t]) continue;
+    placed.push_back(t);
+    double arrival = std::numeric_limits<double>::infinity();
+    for (size_t b = problem.first_node[t]; b < problem.first_node[t + 1]; ++b) {
+      arrival = std::min(arrival, moveTime(q_now, nodes[b].q_approach, config_.motion));
+      for (size_t a = 0; a < nodes.size(); ++a) {
+        if (a < problem.first_node[t] || a >= problem.first_node[t + 1]) {
+          arrival = std::min(arrival, moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion));
+        }
+      }
+    }
+    bound_s += arrival;
   }
-  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, estimated motion " +
-      fmt(tour->cost, 1) + " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) + " s, paper order " +
-      fmt(tourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
-      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)"));
-  std::vector<size_t> ordered = tour->order;
-  ordered.insert(ordered.end(), tour->skipped.begin(), tour->skipped.end());  // still attempted (and recorded)
+  double tour_motion_s = 0.0;  // the chosen tour's joint motion time alone (without the tip-distance term)
+  for (size_t k = 0; k < tour->choice.size(); ++k) {
+    tour_motion_s += moveTime(k == 0 ? q_now : nodes[tour->choice[k - 1]].q_approach, nodes[tour->choice[k]].q_approach,
+                              config_.motion);
+  }
+  say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, " + std::to_string(nodes.size()) +
+      " probing-pose choices, estimated motion " + fmt(tour->cost, 1) + " s (nearest neighbour " +
+      fmt(tour->nearest_neighbour_cost, 1) + " s, paper order with the best choices " +
+      fmt(clusteredTourCost(problem, placed), 1) + " s), " + std::to_string(tour->improvements) + " improvements in " +
+      fmt(tour->elapsed_ms, 1) + " ms" + (tour->converged ? "" : " (time limit: best tour so far)") +
+      "; its joint motion " + fmt(tour_motion_s, 1) + " s, any order over these choices >= " + fmt(bound_s, 1) + " s");
+  std::vector<size_t> ordered;
+  for (size_t k = 0; k < tour->order.size(); ++k) {
+    ordered.push_back(tour->order[k]);
+    order_hints_[paper[tour->order[k]]] = {nodes[tour->choice[k]].candidate, nodes[tour->choice[k]].q_probe};
+  }
+  for (size_t t : tour->skipped) ordered.push_back(t);  // still attempted (and recorded)
   if (unplaced) *unplaced = tour->skipped;
+  std::string names;
+  for (size_t t : tour->skipped) {
+    const PlantResult& plant = summary.plants[paper[t].first];
+    names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
+  }
+  if (!names.empty()) {
+    say("order: " + what + ": no collision-free probing pose" + (preferred_only ? " inside the roadmap ranges" : "") +
+        ", visited last (plant/segment):" + names);
+  }
   return ordered;
 }
 
@@ -706,35 +773,10 @@ std::vector<std::pair<size_t, size_t>> ProbeJob::visitOrder(ProbeJobSummary& sum
     for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
   }
   if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
-  // One probing configuration per target, cheaply: the best-ranked IK solution of its first candidate (lowest
-  // RMS), inside the roadmap ranges if there is one, near the arm's current configuration, without collision
-  // checks (an estimate; the attempt checks). No IK solution at all: unreachable, visited last and reported.
-  const JointVector q_now = hardware_.joints();
-  const auto any = [](const JointVector&) { return true; };
-  std::vector<std::optional<JointVector>> q(paper.size());
-  std::vector<Eigen::Vector3d> tips(paper.size(), Eigen::Vector3d::Zero());
-  for (size_t t = 0; t < paper.size(); ++t) {
-    const auto candidates = segmentCandidates(summary.plants[paper[t].first].segmentation, paper[t].second);
-    if (candidates.empty()) continue;
-    tips[t] = candidates.front()->position;
-    for (bool preferred_only : {true, false}) {
-      auto poses = pose_search_.findRanked(candidates.front()->position, candidates.front()->normal, probe_, q_now, any,
-                                           1, nullptr, preferred_only);
-      if (poses) {
-        q[t] = poses->front().q_approach;
-        break;
-      }
-    }
-  }
+  order_hints_.clear();
   std::vector<size_t> unplaced;
   std::vector<std::pair<size_t, size_t>> ordered;
-  for (size_t t : shortestTour(q, tips, "shortest", &unplaced)) ordered.push_back(paper[t]);
-  std::string names;
-  for (size_t t : unplaced) {
-    const PlantResult& plant = summary.plants[paper[t].first];
-    names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
-  }
-  if (!names.empty()) say("order: no IK solution for the first candidate, visited last (plant/segment):" + names);
+  for (size_t t : choiceTour(paper, summary, true, "shortest", &unplaced)) ordered.push_back(paper[t]);
   summary.order_unplaced = unplaced.size();
   summary.order_ms = secondsSince(started) * 1e3;
   return ordered;
@@ -777,22 +819,35 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     report(JobStageEvent::Stage::kProbing, static_cast<int>(w.plant + 1), static_cast<int>(summary.plants.size()),
            static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()));
     w.second_pass = w.second_pass || !preferred_only;
-    for (const ProbeTarget* candidate : w.candidates) {
-      if (w.probed >= config_.probes_per_segment) break;
-      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+    const auto keyOf = [&](const ProbeTarget* candidate) {
       ProbeAttempt key;
       key.plant_id = plant.box.id;
       key.segment_id = static_cast<int>(segment.id);
-      key.candidate_id = static_cast<int>(index);
-      if (log_.done(key)) {
-        // Recorded by pass 1 or, on resume, by an earlier run: only pass 1 counts it, once.
-        if (!preferred_only) continue;
+      key.candidate_id = static_cast<int>(candidate - seg.candidates.data());
+      return key;
+    };
+    if (preferred_only) {
+      // On resume, what an earlier run probed counts before anything is tried (the tour may put another
+      // candidate first this time); only pass 1 counts it, once.
+      for (const ProbeTarget* candidate : w.candidates) {
+        const ProbeAttempt key = keyOf(candidate);
+        if (!log_.done(key)) continue;
         for (const auto& previous : log_.attempts()) {
           if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++w.probed;
         }
-        continue;
       }
-      ProbeAttempt attempt = attemptCandidate(plant, segment, index, *candidate, preferred_only);
+    }
+    for (const ProbeTarget* candidate : w.candidates) {
+      if (w.probed >= config_.probes_per_segment) break;
+      const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+      if (log_.done(keyOf(candidate))) continue;  // recorded by pass 1 or by an earlier run
+      // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose. Pass 2
+      // ranks near where the arm is (other IK branches: a choice ranked near the tour's pose may sit a 2 pi wrist
+      // turn or a base swing away from the arm when an earlier target of the tour was not probed).
+      const auto hint = order_hints_.find({w.plant, w.segment});
+      const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
+      ProbeAttempt attempt =
+          attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
       if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
           attempt.outcome != ProbeOutcome::kExecutionFailed) {
         w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
@@ -835,6 +890,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
     w.plant = plant_index;
     w.segment = segment_index;
     w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    if (auto hint = order_hints_.find({plant_index, segment_index}); hint != order_hints_.end()) {
+      const ProbeTarget* chosen = &summary.plants[plant_index].segmentation.candidates[hint->second.first];
+      std::stable_partition(w.candidates.begin(), w.candidates.end(),
+                            [&](const ProbeTarget* c) { return c == chosen; });
+    }
     work.push_back(std::move(w));
     ++summary.segments;
   }
@@ -858,29 +918,23 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
       if (w.probed >= config_.probes_per_segment || w.deferred.empty()) segmentDone(w);
     }
     std::vector<size_t> left;
-    std::vector<std::optional<JointVector>> q;
-    std::vector<Eigen::Vector3d> tips;
-    const JointVector q_now = hardware_.joints();
+    std::vector<std::pair<size_t, size_t>> targets;
     for (size_t i = 0; i < work.size(); ++i) {
       if (work[i].probed >= config_.probes_per_segment || work[i].deferred.empty()) continue;
       left.push_back(i);
-      // Its probing configuration as pass 2 will find it (checked: these are few).
-      std::optional<JointVector> qi;
-      tips.push_back(work[i].candidates.front()->position);
-      for (const ProbeTarget* c : work[i].candidates) {
-        auto poses = pose_search_.findRanked(
-            c->position, c->normal, probe_, q_now, [this](const JointVector& x) { return isValid(x); }, 1);
-        if (poses) {
-          qi = poses->front().q_approach;
-          break;
-        }
-      }
-      q.push_back(qi);
+      targets.emplace_back(work[i].plant, work[i].segment);
     }
     if (!left.empty()) {
-      for (size_t k : shortestTour(q, tips, "other IK branches", nullptr)) {
-        if (auto status = runPass(work[left[k]], false); !status) return status;
-        segmentDone(work[left[k]]);
+      // Their choices on any IK branch, chosen with the order (as pass 1's), from where the arm is now.
+      for (size_t k : choiceTour(targets, summary, false, "other IK branches", nullptr)) {
+        SegmentWork& w = work[left[k]];
+        if (auto hint = order_hints_.find({w.plant, w.segment}); hint != order_hints_.end()) {
+          const ProbeTarget* chosen = &summary.plants[w.plant].segmentation.candidates[hint->second.first];
+          std::stable_partition(w.candidates.begin(), w.candidates.end(),
+                                [&](const ProbeTarget* c) { return c == chosen; });
+        }
+        if (auto status = runPass(w, false); !status) return status;
+        segmentDone(w);
       }
     }
     for (SegmentWork& w : work) {
