@@ -17,6 +17,7 @@
   <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
   <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
   <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
+  <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
@@ -41,7 +42,7 @@
         type="leaf_segmenter" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
-  <node name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
+  <node if="$(arg coordinator)" name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
     <param name="hardware" value="$(arg hardware)"/>
     <param name="world" value="$(arg world)"/>
     <param name="config_dir" value="$(arg config_dir)"/>

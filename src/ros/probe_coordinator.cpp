@@ -72,12 +72,11 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   if (roadmap_nodes_ < 0 || max_candidates_per_segment_ < 0) {
     throw std::invalid_argument("~roadmap_nodes and ~max_candidates_per_segment must not be negative");
   }
-  ros_config_.instrument_service = pnh.param<std::string>("instrument_service", "");
+  auto hardware_config = rosChamberHardwareConfig(pnh, config_dir_);
+  if (!hardware_config) throw std::invalid_argument(hardware_config.error());
+  ros_config_ = *hardware_config;
   audit_service_ = pnh.param<std::string>("audit_service", "");
   score_service_ = pnh.param<std::string>("score_service", "");
-  auto connect = doubleParam(pnh, "connect_timeout_s", ros_config_.connect_timeout_s, 0.1, 3600.0);
-  if (!connect) throw std::invalid_argument(connect.error());
-  ros_config_.connect_timeout_s = *connect;
   planning_mode_ = pnh.param<std::string>("planning", planning_mode_);
   segmentation_mode_ = pnh.param<std::string>("segmentation", segmentation_mode_);
   for (const std::string* mode : {&planning_mode_, &segmentation_mode_}) {
@@ -90,7 +89,6 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   services_config_.connect_timeout_s = *services_timeout;
   auto robot = loadRobotConfigFile(config_dir_ + "/robot.yaml");
   if (!robot) throw std::invalid_argument(robot.error());
-  ros_config_.limits = robot->limits;
   progress_pub_ = pnh.advertise<leaf_probe::JobProgress>("progress", 100);
   markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("job_markers", 1, true);
   pnh.param("markers_period_s", markers_period_s_, markers_period_s_);

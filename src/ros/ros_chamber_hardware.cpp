@@ -7,7 +7,9 @@
 
 #include <cmath>
 
+#include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
+#include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
 
@@ -55,6 +57,18 @@ Status callService(const std::string& name, Service& srv, double timeout_s) {
 }
 
 }  // namespace
+
+Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle& pnh, const std::string& config_dir) {
+  RosChamberHardwareConfig config;
+  config.instrument_service = pnh.param<std::string>("instrument_service", "");
+  auto connect = doubleParam(pnh, "connect_timeout_s", config.connect_timeout_s, 0.1, 3600.0);
+  if (!connect) return Error{connect.error()};
+  config.connect_timeout_s = *connect;
+  auto robot = loadRobotConfigFile(config_dir + "/robot.yaml");
+  if (!robot) return Error{robot.error()};
+  config.limits = robot->limits;
+  return config;
+}
 
 Result<std::unique_ptr<RosChamberHardware>> RosChamberHardware::connect(ros::NodeHandle& nh,
                                                                         const RosChamberHardwareConfig& config) {

@@ -65,6 +65,8 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   if (!surfaces) throw std::runtime_error(surfaces.error());
   surfaces_ = std::move(*surfaces);
   auto leaves = GroundTruth::create(scene_);
+  // A scene without leaves (the accuracy test's block): probes are scored against every true surface.
+  if (!leaves && scene_.plant_count == 0) leaves = GroundTruth::create(scene_, true);
   if (!leaves) throw std::runtime_error("ground truth: " + leaves.error());
   leaves_ = std::move(*leaves);
   auditor_ = std::make_unique<MotionAuditor>(*config, *arm_, *surfaces_, *leaves_, world_);
@@ -123,6 +125,18 @@ bool SimAuditorNode::onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::S
   ProbeSpec spec;
   spec.standoff_m = req.standoff_m;
   spec.approach_angle_deg = req.approach_angle_deg;
+  if (const auto q = auditor_->jointsAt(req.stamp.toSec())) {
+    const Isometry T_base_flange = arm_->framesInBase(*q)[kNumFrames - 1];
+    const Eigen::Vector3d tip = T_base_flange * world_.tip_in_flange_m;
+    const Eigen::Vector3d axis = T_base_flange.linear().col(2);
+    res.tip_known = true;
+    res.true_tip_m.x = tip.x();
+    res.true_tip_m.y = tip.y();
+    res.true_tip_m.z = tip.z();
+    res.true_axis.x = axis.x();
+    res.true_axis.y = axis.y();
+    res.true_axis.z = axis.z();
+  }
   auto score = auditor_->scoreProbe(req.stamp.toSec(), Eigen::Vector3d(req.target.x, req.target.y, req.target.z), spec);
   res.success = score.ok();
   if (!score) {

@@ -39,6 +39,10 @@ struct RosChamberHardwareConfig {
   JointLimits limits;  ///< IK of the sweep line
 };
 
+/// The hardware settings every node driving the chamber reads the same way (probe_coordinator, accuracy_runner):
+/// ~instrument_service, ~connect_timeout_s and the joint limits of <config_dir>/robot.yaml.
+Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle& pnh, const std::string& config_dir);
+
 class RosChamberHardware : public ChamberHardware {
  public:
   /// Fails (with what is missing) when the driver or a service does not appear within connect_timeout_s.
