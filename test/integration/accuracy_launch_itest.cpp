@@ -12,7 +12,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kTimeoutS = 540.0;  // wall: roadmap load, the arm's moves at time scale 8, the scan
+constexpr double kTimeoutS = 540.0;  // wall: roadmap load, the arm's moves at time scale 6, the scan
 // In process (scripts/accuracy) the levelled face is probed within about 0.2 mm and 0.2 deg (docs/probing.md). The
 // ROS path adds the driver's measured poses and real transport delays; 1.0 mm / 0.5 deg still fails for a probe
 // scored against the pipeline's belief of a face placed 2.4 mm off (or for a missing stand-off), not for noise.
