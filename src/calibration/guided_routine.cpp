@@ -146,23 +146,36 @@ CalibrationSweep keptSweep(const RecordedSweep& recorded, const GuidedRoutineCon
   return sweep;
 }
 
+}  // namespace
+
+PlateCrossingSweep plateCrossingSweep(const Isometry& T_plate, double heading_rad, double cross_rad, double range_m,
+                                      double length_m) {
+  const Eigen::Vector3d n = T_plate.linear().col(2);
+  const Eigen::Vector3d t = T_plate.linear() * Eigen::Vector3d(std::cos(heading_rad), std::sin(heading_rad), 0.0);
+  PlateCrossingSweep out;
+  out.direction_base = std::cos(cross_rad) * t + std::sin(cross_rad) * n;
+  Isometry& T = out.T_base_scanner_start;
+  T.linear().col(2) = -n;
+  T.linear().col(0) = n.cross(t).normalized();
+  T.linear().col(1) = T.linear().col(2).cross(T.linear().col(0));
+  T.translation() = T_plate.translation() + range_m * n - 0.5 * length_m * out.direction_base;
+  return out;
+}
+
+namespace {
+
 /// A sweep there and back across plate k: reachable on one IK branch, every waypoint collision-free.
 Result<std::vector<CalibrationSweep>> guidedSweepPair(const GuidedRoutineContext& c, const GuidedRoutineConfig& config,
                                                       const Isometry& T_plate, double radius, int k, int* rejected) {
   const UrKinematics kinematics;
-  const Eigen::Vector3d n = T_plate.linear().col(2);
   const double cross = config.sweep_cross_deg * kDegToRad;
   const int steps = std::max(2, static_cast<int>(std::ceil(config.sweep_length_m / kSweepStepM)));
   for (int attempt = 0; attempt < config.max_tries_per_pose; ++attempt) {
     const double heading = (40.0 * k + 29.0 * attempt) * kDegToRad;
-    const Eigen::Vector3d t = T_plate.linear() * Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
-    const Eigen::Vector3d d = std::cos(cross) * t + std::sin(cross) * n;
-    Isometry T_scanner = Isometry::Identity();
-    T_scanner.linear().col(2) = -n;
-    T_scanner.linear().col(0) = n.cross(t).normalized();
-    T_scanner.linear().col(1) = T_scanner.linear().col(2).cross(T_scanner.linear().col(0));
-    T_scanner.translation() = T_plate.translation() + config.scan_range_m * n - 0.5 * config.sweep_length_m * d;
-    const Isometry T_start = T_scanner * c.cad.T_flange_profilometer.inverse();
+    const PlateCrossingSweep sweep =
+        plateCrossingSweep(T_plate, heading, cross, config.scan_range_m, config.sweep_length_m);
+    const Eigen::Vector3d d = sweep.direction_base;
+    const Isometry T_start = sweep.T_base_scanner_start * c.cad.T_flange_profilometer.inverse();
     auto now = c.rig->joints();
     if (!now) return Error{now.error()};
     const auto q_start = validSolution(c, kinematics, T_start, *now);

@@ -84,18 +84,12 @@ Result<std::vector<CalibrationSweep>> recordSweepPair(SimulatedChamber& chamber,
                                                       const CalibrationRoutineConfig& c, const UrKinematics& kinematics,
                                                       const Isometry& T_plate, const CalibrationMotionCheck* check,
                                                       int k) {
-  const Eigen::Vector3d n = T_plate.linear().col(2);
   const double cross = c.sweep_cross_deg * kDegToRad;
   for (int attempt = 0; attempt < kMaxTriesPerPose; ++attempt) {
     const double heading = (40.0 * k + 29.0 * attempt) * kDegToRad;
-    const Eigen::Vector3d t = T_plate.linear() * Eigen::Vector3d(std::cos(heading), std::sin(heading), 0.0);
-    const Eigen::Vector3d d = std::cos(cross) * t + std::sin(cross) * n;
-    Isometry T_scanner = Isometry::Identity();
-    T_scanner.linear().col(2) = -n;
-    T_scanner.linear().col(0) = n.cross(t).normalized();
-    T_scanner.linear().col(1) = T_scanner.linear().col(2).cross(T_scanner.linear().col(0));
-    T_scanner.translation() = T_plate.translation() + c.scan_range_m * n - 0.5 * c.sweep_length_m * d;
-    const Isometry T_start = T_scanner * setup.cad.T_flange_profilometer.inverse();
+    const PlateCrossingSweep sweep = plateCrossingSweep(T_plate, heading, cross, c.scan_range_m, c.sweep_length_m);
+    const Eigen::Vector3d d = sweep.direction_base;
+    const Isometry T_start = sweep.T_base_scanner_start * setup.cad.T_flange_profilometer.inverse();
     Isometry T_end = T_start;
     T_end.pretranslate(c.sweep_length_m * d);
     // Both ends reachable on one IK branch, the start reached by a checked move.

@@ -101,6 +101,16 @@ Isometry fixturePlatePose(const FixturePlate& plate);
 /// A rotation whose z axis is `z` and whose x axis is the base x (or y) projected, turned by `spin` about z.
 Eigen::Matrix3d calibrationFrameWithZ(const Eigen::Vector3d& z_axis, double spin_rad);
 
+/// A sweep across a plate for the time-offset calibration: the scanner looks at the plate along -normal from
+/// `range_m`, its line across the sweep; the sweep runs along `heading_rad` in the plate (about its normal) tilted by
+/// `cross_rad` towards the normal, so the two directions see the plate at different stamps, and is centred on it.
+struct PlateCrossingSweep {
+  Isometry T_base_scanner_start = Isometry::Identity();
+  Eigen::Vector3d direction_base = Eigen::Vector3d::UnitX();
+};
+PlateCrossingSweep plateCrossingSweep(const Isometry& T_plate, double heading_rad, double cross_rad, double range_m,
+                                      double length_m);
+
 /// A straight flange line at a speed (the job's trapezoidal profile): the joint waypoints along it (first = the
 /// current joints, on one IK branch, collision-checked) with their times from the start.
 struct CalibrationSweepMotion {
