@@ -295,9 +295,9 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
       world->encoder_offset_rad.setZero();
       world->encoder_noise_rad = 0.0;
     }
-    context.summary_json_extra = worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files,
-                                                  setup->sweep.time_offset_s,
-                                                  "fake_ur_controller (its own joint-space profile)");
+    context.summary_json_extra =
+        worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files, setup->sweep.time_offset_s,
+                         "fake_ur_controller (its own joint-space profile)");
   }
   if (!audit_service_.empty()) {
     if (auto status = resetAudit(); !status) {
