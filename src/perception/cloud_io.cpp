@@ -16,6 +16,8 @@
 #include <sstream>
 #include <vector>
 
+#include "leaf_probe/common/json_text.h"
+
 namespace leaf_probe {
 
 namespace {
@@ -613,21 +615,6 @@ void appendVector(std::ostringstream& os, const Eigen::Vector3d& v) {
   os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
 }
 
-std::string escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
 using Rgb = std::array<uint8_t, 3>;
 
 Rgb segmentColour(uint32_t id) {
@@ -787,8 +774,9 @@ std::string toJson(const LeafSegmentation& result) {
      << ", \"sv_seed_resolution_m\": " << u.sv_seed_resolution_m << ", \"sv_min_points\": " << u.sv_min_points
      << ", \"max_plane_rms_m\": " << u.max_plane_rms_m << ", \"patch_radius_m\": " << u.patch_radius_m << "},\n";
   os << "  \"warnings\": [";
-  for (size_t i = 0; i < result.warnings.size(); ++i) os << (i ? ", " : "") << '"' << escape(result.warnings[i]) << '"';
-  os << "],\n  \"empty_reason\": \"" << escape(result.empty_reason) << "\"\n}\n";
+  for (size_t i = 0; i < result.warnings.size(); ++i)
+    os << (i ? ", " : "") << '"' << jsonEscaped(result.warnings[i]) << '"';
+  os << "],\n  \"empty_reason\": \"" << jsonEscaped(result.empty_reason) << "\"\n}\n";
   return os.str();
 }
 

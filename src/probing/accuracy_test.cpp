@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "leaf_probe/common/json_text.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -41,20 +42,7 @@ std::string jsonNumber(double v) {
   return os.str();
 }
 
-std::string jsonString(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      out += ' ';
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
+std::string jsonString(const std::string& s) { return "\"" + jsonEscaped(s) + "\""; }
 
 std::string meanCiJson(const MeanCi& m) {
   return "{\"mean\": " + jsonNumber(m.mean) + ", \"ci95\": " + jsonNumber(m.ci95) + "}";
