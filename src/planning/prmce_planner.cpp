@@ -90,6 +90,8 @@ const char* toString(PlanStatus status) {
       return "goal not connected";
     case PlanStatus::kNoPath:
       return "no path";
+    case PlanStatus::kPlannerUnavailable:
+      return "planner unavailable";
   }
   return "unknown";
 }

@@ -236,6 +236,12 @@ ProbeJob::Move ProbeJob::planMove(const JointVector& goal) {
   Move move;
   const JointVector start = hardware_.joints();
   move.plan = planner_.plan(start, goal);
+  if (move.plan.status == PlanStatus::kPlannerUnavailable) {
+    // Not a verdict about this move: every later query would fail the same way, so the job stops on it.
+    planner_error_ = move.plan.message;
+    move.error = std::string(toString(move.plan.status)) + ": " + move.plan.message;
+    return move;
+  }
   const bool not_connected =
       move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kGoalNotConnected;
   const auto tool_travel = [&](const PlanResult& p) {
@@ -474,6 +480,7 @@ Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
     }
     ++planned;
     const Move move = planMove(candidate);
+    if (!planner_error_.empty()) return Error{"no path to the sweep start: " + move.error};
     if (!move.ok()) {
       error = "no path to the sweep start: " + move.error;
       continue;
@@ -501,6 +508,7 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
       SweepPass pass = passes[i];
       auto q_start = moveToSweepStart(pass);
       if (!q_start) {
+        if (!planner_error_.empty()) return Error{q_start.error()};  // no other axis helps
         error = q_start.error();
         break;
       }
@@ -555,6 +563,11 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   double best_cost = std::numeric_limits<double>::infinity();
   for (const ProbePose& p : *poses) {
     Move m = planMove(p.q_approach);
+    if (!planner_error_.empty()) {
+      attempt.outcome = ProbeOutcome::kExecutionFailed;  // stops the job; the row is not logged (nothing was tried)
+      attempt.reason = m.error;
+      return attempt;
+    }
     planning.connect_ms += m.plan.connect_ms;
     planning.search_ms += m.plan.search_ms;
     planning.smoothing_ms += m.plan.smoothing_ms;
@@ -848,6 +861,11 @@ Status ProbeJob::probeSegments(ProbeJobSummary& summary) {
       const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
       ProbeAttempt attempt =
           attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
+      if (!planner_error_.empty()) {
+        return Error{"planner unavailable (" + planner_error_ + "); plant " + std::to_string(attempt.plant_id) +
+                     " segment " + std::to_string(attempt.segment_id) +
+                     " and the rest were not tried, --resume continues there"};
+      }
       if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
           attempt.outcome != ProbeOutcome::kExecutionFailed) {
         w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
@@ -1050,6 +1068,7 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
 
 Status ProbeJob::returnHome() {
   const Move back = planMove(home_);
+  if (!planner_error_.empty()) return Error{"the arm stays where it is: " + back.error};
   if (!back.ok()) {
     say("warning: no path back home: " + back.error);
     return Status::Ok();
@@ -1076,6 +1095,7 @@ ProbeAttempt ProbeJob::probeTarget(const ProbeTarget& target) {
   LeafSegmentInfo segment;
   segment.id = target.segment;
   ProbeAttempt attempt = attemptCandidate(plant, segment, 0, target, true);
+  if (!planner_error_.empty()) return attempt;
   if (attempt.outcome == ProbeOutcome::kProbed || attempt.outcome == ProbeOutcome::kExecutionFailed) return attempt;
   return attemptCandidate(plant, segment, 0, target, false);
 }

@@ -182,8 +182,9 @@ Result<PointInsertStats> RosMotionPlanner::addObstaclePoints(const std::vector<E
 }
 
 PlanResult RosMotionPlanner::plan(const JointVector& start, const JointVector& goal) {
+  // Every failure here is of the transport, not of planning: the job stops on it (rows kept, --resume continues).
   PlanResult failed;
-  failed.status = PlanStatus::kInvalidInput;
+  failed.status = PlanStatus::kPlannerUnavailable;
   // The node's occupancy is not the job's (an update failed, or it changed behind the job): send the job's points
   // again, once, and plan only when that was acknowledged.
   const auto resync = [&]() -> bool {
@@ -202,7 +203,7 @@ PlanResult RosMotionPlanner::plan(const JointVector& start, const JointVector& g
     srv.request.occupancy_revision = revision_;
     const Clock::time_point t0 = Clock::now();
     if (auto status = callWithTimeout(nh_, plan_client_, config_.plan_service, srv, config_.plan_timeout_s); !status) {
-      failed.message = status.error();
+      failed.message = "prmce_planner: " + status.error();
       return failed;
     }
     const double round_trip_ms = msSince(t0);

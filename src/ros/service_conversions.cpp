@@ -26,6 +26,8 @@ uint8_t toRos(PlanStatus status) {
       return PlanResponse::GOAL_NOT_CONNECTED;
     case PlanStatus::kNoPath:
       return PlanResponse::NO_PATH;
+    case PlanStatus::kPlannerUnavailable:  // only the job's client side says this; the node never answers it
+      return PlanResponse::INVALID_INPUT;
   }
   return PlanResponse::INVALID_INPUT;
 }

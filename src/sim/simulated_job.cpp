@@ -174,6 +174,11 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
       observer(path, what);
     };
   }
+  std::unique_ptr<MotionPlanner> motion_planner;
+  if (options.motion_planner) {
+    motion_planner = options.motion_planner(*setup->planner);
+    setup->motion_planner = motion_planner.get();
+  }
   if (options.hardware_ready) options.hardware_ready(&hardware);
   context.summary_json_extra =
       worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files, setup->sweep.time_offset_s);

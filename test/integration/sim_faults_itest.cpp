@@ -1,5 +1,6 @@
 // Faults during a reduced job through the whole node suite (sim.launch with one plant, see sim_faults_*.test): a
-// pipeline node dying mid-job, a protective stop as probing starts, a silent Kinect while mapping. Each must end the
+// pipeline node dying mid-job, the planner node dying while scanning, a protective stop as probing starts, a silent
+// Kinect while mapping. Each must end the
 // job with an error that names the cause, keep every row written, leave the arm standing, and leave the coordinator
 // ready for the next goal. One test per .test file (--gtest_filter).
 #include <actionlib/client/simple_action_client.h>
@@ -221,6 +222,31 @@ TEST_F(SimFaults, ProtectiveStopWhileProbing) {
   ASSERT_TRUE(client_->getResult());
   EXPECT_EQ(rowsOf(after), client_->getResult()->attempted);
   EXPECT_GE(rowsOf(after), rows);
+  fs::remove_all(dir);
+}
+
+TEST_F(SimFaults, PlannerDyingWhileScanning) {
+  const fs::path dir = fs::temp_directory_path() / "leaf_probe_fault_planner";
+  fs::remove_all(dir);
+  send(dir, false);
+  // The planner node goes away while the plant is swept: the next query (the next sweep start, a probing pose or the
+  // way home, whichever comes first) must stop the job, not count as a verdict about that move.
+  ASSERT_TRUE(waitFor([&] { return stage_ == Feedback::STAGE_SCANNING; }, kStageTimeoutS))
+      << "the job never reached the scanning stage: " << message();
+  const int pid = pidOf("/prmce_planner");
+  ASSERT_GT(pid, 0) << "no pid for /prmce_planner";
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  EXPECT_EQ(finish(), State::ABORTED) << message();
+  const std::string text = message();
+  EXPECT_NE(text.find("planner unavailable"), std::string::npos) << text;
+  EXPECT_NE(text.find("prmce_planner"), std::string::npos) << "the missing node is named: " << text;
+  EXPECT_NE(text.find("resume"), std::string::npos) << text;
+  const std::string csv = readFile(dir / "probe_attempts.csv");
+  for (const char* unplannable : {"unavailable", "is not available", "did not answer"}) {
+    EXPECT_EQ(csv.find(unplannable), std::string::npos) << "a target was recorded as failed for the dead planner";
+  }
+  expectArmStandsStill();
+  // (A resume now would wait services_timeout_s for a planner to appear again, as after start-up.)
   fs::remove_all(dir);
 }
 

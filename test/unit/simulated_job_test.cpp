@@ -189,5 +189,70 @@ TEST(SimulatedJob, BadInputStopsBeforeTheArmMoves) {
   EXPECT_FALSE(fs::exists(fs::path(o.out) / "probe_attempts.csv"));
 }
 
+/// Plans in process until `gone` is set, then answers as a planner node that died would.
+class VanishingPlanner : public MotionPlanner {
+ public:
+  VanishingPlanner(PrmcePlanner& planner, const bool& gone) : local_(planner), gone_(gone) {}
+  Status clearOccupancy() override { return local_.clearOccupancy(); }
+  Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
+    return local_.addObstaclePoints(points);
+  }
+  PlanResult plan(const JointVector& start, const JointVector& goal) override {
+    if (!gone_) return local_.plan(start, goal);
+    ++refused;
+    PlanResult r;
+    r.status = PlanStatus::kPlannerUnavailable;
+    r.message = "service /plan_path is not available (is its node running?)";
+    return r;
+  }
+  int refused = 0;
+
+ private:
+  InProcessMotionPlanner local_;
+  const bool& gone_;
+};
+
+TEST(SimulatedJob, APlannerThatGoesAwayStopsTheJobAndResumeGoesOn) {
+  SimulatedJobOptions o;
+  o.out = (fs::temp_directory_path() / "leaf_probe_simulated_job_planner_gone").string();
+  fs::remove_all(o.out);
+  o.roadmap_nodes = kTestRoadmapNodes;
+  o.plants = 1;
+  o.report = false;
+  o.job_overrides = [](ProbeJobConfig& c) { c.max_candidates_per_segment = 1; };
+  bool gone = false;
+  size_t recorded = 0;
+  VanishingPlanner* planner = nullptr;
+  o.observers.attempt_recorded = [&](const ProbeAttempt&, const AttemptMotion&) { gone = ++recorded >= 2; };
+  o.motion_planner = [&](PrmcePlanner& p) {
+    auto vanishing = std::make_unique<VanishingPlanner>(p, gone);
+    planner = vanishing.get();
+    return vanishing;
+  };
+  auto stopped = runSimulatedJob(o);
+  ASSERT_FALSE(stopped.ok()) << "the job went on without its planner";
+  EXPECT_NE(stopped.error().find("planner unavailable"), std::string::npos) << stopped.error();
+  EXPECT_NE(stopped.error().find("/plan_path"), std::string::npos) << stopped.error();
+  ASSERT_NE(planner, nullptr);
+  EXPECT_LE(planner->refused, 1) << "no target after the first refusal is tried";
+  // The two rows recorded before stay; the target the planner refused is not logged, so resume tries it.
+  const std::string csv = (fs::path(o.out) / "probe_attempts.csv").string();
+  auto rows = ResultsLog::readCsv(csv);
+  ASSERT_TRUE(rows.ok()) << rows.error();
+  ASSERT_EQ(rows->size(), 2u);
+
+  o.resume = true;
+  o.motion_planner = nullptr;
+  o.observers.attempt_recorded = nullptr;
+  auto resumed = runSimulatedJob(o);
+  ASSERT_TRUE(resumed.ok()) << resumed.error();
+  auto all = ResultsLog::readCsv(csv);
+  ASSERT_TRUE(all.ok()) << all.error();
+  ASSERT_GT(all->size(), 2u) << "resume probed nothing more";
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ((*all)[i].key(), (*rows)[i].key()) << "row " << i << " changed";
+  EXPECT_EQ(resumed->audit.colliding_paths, 0u);
+  fs::remove_all(o.out);
+}
+
 }  // namespace
 }  // namespace leaf_probe

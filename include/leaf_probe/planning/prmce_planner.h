@@ -53,6 +53,9 @@ enum class PlanStatus {
   kStartNotConnected,  ///< no collision-free edge from the start to the roadmap
   kGoalNotConnected,
   kNoPath,  ///< the unblocked roadmap does not connect start and goal
+  /// The planner could not be asked (its node died or timed out, its answer was malformed, or its occupancy could not
+  /// be made the job's). Never returned by PrmcePlanner itself; a job stops on it instead of trying the next target.
+  kPlannerUnavailable,
 };
 
 const char* toString(PlanStatus status);

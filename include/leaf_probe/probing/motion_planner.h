@@ -25,8 +25,9 @@ class MotionPlanner {
   virtual Status clearOccupancy() = 0;
   /// Adds obstacle points (base_link) to the occupancy; failures as clearOccupancy().
   virtual Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) = 0;
-  /// Plans from start to goal against the occupancy set so far. Failures (including an unreachable planner) are a
-  /// PlanResult whose status and message say why.
+  /// Plans from start to goal against the occupancy set so far. Failures are a PlanResult whose status and message say
+  /// why; one that is no verdict about the move (the planner cannot be reached or answers nonsense) is
+  /// PlanStatus::kPlannerUnavailable, and the job stops on it instead of trying the next target.
   virtual PlanResult plan(const JointVector& start, const JointVector& goal) = 0;
 };
 

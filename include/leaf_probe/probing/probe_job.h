@@ -263,6 +263,7 @@ class ProbeJob {
   std::vector<Eigen::Vector3d> obstacles_;
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
+  std::string planner_error_;   ///< set when the planner could not be asked (kPlannerUnavailable): the job stops
   size_t attempted_ = 0;        ///< attempts recorded by this run (stage events)
   size_t segments_probed_ = 0;  ///< segments probed by this run so far (stage events)
   size_t segments_done_ = 0;    ///< segments finished by this run so far (stage events)

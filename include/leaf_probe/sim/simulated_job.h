@@ -8,6 +8,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -40,6 +41,8 @@ struct SimulatedJobOptions {
   /// Display observers passed to the job (plants_found, plant_segmented, attempt_recorded; executing after the
   /// audit's own); its other hooks are set here.
   ProbeJobHooks observers;
+  /// The job plans through this instead of the in-process planner it is given (tests: a planner that goes away).
+  std::function<std::unique_ptr<MotionPlanner>(PrmcePlanner&)> motion_planner;
   bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
 };
 
