@@ -3,10 +3,14 @@
      scripts/accuracy and config/accuracy.yaml, writes accuracy.json, accuracy.txt and accuracy_fig13.png into
      out_dir, logs the table and ends the launch.
        sim:=true  (default) mock hardware as in sim.launch: the fake controller in simulated time, the simulated
-                  sensors rendering `scene` (a scene file holding the block as the operator placed it), sim_auditor.
-                  The true probe pose comes from sim_auditor/score_probe, the true face from the scene file: the
-                  world scores, never the pipeline's belief. One scene holds one orientation of the block.
-       sim:=false the real robot as in bringup.launch (robot_ip, the sensors' topics); probed, not scored: the
+                  sensors rendering `scene`, sim_auditor and sim_world. Before each orientation the runner asks
+                  sim_world/place_block to put the block there (the simulated operator, with its placement error);
+                  every sim node renders and scores the new block. The true probe pose comes from
+                  sim_auditor/score_probe, the true face from place_block's answer: the world scores, never the
+                  pipeline's belief. operator_prompt:=true also asks (as on the robot) before each orientation.
+       sim:=false the real robot as in bringup.launch (robot_ip, the sensors' topics); before each orientation the
+                  runner logs what the operator must do and waits for `rosservice call /accuracy_runner/continue`
+                  (or /accuracy_runner/skip; prompt_timeout_s > 0 skips unanswered ones); probed, not scored: the
                   operator measures the errors, as in the paper.
      roslaunch leaf_probe accuracy.launch out_dir:=/tmp/acc orientations:=x0 repeats:=3 port_base:=34010 -->
 <launch>
@@ -16,7 +20,11 @@
   <arg name="repeats" default="0" doc="0 = config/accuracy.yaml (3)"/>
   <arg name="time_scale" default="4.0" doc="sim: simulated seconds per wall second"/>
   <arg name="port_base" default="30002" doc="sim: URScript port of the fake controller; the others follow it"/>
-  <arg name="scene" default="$(find leaf_probe)/config/scenes/accuracy_block_x0.yaml" doc="sim: the placed block"/>
+  <arg name="scene" default="$(find leaf_probe)/config/scenes/accuracy_block_x0.yaml"
+       doc="sim: the world at start-up; its block is moved to each orientation by sim_world/place_block"/>
+  <arg name="operator_prompt" default="$(eval not arg('sim'))"
+       doc="ask the operator before each orientation (~continue / ~skip services); default: on the robot only"/>
+  <arg name="prompt_timeout_s" default="0" doc="operator prompt: skip an orientation unanswered this long (0: wait)"/>
   <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"/>
   <arg name="exit_when_done" default="true" doc="false: the runner stays up after writing (tests)"/>
@@ -76,7 +84,9 @@
     <param name="instrument_service" value="$(arg instrument_service)"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="figure" value="$(arg figure)"/>
+    <param name="operator_prompt" value="$(arg operator_prompt)"/>
+    <param name="prompt_timeout_s" value="$(arg prompt_timeout_s)"/>
     <param if="$(arg sim)" name="score_service" value="/sim_auditor/score_probe"/>
-    <param if="$(arg sim)" name="truth_scene" value="$(arg scene)"/>
+    <param if="$(arg sim)" name="place_block_service" value="/sim_world/place_block"/>
   </node>
 </launch>

@@ -5,7 +5,9 @@
      tf gives instead (the driver + robot_state_publisher + the calibrated URDF: the pipeline's belief). The scene's ground truth is written to
      $(arg ground_truth_prefix)_{leaves,scene}.ply and _labels.yaml when the prefix is set. sim_auditor audits the
      arm's true motion (the fake controller's joint states) against the true scene and scores probes (docs/sim.md):
-     services sim_auditor/report and sim_auditor/score_probe. -->
+     services sim_auditor/report and sim_auditor/score_probe. sim_world is the one authority over the world's blocks:
+     sim_world/place_block moves a block (the simulated operator; the accuracy test's runner calls it) and the three
+     sim nodes follow its latched /sim_world/blocks before the call returns (docs/sim.md "Moving a block"). -->
 <launch>
   <arg name="scene" default="mockup_four_plants"/>
   <arg name="ground_truth_prefix" default=""/>
@@ -33,6 +35,11 @@
   <!-- Scores, never feeds the pipeline: the contact audit of the arm's true motion and the true probing error. -->
   <node if="$(arg audit)" name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
     <param name="scene" value="$(arg scene)"/>
+  </node>
+  <!-- Where the blocks stand (one authority; the sensors and the auditor follow it). Never read by the pipeline. -->
+  <node name="sim_world" pkg="leaf_probe" type="sim_world" required="true">
+    <param name="scene" value="$(arg scene)"/>
+    <param name="followers" value="$(eval 'sim_kinect,sim_profilometer' + (',sim_auditor' if audit else ''))"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">
     <param name="scene" value="$(arg scene)"/>

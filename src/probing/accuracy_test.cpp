@@ -44,6 +44,10 @@ std::string jsonNumber(double v) {
 
 std::string jsonString(const std::string& s) { return "\"" + jsonEscaped(s) + "\""; }
 
+std::string vectorJson(const Eigen::Vector3d& v) {
+  return "[" + jsonNumber(v.x()) + ", " + jsonNumber(v.y()) + ", " + jsonNumber(v.z()) + "]";
+}
+
 std::string meanCiJson(const MeanCi& m) {
   return "{\"mean\": " + jsonNumber(m.mean) + ", \"ci95\": " + jsonNumber(m.ci95) + "}";
 }
@@ -318,6 +322,8 @@ std::string accuracyJson(const AccuracyReport& report, const std::string& extra)
          << ", \"angle_error_deg\": " << (t.errors ? jsonNumber(t.errors->angle_deg) : "null")
          << ", \"face_centroid_error_mm\": " << (t.face_errors ? jsonNumber(t.face_errors->position_m * 1e3) : "null")
          << ", \"face_normal_error_deg\": " << (t.face_errors ? jsonNumber(t.face_errors->angle_deg) : "null")
+         << ", \"true_face_centroid_m\": " << (t.truth ? vectorJson(t.truth->centroid_m) : "null")
+         << ", \"true_face_normal\": " << (t.truth ? vectorJson(t.truth->normal) : "null")
          << ", \"face_inliers\": " << t.face.inliers << ", \"face_rms_mm\": " << jsonNumber(t.face.rms_m * 1e3)
          << ", \"seconds\": " << jsonNumber(t.seconds) << ", \"error\": " << (t.ok() ? "null" : jsonString(t.error))
          << "}";

@@ -1,7 +1,9 @@
 #include "leaf_probe/ros/accuracy_runner_node.h"
 
+#include <leaf_probe/PlaceBlock.h>
 #include <leaf_probe/ScoreProbe.h>
 #include <ros/package.h>
+#include <std_msgs/String.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -15,13 +17,10 @@
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/probing/leaf_segmentation_provider.h"
 #include "leaf_probe/probing/motion_planner.h"
-#include "leaf_probe/sim/scene.h"
 
 namespace leaf_probe {
 
 namespace {
-
-constexpr double kDegToRad = M_PI / 180.0;
 
 std::string fmt(double v, int precision) {
   if (!std::isfinite(v)) return "-";
@@ -34,26 +33,19 @@ std::string fmt(double v, int precision) {
 
 }  // namespace
 
-Result<FaceTruth> faceTruthFromScene(const std::string& scene_file, const std::string& block) {
-  auto scene = loadSceneFile(scene_file);
-  if (!scene) return Error{scene.error()};
-  const BlockConfig* found = nullptr;
-  for (const BlockConfig& b : scene->blocks) {
-    if (block.empty() ? scene->blocks.size() == 1 : b.name == block) found = &b;
+std::string operatorInstruction(const AccuracyOrientation& orientation, const AccuracyTestConfig& config,
+                                const std::string& continue_service, const std::string& skip_service) {
+  const Eigen::Vector3d& c = config.face_centre_m;
+  std::string how = "place the block with its " + fmt(config.face_size_m * 1e3, 0) + " mm face levelled";
+  if (std::abs(orientation.angle_deg) > 1e-9) {
+    how += " and rotated about base " + std::string(1, orientation.axis) + " by " +
+           (orientation.angle_deg > 0 ? "+" : "") + fmt(orientation.angle_deg, 0) + " deg";
+  } else {
+    how += " (edges along base x and y)";
   }
-  if (!found) {
-    return Error{scene_file + ": " +
-                 (block.empty() ? std::string("expected exactly one block") : "no block named '" + block + "'")};
-  }
-  // As buildScene turns the block: rpy about fixed axes, R = Rz * Ry * Rx.
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(found->rpy_deg.z() * kDegToRad, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(found->rpy_deg.y() * kDegToRad, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(found->rpy_deg.x() * kDegToRad, Eigen::Vector3d::UnitX()))
-                                .toRotationMatrix();
-  FaceTruth truth;
-  truth.normal = R.col(2);
-  truth.centroid_m = found->centre_m + 0.5 * found->size_m.z() * truth.normal;
-  return truth;
+  return "orientation " + orientation.name() + ": " + how + ", face centroid at (" + fmt(c.x(), 3) + ", " +
+         fmt(c.y(), 3) + ", " + fmt(c.z(), 3) + ") m in base_link, then call `rosservice call " + continue_service +
+         "` (or `rosservice call " + skip_service + "` to skip this orientation)";
 }
 
 AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
@@ -71,9 +63,20 @@ AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   if (repeats_ < 0 || roadmap_nodes_ < 0) throw std::invalid_argument("~repeats and ~roadmap_nodes must be >= 0");
   score_service_ = pnh.param<std::string>("score_service", "");
-  truth_scene_ = pnh.param<std::string>("truth_scene", "");
-  if (score_service_.empty() != truth_scene_.empty()) {
-    throw std::invalid_argument("~score_service and ~truth_scene go together (simulation) or are both unset (robot)");
+  place_block_service_ = pnh.param<std::string>("place_block_service", "");
+  if (score_service_.empty() != place_block_service_.empty()) {
+    throw std::invalid_argument(
+        "~score_service and ~place_block_service go together (simulation) or are both unset (robot)");
+  }
+  pnh.param("operator_prompt", operator_prompt_, place_block_service_.empty());
+  pnh.param("prompt_timeout_s", prompt_timeout_s_, 0.0);
+  if (!std::isfinite(prompt_timeout_s_) || prompt_timeout_s_ < 0.0) {
+    throw std::invalid_argument("~prompt_timeout_s must be >= 0 (0: wait for the operator for ever)");
+  }
+  if (operator_prompt_) {
+    prompt_pub_ = pnh.advertise<std_msgs::String>("prompt", 1, /*latch=*/true);
+    continue_srv_ = pnh.advertiseService("continue", &AccuracyRunnerNode::onContinue, this);
+    skip_srv_ = pnh.advertiseService("skip", &AccuracyRunnerNode::onSkip, this);
   }
   pnh.param("figure", figure_, true);
   pnh.param("exit_when_done", exit_when_done_, true);
@@ -90,6 +93,63 @@ AccuracyRunnerNode::~AccuracyRunnerNode() {
     if (hardware_) hardware_->abort();
   }
   if (worker_.joinable()) worker_.join();
+}
+
+bool AccuracyRunnerNode::onContinue(std_srvs::Trigger::Request& /*req*/, std_srvs::Trigger::Response& res) {
+  res.success = gate_.reply(true, res.message);
+  return true;
+}
+
+bool AccuracyRunnerNode::onSkip(std_srvs::Trigger::Request& /*req*/, std_srvs::Trigger::Response& res) {
+  res.success = gate_.reply(false, res.message);
+  return true;
+}
+
+std::string AccuracyRunnerNode::askOperator(const AccuracyOrientation& orientation, const AccuracyTestConfig& config) {
+  const std::string text = operatorInstruction(orientation, config, continue_srv_.getService(), skip_srv_.getService());
+  gate_.ask(orientation.name());
+  std_msgs::String msg;
+  msg.data = text;
+  prompt_pub_.publish(msg);
+  ROS_WARN_STREAM("accuracy_runner: OPERATOR: "
+                  << text
+                  << (prompt_timeout_s_ > 0.0 ? " [skipped in " + fmt(prompt_timeout_s_, 0) + " s]" : std::string()));
+  // Wall time: the operator's clock, not the simulated one.
+  const OperatorGate::Answer answer = gate_.wait(prompt_timeout_s_, [this] { return stopping_ || !ros::ok(); });
+  msg.data = "";
+  prompt_pub_.publish(msg);
+  switch (answer) {
+    case OperatorGate::Answer::kContinue:
+      ROS_INFO_STREAM("accuracy_runner: the operator placed the block for " << orientation.name());
+      return "";
+    case OperatorGate::Answer::kSkip:
+      return "skipped by the operator";
+    case OperatorGate::Answer::kTimeout:
+      return "skipped: no operator answer within " + fmt(prompt_timeout_s_, 0) + " s";
+    case OperatorGate::Answer::kStopped:
+      stopping_ = true;
+      return "";
+  }
+  return "";
+}
+
+Result<FaceTruth> AccuracyRunnerNode::placeBlock(const AccuracyOrientation& orientation) {
+  leaf_probe::PlaceBlock srv;
+  srv.request.orientation = orientation.name();
+  const std::string service = nh_.resolveName(place_block_service_);
+  constexpr double kServiceWaitS = 60.0;  // sim_world starts with the simulated hardware
+  if (!ros::service::waitForService(service, ros::Duration(kServiceWaitS))) {
+    return Error{service + " is not offered (is sim_world running? sim_hardware.launch starts it)"};
+  }
+  if (!ros::service::call(service, srv)) return Error{service + " did not answer"};
+  if (!srv.response.success) return Error{service + ": " + srv.response.message};
+  ROS_INFO_STREAM("accuracy_runner: the simulated operator placed the block for " << orientation.name() << ": "
+                                                                                  << srv.response.message);
+  FaceTruth truth;  // the world's truth: it scores the trials and is never given to the routine
+  truth.centroid_m =
+      Eigen::Vector3d(srv.response.face_centroid_m.x, srv.response.face_centroid_m.y, srv.response.face_centroid_m.z);
+  truth.normal = Eigen::Vector3d(srv.response.face_normal.x, srv.response.face_normal.y, srv.response.face_normal.z);
+  return truth;
 }
 
 void AccuracyRunnerNode::run() {
@@ -121,18 +181,13 @@ Status AccuracyRunnerNode::runTest() {
   if (!config) return Error{config.error()};
   if (repeats_ > 0) config->repeats = repeats_;
   if (!orientations_.empty()) config->orientations = orientations_;
-  std::optional<FaceTruth> face_truth;
-  if (!truth_scene_.empty()) {
-    auto truth = faceTruthFromScene(truth_scene_);
-    if (!truth) return Error{"~truth_scene: " + truth.error()};
-    face_truth = *truth;
-  }
+  const bool simulated = !place_block_service_.empty();
 
   JobSetupOptions options;
   options.config_dir = config_dir_;
   options.out = out_dir_;
   options.probe = config->probe;
-  options.world = truth_scene_.empty() ? "robot (accuracy block)" : "accuracy block (simulated, node suite)";
+  options.world = simulated ? "accuracy block (simulated, node suite)" : "robot (accuracy block)";
   if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
   options.report = false;
   options.progress = [](const std::string& text) { ROS_INFO_STREAM("accuracy_runner: " << text); };
@@ -160,12 +215,27 @@ Status AccuracyRunnerNode::runTest() {
 
   AccuracyReport report;
   for (const AccuracyOrientation& orientation : config->orientations) {
+    if (stopping_) break;
     OrientationResult result;
     result.orientation = orientation;
-    if (!truth_scene_.empty() && config->orientations.size() > 1) {
-      // The simulated block stands still: one truth scene holds one orientation.
-      ROS_WARN_STREAM("accuracy_runner: " << orientation.name() << " is scored against the one block of "
-                                          << truth_scene_);
+    // The operator's turn: on the robot a person places the block; in simulation the world does (place_block).
+    if (operator_prompt_) {
+      result.error = askOperator(orientation, *config);
+      if (stopping_) break;
+    }
+    std::optional<FaceTruth> face_truth;
+    if (result.error.empty() && simulated) {
+      auto placed = placeBlock(orientation);
+      if (placed) {
+        face_truth = *placed;
+      } else {
+        result.error = "block not placed: " + placed.error();
+      }
+    }
+    if (!result.error.empty()) {
+      setup->progress("accuracy: " + orientation.name() + ": " + result.error);
+      report.orientations.push_back(std::move(result));
+      continue;
     }
     for (int k = 0; k < config->repeats && !stopping_; ++k) {
       AccuracyTrial trial = routine.runTrial(
@@ -190,7 +260,7 @@ Status AccuracyRunnerNode::runTest() {
   summarizeAccuracy(report);
   const std::string table = formatAccuracyTable(report);
   const std::string extra =
-      "\"probe\": \"" + config->probe + "\", \"transport\": \"ros\", \"scored\": " + (face_truth ? "true" : "false") +
+      "\"probe\": \"" + config->probe + "\", \"transport\": \"ros\", \"scored\": " + (simulated ? "true" : "false") +
       ", \"calibration\": \"" + (setup->calibration_files.empty() ? std::string("cad") : std::string("files")) + "\"";
   // Written aside and renamed: whoever waits for accuracy.json never reads half of it.
   const std::string json_path = out_dir_ + "/accuracy.json";

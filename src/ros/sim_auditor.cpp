@@ -41,9 +41,6 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const std::string scene_file = std::filesystem::exists(scene_param) ? scene_param : sceneFilePath(scene_param);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) throw std::runtime_error(scene_config.error());
-  auto scene = buildScene(*scene_config);
-  if (!scene) throw std::runtime_error(scene_file + ": " + scene.error());
-  scene_ = std::move(*scene);
 
   const std::string sim_file = configFilePath(pnh, "config", "sim.yaml");
   auto world = loadWorldConfig(sectionOf(sim_file, "world", {"kinect", "profilometer"}), sim_file);
@@ -52,6 +49,7 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const std::string auditor_file = configFilePath(pnh, "auditor_config", "sim_auditor.yaml");
   auto config = loadMotionAuditorConfig(sectionOf(auditor_file, "sim_auditor", {}), auditor_file);
   if (!config) throw std::runtime_error(config.error());
+  config_ = *config;
 
   auto robot = loadRobotConfigFile(configFilePath(pnh, "robot_config", "robot.yaml"));
   if (!robot) throw std::runtime_error(robot.error());
@@ -61,15 +59,14 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   auto arm = trueArmModel(urdf.str(), world_, robot->limits);
   if (!arm) throw std::runtime_error(arm.error());
   arm_ = std::move(*arm);
-  auto surfaces = TrueSurfaces::create(scene_, config->surface_spacing_m);
-  if (!surfaces) throw std::runtime_error(surfaces.error());
-  surfaces_ = std::move(*surfaces);
-  auto leaves = GroundTruth::create(scene_);
-  // A scene without leaves (the accuracy test's block): probes are scored against every true surface.
-  if (!leaves && scene_.plant_count == 0) leaves = GroundTruth::create(scene_, true);
-  if (!leaves) throw std::runtime_error("ground truth: " + leaves.error());
-  leaves_ = std::move(*leaves);
-  auditor_ = std::make_unique<MotionAuditor>(*config, *arm_, *surfaces_, *leaves_, world_);
+  if (auto s = setScene(*scene_config); !s) throw std::runtime_error(scene_file + ": " + s.error());
+  // sim_world moved a block: later samples are audited and probes scored against the new world (same queue as
+  // the joint states and the services, so no lock).
+  follower_ = std::make_unique<SimWorldFollower>(nh, pnh, [this](const std::vector<BlockConfig>& blocks) {
+    SceneConfig next = scene_.config;
+    next.blocks = blocks;
+    return setScene(next);
+  });
 
   const std::string topic = stringParam(pnh, "truth_joint_states", "/fake_ur_controller/joint_states");
   sub_ = nh.subscribe(topic, kJointStateQueue, &SimAuditorNode::onJointState, this, ros::TransportHints().tcpNoDelay());
@@ -78,6 +75,26 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   ROS_INFO_STREAM("sim_auditor: scene '" << scene_.config.name << "', true joints from " << nh.resolveName(topic)
                                          << ", " << surfaces_->points().size() << " true surface points, step "
                                          << config->max_step_m * 1e3 << " mm");
+}
+
+Status SimAuditorNode::setScene(const SceneConfig& config) {
+  auto scene = buildScene(config);
+  if (!scene) return Error{scene.error()};
+  auto surfaces = TrueSurfaces::create(*scene, config_.surface_spacing_m);
+  if (!surfaces) return Error{surfaces.error()};
+  auto leaves = GroundTruth::create(*scene);
+  // A scene without leaves (the accuracy test's block): probes are scored against every true surface.
+  if (!leaves && scene->plant_count == 0) leaves = GroundTruth::create(*scene, true);
+  if (!leaves) return Error{"ground truth: " + leaves.error()};
+  if (auditor_) {
+    auditor_->setScene(**surfaces, **leaves);
+  } else {
+    auditor_ = std::make_unique<MotionAuditor>(config_, *arm_, **surfaces, **leaves, world_);
+  }
+  scene_ = std::move(*scene);
+  surfaces_ = std::move(*surfaces);
+  leaves_ = std::move(*leaves);
+  return Status::Ok();
 }
 
 void SimAuditorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {

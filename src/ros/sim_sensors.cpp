@@ -113,6 +113,11 @@ std::optional<Isometry> TrueArm::flangeAt(const ros::Time& t) const {
   return std::nullopt;
 }
 
+bool TrueArm::knownAfter(const ros::Time& t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return !states_.empty() && states_.back().first >= t;
+}
+
 std::optional<std::pair<ros::Time, Isometry>> TrueArm::latestFlange() const {
   std::lock_guard<std::mutex> lock(mutex_);
   if (states_.empty()) return std::nullopt;
@@ -172,28 +177,45 @@ sensor_msgs::PointCloud2 toRosProfile(const ProfileLine& line, const std::string
   return cloud;
 }
 
-std::unique_ptr<SimWorld> SimWorld::fromParams(ros::NodeHandle& pnh) {
-  const std::string scene_param = stringParam(pnh, "scene", "mockup_four_plants");
-  const bool is_path = scene_param.find('/') != std::string::npos || scene_param.find(".yaml") != std::string::npos;
-  const std::string path = is_path ? scene_param : configFilePath(pnh, "scene_file", "scenes/" + scene_param + ".yaml");
-  auto config = loadSceneFile(path);
-  if (!config) throw std::runtime_error(config.error());
-  auto scene = buildScene(*config);
-  if (!scene) throw std::runtime_error(path + ": " + scene.error());
+Result<std::unique_ptr<SimWorld>> SimWorld::build(const SceneConfig& config,
+                                                  const std::optional<CalibrationFixture>& fixture) {
+  auto scene = buildScene(config);
+  if (!scene) return Error{scene.error()};
   auto world = std::make_unique<SimWorld>();
   world->scene = std::move(*scene);
-  const std::string fixture = stringParam(pnh, "fixture", "");
-  if (!fixture.empty()) {
-    auto file = loadCalibrationRoutineFile(fixture);
-    if (!file) throw std::runtime_error(file.error());
-    world->chessboard = addFixtureToScene(world->scene, file->fixture);
-    ROS_INFO_STREAM(pnh.getNamespace() << ": calibration fixture of " << fixture << " in the world ("
-                                       << (world->chessboard ? "a chessboard, " : "") << file->fixture.plates.size()
-                                       << " plates" << (file->fixture.tcp_point_m ? ", the TCP post" : "") << ")");
-  }
+  world->fixture = fixture;
+  if (fixture) world->chessboard = addFixtureToScene(world->scene, *fixture);
   auto caster = RayCaster::create(world->scene.mesh);
-  if (!caster) throw std::runtime_error(caster.error());
+  if (!caster) return Error{caster.error()};
   world->caster = std::move(*caster);
+  return world;
+}
+
+Result<std::unique_ptr<SimWorld>> SimWorld::withBlocks(const std::vector<BlockConfig>& blocks) const {
+  SceneConfig config = scene.config;
+  config.blocks = blocks;
+  return build(config, fixture);
+}
+
+std::unique_ptr<SimWorld> SimWorld::fromParams(ros::NodeHandle& pnh) {
+  const std::string path = sceneFileParam(pnh);
+  auto config = loadSceneFile(path);
+  if (!config) throw std::runtime_error(config.error());
+  std::optional<CalibrationFixture> fixture;
+  const std::string fixture_file = stringParam(pnh, "fixture", "");
+  if (!fixture_file.empty()) {
+    auto file = loadCalibrationRoutineFile(fixture_file);
+    if (!file) throw std::runtime_error(file.error());
+    fixture = file->fixture;
+  }
+  auto built = build(*config, fixture);
+  if (!built) throw std::runtime_error(path + ": " + built.error());
+  std::unique_ptr<SimWorld> world = std::move(*built);
+  if (fixture) {
+    ROS_INFO_STREAM(pnh.getNamespace() << ": calibration fixture of " << fixture_file << " in the world ("
+                                       << (world->chessboard ? "a chessboard, " : "") << fixture->plates.size()
+                                       << " plates" << (fixture->tcp_point_m ? ", the TCP post" : "") << ")");
+  }
   const std::string prefix = stringParam(pnh, "ground_truth_prefix", "");
   if (!prefix.empty()) {
     if (auto s = exportGroundTruth(world->scene, prefix); !s) throw std::runtime_error(s.error());
@@ -229,6 +251,16 @@ SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(t
   if (world_->chessboard) ir_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_ir_rect", 2);
   timer_ = nh.createTimer(ros::Duration(1.0 / *rate_hz), &SimKinect::render, this);
   pause_srv_ = pnh.advertiseService("pause", &SimKinect::onPause, this);
+  // sim_world moved a block: the next frame renders the new world (the timer runs on the same queue).
+  follower_ = std::make_unique<SimWorldFollower>(nh, pnh, [this, config = *config](const std::vector<BlockConfig>& b) {
+    auto next = world_->withBlocks(b);
+    if (!next) return Status(Error{next.error()});
+    auto kinect = std::make_unique<KinectModel>(config, *(*next)->caster);
+    if (arm_) kinect->setDepthBias(arm_->world().kinect_depth_bias_m);
+    kinect_ = std::move(kinect);
+    world_ = std::move(*next);
+    return Status::Ok();
+  });
 }
 
 bool SimKinect::onPause(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
@@ -329,6 +361,16 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
     });
   }
   profile_pub_ = nh.advertise<sensor_msgs::PointCloud2>("profiles", kProfileQueue);
+  // sim_world moved a block: built aside, swapped between two batches of lines.
+  follower_ = std::make_unique<SimWorldFollower>(nh, pnh, [this, config = *config](const std::vector<BlockConfig>& b) {
+    auto next = world_->withBlocks(b);
+    if (!next) return Status(Error{next.error()});
+    auto model = std::make_unique<ProfilometerModel>(config, *(*next)->caster);
+    std::lock_guard<std::mutex> lock(model_mutex_);
+    model_ = std::move(model);
+    world_ = std::move(*next);
+    return Status::Ok();
+  });
   thread_ = std::thread(&SimProfilometer::run, this);
 }
 
@@ -363,9 +405,13 @@ void SimProfilometer::run() {
       continue;
     }
     if (horizon - next_line > ros::Duration(1.0)) {
-      ROS_WARN_STREAM_THROTTLE(5.0, "sim_profilometer: falling behind real time; skipping to now");
+      ROS_WARN_STREAM_THROTTLE(5.0,
+                               "sim_profilometer: falling behind real time (or no true joint states for 1 s); "
+                               "skipping to now");
       next_line = horizon;
     }
+    std::lock_guard<std::mutex> lock(model_mutex_);
+    bool waiting_for_truth = false;
     for (; next_line <= horizon; next_line += ros::Duration(period)) {
       if (const auto scripted = scriptedPose(next_line)) {
         const ProfileLine line = model_->scan(*scripted);
@@ -376,7 +422,15 @@ void SimProfilometer::run() {
         // The true scanner at the line's true acquisition time; the sensor stamps it the start delay early,
         // with jitter (world truth).
         const auto flange = arm_->flangeAt(next_line);
-        if (!flange) continue;  // no true joint state around this instant: no line
+        if (!flange) {
+          // The arm's truth for this instant has not arrived yet (its joint states come late under load): render
+          // the line in a later batch rather than dropping it; an instant before the buffer gives no line.
+          if (!arm_->knownAfter(next_line)) {
+            waiting_for_truth = true;
+            break;
+          }
+          continue;
+        }
         const WorldConfig& w = arm_->world();
         const ProfileLine line = model_->scan(*flange * w.T_flange_profilometer);
         const double jitter = w.profilometer_jitter_s * std::normal_distribution<double>(0.0, 1.0)(rng_);
@@ -400,7 +454,7 @@ void SimProfilometer::run() {
       const ProfileLine line = model_->scan(tf2::transformToEigen(T));
       profile_pub_.publish(toRosProfile(line, sensor_frame_, ros::Time(model_->reportedStamp(next_line.toSec()))));
     }
-    if (next_line < horizon) next_line = horizon;
+    if (!waiting_for_truth && next_line < horizon) next_line = horizon;
   }
 }
 

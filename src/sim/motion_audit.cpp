@@ -120,8 +120,13 @@ Result<MotionAuditorConfig> loadMotionAuditorConfig(const YAML::Node& node, cons
 
 MotionAuditor::MotionAuditor(const MotionAuditorConfig& config, const CollisionModelArm& arm,
                              const TrueSurfaces& surfaces, const GroundTruth& leaves, const WorldConfig& world)
-    : config_(config), arm_(arm), surfaces_(surfaces), leaves_(leaves), world_(world), validator_(arm) {
+    : config_(config), arm_(arm), surfaces_(&surfaces), leaves_(&leaves), world_(world), validator_(arm) {
   for (const LinkBox& box : arm.model().movingBoxes()) box_names_.push_back(box.name);
+}
+
+void MotionAuditor::setScene(const TrueSurfaces& surfaces, const GroundTruth& leaves) {
+  surfaces_ = &surfaces;
+  leaves_ = &leaves;
 }
 
 void MotionAuditor::resetCounts() {
@@ -156,7 +161,7 @@ void MotionAuditor::check(const JointVector& a, const JointVector& b, double t_s
     ++report_.samples;
     arm_.boxesInBase(q, boxes);
     bool scene = false;
-    for (const Obb& box : boxes) scene = scene || surfaces_.points().anyInside(box);
+    for (const Obb& box : boxes) scene = scene || surfaces_->points().anyInside(box);
     const bool self = !scene && arm_.inSelfCollision(q);
     if (!scene && !self) continue;
     ++report_.contact_samples;
@@ -168,7 +173,7 @@ void MotionAuditor::check(const JointVector& a, const JointVector& b, double t_s
     contact.motion = report_.motions;
     contact.time_s = t_s;
     contact.detail =
-        scene ? surfaces_.describeContact(arm_, q, box_names_) : "self-collision: " + arm_.describeSelfCollision(q);
+        scene ? surfaces_->describeContact(arm_, q, box_names_) : "self-collision: " + arm_.describeSelfCollision(q);
     report_.contacts.push_back(contact);
   }
 }
@@ -234,7 +239,7 @@ Result<ProbeScore> MotionAuditor::scoreProbe(double t_s, const Eigen::Vector3d& 
   ProbeAttempt attempt;
   attempt.target_m = target_m;
   const Isometry T_base_flange = arm_.framesInBase(*q)[kNumFrames - 1];
-  scoreAgainstGroundTruth(attempt, T_base_flange, world_.tip_in_flange_m, spec, leaves_);
+  scoreAgainstGroundTruth(attempt, T_base_flange, world_.tip_in_flange_m, spec, *leaves_);
   if (!attempt.position_error_m || !attempt.angle_error_deg) {
     return Error{"the target " + formatPoint(target_m) + " is not on a true leaf"};
   }

@@ -121,20 +121,6 @@ struct Context {
   std::function<void(const std::string&)> say;
 };
 
-/// The block as the operator placed it for one trial: the nominal face turned and shifted a little.
-Isometry placeFace(const Isometry& nominal, const AccuracyPlacementConfig& placement, std::mt19937& rng) {
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  Eigen::Vector3d axis(gauss(rng), gauss(rng), gauss(rng));
-  if (axis.norm() < 1e-9) axis = Eigen::Vector3d::UnitZ();
-  const double angle = placement.angle_sigma_deg * kDegToRad * gauss(rng);
-  const Eigen::Vector3d shift(placement.position_sigma_m * gauss(rng), placement.position_sigma_m * gauss(rng),
-                              placement.position_sigma_m * gauss(rng));
-  Isometry T = nominal;
-  T.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix() * nominal.linear();
-  T.translation() += shift;
-  return T;
-}
-
 /// Every orientation x repeats against `world`, the pipeline believing `belief`.
 AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingUnitFrames& belief, double time_offset_s,
                          const std::vector<AccuracyOrientation>& orientations, int repeats, const std::string& what) {
@@ -155,12 +141,7 @@ AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingU
       const Isometry T_face = placeFace(nominalFacePose(c.config, orientation), c.placement, rng);
       SceneConfig scene_config;
       scene_config.name = "accuracy_block";
-      BlockConfig block;
-      block.name = "calibration_block";
-      block.size_m = Eigen::Vector3d(c.config.face_size_m, c.config.face_size_m, c.config.block_thickness_m);
-      block.centre_m = T_face * Eigen::Vector3d(0.0, 0.0, -0.5 * c.config.block_thickness_m);
-      block.rpy_deg = rpyFromRotation(T_face.linear()) / kDegToRad;
-      scene_config.blocks.push_back(block);
+      scene_config.blocks.push_back(accuracyBlock(c.config, T_face));
       AccuracyTrial trial;
       auto scene = buildScene(scene_config);
       WorldConfig world = world_in;
@@ -245,6 +226,37 @@ std::string sourcesJson(const std::vector<ErrorSourceRow>& rows) {
 }
 
 }  // namespace
+
+Isometry placeFace(const Isometry& nominal, const AccuracyPlacementConfig& placement, std::mt19937& rng) {
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::Vector3d axis(gauss(rng), gauss(rng), gauss(rng));
+  if (axis.norm() < 1e-9) axis = Eigen::Vector3d::UnitZ();
+  const double angle = placement.angle_sigma_deg * kDegToRad * gauss(rng);
+  const Eigen::Vector3d shift(placement.position_sigma_m * gauss(rng), placement.position_sigma_m * gauss(rng),
+                              placement.position_sigma_m * gauss(rng));
+  Isometry T = nominal;
+  T.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix() * nominal.linear();
+  T.translation() += shift;
+  return T;
+}
+
+BlockConfig accuracyBlock(const AccuracyTestConfig& config, const Isometry& T_face, const std::string& name) {
+  BlockConfig block;
+  block.name = name;
+  block.size_m = Eigen::Vector3d(config.face_size_m, config.face_size_m, config.block_thickness_m);
+  block.centre_m = T_face * Eigen::Vector3d(0.0, 0.0, -0.5 * config.block_thickness_m);
+  block.rpy_deg = rpyFromRotation(T_face.linear()) / kDegToRad;
+  return block;
+}
+
+FaceTruth blockFaceTruth(const BlockConfig& block) {
+  // As buildScene turns the block: rpy about fixed axes, R = Rz * Ry * Rx.
+  const Eigen::Matrix3d R = poseFromXyzRpy(Eigen::Vector3d::Zero(), block.rpy_deg * kDegToRad).linear();
+  FaceTruth truth;
+  truth.normal = R.col(2);
+  truth.centroid_m = block.centre_m + 0.5 * block.size_m.z() * truth.normal;
+  return truth;
+}
 
 Result<AccuracyPlacementConfig> loadAccuracyPlacementConfig(const YAML::Node& node, const std::string& file) {
   AccuracyPlacementConfig c;

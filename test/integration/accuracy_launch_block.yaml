@@ -1,4 +1,5 @@
-# accuracy_launch.test: the block at x0 placed off nominal (about 2.4 mm, 0.5 deg of tilt, 1.5 deg about z).
+# accuracy_launch.test: the world at start-up, the block at x0 placed off nominal (about 2.4 mm, 0.5 deg of tilt,
+# 1.5 deg about z). sim_world/place_block moves it to each orientation the runner asks for.
 scene:
   name: accuracy_launch_block
   blocks:

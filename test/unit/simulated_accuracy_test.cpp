@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "leaf_probe/sim/ray_caster.h"
+
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -26,6 +28,36 @@ std::string readText(const std::string& path) {
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+TEST(AccuracyBlock, ThePlacedBlocksFaceIsTheTruthTheRunnerScoresWith) {
+  // sim_world places blocks with placeFace + accuracyBlock and answers with blockFaceTruth (ros/sim_world.h): the
+  // answered face is the face the rendered block shows, at every orientation.
+  AccuracyTestConfig config;
+  AccuracyPlacementConfig placement;
+  std::mt19937 rng(placement.seed);
+  for (const AccuracyOrientation& o :
+       {AccuracyOrientation{'x', 0.0}, AccuracyOrientation{'y', 30.0}, AccuracyOrientation{'x', -60.0}}) {
+    SCOPED_TRACE(o.name());
+    const Isometry T_face = placeFace(nominalFacePose(config, o), placement, rng);
+    EXPECT_GT((T_face.translation() - config.face_centre_m).norm(), 1e-5) << "the operator's error is applied";
+    const BlockConfig block = accuracyBlock(config, T_face, "calibration_block");
+    const FaceTruth truth = blockFaceTruth(block);
+    EXPECT_LT((truth.centroid_m - T_face.translation()).norm(), 1e-9);
+    EXPECT_GT(truth.normal.dot(T_face.linear().col(2)), 1.0 - 1e-12);
+    SceneConfig scene_config;
+    scene_config.blocks = {block};
+    auto scene = buildScene(scene_config);
+    ASSERT_TRUE(scene.ok()) << scene.error();
+    auto caster = RayCaster::create(scene->mesh);
+    ASSERT_TRUE(caster.ok()) << caster.error();
+    // A ray down the true normal onto the true centroid meets the block's face there, square on.
+    const Eigen::Vector3d from = truth.centroid_m + 0.1 * truth.normal;
+    const RayHit hit = (*caster)->intersect(from.cast<float>(), (-truth.normal).cast<float>());
+    ASSERT_TRUE(hit.hit);
+    EXPECT_NEAR(hit.distance_m, 0.1, 1e-5);
+    EXPECT_GT(hit.normal.cast<double>().dot(truth.normal), 1.0 - 1e-6);
+  }
 }
 
 TEST(SimulatedAccuracy, OneSlantedOrientationWithinTheBound) {

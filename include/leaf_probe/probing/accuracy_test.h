@@ -133,8 +133,10 @@ struct AccuracyReport {
 /// Fills the statistics of each orientation and the overall ones from the trials' errors.
 void summarizeAccuracy(AccuracyReport& report);
 /// accuracy.json: {"orientations": [{"axis", "angle_deg", "repeats", "position_error_mm": {"mean", "ci95"},
-/// "angle_error_deg": {"mean", "ci95"}, "probed", "error"}], "overall": {"position_error_mm", "angle_error_deg"}};
-/// NaN becomes null. `extra`: more `"key": value` pairs at the top level (may be empty).
+/// "angle_error_deg": {"mean", "ci95"}, "probed", "error", "trials": [{"ok", errors, face estimate,
+/// "true_face_centroid_m", "true_face_normal" (the truth that scored it, null without), ...}]}], "overall":
+/// {"position_error_mm", "angle_error_deg"}}; NaN becomes null. `extra`: more `"key": value` pairs at the top level
+/// (may be empty).
 std::string accuracyJson(const AccuracyReport& report, const std::string& extra = "");
 /// The per-orientation table next to the paper's figures (paper: 1.5 +- 0.20 mm, 0.84 +- 0.18 deg overall).
 std::string formatAccuracyTable(const AccuracyReport& report);

@@ -5,17 +5,27 @@
 // It runs every orientation x repeat once, writes accuracy.json and accuracy.txt into ~out_dir (and the Figure 13
 // PNG with scripts/accuracy_figure), logs the table, and ends the node (~exit_when_done) or stays up.
 //
-// Scoring (simulation only): ~score_service (sim_auditor/score_probe) gives the TRUE probe tip and axis at the
-// instant of the measurement; ~truth_scene (the scene file the simulated sensors render) gives the TRUE face. Both
-// come from the simulated world; the pipeline's belief never scores itself. Unset (robot): probed, not scored (the
-// operator measures, as in the paper).
+// Simulation (~place_block_service, sim_world/place_block): before each orientation the runner asks the simulated
+// world to place the block there, as the operator would (the nominal face of accuracy.yaml with the operator's
+// placement error, ros/sim_world.h); every sim node renders and scores the new block when the call returns. The
+// answer's true face and ~score_service (sim_auditor/score_probe: the TRUE probe tip and axis at the measurement)
+// score the trials; the routine itself only scans, fits and probes. Both come from the simulated world; the
+// pipeline's belief never scores itself. Unset (robot): probed, not scored (the operator measures, as in the paper).
+//
+// Operator prompt (~operator_prompt, default on without ~place_block_service, i.e. on the robot): before each
+// orientation the runner logs what to do ("place the block levelled and rotated about base y by +30 deg, then call
+// `rosservice call /accuracy_runner/continue`"), publishes it on ~prompt (std_msgs/String, latched) and waits for
+// the std_srvs/Trigger services ~continue or ~skip (that orientation is reported as skipped), or ~prompt_timeout_s
+// (0 = wait for ever; then skipped "no answer"). Shutdown ends the wait.
 //
 // Parameters: ~out_dir (required, a new folder), ~orientations (e.g. "x0,y+30"; empty: accuracy.yaml), ~repeats
-// (0: accuracy.yaml), ~config_dir, ~roadmap_nodes (0: planner.yaml), ~score_service, ~truth_scene, ~figure (true),
-// ~exit_when_done (true), ~instrument_service, ~connect_timeout_s (as probe_coordinator).
+// (0: accuracy.yaml), ~config_dir, ~roadmap_nodes (0: planner.yaml), ~score_service and ~place_block_service
+// (simulation, together), ~operator_prompt, ~prompt_timeout_s, ~figure (true), ~exit_when_done (true),
+// ~instrument_service, ~connect_timeout_s (as probe_coordinator).
 #pragma once
 
 #include <ros/ros.h>
+#include <std_srvs/Trigger.h>
 
 #include <atomic>
 #include <mutex>
@@ -25,13 +35,15 @@
 #include <vector>
 
 #include "leaf_probe/probing/accuracy_test.h"
+#include "leaf_probe/probing/operator_gate.h"
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 
 namespace leaf_probe {
 
-/// The true face of the block named `block` (empty: the scene's only block) in a scene file: the block's top face
-/// (its +z side) as buildScene places it.
-Result<FaceTruth> faceTruthFromScene(const std::string& scene_file, const std::string& block = "");
+/// What the operator is asked before an orientation ("place the block levelled and rotated about base y by +30
+/// deg ..., then call `rosservice call <continue_service>`").
+std::string operatorInstruction(const AccuracyOrientation& orientation, const AccuracyTestConfig& config,
+                                const std::string& continue_service, const std::string& skip_service);
 
 class AccuracyRunnerNode {
  public:
@@ -42,6 +54,12 @@ class AccuracyRunnerNode {
   void run();
   Status runTest();
   std::optional<ProbeTruth> trueProbe(const ros::Time& stamp);
+  /// The operator's turn before `orientation`: empty to go on, else why it is skipped ("" and stopping_ set: stop).
+  std::string askOperator(const AccuracyOrientation& orientation, const AccuracyTestConfig& config);
+  /// sim_world places the block at `orientation` (the simulated operator); its true face, or the reason.
+  Result<FaceTruth> placeBlock(const AccuracyOrientation& orientation);
+  bool onContinue(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  bool onSkip(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
   ros::NodeHandle nh_;
   std::string out_dir_;
@@ -50,7 +68,12 @@ class AccuracyRunnerNode {
   int repeats_ = 0;
   int roadmap_nodes_ = 0;
   std::string score_service_;
-  std::string truth_scene_;
+  std::string place_block_service_;
+  bool operator_prompt_ = false;
+  double prompt_timeout_s_ = 0.0;
+  OperatorGate gate_;
+  ros::Publisher prompt_pub_;
+  ros::ServiceServer continue_srv_, skip_srv_;
   bool figure_ = true;
   bool exit_when_done_ = true;
   RosChamberHardwareConfig hardware_config_;

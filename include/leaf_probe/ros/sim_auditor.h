@@ -10,7 +10,8 @@
 //
 // Parameters: ~scene (name of config/scenes or a path; default mockup_four_plants), ~config (sim.yaml: the world's
 // true mounts), ~auditor_config (sim_auditor.yaml), ~robot_config (robot.yaml: URDF and joint limits),
-// ~truth_joint_states (default /fake_ur_controller/joint_states).
+// ~truth_joint_states (default /fake_ur_controller/joint_states), ~world_topic (/sim_world/blocks: the blocks it
+// follows, ros/sim_world.h; "" = the start-up scene only).
 #pragma once
 
 #include <leaf_probe/AuditReport.h>
@@ -20,6 +21,7 @@
 
 #include <memory>
 
+#include "leaf_probe/ros/sim_world.h"
 #include "leaf_probe/sim/motion_audit.h"
 
 namespace leaf_probe {
@@ -32,7 +34,10 @@ class SimAuditorNode {
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   bool onReport(leaf_probe::AuditReport::Request& req, leaf_probe::AuditReport::Response& res);
   bool onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::ScoreProbe::Response& res);
+  /// Builds the true scene, its surfaces and leaves from `config` and points the auditor at them.
+  Status setScene(const SceneConfig& config);
 
+  MotionAuditorConfig config_;
   Scene scene_;
   WorldConfig world_;
   std::unique_ptr<CollisionModelArm> arm_;
@@ -42,6 +47,7 @@ class SimAuditorNode {
   size_t contacts_logged_ = 0;
   ros::Subscriber sub_;
   ros::ServiceServer report_srv_, score_srv_;
+  std::unique_ptr<SimWorldFollower> follower_;  ///< sim_world's blocks
 };
 
 }  // namespace leaf_probe

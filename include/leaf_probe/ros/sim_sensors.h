@@ -30,6 +30,8 @@
 #include <random>
 
 #include "leaf_probe/robot/ur_kinematics.h"
+#include "leaf_probe/ros/sim_world.h"
+#include "leaf_probe/sim/calibration_routines.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/scene.h"
@@ -49,9 +51,16 @@ sensor_msgs::PointCloud2 toRosProfile(const ProfileLine& line, const std::string
 /// reason on failure.
 struct SimWorld {
   Scene scene;
+  std::optional<CalibrationFixture> fixture;   ///< ~fixture's, put into the scene
   std::optional<ChessboardTarget> chessboard;  ///< the fixture's board, seen in the IR image
   std::unique_ptr<RayCaster> caster;
   static std::unique_ptr<SimWorld> fromParams(ros::NodeHandle& pnh);
+  /// The same world with its blocks replaced by `blocks` (sim_world moved one, ros/sim_world.h): scene, fixture
+  /// and ray caster built anew; this one is unchanged.
+  Result<std::unique_ptr<SimWorld>> withBlocks(const std::vector<BlockConfig>& blocks) const;
+  /// Builds scene + fixture + ray caster from a scene configuration.
+  static Result<std::unique_ptr<SimWorld>> build(const SceneConfig& config,
+                                                 const std::optional<CalibrationFixture>& fixture);
 };
 
 /// The simulated arm's true joint states (~truth_joint_states, default /fake_ur_controller/joint_states), buffered
@@ -62,6 +71,8 @@ class TrueArm {
   /// T_base_flange at `t`; nullopt when no joint state brackets t (or, with latest, none at all).
   std::optional<Isometry> flangeAt(const ros::Time& t) const;
   std::optional<std::pair<ros::Time, Isometry>> latestFlange() const;
+  /// Whether a true joint state at or after `t` has arrived (false: the truth for `t` may still come).
+  bool knownAfter(const ros::Time& t) const;
   const WorldConfig& world() const { return world_; }
 
  private:
@@ -82,6 +93,7 @@ class SimKinect {
   /// tf), ~truth_joint_states, ~fixture (a calibration fixture in the world; with a chessboard the IR image
   /// kinect2/sd/image_ir_rect, mono8, is published too, while someone subscribes). Service ~pause
   /// (std_srvs/SetBool): true silences the camera (a fault to test with), false lets it publish again.
+  /// ~world_topic (/sim_world/blocks): the blocks sim_world places (ros/sim_world.h); "" keeps the start-up scene.
   SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh);
 
  private:
@@ -102,6 +114,7 @@ class SimKinect {
   ros::Timer timer_;
   ros::ServiceServer pause_srv_;
   std::atomic<bool> paused_{false};
+  std::unique_ptr<SimWorldFollower> follower_;  ///< sim_world's blocks (the timer and it share one queue)
 };
 
 class SimProfilometer {
@@ -111,7 +124,7 @@ class SimProfilometer {
   /// is known at their time), ~always_render (false: only while someone subscribes), ~fixed_pose (as sim_kinect),
   /// ~sweep_velocity_m_s ([vx, vy, vz]; with ~fixed_pose the scanner moves from it at this velocity and starts over
   /// every ~sweep_length_m, broadcasting its pose on tf at 100 Hz: a stand-alone sweep without an arm),
-  /// ~pose_source (truth | tf), ~truth_joint_states.
+  /// ~pose_source (truth | tf), ~truth_joint_states, ~world_topic (as sim_kinect).
   SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   ~SimProfilometer();
 
@@ -138,6 +151,8 @@ class SimProfilometer {
   tf2_ros::TransformListener tf_listener_;
   ros::Publisher profile_pub_;
   std::atomic<bool> running_{true};
+  std::mutex model_mutex_;  ///< the line thread renders with model_ while sim_world's blocks may replace it
+  std::unique_ptr<SimWorldFollower> follower_;
   std::thread thread_;
 };
 

@@ -110,6 +110,9 @@ class MotionAuditor {
   const MotionAuditReport& report() const { return report_; }
   /// Forgets counts and contacts (a new job starts); the history for scoring stays.
   void resetCounts();
+  /// The scene changed (a block moved in the simulated world): later samples are checked and probes scored against
+  /// these; the counts and the history stay. Both must outlive the auditor (or the next setScene).
+  void setScene(const TrueSurfaces& surfaces, const GroundTruth& leaves);
 
   /// The true joints at `t_s`, interpolated between the samples around it; the latest sample when `t_s` lies at
   /// most `standstill_s` beyond it and the arm stood still; nullopt outside the kept history.
@@ -124,8 +127,8 @@ class MotionAuditor {
 
   MotionAuditorConfig config_;
   const CollisionModelArm& arm_;
-  const TrueSurfaces& surfaces_;
-  const GroundTruth& leaves_;
+  const TrueSurfaces* surfaces_;
+  const GroundTruth* leaves_;
   WorldConfig world_;
   PathValidator validator_;
   std::vector<std::string> box_names_;

@@ -9,11 +9,13 @@
 
 #include <functional>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/probing/accuracy_test.h"
+#include "leaf_probe/sim/scene.h"
 #include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
@@ -25,6 +27,15 @@ struct AccuracyPlacementConfig {
   unsigned seed = 3;
 };
 Result<AccuracyPlacementConfig> loadAccuracyPlacementConfig(const YAML::Node& node, const std::string& file);
+
+/// The face as the simulated operator placed it: `nominal` turned about a random axis by N(0, angle_sigma_deg) and
+/// shifted by N(0, position_sigma_m) per axis (draws from `rng`). World side: the routine never calls it.
+Isometry placeFace(const Isometry& nominal, const AccuracyPlacementConfig& placement, std::mt19937& rng);
+/// The block (scene `blocks` entry, named `name`) whose +z face is `T_face` (origin at the face centroid).
+BlockConfig accuracyBlock(const AccuracyTestConfig& config, const Isometry& T_face,
+                          const std::string& name = "calibration_block");
+/// The true face of a block: its +z side as buildScene places it (centroid and outward normal).
+FaceTruth blockFaceTruth(const BlockConfig& block);
 
 struct SimulatedAccuracyOptions {
   std::string config_dir = configDir();
