@@ -27,6 +27,8 @@
   <arg name="prompt_timeout_s" default="0" doc="operator prompt: skip an orientation unanswered this long (0: wait)"/>
   <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"/>
+  <arg name="config_dir" default="$(find leaf_probe)/config"
+       doc="the runner's accuracy.yaml, job and planner configuration (sim: sim_world's accuracy.yaml too)"/>
   <arg name="exit_when_done" default="true" doc="false: the runner stays up after writing (tests)"/>
   <arg name="figure" default="true" doc="scripts/accuracy_figure at the end"/>
   <!-- sim:=false -->
@@ -51,6 +53,7 @@
       <arg name="port_base" value="$(arg port_base)"/>
       <arg name="time_scale" value="$(arg time_scale)"/>
       <arg name="kinect_rate_hz" value="2"/>
+      <arg name="accuracy_config" value="$(arg config_dir)/accuracy.yaml"/>
     </include>
     <include file="$(find leaf_probe)/launch/ur_driver.launch">
       <arg name="robot_ip" value="127.0.0.1"/>
@@ -78,6 +81,7 @@
   <node name="accuracy_runner" pkg="leaf_probe" type="accuracy_runner" required="$(arg exit_when_done)"
         output="screen">
     <param name="out_dir" value="$(arg out_dir)"/>
+    <param name="config_dir" value="$(arg config_dir)"/>
     <param name="orientations" value="$(arg orientations)"/>
     <param name="repeats" value="$(arg repeats)"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>

@@ -19,6 +19,8 @@
   <arg name="audit" default="true" doc="sim_auditor (needs leaves in the scene to score probes against)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
        doc="the world whose encoder offsets and noise the fake controller reports with"/>
+  <arg name="accuracy_config" default="$(find leaf_probe)/config/accuracy.yaml"
+       doc="sim_world: the accuracy test's nominal faces and the operator's placement error"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints (exact encoders)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
@@ -39,6 +41,7 @@
   <!-- Where the blocks stand (one authority; the sensors and the auditor follow it). Never read by the pipeline. -->
   <node name="sim_world" pkg="leaf_probe" type="sim_world" required="true">
     <param name="scene" value="$(arg scene)"/>
+    <param name="accuracy_config" value="$(arg accuracy_config)"/>
     <param name="followers" value="$(eval 'sim_kinect,sim_profilometer' + (',sim_auditor' if audit else ''))"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">

@@ -4,6 +4,7 @@
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_eigen/tf2_eigen.h>
 
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -18,6 +19,7 @@ namespace {
 
 constexpr double kTfCacheS = 60.0;
 constexpr double kMaxBufferLines = 1e6;
+constexpr double kMaxWindowWaitS = 60.0;
 
 SweepAssemblerConfig loadConfig(const ros::NodeHandle& pnh) {
   const std::string path = configFilePath(pnh, "config_file", "perception.yaml");
@@ -60,15 +62,30 @@ SweepAssemblerNode::SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh
   auto lines = doubleParam(pnh, "buffer_lines", static_cast<double>(buffer_lines_), 1.0, kMaxBufferLines);
   if (!lines) throw std::invalid_argument(lines.error());
   buffer_lines_ = static_cast<size_t>(*lines);
-  profiles_sub_ = nh.subscribe("profiles", 4000, &SweepAssemblerNode::onProfile, this);
+  auto wait = doubleParam(pnh, "window_wait_s", window_wait_s_, 0.0, kMaxWindowWaitS);
+  if (!wait) throw std::invalid_argument(wait.error());
+  window_wait_s_ = *wait;
+  ros::NodeHandle profile_nh(nh);
+  profile_nh.setCallbackQueue(&profile_queue_);
+  profiles_sub_ = profile_nh.subscribe("profiles", 4000, &SweepAssemblerNode::onProfile, this);
+  profile_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &profile_queue_);
+  profile_spinner_->start();
   cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("plant_cloud", 1, true);
   service_ = nh.advertiseService("assemble_sweep", &SweepAssemblerNode::onAssemble, this);
 }
 
+SweepAssemblerNode::~SweepAssemblerNode() {
+  if (profile_spinner_) profile_spinner_->stop();
+}
+
 void SweepAssemblerNode::onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  buffer_.push_back(msg);
-  while (buffer_.size() > buffer_lines_) buffer_.pop_front();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    buffer_.push_back(msg);
+    while (buffer_.size() > buffer_lines_) buffer_.pop_front();
+    latest_stamp_s_ = std::max(latest_stamp_s_, msg->header.stamp.toSec());
+  }
+  arrived_.notify_all();
 }
 
 bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
@@ -76,7 +93,20 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   response.success = false;
   std::vector<sensor_msgs::PointCloud2::ConstPtr> window;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_);
+    // The lines up to the window's end may still be on their way (a sensor or a simulation that lags): wait until
+    // one taken after the end has arrived, at most ~window_wait_s.
+    if (!request.end_stamp.isZero()) {
+      const double end_s = request.end_stamp.toSec();
+      auto arrived = [&] { return latest_stamp_s_ + config_.time_offset_s >= end_s; };
+      if (!arrived_.wait_for(lock, std::chrono::duration<double>(window_wait_s_), arrived)) {
+        response.warnings.push_back(
+            "the lines up to the end of the window had not arrived after " + std::to_string(window_wait_s_) +
+            " s; the last one arrived was taken " +
+            std::to_string(latest_stamp_s_ < 0.0 ? 0.0 : (end_s - latest_stamp_s_ - config_.time_offset_s) * 1e3) +
+            " ms before the end");
+      }
+    }
     // Lines taken in the window: a line stamped t was taken at t + time_offset_s.
     for (const auto& msg : buffer_) {
       const double taken_s = msg->header.stamp.toSec() + config_.time_offset_s;

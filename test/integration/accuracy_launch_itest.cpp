@@ -18,7 +18,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-constexpr double kTimeoutS = 540.0;  // wall: roadmap load, the arm's moves at time scale 6, two scans
+constexpr double kTimeoutS = 540.0;  // wall: roadmap load, the arm's moves in real time, two scans
 // In process (scripts/accuracy) a face is probed within about 0.2 mm and 0.01 deg (docs/probing.md). The ROS path
 // adds the driver's measured poses and real transport delays; 1.0 mm / 0.5 deg still fails for a probe scored
 // against another orientation's block (30 deg and centimetres off) or for a missing stand-off, not for noise.

@@ -5,11 +5,13 @@
 #pragma once
 
 #include <leaf_probe/AssembleSweep.h>
+#include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <condition_variable>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -24,8 +26,11 @@ class SweepAssemblerNode {
   /// Parameters: ~config_file (default <package>/config/perception.yaml, section sweep_assembly), ~base_frame
   /// (base_link), ~flange_frame (flange), ~buffer_lines (40000 = 20 s at 2 kHz), ~use_tf_scanner_transform (true:
   /// T_flange_scanner from tf when available, else the config's), ~calibration_dir (the profilometer's time offset
-  /// from its profilometer.yaml; empty: none).
+  /// from its profilometer.yaml; empty: none), ~window_wait_s (2.0, wall: how long a request waits for the lines up
+  /// to the end of its window, which are still on their way from a sensor that lags; then it assembles what came,
+  /// with a warning). Lines are received on their own thread, so they keep arriving while a request waits.
   SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  ~SweepAssemblerNode();
 
  private:
   void onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg);
@@ -37,8 +42,14 @@ class SweepAssemblerNode {
   size_t buffer_lines_ = 40000;
   bool use_tf_scanner_transform_ = true;
 
+  double window_wait_s_ = 2.0;
+
   std::mutex mutex_;
+  std::condition_variable arrived_;
   std::deque<sensor_msgs::PointCloud2::ConstPtr> buffer_;
+  double latest_stamp_s_ = -1.0;  ///< the latest line stamp received
+  ros::CallbackQueue profile_queue_;
+  std::unique_ptr<ros::AsyncSpinner> profile_spinner_;
 
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
