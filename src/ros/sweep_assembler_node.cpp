@@ -96,7 +96,8 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     std::unique_lock<std::mutex> lock(mutex_);
     // The lines up to the window's end may still be on their way (a sensor or a simulation that lags): wait until
     // one taken after the end has arrived, at most ~window_wait_s.
-    if (!request.end_stamp.isZero()) {
+    // No line received at all: no stream to wait for.
+    if (!request.end_stamp.isZero() && latest_stamp_s_ >= 0.0) {
       const double end_s = request.end_stamp.toSec();
       auto arrived = [&] { return latest_stamp_s_ + config_.time_offset_s >= end_s; };
       if (!arrived_.wait_for(lock, std::chrono::duration<double>(window_wait_s_), arrived)) {
