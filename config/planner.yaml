@@ -27,10 +27,12 @@ planner:
   online:
     # k-NN roadmap nodes the start and the goal get (unchecked) edges to; only those on A*'s path are checked.
     connect_neighbours: 20
-    # After the paper's shortcut rule: corner-cutting passes (0 = the paper's smoothing only).
-    corner_cutting_passes: 2
-    # Extension: a last pass joins each waypoint to the farthest later one with a free straight segment (fewer
-    # stops: the driver moves waypoint to waypoint from rest to rest).
+    # After the paper's shortcut rule: corner-cutting passes (0 = the paper's smoothing only). 1 since 2026-12
+    # (session 5): a second pass cost ~10 % of the CPU p95 for 1.6 % shorter tool paths (docs/planner.md).
+    corner_cutting_passes: 1
+    # Extension: joins each waypoint to the farthest later one with a free straight segment (fewer stops: the
+    # driver moves waypoint to waypoint from rest to rest); runs before corner cutting (so corners are cut on the
+    # fewest waypoints) and as the last pass.
     farthest_shortcut: true
     # Extension: retreat waypoints lifting the probe tip by these heights when an end cannot be connected, m
     # ([] = off).

@@ -66,12 +66,22 @@ class RefHeuristic : public boost::astar_heuristic<BoostGraph, double> {
 }  // namespace
 
 struct PrmcePlanner::Graph {
-  BoostGraph g;
+  BoostGraph g;  ///< for the reference search (PlannerOnlineConfig::csr_search false) only
   std::vector<double> flann_data;
   std::unique_ptr<flann::Index<flann::L2<double>>> index;
   std::vector<Vertex> pred;
   std::vector<double> dist;
   std::vector<double> cost;
+  // The roadmap as CSR adjacency (both directions of every edge), for the A* below: neighbour, edge, weight.
+  std::vector<uint32_t> adj_offsets;
+  std::vector<uint32_t> adj_node, adj_edge;
+  std::vector<double> adj_weight;
+  // A* state, valid where `seen` holds the run's epoch (no clearing per run); `closed` likewise.
+  std::vector<uint32_t> seen, closed;
+  std::vector<double> h;
+  uint32_t epoch = 0;
+  std::vector<std::pair<double, uint32_t>> heap;  ///< (f, vertex), a min-heap with stale entries skipped
+  std::vector<int32_t> goal_link;                 ///< per roadmap node: its query edge to the goal, or -1
 };
 
 const char* toString(PlanStatus status) {
@@ -102,6 +112,7 @@ PrmcePlanner::PrmcePlanner(const ArmModel& arm, Roadmap roadmap, const PlannerOn
       checker_(arm, roadmap_.config.swept),
       block_count_(roadmap_.edges.size(), 0),
       graph_(std::make_unique<Graph>()) {
+  checker_.setEarlyExit(config_.edge_test_early_exit);
   const size_t n = roadmap_.nodes.size();
   node_refs_.reserve(n + 2);
   for (const JointVector& q : roadmap_.nodes) node_refs_.push_back(arm.referencePoints(q));
@@ -124,6 +135,29 @@ PrmcePlanner::PrmcePlanner(const ArmModel& arm, Roadmap roadmap, const PlannerOn
   graph_->pred.resize(n + 2);
   graph_->dist.resize(n + 2);
   graph_->cost.resize(n + 2);
+  Graph& G = *graph_;
+  G.adj_offsets.assign(n + 1, 0);
+  for (const auto& e : roadmap_.edges) {
+    ++G.adj_offsets[e[0] + 1];
+    ++G.adj_offsets[e[1] + 1];
+  }
+  for (size_t i = 0; i < n; ++i) G.adj_offsets[i + 1] += G.adj_offsets[i];
+  G.adj_node.resize(2 * roadmap_.edges.size());
+  G.adj_edge.resize(2 * roadmap_.edges.size());
+  G.adj_weight.resize(2 * roadmap_.edges.size());
+  std::vector<uint32_t> fill(G.adj_offsets.begin(), G.adj_offsets.end() - 1);
+  for (uint32_t e = 0; e < roadmap_.edges.size(); ++e) {
+    for (int side = 0; side < 2; ++side) {
+      const uint32_t u = roadmap_.edges[e][side], k = fill[u]++;
+      G.adj_node[k] = roadmap_.edges[e][1 - side];
+      G.adj_edge[k] = e;
+      G.adj_weight[k] = roadmap_.weights[e];
+    }
+  }
+  G.seen.assign(n + 2, 0);
+  G.closed.assign(n + 2, 0);
+  G.h.assign(n + 2, 0.0);
+  G.goal_link.assign(n, -1);
 }
 
 PrmcePlanner::~PrmcePlanner() = default;
@@ -196,35 +230,38 @@ void PrmcePlanner::invalidateSegments(const std::vector<uint32_t>& cells, bool a
   };
   for (auto it = segment_cache_.begin(); it != segment_cache_.end();) {
     SegmentEntry& e = it->second;
+    // A self-collision holds for ever (under more obstacles, or fewer: the self test does not depend on them).
+    const bool self = e.plain == V::kSelfCollision || e.refined == static_cast<int8_t>(V::kSelfCollision);
+    if (self) {
+      ++it;
+      continue;
+    }
+    // An update only adds or only frees cells, so a region whose counts did not change holds no changed cell; a
+    // region that misses the changed cells' bounding box is not looked at.
+    if (e.region.empty() || !overlaps(e.region[0].cells) || occupiedIn(e.region[0].cells) == e.region[0].occupied) {
+      ++it;
+      continue;
+    }
+    bool changed_in_boxes = false;
+    for (size_t i = 1; i < e.region.size() && !changed_in_boxes; ++i) {
+      changed_in_boxes = occupiedIn(e.region[i].cells) != e.region[i].occupied;
+    }
     bool erase = false;
-    if (added) {
-      // Occupied and self-colliding verdicts hold under more obstacles; a free one fails when a cell it depends on
-      // became occupied (its count there grew).
-      if (!e.region.empty() && overlaps(e.region[0].cells) && occupiedIn(e.region[0].cells) != e.region[0].occupied) {
-        bool grown = false;
-        for (size_t i = 1; i < e.region.size() && !grown; ++i) {
-          grown = occupiedIn(e.region[i].cells) != e.region[i].occupied;
+    if (changed_in_boxes) {
+      if (added) {
+        // Occupied verdicts hold under more obstacles; a free one (plain, or the refined one) may fail.
+        if (e.plain == V::kFree) {
+          erase = true;
+        } else if (e.refined == static_cast<int8_t>(V::kFree)) {
+          e.refined = -1;
         }
-        if (grown) {
-          if (e.plain == V::kFree) {
-            erase = true;
-          } else {
-            e.refined = -1;  // the refined free verdict is gone; the occupied plain one still holds
-            e.region.clear();
-          }
-        } else {
-          e.region[0].occupied = occupiedIn(e.region[0].cells);  // new cells only outside the per-box ranges
-        }
-      }
-    } else {
-      // Freed cells: an occupied verdict may no longer hold (unless the self test already failed); free ones
-      // hold, their counts are refreshed so that later additions are seen.
-      const bool self = e.plain == V::kSelfCollision || e.refined == static_cast<int8_t>(V::kSelfCollision);
-      if (e.plain == V::kOccupied && !self) {
-        erase = true;
       } else {
-        for (RegionBox& r : e.region) r.occupied = occupiedIn(r.cells);
+        // Freed cells: free verdicts hold, an occupied one may not.
+        erase = e.plain == V::kOccupied;
       }
+    }
+    if (!erase) {
+      for (RegionBox& r : e.region) r.occupied = occupiedIn(r.cells);  // later changes are seen against these
     }
     it = erase ? segment_cache_.erase(it) : std::next(it);
   }
@@ -284,6 +321,37 @@ void PrmcePlanner::clearCells(const std::vector<uint32_t>& cells) {
   unblock(changed_);
 }
 
+PointInsertStats PrmcePlanner::setObstaclePoints(const std::vector<Eigen::Vector3d>& points) {
+  const GridGeometry& g = occupancy_.geometry();
+  PointInsertStats stats;
+  stats.points = points.size();
+  wanted_.assign(g.numCells(), 0);
+  std::vector<uint32_t> added;
+  for (const Eigen::Vector3d& p : points) {
+    if (!p.allFinite()) {
+      ++stats.non_finite;
+      continue;
+    }
+    uint32_t c = 0;
+    if (!g.cellOf(p.x(), p.y(), p.z(), c)) {
+      ++stats.outside_grid;
+      continue;
+    }
+    if (wanted_[c]) continue;
+    wanted_[c] = 1;
+    if (!occupancy_.occupied(c)) added.push_back(c);
+  }
+  std::vector<uint32_t> freed;
+  for (uint32_t c : occupancy_.occupiedCells()) {
+    if (!wanted_[c]) freed.push_back(c);
+  }
+  // Freed first: the cache refreshes its counts there, so that a cell freed and another marked in the same region
+  // cannot leave a count unchanged (the added cells are then seen as growth).
+  clearCells(freed);
+  stats.newly_occupied = addOccupiedCells(added);
+  return stats;
+}
+
 void PrmcePlanner::clearOccupancy() {
   occupancy_.clearAll();
   std::fill(block_count_.begin(), block_count_.end(), 0);
@@ -335,7 +403,8 @@ bool PrmcePlanner::segmentFree(const JointVector& a, const JointVector& b, PlanR
     SegmentEntry e;
     e.plain = checker_.checkEdge(a, b, occupancy_, scratch_);
     it = segment_cache_.emplace(key, std::move(e)).first;
-    if (it->second.plain == V::kFree) fillRegion(a, b, it->second);
+    // Free and occupied verdicts both depend on the cells of the region only (self-collisions on none).
+    if (it->second.plain != V::kSelfCollision) fillRegion(a, b, it->second);
   } else {
     ++result.cached_checks;
   }
@@ -345,7 +414,6 @@ bool PrmcePlanner::segmentFree(const JointVector& a, const JointVector& b, PlanR
     ++result.edge_checks;
     const V v = checker_.checkEdge(a, b, occupancy_, scratch_, refined_guard);
     e.refined = static_cast<int8_t>(v);
-    if (v == V::kFree) fillRegion(a, b, e);
   }
   return e.refined == static_cast<int8_t>(V::kFree);
 }
@@ -549,9 +617,11 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   uint32_t next_query_edge = num_edges;
   node_refs_[sv] = arm_->referencePoints(start);
   node_refs_[gv] = arm_->referencePoints(goal);
+  Graph& G = *graph_;
+  const bool csr = config_.csr_search;
   auto hasFreeEdge = [&](uint32_t node) {
-    for (auto [it, end] = boost::out_edges(node, graph_->g); it != end; ++it) {
-      if (block_count_[boost::get(boost::edge_index, graph_->g, *it)] == 0) return true;
+    for (uint32_t k = G.adj_offsets[node]; k < G.adj_offsets[node + 1]; ++k) {
+      if (block_count_[G.adj_edge[k]] == 0) return true;
     }
     return false;
   };
@@ -561,6 +631,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   struct QueryEdge {
     Vertex end;
     uint32_t node;
+    double weight = 0.0;
     enum State : char { kUnchecked, kFree, kRemoved } state = kUnchecked;
   };
   std::vector<QueryEdge> query_edges;
@@ -571,10 +642,13 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       if (!hasFreeEdge(node)) continue;  // a dead end: all its roadmap edges are blocked
       const int cached = cachedSegmentFree(q, roadmap_.nodes[node], true);
       if (cached == 0) continue;  // known to collide
-      QueryEdge e{v, node};
+      QueryEdge e{v, node, referenceDistance(node_refs_[v], node_refs_[node])};
       if (cached == 1) e.state = QueryEdge::kFree;
-      boost::add_edge(v, node, EdgeProps(referenceDistance(node_refs_[v], node_refs_[node]), next_query_edge++),
-                      graph_->g);
+      if (csr) {
+        if (v == gv) G.goal_link[node] = static_cast<int32_t>(query_edges.size());
+      } else {
+        boost::add_edge(v, node, EdgeProps(e.weight, next_query_edge++), graph_->g);
+      }
       query_edges.push_back(e);
       removed.push_back(0);
       ++added;
@@ -582,13 +656,19 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     return added;
   };
   struct Cleanup {
-    BoostGraph& g;
+    Graph& G;
     Vertex a, b;
+    bool csr;
+    const std::vector<QueryEdge>& query_edges;
     ~Cleanup() {
-      boost::clear_vertex(a, g);
-      boost::clear_vertex(b, g);
+      if (csr) {
+        for (const QueryEdge& e : query_edges) G.goal_link[e.node] = -1;
+        return;
+      }
+      boost::clear_vertex(a, G.g);
+      boost::clear_vertex(b, G.g);
     }
-  } cleanup{graph_->g, sv, gv};
+  } cleanup{G, sv, gv, csr, query_edges};
   const size_t start_candidates = addCandidates(sv, start);
   const size_t goal_candidates = addCandidates(gv, goal);
   // Checks a query edge (through the segment cache: a verdict for (q, node) holds whichever end q was).
@@ -612,6 +692,59 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
 
   EdgeUnblocked pred{block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(graph_->g)), &removed};
   boost::filtered_graph<BoostGraph, EdgeUnblocked> fg(graph_->g, pred);
+  // A* over the CSR roadmap and the live query edges (the same search as boost::astar_search on the filtered
+  // graph: the same heuristic, relaxation and goal test at expansion), without per-run initialisation or
+  // allocation: the state arrays are valid where they hold the run's epoch. Fills graph_->pred.
+  auto searchCsr = [&]() -> bool {
+    if (++G.epoch == 0) {
+      std::fill(G.seen.begin(), G.seen.end(), 0u);
+      std::fill(G.closed.begin(), G.closed.end(), 0u);
+      G.epoch = 1;
+    }
+    const uint32_t ep = G.epoch;
+    const auto later = [](const std::pair<double, uint32_t>& x, const std::pair<double, uint32_t>& y) {
+      return x.first > y.first;
+    };
+    G.heap.clear();
+    auto relax = [&](uint32_t v, double d, uint32_t from) {
+      if (G.seen[v] != ep) {
+        G.seen[v] = ep;
+        G.h[v] = referenceDistance(node_refs_[v], node_refs_[gv]);
+      } else if (d >= G.dist[v]) {
+        return;
+      }
+      G.dist[v] = d;
+      G.pred[v] = from;
+      G.heap.emplace_back(d + G.h[v], v);
+      std::push_heap(G.heap.begin(), G.heap.end(), later);
+    };
+    relax(static_cast<uint32_t>(sv), 0.0, static_cast<uint32_t>(sv));
+    while (!G.heap.empty()) {
+      std::pop_heap(G.heap.begin(), G.heap.end(), later);
+      const uint32_t u = G.heap.back().second;
+      G.heap.pop_back();
+      if (G.closed[u] == ep) continue;  // a stale entry
+      G.closed[u] = ep;
+      if (u == gv) return true;
+      const double du = G.dist[u];
+      if (u == sv) {
+        for (size_t e = 0; e < query_edges.size(); ++e) {
+          if (query_edges[e].end == sv && !removed[e]) relax(query_edges[e].node, du + query_edges[e].weight, u);
+        }
+        continue;
+      }
+      for (uint32_t k = G.adj_offsets[u]; k < G.adj_offsets[u + 1]; ++k) {
+        const uint32_t v = G.adj_node[k];
+        if (block_count_[G.adj_edge[k]] != 0 || G.closed[v] == ep) continue;
+        relax(v, du + G.adj_weight[k], u);
+      }
+      const int32_t link = G.goal_link[u];
+      if (link >= 0 && !removed[static_cast<size_t>(link)]) {
+        relax(static_cast<uint32_t>(gv), du + query_edges[static_cast<size_t>(link)].weight, u);
+      }
+    }
+    return false;
+  };
   // Each refused connection costs one more A* run; after a few, each end keeps only its nearest kEagerEdges free
   // connections, checked at once as an eager connection would (the others are set aside, unchecked, and brought
   // back only if A* then finds no path), so that searches and checks stay bounded where many connections collide.
@@ -646,17 +779,22 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     }
     ts = Clock::now();
     bool found = false;
-    try {
-      boost::astar_search(fg, sv, RefHeuristic(&node_refs_, node_refs_[gv]),
-                          boost::predecessor_map(boost::make_iterator_property_map(
-                                                     graph_->pred.begin(), boost::get(boost::vertex_index, graph_->g)))
-                              .distance_map(boost::make_iterator_property_map(
-                                  graph_->dist.begin(), boost::get(boost::vertex_index, graph_->g)))
-                              .rank_map(boost::make_iterator_property_map(graph_->cost.begin(),
-                                                                          boost::get(boost::vertex_index, graph_->g)))
-                              .visitor(GoalVisitor(gv)));
-    } catch (const FoundGoal&) {
-      found = true;
+    if (csr) {
+      found = searchCsr();
+    } else {
+      try {
+        boost::astar_search(
+            fg, sv, RefHeuristic(&node_refs_, node_refs_[gv]),
+            boost::predecessor_map(
+                boost::make_iterator_property_map(graph_->pred.begin(), boost::get(boost::vertex_index, graph_->g)))
+                .distance_map(
+                    boost::make_iterator_property_map(graph_->dist.begin(), boost::get(boost::vertex_index, graph_->g)))
+                .rank_map(
+                    boost::make_iterator_property_map(graph_->cost.begin(), boost::get(boost::vertex_index, graph_->g)))
+                .visitor(GoalVisitor(gv)));
+      } catch (const FoundGoal&) {
+        found = true;
+      }
     }
     r.search_ms += msSince(ts);
     ts = Clock::now();
@@ -738,6 +876,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
 
   ts = Clock::now();
   smooth(r.path, r);
+  if (config_.farthest_shortcut && config_.shortcut_before_cutting && r.path.size() > 3) shortcutFarthest(r.path, r);
   cutCorners(r.path, r);
   r.smoothing_ms = msSince(ts);
   return finish(PlanStatus::kSuccess, "roadmap path");

@@ -225,34 +225,46 @@ EdgeChecker::Verdict EdgeChecker::checkEdge(const JointVector& a, const JointVec
     // occupied cell in its world-axis cell range. Spans not cleared are halved, breadth first (coarse to fine);
     // single samples get the exact per-sample test. Boxes far from every obstacle (most of the arm) are cleared
     // for the whole edge at once; the verdict equals testing every sample (checkEdgeEverySample).
+    // The middle sample of a span not cleared gets its exact per-sample test at once (the test the single-sample
+    // level would make), so an edge through an obstacle stops at the first sample found occupied instead of
+    // descending to single samples everywhere first; the children are the span without it.
     constexpr double kCornerReach = 0.8660254037844387;  // sqrt(3) / 2
-    std::vector<double> per_segment(nb);
-    for (size_t i = 0; i < nb; ++i) per_segment[i] = bound_.boxMotion(i, dq);
     struct Span {
       int lo, hi;
       uint64_t boxes;
     };
-    std::vector<Span> queue{{0, m, nb == 64 ? ~0ull : (1ull << nb) - 1}};
+    // Per-thread buffers: no allocation per edge.
+    thread_local std::vector<double> per_segment;
+    thread_local std::vector<Span> queue;
+    per_segment.resize(nb);
+    for (size_t i = 0; i < nb; ++i) per_segment[i] = bound_.boxMotion(i, dq);
+    queue.clear();
+    queue.push_back({0, m, nb == 64 ? ~0ull : (1ull << nb) - 1});
     for (size_t head = 0; head < queue.size(); ++head) {
       const Span span = queue[head];
       const int c = span.lo + (span.hi - span.lo) / 2;
       arm_->boxesInBase(lerp(a, b, static_cast<double>(c) / m), scratch);
-      if (span.lo == span.hi) {
+      uint64_t left = span.boxes;
+      if (span.lo < span.hi) {
+        const double reach = std::max(c - span.lo, span.hi - c) + kCornerReach;
+        left = 0;
         for (size_t i = 0; i < nb; ++i) {
-          if (!(span.boxes >> i & 1)) continue;
-          scratch[i].half_extents_m.array() += 0.5 * per_segment[i];
-          if (!boxFree(scratch[i], grid)) return Verdict::kOccupied;
+          if ((span.boxes >> i & 1) && !aabbFree(scratch[i], per_segment[i] * reach, grid)) left |= 1ull << i;
         }
-        continue;
+        if (left == 0) continue;
+        if (!early_exit_) {  // the previous order: halves only, single samples at the deepest level
+          queue.push_back({span.lo, c, left});
+          queue.push_back({c + 1, span.hi, left});
+          continue;
+        }
       }
-      const double reach = std::max(c - span.lo, span.hi - c) + kCornerReach;
-      uint64_t left = 0;
       for (size_t i = 0; i < nb; ++i) {
-        if ((span.boxes >> i & 1) && !aabbFree(scratch[i], per_segment[i] * reach, grid)) left |= 1ull << i;
+        if (!(left >> i & 1)) continue;
+        scratch[i].half_extents_m.array() += 0.5 * per_segment[i];
+        if (!boxFree(scratch[i], grid)) return Verdict::kOccupied;
       }
-      if (left == 0) continue;
-      queue.push_back({span.lo, c, left});
-      queue.push_back({c + 1, span.hi, left});
+      if (span.lo < c) queue.push_back({span.lo, c - 1, left});
+      if (c < span.hi) queue.push_back({c + 1, span.hi, left});
     }
   }
   if (!arm_->edgeSelfCollisionFree(a, b, guardSegments(bound_, a, b, config_.self_collision_motion_m), bound_,

@@ -193,12 +193,12 @@ void ProbeJob::detail(const std::string& text) const {
 void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
   obstacles_ = points;
   obstacle_index_ = std::make_unique<ObstaclePoints>(obstacles_);
-  // A failure (the planner node cannot be reached) makes the planner refuse every plan until the next rebuild.
-  Status cleared = planner_.clearOccupancy();
-  if (cleared) {
-    if (auto added = planner_.addObstaclePoints(obstacles_); !added) cleared = Error{added.error()};
+  // Only the cells that differ change (a new view adds cells, the fused scans free some and add others), so the
+  // planner keeps its checked segments elsewhere. A failure (the planner node cannot be reached) makes the planner
+  // refuse every plan until the next rebuild.
+  if (auto set = planner_.setObstaclePoints(obstacles_); !set) {
+    say("warning: the planner's occupancy could not be set: " + set.error());
   }
-  if (!cleared) say("warning: the planner's occupancy could not be set: " + cleared.error());
 }
 
 bool ProbeJob::isValid(const JointVector& q) const {

@@ -174,8 +174,10 @@ bool PrmcePlannerNode::onAddPoints(leaf_probe::AddObstaclePoints::Request& req,
     res.message = "add_obstacle_points: " + points.error();
     return true;
   }
-  if (req.clear_first) planner_->clearOccupancy();
-  const PointInsertStats s = planner_->addObstaclePoints(*points);
+  // clear_first: the occupancy becomes exactly these points, reached by changing only the cells that differ (the
+  // segment cache keeps the verdicts of unchanged regions).
+  const PointInsertStats s =
+      req.clear_first ? planner_->setObstaclePoints(*points) : planner_->addObstaclePoints(*points);
   ++occupancy_revision_;
   res.success = true;
   res.points = s.points;

@@ -181,6 +181,14 @@ Result<PointInsertStats> RosMotionPlanner::addObstaclePoints(const std::vector<E
   return u->stats;
 }
 
+Result<PointInsertStats> RosMotionPlanner::setObstaclePoints(const std::vector<Eigen::Vector3d>& points) {
+  job_points_ = points;
+  job_occupancy_known_ = true;
+  auto u = update(true, points);
+  if (!u) return Error{u.error()};
+  return u->stats;
+}
+
 PlanResult RosMotionPlanner::plan(const JointVector& start, const JointVector& goal) {
   PlanResult failed;
   failed.status = PlanStatus::kInvalidInput;

@@ -44,6 +44,8 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr double kPotRadiusM = 0.14;
+// online.corner_cutting_passes of session 4's config/planner.yaml (the --compare baseline).
+constexpr int kSession4CornerPasses = 2;
 constexpr double kPotHeightM = 0.20;
 constexpr double kFloorZ = -0.55;
 constexpr double kPlantHeightM = 0.28;
@@ -266,31 +268,6 @@ PeerResult runPeer(const std::string& name, const CollisionModelArm& arm, const 
   }
   return out;
 }
-
-// The production arm with the previous edge self-collision test (sample skipping by the pair gap): the baseline
-// of --compare. Same geometry and identity, so the same roadmap.
-class SkippingSelfTestArm : public ArmModel {
- public:
-  explicit SkippingSelfTestArm(const CollisionModelArm& arm) : arm_(arm) {}
-  std::array<Isometry, kNumFrames> framesInBase(const JointVector& q) const override { return arm_.framesInBase(q); }
-  const std::vector<ArmBox>& boxes() const override { return arm_.boxes(); }
-  bool inSelfCollision(const JointVector& q) const override { return arm_.inSelfCollision(q); }
-  bool inSelfCollision(const std::vector<Obb>& boxes) const override { return arm_.inSelfCollision(boxes); }
-  const JointLimits& limits() const override { return arm_.limits(); }
-  const std::string& identity() const override { return arm_.identity(); }
-  const std::vector<Obb>& fixedBoxes() const override { return arm_.fixedBoxes(); }
-  bool inSelfCollisionNear(const JointVector& q, const JointVector& dq, const MotionBound& bound,
-                           std::vector<Obb>& scratch) const override {
-    return arm_.inSelfCollisionNear(q, dq, bound, scratch);
-  }
-  bool edgeSelfCollisionFree(const JointVector& a, const JointVector& b, int segments, const MotionBound& bound,
-                             std::vector<Obb>& scratch) const override {
-    return arm_.edgeSelfCollisionFreeSkipping(a, b, segments, bound, scratch);
-  }
-
- private:
-  const CollisionModelArm& arm_;
-};
 
 long peakRssBytes() {
   rusage ru{};
@@ -559,79 +536,124 @@ int main(int argc, char** argv) {
     variant_json << "}";
   }
 
-  // --compare: the baseline (previous edge self-collision test, no segment cache), the new self test without the
-  // cache, and the default planner, on the same roadmap, scene and moves, interleaved move by move (the order
-  // rotating), so that the load of a shared machine falls on all alike. Thread CPU time per query; every variant
-  // must return the very same paths (the changes only make checks cheaper).
+  // --compare: the baseline (session 4's planner: boost::astar_search, the edge test without the early exit at
+  // span middles, the farthest shortcut only after corner cutting, two corner-cutting passes) and the default
+  // planner on the same roadmap, scene and moves, interleaved move by move (the order alternating), so that the
+  // load of a shared machine falls on both alike. Thread CPU time per query, path quality, and every path of both
+  // validated; BENCH_SLOW=MS prints the default planner's queries above MS ms of CPU with the baseline's time.
   std::ostringstream compare_json;
-  int compare_mismatches = 0, cache_differences = 0, compare_collisions = 0;
+  int compare_mismatches = 0, compare_collisions = 0;
   if (compare) {
-    const SkippingSelfTestArm skipping_arm(**arm);
-    PlannerOnlineConfig no_cache = online;
-    no_cache.segment_cache_entries = 0;
+    PlannerOnlineConfig previous = online;
+    previous.edge_test_early_exit = false;
+    previous.csr_search = false;
+    previous.shortcut_before_cutting = false;
+    previous.corner_cutting_passes = kSession4CornerPasses;
     struct Entry {
       const char* name;
       std::unique_ptr<PrmcePlanner> planner;
-      std::vector<double> cpu, checks, cached;
+      std::vector<double> cpu, checks, cached, tool, motion, waypoints;
+      int successes = 0;
     };
-    Entry list[3] = {{"baseline_skipping_self_test_no_cache", nullptr, {}, {}, {}},
-                     {"hierarchical_self_test_no_cache", nullptr, {}, {}, {}},
-                     {"hierarchical_self_test_and_segment_cache", nullptr, {}, {}, {}}};
-    list[0].planner = std::make_unique<PrmcePlanner>(skipping_arm, planner.roadmap(), no_cache);
-    list[1].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), no_cache);
-    list[2].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), online);
+    constexpr size_t kEntries = 2;
+    Entry list[kEntries] = {{"baseline_session4", nullptr, {}, {}, {}, {}, {}, {}, 0},
+                            {"default", nullptr, {}, {}, {}, {}, {}, {}, 0}};
+    const PlannerOnlineConfig& now = online;
+    list[0].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), previous);
+    list[1].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), now);
     for (Entry& e : list) e.planner->addObstaclePoints(scene);
+    const char* slow_env = std::getenv("BENCH_SLOW");
     for (size_t m = 0; m < moves.size(); ++m) {
-      PlanResult results[3];
-      for (size_t k = 0; k < 3; ++k) {
-        const size_t v = (m + k) % 3;
+      PlanResult results[kEntries];
+      for (size_t k = 0; k < kEntries; ++k) {
+        const size_t v = (m + k) % kEntries;
         const double cpu0 = threadCpuMs();
         results[v] = list[v].planner->plan(moves[m].first, moves[m].second);
         list[v].cpu.push_back(threadCpuMs() - cpu0);
         list[v].checks.push_back(static_cast<double>(results[v].edge_checks));
         list[v].cached.push_back(static_cast<double>(results[v].cached_checks));
+        if (!results[v].ok()) continue;
+        ++list[v].successes;
+        list[v].tool.push_back(pointTravel(**arm, results[v].path, kFlangeFrame, config->tool_point_in_flange_m));
+        list[v].motion.push_back(pathTime(results[v].path, MotionLimits{}));
+        list[v].waypoints.push_back(static_cast<double>(results[v].path.size()));
       }
-      // The new self test gives the old verdicts, so the same paths. With the cache a candidate connection known
-      // to collide is not offered to A* at all (as the connection cache before did), which can change the lazy
-      // search's course: those paths may differ, and are validated.
       if (results[1].status != results[0].status || results[1].path != results[0].path) {
         ++compare_mismatches;
-        std::cerr << "compare: move " << m << ": " << list[1].name << " differs from the baseline\n";
+        if (compare_mismatches <= 5) std::cerr << "compare: move " << m << ": the default planner differs\n";
       }
-      if (results[2].status != results[0].status || results[2].path != results[0].path) {
-        ++cache_differences;
-        if (results[2].ok()) compare_collisions += !validator.validate(results[2].path, obstacles).ok();
+      if (results[1].ok()) compare_collisions += !validator.validate(results[1].path, obstacles).ok();
+      if (slow_env && list[1].cpu.back() > std::atof(slow_env)) {
+        const PlanResult& r = results[1];
+        std::cerr << "compare slow: move " << m << ": " << list[1].cpu.back() << " ms CPU (baseline "
+                  << list[0].cpu.back() << "), " << toString(r.status) << ", edge checks " << r.edge_checks
+                  << " (cached " << r.cached_checks << "), connect " << r.connect_ms << " search " << r.search_ms
+                  << " smoothing " << r.smoothing_ms << ", waypoints " << r.roadmap_waypoints << " -> " << r.path.size()
+                  << "\n";
       }
     }
-    // An occupancy rebuild as the job does it (clear, every point again, then the summed-volume table that the
-    // next query would build anyway) without and with the filled cache.
-    double rebuild_ms[3] = {0, 0, 0};
-    for (size_t v = 1; v < 3; ++v) {
-      const size_t before = list[v].planner->numCachedSegments();
-      t0 = Clock::now();
-      list[v].planner->clearOccupancy();
-      list[v].planner->addObstaclePoints(scene);
-      list[v].planner->occupancy().countInRange(0, 0, 0, 0, 0, 0);
-      rebuild_ms[v] = ms(t0);
-      std::cerr << "compare " << list[v].name << ": rebuild " << rebuild_ms[v] << " ms, cached segments " << before
-                << " -> " << list[v].planner->numCachedSegments() << "\n";
+    // (thread CPU time of the two updates) An occupancy update as the job did it (clear, every point again) and as it
+    // does it now (setObstaclePoints: only the cells that differ), after the queries filled the cache: time and
+    // verdicts kept. First the points of one plant (of four) added again 4 cm higher (a view that sees more of it),
+    // then the scene back (the fusion replaces those points): cells added at one plant, then freed there.
+    std::vector<Eigen::Vector3d> changed_scene(scene);
+    for (const Eigen::Vector3d& p : scene) {
+      if (p.y() < -0.3) changed_scene.push_back(p + Eigen::Vector3d(0.0, 0.0, 0.04));  // one plant seen higher
     }
-    compare_json << "{\"rebuild_no_cache_ms\": " << rebuild_ms[1] << ", \"rebuild_with_cache_ms\": " << rebuild_ms[2]
-                 << ", ";
-    for (size_t v = 0; v < 3; ++v) {
+    double refill_ms = 0.0, incremental_ms = 0.0;
+    size_t refill_kept = 0, incremental_kept = 0;
+    const size_t cached_before = list[1].planner->numCachedSegments();
+    {
+      PrmcePlanner refill(**arm, planner.roadmap(), online), incremental(**arm, planner.roadmap(), online);
+      // The same cache content in both: the default planner's moves again.
+      for (PrmcePlanner* p : {&refill, &incremental}) {
+        p->addObstaclePoints(scene);
+        for (const auto& [a, b] : moves) p->plan(a, b);
+      }
+      const std::vector<Eigen::Vector3d>* updates[] = {&changed_scene, &scene};
+      for (const std::vector<Eigen::Vector3d>* pts : updates) {
+        double cpu0 = threadCpuMs();
+        refill.clearOccupancy();
+        refill.addObstaclePoints(*pts);
+        refill.occupancy().countInRange(0, 0, 0, 0, 0, 0);  // the summed-volume table the next query would build
+        refill_ms += threadCpuMs() - cpu0;
+        cpu0 = threadCpuMs();
+        incremental.setObstaclePoints(*pts);
+        incremental.occupancy().countInRange(0, 0, 0, 0, 0, 0);
+        incremental_ms += threadCpuMs() - cpu0;
+        if (refill.occupancy().occupiedCells() != incremental.occupancy().occupiedCells() ||
+            refill.numBlockedEdges() != incremental.numBlockedEdges()) {
+          std::cerr << "compare: setObstaclePoints gives another occupancy than clear + refill\n";
+          ++collisions;  // a wrong occupancy: fails the benchmark like a collision
+        }
+      }
+      refill_kept = refill.numCachedSegments();
+      incremental_kept = incremental.numCachedSegments();
+      std::cerr << "compare: occupancy update (scene -> changed -> scene, " << cached_before
+                << " cached segments): clear + refill " << refill_ms << " ms, " << refill_kept
+                << " kept; setObstaclePoints " << incremental_ms << " ms, " << incremental_kept << " kept\n";
+    }
+    compare_json << "{\"update_clear_refill_ms\": " << refill_ms << ", \"update_incremental_ms\": " << incremental_ms
+                 << ", \"cached_segments_before_updates\": " << cached_before
+                 << ", \"kept_after_clear_refill\": " << refill_kept
+                 << ", \"kept_after_incremental\": " << incremental_kept << ", ";
+    for (size_t v = 0; v < kEntries; ++v) {
       const Stats cs = stats(list[v].cpu);
       std::cerr << "compare " << list[v].name << ": cpu median " << cs.median << " p95 " << cs.p95 << " mean "
                 << cs.mean << " ms, edge checks mean " << stats(list[v].checks).mean << ", cached mean "
-                << stats(list[v].cached).mean << "\n";
+                << stats(list[v].cached).mean << ", successes " << list[v].successes << ", tool mean "
+                << stats(list[v].tool).mean << " m, motion mean " << stats(list[v].motion).mean << " s, waypoints mean "
+                << stats(list[v].waypoints).mean << "\n";
       compare_json << (v ? ", " : "") << "\"" << list[v].name << "\": {\"total_cpu_ms\": " << json(cs)
                    << ", \"edge_checks\": " << json(stats(list[v].checks))
-                   << ", \"cached_checks\": " << json(stats(list[v].cached)) << "}";
+                   << ", \"cached_checks\": " << json(stats(list[v].cached)) << ", \"successes\": " << list[v].successes
+                   << ", \"tool_m\": " << json(stats(list[v].tool)) << ", \"motion_s\": " << json(stats(list[v].motion))
+                   << ", \"waypoints\": " << json(stats(list[v].waypoints)) << "}";
     }
-    compare_json << ", \"path_mismatches_new_self_test\": " << compare_mismatches
-                 << ", \"moves_differing_with_cache\": " << cache_differences
-                 << ", \"validator_collisions_of_those\": " << compare_collisions << "}";
-    std::cerr << "compare: " << compare_mismatches << " moves differ with the new self test, " << cache_differences
-              << " with the cache (" << compare_collisions << " validator collisions)\n";
+    compare_json << ", \"path_mismatches\": " << compare_mismatches
+                 << ", \"validator_collisions\": " << compare_collisions << "}";
+    std::cerr << "compare: " << compare_mismatches << " moves differ from the baseline (" << compare_collisions
+              << " validator collisions)\n";
     collisions += compare_collisions;
   }
 
@@ -738,5 +760,5 @@ int main(int argc, char** argv) {
       << "  \"peer_queries\": " << peer_moves.size() << ", \"peer_time_limit_s\": " << peer_time_s << "\n}\n";
   std::cout << out.str();
   if (!json_file.empty()) std::ofstream(json_file) << out.str();
-  return collisions == 0 && self_verdict_mismatches == 0 && compare_mismatches == 0 ? 0 : 3;
+  return collisions == 0 && self_verdict_mismatches == 0 ? 0 : 3;
 }

@@ -455,5 +455,132 @@ TEST_F(PlannerTest, SegmentCacheGivesTheUncachedDirectVerdictsUnderChangingOccup
   EXPECT_GT(roadmap_paths, 10u);
 }
 
+TEST_F(PlannerTest, IncrementalOccupancyUpdatesGiveTheClearAndRefillVerdicts) {
+  // The job's way of updating before: clear everything, then every point again; now setObstaclePoints, which
+  // frees the cells no point falls in any more and marks the new ones. Three planners see the same point sets
+  // (blobs added, cells freed, points replaced as the scan fusion does) and the same chained moves: `refill`
+  // (segment cache, clear + refill), `incremental` (segment cache, setObstaclePoints) and `fresh` (no cache,
+  // clear + refill). The grids and blocked edges must be identical, the direct verdict the same on every query,
+  // and every incremental path valid for the points of that moment; the incremental planner keeps more cached
+  // verdicts across the updates.
+  PlannerOnlineConfig off;
+  off.segment_cache_entries = 0;
+  PrmcePlanner refill(*arm_, *roadmap_), incremental(*arm_, *roadmap_), fresh(*arm_, *roadmap_, off);
+  std::mt19937 rng(33);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  const GridGeometry g(roadmap_->config.grid);
+  PathValidator validator(*arm_);
+  auto nearArm = [&] {
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+    std::vector<Eigen::Vector3d> pts;
+    for (const Eigen::Vector3d& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.1), 0.06, rng, 200)) {
+      uint32_t c;
+      if (g.cellOf(p.x(), p.y(), p.z(), c)) pts.push_back(p);
+    }
+    return pts;
+  };
+  std::vector<Eigen::Vector3d> points;
+  size_t queries = 0, direct = 0, kept_incremental = 0, kept_refill = 0, freed_updates = 0;
+  JointVector at = roadmap_->nodes[node(rng)];
+  for (int step = 0; step < 40; ++step) {
+    const int op = step % 4;
+    if (op == 0 || op == 1) {  // the occupancy only grows (a new view)
+      const auto pts = nearArm();
+      points.insert(points.end(), pts.begin(), pts.end());
+    } else {  // some points go (explained by a scan), others come (op 2) or not (op 3)
+      std::vector<char> dropped(g.numCells(), 0);
+      for (const Eigen::Vector3d& p : points) {
+        uint32_t c = 0;
+        ASSERT_TRUE(g.cellOf(p.x(), p.y(), p.z(), c));
+        if (rng() % 3 == 0) dropped[c] = 1;
+      }
+      std::vector<Eigen::Vector3d> kept;
+      for (const Eigen::Vector3d& p : points) {
+        uint32_t c = 0;
+        g.cellOf(p.x(), p.y(), p.z(), c);
+        if (!dropped[c]) kept.push_back(p);
+      }
+      if (op == 2) {
+        const auto pts = nearArm();
+        kept.insert(kept.end(), pts.begin(), pts.end());
+      }
+      freed_updates += kept.size() < points.size();
+      points = kept;
+    }
+    const size_t before_incremental = incremental.numCachedSegments(), before_refill = refill.numCachedSegments();
+    incremental.setObstaclePoints(points);
+    for (PrmcePlanner* p : {&refill, &fresh}) {
+      p->clearOccupancy();
+      p->addObstaclePoints(points);
+    }
+    kept_incremental += std::min(before_incremental, incremental.numCachedSegments());
+    kept_refill += std::min(before_refill, refill.numCachedSegments());
+    ASSERT_EQ(incremental.occupancy().occupiedCells(), fresh.occupancy().occupiedCells()) << "step " << step;
+    ASSERT_EQ(incremental.numBlockedEdges(), fresh.numBlockedEdges()) << "step " << step;
+    for (size_t e = 0; e < roadmap_->edges.size(); ++e) {
+      ASSERT_EQ(incremental.edgeBlocked(e), fresh.edgeBlocked(e)) << "step " << step << " edge " << e;
+    }
+    const ObstaclePoints index(points);
+    for (int q = 0; q < 8; ++q) {
+      const JointVector goal = roadmap_->nodes[node(rng)];
+      const PlanResult a = incremental.plan(at, goal), b = refill.plan(at, goal), c = fresh.plan(at, goal);
+      ++queries;
+      EXPECT_EQ(a.direct, c.direct) << "step " << step << " query " << q;
+      EXPECT_EQ(b.direct, c.direct) << "step " << step << " query " << q;
+      if (c.status == PlanStatus::kStartInCollision || c.status == PlanStatus::kGoalInCollision) {
+        EXPECT_EQ(a.status, c.status);
+      }
+      if (a.ok()) {
+        direct += a.direct;
+        EXPECT_TRUE(validator.validate(a.path, index).ok()) << "step " << step << " query " << q;
+        at = goal;
+      }
+    }
+  }
+  EXPECT_GT(freed_updates, 10u);
+  EXPECT_GT(direct, 10u);
+  EXPECT_GT(kept_incremental, kept_refill);  // what the incremental update is for
+}
+
+TEST_F(PlannerTest, CsrSearchAndEarlyExitGiveThePreviousPlannersPaths) {
+  // The A* over CSR arrays (no per-run set-up) against boost::astar_search on the filtered graph, and the edge test
+  // with the early exit against the previous order: the same verdicts and searches, so the same statuses and
+  // paths on every query (among obstacles, so that many queries are roadmap queries with refused connections).
+  PlannerOnlineConfig previous;
+  previous.csr_search = false;
+  previous.edge_test_early_exit = false;
+  std::mt19937 rng(44);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  const GridGeometry g(roadmap_->config.grid);
+  size_t roadmap_paths = 0, failures = 0;
+  for (int scene = 0; scene < 4; ++scene) {
+    PrmcePlanner now(*arm_, *roadmap_), before(*arm_, *roadmap_, previous);
+    std::vector<Eigen::Vector3d> obstacles;
+    for (int b = 0; b < 6; ++b) {
+      std::vector<Obb> boxes;
+      arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+      for (const Eigen::Vector3d& p : blob(boxes.back().center + Eigen::Vector3d(0.0, 0.0, 0.12), 0.08, rng, 300)) {
+        uint32_t c;
+        if (g.cellOf(p.x(), p.y(), p.z(), c)) obstacles.push_back(p);
+      }
+    }
+    now.setObstaclePoints(obstacles);
+    before.addObstaclePoints(obstacles);
+    JointVector at = roadmap_->nodes[node(rng)];
+    for (int q = 0; q < 30; ++q) {
+      const JointVector goal = roadmap_->nodes[node(rng)];
+      const PlanResult a = now.plan(at, goal), b = before.plan(at, goal);
+      ASSERT_EQ(a.status, b.status) << "scene " << scene << " query " << q;
+      ASSERT_EQ(a.path, b.path) << "scene " << scene << " query " << q;
+      EXPECT_EQ(a.edge_checks, b.edge_checks);
+      roadmap_paths += a.ok() && !a.direct;
+      failures += !a.ok();
+      if (a.ok()) at = goal;
+    }
+  }
+  EXPECT_GT(roadmap_paths, 20u);
+}
+
 }  // namespace
 }  // namespace leaf_probe

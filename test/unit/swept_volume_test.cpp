@@ -163,11 +163,13 @@ TEST(EdgeChecker, AgreesWithSweptVolumeForSingleOccupiedCells) {
 
 TEST(EdgeChecker, HierarchicalTestGivesTheVerdictOfTestingEverySample) {
   // Clustered obstacles (a few blobs of cells) and long edges: spans far from the blobs are cleared at once, spans
-  // near them are halved down to single samples; the verdict must equal the flat per-sample test.
+  // near them are halved down to single samples; the verdict must equal the flat per-sample test, with the early
+  // exit at span middles (default) and without it (the previous order).
   testing_arm::TestArm arm;
   GridGeometry g(workspaceGrid());
   SweptVolumeConfig config;
-  EdgeChecker checker(arm, config);
+  EdgeChecker checker(arm, config), previous(arm, config);
+  previous.setEarlyExit(false);
   std::vector<Obb> boxes;
   std::mt19937 rng(31);
   OccupancyGrid occ(g);
@@ -199,6 +201,7 @@ TEST(EdgeChecker, HierarchicalTestGivesTheVerdictOfTestingEverySample) {
         const auto hierarchical = checker.checkEdge(a, b, occ, boxes, guard);
         const auto flat = checker.checkEdgeEverySample(a, b, occ, boxes, guard);
         EXPECT_EQ(hierarchical, flat) << "scene " << scene << " edge " << trial << " guard " << guard;
+        EXPECT_EQ(previous.checkEdge(a, b, occ, boxes, guard), flat) << "scene " << scene << " edge " << trial;
         occupied += flat == EdgeChecker::Verdict::kOccupied;
         free += flat == EdgeChecker::Verdict::kFree;
       }

@@ -28,7 +28,7 @@ struct PlannerOnlineConfig {
   /// Extension beyond the paper, after its shortcut rule: passes of corner cutting (each interior waypoint w is
   /// replaced by points a quarter/half way towards its neighbours when the straight cut between them is free).
   /// 0 = exactly the paper's smoothing.
-  int corner_cutting_passes = 2;
+  int corner_cutting_passes = 1;
   /// Extension: a last shortcut pass over the whole path (retreat waypoints included) that joins each waypoint to
   /// the farthest later one with a free straight segment, so the arm stops at fewer waypoints (the driver executes
   /// waypoint to waypoint, from rest to rest). Off = the paper's and the corner cutting's result as is.
@@ -43,6 +43,16 @@ struct PlannerOnlineConfig {
   /// (EdgeChecker::regionOfEdge) becomes occupied, an occupied one until cells are cleared, a self-collision for
   /// ever. At most this many (the cache is emptied when full); 0 = off (every segment is checked each time).
   int segment_cache_entries = 20000;
+  /// Reference switch for bench_planner --compare, not a planner.yaml key: false = the edge test's previous order
+  /// (EdgeChecker::setEarlyExit), same verdicts.
+  bool edge_test_early_exit = true;
+  /// Reference switch for bench_planner --compare, not a planner.yaml key: false = boost::astar_search on a
+  /// filtered adjacency_list (the previous search); true = the same A* over CSR arrays without per-run set-up.
+  bool csr_search = true;
+  /// With farthest_shortcut: the farthest-shortcut pass also runs after the paper's rule, before corner cutting,
+  /// so corners are cut on the fewest waypoints (fewer checks, shorter paths). false = only the last pass (the
+  /// previous order; reference for bench_planner --compare, not a planner.yaml key).
+  bool shortcut_before_cutting = true;
 };
 
 enum class PlanStatus {
@@ -90,6 +100,12 @@ class PrmcePlanner {
   void clearCells(const std::vector<uint32_t>& cells);
   /// Frees every cell and unblocks every edge.
   void clearOccupancy();
+  /// Sets the occupancy to exactly the cells of `points` (the same grid, blocked edges and verdicts as
+  /// clearOccupancy() + addObstaclePoints(points)), changing only the cells that differ: cells no point falls in
+  /// any more are freed first, then the new ones are marked, so the segment cache keeps every verdict whose cells
+  /// did not change (a clear + refill keeps only those whose regions hold no occupied cell). The stats count the
+  /// points as addObstaclePoints does; `newly_occupied` counts the cells that were free before this call.
+  PointInsertStats setObstaclePoints(const std::vector<Eigen::Vector3d>& points);
 
   PlanResult plan(const JointVector& start, const JointVector& goal);
 
@@ -132,6 +148,7 @@ class PrmcePlanner {
   std::unique_ptr<Graph> graph_;
   std::vector<Obb> scratch_;
   std::vector<uint32_t> changed_;
+  std::vector<uint8_t> wanted_;  ///< setObstaclePoints: per cell, 1 when some new point falls in it
   // Segment cache (config segment_cache_entries). A segment is keyed by its two ends in a canonical order (the edge
   // test is symmetric); a move's goal is the next move's start, so its connections are asked for again, and the
   // smoothing passes and retreat sub-queries ask for segments already checked.

@@ -89,8 +89,12 @@ class EdgeChecker {
   /// chamber parts.
   /// `max_sample_motion_m` > 0 overrides the configured guard (finer steps grow the boxes less: a refinement
   /// that stays conservative).
+  /// The middle sample of every span not cleared is tested at once at its per-sample growth, so an edge through an
+  /// obstacle ends at the first such sample found occupied (same verdict as without; setEarlyExit(false) = the
+  /// previous order, which reached single samples only at the deepest level: reference for bench_planner).
   Verdict checkEdge(const JointVector& a, const JointVector& b, const OccupancyGrid& grid, std::vector<Obb>& scratch,
                     double max_sample_motion_m = 0.0) const;
+  void setEarlyExit(bool on) { early_exit_ = on; }
   /// The same verdict from testing every guard sample in coarse-to-fine order, without the hierarchy over spans of
   /// samples that checkEdge() uses (reference for tests and the benchmark).
   Verdict checkEdgeEverySample(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
@@ -109,6 +113,7 @@ class EdgeChecker {
   const ArmModel* arm_;
   SweptVolumeConfig config_;
   MotionBound bound_;
+  bool early_exit_ = true;
 };
 
 /// Sample parameters 0..M in coarse-to-fine order (0, M, M/2, M/4, 3M/4, ...), so collisions show up early.

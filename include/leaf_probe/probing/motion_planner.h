@@ -25,6 +25,10 @@ class MotionPlanner {
   virtual Status clearOccupancy() = 0;
   /// Adds obstacle points (base_link) to the occupancy; failures as clearOccupancy().
   virtual Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) = 0;
+  /// Sets the occupancy to exactly these points: the occupancy of clearOccupancy() + addObstaclePoints(points),
+  /// reached by changing only the cells that differ (PrmcePlanner::setObstaclePoints), so the planner's segment
+  /// cache keeps the verdicts of unchanged regions. Failures as clearOccupancy().
+  virtual Result<PointInsertStats> setObstaclePoints(const std::vector<Eigen::Vector3d>& points) = 0;
   /// Plans from start to goal against the occupancy set so far. Failures (including an unreachable planner) are a
   /// PlanResult whose status and message say why.
   virtual PlanResult plan(const JointVector& start, const JointVector& goal) = 0;
@@ -41,6 +45,9 @@ class InProcessMotionPlanner : public MotionPlanner {
   }
   Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
     return planner_.addObstaclePoints(points);
+  }
+  Result<PointInsertStats> setObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
+    return planner_.setObstaclePoints(points);
   }
   PlanResult plan(const JointVector& start, const JointVector& goal) override { return planner_.plan(start, goal); }
 

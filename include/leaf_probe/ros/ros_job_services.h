@@ -51,6 +51,8 @@ class RosMotionPlanner : public MotionPlanner {
 
   Status clearOccupancy() override;
   Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) override;
+  /// One add_obstacle_points call with clear_first (the node changes only the cells that differ).
+  Result<PointInsertStats> setObstaclePoints(const std::vector<Eigen::Vector3d>& points) override;
   PlanResult plan(const JointVector& start, const JointVector& goal) override;
 
   const ServiceCallTimes& planTimes() const { return plan_times_; }
