@@ -197,6 +197,9 @@ class VanishingPlanner : public MotionPlanner {
   Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
     return local_.addObstaclePoints(points);
   }
+  Result<PointInsertStats> setObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
+    return local_.setObstaclePoints(points);
+  }
   PlanResult plan(const JointVector& start, const JointVector& goal) override {
     if (!gone_) return local_.plan(start, goal);
     ++refused;
