@@ -49,9 +49,15 @@ job:
     box_quantile: 0.995                # boxes span this central fraction of their cluster per axis
     separation_gap_m: 0.03             # cross-check of num_plants: groups this far apart from above are plants
     seed: 1
+    top_view: true                     # k-means on (x, y): a plant is a column seen from above; false = the
+                                       # paper's XYZ (cuts a tall plant or pot next to short ones into top/bottom)
 
   scanning:
-    canopy_range_m: 0.25           # profilometer range to the plant box top (valid 0.155..0.445 m)
+    canopy_range_m: 0.25           # profilometer range to the canopy top under each pass (the highest map points
+                                   # under the strip its line covers; valid 0.155..0.445 m)
+    max_canopy_range_m: 0.37       # a blocked sweep (arm or sensing unit would touch the map, no IK, no path) is
+                                   # raised up to this range; higher, the canopy leaves the useful depth: an error
+    raise_step_m: 0.03             # ... in steps of this
     speed_mps: 0.1                 # paper: 0.1 m/s at 2000 Hz
     accel_mps2: 0.5
     margin_m: 0.03                 # sweeps start and end this far beyond the plant box

@@ -32,6 +32,7 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
   }
   const int n = static_cast<int>(cropped.size() / 3);
   const cv::Mat samples(n, 3, CV_32F, cropped.data());
+  const int dims = config.top_view ? 2 : 3;  // clustered coordinates: x, y (top view) or x, y, z
   if (n < num_plants * config.min_points_per_plant) {
     return Error{"only " + std::to_string(n) + " points inside the plant crop box (" + std::to_string(non_finite) +
                  " non-finite points skipped); need at least " +
@@ -53,6 +54,7 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
     subsample.create(target, 3, CV_32F);
     for (int r = 0; r < target; ++r) samples.row(chosen[r]).copyTo(subsample.row(r));
   }
+  subsample = subsample.colRange(0, dims).clone();
   cv::Mat sub_labels, centres;
   cv::theRNG().state = config.seed;
   cv::kmeans(subsample, num_plants, sub_labels,
@@ -68,7 +70,8 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
     float best_d2 = std::numeric_limits<float>::infinity();
     for (int c = 0; c < num_plants; ++c) {
       const float* q = centres.ptr<float>(c);
-      const float d2 = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+      float d2 = 0.0f;
+      for (int a = 0; a < dims; ++a) d2 += (p[a] - q[a]) * (p[a] - q[a]);
       if (d2 < best_d2) {
         best_d2 = d2;
         best = c;

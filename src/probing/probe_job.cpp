@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <unordered_set>
 
@@ -25,6 +26,9 @@ constexpr int kScanRotations = 2;  // the line may run either way along y
 constexpr double kSweepCheckStepM = 0.005;
 constexpr int kMaxStartsToPlan = 8;            // sweep starts (IK branches) tried with the planner before giving up
 constexpr double kMaxSweepJointStepRad = 0.2;  // larger jumps between samples mean an IK branch switch
+// A sweep keeps the arm's boxes this far apart (and from the walls): the arm follows the line within encoder and
+// controller error, and a sweep ending a hair inside self-collision leaves the planner no start to plan from.
+constexpr double kSweepSelfClearanceM = 0.01;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
@@ -95,9 +99,15 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   plants.read("max_kmeans_points", c.plants.max_kmeans_points, 100, 10000000);
   plants.read("box_quantile", c.plants.box_quantile, 0.5, 1.0);
   plants.read("separation_gap_m", c.plants.separation_gap_m, 0.002, 0.5);
+  plants.read("top_view", c.plants.top_view);
 
   YamlReader scan = r.child("scanning");
   scan.read("canopy_range_m", c.scan_canopy_range_m, 0.155, 0.445);
+  scan.read("max_canopy_range_m", c.scan_max_canopy_range_m, 0.155, 0.445);
+  scan.read("raise_step_m", c.scan_raise_step_m, 0.005, 0.2);
+  if (c.scan_max_canopy_range_m < c.scan_canopy_range_m) {
+    scan.fail("max_canopy_range_m", "must be at least canopy_range_m (" + std::to_string(c.scan_canopy_range_m) + ")");
+  }
   scan.read("speed_mps", c.scan_speed_mps, 0.001, 1.0);
   scan.read("accel_mps2", c.scan_accel_mps2, 0.01, 10.0);
   scan.read("margin_m", c.scan_margin_m, 0.0, 0.5);
@@ -222,10 +232,12 @@ std::string ProbeJob::describeCollision(const JointVector& q) const {
   std::vector<Obb> boxes;
   arm_.boxesInBase(q, boxes);
   for (size_t b = 0; b < boxes.size(); ++b) {
+    boxes[b].half_extents_m.array() += config_.clearance_m;  // as isValid tests
     for (const Eigen::Vector3d& p : obstacles_) {
       if (boxes[b].contains(p)) {
-        return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " touches the point (" + fmt(p.x()) +
-               ", " + fmt(p.y()) + ", " + fmt(p.z()) + ")";
+        return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " comes within " +
+               fmt(config_.clearance_m * 1e3, 0) + " mm of the map point (" + fmt(p.x()) + ", " + fmt(p.y()) + ", " +
+               fmt(p.z()) + ")";
       }
     }
   }
@@ -353,7 +365,20 @@ std::optional<JointVector> ProbeJob::nearestValidSolution(const std::vector<Isom
   return best;
 }
 
-Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const {
+Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction,
+                                bool* geometric, std::vector<JointVector>* path) const {
+  if (geometric) *geometric = false;
+  if (path) path->assign(1, q_start);
+  std::vector<Obb> boxes;
+  const auto near_self = [&](const JointVector& q) {
+    arm_.boxesInBase(q, boxes);
+    for (Obb& box : boxes) box.half_extents_m.array() += 0.5 * kSweepSelfClearanceM;
+    return arm_.inSelfCollision(boxes);
+  };
+  if (near_self(q_start)) {
+    if (geometric) *geometric = true;
+    return Error{"the sweep start is within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
+  }
   const Isometry T_start = kinematics_.forward(q_start);
   const int samples = std::max(2, static_cast<int>(std::ceil(length_m / kSweepCheckStepM)));
   JointVector q_previous = q_start;
@@ -367,8 +392,15 @@ Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, con
       return Error{"sweep line passes a singularity " + fmt(length_m * i / samples, 2) + " m along"};
     }
     if (!isValid(q)) {
+      if (geometric) *geometric = true;
       return Error{"sweep line collides " + fmt(length_m * i / samples, 2) + " m along: " + describeCollision(q)};
     }
+    if (near_self(q)) {
+      if (geometric) *geometric = true;
+      return Error{"sweep line comes within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision " +
+                   fmt(length_m * i / samples, 2) + " m along"};
+    }
+    if (path) path->push_back(q);
     q_previous = q;
   }
   return Status::Ok();
@@ -414,7 +446,19 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
   return Status::Ok();
 }
 
-std::vector<ProbeJob::SweepPass> ProbeJob::sweepPasses(const PlantBox& box, int sweep_axis) const {
+double ProbeJob::canopyTopUnder(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double fallback) const {
+  std::vector<double> z;
+  for (const Eigen::Vector3d& p : obstacles_) {
+    if (p.x() >= lo.x() && p.x() <= hi.x() && p.y() >= lo.y() && p.y() <= hi.y()) z.push_back(p.z());
+  }
+  if (z.empty()) return fallback;
+  // As the plant boxes: a few stray points (flying pixels the filter missed) do not lift the scanner.
+  const size_t k = static_cast<size_t>(std::clamp(config_.plants.box_quantile, 0.0, 1.0) * (z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + k, z.end());
+  return z[k];
+}
+
+std::vector<ProbeJob::SweepPass> ProbeJob::sweepPasses(const PlantBox& box, int sweep_axis, double raise_m) const {
   // The scanner looks down; its line (x axis) runs across the sweep direction, one pass per line width.
   const int line_axis = 1 - sweep_axis;
   const double width = box.max_m[line_axis] - box.min_m[line_axis];
@@ -428,7 +472,15 @@ std::vector<ProbeJob::SweepPass> ProbeJob::sweepPasses(const PlantBox& box, int 
     Eigen::Vector3d origin;
     origin[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
     origin[line_axis] = box.min_m[line_axis] + width * (pass + 0.5) / passes;
-    origin.z() = box.max_m.z() + config_.scan_canopy_range_m;
+    // The height follows what lies under this pass's line (the map, every plant's points): the canopy top of the
+    // strip the line covers, not the mock-up's pot height or the box top of a plant whose other side is taller.
+    Eigen::Vector2d lo, hi;
+    lo[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
+    hi[sweep_axis] = box.max_m[sweep_axis] + config_.scan_margin_m;
+    lo[line_axis] = origin[line_axis] - 0.5 * config_.scan_line_coverage_m;
+    hi[line_axis] = origin[line_axis] + 0.5 * config_.scan_line_coverage_m;
+    p.canopy_top_m = canopyTopUnder(lo, hi, box.max_m.z());
+    origin.z() = p.canopy_top_m + config_.scan_canopy_range_m + raise_m;
     p.T_base_scanner.translation() = origin;
     p.motion.direction_base = Eigen::Vector3d::Unit(sweep_axis);
     p.motion.length_m = (box.max_m[sweep_axis] - box.min_m[sweep_axis]) + 2.0 * config_.scan_margin_m;
@@ -458,22 +510,48 @@ std::vector<JointVector> ProbeJob::sweepStarts(const SweepPass& pass) const {
 
 Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
   // Any IK branch of the start will do as long as the whole straight sweep from it is collision-free and the
-  // planner reaches it: try them nearest to the current joints first.
+  // planner reaches it: try them nearest to the current joints first. A collision is the same for every 2 pi
+  // variant of a configuration (up to 64 per analytic solution), so it is tested once per geometric posture.
   const std::vector<JointVector> starts = sweepStarts(pass);
+  const auto wrapped = [](const JointVector& q) {
+    JointVector w = q;
+    for (int j = 0; j < kNumJoints; ++j) w[j] = std::remainder(q[j], 2.0 * M_PI);
+    return w;
+  };
+  std::vector<JointVector> colliding;  // wrapped postures whose start or sweep collides
+  const auto known_colliding = [&](const JointVector& w) {
+    for (const JointVector& c : colliding) {
+      JointVector d = w - c;
+      for (int j = 0; j < kNumJoints; ++j) d[j] = std::remainder(d[j], 2.0 * M_PI);
+      if (d.cwiseAbs().maxCoeff() < 1e-6) return true;
+    }
+    return false;
+  };
   std::string error = "no IK solution";
   int planned = 0;
+  bool lifted = false;
   for (const JointVector& candidate : starts) {
     if (planned >= kMaxStartsToPlan) break;
+    const JointVector w = wrapped(candidate);
+    if (known_colliding(w)) continue;
     if (!isValid(candidate)) {
       error = "start pose collides: " + describeCollision(candidate);
+      colliding.push_back(w);
       continue;
     }
-    if (auto checked = checkSweepLine(candidate, pass.motion.length_m, pass.motion.direction_base); !checked) {
+    bool geometric = false;
+    if (auto checked = checkSweepLine(candidate, pass.motion.length_m, pass.motion.direction_base, &geometric);
+        !checked) {
       error = checked.error();
+      if (geometric) colliding.push_back(w);
       continue;
     }
     ++planned;
-    const Move move = planMove(candidate);
+    Move move = planMove(candidate);
+    if (!move.ok() && move.plan.status == PlanStatus::kStartNotConnected && !lifted && liftTool()) {
+      lifted = true;  // once per pass: the arm ended the last sweep close to the canopy
+      move = planMove(candidate);
+    }
     if (!move.ok()) {
       error = "no path to the sweep start: " + move.error;
       continue;
@@ -486,42 +564,97 @@ Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
                ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
 }
 
+bool ProbeJob::liftTool() {
+  const JointVector q = hardware_.joints();
+  for (double h : {0.10, 0.20, 0.05}) {
+    std::vector<JointVector> path;
+    if (auto line = checkSweepLine(q, h, Eigen::Vector3d::UnitZ(), nullptr, &path); !line) {
+      say("scan: lifting the tool " + fmt(h, 2) + " m is not possible: " + line.error());
+      continue;
+    }
+    say("scan: the planner does not connect the arm's pose to its roadmap; lifting the tool " + fmt(h, 2) + " m");
+    if (auto status = execute(path, "lift the tool " + fmt(h, 2) + " m", PathKind::kDense); !status) return false;
+    return true;
+  }
+  return false;
+}
+
+Result<ProbeJob::SweepPass> ProbeJob::reachPass(const PlantBox& box, int sweep_axis, size_t index,
+                                                double first_raise_m) {
+  const double max_raise = config_.scan_max_canopy_range_m - config_.scan_canopy_range_m + 1e-9;
+  std::string first_error;
+  for (double raise = first_raise_m; raise <= max_raise; raise += config_.scan_raise_step_m) {
+    SweepPass pass = sweepPasses(box, sweep_axis, raise)[index];
+    auto q_start = moveToSweepStart(pass);
+    if (!q_start) {
+      if (first_error.empty()) first_error = q_start.error();
+      continue;
+    }
+    if (raise > first_raise_m) {
+      say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1) + " along " +
+          (sweep_axis == 0 ? "x" : "y") + ": scanner raised by " + fmt(raise - first_raise_m, 2) + " m to " +
+          fmt(pass.T_base_scanner.translation().z(), 3) + " (" + fmt(config_.scan_canopy_range_m + raise, 2) +
+          " m above the canopy top) because " + first_error);
+    }
+    pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
+    pass.motion.q_start = *q_start;
+    return pass;
+  }
+  const SweepPass lowest = sweepPasses(box, sweep_axis, first_raise_m)[index];
+  return Error{"along " + std::string(sweep_axis == 0 ? "x" : "y") + " with the scanner " +
+               fmt(config_.scan_canopy_range_m + first_raise_m, 2) + ".." + fmt(config_.scan_max_canopy_range_m, 2) +
+               " m above the canopy top at z " + fmt(lowest.canopy_top_m, 3) + " (job.scanning.canopy_range_m.." +
+               "max_canopy_range_m; the profilometer sees 0.155..0.445 m): " + first_error};
+}
+
 Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan) {
   const PlantBox& box = plant.box;
   CropBox crop;
   crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
-  // Sweep along base x (the paper's choice) or along base y, whichever the arm reaches from where it is.
-  std::string error;
-  for (int sweep_axis : {0, 1}) {
-    const std::vector<SweepPass> passes = sweepPasses(box, sweep_axis);
-    size_t done = 0;
-    for (size_t i = 0; i < passes.size(); ++i) {
-      SweepPass pass = passes[i];
-      auto q_start = moveToSweepStart(pass);
-      if (!q_start) {
-        error = q_start.error();
-        break;
-      }
-      pass.motion.T_base_flange_start = kinematics_.forward(*q_start);
-      pass.motion.q_start = *q_start;
-      auto swept = hardware_.sweep(pass.motion, crop);
-      if (!swept) return Error{"profilometer: " + swept.error()};
-      robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
-      ++done;
-      for (const auto& w : swept->warnings) {
-        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
-      }
-      plant.scan_lines += swept->lines;
-      for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  // Sweep along base x (the paper's choice) or along base y, whichever the arm reaches from where it is; each pass
+  // is raised while its sweep is blocked. The first pass chooses the direction: x, then y at the lowest height.
+  int axis = -1;
+  std::string errors;
+  std::optional<SweepPass> first;
+  for (int a : {0, 1}) {
+    auto reached = reachPass(box, a, 0, 0.0);
+    if (reached) {
+      axis = a;
+      first = *reached;
+      break;
     }
-    if (done == passes.size()) break;
-    if (done > 0) return Error{"pass " + std::to_string(done + 1) + " failed: " + error};
-    say("scan: plant " + std::to_string(box.id) + ": sweeping along " + (sweep_axis == 0 ? "x" : "y") +
-        " is not possible (" + error + ")" + (sweep_axis == 0 ? "; trying y" : ""));
+    errors += (errors.empty() ? "" : "; ") + reached.error();
+    say("scan: plant " + std::to_string(box.id) + ": sweeping " + reached.error() + (a == 0 ? "; trying y" : ""));
   }
-  if (scan.empty()) return Error{"no pass saw the plant" + (error.empty() ? "" : ": " + error)};
+  if (axis < 0) return Error{"no collision-free sweep: " + errors};
+  const size_t passes = sweepPasses(box, axis).size();
+  size_t done = 0;
+  for (size_t i = 0; i < passes; ++i) {
+    std::optional<SweepPass> pass = first;
+    if (i > 0) {
+      auto reached = reachPass(box, axis, i, 0.0);
+      if (!reached) {
+        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + "/" +
+            std::to_string(passes) + ": warning: skipped, no collision-free sweep " + reached.error());
+        continue;
+      }
+      pass = *reached;
+    }
+    auto swept = hardware_.sweep(pass->motion, crop);
+    if (!swept) return Error{"profilometer: " + swept.error()};
+    robot_motion_s_ += trapezoidTime(pass->motion.length_m, pass->motion.speed_mps, pass->motion.accel_mps2);
+    ++done;
+    for (const auto& w : swept->warnings) {
+      say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
+    }
+    plant.scan_lines += swept->lines;
+    for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  }
+  if (scan.empty()) {
+    return Error{"no pass saw the plant (" + std::to_string(done) + " of " + std::to_string(passes) + " swept)"};
+  }
   auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
   if (!regular) return Error{"voxel grid: " + regular.error()};
   scan = **regular;

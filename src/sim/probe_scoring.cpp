@@ -12,9 +12,12 @@ void scoreAgainstGroundTruth(ProbeAttempt& attempt, const Isometry& T_base_flang
     return;
   }
   // A probe sees its footprint, not one facet of the simulated leaf sheet.
-  const Eigen::Vector3d leaf_normal = truth.footprintNormal(leaf.point, leaf.normal, leaf.label, kFootprintRadiusM);
+  Eigen::Vector3d leaf_normal = truth.footprintNormal(leaf.point, leaf.normal, leaf.label, kFootprintRadiusM);
   const Eigen::Vector3d tip = T_base_flange * tip_in_flange_m;
+  // A leaf sheet has two faces and the mesh's winding says nothing about which one is up (a twisted maize leaf
+  // turns its underside to the sky): score against the face the probe points at.
   const Eigen::Vector3d axis = T_base_flange.linear().col(2);
+  if (axis.dot(leaf_normal) > 0.0) leaf_normal = -leaf_normal;
   // Distance from the tip along the probe axis to the true leaf plane at the target.
   const double cos_axis_normal = -axis.dot(leaf_normal);
   const double along_axis_m = (tip - leaf.point).dot(leaf_normal) / std::max(cos_axis_normal, 1e-9);

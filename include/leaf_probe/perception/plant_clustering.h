@@ -1,6 +1,7 @@
 // Plant separation (paper, "Individual plant extraction and scanning"): crop the chamber cloud to the plant
-// volume by XYZ thresholds, split it into the user-given number of plants by k-means++ on XYZ (OpenCV), and
-// take one axis-aligned box per cluster; its top face is the profilometer's scan region.
+// volume by XYZ thresholds, split it into the user-given number of plants by k-means++ (OpenCV) on the points'
+// top-view coordinates (x, y; the paper clusters on XYZ, `top_view: false`), and take one axis-aligned box per
+// cluster; its top face is the profilometer's scan region.
 #pragma once
 
 #include <vector>
@@ -24,6 +25,10 @@ struct PlantClusteringConfig {
   /// Each box spans this central fraction of its cluster per axis, so stray points (sensor noise, a wall
   /// pixel inside the crop box) do not stretch it.
   double box_quantile = 0.995;
+  /// k-means on (x, y) only: plants stand side by side in a chamber, so a plant is a column seen from above. On
+  /// XYZ (the paper's, false) a tall plant or a tall pot next to short ones is cut into a top and a bottom cluster
+  /// (measured: the shipped maize scene and pots of other heights), and a bottom box has a neighbour's leaves above it.
+  bool top_view = true;
   unsigned seed = 1;  ///< k-means++ seeding is random: a fixed seed makes runs repeatable
   /// Cross-check of the user's plant count: groups of points seen from above that are at least this far apart
   /// count as separate plants (countSeparatePlants).

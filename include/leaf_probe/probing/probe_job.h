@@ -61,7 +61,12 @@ struct ProbeJobConfig {
   PlantClusteringConfig plants;
 
   // Scanning (paper: 0.1 m/s sweeps at 2000 Hz from above).
-  double scan_canopy_range_m = 0.25;  ///< profilometer range to the top of the plant box
+  double scan_canopy_range_m = 0.25;  ///< profilometer range to the canopy top under a pass (map points)
+  /// A pass whose sweep is blocked (the arm or the sensing unit would touch the map, or no IK / path) is raised in
+  /// steps of scan_raise_step_m up to this range to the canopy top; above it the top would leave the scanner's
+  /// useful depth (profilometer 0.155..0.445 m), so the plant is reported as not sweepable.
+  double scan_max_canopy_range_m = 0.37;
+  double scan_raise_step_m = 0.03;
   double scan_speed_mps = 0.1;
   double scan_accel_mps2 = 0.5;
   double scan_margin_m = 0.03;         ///< sweeps start and end this far beyond the plant box
@@ -218,16 +223,29 @@ class ProbeJob {
   struct SweepPass {
     Isometry T_base_scanner = Isometry::Identity();  ///< at the start of the line
     SweepMotion motion;                              ///< T_base_flange_start is set once the start is reached
+    double canopy_top_m = 0.0;                       ///< highest map point under the strip the pass covers
   };
-  /// Passes covering the plant box top, sweeping along base axis `sweep_axis` (0 = x, 1 = y).
-  std::vector<SweepPass> sweepPasses(const PlantBox& box, int sweep_axis) const;
+  /// Passes covering the plant box top, sweeping along base axis `sweep_axis` (0 = x, 1 = y), each with the
+  /// scanner `raise_m` above its nominal height (scan_canopy_range_m above the canopy top under its strip).
+  std::vector<SweepPass> sweepPasses(const PlantBox& box, int sweep_axis, double raise_m = 0.0) const;
+  /// The box_quantile-th height of the map points whose (x, y) lies in [lo, hi], or `fallback` if there are none.
+  double canopyTopUnder(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double fallback) const;
+  /// Plans to and moves to the start of `pass`, raised step by step (up to scan_max_canopy_range_m) while its
+  /// sweep is blocked; the pass as reached, or the last reason.
+  Result<SweepPass> reachPass(const PlantBox& box, int sweep_axis, size_t index, double first_raise_m);
   /// IK solutions of a pass's start (either line direction), nearest to the current joints first.
   std::vector<JointVector> sweepStarts(const SweepPass& pass) const;
   /// Plans to and moves to a start from which the whole sweep is collision-free.
   Result<JointVector> moveToSweepStart(const SweepPass& pass);
   Status scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan);
   /// The straight sweep from q_start, sampled densely, stays on one IK branch and collision-free.
-  Status checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction) const;
+  /// `geometric` (optional) is set when the failure is a collision, the same for every 2 pi variant of q_start.
+  /// `path` (optional) receives the sampled configurations, q_start first.
+  Status checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction,
+                        bool* geometric = nullptr, std::vector<JointVector>* path = nullptr) const;
+  /// Lifts the tool straight up from where the arm is (the end of a sweep close to the canopy, from which the
+  /// planner may not connect to its roadmap), by the first of 0.10, 0.20, 0.05 m whose straight line is free.
+  bool liftTool();
   Status probeSegments(ProbeJobSummary& summary);
   /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
   /// one probing configuration per segment (targets without one are visited last, and reported).
