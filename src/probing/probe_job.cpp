@@ -26,9 +26,9 @@ constexpr int kScanRotations = 2;  // the line may run either way along y
 constexpr double kSweepCheckStepM = 0.005;
 constexpr int kMaxStartsToPlan = 8;            // sweep starts (IK branches) tried with the planner before giving up
 constexpr double kMaxSweepJointStepRad = 0.2;  // larger jumps between samples mean an IK branch switch
-// A sweep keeps the arm's boxes this far apart (and from the walls): the arm follows the line within encoder and
-// controller error, and a sweep ending a hair inside self-collision leaves the planner no start to plan from.
-constexpr double kSweepSelfClearanceM = 0.01;
+// A sweep starts and ends with the arm's boxes this far apart (and from the walls): the arm reaches the ends within
+// encoder and controller error, and a sweep ending a hair inside self-collision leaves the planner no start.
+constexpr double kSweepSelfClearanceM = 0.004;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
@@ -395,10 +395,9 @@ Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, con
       if (geometric) *geometric = true;
       return Error{"sweep line collides " + fmt(length_m * i / samples, 2) + " m along: " + describeCollision(q)};
     }
-    if (near_self(q)) {
+    if (i == samples && near_self(q)) {
       if (geometric) *geometric = true;
-      return Error{"sweep line comes within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision " +
-                   fmt(length_m * i / samples, 2) + " m along"};
+      return Error{"the sweep ends within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
     }
     if (path) path->push_back(q);
     q_previous = q;

@@ -49,6 +49,46 @@ TEST(PlantClustering, FindsTheFourPlantsOfTheMockupInOrder) {
   }
 }
 
+TEST(PlantClustering, ATallPlantBesideShortOnesIsOneColumnFromAbove) {
+  // Pots of other heights (test/data/scenes/pots_other_heights.yaml measured): a tall plant in a tall pot
+  // (z -0.50..+0.15) between two short ones (z -0.50..-0.25). On XYZ, k-means cuts the tall one into a top and a
+  // bottom cluster; seen from above each plant is one column.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), angle(0.0, 2 * M_PI);
+  const std::vector<Eigen::Vector3d> centres = {{0.85, -0.30, 0.0}, {0.85, 0.0, 0.0}, {0.85, 0.30, 0.0}};
+  const double tops[] = {-0.25, 0.15, -0.25};
+  std::vector<Eigen::Vector3f> cloud;
+  for (int p = 0; p < 3; ++p) {
+    std::uniform_real_distribution<double> height(-0.50, tops[p]);
+    const int n = p == 1 ? 6000 : 2000;  // the tall plant has more surface
+    for (int i = 0; i < n; ++i) {
+      const double r = 0.11 * std::sqrt(unit(rng)), a = angle(rng);
+      cloud.emplace_back(Eigen::Vector3d(centres[p].x() + r * std::cos(a), centres[p].y() + r * std::sin(a),
+                                         height(rng))
+                             .cast<float>());
+    }
+  }
+  PlantClusteringConfig config;
+  auto boxes = clusterPlants(cloud, 3, config);
+  ASSERT_TRUE(boxes.ok()) << boxes.error();
+  for (int p = 0; p < 3; ++p) {
+    const PlantBox& b = (*boxes)[p];
+    EXPECT_NEAR(b.centroid_m.y(), centres[p].y(), 0.01) << "plant " << p;
+    EXPECT_LT(b.max_m.y() - b.min_m.y(), 0.23) << "plant " << p << " holds a neighbour";
+    EXPECT_NEAR(b.max_m.z(), tops[p], 0.01) << "plant " << p;
+    EXPECT_NEAR(b.min_m.z(), -0.50, 0.01) << "plant " << p;
+  }
+  // The paper's XYZ clustering does not keep the tall plant whole (what the top view fixes).
+  config.top_view = false;
+  auto xyz = clusterPlants(cloud, 3, config);
+  ASSERT_TRUE(xyz.ok()) << xyz.error();
+  bool tall_plant_whole = false;
+  for (const PlantBox& b : *xyz) {
+    if (b.max_m.z() > 0.14 && b.min_m.z() < -0.49 && b.max_m.y() - b.min_m.y() < 0.23) tall_plant_whole = true;
+  }
+  EXPECT_FALSE(tall_plant_whole);
+}
+
 TEST(PlantClustering, StrayPointsDoNotStretchTheBoxes) {
   auto cloud = mockupCloud(4, 3000);
   // A few wall pixels inside the crop box, far behind plant 0: fewer than the 0.25 % per side the box ignores.
