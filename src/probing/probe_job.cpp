@@ -28,7 +28,7 @@ constexpr int kMaxStartsToPlan = 8;            // sweep starts (IK branches) tri
 constexpr double kMaxSweepJointStepRad = 0.2;  // larger jumps between samples mean an IK branch switch
 // A sweep starts and ends with the arm's boxes this far apart (and from the walls): the arm reaches the ends within
 // encoder and controller error, and a sweep ending a hair inside self-collision leaves the planner no start.
-constexpr double kSweepSelfClearanceM = 0.004;
+constexpr double kSweepSelfClearanceM = 0.002;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
@@ -612,45 +612,41 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
   crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
-  // Sweep along base x (the paper's choice) or along base y, whichever the arm reaches from where it is; each pass
-  // is raised while its sweep is blocked. The first pass chooses the direction: x, then y at the lowest height.
-  int axis = -1;
+  // Sweep along base x (the paper's choice) or, if the arm reaches no pass along x, along base y; each pass is raised
+  // while its sweep is blocked, and a pass that cannot be swept at all is skipped with a warning (its strip is
+  // missing from the scan) as long as another pass of the plant is swept.
   std::string errors;
-  std::optional<SweepPass> first;
-  for (int a : {0, 1}) {
-    auto reached = reachPass(box, a, 0, 0.0);
-    if (reached) {
-      axis = a;
-      first = *reached;
-      break;
-    }
-    errors += (errors.empty() ? "" : "; ") + reached.error();
-    say("scan: plant " + std::to_string(box.id) + ": sweeping " + reached.error() + (a == 0 ? "; trying y" : ""));
-  }
-  if (axis < 0) return Error{"no collision-free sweep: " + errors};
-  const size_t passes = sweepPasses(box, axis).size();
-  size_t done = 0;
-  for (size_t i = 0; i < passes; ++i) {
-    std::optional<SweepPass> pass = first;
-    if (i > 0) {
-      auto reached = reachPass(box, axis, i, 0.0);
-      if (!reached) {
-        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + "/" +
-            std::to_string(passes) + ": warning: skipped, no collision-free sweep " + reached.error());
+  size_t done = 0, passes = 0;
+  for (int axis : {0, 1}) {
+    passes = sweepPasses(box, axis).size();
+    std::vector<std::string> skipped;
+    for (size_t i = 0; i < passes; ++i) {
+      auto pass = reachPass(box, axis, i, 0.0);
+      if (!pass) {
+        skipped.push_back("pass " + std::to_string(i + 1) + "/" + std::to_string(passes) + " " + pass.error());
         continue;
       }
-      pass = *reached;
+      auto swept = hardware_.sweep(pass->motion, crop);
+      if (!swept) return Error{"profilometer: " + swept.error()};
+      robot_motion_s_ += trapezoidTime(pass->motion.length_m, pass->motion.speed_mps, pass->motion.accel_mps2);
+      ++done;
+      for (const auto& w : swept->warnings) {
+        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
+      }
+      plant.scan_lines += swept->lines;
+      for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
     }
-    auto swept = hardware_.sweep(pass->motion, crop);
-    if (!swept) return Error{"profilometer: " + swept.error()};
-    robot_motion_s_ += trapezoidTime(pass->motion.length_m, pass->motion.speed_mps, pass->motion.accel_mps2);
-    ++done;
-    for (const auto& w : swept->warnings) {
-      say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
+    if (done > 0) {
+      for (const std::string& s : skipped) {
+        say("scan: plant " + std::to_string(box.id) + ": warning: skipped " + s);
+      }
+      break;
     }
-    plant.scan_lines += swept->lines;
-    for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    for (const std::string& s : skipped) errors += (errors.empty() ? "" : "; ") + s;
+    say("scan: plant " + std::to_string(box.id) + ": no pass along " + (axis == 0 ? "x" : "y") + " can be swept" +
+        (axis == 0 ? "; trying y" : ""));
   }
+  if (done == 0) return Error{"no collision-free sweep: " + errors};
   if (scan.empty()) {
     return Error{"no pass saw the plant (" + std::to_string(done) + " of " + std::to_string(passes) + " swept)"};
   }
