@@ -375,7 +375,7 @@ Status ProbeJob::checkSweepLine(const JointVector& q_start, double length_m, con
     for (Obb& box : boxes) box.half_extents_m.array() += 0.5 * kSweepSelfClearanceM;
     return arm_.inSelfCollision(boxes);
   };
-  if (near_self(q_start)) {
+  if (!path && near_self(q_start)) {  // a lift (path wanted) starts where the arm already is
     if (geometric) *geometric = true;
     return Error{"the sweep start is within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
   }
@@ -547,7 +547,9 @@ Result<JointVector> ProbeJob::moveToSweepStart(const SweepPass& pass) {
     }
     ++planned;
     Move move = planMove(candidate);
-    if (!move.ok() && move.plan.status == PlanStatus::kStartNotConnected && !lifted && liftTool()) {
+    const bool start_stuck = move.plan.status == PlanStatus::kStartNotConnected ||
+                             move.plan.status == PlanStatus::kStartInCollision;  // the planner's coarser grid
+    if (!move.ok() && start_stuck && !lifted && liftTool()) {
       lifted = true;  // once per pass: the arm ended the last sweep close to the canopy
       move = planMove(candidate);
     }

@@ -63,9 +63,9 @@ TEST(PlantClustering, ATallPlantBesideShortOnesIsOneColumnFromAbove) {
     const int n = p == 1 ? 6000 : 2000;  // the tall plant has more surface
     for (int i = 0; i < n; ++i) {
       const double r = 0.11 * std::sqrt(unit(rng)), a = angle(rng);
-      cloud.emplace_back(Eigen::Vector3d(centres[p].x() + r * std::cos(a), centres[p].y() + r * std::sin(a),
-                                         height(rng))
-                             .cast<float>());
+      cloud.emplace_back(
+          Eigen::Vector3d(centres[p].x() + r * std::cos(a), centres[p].y() + r * std::sin(a), height(rng))
+              .cast<float>());
     }
   }
   PlantClusteringConfig config;

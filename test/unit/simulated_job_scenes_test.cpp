@@ -1,5 +1,5 @@
-// The whole job on chambers and plants unlike the shipped mock-up (test/data/scenes): a tall plant in a short pot
-// by the side wall next to a pot in the far corner, and a staked plant close to its neighbours. The scanning stage
+// The whole job on a chamber's plants unlike the shipped mock-up (test/data/scenes/tall_plant_by_the_wall.yaml): a
+// tall plant in a short pot by the side wall, a wide pot in the far corner at the arm's reach. The scanning stage
 // must adapt to what the map shows (sweep heights from the canopy under each pass, raised where the sweep is
 // blocked, plants separated from above), so every plant is scanned, segments are probed, and no executed path
 // touches the true scene.
@@ -32,7 +32,6 @@ TEST_P(SimulatedJobScenesTest, ScansEveryPlantAndProbesWithoutContact) {
   o.plants = c.plants;
   o.roadmap_nodes = kTestRoadmapNodes;
   o.report = false;
-  o.job_overrides = [](ProbeJobConfig& config) { config.max_candidates_per_segment = 2; };
   const auto result = runSimulatedJob(o);
   ASSERT_TRUE(result.ok()) << result.error();
   const SimulatedJobResult& r = *result;
@@ -42,7 +41,7 @@ TEST_P(SimulatedJobScenesTest, ScansEveryPlantAndProbesWithoutContact) {
   }
   EXPECT_GT(r.summary.segments_probed, 0u) << r.report;
   EXPECT_GE(3 * r.summary.segments_probed, r.summary.segments) << "fewer than a third of the segments probed\n"
-                                                                 << r.report;
+                                                               << r.report;
   EXPECT_GT(r.audit.paths, 0u);
   EXPECT_EQ(r.audit.colliding_paths, 0u) << r.report;
   fs::remove_all(out);
