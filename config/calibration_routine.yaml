@@ -41,4 +41,6 @@ routine:
   obstacle_spacing_m: 0.01
   max_tries_per_pose: 50
   settle_s: 0.3
+  joint_average_s: 0.2               # each sample's reported joints averaged over this long at rest (the encoders'
+                                     # noise: one reading of 2e-5 rad moved the profilometer mount 0.06-0.2 mm)
   seed: 3

@@ -148,6 +148,14 @@ CalibrationSweep keptSweep(const RecordedSweep& recorded, const GuidedRoutineCon
 
 }  // namespace
 
+std::vector<double> plateLineTiltsDeg(int lines, double max_tilt_deg, std::mt19937& rng) {
+  std::vector<double> tilts;
+  const double lo = 0.4 * max_tilt_deg;
+  for (int j = 0; j < lines; ++j) tilts.push_back(lo + (max_tilt_deg - lo) * (j + 0.5) / std::max(lines, 1));
+  std::shuffle(tilts.begin(), tilts.end(), rng);
+  return tilts;
+}
+
 PlateCrossingSweep plateCrossingSweep(const Isometry& T_plate, double heading_rad, double cross_rad, double range_m,
                                       double length_m) {
   const Eigen::Vector3d n = T_plate.linear().col(2);
@@ -327,6 +335,7 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
   r.read("obstacle_spacing_m", c.obstacle_spacing_m, 0.002, 0.1);
   r.read("max_tries_per_pose", c.max_tries_per_pose, 1, 10000);
   r.read("settle_s", c.settle_s, 0.0, 10.0);
+  r.read("joint_average_s", c.joint_average_s, 0.0, 5.0);
   r.read("seed", c.seed);
   if (c.handeye_min_distance_m > c.handeye_max_distance_m) {
     r.fail("handeye_min_distance_m", "must not exceed handeye_max_distance_m");
@@ -551,7 +560,7 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
       return Error{"hand-eye routine, view " + std::to_string(visited.size()) + ": " + s.error()};
     }
     const size_t i = visited.size();
-    auto q = c.rig->joints();
+    auto q = c.rig->jointsAtRest(config.joint_average_s);
     if (!q) return Error{q.error()};
     auto image = c.rig->irImage();
     if (!image) return Error{"hand-eye routine, view " + std::to_string(i) + ": " + image.error()};
@@ -601,10 +610,13 @@ Status runGuidedProfilometer(const GuidedRoutineContext& c, const CalibrationFix
     const Isometry T_plate = fixturePlatePose(fixture.plates[k]);
     const Eigen::Vector3d n = T_plate.linear().col(2);
     PlateObservation plate;
+    const std::vector<double> tilts = plateLineTiltsDeg(config.lines_per_plate, config.line_max_tilt_deg, rng);
     for (int j = 0; j < config.lines_per_plate; ++j) {
       bool done = false;
       for (int attempt = 0; attempt < config.max_tries_per_pose && !done; ++attempt) {
-        const Eigen::Vector3d z = -tilted(n, tilt(rng) * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
+        // The planned tilt first; a replacement for a pose that fails draws another.
+        const double tilt_deg = attempt == 0 ? tilts[j] : tilt(rng);
+        const Eigen::Vector3d z = -tilted(n, tilt_deg * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
         Isometry T_base_scanner = Isometry::Identity();
         T_base_scanner.linear() =
             calibrationFrameWithZ(z, (180.0 * j / config.lines_per_plate + 5.0 * attempt) * kDegToRad);
@@ -620,7 +632,7 @@ Status runGuidedProfilometer(const GuidedRoutineContext& c, const CalibrationFix
         if (auto s = moveChecked(c, *q); !s) {
           return Error{"profilometer routine, plate " + std::to_string(k) + ": " + s.error()};
         }
-        auto reported = c.rig->joints();
+        auto reported = c.rig->jointsAtRest(config.joint_average_s);
         if (!reported) return Error{reported.error()};
         auto points = c.rig->profile();
         if (!points) return Error{"profilometer routine, plate " + std::to_string(k) + ": " + points.error()};
@@ -688,7 +700,7 @@ Status runGuidedTcp(const GuidedRoutineContext& c, const std::vector<JointVector
     if (!c.check->armOnlyFree(*above, taught[i])) return Error{which + ": the approach from above collides"};
     if (auto s = moveChecked(c, *clear); !s) return Error{which + ": " + s.error()};
     if (auto s = c.rig->move({*clear, *above, taught[i]}); !s) return Error{which + ": " + s.error()};
-    auto q = c.rig->joints();
+    auto q = c.rig->jointsAtRest(config.joint_average_s);
     if (!q) return Error{q.error()};
     poses.push_back(kinematics.forward(*q));
     if (auto s = c.rig->move({*q, *above, *clear}); !s) return Error{which + ": " + s.error()};

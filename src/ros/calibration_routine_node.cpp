@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -80,6 +81,32 @@ class RosCalibrationRig : public CalibrationRig {
       {
         std::lock_guard<std::mutex> lock(mutex_);
         if (joints_ && (ros::Time::now() - joints_stamp_).toSec() <= kStaleJointsS) return *joints_;
+        if (ros::WallTime::now() > deadline) {
+          if (!joints_) return Error{"no joint state on " + joint_sub_.getTopic() + " (is ur_driver running?)"};
+          return Error{"the joint states on " + joint_sub_.getTopic() + " are stale"};
+        }
+      }
+      ros::WallDuration(kPollS).sleep();
+    }
+  }
+
+  /// The mean of the joint states stamped in [now, now + window_s] (the arm at rest): waits for the window to pass.
+  Result<JointVector> jointsAtRest(double window_s) override {
+    if (window_s <= 0.0) return joints();
+    const ros::Time from = ros::Time::now(), to = from + ros::Duration(window_s);
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJointsWaitS + window_s);
+    for (;;) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (joints_ && joints_stamp_ >= to) {
+          JointVector sum = JointVector::Zero();
+          int count = 0;
+          for (const auto& [stamp, q] : history_) {
+            if (stamp >= from && stamp <= to) sum += q, ++count;
+          }
+          if (count > 0) return JointVector(sum / count);
+          return *joints_;
+        }
         if (ros::WallTime::now() > deadline) {
           if (!joints_) return Error{"no joint state on " + joint_sub_.getTopic() + " (is ur_driver running?)"};
           return Error{"the joint states on " + joint_sub_.getTopic() + " are stale"};
@@ -242,6 +269,7 @@ class RosCalibrationRig : public CalibrationRig {
 
  private:
   static constexpr uint32_t kSweepQueue = 4000;
+  static constexpr double kHistoryS = 2.0;
 
   void onSweepProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     TimedProfileLine line;
@@ -291,6 +319,8 @@ class RosCalibrationRig : public CalibrationRig {
     std::lock_guard<std::mutex> lock(mutex_);
     joints_ = *q;
     joints_stamp_ = msg->header.stamp.isZero() ? ros::Time::now() : msg->header.stamp;
+    history_.emplace_back(joints_stamp_, *q);
+    while (!history_.empty() && (joints_stamp_ - history_.front().first).toSec() > kHistoryS) history_.pop_front();
     if (recording_) recorded_.joint_states.emplace_back(joints_stamp_.toSec(), *q);
   }
   void onIr(const sensor_msgs::Image::ConstPtr& msg) {
@@ -318,6 +348,7 @@ class RosCalibrationRig : public CalibrationRig {
   std::mutex mutex_;
   std::optional<JointVector> joints_;
   ros::Time joints_stamp_;
+  std::deque<std::pair<ros::Time, JointVector>> history_;  ///< the last kHistoryS of joint states (jointsAtRest)
   sensor_msgs::Image::ConstPtr ir_;
   sensor_msgs::CameraInfo::ConstPtr info_;
   bool recording_ = false;  // a sweep is being recorded (profiles and joint states)

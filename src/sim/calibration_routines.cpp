@@ -10,6 +10,7 @@
 #include <random>
 
 #include "leaf_probe/calibration/guided_routine.h"
+#include "leaf_probe/sim/chamber_rig.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
 namespace leaf_probe {
@@ -255,7 +256,7 @@ Status runTcpRoutine(const CalibrationRoutineSetup& setup, const CalibrationRout
       }
     }
     if (!done) return Error{"TCP routine: no reachable orientation for pose " + std::to_string(i)};
-    poses.push_back(kinematics.forward((*chamber)->joints()));
+    poses.push_back(kinematics.forward(averagedJointsAtRest(**chamber, c.joint_average_s)));
   }
   say(setup, "tcp: " + std::to_string(poses.size()) + " poses with the tip on the calibration point");
   return writeTcpSession(dir, poses);
@@ -330,7 +331,7 @@ Status runHandEyeRoutine(const CalibrationRoutineSetup& setup, const Calibration
     std::snprintf(name, sizeof(name), "ir_%03zu.png", visited.size() - 1);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
     session.images.push_back(name);
-    session.T_base_flange.push_back(kinematics.forward((*chamber)->joints()));
+    session.T_base_flange.push_back(kinematics.forward(averagedJointsAtRest(**chamber, c.joint_average_s)));
   }
   std::vector<Isometry> planned;
   for (size_t i : visited) planned.push_back(flanges[i]);
@@ -364,11 +365,14 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
     object.plate_size_m = c.plate_size_m;
     const auto check = checkFor(setup, object);
     PlateObservation plate;
+    const std::vector<double> tilts = plateLineTiltsDeg(c.lines_per_plate, c.line_max_tilt_deg, rng);
     for (int j = 0; j < c.lines_per_plate; ++j) {
       bool done = false;
       for (int attempt = 0; attempt < kMaxTriesPerPose && !done; ++attempt) {
-        // Lines in different directions (spin over half a turn) and places on the plate, the sensor tilted.
-        const Eigen::Vector3d z = -tilted(n, tilt(rng) * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
+        // Lines in different directions (spin over half a turn) and places on the plate, the sensor tilted (the
+        // planned tilt first, a replacement draws another).
+        const double tilt_deg = attempt == 0 ? tilts[j] : tilt(rng);
+        const Eigen::Vector3d z = -tilted(n, tilt_deg * kDegToRad, (60.0 * j + 13.0 * attempt) * kDegToRad);
         Isometry T_base_scanner = Isometry::Identity();
         T_base_scanner.linear() = calibrationFrameWithZ(z, (180.0 * j / c.lines_per_plate + 5.0 * attempt) * kDegToRad);
         const Eigen::Vector3d spot = T_plate * Eigen::Vector3d(offset(rng), offset(rng), 0.0);
@@ -380,7 +384,7 @@ Status runProfilometerRoutine(const CalibrationRoutineSetup& setup, const Calibr
         auto profile = (*chamber)->profileAtRest();
         if (!profile) return Error{profile.error()};
         ProfileSample line;
-        line.T_base_flange = kinematics.forward((*chamber)->joints());
+        line.T_base_flange = kinematics.forward(averagedJointsAtRest(**chamber, c.joint_average_s));
         for (const Eigen::Vector3f& p : profile->points) {
           if (p.allFinite()) line.points.push_back(p.cast<double>());
         }
@@ -421,12 +425,17 @@ void appendf(std::string& out, const char* format, ...) {
 Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
                                                      const CalibrationRoutineConfig& config,
                                                      const std::string& out_dir) {
-  SimCalibrationReport report;
   const std::string sessions = out_dir + "/sessions";
   if (auto s = runTcpRoutine(setup, config, sessions + "/tcp"); !s) return Error{s.error()};
   if (auto s = runHandEyeRoutine(setup, config, sessions + "/handeye"); !s) return Error{s.error()};
   if (auto s = runProfilometerRoutine(setup, config, sessions + "/profilometer"); !s) return Error{s.error()};
+  return solveSimulatedSessions(setup, out_dir, "simulated calibration routine");
+}
 
+Result<SimCalibrationReport> solveSimulatedSessions(const CalibrationRoutineSetup& setup, const std::string& out_dir,
+                                                    const std::string& source) {
+  SimCalibrationReport report;
+  const std::string sessions = out_dir + "/sessions";
   auto tcp = solveTcpSession(sessions + "/tcp");
   if (!tcp) return Error{tcp.error()};
   auto handeye = solveHandEyeSession(sessions + "/handeye");
@@ -447,9 +456,9 @@ Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSet
       if (!w.empty()) appendf(report.table, "warning: %s\n", w.c_str());
     }
   }
-  tcp->file.source = "simulated calibration routine, session " + sessions + "/tcp";
-  handeye->file.source = "simulated calibration routine, session " + sessions + "/handeye";
-  prof->file.source = "simulated calibration routine, session " + sessions + "/profilometer";
+  tcp->file.source = source + ", session " + sessions + "/tcp";
+  handeye->file.source = source + ", session " + sessions + "/handeye";
+  prof->file.source = source + ", session " + sessions + "/profilometer";
   if (auto s = writeTcpCalibration(tcp->file, out_dir + "/" + kTcpCalibrationFile); !s) return Error{s.error()};
   if (auto s = writeMountCalibration(handeye->file, "kinect_handeye", out_dir + "/" + kKinectCalibrationFile); !s) {
     return Error{s.error()};

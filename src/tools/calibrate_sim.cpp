@@ -7,6 +7,10 @@
 // DIR gets sessions/{tcp,handeye,profilometer}/, tcp.yaml, kinect_handeye.yaml, profilometer.yaml,
 // profilometer_convergence.{txt,png}, calibration_report.json. Every pose and move is collision-checked (the arm and
 // the chamber parts of robot.yaml, the routine's calibration object).
+//   calibrate_sim --guided --out DIR [--routine-config FILE] [--scene empty_chamber]
+// runs the driver-mode routines instead (calibration/guided_routine.h: the fixture and pose generators of
+// config/calibration_routine.yaml, the TCP from taught poses) through an in-process rig (sim/chamber_rig.h) against
+// the same world: what sim_calibrate.launch does through ur_driver, in a few seconds, with the same report.
 //   calibrate_sim --teach-tcp FILE [--poses 8]    writes taught TCP joints for the guided routine through ur_driver
 // in simulation (sim_calibrate.launch tcp_taught_file:=FILE): the TRUE tip on config/calibration_routine.yaml's
 // tcp_point_m, as the fake controller reports the joints.
@@ -23,6 +27,8 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/calibration_routines.h"
+#include "leaf_probe/sim/chamber_rig.h"
+#include "leaf_probe/sim/scene.h"
 
 namespace po = boost::program_options;
 using namespace leaf_probe;
@@ -45,7 +51,8 @@ int fail(const std::string& message) {
 
 int main(int argc, char** argv) {
   po::options_description options("calibrate_sim: all three calibration routines against the simulated world");
-  std::string out, config_dir = packageDir() + "/config", teach;
+  std::string out, config_dir = packageDir() + "/config", teach, routine_config, scene_name = "empty_chamber";
+  bool guided = false;
   unsigned seed = 0;
   int poses = 8;
   options.add_options()("help,h", "this help")("out", po::value(&out), "output folder")(
@@ -53,7 +60,13 @@ int main(int argc, char** argv) {
       "seed", po::value(&seed)->default_value(0),
       "0: the shipped seeds; else reseeds the routines and the world's noise")(
       "teach-tcp", po::value(&teach), "write taught TCP joints (calibration_routine ~tcp_taught_file) and exit")(
-      "poses", po::value(&poses)->default_value(8), "with --teach-tcp: how many");
+      "poses", po::value(&poses)->default_value(8), "with --teach-tcp: how many")(
+      "guided", po::bool_switch(&guided),
+      "the driver-mode routines (the fixture of --routine-config) through an in-process rig")(
+      "routine-config", po::value(&routine_config),
+      "calibration_routine.yaml (default: CONFIG/calibration_routine.yaml)")(
+      "scene", po::value(&scene_name)->default_value(scene_name),
+      "with --guided: the scene the fixture stands in (a name in CONFIG/scenes or a YAML path)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, options), vm);
@@ -100,18 +113,32 @@ int main(int argc, char** argv) {
     setup.world.seed = seed + 1000;
   }
 
+  if (routine_config.empty()) routine_config = config_dir + "/calibration_routine.yaml";
   if (!teach.empty()) {
-    auto file = loadCalibrationRoutineFile(config_dir + "/calibration_routine.yaml");
+    auto file = loadCalibrationRoutineFile(routine_config);
     if (!file) return fail(file.error());
-    if (!file->fixture.tcp_point_m)
-      return fail(config_dir + "/calibration_routine.yaml: fixture.tcp_point_m is not set");
+    if (!file->fixture.tcp_point_m) return fail(routine_config + ": fixture.tcp_point_m is not set");
     auto taught = teachTcpJoints(setup, *file->fixture.tcp_point_m, poses, seed == 0 ? 5 : seed);
     if (!taught) return fail(taught.error());
     if (auto s = writeTaughtJoints(teach, *taught); !s) return fail(s.error());
     std::printf("wrote %zu taught TCP poses to %s\n", taught->size(), teach.c_str());
     return 0;
   }
-  auto report = runSimulatedCalibration(setup, routine, out);
+  Result<SimCalibrationReport> report = Error{"not run"};
+  if (guided) {
+    auto file = loadCalibrationRoutineFile(routine_config);
+    if (!file) return fail(file.error());
+    if (seed != 0) file->routine.seed = seed;
+    const std::string scene_path =
+        scene_name.find('/') == std::string::npos ? config_dir + "/scenes/" + scene_name + ".yaml" : scene_name;
+    auto scene_config = loadSceneFile(scene_path);
+    if (!scene_config) return fail(scene_config.error());
+    auto scene = buildScene(*scene_config);
+    if (!scene) return fail(scene.error());
+    report = runGuidedSimulatedCalibration(setup, *scene, *file, out);
+  } else {
+    report = runSimulatedCalibration(setup, routine, out);
+  }
   if (!report) return fail(report.error());
   std::printf("%s", report->table.c_str());
   std::printf("wrote %s/calibration_report.json and the calibration files\n", out.c_str());

@@ -14,63 +14,13 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/calibration_routines.h"
+#include "leaf_probe/sim/chamber_rig.h"
 
 namespace leaf_probe {
 namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDeg = M_PI / 180.0;
-
-/// The rig of the in-process chamber: what ur_driver and the sensor topics are on the robot.
-class ChamberRig : public CalibrationRig {
- public:
-  explicit ChamberRig(SimulatedChamber& chamber) : chamber_(chamber) {}
-  Result<JointVector> joints() override { return chamber_.joints(); }
-  Status move(const std::vector<JointVector>& path) override {
-    ++moves;
-    return chamber_.executePath(path);
-  }
-  Result<cv::Mat> irImage() override { return chamber_.captureIntensity(); }
-  Result<PinholeIntrinsics> irIntrinsics() override { return chamber_.kinectIntrinsics(); }
-  Result<std::vector<Eigen::Vector3d>> profile() override {
-    auto line = chamber_.profileAtRest();
-    if (!line) return Error{line.error()};
-    std::vector<Eigen::Vector3d> points;
-    for (const Eigen::Vector3f& p : line->points) {
-      if (p.allFinite()) points.push_back(p.cast<double>());
-    }
-    return points;
-  }
-  /// The chamber follows the line with its own controller profile; the rig hands back what the sensors stamped.
-  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
-    ++sweeps;
-    SweepMotion m;
-    m.T_base_flange_start = motion.T_base_flange_start;
-    m.direction_base = motion.direction_base;
-    m.length_m = motion.length_m;
-    m.speed_mps = motion.speed_mps;
-    m.accel_mps2 = m.decel_mps2 = motion.accel_mps2;
-    auto profiles = chamber_.sweep(m);
-    if (!profiles) return Error{profiles.error()};
-    RecordedSweep out;
-    for (const ScanProfile& p : *profiles) {
-      TimedProfileLine line;
-      line.stamp_s = p.stamp_s;
-      for (const Eigen::Vector3f& q : p.points) {
-        if (q.allFinite()) line.points.push_back(q.cast<double>());
-      }
-      out.lines.push_back(std::move(line));
-    }
-    for (const StampedJoints& state : chamber_.sweepJointStates())
-      out.joint_states.emplace_back(state.stamp_s, state.q);
-    return out;
-  }
-  int moves = 0;
-  int sweeps = 0;
-
- private:
-  SimulatedChamber& chamber_;
-};
 
 const char* kFixtureYaml = R"(
 fixture:

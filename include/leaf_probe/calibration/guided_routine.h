@@ -17,6 +17,7 @@
 
 #include <functional>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -81,7 +82,8 @@ struct GuidedRoutineConfig {
   double clearance_m = 0.02;         ///< link boxes grown by this against obstacle points
   double obstacle_spacing_m = 0.01;  ///< the fixture's surfaces are sampled this densely for the check
   int max_tries_per_pose = 50;
-  double settle_s = 0.3;  ///< sensor data older than this after the arm stopped is not used
+  double settle_s = 0.3;         ///< sensor data older than this after the arm stopped is not used
+  double joint_average_s = 0.2;  ///< a sample's reported joints are averaged over this long at rest (encoder noise)
   unsigned seed = 3;
 };
 
@@ -95,6 +97,12 @@ Result<CalibrationRoutineFile> loadCalibrationRoutineConfig(const YAML::Node& ro
 /// Points on the fixture's surfaces (the board, the plates, the TCP post), `spacing_m` apart, for the collision
 /// check.
 std::vector<Eigen::Vector3d> fixtureSurfacePoints(const CalibrationFixture& fixture, double spacing_m);
+
+/// The tilts (deg, off the plate normal) of one plate's `lines` lines: evenly spread over [0.4, 1] x max_tilt_deg,
+/// in an order shuffled by `rng`. The translation along the scanner's view direction is observed only through the
+/// spread of cos(tilt) over a plate's lines (a constant range error shifts the plate's points along its normal by
+/// range x cos(tilt), which the plane's offset takes up otherwise): random draws sometimes bunched them.
+std::vector<double> plateLineTiltsDeg(int lines, double max_tilt_deg, std::mt19937& rng);
 
 /// The plate's square as the world renders it (its in-plane x axis: the base x projected, as frameWithZ()).
 Isometry fixturePlatePose(const FixturePlate& plate);
@@ -134,6 +142,13 @@ class CalibrationRig {
   virtual ~CalibrationRig() = default;
   /// The joints as the robot reports them now.
   virtual Result<JointVector> joints() = 0;
+  /// The reported joints averaged over `window_s` with the arm at rest (what a sample's flange pose is computed
+  /// from: one reading carries the encoders' noise, the mean of a 125 Hz stream over 0.2 s a fifth of it). A rig
+  /// without a stream gives one reading.
+  virtual Result<JointVector> jointsAtRest(double window_s) {
+    (void)window_s;
+    return joints();
+  }
   /// Moves along a joint-space path (first waypoint = the current joints); returns when the arm is still.
   virtual Status move(const std::vector<JointVector>& path) = 0;
   /// A Kinect IR image taken after the arm stopped (CV_8UC1), and the IR camera's intrinsics.

@@ -63,6 +63,8 @@ struct CalibrationRoutineConfig {
   double sweep_cross_deg = 25.0;
   int sweep_line_stride = 10;
   int sweep_point_stride = 8;
+  // Each sample's reported joints are averaged over this long at rest (the encoders' noise; GuidedRoutineConfig's).
+  double joint_average_s = 0.2;
   unsigned seed = 3;
 
   CalibrationRoutineConfig();
@@ -106,5 +108,9 @@ struct SimCalibrationReport {
 Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
                                                      const CalibrationRoutineConfig& config,
                                                      const std::string& out_dir);
+/// The second half of runSimulatedCalibration: solves the sessions already in `out_dir`/sessions/{tcp,handeye,
+/// profilometer}, writes the files (their `source`: `source` + the session) and the report against setup.world.
+Result<SimCalibrationReport> solveSimulatedSessions(const CalibrationRoutineSetup& setup, const std::string& out_dir,
+                                                    const std::string& source);
 
 }  // namespace leaf_probe
