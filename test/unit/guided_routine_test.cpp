@@ -6,8 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "leaf_probe/common/package_paths.h"
@@ -279,6 +282,43 @@ TEST_F(GuidedRoutineTest, AMapBlocksStraightMovesAndAPlannerPathIsUsedOnlyWhenFr
   auto again = check.path(from, to, home_);
   ASSERT_TRUE(again.ok()) << again.error();
   EXPECT_EQ(again->size(), 2u);
+}
+
+TEST_F(GuidedRoutineTest, LineTiltsAreSpreadEvenlyOverTheRange) {
+  // Random draws bunched a plate's tilts on some seeds (the range along the view direction then poorly observed);
+  // the planned tilts cover [0.4, 1] x max evenly whatever the seed, only their order changes.
+  for (unsigned seed : {1u, 7u, 23u}) {
+    std::mt19937 rng(seed);
+    std::vector<double> tilts = plateLineTiltsDeg(10, 40.0, rng);
+    ASSERT_EQ(tilts.size(), 10u);
+    std::sort(tilts.begin(), tilts.end());
+    for (int j = 0; j < 10; ++j) EXPECT_NEAR(tilts[j], 16.0 + 24.0 * (j + 0.5) / 10.0, 1e-12);
+  }
+  std::mt19937 a(1), b(2);
+  EXPECT_NE(plateLineTiltsDeg(10, 40.0, a), plateLineTiltsDeg(10, 40.0, b));
+}
+
+TEST_F(GuidedRoutineTest, JointsAtRestAverageTheEncoderNoise) {
+  // A world with encoder noise only (no offset): one reading scatters by the noise, the 0.2 s mean by a fifth.
+  WorldConfig noisy = world_;
+  noisy.encoder_offset_rad.setZero();
+  noisy.encoder_noise_rad = 1e-4;
+  auto sim = chamber(noisy);
+  ASSERT_NE(sim, nullptr);
+  ChamberRig rig(*sim);
+  double single = 0.0, averaged = 0.0;
+  constexpr int kTrials = 200;
+  for (int i = 0; i < kTrials; ++i) {
+    auto one = rig.joints();
+    auto mean = rig.jointsAtRest(0.2);
+    ASSERT_TRUE(one.ok() && mean.ok());
+    single += (*one - home_).squaredNorm();
+    averaged += (*mean - home_).squaredNorm();
+  }
+  single = std::sqrt(single / (kTrials * kNumJoints));
+  averaged = std::sqrt(averaged / (kTrials * kNumJoints));
+  EXPECT_NEAR(single, 1e-4, 1e-5);
+  EXPECT_NEAR(averaged, 1e-4 / 5.0, 4e-6);  // 25 readings
 }
 
 TEST_F(GuidedRoutineTest, BadFixtureFilesNameWhatIsWrong) {
