@@ -76,6 +76,12 @@ void sampleRectangle(const Isometry& T, double x0, double y0, double x1, double 
   }
 }
 
+std::string fmt(double v, int digits = 3) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(digits) << v;
+  return os.str();
+}
+
 void say(const GuidedRoutineContext& c, const std::string& text) {
   if (c.progress) c.progress(text);
 }
@@ -226,22 +232,37 @@ Result<std::vector<CalibrationSweep>> guidedSweepPair(const GuidedRoutineContext
     backward.T_base_flange_start = kinematics.forward(forward.path.back());
     backward.direction_base = -d;
     std::reverse(backward.path.begin(), backward.path.end());
-    std::vector<CalibrationSweep> out;
-    for (const CalibrationSweepMotion* motion : {&forward, &backward}) {
-      auto recorded = c.rig->sweep(*motion);
-      if (!recorded) return Error{"profilometer sweep, plate " + std::to_string(k) + ": " + recorded.error()};
-      out.push_back(keptSweep(*recorded, c, config, T_plate, radius, k));
+    // A stream that drops a few lines is fine; a gap while the line crosses the plate (the PC loaded, the stream
+    // stalled) leaves too little to time: the pair is taken again, a few times, before a clear error.
+    constexpr double kMaxLineGapS = 0.05;  // 5 mm of sweep at 0.1 m/s
+    constexpr int kSweepRepeats = 3;
+    double worst_gap = 0.0;
+    for (int repeat = 0; repeat < kSweepRepeats; ++repeat) {
+      if (repeat > 0) {
+        if (auto s = moveChecked(c, *q_start); !s)
+          return Error{"profilometer sweep, plate " + std::to_string(k) + ": " + s.error()};
+      }
+      std::vector<CalibrationSweep> out;
+      double gap = 0.0;
+      for (const CalibrationSweepMotion* motion : {&forward, &backward}) {
+        auto recorded = c.rig->sweep(*motion);
+        if (!recorded) return Error{"profilometer sweep, plate " + std::to_string(k) + ": " + recorded.error()};
+        out.push_back(keptSweep(*recorded, c, config, T_plate, radius, k));
+        const auto& lines = out.back().lines;
+        for (size_t i = 1; i < lines.size(); ++i) gap = std::max(gap, lines[i].stamp_s - lines[i - 1].stamp_s);
+        if (lines.size() < 2) gap = INFINITY;
+      }
+      if (gap <= kMaxLineGapS) return out;
+      worst_gap = gap;
+      say(c, "profilometer sweep, plate " + std::to_string(k) + ": a gap of " + fmt(gap) +
+                 " s in the profiles while crossing the plate; taken again");
     }
-    return out;
+    return Error{"profilometer sweep, plate " + std::to_string(k) + ": the profiles had a gap of " + fmt(worst_gap) +
+                 " s (> " + fmt(kMaxLineGapS) + " s) while crossing the plate in " + std::to_string(kSweepRepeats) +
+                 " tries: too few lines to time the profilometer (is its stream stalling? the PC's load)"};
   }
   return Error{"profilometer routine: no reachable, collision-free sweep across plate " + std::to_string(k) + " (" +
                std::to_string(*rejected) + " candidates rejected)"};
-}
-
-std::string fmt(double v, int digits = 3) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << v;
-  return os.str();
 }
 
 }  // namespace

@@ -321,6 +321,50 @@ TEST_F(GuidedRoutineTest, JointsAtRestAverageTheEncoderNoise) {
   EXPECT_NEAR(averaged, 1e-4 / 5.0, 4e-6);  // 25 readings
 }
 
+/// A profilometer stream that stalls for 0.3 s in the middle of the first `stalls` sweeps.
+class StallingRig : public ChamberRig {
+ public:
+  StallingRig(SimulatedChamber& chamber, int stalls) : ChamberRig(chamber), stalls_(stalls) {}
+  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
+    auto r = ChamberRig::sweep(motion);
+    if (!r || stalls_-- <= 0 || r->lines.empty()) return r;
+    const double mid = 0.5 * (r->lines.front().stamp_s + r->lines.back().stamp_s);
+    auto& lines = r->lines;
+    lines.erase(std::remove_if(lines.begin(), lines.end(),
+                               [&](const TimedProfileLine& l) { return std::abs(l.stamp_s - mid) < 0.15; }),
+                lines.end());
+    return r;
+  }
+
+ private:
+  int stalls_;
+};
+
+TEST_F(GuidedRoutineTest, ASweepWithAStalledStreamIsTakenAgainThenRefusedClearly) {
+  CalibrationFixture fixture = file_.fixture;
+  GuidedRoutineConfig routine = file_.routine;
+  routine.time_offset_plates = 1;
+  routine.lines_per_plate = 3;
+  const CalibrationMotionCheck check(*arm_, fixtureSurfacePoints(fixture, 0.01), 0.02);
+  {
+    auto sim = chamber(world_);
+    ASSERT_NE(sim, nullptr);
+    StallingRig rig(*sim, 1);  // the first sweep stalls: the pair is taken again
+    auto status = runGuidedProfilometer(context(rig, check), fixture, routine, dir_ + "/stall_once");
+    ASSERT_TRUE(status.ok()) << status.error();
+    EXPECT_EQ(rig.sweeps, 4);
+  }
+  {
+    auto sim = chamber(world_);
+    ASSERT_NE(sim, nullptr);
+    StallingRig rig(*sim, 1000);
+    auto status = runGuidedProfilometer(context(rig, check), fixture, routine, dir_ + "/stall_always");
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.error().find("gap"), std::string::npos) << status.error();
+    EXPECT_EQ(rig.sweeps, 6);
+  }
+}
+
 TEST_F(GuidedRoutineTest, BadFixtureFilesNameWhatIsWrong) {
   auto mismatch = loadCalibrationRoutineConfig(
       YAML::Load("fixture: {plates: {centres_m: [[1, 0, 0], [1, 1, 0]], normals: [[0, 0, 1]]}}"), "f.yaml");
