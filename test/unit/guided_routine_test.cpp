@@ -6,71 +6,24 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/sim/calibration_routines.h"
+#include "leaf_probe/sim/chamber_rig.h"
 
 namespace leaf_probe {
 namespace {
 
 namespace fs = std::filesystem;
 constexpr double kDeg = M_PI / 180.0;
-
-/// The rig of the in-process chamber: what ur_driver and the sensor topics are on the robot.
-class ChamberRig : public CalibrationRig {
- public:
-  explicit ChamberRig(SimulatedChamber& chamber) : chamber_(chamber) {}
-  Result<JointVector> joints() override { return chamber_.joints(); }
-  Status move(const std::vector<JointVector>& path) override {
-    ++moves;
-    return chamber_.executePath(path);
-  }
-  Result<cv::Mat> irImage() override { return chamber_.captureIntensity(); }
-  Result<PinholeIntrinsics> irIntrinsics() override { return chamber_.kinectIntrinsics(); }
-  Result<std::vector<Eigen::Vector3d>> profile() override {
-    auto line = chamber_.profileAtRest();
-    if (!line) return Error{line.error()};
-    std::vector<Eigen::Vector3d> points;
-    for (const Eigen::Vector3f& p : line->points) {
-      if (p.allFinite()) points.push_back(p.cast<double>());
-    }
-    return points;
-  }
-  /// The chamber follows the line with its own controller profile; the rig hands back what the sensors stamped.
-  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
-    ++sweeps;
-    SweepMotion m;
-    m.T_base_flange_start = motion.T_base_flange_start;
-    m.direction_base = motion.direction_base;
-    m.length_m = motion.length_m;
-    m.speed_mps = motion.speed_mps;
-    m.accel_mps2 = m.decel_mps2 = motion.accel_mps2;
-    auto profiles = chamber_.sweep(m);
-    if (!profiles) return Error{profiles.error()};
-    RecordedSweep out;
-    for (const ScanProfile& p : *profiles) {
-      TimedProfileLine line;
-      line.stamp_s = p.stamp_s;
-      for (const Eigen::Vector3f& q : p.points) {
-        if (q.allFinite()) line.points.push_back(q.cast<double>());
-      }
-      out.lines.push_back(std::move(line));
-    }
-    for (const StampedJoints& state : chamber_.sweepJointStates())
-      out.joint_states.emplace_back(state.stamp_s, state.q);
-    return out;
-  }
-  int moves = 0;
-  int sweeps = 0;
-
- private:
-  SimulatedChamber& chamber_;
-};
 
 const char* kFixtureYaml = R"(
 fixture:
@@ -329,6 +282,87 @@ TEST_F(GuidedRoutineTest, AMapBlocksStraightMovesAndAPlannerPathIsUsedOnlyWhenFr
   auto again = check.path(from, to, home_);
   ASSERT_TRUE(again.ok()) << again.error();
   EXPECT_EQ(again->size(), 2u);
+}
+
+TEST_F(GuidedRoutineTest, LineTiltsAreSpreadEvenlyOverTheRange) {
+  // Random draws bunched a plate's tilts on some seeds (the range along the view direction then poorly observed);
+  // the planned tilts cover [0.4, 1] x max evenly whatever the seed, only their order changes.
+  for (unsigned seed : {1u, 7u, 23u}) {
+    std::mt19937 rng(seed);
+    std::vector<double> tilts = plateLineTiltsDeg(10, 40.0, rng);
+    ASSERT_EQ(tilts.size(), 10u);
+    std::sort(tilts.begin(), tilts.end());
+    for (int j = 0; j < 10; ++j) EXPECT_NEAR(tilts[j], 16.0 + 24.0 * (j + 0.5) / 10.0, 1e-12);
+  }
+  std::mt19937 a(1), b(2);
+  EXPECT_NE(plateLineTiltsDeg(10, 40.0, a), plateLineTiltsDeg(10, 40.0, b));
+}
+
+TEST_F(GuidedRoutineTest, JointsAtRestAverageTheEncoderNoise) {
+  // A world with encoder noise only (no offset): one reading scatters by the noise, the 0.2 s mean by a fifth.
+  WorldConfig noisy = world_;
+  noisy.encoder_offset_rad.setZero();
+  noisy.encoder_noise_rad = 1e-4;
+  auto sim = chamber(noisy);
+  ASSERT_NE(sim, nullptr);
+  ChamberRig rig(*sim);
+  double single = 0.0, averaged = 0.0;
+  constexpr int kTrials = 200;
+  for (int i = 0; i < kTrials; ++i) {
+    auto one = rig.joints();
+    auto mean = rig.jointsAtRest(0.2);
+    ASSERT_TRUE(one.ok() && mean.ok());
+    single += (*one - home_).squaredNorm();
+    averaged += (*mean - home_).squaredNorm();
+  }
+  single = std::sqrt(single / (kTrials * kNumJoints));
+  averaged = std::sqrt(averaged / (kTrials * kNumJoints));
+  EXPECT_NEAR(single, 1e-4, 1e-5);
+  EXPECT_NEAR(averaged, 1e-4 / 5.0, 4e-6);  // 25 readings
+}
+
+/// A profilometer stream that stalls for 0.3 s in the middle of the first `stalls` sweeps.
+class StallingRig : public ChamberRig {
+ public:
+  StallingRig(SimulatedChamber& chamber, int stalls) : ChamberRig(chamber), stalls_(stalls) {}
+  Result<RecordedSweep> sweep(const CalibrationSweepMotion& motion) override {
+    auto r = ChamberRig::sweep(motion);
+    if (!r || stalls_-- <= 0 || r->lines.empty()) return r;
+    const double mid = 0.5 * (r->lines.front().stamp_s + r->lines.back().stamp_s);
+    auto& lines = r->lines;
+    lines.erase(std::remove_if(lines.begin(), lines.end(),
+                               [&](const TimedProfileLine& l) { return std::abs(l.stamp_s - mid) < 0.15; }),
+                lines.end());
+    return r;
+  }
+
+ private:
+  int stalls_;
+};
+
+TEST_F(GuidedRoutineTest, ASweepWithAStalledStreamIsTakenAgainThenRefusedClearly) {
+  CalibrationFixture fixture = file_.fixture;
+  GuidedRoutineConfig routine = file_.routine;
+  routine.time_offset_plates = 1;
+  routine.lines_per_plate = 3;
+  const CalibrationMotionCheck check(*arm_, fixtureSurfacePoints(fixture, 0.01), 0.02);
+  {
+    auto sim = chamber(world_);
+    ASSERT_NE(sim, nullptr);
+    StallingRig rig(*sim, 1);  // the first sweep stalls: the pair is taken again
+    auto status = runGuidedProfilometer(context(rig, check), fixture, routine, dir_ + "/stall_once");
+    ASSERT_TRUE(status.ok()) << status.error();
+    EXPECT_EQ(rig.sweeps, 4);
+  }
+  {
+    auto sim = chamber(world_);
+    ASSERT_NE(sim, nullptr);
+    StallingRig rig(*sim, 1000);
+    auto status = runGuidedProfilometer(context(rig, check), fixture, routine, dir_ + "/stall_always");
+    ASSERT_FALSE(status.ok());
+    EXPECT_NE(status.error().find("gap"), std::string::npos) << status.error();
+    EXPECT_EQ(rig.sweeps, 6);
+  }
 }
 
 TEST_F(GuidedRoutineTest, BadFixtureFilesNameWhatIsWrong) {
