@@ -255,14 +255,20 @@ Result<Isometry> KinectMapperNode::cameraPose(const std::string& camera_frame, c
 Result<std::vector<Obb>> KinectMapperNode::knownBoxes(const ros::Time& stamp) {
   if (!self_filter_) return std::vector<Obb>{};
   std::optional<sensor_msgs::JointState> joints;
-  {
-    std::lock_guard<std::mutex> lock(frame_mutex_);
-    joints = latest_joints_;
+  // Right after start-up the first joint state may still be on its way: wait for it as long as for a frame.
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(capture_timeout_s_);
+  while (true) {
+    {
+      std::lock_guard<std::mutex> lock(frame_mutex_);
+      joints = latest_joints_;
+    }
+    if (joints || !ros::ok() || ros::WallTime::now() >= deadline) break;
+    ros::WallDuration(0.01).sleep();
   }
   const std::string topic = joint_sub_.getTopic();
   if (!joints) {
-    return Error{"self-filter: no joint state received on " + topic +
-                 " (the robot's boxes need the joints; set ~self_filter false to map without it)"};
+    return Error{"self-filter: no joint state received on " + topic + " within " + seconds(capture_timeout_s_) +
+                 " s (the robot's boxes need the joints; set ~self_filter false to map without it)"};
   }
   if (!joints->header.stamp.isZero() && (stamp - joints->header.stamp).toSec() > joint_state_max_age_s_) {
     return Error{"self-filter: the last joint state on " + topic + " is " +
