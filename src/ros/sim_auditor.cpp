@@ -147,12 +147,8 @@ bool SimAuditorNode::onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::S
     const Eigen::Vector3d tip = T_base_flange * world_.tip_in_flange_m;
     const Eigen::Vector3d axis = T_base_flange.linear().col(2);
     res.tip_known = true;
-    res.true_tip_m.x = tip.x();
-    res.true_tip_m.y = tip.y();
-    res.true_tip_m.z = tip.z();
-    res.true_axis.x = axis.x();
-    res.true_axis.y = axis.y();
-    res.true_axis.z = axis.z();
+    res.true_tip_m = toRosPoint(tip);
+    res.true_axis = toRosVector(axis);
   }
   auto score = auditor_->scoreProbe(req.stamp.toSec(), Eigen::Vector3d(req.target.x, req.target.y, req.target.z), spec);
   res.success = score.ok();

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 
 namespace leaf_probe {
@@ -27,24 +28,18 @@ std::string stringParam(ros::NodeHandle& pnh, const std::string& key, const std:
 leaf_probe::SimBlock toRosBlock(const BlockConfig& block) {
   leaf_probe::SimBlock msg;
   msg.name = block.name;
-  msg.size_m.x = block.size_m.x();
-  msg.size_m.y = block.size_m.y();
-  msg.size_m.z = block.size_m.z();
-  msg.centre_m.x = block.centre_m.x();
-  msg.centre_m.y = block.centre_m.y();
-  msg.centre_m.z = block.centre_m.z();
-  msg.rpy_deg.x = block.rpy_deg.x();
-  msg.rpy_deg.y = block.rpy_deg.y();
-  msg.rpy_deg.z = block.rpy_deg.z();
+  msg.size_m = toRosVector(block.size_m);
+  msg.centre_m = toRosPoint(block.centre_m);
+  msg.rpy_deg = toRosVector(block.rpy_deg);
   return msg;
 }
 
 BlockConfig fromRosBlock(const leaf_probe::SimBlock& msg) {
   BlockConfig block;
   block.name = msg.name;
-  block.size_m = Eigen::Vector3d(msg.size_m.x, msg.size_m.y, msg.size_m.z);
-  block.centre_m = Eigen::Vector3d(msg.centre_m.x, msg.centre_m.y, msg.centre_m.z);
-  block.rpy_deg = Eigen::Vector3d(msg.rpy_deg.x, msg.rpy_deg.y, msg.rpy_deg.z);
+  block.size_m = fromRos(msg.size_m);
+  block.centre_m = fromRos(msg.centre_m);
+  block.rpy_deg = fromRos(msg.rpy_deg);
   return block;
 }
 
@@ -219,12 +214,8 @@ bool SimWorldNode::onPlace(leaf_probe::PlaceBlock::Request& req, leaf_probe::Pla
   const FaceTruth face = blockFaceTruth(block);
   res.success = true;
   res.placed = toRosBlock(block);
-  res.face_centroid_m.x = face.centroid_m.x();
-  res.face_centroid_m.y = face.centroid_m.y();
-  res.face_centroid_m.z = face.centroid_m.z();
-  res.face_normal.x = face.normal.x();
-  res.face_normal.y = face.normal.y();
-  res.face_normal.z = face.normal.z();
+  res.face_centroid_m = toRosPoint(face.centroid_m);
+  res.face_normal = toRosVector(face.normal);
   std::ostringstream os;
   os.setf(std::ios::fixed);
   os.precision(4);
