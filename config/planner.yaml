@@ -34,6 +34,10 @@ planner:
     # driver moves waypoint to waypoint from rest to rest); runs before corner cutting (so corners are cut on the
     # fewest waypoints) and as the last pass.
     farthest_shortcut: true
+    # With farthest_shortcut: also run the paper's shortcut rule (n^i -> n^{i+2}) first. Off since 2026-12
+    # (session 6): from the far end one free check removes what the paper's rule removes one check at a time, so
+    # the slow queries' smoothing costs less (docs/planner.md); true restores the paper's rule before it.
+    paper_shortcut_rule: false
     # Extension: retreat waypoints lifting the probe tip by these heights when an end cannot be connected, m
     # ([] = off).
     escape_lifts_m: [0.05, 0.10, 0.20]

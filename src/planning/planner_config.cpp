@@ -42,6 +42,7 @@ Result<PlannerConfig> loadPlannerConfig(const YAML::Node& root, const std::strin
     o.read("connect_neighbours", c.online.connect_neighbours, 1, 1000);
     o.read("corner_cutting_passes", c.online.corner_cutting_passes, 0, 10);
     o.read("farthest_shortcut", c.online.farthest_shortcut);
+    o.read("paper_shortcut_rule", c.online.paper_shortcut_rule);
     o.read("escape_lifts_m", c.online.escape_lifts_m);
     o.read("segment_cache_entries", c.online.segment_cache_entries, 0, 10000000);
     for (double h : c.online.escape_lifts_m) {

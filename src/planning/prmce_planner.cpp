@@ -877,8 +877,9 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   r.roadmap_waypoints = r.path.size();
 
   ts = Clock::now();
-  smooth(r.path, r);
-  if (config_.farthest_shortcut && config_.shortcut_before_cutting && r.path.size() > 3) shortcutFarthest(r.path, r);
+  const bool farthest_first = config_.farthest_shortcut && config_.shortcut_before_cutting;
+  if (config_.paper_shortcut_rule || !farthest_first) smooth(r.path, r);
+  if (farthest_first && r.path.size() > 3) shortcutFarthest(r.path, r);
   cutCorners(r.path, r);
   r.smoothing_ms = msSince(ts);
   return finish(PlanStatus::kSuccess, "roadmap path");

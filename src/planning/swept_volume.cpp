@@ -140,32 +140,6 @@ EdgeChecker::EdgeChecker(const ArmModel& arm, const SweptVolumeConfig& config)
     : arm_(&arm), config_(config), bound_(arm) {}
 
 namespace {
-/// True if no cell the box (grown by `inflation_m`) touches is occupied.
-bool boxFree(const Obb& box, const OccupancyGrid& grid, double inflation_m = 0.0) {
-  ObbRowRasterizer raster(box, grid.geometry(), inflation_m);
-  if (raster.outsideGrid()) return true;
-  int i0, j0, k0, i1, j1, k1;
-  raster.cellRange(i0, j0, k0, i1, j1, k1);
-  if (grid.countInRange(i0, j0, k0, i1, j1, k1) == 0) return true;  // nothing occupied near this box
-  return raster.forEachRow([&](int j, int k, int ri0, int ri1) { return grid.countInRow(ri0, ri1, j, k) == 0; });
-}
-}  // namespace
-
-bool EdgeChecker::boxesFree(const std::vector<Obb>& boxes, const std::vector<double>& inflation,
-                            const OccupancyGrid& grid) const {
-  for (size_t b = 0; b < boxes.size(); ++b) {
-    if (!boxFree(boxes[b], grid, inflation.empty() ? 0.0 : inflation[b])) return false;
-  }
-  return true;
-}
-
-bool EdgeChecker::configFree(const JointVector& q, const OccupancyGrid& grid, std::vector<Obb>& scratch) const {
-  if (grid.numOccupied() == 0) return true;
-  arm_->boxesInBase(q, scratch);
-  return boxesFree(scratch, {}, grid);
-}
-
-namespace {
 /// The world-axis cell range of `box` grown by `grow_m` (conservative: it contains every cell the grown box
 /// touches). False if the box is not finite; `out` is empty when the box lies wholly outside the grid.
 bool aabbCells(const Obb& box, double grow_m, const GridGeometry& g, CellRange& out) {
@@ -192,6 +166,35 @@ bool aabbFree(const Obb& box, double grow_m, const OccupancyGrid& grid) {
   return grid.countInRange(r.lo[0], r.lo[1], r.lo[2], r.hi[0], r.hi[1], r.hi[2]) == 0;
 }
 }  // namespace
+
+namespace {
+/// True if no cell the box (grown by `inflation_m`) touches is occupied.
+bool boxFree(const Obb& box, const OccupancyGrid& grid, double inflation_m = 0.0) {
+  // The world-axis range first: a superset of the rasteriser's cells, so the same verdict when it is empty, without
+  // setting up the rasteriser's thirteen axes (most exact tests end here).
+  if (aabbFree(box, std::max(0.0, inflation_m), grid)) return true;
+  ObbRowRasterizer raster(box, grid.geometry(), inflation_m);
+  if (raster.outsideGrid()) return true;
+  int i0, j0, k0, i1, j1, k1;
+  raster.cellRange(i0, j0, k0, i1, j1, k1);
+  if (grid.countInRange(i0, j0, k0, i1, j1, k1) == 0) return true;  // nothing occupied near this box
+  return raster.forEachRow([&](int j, int k, int ri0, int ri1) { return grid.countInRow(ri0, ri1, j, k) == 0; });
+}
+}  // namespace
+
+bool EdgeChecker::boxesFree(const std::vector<Obb>& boxes, const std::vector<double>& inflation,
+                            const OccupancyGrid& grid) const {
+  for (size_t b = 0; b < boxes.size(); ++b) {
+    if (!boxFree(boxes[b], grid, inflation.empty() ? 0.0 : inflation[b])) return false;
+  }
+  return true;
+}
+
+bool EdgeChecker::configFree(const JointVector& q, const OccupancyGrid& grid, std::vector<Obb>& scratch) const {
+  if (grid.numOccupied() == 0) return true;
+  arm_->boxesInBase(q, scratch);
+  return boxesFree(scratch, {}, grid);
+}
 
 void EdgeChecker::regionOfEdge(const JointVector& a, const JointVector& b, std::vector<Obb>& scratch,
                                std::vector<CellRange>& out, const GridGeometry& grid) const {

@@ -555,12 +555,17 @@ int main(int argc, char** argv) {
       std::vector<double> cpu, checks, cached, tool, motion, waypoints;
       int successes = 0;
     };
-    constexpr size_t kEntries = 2;
+    // Session 5's planner: the paper's shortcut rule before the farthest shortcut.
+    PlannerOnlineConfig session5 = online;
+    session5.paper_shortcut_rule = true;
+    constexpr size_t kEntries = 3, kDefault = kEntries - 1;
     Entry list[kEntries] = {{"baseline_session4", nullptr, {}, {}, {}, {}, {}, {}, 0},
+                            {"session5", nullptr, {}, {}, {}, {}, {}, {}, 0},
                             {"default", nullptr, {}, {}, {}, {}, {}, {}, 0}};
     const PlannerOnlineConfig& now = online;
     list[0].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), previous);
-    list[1].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), now);
+    list[1].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), session5);
+    list[kDefault].planner = std::make_unique<PrmcePlanner>(**arm, planner.roadmap(), now);
     for (Entry& e : list) e.planner->addObstaclePoints(scene);
     const char* slow_env = std::getenv("BENCH_SLOW");
     for (size_t m = 0; m < moves.size(); ++m) {
@@ -578,18 +583,20 @@ int main(int argc, char** argv) {
         list[v].motion.push_back(pathTime(results[v].path, MotionLimits{}));
         list[v].waypoints.push_back(static_cast<double>(results[v].path.size()));
       }
-      if (results[1].status != results[0].status || results[1].path != results[0].path) {
+      if (results[kDefault].status != results[0].status || results[kDefault].path != results[0].path) {
         ++compare_mismatches;
         if (compare_mismatches <= 5) std::cerr << "compare: move " << m << ": the default planner differs\n";
       }
-      if (results[1].ok()) compare_collisions += !validator.validate(results[1].path, obstacles).ok();
-      if (slow_env && list[1].cpu.back() > std::atof(slow_env)) {
-        const PlanResult& r = results[1];
-        std::cerr << "compare slow: move " << m << ": " << list[1].cpu.back() << " ms CPU (baseline "
-                  << list[0].cpu.back() << "), " << toString(r.status) << ", edge checks " << r.edge_checks
-                  << " (cached " << r.cached_checks << "), connect " << r.connect_ms << " search " << r.search_ms
-                  << " smoothing " << r.smoothing_ms << ", waypoints " << r.roadmap_waypoints << " -> " << r.path.size()
-                  << "\n";
+      for (size_t v = 1; v < kEntries; ++v) {
+        if (results[v].ok()) compare_collisions += !validator.validate(results[v].path, obstacles).ok();
+      }
+      if (slow_env && list[kDefault].cpu.back() > std::atof(slow_env)) {
+        const PlanResult& r = results[kDefault];
+        std::cerr << "compare slow: move " << m << ": " << list[kDefault].cpu.back() << " ms CPU (baseline "
+                  << list[0].cpu.back() << ", session 5 " << list[1].cpu.back() << "), " << toString(r.status)
+                  << ", edge checks " << r.edge_checks << " (cached " << r.cached_checks << "), connect "
+                  << r.connect_ms << " search " << r.search_ms << " smoothing " << r.smoothing_ms << ", waypoints "
+                  << r.roadmap_waypoints << " -> " << r.path.size() << "\n";
       }
     }
     // (thread CPU time of the two updates) An occupancy update as the job did it (clear, every point again) and as it
@@ -602,7 +609,7 @@ int main(int argc, char** argv) {
     }
     double refill_ms = 0.0, incremental_ms = 0.0;
     size_t refill_kept = 0, incremental_kept = 0;
-    const size_t cached_before = list[1].planner->numCachedSegments();
+    const size_t cached_before = list[kDefault].planner->numCachedSegments();
     {
       PrmcePlanner refill(**arm, planner.roadmap(), online), incremental(**arm, planner.roadmap(), online);
       // The same cache content in both: the default planner's moves again.

@@ -144,7 +144,9 @@ TEST_F(PlannerTest, PaperSmoothingOnlyRemovesWaypointsAndCornerCuttingOnlyShorte
 TEST_F(PlannerTest, FarthestShortcutLeavesNoFreeShortcutAndOnlyRemovesStops) {
   PlannerOnlineConfig off;
   off.farthest_shortcut = false;
-  PrmcePlanner without(*arm_, *roadmap_, off), with(*arm_, *roadmap_);
+  PlannerOnlineConfig on;  // after the paper's rule, so that its path is the other one's with waypoints removed
+  on.paper_shortcut_rule = true;
+  PrmcePlanner without(*arm_, *roadmap_, off), with(*arm_, *roadmap_, on);
   std::mt19937 rng(43);
   std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
   std::vector<Eigen::Vector3d> obstacles;
@@ -185,6 +187,51 @@ TEST_F(PlannerTest, FarthestShortcutLeavesNoFreeShortcutAndOnlyRemovesStops) {
   }
   EXPECT_GT(compared, 3);
   EXPECT_GT(fewer, 0);  // the pass does remove stops the paper's rule and corner cutting leave
+}
+
+TEST_F(PlannerTest, FarthestShortcutInsteadOfThePaperRuleChecksLessAndLeavesNoFreeShortcut) {
+  PlannerOnlineConfig paper_rule;
+  paper_rule.paper_shortcut_rule = true;
+  PrmcePlanner both(*arm_, *roadmap_, paper_rule), farthest(*arm_, *roadmap_);
+  const PlannerOnlineConfig defaults;
+  ASSERT_FALSE(defaults.paper_shortcut_rule);
+  std::mt19937 rng(47);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  std::vector<Eigen::Vector3d> obstacles;
+  for (int b = 0; b < 4; ++b) {
+    std::vector<Obb> boxes;
+    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+    for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
+      if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
+    }
+  }
+  both.addObstaclePoints(obstacles);
+  farthest.addObstaclePoints(obstacles);
+  PathValidator validator(*arm_);
+  const ObstaclePoints index(obstacles);
+  std::vector<Obb> scratch;
+  int compared = 0;
+  size_t checks_both = 0, checks_farthest = 0;
+  for (int q = 0; q < 60; ++q) {
+    const JointVector a = roadmap_->nodes[node(rng)], b = roadmap_->nodes[node(rng)];
+    const PlanResult r0 = both.plan(a, b), r1 = farthest.plan(a, b);
+    ASSERT_EQ(r0.status, r1.status) << "query " << q;  // smoothing never changes whether a path is found
+    if (!r1.ok() || r1.direct) continue;
+    ++compared;
+    checks_both += r0.edge_checks + r0.cached_checks;
+    checks_farthest += r1.edge_checks + r1.cached_checks;
+    EXPECT_LE(r1.path.size(), r1.roadmap_waypoints + 2 * static_cast<size_t>(defaults.corner_cutting_passes));
+    EXPECT_TRUE(validator.validate(r1.path, index).ok()) << "query " << q;
+    for (size_t i = 0; i + 2 < r1.path.size(); ++i) {
+      for (size_t k = i + 2; k < r1.path.size(); ++k) {
+        EXPECT_NE(farthest.checker().checkEdge(r1.path[i], r1.path[k], farthest.occupancy(), scratch),
+                  EdgeChecker::Verdict::kFree)
+            << "query " << q << ": waypoints " << i << " and " << k << " of " << r1.path.size();
+      }
+    }
+  }
+  EXPECT_GT(compared, 3);
+  EXPECT_LT(checks_farthest, checks_both);  // the point of skipping the paper's rule
 }
 
 TEST_F(PlannerTest, BadInputGetsAClearReason) {

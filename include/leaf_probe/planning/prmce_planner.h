@@ -53,6 +53,11 @@ struct PlannerOnlineConfig {
   /// so corners are cut on the fewest waypoints (fewer checks, shorter paths). false = only the last pass (the
   /// previous order; reference for bench_planner --compare, not a planner.yaml key).
   bool shortcut_before_cutting = true;
+  /// With farthest_shortcut: false = the farthest-shortcut pass replaces the paper's shortcut rule (n^i -> n^{i+2})
+  /// instead of following it. The paper's rule tests ever longer shortcuts from the same waypoint and so checks
+  /// the whole free length again for each waypoint it removes; from the far end, one free check removes them all.
+  /// Without farthest_shortcut the paper's rule always runs.
+  bool paper_shortcut_rule = false;
 };
 
 enum class PlanStatus {
