@@ -39,28 +39,99 @@ double referenceDistance(const std::array<Eigen::Vector3d, kNumFrames>& a,
   return sum;
 }
 
-MotionBound::MotionBound(const ArmModel& arm) {
-  // DH link lengths |o_i - o_{i-1}| are configuration independent; take them at the zero configuration with a
-  // safety factor against round-off.
+namespace {
+/// Distance from point p to the line through o along the unit vector u.
+double lineDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& o, const Eigen::Vector3d& u) {
+  return (p - o - (p - o).dot(u) * u).norm();
+}
+
+/// Frame i (0 = base_link) of the arm at q.
+Isometry frameAt(const std::array<Isometry, kNumFrames>& T, int i) {
+  return i == 0 ? Isometry::Identity() : T[static_cast<size_t>(i - 1)];
+}
+}  // namespace
+
+MotionBound::MotionBound(const ArmModel& arm, bool dh_bound) {
+  // Joint j turns every point p of a box about its axis (through o_{j-1} along z_{j-1}), so p's speed is at most
+  // sum_j |dq_j| * dist(p, axis_j), and radius(box, j) must bound dist(p, axis_j) over all configurations.
+  // Two bounds, the smaller is kept:
+  // - chain: |p - o_{j-1}| <= the link lengths |o_k - o_{k-1}| from o_{j-1} to the box's frame origin plus the
+  //   box's reach from that origin (link lengths are configuration independent in DH);
+  // - DH: in the box's frame f, o_{f-1} and z_{f-1} are constant (frame f is frame f-1 turned about z_{f-1}, then
+  //   moved by d_f along it and a_f along the new x), so dist(p, axis_f) is exact at the box's corners (a convex
+  //   function's maximum over a box), and for j < f dist(p, axis_j) <= dist(o_{f-1}, axis_j) + |p - o_{f-1}| with
+  //   dist(o_{f-1}, axis_j) <= |a_j| + the link lengths from o_j to o_{f-1} (|a_j| = dist(o_j, axis_j)).
+  // The DH quantities are taken at the zero configuration and used only where they hold at test configurations
+  // too (an arm that is not in DH form keeps the chain bound). A safety factor covers round-off.
   constexpr double kSafety = 1.0 + 1e-6;
-  const std::array<Eigen::Vector3d, kNumFrames> o = arm.referencePoints(JointVector::Zero());
-  std::array<double, kNumFrames + 1> link{};
-  Eigen::Vector3d prev = Eigen::Vector3d::Zero();
-  for (int i = 0; i < kNumFrames; ++i) {
-    link[static_cast<size_t>(i + 1)] = (o[static_cast<size_t>(i)] - prev).norm();
-    prev = o[static_cast<size_t>(i)];
+  constexpr double kConstancyTolM = 1e-9;
+  const JointVector zero = JointVector::Zero();
+  const std::array<Isometry, kNumFrames> T0 = arm.framesInBase(zero);
+  std::array<double, kNumFrames + 1> link{};    // link[k] = |o_k - o_{k-1}|
+  std::array<double, kNumFrames + 1> offset{};  // offset[j] = dist(o_j, axis_j)
+  for (int k = 1; k <= kNumFrames; ++k) {
+    const Isometry prev = frameAt(T0, k - 1), cur = frameAt(T0, k);
+    link[static_cast<size_t>(k)] = (cur.translation() - prev.translation()).norm();
+    offset[static_cast<size_t>(k)] =
+        lineDistance(cur.translation(), prev.translation(), prev.linear().col(2).normalized());
   }
+  // Test configurations for the DH constancy (deterministic, spread over several turns of every joint).
+  std::vector<JointVector> tests;
+  for (int t = 1; t <= 6; ++t) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = std::sin(1.7 * t + 0.9 * j) * 3.0;
+    tests.push_back(q);
+  }
+  std::vector<std::array<Isometry, kNumFrames>> test_frames;
+  for (const JointVector& q : tests) test_frames.push_back(arm.framesInBase(q));
+  auto dhHolds = [&](int f) {
+    // o_{f-1}, z_{f-1} in frame f, and dist(o_k, axis_k) for k < f, as at the zero configuration.
+    const Isometry inv0 = frameAt(T0, f).inverse();
+    const Eigen::Vector3d o0 = inv0 * frameAt(T0, f - 1).translation();
+    const Eigen::Vector3d z0 = inv0.linear() * frameAt(T0, f - 1).linear().col(2);
+    for (const auto& T : test_frames) {
+      const Isometry inv = frameAt(T, f).inverse();
+      if ((inv * frameAt(T, f - 1).translation() - o0).norm() > kConstancyTolM) return false;
+      if ((inv.linear() * frameAt(T, f - 1).linear().col(2) - z0).norm() > kConstancyTolM) return false;
+      for (int k = 1; k < f; ++k) {
+        const double d = lineDistance(frameAt(T, k).translation(), frameAt(T, k - 1).translation(),
+                                      frameAt(T, k - 1).linear().col(2).normalized());
+        if (std::abs(d - offset[static_cast<size_t>(k)]) > kConstancyTolM) return false;
+        const double l = (frameAt(T, k).translation() - frameAt(T, k - 1).translation()).norm();
+        if (std::abs(l - link[static_cast<size_t>(k)]) > kConstancyTolM) return false;
+      }
+    }
+    return true;
+  };
   for (const ArmBox& box : arm.boxes()) {
+    const int f = box.frame;
     JointVector r = JointVector::Zero();
     const double box_reach = box.box_in_frame.center.norm() + box.box_in_frame.half_extents_m.norm();
-    for (int j = 1; j <= box.frame; ++j) {
-      // Distance from joint j's axis (through o_{j-1}) to a box point <= chain length from o_{j-1} to o_frame
-      // plus the box's reach from its own frame origin.
+    for (int j = 1; j <= f; ++j) {
       double chain = 0.0;
-      for (int k = j; k <= box.frame; ++k) chain += link[static_cast<size_t>(k)];
-      r[j - 1] = (chain + box_reach) * kSafety;
+      for (int k = j; k <= f; ++k) chain += link[static_cast<size_t>(k)];
+      r[j - 1] = chain + box_reach;
     }
-    radius_.push_back(r);
+    if (dh_bound && dhHolds(f)) {
+      const Isometry inv0 = frameAt(T0, f).inverse();
+      const Eigen::Vector3d o = inv0 * frameAt(T0, f - 1).translation();
+      const Eigen::Vector3d z = (inv0.linear() * frameAt(T0, f - 1).linear().col(2)).normalized();
+      double axis_f = 0.0, from_o = 0.0;
+      const Obb& b = box.box_in_frame;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d s((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? 1.0 : -1.0);
+        const Eigen::Vector3d corner = b.center + b.axes * s.cwiseProduct(b.half_extents_m);
+        axis_f = std::max(axis_f, lineDistance(corner, o, z));
+        from_o = std::max(from_o, (corner - o).norm());
+      }
+      r[f - 1] = std::min(r[f - 1], axis_f);
+      for (int j = 1; j < f; ++j) {
+        double to_origin = offset[static_cast<size_t>(j)];
+        for (int k = j + 1; k <= f - 1; ++k) to_origin += link[static_cast<size_t>(k)];
+        r[j - 1] = std::min(r[j - 1], to_origin + from_o);
+      }
+    }
+    radius_.push_back(r * kSafety);
   }
 }
 

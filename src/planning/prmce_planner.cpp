@@ -115,6 +115,8 @@ PrmcePlanner::PrmcePlanner(const ArmModel& arm, Roadmap roadmap, const PlannerOn
       block_count_(roadmap_.edges.size(), 0),
       graph_(std::make_unique<Graph>()) {
   checker_.setEarlyExit(config_.edge_test_early_exit);
+  checker_.setRangeFirst(config_.edge_test_range_first);
+  if (!config_.edge_test_dh_bound) checker_.setMotionBound(MotionBound(arm, false));
   const size_t n = roadmap_.nodes.size();
   node_refs_.reserve(n + 2);
   for (const JointVector& q : roadmap_.nodes) node_refs_.push_back(arm.referencePoints(q));

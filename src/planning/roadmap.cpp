@@ -174,6 +174,11 @@ Status validateBuildConfig(const RoadmapBuildConfig& c, const JointLimits& limit
 uint64_t roadmapHash(const ArmModel& arm, const RoadmapBuildConfig& c) {
   Fnv1a h;
   h.addValue(kRoadmapFormatVersion);
+  // What decides the edge verdicts beyond the parameters below: 2 = the DH motion bound (MotionBound, 2026-12).
+  // A roadmap from an older checker is still collision-free (its bound was looser) but not the one this code
+  // builds, so it is rebuilt.
+  constexpr uint32_t kEdgeCheckerVersion = 2;
+  h.addValue(kEdgeCheckerVersion);
   h.add(arm.identity().data(), arm.identity().size());
   h.addValue(c.nodes);
   h.addValue(c.neighbours);

@@ -169,10 +169,10 @@ bool aabbFree(const Obb& box, double grow_m, const OccupancyGrid& grid) {
 
 namespace {
 /// True if no cell the box (grown by `inflation_m`) touches is occupied.
-bool boxFree(const Obb& box, const OccupancyGrid& grid, double inflation_m = 0.0) {
+bool boxFree(const Obb& box, const OccupancyGrid& grid, bool range_first, double inflation_m = 0.0) {
   // The world-axis range first: a superset of the rasteriser's cells, so the same verdict when it is empty, without
   // setting up the rasteriser's thirteen axes (most exact tests end here).
-  if (aabbFree(box, std::max(0.0, inflation_m), grid)) return true;
+  if (range_first && aabbFree(box, std::max(0.0, inflation_m), grid)) return true;
   ObbRowRasterizer raster(box, grid.geometry(), inflation_m);
   if (raster.outsideGrid()) return true;
   int i0, j0, k0, i1, j1, k1;
@@ -185,7 +185,7 @@ bool boxFree(const Obb& box, const OccupancyGrid& grid, double inflation_m = 0.0
 bool EdgeChecker::boxesFree(const std::vector<Obb>& boxes, const std::vector<double>& inflation,
                             const OccupancyGrid& grid) const {
   for (size_t b = 0; b < boxes.size(); ++b) {
-    if (!boxFree(boxes[b], grid, inflation.empty() ? 0.0 : inflation[b])) return false;
+    if (!boxFree(boxes[b], grid, range_first_, inflation.empty() ? 0.0 : inflation[b])) return false;
   }
   return true;
 }
@@ -264,7 +264,7 @@ EdgeChecker::Verdict EdgeChecker::checkEdge(const JointVector& a, const JointVec
       for (size_t i = 0; i < nb; ++i) {
         if (!(left >> i & 1)) continue;
         scratch[i].half_extents_m.array() += 0.5 * per_segment[i];
-        if (!boxFree(scratch[i], grid)) return Verdict::kOccupied;
+        if (!boxFree(scratch[i], grid, range_first_)) return Verdict::kOccupied;
       }
       if (span.lo < c) queue.push_back({span.lo, c - 1, left});
       if (c < span.hi) queue.push_back({c + 1, span.hi, left});

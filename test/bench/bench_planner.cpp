@@ -537,10 +537,12 @@ int main(int argc, char** argv) {
   }
 
   // --compare: the baseline (session 4's planner: boost::astar_search, the edge test without the early exit at
-  // span middles, the farthest shortcut only after corner cutting, two corner-cutting passes) and the default
-  // planner on the same roadmap, scene and moves, interleaved move by move (the order alternating), so that the
-  // load of a shared machine falls on both alike. Thread CPU time per query, path quality, and every path of both
-  // validated; BENCH_SLOW=MS prints the default planner's queries above MS ms of CPU with the baseline's time.
+  // span middles, the farthest shortcut only after corner cutting, two corner-cutting passes), session 5's planner
+  // (the paper's shortcut rule before the farthest shortcut, exact box tests without the world-axis range first, the
+  // chain motion bound)
+  // and the default planner on the same roadmap, scene and moves, interleaved move by move (the order rotating), so
+  // that the load of a shared machine falls on both alike. Thread CPU time per query, path quality, and every path of
+  // both validated; BENCH_SLOW=MS prints the default planner's queries above MS ms of CPU with the baseline's time.
   std::ostringstream compare_json;
   int compare_mismatches = 0, compare_collisions = 0;
   if (compare) {
@@ -548,6 +550,9 @@ int main(int argc, char** argv) {
     previous.edge_test_early_exit = false;
     previous.csr_search = false;
     previous.shortcut_before_cutting = false;
+    previous.edge_test_range_first = false;
+    previous.edge_test_dh_bound = false;
+    previous.paper_shortcut_rule = true;
     previous.corner_cutting_passes = kSession4CornerPasses;
     struct Entry {
       const char* name;
@@ -555,9 +560,12 @@ int main(int argc, char** argv) {
       std::vector<double> cpu, checks, cached, tool, motion, waypoints;
       int successes = 0;
     };
-    // Session 5's planner: the paper's shortcut rule before the farthest shortcut.
+    // Session 5's planner: the paper's shortcut rule before the farthest shortcut, exact box tests without the
+    // range first.
     PlannerOnlineConfig session5 = online;
     session5.paper_shortcut_rule = true;
+    session5.edge_test_range_first = false;
+    session5.edge_test_dh_bound = false;
     constexpr size_t kEntries = 3, kDefault = kEntries - 1;
     Entry list[kEntries] = {{"baseline_session4", nullptr, {}, {}, {}, {}, {}, {}, 0},
                             {"session5", nullptr, {}, {}, {}, {}, {}, {}, 0},

@@ -384,9 +384,14 @@ TEST_F(PlannerTest, CachedFreeSegmentIsCheckedAgainOnlyWhenItsCellsBecomeOccupie
     arm_->boxesInBase(0.5 * (start + goal), boxes);
     const auto pts = blob(boxes.back().center, 0.03, rng, 50);
     ASSERT_GT(planner.addObstaclePoints(pts).newly_occupied, 0u);
+    // On a short motion the blob can reach the arm at an end: then there is no motion to re-check.
+    if (!planner.checker().configFree(start, planner.occupancy(), scratch) ||
+        !planner.checker().configFree(goal, planner.occupancy(), scratch)) {
+      continue;
+    }
     const PlanResult detour = planner.plan(start, goal);
     EXPECT_FALSE(detour.direct);
-    EXPECT_GE(detour.edge_checks, 1u);
+    EXPECT_GE(detour.edge_checks, 1u) << toString(detour.status) << ": " << detour.message;
     if (detour.ok()) {
       EXPECT_TRUE(validator.validate(detour.path, ObstaclePoints(pts)).ok());
     }

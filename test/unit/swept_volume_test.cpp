@@ -80,6 +80,58 @@ TEST(SweptVolume, MotionBoundIsNeverExceededByBoxCorners) {
   }
 }
 
+TEST(SweptVolume, MotionBoundCoversThePathOfEveryBoxPointAndIsTighterThanTheChainBound) {
+  // The arc length (summed over fine steps) of box corners and interior points along straight joint-space segments,
+  // whole and relative to an intermediate frame, never exceeds the bound.
+  testing_arm::TestArm arm;
+  MotionBound bound(arm);
+  std::mt19937 rng(22);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  constexpr int kSteps = 400;
+  for (int trial = 0; trial < 60; ++trial) {
+    const JointVector a = randomConfig(rng), b = randomConfig(rng);
+    const int first = 1 + trial % 3;  // motion relative to frame first - 1
+    for (size_t i = 0; i < arm.boxes().size(); ++i) {
+      const ArmBox& box = arm.boxes()[i];
+      std::vector<Eigen::Vector3d> local;
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d s((c & 1) ? 1 : -1, (c & 2) ? 1 : -1, (c & 4) ? 1 : -1);
+        local.push_back(box.box_in_frame.center +
+                        box.box_in_frame.axes * s.cwiseProduct(box.box_in_frame.half_extents_m));
+      }
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d s(unit(rng), unit(rng), unit(rng));
+        local.push_back(box.box_in_frame.center +
+                        box.box_in_frame.axes * s.cwiseProduct(box.box_in_frame.half_extents_m));
+      }
+      auto pointAt = [&](const JointVector& q, const Eigen::Vector3d& p, bool relative) {
+        const auto T = arm.framesInBase(q);
+        const Eigen::Vector3d world = T[static_cast<size_t>(box.frame - 1)] * p;
+        if (!relative || first == 1) return world;
+        return Eigen::Vector3d(T[static_cast<size_t>(first - 2)].inverse() * world);
+      };
+      for (bool relative : {false, true}) {
+        for (const Eigen::Vector3d& p : local) {
+          double arc = 0.0;
+          Eigen::Vector3d prev = pointAt(a, p, relative);
+          for (int step = 1; step <= kSteps; ++step) {
+            const Eigen::Vector3d cur = pointAt(a + (b - a) * (static_cast<double>(step) / kSteps), p, relative);
+            arc += (cur - prev).norm();
+            prev = cur;
+          }
+          const double limit = relative ? bound.boxMotion(i, b - a, first, box.frame) : bound.boxMotion(i, b - a);
+          ASSERT_LE(arc, limit + 1e-9) << "box " << i << " trial " << trial << (relative ? " relative" : "");
+        }
+      }
+    }
+  }
+  // The upper arm (frame 2, 0.72 m long) turning about joint 1: its points are at most about 0.72 m from that axis
+  // (the bound through the chain of links counts the shoulder height and the box's reach from the elbow on top).
+  JointVector dq = JointVector::Zero();
+  dq[0] = 1.0;
+  EXPECT_LT(bound.boxMotion(0, dq), 0.80);
+}
+
 TEST(SweptVolume, ContainsEveryCellOfADenseSampling) {
   testing_arm::TestArm arm;
   GridGeometry g(workspaceGrid());

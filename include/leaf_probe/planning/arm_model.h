@@ -73,7 +73,8 @@ double referenceDistance(const std::array<Eigen::Vector3d, kNumFrames>& a,
 /// from the axis of joint j over all configurations (DH link lengths are constant).
 class MotionBound {
  public:
-  explicit MotionBound(const ArmModel& arm);
+  /// `dh_bound` false = the chain bound alone (the previous, looser bound: reference for bench_planner --compare).
+  explicit MotionBound(const ArmModel& arm, bool dh_bound = true);
   /// Bound on the path length of any point of box `b` for the joint change `dq`.
   double boxMotion(size_t b, const JointVector& dq) const { return radius_[b].cwiseProduct(dq.cwiseAbs()).sum(); }
   /// Largest boxMotion over all boxes.

@@ -46,6 +46,12 @@ struct PlannerOnlineConfig {
   /// Reference switch for bench_planner --compare, not a planner.yaml key: false = the edge test's previous order
   /// (EdgeChecker::setEarlyExit), same verdicts.
   bool edge_test_early_exit = true;
+  /// Reference switch for bench_planner --compare, not a planner.yaml key: false = exact box tests without the
+  /// world-axis range first (EdgeChecker::setRangeFirst), same verdicts.
+  bool edge_test_range_first = true;
+  /// Reference switch for bench_planner --compare, not a planner.yaml key: false = online checks with the previous
+  /// chain motion bound (MotionBound's dh_bound), which grows boxes more and samples edges more finely.
+  bool edge_test_dh_bound = true;
   /// Reference switch for bench_planner --compare, not a planner.yaml key: false = boost::astar_search on a
   /// filtered adjacency_list (the previous search); true = the same A* over CSR arrays without per-run set-up.
   bool csr_search = true;

@@ -95,6 +95,12 @@ class EdgeChecker {
   Verdict checkEdge(const JointVector& a, const JointVector& b, const OccupancyGrid& grid, std::vector<Obb>& scratch,
                     double max_sample_motion_m = 0.0) const;
   void setEarlyExit(bool on) { early_exit_ = on; }
+  /// Each exact box test first looks at the box's world-axis cell range (a superset of its cells) and sets up the
+  /// rasteriser only when that range holds an occupied cell; same verdicts. false = the previous test (reference
+  /// for bench_planner --compare).
+  void setRangeFirst(bool on) { range_first_ = on; }
+  /// Replaces the motion bound (reference for bench_planner --compare: the previous chain bound).
+  void setMotionBound(const MotionBound& bound) { bound_ = bound; }
   /// The same verdict from testing every guard sample in coarse-to-fine order, without the hierarchy over spans of
   /// samples that checkEdge() uses (reference for tests and the benchmark).
   Verdict checkEdgeEverySample(const JointVector& a, const JointVector& b, const OccupancyGrid& grid,
@@ -114,6 +120,7 @@ class EdgeChecker {
   SweptVolumeConfig config_;
   MotionBound bound_;
   bool early_exit_ = true;
+  bool range_first_ = true;
 };
 
 /// Sample parameters 0..M in coarse-to-fine order (0, M, M/2, M/4, 3M/4, ...), so collisions show up early.
