@@ -74,6 +74,8 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
 
   const std::string json = readFile(dir / "summary.json");
   EXPECT_NE(json.find("\"transport\": \"ros\""), std::string::npos) << json;
+  // sim_auditor followed the true arm through the true scene: no executed path may touch it.
+  EXPECT_NE(json.find("\"colliding_paths\": 0,"), std::string::npos) << result->summary;
   // The world's error sources in force over ROS: the fake controller's encoders (config/sim.yaml: 2e-5 rad noise).
   EXPECT_NE(json.find("\"encoder_noise_rad\": 2e-05"), std::string::npos) << json;
   EXPECT_NE(json.find("\"controller\": \"fake_ur_controller"), std::string::npos) << json;
