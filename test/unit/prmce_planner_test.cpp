@@ -44,6 +44,19 @@ class PlannerTest : public ::testing::Test {
     delete roadmap_;
     delete arm_;
   }
+  /// Four blobs of 300 points, each 0.15 m above the probe box at a random roadmap node (inside the grid's z range).
+  static std::vector<Eigen::Vector3d> blobsAboveTheProbe(std::mt19937& rng,
+                                                         std::uniform_int_distribution<size_t>& node) {
+    std::vector<Eigen::Vector3d> obstacles;
+    for (int b = 0; b < 4; ++b) {
+      std::vector<Obb> boxes;
+      arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
+      for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
+        if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
+      }
+    }
+    return obstacles;
+  }
   static testing_arm::TestArm* arm_;
   static Roadmap* roadmap_;
 };
@@ -106,6 +119,18 @@ double pathLength(const ArmModel& arm, const std::vector<JointVector>& path) {
   return length;
 }
 
+// No waypoint of `path` is joined by a free straight segment to a waypoint two or more further on.
+void expectNoFreeShortcutLeft(const PrmcePlanner& planner, const std::vector<JointVector>& path, int query) {
+  std::vector<Obb> scratch;
+  for (size_t i = 0; i + 2 < path.size(); ++i) {
+    for (size_t k = i + 2; k < path.size(); ++k) {
+      EXPECT_NE(planner.checker().checkEdge(path[i], path[k], planner.occupancy(), scratch),
+                EdgeChecker::Verdict::kFree)
+          << "query " << query << ": waypoints " << i << " and " << k << " of " << path.size();
+    }
+  }
+}
+
 TEST_F(PlannerTest, PaperSmoothingOnlyRemovesWaypointsAndCornerCuttingOnlyShortens) {
   PlannerOnlineConfig paper;
   paper.corner_cutting_passes = 0;
@@ -115,14 +140,7 @@ TEST_F(PlannerTest, PaperSmoothingOnlyRemovesWaypointsAndCornerCuttingOnlyShorte
   PrmcePlanner plain(*arm_, *roadmap_, paper), cut(*arm_, *roadmap_, cutting);
   std::mt19937 rng(31);
   std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
-  std::vector<Eigen::Vector3d> obstacles;
-  for (int b = 0; b < 4; ++b) {
-    std::vector<Obb> boxes;
-    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
-    for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
-      if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
-    }
-  }
+  const std::vector<Eigen::Vector3d> obstacles = blobsAboveTheProbe(rng, node);
   plain.addObstaclePoints(obstacles);
   cut.addObstaclePoints(obstacles);
   PathValidator validator(*arm_);
@@ -149,20 +167,12 @@ TEST_F(PlannerTest, FarthestShortcutLeavesNoFreeShortcutAndOnlyRemovesStops) {
   PrmcePlanner without(*arm_, *roadmap_, off), with(*arm_, *roadmap_, on);
   std::mt19937 rng(43);
   std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
-  std::vector<Eigen::Vector3d> obstacles;
-  for (int b = 0; b < 4; ++b) {
-    std::vector<Obb> boxes;
-    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
-    for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
-      if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
-    }
-  }
+  const std::vector<Eigen::Vector3d> obstacles = blobsAboveTheProbe(rng, node);
   without.addObstaclePoints(obstacles);
   with.addObstaclePoints(obstacles);
   PathValidator validator(*arm_);
   const ObstaclePoints index(obstacles);
   const MotionLimits limits;
-  std::vector<Obb> scratch;
   int compared = 0, fewer = 0;
   for (int q = 0; q < 60; ++q) {
     const JointVector a = roadmap_->nodes[node(rng)], b = roadmap_->nodes[node(rng)];
@@ -176,14 +186,7 @@ TEST_F(PlannerTest, FarthestShortcutLeavesNoFreeShortcutAndOnlyRemovesStops) {
     EXPECT_LE(pathLength(*arm_, r1.path), pathLength(*arm_, r0.path) + 1e-9);
     EXPECT_LE(pathTime(r1.path, limits), pathTime(r0.path, limits) + 1e-9);
     EXPECT_TRUE(validator.validate(r1.path, index).ok());
-    // No waypoint is joined by a free straight segment to a waypoint two or more further on.
-    for (size_t i = 0; i + 2 < r1.path.size(); ++i) {
-      for (size_t k = i + 2; k < r1.path.size(); ++k) {
-        EXPECT_NE(with.checker().checkEdge(r1.path[i], r1.path[k], with.occupancy(), scratch),
-                  EdgeChecker::Verdict::kFree)
-            << "query " << q << ": waypoints " << i << " and " << k << " of " << r1.path.size();
-      }
-    }
+    expectNoFreeShortcutLeft(with, r1.path, q);
   }
   EXPECT_GT(compared, 3);
   EXPECT_GT(fewer, 0);  // the pass does remove stops the paper's rule and corner cutting leave
@@ -197,19 +200,11 @@ TEST_F(PlannerTest, FarthestShortcutInsteadOfThePaperRuleChecksLessAndLeavesNoFr
   ASSERT_FALSE(defaults.paper_shortcut_rule);
   std::mt19937 rng(47);
   std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
-  std::vector<Eigen::Vector3d> obstacles;
-  for (int b = 0; b < 4; ++b) {
-    std::vector<Obb> boxes;
-    arm_->boxesInBase(roadmap_->nodes[node(rng)], boxes);
-    for (const auto& p : blob(boxes.back().center + Eigen::Vector3d(0, 0, 0.15), 0.08, rng, 300)) {
-      if (p.z() > -0.6 && p.z() < 1.6) obstacles.push_back(p);
-    }
-  }
+  const std::vector<Eigen::Vector3d> obstacles = blobsAboveTheProbe(rng, node);
   both.addObstaclePoints(obstacles);
   farthest.addObstaclePoints(obstacles);
   PathValidator validator(*arm_);
   const ObstaclePoints index(obstacles);
-  std::vector<Obb> scratch;
   int compared = 0;
   size_t checks_both = 0, checks_farthest = 0;
   for (int q = 0; q < 60; ++q) {
@@ -222,13 +217,7 @@ TEST_F(PlannerTest, FarthestShortcutInsteadOfThePaperRuleChecksLessAndLeavesNoFr
     checks_farthest += r1.edge_checks + r1.cached_checks;
     EXPECT_LE(r1.path.size(), r1.roadmap_waypoints + 2 * static_cast<size_t>(defaults.corner_cutting_passes));
     EXPECT_TRUE(validator.validate(r1.path, index).ok()) << "query " << q;
-    for (size_t i = 0; i + 2 < r1.path.size(); ++i) {
-      for (size_t k = i + 2; k < r1.path.size(); ++k) {
-        EXPECT_NE(farthest.checker().checkEdge(r1.path[i], r1.path[k], farthest.occupancy(), scratch),
-                  EdgeChecker::Verdict::kFree)
-            << "query " << q << ": waypoints " << i << " and " << k << " of " << r1.path.size();
-      }
-    }
+    expectNoFreeShortcutLeft(farthest, r1.path, q);
   }
   EXPECT_GT(compared, 3);
   EXPECT_LT(checks_farthest, checks_both);  // the point of skipping the paper's rule
