@@ -62,6 +62,8 @@ job:
     accel_mps2: 0.5
     margin_m: 0.03                 # sweeps start and end this far beyond the plant box
     line_coverage_m: 0.14          # usable line width near the canopy; wider plants get more passes
+    max_missing_fraction: 0.02     # a sweep that lost more of its lines than this is swept again ...
+    sweep_retries: 2               # ... up to this many times (the most complete sweep is kept)
     fusion_radius_m: 0.015         # Kinect points with a scanned point this close are replaced by the scan
 
   pose_search:

@@ -36,6 +36,8 @@ world:
   controller_blend_s: 0.04            # speed changes blended over this (jerk limitation)
   profilometer_start_delay_s: 0.004   # first line this long after the motion starts
   profilometer_jitter_s: 0.0002       # per line
+  profilometer_dropout_probability: 0.0  # chance that a sweep loses a burst of lines (the job re-sweeps)
+  profilometer_dropout_fraction: 0.2  # the burst's share of the sweep's lines
   kinect_depth_bias_m: 0.004          # time-of-flight offset
   tcp_touch_sigma_m: 0.0001           # operator's alignment error when teaching the TCP poses
   seed: 7

@@ -203,7 +203,7 @@ namespace {
 
 // Sorts line order, drops duplicates and reports gaps and disorder. Returns the order in which to use profiles.
 std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool by_stamp, double period_s,
-                                  double max_gap_periods, std::vector<std::string>& warnings) {
+                                  double max_gap_periods, std::vector<std::string>& warnings, size_t& missing) {
   std::vector<size_t> order(profiles.size());
   std::iota(order.begin(), order.end(), 0);
   size_t disorder = 0;
@@ -222,7 +222,7 @@ std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool
   std::vector<size_t> unique;
   unique.reserve(order.size());
   size_t duplicates = 0;
-  size_t missing = 0;
+  missing = 0;
   size_t stamp_disorder = 0;
   for (size_t k = 0; k < order.size(); ++k) {
     const ScanProfile& p = profiles[order[k]];
@@ -269,7 +269,9 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   }
   const double period_s = 1.0 / config_.scan_rate_hz;
   std::vector<std::string> warnings;
-  const std::vector<size_t> order = orderProfiles(profiles, false, period_s, config_.max_gap_periods, warnings);
+  size_t missing = 0;
+  const std::vector<size_t> order =
+      orderProfiles(profiles, false, period_s, config_.max_gap_periods, warnings, missing);
   const Eigen::Vector3d direction = motion.direction_base.normalized();
   const int64_t first_index = profiles[order.front()].line_index;
   if (first_index != 0) {
@@ -298,7 +300,7 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
     warnings.push_back(std::to_string(after_end) +
                        " profile(s) were taken after the sweep should have ended; they lie on the end pose");
   }
-  return finish(raw, order.size(), std::move(warnings));
+  return finish(raw, order.size(), missing, std::move(warnings));
 }
 
 Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& profiles,
@@ -319,7 +321,8 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
     }
   }
   const double period_s = 1.0 / config_.scan_rate_hz;
-  const std::vector<size_t> order = orderProfiles(profiles, true, period_s, config_.max_gap_periods, warnings);
+  size_t missing = 0;
+  const std::vector<size_t> order = orderProfiles(profiles, true, period_s, config_.max_gap_periods, warnings, missing);
   size_t outside = 0;
   size_t used = 0;
   auto raw = std::make_shared<Cloud>();
@@ -346,12 +349,14 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
                        "] s and were dropped");
   }
   if (used == 0) return Error{"sweep assembly: no profile lies within the measured pose interval"};
-  return finish(raw, used, std::move(warnings));
+  return finish(raw, used, missing, std::move(warnings));
 }
 
-Result<AssembledSweep> SweepAssembler::finish(Cloud::Ptr raw, size_t lines, std::vector<std::string> warnings) const {
+Result<AssembledSweep> SweepAssembler::finish(Cloud::Ptr raw, size_t lines, size_t missing,
+                                              std::vector<std::string> warnings) const {
   AssembledSweep result;
   result.lines_used = lines;
+  result.missing_lines = missing;
   result.raw_points = raw->size();
   result.warnings = std::move(warnings);
   if (raw->empty()) {

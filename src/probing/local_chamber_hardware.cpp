@@ -67,6 +67,7 @@ Result<SweepScan> LocalChamberHardware::sweep(const SweepMotion& motion, const C
     return scan;
   }
   scan.lines = assembled->lines_used;
+  scan.missing_lines = assembled->missing_lines;
   scan.warnings = assembled->warnings;
   scan.points.reserve(assembled->cloud->size());
   for (const auto& p : *assembled->cloud) scan.points.emplace_back(p.x, p.y, p.z);

@@ -112,6 +112,8 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   scan.read("accel_mps2", c.scan_accel_mps2, 0.01, 10.0);
   scan.read("margin_m", c.scan_margin_m, 0.0, 0.5);
   scan.read("line_coverage_m", c.scan_line_coverage_m, 0.02, 0.24);
+  scan.read("max_missing_fraction", c.scan_max_missing_fraction, 0.0, 1.0);
+  scan.read("sweep_retries", c.scan_sweep_retries, 0, 10);
   scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
 
   YamlReader pose = r.child("pose_search");
@@ -642,9 +644,38 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
       if (!swept) return Error{"profilometer: " + swept.error()};
       robot_motion_s_ += trapezoidTime(pass->motion.length_m, pass->motion.speed_mps, pass->motion.accel_mps2);
       ++done;
-      for (const auto& w : swept->warnings) {
-        say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1) + ": warning: " + w);
+      const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1);
+      auto short_of_lines = [&](const SweepScan& s) {
+        return static_cast<double>(s.missing_lines) >
+               config_.scan_max_missing_fraction * static_cast<double>(s.lines + s.missing_lines);
+      };
+      auto lost = [](const SweepScan& s) {
+        return std::to_string(s.missing_lines) + " of " + std::to_string(s.lines + s.missing_lines) + " lines missing";
+      };
+      // A sweep with a gap leaves part of the plant out of the map, where the planner would see free space.
+      int sweeps = 1;
+      for (int retry = 1; retry <= config_.scan_sweep_retries && short_of_lines(*swept); ++retry) {
+        say(where + ": " + lost(*swept) + "; sweeping it again (" + std::to_string(retry) + " of " +
+            std::to_string(config_.scan_sweep_retries) + ")");
+        auto again_pass = reachPass(box, axis, i, 0.0);
+        if (!again_pass) {
+          if (!planner_error_.empty()) return Error{again_pass.error()};
+          say(where + ": warning: cannot return to the start of the pass: " + again_pass.error());
+          break;
+        }
+        auto again = hardware_.sweep(again_pass->motion, crop);
+        if (!again) return Error{"profilometer: " + again.error()};
+        robot_motion_s_ +=
+            trapezoidTime(again_pass->motion.length_m, again_pass->motion.speed_mps, again_pass->motion.accel_mps2);
+        ++sweeps;
+        if (again->missing_lines < swept->missing_lines) *swept = std::move(*again);
+        if (!short_of_lines(*swept)) say(where + ": complete on sweep " + std::to_string(sweeps));
       }
+      if (short_of_lines(*swept)) {
+        say(where + ": warning: still " + lost(*swept) + " after " + std::to_string(sweeps) +
+            " sweep(s); the map has a gap there");
+      }
+      for (const auto& w : swept->warnings) say(where + ": warning: " + w);
       plant.scan_lines += swept->lines;
       for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
     }

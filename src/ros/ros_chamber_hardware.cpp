@@ -236,6 +236,7 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
     return scan;
   }
   scan.lines = srv.response.lines;
+  scan.missing_lines = srv.response.missing_lines;
   scan.warnings = srv.response.warnings;
   for (const Eigen::Vector3d& p : pointsOf(srv.response.cloud)) scan.points.push_back(p.cast<float>());
   return scan;

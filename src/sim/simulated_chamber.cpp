@@ -203,6 +203,16 @@ Result<std::vector<ScanProfile>> SimulatedChamber::sweep(const SweepMotion& moti
     sweep_joint_states_.push_back(state);
     if (t >= duration_s) break;
   }
+  // A dropout: a burst of lines never arrives (the random draws only when dropouts are on, so that the default world's
+  // noise stays the same).
+  if (world_.profilometer_dropout_probability > 0.0 && profiles.size() > 2 &&
+      std::uniform_real_distribution<double>(0.0, 1.0)(rng_) < world_.profilometer_dropout_probability) {
+    const size_t burst = std::min(
+        profiles.size() - 2, static_cast<size_t>(std::llround(world_.profilometer_dropout_fraction * profiles.size())));
+    const size_t first = 1 + std::uniform_int_distribution<size_t>(0, profiles.size() - 2 - burst)(rng_);
+    profiles.erase(profiles.begin() + static_cast<std::ptrdiff_t>(first),
+                   profiles.begin() + static_cast<std::ptrdiff_t>(first + burst));
+  }
   stats_.profile_lines += profiles.size();
   stats_.motion_time_s += duration_s;
   clock_s_ += duration_s;

@@ -94,6 +94,8 @@ Result<WorldConfig> loadWorldConfig(const YAML::Node& node, const std::string& f
   r.read("controller_blend_s", w.controller_blend_s, 0.0, 1.0);
   r.read("profilometer_start_delay_s", w.profilometer_start_delay_s, -0.5, 0.5);
   r.read("profilometer_jitter_s", w.profilometer_jitter_s, 0.0, 0.01);
+  r.read("profilometer_dropout_probability", w.profilometer_dropout_probability, 0.0, 1.0);
+  r.read("profilometer_dropout_fraction", w.profilometer_dropout_fraction, 0.0, 0.9);
   r.read("kinect_depth_bias_m", w.kinect_depth_bias_m, -0.1, 0.1);
   r.read("tcp_touch_sigma_m", w.tcp_touch_sigma_m, 0.0, 0.01);
   r.read("seed", w.seed);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -214,6 +215,52 @@ class VanishingPlanner : public MotionPlanner {
   InProcessMotionPlanner local_;
   const bool& gone_;
 };
+
+TEST(SimulatedJob, SweepsThatLoseLinesAreSweptAgain) {
+  SimulatedJobOptions o;
+  o.out = (fs::temp_directory_path() / "leaf_probe_simulated_job_dropouts").string();
+  o.roadmap_nodes = kTestRoadmapNodes;
+  o.plants = 1;
+  o.report = false;
+  o.job_overrides = [](ProbeJobConfig& c) { c.max_candidates_per_segment = 1; };
+  std::vector<std::string> said;
+  o.progress = [&](const std::string& line) { said.push_back(line); };
+  auto count = [&](const std::string& text) {
+    return std::count_if(said.begin(), said.end(),
+                         [&](const std::string& s) { return s.find(text) != std::string::npos; });
+  };
+  // Half the sweeps lose a fifth of their lines: those passes are swept again until one arrives whole.
+  o.world_overrides = [](WorldConfig& w) {
+    w.profilometer_dropout_probability = 0.5;
+    w.profilometer_dropout_fraction = 0.2;
+  };
+  fs::remove_all(o.out);
+  auto some = runSimulatedJob(o);
+  ASSERT_TRUE(some.ok()) << some.error();
+  EXPECT_GE(count("; sweeping it again (1 of 2)"), 1) << "no sweep lost lines: the dropout is not in force";
+  EXPECT_GE(count(": complete on sweep "), 1) << "no second sweep arrived whole";
+  EXPECT_EQ(some->audit.colliding_paths, 0u);
+  // Every sweep loses lines: each pass is swept three times, the job reports the gap and goes on.
+  o.world_overrides = [](WorldConfig& w) {
+    w.profilometer_dropout_probability = 1.0;
+    w.profilometer_dropout_fraction = 0.2;
+  };
+  said.clear();
+  fs::remove_all(o.out);
+  auto all = runSimulatedJob(o);
+  ASSERT_TRUE(all.ok()) << all.error();
+  EXPECT_EQ(count(": complete on sweep "), 0);
+  EXPECT_GE(count(" after 3 sweep(s); the map has a gap there"), 1);
+  EXPECT_EQ(count("; sweeping it again (2 of 2)"), count(" after 3 sweep(s); the map has a gap there"));
+  // Without dropouts nothing is swept again.
+  o.world_overrides = nullptr;
+  said.clear();
+  fs::remove_all(o.out);
+  auto none = runSimulatedJob(o);
+  ASSERT_TRUE(none.ok()) << none.error();
+  EXPECT_EQ(count("sweeping it again"), 0);
+  fs::remove_all(o.out);
+}
 
 TEST(SimulatedJob, APlannerThatGoesAwayStopsTheJobAndResumeGoesOn) {
   SimulatedJobOptions o;

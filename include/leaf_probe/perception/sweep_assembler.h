@@ -94,8 +94,9 @@ Result<SweepAssemblerConfig> loadSweepAssemblerConfig(const YAML::Node& node, co
 struct AssembledSweep {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
   size_t lines_used = 0;
-  size_t raw_points = 0;   ///< valid points before crop and voxel grid
-  size_t voxel_slabs = 1;  ///< >1 when the voxel grid had to be split to fit PCL's index
+  size_t missing_lines = 0;  ///< lines the gaps in line indices (or stamps) say never arrived
+  size_t raw_points = 0;     ///< valid points before crop and voxel grid
+  size_t voxel_slabs = 1;    ///< >1 when the voxel grid had to be split to fit PCL's index
   std::vector<std::string> warnings;
 };
 
@@ -129,7 +130,7 @@ class SweepAssembler {
 
  private:
   Status checkProfiles(const std::vector<ScanProfile>& profiles) const;
-  Result<AssembledSweep> finish(pcl::PointCloud<pcl::PointXYZ>::Ptr raw, size_t lines,
+  Result<AssembledSweep> finish(pcl::PointCloud<pcl::PointXYZ>::Ptr raw, size_t lines, size_t missing,
                                 std::vector<std::string> warnings) const;
 
   SweepAssemblerConfig config_;

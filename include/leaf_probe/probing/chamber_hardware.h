@@ -31,6 +31,7 @@ struct MapView {
 struct SweepScan {
   std::vector<Eigen::Vector3f> points;  ///< base_link, cropped, not yet voxelised across sweeps
   size_t lines = 0;
+  size_t missing_lines = 0;  ///< lines of the sweep that never arrived (or could not be placed)
   std::vector<std::string> warnings;
 };
 

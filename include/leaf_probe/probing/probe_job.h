@@ -71,6 +71,11 @@ struct ProbeJobConfig {
   double scan_accel_mps2 = 0.5;
   double scan_margin_m = 0.03;         ///< sweeps start and end this far beyond the plant box
   double scan_line_coverage_m = 0.14;  ///< usable line width at the canopy; more passes for wider plants
+  /// A pass whose sweep lost more than this share of its lines (a saturated link, a stalled driver: the map would
+  /// have a gap the planner takes for free space) is swept again, up to scan_sweep_retries times; the most complete
+  /// sweep is kept, and a pass still short of lines is reported.
+  double scan_max_missing_fraction = 0.02;
+  int scan_sweep_retries = 2;
   /// A Kinect point with a scanned point this close is replaced by the scan (Kinect noise is ~1 cm at 1.3 m).
   double fusion_radius_m = 0.015;
   /// Voxel grid over a plant's passes (perception.yaml sweep_assembly.voxel_size_m; not a job.yaml key).

@@ -36,6 +36,10 @@ struct WorldConfig {
   /// (the sensor reports nominal line times).
   double profilometer_start_delay_s = 0.004;
   double profilometer_jitter_s = 0.0002;
+  /// Dropouts (a saturated link, a stalled driver): with this probability a sweep loses one contiguous burst of this
+  /// fraction of its lines at a random place. 0 = never (the default world loses no line).
+  double profilometer_dropout_probability = 0.0;
+  double profilometer_dropout_fraction = 0.2;
 
   /// Kinect: every depth reads this much too far (time-of-flight offset).
   double kinect_depth_bias_m = 0.004;
