@@ -233,12 +233,25 @@ std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool
         ++duplicates;
         continue;
       }
-      const double gap_lines =
-          by_stamp ? (p.stamp_s - prev.stamp_s) / period_s : static_cast<double>(p.line_index - prev.line_index);
-      if (gap_lines > max_gap_periods) missing += static_cast<size_t>(std::llround(gap_lines)) - 1;
+      // Line indices count exactly. Stamps jitter (a driver stamping on receipt): a gap between two stamps says
+      // little about one line, so the stamps' missing lines are counted over the whole sweep, below.
+      if (!by_stamp) {
+        const double gap_lines = static_cast<double>(p.line_index - prev.line_index);
+        if (gap_lines > max_gap_periods) missing += static_cast<size_t>(std::llround(gap_lines)) - 1;
+      }
       if (!by_stamp && p.stamp_s < prev.stamp_s) ++stamp_disorder;
     }
     unique.push_back(order[k]);
+  }
+  if (by_stamp && unique.size() > 1) {
+    // The lines the sweep's time span holds minus those that came. The jitter moves only the two ends (up to a line
+    // each, so two are tolerated), where counting gaps of more than max_gap_periods took every stretched interval for
+    // a lost line (with 0.2 ms of jitter at 2 kHz about one in six).
+    const double span_lines = (profiles[unique.back()].stamp_s - profiles[unique.front()].stamp_s) / period_s;
+    const double expected = std::floor(span_lines + 0.5) + 1.0;
+    const double lost = expected - static_cast<double>(unique.size());
+    constexpr double kEndJitterLines = 2.0;
+    if (std::isfinite(lost) && lost > kEndJitterLines) missing = static_cast<size_t>(lost);
   }
   if (duplicates > 0) warnings.push_back(std::to_string(duplicates) + " duplicate profile(s) dropped");
   if (missing > 0) {

@@ -189,6 +189,34 @@ TEST(SweepAssembler, MeasuredPosesGiveTheSameCloud) {
               0.01 * reference->cloud->size());
 }
 
+TEST(SweepAssembler, MissingLinesAreCountedDespiteStampJitter) {
+  // Stamps from a driver that stamps on receipt: 0.4 periods of jitter (0.2 ms at 2 kHz). No line is lost, then a
+  // burst of 100 is.
+  const Plane plane;
+  SweepAssemblerConfig config = testConfig();
+  config.placement = "measured_poses";
+  const SweepMotion motion = testMotion();
+  auto profiles = sweepOf(plane, motion, config, 1.4);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> jitter(0.0, 0.4 / config.scan_rate_hz);
+  for (ScanProfile& p : profiles) p.stamp_s += jitter(rng);
+  std::vector<StampedPose> poses;
+  for (double t = -0.01; t < 1.42; t += 1.0 / 125.0) poses.push_back({t, flangeAt(motion, t)});
+  const SweepAssembler assembler(config);
+  const auto whole = assembler.assemble(profiles, poses);
+  ASSERT_TRUE(whole.ok()) << whole.error();
+  EXPECT_EQ(whole->missing_lines, 0u);
+  for (const std::string& w : whole->warnings) EXPECT_EQ(w.find("missing"), std::string::npos) << w;
+  profiles.erase(profiles.begin() + 1000, profiles.begin() + 1100);
+  const auto gap = assembler.assemble(profiles, poses);
+  ASSERT_TRUE(gap.ok()) << gap.error();
+  EXPECT_NEAR(static_cast<double>(gap->missing_lines), 100.0, 2.0);
+  // Line indices count exactly (speed-profile placement).
+  const auto by_index = SweepAssembler(testConfig()).assemble(profiles, motion);
+  ASSERT_TRUE(by_index.ok()) << by_index.error();
+  EXPECT_EQ(by_index->missing_lines, 100u);
+}
+
 TEST(SweepAssembler, TheCalibratedTimeOffsetPlacesLinesWhereTheyWereTaken) {
   // One line stamped 0.5 s into the sweep but taken 4 ms later: both placements put it at the pose of 0.504 s.
   SweepAssemblerConfig config = testConfig();
