@@ -630,6 +630,12 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
   // missing from the scan) as long as another pass of the plant is swept.
   std::string errors;
   size_t done = 0, passes = 0;
+  auto sweepAlong = [&](const SweepPass& pass) -> Result<SweepScan> {
+    auto swept = hardware_.sweep(pass.motion, crop);
+    if (!swept) return Error{"profilometer: " + swept.error()};
+    robot_motion_s_ += trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2);
+    return swept;
+  };
   for (int axis : {0, 1}) {
     passes = sweepPasses(box, axis).size();
     std::vector<std::string> skipped;
@@ -640,9 +646,8 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         skipped.push_back("pass " + std::to_string(i + 1) + "/" + std::to_string(passes) + " " + pass.error());
         continue;
       }
-      auto swept = hardware_.sweep(pass->motion, crop);
-      if (!swept) return Error{"profilometer: " + swept.error()};
-      robot_motion_s_ += trapezoidTime(pass->motion.length_m, pass->motion.speed_mps, pass->motion.accel_mps2);
+      auto swept = sweepAlong(*pass);
+      if (!swept) return Error{swept.error()};
       ++done;
       const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1);
       auto short_of_lines = [&](const SweepScan& s) {
@@ -663,10 +668,8 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
           say(where + ": warning: cannot return to the start of the pass: " + again_pass.error());
           break;
         }
-        auto again = hardware_.sweep(again_pass->motion, crop);
-        if (!again) return Error{"profilometer: " + again.error()};
-        robot_motion_s_ +=
-            trapezoidTime(again_pass->motion.length_m, again_pass->motion.speed_mps, again_pass->motion.accel_mps2);
+        auto again = sweepAlong(*again_pass);
+        if (!again) return Error{again.error()};
         ++sweeps;
         if (again->missing_lines < swept->missing_lines) *swept = std::move(*again);
         if (!short_of_lines(*swept)) say(where + ": complete on sweep " + std::to_string(sweeps));
