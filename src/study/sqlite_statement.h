@@ -4,6 +4,7 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -20,7 +21,10 @@ inline Error sqliteError(sqlite3* db, const std::string& what) { return Error{wh
 inline Status exec(sqlite3* db, const std::string& sql) {
   char* message = nullptr;
   if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &message) != SQLITE_OK) {
-    Error error{sql.substr(0, sql.find_first_of("\n(")) + ": " + (message ? message : sqlite3_errmsg(db))};
+    // The statement's first words name it in the message ("PRAGMA journal_mode = WAL: ...").
+    const size_t start = std::min(sql.find_first_not_of(" \n"), sql.size());
+    const std::string label = sql.substr(start, sql.find_first_of("\n(", start) - start);
+    Error error{label + ": " + (message ? message : sqlite3_errmsg(db))};
     sqlite3_free(message);
     return error;
   }

@@ -584,6 +584,12 @@ TEST_F(StudyDbTest, SigkillAtAnyMomentLeavesEveryCommittedAttemptWholeAndNoHalfO
     while (::read(fds[0], &n, sizeof(n)) == sizeof(n)) reported = n;
     ::close(fds[0]);
 
+    {
+      // A reader first: it must see the committed attempts of a writer that was killed (WAL recovery).
+      auto reader = StudyDb::open(path_, kChamber, Mode::kRead);
+      ASSERT_TRUE(reader.ok()) << reader.error();
+      EXPECT_GE(static_cast<int64_t>(reader->attempts("day-1")->size()) - committed_before, reported);
+    }
     RawDb raw(path_);
     ASSERT_EQ(raw.scalar("PRAGMA integrity_check"), "ok") << "round " << round;
     ASSERT_EQ(raw.scalar("PRAGMA foreign_key_check"), "") << "round " << round;
