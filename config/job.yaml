@@ -62,9 +62,11 @@ job:
     accel_mps2: 0.5
     margin_m: 0.03                 # sweeps start and end this far beyond the plant box
     line_coverage_m: 0.14          # usable line width near the canopy; wider plants get more passes
-    max_missing_fraction: 0.02     # a sweep that lost more of its lines than this is swept again ...
-    sweep_retries: 2               # ... up to this many times (the most complete sweep is kept)
-    fusion_radius_m: 0.015         # Kinect points with a scanned point this close are replaced by the scan
+    max_missing_fraction: 0.02     # a pass whose placed lines leave more of its length than this unobserved is swept
+    sweep_retries: 2               # again, up to this many times; the lines of all its sweeps are kept
+    fusion_radius_m: 0.015         # Kinect points observed by a line, with a scanned point this close, are replaced
+    unobserved_lattice_m: 0.008    # space no line observed (after the retries) is filled with obstacle points this
+    unobserved_top_margin_m: 0.02  # far apart, up to this far above the Kinect's highest point over it
 
   pose_search:
     rotation_step_deg: 10.0        # paper: candidates rotate about the probe axis in 10 deg steps

@@ -11,6 +11,7 @@ sweep_assembly:
   voxel_size_m: 0.001             # paper: 1 mm VoxelGrid
   max_gap_periods: 1.5            # stamp / line-index gaps beyond this many periods are reported as missing lines
   max_pose_extrapolation_s: 0.005 # measured_poses: lines this far outside the pose interval are dropped
+  coverage_gap_m: 0.002           # placed lines farther apart than this leave the space between them unobserved
   T_flange_scanner:               # paper's hand-eye calibration; the node takes tf (URDF) when available
     translation_m: [0.076, 0.0, 0.094]
     rpy_rad: [0.0, 0.0, -1.5707963267948966]

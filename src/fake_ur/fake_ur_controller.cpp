@@ -452,6 +452,11 @@ struct FakeUrController::Impl {
       std::this_thread::sleep_until(next);                         // the simulated controller's clock, not a test wait
       if (Clock::now() - next > 10 * period) next = Clock::now();  // after a stall, do not race to catch up
       std::unique_lock<std::mutex> lock(mutex);
+      if (config.may_advance && !config.may_advance(arm.state().time_s + 1.0 / config.control_rate_hz)) {
+        ++tick;  // the streams send the held state again; the clock stands
+        tick_cv.notify_all();
+        continue;
+      }
       arm.step(1.0 / config.control_rate_hz);
       if (arm.state().safety_mode == UrSafetyMode::kProtectiveStop && program_active) {
         abortProgramLocked("protective stop");

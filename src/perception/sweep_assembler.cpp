@@ -85,6 +85,7 @@ Result<SweepAssemblerConfig> loadSweepAssemblerConfig(const YAML::Node& node, co
   r.read("voxel_size_m", config.voxel_size_m, 1e-5, 0.1);
   r.read("max_gap_periods", config.max_gap_periods, 1.0, 1000.0);
   r.read("max_pose_extrapolation_s", config.max_pose_extrapolation_s, 0.0, 1.0);
+  r.read("coverage_gap_m", config.coverage_gap_m, 1e-5, 0.1);
   if (r.has("T_flange_scanner")) {
     YamlReader t = r.child("T_flange_scanner");
     std::array<double, 3> translation{0.0, 0.0, 0.0};
@@ -265,6 +266,24 @@ std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool
   return unique;
 }
 
+// Collects the scanner origins of the placed lines, in sweep order, into runs without a gap wider than max_gap_m.
+class CoverageBuilder {
+ public:
+  explicit CoverageBuilder(double max_gap_m) : max_gap_m_(max_gap_m) {}
+  void add(const Eigen::Vector3d& origin_m) {
+    if (stretches_.empty() || (origin_m - stretches_.back().to_m).norm() > max_gap_m_) {
+      stretches_.push_back({origin_m, origin_m});
+    } else {
+      stretches_.back().to_m = origin_m;
+    }
+  }
+  std::vector<CoveredStretch> take() { return std::move(stretches_); }
+
+ private:
+  double max_gap_m_;
+  std::vector<CoveredStretch> stretches_;
+};
+
 }  // namespace
 
 Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& profiles, const SweepMotion& motion,
@@ -293,6 +312,7 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   }
   const double t_end = sweepDuration(motion);
   size_t after_end = 0;
+  CoverageBuilder coverage(config_.coverage_gap_m);
   auto raw = std::make_shared<Cloud>();
   raw->reserve(order.size() * (profiles[order.front()].points.size() + 1));
   for (size_t idx : order) {
@@ -302,7 +322,9 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
     if (t > t_end + period_s) ++after_end;
     Isometry T_base_flange = motion.T_base_flange_start;
     T_base_flange.pretranslate(sweepDisplacement(motion, t) * direction);
-    const Eigen::Isometry3f T_base_scanner = (T_base_flange * config_.T_flange_scanner).cast<float>();
+    const Isometry T_base_scanner_d = T_base_flange * config_.T_flange_scanner;
+    coverage.add(T_base_scanner_d.translation());
+    const Eigen::Isometry3f T_base_scanner = T_base_scanner_d.cast<float>();
     for (const Eigen::Vector3f& q : profile.points) {
       if (!finitePoint(q) || q.z() < config_.min_range_m || q.z() > config_.max_range_m) continue;
       const Eigen::Vector3f p = T_base_scanner * q;
@@ -313,7 +335,7 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
     warnings.push_back(std::to_string(after_end) +
                        " profile(s) were taken after the sweep should have ended; they lie on the end pose");
   }
-  return finish(raw, order.size(), missing, std::move(warnings));
+  return finish(raw, order.size(), missing, coverage.take(), std::move(warnings));
 }
 
 Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& profiles,
@@ -338,6 +360,7 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   const std::vector<size_t> order = orderProfiles(profiles, true, period_s, config_.max_gap_periods, warnings, missing);
   size_t outside = 0;
   size_t used = 0;
+  CoverageBuilder coverage(config_.coverage_gap_m);
   auto raw = std::make_shared<Cloud>();
   raw->reserve(order.size() * (profiles[order.front()].points.size() + 1));
   for (size_t idx : order) {
@@ -349,7 +372,9 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
       continue;
     }
     ++used;
-    const Eigen::Isometry3f T_base_scanner = (*T_base_flange * config_.T_flange_scanner).cast<float>();
+    const Isometry T_base_scanner_d = *T_base_flange * config_.T_flange_scanner;
+    coverage.add(T_base_scanner_d.translation());
+    const Eigen::Isometry3f T_base_scanner = T_base_scanner_d.cast<float>();
     for (const Eigen::Vector3f& q : profile.points) {
       if (!finitePoint(q) || q.z() < config_.min_range_m || q.z() > config_.max_range_m) continue;
       const Eigen::Vector3f p = T_base_scanner * q;
@@ -362,20 +387,25 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
                        "] s and were dropped");
   }
   if (used == 0) return Error{"sweep assembly: no profile lies within the measured pose interval"};
-  return finish(raw, used, missing, std::move(warnings));
+  return finish(raw, used, missing, coverage.take(), std::move(warnings));
 }
 
 Result<AssembledSweep> SweepAssembler::finish(Cloud::Ptr raw, size_t lines, size_t missing,
+                                              std::vector<CoveredStretch> covered,
                                               std::vector<std::string> warnings) const {
   AssembledSweep result;
   result.lines_used = lines;
   result.missing_lines = missing;
   result.raw_points = raw->size();
+  result.covered = std::move(covered);
   result.warnings = std::move(warnings);
   if (raw->empty()) {
-    return Error{"sweep assembly: no valid point in " + std::to_string(lines) +
-                 " profile(s) (all invalid, out of the scanner range [" + fmt(config_.min_range_m) + ", " +
-                 fmt(config_.max_range_m) + "] m, or outside the crop box)"};
+    // The lines arrived and saw nothing there: observed free space, not a failure (a pass over a gap between leaves).
+    result.warnings.push_back("no valid point in " + std::to_string(lines) +
+                              " profile(s) (all invalid, out of the scanner range [" + fmt(config_.min_range_m) + ", " +
+                              fmt(config_.max_range_m) + "] m, or outside the crop box)");
+    result.cloud = std::move(raw);
+    return result;
   }
   auto voxelised = voxelGridSafe(*raw, config_.voxel_size_m, &result.voxel_slabs);
   if (!voxelised) return Error{"sweep assembly: " + voxelised.error()};

@@ -4,40 +4,6 @@
 
 namespace leaf_probe {
 
-ObstaclePoints::ObstaclePoints(const std::vector<Eigen::Vector3d>& points, double bucket_m) : bucket_(bucket_m) {
-  for (const Eigen::Vector3d& p : points) {
-    if (!p.allFinite()) continue;
-    const int64_t i = static_cast<int64_t>(std::floor(p.x() / bucket_));
-    const int64_t j = static_cast<int64_t>(std::floor(p.y() / bucket_));
-    const int64_t k = static_cast<int64_t>(std::floor(p.z() / bucket_));
-    buckets_[key(i, j, k)].push_back(p);
-    ++size_;
-  }
-}
-
-bool ObstaclePoints::anyInside(const Obb& box) const {
-  const Eigen::Vector3d extent = box.axes.cwiseAbs() * box.half_extents_m;
-  const Eigen::Vector3d lo = box.center - extent, hi = box.center + extent;
-  const int64_t i0 = static_cast<int64_t>(std::floor(lo.x() / bucket_)),
-                i1 = static_cast<int64_t>(std::floor(hi.x() / bucket_));
-  const int64_t j0 = static_cast<int64_t>(std::floor(lo.y() / bucket_)),
-                j1 = static_cast<int64_t>(std::floor(hi.y() / bucket_));
-  const int64_t k0 = static_cast<int64_t>(std::floor(lo.z() / bucket_)),
-                k1 = static_cast<int64_t>(std::floor(hi.z() / bucket_));
-  for (int64_t k = k0; k <= k1; ++k) {
-    for (int64_t j = j0; j <= j1; ++j) {
-      for (int64_t i = i0; i <= i1; ++i) {
-        auto it = buckets_.find(key(i, j, k));
-        if (it == buckets_.end()) continue;
-        for (const Eigen::Vector3d& p : it->second) {
-          if (box.contains(p)) return true;
-        }
-      }
-    }
-  }
-  return false;
-}
-
 void PathValidator::trackedPoints(const JointVector& q, std::vector<Eigen::Vector3d>& out) const {
   out.clear();
   for (const Eigen::Vector3d& p : arm_->referencePoints(q)) out.push_back(p);

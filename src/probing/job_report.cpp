@@ -9,6 +9,8 @@
 #include <numeric>
 #include <sstream>
 
+#include "leaf_probe/common/json_text.h"
+
 namespace leaf_probe {
 
 namespace {
@@ -92,6 +94,11 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
   const Figures f = figuresOf(s);
   std::string out;
   out += line("== leaf_probe job summary: scene %s, probe %s", scene.c_str(), probe.c_str());
+  // A degraded job says so first: what was lost or blocked, before any figure that it makes look better than it is.
+  if (!s.warnings.empty()) {
+    out += line("DEGRADED       %zu warning(s):", s.warnings.size());
+    for (const std::string& w : s.warnings) out += "  ! " + w + "\n";
+  }
   out += line("mapping        %zu points (2 mm map), %.1f s; fused obstacle cloud %zu points", s.map_points,
               s.mapping_s, s.fused_points);
   out += line("plants         %zu separated by k-means in %.1f ms (paper ~200 ms)", s.plants.size(),
@@ -101,6 +108,10 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
     out += line("  plant %d      %zu scan lines, %zu points, %zu leaf segments, %zu candidates, segmentation %.0f ms",
                 p.box.id, p.scan_lines, p.scan_points, p.segmentation.segments.size(), p.segmentation.candidates.size(),
                 i < s.leaf_segmentation_ms.size() ? s.leaf_segmentation_ms[i] : 0.0);
+    if (p.unobserved_points > 0) {
+      out += line("               %.0f mm of passes unobserved, blocked by %zu obstacle points", p.unobserved_m * 1e3,
+                  p.unobserved_points);
+    }
   }
   out += line("segments       %zu probed of %zu found (paper: 16 of 35)", s.segments_probed, s.segments);
   std::string outcomes;
@@ -126,7 +137,12 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
       "collisions     %zu of %zu executed paths touch the true scene (%zu samples audited); %zu planned "
       "paths refused by the validator",
       audit.colliding_paths, audit.paths, audit.samples, s.validator_rejections);
-  out += line("run time       %.1f s", audit.hardware_seconds);
+  if (audit.clock_seconds > 0.0 && audit.hardware_seconds > 0.0) {
+    out += line("run time       %.1f s wall, %.1f s on the robot's clock (real-time factor %.2f)",
+                audit.hardware_seconds, audit.clock_seconds, audit.clock_seconds / audit.hardware_seconds);
+  } else {
+    out += line("run time       %.1f s", audit.hardware_seconds);
+  }
   return out;
 }
 
@@ -165,7 +181,18 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
   jsonDistribution(os, "angle_deg", f.angle_deg, false);
   os << "}, \"audit\": {\"paths\": " << audit.paths << ", \"samples\": " << audit.samples
      << ", \"colliding_paths\": " << audit.colliding_paths << ", \"validator_rejections\": " << s.validator_rejections
-     << "}, \"run_s\": " << audit.hardware_seconds << ", \"transport\": \"" << s.transport << "\"";
+     << "}, \"run_s\": " << audit.hardware_seconds << ", \"clock_s\": " << audit.clock_seconds
+     << ", \"real_time_factor\": "
+     << (audit.clock_seconds > 0.0 && audit.hardware_seconds > 0.0 ? audit.clock_seconds / audit.hardware_seconds : 0.0)
+     << ", \"transport\": \"" << s.transport << "\"";
+  os << ", \"unobserved\": [";
+  for (size_t i = 0; i < s.plants.size(); ++i) {
+    os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"length_m\": " << s.plants[i].unobserved_m
+       << ", \"points\": " << s.plants[i].unobserved_points << "}";
+  }
+  os << "], \"degraded\": " << (s.warnings.empty() ? "false" : "true") << ", \"warnings\": [";
+  for (size_t i = 0; i < s.warnings.size(); ++i) os << (i ? ", " : "") << "\"" << jsonEscaped(s.warnings[i]) << "\"";
+  os << "]";
   if (!extra_fields.empty()) os << ", " << extra_fields;
   os << "}\n";
   if (!os) return Error{path + ": write failed"};

@@ -2,6 +2,7 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -274,7 +275,11 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   LeafSegmentationProvider& segmentation = setup.leaf_segmentation ? *setup.leaf_segmentation : local_segmentation;
   ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, planner, segmentation,
                      hardware, *setup.log, hooks);
+  const double clock_start_s = context.clock_s ? context.clock_s() : 0.0;
+  const auto wall_start = std::chrono::steady_clock::now();
   auto summary = probe_job.run();
+  if (context.clock_s) context.audit.clock_seconds = context.clock_s() - clock_start_s;
+  const double job_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (!summary) {
     const std::string why =
         summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)";
@@ -299,6 +304,11 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   }
   context.audit.hardware_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - setup.started).count();
+  if (context.clock_s && job_wall_s > 0.0) {
+    setup.progress("clock: " + std::to_string(context.audit.clock_seconds) + " s on the hardware's clock in " +
+                   std::to_string(job_wall_s) + " s wall (real-time factor " +
+                   std::to_string(context.audit.clock_seconds / job_wall_s) + ")");
+  }
   JobRunResult result;
   result.report = formatJobReport(*summary, context.audit, setup.world, setup.job.probe);
   result.outliers = formatOutliers(summary->attempts);

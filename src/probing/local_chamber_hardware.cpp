@@ -62,12 +62,13 @@ Result<SweepScan> LocalChamberHardware::sweep(const SweepMotion& motion, const C
     assembled = assembler_.assemble(*profiles, motion, crop);
   }
   if (!assembled) {
-    // A pass over a gap between leaves may see nothing inside the crop: an empty scan, not a failure.
+    // No line could be placed (none arrived, or none inside the measured poses): nothing observed, nothing covered.
     scan.warnings.push_back(assembled.error());
     return scan;
   }
   scan.lines = assembled->lines_used;
   scan.missing_lines = assembled->missing_lines;
+  scan.covered = assembled->covered;
   scan.warnings = assembled->warnings;
   scan.points.reserve(assembled->cloud->size());
   for (const auto& p : *assembled->cloud) scan.points.emplace_back(p.x, p.y, p.z);

@@ -115,6 +115,8 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   scan.read("max_missing_fraction", c.scan_max_missing_fraction, 0.0, 1.0);
   scan.read("sweep_retries", c.scan_sweep_retries, 0, 10);
   scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
+  scan.read("unobserved_lattice_m", c.coverage.lattice_m, 0.002, 0.05);
+  scan.read("unobserved_top_margin_m", c.coverage.top_margin_m, 0.0, 0.2);
 
   YamlReader pose = r.child("pose_search");
   pose.read("rotation_step_deg", c.pose_search.rotation_step_deg, 1.0, 180.0);
@@ -179,6 +181,11 @@ void ProbeJob::say(const std::string& text) const {
   if (hooks_.progress) hooks_.progress(text);
 }
 
+void ProbeJob::warn(const std::string& text) {
+  say("warning: " + text);
+  warnings_.push_back(text);
+}
+
 void ProbeJob::report(JobStageEvent::Stage stage, int plant, int plants, int target, int targets) {
   if (!hooks_.stage) return;
   JobStageEvent e;
@@ -209,7 +216,7 @@ void ProbeJob::rebuildObstacles(const std::vector<Eigen::Vector3d>& points) {
   // planner keeps its checked segments elsewhere. A failure (the planner node cannot be reached) makes the planner
   // refuse every plan until the next rebuild.
   if (auto set = planner_.setObstaclePoints(obstacles_); !set) {
-    say("warning: the planner's occupancy could not be set: " + set.error());
+    warn("the planner's occupancy could not be set: " + set.error());
   }
 }
 
@@ -446,9 +453,9 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
   for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
   try {  // PCL throws when the file cannot be opened
-    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) say("warning: could not write " + map_file);
+    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) warn("could not write " + map_file);
   } catch (const std::exception& e) {
-    say("warning: could not write " + map_file + " (" + e.what() + ")");
+    warn("could not write " + map_file + " (" + e.what() + ")");
   }
   return Status::Ok();
 }
@@ -625,9 +632,19 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
   crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
+  // Unobserved space is confined to the plant and the sweeps' margins, from the plant's lowest map point up.
+  plant.coverage.region.min_m = crop.min_m;
+  plant.coverage.region.min_m.z() = box.min_m.z();
+  plant.coverage.region.max_m = crop.max_m;
+  plant.coverage.region.max_m.z() = box.max_m.z();
+  // A line observes the band the passes are spaced for, and the crop's margin beside it.
+  const double half_width_m = 0.5 * config_.scan_line_coverage_m + config_.scan_margin_m;
+  // A placed line stands for the sheet half-way to its neighbours (<= 0.5 mm apart at the sparsest accepted spacing).
+  constexpr double kLineSheetPadM = 0.001;
+  const double pad_m = kLineSheetPadM;
   // Sweep along base x (the paper's choice) or, if the arm reaches no pass along x, along base y; each pass is raised
-  // while its sweep is blocked, and a pass that cannot be swept at all is skipped with a warning (its strip is
-  // missing from the scan) as long as another pass of the plant is swept.
+  // while its sweep is blocked, and a pass that cannot be swept at all is skipped with a warning (its strip stays
+  // unobserved) as long as another pass of the plant is swept.
   std::string errors;
   size_t done = 0, passes = 0;
   auto sweepAlong = [&](const SweepPass& pass) -> Result<SweepScan> {
@@ -637,30 +654,41 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
     return swept;
   };
   for (int axis : {0, 1}) {
-    passes = sweepPasses(box, axis).size();
+    const std::vector<SweepPass> planned = sweepPasses(box, axis);
+    passes = planned.size();
     std::vector<std::string> skipped;
     for (size_t i = 0; i < passes; ++i) {
+      SweepStrip strip;
+      strip.start_m = planned[i].T_base_scanner.translation();
+      strip.direction = planned[i].motion.direction_base;
+      strip.across = planned[i].T_base_scanner.linear().col(0);
+      strip.length_m = planned[i].motion.length_m;
+      strip.half_width_m = half_width_m;
       auto pass = reachPass(box, axis, i, 0.0);
       if (!pass) {
         if (!planner_error_.empty()) return Error{pass.error()};  // no other pass or axis helps
         skipped.push_back("pass " + std::to_string(i + 1) + "/" + std::to_string(passes) + " " + pass.error());
+        plant.coverage.strips.push_back(strip);
         continue;
       }
       auto swept = sweepAlong(*pass);
       if (!swept) return Error{swept.error()};
       ++done;
       const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(i + 1);
-      auto short_of_lines = [&](const SweepScan& s) {
-        return static_cast<double>(s.missing_lines) >
-               config_.scan_max_missing_fraction * static_cast<double>(s.lines + s.missing_lines);
+      strip.addCovered(swept->covered, pad_m);
+      // A stretch no line covered leaves part of the plant unobserved; the sweep is taken again and every sweep's
+      // lines are kept (a burst lost in one sweep is rarely lost at the same place in the next).
+      auto short_of_lines = [&] {
+        return strip.uncoveredLength(config_.coverage.min_gap_m) > config_.scan_max_missing_fraction * strip.length_m;
       };
-      auto lost = [](const SweepScan& s) {
-        return std::to_string(s.missing_lines) + " of " + std::to_string(s.lines + s.missing_lines) + " lines missing";
+      std::vector<SweepScan> sweeps{std::move(*swept)};
+      auto lost = [&] {
+        return fmt(strip.uncoveredLength(config_.coverage.min_gap_m) * 1e3, 0) + " mm of " +
+               fmt(strip.length_m * 1e3, 0) + " mm unobserved (" + std::to_string(sweeps.back().missing_lines) +
+               " lines missing in the last sweep)";
       };
-      // A sweep with a gap leaves part of the plant out of the map, where the planner would see free space.
-      int sweeps = 1;
-      for (int retry = 1; retry <= config_.scan_sweep_retries && short_of_lines(*swept); ++retry) {
-        say(where + ": " + lost(*swept) + "; sweeping it again (" + std::to_string(retry) + " of " +
+      for (int retry = 1; retry <= config_.scan_sweep_retries && short_of_lines(); ++retry) {
+        say(where + ": " + lost() + "; sweeping it again (" + std::to_string(retry) + " of " +
             std::to_string(config_.scan_sweep_retries) + ")");
         auto again_pass = reachPass(box, axis, i, 0.0);
         if (!again_pass) {
@@ -670,22 +698,23 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         }
         auto again = sweepAlong(*again_pass);
         if (!again) return Error{again.error()};
-        ++sweeps;
-        if (again->missing_lines < swept->missing_lines) *swept = std::move(*again);
-        if (!short_of_lines(*swept)) say(where + ": complete on sweep " + std::to_string(sweeps));
+        strip.addCovered(again->covered, pad_m);
+        sweeps.push_back(std::move(*again));
+        if (!short_of_lines()) say(where + ": complete on sweep " + std::to_string(sweeps.size()));
       }
-      if (short_of_lines(*swept)) {
-        say(where + ": warning: still " + lost(*swept) + " after " + std::to_string(sweeps) +
-            " sweep(s); the map has a gap there");
+      if (short_of_lines()) {
+        warn(where + ": still " + lost() + " after " + std::to_string(sweeps.size()) +
+             " sweep(s); that space is kept as an obstacle");
       }
-      for (const auto& w : swept->warnings) say(where + ": warning: " + w);
-      plant.scan_lines += swept->lines;
-      for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      for (const SweepScan& s : sweeps) {
+        for (const auto& w : s.warnings) say(where + ": warning: " + w);
+        plant.scan_lines += s.lines;
+        for (const Eigen::Vector3f& p : s.points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      }
+      plant.coverage.strips.push_back(std::move(strip));
     }
     if (done > 0) {
-      for (const std::string& s : skipped) {
-        say("scan: plant " + std::to_string(box.id) + ": warning: skipped " + s);
-      }
+      for (const std::string& s : skipped) warn("scan: plant " + std::to_string(box.id) + ": skipped " + s);
       break;
     }
     for (const std::string& s : skipped) errors += (errors.empty() ? "" : "; ") + s;
@@ -693,6 +722,9 @@ Status ProbeJob::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& s
         (axis == 0 ? "; trying y" : ""));
   }
   if (done == 0) return Error{"no collision-free sweep: " + errors};
+  for (const SweepStrip& strip : plant.coverage.strips) {
+    plant.unobserved_m += strip.uncoveredLength(config_.coverage.min_gap_m);
+  }
   if (scan.empty()) {
     return Error{"no pass saw the plant (" + std::to_string(done) + " of " + std::to_string(passes) + " swept)"};
   }
@@ -1178,31 +1210,24 @@ Status ProbeJob::scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox
 
 void ProbeJob::fuseScans(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
                          const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
-  // A Kinect point that a scanned point explains (one lies within the fusion radius) is replaced by the scan; the
-  // rest stays, above all what the profilometer cannot see from above (stems under the canopy, the undersides of
-  // leaves, shadows of the laser).
-  const double radius = config_.fusion_radius_m;
-  auto key = [radius](double x, double y, double z) {
-    auto cell = [radius](double v) { return static_cast<int64_t>(std::floor(v / radius)) & 0x1FFFFF; };
-    return (cell(x) << 42) | (cell(y) << 21) | cell(z);
-  };
-  std::unordered_set<int64_t> explained;
-  for (const auto& scan : scans) {
-    for (const auto& p : scan) {
-      for (int dx = -1; dx <= 1; ++dx) {
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dz = -1; dz <= 1; ++dz)
-            explained.insert(key(p.x + dx * radius, p.y + dy * radius, p.z + dz * radius));
-        }
-      }
+  // The scans replace the Kinect points they observed and explain; what the profilometer did not see stays (stems
+  // under the canopy, undersides, laser shadows, lost lines), and space no line observed is blocked.
+  std::vector<std::vector<Eigen::Vector3f>> scan_points(scans.size());
+  std::vector<PlantCoverage> coverage;
+  for (size_t i = 0; i < scans.size(); ++i) {
+    for (const auto& p : scans[i]) scan_points[i].emplace_back(p.x, p.y, p.z);
+  }
+  for (const PlantResult& plant : summary.plants) coverage.push_back(plant.coverage);
+  std::vector<Eigen::Vector3d> fused = fuseScansIntoMap(map_points, scan_points, coverage, config_.fusion_radius_m);
+  for (PlantResult& plant : summary.plants) {
+    const std::vector<Eigen::Vector3d> blocked = plant.coverage.unobservedPoints(map_points, config_.coverage);
+    plant.unobserved_points = blocked.size();
+    if (!blocked.empty()) {
+      warn("scan: plant " + std::to_string(plant.box.id) + ": " + fmt(plant.unobserved_m * 1e3, 0) +
+           " mm of its passes were not observed; " + std::to_string(blocked.size()) +
+           " obstacle points keep the arm out of that space (leaves there are not probed)");
     }
-  }
-  std::vector<Eigen::Vector3d> fused;
-  for (const auto& p : map_points) {
-    if (!explained.count(key(p.x(), p.y(), p.z()))) fused.push_back(p);
-  }
-  for (const auto& scan : scans) {
-    for (const auto& s : scan) fused.emplace_back(s.x, s.y, s.z);
+    fused.insert(fused.end(), blocked.begin(), blocked.end());
   }
   rebuildObstacles(fused);
   summary.fused_points = fused.size();
@@ -1228,7 +1253,7 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
   for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});
   if (auto status = writeLeafSegmentations(std::filesystem::path(log_.path()).parent_path().string(), exported);
       !status) {
-    say("warning: " + status.error());
+    warn(status.error());
   }
 }
 
@@ -1236,7 +1261,7 @@ Status ProbeJob::returnHome() {
   const Move back = planMove(home_);
   if (!planner_error_.empty()) return Error{"the arm stays where it is: " + back.error};
   if (!back.ok()) {
-    say("warning: no path back home: " + back.error);
+    warn("no path back home: " + back.error);
     return Status::Ok();
   }
   return execute(back.path, "return home");
@@ -1295,6 +1320,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
   summary.validator_rejections = validator_rejections_;
   summary.robot_motion_s = robot_motion_s_;
   summary.attempts = log_.attempts();
+  summary.warnings = warnings_;
   return summary;
 }
 

@@ -157,24 +157,31 @@ Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume, JobRowI
   log.path_ = (std::filesystem::path(dir) / "probe_attempts.csv").string();
   const bool exists = std::filesystem::exists(log.path_);
   if (exists && !resume) {
-    return Error{log.path_ + " exists: resume the job or choose another results folder (nothing is overwritten)"};
+    return Error{log.path_ + " exists: resume the job or choose another results folder (nothing is overwritten)",
+                 ErrorCode::kInvalidInput};
+  }
+  if (!exists && resume) {
+    return Error{"nothing to resume in " + dir + " (no probe_attempts.csv): check the folder, or start a new job there",
+                 ErrorCode::kInvalidInput};
   }
   if (exists) {
     auto previous = readCsv(log.path_);
     if (!previous) return Error{previous.error()};
-    log.attempts_ = std::move(*previous);
-    for (const auto& a : log.attempts_) log.done_.insert(a.key());
-    // Rewrite without a possibly truncated last line, then keep appending.
-    std::ofstream rewrite(log.path_, std::ios::trunc);
-    rewrite << kHeader << '\n';
-    rewrite.close();
-    log.out_.open(log.path_, std::ios::app);
-    std::vector<ProbeAttempt> kept;
-    kept.swap(log.attempts_);
-    log.done_.clear();
-    for (const auto& a : kept) {
+    // Rewritten without a possibly truncated last line: to a temporary file renamed over the old one, so that a crash
+    // during the rewrite leaves the old rows, never a half-written file.
+    const std::string rewritten = log.path_ + ".rewrite";
+    log.out_.open(rewritten, std::ios::trunc);
+    log.out_ << kHeader << '\n';
+    for (const auto& a : *previous) {
       if (auto status = log.append(a); !status) return Error{status.error()};
     }
+    log.out_.close();
+    if (!log.out_) return Error{rewritten + ": write failed (disk full?)"};
+    std::error_code rename_error;
+    std::filesystem::rename(rewritten, log.path_, rename_error);
+    if (rename_error) return Error{log.path_ + ": cannot replace: " + rename_error.message()};
+    log.out_.clear();
+    log.out_.open(log.path_, std::ios::app);
   } else {
     log.out_.open(log.path_, std::ios::out);
     log.out_ << kHeader << '\n';
@@ -207,7 +214,9 @@ Status ResultsLog::append(const ProbeAttempt& attempt) {
   out_.flush();
   if (!out_) return Error{path_ + ": write failed (disk full?)"};
   attempts_.push_back(a);
-  done_.insert(a.key());
+  // An attempt cut short while the arm moved (cancelled, robot lost, protective stop) said nothing about its target:
+  // a resumed job tries it again.
+  if (a.outcome != ProbeOutcome::kExecutionFailed) done_.insert(a.key());
   return Status::Ok();
 }
 

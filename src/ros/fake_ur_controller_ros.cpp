@@ -67,6 +67,34 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   // The controller is the clock: a driver told this parameter (ur_driver ~clock_epoch_param) stamps its states exactly.
   if (use_sim_time) pnh.setParam("clock_epoch_s", start_wall_s_);
   config->on_tick = [this](const FakeUrArmState& state) { onTick(state); };
+  bool lockstep = use_sim_time;
+  pnh.param("lockstep", lockstep, lockstep);
+  if (lockstep && use_sim_time) {
+    std::vector<std::string> names{"sim_profilometer"};
+    pnh.param("lockstep_sources", names, names);
+    auto lead = doubleParam(pnh, "lockstep_lead_s", lockstep_lead_s_, 0.01, 10.0);
+    if (!lead) throw std::runtime_error(lead.error());
+    lockstep_lead_s_ = *lead;
+    auto silence = doubleParam(pnh, "lockstep_silence_s", lockstep_silence_s_, 0.1, 600.0);
+    if (!silence) throw std::runtime_error(silence.error());
+    lockstep_silence_s_ = *silence;
+    for (const std::string& name : names) sources_[name] = Source{};
+    progress_sub_ =
+        nh.subscribe("/sim/progress", 100, &FakeUrControllerRos::onProgress, this, ros::TransportHints().tcpNoDelay());
+    config->may_advance = [this](double next_time_s) { return mayAdvance(next_time_s); };
+    constexpr double kLockstepReportS = 10.0;
+    lockstep_report_timer_ =
+        nh.createWallTimer(ros::WallDuration(kLockstepReportS), [this](const ros::WallTimerEvent&) {
+          const uint64_t ticks = ticks_.exchange(0), held = held_ticks_.exchange(0);
+          if (held == 0 || ticks == 0) return;
+          std::lock_guard<std::mutex> lock(sources_mutex_);
+          ROS_INFO_STREAM("fake_ur_controller: lockstep held the clock on "
+                          << (100 * held / ticks) << " % of ticks, waiting for " << holding_for_
+                          << " (simulated time runs slower than time_scale; no data is skipped)");
+        });
+    ROS_INFO_STREAM("fake_ur_controller: lockstep: the clock waits for " << names.size() << " source(s) on "
+                                                                         << nh.resolveName("/sim/progress"));
+  }
   config->log = [](const std::string& line) {
     if (line.rfind("[error]", 0) == 0) {
       ROS_ERROR_STREAM(line);
@@ -108,6 +136,40 @@ void FakeUrControllerRos::onTick(const FakeUrArmState& state) {
   msg.position.assign(state.q_actual.data(), state.q_actual.data() + kNumJoints);
   msg.velocity.assign(state.qd_actual.data(), state.qd_actual.data() + kNumJoints);
   joint_states_pub_.publish(msg);
+}
+
+void FakeUrControllerRos::onProgress(const leaf_probe::SimProgress& msg) {
+  std::lock_guard<std::mutex> lock(sources_mutex_);
+  auto it = sources_.find(msg.source);
+  if (it == sources_.end()) return;  // not one we wait for
+  if (it->second.dropped) ROS_WARN_STREAM("fake_ur_controller: lockstep: " << msg.source << " reports again");
+  it->second.delivered_until_s = msg.delivered_until.toSec();
+  it->second.heard_wall_s = ros::WallTime::now().toSec();
+  it->second.dropped = false;
+}
+
+bool FakeUrControllerRos::mayAdvance(double next_time_s) {
+  ++ticks_;
+  const double next_s = start_wall_s_ + next_time_s;
+  const double wall_s = ros::WallTime::now().toSec();
+  std::lock_guard<std::mutex> lock(sources_mutex_);
+  for (auto& [name, source] : sources_) {
+    // A source that never reported (not started yet) or fell silent is not waited for: a dead sensor must not
+    // freeze the whole simulation (its node's death is reported by roslaunch, and its data by the pipeline).
+    if (source.heard_wall_s == 0.0 || source.dropped) continue;
+    if (wall_s - source.heard_wall_s > lockstep_silence_s_) {
+      source.dropped = true;
+      ROS_ERROR_STREAM("fake_ur_controller: lockstep: " << name << " silent for " << lockstep_silence_s_
+                                                        << " s; the clock no longer waits for it");
+      continue;
+    }
+    if (next_s > source.delivered_until_s + lockstep_lead_s_) {
+      holding_for_ = name;
+      ++held_ticks_;
+      return false;
+    }
+  }
+  return true;
 }
 
 bool FakeUrControllerRos::injectProtectiveStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {

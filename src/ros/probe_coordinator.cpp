@@ -283,6 +283,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   }
   JobRunContext context;
   context.transport = "ros";
+  context.clock_s = [] { return ros::Time::now().toSec(); };
   if (!world_truth_.empty()) {
     // Simulation: the error sources in force (the same sim.yaml as the fake controller's encoders and the sensors').
     auto sim = loadYamlFile(world_truth_);
@@ -329,6 +330,8 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   result.segments = static_cast<uint32_t>(run->summary.segments);
   result.probed = static_cast<uint32_t>(run->summary.segments_probed);
   result.summary = run->report;
+  result.colliding_paths = static_cast<uint32_t>(context.audit.colliding_paths);
+  result.warnings = run->summary.warnings;
   // The job ran through; a contact the simulation's audit found is a score, reported with it (summary, job.log).
   result.success = true;
   result.message = context.audit.colliding_paths == 0

@@ -238,6 +238,13 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
   scan.lines = srv.response.lines;
   scan.missing_lines = srv.response.missing_lines;
   scan.warnings = srv.response.warnings;
+  if (srv.response.covered_from.size() != srv.response.covered_to.size()) {
+    return Error{"sweep_assembler: malformed answer (" + std::to_string(srv.response.covered_from.size()) +
+                 " coverage starts, " + std::to_string(srv.response.covered_to.size()) + " ends)"};
+  }
+  for (size_t i = 0; i < srv.response.covered_from.size(); ++i) {
+    scan.covered.push_back({fromRos(srv.response.covered_from[i]), fromRos(srv.response.covered_to[i])});
+  }
   for (const Eigen::Vector3d& p : pointsOf(srv.response.cloud)) scan.points.push_back(p.cast<float>());
   return scan;
 }

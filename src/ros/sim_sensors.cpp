@@ -361,6 +361,9 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
     });
   }
   profile_pub_ = nh.advertise<sensor_msgs::PointCloud2>("profiles", kProfileQueue);
+  // Lockstep: fake_ur_controller holds the clock until this sensor has delivered (msg/SimProgress.msg).
+  progress_pub_ = nh.advertise<leaf_probe::SimProgress>("/sim/progress", 10);
+  progress_.source = ros::this_node::getName().substr(ros::this_node::getName().rfind('/') + 1);
   // sim_world moved a block: built aside, swapped between two batches of lines.
   follower_ = std::make_unique<SimWorldFollower>(nh, pnh, [this, config = *config](const std::vector<BlockConfig>& b) {
     auto next = world_->withBlocks(b);
@@ -401,7 +404,9 @@ void SimProfilometer::run() {
     ros::WallDuration(kProfilerBatchS).sleep();  // pacing of the line clock, not a wait for a result
     const ros::Time horizon = ros::Time::now() - ros::Duration(tf_latency_s_);
     if (!always_render_ && profile_pub_.getNumSubscribers() == 0) {
-      next_line = horizon;
+      next_line = horizon;  // nobody listens: nothing to deliver, nothing to hold the clock for
+      progress_.delivered_until = next_line;
+      progress_pub_.publish(progress_);
       continue;
     }
     if (horizon - next_line > ros::Duration(1.0)) {
@@ -455,6 +460,8 @@ void SimProfilometer::run() {
       profile_pub_.publish(toRosProfile(line, sensor_frame_, ros::Time(model_->reportedStamp(next_line.toSec()))));
     }
     if (!waiting_for_truth && next_line < horizon) next_line = horizon;
+    progress_.delivered_until = next_line;
+    progress_pub_.publish(progress_);
   }
 }
 

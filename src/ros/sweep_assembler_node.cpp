@@ -204,6 +204,10 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   response.cloud.header.stamp = window.back()->header.stamp;
   response.lines = static_cast<uint32_t>(result->lines_used);
   response.missing_lines = static_cast<uint32_t>(result->missing_lines);
+  for (const CoveredStretch& stretch : result->covered) {
+    response.covered_from.push_back(toRosPoint(stretch.from_m));
+    response.covered_to.push_back(toRosPoint(stretch.to_m));
+  }
   response.success = true;
   response.message = std::to_string(result->lines_used) + " line(s), " + std::to_string(result->raw_points) +
                      " valid point(s) -> " + std::to_string(result->cloud->size()) + " voxel(s)";

@@ -183,6 +183,10 @@ UrDriverNode::~UrDriverNode() {
 void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*received*/) {
   const ros::Time now = ros::Time::now();
   if (now.isZero()) return;  // sim time before the first /clock
+  // A state at the same controller time as the last (a simulator holding its clock repeats it) says nothing new:
+  // joint_states and tf get each instant once. (An earlier time is a restarted controller: taken.)
+  if (last_controller_time_s_ && state.controller_time_s == *last_controller_time_s_) return;
+  last_controller_time_s_ = state.controller_time_s;
   clock_.setLocalClockFromController(ros::Time::isSimTime());
   if (ros::Time::isSimTime() && !clock_epoch_param_.empty() && !clock_.epochDeclared() &&
       ros::WallTime::now().toSec() >= clock_epoch_next_try_s_) {

@@ -16,6 +16,11 @@ namespace po = boost::program_options;
 using namespace leaf_probe;
 
 namespace {
+// Exit statuses (README): 0 finished, 1 stopped by an error, 2 bad arguments, 3 a path touched the true scene,
+// 4 finished but degraded (summary.json `warnings`).
+constexpr int kExitContact = 3;
+constexpr int kExitDegraded = 4;
+
 std::string timestamp() {
   const std::time_t now = std::time(nullptr);
   char text[32];
@@ -81,6 +86,8 @@ int main(int argc, char** argv) {
     std::cout << "\n" << result->report_tables << "report in " << result->results_dir << "/report.html\n";
   }
   std::cout << "results in " << result->results_dir << "\n";
-  // An executed path that touched the true scene is a failure of the run, whatever else went well.
-  return result->audit.colliding_paths == 0 ? 0 : 3;
+  // An executed path that touched the true scene is a failure of the run, whatever else went well; a job that lost
+  // data or blocked space it could not see finished, degraded.
+  if (result->audit.colliding_paths > 0) return kExitContact;
+  return result->summary.warnings.empty() ? 0 : kExitDegraded;
 }

@@ -81,6 +81,29 @@ TEST_F(ResultsLogTest, NeverOverwritesWithoutResume) {
   EXPECT_NE(again.error().find("resume"), std::string::npos) << again.error();
 }
 
+TEST_F(ResultsLogTest, ResumeOfAFolderWithoutRowsIsAnError) {
+  auto log = ResultsLog::open((dir_ / "never_ran").string(), true);
+  ASSERT_FALSE(log.ok());
+  EXPECT_NE(log.error().find("nothing to resume"), std::string::npos) << log.error();
+  EXPECT_EQ(log.code(), ErrorCode::kInvalidInput);
+}
+
+TEST_F(ResultsLogTest, AnAttemptCutShortWhileTheArmMovedIsTriedAgainOnResume) {
+  {
+    auto log = ResultsLog::open(dir_.string(), false);
+    ASSERT_TRUE(log.ok());
+    ASSERT_TRUE(log->append(attempt(0, ProbeOutcome::kProbed)).ok());
+    ASSERT_TRUE(log->append(attempt(1, ProbeOutcome::kExecutionFailed)).ok());
+    EXPECT_FALSE(log->done(attempt(1, ProbeOutcome::kProbed)));
+  }
+  auto log = ResultsLog::open(dir_.string(), true);
+  ASSERT_TRUE(log.ok()) << log.error();
+  EXPECT_EQ(log->attempts().size(), 2u) << "the interrupted row stays in the log";
+  EXPECT_TRUE(log->done(attempt(0, ProbeOutcome::kProbed)));
+  EXPECT_FALSE(log->done(attempt(1, ProbeOutcome::kProbed))) << "resume tries the interrupted attempt again";
+  EXPECT_FALSE(std::filesystem::exists(log->path() + ".rewrite")) << "the rewrite is renamed into place";
+}
+
 TEST_F(ResultsLogTest, ResumeKeepsRowsAndDropsATruncatedLastLine) {
   {
     auto log = ResultsLog::open(dir_.string(), false);

@@ -49,6 +49,8 @@ TEST_F(SimulatedJobTest, ProbesMostSegmentsWithoutTouchingThePlants) {
   EXPECT_GE(2 * r.summary.segments_probed, r.summary.segments) << r.report;
   EXPECT_GT(r.audit.paths, r.summary.segments_probed * 3) << "every probe is a move, an approach and a retreat";
   EXPECT_EQ(r.audit.colliding_paths, 0u) << r.report;
+  // Nothing was lost or blocked in the default world: the job is not degraded.
+  EXPECT_TRUE(r.summary.warnings.empty()) << r.report;
 }
 
 TEST_F(SimulatedJobTest, ProbesArePlacedAtTheStandOffAlongTheTrueNormal) {
@@ -216,49 +218,71 @@ class VanishingPlanner : public MotionPlanner {
   const bool& gone_;
 };
 
-TEST(SimulatedJob, SweepsThatLoseLinesAreSweptAgain) {
+TEST(SimulatedJob, LostLinesAreSweptAgainAndNeverTakenForFreeSpace) {
   SimulatedJobOptions o;
   o.out = (fs::temp_directory_path() / "leaf_probe_simulated_job_dropouts").string();
   o.roadmap_nodes = kTestRoadmapNodes;
   o.plants = 1;
   o.report = false;
-  o.job_overrides = [](ProbeJobConfig& c) { c.max_candidates_per_segment = 1; };
+  int retries = 0;
+  o.job_overrides = [&retries](ProbeJobConfig& c) {
+    c.max_candidates_per_segment = 1;
+    c.scan_sweep_retries = retries;
+  };
   std::vector<std::string> said;
   o.progress = [&](const std::string& line) { said.push_back(line); };
   auto count = [&](const std::string& text) {
     return std::count_if(said.begin(), said.end(),
                          [&](const std::string& s) { return s.find(text) != std::string::npos; });
   };
-  // Half the sweeps lose a fifth of their lines: those passes are swept again until one arrives whole.
-  o.world_overrides = [](WorldConfig& w) {
-    w.profilometer_dropout_probability = 0.5;
-    w.profilometer_dropout_fraction = 0.2;
+  auto warned = [](const SimulatedJobResult& r, const std::string& text) {
+    return std::count_if(r.summary.warnings.begin(), r.summary.warnings.end(),
+                         [&](const std::string& w) { return w.find(text) != std::string::npos; });
   };
-  fs::remove_all(o.out);
-  auto some = runSimulatedJob(o);
-  ASSERT_TRUE(some.ok()) << some.error();
+  auto unobserved_points = [](const SimulatedJobResult& r) {
+    size_t n = 0;
+    for (const PlantResult& p : r.summary.plants) n += p.unobserved_points;
+    return n;
+  };
+  auto run = [&](double probability, double fraction) {
+    o.world_overrides = [=](WorldConfig& w) {
+      w.profilometer_dropout_probability = probability;
+      w.profilometer_dropout_fraction = fraction;
+    };
+    said.clear();
+    fs::remove_all(o.out);
+    return runSimulatedJob(o);
+  };
+  // Every sweep loses 30 % of its lines in a burst and nothing is swept again: the gaps stay unobserved, are
+  // blocked for the planner and the validator, and the job says so; the arm never enters them.
+  auto blocked = run(1.0, 0.3);
+  ASSERT_TRUE(blocked.ok()) << blocked.error();
+  EXPECT_EQ(blocked->audit.colliding_paths, 0u) << blocked->report;
+  EXPECT_GT(unobserved_points(*blocked), 0u);
+  EXPECT_GE(warned(*blocked, "that space is kept as an obstacle"), 1) << blocked->report;
+  EXPECT_GE(warned(*blocked, "were not observed"), 1) << blocked->report;
+  EXPECT_NE(blocked->report.find("DEGRADED"), std::string::npos) << blocked->report;
+  std::ifstream json(o.out + "/summary.json");
+  const std::string summary_json((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(summary_json.find("\"degraded\": true"), std::string::npos) << summary_json;
+  EXPECT_NE(summary_json.find("that space is kept as an obstacle"), std::string::npos) << summary_json;
+
+  // With the retries, the same loss is mostly filled by the next sweeps; whatever is left is blocked, never free.
+  retries = 2;
+  auto merged = run(1.0, 0.3);
+  ASSERT_TRUE(merged.ok()) << merged.error();
+  EXPECT_EQ(merged->audit.colliding_paths, 0u) << merged->report;
   EXPECT_GE(count("; sweeping it again (1 of 2)"), 1) << "no sweep lost lines: the dropout is not in force";
-  EXPECT_GE(count(": complete on sweep "), 1) << "no second sweep arrived whole";
-  EXPECT_EQ(some->audit.colliding_paths, 0u);
-  // Every sweep loses lines: each pass is swept three times, the job reports the gap and goes on.
-  o.world_overrides = [](WorldConfig& w) {
-    w.profilometer_dropout_probability = 1.0;
-    w.profilometer_dropout_fraction = 0.2;
-  };
-  said.clear();
-  fs::remove_all(o.out);
-  auto all = runSimulatedJob(o);
-  ASSERT_TRUE(all.ok()) << all.error();
-  EXPECT_EQ(count(": complete on sweep "), 0);
-  EXPECT_GE(count(" after 3 sweep(s); the map has a gap there"), 1);
-  EXPECT_EQ(count("; sweeping it again (2 of 2)"), count(" after 3 sweep(s); the map has a gap there"));
-  // Without dropouts nothing is swept again.
-  o.world_overrides = nullptr;
-  said.clear();
-  fs::remove_all(o.out);
-  auto none = runSimulatedJob(o);
+  EXPECT_GE(count(": complete on sweep "), 1) << "no later sweep filled a gap";
+  EXPECT_LT(unobserved_points(*merged), unobserved_points(*blocked));
+  EXPECT_GT(merged->summary.plants.at(0).scan_lines, blocked->summary.plants.at(0).scan_lines);
+
+  // Without dropouts nothing is swept again, nothing is blocked and the job is not degraded.
+  auto none = run(0.0, 0.3);
   ASSERT_TRUE(none.ok()) << none.error();
   EXPECT_EQ(count("sweeping it again"), 0);
+  EXPECT_EQ(unobserved_points(*none), 0u);
+  EXPECT_TRUE(none->summary.warnings.empty()) << none->report;
   fs::remove_all(o.out);
 }
 

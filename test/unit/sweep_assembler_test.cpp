@@ -304,9 +304,12 @@ TEST(SweepAssembler, BadSweepsGiveErrorsOrWarnings) {
   auto profiles = sweepOf(plane, motion, config, 0.3);
   auto all_invalid = profiles;
   for (auto& p : all_invalid) std::fill(p.points.begin(), p.points.end(), Eigen::Vector3f::Constant(NAN));
+  // Lines that saw nothing still observed the space they swept: an empty cloud, a warning, and full coverage.
   auto invalid = assembler.assemble(all_invalid, motion);
-  ASSERT_FALSE(invalid.ok());
-  EXPECT_NE(invalid.error().find("no valid point"), std::string::npos) << invalid.error();
+  ASSERT_TRUE(invalid.ok()) << invalid.error();
+  EXPECT_TRUE(invalid->cloud->empty());
+  EXPECT_TRUE(hasWarning(*invalid, "no valid point"));
+  EXPECT_EQ(invalid->covered.size(), 1u);
 
   SweepMotion bad_motion = motion;
   bad_motion.speed_mps = 0.0;

@@ -52,6 +52,11 @@ struct FakeUrControllerConfig {
   std::function<std::optional<JointVector>(const Isometry&, const JointVector&)> inverse_kinematics;
   /// Called by the control thread after every tick (no lock held) with the new TRUE state; e.g. to publish a clock.
   std::function<void(const FakeUrArmState&)> on_tick;
+  /// Lockstep simulated time: asked (under the controller's lock: it must only read, never block) before every tick
+  /// whether simulated time may advance to `next_time_s`. When it may not, the tick is held: the arm does not move,
+  /// on_tick is not called (the clock stands), and the state streams repeat the held state at their pace, so that
+  /// clients keep their connections, as a paused simulator's do. Unset: time runs at time_scale.
+  std::function<bool(double next_time_s)> may_advance;
   /// Receives every log line ("[error] ..." / "[info] ..."); unset: stderr.
   std::function<void(const std::string&)> log;
 };

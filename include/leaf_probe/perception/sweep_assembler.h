@@ -82,6 +82,10 @@ struct SweepAssemblerConfig {
   double max_gap_periods = 1.5;
   /// Lines this far outside the measured pose interval are dropped (measured_poses only).
   double max_pose_extrapolation_s = 0.005;
+  /// Two consecutive placed lines whose scanner origins are farther apart than this leave the space between them
+  /// unobserved: the sweep's coverage (AssembledSweep::covered) breaks there. At 0.1 m/s and 2 kHz lines are 0.05 mm
+  /// apart; 2 mm is four lines of the sparsest driver the job accepts (0.5 mm spacing).
+  double coverage_gap_m = 0.002;
   Isometry T_flange_scanner = Isometry::Identity();
   /// Profilometer time offset (start delay): a line stamped t (line index n) was taken at t + time_offset_s (Eq. 1:
   /// at n / f + time_offset_s after the motion started). Not read from perception.yaml: the profilometer calibration
@@ -91,8 +95,18 @@ struct SweepAssemblerConfig {
 
 Result<SweepAssemblerConfig> loadSweepAssemblerConfig(const YAML::Node& node, const std::string& file);
 
+/// A run of placed lines with no gap wider than SweepAssemblerConfig::coverage_gap_m: the scanner origins (base_link)
+/// of its first and last line. Between two runs, and beyond the ends, the sweep observed nothing.
+struct CoveredStretch {
+  Eigen::Vector3d from_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d to_m = Eigen::Vector3d::Zero();
+};
+
 struct AssembledSweep {
+  /// base_link, voxelised; empty (with a warning) when no line had a valid point inside the crop: the lines still
+  /// observed that space (`covered`), which is then free.
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
+  std::vector<CoveredStretch> covered;  ///< where the placed lines were, in sweep order
   size_t lines_used = 0;
   size_t missing_lines = 0;  ///< lines the gaps in line indices (or stamps) say never arrived
   size_t raw_points = 0;     ///< valid points before crop and voxel grid
@@ -131,7 +145,7 @@ class SweepAssembler {
  private:
   Status checkProfiles(const std::vector<ScanProfile>& profiles) const;
   Result<AssembledSweep> finish(pcl::PointCloud<pcl::PointXYZ>::Ptr raw, size_t lines, size_t missing,
-                                std::vector<std::string> warnings) const;
+                                std::vector<CoveredStretch> covered, std::vector<std::string> warnings) const;
 
   SweepAssemblerConfig config_;
 };

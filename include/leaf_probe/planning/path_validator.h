@@ -9,23 +9,16 @@
 #include <vector>
 
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/geometry/point_grid.h"
 #include "leaf_probe/planning/arm_model.h"
 
 namespace leaf_probe {
 
 /// Obstacle points bucketed in a hash grid for box queries (independent of the planner's occupancy grid).
-class ObstaclePoints {
+class ObstaclePoints : public PointGrid {
  public:
-  explicit ObstaclePoints(const std::vector<Eigen::Vector3d>& points, double bucket_m = 0.05);
-  /// True if any point lies inside (or on) the box.
-  bool anyInside(const Obb& box) const;
-  size_t size() const { return size_; }
-
- private:
-  int64_t key(int64_t i, int64_t j, int64_t k) const { return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791); }
-  double bucket_;
-  size_t size_ = 0;
-  std::unordered_map<int64_t, std::vector<Eigen::Vector3d>> buckets_;
+  explicit ObstaclePoints(const std::vector<Eigen::Vector3d>& points, double bucket_m = 0.05)
+      : PointGrid(points, bucket_m) {}
 };
 
 struct ValidationReport {

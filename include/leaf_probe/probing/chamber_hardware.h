@@ -32,6 +32,8 @@ struct SweepScan {
   std::vector<Eigen::Vector3f> points;  ///< base_link, cropped, not yet voxelised across sweeps
   size_t lines = 0;
   size_t missing_lines = 0;  ///< lines of the sweep that never arrived (or could not be placed)
+  /// Where lines were placed (scanner origins, base_link); the rest of the sweep observed nothing.
+  std::vector<CoveredStretch> covered;
   std::vector<std::string> warnings;
 };
 

@@ -16,6 +16,7 @@ struct JobAudit {
   size_t samples = 0;
   size_t colliding_paths = 0;
   double hardware_seconds = 0.0;  ///< wall time of the whole run
+  double clock_seconds = 0.0;     ///< the same run on the hardware's clock (0: no clock of its own)
 };
 
 struct Distribution {

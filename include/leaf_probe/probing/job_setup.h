@@ -110,6 +110,9 @@ struct JobRunContext {
   /// Called once the job has run, before the summary is written: an audit kept outside this process (the
   /// simulation's sim_auditor node) fills `audit` here.
   std::function<void(JobAudit&)> finish_audit;
+  /// The hardware's clock in seconds (ROS time: /clock in simulation); unset: the job has no clock of its own. The
+  /// summary then gives the real-time factor the simulation achieved (lockstep: slower when the PC is busy).
+  std::function<double()> clock_s;
 };
 
 struct JobRunResult {

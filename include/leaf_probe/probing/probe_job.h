@@ -24,6 +24,7 @@
 #include "leaf_probe/perception/depth_image.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/arm_model.h"
 #include "leaf_probe/planning/motion_time.h"
@@ -76,6 +77,9 @@ struct ProbeJobConfig {
   /// sweep is kept, and a pass still short of lines is reported.
   double scan_max_missing_fraction = 0.02;
   int scan_sweep_retries = 2;
+  /// Space of a plant's region that no placed line observed (lines lost after the retries, passes not swept) is
+  /// filled with obstacle points: unobserved is not free (perception/scan_coverage.h).
+  ScanCoverageConfig coverage;
   /// A Kinect point with a scanned point this close is replaced by the scan (Kinect noise is ~1 cm at 1.3 m).
   double fusion_radius_m = 0.015;
   /// Voxel grid over a plant's passes (perception.yaml sweep_assembly.voxel_size_m; not a job.yaml key).
@@ -106,6 +110,9 @@ struct PlantResult {
   PlantBox box;
   size_t scan_lines = 0;
   size_t scan_points = 0;
+  PlantCoverage coverage;        ///< the passes and where their lines were placed
+  double unobserved_m = 0.0;     ///< length of the passes no line covered (summed over passes)
+  size_t unobserved_points = 0;  ///< obstacle points filling the space those stretches left unobserved
   LeafSegmentation segmentation;
 };
 
@@ -127,6 +134,10 @@ struct ProbeJobSummary {
   double robot_motion_s = 0.0;           ///< estimated duration of every executed path (all stages, return home)
   std::vector<ProbeAttempt> attempts;    ///< this run's and, on resume, earlier runs'
   std::string transport = "in_process";  ///< how the job reached its hardware: "in_process" or "ros"
+  /// What the job lost or could not do that makes its result less than it should be (lines lost after the retries,
+  /// unobserved space blocked, passes skipped, failed writes): empty when all went well. A non-empty list is a
+  /// degraded job (summary.json `warnings`, the terminal, exit status 4).
+  std::vector<std::string> warnings;
 };
 
 /// Where a job is, for progress displays (the coordinator's action feedback).
@@ -211,6 +222,8 @@ class ProbeJob {
   std::string describeCollision(const JointVector& q) const;
   void rebuildObstacles(const std::vector<Eigen::Vector3d>& points);
   void say(const std::string& text) const;
+  /// Says the warning and records it for the summary (a degraded job).
+  void warn(const std::string& text);
   void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0);
   void detail(const std::string& text) const;
 
@@ -286,11 +299,12 @@ class ProbeJob {
   std::vector<Eigen::Vector3d> obstacles_;
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
-  std::string planner_error_;   ///< set when the planner could not be asked (kPlannerUnavailable): the job stops
-  size_t attempted_ = 0;        ///< attempts recorded by this run (stage events)
-  size_t segments_probed_ = 0;  ///< segments probed by this run so far (stage events)
-  size_t segments_done_ = 0;    ///< segments finished by this run so far (stage events)
-  size_t segments_total_ = 0;   ///< segments the probing stage visits (stage events)
+  std::vector<std::string> warnings_;  ///< warn(): the summary's warnings
+  std::string planner_error_;          ///< set when the planner could not be asked (kPlannerUnavailable): the job stops
+  size_t attempted_ = 0;               ///< attempts recorded by this run (stage events)
+  size_t segments_probed_ = 0;         ///< segments probed by this run so far (stage events)
+  size_t segments_done_ = 0;           ///< segments finished by this run so far (stage events)
+  size_t segments_total_ = 0;          ///< segments the probing stage visits (stage events)
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();  ///< where the job started; the fallback waypoint between far poses
   AttemptMotion last_motion_;               ///< of the latest attemptCandidate (attempt_recorded)

@@ -8,6 +8,7 @@
 // Both follow ros::Time, so they run on sim time (/use_sim_time with a /clock).
 #pragma once
 
+#include <leaf_probe/SimProgress.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -149,7 +150,8 @@ class SimProfilometer {
   ros::Timer tf_timer_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
-  ros::Publisher profile_pub_;
+  ros::Publisher profile_pub_, progress_pub_;
+  leaf_probe::SimProgress progress_;
   std::atomic<bool> running_{true};
   std::mutex model_mutex_;  ///< the line thread renders with model_ while sim_world's blocks may replace it
   std::unique_ptr<SimWorldFollower> follower_;

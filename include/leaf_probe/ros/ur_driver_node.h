@@ -15,6 +15,7 @@
 #include <atomic>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -79,6 +80,7 @@ class UrDriverNode {
 
   ControllerClock clock_;  // controller time -> ROS time (state thread only)
   size_t clock_jumps_seen_ = 0;
+  std::optional<double> last_controller_time_s_;  ///< of the last state published (held states are not)
   std::string clock_epoch_param_;      // sim only: parameter holding the controller's clock epoch ("" : estimate)
   double clock_epoch_next_try_s_ = 0;  // wall time of the next look-up while it is missing
 };
