@@ -6,10 +6,13 @@
 #include <ros/ros.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <sstream>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -25,7 +28,34 @@ std::string readFile(const fs::path& path) {
   return text.str();
 }
 
+/// Loads the machine while the job runs (~busy_loops threads spinning at full speed): a lab PC with rviz open and a
+/// second job. Lockstep simulated time must make the job slower, never different.
+class BusyLoops {
+ public:
+  explicit BusyLoops(int n) {
+    for (int i = 0; i < n; ++i) {
+      threads_.emplace_back([this] {
+        volatile double x = 1.0;
+        while (!stop_) x = x * 1.0000001 + 1e-9;  // a spinning CPU, bounded by the test's lifetime
+      });
+    }
+  }
+  ~BusyLoops() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
+
 TEST(SimJob, RunsThroughTheNodeSuite) {
+  int busy_loops = 0;
+  double job_timeout_s = kJobTimeoutS;
+  ros::NodeHandle("~").param("busy_loops", busy_loops, 0);
+  ros::NodeHandle("~").param("job_timeout_s", job_timeout_s, kJobTimeoutS);
+  BusyLoops load(busy_loops);
   // Simulated time: wait for the controller's /clock before any timeout is computed.
   const ros::WallTime clock_deadline = ros::WallTime::now() + ros::WallDuration(kStartupTimeoutS);
   while (ros::Time::now().isZero() && ros::WallTime::now() < clock_deadline) ros::WallDuration(0.01).sleep();
@@ -56,12 +86,16 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
       });
   client.sendGoal(goal, Client::SimpleDoneCallback(), Client::SimpleActiveCallback(),
                   [&](const leaf_probe::RunJobFeedbackConstPtr&) { ++feedback; });
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJobTimeoutS);
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(job_timeout_s);
   while (!client.getState().isDone() && ros::WallTime::now() < deadline) ros::WallDuration(0.1).sleep();
-  ASSERT_TRUE(client.getState().isDone()) << "the job did not finish within " << kJobTimeoutS << " s";
+  ASSERT_TRUE(client.getState().isDone()) << "the job did not finish within " << job_timeout_s << " s";
   ASSERT_EQ(client.getState(), actionlib::SimpleClientGoalState::SUCCEEDED) << client.getResult()->message;
   const auto result = client.getResult();
   EXPECT_GE(result->probed, 8u) << result->summary;
+  // No line was lost, whatever the load (lockstep time): the node suite sees the mock-up's ~41 segments, as the
+  // in-process job does, and nothing was degraded.
+  EXPECT_GE(result->segments, 38u) << result->summary;
+  EXPECT_TRUE(result->warnings.empty()) << result->summary;
   EXPECT_GE(result->attempted, result->probed);
   EXPECT_GT(feedback, 10u);
   {
@@ -76,6 +110,8 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   EXPECT_NE(json.find("\"transport\": \"ros\""), std::string::npos) << json;
   // sim_auditor followed the true arm through the true scene: no executed path may touch it.
   EXPECT_NE(json.find("\"colliding_paths\": 0,"), std::string::npos) << result->summary;
+  EXPECT_EQ(result->colliding_paths, 0u);
+  EXPECT_NE(json.find("\"degraded\": false"), std::string::npos) << json;
   // The world's error sources in force over ROS: the fake controller's encoders (config/sim.yaml: 2e-5 rad noise).
   EXPECT_NE(json.find("\"encoder_noise_rad\": 2e-05"), std::string::npos) << json;
   EXPECT_NE(json.find("\"controller\": \"fake_ur_controller"), std::string::npos) << json;
