@@ -9,7 +9,7 @@ LocalChamberHardware::LocalChamberHardware(ChamberDevices& devices, const ArmMod
     : devices_(devices), arm_(arm), mapping_(mapping), assembler_(assembler), mapper_(mapping.mapper) {}
 
 namespace {
-Error cancelled() { return Error{"the job was cancelled"}; }
+Error cancelled() { return Error{"the job was cancelled", ErrorCode::kCancelled}; }
 }  // namespace
 
 Status LocalChamberHardware::executePath(const std::vector<JointVector>& path, PathKind /*kind*/) {
@@ -17,9 +17,9 @@ Status LocalChamberHardware::executePath(const std::vector<JointVector>& path, P
   return devices_.executePath(path);
 }
 
-Status LocalChamberHardware::measure(const ProbeSpec& spec) {
+Result<InstrumentReading> LocalChamberHardware::measure(const ProbeSpec& spec, const ReadingRequest& request) {
   if (aborted_) return cancelled();
-  return devices_.measure(spec);
+  return devices_.measure(spec, request);
 }
 
 Result<MapView> LocalChamberHardware::captureView() {

@@ -742,6 +742,7 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
   attempt.plant_id = plant.box.id;
   attempt.segment_id = static_cast<int>(segment.id);
   attempt.candidate_id = static_cast<int>(index);
+  if (auto leaf = plant.leaf_ids.find(segment.id); leaf != plant.leaf_ids.end()) attempt.leaf_id = leaf->second;
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
   auto poses = pose_search_.findRanked(
@@ -807,12 +808,37 @@ ProbeAttempt ProbeJob::attemptCandidate(const PlantResult& plant, const LeafSegm
                              std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
   Status status = execute(move.path, "move to the approach pose of " + target);
   if (status) status = execute(pose->approach_path, "final approach to " + target, PathKind::kDense);
-  if (status) status = hardware_.measure(probe_);
+  std::string instrument_error;
+  if (status) {
+    ReadingRequest request;
+    request.probe = config_.probe;
+    request.plant_id = attempt.plant_id;
+    request.leaf_id = attempt.leaf_id;
+    request.segment_id = attempt.segment_id;
+    request.T_base_tip = kinematics_.forward(pose->q_probe) * Eigen::Translation3d(frames_.tip_in_flange_m);
+    request.target_m = candidate.position;
+    request.normal = candidate.normal;
+    auto reading = hardware_.measure(probe_, request);
+    if (reading) {
+      attempt.reading = std::move(*reading);
+    } else if (reading.code() == ErrorCode::kCancelled || reading.code() == ErrorCode::kRobotLost) {
+      status = reading.failure();
+    } else {
+      instrument_error = reading.error();  // the arm still retreats and the job goes on
+    }
+  }
   const std::vector<JointVector> retreat(pose->approach_path.rbegin(), pose->approach_path.rend());
   if (status) status = execute(retreat, "retreat from " + target, PathKind::kDense);
   if (!status) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;
     attempt.reason = status.error();
+    return attempt;
+  }
+  if (!instrument_error.empty()) {
+    attempt.outcome = ProbeOutcome::kInstrumentFailed;
+    attempt.reason = "instrument: " + instrument_error;
+    warn(target + ": the instrument failed (" + instrument_error + "); the arm retreated and the job goes on");
+    if (hooks_.score) hooks_.score(attempt, pose->q_probe);
     return attempt;
   }
   attempt.outcome = ProbeOutcome::kProbed;
@@ -1313,6 +1339,10 @@ Result<ProbeJobSummary> ProbeJob::run() {
   // Stage 4: leaf segments and probing candidates per plant.
   report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
   segmentLeaves(summary, scans);
+  // Leaf identity (a study): stable leaf ids for today's segments, before any attempt is written.
+  if (hooks_.identify) {
+    if (auto status = hooks_.identify(summary.plants); !status) return Error{"leaf identity: " + status.error()};
+  }
   // Stage 5: probe every segment that can be reached.
   if (auto status = probeSegments(summary); !status) return Error{"probing: " + status.error()};
   report(JobStageEvent::Stage::kFinishing);

@@ -11,10 +11,15 @@ namespace {
 constexpr const char* kHeader =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
+    "position_error_m,angle_error_deg,motion_s,long_move,probe,job_id,leaf_id,time_utc";
+constexpr size_t kColumns = 31;
+// Older files (before the leaf id and clock time, before the identity columns, before motion_s and long_move) are
+// read back (resume) and rewritten with the current header.
+constexpr const char* kHeaderV3 =
+    "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
+    "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
     "position_error_m,angle_error_deg,motion_s,long_move,probe,job_id";
-constexpr size_t kColumns = 29;
-// Older files (before the identity columns, before motion_s and long_move) are read back (resume) and rewritten
-// with the current header.
+constexpr size_t kColumnsV3 = 29;
 constexpr const char* kHeaderV2 =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
@@ -79,13 +84,15 @@ const char* toString(ProbeOutcome outcome) {
       return "execution_failed";
     case ProbeOutcome::kSkipped:
       return "skipped";
+    case ProbeOutcome::kInstrumentFailed:
+      return "instrument_failed";
   }
   return "skipped";
 }
 
 std::optional<ProbeOutcome> probeOutcomeFromString(const std::string& text) {
   for (ProbeOutcome o : {ProbeOutcome::kProbed, ProbeOutcome::kUnreachable, ProbeOutcome::kNoPath,
-                         ProbeOutcome::kExecutionFailed, ProbeOutcome::kSkipped}) {
+                         ProbeOutcome::kExecutionFailed, ProbeOutcome::kSkipped, ProbeOutcome::kInstrumentFailed}) {
     if (text == toString(o)) return o;
   }
   return std::nullopt;
@@ -95,10 +102,14 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::string line;
-  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV2 && line != kHeaderV1)) {
+  if (!std::getline(in, line) ||
+      (line != kHeader && line != kHeaderV3 && line != kHeaderV2 && line != kHeaderV1)) {
     return Error{path + ": not a probe attempts file (header differs)"};
   }
-  const size_t columns = line == kHeader ? kColumns : line == kHeaderV2 ? kColumnsV2 : kColumnsV1;
+  const size_t columns = line == kHeader     ? kColumns
+                         : line == kHeaderV3 ? kColumnsV3
+                         : line == kHeaderV2 ? kColumnsV2
+                                             : kColumnsV1;
   std::vector<ProbeAttempt> attempts;
   int line_number = 1;
   while (std::getline(in, line)) {
@@ -136,9 +147,13 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
         a.motion_s = std::stod(f[25]);
         a.long_move = f[26];
       }
-      if (columns >= kColumns) {
+      if (columns >= kColumnsV3) {
         a.probe = f[27];
         a.job_id = f[28];
+      }
+      if (columns >= kColumns) {
+        a.leaf_id = f[29].empty() ? -1 : std::stoll(f[29]);
+        a.time_utc = f[30];
       }
       attempts.push_back(a);
     } catch (const std::exception&) {
@@ -209,7 +224,11 @@ Status ResultsLog::append(const ProbeAttempt& attempt) {
   if (a.position_error_m) row << *a.position_error_m;
   row << ',';
   if (a.angle_error_deg) row << *a.angle_error_deg;
-  row << ',' << a.motion_s << ',' << csvQuote(a.long_move) << ',' << csvQuote(a.probe) << ',' << csvQuote(a.job_id);
+  if (a.time_utc.empty()) a.time_utc = utcNow();
+  row << ',' << a.motion_s << ',' << csvQuote(a.long_move) << ',' << csvQuote(a.probe) << ',' << csvQuote(a.job_id)
+      << ',';
+  if (a.leaf_id >= 0) row << a.leaf_id;
+  row << ',' << a.time_utc;
   out_ << row.str() << '\n';
   out_.flush();
   if (!out_) return Error{path_ + ": write failed (disk full?)"};

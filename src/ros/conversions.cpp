@@ -1,5 +1,6 @@
 #include "leaf_probe/ros/conversions.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -61,6 +62,59 @@ geometry_msgs::Pose toRos(const Isometry& T) {
   msg.orientation.z = q.z();
   msg.orientation.w = q.w();
   return msg;
+}
+
+leaf_probe::Measurement toRos(const InstrumentReading& reading) {
+  leaf_probe::Measurement msg;
+  msg.header.stamp = ros::Time(reading.stamp_unix_s);
+  msg.instrument = reading.instrument;
+  msg.x_name = reading.x_name;
+  msg.x_unit = reading.x_unit;
+  msg.x = reading.x;
+  msg.y_name = reading.y_name;
+  msg.y_unit = reading.y_unit;
+  msg.y = reading.y;
+  for (const ReadingScalar& s : reading.scalars) {
+    msg.scalar_names.push_back(s.name);
+    msg.scalar_values.push_back(s.value);
+    msg.scalar_units.push_back(s.unit);
+  }
+  msg.raw_file = reading.raw_file;
+  return msg;
+}
+
+Result<InstrumentReading> fromRos(const leaf_probe::Measurement& msg) {
+  if (msg.x.size() != msg.y.size()) {
+    return Error{"malformed measurement: " + std::to_string(msg.x.size()) + " x values but " +
+                     std::to_string(msg.y.size()) + " y values",
+                 ErrorCode::kInvalidInput};
+  }
+  if (msg.scalar_names.size() != msg.scalar_values.size() || msg.scalar_names.size() != msg.scalar_units.size()) {
+    return Error{"malformed measurement: " + std::to_string(msg.scalar_names.size()) + " scalar names, " +
+                     std::to_string(msg.scalar_values.size()) + " values, " + std::to_string(msg.scalar_units.size()) +
+                     " units",
+                 ErrorCode::kInvalidInput};
+  }
+  auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double d) { return std::isfinite(d); });
+  };
+  if (!finite(msg.x) || !finite(msg.y) || !finite(msg.scalar_values)) {
+    return Error{"malformed measurement: a value is not finite", ErrorCode::kInvalidInput};
+  }
+  InstrumentReading r;
+  r.stamp_unix_s = msg.header.stamp.toSec();
+  r.instrument = msg.instrument;
+  r.x_name = msg.x_name;
+  r.x_unit = msg.x_unit;
+  r.x = msg.x;
+  r.y_name = msg.y_name;
+  r.y_unit = msg.y_unit;
+  r.y = msg.y;
+  for (size_t i = 0; i < msg.scalar_names.size(); ++i) {
+    r.scalars.push_back({msg.scalar_names[i], msg.scalar_values[i], msg.scalar_units[i]});
+  }
+  r.raw_file = msg.raw_file;
+  return r;
 }
 
 Result<JointVector> jointsFromRos(const sensor_msgs::JointState& msg) {

@@ -1,11 +1,16 @@
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 
 #include <leaf_probe/AssembleSweep.h>
+#include <leaf_probe/Measure.h>
 #include <leaf_probe/CaptureView.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_srvs/Trigger.h>
 
+#include <chrono>
 #include <cmath>
+#include <future>
+#include <memory>
+#include <thread>
 
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
@@ -20,7 +25,7 @@ constexpr double kMaxSweepJointStepRad = 0.2;
 constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)  // a larger step between
                                              // sweep waypoints is an IK branch switch
 
-Error cancelled() { return Error{"the job was cancelled"}; }
+Error cancelled() { return Error{"the job was cancelled", ErrorCode::kCancelled}; }
 
 std::vector<Eigen::Vector3d> pointsOf(const sensor_msgs::PointCloud2& cloud) {
   std::vector<Eigen::Vector3d> points;
@@ -56,11 +61,37 @@ Status callService(const std::string& name, Service& srv, double timeout_s) {
   return Status::Ok();
 }
 
+/// Calls a service with a wall-clock limit: roscpp's calls have none, and an instrument that hangs must not hang the
+/// job. A call still under way at the limit is left to finish in its own thread (it owns the request).
+template <typename Service>
+Status callWithin(const std::string& name, std::shared_ptr<Service> srv, double timeout_s) {
+  if (!ros::service::waitForService(name, ros::Duration(std::min(timeout_s, 5.0)))) {
+    return Error{"service " + name + " is not available (is its node running?)"};
+  }
+  auto done = std::make_shared<std::promise<bool>>();
+  std::future<bool> answered = done->get_future();
+  std::thread([name, srv, done] { done->set_value(ros::service::call(name, *srv)); }).detach();
+  if (answered.wait_for(std::chrono::duration<double>(timeout_s)) != std::future_status::ready) {
+    return Error{"service " + name + " gave no answer within " + std::to_string(timeout_s) + " s"};
+  }
+  if (!answered.get()) return Error{"service " + name + " failed (its node died or refused the call)"};
+  return Status::Ok();
+}
+
 }  // namespace
 
 Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle& pnh, const std::string& config_dir) {
   RosChamberHardwareConfig config;
   config.instrument_service = pnh.param<std::string>("instrument_service", "");
+  config.instrument_type = pnh.param<std::string>("instrument_type", config.instrument_type);
+  if (config.instrument_type != "measure" && config.instrument_type != "trigger") {
+    return Error{pnh.resolveName("instrument_type") + " must be 'measure' (leaf_probe/Measure) or 'trigger' " +
+                     "(std_srvs/Trigger), got '" + config.instrument_type + "'",
+                 ErrorCode::kInvalidInput};
+  }
+  auto instrument_timeout = doubleParam(pnh, "instrument_timeout_s", config.instrument_timeout_s, 0.1, 3600.0);
+  if (!instrument_timeout) return Error{instrument_timeout.error()};
+  config.instrument_timeout_s = *instrument_timeout;
   auto connect = doubleParam(pnh, "connect_timeout_s", config.connect_timeout_s, 0.1, 3600.0);
   if (!connect) return Error{connect.error()};
   config.connect_timeout_s = *connect;
@@ -249,19 +280,37 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
   return scan;
 }
 
-Status RosChamberHardware::measure(const ProbeSpec& spec) {
+Result<InstrumentReading> RosChamberHardware::measure(const ProbeSpec& spec, const ReadingRequest& request) {
   if (aborted_) return cancelled();
-  if (!config_.instrument_service.empty()) {
-    std_srvs::Trigger srv;
-    if (auto status = callService(nh_.resolveName(config_.instrument_service), srv, config_.service_timeout_s);
-        !status) {
-      return status;
-    }
-    if (!srv.response.success) return Error{"instrument: " + srv.response.message};
-  }
   measured_at_ = ros::Time::now() + ros::Duration(spec.dwell_s / 2.0);
   ros::Duration(spec.dwell_s).sleep();  // ROS time: follows the simulation's clock
-  return aborted_ ? Status(cancelled()) : Status::Ok();
+  if (aborted_) return cancelled();
+  InstrumentReading none;
+  none.instrument = "none";
+  none.stamp_unix_s = ros::WallTime::now().toSec();
+  if (config_.instrument_service.empty()) return none;
+  const std::string name = nh_.resolveName(config_.instrument_service);
+  if (config_.instrument_type == "trigger") {
+    auto srv = std::make_shared<std_srvs::Trigger>();
+    if (auto status = callWithin(name, srv, config_.instrument_timeout_s); !status) return status.failure();
+    if (!srv->response.success) return Error{"instrument " + name + ": " + srv->response.message};
+    none.instrument = name;
+    return none;
+  }
+  auto srv = std::make_shared<leaf_probe::Measure>();
+  srv->request.probe = request.probe;
+  srv->request.plant_id = request.plant_id;
+  srv->request.leaf_id = request.leaf_id;
+  srv->request.segment_id = request.segment_id;
+  srv->request.tip_pose = toRos(request.T_base_tip);
+  srv->request.target = toRosPoint(request.target_m);
+  srv->request.normal = toRosVector(request.normal);
+  if (auto status = callWithin(name, srv, config_.instrument_timeout_s); !status) return status.failure();
+  if (!srv->response.success) return Error{"instrument " + name + ": " + srv->response.message};
+  auto reading = fromRos(srv->response.measurement);
+  if (!reading) return Error{"instrument " + name + ": " + reading.error()};
+  if (reading->instrument.empty()) reading->instrument = name;
+  return reading;
 }
 
 void RosChamberHardware::abort() {

@@ -1,5 +1,7 @@
 #include "leaf_probe/sim/simulated_chamber.h"
 
+#include <chrono>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -225,14 +227,28 @@ Result<std::vector<ScanProfile>> SimulatedChamber::sweep(const SweepMotion& moti
   return profiles;
 }
 
-Status SimulatedChamber::measure(const ProbeSpec& spec) {
+Result<InstrumentReading> SimulatedChamber::measure(const ProbeSpec& spec, const ReadingRequest& /*request*/) {
   stats_.measure_time_s += spec.dwell_s;
   clock_s_ += spec.dwell_s;
   TrueMeasurement m;
   m.T_base_flange = trueFlange();
   m.tip_m = m.T_base_flange * world_.tip_in_flange_m;
   last_measurement_ = m;
-  return Status::Ok();
+  // Readings carry the lab's clock (UTC), like a real instrument's; the simulated clock is for the arm.
+  const double now_unix_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  if (!instrument_) {
+    InstrumentReading none;
+    none.instrument = "none";
+    none.stamp_unix_s = now_unix_s;
+    return none;
+  }
+  // The true leaf under the true tip, whatever the pipeline believed (the probe axis is the flange's z).
+  const Eigen::Vector3d axis = m.T_base_flange.linear().col(2);
+  auto leaf = instrument_->leafUnderTip(m.tip_m, axis, spec.standoff_m);
+  if (!leaf) return Error{leaf.error()};
+  const double age_days = leaf_age_days_ ? leaf_age_days_(leaf->label_name) : 0.0;
+  return instrument_->measure(m.tip_m, axis, spec.standoff_m, age_days, now_unix_s, world_.seed * 7919u + measurements_++);
 }
 
 Result<ScanProfile> SimulatedChamber::profileAtRest() {

@@ -103,7 +103,7 @@ TEST(SimulatedChamber, ReportsWhatADriverWouldAndSeesFromTheTruth) {
   // The pipeline's camera pose from the reported joints and its belief (the CAD mount) is off the truth.
   const Isometry believed_camera = UrKinematics().forward(capture->q) * cad.T_flange_kinect;
   EXPECT_GT(translationError(believed_camera, true_camera), 0.002) << "the CAD mount is not the true one";
-  ASSERT_TRUE(c.measure(ProbeSpec()).ok());
+  ASSERT_TRUE(c.measure(ProbeSpec(), ReadingRequest()).ok());
   ASSERT_TRUE(c.lastMeasurement().has_value());
   EXPECT_LT((c.lastMeasurement()->tip_m - c.trueFlange() * world.tip_in_flange_m).norm(), 1e-12);
 }

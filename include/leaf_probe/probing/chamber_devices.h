@@ -9,6 +9,7 @@
 #include "leaf_probe/common/types.h"
 #include "leaf_probe/perception/depth_image.h"
 #include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/probing/instrument_reading.h"
 #include "leaf_probe/probing/probe_spec.h"
 
 namespace leaf_probe {
@@ -41,8 +42,8 @@ class ChamberDevices {
   /// publishes as joint states); empty when the devices do not record them (then only the speed-profile placement
   /// of the lines is possible).
   virtual std::vector<StampedJoints> sweepJointStates() const { return {}; }
-  /// Triggers the instrument and waits `spec.dwell_s`.
-  virtual Status measure(const ProbeSpec& spec) = 0;
+  /// Waits `spec.dwell_s` at the probing pose and takes the instrument's reading.
+  virtual Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) = 0;
 };
 
 }  // namespace leaf_probe

@@ -11,6 +11,7 @@
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
 #include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/probing/instrument_reading.h"
 #include "leaf_probe/probing/probe_spec.h"
 
 namespace leaf_probe {
@@ -52,8 +53,10 @@ class ChamberHardware {
   /// while the profilometer records, and assembles the lines inside `crop` into base_link. An empty scan (the
   /// line saw nothing inside the crop) is an error naming why.
   virtual Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) = 0;
-  /// Triggers the instrument at the probing pose and waits `spec.dwell_s`.
-  virtual Status measure(const ProbeSpec& spec) = 0;
+  /// Holds the probing pose for `spec.dwell_s`, then takes the instrument's reading (an instrument that only fires
+  /// gives a reading with its name and no data). A failed reading (timeout, malformed answer, no leaf) is an error;
+  /// a cancelled job is ErrorCode::kCancelled.
+  virtual Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) = 0;
   /// Stops the arm at once and makes every later call fail (a cancelled job). Thread-safe: called from another
   /// thread while a call is under way.
   virtual void abort() = 0;

@@ -31,7 +31,7 @@ class LocalChamberHardware : public ChamberHardware {
   Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
   Result<MapView> captureView() override;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
-  Status measure(const ProbeSpec& spec) override;
+  Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) override;
   void abort() override { aborted_ = true; }
 
  private:

@@ -173,6 +173,10 @@ struct ProbeJobHooks {
   /// attempt once written to the results log (with its motion when one was planned; skipped rows have none).
   std::function<void(const std::vector<PlantBox>&)> plants_found;
   std::function<void(const PlantResult&)> plant_segmented;
+  /// Called once every plant is segmented, before probing: gives the segments their stable leaf ids
+  /// (PlantResult::leaf_ids; the study's leaf tracking) and may say which segments to visit (revisit: the same
+  /// leaves as last time). Unset: every segment is visited, no leaf ids.
+  std::function<Status(std::vector<PlantResult>&)> identify;
   std::function<void(const ProbeAttempt&, const AttemptMotion&)> attempt_recorded;
 };
 

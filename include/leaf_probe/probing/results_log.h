@@ -13,10 +13,14 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/common/utc_time.h"
+#include "leaf_probe/probing/instrument_reading.h"
 
 namespace leaf_probe {
 
-enum class ProbeOutcome { kProbed, kUnreachable, kNoPath, kExecutionFailed, kSkipped };
+/// kInstrumentFailed: the arm reached the pose but the instrument timed out or answered malformed (the arm
+/// retreated; the job went on).
+enum class ProbeOutcome { kProbed, kUnreachable, kNoPath, kExecutionFailed, kSkipped, kInstrumentFailed };
 const char* toString(ProbeOutcome outcome);
 std::optional<ProbeOutcome> probeOutcomeFromString(const std::string& text);
 
@@ -50,6 +54,12 @@ struct ProbeAttempt {
   /// configuration; job_identity.yaml holds the values). Set by ResultsLog when empty.
   std::string probe;
   std::string job_id;
+  /// The study's stable id of the leaf the segment is (-1: no study, or not identified).
+  int64_t leaf_id = -1;
+  /// When the attempt ended, ISO 8601 UTC (set by ResultsLog when empty).
+  std::string time_utc;
+  /// The instrument's reading (probed attempts with an instrument; not in the CSV: measurements.csv, the study).
+  std::optional<InstrumentReading> reading;
 
   /// Identifies the target across runs (for resuming).
   std::tuple<int, int, int> key() const { return {plant_id, segment_id, candidate_id}; }

@@ -27,7 +27,11 @@ struct RosChamberHardwareConfig {
   std::string stop_service = "stop";
   std::string capture_service = "capture_view";
   std::string assemble_service = "assemble_sweep";
-  std::string instrument_service;   ///< std_srvs/Trigger called at every probing pose; empty = none
+  /// Called at every probing pose after the dwell: leaf_probe/Measure (the reading is stored) or, for an instrument
+  /// that only fires, std_srvs/Trigger (instrument_type); empty = none.
+  std::string instrument_service;
+  std::string instrument_type = "measure";  ///< "measure" or "trigger"
+  double instrument_timeout_s = 30.0;       ///< wall: a reading that takes longer is an instrument failure
   double connect_timeout_s = 30.0;  ///< for the driver's action server and the services to appear (ROS time)
   /// A path must finish within its nominal duration times this plus the slack (ROS time).
   double path_timeout_slack_s = 60.0;
@@ -53,7 +57,7 @@ class RosChamberHardware : public ChamberHardware {
   Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
   Result<MapView> captureView() override;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
-  Status measure(const ProbeSpec& spec) override;
+  Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) override;
   void abort() override;
   /// ROS time in the middle of the last measurement's dwell (the arm at rest at the probing pose); zero before any.
   ros::Time lastMeasureStamp() const { return measured_at_; }

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <memory>
+#include <functional>
 #include <optional>
 #include <random>
 
@@ -24,6 +25,7 @@
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"
+#include "leaf_probe/sim/leaf_instrument.h"
 #include "leaf_probe/sim/ray_caster.h"
 #include "leaf_probe/sim/scene.h"
 #include "leaf_probe/sim/world.h"
@@ -69,7 +71,14 @@ class SimulatedChamber : public ChamberDevices {
   Status executePath(const std::vector<JointVector>& path) override;
   Result<DepthCapture> captureDepth() override;
   Result<std::vector<ScanProfile>> sweep(const SweepMotion& motion) override;
-  Status measure(const ProbeSpec& spec) override;
+  /// Dwells, records where the probe really was (lastMeasurement) and, with an instrument attached, takes its
+  /// reading from the true leaf under the true tip; without one, a reading with no data ("none").
+  Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) override;
+  /// The simulated instrument and each leaf's age in days (by ground-truth label name); nullptr: none.
+  void setInstrument(const LeafInstrument* instrument, std::function<double(const std::string&)> leaf_age_days) {
+    instrument_ = instrument;
+    leaf_age_days_ = std::move(leaf_age_days);
+  }
   /// Reported joints (command + encoder noise) at the driver's state rate during the last sweep.
   std::vector<StampedJoints> sweepJointStates() const override { return sweep_joint_states_; }
 
@@ -109,6 +118,9 @@ class SimulatedChamber : public ChamberDevices {
   ProfilometerModel profilometer_;
   std::optional<ChessboardTarget> target_;
   std::optional<TrueMeasurement> last_measurement_;
+  const LeafInstrument* instrument_ = nullptr;
+  std::function<double(const std::string&)> leaf_age_days_;
+  unsigned measurements_ = 0;  ///< readings so far: their noise seed (the world's rng stays untouched)
   std::vector<StampedJoints> sweep_joint_states_;
   mutable std::mt19937 rng_;
   double clock_s_ = 0.0;

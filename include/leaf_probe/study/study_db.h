@@ -179,10 +179,8 @@ class StudyDb {
   std::unique_ptr<Impl> impl_;
 };
 
-/// Now as ISO-8601 UTC with milliseconds ("2024-05-01T08:30:00.123Z").
-std::string utcNow();
-/// True for "YYYY-MM-DDTHH:MM:SS[.fraction]Z" with fields in range.
-bool isIsoUtc(const std::string& text);
+using leaf_probe::isIsoUtc;  // common/utc_time.h
+using leaf_probe::utcNow;
 const char* toString(LeafStatus status);
 
 }  // namespace leaf_probe::study
