@@ -9,7 +9,8 @@
   <arg name="world" default="robot"/>
   <arg name="roadmap_nodes" default="0"/>
   <arg name="max_candidates_per_segment" default="0"/>
-  <arg name="instrument_service" default="" doc="std_srvs/Trigger called at every probing pose; empty = none"/>
+  <arg name="instrument_service" default="" doc="called at every probing pose after the dwell; empty = none"/>
+  <arg name="instrument_type" default="measure" doc="measure (leaf_probe/Measure: the reading is stored) | trigger (std_srvs/Trigger: the instrument only fires)"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"/>
   <arg name="report" default="true"/>
   <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
@@ -51,6 +52,7 @@
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <param name="instrument_service" value="$(arg instrument_service)"/>
+    <param name="instrument_type" value="$(arg instrument_type)"/>
     <param name="report" value="$(arg report)"/>
     <param name="planning" value="$(arg planning)"/>
     <param name="segmentation" value="$(arg segmentation)"/>

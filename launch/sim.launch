@@ -65,6 +65,8 @@
     <arg name="score_service" value="/sim_auditor/score_probe"/>
     <arg name="world_truth" value="$(arg world)"/>
     <arg name="world_encoders" value="$(arg encoders)"/>
+    <arg name="instrument_service" value="/sim_instrument/measure"/>
+    <arg name="instrument_type" value="measure"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz"/>
 </launch>

@@ -38,6 +38,11 @@
   <node if="$(arg audit)" name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
     <param name="scene" value="$(arg scene)"/>
   </node>
+  <!-- The simulated instrument: a leaf spectrometer reading the TRUE leaf under the TRUE tip (service
+       sim_instrument/measure, leaf_probe/Measure). -->
+  <node if="$(arg audit)" name="sim_instrument" pkg="leaf_probe" type="sim_instrument" required="true">
+    <param name="scene" value="$(arg scene)"/>
+  </node>
   <!-- Where the blocks stand (one authority; the sensors and the auditor follow it). Never read by the pipeline. -->
   <node name="sim_world" pkg="leaf_probe" type="sim_world" required="true">
     <param name="scene" value="$(arg scene)"/>

@@ -4,9 +4,11 @@
 
 #include <chrono>
 #include <cstdio>
+#include <random>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <iterator>
 #include <sstream>
 
 #include "leaf_probe/calibration/calibration_files.h"
@@ -18,6 +20,12 @@
 namespace leaf_probe {
 
 namespace {
+
+std::string fixedText(double v, int precision) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", precision, v);
+  return text;
+}
 
 constexpr const char* kIdentityFile = "job_identity.yaml";
 
@@ -50,10 +58,31 @@ std::string configurationHash(const std::string& config_dir) {
   return os.str();
 }
 
+/// A job as its folder records it: job_identity.yaml holds what it ran against (checked on resume) and its own id and
+/// start time (kept by a resume).
+struct JobRun {
+  std::string job_id;
+  std::string started_utc;
+};
+
+/// A new job's id: its start in UTC and a random suffix, so that two jobs started in the same second differ.
+std::string newJobId(const std::string& started_utc) {
+  std::string compact;
+  for (char c : started_utc.substr(0, 19)) {
+    if (c != '-' && c != ':') compact += c;
+  }
+  std::random_device device;
+  char suffix[8];
+  std::snprintf(suffix, sizeof(suffix), "%04x", static_cast<unsigned>(device() & 0xFFFFu));
+  return compact + "Z-" + suffix;
+}
+
 /// The identity of a job: what it ran against, with which probe and configuration. Written when a job starts; a
 /// resume of another job is refused.
-Status checkOrWriteIdentity(const std::string& out, bool resume, const std::map<std::string, std::string>& identity) {
+Result<JobRun> checkOrWriteIdentity(const std::string& out, bool resume,
+                                    const std::map<std::string, std::string>& identity) {
   const std::string file = out + "/" + kIdentityFile;
+  JobRun run;
   if (resume && std::filesystem::exists(file)) {
     auto yaml = loadYamlFile(file);
     if (!yaml) return Error{yaml.error()};
@@ -62,15 +91,29 @@ Status checkOrWriteIdentity(const std::string& out, bool resume, const std::map<
       const std::string was = recorded ? recorded.as<std::string>() : "(not recorded)";
       if (was != value) {
         return Error{"--resume refused: " + out + " holds another job (" + key + " was '" + was + "', now '" + value +
-                     "'); use a new results folder"};
+                         "'); use a new results folder",
+                     ErrorCode::kInvalidInput};
       }
     }
-    return Status::Ok();
+    // Folders of older versions have no id of their own: the resumed job gets one now.
+    run.started_utc = (*yaml)["started_utc"] ? (*yaml)["started_utc"].as<std::string>() : utcNow();
+    run.job_id = (*yaml)["job_id"] ? (*yaml)["job_id"].as<std::string>() : newJobId(run.started_utc);
+    if ((*yaml)["job_id"]) return run;
+  } else {
+    run.started_utc = utcNow();
+    run.job_id = newJobId(run.started_utc);
   }
-  std::ofstream os(file);
-  for (const auto& [key, value] : identity) os << key << ": \"" << value << "\"\n";
-  if (!os) return Error{file + ": cannot write"};
-  return Status::Ok();
+  const std::string partial = file + ".tmp";
+  {
+    std::ofstream os(partial);
+    for (const auto& [key, value] : identity) os << key << ": \"" << value << "\"\n";
+    os << "job_id: \"" << run.job_id << "\"\nstarted_utc: \"" << run.started_utc << "\"\n";
+    if (!os) return Error{file + ": cannot write"};
+  }
+  std::error_code ec;
+  std::filesystem::rename(partial, file, ec);
+  if (ec) return Error{file + ": cannot write: " + ec.message()};
+  return run;
 }
 
 /// A short, stable name of a job's identity, stamped on every row of its results log.
@@ -221,17 +264,43 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
                                                        {"probe", setup.job.probe},
                                                        {"num_plants", std::to_string(setup.job.num_plants)},
                                                        {"configuration", configurationHash(dir)}};
+  if (options.revisit && options.study.empty()) {
+    return Error{"--revisit needs a study (--study FILE): the leaves of last time are in it", ErrorCode::kInvalidInput};
+  }
   std::error_code ec;
   std::filesystem::create_directories(options.out, ec);
   if (ec) return Error{options.out + ": cannot create results folder: " + ec.message()};
-  if (options.resume || !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
-    if (auto status = checkOrWriteIdentity(options.out, options.resume, identity); !status) {
-      return Error{status.error()};
-    }
+  if (options.resume && !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
+    return Error{"nothing to resume in " + options.out + " (no probe_attempts.csv): check the folder, or start a new job",
+                 ErrorCode::kInvalidInput};
   }
-  auto log = ResultsLog::open(options.out, options.resume, {setup.job.probe, jobId(identity)});
+  setup.config_hash = jobId(identity);
+  if (options.resume || !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
+    auto run = checkOrWriteIdentity(options.out, options.resume, identity);
+    if (!run) return Error{run.error()};
+    setup.job_id = run->job_id;
+    setup.started_utc = run->started_utc;
+  }
+  // A study is opened (and refused: another chamber, a newer schema, another writer) before the arm moves.
+  if (!options.study.empty()) {
+    StudyRecorderConfig study;
+    study.chamber = options.world;
+    study.job_id = setup.job_id;
+    study.config_hash = setup.config_hash;
+    study.started_utc = setup.started_utc;
+    study.resume = options.resume;
+    study.revisit = options.revisit;
+    study.revisit_tolerance_m = options.revisit_tolerance_m;
+    auto recorder = StudyRecorder::open(options.study, study);
+    if (!recorder) return Error{recorder.error(), recorder.code()};
+    setup.study = std::move(*recorder);
+    say("study: " + options.study + " (job " + setup.job_id + (options.revisit ? ", revisiting last time's leaves" : "") +
+        ")");
+  }
+  auto log = ResultsLog::open(options.out, options.resume, {setup.job.probe, setup.job_id});
   if (!log) return Error{log.error()};
   setup.log = std::make_unique<ResultsLog>(std::move(*log));
+  if (setup.study) setup.log->setMirror([study = setup.study.get()](const ProbeAttempt& a) { return study->record(a); });
   setup.out = options.out;
   setup.job_log->open(options.out + "/job.log");
   return setup;
@@ -269,6 +338,22 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   ProbeJobHooks hooks = caller_hooks;
   hooks.progress = setup.progress;
   hooks.detail = [log = setup.job_log](const std::string& text) { log->write(text); };
+  if (setup.study) {
+    hooks.identify = [&setup](std::vector<PlantResult>& plants) -> Status {
+      const auto t = std::chrono::steady_clock::now();
+      if (auto status = setup.study->identify(plants); !status) return status;
+      for (const PlantIdentity& p : setup.study->identities()) {
+        setup.progress("study: plant " + std::to_string(p.plant_box_id) + " is study plant " +
+                       std::to_string(p.study_plant) + (p.new_plant ? " (new)" : "") + ": " +
+                       std::to_string(p.matched) + " leaves known, " + std::to_string(p.new_leaves) + " new, " +
+                       std::to_string(p.missing) + " missing (turn " + fixedText(p.turn_deg, 1) + " deg, fit " +
+                       fixedText(p.fitness_rms_m * 1e3, 2) + " mm, " + fixedText(p.matching_ms, 0) + " ms)");
+      }
+      setup.progress("study: leaves identified in " +
+                     fixedText(std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(), 2) + " s");
+      return Status::Ok();
+    };
+  }
   InProcessMotionPlanner local_planner(*setup.planner);
   InProcessLeafSegmentation local_segmentation(*setup.segmenter);
   MotionPlanner& planner = setup.motion_planner ? *setup.motion_planner : local_planner;
@@ -284,7 +369,13 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
     const std::string why =
         summary.error() + " (rows recorded so far are in " + setup.log->path() + "; resume goes on)";
     setup.job_log->write("job stopped: " + why);
-    return Error{why};
+    if (setup.study) {
+      const bool cancelled = summary.code() == ErrorCode::kCancelled;
+      if (auto status = setup.study->finish(cancelled ? "cancelled" : "failed", ""); !status) {
+        setup.job_log->write("warning: " + status.error());
+      }
+    }
+    return Error{why, summary.code()};
   }
   summary->transport = context.transport;
   if (context.finish_audit) context.finish_audit(context.audit);
@@ -318,6 +409,14 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
           writeJobSummaryJson(*summary, context.audit, setup.out + "/summary.json", context.summary_json_extra);
       !status) {
     setup.progress("warning: " + status.error());
+  }
+  if (setup.study) {
+    std::ifstream json(setup.out + "/summary.json");
+    const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+    if (auto status = setup.study->finish(summary->warnings.empty() ? "done" : "degraded", text); !status) {
+      summary->warnings.push_back(status.error());
+      setup.progress("warning: " + status.error());
+    }
   }
   if (setup.report) {
     auto tables = runReportScript(packageDir() + "/scripts/report", setup.out);

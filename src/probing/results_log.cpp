@@ -11,8 +11,8 @@ namespace {
 constexpr const char* kHeader =
     "plant,segment,candidate,target_x_m,target_y_m,target_z_m,normal_x,normal_y,normal_z,q1,q2,q3,q4,q5,q6,"
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
-    "position_error_m,angle_error_deg,motion_s,long_move,probe,job_id,leaf_id,time_utc";
-constexpr size_t kColumns = 31;
+    "position_error_m,angle_error_deg,motion_s,long_move,probe,job_id,leaf_id,time_utc,true_leaf";
+constexpr size_t kColumns = 32;
 // Older files (before the leaf id and clock time, before the identity columns, before motion_s and long_move) are
 // read back (resume) and rewritten with the current header.
 constexpr const char* kHeaderV3 =
@@ -30,6 +30,9 @@ constexpr const char* kHeaderV1 =
     "outcome,reason,connect_ms,search_ms,smoothing_ms,total_ms,tool_travel_m,elbow_travel_m,"
     "position_error_m,angle_error_deg";
 constexpr size_t kColumnsV1 = 25;
+// measurements.csv: tidy long format (one row per scalar and per spectrum sample) for pandas and R.
+constexpr const char* kReadingsHeader =
+    "time_utc,job_id,plant,segment,candidate,leaf_id,instrument,kind,name,x,x_unit,y,y_unit";
 
 std::string csvQuote(const std::string& text) {
   std::string out = "\"";
@@ -154,6 +157,7 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
       if (columns >= kColumns) {
         a.leaf_id = f[29].empty() ? -1 : std::stoll(f[29]);
         a.time_utc = f[30];
+        a.true_leaf = f[31];
       }
       attempts.push_back(a);
     } catch (const std::exception&) {
@@ -206,6 +210,37 @@ Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume, JobRowI
   return log;
 }
 
+Status ResultsLog::appendReading(const ProbeAttempt& a) {
+  const std::string path = (std::filesystem::path(path_).parent_path() / "measurements.csv").string();
+  if (!readings_.is_open()) {
+    const bool fresh = !std::filesystem::exists(path);
+    readings_.open(path, std::ios::app);
+    if (fresh) readings_ << kReadingsHeader << '\n';
+  }
+  const InstrumentReading& r = *a.reading;
+  const std::string time = r.stamp_unix_s > 0.0 ? isoUtc(r.stamp_unix_s) : a.time_utc;
+  std::ostringstream rows;
+  rows << std::setprecision(9);
+  auto key = [&](const char* kind, const std::string& name) {
+    rows << time << ',' << csvQuote(a.job_id) << ',' << a.plant_id << ',' << a.segment_id << ',' << a.candidate_id
+         << ',';
+    if (a.leaf_id >= 0) rows << a.leaf_id;
+    rows << ',' << csvQuote(r.instrument) << ',' << kind << ',' << csvQuote(name) << ',';
+  };
+  for (const ReadingScalar& s : r.scalars) {
+    key("scalar", s.name);
+    rows << ",," << s.value << ',' << csvQuote(s.unit) << '\n';
+  }
+  for (size_t i = 0; i < r.x.size() && i < r.y.size(); ++i) {
+    key("spectrum", r.y_name);
+    rows << r.x[i] << ',' << csvQuote(r.x_unit) << ',' << r.y[i] << ',' << csvQuote(r.y_unit) << '\n';
+  }
+  readings_ << rows.str();
+  readings_.flush();
+  if (!readings_) return Error{path + ": write failed (disk full?)"};
+  return Status::Ok();
+}
+
 Status ResultsLog::append(const ProbeAttempt& attempt) {
   ProbeAttempt a = attempt;
   if (a.probe.empty()) a.probe = identity_.probe;
@@ -228,10 +263,16 @@ Status ResultsLog::append(const ProbeAttempt& attempt) {
   row << ',' << a.motion_s << ',' << csvQuote(a.long_move) << ',' << csvQuote(a.probe) << ',' << csvQuote(a.job_id)
       << ',';
   if (a.leaf_id >= 0) row << a.leaf_id;
-  row << ',' << a.time_utc;
+  row << ',' << a.time_utc << ',' << csvQuote(a.true_leaf);
   out_ << row.str() << '\n';
   out_.flush();
   if (!out_) return Error{path_ + ": write failed (disk full?)"};
+  if (a.reading && !(a.reading->x.empty() && a.reading->scalars.empty())) {
+    if (auto status = appendReading(a); !status) return status;
+  }
+  if (mirror_) {
+    if (auto status = mirror_(a); !status) return status;
+  }
   attempts_.push_back(a);
   // An attempt cut short while the arm moved (cancelled, robot lost, protective stop) said nothing about its target:
   // a resumed job tries it again.

@@ -195,6 +195,8 @@ void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, Options& 
   options.config_dir = config_dir_;
   options.out = goal.results_dir;
   options.resume = goal.resume;
+  options.study = goal.study;
+  options.revisit = goal.revisit;
   options.probe = goal.probe;
   options.order = goal.order;
   options.report = report_;

@@ -103,6 +103,8 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.job_overrides = options.job_overrides;
   setup_options.progress = options.progress;
   setup_options.report = options.report;
+  setup_options.study = options.study;
+  setup_options.revisit = options.revisit;
   auto setup = prepareJob(setup_options);
   if (!setup) return Error{setup.error()};
   log_line = setup->progress;
@@ -158,10 +160,16 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   };
   SimulatedChamber& chamber = **devices;
   const ProbeSpec probe = setup->probe;
+  // The instrument reads the true leaf under the true tip; each leaf's age is its plant's on the world's day.
+  const LeafInstrument instrument(**truth, world->seed);
+  chamber.setInstrument(&instrument, [&](const std::string& label) { return leafAgeDays(*scene, label); });
   hooks.score = [&](ProbeAttempt& attempt, const JointVector&) {
     // Where the probe really was when the instrument fired (true joints, true tip), not where the job thinks.
     if (!chamber.lastMeasurement()) return;
     scoreAgainstGroundTruth(attempt, chamber.lastMeasurement()->T_base_flange, world->tip_in_flange_m, probe, **truth);
+    const TrueMeasurement& m = *chamber.lastMeasurement();
+    auto leaf = instrument.leafUnderTip(m.tip_m, m.T_base_flange.linear().col(2), probe.standoff_m);
+    if (leaf) attempt.true_leaf = leaf->label_name;
   };
 
   hooks.plants_found = options.observers.plants_found;

@@ -23,6 +23,7 @@
 #include "leaf_probe/probing/local_chamber_hardware.h"
 #include "leaf_probe/probing/motion_planner.h"
 #include "leaf_probe/probing/probe_job.h"
+#include "leaf_probe/probing/study_recorder.h"
 #include "leaf_probe/robot/robot_config.h"
 
 namespace leaf_probe {
@@ -43,6 +44,12 @@ struct JobSetupOptions {
   std::function<void(ProbeJobConfig&)> job_overrides;  ///< adjust job.yaml's settings (tests)
   std::function<void(const std::string&)> progress;
   bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
+  /// A study (SQLite file, created when missing) the job is recorded in: stable leaf ids, every attempt and reading.
+  std::string study;
+  /// With a study: visit only the leaves probed in each plant's last job, at the spot probed then (within
+  /// revisit_tolerance_m).
+  bool revisit = false;
+  double revisit_tolerance_m = 0.005;
 };
 
 /// `<results>/job.log`: every progress line and every candidate's detail, stamped with the time since the job
@@ -84,6 +91,11 @@ struct JobSetup {
   std::shared_ptr<JobLog> job_log;
   bool report = true;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  /// Unique per job (kept by a resume): <UTC start>-<random>; the configuration's hash is config_hash.
+  std::string job_id;
+  std::string config_hash;
+  std::string started_utc;
+  std::unique_ptr<StudyRecorder> study;  ///< null: no study
 
   /// The mapping settings for a LocalChamberHardware (job.yaml mapping section, the calibrated Kinect mount).
   LocalMappingConfig localMapping() const;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <set>
 #include <string>
@@ -58,6 +59,9 @@ struct ProbeAttempt {
   int64_t leaf_id = -1;
   /// When the attempt ended, ISO 8601 UTC (set by ResultsLog when empty).
   std::string time_utc;
+  /// Simulation only: the true leaf (ground-truth label) under the true tip when the instrument read, to prove
+  /// that a reading stored for a leaf came from that leaf. Empty on the robot.
+  std::string true_leaf;
   /// The instrument's reading (probed attempts with an instrument; not in the CSV: measurements.csv, the study).
   std::optional<InstrumentReading> reading;
 
@@ -77,8 +81,12 @@ class ResultsLog {
   /// kept; otherwise an existing file is an error (nothing is ever overwritten).
   static Result<ResultsLog> open(const std::string& dir, bool resume, JobRowIdentity identity = {});
 
-  /// Appends one row (stamped with the log's identity where the attempt has none) and flushes it to disk.
+  /// Appends one row (stamped with the log's identity where the attempt has none) and flushes it to disk; its
+  /// reading, if it holds data, goes to `<dir>/measurements.csv` (long format: one row per scalar and per spectrum
+  /// sample), and then to the mirror (the study), whose failure is the append's.
   Status append(const ProbeAttempt& attempt);
+  /// Also writes every appended attempt there (StudyRecorder::record); unset: nowhere else.
+  void setMirror(std::function<Status(const ProbeAttempt&)> mirror) { mirror_ = std::move(mirror); }
 
   /// Attempts recorded so far, including those read back on resume.
   const std::vector<ProbeAttempt>& attempts() const { return attempts_; }
@@ -89,9 +97,13 @@ class ResultsLog {
   static Result<std::vector<ProbeAttempt>> readCsv(const std::string& path);
 
  private:
+  Status appendReading(const ProbeAttempt& attempt);
+
   std::string path_;
   JobRowIdentity identity_;
   std::ofstream out_;
+  std::ofstream readings_;  ///< measurements.csv, opened at the first reading with data
+  std::function<Status(const ProbeAttempt&)> mirror_;
   std::vector<ProbeAttempt> attempts_;
   std::set<std::tuple<int, int, int>> done_;
 };

@@ -1,8 +1,8 @@
 // ROS shell of the simulated instrument (simulation only): serves ~measure (leaf_probe/Measure) with a reading of
 // the TRUE leaf under the TRUE probe tip at the instant of the call (the fake controller's true joints, the world's
 // true tip; sim/leaf_instrument.h), never the pipeline's belief or the request's pose: a test can then prove that
-// the reading stored for a leaf came from that leaf. The tip on no leaf is a clear failure. Parameters: ~scene (as
-// the sim sensors), ~world (a sim.yaml), ~truth_joint_states, ~standoff_m (the probe's stand-off, 0.006).
+// the reading stored for a leaf came from that leaf. The tip on no leaf is a clear failure. Parameters: ~scene and
+// ~config (a sim.yaml: the world) as the sim sensors, ~truth_joint_states, ~standoff_m (the probe's stand-off, 0.006).
 #pragma once
 
 #include <leaf_probe/Measure.h>

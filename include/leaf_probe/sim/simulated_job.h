@@ -44,6 +44,11 @@ struct SimulatedJobOptions {
   /// The job plans through this instead of the in-process planner it is given (tests: a planner that goes away).
   std::function<std::unique_ptr<MotionPlanner>(PrmcePlanner&)> motion_planner;
   bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
+  /// A study to record the job in (SQLite; created when missing), and whether to revisit last time's leaves.
+  std::string study;
+  bool revisit = false;
+  /// The world's day (config/sim.yaml world.day): the plants that many days older, the pots turned and shifted.
+  std::optional<int> day;
 };
 
 struct SimulatedJobResult {
