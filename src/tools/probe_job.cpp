@@ -3,6 +3,7 @@
 // truth. The same ProbeJob runs on the real robot behind the ROS coordinator.
 //   probe_job [--scene mockup_four_plants] [--out DIR] [--resume] [--probe raman_6mm] [--plants 4]
 //             [--order paper|shortest] [--config-dir config] [--nodes N] [--no-report]
+//             [--study FILE [--revisit]] [--day N]
 #include <boost/program_options.hpp>
 
 #include <chrono>
@@ -44,7 +45,10 @@ int main(int argc, char** argv) {
       "calibration", po::value(&options.calibration_dir),
       "calibration files the pipeline believes (default config/calibration; 'cad': the URDF's CAD values)")(
       "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)")(
-      "no-report", "do not run scripts/report (report.html and figures) at the end");
+      "no-report", "do not run scripts/report (report.html and figures) at the end")(
+      "study", po::value(&options.study), "record the job in this study (SQLite; created when missing)")(
+      "revisit", po::bool_switch(&options.revisit), "with --study: probe the leaves probed last time, at the same spot")(
+      "day", po::value<int>(), "the simulated world's day (plants that many days older, pots turned; default sim.yaml)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);
@@ -60,6 +64,17 @@ int main(int argc, char** argv) {
   // Given values are checked, never silently replaced by defaults.
   if (vm.count("plants")) options.plants = vm["plants"].as<int>();
   if (vm.count("nodes")) options.roadmap_nodes = vm["nodes"].as<int>();
+  if (vm.count("day")) {
+    options.day = vm["day"].as<int>();
+    if (*options.day < 0) {
+      std::cerr << "probe_job: --day must be 0 or more\n";
+      return 2;
+    }
+  }
+  if (options.revisit && options.study.empty()) {
+    std::cerr << "probe_job: --revisit needs --study FILE (the leaves of last time are in it)\n";
+    return 2;
+  }
   if (vm.count("probe") && options.probe.empty()) {
     std::cerr << "probe_job: --probe needs a probe name (see config/probes.yaml)\n";
     return 2;
