@@ -40,4 +40,7 @@ world:
   profilometer_dropout_fraction: 0.2  # the burst's share of the sweep's lines
   kinect_depth_bias_m: 0.004          # time-of-flight offset
   tcp_touch_sigma_m: 0.0001           # operator's alignment error when teaching the TCP poses
+  day: 0                              # days after the scene's day: plants grow, pots are turned and moved (0 = as written)
+  pot_turn_deg: 30.0                  # between two days a pot turns by up to this about its axis
+  pot_shift_m: 0.01                   # and stands up to this far off its place in the scene
   seed: 7

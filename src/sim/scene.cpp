@@ -28,6 +28,7 @@ void readPot(const YAML::Node& node, const std::string& file, const std::string&
   r.read("diameter_m", pot.diameter_m, 0.03, 1.0);
   r.read("height_m", pot.height_m, 0.02, 1.0);
   r.read("soil_depth_m", pot.soil_depth_m, 0.0, 0.2);
+  r.read("turn_deg", pot.turn_deg, -360.0, 360.0);
   if (r.has("plant")) {
     YamlReader p = r.child("plant");
     std::string species = pot.plant.species;
@@ -35,6 +36,15 @@ void readPot(const YAML::Node& node, const std::string& file, const std::string&
     pot.plant.species = species;
     p.read("seed", pot.plant.seed);
     p.read("height_m", pot.plant.height_m, 0.05, 1.5);
+    if (p.has("age_days")) {
+      double age = referenceAgeDays(species);
+      p.read("age_days", age, 0.0, 365.0);
+      pot.plant.age_days = age;
+    }
+    p.read("leaf_length_scale", pot.plant.leaf_length_scale, 0.1, 5.0);
+    p.read("leaf_width_scale", pot.plant.leaf_width_scale, 0.1, 5.0);
+    p.read("droop_scale", pot.plant.droop_scale, 0.0, 5.0);
+    p.read("leaf_count", pot.plant.leaf_count, 0, 40);
   } else {
     pot.has_plant = false;
   }
@@ -182,6 +192,10 @@ Result<Scene> buildScene(const SceneConfig& config) {
     if (!pot.has_plant) continue;
     Isometry T_base_plant = Isometry::Identity();
     T_base_plant.translation() = soil;
+    // A turned pot turns its plant about the pot axis (the pot itself is round). No turn keeps the exact identity.
+    if (pot.turn_deg != 0.0)
+      T_base_plant.linear() =
+          Eigen::AngleAxisd(pot.turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     auto generated = generatePlant(pot.plant, plant, T_base_plant, scene.labels);
     if (!generated) return Error{"pot " + std::to_string(i) + ": " + generated.error()};
     scene.mesh.append(generated->mesh);

@@ -87,6 +87,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) return Error{scene_config.error()};
+  *scene_config = sceneOnDay(*scene_config, *world);  // world.day: plants aged, pots turned and moved
   auto scene = buildScene(*scene_config);
   if (!scene) return Error{scene.error()};
 

@@ -1,6 +1,7 @@
 #include "leaf_probe/sim/world.h"
 
 #include <cmath>
+#include <random>
 
 #include "leaf_probe/common/yaml_config.h"
 
@@ -98,9 +99,43 @@ Result<WorldConfig> loadWorldConfig(const YAML::Node& node, const std::string& f
   r.read("profilometer_dropout_fraction", w.profilometer_dropout_fraction, 0.0, 0.9);
   r.read("kinect_depth_bias_m", w.kinect_depth_bias_m, -0.1, 0.1);
   r.read("tcp_touch_sigma_m", w.tcp_touch_sigma_m, 0.0, 0.01);
+  constexpr int kMaxDay = 3650;
+  r.read("day", w.day, 0, kMaxDay);
+  r.read("pot_turn_deg", w.pot_turn_deg, 0.0, 180.0);
+  r.read("pot_shift_m", w.pot_shift_m, 0.0, 0.1);
   r.read("seed", w.seed);
   if (auto s = r.finish(); !s) return Error{s.error()};
   return w;
+}
+
+PotMove potMoveOnDay(const WorldConfig& world, int day, size_t pot) {
+  PotMove move;
+  constexpr unsigned kPotMoveStream = 0x706f74;  // apart from every other draw of the world seed
+  for (int d = 1; d <= day; ++d) {
+    std::seed_seq seq{world.seed, kPotMoveStream, static_cast<unsigned>(d), static_cast<unsigned>(pot)};
+    std::mt19937 rng(seq);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    move.turn_deg += world.pot_turn_deg * (2.0 * unit(rng) - 1.0);
+    const double radius = world.pot_shift_m * std::sqrt(unit(rng));
+    const double angle = 2.0 * M_PI * unit(rng);
+    if (d == day) move.shift_m = radius * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+  }
+  return move;
+}
+
+SceneConfig sceneOnDay(const SceneConfig& scene, const WorldConfig& world) {
+  if (world.day == 0) return scene;
+  SceneConfig out = scene;
+  for (size_t i = 0; i < out.pots.size(); ++i) {
+    PotConfig& pot = out.pots[i];
+    const PotMove move = potMoveOnDay(world, world.day, i);
+    pot.turn_deg += move.turn_deg;
+    pot.x_m += move.shift_m.x();
+    pot.y_m += move.shift_m.y();
+    PlantSpec& plant = pot.plant;
+    plant.age_days = plant.age_days.value_or(referenceAgeDays(plant.species)) + world.day;
+  }
+  return out;
 }
 
 }  // namespace leaf_probe

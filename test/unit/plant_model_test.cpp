@@ -11,6 +11,13 @@
 namespace leaf_probe {
 namespace {
 
+PlantSpec specOf(const std::string& species, unsigned seed) {
+  PlantSpec spec;
+  spec.species = species;
+  spec.seed = seed;
+  return spec;
+}
+
 struct LeafStats {
   int leaves = 0;
   double max_length = 0.0;
@@ -65,7 +72,7 @@ TEST(PlantModelTest, LeavesCurlSoybeanFlatMaizeMost) {
   for (int s = 0; s < 3; ++s) {
     for (unsigned seed = 1; seed <= 3; ++seed) {
       std::vector<SurfaceLabel> labels;
-      auto r = generatePlant({species[s], seed, 0.0}, 0, Isometry::Identity(), labels);
+      auto r = generatePlant(specOf(species[s], seed), 0, Isometry::Identity(), labels);
       ASSERT_TRUE(r.ok());
       rms[s] += meanLeafPlaneRms(*r, labels) / 3.0;
     }
@@ -77,7 +84,7 @@ TEST(PlantModelTest, LeavesCurlSoybeanFlatMaizeMost) {
 
 TEST(PlantModelTest, LeavesOverlapSeenFromAbove) {
   std::vector<SurfaceLabel> labels;
-  auto r = generatePlant({"artificial", 11, 0.0}, 0, Isometry::Identity(), labels);
+  auto r = generatePlant(specOf("artificial", 11), 0, Isometry::Identity(), labels);
   ASSERT_TRUE(r.ok());
   auto caster = RayCaster::create(r->mesh);
   ASSERT_TRUE(caster.ok());
@@ -108,14 +115,14 @@ TEST(PlantModelTest, LeavesOverlapSeenFromAbove) {
 
 TEST(PlantModelTest, UnknownSpeciesFails) {
   std::vector<SurfaceLabel> labels;
-  auto r = generatePlant({"fern", 1, 0.0}, 0, Isometry::Identity(), labels);
+  auto r = generatePlant(specOf("fern", 1), 0, Isometry::Identity(), labels);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("fern"), std::string::npos);
 }
 
 TEST(PlantModelTest, ArtificialPlantHasPaperSizedLeaves) {
   std::vector<SurfaceLabel> labels;
-  auto r = generatePlant({"artificial", 7, 0.0}, 3, Isometry::Identity(), labels);
+  auto r = generatePlant(specOf("artificial", 7), 3, Isometry::Identity(), labels);
   ASSERT_TRUE(r.ok()) << r.error();
   const LeafStats s = leafStats(*r, labels);
   EXPECT_GE(s.leaves, 10);
@@ -128,7 +135,7 @@ TEST(PlantModelTest, ArtificialPlantHasPaperSizedLeaves) {
 
 TEST(PlantModelTest, EveryLeafHasItsOwnLabel) {
   std::vector<SurfaceLabel> labels;
-  auto r = generatePlant({"soybean", 3, 0.0}, 0, Isometry::Identity(), labels);
+  auto r = generatePlant(specOf("soybean", 3), 0, Isometry::Identity(), labels);
   ASSERT_TRUE(r.ok());
   int leaf_labels = 0;
   for (const auto& l : labels) leaf_labels += l.kind == SurfaceKind::kLeaf;
@@ -138,7 +145,7 @@ TEST(PlantModelTest, EveryLeafHasItsOwnLabel) {
 
 TEST(PlantModelTest, MaizeLeavesAreLongAndTwisted) {
   std::vector<SurfaceLabel> labels;
-  auto r = generatePlant({"maize", 5, 0.0}, 0, Isometry::Identity(), labels);
+  auto r = generatePlant(specOf("maize", 5), 0, Isometry::Identity(), labels);
   ASSERT_TRUE(r.ok());
   EXPECT_GT(leafStats(*r, labels).max_length, 0.25);
 }

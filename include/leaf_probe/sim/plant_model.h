@@ -1,7 +1,14 @@
 // Procedural plants: a stem (tube) with leaves (curved, cupped and twisted parametric sheets), one label per leaf
 // and per stem. Each species is a small parameter set; a seed draws the individual plant (deterministic).
+//
+// Plants grow: the same seed gives the same leaves at every age (`PlantSpec::age_days`). The stem puts out one leaf
+// node per plastochron at its top; each leaf grows in length and width by its own daily rate (10-25 %) for a few
+// days after it emerges and then stops (saturates), and tilts by a few degrees meanwhile. At the species' reference
+// age (referenceAgeDays, the default) a plant is exactly the shape it had before plants grew; a leaf keeps its
+// index (label `plantP/leafL`) at every age, and a new leaf takes the next one.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +36,27 @@ struct PlantSpec {
   std::string species = "artificial";
   unsigned seed = 1;
   double height_m = 0.0;  // 0 = species default
+  /// Age of the plant; unset = the species' reference age (referenceAgeDays): the shape of the shipped scenes.
+  std::optional<double> age_days;
+  // Individual variation beyond the species model (tests and scenes of other cultivars); 1 / 0 = the model's own.
+  double leaf_length_scale = 1.0;  ///< multiplies every drawn leaf length
+  double leaf_width_scale = 1.0;   ///< multiplies every drawn leaf width
+  double droop_scale = 1.0;        ///< multiplies every drawn midrib curvature (bend_rad_per_m)
+  int leaf_count = 0;              ///< leaf nodes at the reference age (soybean: trifoliate nodes); 0 = drawn
+};
+
+/// Reference age of a species' plants, days: the age the species model's drawn shape stands for.
+double referenceAgeDays(const std::string& species);
+
+/// Growth model constants (documented in docs/sim.md).
+struct GrowthModel {
+  static constexpr double kPlastochronDays = 1.5;       ///< days between two leaf nodes appearing at the stem top
+  static constexpr double kLeafGrowthDays = 4.0;        ///< a leaf grows for this long after it emerges
+  static constexpr double kMinDailyGrowth = 0.10;       ///< per-leaf daily growth of length and width, drawn in
+  static constexpr double kMaxDailyGrowth = 0.25;       ///<   [min, max] from the seed and the leaf index
+  static constexpr double kMaxTiltRateDegPerDay = 2.5;  ///< elevation change per day while the leaf grows
+  static constexpr double kSwayAmplitudeDeg = 1.5;      ///< slow elevation sway of every leaf (any age)
+  static constexpr double kSwayPeriodDays = 5.0;
 };
 
 /// The plant's surfaces in the plant frame (z up, origin on the soil surface at the stem), labels appended to

@@ -29,6 +29,7 @@ struct PotConfig {
   double diameter_m = 0.28;
   double height_m = 0.20;
   double soil_depth_m = 0.02;  // soil surface below the rim
+  double turn_deg = 0.0;       // the pot (and its plant) turned about its vertical axis, counter-clockwise
   bool has_plant = true;
   PlantSpec plant;
 };

@@ -9,6 +9,7 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/sim/scene.h"
 
 namespace YAML {
 class Node;
@@ -47,10 +48,30 @@ struct WorldConfig {
   /// TCP calibration by hand: how far the operator leaves the tip from the calibration point (per axis, sigma).
   double tcp_touch_sigma_m = 0.0001;
 
+  /// Days since the scene's day (0 = the scene as written). Every plant is this many days older, and every pot
+  /// has been turned and moved since (sceneOnDay).
+  int day = 0;
+  /// Between two days a pot turns about its axis by up to +-pot_turn_deg (uniform; the turns add up over the days)
+  /// and stands up to pot_shift_m (uniform over a disc) off its place in the scene (put back roughly where it was).
+  double pot_turn_deg = 0.0;
+  double pot_shift_m = 0.0;
+
   unsigned seed = 7;
 
   WorldConfig();
 };
+
+/// The scene on the world's day: plants aged by `day` (from their age_days, or their species' reference age) and
+/// pots turned and shifted, drawn from the world seed, the day and the pot index (the same on every call). Day 0
+/// returns the scene unchanged.
+SceneConfig sceneOnDay(const SceneConfig& scene, const WorldConfig& world);
+
+/// The turn (deg) and shift (m, x and y) of pot `pot` on `day`, relative to the scene.
+struct PotMove {
+  double turn_deg = 0.0;
+  Eigen::Vector2d shift_m = Eigen::Vector2d::Zero();
+};
+PotMove potMoveOnDay(const WorldConfig& world, int day, size_t pot);
 
 /// Reads the `world:` section (strict). Mounts as {xyz_m: [..], rpy_deg: [..]} (URDF convention, R = Rz Ry Rx).
 Result<WorldConfig> loadWorldConfig(const YAML::Node& node, const std::string& file);
