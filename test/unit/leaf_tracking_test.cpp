@@ -1,0 +1,451 @@
+// Leaf tracking across days on grown simulated plants unlike the shipped scenes (other species parameters, leaf
+// counts, sizes, droop; pots turned and moved between days by the world's day draw): every true leaf over 10 cm^2
+// segmented on both days is matched to itself, no pair is wrong, new leaves are new and a cut leaf is missing.
+// Also: the assignment against brute force, registration against a known turn and shift, and bad input.
+#include "leaf_probe/perception/leaf_tracking.h"
+
+#include <gtest/gtest.h>
+#include <pcl/kdtree/kdtree_flann.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <map>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/perception/leaf_segmenter.h"
+#include "leaf_probe/sim/scene.h"
+#include "leaf_probe/sim/world.h"
+
+namespace leaf_probe {
+namespace {
+
+constexpr double kMinScoredLeafAreaM2 = 10e-4;  // 10 cm^2
+constexpr double kSpacingM = 0.001;
+constexpr double kNoiseM = 0.0003;
+constexpr int kStemLabel = -1;
+constexpr int kPotLabel = -2;
+
+/// One day's scan of a plant: points sampled from the true surfaces, each with its true leaf (or kStem/kPot).
+struct DayScan {
+  std::vector<Eigen::Vector3f> points;
+  std::vector<int> labels;
+  std::map<int, double> leaf_area_m2;
+  Eigen::Vector3d pot_centre = Eigen::Vector3d::Zero();
+};
+
+SceneConfig onePotScene(const PlantSpec& plant) {
+  SceneConfig scene;
+  scene.name = "tracking";
+  PotConfig pot;
+  pot.x_m = 0.85;
+  pot.y_m = 0.0;
+  pot.plant = plant;
+  scene.pots.push_back(pot);
+  return scene;
+}
+
+/// The plant (leaves, stem) and what a scan from above sees of the pot (rim, upper walls, soil), sampled at about
+/// one point per spacing^2 with Gaussian noise; `cut_leaf` is cut off (no points).
+DayScan scanDay(const SceneConfig& config, unsigned seed, int cut_leaf = -1) {
+  DayScan scan;
+  auto scene = buildScene(config);
+  EXPECT_TRUE(scene.ok()) << scene.error();
+  const PotConfig& pot = config.pots[0];
+  const double rim_z = config.chamber.interior_min_m.z() + pot.height_m;
+  scan.pot_centre = Eigen::Vector3d(pot.x_m, pot.y_m, rim_z);
+  constexpr double kVisibleWallM = 0.02;  // of the pot's walls below the rim
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, kNoiseM);
+  const TriangleMesh& mesh = scene->mesh;
+  for (size_t t = 0; t < mesh.size(); ++t) {
+    const SurfaceLabel& label = scene->labels[mesh.triangle_labels[t]];
+    int truth;
+    if (label.kind == SurfaceKind::kLeaf) {
+      truth = label.leaf;
+    } else if (label.kind == SurfaceKind::kStem) {
+      truth = kStemLabel;
+    } else if (label.kind == SurfaceKind::kPot || label.kind == SurfaceKind::kSoil) {
+      truth = kPotLabel;
+    } else {
+      continue;
+    }
+    if (truth == cut_leaf) continue;
+    const Eigen::Vector3d a = mesh.vertices[mesh.triangles[t][0]].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[mesh.triangles[t][1]].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[mesh.triangles[t][2]].cast<double>();
+    if (truth == kPotLabel && std::min({a.z(), b.z(), c.z()}) < rim_z - kVisibleWallM) continue;
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    if (truth >= 0) scan.leaf_area_m2[truth] += area;
+    const double expected = area / (kSpacingM * kSpacingM);
+    const int count = static_cast<int>(expected) + (unit(rng) < expected - std::floor(expected) ? 1 : 0);
+    for (int k = 0; k < count; ++k) {
+      double u = unit(rng), v = unit(rng);
+      if (u + v > 1.0) {
+        u = 1.0 - u;
+        v = 1.0 - v;
+      }
+      const Eigen::Vector3d p = a + u * (b - a) + v * (c - a);
+      scan.points.push_back((p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))).cast<float>());
+      scan.labels.push_back(truth);
+    }
+  }
+  return scan;
+}
+
+LeafSegmenterConfig segmenterConfig() {
+  const std::string path = packageDir() + "/config/perception.yaml";
+  auto yaml = loadYamlFile(path);
+  EXPECT_TRUE(yaml.ok());
+  auto config = loadLeafSegmenterConfig((*yaml)["leaf_segmentation"], path);
+  EXPECT_TRUE(config.ok()) << config.error();
+  config->auto_resolution = true;                // 0.3 mm noise: as segment_leaves --auto
+  config->rg_max_cluster_points_at_1mm = 40000;  // long blades exceed Table 2's 1 dm^2 (species tuning)
+  return *config;
+}
+
+/// The true label under a point (its nearest sample).
+class PointLabels {
+ public:
+  explicit PointLabels(const DayScan& scan) : labels_(scan.labels) {
+    for (const auto& p : scan.points) cloud_->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    tree_.setInputCloud(cloud_);
+  }
+  int at(const Eigen::Vector3d& p) const {
+    pcl::Indices nearest(1);
+    std::vector<float> sqr(1);
+    tree_.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), 1, nearest, sqr);
+    return labels_[nearest[0]];
+  }
+
+ private:
+  std::vector<int> labels_;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud_{new pcl::PointCloud<pcl::PointXYZ>};
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree_;
+};
+
+struct SegmentedDay {
+  LeafSegmentation segmentation;
+  PlantLeaves leaves;
+  std::map<uint32_t, int> truth;  // segment id -> majority true label
+  std::map<uint32_t, std::string> mix;
+};
+
+SegmentedDay segmentDay(const DayScan& scan) {
+  SegmentedDay out;
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (const auto& p : scan.points) cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  auto result = LeafSegmenter(segmenterConfig()).segment(cloud);
+  EXPECT_TRUE(result.ok()) << result.error();
+  out.segmentation = std::move(*result);
+  PotAnchor pot;
+  pot.centre_m = scan.pot_centre;
+  out.leaves = plantLeavesFromSegmentation(out.segmentation, pot);
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud.makeShared());
+  for (const auto& s : out.segmentation.segments) {
+    std::map<int, int> votes;
+    for (int i : s.indices) {
+      pcl::Indices nearest(1);
+      std::vector<float> sqr(1);
+      tree.nearestKSearch((*out.segmentation.cloud)[i], 1, nearest, sqr);
+      ++votes[scan.labels[nearest[0]]];
+    }
+    out.truth[s.id] =
+        std::max_element(votes.begin(), votes.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+    std::string mix;
+    for (const auto& [label, n] : votes) mix += " " + std::to_string(label) + ":" + std::to_string(n);
+    out.mix[s.id] = mix;
+  }
+  return out;
+}
+
+struct Tally {
+  int plants = 0, scored = 0, matched_self = 0, wrong = 0, true_new = 0, reported_new = 0, cut = 0, cut_missing = 0,
+      phantom_new = 0, majority_differs = 0;
+  std::vector<double> ms;
+};
+
+/// Day `day` vs `day + 1` of the plant under a world that turns and moves pots; optionally a leaf cut on day + 1.
+void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_leaf, Tally& tally) {
+  WorldConfig world;
+  world.seed = world_seed;
+  world.pot_turn_deg = 30.0;
+  world.pot_shift_m = 0.01;
+  const SceneConfig scene = onePotScene(plant);
+  world.day = day;
+  const SceneConfig scene_before = sceneOnDay(scene, world);
+  world.day = day + 1;
+  const SceneConfig scene_after = sceneOnDay(scene, world);
+  const DayScan before = scanDay(scene_before, 1000 + world_seed);
+  const DayScan after = scanDay(scene_after, 2000 + world_seed, cut_leaf);
+  const SegmentedDay sb = segmentDay(before), sa = segmentDay(after);
+  auto matching = matchLeaves(sb.leaves, sa.leaves, LeafTrackingConfig());
+  ASSERT_TRUE(matching.ok()) << matching.error();
+  ++tally.plants;
+  tally.ms.push_back(matching->timings.total_ms);
+  const PotMove move = potMoveOnDay(world, day + 1, 0);
+  const PotMove previous = potMoveOnDay(world, day, 0);
+  std::printf(
+      "%s seed %u day %d->%d: pot turned %.1f deg (registered %.1f), %zu / %zu segments, %zu pairs, %zu new, %zu "
+      "missing, fit %.2f mm, inliers %.0f %%, %.0f ms (registration %.0f)\n",
+      plant.species.c_str(), plant.seed, day, day + 1, move.turn_deg - previous.turn_deg,
+      -matching->registration.turn_deg, sb.leaves.segments.size(), sa.leaves.segments.size(), matching->pairs.size(),
+      matching->new_ids.size(), matching->missing_ids.size(), matching->registration.fitness_rms_m * 1e3,
+      matching->registration.inlier_fraction * 100.0, matching->timings.total_ms, matching->timings.registration_ms);
+  // Which true leaves each day's segments show.
+  std::map<int, std::vector<uint32_t>> seen_before, seen_after;
+  for (const auto& [id, t] : sb.truth) {
+    if (t >= 0) seen_before[t].push_back(id);
+  }
+  for (const auto& [id, t] : sa.truth) {
+    if (t >= 0) seen_after[t].push_back(id);
+  }
+  // A pair is wrong when its two points (what track_leaves writes) lie on different true leaves. A segment that
+  // holds several leaves (a trifoliate's leaflets) can change its majority leaf between days; counted apart.
+  const PointLabels labels_before(before), labels_after(after);
+  std::set<int> matched_leaves;
+  for (const LeafPair& pair : matching->pairs) {
+    const int tb = sb.truth.at(pair.before_id), ta = sa.truth.at(pair.after_id);
+    const int pb = labels_before.at(pair.before_point), pa = labels_after.at(pair.after_point);
+    if (tb == ta) matched_leaves.insert(tb);
+    if (tb != ta) ++tally.majority_differs;
+    if (pb != pa) {
+      ++tally.wrong;
+      std::printf(
+          "  WRONG: before segment %u (leaf %d) -> after segment %u (leaf %d), cost %.2f overlap %.2f centroid %.1f mm "
+          "normal %.1f deg area x%.2f base %.1f mm\n",
+          pair.before_id, tb, pair.after_id, ta, pair.cost, pair.overlap, pair.centroid_distance_m * 1e3,
+          pair.normal_angle_deg, pair.area_ratio, pair.base_distance_m * 1e3);
+      std::printf("    points on leaves %d and %d\n", pb, pa);
+      for (const auto& [id, t] : sb.truth)
+        std::printf("    before segment %u: leaf %d (%s)\n", id, t, sb.mix.at(id).c_str());
+      for (const auto& [id, t] : sa.truth)
+        std::printf("    after segment %u: leaf %d (%s)\n", id, t, sa.mix.at(id).c_str());
+    }
+  }
+  for (const auto& [leaf, ids] : seen_before) {
+    if (!seen_after.count(leaf)) continue;
+    if (before.leaf_area_m2.at(leaf) <= kMinScoredLeafAreaM2 || after.leaf_area_m2.at(leaf) <= kMinScoredLeafAreaM2)
+      continue;
+    ++tally.scored;
+    if (matched_leaves.count(leaf)) {
+      ++tally.matched_self;
+    } else {
+      std::printf("  leaf %d (%.0f -> %.0f cm^2) not matched to itself\n", leaf, before.leaf_area_m2.at(leaf) * 1e4,
+                  after.leaf_area_m2.at(leaf) * 1e4);
+      for (const auto& p : matching->pairs) {
+        if (sb.truth.at(p.before_id) == leaf || sa.truth.at(p.after_id) == leaf) {
+          std::printf(
+              "    pair %u-%u cost %.2f overlap %.2f centroid %.1f mm normal %.1f deg area x%.2f base %.1f mm\n",
+              p.before_id, p.after_id, p.cost, p.overlap, p.centroid_distance_m * 1e3, p.normal_angle_deg, p.area_ratio,
+              p.base_distance_m * 1e3);
+        }
+      }
+    }
+  }
+  const std::set<uint32_t> new_ids(matching->new_ids.begin(), matching->new_ids.end());
+  const std::set<uint32_t> missing_ids(matching->missing_ids.begin(), matching->missing_ids.end());
+  for (const auto& [leaf, ids] : seen_after) {
+    if (seen_before.count(leaf) || before.leaf_area_m2.count(leaf)) continue;  // not new
+    ++tally.true_new;
+    bool reported = false;
+    for (uint32_t id : ids) reported |= new_ids.count(id) > 0;
+    tally.reported_new += reported;
+  }
+  for (uint32_t id : matching->new_ids) {
+    const int t = sa.truth.at(id);
+    if (t >= 0 && seen_before.count(t)) ++tally.phantom_new;  // a piece of a known leaf taken for a new one
+  }
+  if (cut_leaf >= 0 && seen_before.count(cut_leaf)) {
+    ++tally.cut;
+    bool all_missing = true;
+    for (uint32_t id : seen_before.at(cut_leaf)) all_missing &= missing_ids.count(id) > 0;
+    tally.cut_missing += all_missing;
+  }
+}
+
+/// Plants unlike the shipped scenes: other seeds, leaf counts, sizes, droop, ages.
+std::vector<std::pair<PlantSpec, int>> testPlants() {
+  std::vector<std::pair<PlantSpec, int>> plants;  // spec, cut leaf
+  PlantSpec a;
+  a.species = "artificial";
+  a.seed = 101;
+  a.leaf_count = 8;
+  a.leaf_length_scale = 1.3;
+  a.leaf_width_scale = 1.6;
+  a.droop_scale = 0.6;
+  a.age_days = referenceAgeDays("artificial") - 2.0;
+  plants.push_back({a, 2});
+  PlantSpec s;
+  s.species = "soybean";
+  s.seed = 102;
+  s.leaf_count = 3;
+  s.leaf_length_scale = 1.25;
+  s.leaf_width_scale = 1.2;
+  s.age_days = referenceAgeDays("soybean") - 1.0;
+  plants.push_back({s, 1});
+  PlantSpec m;
+  m.species = "maize";
+  m.seed = 103;
+  m.leaf_count = 5;
+  m.leaf_length_scale = 0.8;
+  m.leaf_width_scale = 1.3;
+  m.droop_scale = 1.3;
+  plants.push_back({m, 0});
+  PlantSpec d;
+  d.species = "artificial";
+  d.seed = 104;
+  d.leaf_count = 10;
+  d.leaf_length_scale = 1.1;
+  d.leaf_width_scale = 1.4;
+  d.droop_scale = 1.5;
+  d.age_days = referenceAgeDays("artificial") + 2.0;
+  plants.push_back({d, 4});
+  return plants;
+}
+
+TEST(LeafTrackingTest, GrownPlantsKeepTheirLeaves) {
+  Tally tally;
+  unsigned world_seed = 1;
+  for (const auto& [plant, cut] : testPlants()) {
+    for (int day : {0, 2}) trackPlant(plant, day, world_seed++, day == 2 ? cut : -1, tally);
+  }
+  std::vector<double> ms = tally.ms;
+  std::sort(ms.begin(), ms.end());
+  std::printf(
+      "%d plants: %d of %d leaves > 10 cm^2 seen on both days matched to themselves, %d wrong pairs; new leaves "
+      "reported new %d of %d; cut leaves missing %d of %d; pieces of known leaves taken for new %d; pairs whose "
+      "segments' majority leaf differs %d; matching %.0f ms median, %.0f ms max per plant\n",
+      tally.plants, tally.matched_self, tally.scored, tally.wrong, tally.reported_new, tally.true_new,
+      tally.cut_missing, tally.cut, tally.phantom_new, tally.majority_differs, ms[ms.size() / 2], ms.back());
+  EXPECT_EQ(tally.wrong, 0);
+  EXPECT_EQ(tally.matched_self, tally.scored);
+  EXPECT_GT(tally.scored, 20);
+  EXPECT_EQ(tally.reported_new, tally.true_new);
+  EXPECT_EQ(tally.cut_missing, tally.cut);
+  EXPECT_GT(tally.cut, 0);
+}
+
+double bruteForce(const Eigen::MatrixXd& c, double forbidden, std::vector<int>* best_assignment) {
+  // Rows <= cols: every row takes a distinct column or none (none costs nothing but is never better than a real
+  // allowed entry here: the test matrices are positive, so compare on the assignment count first).
+  const int n = static_cast<int>(c.rows()), m = static_cast<int>(c.cols());
+  std::vector<int> cols(m);
+  std::iota(cols.begin(), cols.end(), 0);
+  double best = 1e18;
+  int best_count = -1;
+  do {
+    double sum = 0.0;
+    int count = 0;
+    std::vector<int> a(n, -1);
+    for (int i = 0; i < n; ++i) {
+      if (c(i, cols[i]) >= forbidden) continue;
+      sum += c(i, cols[i]);
+      a[i] = cols[i];
+      ++count;
+    }
+    if (count > best_count || (count == best_count && sum < best - 1e-12)) {
+      best = sum;
+      best_count = count;
+      *best_assignment = a;
+    }
+  } while (std::next_permutation(cols.begin(), cols.end()));
+  return best;
+}
+
+TEST(LeafTrackingTest, AssignmentIsOptimal) {
+  Eigen::MatrixXd known(3, 3);
+  known << 4, 1, 3, 2, 0, 5, 3, 2, 2;
+  EXPECT_EQ(solveAssignment(known), (std::vector<int>{1, 0, 2}));  // 1 + 2 + 2 = 5
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double forbidden = 1e9;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 1 + trial % 5, m = n + trial % 3;
+    Eigen::MatrixXd c(n, m);
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < m; ++j) c(i, j) = unit(rng) < 0.2 ? forbidden : unit(rng) * 10.0;
+    }
+    std::vector<int> expected;
+    const double best = bruteForce(c, forbidden, &expected);
+    const std::vector<int> got = solveAssignment(c, forbidden);
+    double sum = 0.0;
+    int count = 0, expected_count = 0;
+    std::set<int> used;
+    for (int i = 0; i < n; ++i) {
+      if (got[i] < 0) continue;
+      ASSERT_LT(c(i, got[i]), forbidden) << "a forbidden entry was chosen";
+      EXPECT_TRUE(used.insert(got[i]).second) << "a column twice";
+      sum += c(i, got[i]);
+      ++count;
+    }
+    for (int e : expected) expected_count += e >= 0;
+    EXPECT_EQ(count, expected_count) << "trial " << trial;
+    EXPECT_NEAR(sum, best, 1e-9) << "trial " << trial;
+    // The transposed problem (more rows than columns) has the same optimum.
+    const std::vector<int> got_t = solveAssignment(c.transpose(), forbidden);
+    double sum_t = 0.0;
+    for (int j = 0; j < m; ++j) sum_t += got_t[j] >= 0 ? c(got_t[j], j) : 0.0;
+    EXPECT_NEAR(sum_t, best, 1e-9) << "trial " << trial;
+  }
+}
+
+TEST(LeafTrackingTest, RegistrationRecoversAKnownTurnAndShift) {
+  PlantSpec plant;
+  plant.species = "maize";
+  plant.seed = 7;
+  plant.leaf_count = 6;
+  const DayScan scan = scanDay(onePotScene(plant), 3);
+  const Eigen::Vector3d axis_point = scan.pot_centre;
+  for (double turn_deg : {-28.0, 12.0, 35.0}) {
+    Eigen::Isometry3d T_after_before = Eigen::Isometry3d::Identity();  // the pot moved: before -> after
+    T_after_before.translate(axis_point + Eigen::Vector3d(0.008, -0.006, 0.001));
+    T_after_before.rotate(Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    T_after_before.translate(-axis_point);
+    PlantLeaves before, after;
+    before.points = scan.points;
+    for (const auto& p : scan.points) after.points.push_back((T_after_before * p.cast<double>()).cast<float>());
+    auto reg = registerPlant(before, after, LeafTrackingConfig());
+    ASSERT_TRUE(reg.ok()) << reg.error();
+    const Eigen::Isometry3d error = reg->T_before_after * T_after_before;  // identity when exact
+    double worst_m = 0.0;
+    for (const auto& p : scan.points) worst_m = std::max(worst_m, (error * p.cast<double>() - p.cast<double>()).norm());
+    std::printf("turn %.0f deg: registered %.2f deg, worst point error %.2f mm, fit %.2f mm\n", turn_deg,
+                -reg->turn_deg, worst_m * 1e3, reg->fitness_rms_m * 1e3);
+    EXPECT_NEAR(-reg->turn_deg, turn_deg, 0.3);
+    EXPECT_LT(worst_m, 0.002);
+  }
+}
+
+TEST(LeafTrackingTest, BadInputIsAClearError) {
+  PlantLeaves empty, plant, millimetres, leafless;
+  plant.points = {Eigen::Vector3f(0.1f, 0.0f, 0.0f), Eigen::Vector3f(0.1f, 0.01f, 0.0f),
+                  Eigen::Vector3f(0.11f, 0.0f, 0.0f)};
+  plant.segments.push_back({1, {0, 1, 2}, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), 1e-4});
+  leafless.points = plant.points;
+  millimetres = plant;
+  for (auto& p : millimetres.points) p *= 1000.0f;
+  millimetres.points.push_back(Eigen::Vector3f(300.0f, 200.0f, 100.0f));
+  auto r = matchLeaves(empty, plant, LeafTrackingConfig());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("empty"), std::string::npos) << r.error();
+  r = matchLeaves(plant, millimetres, LeafTrackingConfig());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("millimetres"), std::string::npos) << r.error();
+  r = matchLeaves(plant, leafless, LeafTrackingConfig());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("no leaf segments"), std::string::npos) << r.error();
+  PlantLeaves bad_index = plant;
+  bad_index.segments[0].indices.push_back(7);
+  r = matchLeaves(plant, bad_index, LeafTrackingConfig());
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("indexes point 7"), std::string::npos) << r.error();
+}
+
+}  // namespace
+}  // namespace leaf_probe
