@@ -129,6 +129,7 @@ endforeach()
 
 # Command-line tools: src/tools/<name>.cpp -> <name> (ROS-free).
 set(LEAF_PROBE_TOOL_AREAS_segment_leaves common perception)
+set(LEAF_PROBE_TOOL_AREAS_track_leaves common perception)
 file(GLOB TOOL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/tools/*.cpp)
 foreach(source ${TOOL_SOURCES})
   get_filename_component(name ${source} NAME_WE)

@@ -26,9 +26,9 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kRadToDeg = 180.0 / M_PI;
 /// Points of the coarse turn search and of the overlap test per segment: enough for a stable share, few enough
 /// to stay well inside the time budget.
-constexpr size_t kCoarseSamples = 1000;
-constexpr size_t kStartSamples = 1200;  // ICP from each start
-constexpr size_t kIcpSamples = 3000;    // the final refinement of the best start
+constexpr size_t kCoarseSamples = 600;
+constexpr size_t kStartSamples = 1000;  // ICP from each start
+constexpr size_t kIcpSamples = 2500;    // the final refinement of the best start
 constexpr int kStartIterations = 12;
 constexpr size_t kOverlapSamplesPerSegment = 400;
 /// Share of a segment's points nearest the plant axis whose mean is "where the leaf joins the stem".
@@ -85,8 +85,8 @@ double quantile(std::vector<double> v, double q) {
   return v[k];
 }
 
-/// Where the plant stands: pot centre if given, else the median across the up axis of all points, at the level of
-/// the lowest few percent of them.
+/// Where the plant stands: pot centre if given, else the median across the up axis of the lowest points (the soil
+/// and rim when scanned, else the stem base), at their level.
 Eigen::Vector3d plantPivot(const std::vector<Eigen::Vector3f>& points, const std::optional<PotAnchor>& pot,
                            const Eigen::Vector3d& up) {
   if (pot) return pot->centre_m;
@@ -102,8 +102,27 @@ Eigen::Vector3d plantPivot(const std::vector<Eigen::Vector3f>& points, const std
     b.push_back(p.dot(e2));
     h.push_back(p.dot(up));
   }
-  constexpr double kLowQuantile = 0.02;
-  return quantile(a, 0.5) * e1 + quantile(b, 0.5) * e2 + quantile(h, kLowQuantile) * up;
+  constexpr double kLowQuantile = 0.01;
+  constexpr double kLowBandM = 0.01;
+  const double floor_h = quantile(h, kLowQuantile);
+  std::vector<double> la, lb;
+  for (size_t i = 0; i < h.size(); ++i) {
+    if (h[i] > floor_h + kLowBandM) continue;
+    la.push_back(a[i]);
+    lb.push_back(b[i]);
+  }
+  return quantile(la, 0.5) * e1 + quantile(lb, 0.5) * e2 + floor_h * up;
+}
+
+constexpr double kFloorQuantile = 0.01;
+constexpr size_t kMinRegistrationPoints = 200;
+
+/// Height along `up` of the lowest `q` share of the points.
+double lowestOf(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3d& up, double q) {
+  std::vector<double> h;
+  h.reserve(points.size());
+  for (const auto& p : points) h.push_back(p.cast<double>().dot(up));
+  return quantile(h, q);
 }
 
 Eigen::Isometry3d turnAbout(const Eigen::Vector3d& pivot_before, const Eigen::Vector3d& pivot_after,
@@ -177,6 +196,30 @@ double trimmedScore(const NearestPoints& before, const std::vector<Eigen::Vector
   const size_t keep = std::max<size_t>(1, static_cast<size_t>(trim * d.size()));
   std::nth_element(d.begin(), d.begin() + (keep - 1), d.end());
   return std::accumulate(d.begin(), d.begin() + keep, 0.0) / keep;
+}
+
+/// A few trimmed translation-only steps from T (the coarse search's shift per turn).
+Eigen::Isometry3d shiftOnly(const NearestPoints& before, const std::vector<Eigen::Vector3f>& samples,
+                            Eigen::Isometry3d T, const LeafTrackingConfig& config) {
+  constexpr int kShiftSteps = 3;
+  std::vector<std::pair<double, Eigen::Vector3d>> offsets;
+  const double max_d2 = config.icp_max_correspondence_m * config.icp_max_correspondence_m;
+  for (int step = 0; step < kShiftSteps; ++step) {
+    offsets.clear();
+    for (const auto& a : samples) {
+      const Eigen::Vector3d p = T * a.cast<double>();
+      const auto [index, sqr] = before.nearest(p);
+      if (index >= 0 && sqr <= max_d2) offsets.push_back({sqr, before.point(index) - p});
+    }
+    if (offsets.size() < 3) break;
+    const size_t keep = std::max<size_t>(3, static_cast<size_t>(config.icp_trim_fraction * offsets.size()));
+    std::nth_element(offsets.begin(), offsets.begin() + (keep - 1), offsets.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < keep; ++k) mean += offsets[k].second;
+    T.pretranslate(mean / static_cast<double>(keep));
+  }
+  return T;
 }
 
 struct IcpResult {
@@ -502,29 +545,51 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
         "must be positive (trim at most 1)"};
   }
   const Eigen::Vector3d up = upOf(before, after, config);
-  const std::vector<Eigen::Vector3f> b = thin(before.points, config.registration_voxel_m);
-  const std::vector<Eigen::Vector3f> a = everyKth(thin(after.points, config.registration_voxel_m), kIcpSamples);
-  const std::vector<Eigen::Vector3f> a_start = everyKth(a, kStartSamples);
-  const NearestPoints tree(b);
+  // The soil, the rim and the stem's foot are round about the axis: they hold no turn, only a shift, and a scanned
+  // soil disc outweighs the plant. The turn and shift are fitted on what stands above them.
   const Eigen::Vector3d pivot_b = plantPivot(before.points, before.pot, up);
   const Eigen::Vector3d pivot_a = plantPivot(after.points, after.pot, up);
+  auto above = [&](const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3d& pivot) {
+    const double floor_h = std::max(pivot.dot(up), lowestOf(pts, up, kFloorQuantile)) + config.registration_floor_m;
+    std::vector<Eigen::Vector3f> out;
+    out.reserve(pts.size());
+    for (const auto& p : pts) {
+      if (p.cast<double>().dot(up) > floor_h) out.push_back(p);
+    }
+    return out.size() >= kMinRegistrationPoints ? out : pts;
+  };
+  const std::vector<Eigen::Vector3f> b = thin(above(before.points, pivot_b), config.registration_voxel_m);
+  const std::vector<Eigen::Vector3f> a =
+      everyKth(thin(above(after.points, pivot_a), config.registration_voxel_m), kIcpSamples);
+  const std::vector<Eigen::Vector3f> a_start = everyKth(a, kStartSamples);
+  const NearestPoints tree(b);
 
   // Coarse: the turn about the vertical axis through the pivots, scored by the trimmed closest-point distance.
   const std::vector<Eigen::Vector3f> samples = everyKth(a, kCoarseSamples);
   std::vector<std::pair<double, double>> scored;  // score, turn (rad)
+  std::vector<Eigen::Isometry3d> shifts;          // per turn of the grid, in grid order
   const int steps = static_cast<int>(std::floor(config.yaw_search_range_deg / config.yaw_search_step_deg));
   for (int k = -steps; k <= steps; ++k) {
     const double turn = k * config.yaw_search_step_deg * kDegToRad;
-    const Eigen::Isometry3d T = turnAbout(pivot_b, pivot_a, up, turn);
+    Eigen::Isometry3d T = turnAbout(pivot_b, pivot_a, up, turn);
+    // The pivots are only estimates (growth moves the plant's centre): each turn gets its best shift first.
+    T = shiftOnly(tree, samples, T, config);
     scored.push_back({trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn});
+    shifts.push_back(T);
   }
-  std::sort(scored.begin(), scored.end());
-  std::vector<double> starts;
-  for (const auto& [score, turn] : scored) {
+  std::vector<size_t> order(scored.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return scored[x].first < scored[y].first; });
+  std::vector<double> start_turns;
+  std::vector<Eigen::Isometry3d> starts;
+  for (size_t k : order) {
     if (static_cast<int>(starts.size()) >= config.icp_starts) break;
+    const double turn = scored[k].second;
     bool separate = true;
-    for (double s : starts) separate &= std::abs(s - turn) * kRadToDeg >= kStartSeparationDeg;
-    if (separate) starts.push_back(turn);
+    for (double s : start_turns) separate &= std::abs(s - turn) * kRadToDeg >= kStartSeparationDeg;
+    if (!separate) continue;
+    start_turns.push_back(turn);
+    starts.push_back(shifts[k]);
   }
 
   // Fine: trimmed ICP from each start; the lower structure weighs more.
@@ -543,8 +608,8 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   const std::vector<double> start_weights = weightsOf(a_start);
   IcpResult best;
   bool have = false;
-  for (double turn : starts) {
-    const IcpResult r = trimmedIcp(tree, a_start, start_weights, turnAbout(pivot_b, pivot_a, up, turn), up, short_run);
+  for (const Eigen::Isometry3d& start : starts) {
+    const IcpResult r = trimmedIcp(tree, a_start, start_weights, start, up, short_run);
     if (!have || r.inliers > best.inliers + 1e-9 ||
         (std::abs(r.inliers - best.inliers) <= 1e-9 && r.rms_m < best.rms_m)) {
       best = r;
@@ -673,12 +738,20 @@ Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& a
       std::vector<size_t> order(depth.size());
       std::iota(order.begin(), order.end(), 0);
       std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return depth[x] > depth[y]; });
+      // The spot must lie inside one leaf on both days: deep in the after segment too (not where a neighbouring
+      // leaf grew over it).
+      const TrackedSegment& seg_a = after.segments[j];
+      const std::vector<int> depth_a = interiorDepths(after, seg_a, config.interior_cell_m, config.interior_layer_m);
+      std::unordered_map<int, int> depth_at;
+      for (size_t k = 0; k < seg_a.indices.size(); ++k) depth_at[seg_a.indices[k]] = depth_a[k];
+      constexpr int kMinAfterDepth = 9;  // chamfer units: 3 per cell, so 3 cells from the outline or an overlap
       bool found = false;
       const double stable2 = config.same_spot_m * config.same_spot_m;
       for (size_t k : order) {
         const Eigen::Vector3d p = before.points[seg.indices[k]].cast<double>();
         const auto [q, sqr] = tree_a.nearest(p);
         if (q < 0 || sqr > stable2 || labels_a[q] != j) continue;
+        if (depth_at[q] < std::min(kMinAfterDepth, depth[k])) continue;
         pair.before_point = p;
         pair.after_point = after.points[q].cast<double>();
         found = true;

@@ -14,6 +14,7 @@
 #include <random>
 #include <set>
 
+#include "../support/grown_plant_scan.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
@@ -23,80 +24,13 @@
 namespace leaf_probe {
 namespace {
 
+using test::DayScan;
+using test::kPotLabel;
+using test::kStemLabel;
+using test::onePotScene;
+using test::scanDay;
+
 constexpr double kMinScoredLeafAreaM2 = 10e-4;  // 10 cm^2
-constexpr double kSpacingM = 0.001;
-constexpr double kNoiseM = 0.0003;
-constexpr int kStemLabel = -1;
-constexpr int kPotLabel = -2;
-
-/// One day's scan of a plant: points sampled from the true surfaces, each with its true leaf (or kStem/kPot).
-struct DayScan {
-  std::vector<Eigen::Vector3f> points;
-  std::vector<int> labels;
-  std::map<int, double> leaf_area_m2;
-  Eigen::Vector3d pot_centre = Eigen::Vector3d::Zero();
-};
-
-SceneConfig onePotScene(const PlantSpec& plant) {
-  SceneConfig scene;
-  scene.name = "tracking";
-  PotConfig pot;
-  pot.x_m = 0.85;
-  pot.y_m = 0.0;
-  pot.plant = plant;
-  scene.pots.push_back(pot);
-  return scene;
-}
-
-/// The plant (leaves, stem) and what a scan from above sees of the pot (rim, upper walls, soil), sampled at about
-/// one point per spacing^2 with Gaussian noise; `cut_leaf` is cut off (no points).
-DayScan scanDay(const SceneConfig& config, unsigned seed, int cut_leaf = -1) {
-  DayScan scan;
-  auto scene = buildScene(config);
-  EXPECT_TRUE(scene.ok()) << scene.error();
-  const PotConfig& pot = config.pots[0];
-  const double rim_z = config.chamber.interior_min_m.z() + pot.height_m;
-  scan.pot_centre = Eigen::Vector3d(pot.x_m, pot.y_m, rim_z);
-  constexpr double kVisibleWallM = 0.02;  // of the pot's walls below the rim
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::normal_distribution<double> noise(0.0, kNoiseM);
-  const TriangleMesh& mesh = scene->mesh;
-  for (size_t t = 0; t < mesh.size(); ++t) {
-    const SurfaceLabel& label = scene->labels[mesh.triangle_labels[t]];
-    int truth;
-    if (label.kind == SurfaceKind::kLeaf) {
-      truth = label.leaf;
-    } else if (label.kind == SurfaceKind::kStem) {
-      truth = kStemLabel;
-    } else if (label.kind == SurfaceKind::kPot || label.kind == SurfaceKind::kSoil) {
-      truth = kPotLabel;
-    } else {
-      continue;
-    }
-    if (truth == cut_leaf) continue;
-    const Eigen::Vector3d a = mesh.vertices[mesh.triangles[t][0]].cast<double>();
-    const Eigen::Vector3d b = mesh.vertices[mesh.triangles[t][1]].cast<double>();
-    const Eigen::Vector3d c = mesh.vertices[mesh.triangles[t][2]].cast<double>();
-    if (truth == kPotLabel && std::min({a.z(), b.z(), c.z()}) < rim_z - kVisibleWallM) continue;
-    const double area = 0.5 * (b - a).cross(c - a).norm();
-    if (truth >= 0) scan.leaf_area_m2[truth] += area;
-    const double expected = area / (kSpacingM * kSpacingM);
-    const int count = static_cast<int>(expected) + (unit(rng) < expected - std::floor(expected) ? 1 : 0);
-    for (int k = 0; k < count; ++k) {
-      double u = unit(rng), v = unit(rng);
-      if (u + v > 1.0) {
-        u = 1.0 - u;
-        v = 1.0 - v;
-      }
-      const Eigen::Vector3d p = a + u * (b - a) + v * (c - a);
-      scan.points.push_back((p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))).cast<float>());
-      scan.labels.push_back(truth);
-    }
-  }
-  return scan;
-}
-
 LeafSegmenterConfig segmenterConfig() {
   const std::string path = packageDir() + "/config/perception.yaml";
   auto yaml = loadYamlFile(path);
@@ -133,9 +67,10 @@ struct SegmentedDay {
   PlantLeaves leaves;
   std::map<uint32_t, int> truth;  // segment id -> majority true label
   std::map<uint32_t, std::string> mix;
+  std::map<uint32_t, std::set<int>> shares;  // the leaves holding >= 20 % of the segment
 };
 
-SegmentedDay segmentDay(const DayScan& scan) {
+SegmentedDay segmentDay(const DayScan& scan, bool anchored) {
   SegmentedDay out;
   pcl::PointCloud<pcl::PointXYZ> cloud;
   for (const auto& p : scan.points) cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
@@ -144,7 +79,7 @@ SegmentedDay segmentDay(const DayScan& scan) {
   out.segmentation = std::move(*result);
   PotAnchor pot;
   pot.centre_m = scan.pot_centre;
-  out.leaves = plantLeavesFromSegmentation(out.segmentation, pot);
+  out.leaves = plantLeavesFromSegmentation(out.segmentation, anchored ? std::optional<PotAnchor>(pot) : std::nullopt);
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(cloud.makeShared());
   for (const auto& s : out.segmentation.segments) {
@@ -157,6 +92,11 @@ SegmentedDay segmentDay(const DayScan& scan) {
     }
     out.truth[s.id] =
         std::max_element(votes.begin(), votes.end(), [](auto& a, auto& b) { return a.second < b.second; })->first;
+    constexpr double kShare = 0.2;
+    for (const auto& [label, n] : votes) {
+      if (label >= 0 && n >= kShare * s.indices.size()) out.shares[s.id].insert(label);
+    }
+    out.shares[s.id];
     std::string mix;
     for (const auto& [label, n] : votes) mix += " " + std::to_string(label) + ":" + std::to_string(n);
     out.mix[s.id] = mix;
@@ -166,12 +106,17 @@ SegmentedDay segmentDay(const DayScan& scan) {
 
 struct Tally {
   int plants = 0, scored = 0, matched_self = 0, wrong = 0, true_new = 0, reported_new = 0, cut = 0, cut_missing = 0,
-      phantom_new = 0, majority_differs = 0;
+      phantom_new = 0, majority_differs = 0, spot_on_sibling = 0;
   std::vector<double> ms;
 };
 
 /// Day `day` vs `day + 1` of the plant under a world that turns and moves pots; optionally a leaf cut on day + 1.
-void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_leaf, Tally& tally) {
+struct View {
+  bool pot_points = true;  // the scan shows the pot's rim and soil
+  bool anchored = true;    // the pot centre is given
+};
+
+void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_leaf, View view, Tally& tally) {
   WorldConfig world;
   world.seed = world_seed;
   world.pot_turn_deg = 30.0;
@@ -181,9 +126,9 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
   const SceneConfig scene_before = sceneOnDay(scene, world);
   world.day = day + 1;
   const SceneConfig scene_after = sceneOnDay(scene, world);
-  const DayScan before = scanDay(scene_before, 1000 + world_seed);
-  const DayScan after = scanDay(scene_after, 2000 + world_seed, cut_leaf);
-  const SegmentedDay sb = segmentDay(before), sa = segmentDay(after);
+  const DayScan before = scanDay(scene_before, 1000 + world_seed, -1, view.pot_points);
+  const DayScan after = scanDay(scene_after, 2000 + world_seed, cut_leaf, view.pot_points);
+  const SegmentedDay sb = segmentDay(before, view.anchored), sa = segmentDay(after, view.anchored);
   auto matching = matchLeaves(sb.leaves, sa.leaves, LeafTrackingConfig());
   ASSERT_TRUE(matching.ok()) << matching.error();
   ++tally.plants;
@@ -191,12 +136,14 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
   const PotMove move = potMoveOnDay(world, day + 1, 0);
   const PotMove previous = potMoveOnDay(world, day, 0);
   std::printf(
-      "%s seed %u day %d->%d: pot turned %.1f deg (registered %.1f), %zu / %zu segments, %zu pairs, %zu new, %zu "
+      "%s seed %u day %d->%d (%s): pot turned %.1f deg (registered %.1f), %zu / %zu segments, %zu pairs, %zu new, %zu "
       "missing, fit %.2f mm, inliers %.0f %%, %.0f ms (registration %.0f)\n",
-      plant.species.c_str(), plant.seed, day, day + 1, move.turn_deg - previous.turn_deg,
-      -matching->registration.turn_deg, sb.leaves.segments.size(), sa.leaves.segments.size(), matching->pairs.size(),
-      matching->new_ids.size(), matching->missing_ids.size(), matching->registration.fitness_rms_m * 1e3,
-      matching->registration.inlier_fraction * 100.0, matching->timings.total_ms, matching->timings.registration_ms);
+      plant.species.c_str(), plant.seed, day, day + 1,
+      view.anchored ? "pot anchor" : (view.pot_points ? "pot scanned, no anchor" : "plant only"),
+      move.turn_deg - previous.turn_deg, -matching->registration.turn_deg, sb.leaves.segments.size(),
+      sa.leaves.segments.size(), matching->pairs.size(), matching->new_ids.size(), matching->missing_ids.size(),
+      matching->registration.fitness_rms_m * 1e3, matching->registration.inlier_fraction * 100.0,
+      matching->timings.total_ms, matching->timings.registration_ms);
   // Which true leaves each day's segments show.
   std::map<int, std::vector<uint32_t>> seen_before, seen_after;
   for (const auto& [id, t] : sb.truth) {
@@ -214,7 +161,12 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
     const int pb = labels_before.at(pair.before_point), pa = labels_after.at(pair.after_point);
     if (tb == ta) matched_leaves.insert(tb);
     if (tb != ta) ++tally.majority_differs;
-    if (pb != pa) {
+    // Wrong: the two segments share no leaf (>= 20 % of either). Both points on leaves of one shared segment but
+    // on different ones (a merged trifoliate's leaflets) is a spot error, counted apart.
+    const bool share = sb.shares.at(pair.before_id).count(ta) || sa.shares.at(pair.after_id).count(tb) ||
+                       sb.shares.at(pair.before_id).count(pa) || sa.shares.at(pair.after_id).count(pb);
+    if (pb != pa && share) ++tally.spot_on_sibling;
+    if (pb != pa && !share) {
       ++tally.wrong;
       std::printf(
           "  WRONG: before segment %u (leaf %d) -> after segment %u (leaf %d), cost %.2f overlap %.2f centroid %.1f mm "
@@ -313,16 +265,22 @@ TEST(LeafTrackingTest, GrownPlantsKeepTheirLeaves) {
   Tally tally;
   unsigned world_seed = 1;
   for (const auto& [plant, cut] : testPlants()) {
-    for (int day : {0, 2}) trackPlant(plant, day, world_seed++, day == 2 ? cut : -1, tally);
+    // Day 0 -> 1 with the pot scanned and its centre given, 2 -> 3 with the pot scanned only and a leaf cut,
+    // 4 -> 5 with the plant alone (cropped above the pot).
+    trackPlant(plant, 0, world_seed++, -1, {true, true}, tally);
+    trackPlant(plant, 2, world_seed++, cut, {true, false}, tally);
+    trackPlant(plant, 4, world_seed++, -1, {false, false}, tally);
   }
   std::vector<double> ms = tally.ms;
   std::sort(ms.begin(), ms.end());
   std::printf(
       "%d plants: %d of %d leaves > 10 cm^2 seen on both days matched to themselves, %d wrong pairs; new leaves "
       "reported new %d of %d; cut leaves missing %d of %d; pieces of known leaves taken for new %d; pairs whose "
-      "segments' majority leaf differs %d; matching %.0f ms median, %.0f ms max per plant\n",
+      "segments' majority leaf differs %d, whose two points lie on different leaves of one shared segment %d; matching "
+      "%.0f ms median, %.0f ms max per plant\n",
       tally.plants, tally.matched_self, tally.scored, tally.wrong, tally.reported_new, tally.true_new,
-      tally.cut_missing, tally.cut, tally.phantom_new, tally.majority_differs, ms[ms.size() / 2], ms.back());
+      tally.cut_missing, tally.cut, tally.phantom_new, tally.majority_differs, tally.spot_on_sibling, ms[ms.size() / 2],
+      ms.back());
   EXPECT_EQ(tally.wrong, 0);
   EXPECT_EQ(tally.matched_self, tally.scored);
   EXPECT_GT(tally.scored, 20);

@@ -28,6 +28,9 @@ struct LeafTrackingConfig {
   // coarse search over the turn, then by trimmed point-to-point ICP from the best few turns.
   /// Both clouds are thinned to this voxel size for registration (the segment matching uses every point).
   double registration_voxel_m = 0.003;
+  /// Registration ignores what lies less than this above the pot rim (anchor) or the lowest points (soil, rim or
+  /// the stem's foot): round about the axis, they hold no turn, and a scanned soil disc would outweigh the plant.
+  double registration_floor_m = 0.015;
   /// Coarse search over the turn: +-range in steps (pots get turned by up to ~30 deg a day).
   double yaw_search_range_deg = 60.0;
   double yaw_search_step_deg = 4.0;
@@ -43,8 +46,8 @@ struct LeafTrackingConfig {
   /// Converged when the update is below these.
   double icp_converged_m = 5e-5;
   double icp_converged_deg = 0.01;
-  /// Points at most this far above the lowest plant point weigh icp_low_weight times more (the stem and the lower
-  /// structure move least between days).
+  /// Points at most this far above the lowest registered point weigh icp_low_weight times more (the stem and the
+  /// lower leaves move least between days).
   double low_band_m = 0.06;
   double icp_low_weight = 2.0;
 
