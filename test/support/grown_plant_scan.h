@@ -10,8 +10,6 @@
 #include <random>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "leaf_probe/sim/scene.h"
 
 namespace leaf_probe {
@@ -47,7 +45,7 @@ inline SceneConfig onePotScene(const PlantSpec& plant) {
 inline DayScan scanDay(const SceneConfig& config, unsigned seed, int cut_leaf = -1, bool with_pot = true) {
   DayScan scan;
   auto scene = buildScene(config);
-  EXPECT_TRUE(scene.ok()) << scene.error();
+  if (!scene.ok()) return scan;  // empty: the caller's checks fail
   const PotConfig& pot = config.pots[0];
   const double rim_z = config.chamber.interior_min_m.z() + pot.height_m;
   scan.pot_centre = Eigen::Vector3d(pot.x_m, pot.y_m, rim_z);
