@@ -22,6 +22,7 @@
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
+  <arg name="day" default="0" doc="the simulated world's day (growing plants, pots turned and moved)"/>
 
   <param name="/use_sim_time" value="true"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
@@ -39,6 +40,7 @@
     <arg name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
     <arg name="world" value="$(arg world)"/>
     <arg name="encoders" value="$(arg encoders)"/>
+    <arg name="day" value="$(arg day)"/>
   </include>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="127.0.0.1"/>

@@ -22,12 +22,14 @@
   <arg name="accuracy_config" default="$(find leaf_probe)/config/accuracy.yaml"
        doc="sim_world: the accuracy test's nominal faces and the operator's placement error"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints (exact encoders)"/>
+  <arg name="day" default="0" doc="the simulated world's day: plants that many days older, pots turned and moved"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
     <param name="port_base" value="$(arg port_base)"/>
     <param if="$(arg encoders)" name="world" value="$(arg world)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
   </node>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">
+    <param name="day" value="$(arg day)"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="rate_hz" value="$(arg kinect_rate_hz)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
@@ -36,11 +38,13 @@
   </node>
   <!-- Scores, never feeds the pipeline: the contact audit of the arm's true motion and the true probing error. -->
   <node if="$(arg audit)" name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
+    <param name="day" value="$(arg day)"/>
     <param name="scene" value="$(arg scene)"/>
   </node>
   <!-- The simulated instrument: a leaf spectrometer reading the TRUE leaf under the TRUE tip (service
        sim_instrument/measure, leaf_probe/Measure). -->
   <node if="$(arg audit)" name="sim_instrument" pkg="leaf_probe" type="sim_instrument" required="true">
+    <param name="day" value="$(arg day)"/>
     <param name="scene" value="$(arg scene)"/>
   </node>
   <!-- Where the blocks stand (one authority; the sensors and the auditor follow it). Never read by the pipeline. -->
@@ -50,6 +54,7 @@
     <param name="followers" value="$(eval 'sim_kinect,sim_profilometer' + (',sim_auditor' if audit else ''))"/>
   </node>
   <node name="sim_profilometer" pkg="leaf_probe" type="sim_profilometer" required="true">
+    <param name="day" value="$(arg day)"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
     <param name="fixture" value="$(arg fixture)"/>

@@ -9,6 +9,7 @@
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/ros/sim_sensors.h"
 
 namespace leaf_probe {
 
@@ -46,6 +47,7 @@ SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   auto world = loadWorldConfig(sectionOf(sim_file, "world", {"kinect", "profilometer"}), sim_file);
   if (!world) throw std::runtime_error(world.error());
   world_ = *world;
+  *scene_config = sceneOnWorldDay(pnh, *scene_config, world_);  // the same day as the sensors'
   const std::string auditor_file = configFilePath(pnh, "auditor_config", "sim_auditor.yaml");
   auto config = loadMotionAuditorConfig(sectionOf(auditor_file, "sim_auditor", {}), auditor_file);
   if (!config) throw std::runtime_error(config.error());

@@ -37,7 +37,7 @@ bool SimInstrument::onMeasure(leaf_probe::Measure::Request& /*req*/, leaf_probe:
     res.message = leaf.error();
     return true;
   }
-  const double age_days = plantAgeDays(world_->scene, leaf->label_name, w);
+  const double age_days = leafAgeDays(world_->scene, leaf->label_name);
   auto reading = instrument_->measure(tip, axis, standoff_m_, age_days, ros::WallTime::now().toSec(),
                                       w.seed * 7919u + readings_++);
   if (!reading) {

@@ -197,10 +197,25 @@ Result<std::unique_ptr<SimWorld>> SimWorld::withBlocks(const std::vector<BlockCo
   return build(config, fixture);
 }
 
+SceneConfig sceneOnWorldDay(ros::NodeHandle& pnh, const SceneConfig& config, WorldConfig world) {
+  int day = world.day;
+  pnh.param("day", day, day);
+  if (day < 0) throw std::runtime_error(pnh.resolveName("day") + " must be 0 or more, got " + std::to_string(day));
+  world.day = day;
+  if (day > 0) ROS_INFO_STREAM(pnh.getNamespace() << ": world day " << day << " (plants aged, pots moved)");
+  return sceneOnDay(config, world);
+}
+
 std::unique_ptr<SimWorld> SimWorld::fromParams(ros::NodeHandle& pnh) {
   const std::string path = sceneFileParam(pnh);
   auto config = loadSceneFile(path);
   if (!config) throw std::runtime_error(config.error());
+  {
+    std::string file;
+    auto world = loadWorldConfig(sensorSection(pnh, "world", file), file);
+    if (!world) throw std::runtime_error(world.error());
+    *config = sceneOnWorldDay(pnh, *config, *world);
+  }
   std::optional<CalibrationFixture> fixture;
   const std::string fixture_file = stringParam(pnh, "fixture", "");
   if (!fixture_file.empty()) {

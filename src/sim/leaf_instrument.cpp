@@ -1,6 +1,10 @@
 #include "leaf_probe/sim/leaf_instrument.h"
 
+#include "leaf_probe/sim/plant_model.h"
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <random>
 
@@ -24,6 +28,19 @@ uint32_t stableHash(const std::string& text) {
 }
 
 }  // namespace
+
+double leafAgeDays(const Scene& scene, const std::string& label_name) {
+  int plant = -1, leaf = -1;
+  if (std::sscanf(label_name.c_str(), "plant%d/leaf%d", &plant, &leaf) != 2 || plant < 0 || leaf < 0) return 0.0;
+  int index = 0;
+  for (const PotConfig& pot : scene.config.pots) {
+    if (!pot.has_plant) continue;
+    if (index++ != plant) continue;
+    const double age = pot.plant.age_days.value_or(referenceAgeDays(pot.plant.species));
+    return std::max(0.0, age - GrowthModel::kPlastochronDays * (leaf + 1));
+  }
+  return 0.0;
+}
 
 LeafInstrument::LeafInstrument(const GroundTruth& truth, unsigned world_seed, LeafInstrumentConfig config)
     : truth_(truth), seed_(world_seed), config_(std::move(config)) {}

@@ -84,6 +84,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   auto world = loadSection<WorldConfig>(options.config_dir + "/sim.yaml", "world", &loadWorldConfig);
   if (!world) return Error{world.error()};
   if (options.world_overrides) options.world_overrides(*world);
+  if (options.day) world->day = *options.day;
   const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) return Error{scene_config.error()};

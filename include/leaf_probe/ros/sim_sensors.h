@@ -46,6 +46,10 @@ sensor_msgs::CameraInfo toRosCameraInfo(const PinholeIntrinsics& k, const std::s
 /// One profile as an unorganised x, y, z float32 cloud (height 1, width = points), not dense: invalid are +Inf.
 sensor_msgs::PointCloud2 toRosProfile(const ProfileLine& line, const std::string& frame, const ros::Time& stamp);
 
+/// The scene on the simulated world's day: ~day (default: `world.day`) applied to `world`, then sceneOnDay (plants
+/// aged, pots turned and moved). Every sim node builds its scene this way, so they all see the same day.
+SceneConfig sceneOnWorldDay(ros::NodeHandle& pnh, const SceneConfig& config, WorldConfig world);
+
 /// Loads the scene named by ~scene (a name under config/scenes or a path to a YAML file) and builds its ray caster.
 /// Optionally writes the ground truth (~ground_truth_prefix). ~fixture (a config/calibration_routine.yaml path):
 /// its calibration fixture (chessboard, plates, TCP post) is put into the world. Throws std::runtime_error with the

@@ -37,6 +37,10 @@ struct LeafUnderTip {
   double chlorophyll_ug_cm2 = 0;  ///< the leaf's true content at this age
 };
 
+/// Age in days of the leaf labelled `label_name` ("plantP/leafL") in the scene (on its day): its plant's age less the
+/// time its node took to appear (one node per plastochron, bottom up). 0 for a label that is no leaf.
+double leafAgeDays(const Scene& scene, const std::string& label_name);
+
 class LeafInstrument {
  public:
   LeafInstrument(const GroundTruth& truth, unsigned world_seed, LeafInstrumentConfig config = {});
