@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "leaf_probe/common/result.h"
+#include "leaf_probe/common/utc_time.h"
 
 namespace leaf_probe::study {
 
