@@ -89,9 +89,26 @@ CREATE TABLE measurement_scalars (
 );
 )sql";
 
+// Version 2: each job's scan of each plant (base_link points, little-endian float32 x, y, z) and, per observation,
+// which of those points formed the leaf (little-endian int32 indices; NULL: not recorded), so that the next job can
+// register its scan to this one and match leaves by their points. ALTER TABLE keeps every version-1 row.
+constexpr char kSchemaV2[] = R"sql(
+CREATE TABLE plant_scans (
+  id INTEGER PRIMARY KEY,
+  job INTEGER NOT NULL REFERENCES jobs(id),
+  plant_id INTEGER NOT NULL REFERENCES plants(id),
+  point_count INTEGER NOT NULL CHECK (point_count >= 0),
+  points BLOB NOT NULL CHECK (typeof(points) = 'blob' AND length(points) = 12 * point_count),
+  UNIQUE (job, plant_id)
+);
+CREATE INDEX plant_scans_by_plant ON plant_scans(plant_id);
+ALTER TABLE observations ADD COLUMN point_indices BLOB
+  CHECK (point_indices IS NULL OR (typeof(point_indices) = 'blob' AND length(point_indices) % 4 = 0));
+)sql";
+
 }  // namespace
 
-std::vector<MigrationStep> schemaMigrations() { return {{1, kSchemaV1}}; }
+std::vector<MigrationStep> schemaMigrations() { return {{1, kSchemaV1}, {2, kSchemaV2}}; }
 
 Result<int> userVersion(sqlite3* db) {
   detail::Statement q(db, "PRAGMA user_version");

@@ -60,9 +60,9 @@ class Statement {
   }
   Statement& bindBlob(int index, const std::vector<unsigned char>& bytes) {
     // A zero-length blob needs zeroblob: a null pointer would bind NULL.
-    return check(bytes.empty()
-                     ? sqlite3_bind_zeroblob(stmt_, index, 0)
-                     : sqlite3_bind_blob(stmt_, index, bytes.data(), static_cast<int>(bytes.size()), SQLITE_TRANSIENT));
+    // blob64: a scan of many points must not wrap an int; SQLite refuses one past its length limit ("too big").
+    return check(bytes.empty() ? sqlite3_bind_zeroblob(stmt_, index, 0)
+                               : sqlite3_bind_blob64(stmt_, index, bytes.data(), bytes.size(), SQLITE_TRANSIENT));
   }
 
   /// Next row: true for a row, false when done or on error (then error() is set).

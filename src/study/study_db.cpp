@@ -5,12 +5,14 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "leaf_probe/study/migrations.h"
@@ -368,6 +370,11 @@ Status StudyDb::addObservation(const ObservationRecord& o) {
   if (!finite(o.centroid_m) || !finite(o.normal) || !std::isfinite(o.area_m2) || o.area_m2 < 0.0) {
     return impl_->fail(what + ": centroid, normal and area must be finite (area >= 0)");
   }
+  std::optional<int32_t> max_index;
+  for (const int32_t index : o.point_indices) {
+    if (index < 0) return impl_->fail(what + ": point index " + std::to_string(index) + " is negative");
+    max_index = std::max(max_index.value_or(index), index);
+  }
   Transaction t(impl_->db);
   if (Status s = t.begin(Transaction::Kind::kWrite); !s) return impl_->fail(s.error());
   auto plant = impl_->leafPlant(o.leaf_id);
@@ -378,16 +385,86 @@ Status StudyDb::addObservation(const ObservationRecord& o) {
   }
   auto job = impl_->jobRowId(o.job_id);
   if (!job) return Error{job.error()};
+  if (!o.point_indices.empty()) {
+    // Checked against the scan when it is already stored; addPlantScan checks the other order.
+    auto count = impl_->scanPointCount(*job, *plant);
+    if (!count) return Error{count.error()};
+    if (*count && *max_index >= **count) {
+      return impl_->fail(what + ": point index " + std::to_string(*max_index) + " is past the job's scan of plant " +
+                         std::to_string(*plant) + " (" + std::to_string(**count) + " points)");
+    }
+  }
   Statement insert(impl_->db,
                    "INSERT INTO observations (job, leaf_id, plant_id, segment_id, centroid_x_m, centroid_y_m, "
-                   "centroid_z_m, normal_x, normal_y, normal_z, area_m2) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                   "centroid_z_m, normal_x, normal_y, normal_z, area_m2, point_indices) "
+                   "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   insert.bind(1, *job).bind(2, o.leaf_id).bind(3, *plant).bind(4, o.segment_id);
   for (int i = 0; i < 3; ++i) insert.bind(5 + i, o.centroid_m[i]).bind(8 + i, o.normal[i]);
   insert.bind(11, o.area_m2);
+  if (o.point_indices.empty()) {
+    insert.bind(12, std::optional<int64_t>());  // not recorded
+  } else {
+    insert.bindBlob(12, encodeInt32(o.point_indices));
+  }
   if (Status s = insert.run("adding the " + what); !s) return impl_->fail(s.error());
   if (Status s = impl_->markSeen(o.leaf_id, o.job_id); !s) return s;
   if (Status s = t.commit(); !s) return impl_->fail(s.error());
   return Status::Ok();
+}
+
+Status StudyDb::addPlantScan(const PlantScanRecord& scan) {
+  if (Status s = impl_->requireWritable(); !s) return s;
+  const std::string what = "scan of plant " + std::to_string(scan.plant_id) + " in job '" + scan.job_id + "'";
+  if (scan.points_m.empty()) return impl_->fail(what + ": no points");
+  for (size_t i = 0; i < scan.points_m.size(); ++i) {
+    if (!scan.points_m[i].allFinite()) return impl_->fail(what + ": point " + std::to_string(i) + " is not finite");
+  }
+  // Indices are int32 on disk, so a scan must be addressable by them.
+  if (scan.points_m.size() > static_cast<size_t>(std::numeric_limits<int32_t>::max())) {
+    return impl_->fail(what + ": " + std::to_string(scan.points_m.size()) + " points is more than int32 indices reach");
+  }
+  const auto point_count = static_cast<int64_t>(scan.points_m.size());
+  sqlite3* db = impl_->db;
+  Transaction t(db);
+  if (Status s = t.begin(Transaction::Kind::kWrite); !s) return impl_->fail(s.error());
+  auto job = impl_->jobRowId(scan.job_id);
+  if (!job) return Error{job.error()};
+  if (Status s = impl_->requirePlant(scan.plant_id); !s) return s;
+  auto existing = impl_->scanPointCount(*job, scan.plant_id);
+  if (!existing) return Error{existing.error()};
+  if (*existing) {
+    return impl_->fail(what + ": the job already stored a scan of this plant (" + std::to_string(**existing) +
+                       " points); one scan per plant per job");
+  }
+  {
+    // Observations stored before the scan must still point inside it.
+    Statement q(db,
+                "SELECT leaf_id, point_indices FROM observations WHERE job = ? AND plant_id = ? AND "
+                "point_indices IS NOT NULL");
+    q.bind(1, *job).bind(2, scan.plant_id);
+    while (q.next()) {
+      for (const int32_t index : decodeInt32(q.blob(1))) {
+        if (index >= point_count) {
+          return impl_->fail(what + ": " + std::to_string(point_count) + " points, but the observation of leaf " +
+                             std::to_string(q.int64(0)) + " already names point " + std::to_string(index));
+        }
+      }
+    }
+    if (q.failed()) return impl_->fail(q.status("reading the job's observations").error());
+  }
+  Statement insert(db, "INSERT INTO plant_scans (job, plant_id, point_count, points) VALUES (?, ?, ?, ?)");
+  insert.bind(1, *job).bind(2, scan.plant_id).bind(3, point_count).bindBlob(4, encodePoints(scan.points_m));
+  if (Status s = insert.run("adding the " + what); !s) return impl_->fail(s.error());
+  if (Status s = t.commit(); !s) return impl_->fail(s.error());
+  return Status::Ok();
+}
+
+Result<std::optional<int64_t>> StudyDb::Impl::scanPointCount(int64_t job_row, int64_t plant_id) const {
+  Statement q(db, "SELECT point_count FROM plant_scans WHERE job = ? AND plant_id = ?");
+  q.bind(1, job_row).bind(2, plant_id);
+  if (q.next()) return std::optional<int64_t>(q.int64(0));
+  if (q.failed()) return fail(q.status("looking up the plant's scan").error());
+  return std::optional<int64_t>();
 }
 
 Result<int64_t> StudyDb::recordAttempt(const AttemptRecord& a, const std::optional<MeasurementRecord>& m) {
@@ -581,6 +658,7 @@ std::vector<ObservationRecord> StudyDb::Impl::readObservations(Statement& q) {
     o.centroid_m = {q.real(4), q.real(5), q.real(6)};
     o.normal = {q.real(7), q.real(8), q.real(9)};
     o.area_m2 = q.real(10);
+    o.point_indices = decodeInt32(q.blob(11));  // NULL: empty, not recorded
     out.push_back(std::move(o));
   }
   return out;
@@ -631,6 +709,46 @@ Result<std::vector<ObservationRecord>> StudyDb::lastObservations(int64_t plant_i
   return out;
 }
 
+Result<std::optional<PlantHistory>> StudyDb::lastPlantScan(int64_t plant_id, const std::string& before_job_id) const {
+  sqlite3* db = impl_->db;
+  Transaction snapshot(db);  // the scan and its observations from the same commit
+  if (Status s = snapshot.begin(Transaction::Kind::kRead); !s) return impl_->fail(s.error());
+  if (Status s = impl_->requirePlant(plant_id); !s) return Error{s.error()};
+  std::optional<int64_t> before;
+  if (!before_job_id.empty()) {
+    auto job = impl_->jobRowId(before_job_id);
+    if (!job) return Error{job.error()};
+    before = *job;
+  }
+  // Earlier than `before` in the order every listing uses (start time, then row id), so never `before` itself.
+  Statement q(db,
+              "SELECT j.id, j.job_id, s.point_count, s.points FROM plant_scans s JOIN jobs j ON j.id = s.job "
+              "WHERE s.plant_id = ?1 AND (?2 IS NULL OR (julianday(j.started_utc), j.id) < (SELECT "
+              "julianday(b.started_utc), b.id FROM jobs b WHERE b.id = ?2)) "
+              "ORDER BY julianday(j.started_utc) DESC, j.id DESC LIMIT 1");
+  q.bind(1, plant_id).bind(2, before);
+  if (!q.next()) {
+    if (q.failed()) return impl_->fail(q.status("reading the last scan").error());
+    return std::optional<PlantHistory>();
+  }
+  PlantHistory history;
+  const int64_t job = q.int64(0);
+  history.scan.job_id = q.text(1);
+  history.scan.plant_id = plant_id;
+  history.scan.points_m = decodePoints(q.blob(3));
+  if (static_cast<int64_t>(history.scan.points_m.size()) != q.int64(2)) {
+    return impl_->fail("the scan of plant " + std::to_string(plant_id) + " in job '" + history.scan.job_id +
+                       "' holds " + std::to_string(history.scan.points_m.size()) + " points, not its point_count " +
+                       std::to_string(q.int64(2)));
+  }
+  Statement o(db,
+              (std::string(kObservationColumns) + " WHERE o.job = ? AND o.plant_id = ? ORDER BY o.leaf_id").c_str());
+  o.bind(1, job).bind(2, plant_id);
+  history.observations = Impl::readObservations(o);
+  if (o.failed()) return impl_->fail(o.status("reading the scan's observations").error());
+  return std::optional<PlantHistory>(std::move(history));
+}
+
 // --- helpers ---------------------------------------------------------------------------------------------------
 
 std::vector<unsigned char> encodeFloat64(const std::vector<double>& values) {
@@ -655,6 +773,56 @@ std::vector<double> decodeFloat64(const std::vector<unsigned char>& bytes) {
   return out;
 }
 
+namespace {
+
+/// Little-endian bytes of 32-bit values (the points' float32 and the indices' int32).
+void putLe32(uint32_t bits, unsigned char* out) {
+  for (int b = 0; b < 4; ++b) out[b] = static_cast<unsigned char>(bits >> (8 * b));
+}
+uint32_t getLe32(const unsigned char* in) {
+  uint32_t bits = 0;
+  for (int b = 0; b < 4; ++b) bits |= static_cast<uint32_t>(in[b]) << (8 * b);
+  return bits;
+}
+
+}  // namespace
+
+std::vector<unsigned char> encodePoints(const std::vector<Eigen::Vector3f>& points) {
+  constexpr int kBytes = 12;
+  std::vector<unsigned char> out(points.size() * kBytes);
+  for (size_t i = 0; i < points.size(); ++i) {
+    for (int axis = 0; axis < 3; ++axis) {
+      uint32_t bits = 0;
+      std::memcpy(&bits, &points[i][axis], sizeof(bits));
+      putLe32(bits, &out[i * kBytes + 4 * axis]);
+    }
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3f> decodePoints(const std::vector<unsigned char>& bytes) {
+  constexpr int kBytes = 12;
+  std::vector<Eigen::Vector3f> out(bytes.size() / kBytes);
+  for (size_t i = 0; i < out.size(); ++i) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const uint32_t bits = getLe32(&bytes[i * kBytes + 4 * axis]);
+      std::memcpy(&out[i][axis], &bits, sizeof(bits));
+    }
+  }
+  return out;
+}
+
+std::vector<unsigned char> encodeInt32(const std::vector<int32_t>& values) {
+  std::vector<unsigned char> out(values.size() * 4);
+  for (size_t i = 0; i < values.size(); ++i) putLe32(static_cast<uint32_t>(values[i]), &out[i * 4]);
+  return out;
+}
+
+std::vector<int32_t> decodeInt32(const std::vector<unsigned char>& bytes) {
+  std::vector<int32_t> out(bytes.size() / 4);
+  for (size_t i = 0; i < out.size(); ++i) out[i] = static_cast<int32_t>(getLe32(&bytes[i * 4]));
+  return out;
+}
 
 const char* toString(LeafStatus status) { return status == LeafStatus::kMissing ? "missing" : "active"; }
 

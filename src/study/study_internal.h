@@ -16,7 +16,7 @@ namespace leaf_probe::study {
 /// The columns readObservations() expects, in its order.
 constexpr char kObservationColumns[] =
     "SELECT j.job_id, o.leaf_id, o.plant_id, o.segment_id, o.centroid_x_m, o.centroid_y_m, o.centroid_z_m, "
-    "o.normal_x, o.normal_y, o.normal_z, o.area_m2 FROM observations o JOIN jobs j ON j.id = o.job";
+    "o.normal_x, o.normal_y, o.normal_z, o.area_m2, o.point_indices FROM observations o JOIN jobs j ON j.id = o.job";
 
 struct StudyDb::Impl {
   sqlite3* db = nullptr;
@@ -39,6 +39,8 @@ struct StudyDb::Impl {
   Result<int64_t> jobRowId(const std::string& job_id) const;
   /// The plant of a leaf; an unknown leaf is an error.
   Result<int64_t> leafPlant(int64_t leaf_id) const;
+  /// The point count of the job's scan of the plant; nullopt when the job has none.
+  Result<std::optional<int64_t>> scanPointCount(int64_t job_row, int64_t plant_id) const;
   /// Inside the caller's transaction.
   Status markSeen(int64_t leaf_id, const std::string& job_id);
   /// Attempts (with measurement and scalars) matching `where`, which binds ?1 (and ?2 when key_b is given).
@@ -49,5 +51,11 @@ struct StudyDb::Impl {
 /// Values as little-endian IEEE-754 float64, 8 bytes each (the measurements' x_values/y_values BLOBs).
 std::vector<unsigned char> encodeFloat64(const std::vector<double>& values);
 std::vector<double> decodeFloat64(const std::vector<unsigned char>& bytes);
+/// Points as little-endian IEEE-754 float32 x, y, z, 12 bytes each (plant_scans.points).
+std::vector<unsigned char> encodePoints(const std::vector<Eigen::Vector3f>& points);
+std::vector<Eigen::Vector3f> decodePoints(const std::vector<unsigned char>& bytes);
+/// Little-endian int32, 4 bytes each (observations.point_indices).
+std::vector<unsigned char> encodeInt32(const std::vector<int32_t>& values);
+std::vector<int32_t> decodeInt32(const std::vector<unsigned char>& bytes);
 
 }  // namespace leaf_probe::study

@@ -11,7 +11,10 @@
 //   leaves        id (the stable leaf id), plant_id, first_seen_job, last_seen_job (-> jobs.id),
 //                 status ('active' | 'missing'); a leaf is never deleted
 //   observations  one per (job, leaf): id, job, leaf_id, plant_id, segment_id (that job's segment number),
-//                 centroid_x_m.., normal_x.. (unit), area_m2
+//                 centroid_x_m.., normal_x.. (unit), area_m2, point_indices (v2; BLOB of little-endian int32:
+//                 the points of that job's plant_scans row of the plant that formed the leaf; NULL: not recorded)
+//   plant_scans   (v2) at most one per (job, plant): id, job, plant_id, point_count, points (BLOB: point_count
+//                 x, y, z little-endian IEEE-754 float32, base_link metres), for registering the next job's scan
 //   attempts      one per probing attempt: id, job, plant_id, leaf_id (NULL: no stable leaf), segment_id,
 //                 candidate_id, target_x_m.., normal_x.., outcome, reason, time_utc, position_error_m and
 //                 angle_error_deg (NULL unless scored in simulation)
@@ -36,7 +39,7 @@
 namespace leaf_probe::study {
 
 /// The schema this code writes; older files are migrated when opened for writing, newer ones are refused.
-constexpr int kSchemaVersion = 1;
+constexpr int kSchemaVersion = 2;
 /// PRAGMA application_id of a study file ("LPst"): tells a study from any other SQLite file.
 constexpr int32_t kApplicationId = 0x4C507374;
 
@@ -75,6 +78,23 @@ struct ObservationRecord {
   Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
   double area_m2 = 0.0;
+  // The points of this job's scan of the plant (PlantScanRecord::points_m) that formed the leaf: each in
+  // [0, point_count) of that scan. Empty: not recorded (stored as NULL).
+  std::vector<int32_t> point_indices;
+};
+
+/// One job's scan of one plant: what the next job registers its own scan to (ICP) to re-identify the leaves.
+struct PlantScanRecord {
+  std::string job_id;
+  int64_t plant_id = 0;
+  std::vector<Eigen::Vector3f> points_m;  // base_link; stored as float32, so read back bit for bit
+};
+
+/// A plant as the latest earlier job left it: its scan and that job's observations of the plant, with the indices
+/// of the scan points that formed each leaf.
+struct PlantHistory {
+  PlantScanRecord scan;
+  std::vector<ObservationRecord> observations;  // by leaf id
 };
 
 struct AttemptRecord {
@@ -154,8 +174,13 @@ class StudyDb {
   Status beginJob(const JobRecord& job);
   Status endJob(const std::string& job_id, const std::string& ended_utc, const std::string& status,
                 const std::string& summary_json);
-  /// Adds the observation (one per leaf per job) and marks the leaf seen in that job.
+  /// Adds the observation (one per leaf per job) and marks the leaf seen in that job. Point indices must be >= 0
+  /// and, when the job already has a scan of the plant, below its point count: store the scan first, then the
+  /// observations (a scan added later is refused if it is smaller than the indices already stored).
   Status addObservation(const ObservationRecord& observation);
+  /// Stores the job's scan of a plant (one per plant per job; a second is refused, naming the job and plant). The
+  /// points must be finite and there must be at least one.
+  Status addPlantScan(const PlantScanRecord& scan);
   /// The attempt and its measurement in ONE transaction: both are stored or neither. Returns the attempt's id.
   Result<int64_t> recordAttempt(const AttemptRecord& attempt,
                                 const std::optional<MeasurementRecord>& measurement = std::nullopt);
@@ -169,6 +194,10 @@ class StudyDb {
   Result<std::vector<SeriesEntry>> series(int64_t leaf_id) const;
   /// The observations of `plant_id` in the latest job (by start time) that observed it; empty if none did.
   Result<std::vector<ObservationRecord>> lastObservations(int64_t plant_id) const;
+  /// The scan of `plant_id` of the latest job (by julianday(started_utc), then id) that stored one, with that
+  /// job's observations of the plant. With `before_job_id` (e.g. the job now running) only the jobs before it in
+  /// that order count, never itself. nullopt when no such job scanned the plant; an unknown plant or job is an error.
+  Result<std::optional<PlantHistory>> lastPlantScan(int64_t plant_id, const std::string& before_job_id = "") const;
 
   /// Tidy CSVs in `dir` (created if missing): plants, leaves, jobs, observations, attempts, measurements,
   /// scalars (one row per measurement scalar) and spectra (one row per measurement point) .csv; docs/study.md.
