@@ -148,9 +148,15 @@ Status StudyDb::exportCsv(const std::string& dir) const {
            order},
       {"observations.csv",
        "SELECT j.job_id, j.started_utc AS job_started_utc, o.plant_id, p.label AS plant_label, o.leaf_id, "
-       "o.segment_id, o.centroid_x_m, o.centroid_y_m, o.centroid_z_m, o.normal_x, o.normal_y, o.normal_z, o.area_m2 "
+       "o.segment_id, o.centroid_x_m, o.centroid_y_m, o.centroid_z_m, o.normal_x, o.normal_y, o.normal_z, o.area_m2, "
+       // How many scan points formed the leaf (empty: not recorded); the indices and points stay in the study.
+       "length(o.point_indices) / 4 AS leaf_point_count "
        "FROM observations o JOIN jobs j ON j.id = o.job JOIN plants p ON p.id = o.plant_id ORDER BY " +
            order + ", o.plant_id, o.leaf_id"},
+      {"plant_scans.csv",
+       "SELECT j.job_id, j.started_utc AS job_started_utc, s.plant_id, p.label AS plant_label, s.point_count FROM "
+       "plant_scans s JOIN jobs j ON j.id = s.job JOIN plants p ON p.id = s.plant_id ORDER BY " +
+           order + ", s.plant_id"},
       {"attempts.csv",
        "SELECT a.id AS attempt_id, j.job_id, j.started_utc AS job_started_utc, a.time_utc, a.plant_id, p.label AS "
        "plant_label, a.leaf_id, a.segment_id, a.candidate_id, a.target_x_m, a.target_y_m, a.target_z_m, a.normal_x, "

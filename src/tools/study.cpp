@@ -127,9 +127,10 @@ int printSeries(const StudyDb& db, int64_t leaf_id) {
       const ObservationRecord& o = *e.observation;
       row.insert(row.end(),
                  {std::to_string(o.segment_id), number(o.area_m2 * kCm2PerM2, 2),
+                  o.point_indices.empty() ? "-" : std::to_string(o.point_indices.size()),
                   number(o.centroid_m.x(), 3) + "," + number(o.centroid_m.y(), 3) + "," + number(o.centroid_m.z(), 3)});
     } else {
-      row.insert(row.end(), {"-", "-", "not seen"});
+      row.insert(row.end(), {"-", "-", "-", "not seen"});
     }
     std::string attempts;
     for (const StoredAttempt& a : e.attempts) {
@@ -143,7 +144,7 @@ int printSeries(const StudyDb& db, int64_t leaf_id) {
     row.push_back(orDash(attempts));
     rows.push_back(row);
   }
-  printTable({"job_id", "job_started_utc", "segment", "area_cm2", "centroid_m", "attempts"}, rows);
+  printTable({"job_id", "job_started_utc", "segment", "area_cm2", "points", "centroid_m", "attempts"}, rows);
   return 0;
 }
 
@@ -210,7 +211,8 @@ int main(int argc, char** argv) {
   if (command == "series") return printSeries(*db, leaf);
   leaf_probe::Status exported = db->exportCsv(csv_dir);
   if (!exported) return fail(exported.error());
-  std::cout << "wrote plants, leaves, jobs, observations, attempts, measurements, scalars and spectra .csv to "
+  std::cout << "wrote plants, leaves, jobs, observations, plant_scans, attempts, measurements, scalars and spectra "
+               ".csv to "
             << csv_dir << "\n";
   return 0;
 }

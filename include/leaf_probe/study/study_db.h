@@ -199,8 +199,9 @@ class StudyDb {
   /// that order count, never itself. nullopt when no such job scanned the plant; an unknown plant or job is an error.
   Result<std::optional<PlantHistory>> lastPlantScan(int64_t plant_id, const std::string& before_job_id = "") const;
 
-  /// Tidy CSVs in `dir` (created if missing): plants, leaves, jobs, observations, attempts, measurements,
-  /// scalars (one row per measurement scalar) and spectra (one row per measurement point) .csv; docs/study.md.
+  /// Tidy CSVs in `dir` (created if missing): plants, leaves, jobs, observations (with leaf_point_count, not the
+  /// indices), plant_scans (one row per scan, its point count; not the points), attempts, measurements, scalars (one
+  /// row per measurement scalar) and spectra (one row per measurement point) .csv; docs/study.md.
   Status exportCsv(const std::string& dir) const;
 
  private:
