@@ -1,7 +1,8 @@
 // The study database (leaf_probe/study/study_db.h): round trips of every record, the schema version and its
 // migrations, refusals (newer schema, other chamber, not a study, a second writer in this or another process),
-// one transaction per attempt, durability under SIGKILL, series ordering, the CSV export parsed back, and the
-// `study` tool (build/bin/study) with its exit codes.
+// one transaction per attempt, durability under SIGKILL, series ordering, plant scans and the leaves' point indices
+// (schema version 2, and a version-1 file migrated to it), the CSV export parsed back, and the `study` tool
+// (build/bin/study) with its exit codes.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
@@ -12,8 +13,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -168,6 +171,37 @@ MeasurementRecord spectrum(double index, const std::string& time_utc) {
   m.raw_path = "raw/spectrum.txt";
   m.time_utc = time_utc;
   return m;
+}
+
+/// `n` points that need every float32 bit to read back: thirds, a subnormal, the extremes, a negative zero.
+std::vector<Eigen::Vector3f> scanPoints(int n, float offset) {
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < n; ++i) points.emplace_back(offset + i / 3.0f, -0.1f * i, 0.25f + 1e-7f * i);
+  if (n >= 3) {
+    points[0] = {std::numeric_limits<float>::denorm_min(), -0.0f, std::numeric_limits<float>::max()};
+    points[1] = {std::numeric_limits<float>::lowest(), std::numeric_limits<float>::min(), 1.0f / 3.0f};
+  }
+  return points;
+}
+
+/// Bit for bit (a -0.0f must stay -0.0f), which == on floats does not check.
+bool sameBits(const std::vector<Eigen::Vector3f>& a, const std::vector<Eigen::Vector3f>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (std::memcmp(a[i].data(), b[i].data(), 3 * sizeof(float)) != 0) return false;
+  }
+  return true;
+}
+
+ObservationRecord observation(const std::string& job_id, int64_t leaf, int segment, std::vector<int32_t> indices) {
+  ObservationRecord o;
+  o.job_id = job_id;
+  o.leaf_id = leaf;
+  o.segment_id = segment;
+  o.centroid_m = {0.5, 0.1, 0.2};
+  o.area_m2 = 0.001;
+  o.point_indices = std::move(indices);
+  return o;
 }
 
 class StudyDbTest : public ::testing::Test {
@@ -441,12 +475,103 @@ TEST_F(StudyDbTest, ShippedMigrationsEndAtTheSchemaVersionAndCreateEveryTable) {
   EXPECT_EQ(steps.back().to_version, kSchemaVersion);
   RawDb raw(dir_ / "fresh.db", true);
   ASSERT_EQ(*applyMigrations(raw.get(), steps), kSchemaVersion);
-  for (const char* table :
-       {"study", "plants", "jobs", "leaves", "observations", "attempts", "measurements", "measurement_scalars"}) {
+  for (const char* table : {"study", "plants", "jobs", "leaves", "observations", "attempts", "measurements",
+                            "measurement_scalars", "plant_scans"}) {
     EXPECT_EQ(
         raw.count(std::string("SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = '") + table + "'"), 1)
         << table;
   }
+  EXPECT_EQ(raw.count("SELECT count(*) FROM pragma_table_info('observations') WHERE name = 'point_indices'"), 1);
+}
+
+TEST_F(StudyDbTest, VersionOneStudyMigratesToTwoKeepingEveryRowAndThenTakesScans) {
+  {
+    // A study as a version-1 leaf_probe made it: only the first step, then rows written as that version did.
+    RawDb raw(path_, true);
+    ASSERT_EQ(*applyMigrations(raw.get(), {schemaMigrations().front()}), 1);
+    ASSERT_TRUE(raw.exec("PRAGMA journal_mode = WAL"));
+    ASSERT_TRUE(raw.exec("PRAGMA application_id = " + std::to_string(kApplicationId)));
+    ASSERT_TRUE(raw.exec(std::string("INSERT INTO study VALUES (1, '") + kChamber + "', '2024-04-30T12:00:00Z')"));
+    ASSERT_TRUE(raw.exec("INSERT INTO plants VALUES (1, 'pot-1', 'basil', 0.5, 0.1, 0.0)"));
+    ASSERT_TRUE(
+        raw.exec("INSERT INTO jobs VALUES (1, 'day-1', 'abc', '2024-05-01T08:00:00Z', "
+                 "'2024-05-01T09:00:00Z', 'done', '{\"probed\": 1}')"));
+    ASSERT_TRUE(raw.exec("INSERT INTO leaves VALUES (1, 1, 1, 1, 'active')"));
+    ASSERT_TRUE(raw.exec("INSERT INTO observations VALUES (1, 1, 1, 1, 4, 0.51, 0.12, 0.2, 0, 0, 1, 0.0012)"));
+    ASSERT_TRUE(
+        raw.exec("INSERT INTO attempts (id, job, plant_id, leaf_id, segment_id, candidate_id, outcome, "
+                 "reason, time_utc) VALUES (1, 1, 1, 1, 4, 0, 'probed', '', '2024-05-01T08:10:00Z')"));
+    ASSERT_TRUE(
+        raw.exec("INSERT INTO measurements (id, attempt_id, instrument, point_count, x_values, y_values, "
+                 "time_utc) VALUES (1, 1, 'raman_sim', 0, x'', x'', '2024-05-01T08:10:01Z')"));
+    ASSERT_TRUE(raw.exec("INSERT INTO measurement_scalars VALUES (1, 'chlorophyll_index', 0.7)"));
+    EXPECT_EQ(raw.scalar("PRAGMA user_version"), "1");
+  }
+  // Read-only it stays as it is (refused, naming both versions); the first writer migrates it.
+  auto reader = StudyDb::open(path_, kChamber, Mode::kRead);
+  ASSERT_FALSE(reader.ok());
+  EXPECT_NE(reader.error().find("schema version 1 is older than this leaf_probe's 2"), std::string::npos)
+      << reader.error();
+  {
+    auto db = StudyDb::open(path_, kChamber, Mode::kWrite);
+    ASSERT_TRUE(db.ok()) << db.error();
+    EXPECT_EQ(db->schemaVersion(), 2);
+    RawDb raw(path_);
+    EXPECT_EQ(raw.scalar("PRAGMA user_version"), "2");
+    EXPECT_EQ(raw.scalar("PRAGMA integrity_check"), "ok");
+    EXPECT_EQ(raw.scalar("PRAGMA foreign_key_check"), "");
+
+    // Every version-1 row is there, through the API.
+    ASSERT_EQ(db->plants()->size(), 1u);
+    EXPECT_EQ(db->plants()->front().species, "basil");
+    ASSERT_EQ(db->jobs()->size(), 1u);
+    EXPECT_EQ(db->jobs()->front().summary_json, R"({"probed": 1})");
+    ASSERT_EQ(db->leaves()->size(), 1u);
+    const auto series = *db->series(1);
+    ASSERT_EQ(series.size(), 1u);
+    ASSERT_TRUE(series[0].observation.has_value());
+    EXPECT_EQ(series[0].observation->segment_id, 4);
+    EXPECT_EQ(series[0].observation->area_m2, 0.0012);
+    EXPECT_TRUE(series[0].observation->point_indices.empty());  // NULL: not recorded in version 1
+    ASSERT_EQ(series[0].attempts.size(), 1u);
+    ASSERT_TRUE(series[0].attempts[0].measurement.has_value());
+    EXPECT_EQ(series[0].attempts[0].measurement->record.scalars.at(0).second, 0.7);
+    EXPECT_FALSE(db->lastPlantScan(1)->has_value());  // version 1 stored no scans
+
+    // And it takes version-2 writes.
+    ASSERT_TRUE(db->beginJob(job("day-2", "2024-05-02T08:00:00Z")).ok());
+    ASSERT_TRUE(db->addPlantScan({"day-2", 1, scanPoints(5, 0.5f)}).ok());
+    ASSERT_TRUE(db->addObservation(observation("day-2", 1, 2, {0, 3, 4})).ok());
+    const auto last = *db->lastPlantScan(1);
+    ASSERT_TRUE(last.has_value());
+    EXPECT_EQ(last->scan.job_id, "day-2");
+    EXPECT_TRUE(sameBits(last->scan.points_m, scanPoints(5, 0.5f)));
+    ASSERT_EQ(last->observations.size(), 1u);
+    EXPECT_EQ(last->observations[0].point_indices, (std::vector<int32_t>{0, 3, 4}));
+    EXPECT_FALSE(db->lastPlantScan(1, "day-2")->has_value());  // day-1, before it, has none
+  }
+  auto migrated = StudyDb::open(path_, kChamber, Mode::kRead);
+  ASSERT_TRUE(migrated.ok()) << migrated.error();
+  EXPECT_EQ(migrated->schemaVersion(), 2);
+  RawDb raw(path_);
+  EXPECT_EQ(raw.count("SELECT count(*) FROM attempts"), 1);
+  EXPECT_EQ(raw.count("SELECT count(*) FROM observations"), 2);
+  EXPECT_EQ(raw.count("SELECT count(*) FROM plant_scans"), 1);
+}
+
+TEST_F(StudyDbTest, SchemaVersionThreeIsRefusedNamingBothVersions) {
+  { makeStudy(); }
+  {
+    RawDb raw(path_);
+    ASSERT_TRUE(raw.exec("PRAGMA user_version = 3"));
+  }
+  for (Mode mode : {Mode::kRead, Mode::kWrite}) {
+    auto db = StudyDb::open(path_, kChamber, mode);
+    ASSERT_FALSE(db.ok());
+    EXPECT_NE(db.error().find("schema version 3 is newer than this leaf_probe's 2"), std::string::npos) << db.error();
+  }
+  RawDb raw(path_);
+  EXPECT_EQ(raw.scalar("PRAGMA user_version"), "3");
 }
 
 // --- writing rules ----------------------------------------------------------------------------------------------
@@ -681,6 +806,139 @@ TEST_F(StudyDbTest, SeriesIsOrderedByJobStartWithObservationsAttemptsAndScalars)
   EXPECT_EQ(db.jobs()->back().job_id, "day-4");
 }
 
+// --- plant scans ------------------------------------------------------------------------------------------------
+
+TEST_F(StudyDbTest, PlantScanRoundTripsBitForBitWithTheObservationsPointIndices) {
+  int64_t plant = 0, leaf = 0;
+  {
+    StudyDb db = makeStudy(&plant, &leaf);
+    const int64_t leaf2 = *db.newLeaf(plant, "day-1");
+    const int64_t unrecorded = *db.newLeaf(plant, "day-1");
+    ASSERT_TRUE(db.addPlantScan({"day-1", plant, scanPoints(40, 0.3f)}).ok());
+    ASSERT_TRUE(db.addObservation(observation("day-1", leaf2, 7, {39, 0, 12, 13})).ok());
+    ASSERT_TRUE(db.addObservation(observation("day-1", leaf, 6, {1, 2, 3})).ok());
+    ASSERT_TRUE(db.addObservation(observation("day-1", unrecorded, 8, {})).ok());
+    RawDb raw(path_);
+    // The file's own layout: 12 bytes a point, 4 an index, NULL for none; little-endian float32 (1/3 of point 1).
+    EXPECT_EQ(raw.scalar("SELECT point_count || ',' || length(points) FROM plant_scans"), "40,480");
+    EXPECT_EQ(raw.scalar("SELECT hex(substr(points, 21, 4)) FROM plant_scans"), "ABAAAA3E");
+    EXPECT_EQ(raw.scalar("SELECT hex(point_indices) FROM observations WHERE leaf_id = " + std::to_string(leaf)),
+              "010000000200000003000000");
+    EXPECT_EQ(raw.count("SELECT count(*) FROM observations WHERE point_indices IS NULL"), 1);
+  }
+  auto db = StudyDb::open(path_, kChamber, Mode::kRead);  // read back through a fresh connection
+  ASSERT_TRUE(db.ok()) << db.error();
+  const auto history = *db->lastPlantScan(plant);
+  ASSERT_TRUE(history.has_value());
+  EXPECT_EQ(history->scan.job_id, "day-1");
+  EXPECT_EQ(history->scan.plant_id, plant);
+  EXPECT_TRUE(sameBits(history->scan.points_m, scanPoints(40, 0.3f)));
+  ASSERT_EQ(history->observations.size(), 3u);  // by leaf id
+  EXPECT_EQ(history->observations[0].leaf_id, leaf);
+  EXPECT_EQ(history->observations[0].point_indices, (std::vector<int32_t>{1, 2, 3}));
+  EXPECT_EQ(history->observations[1].point_indices, (std::vector<int32_t>{39, 0, 12, 13}));  // in the order given
+  EXPECT_EQ(history->observations[1].segment_id, 7);
+  EXPECT_TRUE(history->observations[2].point_indices.empty());
+  // The other readers carry the indices too.
+  EXPECT_EQ(db->lastObservations(plant)->at(0).point_indices, (std::vector<int32_t>{1, 2, 3}));
+  EXPECT_EQ(db->series(leaf)->at(0).observation->point_indices, (std::vector<int32_t>{1, 2, 3}));
+}
+
+TEST_F(StudyDbTest, LastPlantScanIsTheLatestEarlierJobByStartTimeNeverTheCurrentOne) {
+  int64_t plant = 0, leaf = 0;
+  StudyDb db = makeStudy(&plant, &leaf);  // day-1 started 2024-05-01T08:00:00Z
+  PlantRecord other;
+  other.label = "pot-2";
+  const int64_t plant2 = *db.upsertPlant(other);
+  EXPECT_FALSE(db.lastPlantScan(plant)->has_value());  // nothing scanned yet
+  // Begun out of order; day-1b starts half a second after day-1 although its text sorts before it.
+  ASSERT_TRUE(db.beginJob(job("day-3", "2024-05-03T08:00:00Z")).ok());
+  ASSERT_TRUE(db.beginJob(job("day-1b", "2024-05-01T08:00:00.500Z")).ok());
+  ASSERT_TRUE(db.beginJob(job("day-2", "2024-05-02T08:00:00Z")).ok());  // scans only pot-2
+  ASSERT_TRUE(db.beginJob(job("day-4", "2024-05-04T08:00:00Z")).ok());
+  const std::vector<std::pair<std::string, int>> scans = {{"day-3", 3}, {"day-1", 1}, {"day-4", 4}, {"day-1b", 2}};
+  for (const auto& [job_id, n] : scans) {
+    ASSERT_TRUE(db.addPlantScan({job_id, plant, scanPoints(n, static_cast<float>(n))}).ok()) << job_id;
+    ASSERT_TRUE(db.addObservation(observation(job_id, leaf, n, {n - 1})).ok()) << job_id;
+  }
+  ASSERT_TRUE(db.addPlantScan({"day-2", plant2, scanPoints(9, 9.0f)}).ok());
+
+  auto last = [&](const std::string& before) {
+    auto r = db.lastPlantScan(plant, before);
+    EXPECT_TRUE(r.ok()) << r.error();
+    return r.ok() && r->has_value() ? (*r)->scan.job_id : std::string("none");
+  };
+  EXPECT_EQ(last(""), "day-4");
+  EXPECT_EQ(last("day-4"), "day-3");   // the current job itself is left out
+  EXPECT_EQ(last("day-3"), "day-1b");  // day-2 did not scan this plant
+  EXPECT_EQ(last("day-2"), "day-1b");
+  EXPECT_EQ(last("day-1b"), "day-1");  // by time, not by text
+  EXPECT_EQ(last("day-1"), "none");
+  const auto day3 = **db.lastPlantScan(plant, "day-4");
+  EXPECT_TRUE(sameBits(day3.scan.points_m, scanPoints(3, 3.0f)));
+  ASSERT_EQ(day3.observations.size(), 1u);
+  EXPECT_EQ(day3.observations[0].job_id, "day-3");
+  EXPECT_EQ(day3.observations[0].point_indices, (std::vector<int32_t>{2}));
+  EXPECT_EQ((*db.lastPlantScan(plant2))->scan.points_m.size(), 9u);
+  EXPECT_TRUE((*db.lastPlantScan(plant2))->observations.empty());
+
+  auto unknown_job = db.lastPlantScan(plant, "day-9");
+  ASSERT_FALSE(unknown_job.ok());
+  EXPECT_NE(unknown_job.error().find("unknown job 'day-9'"), std::string::npos) << unknown_job.error();
+  auto unknown_plant = db.lastPlantScan(plant2 + 10);
+  ASSERT_FALSE(unknown_plant.ok());
+  EXPECT_NE(unknown_plant.error().find("unknown plant"), std::string::npos) << unknown_plant.error();
+}
+
+TEST_F(StudyDbTest, InvalidScansAndPointIndicesAreRefusedAndStoreNothing) {
+  int64_t plant = 0, leaf = 0;
+  StudyDb db = makeStudy(&plant, &leaf);
+  RawDb raw(path_);
+  for (const float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                          -std::numeric_limits<float>::infinity()}) {
+    auto points = scanPoints(10, 0.0f);
+    points[6].y() = bad;
+    Status refused = db.addPlantScan({"day-1", plant, points});
+    ASSERT_FALSE(refused.ok()) << bad;
+    EXPECT_NE(refused.error().find("point 6 is not finite"), std::string::npos) << refused.error();
+  }
+  EXPECT_FALSE(db.addPlantScan({"day-1", plant, {}}).ok());
+  EXPECT_FALSE(db.addPlantScan({"day-9", plant, scanPoints(10, 0.0f)}).ok());
+  EXPECT_FALSE(db.addPlantScan({"day-1", plant + 5, scanPoints(10, 0.0f)}).ok());
+  EXPECT_EQ(raw.count("SELECT count(*) FROM plant_scans"), 0);
+
+  ASSERT_TRUE(db.addPlantScan({"day-1", plant, scanPoints(10, 0.0f)}).ok());
+  Status duplicate = db.addPlantScan({"day-1", plant, scanPoints(12, 1.0f)});
+  ASSERT_FALSE(duplicate.ok());
+  EXPECT_NE(duplicate.error().find("already stored a scan of this plant (10 points)"), std::string::npos)
+      << duplicate.error();
+  EXPECT_NE(duplicate.error().find("'day-1'"), std::string::npos) << duplicate.error();
+  EXPECT_TRUE(sameBits((*db.lastPlantScan(plant))->scan.points_m, scanPoints(10, 0.0f)));  // the first one kept
+
+  Status past = db.addObservation(observation("day-1", leaf, 1, {0, 9, 10}));
+  ASSERT_FALSE(past.ok());
+  EXPECT_NE(past.error().find("point index 10 is past the job's scan"), std::string::npos) << past.error();
+  EXPECT_NE(past.error().find("(10 points)"), std::string::npos) << past.error();
+  Status negative = db.addObservation(observation("day-1", leaf, 1, {3, -1}));
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.error().find("negative"), std::string::npos) << negative.error();
+  EXPECT_EQ(raw.count("SELECT count(*) FROM observations"), 0);
+  EXPECT_TRUE(db.addObservation(observation("day-1", leaf, 1, {0, 9})).ok());  // the last point is in range
+
+  // Observations first, then the scan: a scan too small for the stored indices is refused too.
+  ASSERT_TRUE(db.beginJob(job("day-2", "2024-05-02T08:00:00Z")).ok());
+  ASSERT_TRUE(db.addObservation(observation("day-2", leaf, 1, {4, 20})).ok());
+  Status small = db.addPlantScan({"day-2", plant, scanPoints(20, 0.0f)});
+  ASSERT_FALSE(small.ok());
+  EXPECT_NE(small.error().find("already names point 20"), std::string::npos) << small.error();
+  EXPECT_TRUE(db.addPlantScan({"day-2", plant, scanPoints(21, 0.0f)}).ok());
+  EXPECT_EQ(raw.count("SELECT count(*) FROM plant_scans"), 2);
+
+  // The file refuses a blob that does not match its count, whoever writes it.
+  EXPECT_FALSE(raw.exec("INSERT INTO plant_scans (job, plant_id, point_count, points) VALUES (1, 1, 2, x'00')"));
+  EXPECT_FALSE(raw.exec("UPDATE observations SET point_indices = x'010203'"));
+}
+
 TEST_F(StudyDbTest, CsvExportParsesBackToTheStoredValues) {
   int64_t plant = 0, leaf = 0;
   StudyDb db = makeStudy(&plant, &leaf);
@@ -690,7 +948,11 @@ TEST_F(StudyDbTest, CsvExportParsesBackToTheStoredValues) {
   o.segment_id = 6;
   o.centroid_m = {0.1, 0.2, 0.30000000000000004};  // needs all 17 digits to round-trip
   o.area_m2 = 0.00123;
+  ASSERT_TRUE(db.addPlantScan({"day-1", plant, scanPoints(8, 0.0f)}).ok());
+  o.point_indices = {5, 6, 7};
   ASSERT_TRUE(db.addObservation(o).ok());
+  const int64_t unrecorded = *db.newLeaf(plant, "day-1");
+  ASSERT_TRUE(db.addObservation(observation("day-1", unrecorded, 9, {})).ok());
   AttemptRecord a = attempt("day-1", plant, leaf, 0, "2024-05-01T08:10:00Z");
   a.outcome = "instrument_failed";
   a.reason = "said \"busy\", then\nnothing";  // a quote, a comma and a line break
@@ -703,13 +965,21 @@ TEST_F(StudyDbTest, CsvExportParsesBackToTheStoredValues) {
   ASSERT_TRUE(db.exportCsv(out.string()).ok());
 
   const auto observations = readTable(out / "observations.csv");
-  ASSERT_EQ(observations.size(), 1u);
+  ASSERT_EQ(observations.size(), 2u);
   EXPECT_EQ(observations[0].at("job_started_utc"), "2024-05-01T08:00:00Z");
   EXPECT_EQ(observations[0].at("plant_label"), "pot-1");
   EXPECT_EQ(std::stoll(observations[0].at("leaf_id")), leaf);
   EXPECT_EQ(observations[0].at("segment_id"), "6");
   EXPECT_EQ(std::stod(observations[0].at("centroid_z_m")), 0.30000000000000004);
   EXPECT_EQ(std::stod(observations[0].at("area_m2")), 0.00123);
+  EXPECT_EQ(observations[0].at("leaf_point_count"), "3");
+  EXPECT_EQ(observations[1].at("leaf_point_count"), "");  // not recorded
+  const auto scans = readTable(out / "plant_scans.csv");
+  ASSERT_EQ(scans.size(), 1u);
+  EXPECT_EQ(scans[0].at("job_id"), "day-1");
+  EXPECT_EQ(scans[0].at("job_started_utc"), "2024-05-01T08:00:00Z");
+  EXPECT_EQ(scans[0].at("plant_label"), "pot-1");
+  EXPECT_EQ(scans[0].at("point_count"), "8");
 
   const auto attempts = readTable(out / "attempts.csv");
   ASSERT_EQ(attempts.size(), 2u);
@@ -743,7 +1013,7 @@ TEST_F(StudyDbTest, CsvExportParsesBackToTheStoredValues) {
   ASSERT_EQ(measurements.size(), 1u);
   EXPECT_EQ(measurements[0].at("point_count"), "5");
   EXPECT_EQ(measurements[0].at("instrument"), "raman_sim");
-  ASSERT_EQ(readTable(out / "leaves.csv").size(), 1u);
+  ASSERT_EQ(readTable(out / "leaves.csv").size(), 2u);
   EXPECT_EQ(readTable(out / "leaves.csv")[0].at("status"), "active");
   EXPECT_EQ(readTable(out / "jobs.csv")[0].at("ended_utc"), "");
   EXPECT_EQ(readTable(out / "plants.csv")[0].at("species"), "Arabidopsis thaliana");
@@ -776,6 +1046,10 @@ TEST_F(StudyDbTest, ToolInitListsSeriesExportAndExitCodes) {
     const int64_t plant = *db->upsertPlant(p);
     ASSERT_TRUE(db->beginJob(job("job-x", "2024-05-01T08:00:00Z")).ok());
     const int64_t leaf = *db->newLeaf(plant, "job-x");
+    ASSERT_TRUE(db->addPlantScan({"job-x", plant, scanPoints(300, 0.0f)}).ok());
+    std::vector<int32_t> indices(123);
+    for (size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<int32_t>(2 * i);
+    ASSERT_TRUE(db->addObservation(observation("job-x", leaf, 5, indices)).ok());
     ASSERT_TRUE(db->recordAttempt(attempt("job-x", plant, leaf, 0, "2024-05-01T08:05:00Z"),
                                   spectrum(0.75, "2024-05-01T08:05:00Z"))
                     .ok());
@@ -790,9 +1064,12 @@ TEST_F(StudyDbTest, ToolInitListsSeriesExportAndExitCodes) {
   ToolRun series = runTool("series " + file + " --leaf 1", dir_);
   EXPECT_EQ(series.exit_code, 0) << series.err;
   EXPECT_NE(series.out.find("chlorophyll_index=0.75"), std::string::npos) << series.out;
+  EXPECT_NE(series.out.find("points"), std::string::npos) << series.out;  // how many scan points formed the leaf
+  EXPECT_NE(series.out.find("  123  "), std::string::npos) << series.out;
   ToolRun exported = runTool("export " + file + " --csv " + (dir_ / "out").string(), dir_);
   EXPECT_EQ(exported.exit_code, 0) << exported.err;
   EXPECT_EQ(readTable(dir_ / "out" / "scalars.csv").size(), 2u);
+  EXPECT_EQ(readTable(dir_ / "out" / "plant_scans.csv").at(0).at("point_count"), "300");
 
   // Failures: 1. Usage errors: 2.
   ToolRun unknown_leaf = runTool("series " + file + " --leaf 99", dir_);
