@@ -35,8 +35,10 @@ def fill(path):
         db.execute("INSERT INTO leaves (id, plant_id, first_seen_job, last_seen_job, status) "
                    "VALUES (1, 1, 1, 1, 'active')")
         db.execute("INSERT INTO observations (job, leaf_id, plant_id, segment_id, centroid_x_m, centroid_y_m, "
-                   "centroid_z_m, normal_x, normal_y, normal_z, area_m2) VALUES (1, 1, 1, 4, 0.1, 0.2, 0.3, 0, 0, 1, "
-                   "0.00125)")
+                   "centroid_z_m, normal_x, normal_y, normal_z, area_m2, point_indices) VALUES (1, 1, 1, 4, 0.1, 0.2, "
+                   "0.3, 0, 0, 1, 0.00125, ?)", (struct.pack("<2i", 0, 2),))
+        db.execute("INSERT INTO plant_scans (job, plant_id, point_count, points) VALUES (1, 1, 3, ?)",
+                   (struct.pack("<9f", *range(9)),))
         db.execute("INSERT INTO attempts (id, job, plant_id, leaf_id, segment_id, candidate_id, outcome, reason, "
                    "time_utc) VALUES (1, 1, 1, 1, 4, 0, 'instrument_failed', ?, '2024-05-01T08:10:00Z')", (REASON,))
         blob = lambda values: struct.pack(f"<{len(values)}d", *values)  # noqa: E731
@@ -75,7 +77,8 @@ class StudyExport(unittest.TestCase):
         self.tmp.cleanup()
 
     def test_every_file_loads_with_its_header(self):
-        for name in ["plants", "leaves", "jobs", "observations", "attempts", "measurements", "scalars", "spectra"]:
+        for name in ["plants", "leaves", "jobs", "observations", "plant_scans", "attempts", "measurements", "scalars",
+                     "spectra"]:
             rows, _ = read(self.dir / "csv" / f"{name}.csv")
             self.assertEqual(len(rows), {"jobs": 1, "scalars": 2, "spectra": 3}.get(name, 1), name)
 
@@ -88,6 +91,9 @@ class StudyExport(unittest.TestCase):
         observations, frame = read(self.dir / "csv" / "observations.csv")
         self.assertAlmostEqual(float(observations[0]["area_m2"]), 0.00125, places=15)
         self.assertEqual(observations[0]["job_started_utc"], "2024-05-01T08:00:00Z")
+        self.assertEqual(observations[0]["leaf_point_count"], "2")
+        scans, _ = read(self.dir / "csv" / "plant_scans.csv")
+        self.assertEqual(scans[0]["point_count"], "3")
         if frame is not None:  # numbers are numbers, and the times parse as UTC
             self.assertEqual(str(frame["area_m2"].dtype), "float64")
             self.assertEqual(str(pandas.to_datetime(frame["job_started_utc"]).dt.tz), "UTC")
