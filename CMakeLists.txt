@@ -77,7 +77,7 @@ set(LEAF_PROBE_DEPS_planning leaf_probe_common leaf_probe_geometry leaf_probe_ro
 set(LEAF_PROBE_DEPS_perception leaf_probe_common leaf_probe_geometry ${LEAF_PROBE_PCL_CORE} opencv_core ZLIB::ZLIB
                                octomap)
 set(LEAF_PROBE_DEPS_probing leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_robot
-                            leaf_probe_calibration pcl_io)
+                            leaf_probe_calibration leaf_probe_study pcl_io)
 set(LEAF_PROBE_DEPS_calibration leaf_probe_common leaf_probe_robot leaf_probe_planning opencv_core opencv_imgproc opencv_imgcodecs
                                 opencv_calib3d)
 set(LEAF_PROBE_DEPS_sim leaf_probe_common leaf_probe_perception leaf_probe_planning leaf_probe_probing

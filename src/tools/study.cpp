@@ -2,6 +2,7 @@
 //   study init FILE --chamber NAME
 //   study plants|leaves|jobs FILE [--chamber NAME]
 //   study series FILE --leaf ID [--chamber NAME]
+//   study table FILE [--scalar chlorophyll_index] [--chamber NAME]
 //   study export FILE --csv DIR [--chamber NAME]
 // Lists print aligned text tables on stdout. Every command but init opens the file read-only; --chamber, when
 // given, must be the study's. Exit status: 0 done, 1 the study cannot be read or written, 2 bad arguments.
@@ -148,10 +149,55 @@ int printSeries(const StudyDb& db, int64_t leaf_id) {
   return 0;
 }
 
+/// One row per leaf: its plant and status, how many jobs saw it and, per job (in start order), the scalar measured
+/// on it ("." seen, not measured; " " not seen).
+int printTable(const StudyDb& db, const std::string& scalar) {
+  auto jobs = db.jobs();
+  if (!jobs) return fail(jobs.error());
+  auto leaves = db.leaves();
+  if (!leaves) return fail(leaves.error());
+  Row header{"leaf", "plant", "status", "seen"};
+  for (size_t j = 0; j < jobs->size(); ++j) header.push_back("job " + std::to_string(j + 1));
+  std::vector<Row> rows;
+  size_t measured_every_job = 0;
+  for (const LeafRecord& leaf : *leaves) {
+    auto series = db.series(leaf.id);
+    if (!series) return fail(series.error());
+    std::map<std::string, const SeriesEntry*> by_job;
+    for (const SeriesEntry& e : *series) by_job[e.job_id] = &e;
+    Row row{std::to_string(leaf.id), std::to_string(leaf.plant_id), toString(leaf.status), ""};
+    size_t seen = 0, measured = 0;
+    for (const JobRecord& job : *jobs) {
+      auto it = by_job.find(job.job_id);
+      if (it == by_job.end() || !it->second->observation) {
+        row.push_back(" ");
+        continue;
+      }
+      ++seen;
+      std::string cell = ".";
+      for (const StoredAttempt& a : it->second->attempts) {
+        if (!a.measurement) continue;
+        for (const auto& [name, value] : a.measurement->record.scalars) {
+          if (name == scalar) cell = number(value, 3);
+        }
+      }
+      measured += cell != ".";
+      row.push_back(cell);
+    }
+    row[3] = std::to_string(seen) + "/" + std::to_string(jobs->size());
+    measured_every_job += measured == jobs->size() && !jobs->empty();
+    rows.push_back(row);
+  }
+  printTable(header, rows);
+  std::cout << leaves->size() << " leaves over " << jobs->size() << " job(s); " << measured_every_job
+            << " measured (" << scalar << ") in every job\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string command, file, chamber, csv_dir;
+  std::string command, file, chamber, csv_dir, scalar;
   int64_t leaf = 0;
   po::options_description options(
       "study: a study database (one SQLite file per chamber: plants, leaves, jobs, observations, attempts and "
@@ -159,12 +205,14 @@ int main(int argc, char** argv) {
       "  study init FILE --chamber NAME\n"
       "  study plants|leaves|jobs FILE\n"
       "  study series FILE --leaf ID\n"
+      "  study table FILE [--scalar NAME]   (per leaf: the jobs that saw it and the scalar measured in each)\n"
       "  study export FILE --csv DIR\n"
       "Options");
   options.add_options()("help,h", "show this help")("chamber", po::value(&chamber),
                                                     "chamber or scene name (init: required; else: must match)")(
       "leaf", po::value(&leaf), "stable leaf id (series)")("csv", po::value(&csv_dir),
-                                                           "folder for the CSV files (export)");
+                                                           "folder for the CSV files (export)")(
+      "scalar", po::value(&scalar)->default_value("chlorophyll_index"), "the measured scalar shown (table)");
   po::options_description hidden;
   hidden.add_options()("command", po::value(&command))("file", po::value(&file));
   po::options_description all;
@@ -186,7 +234,7 @@ int main(int argc, char** argv) {
   } catch (const po::error& e) {
     return usage(e.what());
   }
-  static const std::vector<std::string> kCommands = {"init", "plants", "leaves", "jobs", "series", "export"};
+  static const std::vector<std::string> kCommands = {"init", "plants", "leaves", "jobs", "series", "table", "export"};
   if (command.empty()) return usage("no command given");
   if (std::find(kCommands.begin(), kCommands.end(), command) == kCommands.end()) {
     return usage("unknown command '" + command + "'");
@@ -209,6 +257,7 @@ int main(int argc, char** argv) {
   if (command == "leaves") return listLeaves(*db);
   if (command == "jobs") return listJobs(*db);
   if (command == "series") return printSeries(*db, leaf);
+  if (command == "table") return printTable(*db, scalar);
   leaf_probe::Status exported = db->exportCsv(csv_dir);
   if (!exported) return fail(exported.error());
   std::cout << "wrote plants, leaves, jobs, observations, plant_scans, attempts, measurements, scalars and spectra "
