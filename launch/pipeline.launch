@@ -7,6 +7,7 @@
 <launch>
   <arg name="hardware" default="ros"/>
   <arg name="world" default="robot"/>
+  <arg name="chamber" default="$(arg world)" doc="the chamber a study (run_job goal's study) belongs to"/>
   <arg name="roadmap_nodes" default="0"/>
   <arg name="max_candidates_per_segment" default="0"/>
   <arg name="instrument_service" default="" doc="called at every probing pose after the dwell; empty = none"/>
@@ -48,6 +49,7 @@
   <node if="$(arg coordinator)" name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
     <param name="hardware" value="$(arg hardware)"/>
     <param name="world" value="$(arg world)"/>
+    <param name="chamber" value="$(arg chamber)"/>
     <param name="config_dir" value="$(arg config_dir)"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>

@@ -57,6 +57,7 @@
   <include file="$(find leaf_probe)/launch/pipeline.launch">
     <arg name="hardware" value="ros"/>
     <arg name="world" value="$(arg scene) (simulated, node suite)"/>
+    <arg name="chamber" value="$(arg scene)"/>
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <arg name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <arg name="report" value="$(arg report)"/>

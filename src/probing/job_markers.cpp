@@ -56,6 +56,8 @@ Rgba outcomeColour(ProbeOutcome outcome) {
       return hex(0x9467bd);
     case ProbeOutcome::kExecutionFailed:
       return hex(0x000000);
+    case ProbeOutcome::kInstrumentFailed:
+      return hex(0x8c564b);
   }
   return hex(0xb0b0b0);
 }

@@ -295,6 +295,7 @@ std::string shortReason(const ProbeAttempt& a) {
       break;
     }
     case ProbeOutcome::kExecutionFailed:
+    case ProbeOutcome::kInstrumentFailed:
       out = r;
       break;
   }

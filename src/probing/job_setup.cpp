@@ -4,11 +4,11 @@
 
 #include <chrono>
 #include <cstdio>
-#include <random>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iterator>
+#include <random>
 #include <sstream>
 
 #include "leaf_probe/calibration/calibration_files.h"
@@ -142,9 +142,11 @@ void JobLog::open(const std::string& path) {
 }
 
 void JobLog::write(const std::string& text) {
-  char stamp[32];
-  std::snprintf(stamp, sizeof(stamp), "[%7.1f s] ",
+  // The clock time (UTC) of the lab, and the time since the job started.
+  char elapsed[32];
+  std::snprintf(elapsed, sizeof(elapsed), " [%7.1f s] ",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
+  const std::string stamp = utcNow() + elapsed;
   if (out_.is_open()) {
     out_ << stamp << text << '\n' << std::flush;
   } else {
@@ -271,8 +273,9 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   std::filesystem::create_directories(options.out, ec);
   if (ec) return Error{options.out + ": cannot create results folder: " + ec.message()};
   if (options.resume && !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
-    return Error{"nothing to resume in " + options.out + " (no probe_attempts.csv): check the folder, or start a new job",
-                 ErrorCode::kInvalidInput};
+    return Error{
+        "nothing to resume in " + options.out + " (no probe_attempts.csv): check the folder, or start a new job",
+        ErrorCode::kInvalidInput};
   }
   setup.config_hash = jobId(identity);
   if (options.resume || !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
@@ -284,7 +287,7 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   // A study is opened (and refused: another chamber, a newer schema, another writer) before the arm moves.
   if (!options.study.empty()) {
     StudyRecorderConfig study;
-    study.chamber = options.world;
+    study.chamber = options.chamber.empty() ? options.world : options.chamber;
     study.job_id = setup.job_id;
     study.config_hash = setup.config_hash;
     study.started_utc = setup.started_utc;
@@ -294,13 +297,14 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
     auto recorder = StudyRecorder::open(options.study, study);
     if (!recorder) return Error{recorder.error(), recorder.code()};
     setup.study = std::move(*recorder);
-    say("study: " + options.study + " (job " + setup.job_id + (options.revisit ? ", revisiting last time's leaves" : "") +
-        ")");
+    say("study: " + options.study + " (job " + setup.job_id +
+        (options.revisit ? ", revisiting last time's leaves" : "") + ")");
   }
   auto log = ResultsLog::open(options.out, options.resume, {setup.job.probe, setup.job_id});
   if (!log) return Error{log.error()};
   setup.log = std::make_unique<ResultsLog>(std::move(*log));
-  if (setup.study) setup.log->setMirror([study = setup.study.get()](const ProbeAttempt& a) { return study->record(a); });
+  if (setup.study)
+    setup.log->setMirror([study = setup.study.get()](const ProbeAttempt& a) { return study->record(a); });
   setup.out = options.out;
   setup.job_log->open(options.out + "/job.log");
   return setup;

@@ -66,6 +66,7 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   }
   scene_ = pnh.param<std::string>("scene", scene_);
   world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : scene_);
+  chamber_ = pnh.param<std::string>("chamber", world_);
   world_truth_ = pnh.param<std::string>("world_truth", "");
   pnh.param("world_encoders", world_encoders_, true);
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
@@ -196,6 +197,7 @@ void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, Options& 
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.study = goal.study;
+  options.chamber = chamber_;
   options.revisit = goal.revisit;
   options.probe = goal.probe;
   options.order = goal.order;

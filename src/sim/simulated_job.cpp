@@ -106,6 +106,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.progress = options.progress;
   setup_options.report = options.report;
   setup_options.study = options.study;
+  setup_options.chamber = options.chamber;
   setup_options.revisit = options.revisit;
   auto setup = prepareJob(setup_options);
   if (!setup) return Error{setup.error()};

@@ -130,8 +130,10 @@ TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
   EXPECT_EQ(rows->size(), (*result_)->summary.attempts.size());
   for (const ProbeAttempt& row : *rows) {  // each row names the probe and the job (job_identity.yaml) it belongs to
     EXPECT_FALSE(row.probe.empty());
-    EXPECT_EQ(row.job_id.size(), 12u);
+    // The job's own id: its UTC start and a random suffix ("20261223T201512Z-3fa0"), unique per job.
+    EXPECT_EQ(row.job_id.size(), 21u) << row.job_id;
     EXPECT_EQ(row.job_id, rows->front().job_id);
+    EXPECT_TRUE(isIsoUtc(row.time_utc)) << row.time_utc;
   }
 }
 

@@ -46,6 +46,8 @@ struct JobSetupOptions {
   bool report = true;  ///< run scripts/report at the end (report.html, figures); a failure is only a warning
   /// A study (SQLite file, created when missing) the job is recorded in: stable leaf ids, every attempt and reading.
   std::string study;
+  /// The chamber the study belongs to (a study of another is refused); empty = `world`.
+  std::string chamber;
   /// With a study: visit only the leaves probed in each plant's last job, at the spot probed then (within
   /// revisit_tolerance_m).
   bool revisit = false;

@@ -14,6 +14,7 @@
 
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -113,6 +114,12 @@ struct PlantResult {
   PlantCoverage coverage;        ///< the passes and where their lines were placed
   double unobserved_m = 0.0;     ///< length of the passes no line covered (summed over passes)
   size_t unobserved_points = 0;  ///< obstacle points filling the space those stretches left unobserved
+  /// Stable leaf id (the study's) per leaf segment id of this job; empty without a study (ProbeJobHooks::identify).
+  std::map<uint32_t, int64_t> leaf_ids;
+  /// Revisit (a study): only these segments are visited, each at the spot given (base_link, today: the candidates
+  /// within visit_tolerance_m of it, nearest first) or anywhere when none. Unset: every segment.
+  std::optional<std::map<uint32_t, std::optional<Eigen::Vector3d>>> visit;
+  double visit_tolerance_m = 0.005;
   LeafSegmentation segmentation;
 };
 

@@ -76,9 +76,11 @@ class ProbeCoordinator {
   ros::NodeHandle nh_;
   std::string hardware_mode_ = "ros";
   std::string scene_ = "mockup_four_plants";  ///< in_process: the simulated scene
-  std::string world_;                         ///< ros: what the job runs against, recorded with the results
-  std::string world_truth_;                   ///< ros, simulation: the sim.yaml whose world goes into summary.json
-  bool world_encoders_ = true;                ///< false: its encoder errors are not in force (exact fake encoders)
+  std::string world_;
+  std::string chamber_;      ///< ~chamber: the chamber a study belongs to (default ~world)                         ///<
+                             ///< ros: what the job runs against, recorded with the results
+  std::string world_truth_;  ///< ros, simulation: the sim.yaml whose world goes into summary.json
+  bool world_encoders_ = true;  ///< false: its encoder errors are not in force (exact fake encoders)
   std::string config_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
