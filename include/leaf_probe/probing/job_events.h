@@ -1,0 +1,123 @@
+// What a probing job tells its callers: the summary it builds, where it is (stage events), progress text, detail
+// lines and warnings (a degraded job), through the caller's ProbeJobHooks. Every stage of the job (ProbeJob) holds a
+// JobEvents reference, so one place owns the hooks, the summary's warnings and the counters of the stage events.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "leaf_probe/common/types.h"
+#include "leaf_probe/perception/leaf_segmenter.h"
+#include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/perception/scan_coverage.h"
+#include "leaf_probe/probing/results_log.h"
+#include "leaf_probe/probing/visit_order.h"
+
+namespace leaf_probe {
+
+struct PlantResult {
+  PlantBox box;
+  size_t scan_lines = 0;
+  size_t scan_points = 0;
+  PlantCoverage coverage;        ///< the passes and where their lines were placed
+  double unobserved_m = 0.0;     ///< length of the passes no line covered (summed over passes)
+  size_t unobserved_points = 0;  ///< obstacle points filling the space those stretches left unobserved
+  LeafSegmentation segmentation;
+};
+
+struct ProbeJobSummary {
+  std::vector<PlantResult> plants;
+  size_t map_points = 0;
+  size_t fused_points = 0;
+  double mapping_s = 0.0;
+  double plant_separation_ms = 0.0;
+  double scanning_s = 0.0;
+  std::vector<double> leaf_segmentation_ms;  ///< per plant
+  double probing_s = 0.0;
+  size_t segments = 0;
+  size_t segments_probed = 0;
+  size_t validator_rejections = 0;                   ///< planned paths the exact validator refused (never executed)
+  VisitOrderKind order = VisitOrderKind::kShortest;  ///< the visit order used
+  size_t order_unplaced = 0;             ///< targets without a probing pose when the tour was planned (visited last)
+  double order_ms = 0.0;                 ///< probing poses of the targets + tour search
+  double robot_motion_s = 0.0;           ///< estimated duration of every executed path (all stages, return home)
+  std::vector<ProbeAttempt> attempts;    ///< this run's and, on resume, earlier runs'
+  std::string transport = "in_process";  ///< how the job reached its hardware: "in_process" or "ros"
+  /// What the job lost or could not do that makes its result less than it should be (lines lost after the retries,
+  /// unobserved space blocked, passes skipped, failed writes): empty when all went well. A non-empty list is a
+  /// degraded job (summary.json `warnings`, the terminal, exit status 4).
+  std::vector<std::string> warnings;
+};
+
+/// Where a job is, for progress displays (the coordinator's action feedback).
+struct JobStageEvent {
+  enum class Stage { kMapping, kSeparating, kScanning, kSegmenting, kProbing, kFinishing };
+  Stage stage = Stage::kMapping;
+  int plant = 0;  ///< 1-based; 0 = none
+  int plants = 0;
+  int target = 0;  ///< 1-based leaf segment within the plant being probed
+  int targets = 0;
+  size_t attempted = 0;
+  size_t probed = 0;          ///< segments probed so far
+  size_t segments_done = 0;   ///< leaf segments finished (probed or given up) by this run, any plant
+  size_t segments_total = 0;  ///< leaf segments to visit (all plants); 0 before the probing stage
+};
+
+/// The motion of one probe attempt, for displays (ProbeJobHooks::attempt_recorded); empty when nothing was planned.
+struct AttemptMotion {
+  std::optional<JointVector> q_approach;  ///< the approach pose of the chosen probing pose
+  std::vector<JointVector> path;          ///< the planned path to the approach pose, then the final approach
+};
+
+/// Hooks for callers: progress text, stage events, scoring of an attempt before it is written (ground truth in
+/// simulation), and every path just before it is executed (independent collision audits).
+struct ProbeJobHooks {
+  std::function<void(const std::string&)> progress;
+  std::function<void(const JobStageEvent&)> stage;
+  /// Per-candidate detail (every attempt with its full reason) for a log file; unset: goes to `progress`.
+  std::function<void(const std::string&)> detail;
+  std::function<void(ProbeAttempt&, const JointVector& q_probe)> score;
+  std::function<void(const std::vector<JointVector>& path, const std::string& what)> executing;
+  /// Observers for displays (rviz), all optional: the plant boxes once found, each plant once segmented, every
+  /// attempt once written to the results log (with its motion when one was planned; skipped rows have none).
+  std::function<void(const std::vector<PlantBox>&)> plants_found;
+  std::function<void(const PlantResult&)> plant_segmented;
+  std::function<void(const ProbeAttempt&, const AttemptMotion&)> attempt_recorded;
+};
+
+/// The hooks of one job, the warnings it has recorded and the counters its stage events carry. Not thread-safe.
+class JobEvents {
+ public:
+  explicit JobEvents(ProbeJobHooks hooks = {}) : hooks_(std::move(hooks)) {}
+
+  const ProbeJobHooks& hooks() const { return hooks_; }
+  /// A progress line (the terminal).
+  void say(const std::string& text) const;
+  /// Per-candidate detail (the job log); to the progress stream when the caller gave no detail hook.
+  void detail(const std::string& text) const;
+  /// Says the warning and records it for the summary (a degraded job).
+  void warn(const std::string& text);
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  /// A stage event with the counters so far.
+  void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0) const;
+
+  /// The probing stage starts with `segments` leaf segments to visit.
+  void startProbing(size_t segments);
+  /// One attempt was recorded by this run.
+  void attemptRecorded() { ++attempted_; }
+  /// One segment was finished (probed or given up); returns how many are finished.
+  size_t segmentFinished(bool probed);
+  size_t attempted() const { return attempted_; }
+
+ private:
+  ProbeJobHooks hooks_;
+  std::vector<std::string> warnings_;
+  size_t attempted_ = 0;        ///< attempts recorded by this run
+  size_t segments_probed_ = 0;  ///< segments probed by this run so far
+  size_t segments_done_ = 0;    ///< segments finished by this run so far
+  size_t segments_total_ = 0;   ///< segments the probing stage visits
+};
+
+}  // namespace leaf_probe

@@ -1,0 +1,107 @@
+// Stage 5 of a probing job (ProbeJob): every leaf segment in the visit order (the paper's, or a tour by motion time
+// that also chooses each target's probing pose), its candidates lowest plane-fit RMS first: probing-pose search,
+// plan, exact validation, execute, approach, measure, retreat. Pass 1 keeps to probing poses inside the roadmap's
+// ranges; pass 2 (segments pass 1 could not probe) allows any IK branch. Every candidate is one row of the results
+// log, written at once.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "leaf_probe/common/result.h"
+#include "leaf_probe/probing/arm_motion.h"
+#include "leaf_probe/probing/job_config.h"
+#include "leaf_probe/probing/job_events.h"
+#include "leaf_probe/probing/probe_pose_search.h"
+#include "leaf_probe/probing/probe_spec.h"
+#include "leaf_probe/probing/results_log.h"
+
+namespace leaf_probe {
+
+class ProbingStage {
+ public:
+  /// `preferred`: the roadmap's sampling ranges; probing poses inside them are preferred.
+  ProbingStage(const ProbeJobConfig& config, const ProbeSpec& probe, const JointLimits& preferred,
+               const Eigen::Vector3d& tip_in_flange_m, ArmMotion& motion, ResultsLog& log, JobEvents& events);
+
+  /// Probes every segment of summary.plants (summary.segments, segments_probed, order, order_unplaced, order_ms,
+  /// probing_s). Fails when the job cannot go on: an execution failure, a failed write, an unavailable planner.
+  Status run(ProbeJobSummary& summary);
+  /// Probes one target as run() probes a candidate: first with poses inside the roadmap ranges, then with any IK
+  /// branch. The attempt says what happened.
+  ProbeAttempt probeTarget(const ProbeTarget& target);
+
+  /// (plant index, segment index) in the order they are probed: the paper's, or a tour by motion time between
+  /// one probing configuration per segment (targets without one are visited last, and reported).
+  std::vector<std::pair<size_t, size_t>> visitOrder(ProbeJobSummary& summary);
+  /// Indices into `targets` ((plant index, segment index)) in the order of a tour from the current joints that
+  /// chooses each target's probing pose with the order (order_choices_per_target collision-checked poses, inside
+  /// the roadmap ranges with `preferred_only`); the choices go to orderHints(). Targets without a choice come last
+  /// (to `unplaced` and the log).
+  std::vector<size_t> choiceTour(const std::vector<std::pair<size_t, size_t>>& targets, const ProbeJobSummary& summary,
+                                 bool preferred_only, const std::string& what, std::vector<size_t>* unplaced);
+  /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
+  /// max_candidates_per_segment.
+  std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
+  /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
+  std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
+  /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
+  /// `hint`: the probing configuration the tour chose; the pose search ranks near it instead of near the arm.
+  ProbeAttempt attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
+                                const ProbeTarget& candidate, bool preferred_only, const JointVector* hint = nullptr);
+
+  /// The shortest order's choice per (plant index, segment index): candidate index and probing configuration.
+  using OrderHints = std::map<std::pair<size_t, size_t>, std::pair<size_t, JointVector>>;
+  const OrderHints& orderHints() const { return order_hints_; }
+  /// The motion of the latest attemptCandidate (attempt_recorded).
+  const AttemptMotion& lastMotion() const { return last_motion_; }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  /// One leaf segment on its way through the two passes.
+  struct SegmentWork {
+    size_t plant = 0, segment = 0;
+    std::vector<const ProbeTarget*> candidates;
+    int probed = 0;
+    bool second_pass = false;
+    bool reported = false;               ///< its line of the terminal stream was printed
+    std::vector<ProbeAttempt> deferred;  ///< pass-1 failures, recorded by pass 2 or as skipped
+  };
+  /// The segments in the visit order, the tour's choice first among each one's candidates.
+  std::vector<SegmentWork> planWork(ProbeJobSummary& summary);
+  /// Puts the candidate the tour chose for w first.
+  void hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const;
+  /// Pass 1 (`preferred_only`) records successes and defers failures; pass 2 records every attempt.
+  Status runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only);
+  /// What an earlier run (resume) probed of w's candidates.
+  int earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const;
+  /// Writes one attempt's row, tells the observers and the detail log.
+  Status record(const ProbeAttempt& attempt);
+  /// Pass-1 failures of a segment pass 2 never saw become skipped rows; counts the segment if probed.
+  Status finishSegment(SegmentWork& w, ProbeJobSummary& summary);
+  /// The segment's line of the terminal stream, once.
+  void segmentDone(SegmentWork& w, const ProbeJobSummary& summary, size_t segments, Clock::time_point started);
+  /// Pass 1 along the tour, then the segments that need other IK branches in a tour of their own.
+  Status runTour(std::vector<SegmentWork>& work, ProbeJobSummary& summary, Clock::time_point started);
+  /// Of the ranked poses the planner reaches, the one whose path costs least (ArmMotion::pathCost); the first
+  /// pose with its failed move when none is reached. Adds every query's times to `planning`.
+  const ProbePose* choosePose(const std::vector<ProbePose>& poses, PlannedMove& move, PlanningStageTimes& planning);
+  /// Moves, approaches, measures and retreats for a planned attempt; fills the outcome and reason.
+  void executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, const PlannedMove& move);
+
+  const ProbeJobConfig& config_;
+  ProbeSpec probe_;
+  Eigen::Vector3d tip_in_flange_m_;
+  ArmMotion& motion_;
+  ResultsLog& log_;
+  JobEvents& events_;
+  ProbePoseSearch pose_search_;
+  OrderHints order_hints_;
+  AttemptMotion last_motion_;
+  size_t attempt_number_ = 0;  ///< attempts recorded by the current run()
+};
+
+}  // namespace leaf_probe

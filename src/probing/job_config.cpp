@@ -1,0 +1,111 @@
+#include "leaf_probe/probing/job_config.h"
+
+#include <array>
+#include <cmath>
+
+#include "leaf_probe/common/yaml_config.h"
+
+namespace leaf_probe {
+
+namespace {
+
+Eigen::Vector3d readVector3(YamlReader& r, const std::string& key, const Eigen::Vector3d& fallback) {
+  std::array<double, 3> v{fallback.x(), fallback.y(), fallback.z()};
+  r.read(key, v);
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+}  // namespace
+
+Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::string& file) {
+  ProbeJobConfig c;
+  YamlReader top(root, file, "");
+  YamlReader r = top.child("job");
+  r.read("num_plants", c.num_plants, 1, 64);
+  r.read("probe", c.probe);
+  r.read("max_candidates_per_segment", c.max_candidates_per_segment, 1, 1000);
+  r.read("probes_per_segment", c.probes_per_segment, 1, 1000);
+  r.read("poses_per_candidate", c.poses_per_candidate, 1, 100);
+
+  YamlReader mapping = r.child("mapping");
+  readChamberMapperConfig(mapping, c.mapper);
+  YAML::Node views = mapping.raw("views");
+  if (!views || !views.IsSequence() || views.size() == 0) {
+    mapping.fail("views", "expected a list of {eye_m: [x, y, z], target_m: [x, y, z]}");
+  } else {
+    for (size_t i = 0; i < views.size(); ++i) {
+      YamlReader v(views[i], file, "job.mapping.views[" + std::to_string(i) + "]");
+      ImagingView view;
+      view.eye_m = readVector3(v, "eye_m", view.eye_m);
+      view.target_m = readVector3(v, "target_m", view.target_m);
+      if ((view.target_m - view.eye_m).norm() < 0.1) v.fail("target_m", "must be at least 0.1 m from eye_m");
+      if (auto status = v.finish(); !status) return Error{status.error()};
+      c.views.push_back(view);
+    }
+  }
+
+  YamlReader plants = r.child("plant_separation");
+  c.plants.crop_min_m = readVector3(plants, "crop_min_m", c.plants.crop_min_m);
+  c.plants.crop_max_m = readVector3(plants, "crop_max_m", c.plants.crop_max_m);
+  plants.read("kmeans_attempts", c.plants.kmeans_attempts, 1, 100);
+  plants.read("min_points_per_plant", c.plants.min_points_per_plant, 1, 1000000);
+  plants.read("seed", c.plants.seed);
+  plants.read("max_kmeans_points", c.plants.max_kmeans_points, 100, 10000000);
+  plants.read("box_quantile", c.plants.box_quantile, 0.5, 1.0);
+  plants.read("separation_gap_m", c.plants.separation_gap_m, 0.002, 0.5);
+  plants.read("top_view", c.plants.top_view);
+
+  YamlReader scan = r.child("scanning");
+  scan.read("canopy_range_m", c.scan_canopy_range_m, 0.155, 0.445);
+  scan.read("max_canopy_range_m", c.scan_max_canopy_range_m, 0.155, 0.445);
+  scan.read("raise_step_m", c.scan_raise_step_m, 0.005, 0.2);
+  if (c.scan_max_canopy_range_m < c.scan_canopy_range_m) {
+    scan.fail("max_canopy_range_m", "must be at least canopy_range_m (" + std::to_string(c.scan_canopy_range_m) + ")");
+  }
+  scan.read("speed_mps", c.scan_speed_mps, 0.001, 1.0);
+  scan.read("accel_mps2", c.scan_accel_mps2, 0.01, 10.0);
+  scan.read("margin_m", c.scan_margin_m, 0.0, 0.5);
+  scan.read("line_coverage_m", c.scan_line_coverage_m, 0.02, 0.24);
+  scan.read("max_missing_fraction", c.scan_max_missing_fraction, 0.0, 1.0);
+  scan.read("sweep_retries", c.scan_sweep_retries, 0, 10);
+  scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
+  scan.read("unobserved_lattice_m", c.coverage.lattice_m, 0.002, 0.05);
+  scan.read("unobserved_top_margin_m", c.coverage.top_margin_m, 0.0, 0.2);
+
+  YamlReader pose = r.child("pose_search");
+  pose.read("rotation_step_deg", c.pose_search.rotation_step_deg, 1.0, 180.0);
+  pose.read("tilt_azimuth_step_deg", c.pose_search.tilt_azimuth_step_deg, 1.0, 360.0);
+  pose.read("approach_distance_m", c.pose_search.approach_distance_m, 0.0, 0.5);
+  pose.read("approach_step_m", c.pose_search.approach_step_m, 0.0005, 0.05);
+  r.read("clearance_m", c.clearance_m, 0.0, 0.05);
+  pose.read("max_wrist_rotation_rad", c.pose_search.max_wrist_rotation_rad, 0.1, 2.0 * M_PI);
+  pose.read("motion_time_weight_m_per_s", c.pose_search.motion_time_weight_m_per_s, 0.0, 100.0);
+
+  std::string order = toString(c.order);
+  r.readEnum("order", order, {"paper", "shortest"});
+  if (auto kind = visitOrderFromString(order)) c.order = *kind;
+  r.read("order_time_limit_ms", c.order_time_limit_ms, 0.0, 60000.0);
+  r.read("order_tip_weight_s_per_m", c.order_tip_weight_s_per_m, 0.0, 100.0);
+  r.read("order_choices_per_target", c.order_choices_per_target, 1, 100);
+  r.read("order_choice_separation_rad", c.order_choice_separation_rad, 0.0, M_PI);
+  r.read("order_candidates_per_target", c.order_candidates_per_target, 1, 100);
+  r.read("long_move_m", c.long_move_m, 0.0, 100.0);
+  YamlReader motion = r.child("motion");
+  std::array<double, kNumJoints> speed, accel;
+  for (int j = 0; j < kNumJoints; ++j) {
+    speed[j] = c.motion.max_speed_rad_s[j];
+    accel[j] = c.motion.max_acceleration_rad_s2[j];
+  }
+  motion.read("max_joint_speed_rad_s", speed);
+  motion.read("max_joint_acceleration_rad_s2", accel);
+  motion.read("dense_step_rad", c.motion.dense_step_rad, 0.0, 1.0);
+  for (int j = 0; j < kNumJoints; ++j) {
+    c.motion.max_speed_rad_s[j] = speed[j];
+    c.motion.max_acceleration_rad_s2[j] = accel[j];
+  }
+  if (auto status = validateMotionLimits(c.motion); !status) motion.fail("max_joint_speed_rad_s", status.error());
+  if (auto status = top.finish(); !status) return Error{status.error()};
+  return c;
+}
+
+}  // namespace leaf_probe

@@ -1,0 +1,357 @@
+#include "leaf_probe/probing/plant_scanning.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "leaf_probe/perception/scan_coverage.h"
+#include "leaf_probe/planning/motion_time.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr int kScanRotations = 2;    // the line may run either way along y
+constexpr int kMaxStartsToPlan = 8;  // sweep starts (IK branches) tried with the planner before giving up
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+std::string fmt(double v, int precision = 3) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+PlantScanner::PlantScanner(const ProbeJobConfig& config, const Isometry& T_flange_profilometer, ArmMotion& motion,
+                           JobEvents& events)
+    : config_(config), T_flange_profilometer_(T_flange_profilometer), motion_(motion), events_(events) {}
+
+double PlantScanner::canopyTopUnder(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double fallback) const {
+  std::vector<double> z;
+  for (const Eigen::Vector3d& p : motion_.obstacles()) {
+    if (p.x() >= lo.x() && p.x() <= hi.x() && p.y() >= lo.y() && p.y() <= hi.y()) z.push_back(p.z());
+  }
+  if (z.empty()) return fallback;
+  // As the plant boxes: a few stray points (flying pixels the filter missed) do not lift the scanner.
+  const size_t k = static_cast<size_t>(std::clamp(config_.plants.box_quantile, 0.0, 1.0) * (z.size() - 1));
+  std::nth_element(z.begin(), z.begin() + k, z.end());
+  return z[k];
+}
+
+std::vector<SweepPass> PlantScanner::sweepPasses(const PlantBox& box, int sweep_axis, double raise_m) const {
+  // The scanner looks down; its line (x axis) runs across the sweep direction, one pass per line width.
+  const int line_axis = 1 - sweep_axis;
+  const double width = box.max_m[line_axis] - box.min_m[line_axis];
+  const int passes = std::max(1, static_cast<int>(std::ceil(width / config_.scan_line_coverage_m)));
+  std::vector<SweepPass> out;
+  for (int pass = 0; pass < passes; ++pass) {
+    SweepPass p;
+    p.T_base_scanner.linear().col(0) = Eigen::Vector3d::Unit(line_axis);
+    p.T_base_scanner.linear().col(2) = -Eigen::Vector3d::UnitZ();
+    p.T_base_scanner.linear().col(1) = p.T_base_scanner.linear().col(2).cross(p.T_base_scanner.linear().col(0));
+    Eigen::Vector3d origin;
+    origin[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
+    origin[line_axis] = box.min_m[line_axis] + width * (pass + 0.5) / passes;
+    // The height follows what lies under this pass's line (the map, every plant's points): the canopy top of the
+    // strip the line covers, not the mock-up's pot height or the box top of a plant whose other side is taller.
+    Eigen::Vector2d lo, hi;
+    lo[sweep_axis] = box.min_m[sweep_axis] - config_.scan_margin_m;
+    hi[sweep_axis] = box.max_m[sweep_axis] + config_.scan_margin_m;
+    lo[line_axis] = origin[line_axis] - 0.5 * config_.scan_line_coverage_m;
+    hi[line_axis] = origin[line_axis] + 0.5 * config_.scan_line_coverage_m;
+    p.canopy_top_m = canopyTopUnder(lo, hi, box.max_m.z());
+    origin.z() = p.canopy_top_m + config_.scan_canopy_range_m + raise_m;
+    p.T_base_scanner.translation() = origin;
+    p.motion.direction_base = Eigen::Vector3d::Unit(sweep_axis);
+    p.motion.length_m = (box.max_m[sweep_axis] - box.min_m[sweep_axis]) + 2.0 * config_.scan_margin_m;
+    p.motion.speed_mps = config_.scan_speed_mps;
+    p.motion.accel_mps2 = p.motion.decel_mps2 = config_.scan_accel_mps2;
+    out.push_back(p);
+  }
+  return out;
+}
+std::vector<JointVector> PlantScanner::sweepStarts(const SweepPass& pass) const {
+  // The line may run either way: the scanner turned half a turn about its own optical axis.
+  std::vector<JointVector> starts;
+  const Isometry T_scanner_flange = T_flange_profilometer_.inverse();
+  for (int r = 0; r < kScanRotations; ++r) {
+    const Isometry T = pass.T_base_scanner *
+                       Eigen::AngleAxisd(2.0 * M_PI * r / kScanRotations, Eigen::Vector3d::UnitZ()) * T_scanner_flange;
+    auto solutions = motion_.kinematics().inverse(T, motion_.arm().limits());
+    if (solutions) starts.insert(starts.end(), solutions->begin(), solutions->end());
+  }
+  const JointVector q_now = motion_.hardware().joints();
+  std::sort(starts.begin(), starts.end(), [&](const JointVector& a, const JointVector& b) {
+    return (a - q_now).cwiseAbs().sum() < (b - q_now).cwiseAbs().sum();
+  });
+  return starts;
+}
+Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
+  // Any IK branch of the start will do as long as the whole straight sweep from it is collision-free and the
+  // planner reaches it: try them nearest to the current joints first. A collision is the same for every 2 pi
+  // variant of a configuration (up to 64 per analytic solution), so it is tested once per geometric posture.
+  const std::vector<JointVector> starts = sweepStarts(pass);
+  const auto wrapped = [](const JointVector& q) {
+    JointVector w = q;
+    for (int j = 0; j < kNumJoints; ++j) w[j] = std::remainder(q[j], 2.0 * M_PI);
+    return w;
+  };
+  std::vector<JointVector> colliding;  // wrapped postures whose start or sweep collides
+  const auto known_colliding = [&](const JointVector& w) {
+    for (const JointVector& c : colliding) {
+      JointVector d = w - c;
+      for (int j = 0; j < kNumJoints; ++j) d[j] = std::remainder(d[j], 2.0 * M_PI);
+      if (d.cwiseAbs().maxCoeff() < 1e-6) return true;
+    }
+    return false;
+  };
+  std::string error = "no IK solution";
+  int planned = 0;
+  bool lifted = false;
+  for (const JointVector& candidate : starts) {
+    if (planned >= kMaxStartsToPlan) break;
+    const JointVector w = wrapped(candidate);
+    if (known_colliding(w)) continue;
+    if (!motion_.isValid(candidate)) {
+      error = "start pose collides: " + motion_.describeCollision(candidate);
+      colliding.push_back(w);
+      continue;
+    }
+    bool geometric = false;
+    if (auto checked = checkSweepLine(candidate, pass.motion.length_m, pass.motion.direction_base, &geometric);
+        !checked) {
+      error = checked.error();
+      if (geometric) colliding.push_back(w);
+      continue;
+    }
+    ++planned;
+    PlannedMove move = motion_.planMove(candidate);
+    if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
+    const bool start_stuck = move.plan.status == PlanStatus::kStartNotConnected ||
+                             move.plan.status == PlanStatus::kStartInCollision;  // the planner's coarser grid
+    if (!move.ok() && start_stuck && !lifted && motion_.liftTool()) {
+      lifted = true;  // once per pass: the arm ended the last sweep close to the canopy
+      move = motion_.planMove(candidate);
+      if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
+    }
+    if (!move.ok()) {
+      error = "no path to the sweep start: " + move.error;
+      continue;
+    }
+    if (auto status = motion_.execute(move.path, "move to a sweep start"); !status) return Error{status.error()};
+    return candidate;
+  }
+  const Eigen::Vector3d o = pass.T_base_scanner.translation();
+  return Error{"no collision-free sweep with the scanner at (" + fmt(o.x()) + ", " + fmt(o.y()) + ", " + fmt(o.z()) +
+               ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
+}
+Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, size_t index, double first_raise_m) {
+  const double max_raise = config_.scan_max_canopy_range_m - config_.scan_canopy_range_m + 1e-9;
+  std::string first_error;
+  for (double raise = first_raise_m; raise <= max_raise; raise += config_.scan_raise_step_m) {
+    SweepPass pass = sweepPasses(box, sweep_axis, raise)[index];
+    auto q_start = moveToSweepStart(pass);
+    if (!q_start) {
+      if (motion_.plannerUnavailable()) return Error{q_start.error()};
+      if (first_error.empty()) first_error = q_start.error();
+      continue;
+    }
+    if (raise > first_raise_m) {
+      events_.say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1) + " along " +
+                  (sweep_axis == 0 ? "x" : "y") + ": scanner raised by " + fmt(raise - first_raise_m, 2) + " m to " +
+                  fmt(pass.T_base_scanner.translation().z(), 3) + " (" + fmt(config_.scan_canopy_range_m + raise, 2) +
+                  " m above the canopy top) because " + first_error);
+    }
+    pass.motion.T_base_flange_start = motion_.kinematics().forward(*q_start);
+    pass.motion.q_start = *q_start;
+    return pass;
+  }
+  const SweepPass lowest = sweepPasses(box, sweep_axis, first_raise_m)[index];
+  return Error{"along " + std::string(sweep_axis == 0 ? "x" : "y") + " with the scanner " +
+               fmt(config_.scan_canopy_range_m + first_raise_m, 2) + ".." + fmt(config_.scan_max_canopy_range_m, 2) +
+               " m above the canopy top at z " + fmt(lowest.canopy_top_m, 3) + " (job.scanning.canopy_range_m.." +
+               "max_canopy_range_m; the profilometer sees 0.155..0.445 m): " + first_error};
+}
+
+Status PlantScanner::checkSweepLine(const JointVector& q_start, double length_m, const Eigen::Vector3d& direction,
+                                    bool* geometric) const {
+  return motion_.checkStraightLine(q_start, length_m, direction, geometric);
+}
+
+Result<SweepScan> PlantScanner::sweepAlong(const SweepPass& pass, const CropBox& crop) {
+  auto swept = motion_.hardware().sweep(pass.motion, crop);
+  if (!swept) return Error{"profilometer: " + swept.error()};
+  motion_.addMotionTime(trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2));
+  return swept;
+}
+
+Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan) {
+  const PlantBox& box = plant.box;
+  CropBox crop;
+  crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
+  crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
+  crop.min_m.z() = box.min_m.z() - 1.0;  // everything the scanner sees below the canopy top belongs to the plant
+  // Unobserved space is confined to the plant and the sweeps' margins, from the plant's lowest map point up.
+  plant.coverage.region.min_m = crop.min_m;
+  plant.coverage.region.min_m.z() = box.min_m.z();
+  plant.coverage.region.max_m = crop.max_m;
+  plant.coverage.region.max_m.z() = box.max_m.z();
+  // A line observes the band the passes are spaced for, and the crop's margin beside it.
+  const double half_width_m = 0.5 * config_.scan_line_coverage_m + config_.scan_margin_m;
+  // Sweep along base x (the paper's choice) or, if the arm reaches no pass along x, along base y; each pass is raised
+  // while its sweep is blocked, and a pass that cannot be swept at all is skipped with a warning (its strip stays
+  // unobserved) as long as another pass of the plant is swept.
+  std::string errors;
+  size_t done = 0, passes = 0;
+  for (int axis : {0, 1}) {
+    const std::vector<SweepPass> planned = sweepPasses(box, axis);
+    passes = planned.size();
+    std::vector<std::string> skipped;
+    for (size_t i = 0; i < passes; ++i) {
+      SweepStrip strip;
+      strip.start_m = planned[i].T_base_scanner.translation();
+      strip.direction = planned[i].motion.direction_base;
+      strip.across = planned[i].T_base_scanner.linear().col(0);
+      strip.length_m = planned[i].motion.length_m;
+      strip.half_width_m = half_width_m;
+      auto pass = reachPass(box, axis, i, 0.0);
+      if (!pass) {
+        if (motion_.plannerUnavailable()) return Error{pass.error()};  // no other pass or axis helps
+        skipped.push_back("pass " + std::to_string(i + 1) + "/" + std::to_string(passes) + " " + pass.error());
+        plant.coverage.strips.push_back(strip);
+        continue;
+      }
+      if (auto status = sweepWithRetries(box, axis, i, *pass, crop, strip, plant, scan); !status) return status;
+      ++done;
+      plant.coverage.strips.push_back(std::move(strip));
+    }
+    if (done > 0) {
+      for (const std::string& s : skipped) events_.warn("scan: plant " + std::to_string(box.id) + ": skipped " + s);
+      break;
+    }
+    for (const std::string& s : skipped) errors += (errors.empty() ? "" : "; ") + s;
+    events_.say("scan: plant " + std::to_string(box.id) + ": no pass along " + (axis == 0 ? "x" : "y") +
+                " can be swept" + (axis == 0 ? "; trying y" : ""));
+  }
+  if (done == 0) return Error{"no collision-free sweep: " + errors};
+  for (const SweepStrip& strip : plant.coverage.strips) {
+    plant.unobserved_m += strip.uncoveredLength(config_.coverage.min_gap_m);
+  }
+  if (scan.empty()) {
+    return Error{"no pass saw the plant (" + std::to_string(done) + " of " + std::to_string(passes) + " swept)"};
+  }
+  auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
+  if (!regular) return Error{"voxel grid: " + regular.error()};
+  scan = **regular;
+  plant.scan_points = scan.size();
+  return Status::Ok();
+}
+
+Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t index, const SweepPass& pass,
+                                      const CropBox& crop, SweepStrip& strip, PlantResult& plant,
+                                      pcl::PointCloud<pcl::PointXYZ>& scan) {
+  // A placed line stands for the sheet half-way to its neighbours (<= 0.5 mm apart at the sparsest accepted spacing).
+  constexpr double kLineSheetPadM = 0.001;
+  auto swept = sweepAlong(pass, crop);
+  if (!swept) return Error{swept.error()};
+  const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1);
+  strip.addCovered(swept->covered, kLineSheetPadM);
+  // A stretch no line covered leaves part of the plant unobserved; the sweep is taken again and every sweep's
+  // lines are kept (a burst lost in one sweep is rarely lost at the same place in the next).
+  auto short_of_lines = [&] {
+    return strip.uncoveredLength(config_.coverage.min_gap_m) > config_.scan_max_missing_fraction * strip.length_m;
+  };
+  std::vector<SweepScan> sweeps{std::move(*swept)};
+  auto lost = [&] {
+    return fmt(strip.uncoveredLength(config_.coverage.min_gap_m) * 1e3, 0) + " mm of " + fmt(strip.length_m * 1e3, 0) +
+           " mm unobserved (" + std::to_string(sweeps.back().missing_lines) + " lines missing in the last sweep)";
+  };
+  for (int retry = 1; retry <= config_.scan_sweep_retries && short_of_lines(); ++retry) {
+    events_.say(where + ": " + lost() + "; sweeping it again (" + std::to_string(retry) + " of " +
+                std::to_string(config_.scan_sweep_retries) + ")");
+    auto again_pass = reachPass(box, axis, index, 0.0);
+    if (!again_pass) {
+      if (motion_.plannerUnavailable()) return Error{again_pass.error()};
+      events_.say(where + ": warning: cannot return to the start of the pass: " + again_pass.error());
+      break;
+    }
+    auto again = sweepAlong(*again_pass, crop);
+    if (!again) return Error{again.error()};
+    strip.addCovered(again->covered, kLineSheetPadM);
+    sweeps.push_back(std::move(*again));
+    if (!short_of_lines()) events_.say(where + ": complete on sweep " + std::to_string(sweeps.size()));
+  }
+  if (short_of_lines()) {
+    events_.warn(where + ": still " + lost() + " after " + std::to_string(sweeps.size()) +
+                 " sweep(s); that space is kept as an obstacle");
+  }
+  for (const SweepScan& s : sweeps) {
+    for (const auto& w : s.warnings) events_.say(where + ": warning: " + w);
+    plant.scan_lines += s.lines;
+    for (const Eigen::Vector3f& p : s.points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  }
+  return Status::Ok();
+}
+
+Status PlantScanner::scanPlants(ProbeJobSummary& summary, const std::vector<PlantBox>& boxes,
+                                std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  const auto t = Clock::now();
+  scans.assign(boxes.size(), {});
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    PlantResult plant;
+    plant.box = boxes[i];
+    events_.report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()));
+    if (auto status = scanPlant(plant, scans[i]); !status) {
+      return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
+    }
+    events_.say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes.size()) + ": " +
+                std::to_string(plant.scan_lines) + " lines, " + std::to_string(plant.scan_points) + " points");
+    summary.plants.push_back(std::move(plant));
+  }
+  summary.scanning_s = secondsSince(t);
+  return Status::Ok();
+}
+
+void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
+                        const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+  // The scans replace the Kinect points they observed and explain; what the profilometer did not see stays (stems
+  // under the canopy, undersides, laser shadows, lost lines), and space no line observed is blocked.
+  std::vector<std::vector<Eigen::Vector3f>> scan_points(scans.size());
+  std::vector<PlantCoverage> coverage;
+  for (size_t i = 0; i < scans.size(); ++i) {
+    for (const auto& p : scans[i]) scan_points[i].emplace_back(p.x, p.y, p.z);
+  }
+  for (const PlantResult& plant : summary.plants) coverage.push_back(plant.coverage);
+  std::vector<Eigen::Vector3d> fused = fuseScansIntoMap(map_points, scan_points, coverage, config_.fusion_radius_m);
+  for (PlantResult& plant : summary.plants) {
+    const std::vector<Eigen::Vector3d> blocked = plant.coverage.unobservedPoints(map_points, config_.coverage);
+    plant.unobserved_points = blocked.size();
+    if (!blocked.empty()) {
+      events_.warn("scan: plant " + std::to_string(plant.box.id) + ": " + fmt(plant.unobserved_m * 1e3, 0) +
+                   " mm of its passes were not observed; " + std::to_string(blocked.size()) +
+                   " obstacle points keep the arm out of that space (leaves there are not probed)");
+    }
+    fused.insert(fused.end(), blocked.begin(), blocked.end());
+  }
+  motion_.setObstacles(fused);
+  summary.fused_points = fused.size();
+}
+
+Result<SweepScan> PlantScanner::sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop) {
+  SweepPass pass;
+  pass.T_base_scanner = T_base_scanner;
+  pass.motion = motion;
+  auto q_start = moveToSweepStart(pass);
+  if (!q_start) return Error{q_start.error()};
+  pass.motion.T_base_flange_start = motion_.kinematics().forward(*q_start);
+  pass.motion.q_start = *q_start;
+  return sweepAlong(pass, crop);
+}
+
+}  // namespace leaf_probe

@@ -1,0 +1,508 @@
+#include "leaf_probe/probing/probing_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "leaf_probe/planning/motion_time.h"
+#include "leaf_probe/planning/path_validator.h"
+#include "leaf_probe/probing/job_report.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr int kElbowFrame = 2;  // DH frame 2 sits at the elbow joint
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+std::string fmt(double v, int precision = 3) {
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(precision);
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+ProbingStage::ProbingStage(const ProbeJobConfig& config, const ProbeSpec& probe, const JointLimits& preferred,
+                           const Eigen::Vector3d& tip_in_flange_m, ArmMotion& motion, ResultsLog& log,
+                           JobEvents& events)
+    : config_(config),
+      probe_(probe),
+      tip_in_flange_m_(tip_in_flange_m),
+      motion_(motion),
+      log_(log),
+      events_(events),
+      pose_search_(motion.kinematics(), motion.arm().limits(), [&] {
+        ProbePoseSearchConfig c = config.pose_search;
+        c.tip_in_flange_m = tip_in_flange_m;
+        c.preferred = preferred;
+        c.motion = config.motion;
+        return c;
+      }()) {}
+
+ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
+                                            const ProbeTarget& candidate, bool preferred_only,
+                                            const JointVector* hint) {
+  last_motion_ = {};
+  ProbeAttempt attempt;
+  attempt.plant_id = plant.box.id;
+  attempt.segment_id = static_cast<int>(segment.id);
+  attempt.candidate_id = static_cast<int>(index);
+  attempt.target_m = candidate.position;
+  attempt.normal = candidate.normal;
+  auto poses = pose_search_.findRanked(
+      candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
+      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, nullptr,
+      preferred_only);
+  if (!poses) {
+    attempt.outcome = ProbeOutcome::kUnreachable;
+    attempt.reason = poses.error();
+    return attempt;
+  }
+  PlannedMove move;
+  PlanningStageTimes planning;
+  const ProbePose* pose = choosePose(*poses, move, planning);
+  if (motion_.plannerUnavailable()) {
+    attempt.outcome = ProbeOutcome::kExecutionFailed;  // stops the job; the row is not logged (nothing was tried)
+    attempt.reason = move.error;
+    return attempt;
+  }
+  attempt.joint_goal = pose->q_probe;
+  attempt.planning = planning;  // every query of this attempt
+  if (!move.ok()) {
+    attempt.outcome = ProbeOutcome::kNoPath;
+    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
+    return attempt;
+  }
+  executeAttempt(attempt, *pose, move);
+  return attempt;
+}
+
+const ProbePose* ProbingStage::choosePose(const std::vector<ProbePose>& poses, PlannedMove& move,
+                                          PlanningStageTimes& planning) {
+  // Of the ranked poses the planner reaches (each costs one query, ~ms), the one whose path is quickest and
+  // shortest for the tool (estimated time + order_tip_weight_s_per_m x tool travel): a pose whose path swings
+  // through home or another branch loses to one a little further down the ranking. A direct path ends the search.
+  const ProbePose* pose = nullptr;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (const ProbePose& p : poses) {
+    PlannedMove m = motion_.planMove(p.q_approach);
+    if (motion_.plannerUnavailable()) {
+      move = std::move(m);
+      return nullptr;
+    }
+    planning.connect_ms += m.plan.connect_ms;
+    planning.search_ms += m.plan.search_ms;
+    planning.smoothing_ms += m.plan.smoothing_ms;
+    planning.total_ms += m.plan.total_ms;
+    if (!m.ok()) {
+      if (!pose) {
+        pose = &p;
+        move = std::move(m);
+      }
+      continue;
+    }
+    const double cost = motion_.pathCost(m.path);
+    const bool direct = m.plan.direct;
+    if (cost < best_cost) {
+      best_cost = cost;
+      pose = &p;
+      move = std::move(m);
+    }
+    if (direct) break;
+  }
+  return pose;
+}
+
+void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, const PlannedMove& move) {
+  const PlanResult& plan = move.plan;
+  std::vector<JointVector> path = move.path;
+  path.insert(path.end(), pose.approach_path.begin() + 1, pose.approach_path.end());
+  last_motion_ = {pose.q_approach, path};
+  attempt.tool_travel_m = motion_.toolTravel(path);
+  attempt.elbow_travel_m = pointTravel(motion_.arm(), path, kElbowFrame, Eigen::Vector3d::Zero());
+  attempt.motion_s = pathTime(move.path, config_.motion) + pathTime(pose.approach_path, config_.motion);
+  if (attempt.tool_travel_m > config_.long_move_m) attempt.long_move = longMoveReason(move.path, plan);
+  const std::string target = "plant " + std::to_string(attempt.plant_id) + " segment " +
+                             std::to_string(attempt.segment_id) + " candidate " + std::to_string(attempt.candidate_id);
+  Status status = motion_.execute(move.path, "move to the approach pose of " + target);
+  if (status) status = motion_.execute(pose.approach_path, "final approach to " + target, PathKind::kDense);
+  if (status) status = motion_.hardware().measure(probe_);
+  const std::vector<JointVector> retreat(pose.approach_path.rbegin(), pose.approach_path.rend());
+  if (status) status = motion_.execute(retreat, "retreat from " + target, PathKind::kDense);
+  if (!status) {
+    attempt.outcome = ProbeOutcome::kExecutionFailed;
+    attempt.reason = status.error();
+    return;
+  }
+  attempt.outcome = ProbeOutcome::kProbed;
+  attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
+                   (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "") +
+                   (plan.message == "over the top" ? " (over the top)" : "") + "; move " +
+                   fmt(pathTime(move.path, config_.motion), 2) + " s " + fmt(motion_.toolTravel(move.path), 3) +
+                   " m, approach " + fmt(pathTime(pose.approach_path, config_.motion), 2) + " s " +
+                   fmt(motion_.toolTravel(pose.approach_path), 3) + " m";
+  if (events_.hooks().score) events_.hooks().score(attempt, pose.q_probe);
+}
+
+Status ProbingStage::run(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  attempt_number_ = 0;
+  std::vector<SegmentWork> work = planWork(summary);
+  events_.startProbing(work.size());
+  if (config_.order == VisitOrderKind::kPaper) {
+    // Segment by segment, both passes.
+    for (SegmentWork& w : work) {
+      if (auto status = runPass(w, summary, true); !status) return status;
+      if (w.probed < config_.probes_per_segment) {
+        if (auto status = runPass(w, summary, false); !status) return status;
+      }
+      if (auto status = finishSegment(w, summary); !status) return status;
+      segmentDone(w, summary, work.size(), started);
+    }
+  } else if (auto status = runTour(work, summary, started); !status) {
+    return status;
+  }
+  summary.probing_s = secondsSince(started);
+  return Status::Ok();
+}
+
+std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& summary) {
+  std::vector<SegmentWork> work;
+  for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
+    SegmentWork w;
+    w.plant = plant_index;
+    w.segment = segment_index;
+    w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    hintedFirst(w, summary);
+    work.push_back(std::move(w));
+    ++summary.segments;
+  }
+  return work;
+}
+
+void ProbingStage::hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const {
+  const auto hint = order_hints_.find({w.plant, w.segment});
+  if (hint == order_hints_.end()) return;
+  const ProbeTarget* chosen = &summary.plants[w.plant].segmentation.candidates[hint->second.first];
+  std::stable_partition(w.candidates.begin(), w.candidates.end(), [&](const ProbeTarget* c) { return c == chosen; });
+}
+
+Status ProbingStage::runTour(std::vector<SegmentWork>& work, ProbeJobSummary& summary, Clock::time_point started) {
+  // Pass 1 along the tour; then the segments pass 1 could not probe, which need other IK branches, in a tour of
+  // their own (one swing over to those branches instead of one per segment), from where the arm is then.
+  for (SegmentWork& w : work) {
+    if (auto status = runPass(w, summary, true); !status) return status;
+    if (w.probed >= config_.probes_per_segment || w.deferred.empty()) segmentDone(w, summary, work.size(), started);
+  }
+  std::vector<size_t> left;
+  std::vector<std::pair<size_t, size_t>> targets;
+  for (size_t i = 0; i < work.size(); ++i) {
+    if (work[i].probed >= config_.probes_per_segment || work[i].deferred.empty()) continue;
+    left.push_back(i);
+    targets.emplace_back(work[i].plant, work[i].segment);
+  }
+  if (!left.empty()) {
+    // Their choices on any IK branch, chosen with the order (as pass 1's), from where the arm is now.
+    for (size_t k : choiceTour(targets, summary, false, "other IK branches", nullptr)) {
+      SegmentWork& w = work[left[k]];
+      hintedFirst(w, summary);
+      if (auto status = runPass(w, summary, false); !status) return status;
+      segmentDone(w, summary, work.size(), started);
+    }
+  }
+  for (SegmentWork& w : work) {
+    if (auto status = finishSegment(w, summary); !status) return status;
+    segmentDone(w, summary, work.size(), started);
+  }
+  return Status::Ok();
+}
+
+int ProbingStage::earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const {
+  const PlantResult& plant = summary.plants[w.plant];
+  const LeafSegmentation& seg = plant.segmentation;
+  int probed = 0;
+  for (const ProbeTarget* candidate : w.candidates) {
+    ProbeAttempt key;
+    key.plant_id = plant.box.id;
+    key.segment_id = static_cast<int>(seg.segments[w.segment].id);
+    key.candidate_id = static_cast<int>(candidate - seg.candidates.data());
+    if (!log_.done(key)) continue;
+    for (const auto& previous : log_.attempts()) {
+      if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
+    }
+  }
+  return probed;
+}
+
+Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only) {
+  const PlantResult& plant = summary.plants[w.plant];
+  const LeafSegmentInfo& segment = plant.segmentation.segments[w.segment];
+  const LeafSegmentation& seg = plant.segmentation;
+  events_.report(JobStageEvent::Stage::kProbing, static_cast<int>(w.plant + 1), static_cast<int>(summary.plants.size()),
+                 static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()));
+  w.second_pass = w.second_pass || !preferred_only;
+  // On resume, what an earlier run probed counts before anything is tried (the tour may put another candidate first
+  // this time); only pass 1 counts it, once.
+  if (preferred_only) w.probed += earlierProbes(w, summary);
+  for (const ProbeTarget* candidate : w.candidates) {
+    if (w.probed >= config_.probes_per_segment) break;
+    const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+    ProbeAttempt key;
+    key.plant_id = plant.box.id;
+    key.segment_id = static_cast<int>(segment.id);
+    key.candidate_id = static_cast<int>(index);
+    if (log_.done(key)) continue;  // recorded by pass 1 or by an earlier run
+    // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose. Pass 2
+    // ranks near where the arm is (other IK branches: a choice ranked near the tour's pose may sit a 2 pi wrist
+    // turn or a base swing away from the arm when an earlier target of the tour was not probed).
+    const auto hint = order_hints_.find({w.plant, w.segment});
+    const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
+    ProbeAttempt attempt =
+        attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
+    if (motion_.plannerUnavailable()) {
+      return Error{"planner unavailable (" + motion_.plannerError() + "); plant " + std::to_string(attempt.plant_id) +
+                   " segment " + std::to_string(attempt.segment_id) +
+                   " and the rest were not tried, --resume continues there"};
+    }
+    if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
+        attempt.outcome != ProbeOutcome::kExecutionFailed) {
+      w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
+      continue;
+    }
+    if (attempt.outcome == ProbeOutcome::kProbed) ++w.probed;
+    if (auto status = record(attempt); !status) return status;
+    if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
+  }
+  return Status::Ok();
+}
+
+Status ProbingStage::record(const ProbeAttempt& attempt) {
+  ++attempt_number_;
+  events_.attemptRecorded();
+  if (auto status = log_.append(attempt); !status) return status;
+  if (events_.hooks().attempt_recorded) events_.hooks().attempt_recorded(attempt, last_motion_);
+  events_.detail("probe " + std::to_string(attempt_number_) + ": plant " + std::to_string(attempt.plant_id) +
+                 " segment " + std::to_string(attempt.segment_id) + " candidate " +
+                 std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
+                 (attempt.outcome == ProbeOutcome::kProbed
+                      ? " (planning " + fmt(attempt.planning.total_ms) + " ms, tool " + fmt(attempt.tool_travel_m, 2) +
+                            " m, " + fmt(attempt.motion_s, 2) + " s)"
+                      : " - " + attempt.reason) +
+                 (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
+  return Status::Ok();
+}
+
+Status ProbingStage::finishSegment(SegmentWork& w, ProbeJobSummary& summary) {
+  if (!w.second_pass) {
+    for (ProbeAttempt& a : w.deferred) {
+      a.reason = "not needed: the segment was probed from another candidate; inside the roadmap ranges: " + a.reason;
+      a.outcome = ProbeOutcome::kSkipped;
+      if (auto status = log_.append(a); !status) return status;
+      if (events_.hooks().attempt_recorded) events_.hooks().attempt_recorded(a, {});
+      events_.detail("skipped: plant " + std::to_string(a.plant_id) + " segment " + std::to_string(a.segment_id) +
+                     " candidate " + std::to_string(a.candidate_id) + ": " + a.reason);
+    }
+  }
+  if (w.probed > 0) ++summary.segments_probed;
+  return Status::Ok();
+}
+
+void ProbingStage::segmentDone(SegmentWork& w, const ProbeJobSummary& summary, size_t segments,
+                               Clock::time_point started) {
+  // One line per segment once it is done (the rows of each candidate go to the detail log).
+  if (w.reported) return;
+  w.reported = true;
+  const size_t done = events_.segmentFinished(w.probed > 0);
+  const PlantResult& plant = summary.plants[w.plant];
+  const int segment_id = static_cast<int>(plant.segmentation.segments[w.segment].id);
+  std::vector<ProbeAttempt> rows;
+  for (const ProbeAttempt& r : log_.attempts()) {
+    if (r.plant_id == plant.box.id && r.segment_id == segment_id) rows.push_back(r);
+  }
+  events_.say("probing: " + formatSegmentProgress(done, segments, plant.box.id, segment_id, rows, w.candidates.size(),
+                                                  w.probed > 0, secondsSince(started)));
+}
+
+ProbeAttempt ProbingStage::probeTarget(const ProbeTarget& target) {
+  PlantResult plant;
+  LeafSegmentInfo segment;
+  segment.id = target.segment;
+  ProbeAttempt attempt = attemptCandidate(plant, segment, 0, target, true);
+  if (motion_.plannerUnavailable()) return attempt;
+  if (attempt.outcome == ProbeOutcome::kProbed || attempt.outcome == ProbeOutcome::kExecutionFailed) return attempt;
+  return attemptCandidate(plant, segment, 0, target, false);
+}
+
+std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const {
+  std::vector<std::string> why;
+  if (plan.message == "via home") why.push_back("via home (start or goal not connected to the roadmap)");
+  if (plan.message == "over the top") why.push_back("over the top (start or goal not connected to the roadmap)");
+  if (plan.message.find("retreat") != std::string::npos) why.push_back("via a retreat waypoint");
+  const JointVector& a = path.front();
+  const JointVector& b = path.back();
+  // A joint that turns by more than a quarter turn between two probing poses changes the IK branch (shoulder,
+  // elbow or wrist flip) or spins the wrist.
+  constexpr double kBranchChangeRad = M_PI / 2.0;
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (std::abs(b[j] - a[j]) > kBranchChangeRad) {
+      why.push_back(std::string(j >= 3 ? "wrist " + std::to_string(j - 2) : "joint " + std::to_string(j + 1)) +
+                    " turns " + fmt(b[j] - a[j], 2) + " rad");
+    }
+  }
+  const Eigen::Vector3d tip_a = motion_.kinematics().forward(a) * tip_in_flange_m_;
+  const Eigen::Vector3d tip_b = motion_.kinematics().forward(b) * tip_in_flange_m_;
+  const double straight_m = (tip_b - tip_a).norm();
+  const double travel_m = motion_.toolTravel(path);
+  if (!plan.direct && travel_m > 1.5 * straight_m + 0.2) {
+    why.push_back("detour: " + std::to_string(path.size()) + " waypoints for a tip " + fmt(straight_m, 2) + " m away");
+  }
+  if (why.empty()) why.push_back("the target is " + fmt(straight_m, 2) + " m from the previous pose");
+  std::string out;
+  for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
+  return out;
+}
+std::vector<const ProbeTarget*> ProbingStage::segmentCandidates(const LeafSegmentation& seg,
+                                                                size_t segment_index) const {
+  const size_t id = seg.segments[segment_index].id;
+  std::vector<const ProbeTarget*> candidates;
+  for (const ProbeTarget& c : seg.candidates) {
+    if (c.segment == id) candidates.push_back(&c);
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const ProbeTarget* a, const ProbeTarget* b) { return a->rms_m < b->rms_m; });
+  if (candidates.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+    candidates.resize(config_.max_candidates_per_segment);
+  }
+  return candidates;
+}
+std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t, size_t>>& paper,
+                                             const ProbeJobSummary& summary, bool preferred_only,
+                                             const std::string& what, std::vector<size_t>* unplaced) {
+  // Choices per target: distinct collision-checked probing poses (inside the roadmap ranges in pass 1; any IK branch
+  // in pass 2) of its first candidates that have one (lowest RMS first). The tour picks the order and one choice
+  // per target together (planClusteredVisitOrder: the cost of an order is that of its best choices); the attempt
+  // tries the chosen pose first. No choice at all: visited last, and reported.
+  const JointVector q_now = motion_.hardware().joints();
+  const Eigen::Vector3d tip_now = motion_.kinematics().forward(q_now) * tip_in_flange_m_;
+  const auto valid = [this](const JointVector& x) { return motion_.isValid(x); };
+  struct Choice {
+    size_t candidate;
+    JointVector q_probe, q_approach;
+    Eigen::Vector3d tip;
+  };
+  std::vector<Choice> nodes;
+  ClusteredVisitProblem problem;
+  problem.first_node.push_back(0);
+  for (size_t t = 0; t < paper.size(); ++t) {
+    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
+    order_hints_.erase(paper[t]);
+    int with_pose = 0;
+    for (const ProbeTarget* c : segmentCandidates(seg, paper[t].second)) {
+      if (with_pose >= config_.order_candidates_per_target) break;
+      auto poses = pose_search_.findRanked(c->position, c->normal, probe_, q_now, valid,
+                                           static_cast<size_t>(config_.order_choices_per_target), nullptr,
+                                           preferred_only, config_.order_choice_separation_rad);
+      if (!poses) continue;
+      ++with_pose;
+      for (const ProbePose& p : *poses) {
+        nodes.push_back({static_cast<size_t>(c - seg.candidates.data()), p.q_probe, p.q_approach,
+                         motion_.kinematics().forward(p.q_approach) * tip_in_flange_m_});
+      }
+    }
+    problem.first_node.push_back(nodes.size());
+  }
+  // Cost of a move: the joint motion time between the approach configurations (where a move starts and ends) plus
+  // the tip's straight distance, weighted: far targets mean roadmap paths with stops and longer tool travel.
+  const double w = config_.order_tip_weight_s_per_m;
+  problem.between = Eigen::MatrixXd::Zero(nodes.size(), nodes.size());
+  for (size_t a = 0; a < nodes.size(); ++a) {
+    problem.from_start.push_back(moveTime(q_now, nodes[a].q_approach, config_.motion) +
+                                 w * (nodes[a].tip - tip_now).norm());
+    problem.to_end.push_back(moveTime(nodes[a].q_approach, motion_.home(), config_.motion));
+    for (size_t b = 0; b < nodes.size(); ++b) {
+      problem.between(a, b) =
+          moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion) + w * (nodes[a].tip - nodes[b].tip).norm();
+    }
+  }
+  VisitOrderConfig order_config;
+  order_config.time_limit_ms = config_.order_time_limit_ms;
+  auto tour = planClusteredVisitOrder(problem, order_config);
+  if (!tour) {
+    events_.say("order: " + what + ": " + tour.error() + "; keeping the paper's order");
+    std::vector<size_t> identity(paper.size());
+    for (size_t t = 0; t < paper.size(); ++t) identity[t] = t;
+    return identity;
+  }
+  std::vector<size_t> placed;
+  // A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
+  // target is reached once, at best by its cheapest arrival (from the start or from another target's choice).
+  double bound_s = 0.0;
+  for (size_t t = 0; t < paper.size(); ++t) {
+    if (problem.first_node[t + 1] == problem.first_node[t]) continue;
+    placed.push_back(t);
+    double arrival = std::numeric_limits<double>::infinity();
+    for (size_t b = problem.first_node[t]; b < problem.first_node[t + 1]; ++b) {
+      arrival = std::min(arrival, moveTime(q_now, nodes[b].q_approach, config_.motion));
+      for (size_t a = 0; a < nodes.size(); ++a) {
+        if (a < problem.first_node[t] || a >= problem.first_node[t + 1]) {
+          arrival = std::min(arrival, moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion));
+        }
+      }
+    }
+    bound_s += arrival;
+  }
+  double tour_motion_s = 0.0;  // the chosen tour's joint motion time alone (without the tip-distance term)
+  for (size_t k = 0; k < tour->choice.size(); ++k) {
+    tour_motion_s += moveTime(k == 0 ? q_now : nodes[tour->choice[k - 1]].q_approach, nodes[tour->choice[k]].q_approach,
+                              config_.motion);
+  }
+  events_.say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, " +
+              std::to_string(nodes.size()) + " probing-pose choices, estimated motion " + fmt(tour->cost, 1) +
+              " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) +
+              " s, paper order with the best choices " + fmt(clusteredTourCost(problem, placed), 1) + " s), " +
+              std::to_string(tour->improvements) + " improvements in " + fmt(tour->elapsed_ms, 1) + " ms" +
+              (tour->converged ? "" : " (time limit: best tour so far)") + "; its joint motion " +
+              fmt(tour_motion_s, 1) + " s, any order over these choices >= " + fmt(bound_s, 1) + " s");
+  std::vector<size_t> ordered;
+  for (size_t k = 0; k < tour->order.size(); ++k) {
+    ordered.push_back(tour->order[k]);
+    order_hints_[paper[tour->order[k]]] = {nodes[tour->choice[k]].candidate, nodes[tour->choice[k]].q_probe};
+  }
+  for (size_t t : tour->skipped) ordered.push_back(t);  // still attempted (and recorded)
+  if (unplaced) *unplaced = tour->skipped;
+  std::string names;
+  for (size_t t : tour->skipped) {
+    const PlantResult& plant = summary.plants[paper[t].first];
+    names += " " + std::to_string(plant.box.id) + "/" + std::to_string(plant.segmentation.segments[paper[t].second].id);
+  }
+  if (!names.empty()) {
+    events_.say("order: " + what + ": no collision-free probing pose" +
+                (preferred_only ? " inside the roadmap ranges" : "") + ", visited last (plant/segment):" + names);
+  }
+  return ordered;
+}
+std::vector<std::pair<size_t, size_t>> ProbingStage::visitOrder(ProbeJobSummary& summary) {
+  const auto started = Clock::now();
+  summary.order = config_.order;
+  std::vector<std::pair<size_t, size_t>> paper;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
+  }
+  if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
+  order_hints_.clear();
+  std::vector<size_t> unplaced;
+  std::vector<std::pair<size_t, size_t>> ordered;
+  for (size_t t : choiceTour(paper, summary, true, "shortest", &unplaced)) ordered.push_back(paper[t]);
+  summary.order_unplaced = unplaced.size();
+  summary.order_ms = secondsSince(started) * 1e3;
+  return ordered;
+}
+
+}  // namespace leaf_probe
