@@ -1,4 +1,4 @@
-# A probing job (loader: include/leaf_probe/probing/job_config.h). Units are in the key names; base_link frame.
+# A probing job (loader: include/leaf_probe/probing/probe_job.h). Units are in the key names; base_link frame.
 job:
   num_plants: 4                    # k of the k-means plant separation (user-given, paper)
   probe: raman_6mm                 # a name from config/probes.yaml
