@@ -164,6 +164,10 @@ if(CATKIN_ENABLE_TESTING)
   set(TEST_ORACLE_INCLUDES ${OMPL_INCLUDE_DIRS} ${orocos_kdl_INCLUDE_DIRS} ${kdl_parser_INCLUDE_DIRS})
 
   set(LEAF_PROBE_TEST_AREAS_study_db_test common study)
+  # The job's stages are tested over fakes: the probing area alone (it links its own dependencies).
+  foreach(stage_test arm_motion_test job_config_test job_events_test plant_scanning_test probing_stage_test)
+    set(LEAF_PROBE_TEST_AREAS_${stage_test} probing)
+  endforeach()
   file(GLOB UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/unit/*_test.cpp)
   foreach(source ${UNIT_TEST_SOURCES})
     get_filename_component(name ${source} NAME_WE)

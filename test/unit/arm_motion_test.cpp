@@ -1,0 +1,209 @@
+// ArmMotion over fake hardware and a fake planner: what it plans, validates, executes and records.
+#include "leaf_probe/probing/arm_motion.h"
+
+#include <gtest/gtest.h>
+
+#include "job_fakes.h"
+#include "leaf_probe/planning/motion_time.h"
+
+namespace leaf_probe {
+namespace {
+
+using job_fakes::FakeArm;
+using job_fakes::FakeChamberHardware;
+using job_fakes::FakePlanner;
+using job_fakes::homeJoints;
+
+struct Rig {
+  ProbeJobConfig config;
+  FakeArm arm;
+  FakePlanner planner;
+  FakeChamberHardware hardware;
+  std::vector<std::string> said;
+  std::vector<std::string> executed;
+  JobEvents events{[this] {
+    ProbeJobHooks h;
+    h.progress = [this](const std::string& s) { said.push_back(s); };
+    h.executing = [this](const std::vector<JointVector>&, const std::string& what) { executed.push_back(what); };
+    return h;
+  }()};
+  ArmMotion motion{config, arm, Eigen::Vector3d(0.0, 0.0, 0.06), planner, hardware, events};
+  Rig() { motion.setHome(hardware.joints()); }
+};
+
+JointVector offset(const JointVector& q, int joint, double rad) {
+  JointVector out = q;
+  out[joint] += rad;
+  return out;
+}
+
+TEST(ArmMotion, DirectMoveIsValidatedExecutedAndTimed) {
+  Rig rig;
+  const JointVector goal = offset(homeJoints(), 0, 0.3);
+  const PlannedMove move = rig.motion.planMove(goal);
+  ASSERT_TRUE(move.ok()) << move.error;
+  ASSERT_EQ(move.path.size(), 2u);
+  EXPECT_TRUE(move.plan.direct);
+  ASSERT_TRUE(rig.motion.execute(move.path, "test move"));
+  EXPECT_EQ(rig.hardware.joints(), goal);
+  ASSERT_EQ(rig.executed.size(), 1u);
+  EXPECT_EQ(rig.executed[0], "test move");
+  EXPECT_NEAR(rig.motion.robotMotionS(), pathTime(move.path, rig.config.motion), 1e-12);
+  EXPECT_GT(rig.motion.robotMotionS(), 0.0);
+  EXPECT_EQ(rig.motion.validatorRejections(), 0u);
+  EXPECT_FALSE(rig.motion.plannerUnavailable());
+}
+
+TEST(ArmMotion, ObstaclesReachThePlannerAndTheValidityTest) {
+  Rig rig;
+  const Eigen::Vector3d flange = rig.motion.kinematics().forward(homeJoints()).translation();
+  EXPECT_TRUE(rig.motion.isValid(homeJoints()));
+  // A point 2 mm below the flange box (6 cm long): inside the 3 mm clearance.
+  rig.motion.setObstacles({flange + Eigen::Vector3d(0.0, 0.0, -0.062)});
+  EXPECT_EQ(rig.planner.obstacle_sets.back(), 1u);
+  EXPECT_EQ(rig.motion.obstacles().size(), 1u);
+  EXPECT_FALSE(rig.motion.isValid(homeJoints()));
+  const std::string why = rig.motion.describeCollision(homeJoints());
+  EXPECT_NE(why.find("DH frame 6"), std::string::npos) << why;
+  EXPECT_NE(why.find("within 3 mm"), std::string::npos) << why;
+  // 1 cm further down it is clear.
+  rig.motion.setObstacles({flange + Eigen::Vector3d(0.0, 0.0, -0.075)});
+  EXPECT_TRUE(rig.motion.isValid(homeJoints()));
+  EXPECT_EQ(rig.motion.describeCollision(homeJoints()), "no collision");
+}
+
+TEST(ArmMotion, OccupancyThatCannotBeSetIsAWarning) {
+  Rig rig;
+  rig.planner.fail_set = true;
+  rig.motion.setObstacles({Eigen::Vector3d(2.0, 2.0, 2.0)});
+  ASSERT_EQ(rig.events.warnings().size(), 1u);
+  EXPECT_NE(rig.events.warnings()[0].find("could not be set"), std::string::npos);
+}
+
+TEST(ArmMotion, ValidatorRejectsAPlanThroughObstaclePoints) {
+  Rig rig;
+  const JointVector goal = offset(homeJoints(), 0, 0.6);
+  // A point where the flange passes half-way along the straight joint-space line: the planner (fake) ignores it.
+  const JointVector mid = offset(homeJoints(), 0, 0.3);
+  rig.motion.setObstacles({rig.motion.kinematics().forward(mid).translation()});
+  const PlannedMove move = rig.motion.planMove(goal);
+  EXPECT_FALSE(move.ok());
+  EXPECT_NE(move.error.find("validator rejected"), std::string::npos) << move.error;
+  EXPECT_TRUE(move.path.empty());
+  EXPECT_EQ(rig.motion.validatorRejections(), 1u);
+}
+
+TEST(ArmMotion, UnavailablePlannerStopsAndIsRemembered) {
+  Rig rig;
+  rig.planner.unavailable = true;
+  const PlannedMove move = rig.motion.planMove(offset(homeJoints(), 0, 0.3));
+  EXPECT_FALSE(move.ok());
+  EXPECT_TRUE(rig.motion.plannerUnavailable());
+  EXPECT_EQ(rig.motion.plannerError(), "the planner node does not answer");
+  EXPECT_EQ(rig.planner.queries.size(), 1u);  // no fallback is tried
+  rig.motion.setHome(offset(homeJoints(), 0, 0.5));
+  const Status home = rig.motion.returnHome();
+  ASSERT_FALSE(home);
+  EXPECT_NE(home.error().find("the arm stays where it is"), std::string::npos);
+  EXPECT_TRUE(rig.hardware.paths.empty());
+}
+
+TEST(ArmMotion, GoesViaHomeWhenStartAndGoalAreNotConnected) {
+  Rig rig;
+  const JointVector home = homeJoints();
+  const JointVector start = offset(home, 0, 0.4), goal = offset(home, 0, -0.4);
+  ASSERT_TRUE(rig.hardware.executePath({home, start}, PathKind::kPlanned));
+  // Only moves to or from home are connected.
+  rig.planner.answer = [&](const JointVector& a, const JointVector& b) {
+    if (a == home || b == home) return FakePlanner::straight(a, b);
+    PlanResult r;
+    r.status = PlanStatus::kGoalNotConnected;
+    r.message = "goal not connected";
+    return r;
+  };
+  const PlannedMove move = rig.motion.planMove(goal);
+  ASSERT_TRUE(move.ok()) << move.error;
+  EXPECT_EQ(move.plan.message, "via home");
+  ASSERT_EQ(move.path.size(), 3u);
+  EXPECT_EQ(move.path[1], home);
+  EXPECT_FALSE(move.plan.direct);
+}
+
+TEST(ArmMotion, GoesOverTheTopWhenTheRoadmapPathHasManyStops) {
+  Rig rig;
+  const JointVector home = homeJoints();
+  const JointVector start = offset(home, 0, 0.1), goal = offset(home, 0, -0.1);
+  ASSERT_TRUE(rig.hardware.executePath({home, start}, PathKind::kPlanned));
+  // The roadmap answer between start and goal swings the base half a turn and back; every other query is direct.
+  rig.planner.answer = [&](const JointVector& a, const JointVector& b) {
+    if (a != start || b != goal) return FakePlanner::straight(a, b);
+    PlanResult r = FakePlanner::straight(a, b);
+    r.direct = false;
+    r.path = {a, offset(a, 0, 1.5), offset(a, 0, 3.0), offset(b, 0, 1.5), b};
+    return r;
+  };
+  const PlannedMove move = rig.motion.planMove(goal);
+  ASSERT_TRUE(move.ok()) << move.error;
+  EXPECT_EQ(move.plan.message, "over the top");
+  ASSERT_EQ(move.path.size(), 4u);
+  const UrKinematics& k = rig.motion.kinematics();
+  // The tool is lifted straight up by the first lift (0.10 m) at both ends.
+  EXPECT_NEAR(k.forward(move.path[1]).translation().z() - k.forward(start).translation().z(), 0.10, 1e-6);
+  EXPECT_NEAR(k.forward(move.path[2]).translation().z() - k.forward(goal).translation().z(), 0.10, 1e-6);
+  EXPECT_NEAR((k.forward(move.path[1]).translation() - k.forward(start).translation()).head<2>().norm(), 0.0, 1e-6);
+  EXPECT_LT(rig.motion.pathCost(move.path), rig.motion.pathCost(rig.planner.answer(start, goal).path));
+}
+
+TEST(ArmMotion, NearestValidSolutionIsTheClosestCollisionFreeOne) {
+  Rig rig;
+  const Isometry T = rig.motion.kinematics().forward(homeJoints());
+  const auto q = rig.motion.nearestValidSolution({T});
+  ASSERT_TRUE(q.has_value());
+  EXPECT_LT((*q - homeJoints()).cwiseAbs().maxCoeff(), 1e-6);
+  // Out of reach: none.
+  Isometry far = T;
+  far.translation() = Eigen::Vector3d(3.0, 0.0, 0.5);
+  EXPECT_FALSE(rig.motion.nearestValidSolution({far}).has_value());
+}
+
+TEST(ArmMotion, StraightLineAndLift) {
+  Rig rig;
+  std::vector<JointVector> path;
+  ASSERT_TRUE(rig.motion.checkStraightLine(homeJoints(), 0.2, Eigen::Vector3d::UnitX(), nullptr, &path));
+  ASSERT_EQ(path.size(), 41u);  // one sample every 5 mm, q_start first
+  const UrKinematics& k = rig.motion.kinematics();
+  const Eigen::Vector3d a = k.forward(path.front()).translation(), b = k.forward(path.back()).translation();
+  EXPECT_NEAR((b - a - Eigen::Vector3d(0.2, 0.0, 0.0)).norm(), 0.0, 1e-6);
+  // A point on the line: a collision, geometric.
+  rig.motion.setObstacles({a + Eigen::Vector3d(0.1, 0.0, -0.03)});
+  bool geometric = false;
+  const Status blocked = rig.motion.checkStraightLine(homeJoints(), 0.2, Eigen::Vector3d::UnitX(), &geometric);
+  ASSERT_FALSE(blocked);
+  EXPECT_TRUE(geometric);
+  EXPECT_NE(blocked.error().find("sweep line collides"), std::string::npos) << blocked.error();
+  // The lift goes 0.10 m straight up as one dense path.
+  rig.motion.setObstacles({});
+  ASSERT_TRUE(rig.motion.liftTool());
+  ASSERT_EQ(rig.hardware.kinds.size(), 1u);
+  EXPECT_EQ(rig.hardware.kinds[0], PathKind::kDense);
+  EXPECT_NEAR(k.forward(rig.hardware.joints()).translation().z() - a.z(), 0.10, 1e-6);
+}
+
+TEST(ArmMotion, NoPathHomeIsAWarningAndTheArmStays) {
+  Rig rig;
+  const JointVector away = offset(homeJoints(), 0, 0.4);
+  ASSERT_TRUE(rig.hardware.executePath({homeJoints(), away}, PathKind::kPlanned));
+  rig.planner.answer = [](const JointVector&, const JointVector&) {
+    PlanResult r;
+    r.status = PlanStatus::kNoPath;
+    r.message = "blocked";
+    return r;
+  };
+  EXPECT_TRUE(rig.motion.returnHome());
+  EXPECT_EQ(rig.hardware.joints(), away);
+  ASSERT_EQ(rig.events.warnings().size(), 1u);
+  EXPECT_NE(rig.events.warnings()[0].find("no path back home"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace leaf_probe

@@ -1,0 +1,290 @@
+// PlantScanner over fake hardware and a fake planner: the passes and their heights, retries and merged coverage,
+// skipped passes, the fallback to sweeps along y, an unavailable planner, and the unobserved lattice at fusion.
+#include "leaf_probe/probing/plant_scanning.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "job_fakes.h"
+#include "leaf_probe/planning/motion_time.h"
+
+namespace leaf_probe {
+namespace {
+
+using job_fakes::FakeArm;
+using job_fakes::FakeChamberHardware;
+using job_fakes::FakePlanner;
+
+struct Rig {
+  ProbeJobConfig config;
+  FakeArm arm;
+  FakePlanner planner;
+  FakeChamberHardware hardware;
+  std::vector<std::string> said;
+  JobEvents events{[this] {
+    ProbeJobHooks h;
+    h.progress = [this](const std::string& s) { said.push_back(s); };
+    return h;
+  }()};
+  ArmMotion motion{config, arm, Eigen::Vector3d(0.0, 0.0, 0.06), planner, hardware, events};
+  PlantScanner scanner{config, Isometry::Identity(), motion, events};
+  Rig() { motion.setHome(hardware.joints()); }
+  bool saidSomething(const std::string& part) const {
+    return std::any_of(said.begin(), said.end(),
+                       [&](const std::string& s) { return s.find(part) != std::string::npos; });
+  }
+  bool warned(const std::string& part) const {
+    const auto& w = events.warnings();
+    return std::any_of(w.begin(), w.end(), [&](const std::string& s) { return s.find(part) != std::string::npos; });
+  }
+};
+
+/// 0.30 x 0.25 m, 0.25 m tall, in front of the fake arm's home: two passes along x (0.14 m lines).
+PlantBox testPlant() {
+  PlantBox box;
+  box.id = 1;
+  box.min_m = Eigen::Vector3d(0.55, 0.05, 0.0);
+  box.max_m = Eigen::Vector3d(0.85, 0.30, 0.25);
+  box.centroid_m = 0.5 * (box.min_m + box.max_m);
+  return box;
+}
+
+constexpr double kPassLengthM = 0.30 + 2 * 0.03;  // box length + both margins
+
+TEST(PlantScanner, PassesCoverTheBoxAtTheCanopyUnderEachStrip) {
+  Rig rig;
+  // Under pass 1 (y 0.0425..0.1825) the canopy is at 0.20 m, under pass 2 (y 0.1675..0.3075) at 0.28 m.
+  rig.motion.setObstacles({{0.70, 0.10, 0.20}, {0.70, 0.24, 0.28}});
+  const std::vector<SweepPass> passes = rig.scanner.sweepPasses(testPlant(), 0);
+  ASSERT_EQ(passes.size(), 2u);
+  EXPECT_NEAR(passes[0].T_base_scanner.translation().y(), 0.1125, 1e-12);
+  EXPECT_NEAR(passes[1].T_base_scanner.translation().y(), 0.2375, 1e-12);
+  EXPECT_NEAR(passes[0].T_base_scanner.translation().x(), 0.52, 1e-12);
+  EXPECT_NEAR(passes[0].canopy_top_m, 0.20, 1e-12);
+  EXPECT_NEAR(passes[1].canopy_top_m, 0.28, 1e-12);
+  EXPECT_NEAR(passes[0].T_base_scanner.translation().z(), 0.45, 1e-12);
+  EXPECT_NEAR(passes[1].T_base_scanner.translation().z(), 0.53, 1e-12);
+  for (const SweepPass& p : passes) {
+    EXPECT_NEAR(p.motion.length_m, kPassLengthM, 1e-12);
+    EXPECT_EQ(p.motion.direction_base, Eigen::Vector3d::UnitX());
+    // The scanner looks down, its line across the sweep.
+    EXPECT_NEAR((p.T_base_scanner.linear().col(2) + Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((p.T_base_scanner.linear().col(0) - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-12);
+  }
+  // Raised by 0.03 m; along y the 0.30 m side needs 3 passes; no map points under a strip: the box top.
+  EXPECT_NEAR(rig.scanner.sweepPasses(testPlant(), 0, 0.03)[1].T_base_scanner.translation().z(), 0.56, 1e-12);
+  rig.motion.setObstacles({});
+  const std::vector<SweepPass> along_y = rig.scanner.sweepPasses(testPlant(), 1);
+  ASSERT_EQ(along_y.size(), 3u);
+  EXPECT_NEAR(along_y[2].T_base_scanner.translation().z(), 0.25 + 0.25, 1e-12);
+  EXPECT_NEAR(along_y[0].motion.length_m, 0.25 + 2 * 0.03, 1e-12);
+}
+
+TEST(PlantScanner, CanopyTopIsAQuantileOfThePointsUnderTheStrip) {
+  Rig rig;
+  rig.config.plants.box_quantile = 0.9;
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i <= 100; ++i) points.emplace_back(0.7, 0.1, 0.01 * i);
+  points.emplace_back(0.9, 0.1, 5.0);  // outside the strip: ignored
+  rig.motion.setObstacles(points);
+  EXPECT_NEAR(rig.scanner.canopyTopUnder({0.6, 0.0}, {0.8, 0.2}, -1.0), 0.90, 1e-12);
+  EXPECT_EQ(rig.scanner.canopyTopUnder({0.0, 0.5}, {0.1, 0.6}, -1.0), -1.0);
+}
+
+TEST(PlantScanner, CompleteSweepsAreTakenOnce) {
+  Rig rig;
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  ASSERT_EQ(rig.hardware.sweeps.size(), 2u);
+  EXPECT_EQ(plant.scan_lines, 2u * 361u);
+  EXPECT_EQ(plant.scan_points, scan.size());
+  EXPECT_GT(scan.size(), 0u);
+  ASSERT_EQ(plant.coverage.strips.size(), 2u);
+  EXPECT_NEAR(plant.unobserved_m, 0.0, 1e-12);
+  EXPECT_TRUE(rig.events.warnings().empty());
+  // Each sweep starts where the arm was moved, at the pass's start, and its crop is the box and margins.
+  for (size_t i = 0; i < 2; ++i) {
+    const FakeChamberHardware::Sweep& s = rig.hardware.sweeps[i];
+    ASSERT_TRUE(s.motion.q_start.has_value());
+    EXPECT_NEAR(
+        (rig.motion.kinematics().forward(*s.motion.q_start).translation() - s.motion.T_base_flange_start.translation())
+            .norm(),
+        0.0, 1e-9);
+    EXPECT_NEAR(s.motion.T_base_flange_start.translation().x(), 0.52, 1e-6);
+    EXPECT_NEAR(s.motion.T_base_flange_start.translation().z(), 0.50, 1e-6);
+    EXPECT_NEAR(s.crop.min_m.x(), 0.52, 1e-12);
+    EXPECT_NEAR(s.crop.max_m.y(), 0.33, 1e-12);
+    EXPECT_NEAR(s.crop.min_m.z(), -1.0, 1e-12);
+  }
+  // Every path executed plus both sweeps count as robot motion.
+  double expected_s = 2.0 * trapezoidTime(kPassLengthM, 0.1, 0.5);
+  for (const auto& path : rig.hardware.paths) expected_s += pathTime(path, rig.config.motion);
+  EXPECT_NEAR(rig.motion.robotMotionS(), expected_s, 1e-9);
+}
+
+TEST(PlantScanner, AShortSweepIsTakenAgainAndTheLinesAreMerged) {
+  Rig rig;
+  // The first sweep loses 0.10 m of lines; the second is complete.
+  rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t index) {
+    return index == 0 ? rig.hardware.sweepWithGap(m, 0.10, 0.20) : rig.hardware.fullSweep(m);
+  };
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  ASSERT_EQ(rig.hardware.sweeps.size(), 3u);  // pass 1 twice, pass 2 once
+  EXPECT_NEAR(rig.hardware.sweeps[1].motion.T_base_flange_start.translation().y(), 0.1125, 1e-6);
+  EXPECT_NEAR(plant.unobserved_m, 0.0, 1e-12);
+  EXPECT_TRUE(rig.events.warnings().empty());
+  EXPECT_TRUE(rig.saidSomething("pass 1: complete on sweep 2"));
+  // Both sweeps' lines are kept: pass 1 at 0..100 and 200..360 mm, then 0..360 mm; pass 2 at 0..360 mm (1 mm apart).
+  EXPECT_EQ(plant.scan_lines, (101u + 161u) + 361u + 361u);
+}
+
+TEST(PlantScanner, ALastingGapIsReportedAndBlockedAtFusion) {
+  Rig rig;
+  // Pass 1 loses the same 0.10 m in every sweep.
+  rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
+    const bool pass1 = std::abs(m.T_base_flange_start.translation().y() - 0.1125) < 1e-3;
+    return pass1 ? rig.hardware.sweepWithGap(m, 0.10, 0.20) : rig.hardware.fullSweep(m);
+  };
+  ProbeJobSummary summary;
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  ASSERT_TRUE(rig.scanner.scanPlants(summary, {testPlant()}, scans));
+  ASSERT_EQ(summary.plants.size(), 1u);
+  const PlantResult& plant = summary.plants[0];
+  EXPECT_EQ(rig.hardware.sweeps.size(), 1u + 2u + 1u);  // pass 1 with both retries, pass 2
+  // The gap less the 1 mm each placed line stands for on either side.
+  EXPECT_NEAR(plant.unobserved_m, 0.098, 1e-6);
+  ASSERT_EQ(rig.events.warnings().size(), 1u);
+  EXPECT_NE(rig.events.warnings()[0].find("pass 1: still 98 mm of 360 mm unobserved"), std::string::npos)
+      << rig.events.warnings()[0];
+  EXPECT_NE(rig.events.warnings()[0].find("after 3 sweep(s)"), std::string::npos);
+
+  // Fusion: the gap becomes a lattice of obstacle points under pass 1 between x 0.621 and 0.719, and the planner
+  // and the validity test get them.
+  const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.10, 0.20}, {0.70, 0.24, 0.20}};
+  rig.scanner.fuse(summary, map_points, scans);
+  const PlantResult& fused = summary.plants[0];
+  ASSERT_GT(fused.unobserved_points, 0u);
+  EXPECT_EQ(summary.fused_points, rig.motion.obstacles().size());
+  EXPECT_EQ(rig.planner.obstacle_sets.back(), rig.motion.obstacles().size());
+  EXPECT_TRUE(rig.warned("mm of its passes were not observed"));
+  const std::vector<Eigen::Vector3d>& obstacles = rig.motion.obstacles();
+  size_t in_gap = 0;
+  for (size_t i = obstacles.size() - fused.unobserved_points; i < obstacles.size(); ++i) {
+    const Eigen::Vector3d& p = obstacles[i];
+    EXPECT_GT(p.x(), 0.621 - 0.008);
+    EXPECT_LT(p.x(), 0.719 + 0.008);
+    EXPECT_LT(p.y(), 0.1825 + 0.03 + 0.008);  // the strip and the crop margin beside it
+    if (p.x() > 0.63 && p.x() < 0.71) ++in_gap;
+  }
+  EXPECT_GT(in_gap, 0u);
+}
+
+TEST(PlantScanner, APassThatCannotBeSweptIsSkippedAndReported) {
+  Rig rig;
+  // No path to any start over pass 2 (y > 0.2), at any height.
+  rig.planner.answer = [&](const JointVector& a, const JointVector& b) {
+    if (rig.motion.kinematics().forward(b).translation().y() > 0.2) {
+      PlanResult r;
+      r.status = PlanStatus::kNoPath;
+      r.message = "blocked";
+      return r;
+    }
+    return FakePlanner::straight(a, b);
+  };
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  ASSERT_EQ(rig.hardware.sweeps.size(), 1u);
+  ASSERT_EQ(rig.events.warnings().size(), 1u);
+  EXPECT_NE(rig.events.warnings()[0].find("scan: plant 1: skipped pass 2/2 along x with the scanner 0.25..0.37 m"),
+            std::string::npos)
+      << rig.events.warnings()[0];
+  // The skipped strip is kept, unobserved over its whole length.
+  ASSERT_EQ(plant.coverage.strips.size(), 2u);
+  EXPECT_NEAR(plant.unobserved_m, kPassLengthM, 1e-9);
+}
+
+TEST(PlantScanner, NoPassAlongXFallsBackToY) {
+  Rig rig;
+  // Starts with the scanner line along base y (the x passes) are refused.
+  rig.planner.answer = [&](const JointVector& a, const JointVector& b) {
+    if (std::abs(rig.motion.kinematics().forward(b).linear().col(0).y()) > 0.9) {
+      PlanResult r;
+      r.status = PlanStatus::kNoPath;
+      r.message = "blocked";
+      return r;
+    }
+    return FakePlanner::straight(a, b);
+  };
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  ASSERT_EQ(rig.hardware.sweeps.size(), 3u);
+  for (const auto& s : rig.hardware.sweeps) EXPECT_EQ(s.motion.direction_base, Eigen::Vector3d::UnitY());
+  EXPECT_TRUE(rig.saidSomething("no pass along x can be swept; trying y"));
+  EXPECT_TRUE(rig.events.warnings().empty());
+  // The three passes along y observed their strips completely.
+  ASSERT_GE(plant.coverage.strips.size(), 3u);
+  for (size_t i = plant.coverage.strips.size() - 3; i < plant.coverage.strips.size(); ++i) {
+    EXPECT_EQ(plant.coverage.strips[i].direction, Eigen::Vector3d::UnitY());
+    EXPECT_NEAR(plant.coverage.strips[i].uncoveredLength(rig.config.coverage.min_gap_m), 0.0, 1e-12);
+  }
+}
+
+TEST(PlantScanner, NoSweepAtAllFailsThePlant) {
+  Rig rig;
+  rig.planner.answer = [](const JointVector&, const JointVector&) {
+    PlanResult r;
+    r.status = PlanStatus::kNoPath;
+    r.message = "blocked";
+    return r;
+  };
+  ProbeJobSummary summary;
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  const Status status = rig.scanner.scanPlants(summary, {testPlant()}, scans);
+  ASSERT_FALSE(status);
+  EXPECT_EQ(status.error().rfind("plant 1: no collision-free sweep: pass 1/2", 0), 0u) << status.error();
+  EXPECT_TRUE(rig.hardware.sweeps.empty());
+  EXPECT_TRUE(summary.plants.empty());
+}
+
+TEST(PlantScanner, AnUnavailablePlannerStopsAtOnce) {
+  Rig rig;
+  rig.planner.unavailable = true;
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  const Status status = rig.scanner.scanPlant(plant, scan);
+  ASSERT_FALSE(status);
+  EXPECT_NE(status.error().find("planner unavailable"), std::string::npos) << status.error();
+  EXPECT_EQ(rig.planner.queries.size(), 1u);
+  EXPECT_TRUE(rig.hardware.sweeps.empty());
+}
+
+TEST(PlantScanner, SweepFromSetsTheStartAndSweeps) {
+  Rig rig;
+  Isometry T_base_scanner = Isometry::Identity();
+  T_base_scanner.linear().col(0) = Eigen::Vector3d::UnitY();
+  T_base_scanner.linear().col(2) = -Eigen::Vector3d::UnitZ();
+  T_base_scanner.linear().col(1) = Eigen::Vector3d::UnitX();
+  T_base_scanner.translation() = Eigen::Vector3d(0.55, 0.15, 0.45);
+  SweepMotion motion;
+  motion.length_m = 0.2;
+  auto swept = rig.scanner.sweepFrom(T_base_scanner, motion, CropBox{});
+  ASSERT_TRUE(swept) << swept.error();
+  EXPECT_EQ(swept->lines, 201u);
+  ASSERT_EQ(rig.hardware.sweeps.size(), 1u);
+  EXPECT_NEAR((rig.hardware.sweeps[0].motion.T_base_flange_start.translation() - T_base_scanner.translation()).norm(),
+              0.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace leaf_probe

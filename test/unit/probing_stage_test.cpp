@@ -1,0 +1,266 @@
+// ProbingStage over fake hardware and a fake planner: candidate order, the two passes, attempt rows and their
+// outcomes, skipped rows, an unavailable planner and a failed execution stopping the stage, the tour.
+#include "leaf_probe/probing/probing_stage.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+#include "job_fakes.h"
+
+namespace leaf_probe {
+namespace {
+
+using job_fakes::FakeArm;
+using job_fakes::FakeChamberHardware;
+using job_fakes::FakePlanner;
+
+const Eigen::Vector3d kTipInFlange(0.0, 0.0, 0.06);
+
+std::string freshDir(const std::string& name) {
+  const std::string dir = ::testing::TempDir() + "/probing_stage_test_" + name;
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+struct Rig {
+  explicit Rig(const std::string& name, VisitOrderKind order = VisitOrderKind::kPaper,
+               JointLimits preferred = FakeArm().limits())
+      : log_result(ResultsLog::open(freshDir(name), false)), log(*log_result) {
+    config.order = order;
+    motion.setHome(hardware.joints());
+    stage = std::make_unique<ProbingStage>(config, probe, preferred, kTipInFlange, motion, log, events);
+  }
+  ProbeJobConfig config;
+  ProbeSpec probe;  // 90 deg, 6 mm
+  FakeArm arm;
+  FakePlanner planner;
+  FakeChamberHardware hardware;
+  Result<ResultsLog> log_result;
+  ResultsLog& log;
+  std::vector<JobStageEvent> stages;
+  std::vector<std::string> details;
+  JobEvents events{[this] {
+    ProbeJobHooks h;
+    h.stage = [this](const JobStageEvent& e) { stages.push_back(e); };
+    h.detail = [this](const std::string& s) { details.push_back(s); };
+    return h;
+  }()};
+  ArmMotion motion{config, arm, kTipInFlange, planner, hardware, events};
+  std::unique_ptr<ProbingStage> stage;
+};
+
+ProbeTarget target(uint32_t segment, const Eigen::Vector3d& p, double rms_m) {
+  ProbeTarget t;
+  t.segment = segment;
+  t.position = p;
+  t.normal = Eigen::Vector3d::UnitZ();
+  t.rms_m = rms_m;
+  return t;
+}
+
+/// A plant whose segments and candidates are given; the rest of the segmentation is empty.
+PlantResult plantWith(int id, const std::vector<uint32_t>& segments, const std::vector<ProbeTarget>& candidates) {
+  PlantResult plant;
+  plant.box.id = id;
+  for (uint32_t s : segments) {
+    LeafSegmentInfo info;
+    info.id = s;
+    plant.segmentation.segments.push_back(info);
+  }
+  plant.segmentation.candidates = candidates;
+  return plant;
+}
+
+const Eigen::Vector3d kReachable(0.60, 0.15, 0.25);
+const Eigen::Vector3d kFar(3.0, 0.0, 0.25);
+
+TEST(ProbingStage, CandidatesLowestRmsFirstCappedAndOfTheirSegmentOnly) {
+  Rig rig("candidates");
+  rig.config.max_candidates_per_segment = 2;
+  const PlantResult plant = plantWith(1, {7, 8},
+                                      {target(7, kReachable, 0.0003), target(8, kReachable, 0.0001),
+                                       target(7, kReachable, 0.0001), target(7, kReachable, 0.0002)});
+  const auto candidates = rig.stage->segmentCandidates(plant.segmentation, 0);
+  ASSERT_EQ(candidates.size(), 2u);
+  EXPECT_EQ(candidates[0], &plant.segmentation.candidates[2]);
+  EXPECT_EQ(candidates[1], &plant.segmentation.candidates[3]);
+}
+
+TEST(ProbingStage, PaperOrderProbesEverySegmentAndRecordsEachAttempt) {
+  Rig rig("paper");
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(
+      1, {0, 1}, {target(0, kReachable, 0.0001), target(1, kReachable + Eigen::Vector3d(0.05, 0.0, 0.0), 0.0001)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  EXPECT_EQ(summary.segments, 2u);
+  EXPECT_EQ(summary.segments_probed, 2u);
+  EXPECT_EQ(summary.order, VisitOrderKind::kPaper);
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  EXPECT_EQ(rig.hardware.measurements, 2);
+  const UrKinematics& k = rig.motion.kinematics();
+  for (size_t i = 0; i < 2; ++i) {
+    const ProbeAttempt& a = rig.log.attempts()[i];
+    const ProbeTarget& c = summary.plants[0].segmentation.candidates[i];
+    EXPECT_EQ(a.plant_id, 1);
+    EXPECT_EQ(a.segment_id, static_cast<int>(i));
+    EXPECT_EQ(a.candidate_id, static_cast<int>(i));
+    EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+    EXPECT_EQ(a.target_m, c.position);
+    EXPECT_EQ(a.normal, c.normal);
+    ASSERT_TRUE(a.joint_goal.has_value());
+    // The tip 6 mm above the target along its normal, the probe axis against it.
+    const Isometry T = k.forward(*a.joint_goal);
+    EXPECT_NEAR((T * kTipInFlange - (c.position + 0.006 * c.normal)).norm(), 0.0, 1e-6);
+    EXPECT_NEAR(T.linear().col(2).dot(-c.normal), 1.0, 1e-6);
+    EXPECT_GT(a.tool_travel_m, 0.0);
+    EXPECT_EQ(a.reason.rfind("probed; planned path of 2 waypoints (direct)", 0), 0u) << a.reason;
+  }
+  // Each probe: the planned move, the approach and the retreat, the last two dense.
+  ASSERT_EQ(rig.hardware.kinds.size(), 6u);
+  EXPECT_EQ(rig.hardware.kinds[0], PathKind::kPlanned);
+  EXPECT_EQ(rig.hardware.kinds[1], PathKind::kDense);
+  EXPECT_EQ(rig.hardware.kinds[2], PathKind::kDense);
+  ASSERT_FALSE(rig.stages.empty());
+  EXPECT_EQ(rig.stages.back().stage, JobStageEvent::Stage::kProbing);
+  EXPECT_EQ(rig.stages.back().segments_total, 2u);
+  EXPECT_EQ(rig.stages.back().target, 2);
+  EXPECT_EQ(rig.stages.back().attempted, 1u);
+  EXPECT_EQ(rig.events.attempted(), 2u);
+}
+
+TEST(ProbingStage, AFailedCandidateIsRecordedAsSkippedWhenAnotherProbesTheSegment) {
+  Rig rig("skipped");
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(2, {5}, {target(5, kFar, 0.0001), target(5, kReachable, 0.0002)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  EXPECT_EQ(rig.log.attempts()[0].candidate_id, 1);
+  EXPECT_EQ(rig.log.attempts()[0].outcome, ProbeOutcome::kProbed);
+  EXPECT_EQ(rig.log.attempts()[1].candidate_id, 0);
+  EXPECT_EQ(rig.log.attempts()[1].outcome, ProbeOutcome::kSkipped);
+  EXPECT_EQ(rig.log.attempts()[1].reason.rfind("not needed: the segment was probed from another candidate", 0), 0u);
+  EXPECT_EQ(summary.segments_probed, 1u);
+  EXPECT_EQ(rig.hardware.measurements, 1);
+}
+
+TEST(ProbingStage, AnUnreachableSegmentGetsItsSecondPassAndOneRowPerCandidate) {
+  Rig rig("unreachable");
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0}, {target(0, kFar, 0.0001), target(0, kFar, 0.0002)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  for (const ProbeAttempt& a : rig.log.attempts()) {
+    EXPECT_EQ(a.outcome, ProbeOutcome::kUnreachable);
+    EXPECT_FALSE(a.reason.empty());
+    EXPECT_FALSE(a.joint_goal.has_value());
+  }
+  EXPECT_EQ(summary.segments, 1u);
+  EXPECT_EQ(summary.segments_probed, 0u);
+  EXPECT_EQ(rig.hardware.measurements, 0);
+  EXPECT_TRUE(rig.hardware.paths.empty());
+}
+
+TEST(ProbingStage, PosesOutsideThePreferredRangesAreTriedInPassTwo) {
+  // Preferred ranges no probing pose fits (the base turned the other way): pass 1 finds none, pass 2 probes.
+  JointLimits preferred = FakeArm().limits();
+  preferred.lower[0] = -0.5;
+  preferred.upper[0] = 0.5;
+  Rig rig("preferred", VisitOrderKind::kPaper, preferred);
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  const ProbeAttempt first = rig.stage->attemptCandidate(summary.plants[0], summary.plants[0].segmentation.segments[0],
+                                                         0, summary.plants[0].segmentation.candidates[0], true);
+  EXPECT_EQ(first.outcome, ProbeOutcome::kUnreachable);
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  EXPECT_EQ(rig.log.attempts()[0].outcome, ProbeOutcome::kProbed);
+  EXPECT_EQ(summary.segments_probed, 1u);
+}
+
+TEST(ProbingStage, NoPathIsRecordedWithThePosesTried) {
+  Rig rig("nopath");
+  rig.planner.answer = [](const JointVector&, const JointVector&) {
+    PlanResult r;
+    r.status = PlanStatus::kNoPath;
+    r.message = "blocked";
+    return r;
+  };
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  const ProbeAttempt& a = rig.log.attempts()[0];
+  EXPECT_EQ(a.outcome, ProbeOutcome::kNoPath);
+  EXPECT_EQ(a.reason.rfind("no path: blocked (", 0), 0u) << a.reason;
+  EXPECT_NE(a.reason.find("probing poses tried)"), std::string::npos);
+  EXPECT_TRUE(a.joint_goal.has_value());
+}
+
+TEST(ProbingStage, AnUnavailablePlannerStopsTheStageWithoutARow) {
+  Rig rig("unavailable");
+  rig.planner.unavailable = true;
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(3, {4, 5}, {target(4, kReachable, 0.0001), target(5, kReachable, 0.0001)}));
+  const Status status = rig.stage->run(summary);
+  ASSERT_FALSE(status);
+  EXPECT_EQ(status.error(),
+            "planner unavailable (the planner node does not answer); plant 3 segment 4 and the rest were not tried, "
+            "--resume continues there");
+  EXPECT_TRUE(rig.log.attempts().empty());
+  EXPECT_EQ(rig.planner.queries.size(), 1u);
+}
+
+TEST(ProbingStage, AFailedExecutionIsRecordedAndStopsTheStage) {
+  Rig rig("execution");
+  rig.hardware.fail_execute_after = 1;  // the move reaches the approach pose, the approach fails
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0, 1}, {target(0, kReachable, 0.0001), target(1, kReachable, 0.0001)}));
+  const Status status = rig.stage->run(summary);
+  ASSERT_FALSE(status);
+  EXPECT_EQ(status.error(), "execution failed: protective stop");
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  EXPECT_EQ(rig.log.attempts()[0].outcome, ProbeOutcome::kExecutionFailed);
+  EXPECT_EQ(rig.hardware.measurements, 0);
+}
+
+TEST(ProbingStage, TheShortestOrderVisitsEverySegmentOnceWithItsChoice) {
+  Rig rig("shortest", VisitOrderKind::kShortest);
+  ProbeJobSummary summary;
+  // Listed far, near, middle from where the arm is: the tour should not take the paper's order.
+  summary.plants.push_back(plantWith(
+      1, {0, 1, 2},
+      {target(0, Eigen::Vector3d(0.75, 0.30, 0.25), 0.0001), target(1, Eigen::Vector3d(0.55, 0.16, 0.25), 0.0001),
+       target(2, Eigen::Vector3d(0.65, 0.22, 0.25), 0.0001)}));
+  const auto order = rig.stage->visitOrder(summary);
+  ASSERT_EQ(order.size(), 3u);
+  std::vector<size_t> segments;
+  for (const auto& [p, s] : order) segments.push_back(s);
+  EXPECT_EQ(segments, (std::vector<size_t>{1, 2, 0}));
+  EXPECT_EQ(summary.order_unplaced, 0u);
+  EXPECT_EQ(rig.stage->orderHints().size(), 3u);
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 3u);
+  EXPECT_EQ(rig.log.attempts()[0].segment_id, 1);
+  EXPECT_EQ(rig.log.attempts()[1].segment_id, 2);
+  EXPECT_EQ(rig.log.attempts()[2].segment_id, 0);
+  EXPECT_EQ(summary.segments_probed, 3u);
+}
+
+TEST(ProbingStage, LongMoveReasons) {
+  Rig rig("long");
+  JointVector a = job_fakes::homeJoints(), b = a;
+  b[5] += 2.0;
+  PlanResult plan;
+  plan.message = "via home";
+  const std::string why = rig.stage->longMoveReason({a, b}, plan);
+  EXPECT_NE(why.find("via home (start or goal not connected to the roadmap)"), std::string::npos) << why;
+  EXPECT_NE(why.find("wrist 3 turns 2.00 rad"), std::string::npos) << why;
+  plan.message.clear();
+  plan.direct = true;
+  EXPECT_EQ(rig.stage->longMoveReason({a, a}, plan), "the target is 0.00 m from the previous pose");
+}
+
+}  // namespace
+}  // namespace leaf_probe
