@@ -32,7 +32,7 @@ struct StudyRecorderConfig {
   std::string job_id;   ///< unique per job
   std::string config_hash;
   std::string started_utc;
-  bool resume = false;  ///< the job may be in the study already (a resumed job goes on recording into it)
+  bool resume = false;                ///< the job may be in the study already (a resumed job goes on recording into it)
   double plant_match_radius_m = 0.1;  ///< pots stand ~0.3 m apart and move ~1-2 cm between days
   bool revisit = false;
   double revisit_tolerance_m = 0.005;  ///< the same spot on the leaf as last time, within this
@@ -41,7 +41,7 @@ struct StudyRecorderConfig {
 
 /// What identify() found, per plant, for the log and the summary.
 struct PlantIdentity {
-  int plant_box_id = 0;    ///< this job's plant (PlantBox::id)
+  int plant_box_id = 0;     ///< this job's plant (PlantBox::id)
   int64_t study_plant = 0;  ///< the study's plant id
   bool new_plant = false;
   size_t matched = 0, new_leaves = 0, missing = 0;
