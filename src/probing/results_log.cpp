@@ -105,8 +105,7 @@ Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::string line;
-  if (!std::getline(in, line) ||
-      (line != kHeader && line != kHeaderV3 && line != kHeaderV2 && line != kHeaderV1)) {
+  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV3 && line != kHeaderV2 && line != kHeaderV1)) {
     return Error{path + ": not a probe attempts file (header differs)"};
   }
   const size_t columns = line == kHeader     ? kColumns

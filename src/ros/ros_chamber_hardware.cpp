@@ -1,8 +1,8 @@
 #include "leaf_probe/ros/ros_chamber_hardware.h"
 
 #include <leaf_probe/AssembleSweep.h>
-#include <leaf_probe/Measure.h>
 #include <leaf_probe/CaptureView.h>
+#include <leaf_probe/Measure.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_srvs/Trigger.h>
 

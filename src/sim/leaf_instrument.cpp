@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
 #include <random>
 
 namespace leaf_probe {
@@ -82,8 +82,8 @@ Result<LeafUnderTip> LeafInstrument::leafUnderTip(const Eigen::Vector3d& tip_m, 
 }
 
 Result<InstrumentReading> LeafInstrument::measure(const Eigen::Vector3d& tip_m, const Eigen::Vector3d& axis,
-                                            double standoff_m, double age_days, double stamp_unix_s,
-                                            unsigned noise_seed) const {
+                                                  double standoff_m, double age_days, double stamp_unix_s,
+                                                  unsigned noise_seed) const {
   auto leaf = leafUnderTip(tip_m, axis, standoff_m);
   if (!leaf) return Error{leaf.error()};
   const double chl = chlorophyll(leaf->label_name, age_days);

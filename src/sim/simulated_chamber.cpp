@@ -235,8 +235,7 @@ Result<InstrumentReading> SimulatedChamber::measure(const ProbeSpec& spec, const
   m.tip_m = m.T_base_flange * world_.tip_in_flange_m;
   last_measurement_ = m;
   // Readings carry the lab's clock (UTC), like a real instrument's; the simulated clock is for the arm.
-  const double now_unix_s =
-      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  const double now_unix_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   if (!instrument_) {
     InstrumentReading none;
     none.instrument = "none";
@@ -248,7 +247,8 @@ Result<InstrumentReading> SimulatedChamber::measure(const ProbeSpec& spec, const
   auto leaf = instrument_->leafUnderTip(m.tip_m, axis, spec.standoff_m);
   if (!leaf) return Error{leaf.error()};
   const double age_days = leaf_age_days_ ? leaf_age_days_(leaf->label_name) : 0.0;
-  return instrument_->measure(m.tip_m, axis, spec.standoff_m, age_days, now_unix_s, world_.seed * 7919u + measurements_++);
+  return instrument_->measure(m.tip_m, axis, spec.standoff_m, age_days, now_unix_s,
+                              world_.seed * 7919u + measurements_++);
 }
 
 Result<ScanProfile> SimulatedChamber::profileAtRest() {

@@ -47,8 +47,10 @@ int main(int argc, char** argv) {
       "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml; a smaller roadmap builds faster)")(
       "no-report", "do not run scripts/report (report.html and figures) at the end")(
       "study", po::value(&options.study), "record the job in this study (SQLite; created when missing)")(
-      "revisit", po::bool_switch(&options.revisit), "with --study: probe the leaves probed last time, at the same spot")(
-      "day", po::value<int>(), "the simulated world's day (plants that many days older, pots turned; default sim.yaml)");
+      "revisit", po::bool_switch(&options.revisit),
+      "with --study: probe the leaves probed last time, at the same spot")(
+      "day", po::value<int>(),
+      "the simulated world's day (plants that many days older, pots turned; default sim.yaml)");
   po::variables_map vm;
   try {
     po::store(po::parse_command_line(argc, argv, desc), vm);

@@ -189,8 +189,8 @@ int printTable(const StudyDb& db, const std::string& scalar) {
     rows.push_back(row);
   }
   printTable(header, rows);
-  std::cout << leaves->size() << " leaves over " << jobs->size() << " job(s); " << measured_every_job
-            << " measured (" << scalar << ") in every job\n";
+  std::cout << leaves->size() << " leaves over " << jobs->size() << " job(s); " << measured_every_job << " measured ("
+            << scalar << ") in every job\n";
   return 0;
 }
 

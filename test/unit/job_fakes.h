@@ -169,7 +169,7 @@ class FakeChamberHardware : public ChamberHardware {
     r.scalars.push_back({"index", 1.0, "1"});
     return r;
   }
-  bool instrument_fails = false;       ///< every reading times out
+  bool instrument_fails = false;         ///< every reading times out
   std::vector<ReadingRequest> requests;  ///< what the instrument was asked, in order
   void abort() override {}
 

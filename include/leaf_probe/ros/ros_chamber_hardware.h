@@ -32,7 +32,7 @@ struct RosChamberHardwareConfig {
   std::string instrument_service;
   std::string instrument_type = "measure";  ///< "measure" or "trigger"
   double instrument_timeout_s = 30.0;       ///< wall: a reading that takes longer is an instrument failure
-  double connect_timeout_s = 30.0;  ///< for the driver's action server and the services to appear (ROS time)
+  double connect_timeout_s = 30.0;          ///< for the driver's action server and the services to appear (ROS time)
   /// A path must finish within its nominal duration times this plus the slack (ROS time).
   double path_timeout_slack_s = 60.0;
   double service_timeout_s = 60.0;  ///< capture_view and assemble_sweep (ROS time)

@@ -46,12 +46,11 @@ class LeafInstrument {
   LeafInstrument(const GroundTruth& truth, unsigned world_seed, LeafInstrumentConfig config = {});
 
   /// The true leaf surface nearest the tip (within standoff + max_gap_m), or why there is none.
-  Result<LeafUnderTip> leafUnderTip(const Eigen::Vector3d& tip_m, const Eigen::Vector3d& axis,
-                                    double standoff_m) const;
+  Result<LeafUnderTip> leafUnderTip(const Eigen::Vector3d& tip_m, const Eigen::Vector3d& axis, double standoff_m) const;
   /// A reading with the tip at `tip_m` looking along `axis` (unit), `age_days` the leaf's age; fails clearly when
   /// the tip is on no leaf.
   Result<InstrumentReading> measure(const Eigen::Vector3d& tip_m, const Eigen::Vector3d& axis, double standoff_m,
-                              double age_days, double stamp_unix_s, unsigned noise_seed) const;
+                                    double age_days, double stamp_unix_s, unsigned noise_seed) const;
   /// The chlorophyll content a leaf (by label name) has at an age, µg/cm^2.
   double chlorophyll(const std::string& label_name, double age_days) const;
   /// Noise-free reflectance of a leaf of this content at a wavelength.

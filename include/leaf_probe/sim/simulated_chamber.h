@@ -13,8 +13,8 @@
 // It knows the ground truth (true flange, true tip) to score itself.
 #pragma once
 
-#include <memory>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <random>
 
@@ -24,8 +24,8 @@
 #include "leaf_probe/robot/ur_kinematics.h"
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/sim/kinect_model.h"
-#include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/leaf_instrument.h"
+#include "leaf_probe/sim/profilometer_model.h"
 #include "leaf_probe/sim/ray_caster.h"
 #include "leaf_probe/sim/scene.h"
 #include "leaf_probe/sim/world.h"
