@@ -163,6 +163,8 @@ Result<ProbeJobSummary> ProbeJob::run() {
   events_.report(JobStageEvent::Stage::kMapping);
   auto t = Clock::now();
   std::vector<Eigen::Vector3d> map_points;
+  // A job's map is its own: the mapper forgets whatever an earlier job left in it.
+  if (auto status = hardware_.newMap(); !status) return Error{"mapping: " + status.error(), status.code()};
   if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
   summary.mapping_s = secondsSince(t);
   // Stage 2: one box per plant.

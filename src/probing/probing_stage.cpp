@@ -207,6 +207,7 @@ std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& s
     w.plant = plant_index;
     w.segment = segment_index;
     w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
+    revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
     hintedFirst(w, summary);
     work.push_back(std::move(w));
     ++summary.segments;
@@ -395,6 +396,27 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
   return out;
 }
+void ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
+                               std::vector<const ProbeTarget*>& candidates) const {
+  if (!plant.visit) return;
+  const auto it = plant.visit->find(plant.segmentation.segments[segment_index].id);
+  if (it == plant.visit->end() || !it->second) return;
+  // The same spot as last time: candidates within the tolerance of it, nearest first (none: the segment is reported
+  // with no candidate rather than probed elsewhere).
+  const Eigen::Vector3d spot = *it->second;
+  std::vector<const ProbeTarget*> near;
+  for (const ProbeTarget& c : plant.segmentation.candidates) {
+    if (c.segment == it->first && (c.position - spot).norm() <= plant.visit_tolerance_m) near.push_back(&c);
+  }
+  std::stable_sort(near.begin(), near.end(), [&](const ProbeTarget* a, const ProbeTarget* b) {
+    return (a->position - spot).norm() < (b->position - spot).norm();
+  });
+  if (near.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
+    near.resize(config_.max_candidates_per_segment);
+  }
+  candidates = std::move(near);
+}
+
 std::vector<const ProbeTarget*> ProbingStage::segmentCandidates(const LeafSegmentation& seg,
                                                                 size_t segment_index) const {
   const size_t id = seg.segments[segment_index].id;
@@ -520,7 +542,12 @@ std::vector<std::pair<size_t, size_t>> ProbingStage::visitOrder(ProbeJobSummary&
   summary.order = config_.order;
   std::vector<std::pair<size_t, size_t>> paper;
   for (size_t p = 0; p < summary.plants.size(); ++p) {
-    for (size_t s = 0; s < summary.plants[p].segmentation.segments.size(); ++s) paper.emplace_back(p, s);
+    const PlantResult& plant = summary.plants[p];
+    for (size_t s = 0; s < plant.segmentation.segments.size(); ++s) {
+      // Revisit (a study): only the leaves probed last time.
+      if (plant.visit && !plant.visit->count(plant.segmentation.segments[s].id)) continue;
+      paper.emplace_back(p, s);
+    }
   }
   if (config_.order == VisitOrderKind::kPaper || paper.size() < 2) return paper;
   order_hints_.clear();

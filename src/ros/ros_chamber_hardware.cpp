@@ -205,6 +205,16 @@ Status RosChamberHardware::executePath(const std::vector<JointVector>& planned, 
       kind == PathKind::kDense ? leaf_probe::ExecutePathGoal::MODE_SERVOJ : leaf_probe::ExecutePathGoal::MODE_MOVEJ);
 }
 
+Status RosChamberHardware::newMap() {
+  if (aborted_) return cancelled();
+  std_srvs::Trigger srv;
+  if (auto status = callService(nh_.resolveName(config_.clear_map_service), srv, config_.service_timeout_s); !status) {
+    return status;
+  }
+  if (!srv.response.success) return Error{"kinect_mapper: " + srv.response.message};
+  return Status::Ok();
+}
+
 Result<MapView> RosChamberHardware::captureView() {
   if (aborted_) return cancelled();
   leaf_probe::CaptureView srv;  // an empty imaging pose: the arm is already there

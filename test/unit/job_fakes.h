@@ -151,6 +151,11 @@ class FakeChamberHardware : public ChamberHardware {
     views.pop_front();
     return v;
   }
+  Status newMap() override {
+    ++new_maps;
+    return Status::Ok();
+  }
+  int new_maps = 0;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override {
     sweeps.push_back({motion, crop});
     SweepScan scan = scripted_sweep ? scripted_sweep(motion, sweeps.size() - 1) : fullSweep(motion);

@@ -248,6 +248,27 @@ TEST(ProbingStage, AFailedInstrumentIsRecordedTheArmRetreatsAndTheStageGoesOn) {
   EXPECT_EQ(rig.events.warnings().size(), 2u) << "each failure is a warning of a degraded job";
 }
 
+TEST(ProbingStage, RevisitVisitsOnlyLastTimesLeavesAtTheirSpot) {
+  Rig rig("revisit");
+  ProbeJobSummary summary;
+  const Eigen::Vector3d spot = kReachable + Eigen::Vector3d(0.05, 0.0, 0.0);
+  PlantResult plant =
+      plantWith(1, {0, 1},
+                {target(0, kReachable, 0.0001), target(1, spot + Eigen::Vector3d(0.02, 0.0, 0.0), 0.0001),
+                 target(1, spot + Eigen::Vector3d(0.003, 0.0, 0.0), 0.0009)});
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{1, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  EXPECT_EQ(summary.segments, 1u) << "segment 0 was not probed last time";
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  const ProbeAttempt& a = rig.log.attempts()[0];
+  EXPECT_EQ(a.segment_id, 1);
+  EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  // The candidate 3 mm from last time's spot, although another has the lower plane-fit RMS (it is 2 cm away).
+  EXPECT_LT((a.target_m - spot).norm(), 0.005);
+}
+
 TEST(ProbingStage, TheShortestOrderVisitsEverySegmentOnceWithItsChoice) {
   Rig rig("shortest", VisitOrderKind::kShortest);
   ProbeJobSummary summary;

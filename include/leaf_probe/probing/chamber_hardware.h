@@ -47,6 +47,9 @@ class ChamberHardware {
   /// Executes a checked joint path whose first waypoint is the current joints; fails on a protective stop, a
   /// dropped connection or a path that does not start where the arm is.
   virtual Status executePath(const std::vector<JointVector>& path, PathKind kind) = 0;
+  /// Starts the chamber map anew: a job's map holds only its own views (yesterday's leaves are not today's
+  /// obstacles), never whatever the mapper still holds from an earlier job.
+  virtual Status newMap() = 0;
   /// Takes one Kinect view at the current pose and fuses it into the chamber map.
   virtual Result<MapView> captureView() = 0;
   /// Moves the flange along the straight sweep (from the current pose, which is motion.T_base_flange_start)

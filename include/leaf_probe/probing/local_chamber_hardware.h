@@ -29,6 +29,10 @@ class LocalChamberHardware : public ChamberHardware {
 
   JointVector joints() const override { return devices_.joints(); }
   Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
+  Status newMap() override {
+    mapper_.clear();
+    return Status::Ok();
+  }
   Result<MapView> captureView() override;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
   Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) override;

@@ -46,6 +46,8 @@ class ProbingStage {
   /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
   /// max_candidates_per_segment.
   std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
+  /// Revisit: keeps the candidates within plant.visit_tolerance_m of the spot probed last time, nearest first.
+  void revisitSpot(const PlantResult& plant, size_t segment_index, std::vector<const ProbeTarget*>& candidates) const;
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.

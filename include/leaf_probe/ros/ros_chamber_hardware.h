@@ -26,6 +26,7 @@ struct RosChamberHardwareConfig {
   std::string execute_action = "execute_path";
   std::string stop_service = "stop";
   std::string capture_service = "capture_view";
+  std::string clear_map_service = "clear_map";  ///< std_srvs/Trigger: kinect_mapper starts its map anew
   std::string assemble_service = "assemble_sweep";
   /// Called at every probing pose after the dwell: leaf_probe/Measure (the reading is stored) or, for an instrument
   /// that only fires, std_srvs/Trigger (instrument_type); empty = none.
@@ -55,6 +56,7 @@ class RosChamberHardware : public ChamberHardware {
 
   JointVector joints() const override;
   Status executePath(const std::vector<JointVector>& path, PathKind kind) override;
+  Status newMap() override;
   Result<MapView> captureView() override;
   Result<SweepScan> sweep(const SweepMotion& motion, const CropBox& crop) override;
   Result<InstrumentReading> measure(const ProbeSpec& spec, const ReadingRequest& request) override;
