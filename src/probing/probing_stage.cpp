@@ -299,8 +299,9 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
                    " segment " + std::to_string(attempt.segment_id) +
                    " and the rest were not tried, --resume continues there"};
     }
+    // The arm reached the pose when it probed or the instrument failed: another IK branch would not help.
     if (preferred_only && attempt.outcome != ProbeOutcome::kProbed &&
-        attempt.outcome != ProbeOutcome::kExecutionFailed) {
+        attempt.outcome != ProbeOutcome::kExecutionFailed && attempt.outcome != ProbeOutcome::kInstrumentFailed) {
       w.deferred.push_back(attempt);  // pass 2, if needed, tries it with every IK branch
       continue;
     }
@@ -364,7 +365,10 @@ ProbeAttempt ProbingStage::probeTarget(const ProbeTarget& target) {
   segment.id = target.segment;
   ProbeAttempt attempt = attemptCandidate(plant, segment, 0, target, true);
   if (motion_.plannerUnavailable()) return attempt;
-  if (attempt.outcome == ProbeOutcome::kProbed || attempt.outcome == ProbeOutcome::kExecutionFailed) return attempt;
+  if (attempt.outcome == ProbeOutcome::kProbed || attempt.outcome == ProbeOutcome::kExecutionFailed ||
+      attempt.outcome == ProbeOutcome::kInstrumentFailed) {
+    return attempt;
+  }
   return attemptCandidate(plant, segment, 0, target, false);
 }
 
