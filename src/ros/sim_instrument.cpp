@@ -11,9 +11,14 @@ SimInstrument::SimInstrument(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   world_ = SimWorld::fromParams(pnh);
   arm_ = std::make_unique<TrueArm>(nh, pnh);
   auto truth = GroundTruth::create(world_->scene);
-  if (!truth) throw std::runtime_error("sim_instrument: ground truth: " + truth.error());
-  truth_ = std::move(*truth);
-  instrument_ = std::make_unique<LeafInstrument>(*truth_, arm_->world().seed);
+  if (truth) {
+    truth_ = std::move(*truth);
+    instrument_ = std::make_unique<LeafInstrument>(*truth_, arm_->world().seed);
+  } else {
+    // A scene without leaves (the accuracy test's block): the node runs, and every reading fails clearly.
+    no_leaves_ = truth.error();
+    ROS_WARN_STREAM("sim_instrument: " << no_leaves_ << "; every reading will fail");
+  }
   auto standoff = doubleParam(pnh, "standoff_m", standoff_m_, 0.0, 0.1);
   if (!standoff) throw std::runtime_error(standoff.error());
   standoff_m_ = *standoff;
@@ -23,6 +28,10 @@ SimInstrument::SimInstrument(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
 }
 
 bool SimInstrument::onMeasure(leaf_probe::Measure::Request& /*req*/, leaf_probe::Measure::Response& res) {
+  if (!instrument_) {
+    res.message = "the simulated scene has no leaf to read (" + no_leaves_ + ")";
+    return true;
+  }
   // The arm at rest at the probing pose: its latest true state is the instant of the reading.
   const auto flange = arm_->latestFlange();
   if (!flange) {

@@ -9,6 +9,7 @@
 #include <ros/ros.h>
 
 #include <memory>
+#include <string>
 
 #include "leaf_probe/ros/sim_sensors.h"
 #include "leaf_probe/sim/ground_truth.h"
@@ -26,7 +27,8 @@ class SimInstrument {
   std::unique_ptr<SimWorld> world_;
   std::unique_ptr<TrueArm> arm_;
   std::unique_ptr<GroundTruth> truth_;
-  std::unique_ptr<LeafInstrument> instrument_;
+  std::unique_ptr<LeafInstrument> instrument_;  ///< null when the scene has no leaves
+  std::string no_leaves_;                       ///< why there is no instrument
   double standoff_m_ = 0.006;
   unsigned readings_ = 0;
   ros::ServiceServer measure_srv_;
