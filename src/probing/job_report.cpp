@@ -190,6 +190,7 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
     os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"length_m\": " << s.plants[i].unobserved_m
        << ", \"points\": " << s.plants[i].unobserved_points << "}";
   }
+  // "warnings": what the job lost or could not do (ProbeJobSummary::warnings); "degraded": the list is not empty.
   os << "], \"degraded\": " << (s.warnings.empty() ? "false" : "true") << ", \"warnings\": [";
   for (size_t i = 0; i < s.warnings.size(); ++i) os << (i ? ", " : "") << "\"" << jsonEscaped(s.warnings[i]) << "\"";
   os << "]";
