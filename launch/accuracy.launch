@@ -12,7 +12,7 @@
                   runner logs what the operator must do and waits for `rosservice call /accuracy_runner/continue`
                   (or /accuracy_runner/skip; prompt_timeout_s > 0 skips unanswered ones); probed, not scored: the
                   operator measures the errors, as in the paper.
-     roslaunch leaf_probe accuracy.launch out_dir:=/tmp/acc orientations:=x0 repeats:=3 port_base:=34010 -->
+     roslaunch leaf_probe accuracy.launch out_dir:=/tmp/acc orientations:=x0 repeats:=3 port_base:=24010 -->
 <launch>
   <arg name="sim" default="true"/>
   <arg name="out_dir" doc="results folder (new)"/>
