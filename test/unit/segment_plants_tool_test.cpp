@@ -13,33 +13,14 @@
 #include <string>
 #include <vector>
 
+#include "../support/tool_run.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kTool = fs::read_symlink("/proc/self/exe").parent_path() / ".." / ".." / "bin" / "segment_plants";
-
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-ToolRun run(const std::string& arguments) {
-  const fs::path err_file = fs::temp_directory_path() / ("segment_plants_test_" + std::to_string(getpid()) + ".err");
-  const std::string command = kTool.string() + " " + arguments + " 2>" + err_file.string();
-  ToolRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  fs::remove(err_file);
-  return r;
-}
+using leaf_probe::test::ToolRun;
+ToolRun run(const std::string& arguments) { return leaf_probe::test::runTool("segment_plants", arguments); }
 
 /// The numbers of every `"key": [x, y, z]` in order.
 std::vector<Eigen::Vector3d> vectorsOf(const std::string& json, const std::string& key) {
@@ -88,7 +69,7 @@ class SegmentPlantsTool : public ::testing::Test {
 };
 
 TEST_F(SegmentPlantsTool, FindsTheThreeBlobsInVisitOrder) {
-  ASSERT_TRUE(fs::exists(kTool)) << kTool;
+  ASSERT_TRUE(fs::exists(leaf_probe::test::toolPath("segment_plants"))) << leaf_probe::test::toolPath("segment_plants");
   const ToolRun r = run("--cloud " + cloud() + " --k 3");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto centroids = vectorsOf(r.out, "centroid"), mins = vectorsOf(r.out, "min"), maxs = vectorsOf(r.out, "max");

@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "../support/tool_run.h"
 #include "leaf_probe/study/migrations.h"
 #include "leaf_probe/study/study_db.h"
 
@@ -33,7 +34,6 @@ namespace fs = std::filesystem;
 using namespace leaf_probe::study;
 using leaf_probe::Status;
 
-const fs::path kTool = fs::read_symlink("/proc/self/exe").parent_path() / ".." / ".." / "bin" / "study";
 constexpr char kChamber[] = "chamber-A";
 
 // --- raw SQLite access, to check the file itself rather than through the code under test ---
@@ -114,25 +114,9 @@ std::vector<std::map<std::string, std::string>> readTable(const fs::path& path) 
   return out;
 }
 
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-ToolRun runTool(const std::string& arguments, const fs::path& dir) {
-  const fs::path err_file = dir / "tool.err";
-  const std::string command = kTool.string() + " " + arguments + " 2>" + err_file.string();
-  ToolRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  return r;
+using leaf_probe::test::ToolRun;
+ToolRun runTool(const std::string& arguments, const fs::path& /*dir*/) {
+  return leaf_probe::test::runTool("study", arguments);
 }
 
 JobRecord job(const std::string& id, const std::string& started_utc) {

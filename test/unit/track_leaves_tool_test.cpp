@@ -14,6 +14,7 @@
 #include <string>
 
 #include "../support/grown_plant_scan.h"
+#include "../support/tool_run.h"
 #include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
@@ -21,29 +22,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kTool = fs::read_symlink("/proc/self/exe").parent_path() / ".." / ".." / "bin" / "track_leaves";
-
-struct ToolRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-ToolRun run(const std::string& arguments) {
-  const fs::path err_file = fs::temp_directory_path() / ("track_leaves_test_" + std::to_string(getpid()) + ".err");
-  const std::string command = kTool.string() + " " + arguments + " 2>" + err_file.string();
-  ToolRun r;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  size_t n = 0;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) r.out.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_file);
-  r.err.assign(std::istreambuf_iterator<char>(err), std::istreambuf_iterator<char>());
-  fs::remove(err_file);
-  return r;
-}
+using test::ToolRun;
+ToolRun run(const std::string& arguments) { return test::runTool("track_leaves", arguments); }
 
 void writeXyz(const std::vector<Eigen::Vector3f>& points, const fs::path& path, float scale = 1.0f) {
   std::ofstream out(path);
