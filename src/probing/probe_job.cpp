@@ -17,9 +17,7 @@ namespace {
 constexpr int kViewRotations = 12;
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;
@@ -31,12 +29,9 @@ std::string fmt(double v, int precision = 3) {
 
 /// Camera pose looking from `eye` at `target` (optical frame: z forward),
 /// rolled by `roll_rad` about z.
-Isometry lookAt(const Eigen::Vector3d &eye, const Eigen::Vector3d &target,
-                double roll_rad) {
+Isometry lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double roll_rad) {
   const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d helper = std::abs(z.z()) < 0.95
-                                     ? Eigen::Vector3d::UnitZ()
-                                     : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d helper = std::abs(z.z()) < 0.95 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
   const Eigen::Vector3d x0 = helper.cross(z).normalized();
   const Eigen::Vector3d x = Eigen::AngleAxisd(roll_rad, z) * x0;
   Isometry T = Isometry::Identity();
@@ -47,153 +42,114 @@ Isometry lookAt(const Eigen::Vector3d &eye, const Eigen::Vector3d &target,
   return T;
 }
 
-} // namespace
+}  // namespace
 
-ProbeJob::ProbeJob(const ProbeJobConfig &config, const ProbeSpec &probe,
-                   const ArmModel &arm, const JointLimits &preferred,
-                   const SensingUnitFrames &frames, MotionPlanner &planner,
-                   LeafSegmentationProvider &segmenter,
-                   ChamberHardware &hardware, ResultsLog &log,
-                   ProbeJobHooks hooks)
-    : config_(config), frames_(frames), segmenter_(segmenter),
-      hardware_(hardware), log_(log), events_(std::move(hooks)),
+ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm,
+                   const JointLimits& preferred, const SensingUnitFrames& frames, MotionPlanner& planner,
+                   LeafSegmentationProvider& segmenter, ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks)
+    : config_(config),
+      frames_(frames),
+      segmenter_(segmenter),
+      hardware_(hardware),
+      log_(log),
+      events_(std::move(hooks)),
       motion_(config_, arm, frames.tip_in_flange_m, planner, hardware, events_),
       scanner_(config_, frames.T_flange_profilometer, motion_, events_),
-      probing_(config_, probe, preferred, frames.tip_in_flange_m, motion_, log,
-               events_) {}
+      probing_(config_, probe, preferred, frames.tip_in_flange_m, motion_, log, events_) {}
 
-std::string ProbeJob::resultsDir() const {
-  return std::filesystem::path(log_.path()).parent_path().string();
-}
+std::string ProbeJob::resultsDir() const { return std::filesystem::path(log_.path()).parent_path().string(); }
 
-Status ProbeJob::mapChamber(ProbeJobSummary &summary,
-                            std::vector<Eigen::Vector3d> &map_points) {
+Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points) {
   for (size_t v = 0; v < config_.views.size(); ++v) {
-    const ImagingView &view = config_.views[v];
+    const ImagingView& view = config_.views[v];
     // The roll about the optical axis is free: take the collision-free solution
     // nearest to the current joints.
     std::vector<Isometry> flange_poses;
     for (int roll = 0; roll < kViewRotations; ++roll) {
-      const Isometry T_base_camera =
-          lookAt(view.eye_m, view.target_m, 2.0 * M_PI * roll / kViewRotations);
+      const Isometry T_base_camera = lookAt(view.eye_m, view.target_m, 2.0 * M_PI * roll / kViewRotations);
       flange_poses.push_back(T_base_camera * frames_.T_flange_kinect.inverse());
     }
-    const std::optional<JointVector> q_view =
-        motion_.nearestValidSolution(flange_poses);
-    if (!q_view)
-      return Error{"imaging view " + std::to_string(v + 1) +
-                   " is unreachable or in collision"};
+    const std::optional<JointVector> q_view = motion_.nearestValidSolution(flange_poses);
+    if (!q_view) return Error{"imaging view " + std::to_string(v + 1) + " is unreachable or in collision"};
     const PlannedMove move = motion_.planMove(*q_view);
-    if (!move.ok())
-      return Error{"no path to imaging view " + std::to_string(v + 1) + ": " +
-                   move.error};
-    if (auto status = motion_.execute(move.path, "move to imaging view " +
-                                                     std::to_string(v + 1));
-        !status)
+    if (!move.ok()) return Error{"no path to imaging view " + std::to_string(v + 1) + ": " + move.error};
+    if (auto status = motion_.execute(move.path, "move to imaging view " + std::to_string(v + 1)); !status)
       return status;
     auto view_update = hardware_.captureView();
-    if (!view_update)
-      return Error{"Kinect view " + std::to_string(v + 1) + ": " +
-                   view_update.error()};
+    if (!view_update) return Error{"Kinect view " + std::to_string(v + 1) + ": " + view_update.error()};
     // What the arm has seen so far is an obstacle for the next move.
     motion_.setObstacles(view_update->map_points);
     std::string joints;
-    for (int j = 0; j < kNumJoints; ++j)
-      joints += (j ? " " : "") + fmt((*q_view)[j], 2);
-    events_.say("mapping: view " + std::to_string(v + 1) + "/" +
-                std::to_string(config_.views.size()) + " at q [" + joints +
-                "], " + std::to_string(view_update->view_points) + " points (" +
-                std::to_string(view_update->flying_pixels) +
-                " flying pixels, " +
-                std::to_string(view_update->self_filtered) +
-                " on the robot or the chamber removed), map " +
+    for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + fmt((*q_view)[j], 2);
+    events_.say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" +
+                joints + "], " + std::to_string(view_update->view_points) + " points (" +
+                std::to_string(view_update->flying_pixels) + " flying pixels, " +
+                std::to_string(view_update->self_filtered) + " on the robot or the chamber removed), map " +
                 std::to_string(motion_.obstacles().size()) + " points");
   }
   map_points = motion_.obstacles();
   summary.map_points = map_points.size();
   // The results folder keeps the clouds the job used.
-  const std::string map_file =
-      (std::filesystem::path(resultsDir()) / "chamber_map.pcd").string();
+  const std::string map_file = (std::filesystem::path(resultsDir()) / "chamber_map.pcd").string();
   pcl::PointCloud<pcl::PointXYZ> map_cloud;
-  for (const Eigen::Vector3d &p : map_points)
-    map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  if (map_cloud.empty())
-    return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
-  try { // PCL throws when the file cannot be opened
-    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0)
-      events_.warn("could not write " + map_file);
-  } catch (const std::exception &e) {
+  for (const Eigen::Vector3d& p : map_points) map_cloud.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  if (map_cloud.empty()) return Error{"the chamber map is empty (is the Kinect seeing anything?)"};
+  try {  // PCL throws when the file cannot be opened
+    if (pcl::io::savePCDFileBinary(map_file, map_cloud) != 0) events_.warn("could not write " + map_file);
+  } catch (const std::exception& e) {
     events_.warn("could not write " + map_file + " (" + e.what() + ")");
   }
   return Status::Ok();
 }
 
-Result<std::vector<PlantBox>>
-ProbeJob::separatePlants(ProbeJobSummary &summary,
-                         const std::vector<Eigen::Vector3d> &map_points) {
+Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
+                                                       const std::vector<Eigen::Vector3d>& map_points) {
   const auto t = Clock::now();
   std::vector<Eigen::Vector3f> map_f;
   map_f.reserve(map_points.size());
-  for (const auto &p : map_points)
-    map_f.push_back(p.cast<float>());
+  for (const auto& p : map_points) map_f.push_back(p.cast<float>());
   auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
-  if (!boxes)
-    return Error{boxes.error()};
+  if (!boxes) return Error{boxes.error()};
   // k-means returns as many plants as asked for. More groups separated by clear
   // gaps than plants means a wrong
   // --plants or something else inside the crop box (a wall strip, a stray
   // object); fewer proves nothing (pots and leaves of neighbouring plants
   // touch), so only more is reported.
-  if (const int seen = countSeparatePlants(map_f, config_.plants);
-      seen > config_.num_plants) {
-    events_.say(
-        "plants: WARNING: asked for " + std::to_string(config_.num_plants) +
-        " plants, but the map shows " + std::to_string(seen) +
-        " groups of points " + fmt(config_.plants.separation_gap_m * 100.0, 0) +
-        " cm or more apart from above; check --plants, or the crop box for a "
-        "wall or stray object inside it");
+  if (const int seen = countSeparatePlants(map_f, config_.plants); seen > config_.num_plants) {
+    events_.say("plants: WARNING: asked for " + std::to_string(config_.num_plants) + " plants, but the map shows " +
+                std::to_string(seen) + " groups of points " + fmt(config_.plants.separation_gap_m * 100.0, 0) +
+                " cm or more apart from above; check --plants, or the crop box for a "
+                "wall or stray object inside it");
   }
   summary.plant_separation_ms = secondsSince(t) * 1e3;
-  if (events_.hooks().plants_found)
-    events_.hooks().plants_found(*boxes);
-  events_.say("plants: " + std::to_string(boxes->size()) + " found in " +
-              fmt(summary.plant_separation_ms, 1) + " ms");
-  for (const PlantBox &b : *boxes) {
-    events_.say("plants: " + std::to_string(b.id) + ": box (" +
-                fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) + ", " +
-                fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " +
-                fmt(b.max_m.y(), 2) + ", " + fmt(b.max_m.z(), 2) + "), " +
-                std::to_string(b.points) + " points");
+  if (events_.hooks().plants_found) events_.hooks().plants_found(*boxes);
+  events_.say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
+  for (const PlantBox& b : *boxes) {
+    events_.say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) +
+                ", " + fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " +
+                fmt(b.max_m.z(), 2) + "), " + std::to_string(b.points) + " points");
   }
   return boxes;
 }
 
-void ProbeJob::segmentLeaves(
-    ProbeJobSummary &summary,
-    const std::vector<pcl::PointCloud<pcl::PointXYZ>> &scans) {
+void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
   for (size_t i = 0; i < summary.plants.size(); ++i) {
-    auto segmentation = segmenter_.segment(
-        scans[i], static_cast<uint32_t>(summary.plants[i].box.id));
+    auto segmentation = segmenter_.segment(scans[i], static_cast<uint32_t>(summary.plants[i].box.id));
     if (!segmentation) {
-      events_.say("leaves: plant " + std::to_string(i) + ": " +
-                  segmentation.error());
+      events_.say("leaves: plant " + std::to_string(i) + ": " + segmentation.error());
       summary.leaf_segmentation_ms.push_back(0.0);
       continue;
     }
     summary.plants[i].segmentation = std::move(*segmentation);
-    const LeafSegmentation &s = summary.plants[i].segmentation;
+    const LeafSegmentation& s = summary.plants[i].segmentation;
     summary.leaf_segmentation_ms.push_back(s.timings.total_ms);
-    if (events_.hooks().plant_segmented)
-      events_.hooks().plant_segmented(summary.plants[i]);
-    events_.say("leaves: plant " + std::to_string(i) + ": " +
-                std::to_string(s.segments.size()) + " segments, " +
-                std::to_string(s.candidates.size()) + " candidates in " +
-                fmt(s.timings.total_ms, 1) + " ms" +
+    if (events_.hooks().plant_segmented) events_.hooks().plant_segmented(summary.plants[i]);
+    events_.say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
+                std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
                 (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
   }
-  std::vector<PlantSegmentation> exported; // for the report's Figure 10
-  for (const PlantResult &plant : summary.plants)
-    exported.push_back({plant.box.id, &plant.segmentation});
+  std::vector<PlantSegmentation> exported;  // for the report's Figure 10
+  for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});
   if (auto status = writeLeafSegmentations(resultsDir(), exported); !status) {
     events_.warn(status.error());
   }
@@ -207,31 +163,24 @@ Result<ProbeJobSummary> ProbeJob::run() {
   events_.report(JobStageEvent::Stage::kMapping);
   auto t = Clock::now();
   std::vector<Eigen::Vector3d> map_points;
-  if (auto status = mapChamber(summary, map_points); !status)
-    return Error{"mapping: " + status.error()};
+  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
   summary.mapping_s = secondsSince(t);
   // Stage 2: one box per plant.
   events_.report(JobStageEvent::Stage::kSeparating);
   auto boxes = separatePlants(summary, map_points);
-  if (!boxes)
-    return Error{"plant separation: " + boxes.error()};
+  if (!boxes) return Error{"plant separation: " + boxes.error()};
   // Stage 3: profilometer sweeps over each plant, fused with the map.
   std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
-  events_.report(JobStageEvent::Stage::kScanning, 0,
-                 static_cast<int>(boxes->size()));
-  if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status)
-    return Error{"scanning " + status.error()};
+  events_.report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
+  if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
   scanner_.fuse(summary, map_points, scans);
   // Stage 4: leaf segments and probing candidates per plant.
-  events_.report(JobStageEvent::Stage::kSegmenting, 0,
-                 static_cast<int>(boxes->size()));
+  events_.report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
   segmentLeaves(summary, scans);
   // Stage 5: probe every segment that can be reached.
-  if (auto status = probing_.run(summary); !status)
-    return Error{"probing: " + status.error()};
+  if (auto status = probing_.run(summary); !status) return Error{"probing: " + status.error()};
   events_.report(JobStageEvent::Stage::kFinishing);
-  if (auto status = motion_.returnHome(); !status)
-    return Error{"returning home: " + status.error()};
+  if (auto status = motion_.returnHome(); !status) return Error{"returning home: " + status.error()};
   summary.validator_rejections = motion_.validatorRejections();
   summary.robot_motion_s = motion_.robotMotionS();
   summary.attempts = log_.attempts();
@@ -239,4 +188,4 @@ Result<ProbeJobSummary> ProbeJob::run() {
   return summary;
 }
 
-} // namespace leaf_probe
+}  // namespace leaf_probe

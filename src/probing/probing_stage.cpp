@@ -27,6 +27,36 @@ std::string fmt(double v, int precision = 3) {
   return os.str();
 }
 
+/// One probing-pose choice of a tour target.
+struct TourChoice {
+  size_t candidate;
+  JointVector q_probe, q_approach;
+  Eigen::Vector3d tip;
+};
+
+/// A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
+/// target is reached once, at best by its cheapest arrival (from the start or from another target's choice).
+/// `placed` receives the targets that have a choice.
+double motionLowerBound(const ClusteredVisitProblem& problem, const std::vector<TourChoice>& nodes,
+                        const JointVector& q_now, const MotionLimits& motion, std::vector<size_t>& placed) {
+  double bound_s = 0.0;
+  for (size_t t = 0; t + 1 < problem.first_node.size(); ++t) {
+    if (problem.first_node[t + 1] == problem.first_node[t]) continue;
+    placed.push_back(t);
+    double arrival = std::numeric_limits<double>::infinity();
+    for (size_t b = problem.first_node[t]; b < problem.first_node[t + 1]; ++b) {
+      arrival = std::min(arrival, moveTime(q_now, nodes[b].q_approach, motion));
+      for (size_t a = 0; a < nodes.size(); ++a) {
+        if (a < problem.first_node[t] || a >= problem.first_node[t + 1]) {
+          arrival = std::min(arrival, moveTime(nodes[a].q_approach, nodes[b].q_approach, motion));
+        }
+      }
+    }
+    bound_s += arrival;
+  }
+  return bound_s;
+}
+
 }  // namespace
 
 ProbingStage::ProbingStage(const ProbeJobConfig& config, const ProbeSpec& probe, const JointLimits& preferred,
@@ -392,12 +422,7 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
   const JointVector q_now = motion_.hardware().joints();
   const Eigen::Vector3d tip_now = motion_.kinematics().forward(q_now) * tip_in_flange_m_;
   const auto valid = [this](const JointVector& x) { return motion_.isValid(x); };
-  struct Choice {
-    size_t candidate;
-    JointVector q_probe, q_approach;
-    Eigen::Vector3d tip;
-  };
-  std::vector<Choice> nodes;
+  std::vector<TourChoice> nodes;
   ClusteredVisitProblem problem;
   problem.first_node.push_back(0);
   for (size_t t = 0; t < paper.size(); ++t) {
@@ -441,23 +466,7 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
     return identity;
   }
   std::vector<size_t> placed;
-  // A lower bound on the joint motion time of the probe moves over these choices, whatever the order: every placed
-  // target is reached once, at best by its cheapest arrival (from the start or from another target's choice).
-  double bound_s = 0.0;
-  for (size_t t = 0; t < paper.size(); ++t) {
-    if (problem.first_node[t + 1] == problem.first_node[t]) continue;
-    placed.push_back(t);
-    double arrival = std::numeric_limits<double>::infinity();
-    for (size_t b = problem.first_node[t]; b < problem.first_node[t + 1]; ++b) {
-      arrival = std::min(arrival, moveTime(q_now, nodes[b].q_approach, config_.motion));
-      for (size_t a = 0; a < nodes.size(); ++a) {
-        if (a < problem.first_node[t] || a >= problem.first_node[t + 1]) {
-          arrival = std::min(arrival, moveTime(nodes[a].q_approach, nodes[b].q_approach, config_.motion));
-        }
-      }
-    }
-    bound_s += arrival;
-  }
+  const double bound_s = motionLowerBound(problem, nodes, q_now, config_.motion, placed);
   double tour_motion_s = 0.0;  // the chosen tour's joint motion time alone (without the tip-distance term)
   for (size_t k = 0; k < tour->choice.size(); ++k) {
     tour_motion_s += moveTime(k == 0 ? q_now : nodes[tour->choice[k - 1]].q_approach, nodes[tour->choice[k]].q_approach,

@@ -53,14 +53,12 @@
 namespace leaf_probe {
 
 class ProbeJob {
-public:
+ public:
   /// `preferred`: the roadmap's sampling ranges; probing poses inside them are
   /// preferred.
-  ProbeJob(const ProbeJobConfig &config, const ProbeSpec &probe,
-           const ArmModel &arm, const JointLimits &preferred,
-           const SensingUnitFrames &frames, MotionPlanner &planner,
-           LeafSegmentationProvider &segmenter, ChamberHardware &hardware,
-           ResultsLog &log, ProbeJobHooks hooks = {});
+  ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const ArmModel& arm, const JointLimits& preferred,
+           const SensingUnitFrames& frames, MotionPlanner& planner, LeafSegmentationProvider& segmenter,
+           ChamberHardware& hardware, ResultsLog& log, ProbeJobHooks hooks = {});
 
   /// Runs the whole job. Fails only when the job cannot go on (no plants found,
   /// hardware failure, a write that failed); unreachable or blocked targets are
@@ -69,9 +67,7 @@ public:
 
   /// The fused obstacle points (base_link) after run(): what the exact
   /// validator checked against.
-  const std::vector<Eigen::Vector3d> &obstaclePoints() const {
-    return motion_.obstacles();
-  }
+  const std::vector<Eigen::Vector3d>& obstaclePoints() const { return motion_.obstacles(); }
 
   // --- Single steps, for routines other than the whole job
   // (probing/accuracy_test.h), planned, validated and executed exactly as run()
@@ -80,48 +76,40 @@ public:
   /// over-the-top fallbacks, the return).
   void beginRoutine() { motion_.setHome(hardware_.joints()); }
   /// What every later move is planned and validated against (base_link).
-  void setObstacles(const std::vector<Eigen::Vector3d> &points) {
-    motion_.setObstacles(points);
-  }
+  void setObstacles(const std::vector<Eigen::Vector3d>& points) { motion_.setObstacles(points); }
   /// Plans to a collision-free start of the straight sweep with the scanner at
   /// `T_base_scanner` (or turned half a turn about its optical axis), moves
   /// there and sweeps `motion` (its T_base_flange_start is set here).
-  Result<SweepScan> sweepFrom(const Isometry &T_base_scanner,
-                              SweepMotion motion, const CropBox &crop) {
+  Result<SweepScan> sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop) {
     return scanner_.sweepFrom(T_base_scanner, std::move(motion), crop);
   }
   /// Probes one target as the job probes a candidate (pose search, plan,
   /// validate, approach, measure, retreat): first with poses inside the roadmap
   /// ranges, then with any IK branch. The attempt says what happened.
-  ProbeAttempt probeTarget(const ProbeTarget &target) {
-    return probing_.probeTarget(target);
-  }
+  ProbeAttempt probeTarget(const ProbeTarget& target) { return probing_.probeTarget(target); }
   /// Plans and moves back to where beginRoutine() was called.
   Status goHome() { return motion_.returnHome(); }
 
-private:
+ private:
   // The stages of run() that are the sequencer's own; scanning and probing are
   // PlantScanner and ProbingStage.
-  Status mapChamber(ProbeJobSummary &summary,
-                    std::vector<Eigen::Vector3d> &map_points);
-  Result<std::vector<PlantBox>>
-  separatePlants(ProbeJobSummary &summary,
-                 const std::vector<Eigen::Vector3d> &map_points);
-  void segmentLeaves(ProbeJobSummary &summary,
-                     const std::vector<pcl::PointCloud<pcl::PointXYZ>> &scans);
+  Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);
+  Result<std::vector<PlantBox>> separatePlants(ProbeJobSummary& summary,
+                                               const std::vector<Eigen::Vector3d>& map_points);
+  void segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
   /// The results folder (beside the rows): where the job keeps the clouds it
   /// used.
   std::string resultsDir() const;
 
   ProbeJobConfig config_;
   SensingUnitFrames frames_;
-  LeafSegmentationProvider &segmenter_;
-  ChamberHardware &hardware_;
-  ResultsLog &log_;
+  LeafSegmentationProvider& segmenter_;
+  ChamberHardware& hardware_;
+  ResultsLog& log_;
   JobEvents events_;
   ArmMotion motion_;
   PlantScanner scanner_;
   ProbingStage probing_;
 };
 
-} // namespace leaf_probe
+}  // namespace leaf_probe
