@@ -48,3 +48,16 @@ leaf_segmentation:
   soil_clearance_m: 0.015         # segments less than this above the soil found in the cloud are rejected
   auto_resolution: false          # true: voxel, neighbours, supervoxel sizes, RMS limit from the data's spacing/noise
   noise_rms_factor: 1.5           # auto_resolution: RMS limit >= this x the measured noise
+  edge_neighbours: 0              # edge test over >= this many nearest points (0: a 2.5-voxel radius)
+  curvature_noise_z: 0.0          # curvature limits are exceeded only by more than z standard errors of the fit
+  organ_radius_m: 0.0             # organ-scale shape test radius (0: off)
+  max_organ_curvature_per_m: 40.0 # organ scale: tubes (stems, sheaths, stakes, rims) up to 2.5 cm radius exceed it
+  presets:                        # overrides of the keys above: segment_leaves --preset NAME
+    coarse:                       # photogrammetry, phone and depth-camera scans (2..3 mm spacing, 0.3..1.5 mm noise);
+                                  # --auto picks it when 1.5 x the measured noise exceeds max_plane_rms_m
+      auto_resolution: true
+      rg_min_cluster_points_at_1mm: 500     # 5 cm^2: holes and noise split real leaves
+      rg_max_cluster_points_at_1mm: 60000   # 6 dm^2: real blades are larger than Table 2's artificial leaves
+      edge_neighbours: 16         # irregular, uneven sampling: gaps inside a surface are not edges
+      curvature_noise_z: 2.0      # a quadric over ~20 noisy points bends by the noise alone
+      organ_radius_m: 0.015       # stems, sheaths and stakes are round at this scale, blades are not

@@ -760,16 +760,17 @@ std::string toJson(const LeafSegmentation& result) {
   const auto& r = result.rejected_candidates;
   os << "  \"rejected_candidates\": {\"small_or_rough_supervoxel\": " << r.small_or_rough_supervoxel
      << ", \"near_edge\": " << r.near_edge << ", \"rough_patch\": " << r.rough_patch
-     << ", \"curved_patch\": " << r.curved_patch << ", \"tilted\": " << r.tilted << "},\n";
+     << ", \"curved_patch\": " << r.curved_patch << ", \"tilted\": " << r.tilted
+     << ", \"round_organ\": " << r.round_organ << "},\n";
   const auto& f = result.figures;
   os << "  \"measured\": {\"spacing_m\": " << f.spacing_m << ", \"noise_m\": " << f.noise_m
      << ", \"soil_found\": " << (f.soil_found ? "true" : "false") << ", \"soil_height_m\": " << f.soil_height_m
      << ", \"samples\": " << f.samples << "},\n";
   const auto& u = result.parameters;
-  os << "  \"parameters\": {\"auto_resolution\": " << (u.auto_resolution ? "true" : "false")
-     << ", \"voxel_size_m\": " << u.voxel_size_m << ", \"normal_neighbours\": " << u.normal_neighbours
-     << ", \"rg_neighbours\": " << u.rg_neighbours << ", \"min_cluster_points\": " << u.min_cluster_points
-     << ", \"max_cluster_points\": " << u.max_cluster_points
+  os << "  \"parameters\": {\"auto_resolution\": " << (u.auto_resolution ? "true" : "false") << ", \"preset\": \""
+     << jsonEscaped(u.preset) << '"' << ", \"voxel_size_m\": " << u.voxel_size_m
+     << ", \"normal_neighbours\": " << u.normal_neighbours << ", \"rg_neighbours\": " << u.rg_neighbours
+     << ", \"min_cluster_points\": " << u.min_cluster_points << ", \"max_cluster_points\": " << u.max_cluster_points
      << ", \"sv_voxel_resolution_m\": " << u.sv_voxel_resolution_m
      << ", \"sv_seed_resolution_m\": " << u.sv_seed_resolution_m << ", \"sv_min_points\": " << u.sv_min_points
      << ", \"max_plane_rms_m\": " << u.max_plane_rms_m << ", \"patch_radius_m\": " << u.patch_radius_m << "},\n";

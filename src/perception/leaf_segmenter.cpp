@@ -29,6 +29,7 @@ constexpr double kReferenceVoxelM = 0.001;  // Table 2 cluster sizes are for a 1
 constexpr double kDegToRad = M_PI / 180.0;
 constexpr size_t kSpacingSamples = 2000;
 constexpr float kMaxCoordinateM = 1000.0f;  // keeps voxel indices far from int overflow
+constexpr char kCoarsePreset[] = "coarse";  // what auto_resolution picks for noisy data
 
 double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -373,26 +374,52 @@ PlaneFit fitPlane(const Cloud& cloud, const std::vector<int>& indices) {
   return fitPlanePoints(points);
 }
 
+struct PatchCurvature {
+  double per_m = std::numeric_limits<double>::infinity();  ///< largest absolute principal curvature
+  double standard_error_per_m = 0.0;                       ///< of per_m, from the fit's own residuals
+};
+
 // Largest absolute principal curvature of the quadric h = a u^2 + b uv + c v^2 + d u + e v + f fitted to the
-// points in the plane's frame (u, v in-plane, h along the normal).
-double patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane) {
-  if (points.size() < 10) return std::numeric_limits<double>::infinity();
+// points in the plane's frame (u, v in-plane, h along the normal), and its standard error from the residuals (the
+// fit's covariance sigma^2 (A^T A)^-1): on noisy data a quadric over a few points bends by the noise alone.
+PatchCurvature patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane) {
+  PatchCurvature out;
+  if (points.size() < 10) return out;
   Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
-  for (const auto& p : points) {
+  auto rowOf = [&](const Eigen::Vector3d& p, double& h) {
     const Eigen::Vector3d local = plane.axes.transpose() * (p - plane.centroid);
-    const double h = local(0), u = local(1), v = local(2);
+    h = local(0);
+    const double u = local(1), v = local(2);
     Eigen::Matrix<double, 6, 1> row;
     row << u * u, u * v, v * v, u, v, 1.0;
+    return row;
+  };
+  for (const auto& p : points) {
+    double h = 0.0;
+    const Eigen::Matrix<double, 6, 1> row = rowOf(p, h);
     ata.noalias() += row * row.transpose();
     atb.noalias() += row * h;
   }
-  const Eigen::Matrix<double, 6, 1> q = ata.ldlt().solve(atb);
-  if (!q.allFinite()) return std::numeric_limits<double>::infinity();
+  const auto solver = ata.ldlt();
+  const Eigen::Matrix<double, 6, 1> q = solver.solve(atb);
+  if (!q.allFinite()) return out;
   Eigen::Matrix2d hessian;
   hessian << 2.0 * q(0), q(1), q(1), 2.0 * q(2);
   const Eigen::Vector2d k = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(hessian).eigenvalues();
-  return std::max(std::abs(k(0)), std::abs(k(1)));
+  out.per_m = std::max(std::abs(k(0)), std::abs(k(1)));
+  double ssr = 0.0;
+  for (const auto& p : points) {
+    double h = 0.0;
+    const Eigen::Matrix<double, 6, 1> row = rowOf(p, h);
+    ssr += (h - row.dot(q)) * (h - row.dot(q));
+  }
+  const double variance = ssr / static_cast<double>(points.size() - 6);
+  const Eigen::Matrix<double, 6, 6> covariance = variance * solver.solve(Eigen::Matrix<double, 6, 6>::Identity());
+  // Principal curvatures are eigenvalues of [[2a, b], [b, 2c]]: their error is about that of 2a or 2c and b.
+  const double se2 = 4.0 * std::max(covariance(0, 0), covariance(2, 2)) + covariance(1, 1);
+  out.standard_error_per_m = std::isfinite(se2) ? std::sqrt(std::max(0.0, se2)) : 0.0;
+  return out;
 }
 
 // Per point of the segment (same order as segment.indices): the distance to the segment's edge along the
@@ -401,12 +428,12 @@ double patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit
 // Dijkstra over the shared neighbour lists. `position` maps a cloud index to its place in segment.indices.
 std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, const NeighbourLists& lists,
                                  const std::vector<int>& labels, const std::vector<int>& position,
-                                 const LeafSegmentInfo& segment, double voxel_m) {
+                                 const LeafSegmentInfo& segment, double voxel_m, int edge_neighbours) {
   const size_t n = segment.indices.size();
   const int id = static_cast<int>(segment.id);
   std::vector<float> distance(n, std::numeric_limits<float>::infinity());
-  const double radius = 2.5 * voxel_m;
-  const PointGrid grid(cloud, segment.indices, radius);
+  const double base_radius = 2.5 * voxel_m;
+  const PointGrid grid(cloud, segment.indices, base_radius);
   using Item = std::pair<float, int>;  // distance, position in segment.indices
   std::vector<Item> heap;
   std::vector<float> angles;
@@ -416,6 +443,13 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
     const Eigen::Vector3f normal = normals[i].getNormalVector3fMap();
     const Eigen::Vector3f e1 = normal.unitOrthogonal();
     const Eigen::Vector3f e2 = normal.cross(e1);
+    // Irregular, uneven samples (photogrammetry) leave gaps between close neighbours inside a surface: there the
+    // test looks as far as the edge_neighbours-th nearest point of the cloud.
+    double radius = base_radius;
+    if (edge_neighbours > 0 && lists.counts[i] > 1) {
+      const int k = std::min(edge_neighbours, lists.counts[i] - 1);
+      radius = std::max(radius, static_cast<double>(std::sqrt(lists.sqrRow(i)[k])));
+    }
     angles.clear();
     grid.forEachWithin(p, radius, [&](int j, float d2) {
       if (d2 <= 0.0f) return;
@@ -534,19 +568,32 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
     gather(radius);
     const PlaneFit fit = fitPlanePoints(patch);
     candidate.patch_rms_m = fit.rms_m;
-    candidate.patch_curvature_per_m = patchCurvature(patch, fit);
+    const PatchCurvature curvature = patchCurvature(patch, fit);
+    candidate.patch_curvature_per_m = curvature.per_m;
     const Eigen::Vector3d normal = fit.normal.dot(up) < 0.0 ? -fit.normal : fit.normal;
     if (!(fit.rms_m < config.max_plane_rms_m)) {
       ++out.rejected.rough_patch;
       continue;
     }
-    if (!(candidate.patch_curvature_per_m <= config.max_patch_curvature_per_m)) {
+    // Curved beyond the limit by more than the noise can bend a quadric (curvature_noise_z standard errors).
+    if (!(candidate.patch_curvature_per_m - config.curvature_noise_z * curvature.standard_error_per_m <=
+          config.max_patch_curvature_per_m)) {
       ++out.rejected.curved_patch;
       continue;
     }
     if (normal.dot(up) < cos_tilt) {
       ++out.rejected.tilted;
       continue;
+    }
+    // Organ scale: around a stem, sheath, stake or rim the surface turns about the organ's axis (principal
+    // curvature 1 / radius) even where a probe-sized patch of noisy points looks flat; a blade bends gently.
+    if (config.organ_radius_m > radius) {
+      gather(config.organ_radius_m);
+      const PatchCurvature organ = patchCurvature(patch, fitPlanePoints(patch));
+      if (!(organ.per_m - config.curvature_noise_z * organ.standard_error_per_m <= config.max_organ_curvature_per_m)) {
+        ++out.rejected.round_organ;
+        continue;
+      }
     }
     candidate.normal = normal;
     candidate.patch_radius_m = radius;
@@ -735,9 +782,10 @@ int LeafSegmenterConfig::maxClusterPoints() const {
   return std::max(1, static_cast<int>(std::lround(rg_max_cluster_points_at_1mm * scale)));
 }
 
-Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, const std::string& file) {
-  LeafSegmenterConfig c;
-  YamlReader r(node, file, "leaf_segmentation");
+namespace {
+
+// Every key of the leaf_segmentation section (and of a preset) with its range and the cross-field checks.
+void readLeafSegmenterKeys(YamlReader& r, LeafSegmenterConfig& c) {
   r.read("voxel_size_m", c.voxel_size_m, 1e-4, 0.02);
   r.read("normal_neighbours", c.normal_neighbours, 3, 200);
   r.read("exact_neighbours", c.exact_neighbours);
@@ -769,6 +817,10 @@ Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, cons
   r.read("soil_clearance_m", c.soil_clearance_m, 0.0, 1.0);
   r.read("auto_resolution", c.auto_resolution);
   r.read("noise_rms_factor", c.noise_rms_factor, 0.5, 10.0);
+  r.read("edge_neighbours", c.edge_neighbours, 0, 200);
+  r.read("curvature_noise_z", c.curvature_noise_z, 0.0, 10.0);
+  r.read("organ_radius_m", c.organ_radius_m, 0.0, 0.1);
+  r.read("max_organ_curvature_per_m", c.max_organ_curvature_per_m, 0.0, 1e4);
   if (c.rg_min_cluster_points_at_1mm > c.rg_max_cluster_points_at_1mm) {
     r.fail("rg_min_cluster_points_at_1mm", "must not exceed rg_max_cluster_points_at_1mm");
   }
@@ -781,8 +833,48 @@ Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, cons
   if (Eigen::Vector3d(c.normal_up[0], c.normal_up[1], c.normal_up[2]).norm() < 1e-9) {
     r.fail("normal_up", "must not be the zero vector");
   }
+}
+
+Result<LeafSegmenterConfig> applyPresetNode(const LeafSegmenterConfig& base, const YAML::Node& node,
+                                            const std::string& file, const std::string& name) {
+  LeafSegmenterConfig c = base;
+  YamlReader r(node, file, "leaf_segmentation.presets." + name);
+  readLeafSegmenterKeys(r, c);
   if (auto status = r.finish(); !status) return Error{status.error()};
+  c.preset = name;
   return c;
+}
+
+}  // namespace
+
+Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, const std::string& file) {
+  LeafSegmenterConfig c;
+  YamlReader r(node, file, "leaf_segmentation");
+  readLeafSegmenterKeys(r, c);
+  const YAML::Node presets = r.raw("presets");
+  if (auto status = r.finish(); !status) return Error{status.error()};
+  if (presets && !presets.IsNull()) {
+    if (!presets.IsMap()) return Error{file + ": leaf_segmentation.presets must be a map of named presets"};
+    for (const auto& entry : presets) {
+      const std::string name = entry.first.as<std::string>();
+      if (!entry.second.IsMap()) return Error{file + ": leaf_segmentation.presets." + name + " must be a map"};
+      // Checked now, applied later onto the config as the caller leaves it (e.g. with a probe's footprint).
+      if (auto checked = applyPresetNode(c, entry.second, file, name); !checked) return Error{checked.error()};
+      c.presets[name] = std::make_shared<const YAML::Node>(YAML::Clone(entry.second));
+      c.presets_file = file;
+    }
+  }
+  return c;
+}
+
+Result<LeafSegmenterConfig> applyLeafSegmenterPreset(const LeafSegmenterConfig& base, const std::string& name) {
+  const auto found = base.presets.find(name);
+  if (found == base.presets.end()) {
+    std::string known;
+    for (const auto& [preset, node] : base.presets) known += (known.empty() ? "" : ", ") + preset;
+    return Error{"unknown leaf segmentation preset '" + name + "' (known: " + (known.empty() ? "none" : known) + ")"};
+  }
+  return applyPresetNode(base, *found->second, base.presets_file, name);
 }
 
 LeafSegmenter::LeafSegmenter(LeafSegmenterConfig config) : config_(std::move(config)) {}
@@ -797,9 +889,20 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   // The data's own spacing and noise decide the resolution-dependent parameters (auto) or are checked against them.
   result.figures = measureFigures(*result.cloud, config_.voxel_size_m);
   LeafSegmenterConfig config_used = config_;
-  if (config_.auto_resolution) {
-    config_used = deriveConfigFromData(config_, result.figures, &result.warnings);
-    if (config_used.voxel_size_m != config_.voxel_size_m) result.cloud = voxelGridFast(input, config_used.voxel_size_m);
+  if (config_.auto_resolution && config_.preset.empty() && config_.presets.count(kCoarsePreset) &&
+      result.figures.samples > 0 && config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
+    // Noise the paper's flatness limit cannot tell apart: coarse data (photogrammetry, depth cameras).
+    auto coarse = applyLeafSegmenterPreset(config_, kCoarsePreset);
+    if (!coarse) return Error{coarse.error()};
+    config_used = std::move(*coarse);
+    result.warnings.push_back("auto resolution: measured noise " + fmt(result.figures.noise_m) +
+                              " m needs an RMS limit above " + fmt(config_.max_plane_rms_m) + " m: the '" +
+                              kCoarsePreset + "' preset is used");
+  }
+  if (config_used.auto_resolution) {
+    const double configured_voxel_m = config_used.voxel_size_m;
+    config_used = deriveConfigFromData(config_used, result.figures, &result.warnings);
+    if (config_used.voxel_size_m != configured_voxel_m) result.cloud = voxelGridFast(input, config_used.voxel_size_m);
   } else if (result.figures.samples > 0) {
     if (result.figures.spacing_m > 1.5 * config_.voxel_size_m ||
         config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
@@ -819,6 +922,7 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   const LeafSegmenterConfig& config = config_used;
   EffectiveParameters& used = result.parameters;
   used.auto_resolution = config.auto_resolution;
+  used.preset = config.preset;
   used.voxel_size_m = config.voxel_size_m;
   used.normal_neighbours = config.normal_neighbours;
   used.rg_neighbours = config.rg_neighbours;
@@ -932,7 +1036,8 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   std::vector<size_t> order = largestFirst();
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    edges[s] = edgeDistances(*cloud, *normals, lists, result.labels, position, result.segments[s], config.voxel_size_m);
+    edges[s] = edgeDistances(*cloud, *normals, lists, result.labels, position, result.segments[s], config.voxel_size_m,
+                             config.edge_neighbours);
   });
   if (config.reject_narrow_segments) {
     std::vector<LeafSegmentInfo> kept;
@@ -971,6 +1076,7 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
     r.rough_patch += found.rejected.rough_patch;
     r.curved_patch += found.rejected.curved_patch;
     r.tilted += found.rejected.tilted;
+    r.round_organ += found.rejected.round_organ;
   }
   result.timings.supervoxels_ms = msSince(t);
   explainEmpty(result, clusters, config);

@@ -1,6 +1,6 @@
 // segment_leaves: leaf segmentation and probing candidates of one plant cloud (docs/perception.md).
 //   segment_leaves --cloud plant.pcd --out result.json [--config config/perception.yaml] [--image top.png]
-//                  [--auto] [--probe raman_6mm [--probes config/probes.yaml]]
+//                  [--auto] [--preset coarse] [--probe raman_6mm [--probes config/probes.yaml]]
 #include <boost/program_options.hpp>
 #include <fstream>
 #include <iostream>
@@ -14,7 +14,7 @@ namespace po = boost::program_options;
 
 int main(int argc, char** argv) {
   std::string cloud_path, out_path, config_path = leaf_probe::packageDir() + "/config/perception.yaml";
-  std::string image_path, probe_name, probes_path = leaf_probe::packageDir() + "/config/probes.yaml";
+  std::string image_path, preset_name, probe_name, probes_path = leaf_probe::packageDir() + "/config/probes.yaml";
   double pixel_m = 0.0005;
   po::options_description options("segment_leaves: leaf segments and probing candidates of a plant cloud (metres)");
   options.add_options()("help,h", "show this help")("cloud", po::value(&cloud_path)->required(),
@@ -24,7 +24,10 @@ int main(int argc, char** argv) {
       "image", po::value(&image_path), "optional top-view PNG (segments coloured, rejected red, candidates white)")(
       "pixel-m", po::value(&pixel_m), "top-view pixel size in metres (default 0.0005)")(
       "auto", "derive voxel size, neighbours, supervoxel sizes and the RMS limit from the cloud's spacing and noise")(
-      "probe", po::value(&probe_name), "probe name in the probes file: its footprint_diameter_m sets the patch size")(
+      "preset", po::value(&preset_name),
+      "parameter preset of the config's leaf_segmentation.presets (coarse: photogrammetry, phone and depth-camera "
+      "scans)")("probe", po::value(&probe_name),
+                "probe name in the probes file: its footprint_diameter_m sets the patch size")(
       "probes", po::value(&probes_path), "probe specifications (default config/probes.yaml)");
   po::variables_map vm;
   try {
@@ -49,6 +52,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (vm.count("auto")) config->auto_resolution = true;
+  if (!preset_name.empty()) {
+    auto preset = leaf_probe::applyLeafSegmenterPreset(*config, preset_name);
+    if (!preset) {
+      std::cerr << "segment_leaves: " << preset.error() << "\n";
+      return 2;
+    }
+    config = std::move(preset);
+  }
   if (!probe_name.empty()) {
     // Only the footprint is needed here; the probing library validates the whole file (shipped_config_test).
     auto probes = leaf_probe::loadYamlFile(probes_path);

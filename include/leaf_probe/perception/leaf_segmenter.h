@@ -16,6 +16,8 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -91,6 +93,25 @@ struct LeafSegmenterConfig {
   /// auto_resolution: the RMS limit is at least this many times the measured noise.
   double noise_rms_factor = 1.5;
 
+  // Coarse, noisy data (photogrammetry, depth cameras; the `coarse` preset). The defaults keep the paper's tests.
+  /// Edge test over at least this many nearest neighbours (0: a fixed 2.5-voxel radius): irregular samples leave
+  /// gaps inside a surface that a fixed radius takes for edges.
+  int edge_neighbours = 0;
+  /// Curvature limits are exceeded only by more than this many standard errors of the quadric fit (0: as measured).
+  double curvature_noise_z = 0.0;
+  /// Organ-scale shape test (0: off): the quadric fitted to every point within this radius of the candidate must
+  /// bend less than max_organ_curvature_per_m (stems, sheaths, stakes and rims are tubes; blades bend gently).
+  double organ_radius_m = 0.0;
+  double max_organ_curvature_per_m = 40.0;
+
+  /// Named presets (leaf_segmentation.presets in perception.yaml): overrides of the keys above, checked when loaded
+  /// and applied by applyLeafSegmenterPreset onto the config as the caller leaves it. With auto_resolution, data
+  /// whose measured noise needs an RMS limit above max_plane_rms_m (noise_rms_factor x noise) gets `coarse`.
+  std::map<std::string, std::shared_ptr<const YAML::Node>> presets;
+  std::string presets_file;
+  /// The preset applied to this config (empty: none).
+  std::string preset;
+
   /// Patch radius of the probe-scale test.
   double patchRadius() const { return 0.5 * probe_footprint_m + patch_margin_m; }
 
@@ -111,6 +132,7 @@ struct CloudFigures {
 /// The parameters the segmenter ran with, as reported in the output.
 struct EffectiveParameters {
   bool auto_resolution = false;
+  std::string preset;  ///< the preset used (empty: none)
   double voxel_size_m = 0.0;
   int normal_neighbours = 0;
   int rg_neighbours = 0;
@@ -130,8 +152,11 @@ struct EffectiveParameters {
 LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const CloudFigures& figures,
                                          std::vector<std::string>* warnings = nullptr);
 
-/// Reads the `leaf_segmentation` section of config/perception.yaml.
+/// Reads the `leaf_segmentation` section of config/perception.yaml, with its presets.
 Result<LeafSegmenterConfig> loadLeafSegmenterConfig(const YAML::Node& node, const std::string& file);
+
+/// `base` with the overrides of its preset `name` (segment_leaves --preset NAME); an unknown name is an error.
+Result<LeafSegmenterConfig> applyLeafSegmenterPreset(const LeafSegmenterConfig& base, const std::string& name);
 
 struct LeafSegmentInfo {
   uint32_t id = 0;
@@ -167,6 +192,7 @@ struct CandidateRejections {
   size_t rough_patch = 0;                ///< patch RMS above the limit
   size_t curved_patch = 0;               ///< tube-like: principal curvature above the limit
   size_t tilted = 0;                     ///< normal too far from normal_up
+  size_t round_organ = 0;                ///< organ-scale shape test: part of a tube (stem, sheath, stake, rim)
 };
 
 struct SegmentationTimings {
