@@ -52,6 +52,7 @@ leaf_segmentation:
   curvature_noise_z: 0.0          # curvature limits are exceeded only by more than z standard errors of the fit
   organ_radius_m: 0.0             # organ-scale shape test radius (0: off)
   max_organ_curvature_per_m: 40.0 # organ scale: tubes (stems, sheaths, stakes, rims) up to 2.5 cm radius exceed it
+  project_target_to_patch: false  # true: the target is the chosen point's foot on the fitted patch plane
   presets:                        # overrides of the keys above: segment_leaves --preset NAME
     coarse:                       # photogrammetry, phone and depth-camera scans (2..3 mm spacing, 0.3..1.5 mm noise);
                                   # --auto picks it when 1.5 x the measured noise exceeds max_plane_rms_m
@@ -61,3 +62,4 @@ leaf_segmentation:
       edge_neighbours: 16         # irregular, uneven sampling: gaps inside a surface are not edges
       curvature_noise_z: 2.0      # a quadric over ~20 noisy points bends by the noise alone
       organ_radius_m: 0.015       # stems, sheaths and stakes are round at this scale, blades are not
+      project_target_to_patch: true  # a single noisy sample is a noise sigma off the leaf

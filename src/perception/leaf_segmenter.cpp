@@ -376,28 +376,23 @@ PlaneFit fitPlane(const Cloud& cloud, const std::vector<int>& indices) {
 
 struct PatchCurvature {
   double per_m = std::numeric_limits<double>::infinity();  ///< largest absolute principal curvature
-  double standard_error_per_m = 0.0;                       ///< of per_m, from the fit's own residuals
+  double standard_error_per_m = 0.0;                       ///< of per_m, from the measured noise
 };
 
 // Largest absolute principal curvature of the quadric h = a u^2 + b uv + c v^2 + d u + e v + f fitted to the
-// points in the plane's frame (u, v in-plane, h along the normal), and its standard error from the residuals (the
-// fit's covariance sigma^2 (A^T A)^-1): on noisy data a quadric over a few points bends by the noise alone.
-PatchCurvature patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane) {
+// points in the plane's frame (u, v in-plane, h along the normal), and the standard error the cloud's noise alone
+// gives it (covariance noise^2 (A^T A)^-1; not the residuals: a patch straddling two organs fits badly and must
+// not earn a larger allowance for it).
+PatchCurvature patchCurvature(const std::vector<Eigen::Vector3d>& points, const PlaneFit& plane, double noise_m) {
   PatchCurvature out;
   if (points.size() < 10) return out;
   Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
-  auto rowOf = [&](const Eigen::Vector3d& p, double& h) {
+  for (const auto& p : points) {
     const Eigen::Vector3d local = plane.axes.transpose() * (p - plane.centroid);
-    h = local(0);
-    const double u = local(1), v = local(2);
+    const double h = local(0), u = local(1), v = local(2);
     Eigen::Matrix<double, 6, 1> row;
     row << u * u, u * v, v * v, u, v, 1.0;
-    return row;
-  };
-  for (const auto& p : points) {
-    double h = 0.0;
-    const Eigen::Matrix<double, 6, 1> row = rowOf(p, h);
     ata.noalias() += row * row.transpose();
     atb.noalias() += row * h;
   }
@@ -408,17 +403,13 @@ PatchCurvature patchCurvature(const std::vector<Eigen::Vector3d>& points, const 
   hessian << 2.0 * q(0), q(1), q(1), 2.0 * q(2);
   const Eigen::Vector2d k = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(hessian).eigenvalues();
   out.per_m = std::max(std::abs(k(0)), std::abs(k(1)));
-  double ssr = 0.0;
-  for (const auto& p : points) {
-    double h = 0.0;
-    const Eigen::Matrix<double, 6, 1> row = rowOf(p, h);
-    ssr += (h - row.dot(q)) * (h - row.dot(q));
+  if (noise_m > 0.0) {
+    const Eigen::Matrix<double, 6, 6> covariance =
+        noise_m * noise_m * solver.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    // Principal curvatures are eigenvalues of [[2a, b], [b, 2c]]: their error is about that of 2a or 2c and b.
+    const double se2 = 4.0 * std::max(covariance(0, 0), covariance(2, 2)) + covariance(1, 1);
+    out.standard_error_per_m = std::isfinite(se2) ? std::sqrt(std::max(0.0, se2)) : 0.0;
   }
-  const double variance = ssr / static_cast<double>(points.size() - 6);
-  const Eigen::Matrix<double, 6, 6> covariance = variance * solver.solve(Eigen::Matrix<double, 6, 6>::Identity());
-  // Principal curvatures are eigenvalues of [[2a, b], [b, 2c]]: their error is about that of 2a or 2c and b.
-  const double se2 = 4.0 * std::max(covariance(0, 0), covariance(2, 2)) + covariance(1, 1);
-  out.standard_error_per_m = std::isfinite(se2) ? std::sqrt(std::max(0.0, se2)) : 0.0;
   return out;
 }
 
@@ -499,7 +490,7 @@ struct SegmentCandidates {
 // probe-scale test, the paper's target = the point closest to the supervoxel centroid).
 SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const std::vector<float>* edges,
                                     const PointGrid* grid, const LeafSegmentInfo& segment,
-                                    const LeafSegmenterConfig& config, const Eigen::Vector3d& up) {
+                                    const LeafSegmenterConfig& config, const Eigen::Vector3d& up, double noise_m) {
   SegmentCandidates out;
   auto sub_cloud = std::make_shared<Cloud>();
   sub_cloud->reserve(segment.indices.size());
@@ -568,9 +559,13 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
     gather(radius);
     const PlaneFit fit = fitPlanePoints(patch);
     candidate.patch_rms_m = fit.rms_m;
-    const PatchCurvature curvature = patchCurvature(patch, fit);
+    const PatchCurvature curvature = patchCurvature(patch, fit, noise_m);
     candidate.patch_curvature_per_m = curvature.per_m;
     const Eigen::Vector3d normal = fit.normal.dot(up) < 0.0 ? -fit.normal : fit.normal;
+    // A noisy sample is off the surface by the noise; its foot on the patch's plane is off by noise / sqrt(n).
+    if (config.project_target_to_patch) {
+      candidate.position -= (candidate.position - fit.centroid).dot(fit.normal) * fit.normal;
+    }
     if (!(fit.rms_m < config.max_plane_rms_m)) {
       ++out.rejected.rough_patch;
       continue;
@@ -589,7 +584,7 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
     // curvature 1 / radius) even where a probe-sized patch of noisy points looks flat; a blade bends gently.
     if (config.organ_radius_m > radius) {
       gather(config.organ_radius_m);
-      const PatchCurvature organ = patchCurvature(patch, fitPlanePoints(patch));
+      const PatchCurvature organ = patchCurvature(patch, fitPlanePoints(patch), noise_m);
       if (!(organ.per_m - config.curvature_noise_z * organ.standard_error_per_m <= config.max_organ_curvature_per_m)) {
         ++out.rejected.round_organ;
         continue;
@@ -821,6 +816,7 @@ void readLeafSegmenterKeys(YamlReader& r, LeafSegmenterConfig& c) {
   r.read("curvature_noise_z", c.curvature_noise_z, 0.0, 10.0);
   r.read("organ_radius_m", c.organ_radius_m, 0.0, 0.1);
   r.read("max_organ_curvature_per_m", c.max_organ_curvature_per_m, 0.0, 1e4);
+  r.read("project_target_to_patch", c.project_target_to_patch);
   if (c.rg_min_cluster_points_at_1mm > c.rg_max_cluster_points_at_1mm) {
     r.fail("rg_min_cluster_points_at_1mm", "must not exceed rg_max_cluster_points_at_1mm");
   }
@@ -1066,7 +1062,8 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   const PointGrid grid(*cloud, all, config.patchRadius());
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    per_segment[s] = segmentCandidates(*cloud, normals.get(), &edges[s], &grid, result.segments[s], config, up);
+    per_segment[s] = segmentCandidates(*cloud, normals.get(), &edges[s], &grid, result.segments[s], config, up,
+                                       result.figures.noise_m);
   });
   for (auto& found : per_segment) {
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
@@ -1119,7 +1116,7 @@ Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSeg
 
   t = Clock::now();
   for (const auto& segment : result.segments) {
-    auto found = segmentCandidates(*cloud, nullptr, nullptr, nullptr, segment, config, up);
+    auto found = segmentCandidates(*cloud, nullptr, nullptr, nullptr, segment, config, up, 0.0);
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
   }
   result.timings.supervoxels_ms = msSince(t);

@@ -84,6 +84,10 @@ void scorePlant(const CoarsePlant& plant, const CoarsePlantOptions& o, const Lea
     const int label = plant.truth_labels[nearest[0]];
     if (label < 0) {
       ++score.off_leaf[test::coarseLabelName(label)];
+      std::printf(
+          "    off leaf (%s): at %.3f %.3f %.3f, %.1f mm from it, patch RMS %.2f mm, curvature %.1f /m, edge %.1f mm\n",
+          test::coarseLabelName(label), c.position.x(), c.position.y(), c.position.z(), std::sqrt(sqr[0]) * 1e3,
+          c.patch_rms_m * 1e3, c.patch_curvature_per_m, c.edge_distance_m * 1e3);
       continue;
     }
     if (std::sqrt(sqr[0]) > max_distance_m) {
@@ -138,8 +142,14 @@ void scorePlant(const CoarsePlant& plant, const CoarsePlantOptions& o, const Lea
       for (const auto& [label, count] : parts) total += count;
       where += " seg" + std::to_string(segment) + ":" + std::to_string(it->second) + "/" + std::to_string(total);
     }
-    std::printf("    missed leaf %zu: %.0f cm^2 seen; in segments (its voxels / all):%s\n", i,
-                plant.observed_area_m2[i] * 1e4, where.empty() ? " none" : where.c_str());
+    float z_min = 1e9f, z_max = -1e9f;
+    for (size_t k = 0; k < plant.truth_points.size(); ++k) {
+      if (plant.truth_labels[k] != static_cast<int>(i)) continue;
+      z_min = std::min(z_min, plant.truth_points[k].z());
+      z_max = std::max(z_max, plant.truth_points[k].z());
+    }
+    std::printf("    missed leaf %zu: %.0f cm^2 seen, z %.3f..%.3f m; in segments (its voxels / all):%s\n", i,
+                plant.observed_area_m2[i] * 1e4, z_min, z_max, where.empty() ? " none" : where.c_str());
   }
   score.scored_leaves += scored;
   score.scored_hit += scored_hit;
@@ -149,13 +159,14 @@ void scorePlant(const CoarsePlant& plant, const CoarsePlantOptions& o, const Lea
   std::printf(
       "  %s, noise %.1f mm: %zu points -> spacing %.2f mm noise %.2f mm, voxel %.2f mm, k %d, RMS limit %.2f mm; "
       "%zu segments (size %zu, shape %zu, soil %zu), %zu candidates, off leaf %zu; leaves %zu of %zu; "
-      "rejected sv %zu, edge %zu, rough %zu, curved %zu, tilted %zu, round %zu; %.0f ms\n",
+      "rejected sv %zu, edge %zu, rough %zu, curved %zu, tilted %zu, round %zu; soil %s at %.3f m; %.0f ms\n",
       plant.description.c_str(), o.noise_m * 1e3, plant.cloud.size(), result.figures.spacing_m * 1e3,
       result.figures.noise_m * 1e3, result.parameters.voxel_size_m * 1e3, result.parameters.normal_neighbours,
       result.parameters.max_plane_rms_m * 1e3, result.segments.size(), result.rejected_clusters_size,
       result.rejected_clusters_shape, result.rejected_clusters_soil, result.candidates.size(),
       score.offLeaf() - off_before, scored_hit, scored, r.small_or_rough_supervoxel, r.near_edge, r.rough_patch,
-      r.curved_patch, r.tilted, r.round_organ, result.timings.total_ms);
+      r.curved_patch, r.tilted, r.round_organ, result.figures.soil_found ? "found" : "not found",
+      result.figures.soil_height_m, result.timings.total_ms);
 }
 
 void report(const std::string& what, const Score& s) {
@@ -233,6 +244,85 @@ TEST(LeafSegmenterCoarse, DepthCamera) {
     }
   }
   expectCoverage("Kinect-class depth camera, --auto", score);
+}
+
+}  // namespace
+}  // namespace leaf_probe
+
+namespace leaf_probe {
+namespace {
+
+// `segment_leaves --preset coarse` without --auto: the preset turns auto_resolution on itself.
+TEST(LeafSegmenterCoarse, ExplicitPresetEqualsAutoOnNoisyData) {
+  auto coarse = applyLeafSegmenterPreset(shippedConfig(), "coarse");
+  ASSERT_TRUE(coarse.ok()) << coarse.error();
+  EXPECT_TRUE(coarse->auto_resolution);
+  EXPECT_EQ(coarse->preset, "coarse");
+  CoarsePlantOptions o;
+  o.seed = 8;
+  const CoarsePlant plant = test::makeCoarsePlant(o);
+  const auto by_preset = LeafSegmenter(*coarse).segment(plant.cloud);
+  const auto by_auto = LeafSegmenter(autoConfig()).segment(plant.cloud);
+  ASSERT_TRUE(by_preset.ok() && by_auto.ok());
+  EXPECT_EQ(by_auto->parameters.preset, "coarse");
+  EXPECT_EQ(by_preset->candidates.size(), by_auto->candidates.size());
+  Score score;
+  scorePlant(plant, o, *by_preset, score);
+  expectCoverage("explicit --preset coarse", score);
+}
+
+// --auto keeps the paper's tests on clean data: low noise does not pick the coarse preset.
+TEST(LeafSegmenterCoarse, AutoKeepsThePaperPipelineOnCleanData) {
+  CoarsePlantOptions o;
+  o.seed = 9;
+  o.noise_m = 0.0001;
+  o.floater_fraction = 0.0;
+  const CoarsePlant plant = test::makeCoarsePlant(o);
+  const auto result = LeafSegmenter(autoConfig()).segment(plant.cloud);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_TRUE(result->parameters.preset.empty());
+  o.noise_m = 0.001;
+  const auto noisy = LeafSegmenter(autoConfig()).segment(test::makeCoarsePlant(o).cloud);
+  ASSERT_TRUE(noisy.ok()) << noisy.error();
+  EXPECT_EQ(noisy->parameters.preset, "coarse");
+  bool said = false;
+  for (const auto& w : noisy->warnings) said |= w.find("'coarse' preset") != std::string::npos;
+  EXPECT_TRUE(said) << "the switch to the coarse preset must be reported";
+  // Without presets in the config, --auto derives the parameters as before.
+  LeafSegmenterConfig no_presets = autoConfig();
+  no_presets.presets.clear();
+  const auto plain = LeafSegmenter(no_presets).segment(test::makeCoarsePlant(o).cloud);
+  ASSERT_TRUE(plain.ok()) << plain.error();
+  EXPECT_TRUE(plain->parameters.preset.empty());
+}
+
+TEST(LeafSegmenterCoarse, PresetsAreStrict) {
+  const auto typo = loadLeafSegmenterConfig(YAML::Load("{presets: {coarse: {edge_neighbors: 16}}}"), "x.yaml");
+  ASSERT_FALSE(typo.ok());
+  EXPECT_NE(typo.error().find("leaf_segmentation.presets.coarse.edge_neighbors"), std::string::npos) << typo.error();
+  const auto range = loadLeafSegmenterConfig(YAML::Load("{presets: {coarse: {organ_radius_m: -1}}}"), "x.yaml");
+  EXPECT_FALSE(range.ok());
+  EXPECT_FALSE(loadLeafSegmenterConfig(YAML::Load("{presets: [coarse]}"), "x.yaml").ok());
+  EXPECT_FALSE(loadLeafSegmenterConfig(YAML::Load("{presets: {coarse: 3}}"), "x.yaml").ok());
+  const auto unknown = applyLeafSegmenterPreset(shippedConfig(), "fine");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().find("coarse"), std::string::npos) << "the error lists the known presets";
+  // Applied onto the config as the caller leaves it: a probe's footprint set before survives the preset.
+  LeafSegmenterConfig base = shippedConfig();
+  base.probe_footprint_m = 0.015;
+  auto coarse = applyLeafSegmenterPreset(base, "coarse");
+  ASSERT_TRUE(coarse.ok()) << coarse.error();
+  EXPECT_DOUBLE_EQ(coarse->probe_footprint_m, 0.015);
+  EXPECT_EQ(coarse->edge_neighbours, 16);
+  EXPECT_GT(coarse->organ_radius_m, 0.0);
+  EXPECT_GT(coarse->curvature_noise_z, 0.0);
+  EXPECT_TRUE(coarse->project_target_to_patch);
+  // The shipped default keeps the paper's tests.
+  const LeafSegmenterConfig shipped = shippedConfig();
+  EXPECT_EQ(shipped.edge_neighbours, 0);
+  EXPECT_DOUBLE_EQ(shipped.organ_radius_m, 0.0);
+  EXPECT_DOUBLE_EQ(shipped.curvature_noise_z, 0.0);
+  EXPECT_FALSE(shipped.project_target_to_patch);
 }
 
 }  // namespace

@@ -103,6 +103,9 @@ struct LeafSegmenterConfig {
   /// bend less than max_organ_curvature_per_m (stems, sheaths, stakes and rims are tubes; blades bend gently).
   double organ_radius_m = 0.0;
   double max_organ_curvature_per_m = 40.0;
+  /// The target is the chosen point's foot on the patch's fitted plane (false: the input point itself, as in the
+  /// paper); on noisy data a single sample lies a noise sigma off the surface.
+  bool project_target_to_patch = false;
 
   /// Named presets (leaf_segmentation.presets in perception.yaml): overrides of the keys above, checked when loaded
   /// and applied by applyLeafSegmenterPreset onto the config as the caller leaves it. With auto_resolution, data
@@ -171,9 +174,10 @@ struct LeafSegmentInfo {
 
 struct ProbeTarget {
   uint32_t segment = 0;
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< an input point (closest to the supervoxel centroid)
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< fitted plane normal, oriented along normal_up
-  double rms_m = 0.0;                                  ///< plane-fit RMS of the supervoxel (paper)
+  /// An input point (the most central of the supervoxel), or its foot on the patch plane (project_target_to_patch).
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< fitted plane normal, oriented along normal_up
+  double rms_m = 0.0;                                 ///< plane-fit RMS of the supervoxel (paper)
   size_t supervoxel_points = 0;
   /// Probe-scale patch around `position`: the largest radius (>= the required one) over which it stays flat to the
   /// RMS limit, its RMS and largest principal curvature at the required radius, the distance to the segment's
