@@ -43,8 +43,12 @@ add_service_files(DIRECTORY srv)
 add_action_files(DIRECTORY action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs actionlib_msgs)
 
-# Core areas (folders src/<area>/), one library each (see below); listed here for catkin's exports.
-set(CORE_AREAS common geometry robot planning perception probing calibration sim driver fake_ur study)
+# Core areas (folders src/<area>/), one library each (see below); listed here for catkin's exports. The product
+# areas run on the lab PC; the simulation areas (the simulated world, the fake UR controller) only in simulation and
+# tests. No product library, node or tool links a simulation area (scripts/checks/layers; docs/architecture.md).
+set(PRODUCT_AREAS common geometry robot planning perception probing calibration driver study)
+set(SIM_AREAS sim fake_ur)
+set(CORE_AREAS ${PRODUCT_AREAS} ${SIM_AREAS})
 set(LEAF_PROBE_AREA_LIBRARIES)
 foreach(area ${CORE_AREAS})
   file(GLOB area_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${area}/*.cpp)
@@ -55,7 +59,7 @@ endforeach()
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_ros
+  LIBRARIES ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_ros leaf_probe_ros_sim
   CATKIN_DEPENDS ${ROS_COMPONENTS} message_runtime)
 
 # Third-party headers come through imported targets, whose include directories are SYSTEM, so that -Werror
@@ -103,6 +107,11 @@ foreach(area ${CORE_AREAS})
     target_link_libraries(${lib} PUBLIC leaf_probe_common)
   endif()
 endforeach()
+# Umbrella targets: leaf_probe_product (the product areas), leaf_probe_core (all areas, tests and sim tools).
+set(LEAF_PROBE_PRODUCT_LIBRARIES ${PRODUCT_AREAS})
+list(TRANSFORM LEAF_PROBE_PRODUCT_LIBRARIES PREPEND leaf_probe_)
+add_library(leaf_probe_product INTERFACE)
+target_link_libraries(leaf_probe_product INTERFACE ${LEAF_PROBE_PRODUCT_LIBRARIES})
 add_library(leaf_probe_core INTERFACE)
 target_link_libraries(leaf_probe_core INTERFACE ${LEAF_PROBE_AREA_LIBRARIES})
 # The source folder is compiled into one translation unit only (common/package_paths.cpp), so that every other
@@ -111,25 +120,43 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/common/package_paths.cpp P
                             LEAF_PROBE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # ---------------------------------------------------------------------------------------------------------------
-# leaf_probe_ros: message conversions and parameter loading.
+# leaf_probe_ros (src/ros/): the product's nodes, message conversions and parameter loading, over the product areas.
+# leaf_probe_ros_sim (src/ros_sim/): the simulation's nodes (sim sensors, world, auditor, instrument, fake UR
+# controller, sim_coordinator, sim_calibration_routine), over leaf_probe_ros and the simulation areas.
 file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
 add_library(leaf_probe_ros SHARED ${ROS_SOURCES})
 target_compile_options(leaf_probe_ros PRIVATE ${LEAF_PROBE_WARNINGS})
-target_link_libraries(leaf_probe_ros PUBLIC leaf_probe_core ${catkin_LIBRARIES})
+target_link_options(leaf_probe_ros PRIVATE LINKER:--no-undefined LINKER:--as-needed)
+target_link_libraries(leaf_probe_ros PUBLIC leaf_probe_product ${catkin_LIBRARIES})
 add_dependencies(leaf_probe_ros ${PROJECT_NAME}_generate_messages_cpp)
+file(GLOB ROS_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros_sim/*.cpp)
+add_library(leaf_probe_ros_sim SHARED ${ROS_SIM_SOURCES})
+target_compile_options(leaf_probe_ros_sim PRIVATE ${LEAF_PROBE_WARNINGS})
+target_link_options(leaf_probe_ros_sim PRIVATE LINKER:--no-undefined LINKER:--as-needed)
+target_link_libraries(leaf_probe_ros_sim PUBLIC leaf_probe_ros leaf_probe_sim leaf_probe_fake_ur)
 
-# One executable per node: src/nodes/<name>_node.cpp -> <name>.
+# One executable per node: src/nodes/<name>_node.cpp -> <name>. A node whose name is in LEAF_PROBE_SIM_NODES is
+# the simulation's (leaf_probe_ros_sim); every other one is the product's and links leaf_probe_ros only.
+set(LEAF_PROBE_SIM_NODES fake_ur_controller sim_auditor sim_calibration_routine sim_coordinator sim_instrument
+                         sim_kinect sim_profilometer sim_world)
 file(GLOB NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/nodes/*_node.cpp)
 foreach(source ${NODE_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   string(REGEX REPLACE "_node$" "" name ${name})
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
-  target_link_libraries(${name} leaf_probe_ros)
+  target_link_options(${name} PRIVATE LINKER:--as-needed)
+  if(name IN_LIST LEAF_PROBE_SIM_NODES)
+    target_link_libraries(${name} leaf_probe_ros_sim)
+  else()
+    target_link_libraries(${name} leaf_probe_ros)
+  endif()
   install(TARGETS ${name} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
-# Command-line tools: src/tools/<name>.cpp -> <name> (ROS-free).
+# Command-line tools: src/tools/<name>.cpp -> <name> (ROS-free). The simulation's tools (LEAF_PROBE_SIM_TOOLS)
+# link every area; the others the product areas only, or the areas LEAF_PROBE_TOOL_AREAS_<name> lists.
+set(LEAF_PROBE_SIM_TOOLS accuracy_test calibrate_sim probe_job sim_scene)
 set(LEAF_PROBE_TOOL_AREAS_segment_leaves common perception)
 set(LEAF_PROBE_TOOL_AREAS_study common study)
 set(LEAF_PROBE_TOOL_AREAS_track_leaves common perception)
@@ -138,11 +165,12 @@ foreach(source ${TOOL_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
-  # LEAF_PROBE_TOOL_AREAS_<name>: the areas a tool uses (default: all of them).
   if(DEFINED LEAF_PROBE_TOOL_AREAS_${name})
     list(TRANSFORM LEAF_PROBE_TOOL_AREAS_${name} PREPEND leaf_probe_ OUTPUT_VARIABLE tool_libs)
-  else()
+  elseif(name IN_LIST LEAF_PROBE_SIM_TOOLS)
     set(tool_libs leaf_probe_core)
+  else()
+    set(tool_libs leaf_probe_product)
   endif()
   target_link_libraries(${name} ${tool_libs} Boost::program_options)
   target_link_options(${name} PRIVATE LINKER:--as-needed)
@@ -191,7 +219,7 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(name ${source} NAME_WE)
     add_executable(${name} ${source})
     target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
-    target_link_libraries(${name} leaf_probe_ros GTest::gtest)
+    target_link_libraries(${name} leaf_probe_ros_sim GTest::gtest)
   endforeach()
 
   # Benchmarks: test/bench/<name>.cpp -> build/bench/<name>.
@@ -211,7 +239,7 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(name ${source} NAME_WE)
     add_executable(${name} ${source})
     target_compile_options(${name} PRIVATE ${LEAF_PROBE_WARNINGS})
-    target_link_libraries(${name} leaf_probe_ros)
+    target_link_libraries(${name} leaf_probe_ros_sim)
   endforeach()
   # Whole-process baseline of segment_leaves: the paper's pipeline as a plain PCL program, linked as PCL users do.
   add_executable(plain_pcl_segment_leaves ${PROJECT_SOURCE_DIR}/test/bench/baseline/plain_pcl_segment_leaves.cpp)
@@ -222,7 +250,7 @@ if(CATKIN_ENABLE_TESTING)
   install(TARGETS plain_pcl_segment_leaves RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
-install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_core leaf_probe_ros LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS ${LEAF_PROBE_AREA_LIBRARIES} leaf_probe_product leaf_probe_core leaf_probe_ros leaf_probe_ros_sim LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/leaf_probe/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The launch files build robot_description with this wrapper around the calibrated_urdf tool; they find it as

@@ -18,11 +18,12 @@
   <arg name="tcp_taught_file" default=""/>
   <arg name="urscript_port" default="30002"/>
   <arg name="dashboard_port" default="29999"/>
-  <arg name="world_truth" default="" doc="simulation only: a config/sim.yaml to compare the results with"/>
+  <arg name="world_truth" default="" doc="simulation only (sim_calibration_routine): a config/sim.yaml to compare the results with"/>
   <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
   <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
   <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
   <arg name="start_driver" default="true"/>
+  <arg name="routine_node" default="calibration_routine" doc="calibration_routine (the product) or sim_calibration_routine (the same, its results compared with world_truth; sim_calibrate.launch)"/>
 
   <include if="$(arg start_driver)" file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="$(arg robot_ip)"/>
@@ -31,7 +32,7 @@
     <arg name="rtde_port" value="$(eval arg('urscript_port') + 2)"/>
     <arg name="dashboard_port" value="$(arg dashboard_port)"/>
   </include>
-  <node name="calibration_routine" pkg="leaf_probe" type="calibration_routine" output="screen" required="true">
+  <node name="calibration_routine" pkg="leaf_probe" type="$(arg routine_node)" output="screen" required="true">
     <param name="mode" value="driver"/>
     <param name="out_dir" value="$(arg out_dir)"/>
     <param name="routine_config" value="$(arg routine_config)"/>

@@ -17,11 +17,12 @@
   <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
   <arg name="segmentation" default="service" doc="service: leaf_segmenter's segment_leaves; in_process: inside probe_coordinator"/>
   <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
-  <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
+  <arg name="audit_service" default="" doc="simulation only (sim_coordinator): sim_auditor's report service; empty = no audit"/>
   <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
   <arg name="world_truth" default="" doc="simulation only: the sim.yaml whose world (error sources) summary.json states"/>
   <arg name="world_encoders" default="true" doc="simulation only: false = the fake controller's encoders are exact"/>
   <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
+  <arg name="coordinator_type" default="probe_coordinator" doc="the coordinator's executable: probe_coordinator (the product) or sim_coordinator (the same with the simulation's audit, scores and world; sim.launch)"/>
 
   <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"/>
   <node name="kinect_mapper" pkg="leaf_probe" type="kinect_mapper" required="$(arg required)" output="screen">
@@ -46,7 +47,7 @@
         type="leaf_segmenter" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
   </node>
-  <node if="$(arg coordinator)" name="probe_coordinator" pkg="leaf_probe" type="probe_coordinator" required="$(arg required)" output="screen">
+  <node if="$(arg coordinator)" name="probe_coordinator" pkg="leaf_probe" type="$(arg coordinator_type)" required="$(arg required)" output="screen">
     <param name="hardware" value="$(arg hardware)"/>
     <param name="world" value="$(arg world)"/>
     <param name="chamber" value="$(arg chamber)"/>

@@ -64,6 +64,7 @@
     <arg name="planning" value="$(arg planning)"/>
     <arg name="segmentation" value="$(arg segmentation)"/>
     <arg name="required" value="$(arg pipeline_required)"/>
+    <arg name="coordinator_type" value="sim_coordinator"/>
     <arg name="audit_service" value="/sim_auditor/report"/>
     <arg name="score_service" value="/sim_auditor/score_probe"/>
     <arg name="world_truth" value="$(arg world)"/>

@@ -43,6 +43,7 @@
     <arg name="install_dir" value="$(arg install_dir)"/>
     <arg name="force" value="$(arg force)"/>
     <arg name="tcp_taught_file" value="$(arg tcp_taught_file)"/>
+    <arg name="routine_node" value="sim_calibration_routine"/>
     <arg name="world_truth" value="$(find leaf_probe)/config/sim.yaml"/>
     <arg name="handeye_poses" value="$(arg handeye_poses)"/>
     <arg name="lines_per_plate" value="$(arg lines_per_plate)"/>

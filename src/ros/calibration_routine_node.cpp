@@ -20,6 +20,7 @@
 
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/geometry/pose.h"
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
@@ -357,47 +358,18 @@ class RosCalibrationRig : public CalibrationRig {
   ros::Time stopped_at_;
 };
 
-CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh,
+                                               std::optional<CalibrationTruth> truth)
+    : truth_(std::move(truth)) {
   if (!pnh.getParam("out_dir", out_dir_) || out_dir_.empty()) {
     throw std::runtime_error(pnh.getNamespace() + "/out_dir is required (where sessions and results go)");
   }
-  const std::string mode = stringParam(pnh, "mode", "simulated_world");
-  if (mode == "driver") {
-    setupDriver(nh, pnh);
-    return;
+  const std::string mode = stringParam(pnh, "mode", "driver");
+  if (mode != "driver") {
+    throw std::runtime_error(pnh.getNamespace() + "/mode '" + mode +
+                             "': calibration_routine runs through ur_driver only; the in-process simulated routine "
+                             "is sim_calibration_routine (~mode simulated_world)");
   }
-  if (mode != "simulated_world") {
-    throw std::runtime_error(pnh.getNamespace() + "/mode must be 'simulated_world' or 'driver', got '" + mode + "'");
-  }
-  RobotConfig robot_config;
-  auto arm = CollisionModelArm::fromRobotConfigFile(configFilePath(pnh, "robot", "robot.yaml"), &robot_config);
-  if (!arm) throw std::runtime_error(arm.error());
-  arm_ = std::move(*arm);
-  const RobotConfig* robot = &robot_config;
-  const SensingUnitFrames cad = cadFromRobot(*robot);
-  const std::string sim_file = configFilePath(pnh, "config", "sim.yaml");
-  auto sim = loadYamlFile(sim_file);
-  if (!sim) throw std::runtime_error(sim.error());
-  auto world = loadWorldConfig((*sim)["world"], sim_file);
-  if (!world) throw std::runtime_error(world.error());
-  auto kinect = loadKinectConfig((*sim)["kinect"], sim_file);
-  if (!kinect) throw std::runtime_error(kinect.error());
-  auto profilometer = loadProfilometerConfig((*sim)["profilometer"], sim_file);
-  if (!profilometer) throw std::runtime_error(profilometer.error());
-  setup_.world = *world;
-  setup_.cad = cad;
-  setup_.kinect = *kinect;
-  setup_.profilometer = *profilometer;
-  setup_.start = robot->home_rad;
-  setup_.limits = robot->limits;
-  setup_.progress = [](const std::string& s) { ROS_INFO_STREAM("calibration_routine: " << s); };
-  setup_.arm = arm_.get();
-  run_all_ = pnh.advertiseService("run_all", &CalibrationRoutineNode::runAll, this);
-}
-
-CalibrationRoutineNode::~CalibrationRoutineNode() = default;
-
-void CalibrationRoutineNode::setupDriver(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   RobotConfig robot;
   auto arm = CollisionModelArm::fromRobotConfigFile(configFilePath(pnh, "robot", "robot.yaml"), &robot);
   if (!arm) throw std::runtime_error(arm.error());
@@ -414,14 +386,6 @@ void CalibrationRoutineNode::setupDriver(ros::NodeHandle& nh, ros::NodeHandle& p
   install_dir_ = stringParam(pnh, "install_dir", configDir() + "/calibration");
   tcp_taught_file_ = stringParam(pnh, "tcp_taught_file", out_dir_ + "/tcp_taught_joints.yaml");
   pnh.param("force", force_, false);
-  const std::string truth = stringParam(pnh, "world_truth", "");
-  if (!truth.empty()) {
-    auto sim = loadYamlFile(truth);
-    if (!sim) throw std::runtime_error(sim.error());
-    auto world = loadWorldConfig((*sim)["world"], truth);
-    if (!world) throw std::runtime_error(world.error());
-    truth_ = *world;
-  }
   check_ = std::make_unique<CalibrationMotionCheck>(
       *arm_, fixtureSurfacePoints(routine_.fixture, routine_.routine.obstacle_spacing_m), routine_.routine.clearance_m);
   rig_ = std::make_unique<RosCalibrationRig>(nh, pnh, routine_.routine.settle_s);
@@ -433,6 +397,8 @@ void CalibrationRoutineNode::setupDriver(ros::NodeHandle& nh, ros::NodeHandle& p
                   << (routine_.fixture.chessboard ? "a chessboard, " : "") << routine_.fixture.plates.size()
                   << " plates; calibration files go to " << install_dir_ << (force_ ? " (forced)" : ""));
 }
+
+CalibrationRoutineNode::~CalibrationRoutineNode() = default;
 
 Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
                                                    const std::function<Status(const std::string&)>& record) {
@@ -588,18 +554,6 @@ bool CalibrationRoutineNode::recordTcpPose(std_srvs::Trigger::Request&, std_srvs
   taught.push_back(*q);
   if (auto s = writeTaughtJoints(tcp_taught_file_, taught); !s) return answer(Error{s.error()}, res, "record_tcp_pose");
   return answer(std::to_string(taught.size()) + " taught poses in " + tcp_taught_file_, res, "record_tcp_pose");
-}
-
-bool CalibrationRoutineNode::runAll(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-  auto report = runSimulatedCalibration(setup_, config_, out_dir_);
-  res.success = report.ok();
-  res.message = report ? report->table : report.error();
-  if (report) {
-    ROS_INFO_STREAM("calibration_routine: results in " << out_dir_ << "\n" << report->table);
-  } else {
-    ROS_ERROR_STREAM("calibration_routine: " << report.error());
-  }
-  return true;
 }
 
 }  // namespace leaf_probe

@@ -1,7 +1,5 @@
 #include "leaf_probe/ros/probe_coordinator.h"
 
-#include <leaf_probe/AuditReport.h>
-#include <leaf_probe/ScoreProbe.h>
 #include <ros/package.h>
 
 #include <algorithm>
@@ -15,7 +13,6 @@
 #include "leaf_probe/robot/urdf_frames.h"
 #include "leaf_probe/ros/marker_conversions.h"
 #include "leaf_probe/ros/params.h"
-#include "leaf_probe/sim/simulated_job.h"
 
 namespace leaf_probe {
 
@@ -59,16 +56,20 @@ std::string readTextFile(const std::string& path) {
 
 }  // namespace
 
-ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), server_(nh, "run_job", false) {
+ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh,
+                                   std::unique_ptr<CoordinatorSimulation> simulation)
+    : nh_(nh), simulation_(std::move(simulation)), server_(nh, "run_job", false) {
   hardware_mode_ = pnh.param<std::string>("hardware", hardware_mode_);
   if (hardware_mode_ != "ros" && hardware_mode_ != "in_process") {
     throw std::invalid_argument("~hardware '" + hardware_mode_ + "' is neither 'ros' nor 'in_process'");
   }
-  scene_ = pnh.param<std::string>("scene", scene_);
-  world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : scene_);
+  if (hardware_mode_ == "in_process" && !simulation_) {
+    throw std::invalid_argument(
+        "~hardware in_process is a simulated chamber in this process: run sim_coordinator for it (probe_coordinator "
+        "drives the node suite only)");
+  }
+  world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : simulation_->world());
   chamber_ = pnh.param<std::string>("chamber", world_);
-  world_truth_ = pnh.param<std::string>("world_truth", "");
-  pnh.param("world_encoders", world_encoders_, true);
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
@@ -79,8 +80,6 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   auto hardware_config = rosChamberHardwareConfig(pnh, config_dir_);
   if (!hardware_config) throw std::invalid_argument(hardware_config.error());
   ros_config_ = *hardware_config;
-  audit_service_ = pnh.param<std::string>("audit_service", "");
-  score_service_ = pnh.param<std::string>("score_service", "");
   planning_mode_ = pnh.param<std::string>("planning", planning_mode_);
   segmentation_mode_ = pnh.param<std::string>("segmentation", segmentation_mode_);
   for (const std::string* mode : {&planning_mode_, &segmentation_mode_}) {
@@ -191,8 +190,7 @@ void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& ha
   handle.publishFeedback(feedback);
 }
 
-template <typename Options>
-void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, Options& options) {
+void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, JobSetupOptions& options) {
   options.config_dir = config_dir_;
   options.out = goal.results_dir;
   options.resume = goal.resume;
@@ -215,31 +213,19 @@ void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, Options& 
 
 leaf_probe::RunJobResult ProbeCoordinator::runInProcess(const leaf_probe::RunJobGoal& goal,
                                                         Server::GoalHandle& handle) {
-  SimulatedJobOptions options;
-  options.scene = scene_;
-  fillOptions(goal, options);
-  options.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
+  InProcessJob job;
+  fillOptions(goal, job.options);
+  job.options.world = world_;
+  job.stage = [this, &handle](const JobStageEvent& e) { stageEvent(e, handle); };
   startMarkers(cad_tip_in_flange_m_);
-  options.observers = markerHooks();
-  options.hardware_ready = [this](ChamberHardware* hw) {
+  job.observers = markerHooks();
+  job.hardware_ready = [this](ChamberHardware* hw) {
     std::lock_guard<std::mutex> lock(hardware_mutex_);
     hardware_ = hw;
     if (hw && cancel_requested_) hw->abort();
   };
-  leaf_probe::RunJobResult result;
+  leaf_probe::RunJobResult result = simulation_->runInProcess(job);
   result.results_dir = goal.results_dir;
-  auto run = runSimulatedJob(options);
-  if (!run) {
-    result.success = false;
-    result.message = run.error();
-    return result;
-  }
-  result.attempted = static_cast<uint32_t>(run->summary.attempts.size());
-  result.segments = static_cast<uint32_t>(run->summary.segments);
-  result.probed = static_cast<uint32_t>(run->summary.segments_probed);
-  result.summary = run->report;
-  result.success = run->audit.colliding_paths == 0;
-  result.message = result.success ? "done" : "an executed path touched the true scene (see the summary)";
   return result;
 }
 
@@ -288,37 +274,13 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   JobRunContext context;
   context.transport = "ros";
   context.clock_s = [] { return ros::Time::now().toSec(); };
-  if (!world_truth_.empty()) {
-    // Simulation: the error sources in force (the same sim.yaml as the fake controller's encoders and the sensors').
-    auto sim = loadYamlFile(world_truth_);
-    auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
-    if (!world) {
-      result.message = "~world_truth: " + world.error();
-      return result;
-    }
-    if (!world_encoders_) {  // the fake controller reports the true joints
-      world->encoder_offset_rad.setZero();
-      world->encoder_noise_rad = 0.0;
-    }
-    context.summary_json_extra =
-        worldSummaryJson(*world, setup->cad_frames, setup->frames, setup->calibration_files, setup->sweep.time_offset_s,
-                         "fake_ur_controller (its own joint-space profile)");
-  }
-  if (!audit_service_.empty()) {
-    if (auto status = resetAudit(); !status) {
+  if (simulation_) {
+    if (auto status = simulation_->prepareRosJob(*setup, **hardware, hooks, context); !status) {
       std::lock_guard<std::mutex> lock(hardware_mutex_);
       hardware_ = nullptr;
       result.message = status.error();
       return result;
     }
-    context.finish_audit = [this, say = setup->progress](JobAudit& audit) { fetchAudit(audit, say); };
-  }
-  if (!score_service_.empty()) {
-    RosChamberHardware* hw = hardware->get();
-    const ProbeSpec spec = setup->probe;
-    hooks.score = [this, hw, spec](ProbeAttempt& attempt, const JointVector&) {
-      scoreProbe(attempt, hw->lastMeasureStamp(), spec);
-    };
   }
   auto run = runJob(*setup, **hardware, hooks, context);
   {
@@ -384,61 +346,6 @@ void ProbeCoordinator::reportTransport(const JobServices& services, JobSetup& se
     setup.progress("transport: " + services.planner->obstacleTimes().report());
   }
   if (services.segmentation) setup.progress("transport: " + services.segmentation->segmentTimes().report());
-}
-
-Status ProbeCoordinator::resetAudit() {
-  const std::string name = nh_.resolveName(audit_service_);
-  if (!ros::service::waitForService(name, ros::Duration(ros_config_.connect_timeout_s))) {
-    return Error{"audit service " + name + " did not appear within " + std::to_string(ros_config_.connect_timeout_s) +
-                 " s (is sim_auditor running?)"};
-  }
-  leaf_probe::AuditReport srv;
-  srv.request.reset = true;
-  if (!ros::service::call(name, srv)) return Error{"audit service " + name + " failed (sim_auditor died?)"};
-  return Status::Ok();
-}
-
-void ProbeCoordinator::fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say) {
-  const std::string name = nh_.resolveName(audit_service_);
-  leaf_probe::AuditReport srv;
-  if (!ros::service::call(name, srv) || !srv.response.success) {
-    say("warning: audit: " + name + " did not answer" +
-        (srv.response.message.empty() ? std::string() : ": " + srv.response.message) +
-        "; the summary's audit counts nothing");
-    return;
-  }
-  const auto& r = srv.response;
-  audit.paths = r.motions;
-  audit.samples = r.samples;
-  audit.colliding_paths = r.colliding_motions;
-  for (const std::string& contact : r.contacts) say("AUDIT: the true arm touches the true scene: " + contact);
-  char line[256];
-  std::snprintf(line, sizeof(line),
-                "audit: %u motions of the true arm, %u with a contact; %u configurations checked from %u true "
-                "samples over %.1f s (largest gap %.3f s, largest step %.1f mm)",
-                r.motions, r.colliding_motions, r.samples, r.true_samples, r.audited_s, r.max_gap_s,
-                r.max_step_m * 1e3);
-  say(line);
-}
-
-void ProbeCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec) {
-  leaf_probe::ScoreProbe srv;
-  srv.request.stamp = stamp;
-  srv.request.target.x = attempt.target_m.x();
-  srv.request.target.y = attempt.target_m.y();
-  srv.request.target.z = attempt.target_m.z();
-  srv.request.standoff_m = spec.standoff_m;
-  srv.request.approach_angle_deg = spec.approach_angle_deg;
-  if (!ros::service::call(nh_.resolveName(score_service_), srv)) {
-    attempt.reason += "; not scored (" + nh_.resolveName(score_service_) + " did not answer)";
-    return;
-  }
-  if (!srv.response.success) {
-    attempt.reason += "; not scored: " + srv.response.message;
-    return;
-  }
-  attempt.position_error_m = srv.response.position_error_m;
-  attempt.angle_error_deg = srv.response.angle_error_deg;
 }
 
 void ProbeCoordinator::startMarkers(const Eigen::Vector3d& tip_in_flange_m) {

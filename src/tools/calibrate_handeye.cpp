@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "leaf_probe/calibration/calibration_session.h"
-#include "leaf_probe/sim/world.h"
+#include "leaf_probe/geometry/pose.h"
 
 namespace po = boost::program_options;
 using namespace leaf_probe;

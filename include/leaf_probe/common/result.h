@@ -1,5 +1,5 @@
-// Expected failures are returned as values (DESIGN.md section 9): a Result<T> holds either a value or an Error
-// with a human-readable message and a code. Nothing in the core throws out of a public function for input it was
+// Expected failures are returned as values (docs/architecture.md section 9): a Result<T> holds either a value or an
+// Error with a human-readable message and a code. Nothing in the core throws out of a public function for input it was
 // given. Callers branch on the code, never on the message's text.
 #pragma once
 

@@ -1,6 +1,6 @@
-// Leaf identity across days (DESIGN.md section 10): two scans of ONE plant (before = the plant's last scan, after =
-// today's), each with its leaf segments, are registered after -> before (a rigid turn about the vertical pot axis
-// plus a shift: pots are turned and moved between days), and the segments are assigned to each other by an optimal
+// Leaf identity across days (docs/architecture.md section 10): two scans of ONE plant (before = the plant's last scan,
+// after = today's), each with its leaf segments, are registered after -> before (a rigid turn about the vertical pot
+// axis plus a shift: pots are turned and moved between days), and the segments are assigned to each other by an optimal
 // one-to-one assignment (Hungarian) over a cost of overlap after registration, centroid distance, normal angle, area
 // ratio (growth allowed) and where the leaf joins the stem. Unmatched after-segments are new leaves, unmatched
 // before-segments are missing (not seen today; never deleted).

@@ -1,5 +1,5 @@
 // The settings of a probing job (config/job.yaml `job:`), read strictly: unknown keys and values out of range are
-// errors that name the file and key (DESIGN.md section 9).
+// errors that name the file and key (docs/architecture.md section 9).
 #pragma once
 
 #include <string>

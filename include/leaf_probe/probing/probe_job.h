@@ -1,4 +1,4 @@
-// A whole probing job (DESIGN.md section 1), sequenced over the ChamberHardware
+// A whole probing job (docs/architecture.md section 1), sequenced over the ChamberHardware
 // interface so that it runs the same against the simulated chamber and the real
 // robot:
 //   1. map the chamber from a few Kinect views (flying-pixel filter,

@@ -1,4 +1,4 @@
-// Probing-pose search (paper, "Probing pose determination"; DESIGN.md section 1.5).
+// Probing-pose search (paper, "Probing pose determination"; docs/architecture.md section 1, step 6).
 //
 // The probe spec fixes the probe axis relative to the leaf normal (approach angle) and the tip's stand-off; the
 // rotation about the probe axis is free, so candidates rotate about it in fixed steps (10 deg in the paper), and

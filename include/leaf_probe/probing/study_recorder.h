@@ -1,6 +1,6 @@
-// A probing job's link to its study (DESIGN.md section 10; study/study_db.h): the job is recorded in the study's
-// SQLite file, today's leaf segments get the study's stable leaf ids, and every attempt with its reading is written
-// in one transaction as soon as it ends.
+// A probing job's link to its study (docs/architecture.md section 10; study/study_db.h): the job is recorded in the
+// study's SQLite file, today's leaf segments get the study's stable leaf ids, and every attempt with its reading is
+// written in one transaction as soon as it ends.
 //
 // Leaf identity across jobs, per plant:
 //  - the plant is the study's plant whose pot stands nearest the plant's footprint (pots are moved a centimetre or

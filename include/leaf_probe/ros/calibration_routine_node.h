@@ -1,14 +1,9 @@
-// calibration_routine: the guided calibration routines as ROS services.
+// calibration_routine: the guided calibration routines as ROS services, on the robot (or the fake controller and
+// the simulated sensors) through ur_driver (calibration/guided_routine.h). The in-process simulated routine (~run_all)
+// and the comparison with a simulated world's truth are the simulation's: sim_calibration_routine
+// (ros_sim/sim_calibration_routine.h), which runs this class with the truth.
 //
-// ~mode "simulated_world" (default): against the in-process simulated world (sim/calibration_routines.h). ~run_all
-// (std_srvs/Trigger) moves the simulated arm through the TCP, hand-eye and profilometer pose sets, records the
-// session folders under ~out_dir/sessions, solves them, writes ~out_dir/{tcp,kinect_handeye,profilometer}.yaml and
-// calibration_report.json, and answers with the table against the world truth.
-// Parameters: ~out_dir (required), ~config (config/sim.yaml: kinect, profilometer, world), ~robot
-// (config/robot.yaml).
-//
-// ~mode "driver": on the robot (or the fake controller and the simulated sensors) through ur_driver
-// (calibration/guided_routine.h). Services (std_srvs/Trigger):
+// Services (std_srvs/Trigger):
 //   ~run_handeye       views of the fixture's chessboard in the Kinect IR image  -> kinect_handeye.yaml
 //   ~run_profilometer  lines on the fixture's plates                             -> profilometer.yaml
 //   ~record_tcp_pose   appends the current joints to ~tcp_taught_file (the operator jogged the tip onto the point)
@@ -20,9 +15,7 @@
 // ~install_dir (config/calibration), ~force (false), ~tcp_taught_file (~out_dir/tcp_taught_joints.yaml),
 // ~handeye_poses / ~lines_per_plate (> 0: override the file), ~execute_action (execute_path), ~joint_states
 // (joint_states), ~ir_image (kinect2/sd/image_ir_rect), ~camera_info (kinect2/sd/camera_info), ~profiles
-// (profiles), ~wait_s (30: longest wait for a sensor datum or the driver, wall seconds), ~world_truth ("": a
-// config/sim.yaml whose world the results are compared with, simulation only; written to
-// ~out_dir/calibration_report.json).
+// (profiles), ~wait_s (30: longest wait for a sensor datum or the driver, wall seconds).
 #pragma once
 
 #include <ros/ros.h>
@@ -35,20 +28,28 @@
 
 #include "leaf_probe/calibration/guided_routine.h"
 #include "leaf_probe/planning/collision_model_arm.h"
-#include "leaf_probe/sim/calibration_routines.h"
+#include "leaf_probe/robot/urdf_frames.h"
 
 namespace leaf_probe {
 
 class RosCalibrationRig;
 
+/// The true mounts a simulated world has, to compare the results with (calibration_report.json); a robot has none.
+struct CalibrationTruth {
+  Eigen::Vector3d tip_in_flange_m = Eigen::Vector3d::Zero();
+  Isometry T_flange_kinect = Isometry::Identity();
+  Isometry T_flange_profilometer = Isometry::Identity();
+  double profilometer_start_delay_s = 0.0;
+};
+
 class CalibrationRoutineNode {
  public:
-  CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : CalibrationRoutineNode(nh, pnh, std::nullopt) {}
+  /// `truth`: the results are also compared with it, in the answers and in ~out_dir/calibration_report.json.
+  CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, std::optional<CalibrationTruth> truth);
   ~CalibrationRoutineNode();
 
  private:
-  bool runAll(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
-  void setupDriver(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   bool runHandEye(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool runProfilometer(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool runTcp(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -57,12 +58,7 @@ class CalibrationRoutineNode {
   Result<std::string> guided(const std::string& name, const std::function<Status(const std::string&)>& record);
   void writeTruthReport(const std::string& key, const std::string& json_fields);
 
-  CalibrationRoutineSetup setup_;
-  CalibrationRoutineConfig config_;
   std::string out_dir_;
-  ros::ServiceServer run_all_;
-
-  // driver mode
   std::unique_ptr<RosCalibrationRig> rig_;
   std::unique_ptr<CollisionModelArm> arm_;
   std::unique_ptr<CalibrationMotionCheck> check_;
@@ -71,7 +67,7 @@ class CalibrationRoutineNode {
   JointVector home_ = JointVector::Zero();
   std::string install_dir_, tcp_taught_file_;
   bool force_ = false;
-  std::optional<WorldConfig> truth_;
+  std::optional<CalibrationTruth> truth_;
   std::map<std::string, std::string> truth_report_;  ///< calibration_report.json's sections
   std::mutex busy_;
   std::vector<ros::ServiceServer> services_;

@@ -5,14 +5,14 @@
 // ~hardware selects what the job drives:
 //  - "ros" (sim.launch, bringup.launch): the node suite, only through its topics, services and actions
 //    (ur_driver, kinect_mapper, sweep_assembler; RosChamberHardware);
-//  - "in_process": the simulated chamber inside this process (the fast path of scripts/demo, no other node).
+//  - "in_process": a simulated chamber inside this process (the fast path of scripts/demo, no other node); only
+//    the sim_coordinator executable (ros_sim/sim_coordinator.h) has one. This node knows no simulator.
 // With "ros", planning and leaf segmentation go through the prmce_planner and leaf_segmenter services
 // (RosMotionPlanner, RosLeafSegmentation; ~planning / ~segmentation "in_process" keeps them in this node); probing-
 // pose search and the exact validation of every path run in this node on the same core as probe_job.
 //
-// In simulation (sim.launch only) ~audit_service and ~score_service name the sim_auditor's services: the audit is
-// reset when a job starts and fetched when it ends (summary "audit": motions of the true arm, contacts), and every
-// probe is scored at the instant the instrument fired (summary "probing_error"). Unset (bringup.launch): no audit.
+// A simulation scores the job through the CoordinatorSimulation seam below (sim_coordinator: the sim_auditor's audit
+// and probe scores, the world's error sources in summary.json); the product coordinator has none.
 #pragma once
 
 #include <actionlib/server/action_server.h>
@@ -36,9 +36,34 @@
 
 namespace leaf_probe {
 
+/// A whole job the coordinator hands to its simulation (~hardware in_process).
+struct InProcessJob {
+  JobSetupOptions options;  ///< from the goal and the node's parameters
+  std::function<void(const JobStageEvent&)> stage;
+  ProbeJobHooks observers;  ///< display hooks (job_markers): plants_found, plant_segmented, attempt_recorded
+  /// Called with the job's hardware once it exists and with nullptr when the job has ended (abort() cancels it).
+  std::function<void(ChamberHardware*)> hardware_ready;
+};
+
+/// What a simulated chamber adds to the coordinator: a job run in this process against it, and the truth a job over
+/// ROS is scored with. The product coordinator runs without one; sim_coordinator (ros_sim/) plugs one in.
+class CoordinatorSimulation {
+ public:
+  virtual ~CoordinatorSimulation() = default;
+  /// What an in-process job runs against (the scene's name): the default of ~world.
+  virtual std::string world() const = 0;
+  virtual leaf_probe::RunJobResult runInProcess(const InProcessJob& job) = 0;
+  /// Before a job over ROS runs: start the audit anew, put the world into summary.json (`context`), score each
+  /// probe (`hooks.score`). An error stops the job before the arm moves.
+  virtual Status prepareRosJob(const JobSetup& setup, RosChamberHardware& hardware, ProbeJobHooks& hooks,
+                               JobRunContext& context) = 0;
+};
+
 class ProbeCoordinator {
  public:
-  ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : ProbeCoordinator(nh, pnh, nullptr) {}
+  /// `simulation`: null for the product node (~hardware in_process is then refused).
+  ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh, std::unique_ptr<CoordinatorSimulation> simulation);
   ~ProbeCoordinator();
 
  private:
@@ -48,9 +73,8 @@ class ProbeCoordinator {
   void run(Server::GoalHandle goal);
   leaf_probe::RunJobResult runInProcess(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
   leaf_probe::RunJobResult runOverRos(const leaf_probe::RunJobGoal& goal, Server::GoalHandle& handle);
-  /// The job options a goal and the node's parameters give (SimulatedJobOptions or JobSetupOptions).
-  template <typename Options>
-  void fillOptions(const leaf_probe::RunJobGoal& goal, Options& options);
+  /// The job options a goal and the node's parameters give.
+  void fillOptions(const leaf_probe::RunJobGoal& goal, JobSetupOptions& options);
   /// ros: the planner and segmenter services the job uses (null: in this node), connected before the job starts.
   struct JobServices {
     std::unique_ptr<RosMotionPlanner> planner;
@@ -61,12 +85,6 @@ class ProbeCoordinator {
   void reportTransport(const JobServices& services, JobSetup& setup);
   void progress(const std::string& text);
   void stageEvent(const JobStageEvent& event, Server::GoalHandle& handle);
-  /// The sim_auditor's counts start anew (a job starts); fails when ~audit_service does not answer.
-  Status resetAudit();
-  /// The sim_auditor's counts since resetAudit() into `audit`; every contact goes to the job's progress.
-  void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
-  /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
-  void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
   /// Display hooks: the job's plants, segmentations, attempts and executed paths into `job_markers`.
   ProbeJobHooks markerHooks();
   void startMarkers(const Eigen::Vector3d& tip_in_flange_m);
@@ -74,13 +92,10 @@ class ProbeCoordinator {
   void reportMarkerTimes();  ///< one log line: how often and how long job_markers took (then forgotten)
 
   ros::NodeHandle nh_;
+  std::unique_ptr<CoordinatorSimulation> simulation_;  ///< null: the product node, no simulator
   std::string hardware_mode_ = "ros";
-  std::string scene_ = "mockup_four_plants";  ///< in_process: the simulated scene
-  std::string world_;
-  std::string chamber_;      ///< ~chamber: the chamber a study belongs to (default ~world)                         ///<
-                             ///< ros: what the job runs against, recorded with the results
-  std::string world_truth_;  ///< ros, simulation: the sim.yaml whose world goes into summary.json
-  bool world_encoders_ = true;  ///< false: its encoder errors are not in force (exact fake encoders)
+  std::string world_;    ///< ~world: what the job runs against, recorded with the results
+  std::string chamber_;  ///< ~chamber: the chamber a study belongs to (default ~world)
   std::string config_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
@@ -89,8 +104,6 @@ class ProbeCoordinator {
   std::string planning_mode_ = "service";      ///< ~planning: "service" (prmce_planner) or "in_process"
   std::string segmentation_mode_ = "service";  ///< ~segmentation: "service" (leaf_segmenter) or "in_process"
   RosJobServicesConfig services_config_;
-  std::string audit_service_;  ///< ~audit_service: sim_auditor's report (simulation only); empty = none
-  std::string score_service_;  ///< ~score_service: sim_auditor's score_probe (simulation only); empty = none
 
   Server server_;
   ros::Publisher progress_pub_;

@@ -9,6 +9,7 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/geometry/pose.h"
 #include "leaf_probe/sim/scene.h"
 
 namespace YAML {
@@ -79,13 +80,5 @@ Result<WorldConfig> loadWorldConfig(const YAML::Node& node, const std::string& f
 /// An exact world: the CAD mounts given, no error sources (tests and "perfect knowledge" runs).
 WorldConfig perfectWorld(const Eigen::Vector3d& tip_in_flange_m, const Isometry& T_flange_kinect,
                          const Isometry& T_flange_profilometer);
-
-/// URDF-style pose helpers (rpy in radians).
-Isometry poseFromXyzRpy(const Eigen::Vector3d& xyz_m, const Eigen::Vector3d& rpy_rad);
-Eigen::Vector3d rpyFromRotation(const Eigen::Matrix3d& R);
-
-/// Translation distance (m) and rotation angle (deg) between two poses.
-double translationError(const Isometry& a, const Isometry& b);
-double rotationErrorDeg(const Isometry& a, const Isometry& b);
 
 }  // namespace leaf_probe

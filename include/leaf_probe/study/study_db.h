@@ -1,5 +1,6 @@
 // A study: one SQLite file per chamber that holds its plants, leaves, jobs, observations, probing attempts and
-// measurements over weeks (DESIGN.md section 10, docs/study.md). ROS-free; every expected failure is a value.
+// measurements over weeks (docs/architecture.md section 10, docs/study.md). ROS-free; every expected failure is a
+// value.
 //
 // Schema (version kSchemaVersion, PRAGMA user_version; PRAGMA application_id = kApplicationId). Times are ISO-8601
 // UTC text ("2024-05-01T08:30:00Z", fractional seconds allowed); lengths in metres; a NULL real is "not known".

@@ -1,0 +1,145 @@
+#include "leaf_probe/ros_sim/sim_coordinator.h"
+
+#include <leaf_probe/AuditReport.h>
+#include <leaf_probe/ScoreProbe.h>
+
+#include <cstdio>
+
+#include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/sim/simulated_job.h"
+
+namespace leaf_probe {
+
+SimulatedChamberForCoordinator::SimulatedChamberForCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
+  scene_ = pnh.param<std::string>("scene", scene_);
+  world_truth_ = pnh.param<std::string>("world_truth", "");
+  pnh.param("world_encoders", world_encoders_, true);
+  audit_service_ = pnh.param<std::string>("audit_service", "");
+  score_service_ = pnh.param<std::string>("score_service", "");
+  pnh.param("connect_timeout_s", connect_timeout_s_, connect_timeout_s_);
+}
+
+leaf_probe::RunJobResult SimulatedChamberForCoordinator::runInProcess(const InProcessJob& job) {
+  const JobSetupOptions& o = job.options;
+  SimulatedJobOptions options;
+  options.scene = scene_;
+  options.config_dir = o.config_dir;
+  options.out = o.out;
+  options.resume = o.resume;
+  options.probe = o.probe;
+  options.plants = o.plants;
+  options.roadmap_nodes = o.roadmap_nodes;
+  options.order = o.order;
+  options.calibration_dir = o.calibration_dir;
+  options.job_overrides = o.job_overrides;
+  options.progress = o.progress;
+  options.report = o.report;
+  options.study = o.study;
+  options.revisit = o.revisit;
+  options.chamber = o.chamber;
+  options.stage = job.stage;
+  options.observers = job.observers;
+  options.hardware_ready = job.hardware_ready;
+  leaf_probe::RunJobResult result;
+  auto run = runSimulatedJob(options);
+  if (!run) {
+    result.success = false;
+    result.message = run.error();
+    return result;
+  }
+  result.attempted = static_cast<uint32_t>(run->summary.attempts.size());
+  result.segments = static_cast<uint32_t>(run->summary.segments);
+  result.probed = static_cast<uint32_t>(run->summary.segments_probed);
+  result.summary = run->report;
+  result.colliding_paths = static_cast<uint32_t>(run->audit.colliding_paths);
+  result.warnings = run->summary.warnings;
+  result.success = run->audit.colliding_paths == 0;
+  result.message = result.success ? "done" : "an executed path touched the true scene (see the summary)";
+  return result;
+}
+
+Status SimulatedChamberForCoordinator::prepareRosJob(const JobSetup& setup, RosChamberHardware& hardware,
+                                                     ProbeJobHooks& hooks, JobRunContext& context) {
+  if (!world_truth_.empty()) {
+    // The error sources in force (the same sim.yaml as the fake controller's encoders and the sensors').
+    auto sim = loadYamlFile(world_truth_);
+    auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
+    if (!world) return Error{"~world_truth: " + world.error(), ErrorCode::kInvalidInput};
+    if (!world_encoders_) {  // the fake controller reports the true joints
+      world->encoder_offset_rad.setZero();
+      world->encoder_noise_rad = 0.0;
+    }
+    context.summary_json_extra =
+        worldSummaryJson(*world, setup.cad_frames, setup.frames, setup.calibration_files, setup.sweep.time_offset_s,
+                         "fake_ur_controller (its own joint-space profile)");
+  }
+  if (!audit_service_.empty()) {
+    if (auto status = resetAudit(); !status) return status;
+    context.finish_audit = [this, say = setup.progress](JobAudit& audit) { fetchAudit(audit, say); };
+  }
+  if (!score_service_.empty()) {
+    RosChamberHardware* hw = &hardware;
+    const ProbeSpec spec = setup.probe;
+    hooks.score = [this, hw, spec](ProbeAttempt& attempt, const JointVector&) {
+      scoreProbe(attempt, hw->lastMeasureStamp(), spec);
+    };
+  }
+  return Status::Ok();
+}
+
+Status SimulatedChamberForCoordinator::resetAudit() {
+  const std::string name = nh_.resolveName(audit_service_);
+  if (!ros::service::waitForService(name, ros::Duration(connect_timeout_s_))) {
+    return Error{"audit service " + name + " did not appear within " + std::to_string(connect_timeout_s_) +
+                 " s (is sim_auditor running?)"};
+  }
+  leaf_probe::AuditReport srv;
+  srv.request.reset = true;
+  if (!ros::service::call(name, srv)) return Error{"audit service " + name + " failed (sim_auditor died?)"};
+  return Status::Ok();
+}
+
+void SimulatedChamberForCoordinator::fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say) {
+  const std::string name = nh_.resolveName(audit_service_);
+  leaf_probe::AuditReport srv;
+  if (!ros::service::call(name, srv) || !srv.response.success) {
+    say("warning: audit: " + name + " did not answer" +
+        (srv.response.message.empty() ? std::string() : ": " + srv.response.message) +
+        "; the summary's audit counts nothing");
+    return;
+  }
+  const auto& r = srv.response;
+  audit.paths = r.motions;
+  audit.samples = r.samples;
+  audit.colliding_paths = r.colliding_motions;
+  for (const std::string& contact : r.contacts) say("AUDIT: the true arm touches the true scene: " + contact);
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "audit: %u motions of the true arm, %u with a contact; %u configurations checked from %u true "
+                "samples over %.1f s (largest gap %.3f s, largest step %.1f mm)",
+                r.motions, r.colliding_motions, r.samples, r.true_samples, r.audited_s, r.max_gap_s,
+                r.max_step_m * 1e3);
+  say(line);
+}
+
+void SimulatedChamberForCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec) {
+  leaf_probe::ScoreProbe srv;
+  srv.request.stamp = stamp;
+  srv.request.target.x = attempt.target_m.x();
+  srv.request.target.y = attempt.target_m.y();
+  srv.request.target.z = attempt.target_m.z();
+  srv.request.standoff_m = spec.standoff_m;
+  srv.request.approach_angle_deg = spec.approach_angle_deg;
+  if (!ros::service::call(nh_.resolveName(score_service_), srv)) {
+    attempt.reason += "; not scored (" + nh_.resolveName(score_service_) + " did not answer)";
+    return;
+  }
+  if (!srv.response.success) {
+    attempt.reason += "; not scored: " + srv.response.message;
+    return;
+  }
+  attempt.position_error_m = srv.response.position_error_m;
+  attempt.angle_error_deg = srv.response.angle_error_deg;
+}
+
+}  // namespace leaf_probe
