@@ -31,6 +31,7 @@ constexpr size_t kStartSamples = 1000;  // ICP from each start
 constexpr size_t kIcpSamples = 2500;    // the final refinement of the best start
 constexpr int kStartIterations = 12;
 constexpr size_t kOverlapSamplesPerSegment = 400;
+constexpr size_t kShiftGridSamples = 150;  // per shift of the coarse grid
 /// Share of a segment's points nearest the plant axis whose mean is "where the leaf joins the stem".
 constexpr double kBaseShare = 0.05;
 /// Turns of the coarse search closer than this to a better one are not separate starts.
@@ -85,10 +86,13 @@ double quantile(std::vector<double> v, double q) {
   return v[k];
 }
 
-/// Where the plant stands: pot centre if given, else the median across the up axis of the lowest points (the soil
-/// and rim when scanned, else the stem base), at their level.
+/// Where the plant stands: pot centre if given, else the median across the up axis of the points above the
+/// lowest ones (more than `above_m` over the lowest 1 %), at the lowest level. Not the lowest points themselves: seen
+/// from above, the soil and the rim show through the leaves in patches that change from day to day (on the mock-up
+/// their median moved 5-13 cm between two days while the pots moved 1-2 cm); the plant above them is balanced about
+/// its stem to within a few cm, and the coarse search's shift grid takes up the rest.
 Eigen::Vector3d plantPivot(const std::vector<Eigen::Vector3f>& points, const std::optional<PotAnchor>& pot,
-                           const Eigen::Vector3d& up) {
+                           const Eigen::Vector3d& up, double above_m) {
   if (pot) return pot->centre_m;
   const Eigen::Vector3d e1 = up.unitOrthogonal();
   const Eigen::Vector3d e2 = up.cross(e1);
@@ -103,13 +107,16 @@ Eigen::Vector3d plantPivot(const std::vector<Eigen::Vector3f>& points, const std
     h.push_back(p.dot(up));
   }
   constexpr double kLowQuantile = 0.01;
-  constexpr double kLowBandM = 0.01;
   const double floor_h = quantile(h, kLowQuantile);
   std::vector<double> la, lb;
   for (size_t i = 0; i < h.size(); ++i) {
-    if (h[i] > floor_h + kLowBandM) continue;
+    if (h[i] <= floor_h + above_m) continue;
     la.push_back(a[i]);
     lb.push_back(b[i]);
+  }
+  if (la.empty()) {  // a flat cloud: all of it
+    la = a;
+    lb = b;
   }
   return quantile(la, 0.5) * e1 + quantile(lb, 0.5) * e2 + floor_h * up;
 }
@@ -547,8 +554,8 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   const Eigen::Vector3d up = upOf(before, after, config);
   // The soil, the rim and the stem's foot are round about the axis: they hold no turn, only a shift, and a scanned
   // soil disc outweighs the plant. The turn and shift are fitted on what stands above them.
-  const Eigen::Vector3d pivot_b = plantPivot(before.points, before.pot, up);
-  const Eigen::Vector3d pivot_a = plantPivot(after.points, after.pot, up);
+  const Eigen::Vector3d pivot_b = plantPivot(before.points, before.pot, up, config.registration_floor_m);
+  const Eigen::Vector3d pivot_a = plantPivot(after.points, after.pot, up, config.registration_floor_m);
   auto above = [&](const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3d& pivot) {
     const double floor_h = std::max(pivot.dot(up), lowestOf(pts, up, kFloorQuantile)) + config.registration_floor_m;
     std::vector<Eigen::Vector3f> out;
@@ -566,13 +573,33 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
 
   // Coarse: the turn about the vertical axis through the pivots, scored by the trimmed closest-point distance.
   const std::vector<Eigen::Vector3f> samples = everyKth(a, kCoarseSamples);
+  const std::vector<Eigen::Vector3f> grid_samples = everyKth(a, kShiftGridSamples);
   std::vector<std::pair<double, double>> scored;  // score, turn (rad)
   std::vector<Eigen::Isometry3d> shifts;          // per turn of the grid, in grid order
   const int steps = static_cast<int>(std::floor(config.yaw_search_range_deg / config.yaw_search_step_deg));
+  const int shift_steps = config.coarse_shift_step_m > 0.0
+                              ? static_cast<int>(std::floor(config.coarse_shift_range_m / config.coarse_shift_step_m))
+                              : 0;
+  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
   for (int k = -steps; k <= steps; ++k) {
     const double turn = k * config.yaw_search_step_deg * kDegToRad;
-    Eigen::Isometry3d T = turnAbout(pivot_b, pivot_a, up, turn);
-    // The pivots are only estimates (growth moves the plant's centre): each turn gets its best shift first.
+    const Eigen::Isometry3d T0 = turnAbout(pivot_b, pivot_a, up, turn);
+    // The pivots are only estimates (growth and occlusion move the plant's centre by a few cm): each turn gets its
+    // best shift across the axis on a grid first (the closest-point steps below only reach ~2 cm), then refined.
+    Eigen::Isometry3d T = T0;
+    double best_grid = std::numeric_limits<double>::max();
+    for (int i = -shift_steps; i <= shift_steps; ++i) {
+      for (int j = -shift_steps; j <= shift_steps; ++j) {
+        Eigen::Isometry3d C = T0;
+        C.pretranslate((i * e1 + j * e2) * config.coarse_shift_step_m);
+        const double score =
+            trimmedScore(tree, grid_samples, C, config.icp_max_correspondence_m, config.icp_trim_fraction);
+        if (score < best_grid) {
+          best_grid = score;
+          T = C;
+        }
+      }
+    }
     T = shiftOnly(tree, samples, T, config);
     scored.push_back({trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn});
     shifts.push_back(T);
@@ -647,7 +674,7 @@ Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& a
 
   const Eigen::Vector3d up = upOf(before, after, config);
   const Eigen::Isometry3d& T = registration->T_before_after;
-  const Eigen::Vector3d axis_point = plantPivot(before.points, before.pot, up);
+  const Eigen::Vector3d axis_point = plantPivot(before.points, before.pot, up, config.registration_floor_m);
   const size_t nb = before.segments.size(), na = after.segments.size();
   std::vector<SegmentFigures> fb, fa;
   for (const auto& s : before.segments)

@@ -260,15 +260,15 @@ Status ArmMotion::checkStraightLine(const JointVector& q_start, double length_m,
   return Status::Ok();
 }
 
-bool ArmMotion::liftTool() {
+bool ArmMotion::liftTool(const std::string& stage) {
   const JointVector q = hardware_.joints();
   for (double h : {0.10, 0.20, 0.05}) {
     std::vector<JointVector> path;
     if (auto line = checkStraightLine(q, h, Eigen::Vector3d::UnitZ(), nullptr, &path); !line) {
-      events_.say("scan: lifting the tool " + fmt(h, 2) + " m is not possible: " + line.error());
+      events_.say(stage + ": lifting the tool " + fmt(h, 2) + " m is not possible: " + line.error());
       continue;
     }
-    events_.say("scan: the planner does not connect the arm's pose to its roadmap; lifting the tool " + fmt(h, 2) +
+    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; lifting the tool " + fmt(h, 2) +
                 " m");
     if (auto status = execute(path, "lift the tool " + fmt(h, 2) + " m", PathKind::kDense); !status) return false;
     return true;
@@ -277,8 +277,16 @@ bool ArmMotion::liftTool() {
 }
 
 Status ArmMotion::returnHome() {
-  const PlannedMove back = planMove(home_);
+  PlannedMove back = planMove(home_);
   if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
+  // The last retreat can end where a small roadmap does not reach (close to the canopy): lift the tool straight up,
+  // as after a sweep, and plan again.
+  const bool start_stuck =
+      back.plan.status == PlanStatus::kStartNotConnected || back.plan.status == PlanStatus::kStartInCollision;
+  if (!back.ok() && start_stuck && liftTool("home")) {
+    back = planMove(home_);
+    if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
+  }
   if (!back.ok()) {
     events_.warn("no path back home: " + back.error);
     return Status::Ok();

@@ -205,5 +205,44 @@ TEST(ArmMotion, NoPathHomeIsAWarningAndTheArmStays) {
   EXPECT_NE(rig.events.warnings()[0].find("no path back home"), std::string::npos);
 }
 
+// The last retreat ended where the roadmap does not reach: the tool is lifted straight up and home is planned from
+// there, with no warning; a planner that cannot connect even after the lift leaves the warning.
+TEST(ArmMotion, LiftsTheToolWhenHomeIsNotConnectedFromTheLastPose) {
+  Rig rig;
+  const JointVector away = offset(homeJoints(), 0, 0.4);
+  ASSERT_TRUE(rig.hardware.executePath({homeJoints(), away}, PathKind::kPlanned));
+  const double z_away = rig.motion.kinematics().forward(away).translation().z();
+  rig.planner.answer = [away](const JointVector& start, const JointVector& goal) {
+    PlanResult r;
+    if ((start - away).norm() < 1e-9) {  // stuck only at the pose the retreat ended in
+      r.status = PlanStatus::kStartNotConnected;
+      r.message = "no collision-free edge from the start";
+      return r;
+    }
+    r.status = PlanStatus::kSuccess;
+    r.direct = true;
+    r.path = {start, goal};
+    return r;
+  };
+  ASSERT_TRUE(rig.motion.returnHome());
+  EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
+  EXPECT_EQ(rig.hardware.joints(), homeJoints());
+  ASSERT_EQ(rig.hardware.kinds.size(), 3u);  // the retreat of the test, the lift, the way home
+  EXPECT_EQ(rig.hardware.kinds[1], PathKind::kDense);
+  EXPECT_NEAR(rig.motion.kinematics().forward(rig.hardware.paths[1].back()).translation().z() - z_away, 0.10, 1e-6);
+
+  Rig stuck;
+  ASSERT_TRUE(stuck.hardware.executePath({homeJoints(), away}, PathKind::kPlanned));
+  stuck.planner.answer = [](const JointVector&, const JointVector&) {
+    PlanResult r;
+    r.status = PlanStatus::kStartNotConnected;
+    r.message = "no collision-free edge from the start";
+    return r;
+  };
+  EXPECT_TRUE(stuck.motion.returnHome());
+  ASSERT_EQ(stuck.events.warnings().size(), 1u);
+  EXPECT_NE(stuck.events.warnings()[0].find("no path back home"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -34,6 +34,10 @@ struct LeafTrackingConfig {
   /// Coarse search over the turn: +-range in steps (pots get turned by up to ~30 deg a day).
   double yaw_search_range_deg = 60.0;
   double yaw_search_step_deg = 4.0;
+  /// Each turn's shift across the axis: a grid of +-range in steps (the plant's centre, estimated on each day from
+  /// what stands above the soil, moves by a few cm with growth and occlusion), then closest-point steps.
+  double coarse_shift_range_m = 0.04;
+  double coarse_shift_step_m = 0.01;
   /// The best this many turns of the coarse search are refined by ICP; the best fit wins.
   int icp_starts = 3;
   int icp_max_iterations = 40;

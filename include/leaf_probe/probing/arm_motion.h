@@ -68,8 +68,10 @@ class ArmMotion {
                            bool* geometric = nullptr, std::vector<JointVector>* path = nullptr) const;
   /// Lifts the tool straight up from where the arm is (the end of a sweep close to the canopy, from which the
   /// planner may not connect to its roadmap), by the first of 0.10, 0.20, 0.05 m whose straight line is free.
-  bool liftTool();
-  /// Plans and moves back home; no path is a warning (the arm stays), an unavailable planner an error.
+  /// `stage` prefixes the progress lines.
+  bool liftTool(const std::string& stage = "scan");
+  /// Plans and moves back home (lifting the tool first when the planner cannot connect where the arm is); no path
+  /// is a warning (the arm stays), an unavailable planner an error.
   Status returnHome();
 
   /// Tool (probe tip) travel along `path`.
