@@ -14,7 +14,7 @@
                   operator measures the errors, as in the paper.
      roslaunch leaf_probe accuracy.launch out_dir:=/tmp/acc orientations:=x0 repeats:=3 port_base:=24010 -->
 <launch>
-  <arg name="sim" default="true"/>
+  <arg name="sim" default="true" doc="true: mock hardware as in sim.launch; false: the real robot as in bringup.launch"/>
   <arg name="out_dir" doc="results folder (new)"/>
   <arg name="orientations" default="x0" doc="comma-separated (x0,x+30,y-60); empty: config/accuracy.yaml"/>
   <arg name="repeats" default="0" doc="0 = config/accuracy.yaml (3)"/>
@@ -26,18 +26,18 @@
        doc="ask the operator before each orientation (~continue / ~skip services); default: on the robot only"/>
   <arg name="prompt_timeout_s" default="0" doc="operator prompt: skip an orientation unanswered this long (0: wait)"/>
   <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml"/>
-  <arg name="calibration" default="$(find leaf_probe)/config/calibration"/>
+  <arg name="calibration" default="$(find leaf_probe)/config/calibration" doc="calibration files the pipeline believes (tf of the sensors and the probe tip)"/>
   <arg name="config_dir" default="$(find leaf_probe)/config"
        doc="the runner's accuracy.yaml, job and planner configuration (sim: sim_world's accuracy.yaml too)"/>
   <arg name="exit_when_done" default="true" doc="false: the runner stays up after writing (tests)"/>
   <arg name="figure" default="true" doc="scripts/accuracy_figure at the end"/>
   <!-- sim:=false -->
-  <arg name="robot_ip" default=""/>
-  <arg name="state_interface" default="realtime"/>
-  <arg name="depth_topic" default="/kinect2/sd/image_depth_rect"/>
-  <arg name="info_topic" default="/kinect2/sd/camera_info"/>
-  <arg name="profiles_topic" default="/profiles"/>
-  <arg name="instrument_service" default=""/>
+  <arg name="robot_ip" default="none" doc="sim:=false: the UR10 controller's address"/>
+  <arg name="state_interface" default="realtime" doc="sim:=false: realtime (port 30003) | rtde (30004)"/>
+  <arg name="depth_topic" default="/kinect2/sd/image_depth_rect" doc="sim:=false: the Kinect's depth images (kinect2_bridge)"/>
+  <arg name="info_topic" default="/kinect2/sd/camera_info" doc="sim:=false: the Kinect's camera_info"/>
+  <arg name="profiles_topic" default="/profiles" doc="sim:=false: the profilometer's lines (one PointCloud2 per line)"/>
+  <arg name="instrument_service" default="none" doc="sim:=false: std_srvs/Trigger called at every probing pose; none = no instrument"/>
 
   <!-- The sensors' topics (sim:=false: what their drivers publish; the defaults are the simulated sensors' own). -->
   <remap from="kinect2/sd/image_depth_rect" to="$(arg depth_topic)"/>
@@ -68,7 +68,7 @@
   </group>
   <group unless="$(arg sim)">
     <include file="$(find leaf_probe)/launch/ur_driver.launch">
-      <arg name="robot_ip" value="$(arg robot_ip)"/>
+      <arg name="robot_ip" value="$(eval '' if arg('robot_ip') == 'none' else arg('robot_ip'))"/>
       <arg name="state_interface" value="$(arg state_interface)"/>
     </include>
   </group>
@@ -85,7 +85,7 @@
     <param name="orientations" value="$(arg orientations)"/>
     <param name="repeats" value="$(arg repeats)"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
-    <param name="instrument_service" value="$(arg instrument_service)"/>
+    <param name="instrument_service" value="$(eval '' if arg('instrument_service') == 'none' else arg('instrument_service'))"/>
     <param name="exit_when_done" value="$(arg exit_when_done)"/>
     <param name="figure" value="$(arg figure)"/>
     <param name="operator_prompt" value="$(arg operator_prompt)"/>

@@ -9,12 +9,12 @@
 <launch>
   <arg name="robot_ip" doc="the UR10 controller's address"/>
   <arg name="state_interface" default="realtime" doc="realtime (30003) | rtde (30004)"/>
-  <arg name="depth_topic" default="/kinect2/sd/image_depth_rect"/>
-  <arg name="info_topic" default="/kinect2/sd/camera_info"/>
-  <arg name="profiles_topic" default="/profiles"/>
-  <arg name="instrument_service" default=""/>
-  <arg name="calibration" default="$(find leaf_probe)/config/calibration"/>
-  <arg name="rviz" default="false"/>
+  <arg name="depth_topic" default="/kinect2/sd/image_depth_rect" doc="the Kinect's depth images (kinect2_bridge)"/>
+  <arg name="info_topic" default="/kinect2/sd/camera_info" doc="the Kinect's camera_info"/>
+  <arg name="profiles_topic" default="/profiles" doc="the profilometer's lines (one PointCloud2 per line, frame profilometer_optical_frame)"/>
+  <arg name="instrument_service" default="none" doc="std_srvs/Trigger called at every probing pose after the dwell; none = no instrument"/>
+  <arg name="calibration" default="$(find leaf_probe)/config/calibration" doc="calibration files the pipeline believes (tf of the sensors and the probe tip); empty: the URDF's CAD values"/>
+  <arg name="rviz" default="false" doc="true: also start rviz with config/rviz/leaf_probe.rviz"/>
 
   <param name="robot_description"
          command="$(find leaf_probe)/scripts/calibrated_urdf --urdf $(find leaf_probe)/config/urdf/ur10_leaf_probe.urdf --calibration $(arg calibration)"/>

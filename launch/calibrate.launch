@@ -10,19 +10,19 @@
        rosservice call /calibration_routine/record_tcp_pose    (once per taught pose, tip on the point)
        rosservice call /calibration_routine/run_tcp -->
 <launch>
-  <arg name="robot_ip" default="192.168.1.10"/>
+  <arg name="robot_ip" default="192.168.1.10" doc="the UR10 controller's address"/>
   <arg name="out_dir" doc="sessions, convergence plot and the results (required)"/>
-  <arg name="routine_config" default="$(find leaf_probe)/config/calibration_routine.yaml"/>
-  <arg name="install_dir" default="$(find leaf_probe)/config/calibration"/>
-  <arg name="force" default="false"/>
-  <arg name="tcp_taught_file" default=""/>
-  <arg name="urscript_port" default="30002"/>
-  <arg name="dashboard_port" default="29999"/>
-  <arg name="world_truth" default="" doc="simulation only: a config/sim.yaml to compare the results with"/>
+  <arg name="routine_config" default="$(find leaf_probe)/config/calibration_routine.yaml" doc="the pose sets and the calibration fixture"/>
+  <arg name="install_dir" default="$(find leaf_probe)/config/calibration" doc="where better results are installed (default: the pipeline's config/calibration)"/>
+  <arg name="force" default="false" doc="true: install the results even when worse by their own residuals"/>
+  <arg name="tcp_taught_file" default="none" doc="the taught TCP joint poses (record_tcp_pose); none = out_dir/tcp_taught_joints.yaml"/>
+  <arg name="urscript_port" default="30002" doc="the controller's URScript port; realtime and RTDE follow it (+1, +2)"/>
+  <arg name="dashboard_port" default="29999" doc="the controller's dashboard port"/>
+  <arg name="world_truth" default="none" doc="simulation only: a config/sim.yaml to compare the results with; none = no comparison"/>
   <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
   <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
   <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
-  <arg name="start_driver" default="true"/>
+  <arg name="start_driver" default="true" doc="false: a ur_driver is already running"/>
 
   <include if="$(arg start_driver)" file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="$(arg robot_ip)"/>
@@ -37,8 +37,8 @@
     <param name="routine_config" value="$(arg routine_config)"/>
     <param name="install_dir" value="$(arg install_dir)"/>
     <param name="force" value="$(arg force)"/>
-    <param name="tcp_taught_file" value="$(arg tcp_taught_file)"/>
-    <param name="world_truth" value="$(arg world_truth)"/>
+    <param name="tcp_taught_file" value="$(eval '' if arg('tcp_taught_file') == 'none' else arg('tcp_taught_file'))"/>
+    <param name="world_truth" value="$(eval '' if arg('world_truth') == 'none' else arg('world_truth'))"/>
     <param name="handeye_poses" value="$(arg handeye_poses)"/>
     <param name="lines_per_plate" value="$(arg lines_per_plate)"/>
     <param name="time_offset_plates" value="$(arg time_offset_plates)"/>

@@ -5,21 +5,21 @@
      segmentation:=in_process keep that stage inside probe_coordinator instead. The driver and the sensors come from
      the including file. -->
 <launch>
-  <arg name="hardware" default="ros"/>
-  <arg name="world" default="robot"/>
+  <arg name="hardware" default="ros" doc="ros: the job drives the hardware through ROS | in_process: the simulated chamber inside probe_coordinator"/>
+  <arg name="world" default="robot" doc="what the job runs against, recorded with the results (summary.json world)"/>
   <arg name="chamber" default="$(arg world)" doc="the chamber a study (run_job goal's study) belongs to"/>
-  <arg name="roadmap_nodes" default="0"/>
-  <arg name="max_candidates_per_segment" default="0"/>
-  <arg name="instrument_service" default="" doc="called at every probing pose after the dwell; empty = none"/>
+  <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml (5000); prmce_planner and the job use the same"/>
+  <arg name="max_candidates_per_segment" default="0" doc="0 = config/job.yaml"/>
+  <arg name="instrument_service" default="none" doc="called at every probing pose after the dwell; none = no instrument"/>
   <arg name="instrument_type" default="measure" doc="measure (leaf_probe/Measure: the reading is stored) | trigger (std_srvs/Trigger: the instrument only fires)"/>
-  <arg name="config_dir" default="$(find leaf_probe)/config"/>
-  <arg name="report" default="true"/>
+  <arg name="config_dir" default="$(find leaf_probe)/config" doc="job, planner, perception and calibration configuration"/>
+  <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
   <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
   <arg name="segmentation" default="service" doc="service: leaf_segmenter's segment_leaves; in_process: inside probe_coordinator"/>
   <arg name="required" default="true" doc="the launch ends when a pipeline node dies (false: fault tests)"/>
-  <arg name="audit_service" default="" doc="simulation only: sim_auditor's report service; empty = no audit"/>
-  <arg name="score_service" default="" doc="simulation only: sim_auditor's score_probe service; empty = none"/>
-  <arg name="world_truth" default="" doc="simulation only: the sim.yaml whose world (error sources) summary.json states"/>
+  <arg name="audit_service" default="none" doc="simulation only: sim_auditor's report service; none = no audit"/>
+  <arg name="score_service" default="none" doc="simulation only: sim_auditor's score_probe service; none = not scored"/>
+  <arg name="world_truth" default="none" doc="simulation only: the sim.yaml whose world (error sources) summary.json states; none = not stated"/>
   <arg name="world_encoders" default="true" doc="simulation only: false = the fake controller's encoders are exact"/>
   <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
 
@@ -53,14 +53,14 @@
     <param name="config_dir" value="$(arg config_dir)"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
-    <param name="instrument_service" value="$(arg instrument_service)"/>
+    <param name="instrument_service" value="$(eval '' if arg('instrument_service') == 'none' else arg('instrument_service'))"/>
     <param name="instrument_type" value="$(arg instrument_type)"/>
     <param name="report" value="$(arg report)"/>
     <param name="planning" value="$(arg planning)"/>
     <param name="segmentation" value="$(arg segmentation)"/>
-    <param name="audit_service" value="$(arg audit_service)"/>
-    <param name="score_service" value="$(arg score_service)"/>
-    <param name="world_truth" value="$(arg world_truth)"/>
+    <param name="audit_service" value="$(eval '' if arg('audit_service') == 'none' else arg('audit_service'))"/>
+    <param name="score_service" value="$(eval '' if arg('score_service') == 'none' else arg('score_service'))"/>
+    <param name="world_truth" value="$(eval '' if arg('world_truth') == 'none' else arg('world_truth'))"/>
     <param name="world_encoders" value="$(arg world_encoders)"/>
   </node>
 </launch>

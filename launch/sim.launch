@@ -8,15 +8,15 @@
      Simulated time runs time_scale times faster than the wall clock (/clock from the fake controller); 1 = real
      time. -->
 <launch>
-  <arg name="scene" default="mockup_four_plants"/>
-  <arg name="time_scale" default="4.0"/>
-  <arg name="port_base" default="30002" doc="URScript port of the fake controller; the others follow it"/>
+  <arg name="scene" default="mockup_four_plants" doc="the simulated chamber: a config/scenes name (mockup_four_plants, soybean_trifoliate, maize_twisted) or file"/>
+  <arg name="time_scale" default="4.0" doc="simulated seconds per wall second (1 = real time)"/>
+  <arg name="port_base" default="30002" doc="TCP ports of the fake UR controller: URScript port_base, realtime +1, RTDE +2, dashboard -3; keep below 32768 and apart for two simulations on one PC (not the ROS master's port: that is ROS_MASTER_URI)"/>
   <arg name="roadmap_nodes" default="0" doc="0 = config/planner.yaml (5000); prmce_planner and the job use the same"/>
   <arg name="planning" default="service" doc="service (prmce_planner) | in_process (inside probe_coordinator)"/>
   <arg name="segmentation" default="service" doc="service (leaf_segmenter) | in_process (inside probe_coordinator)"/>
   <arg name="max_candidates_per_segment" default="0" doc="0 = config/job.yaml"/>
-  <arg name="rviz" default="false"/>
-  <arg name="ground_truth_prefix" default=""/>
+  <arg name="rviz" default="false" doc="true: also start rviz with config/rviz/leaf_probe.rviz"/>
+  <arg name="ground_truth_prefix" default="none" doc="write the true leaves and scene as PREFIX_{leaves,scene}.ply and PREFIX_labels.yaml; none = not written"/>
   <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
   <arg name="pipeline_required" default="true" doc="false: a pipeline node may die without ending the launch (fault tests)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"

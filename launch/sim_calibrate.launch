@@ -6,16 +6,16 @@
        roslaunch leaf_probe sim_calibrate.launch port_base:=35002 out_dir:=/tmp/leaf_probe_calibration
        rosservice call /calibration_routine/run_profilometer -->
 <launch>
-  <arg name="out_dir" default="/tmp/leaf_probe_calibration"/>
-  <arg name="install_dir" default="$(arg out_dir)/calibration"/>
-  <arg name="force" default="false"/>
+  <arg name="out_dir" default="/tmp/leaf_probe_calibration" doc="sessions, convergence plot, calibration_report.json"/>
+  <arg name="install_dir" default="$(arg out_dir)/calibration" doc="where the results are installed (not config/calibration by default)"/>
+  <arg name="force" default="false" doc="true: install the results even when worse by their own residuals"/>
   <arg name="port_base" default="30002" doc="URScript port of the fake controller; the others follow it"/>
-  <arg name="time_scale" default="4.0"/>
-  <arg name="routine_config" default="$(find leaf_probe)/config/calibration_routine.yaml"/>
-  <arg name="tcp_taught_file" default=""/>
-  <arg name="handeye_poses" default="0"/>
-  <arg name="lines_per_plate" default="0"/>
-  <arg name="time_offset_plates" default="-1"/>
+  <arg name="time_scale" default="4.0" doc="simulated seconds per wall second (1 = real time)"/>
+  <arg name="routine_config" default="$(find leaf_probe)/config/calibration_routine.yaml" doc="the pose sets and the calibration fixture (also put into the simulated world)"/>
+  <arg name="tcp_taught_file" default="none" doc="the taught TCP joint poses; none = out_dir/tcp_taught_joints.yaml"/>
+  <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
+  <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
+  <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
   <arg name="encoders" default="true"
        doc="the fake controller reports the joints with sim.yaml's encoder offsets and noise (false: the true joints)"/>
 

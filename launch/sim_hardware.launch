@@ -9,13 +9,13 @@
      sim_world/place_block moves a block (the simulated operator; the accuracy test's runner calls it) and the three
      sim nodes follow its latched /sim_world/blocks before the call returns (docs/sim.md "Moving a block"). -->
 <launch>
-  <arg name="scene" default="mockup_four_plants"/>
-  <arg name="ground_truth_prefix" default=""/>
-  <arg name="port_base" default="30002"/>
-  <arg name="kinect_rate_hz" default="15"/>
+  <arg name="scene" default="mockup_four_plants" doc="the simulated chamber: a config/scenes name or file"/>
+  <arg name="ground_truth_prefix" default="none" doc="write the true leaves and scene as PREFIX_{leaves,scene}.ply and PREFIX_labels.yaml; none = not written"/>
+  <arg name="port_base" default="30002" doc="TCP ports of the fake UR controller: URScript port_base, realtime +1, RTDE +2, dashboard -3"/>
+  <arg name="kinect_rate_hz" default="15" doc="frames per second of the simulated Kinect"/>
   <arg name="time_scale" default="1.0" doc="simulated seconds per wall second (with /use_sim_time: /clock)"/>
   <arg name="pose_source" default="truth" doc="truth | tf"/>
-  <arg name="fixture" default="" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world"/>
+  <arg name="fixture" default="none" doc="a config/calibration_routine.yaml whose calibration fixture is put into the world; none = no fixture"/>
   <arg name="audit" default="true" doc="sim_auditor (needs leaves in the scene to score probes against)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
        doc="the world whose encoder offsets and noise the fake controller reports with"/>
@@ -33,8 +33,8 @@
     <param name="scene" value="$(arg scene)"/>
     <param name="rate_hz" value="$(arg kinect_rate_hz)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
-    <param name="ground_truth_prefix" value="$(arg ground_truth_prefix)"/>
-    <param name="fixture" value="$(arg fixture)"/>
+    <param name="ground_truth_prefix" value="$(eval '' if arg('ground_truth_prefix') == 'none' else arg('ground_truth_prefix'))"/>
+    <param name="fixture" value="$(eval '' if arg('fixture') == 'none' else arg('fixture'))"/>
   </node>
   <!-- Scores, never feeds the pipeline: the contact audit of the arm's true motion and the true probing error. -->
   <node if="$(arg audit)" name="sim_auditor" pkg="leaf_probe" type="sim_auditor" required="true">
@@ -57,6 +57,6 @@
     <param name="day" value="$(arg day)"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
-    <param name="fixture" value="$(arg fixture)"/>
+    <param name="fixture" value="$(eval '' if arg('fixture') == 'none' else arg('fixture'))"/>
   </node>
 </launch>

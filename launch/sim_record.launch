@@ -2,11 +2,11 @@
      profiler lines from a scanner sweeping over plant 1 at 0.1 m/s (the paper's scan speed). Ends by itself.
      roslaunch leaf_probe sim_record.launch bag:=$PWD/test/data/sim_mockup.bag -->
 <launch>
-  <arg name="bag" default="$(find leaf_probe)/test/data/sim_mockup.bag"/>
-  <arg name="scene" default="mockup_four_plants"/>
-  <arg name="duration" default="0.8"/>
+  <arg name="bag" default="$(find leaf_probe)/test/data/sim_mockup.bag" doc="the bag written"/>
+  <arg name="scene" default="mockup_four_plants" doc="the simulated chamber: a config/scenes name or file"/>
+  <arg name="duration" default="0.8" doc="seconds recorded"/>
   <!-- messages per topic: keeps the bag under 2 MB (400 lines = 20 mm of sweep) -->
-  <arg name="limit" default="400"/>
+  <arg name="limit" default="400" doc="messages per topic: keeps the bag under 2 MB (400 lines = 20 mm of sweep)"/>
   <node name="sim_kinect" pkg="leaf_probe" type="sim_kinect" required="true">
     <param name="scene" value="$(arg scene)"/>
     <param name="rate_hz" value="10"/>

@@ -2,9 +2,9 @@
      driver when joint_source:=none). Publish a leaf_probe/JointConfiguration on /joint_state_source/command to
      look at any configuration, e.g. a probing goal. -->
 <launch>
-  <arg name="rviz" default="true"/>
+  <arg name="rviz" default="true" doc="false: no rviz (robot_state_publisher and the joint source only)"/>
   <arg name="joint_source" default="joint_state_source" doc="joint_state_source | none"/>
-  <arg name="positions" default="[0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]"/>
+  <arg name="positions" default="[0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]" doc="joint_state_source: the joint positions shown at start (rad)"/>
 
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
        doc="calibration files for the sensor and probe-tip joints (tf then carries them); empty: the URDF's CAD values"/>
