@@ -18,7 +18,7 @@ SCRIPT = ROOT / "scripts" / "report"
 COLUMNS = ["plant", "segment", "candidate", "outcome", "reason", "visit_order", "target_x_m", "target_y_m",
            "target_z_m", "normal_x", "normal_y", "normal_z", "q1", "q2", "q3", "q4", "q5", "q6", "connect_ms",
            "search_ms", "smoothing_ms", "total_ms", "tool_travel_m", "elbow_travel_m", "position_error_m",
-           "angle_error_deg"]
+           "angle_error_deg", "probe", "time_utc"]
 
 # Probed moves: (plant, segment, candidate, connect, search, smoothing, tool m, elbow m, position error m, deg).
 PROBED = [
@@ -67,7 +67,8 @@ def make_folder(folder):
         for i, r in enumerate(rows):
             full = {k: "" for k in COLUMNS}
             full.update({k: str(v) for k, v in r.items()})
-            full.update({"normal_z": "1", "normal_x": "0", "normal_y": "0", "visit_order": str(i)})
+            full.update({"normal_z": "1", "normal_x": "0", "normal_y": "0", "visit_order": str(i),
+                         "probe": "raman_6mm", "time_utc": "2026-12-23T10:00:%02d.500Z" % (10 + i)})
             w.writerow(full)
     # Two plants, a few segments each, some rejected points.
     with open(folder / "segments.csv", "w") as f:
@@ -87,8 +88,18 @@ def make_folder(folder):
             for k in range(60):
                 points.append((0.8 + 0.3 * plant + 0.001 * (k % 10), 0.05 * s + 0.001 * (k // 10), 0.1, s))
         write_segments_pcd(folder / f"plant_{plant}_segments.pcd", points)
-    (folder / "summary.json").write_text('{"segments": 6, "segments_probed": 5, "run_s": 12.5, '
-                                         '"audit": {"paths": 15, "colliding_paths": 0}}\n')
+    (folder / "summary.json").write_text(
+        '{"segments": 6, "segments_probed": 5, "run_s": 12.5, "audit": {"paths": 15, "colliding_paths": 0}, '
+        '"world": {"tcp_error_mm": 3.83275, "kinect_error_deg": 0.828641, "start_delay_s": 0.004, '
+        '"controller_accel_mps2": null, "controller": "fake_ur_controller"}, '
+        '"calibration": {"files": ["/x/config/calibration/tcp.yaml", "/x/config/calibration/kinect_handeye.yaml"], '
+        '"cad": false, "tcp_error_mm": 0.0963497}}\n')
+    (folder / "job_identity.yaml").write_text('configuration: "6eef86a85af193f6"\nprobe: "raman_6mm"\n'
+                                              'world: "mockup_four_plants (simulated, node suite)"\n'
+                                              'job_id: "20261223T100000Z-2e02"\n'
+                                              'started_utc: "2026-12-23T10:00:00.125Z"\n')
+    (folder / "job.log").write_text("2026-12-23T10:00:00.200Z [    0.1 s] roadmap: 5000 nodes\n"
+                                    "2026-12-23T10:04:24.000Z [  263.9 s] transport: done\n")
 
 
 class ReportTest(unittest.TestCase):
@@ -160,6 +171,39 @@ class ReportTest(unittest.TestCase):
         self.assertEqual(len(flagged), 1)
         self.assertIn("<td>4</td>", flagged[0])
         self.assertIn(html.escape("tool 6.40 m > 2.00"), flagged[0])  # 3 x median 1.0 = 3.0 > 2 m: 2 m applies
+
+    def test_world_and_calibration_are_tables_not_json(self):
+        text = (self.folder / "report.html").read_text()
+        self.assertNotIn("{&quot;", text)  # no JSON object dumped into a cell
+        self.assertNotIn('{"', text)
+        world = text[text.index("<h2>World"):]
+        world = world[:world.index("</table>")]
+        self.assertIn("<td>tcp error</td><td>3.83275</td><td>mm</td>", world)
+        self.assertIn("<td>kinect error</td><td>0.828641</td><td>deg</td>", world)
+        self.assertIn("<td>start delay</td><td>0.004</td><td>s</td>", world)
+        self.assertIn("<td>controller accel</td><td>-</td><td>m/s^2</td>", world)
+        calibration = text[text.index("<h2>Calibration"):]
+        calibration = calibration[:calibration.index("</table>")]
+        self.assertIn("<td>files</td><td>tcp.yaml, kinect_handeye.yaml</td>", calibration)
+        self.assertIn("<td>cad</td><td>no</td>", calibration)
+
+    def test_summary_has_scene_probe_date_and_clock_times(self):
+        text = (self.folder / "report.html").read_text()
+        summary = text[text.index("<h2>Summary"):]
+        summary = summary[:summary.index("</table>")]
+        self.assertIn("<td>scene</td><td>mockup_four_plants (simulated, node suite)</td>", summary)
+        self.assertIn("<td>probe</td><td>raman_6mm</td>", summary)
+        self.assertIn("<td>date (UTC)</td><td>2026-12-23</td>", summary)
+        self.assertIn("<td>started (UTC)</td><td>2026-12-23T10:00:00.125Z</td>", summary)
+        self.assertIn("<td>ended (UTC)</td><td>2026-12-23T10:04:24.000Z</td>", summary)
+
+    def test_attempts_have_target_position_and_time(self):
+        text = (self.folder / "report.html").read_text()
+        self.assertIn("<th>time (UTC)</th>", text)
+        self.assertIn("<th>target x, y, z (m)</th>", text)
+        # The first probed row: plant 0 segment 0 at (0.8, 0.0, 0.1), the first attempt's time.
+        self.assertRegex(text, r'<tr class="probed"><td>1</td><td>2026-12-23T10:00:10.500Z</td><td>0</td><td>0</td>'
+                               r'<td>0</td><td>0.800, 0.000, 0.100</td><td>probed</td>')
 
     def test_every_attempt_is_a_row_of_the_html_table(self):
         text = (self.folder / "report.html").read_text()
