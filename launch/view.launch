@@ -17,7 +17,7 @@
         type="joint_state_source">
     <rosparam param="positions" subst_value="true">$(arg positions)</rosparam>
   </node>
-  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz">
+  <node if="$(arg rviz)" name="rviz" pkg="leaf_probe" type="leaf_probe_rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz">
     <!-- Debian has no media_export, which rviz asks rospack for at start: config/rviz/packages has a stand-in. -->
     <env name="ROS_PACKAGE_PATH" value="$(find leaf_probe)/config/rviz/packages:$(optenv ROS_PACKAGE_PATH)"/>
   </node>
