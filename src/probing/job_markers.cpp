@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 namespace leaf_probe {
@@ -162,6 +163,31 @@ std::vector<MarkerData> JobMarkers::markers() const {
         points.colours.push_back(plant.labels[i] >= 0 ? colour_of[plant.labels[i]] : rejectedColour());
       }
       out.push_back(std::move(points));
+      // Each segment's id (as in the results files) above its points, in its colour.
+      std::map<int, std::pair<Eigen::Vector3d, size_t>> sum_of;
+      std::map<int, double> top_of;
+      for (size_t i = 0; i < plant.points.size(); ++i) {
+        const int l = plant.labels[i];
+        if (l < 0) continue;
+        auto& [sum, n] = sum_of[l];
+        if (n == 0) sum.setZero();
+        sum += plant.points[i].cast<double>();
+        ++n;
+        auto top = top_of.find(l);
+        if (top == top_of.end() || plant.points[i].z() > top->second) top_of[l] = plant.points[i].z();
+      }
+      for (const auto& [id, s] : sum_of) {
+        MarkerData label;
+        label.ns = job_markers::kSegmentLabels;
+        label.id = plant_id * 1000 + id;
+        label.type = Type::kText;
+        const Eigen::Vector3d centre = s.first / static_cast<double>(s.second);
+        label.position = Eigen::Vector3d(centre.x(), centre.y(), top_of[id] + 0.015);
+        label.scale = Eigen::Vector3d::Constant(0.02);  // text height in z
+        label.colour = colour_of[id];
+        label.text = "seg " + std::to_string(id);
+        out.push_back(std::move(label));
+      }
     }
     if (!plant.candidates.empty()) {
       MarkerData spheres;
@@ -202,8 +228,7 @@ std::vector<MarkerData> JobMarkers::markers() const {
       m.id = static_cast<int>(row.outcome);
       m.type = Type::kSphereList;
       m.scale = Eigen::Vector3d::Constant(config_.outcome_size_m);
-      m.colour = outcomeColour(row.outcome);
-      m.text = toString(row.outcome);
+      m.colour = outcomeColour(row.outcome);  // no text: rviz ignores it on a sphere list, with a warning
       it = outcomes.emplace(row.outcome, m).first;
     }
     it->second.points.push_back(row.target_m);
@@ -226,6 +251,41 @@ std::vector<MarkerData> JobMarkers::markers() const {
     }
   }
   for (auto& [outcome, m] : outcomes) out.push_back(std::move(m));
+  if (!boxes_.empty()) {
+    // The legend: beyond the last plant (most negative y, the plant side), top down, a sphere and a name each.
+    Eigen::Vector3d corner = boxes_.front().min_m;
+    double top = boxes_.front().max_m.z();
+    for (const PlantBox& b : boxes_) {
+      corner = corner.cwiseMin(b.min_m);
+      top = std::max(top, b.max_m.z());
+    }
+    const Eigen::Vector3d at(corner.x(), corner.y() - 0.12, top + 0.10);
+    constexpr ProbeOutcome kAll[] = {ProbeOutcome::kProbed,          ProbeOutcome::kSkipped,
+                                     ProbeOutcome::kUnreachable,     ProbeOutcome::kNoPath,
+                                     ProbeOutcome::kExecutionFailed, ProbeOutcome::kInstrumentFailed};
+    MarkerData spheres;
+    spheres.ns = job_markers::kOutcomeLegend;
+    spheres.id = 100;
+    spheres.type = Type::kSphereList;
+    spheres.scale = Eigen::Vector3d::Constant(2.0 * config_.outcome_size_m);
+    int row = 0;
+    for (ProbeOutcome o : kAll) {
+      const Eigen::Vector3d p = at - Eigen::Vector3d(0.0, 0.0, 0.035 * row);
+      spheres.points.push_back(p);
+      spheres.colours.push_back(outcomeColour(o));
+      MarkerData name;
+      name.ns = job_markers::kOutcomeLegend;
+      name.id = static_cast<int>(o);
+      name.type = Type::kText;
+      name.position = p - Eigen::Vector3d(0.0, 0.09, 0.0);  // to the right of its sphere, seen from the plant side
+      name.scale = Eigen::Vector3d::Constant(0.025);
+      name.colour = {0.9f, 0.9f, 0.9f, 1.0f};
+      name.text = toString(o);
+      out.push_back(std::move(name));
+      ++row;
+    }
+    out.push_back(std::move(spheres));
+  }
   if (!poses.points.empty()) out.push_back(std::move(poses));
   if (!approaches.points.empty()) out.push_back(std::move(approaches));
   if (current_path_.size() >= 2) {

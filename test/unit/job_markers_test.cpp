@@ -174,6 +174,31 @@ TEST(JobMarkers, OneNamespacePerKindAndTheLatestRowWins) {
     EXPECT_EQ(m->points.size(), 1u) << toString(o);
     EXPECT_LT(distance(m->colour, outcomeColour(o)), 1e-6) << toString(o);
   }
+  // rviz ignores text on any type but text, with a Warn on the display ("Non-empty text is ignored").
+  for (const MarkerData& m : all) {
+    if (m.type != MarkerData::Type::kText) {
+      EXPECT_TRUE(m.text.empty()) << m.ns << "/" << m.id << ": " << m.text;
+    }
+  }
+  // Segment ids as the files number them, one label per segment of plant 0 (ids 10, 11, 12).
+  std::set<std::string> seg_labels;
+  for (const MarkerData* m : ns[job_markers::kSegmentLabels]) {
+    EXPECT_EQ(m->type, MarkerData::Type::kText);
+    seg_labels.insert(m->text);
+  }
+  EXPECT_EQ(seg_labels, (std::set<std::string>{"seg 10", "seg 11", "seg 12"}));
+  // The legend: every outcome's name, and a sphere in each outcome's colour.
+  std::set<std::string> legend;
+  const MarkerData* legend_spheres = nullptr;
+  for (const MarkerData* m : ns[job_markers::kOutcomeLegend]) {
+    if (m->type == MarkerData::Type::kText) legend.insert(m->text);
+    if (m->type == MarkerData::Type::kSphereList) legend_spheres = m;
+  }
+  EXPECT_EQ(legend, (std::set<std::string>{"probed", "skipped", "unreachable", "no_path", "execution_failed",
+                                           "instrument_failed"}));
+  ASSERT_NE(legend_spheres, nullptr);
+  ASSERT_EQ(legend_spheres->colours.size(), 6u);
+  EXPECT_LT(distance(legend_spheres->colours[0], outcomeColour(ProbeOutcome::kProbed)), 1e-6);
   // Probing pose: flange to tip at the joint goal; approach from the approach pose's tip (not skipped rows).
   UrKinematics kinematics;
   ASSERT_EQ(ns[job_markers::kProbePoses].size(), 1u);

@@ -56,13 +56,17 @@ constexpr const char* kPlantLabels = "plant_labels";
 constexpr const char* kSegments = "segments";
 constexpr const char* kCandidates = "candidates";
 constexpr const char* kCandidateNormals = "candidate_normals";
-constexpr const char* kOutcomes = "outcomes";         ///< one sphere list per outcome (id = outcome), at the targets
+constexpr const char* kSegmentLabels = "segment_labels";  ///< "seg S" above each leaf segment (the files' ids)
+constexpr const char* kOutcomes = "outcomes";  ///< one sphere list per outcome (id = outcome), at the targets; no text
+/// Beside the plants: a sphere per outcome in its colour and its name (the outcomes' colours explained).
+constexpr const char* kOutcomeLegend = "outcome_legend";
 constexpr const char* kProbePoses = "probe_poses";    ///< flange to tip at each attempt's probing configuration
 constexpr const char* kApproaches = "approaches";     ///< approach pose tip to the target
 constexpr const char* kCurrentPath = "current_path";  ///< the tool tip along the path being executed
 constexpr const char* kProbePath = "probe_path";      ///< the tool tip along the latest probe move (plan + approach)
-constexpr const char* kNamespaces[] = {kPlantBoxes, kPlantLabels, kSegments,   kCandidates,  kCandidateNormals,
-                                       kOutcomes,   kProbePoses,  kApproaches, kCurrentPath, kProbePath};
+constexpr const char* kNamespaces[] = {kPlantBoxes, kPlantLabels,      kSegments,    kSegmentLabels,
+                                       kCandidates, kCandidateNormals, kOutcomes,    kOutcomeLegend,
+                                       kProbePoses, kApproaches,       kCurrentPath, kProbePath};
 }  // namespace job_markers
 
 struct JobMarkerConfig {
