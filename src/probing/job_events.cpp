@@ -19,7 +19,8 @@ void JobEvents::warn(const std::string& text) {
   warnings_.push_back(text);
 }
 
-void JobEvents::report(JobStageEvent::Stage stage, int plant, int plants, int target, int targets) const {
+void JobEvents::report(JobStageEvent::Stage stage, int plant, int plants, int target, int targets, int plant_id,
+                       int segment_id) const {
   if (!hooks_.stage) return;
   JobStageEvent e;
   e.stage = stage;
@@ -27,6 +28,8 @@ void JobEvents::report(JobStageEvent::Stage stage, int plant, int plants, int ta
   e.plants = plants;
   e.target = target;
   e.targets = targets;
+  e.plant_id = plant_id;
+  e.segment_id = segment_id;
   e.attempted = attempted_;
   e.probed = segments_probed_;
   e.segments_done = segments_done_;

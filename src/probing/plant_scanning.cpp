@@ -306,7 +306,8 @@ Status PlantScanner::scanPlants(ProbeJobSummary& summary, const std::vector<Plan
   for (size_t i = 0; i < boxes.size(); ++i) {
     PlantResult plant;
     plant.box = boxes[i];
-    events_.report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()));
+    events_.report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()), 0, 0,
+                   plant.box.id);
     if (auto status = scanPlant(plant, scans[i]); !status) {
       return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
     }

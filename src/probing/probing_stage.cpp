@@ -274,7 +274,8 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
   const LeafSegmentInfo& segment = plant.segmentation.segments[w.segment];
   const LeafSegmentation& seg = plant.segmentation;
   events_.report(JobStageEvent::Stage::kProbing, static_cast<int>(w.plant + 1), static_cast<int>(summary.plants.size()),
-                 static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()));
+                 static_cast<int>(w.segment + 1), static_cast<int>(seg.segments.size()), plant.box.id,
+                 static_cast<int>(segment.id));
   w.second_pass = w.second_pass || !preferred_only;
   // On resume, what an earlier run probed counts before anything is tried (the tour may put another candidate first
   // this time); only pass 1 counts it, once.

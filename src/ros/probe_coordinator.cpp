@@ -161,6 +161,7 @@ void ProbeCoordinator::progress(const std::string& text) {
     msg.total = n;
   }
   msg.message = text;
+  if (msg.stage == "probing" && text.rfind("probing: segment ", 0) == 0) last_outcome_ = text.substr(9);
   progress_pub_.publish(msg);
   ROS_INFO_STREAM("probe_coordinator: " << text);
 }
@@ -175,6 +176,11 @@ void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& ha
   feedback.targets = static_cast<uint32_t>(e.targets);
   feedback.attempted = static_cast<uint32_t>(e.attempted);
   feedback.probed = static_cast<uint32_t>(e.probed);
+  feedback.plant_id = e.plant_id;
+  feedback.segment_id = e.segment_id;
+  feedback.segments_done = static_cast<uint32_t>(e.segments_done);
+  feedback.segments_total = static_cast<uint32_t>(e.segments_total);
+  feedback.last_outcome = last_outcome_;
   feedback.elapsed_s = (ros::WallTime::now() - started_).toSec();
   feedback.remaining_s = -1.0;
   if (e.stage == JobStageEvent::Stage::kProbing && e.segments_total > 0) {
@@ -509,6 +515,7 @@ void ProbeCoordinator::run(Server::GoalHandle goal) {
   started_ = ros::WallTime::now();
   steps_ = 0;
   probing_seen_ = false;
+  last_outcome_.clear();
   const leaf_probe::RunJobGoal g = *goal.getGoal();
   ROS_INFO_STREAM("probe_coordinator: job into " << g.results_dir << (g.resume ? " (resume)" : ""));
   leaf_probe::RunJobResult result = hardware_mode_ == "ros" ? runOverRos(g, goal) : runInProcess(g, goal);

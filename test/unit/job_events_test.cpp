@@ -39,15 +39,19 @@ TEST(JobEvents, StageEventsCarryTheCounters) {
   events.attemptRecorded();
   EXPECT_EQ(events.segmentFinished(true), 1u);
   EXPECT_EQ(events.segmentFinished(false), 2u);
-  events.report(JobStageEvent::Stage::kProbing, 1, 4, 3, 7);
+  events.report(JobStageEvent::Stage::kProbing, 1, 4, 3, 7, 0, 2);
   ASSERT_EQ(seen.size(), 2u);
   EXPECT_EQ(seen[0].stage, JobStageEvent::Stage::kScanning);
   EXPECT_EQ(seen[0].plant, 2);
   EXPECT_EQ(seen[0].plants, 4);
   EXPECT_EQ(seen[0].segments_total, 0u);
+  EXPECT_EQ(seen[0].plant_id, -1);  // no id given: none
+  EXPECT_EQ(seen[0].segment_id, -1);
   const JobStageEvent& e = seen[1];
   EXPECT_EQ(e.target, 3);
   EXPECT_EQ(e.targets, 7);
+  EXPECT_EQ(e.plant_id, 0);  // the ids of the files and rviz (from 0), beside the counts (from 1)
+  EXPECT_EQ(e.segment_id, 2);
   EXPECT_EQ(e.attempted, 2u);
   EXPECT_EQ(e.probed, 1u);
   EXPECT_EQ(e.segments_done, 2u);

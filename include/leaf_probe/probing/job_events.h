@@ -62,10 +62,12 @@ struct ProbeJobSummary {
 struct JobStageEvent {
   enum class Stage { kMapping, kSeparating, kScanning, kSegmenting, kProbing, kFinishing };
   Stage stage = Stage::kMapping;
-  int plant = 0;  ///< 1-based; 0 = none
+  int plant = 0;  ///< a count: the plant-th of `plants` (from 1); 0 = none. Not an id: see plant_id
   int plants = 0;
-  int target = 0;  ///< 1-based leaf segment within the plant being probed
+  int target = 0;  ///< a count: the target-th leaf segment of the plant being probed (from 1). Not an id
   int targets = 0;
+  int plant_id = -1;    ///< the plant's id as in the results files and rviz (PlantBox::id, from 0); -1 = none
+  int segment_id = -1;  ///< the leaf segment's id as in the results files and rviz (from 0); -1 = none
   size_t attempted = 0;
   size_t probed = 0;          ///< segments probed so far
   size_t segments_done = 0;   ///< leaf segments finished (probed or given up) by this run, any plant
@@ -112,7 +114,8 @@ class JobEvents {
   void warn(const std::string& text);
   const std::vector<std::string>& warnings() const { return warnings_; }
   /// A stage event with the counters so far.
-  void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0) const;
+  void report(JobStageEvent::Stage stage, int plant = 0, int plants = 0, int target = 0, int targets = 0,
+              int plant_id = -1, int segment_id = -1) const;
 
   /// The probing stage starts with `segments` leaf segments to visit.
   void startProbing(size_t segments);

@@ -103,6 +103,7 @@ class ProbeCoordinator {
   ros::WallTime probing_started_;
   bool probing_seen_ = false;
   JobStageEvent last_event_;
+  std::string last_outcome_;  ///< the last "probing: segment k/N ..." line (feedback last_outcome)
   uint32_t steps_ = 0;
 
   // job_markers (latched): what the running or last job showed, republished at most every markers_period_s_.
