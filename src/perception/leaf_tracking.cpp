@@ -581,25 +581,45 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
                               ? static_cast<int>(std::floor(config.coarse_shift_range_m / config.coarse_shift_step_m))
                               : 0;
   const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  const int lift_steps = config.coarse_shift_step_m > 0.0
+                             ? static_cast<int>(std::floor(config.coarse_lift_range_m / config.coarse_shift_step_m))
+                             : 0;
   for (int k = -steps; k <= steps; ++k) {
     const double turn = k * config.yaw_search_step_deg * kDegToRad;
     const Eigen::Isometry3d T0 = turnAbout(pivot_b, pivot_a, up, turn);
-    // The pivots are only estimates (growth and occlusion move the plant's centre by a few cm): each turn gets its
-    // best shift across the axis on a grid first (the closest-point steps below only reach ~2 cm), then refined.
+    // The pivots are only estimates: growth and occlusion move the plant's centre by a few cm, and the floors they
+    // stand on differ too (soil seen through the leaves on one day, not the next: 2.5 cm on the mock-up). So each
+    // turn gets its best shift on grids first (across the axis, along it, across again next to the best; the
+    // closest-point steps after them only reach ~2 cm).
     Eigen::Isometry3d T = T0;
     double best_grid = std::numeric_limits<double>::max();
-    for (int i = -shift_steps; i <= shift_steps; ++i) {
-      for (int j = -shift_steps; j <= shift_steps; ++j) {
-        Eigen::Isometry3d C = T0;
-        C.pretranslate((i * e1 + j * e2) * config.coarse_shift_step_m);
-        const double score =
-            trimmedScore(tree, grid_samples, C, config.icp_max_correspondence_m, config.icp_trim_fraction);
-        if (score < best_grid) {
-          best_grid = score;
-          T = C;
+    auto tryShift = [&](const Eigen::Isometry3d& from, const Eigen::Vector3d& shift, Eigen::Isometry3d& to) {
+      Eigen::Isometry3d C = from;
+      C.pretranslate(shift);
+      const double score =
+          trimmedScore(tree, grid_samples, C, config.icp_max_correspondence_m, config.icp_trim_fraction);
+      if (score < best_grid) {
+        best_grid = score;
+        to = C;
+      }
+    };
+    auto across = [&](int reach) {
+      const Eigen::Isometry3d from = T;
+      for (int i = -reach; i <= reach; ++i) {
+        for (int j = -reach; j <= reach; ++j) {
+          if (i != 0 || j != 0) tryShift(from, (i * e1 + j * e2) * config.coarse_shift_step_m, T);
         }
       }
+    };
+    tryShift(T0, Eigen::Vector3d::Zero(), T);
+    across(shift_steps);
+    {
+      const Eigen::Isometry3d from = T;
+      for (int k = -lift_steps; k <= lift_steps; ++k) {
+        if (k != 0) tryShift(from, k * config.coarse_shift_step_m * up, T);
+      }
     }
+    across(std::min(1, shift_steps));  // the neighbours of the best only
     T = shiftOnly(tree, samples, T, config);
     scored.push_back({trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn});
     shifts.push_back(T);

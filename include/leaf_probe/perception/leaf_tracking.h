@@ -37,6 +37,8 @@ struct LeafTrackingConfig {
   /// Each turn's shift across the axis: a grid of +-range in steps (the plant's centre, estimated on each day from
   /// what stands above the soil, moves by a few cm with growth and occlusion), then closest-point steps.
   double coarse_shift_range_m = 0.04;
+  /// And along the axis, +-this in the same steps (the lowest points the pivots stand on are not the same each day).
+  double coarse_lift_range_m = 0.03;
   double coarse_shift_step_m = 0.01;
   /// The best this many turns of the coarse search are refined by ICP; the best fit wins.
   int icp_starts = 3;
