@@ -173,6 +173,13 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   };
   auto say = setup.progress;
   if (options.out.empty()) return Error{"a results folder must be given (a job never writes where it was not told)"};
+  // Refused before anything else opens (the study, the roadmap): a folder holding a job is only ever resumed.
+  if (!options.resume && std::filesystem::exists(options.out + "/probe_attempts.csv")) {
+    return Error{options.out +
+                     " holds a job (probe_attempts.csv): resume it or choose another results folder "
+                     "(nothing is overwritten)",
+                 ErrorCode::kInvalidInput};
+  }
   if (options.plants && *options.plants < 1) {
     return Error{"the number of plants must be at least 1 (got " + std::to_string(*options.plants) + ")"};
   }
