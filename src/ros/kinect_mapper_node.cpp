@@ -242,13 +242,22 @@ Result<KinectMapperNode::Frame> KinectMapperNode::waitForFrameAfter(const ros::T
 
 Result<Isometry> KinectMapperNode::cameraPose(const std::string& camera_frame, const ros::Time& stamp) {
   if (camera_frame.empty()) return Error{"the depth image has no frame_id"};
+  // The wait runs on the wall clock: tf2's own timeout is in ROS time, which a simulation at time scale 8 runs
+  // through 8 times faster (0.5 s was 62 ms of wall time, too short for robot_state_publisher on a busy PC).
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(tf_timeout_s_);
+  std::string why;
+  while (!tf_buffer_.canTransform(base_frame_, camera_frame, stamp, ros::Duration(0), &why)) {
+    if (ros::WallTime::now() >= deadline) {
+      return Error{"no transform " + base_frame_ + " <- " + camera_frame + " at the image stamp " + stamped(stamp) +
+                   " within " + seconds(tf_timeout_s_) + " s (wall): " + why};
+    }
+    ros::WallDuration(0.005).sleep();
+  }
   try {
-    const geometry_msgs::TransformStamped T =
-        tf_buffer_.lookupTransform(base_frame_, camera_frame, stamp, ros::Duration(tf_timeout_s_));
-    return tf2::transformToEigen(T);
+    return tf2::transformToEigen(tf_buffer_.lookupTransform(base_frame_, camera_frame, stamp));
   } catch (const tf2::TransformException& e) {
     return Error{"no transform " + base_frame_ + " <- " + camera_frame + " at the image stamp " + stamped(stamp) +
-                 " within " + seconds(tf_timeout_s_) + " s: " + e.what()};
+                 ": " + e.what()};
   }
 }
 
