@@ -121,7 +121,7 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/common/package_paths.cpp P
 
 # ---------------------------------------------------------------------------------------------------------------
 # leaf_probe_ros (src/ros/): the product's nodes, message conversions and parameter loading, over the product areas.
-# leaf_probe_ros_sim (src/ros_sim/): the simulation's nodes (sim sensors, world, auditor, instrument, fake UR
+# leaf_probe_ros_sim (src/ros/sim/): the simulation's nodes (sim sensors, world, auditor, instrument, fake UR
 # controller, sim_coordinator, sim_calibration_routine), over leaf_probe_ros and the simulation areas.
 file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
 add_library(leaf_probe_ros SHARED ${ROS_SOURCES})
@@ -129,7 +129,7 @@ target_compile_options(leaf_probe_ros PRIVATE ${LEAF_PROBE_WARNINGS})
 target_link_options(leaf_probe_ros PRIVATE LINKER:--no-undefined LINKER:--as-needed)
 target_link_libraries(leaf_probe_ros PUBLIC leaf_probe_product ${catkin_LIBRARIES})
 add_dependencies(leaf_probe_ros ${PROJECT_NAME}_generate_messages_cpp)
-file(GLOB ROS_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros_sim/*.cpp)
+file(GLOB ROS_SIM_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/sim/*.cpp)
 add_library(leaf_probe_ros_sim SHARED ${ROS_SIM_SOURCES})
 target_compile_options(leaf_probe_ros_sim PRIVATE ${LEAF_PROBE_WARNINGS})
 target_link_options(leaf_probe_ros_sim PRIVATE LINKER:--no-undefined LINKER:--as-needed)

@@ -1,5 +1,5 @@
 #include "leaf_probe/ros/node_main.h"
-#include "leaf_probe/ros_sim/sim_coordinator.h"
+#include "leaf_probe/ros/sim/sim_coordinator.h"
 
 int main(int argc, char** argv) {
   return leaf_probe::runNode<leaf_probe::SimCoordinator>(argc, argv, "sim_coordinator");

@@ -1,4 +1,4 @@
 #include "leaf_probe/ros/node_main.h"
-#include "leaf_probe/ros_sim/sim_sensors.h"
+#include "leaf_probe/ros/sim/sim_sensors.h"
 
 int main(int argc, char** argv) { return leaf_probe::runNode<leaf_probe::SimKinect>(argc, argv, "sim_kinect"); }

@@ -1,4 +1,4 @@
 #include "leaf_probe/ros/node_main.h"
-#include "leaf_probe/ros_sim/sim_world.h"
+#include "leaf_probe/ros/sim/sim_world.h"
 
 int main(int argc, char** argv) { return leaf_probe::runNode<leaf_probe::SimWorldNode>(argc, argv, "sim_world"); }

@@ -37,8 +37,8 @@ class LayersCheckTest(unittest.TestCase):
         "src/probing/job.cpp": '#include "leaf_probe/geometry/obb.h"\n#include "leaf_probe/probing/job.h"\n',
         "include/leaf_probe/sim/world.h": '#include "leaf_probe/probing/job.h"\n',
         "src/ros/node.cpp": '#include "leaf_probe/probing/job.h"\n',
-        "src/ros_sim/sim_world.cpp": '#include "leaf_probe/sim/world.h"\n#include "leaf_probe/ros/node.h"\n',
-        "src/nodes/sim_world_node.cpp": '#include "leaf_probe/ros_sim/sim_world.h"\n',
+        "src/ros/sim/sim_world.cpp": '#include "leaf_probe/sim/world.h"\n#include "leaf_probe/ros/node.h"\n',
+        "src/nodes/sim_world_node.cpp": '#include "leaf_probe/ros/sim/sim_world.h"\n',
         "src/nodes/mapper_node.cpp": '#include "leaf_probe/ros/mapper.h"\n',
     }
 
@@ -56,11 +56,11 @@ class LayersCheckTest(unittest.TestCase):
     def test_product_code_including_the_simulation_fails(self):
         files = dict(self.CLEAN)
         files["src/ros/node.cpp"] = '#include "leaf_probe/sim/world.h"\n'
-        files["src/nodes/mapper_node.cpp"] = '#include "leaf_probe/ros_sim/sim_world.h"\n'
+        files["src/nodes/mapper_node.cpp"] = '#include "leaf_probe/ros/sim/sim_world.h"\n'
         r = self.run_check(self.tree(files))
         self.assertEqual(r.returncode, 1)
         self.assertIn("src/ros/node.cpp: includes leaf_probe/sim/", r.stdout)
-        self.assertIn("src/nodes/mapper_node.cpp: includes leaf_probe/ros_sim/", r.stdout)
+        self.assertIn("src/nodes/mapper_node.cpp: includes leaf_probe/ros/sim/", r.stdout)
 
     def test_product_area_linking_the_simulation_fails(self):
         root = self.tree(self.CLEAN)

@@ -1,7 +1,7 @@
 // calibration_routine: the guided calibration routines as ROS services, on the robot (or the fake controller and
 // the simulated sensors) through ur_driver (calibration/guided_routine.h). The in-process simulated routine (~run_all)
 // and the comparison with a simulated world's truth are the simulation's: sim_calibration_routine
-// (ros_sim/sim_calibration_routine.h), which runs this class with the truth.
+// (ros/sim/sim_calibration_routine.h), which runs this class with the truth.
 //
 // Services (std_srvs/Trigger):
 //   ~run_handeye       views of the fixture's chessboard in the Kinect IR image  -> kinect_handeye.yaml

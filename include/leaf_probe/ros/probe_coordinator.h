@@ -6,7 +6,7 @@
 //  - "ros" (sim.launch, bringup.launch): the node suite, only through its topics, services and actions
 //    (ur_driver, kinect_mapper, sweep_assembler; RosChamberHardware);
 //  - "in_process": a simulated chamber inside this process (the fast path of scripts/demo, no other node); only
-//    the sim_coordinator executable (ros_sim/sim_coordinator.h) has one. This node knows no simulator.
+//    the sim_coordinator executable (ros/sim/sim_coordinator.h) has one. This node knows no simulator.
 // With "ros", planning and leaf segmentation go through the prmce_planner and leaf_segmenter services
 // (RosMotionPlanner, RosLeafSegmentation; ~planning / ~segmentation "in_process" keeps them in this node); probing-
 // pose search and the exact validation of every path run in this node on the same core as probe_job.
@@ -46,7 +46,7 @@ struct InProcessJob {
 };
 
 /// What a simulated chamber adds to the coordinator: a job run in this process against it, and the truth a job over
-/// ROS is scored with. The product coordinator runs without one; sim_coordinator (ros_sim/) plugs one in.
+/// ROS is scored with. The product coordinator runs without one; sim_coordinator (ros/sim/) plugs one in.
 class CoordinatorSimulation {
  public:
   virtual ~CoordinatorSimulation() = default;

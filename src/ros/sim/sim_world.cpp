@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_world.h"
+#include "leaf_probe/ros/sim/sim_world.h"
 
 #include <ros/package.h>
 

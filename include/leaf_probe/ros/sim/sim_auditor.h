@@ -21,7 +21,7 @@
 
 #include <memory>
 
-#include "leaf_probe/ros_sim/sim_world.h"
+#include "leaf_probe/ros/sim/sim_world.h"
 #include "leaf_probe/sim/motion_audit.h"
 
 namespace leaf_probe {

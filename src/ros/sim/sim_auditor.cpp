@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_auditor.h"
+#include "leaf_probe/ros/sim/sim_auditor.h"
 
 #include <filesystem>
 #include <fstream>
@@ -9,7 +9,7 @@
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
-#include "leaf_probe/ros_sim/sim_sensors.h"
+#include "leaf_probe/ros/sim/sim_sensors.h"
 
 namespace leaf_probe {
 

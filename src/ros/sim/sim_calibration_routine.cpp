@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_calibration_routine.h"
+#include "leaf_probe/ros/sim/sim_calibration_routine.h"
 
 #include <fstream>
 #include <sstream>

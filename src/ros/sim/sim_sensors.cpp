@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_sensors.h"
+#include "leaf_probe/ros/sim/sim_sensors.h"
 
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>

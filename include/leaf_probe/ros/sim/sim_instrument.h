@@ -11,7 +11,7 @@
 #include <memory>
 #include <string>
 
-#include "leaf_probe/ros_sim/sim_sensors.h"
+#include "leaf_probe/ros/sim/sim_sensors.h"
 #include "leaf_probe/sim/ground_truth.h"
 #include "leaf_probe/sim/leaf_instrument.h"
 

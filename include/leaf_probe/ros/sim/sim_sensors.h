@@ -31,7 +31,7 @@
 #include <random>
 
 #include "leaf_probe/robot/ur_kinematics.h"
-#include "leaf_probe/ros_sim/sim_world.h"
+#include "leaf_probe/ros/sim/sim_world.h"
 #include "leaf_probe/sim/calibration_routines.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/profilometer_model.h"

@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_instrument.h"
+#include "leaf_probe/ros/sim/sim_instrument.h"
 
 #include <stdexcept>
 

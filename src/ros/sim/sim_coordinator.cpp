@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/sim_coordinator.h"
+#include "leaf_probe/ros/sim/sim_coordinator.h"
 
 #include <leaf_probe/AuditReport.h>
 #include <leaf_probe/ScoreProbe.h>

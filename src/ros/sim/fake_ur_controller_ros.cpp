@@ -1,4 +1,4 @@
-#include "leaf_probe/ros_sim/fake_ur_controller_ros.h"
+#include "leaf_probe/ros/sim/fake_ur_controller_ros.h"
 
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/JointState.h>
