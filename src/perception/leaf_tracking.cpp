@@ -465,6 +465,14 @@ PlantLeaves plantLeavesFromSegmentation(const LeafSegmentation& segmentation, co
     t.indices = s.indices;
     t.centroid = s.centroid;
     t.area_m2 = s.area_m2;
+    // The PCA normal (oriented up, or along the pot's axis): the same one matching would compute from the points,
+    // kept so that a study stores each observation's normal.
+    if (!t.indices.empty()) {
+      std::vector<Eigen::Vector3d> pts;
+      pts.reserve(t.indices.size());
+      for (int i : t.indices) pts.push_back(plant.points[i].cast<double>());
+      t.normal = pcaNormal(pts, pot ? pot->axis.normalized() : Eigen::Vector3d::UnitZ());
+    }
     plant.segments.push_back(std::move(t));
   }
   return plant;

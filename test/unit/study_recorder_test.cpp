@@ -171,6 +171,11 @@ TEST_F(StudyRecorderTest, TheSameLeavesKeepTheirIdsFromOneJobToTheNext) {
   auto series = db->series(id_of_true_leaf.begin()->second);
   ASSERT_TRUE(series.ok()) << series.error();
   EXPECT_EQ(series->size(), 2u) << "seen in both jobs";
+  for (const study::SeriesEntry& e : *series) {
+    ASSERT_TRUE(e.observation.has_value());
+    EXPECT_NEAR(e.observation->normal.norm(), 1.0, 1e-6) << "each observation stores its leaf's normal";
+    EXPECT_GT(e.observation->normal.z(), 0.0) << "oriented up, as the segmenter's normals";
+  }
 }
 
 TEST_F(StudyRecorderTest, RevisitAsksForTheLeavesProbedLastTimeAtTheirSpot) {
