@@ -63,7 +63,8 @@ std::vector<ProbePose> ProbePoseSearch::candidatePoses(const Eigen::Vector3d& ta
 
 std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const ProbePose& pose,
                                                                        const JointVector& q_probe,
-                                                                       const ValidityCheck& is_valid) const {
+                                                                       const ValidityCheck& is_valid,
+                                                                       std::optional<JointVector>* failed) const {
   const Eigen::Vector3d axis = pose.T_base_probe.linear().col(2);
   const int steps = std::max(1, static_cast<int>(std::ceil(config_.approach_distance_m / config_.approach_step_m)));
   JointVector q_previous = q_probe;
@@ -75,7 +76,9 @@ std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const Pro
     auto solutions = kinematics_.inverse(T_base_flange, limits_);
     if (!solutions) return std::nullopt;
     auto q = nearestSolution(*solutions, q_previous);
-    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad || !is_valid(*q)) {
+    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad) return std::nullopt;
+    if (!is_valid(*q)) {
+      if (failed) *failed = *q;
       return std::nullopt;
     }
     q_previous = *q;
@@ -142,11 +145,17 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
     }
     if (!is_valid(r.q)) {
       ++s.invalid_solutions;
+      if (!s.first_rejected) s.first_rejected = r.q;
       continue;
     }
-    auto approach = checkApproach(poses[r.pose], r.q, is_valid);
+    std::optional<JointVector> failed_step;
+    auto approach = checkApproach(poses[r.pose], r.q, is_valid, &failed_step);
     if (!approach) {
       ++s.invalid_solutions;
+      if (!s.first_rejected && failed_step) {
+        s.first_rejected = failed_step;
+        s.first_rejected_on_approach = true;
+      }
       continue;
     }
     ProbePose pose = poses[r.pose];

@@ -87,13 +87,19 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   if (auto leaf = plant.leaf_ids.find(segment.id); leaf != plant.leaf_ids.end()) attempt.leaf_id = leaf->second;
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
+  ProbePoseSearchStats search;
   auto poses = pose_search_.findRanked(
       candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
-      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, nullptr,
+      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, &search,
       preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
     attempt.reason = poses.error();
+    if (search.first_rejected) {  // what is in the way, for the operator (and for a rescan from elsewhere)
+      attempt.reason += "; the best-ranked one " +
+                        std::string(search.first_rejected_on_approach ? "on its approach: " : "at the leaf: ") +
+                        motion_.describeCollision(*search.first_rejected);
+    }
     return attempt;
   }
   PlannedMove move;
@@ -237,7 +243,7 @@ std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& s
     w.plant = plant_index;
     w.segment = segment_index;
     w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
-    revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
+    w.revisit_spot = revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
     hintedFirst(w, summary);
     work.push_back(std::move(w));
     ++summary.segments;
@@ -325,6 +331,16 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
     const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
     ProbeAttempt attempt =
         attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
+    if (w.revisit_spot) {
+      const double off_m = (candidate->position - *w.revisit_spot).norm();
+      const std::string where = "revisit: " + fmt(off_m * 1e3, 1) + " mm from last time's spot";
+      const bool near = off_m <= plant.visit_tolerance_m;
+      attempt.reason = attempt.reason.empty() ? where : where + "; " + attempt.reason;
+      if (!near && attempt.outcome == ProbeOutcome::kProbed) {
+        attempt.reason += " (outside the " + fmt(plant.visit_tolerance_m * 1e3, 1) +
+                          " mm tolerance: no candidate within it was reachable)";
+      }
+    }
     if (motion_.plannerUnavailable()) {
       return Error{"planner unavailable (" + motion_.plannerError() + "); plant " + std::to_string(attempt.plant_id) +
                    " segment " + std::to_string(attempt.segment_id) +
@@ -431,25 +447,24 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
   return out;
 }
-void ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
-                               std::vector<const ProbeTarget*>& candidates) const {
-  if (!plant.visit) return;
+std::optional<Eigen::Vector3d> ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
+                                                         std::vector<const ProbeTarget*>& candidates) const {
+  if (!plant.visit) return std::nullopt;
   const auto it = plant.visit->find(plant.segmentation.segments[segment_index].id);
-  if (it == plant.visit->end() || !it->second) return;
-  // The same spot as last time: candidates within the tolerance of it, nearest first (none: the segment is reported
-  // with no candidate rather than probed elsewhere).
+  if (it == plant.visit->end() || !it->second) return std::nullopt;
   const Eigen::Vector3d spot = *it->second;
-  std::vector<const ProbeTarget*> near;
+  std::vector<const ProbeTarget*> all;
   for (const ProbeTarget& c : plant.segmentation.candidates) {
-    if (c.segment == it->first && (c.position - spot).norm() <= plant.visit_tolerance_m) near.push_back(&c);
+    if (c.segment == it->first) all.push_back(&c);
   }
-  std::stable_sort(near.begin(), near.end(), [&](const ProbeTarget* a, const ProbeTarget* b) {
+  // Nearest first puts those within the tolerance first, in order; the rest follow as the fallback.
+  std::stable_sort(all.begin(), all.end(), [&](const ProbeTarget* a, const ProbeTarget* b) {
     return (a->position - spot).norm() < (b->position - spot).norm();
   });
-  if (near.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-    near.resize(config_.max_candidates_per_segment);
-  }
-  candidates = std::move(near);
+  const size_t cap = 3 * static_cast<size_t>(std::max(1, config_.max_candidates_per_segment));
+  if (all.size() > cap) all.resize(cap);
+  candidates = std::move(all);
+  return spot;
 }
 
 std::vector<const ProbeTarget*> ProbingStage::segmentCandidates(const LeafSegmentation& seg,

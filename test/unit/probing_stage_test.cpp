@@ -269,6 +269,31 @@ TEST(ProbingStage, RevisitVisitsOnlyLastTimesLeavesAtTheirSpot) {
   EXPECT_LT((a.target_m - spot).norm(), 0.005);
 }
 
+TEST(ProbingStage, ARevisitWhoseSpotIsBlockedTodayProbesTheLeafElsewhereAndSaysSo) {
+  Rig rig("revisit_fallback");
+  ProbeJobSummary summary;
+  // Last time's spot is out of reach today (kFar: no IK); the leaf's other candidate, 3 cm off it, is not.
+  const Eigen::Vector3d spot = kFar;
+  PlantResult plant =
+      plantWith(1, {1}, {target(1, kReachable, 0.0001), target(1, spot + Eigen::Vector3d(0.002, 0.0, 0.0), 0.0009)});
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{1, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  // Both rows: the one at the spot (tried first, then recorded as skipped once the other probed the leaf).
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  const bool spot_first = (rig.log.attempts()[0].target_m - spot).norm() < 0.005;
+  const ProbeAttempt& near = rig.log.attempts()[spot_first ? 0 : 1];
+  const ProbeAttempt& fallback = rig.log.attempts()[spot_first ? 1 : 0];
+  EXPECT_LT((near.target_m - spot).norm(), 0.005);
+  EXPECT_NE(near.outcome, ProbeOutcome::kProbed);
+  EXPECT_EQ(near.candidate_id, 1) << "the spot's candidate, although its plane-fit RMS is the higher";
+  EXPECT_EQ(fallback.outcome, ProbeOutcome::kProbed) << fallback.reason;
+  EXPECT_EQ((fallback.target_m - kReachable).norm(), 0.0);
+  EXPECT_NE(fallback.reason.find("outside the 5.0 mm tolerance"), std::string::npos) << fallback.reason;
+  EXPECT_NE(near.reason.find("revisit: 2.0 mm from last time's spot"), std::string::npos) << near.reason;
+}
+
 TEST(ProbingStage, TheShortestOrderVisitsEverySegmentOnceWithItsChoice) {
   Rig rig("shortest", VisitOrderKind::kShortest);
   ProbeJobSummary summary;

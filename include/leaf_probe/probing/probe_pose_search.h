@@ -18,6 +18,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "leaf_probe/common/result.h"
@@ -61,6 +62,10 @@ struct ProbePoseSearchStats {
   int poses_tried = 0;        ///< probe poses generated
   int ik_solutions = 0;       ///< IK solutions found over all poses
   int invalid_solutions = 0;  ///< rejected: in collision (probing pose or approach)
+  /// The configuration that failed first, in ranking order: the best-ranked solution at its probing pose, or the
+  /// step of its approach that collided (on_approach). Lets a caller say what is in the way.
+  std::optional<JointVector> first_rejected;
+  bool first_rejected_on_approach = false;
 };
 
 class ProbePoseSearch {
@@ -91,8 +96,10 @@ class ProbePoseSearch {
 
  private:
   /// Follows the straight approach from the probing configuration back to the approach pose on one IK branch.
+  /// `failed` (optional) gets the step's configuration that collided, if one did.
   std::optional<std::vector<JointVector>> checkApproach(const ProbePose& pose, const JointVector& q_probe,
-                                                        const ValidityCheck& is_valid) const;
+                                                        const ValidityCheck& is_valid,
+                                                        std::optional<JointVector>* failed = nullptr) const;
 
   const UrKinematics& kinematics_;
   JointLimits limits_;

@@ -46,8 +46,12 @@ class ProbingStage {
   /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
   /// max_candidates_per_segment.
   std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
-  /// Revisit: keeps the candidates within plant.visit_tolerance_m of the spot probed last time, nearest first.
-  void revisitSpot(const PlantResult& plant, size_t segment_index, std::vector<const ProbeTarget*>& candidates) const;
+  /// Revisit: the candidates within plant.visit_tolerance_m of the spot probed last time come first, nearest first;
+  /// then, so that the leaf's series goes on when that spot is blocked today (a grown leaf above it, the pot
+  /// turned), the leaf's other candidates by distance from the spot, up to 3x max_candidates_per_segment in all.
+  /// Returns the spot (nullopt: not a revisit, candidates unchanged).
+  std::optional<Eigen::Vector3d> revisitSpot(const PlantResult& plant, size_t segment_index,
+                                             std::vector<const ProbeTarget*>& candidates) const;
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
@@ -67,6 +71,7 @@ class ProbingStage {
   struct SegmentWork {
     size_t plant = 0, segment = 0;
     std::vector<const ProbeTarget*> candidates;
+    std::optional<Eigen::Vector3d> revisit_spot;  ///< revisit: where the leaf was probed last time (today's frame)
     int probed = 0;
     bool second_pass = false;
     bool reported = false;               ///< its line of the terminal stream was printed
