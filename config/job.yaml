@@ -73,5 +73,7 @@ job:
     tilt_azimuth_step_deg: 30.0    # oblique probes: lean directions tried
     approach_distance_m: 0.15      # the planner plans to the tip backed off this far along the probe axis
     approach_step_m: 0.005         # the straight final approach is checked every 5 mm
+    approach_extensions_m: [0.10, 0.20]  # no plan to the approach pose (it sits in the planner's occupied cells
+                                   # among leaves): the approach backed off this much further, checked exactly
     max_wrist_rotation_rad: 3.1416 # the last joint turns at most this far per move (sensor cables)
     motion_time_weight_m_per_s: 0.5  # continuity: ranking adds this x the joint motion time from where the arm is

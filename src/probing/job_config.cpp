@@ -77,6 +77,10 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   pose.read("tilt_azimuth_step_deg", c.pose_search.tilt_azimuth_step_deg, 1.0, 360.0);
   pose.read("approach_distance_m", c.pose_search.approach_distance_m, 0.0, 0.5);
   pose.read("approach_step_m", c.pose_search.approach_step_m, 0.0005, 0.05);
+  pose.read("approach_extensions_m", c.approach_extensions_m);
+  for (double e : c.approach_extensions_m) {
+    if (!(e > 0.0 && e <= 0.5)) pose.fail("approach_extensions_m", "each extension must be in (0, 0.5] m");
+  }
   r.read("clearance_m", c.clearance_m, 0.0, 0.05);
   pose.read("max_wrist_rotation_rad", c.pose_search.max_wrist_rotation_rad, 0.1, 2.0 * M_PI);
   pose.read("motion_time_weight_m_per_s", c.pose_search.motion_time_weight_m_per_s, 0.0, 100.0);

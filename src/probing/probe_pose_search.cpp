@@ -88,6 +88,32 @@ std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const Pro
   return path;
 }
 
+std::optional<ProbePose> ProbePoseSearch::extendApproach(const ProbePose& pose, double extra_m,
+                                                         const ValidityCheck& is_valid) const {
+  if (pose.approach_path.empty() || !(extra_m > 0.0)) return std::nullopt;
+  const Eigen::Vector3d axis = pose.T_base_probe.linear().col(2);
+  const int steps = std::max(1, static_cast<int>(std::ceil(extra_m / config_.approach_step_m)));
+  std::vector<JointVector> above;  // from just above the current approach pose upwards
+  JointVector q_previous = pose.approach_path.front();
+  for (int i = 1; i <= steps; ++i) {
+    Isometry T_base_flange = pose.T_base_flange;
+    T_base_flange.translation() -= (config_.approach_distance_m + extra_m * i / steps) * axis;
+    auto solutions = kinematics_.inverse(T_base_flange, limits_);
+    if (!solutions) return std::nullopt;
+    auto q = nearestSolution(*solutions, q_previous);
+    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad || !is_valid(*q)) {
+      return std::nullopt;
+    }
+    q_previous = *q;
+    above.push_back(*q);
+  }
+  ProbePose extended = pose;
+  extended.approach_path.assign(above.rbegin(), above.rend());
+  extended.approach_path.insert(extended.approach_path.end(), pose.approach_path.begin(), pose.approach_path.end());
+  extended.q_approach = extended.approach_path.front();
+  return extended;
+}
+
 Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d& target, const Eigen::Vector3d& normal,
                                                            const ProbeSpec& spec, const JointVector& reference,
                                                            const ValidityCheck& is_valid, size_t max_results,

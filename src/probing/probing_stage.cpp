@@ -105,6 +105,27 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   PlannedMove move;
   PlanningStageTimes planning;
   const ProbePose* pose = choosePose(*poses, move, planning);
+  // The planner's occupancy is coarser than the exact tests: an approach pose among leaves can sit in a cell it
+  // holds occupied (or where no roadmap edge is free). The same poses with the approach backed off further up the
+  // probe axis, the straight line checked exactly, give it a goal above them.
+  std::vector<ProbePose> extended;
+  if (!motion_.plannerUnavailable() && !move.ok() &&
+      (move.plan.status == PlanStatus::kGoalInCollision || move.plan.status == PlanStatus::kGoalNotConnected)) {
+    const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+    for (double extra_m : config_.approach_extensions_m) {
+      for (const ProbePose& p : *poses) {
+        if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
+      }
+    }
+    if (!extended.empty()) {
+      PlannedMove extended_move;
+      const ProbePose* extended_pose = choosePose(extended, extended_move, planning);
+      if (motion_.plannerUnavailable() || extended_move.ok()) {
+        pose = extended_pose;
+        move = std::move(extended_move);
+      }
+    }
+  }
   if (motion_.plannerUnavailable()) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;  // stops the job; the row is not logged (nothing was tried)
     attempt.reason = move.error;
@@ -114,7 +135,9 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   attempt.planning = planning;  // every query of this attempt
   if (!move.ok()) {
     attempt.outcome = ProbeOutcome::kNoPath;
-    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
+    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried" +
+                     (extended.empty() ? "" : ", and " + std::to_string(extended.size()) + " with longer approaches") +
+                     ")";
     return attempt;
   }
   executeAttempt(attempt, *pose, move, candidate);

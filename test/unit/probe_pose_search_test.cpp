@@ -58,6 +58,36 @@ TEST_F(ProbePoseSearchTest, PerpendicularProbePlacesTheTipAtTheStandOffAlongTheN
   EXPECT_TRUE(limits_.contains(pose->q_probe));
 }
 
+TEST_F(ProbePoseSearchTest, ALongerApproachContinuesTheStraightLineUpTheProbeAxis) {
+  ProbePoseSearch search(kinematics_, limits_, config_);
+  const Eigen::Vector3d target(0.85, -0.15, -0.12);
+  const Eigen::Vector3d normal = Eigen::Vector3d(0.2, -0.1, 1.0).normalized();
+  ProbeSpec raman;
+  auto pose = search.find(target, normal, raman, home_, always_valid_);
+  ASSERT_TRUE(pose.ok()) << pose.error();
+  auto longer = search.extendApproach(*pose, 0.10, always_valid_);
+  ASSERT_TRUE(longer.has_value());
+  // 20 more steps of 5 mm above the old approach pose; the probing pose and the old line are kept.
+  ASSERT_EQ(longer->approach_path.size(), pose->approach_path.size() + 20u);
+  EXPECT_EQ(longer->q_probe, pose->q_probe);
+  EXPECT_EQ(longer->approach_path.back(), pose->q_probe);
+  EXPECT_EQ(longer->q_approach, longer->approach_path.front());
+  const double total_m = raman.standoff_m + config_.approach_distance_m + 0.10;
+  EXPECT_LT((tipOf(longer->q_approach) - (target + total_m * normal)).norm(), 1e-9);
+  for (size_t i = 1; i < longer->approach_path.size(); ++i) {
+    const Eigen::Vector3d offset = tipOf(longer->approach_path[i]) - target;
+    EXPECT_NEAR(offset.cross(normal).norm(), 0.0, 1e-9);  // on the probe axis
+    EXPECT_LT((longer->approach_path[i] - longer->approach_path[i - 1]).cwiseAbs().maxCoeff(), 0.2) << "one IK branch";
+  }
+  // A step above the old approach pose that collides: no longer approach.
+  const double blocked_above_m = raman.standoff_m + config_.approach_distance_m + 0.05;
+  const ProbePoseSearch::ValidityCheck blocked = [&](const JointVector& q) {
+    return (tipOf(q) - target).dot(normal) < blocked_above_m;
+  };
+  EXPECT_FALSE(search.extendApproach(*pose, 0.10, blocked).has_value());
+  EXPECT_TRUE(search.extendApproach(*pose, 0.04, blocked).has_value());
+}
+
 TEST_F(ProbePoseSearchTest, SeparatedResultsAreDistinctChoicesOfTheSameTarget) {
   ProbePoseSearch search(kinematics_, limits_, config_);
   const Eigen::Vector3d target(0.8, 0.15, -0.1), normal = Eigen::Vector3d::UnitZ();

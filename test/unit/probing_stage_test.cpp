@@ -198,6 +198,48 @@ TEST(ProbingStage, NoPathIsRecordedWithThePosesTried) {
   EXPECT_TRUE(a.joint_goal.has_value());
 }
 
+TEST(ProbingStage, AnApproachPoseThePlannerHoldsOccupiedGetsALongerApproach) {
+  Rig rig("longer_approach");
+  // The planner's coarse cells hold everything up to 20 cm above the leaf: approach poses below are refused.
+  rig.planner.answer = [&rig](const JointVector& start, const JointVector& goal) {
+    const double tip_z = (rig.motion.kinematics().forward(goal) * kTipInFlange).z();
+    if (tip_z < kReachable.z() + 0.20) {
+      PlanResult r;
+      r.status = PlanStatus::kGoalInCollision;
+      r.message = "goal touches occupied cells";
+      return r;
+    }
+    return FakePlanner::straight(start, goal);
+  };
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  const ProbeAttempt& a = rig.log.attempts()[0];
+  EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  // 0.10 m (the default) + 0.10 m: the first extension whose approach pose the planner takes; the log line gives
+  // the approach's tool travel.
+  const double approach_m = rig.config.pose_search.approach_distance_m + rig.config.approach_extensions_m.at(0);
+  ASSERT_NEAR(approach_m, 0.20, 1e-12);
+  EXPECT_NE(a.reason.find(" s 0.200 m"), std::string::npos) << a.reason;
+
+  // Refused at every height: no path, and the reason counts the longer approaches tried.
+  Rig never("longer_approach_refused");
+  never.planner.answer = [](const JointVector&, const JointVector&) {
+    PlanResult r;
+    r.status = PlanStatus::kGoalInCollision;
+    r.message = "goal touches occupied cells";
+    return r;
+  };
+  ProbeJobSummary refused;
+  refused.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  ASSERT_TRUE(never.stage->run(refused));
+  ASSERT_EQ(never.log.attempts().size(), 1u);
+  EXPECT_EQ(never.log.attempts()[0].outcome, ProbeOutcome::kNoPath);
+  EXPECT_NE(never.log.attempts()[0].reason.find("with longer approaches"), std::string::npos)
+      << never.log.attempts()[0].reason;
+}
+
 TEST(ProbingStage, AnUnavailablePlannerStopsTheStageWithoutARow) {
   Rig rig("unavailable");
   rig.planner.unavailable = true;

@@ -29,6 +29,9 @@ struct ProbeJobConfig {
   int max_candidates_per_segment = 8;  ///< attempts on one leaf segment before moving on
   int probes_per_segment = 1;          ///< successful probes wanted per segment
   int poses_per_candidate = 4;         ///< best-ranked probing poses tried with the planner per candidate
+  /// When the planner takes no approach pose (it lies in cells its occupancy holds, or no roadmap edge from it is
+  /// free): the same poses with the straight approach this much longer, in this order (pose_search).
+  std::vector<double> approach_extensions_m{0.10, 0.20};
   /// Exact collision tests (probing poses, approaches, sweeps) keep the robot's boxes this far from every point:
   /// points sample surfaces ~1-2 mm apart, and a box can graze a surface between two samples.
   double clearance_m = 0.003;

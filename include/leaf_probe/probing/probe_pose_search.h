@@ -89,6 +89,11 @@ class ProbePoseSearch {
                                             ProbePoseSearchStats* stats = nullptr, bool preferred_only = false,
                                             double min_separation_rad = 0.0) const;
 
+  /// The pose with its straight approach backed off `extra_m` further along the probe axis (same steps, same IK
+  /// branch, every step checked), so the approach pose can stand above what the planner's coarser occupancy
+  /// holds around a leaf under other leaves; nullopt when a step collides or leaves the branch.
+  std::optional<ProbePose> extendApproach(const ProbePose& pose, double extra_m, const ValidityCheck& is_valid) const;
+
   /// The best collision-free probing pose, or the reason there is none (unreachable, all in collision, bad input).
   Result<ProbePose> find(const Eigen::Vector3d& target, const Eigen::Vector3d& normal, const ProbeSpec& spec,
                          const JointVector& reference, const ValidityCheck& is_valid,
