@@ -27,7 +27,9 @@ leaf_segmentation:
   rg_smoothness_deg: 7.0          # Table 2
   rg_curvature_threshold: 1.0     # PCL default (curvature test on, non-limiting)
   rg_min_cluster_points_at_1mm: 1000   # Table 2; scaled by (1 mm / voxel_size_m)^2
-  rg_max_cluster_points_at_1mm: 10000  # Table 2; scaled by (1 mm / voxel_size_m)^2
+  rg_max_cluster_points_at_1mm: 40000  # 4 dm^2; scaled by (1 mm / voxel_size_m)^2. Table 2's 10000 (1 dm^2) fits
+                                       # its artificial leaves; leaves that grow over a study's weeks pass it (a
+                                       # grown mock-up leaf had 10,224 points on day 2 and was dropped whole)
   segment_box_min_m: [-1000.0, -1000.0, -1000.0]  # optional position filter on segment centroids (base_link);
   segment_box_max_m: [1000.0, 1000.0, 1000.0]     # off: pot rims, stems and soil are rejected by their shape
   sv_voxel_resolution_m: 0.001    # Table 3 (keep equal to voxel_size_m)

@@ -199,7 +199,7 @@ SceneScore scoreScene(const std::string& name, int max_cluster_points_at_1mm, bo
 
 // The paper tunes region growing per species: Table 2's 10000-point maximum (1 dm^2) fits the mock-up's
 // artificial plants; a soybean trifoliate grows into one smooth region of ~1 dm^2 and maize blades exceed it, so
-// those scenes raise the maximum to 3 dm^2 (a config change, config/perception.yaml keeps Table 2).
+// those scenes set the maximum to 3 dm^2 (config/perception.yaml has 4 dm^2 for leaves grown over a study).
 struct SceneCase {
   std::string name;
   int max_cluster_points_at_1mm;
