@@ -80,7 +80,7 @@ std::string newJobId(const std::string& started_utc) {
 /// The identity of a job: what it ran against, with which probe and configuration. Written when a job starts; a
 /// resume of another job is refused.
 Result<JobRun> checkOrWriteIdentity(const std::string& out, bool resume,
-                                    const std::map<std::string, std::string>& identity) {
+                                    const std::map<std::string, std::string>& identity, const std::string& study) {
   const std::string file = out + "/" + kIdentityFile;
   JobRun run;
   if (resume && std::filesystem::exists(file)) {
@@ -108,6 +108,12 @@ Result<JobRun> checkOrWriteIdentity(const std::string& out, bool resume,
     std::ofstream os(partial);
     for (const auto& [key, value] : identity) os << key << ": \"" << value << "\"\n";
     os << "job_id: \"" << run.job_id << "\"\nstarted_utc: \"" << run.started_utc << "\"\n";
+    // Not part of the identity (the configuration hash): where the job's leaves and readings went, for the report.
+    if (!study.empty()) {
+      std::error_code ec;
+      const std::filesystem::path absolute = std::filesystem::absolute(study, ec);
+      os << "study: \"" << (ec ? study : absolute.lexically_normal().string()) << "\"\n";
+    }
     if (!os) return Error{file + ": cannot write"};
   }
   std::error_code ec;
@@ -286,7 +292,7 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   }
   setup.config_hash = jobId(identity);
   if (options.resume || !std::filesystem::exists(options.out + "/probe_attempts.csv")) {
-    auto run = checkOrWriteIdentity(options.out, options.resume, identity);
+    auto run = checkOrWriteIdentity(options.out, options.resume, identity, options.study);
     if (!run) return Error{run.error()};
     setup.job_id = run->job_id;
     setup.started_utc = run->started_utc;

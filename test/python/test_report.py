@@ -3,8 +3,10 @@ printed Table 4 and Table 5 match the numbers fed in, and the outlier move is fl
 import csv
 import html
 import math
+import os
 import pathlib
 import re
+import sqlite3
 import struct
 import subprocess
 import sys
@@ -13,6 +15,7 @@ import unittest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "report"
+STUDY_TOOL = ROOT / os.environ.get("BUILD_DIR", "build") / "bin" / "study"
 
 # Columns in a different order than the job writes them, plus one the report does not know: it reads by name.
 COLUMNS = ["plant", "segment", "candidate", "outcome", "reason", "visit_order", "target_x_m", "target_y_m",
@@ -235,6 +238,76 @@ class ReportWithoutSegmentationTest(unittest.TestCase):
             run = subprocess.run([sys.executable, str(SCRIPT), tmp], capture_output=True, text=True, timeout=300)
             self.assertEqual(run.returncode, 1)
             self.assertIn("probe_attempts.csv", run.stderr)
+
+
+class ReportWithStudyTest(unittest.TestCase):
+    """A job that wrote to a study (job_identity.yaml names it): the report plots each leaf's scalar over the study's
+    jobs and lists every leaf with its stable id, the jobs that saw and probed it and the value per job."""
+
+    # leaf -> {job: chlorophyll index} (job 2 saw leaf 2 but could not probe it; leaf 3 is new in job 2)
+    VALUES = {1: {1: 1.25, 2: 1.5}, 2: {1: 2.0}, 3: {2: 0.75}}
+
+    def make_study(self, path):
+        init = subprocess.run([str(STUDY_TOOL), "init", str(path), "--chamber", "test_chamber"], capture_output=True,
+                              text=True, timeout=60)
+        self.assertEqual(init.returncode, 0, init.stderr)
+        db = sqlite3.connect(path)
+        with db:
+            db.execute("INSERT INTO plants (id, label, species, pot_x_m, pot_y_m, pot_z_m) "
+                       "VALUES (1, 'pot A', 'maize', 0.8, 0.0, -0.3)")
+            for job, started in ((1, "2026-12-01T08:00:00.000Z"), (2, "2026-12-02T08:00:00.000Z")):
+                db.execute("INSERT INTO jobs (id, job_id, config_hash, started_utc, status) VALUES (?, ?, 'h', ?, "
+                           "'done')", (job, f"day-{job}", started))
+            db.execute("INSERT INTO leaves VALUES (1, 1, 1, 2, 'active'), (2, 1, 1, 2, 'active'), "
+                       "(3, 1, 2, 2, 'active')")
+            seen = {(1, 1), (1, 2), (2, 1), (2, 2), (3, 2)}
+            for leaf, job in sorted(seen):
+                db.execute("INSERT INTO observations (job, leaf_id, plant_id, segment_id, centroid_x_m, centroid_y_m, "
+                           "centroid_z_m, normal_x, normal_y, normal_z, area_m2) VALUES (?, ?, 1, ?, 0, 0, 0, 0, 0, "
+                           "1, 0.001)", (job, leaf, leaf))
+            attempt = 0
+            for leaf, by_job in self.VALUES.items():
+                for job, value in by_job.items():
+                    attempt += 1
+                    db.execute("INSERT INTO attempts (id, job, plant_id, leaf_id, segment_id, candidate_id, outcome, "
+                               "time_utc) VALUES (?, ?, 1, ?, ?, 0, 'probed', '2026-12-01T08:10:00Z')",
+                               (attempt, job, leaf, leaf))
+                    db.execute("INSERT INTO measurements (id, attempt_id, instrument, point_count, x_values, y_values, "
+                               "time_utc) VALUES (?, ?, 'sim', 0, x'', x'', '2026-12-01T08:10:01Z')",
+                               (attempt, attempt))
+                    db.execute("INSERT INTO measurement_scalars VALUES (?, 'chlorophyll_index', ?)", (attempt, value))
+            db.execute("INSERT INTO attempts (id, job, plant_id, leaf_id, segment_id, candidate_id, outcome, time_utc) "
+                       "VALUES (99, 2, 1, 2, 2, 0, 'unreachable', '2026-12-02T08:10:00Z')")
+        db.close()
+
+    def test_series_figure_and_per_leaf_table(self):
+        if not STUDY_TOOL.exists():
+            self.fail(f"{STUDY_TOOL} is not built (scripts/build)")
+        with tempfile.TemporaryDirectory(prefix="leaf_probe_report_study_") as tmp:
+            folder = pathlib.Path(tmp) / "job"
+            folder.mkdir()
+            make_folder(folder)
+            study = pathlib.Path(tmp) / "chamber.sqlite"
+            self.make_study(study)
+            with open(folder / "job_identity.yaml", "a") as f:
+                f.write(f'study: "{study}"\n')
+            run = subprocess.run([sys.executable, str(SCRIPT), str(folder)], capture_output=True, text=True,
+                                 timeout=300)
+            self.assertEqual(run.returncode, 0, run.stderr)
+            self.assertTrue((folder / "study_series.png").stat().st_size > 1000)
+            text = (folder / "report.html").read_text()
+            self.assertIn("Study: every leaf across 2 jobs", text)
+            rows = {}
+            section = text[text.index("Study: every leaf"):]
+            section = section[:section.index("</table>")]
+            for row in re.findall(r"<tr[^>]*>(.*?)</tr>", section, re.S):
+                cells = [html.unescape(c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row, re.S)]
+                if cells:
+                    rows[int(cells[0])] = cells
+            self.assertEqual(sorted(rows), [1, 2, 3])
+            self.assertEqual(rows[1][3:], ["2/2", "2/2", "1.250", "1.500"])
+            self.assertEqual(rows[2][3:], ["2/2", "1/2", "2.000", "seen"], "seen on day 2, not probed")
+            self.assertEqual(rows[3][3:], ["1/2", "1/2", "-", "0.750"], "new on day 2")
 
 
 if __name__ == "__main__":
