@@ -96,7 +96,8 @@ def make_folder(folder):
         '"world": {"tcp_error_mm": 3.83275, "kinect_error_deg": 0.828641, "start_delay_s": 0.004, '
         '"controller_accel_mps2": null, "controller": "fake_ur_controller"}, '
         '"calibration": {"files": ["/x/config/calibration/tcp.yaml", "/x/config/calibration/kinect_handeye.yaml"], '
-        '"cad": false, "tcp_error_mm": 0.0963497}}\n')
+        '"cad": false, "tcp_error_mm": 0.0963497}, '
+        '"warnings": ["plant 1: pass 2 still 412 lines short after 2 retries", "instrument <failed> on plant 0"]}\n')
     (folder / "job_identity.yaml").write_text('configuration: "6eef86a85af193f6"\nprobe: "raman_6mm"\n'
                                               'world: "mockup_four_plants (simulated, node suite)"\n'
                                               'job_id: "20261223T100000Z-2e02"\n'
@@ -199,6 +200,13 @@ class ReportTest(unittest.TestCase):
         self.assertIn("<td>date (UTC)</td><td>2026-12-23</td>", summary)
         self.assertIn("<td>started (UTC)</td><td>2026-12-23T10:00:00.125Z</td>", summary)
         self.assertIn("<td>ended (UTC)</td><td>2026-12-23T10:04:24.000Z</td>", summary)
+
+    def test_warnings_come_first(self):
+        text = (self.folder / "report.html").read_text()
+        self.assertIn("Degraded: 2 warnings", text)
+        self.assertLess(text.index("Degraded: 2 warnings"), text.index("<h2>Summary"))
+        self.assertIn("<li>plant 1: pass 2 still 412 lines short after 2 retries</li>", text)
+        self.assertIn("<li>instrument &lt;failed&gt; on plant 0</li>", text, "escaped")
 
     def test_attempts_have_target_position_and_time(self):
         text = (self.folder / "report.html").read_text()
