@@ -64,6 +64,8 @@ job:
     line_coverage_m: 0.14          # usable line width near the canopy; wider plants get more passes
     max_missing_fraction: 0.02     # a pass whose placed lines leave more of its length than this unobserved is swept
     sweep_retries: 2               # again, up to this many times; the lines of all its sweeps are kept
+    strict: false                  # true (or probe_job --strict): a scan still degraded after the retries stops
+                                   # the job (arm home) instead of probing a map with filled-in gaps
     fusion_radius_m: 0.015         # Kinect points observed by a line, with a scanned point this close, are replaced
     unobserved_lattice_m: 0.008    # space no line observed (after the retries) is filled with obstacle points this
     unobserved_top_margin_m: 0.02  # far apart, up to this far above the Kinect's highest point over it

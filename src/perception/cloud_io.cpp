@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -37,13 +38,52 @@ std::string lowerExtension(const std::string& path) {
   return ext;
 }
 
-Result<std::string> readFile(const std::string& path) {
+/// Headers are parsed from the file's first bytes only; the data is read once the header's counts have been checked
+/// against the file's size, and only as much as they need (a 2 GB sparse file is refused without reading it).
+constexpr uint64_t kHeaderBytes = 1 << 20;
+/// An ASCII value takes at most this many characters with its separator (a float with 17 digits, sign, exponent).
+constexpr uint64_t kMaxAsciiValueBytes = 40;
+
+/// The file's size, and its first `bytes` bytes (all of it when shorter).
+struct FileHead {
+  std::string data;
+  uint64_t size = 0;
+};
+
+Result<std::string> readPrefix(const std::string& path, uint64_t bytes) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path + ": cannot open file"};
-  std::ostringstream data;
-  data << in.rdbuf();
+  std::string data(static_cast<size_t>(bytes), '\0');
+  in.read(data.data(), static_cast<std::streamsize>(bytes));
   if (in.bad()) return Error{path + ": read error"};
-  return data.str();
+  data.resize(static_cast<size_t>(in.gcount()));
+  return data;
+}
+
+Result<FileHead> readHead(const std::string& path) {
+  std::error_code ec;
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec) return Error{path + ": cannot open file (" + ec.message() + ")"};
+  auto data = readPrefix(path, std::min(size, kHeaderBytes));
+  if (!data) return Error{data.error()};
+  return FileHead{std::move(*data), size};
+}
+
+/// Reads the first `bytes` of the file into `d` if it holds fewer (the header's part was read already).
+Status readUpTo(const std::string& path, uint64_t bytes, std::string& d) {
+  if (d.size() >= bytes) return Status::Ok();
+  auto all = readPrefix(path, bytes);
+  if (!all) return Error{all.error()};
+  d = std::move(*all);
+  return Status::Ok();
+}
+
+/// A header line as an error message quotes it: at most 80 characters (a binary file has no line breaks).
+std::string quoteLine(const std::string& line) {
+  constexpr size_t kMax = 80;
+  std::string out;
+  for (char c : line.substr(0, kMax)) out += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+  return "'" + out + (line.size() > kMax ? "...' (" + std::to_string(line.size()) + " characters)" : "'");
 }
 
 /// A non-negative decimal integer, nothing else (no sign, no exponent, no trailing characters).
@@ -192,8 +232,17 @@ Result<Cloud::Ptr> loadXyzText(const std::string& path) {
   auto cloud = std::make_shared<Cloud>();
   std::string line;
   size_t line_number = 0;
-  while (std::getline(in, line)) {
+  // Lines are read at most kMaxXyzLine characters long: a binary file (no line breaks) is refused at its first
+  // line instead of being read whole as one.
+  constexpr std::streamsize kMaxXyzLine = 4096;
+  std::vector<char> buffer(kMaxXyzLine + 1);
+  while (in.getline(buffer.data(), kMaxXyzLine + 1) || in.gcount() > 0) {
     ++line_number;
+    if (in.fail() && !in.eof()) {
+      return Error{path + ":" + std::to_string(line_number) + ": a line longer than " + std::to_string(kMaxXyzLine) +
+                   " characters: not an XYZ text file (x y z in metres per line)"};
+    }
+    line.assign(buffer.data());
     const size_t first = line.find_first_not_of(" \t\r");
     if (first == std::string::npos || line[first] == '#') continue;
     std::replace(line.begin(), line.end(), ',', ' ');
@@ -253,9 +302,9 @@ struct PcdField {
 };
 
 Result<Cloud::Ptr> loadPcd(const std::string& path) {
-  auto data = readFile(path);
-  if (!data) return Error{data.error()};
-  const std::string& d = *data;
+  auto head = readHead(path);
+  if (!head) return Error{head.error()};
+  std::string d = std::move(head->data);
   auto bad = [&](const std::string& why) { return Error{path + ": not a valid PCD file: " + why}; };
   std::vector<std::string> names, sizes, types, counts;
   uint64_t width = 0, height = 1, points = 0;
@@ -282,7 +331,7 @@ Result<Cloud::Ptr> loadPcd(const std::string& path) {
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       uint64_t v = 0;
       if (t.size() != 1 || !parseCount(t[0], v))
-        return bad(key + " must be one non-negative integer, not '" + line + "'");
+        return bad(key + " must be one non-negative integer, not " + quoteLine(line));
       (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = v;
       have_width |= key == "WIDTH";
       have_points |= key == "POINTS";
@@ -292,7 +341,7 @@ Result<Cloud::Ptr> loadPcd(const std::string& path) {
       if (t.size() != 1) return bad("DATA needs one of ascii, binary, binary_compressed");
       format = t[0];
     } else {
-      return bad("unknown header line '" + line + "'");
+      return bad("unknown header line " + quoteLine(line));
     }
   }
   if (!have_version && names.empty()) return bad("header not recognised");
@@ -348,16 +397,31 @@ Result<Cloud::Ptr> loadPcd(const std::string& path) {
     }
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the pcd file has no x/y/z fields"};
-  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
   auto tooMany = [&](uint64_t at_most) {
     return bad("the header says " + std::to_string(points) + " points but the data holds at most " +
                std::to_string(at_most));
   };
+  // The header's counts against the file's size, then only the bytes they need.
+  const uint64_t available = head->size > pos ? head->size - pos : 0;
+  uint64_t values = 0;
+  for (const auto& f : fields) values += f.count;
+  uint64_t need = available;
+  if (format == "ascii") {
+    need = std::min(available, points * values * kMaxAsciiValueBytes + 2);
+  } else if (format == "binary") {
+    if (stride == 0 || points > available / stride) return tooMany(stride ? available / stride : 0);
+    need = points * stride;
+  } else if (format == "binary_compressed" && available >= 8) {
+    if (auto status = readUpTo(path, pos + 8, d); !status) return Error{status.error()};
+    uint32_t compressed = 0;
+    std::memcpy(&compressed, d.data() + pos, 4);
+    need = std::min<uint64_t>(available, 8ull + compressed);
+  }
+  if (auto status = readUpTo(path, pos + need, d); !status) return Error{status.error()};
+  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
   Cloud::Ptr cloud;
   if (format == "ascii") {
     // Each point needs at least one character and a separator per value.
-    uint64_t values = 0;
-    for (const auto& f : fields) values += f.count;
     if (points > remaining / (2 * values) + 1) return tooMany(remaining / (2 * values) + 1);
     cloud = *makeCloud(points);
     TextScanner scan(d, pos);
@@ -459,9 +523,9 @@ bool plyType(const std::string& name, ScalarType& type) {
 }
 
 Result<Cloud::Ptr> loadPly(const std::string& path) {
-  auto data = readFile(path);
-  if (!data) return Error{data.error()};
-  const std::string& d = *data;
+  auto head = readHead(path);
+  if (!head) return Error{head.error()};
+  std::string d = std::move(head->data);
   auto bad = [&](const std::string& why) { return Error{path + ": not a valid PLY file: " + why}; };
   size_t pos = 0;
   std::string line;
@@ -476,15 +540,15 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
     if (t[0] == "comment" || t[0] == "obj_info") continue;
     if (t[0] == "format") {
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian")) {
-        return bad("unsupported format line '" + line + "'");
+        return bad("unsupported format line " + quoteLine(line));
       }
       format = t[1];
     } else if (t[0] == "element") {
       PlyElement e;
       if (t.size() != 3 || !parseCount(t[2], e.count)) {
-        return bad("'" + line + "': an element needs a name and a non-negative integer count");
+        return bad(quoteLine(line) + ": an element needs a name and a non-negative integer count");
       }
-      if (e.count > kMaxPoints) return bad("'" + line + "': more than " + std::to_string(kMaxPoints) + " entries");
+      if (e.count > kMaxPoints) return bad(quoteLine(line) + ": more than " + std::to_string(kMaxPoints) + " entries");
       e.name = t[1];
       elements.push_back(e);
     } else if (t[0] == "property") {
@@ -499,10 +563,10 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
         ok = plyType(t[1], p.type);
         p.name = t[2];
       }
-      if (!ok) return bad("unsupported property line '" + line + "'");
+      if (!ok) return bad("unsupported property line " + quoteLine(line));
       elements.back().properties.push_back(p);
     } else {
-      return bad("unknown header line '" + line + "'");
+      return bad("unknown header line " + quoteLine(line));
     }
   }
   if (format.empty()) return bad("no format line");
@@ -520,6 +584,29 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
     }
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the ply file has no x/y/z fields"};
+  // The bytes the elements up to the vertices can take, from the header, when no list comes before them (lists
+  // have their lengths in the data); the vertex count against the file's size before anything else is read.
+  const uint64_t available = head->size > pos ? head->size - pos : 0;
+  uint64_t need = 0;
+  bool bounded = true;
+  for (const auto& e : elements) {
+    uint64_t entry = 0;
+    for (const auto& p : e.properties) {
+      if (p.list) bounded = false;
+      entry += format == "ascii" ? kMaxAsciiValueBytes : scalarSize(p.type);
+    }
+    if (&e == vertex && format != "ascii" && entry > 0 && e.count > (available - std::min(available, need)) / entry) {
+      if (bounded) {
+        return bad("the header says " + std::to_string(e.count) + " vertices but the data holds at most " +
+                   std::to_string((available - std::min(available, need)) / entry));
+      }
+    }
+    need += e.count * (entry + (format == "ascii" ? 2 : 0));
+    if (&e == vertex || !bounded) break;
+  }
+  if (auto status = readUpTo(path, pos + (bounded ? std::min(available, need) : available), d); !status) {
+    return Error{status.error()};
+  }
   const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
   Cloud::Ptr cloud;
   auto tooMany = [&](uint64_t at_most) {

@@ -68,6 +68,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   scan.read("line_coverage_m", c.scan_line_coverage_m, 0.02, 0.24);
   scan.read("max_missing_fraction", c.scan_max_missing_fraction, 0.0, 1.0);
   scan.read("sweep_retries", c.scan_sweep_retries, 0, 10);
+  scan.read("strict", c.scan_strict);
   scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
   scan.read("unobserved_lattice_m", c.coverage.lattice_m, 0.002, 0.05);
   scan.read("unobserved_top_margin_m", c.coverage.top_margin_m, 0.0, 0.2);

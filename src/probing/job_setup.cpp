@@ -205,6 +205,7 @@ Result<JobSetup> prepareJob(const JobSetupOptions& options) {
   if (options.job_overrides) options.job_overrides(setup.job);
   if (options.plants) setup.job.num_plants = *options.plants;
   if (!options.probe.empty()) setup.job.probe = options.probe;
+  if (options.strict) setup.job.scan_strict = true;
   if (!options.order.empty()) {
     auto order = visitOrderFromString(options.order);
     if (!order) return Error{order.error()};

@@ -176,6 +176,14 @@ Result<ProbeJobSummary> ProbeJob::run() {
   events_.report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
   if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
   scanner_.fuse(summary, map_points, scans);
+  if (config_.scan_strict && !events_.warnings().empty()) {
+    std::string why;
+    for (const std::string& w : events_.warnings()) why += (why.empty() ? "" : "; ") + w;
+    const Status home = motion_.returnHome();
+    return Error{"scanning degraded, stopped (scanning.strict / --strict): " + why +
+                     (home ? "" : "; returning home: " + home.error()),
+                 ErrorCode::kFailed};
+  }
   // Stage 4: leaf segments and probing candidates per plant.
   events_.report(JobStageEvent::Stage::kSegmenting, 0, static_cast<int>(boxes->size()));
   segmentLeaves(summary, scans);

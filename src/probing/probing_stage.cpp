@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
+
+#include <pcl/kdtree/kdtree_flann.h>
 
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
@@ -18,6 +21,12 @@ constexpr int kElbowFrame = 2;  // DH frame 2 sits at the elbow joint
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
+
+/// Resume: an earlier row belongs to the segment of today's scan point nearest its target, if that is this close
+/// (the target is a point of the leaf's surface; a rescan samples it again within a few mm).
+constexpr double kEarlierRowPlaceM = 0.005;
+/// ... and it tried a candidate of today's if their targets are this close (the same spot of the leaf).
+constexpr double kSameSpotM = 0.002;
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;
@@ -240,6 +249,7 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
 Status ProbingStage::run(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   attempt_number_ = 0;
+  placeEarlierRows(summary);
   std::vector<SegmentWork> work = planWork(summary);
   events_.startProbing(work.size());
   if (config_.order == VisitOrderKind::kPaper) {
@@ -311,21 +321,77 @@ Status ProbingStage::runTour(std::vector<SegmentWork>& work, ProbeJobSummary& su
   return Status::Ok();
 }
 
-int ProbingStage::earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const {
-  const PlantResult& plant = summary.plants[w.plant];
-  const LeafSegmentation& seg = plant.segmentation;
-  int probed = 0;
-  for (const ProbeTarget* candidate : w.candidates) {
-    ProbeAttempt key;
-    key.plant_id = plant.box.id;
-    key.segment_id = static_cast<int>(seg.segments[w.segment].id);
-    key.candidate_id = static_cast<int>(candidate - seg.candidates.data());
-    if (!log_.done(key)) continue;
-    for (const auto& previous : log_.attempts()) {
-      if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
+void ProbingStage::placeEarlierRows(const ProbeJobSummary& summary) {
+  earlier_.clear();
+  const size_t rows = log_.earlierRows();
+  if (rows == 0) return;
+  // Per plant: its scan's points with the segment each belongs to (-1: none), and a tree over them.
+  struct PlantPoints {
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    std::vector<int> segment_of_point;
+    bool usable = false;
+  };
+  std::vector<PlantPoints> plants(summary.plants.size());
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    const LeafSegmentation& seg = summary.plants[p].segmentation;
+    if (!seg.cloud || seg.cloud->empty()) continue;
+    plants[p].segment_of_point.assign(seg.cloud->size(), -1);
+    for (size_t s = 0; s < seg.segments.size(); ++s) {
+      for (int i : seg.segments[s].indices) plants[p].segment_of_point[static_cast<size_t>(i)] = static_cast<int>(s);
     }
+    plants[p].tree.setInputCloud(seg.cloud);
+    plants[p].usable = true;
   }
-  return probed;
+  size_t by_leaf = 0, by_position = 0, unplaced = 0;
+  for (size_t r = 0; r < rows; ++r) {
+    const ProbeAttempt& row = log_.attempts()[r];
+    std::optional<std::pair<size_t, size_t>> at;
+    for (size_t p = 0; p < summary.plants.size() && !at && row.leaf_id >= 0; ++p) {
+      const PlantResult& plant = summary.plants[p];
+      for (size_t s = 0; s < plant.segmentation.segments.size() && !at; ++s) {
+        const auto leaf = plant.leaf_ids.find(plant.segmentation.segments[s].id);
+        if (leaf != plant.leaf_ids.end() && leaf->second == row.leaf_id) at = std::make_pair(p, s);
+      }
+    }
+    if (at) {
+      ++by_leaf;
+    } else {
+      double best = kEarlierRowPlaceM * kEarlierRowPlaceM;
+      pcl::Indices nearest(1);
+      std::vector<float> sq(1);
+      const pcl::PointXYZ q(static_cast<float>(row.target_m.x()), static_cast<float>(row.target_m.y()),
+                            static_cast<float>(row.target_m.z()));
+      for (size_t p = 0; p < plants.size(); ++p) {
+        if (!plants[p].usable || plants[p].tree.nearestKSearch(q, 1, nearest, sq) < 1) continue;
+        const int s = plants[p].segment_of_point[static_cast<size_t>(nearest[0])];
+        if (s >= 0 && sq[0] <= best) {
+          best = sq[0];
+          at = std::make_pair(p, static_cast<size_t>(s));
+        }
+      }
+      at ? ++by_position : ++unplaced;
+    }
+    if (at) earlier_[*at].push_back(&row);
+  }
+  events_.say("probing: resume: " + std::to_string(rows) + " earlier rows placed on today's segments (" +
+              std::to_string(by_leaf) + " by leaf id, " + std::to_string(by_position) + " by position" +
+              (unplaced ? ", " + std::to_string(unplaced) + " on no segment found today" : "") + ")");
+}
+
+int ProbingStage::earlierProbes(const SegmentWork& w) const {
+  const auto it = earlier_.find({w.plant, w.segment});
+  if (it == earlier_.end()) return 0;
+  return static_cast<int>(std::count_if(it->second.begin(), it->second.end(),
+                                        [](const ProbeAttempt* a) { return a->outcome == ProbeOutcome::kProbed; }));
+}
+
+bool ProbingStage::triedEarlier(const SegmentWork& w, const ProbeTarget& candidate) const {
+  const auto it = earlier_.find({w.plant, w.segment});
+  if (it == earlier_.end()) return false;
+  // A row cut short while the arm moved said nothing about its target: tried again.
+  return std::any_of(it->second.begin(), it->second.end(), [&](const ProbeAttempt* a) {
+    return a->outcome != ProbeOutcome::kExecutionFailed && (a->target_m - candidate.position).norm() <= kSameSpotM;
+  });
 }
 
 Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only) {
@@ -338,7 +404,7 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
   w.second_pass = w.second_pass || !preferred_only;
   // On resume, what an earlier run probed counts before anything is tried (the tour may put another candidate first
   // this time); only pass 1 counts it, once.
-  if (preferred_only) w.probed += earlierProbes(w, summary);
+  if (preferred_only) w.probed += earlierProbes(w);
   for (const ProbeTarget* candidate : w.candidates) {
     if (w.probed >= config_.probes_per_segment) break;
     const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
@@ -346,7 +412,7 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
     key.plant_id = plant.box.id;
     key.segment_id = static_cast<int>(segment.id);
     key.candidate_id = static_cast<int>(index);
-    if (log_.done(key)) continue;  // recorded by pass 1 or by an earlier run
+    if (log_.done(key) || triedEarlier(w, *candidate)) continue;  // recorded by pass 1 or by an earlier run
     // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose. Pass 2
     // ranks near where the arm is (other IK branches: a choice ranked near the tour's pose may sit a 2 pi wrist
     // turn or a base swing away from the arm when an earlier target of the tour was not probed).

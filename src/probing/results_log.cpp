@@ -193,6 +193,8 @@ Result<ResultsLog> ResultsLog::open(const std::string& dir, bool resume, JobRowI
     for (const auto& a : *previous) {
       if (auto status = log.append(a); !status) return Error{status.error()};
     }
+    log.earlier_rows_ = log.attempts_.size();
+    log.done_.clear();  // their numbers are those of the earlier scan
     log.out_.close();
     if (!log.out_) return Error{rewritten + ": write failed (disk full?)"};
     std::error_code rename_error;

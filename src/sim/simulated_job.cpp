@@ -108,6 +108,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   setup_options.study = options.study;
   setup_options.chamber = options.chamber;
   setup_options.revisit = options.revisit;
+  setup_options.strict = options.strict;
   auto setup = prepareJob(setup_options);
   if (!setup) return Error{setup.error()};
   log_line = setup->progress;

@@ -49,6 +49,8 @@ int main(int argc, char** argv) {
       "study", po::value(&options.study), "record the job in this study (SQLite; created when missing)")(
       "revisit", po::bool_switch(&options.revisit),
       "with --study: probe the leaves probed last time, at the same spot")(
+      "strict", po::bool_switch(&options.strict),
+      "a scan still degraded after its retries stops the job (arm home) instead of probing on")(
       "day", po::value<int>(),
       "the simulated world's day (plants that many days older, pots turned; default sim.yaml)");
   po::variables_map vm;

@@ -177,6 +177,41 @@ TEST_F(CloudIo, HostileHeadersAreErrors) {
   }
 }
 
+// A huge file that is not what its name says (a 2 GB sparse file: no line breaks, no header) is refused from its
+// first bytes, and the error quotes at most one short line of it; a valid header followed by 2 GB reads only what
+// the header counts. (Before, such a file was read whole: 82-119 s, 10.5 GB, a 2 GB error message.)
+TEST_F(CloudIo, HugeFilesAreJudgedByTheirHeaderNotReadWhole) {
+  constexpr uintmax_t kHuge = 2ull << 30;
+  for (const char* name : {"zeros.pcd", "zeros.ply", "zeros.xyz", "text.pcd"}) {
+    {
+      std::ofstream out(path(name), std::ios::binary);
+      if (std::string(name) == "text.pcd") out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH ";
+    }
+    fs::resize_file(path(name), kHuge);  // sparse: no disk space, no time
+    auto loaded = loadCloud(path(name));
+    ASSERT_FALSE(loaded.ok()) << name;
+    EXPECT_LT(loaded.error().size(), 400u) << name << ": " << loaded.error().substr(0, 400);
+    EXPECT_NE(loaded.error().find(path(name)), std::string::npos) << loaded.error();
+    fs::remove(path(name));
+  }
+  // A valid binary header for 50 points, then 2 GB of nothing: the 50 points, 600 bytes of data read.
+  ASSERT_EQ(pcl::io::savePCDFileBinary(path("padded.pcd"), cloud_), 0);
+  fs::resize_file(path("padded.pcd"), kHuge);
+  auto padded = loadCloud(path("padded.pcd"));
+  ASSERT_TRUE(padded.ok()) << padded.error();
+  expectSameCloud(**padded);
+  // A header that counts more points than the file's size holds is refused before its data is read.
+  {
+    std::ofstream out(path("short.pcd"), std::ios::binary);
+    out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 200000000\nHEIGHT 1\nDATA binary\n";
+  }
+  fs::resize_file(path("short.pcd"), 1000000);
+  auto short_file = loadCloud(path("short.pcd"));
+  ASSERT_FALSE(short_file.ok());
+  EXPECT_NE(short_file.error().find("the header says 200000000 points but the data holds at most"), std::string::npos)
+      << short_file.error();
+}
+
 // Every truncation of valid files (ASCII, binary and compressed PCD, ASCII and binary PLY) is read or refused,
 // never a crash; a truncation that is accepted still holds every point, and the complete file reads back exactly.
 TEST_F(CloudIo, TruncatedFilesNeverCrash) {

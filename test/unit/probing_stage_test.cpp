@@ -24,10 +24,13 @@ std::string freshDir(const std::string& name) {
   return dir;
 }
 
+std::string dirOf(const std::string& name) { return ::testing::TempDir() + "/probing_stage_test_" + name; }
+
 struct Rig {
+  /// `resume`: the results folder of `name` is kept and its rows read back (an earlier run's).
   explicit Rig(const std::string& name, VisitOrderKind order = VisitOrderKind::kPaper,
-               JointLimits preferred = FakeArm().limits())
-      : log_result(ResultsLog::open(freshDir(name), false)), log(*log_result) {
+               JointLimits preferred = FakeArm().limits(), bool resume = false)
+      : log_result(ResultsLog::open(resume ? dirOf(name) : freshDir(name), resume)), log(*log_result) {
     config.order = order;
     motion.setHome(hardware.joints());
     stage = std::make_unique<ProbingStage>(config, probe, preferred, kTipInFlange, motion, log, events);
@@ -41,8 +44,10 @@ struct Rig {
   ResultsLog& log;
   std::vector<JobStageEvent> stages;
   std::vector<std::string> details;
+  std::vector<std::string> said;
   JobEvents events{[this] {
     ProbeJobHooks h;
+    h.progress = [this](const std::string& s) { said.push_back(s); };
     h.stage = [this](const JobStageEvent& e) { stages.push_back(e); };
     h.detail = [this](const std::string& s) { details.push_back(s); };
     return h;
@@ -334,6 +339,55 @@ TEST(ProbingStage, ARevisitWhoseSpotIsBlockedTodayProbesTheLeafElsewhereAndSaysS
   EXPECT_EQ((fallback.target_m - kReachable).norm(), 0.0);
   EXPECT_NE(fallback.reason.find("outside the 5.0 mm tolerance"), std::string::npos) << fallback.reason;
   EXPECT_NE(near.reason.find("revisit: 2.0 mm from last time's spot"), std::string::npos) << near.reason;
+}
+
+TEST(ProbingStage, AResumePlacesEarlierRowsByWhereTheyWereTakenNotByTheirNumbers) {
+  // The earlier run probed the leaf at leaf_b, then numbered segment 0. Today's rescan numbers it 1, and segment 0
+  // is the leaf at leaf_a, never probed.
+  const Eigen::Vector3d leaf_a = kReachable, leaf_b = kReachable + Eigen::Vector3d(0.05, 0.0, 0.0);
+  {
+    auto earlier = ResultsLog::open(freshDir("resume_by_position"), false);
+    ASSERT_TRUE(earlier.ok()) << earlier.error();
+    ProbeAttempt row;
+    row.plant_id = 1;
+    row.segment_id = 0;
+    row.candidate_id = 0;
+    row.target_m = leaf_b;
+    row.outcome = ProbeOutcome::kProbed;
+    ASSERT_TRUE(earlier->append(row));
+    // Then leaf_a, cut short while the arm moved (a cancel): tried again today.
+    row.segment_id = 1;
+    row.target_m = leaf_a;
+    row.outcome = ProbeOutcome::kExecutionFailed;
+    ASSERT_TRUE(earlier->append(row));
+  }
+  Rig rig("resume_by_position", VisitOrderKind::kPaper, FakeArm().limits(), true);
+  ASSERT_EQ(rig.log.earlierRows(), 2u);
+  ProbeJobSummary summary;
+  PlantResult plant =
+      plantWith(1, {0, 1}, {target(0, leaf_a, 0.0001), target(1, leaf_b + Eigen::Vector3d(0.0005, 0, 0), 0.0001)});
+  // Today's scan: a patch of points around each leaf's spot, 1 mm apart, each patch its segment.
+  plant.segmentation.cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int s = 0; s < 2; ++s) {
+    const Eigen::Vector3d centre = s == 0 ? leaf_a : leaf_b;
+    for (int i = -3; i <= 3; ++i) {
+      for (int j = -3; j <= 3; ++j) {
+        plant.segmentation.segments[s].indices.push_back(static_cast<int>(plant.segmentation.cloud->size()));
+        const Eigen::Vector3d p = centre + Eigen::Vector3d(0.001 * i, 0.001 * j, 0.0);
+        plant.segmentation.cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      }
+    }
+  }
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 3u) << "two rows of the earlier run, one of today";
+  const ProbeAttempt& today = rig.log.attempts()[2];
+  EXPECT_EQ(today.segment_id, 0) << "today's segment 0 (leaf_a) was never probed";
+  EXPECT_EQ(today.outcome, ProbeOutcome::kProbed) << today.reason;
+  EXPECT_LT((today.target_m - leaf_a).norm(), 1e-9);
+  bool said = false;
+  for (const std::string& line : rig.said) said |= line.find("2 earlier rows placed") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(ProbingStage, TheShortestOrderVisitsEverySegmentOnceWithItsChoice) {

@@ -88,19 +88,25 @@ TEST_F(ResultsLogTest, ResumeOfAFolderWithoutRowsIsAnError) {
   EXPECT_EQ(log.code(), ErrorCode::kInvalidInput);
 }
 
-TEST_F(ResultsLogTest, AnAttemptCutShortWhileTheArmMovedIsTriedAgainOnResume) {
+TEST_F(ResultsLogTest, AResumeKeepsEarlierRowsApartFromThisRunsNumbers) {
   {
     auto log = ResultsLog::open(dir_.string(), false);
     ASSERT_TRUE(log.ok());
     ASSERT_TRUE(log->append(attempt(0, ProbeOutcome::kProbed)).ok());
     ASSERT_TRUE(log->append(attempt(1, ProbeOutcome::kExecutionFailed)).ok());
-    EXPECT_FALSE(log->done(attempt(1, ProbeOutcome::kProbed)));
+    EXPECT_TRUE(log->done(attempt(0, ProbeOutcome::kProbed)));
+    EXPECT_FALSE(log->done(attempt(1, ProbeOutcome::kProbed))) << "cut short while the arm moved: not done";
   }
   auto log = ResultsLog::open(dir_.string(), true);
   ASSERT_TRUE(log.ok()) << log.error();
   EXPECT_EQ(log->attempts().size(), 2u) << "the interrupted row stays in the log";
-  EXPECT_TRUE(log->done(attempt(0, ProbeOutcome::kProbed)));
-  EXPECT_FALSE(log->done(attempt(1, ProbeOutcome::kProbed))) << "resume tries the interrupted attempt again";
+  EXPECT_EQ(log->earlierRows(), 2u);
+  // The resumed job scans again and numbers its segments anew: an earlier row's number says nothing about today's
+  // segment of that number (ProbingStage places earlier rows by where they were taken).
+  EXPECT_FALSE(log->done(attempt(0, ProbeOutcome::kProbed)));
+  ASSERT_TRUE(log->append(attempt(0, ProbeOutcome::kUnreachable)).ok());
+  EXPECT_TRUE(log->done(attempt(0, ProbeOutcome::kProbed))) << "this run's rows count by their numbers";
+  EXPECT_EQ(log->earlierRows(), 2u);
   EXPECT_FALSE(std::filesystem::exists(log->path() + ".rewrite")) << "the rewrite is renamed into place";
 }
 
@@ -116,8 +122,7 @@ TEST_F(ResultsLogTest, ResumeKeepsRowsAndDropsATruncatedLastLine) {
   auto log = ResultsLog::open(dir_.string(), true);
   ASSERT_TRUE(log.ok()) << log.error();
   EXPECT_EQ(log->attempts().size(), 2u);
-  EXPECT_TRUE(log->done(attempt(1, ProbeOutcome::kProbed)));
-  EXPECT_FALSE(log->done(attempt(2, ProbeOutcome::kProbed)));
+  EXPECT_EQ(log->earlierRows(), 2u) << "the truncated third row is dropped";
   ASSERT_TRUE(log->append(attempt(2, ProbeOutcome::kProbed)).ok());
   auto read = ResultsLog::readCsv(log->path());
   ASSERT_TRUE(read.ok()) << read.error();

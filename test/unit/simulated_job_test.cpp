@@ -197,7 +197,9 @@ TEST(SimulatedJob, BadInputStopsBeforeTheArmMoves) {
 /// Plans in process until `gone` is set, then answers as a planner node that died would.
 class VanishingPlanner : public MotionPlanner {
  public:
-  VanishingPlanner(PrmcePlanner& planner, const bool& gone) : local_(planner), gone_(gone) {}
+  /// `refused` counts the plans refused; it outlives the planner (the job owns and destroys it).
+  VanishingPlanner(PrmcePlanner& planner, const bool& gone, int& refused)
+      : local_(planner), gone_(gone), refused_(refused) {}
   Status clearOccupancy() override { return local_.clearOccupancy(); }
   Result<PointInsertStats> addObstaclePoints(const std::vector<Eigen::Vector3d>& points) override {
     return local_.addObstaclePoints(points);
@@ -207,17 +209,17 @@ class VanishingPlanner : public MotionPlanner {
   }
   PlanResult plan(const JointVector& start, const JointVector& goal) override {
     if (!gone_) return local_.plan(start, goal);
-    ++refused;
+    ++refused_;
     PlanResult r;
     r.status = PlanStatus::kPlannerUnavailable;
     r.message = "service /plan_path is not available (is its node running?)";
     return r;
   }
-  int refused = 0;
 
  private:
   InProcessMotionPlanner local_;
   const bool& gone_;
+  int& refused_;
 };
 
 TEST(SimulatedJob, LostLinesAreSweptAgainAndNeverTakenForFreeSpace) {
@@ -269,6 +271,15 @@ TEST(SimulatedJob, LostLinesAreSweptAgainAndNeverTakenForFreeSpace) {
   EXPECT_NE(summary_json.find("\"degraded\": true"), std::string::npos) << summary_json;
   EXPECT_NE(summary_json.find("that space is kept as an obstacle"), std::string::npos) << summary_json;
 
+  // Strict: the same degraded scan stops the job before any probing, with the warnings as the reason.
+  o.strict = true;
+  auto strict = run(1.0, 0.3);
+  o.strict = false;
+  ASSERT_FALSE(strict.ok()) << "a degraded scan went on under --strict";
+  EXPECT_NE(strict.error().find("scanning degraded, stopped"), std::string::npos) << strict.error();
+  EXPECT_NE(strict.error().find("were not observed"), std::string::npos) << strict.error();
+  EXPECT_EQ(count("probing: segment"), 0) << "nothing is probed";
+
   // With the retries, the same loss is mostly filled by the next sweeps; whatever is left is blocked, never free.
   retries = 2;
   auto merged = run(1.0, 0.3);
@@ -298,19 +309,19 @@ TEST(SimulatedJob, APlannerThatGoesAwayStopsTheJobAndResumeGoesOn) {
   o.job_overrides = [](ProbeJobConfig& c) { c.max_candidates_per_segment = 1; };
   bool gone = false;
   size_t recorded = 0;
-  VanishingPlanner* planner = nullptr;
+  int refused = 0;
+  bool made = false;
   o.observers.attempt_recorded = [&](const ProbeAttempt&, const AttemptMotion&) { gone = ++recorded >= 2; };
   o.motion_planner = [&](PrmcePlanner& p) {
-    auto vanishing = std::make_unique<VanishingPlanner>(p, gone);
-    planner = vanishing.get();
-    return vanishing;
+    made = true;
+    return std::make_unique<VanishingPlanner>(p, gone, refused);
   };
   auto stopped = runSimulatedJob(o);
   ASSERT_FALSE(stopped.ok()) << "the job went on without its planner";
   EXPECT_NE(stopped.error().find("planner unavailable"), std::string::npos) << stopped.error();
   EXPECT_NE(stopped.error().find("/plan_path"), std::string::npos) << stopped.error();
-  ASSERT_NE(planner, nullptr);
-  EXPECT_LE(planner->refused, 1) << "no target after the first refusal is tried";
+  ASSERT_TRUE(made);
+  EXPECT_LE(refused, 1) << "no target after the first refusal is tried";
   // The two rows recorded before stay; the target the planner refused is not logged, so resume tries it.
   const std::string csv = (fs::path(o.out) / "probe_attempts.csv").string();
   auto rows = ResultsLog::readCsv(csv);

@@ -57,6 +57,10 @@ struct ProbeJobConfig {
   /// sweep is kept, and a pass still short of lines is reported.
   double scan_max_missing_fraction = 0.02;
   int scan_sweep_retries = 2;
+  /// A scan still degraded after the retries (a pass short of lines, a plant with unobserved stretches: the stage's
+  /// warnings) stops the job, the arm sent home, instead of probing a map that is partly filled-in guesses
+  /// (`scanning.strict`, `probe_job --strict`).
+  bool scan_strict = false;
   /// Space of a plant's region that no placed line observed (lines lost after the retries, passes not swept) is
   /// filled with obstacle points: unobserved is not free (perception/scan_coverage.h).
   ScanCoverageConfig coverage;

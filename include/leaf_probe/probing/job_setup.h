@@ -51,6 +51,8 @@ struct JobSetupOptions {
   /// With a study: visit only the leaves probed in each plant's last job, at the spot probed then (within
   /// revisit_tolerance_m).
   bool revisit = false;
+  /// A degraded scan stops the job (job.yaml scanning.strict; true here overrides a false there).
+  bool strict = false;
   double revisit_tolerance_m = 0.005;
 };
 

@@ -83,8 +83,13 @@ class ProbingStage {
   void hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const;
   /// Pass 1 (`preferred_only`) records successes and defers failures; pass 2 records every attempt.
   Status runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only);
-  /// What an earlier run (resume) probed of w's candidates.
-  int earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const;
+  /// Resume: places the earlier run's rows on today's segments (earlier_): by study leaf id when both have one, else
+  /// on the segment holding today's scan point nearest the row's target (within kEarlierRowPlaceM); says how many.
+  void placeEarlierRows(const ProbeJobSummary& summary);
+  /// What an earlier run (resume) probed on w's leaf.
+  int earlierProbes(const SegmentWork& w) const;
+  /// An earlier run tried this spot of w's leaf (a row within kSameSpotM of the candidate, not cut short).
+  bool triedEarlier(const SegmentWork& w, const ProbeTarget& candidate) const;
   /// Writes one attempt's row, tells the observers and the detail log.
   Status record(const ProbeAttempt& attempt);
   /// Pass-1 failures of a segment pass 2 never saw become skipped rows; counts the segment if probed.
@@ -108,6 +113,9 @@ class ProbingStage {
   JobEvents& events_;
   ProbePoseSearch pose_search_;
   OrderHints order_hints_;
+  /// Resume: the earlier run's rows on today's segments (plant index, segment index), placed by the leaf's study id
+  /// or by where they were taken, never by their numbers (the rescan numbers segments anew).
+  std::map<std::pair<size_t, size_t>, std::vector<const ProbeAttempt*>> earlier_;
   AttemptMotion last_motion_;
   size_t attempt_number_ = 0;  ///< attempts recorded by the current run()
 };

@@ -88,8 +88,12 @@ class ResultsLog {
   /// Also writes every appended attempt there (StudyRecorder::record); unset: nowhere else.
   void setMirror(std::function<Status(const ProbeAttempt&)> mirror) { mirror_ = std::move(mirror); }
 
-  /// Attempts recorded so far, including those read back on resume.
+  /// Attempts recorded so far, including those read back on resume (the first earlierRows() of them).
   const std::vector<ProbeAttempt>& attempts() const { return attempts_; }
+  size_t earlierRows() const { return earlier_rows_; }
+  /// True if this run recorded the attempt's (plant, segment, candidate) already. Rows of an earlier run do not count:
+  /// a resumed job scans again and numbers its segments anew; ProbingStage places those rows by where they were
+  /// taken.
   bool done(const ProbeAttempt& attempt) const { return done_.count(attempt.key()) > 0; }
   const std::string& path() const { return path_; }
 
@@ -105,7 +109,8 @@ class ResultsLog {
   std::ofstream readings_;  ///< measurements.csv, opened at the first reading with data
   std::function<Status(const ProbeAttempt&)> mirror_;
   std::vector<ProbeAttempt> attempts_;
-  std::set<std::tuple<int, int, int>> done_;
+  size_t earlier_rows_ = 0;
+  std::set<std::tuple<int, int, int>> done_;  // this run's rows only
 };
 
 }  // namespace leaf_probe

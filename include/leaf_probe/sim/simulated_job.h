@@ -47,6 +47,7 @@ struct SimulatedJobOptions {
   /// A study to record the job in (SQLite; created when missing), and whether to revisit last time's leaves.
   std::string study;
   bool revisit = false;
+  bool strict = false;  ///< a degraded scan stops the job (JobSetupOptions::strict)
   std::string chamber;  ///< the study's chamber; empty = the scene's name
   /// The world's day (config/sim.yaml world.day): the plants that many days older, the pots turned and shifted.
   std::optional<int> day;
