@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include "leaf_probe/probing/results_log.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -131,6 +133,14 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   EXPECT_NE(json.find("\"controller\": \"fake_ur_controller"), std::string::npos) << json;
   const std::string csv = readFile(dir / "probe_attempts.csv");
   EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), result->attempted + 1) << "header + rows";
+  // Every probe says which true leaf the simulated instrument read (sim_auditor's score), as in process.
+  auto rows = leaf_probe::ResultsLog::readCsv((dir / "probe_attempts.csv").string());
+  ASSERT_TRUE(rows.ok()) << rows.error();
+  for (const leaf_probe::ProbeAttempt& row : *rows) {
+    if (row.outcome != leaf_probe::ProbeOutcome::kProbed) continue;
+    EXPECT_FALSE(row.true_leaf.empty()) << "plant " << row.plant_id << " segment " << row.segment_id
+                                        << ": probed, but no true leaf under the true tip";
+  }
   EXPECT_TRUE(fs::exists(dir / "chamber_map.pcd"));
   EXPECT_TRUE(fs::exists(dir / "job.log"));
   size_t scans = 0;

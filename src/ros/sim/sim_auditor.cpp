@@ -10,6 +10,7 @@
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
 #include "leaf_probe/ros/sim/sim_sensors.h"
+#include "leaf_probe/sim/leaf_instrument.h"
 
 namespace leaf_probe {
 
@@ -151,6 +152,11 @@ bool SimAuditorNode::onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::S
     res.tip_known = true;
     res.true_tip_m = toRosPoint(tip);
     res.true_axis = toRosVector(axis);
+    // The leaf the instrument read, as the in-process job scores it: proves a stored reading's leaf is its own.
+    if (leaves_) {
+      const LeafInstrument instrument(*leaves_, world_.seed);
+      if (auto leaf = instrument.leafUnderTip(tip, axis, spec.standoff_m)) res.true_leaf = leaf->label_name;
+    }
   }
   auto score = auditor_->scoreProbe(req.stamp.toSec(), Eigen::Vector3d(req.target.x, req.target.y, req.target.z), spec);
   res.success = score.ok();

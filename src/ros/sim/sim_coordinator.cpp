@@ -134,6 +134,7 @@ void SimulatedChamberForCoordinator::scoreProbe(ProbeAttempt& attempt, const ros
     attempt.reason += "; not scored (" + nh_.resolveName(score_service_) + " did not answer)";
     return;
   }
+  attempt.true_leaf = srv.response.true_leaf;
   if (!srv.response.success) {
     attempt.reason += "; not scored: " + srv.response.message;
     return;
