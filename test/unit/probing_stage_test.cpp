@@ -184,14 +184,17 @@ TEST(ProbingStage, PosesOutsideThePreferredRangesAreTriedInPassTwo) {
   EXPECT_EQ(summary.segments_probed, 1u);
 }
 
+/// A planner answer that refuses every query with `status` and `message`.
+PlanResult refusal(PlanStatus status, const std::string& message) {
+  PlanResult r;
+  r.status = status;
+  r.message = message;
+  return r;
+}
+
 TEST(ProbingStage, NoPathIsRecordedWithThePosesTried) {
   Rig rig("nopath");
-  rig.planner.answer = [](const JointVector&, const JointVector&) {
-    PlanResult r;
-    r.status = PlanStatus::kNoPath;
-    r.message = "blocked";
-    return r;
-  };
+  rig.planner.answer = [](const JointVector&, const JointVector&) { return refusal(PlanStatus::kNoPath, "blocked"); };
   ProbeJobSummary summary;
   summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
   ASSERT_TRUE(rig.stage->run(summary));
@@ -208,12 +211,7 @@ TEST(ProbingStage, AnApproachPoseThePlannerHoldsOccupiedGetsALongerApproach) {
   // The planner's coarse cells hold everything up to 20 cm above the leaf: approach poses below are refused.
   rig.planner.answer = [&rig](const JointVector& start, const JointVector& goal) {
     const double tip_z = (rig.motion.kinematics().forward(goal) * kTipInFlange).z();
-    if (tip_z < kReachable.z() + 0.20) {
-      PlanResult r;
-      r.status = PlanStatus::kGoalInCollision;
-      r.message = "goal touches occupied cells";
-      return r;
-    }
+    if (tip_z < kReachable.z() + 0.20) return refusal(PlanStatus::kGoalInCollision, "goal touches occupied cells");
     return FakePlanner::straight(start, goal);
   };
   ProbeJobSummary summary;
@@ -231,10 +229,7 @@ TEST(ProbingStage, AnApproachPoseThePlannerHoldsOccupiedGetsALongerApproach) {
   // Refused at every height: no path, and the reason counts the longer approaches tried.
   Rig never("longer_approach_refused");
   never.planner.answer = [](const JointVector&, const JointVector&) {
-    PlanResult r;
-    r.status = PlanStatus::kGoalInCollision;
-    r.message = "goal touches occupied cells";
-    return r;
+    return refusal(PlanStatus::kGoalInCollision, "goal touches occupied cells");
   };
   ProbeJobSummary refused;
   refused.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
