@@ -14,3 +14,8 @@ robot:
   sampling_upper_rad: [4.0, 0.0, 2.7, -0.9, -0.4, 0.392699]
   # Start and parking configuration: elbow up, tool pointing down above the open chamber front; collision-free.
   home_rad: [3.141593, -2.0, 1.9, -1.470796, -1.570796, 0.0]
+  # The job's arm keeps its links this far apart and from the base, walls and mobile base (self-collision tests of
+  # the pose search, the planner and the validator; the sim's auditor tests the true arm without it). The sweeps fold
+  # the forearm close to the sensing unit: 3 mm leaves the mock-up's first plant no collision-free sweep; 1 mm costs
+  # one probed segment there (31 of 41) and keeps a margin for the controller's tracking.
+  self_collision_clearance_m: 0.001

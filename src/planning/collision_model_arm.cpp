@@ -66,16 +66,38 @@ double gapLowerBound(const Obb& a, const Obb& b) {
 }
 }  // namespace
 
+void CollisionModelArm::setSelfClearance(double clearance_m) {
+  self_clearance_m_ = std::max(0.0, clearance_m);
+  identity_ = identity_.substr(0, identity_.rfind("\nself_clearance "));
+  if (self_clearance_m_ > 0.0) {
+    std::ostringstream id;
+    id.precision(17);
+    id << "\nself_clearance " << self_clearance_m_;
+    identity_ += id.str();
+  }
+}
+
+bool CollisionModelArm::inSelfCollision(const JointVector& q) const {
+  if (self_clearance_m_ <= 0.0) return model_.inSelfCollision(q);
+  if (!q.allFinite()) return true;
+  thread_local std::vector<Obb> boxes;
+  boxesInBase(q, boxes);
+  return inSelfCollision(boxes);
+}
+
 bool CollisionModelArm::inSelfCollision(const std::vector<Obb>& moving_in_base) const {
   if (moving_in_base.size() != boxes_.size()) return true;  // not boxes of this model: be conservative
   for (const Pair& p : moving_pairs_) {
     const Obb& a = moving_in_base[p.proximal];
-    const Obb& b = moving_in_base[p.distal];
+    Obb b = moving_in_base[p.distal];
+    b.half_extents_m.array() += self_clearance_m_;
     if (!spheresApart(a, b) && intersects(a, b)) return true;
   }
   for (const auto& [i, k] : fixed_pairs_) {
     const Obb& f = model_.fixedBoxes()[k];
-    if (!spheresApart(moving_in_base[i], f) && intersects(moving_in_base[i], f)) return true;
+    Obb m = moving_in_base[i];
+    m.half_extents_m.array() += self_clearance_m_;
+    if (!spheresApart(m, f) && intersects(m, f)) return true;
   }
   return false;
 }
@@ -86,13 +108,14 @@ bool CollisionModelArm::inSelfCollisionNear(const JointVector& q, const JointVec
   for (const Pair& p : moving_pairs_) {
     Obb distal = scratch[p.distal];
     distal.half_extents_m.array() +=
-        0.5 * bound.boxMotion(p.distal, dq_segment, boxes_[p.proximal].frame + 1, boxes_[p.distal].frame);
+        0.5 * bound.boxMotion(p.distal, dq_segment, boxes_[p.proximal].frame + 1, boxes_[p.distal].frame) +
+        self_clearance_m_;
     const Obb& a = scratch[p.proximal];
     if (!spheresApart(a, distal) && intersects(a, distal)) return true;
   }
   for (const auto& [i, k] : fixed_pairs_) {
     Obb grown = scratch[i];
-    grown.half_extents_m.array() += 0.5 * bound.boxMotion(i, dq_segment);
+    grown.half_extents_m.array() += 0.5 * bound.boxMotion(i, dq_segment) + self_clearance_m_;
     const Obb& f = model_.fixedBoxes()[k];
     if (!spheresApart(grown, f) && intersects(grown, f)) return true;
   }
@@ -127,9 +150,9 @@ bool CollisionModelArm::edgeSelfCollisionFree(const JointVector& a, const JointV
     return {scratch[fixed_pairs_[p - np].first], model_.fixedBoxes()[fixed_pairs_[p - np].second]};
   };
   // True if the tested box grown by `grow` misses the other one.
-  auto apart = [](const Obb& tested, const Obb& other, double grow) {
+  auto apart = [this](const Obb& tested, const Obb& other, double grow) {
     Obb grown = tested;
-    grown.half_extents_m.array() += grow;
+    grown.half_extents_m.array() += grow + self_clearance_m_;
     return gapLowerBound(grown, other) > 0.0 || !intersects(grown, other);
   };
   for (size_t head = 0; head < queue.size(); ++head) {
@@ -168,7 +191,7 @@ bool CollisionModelArm::edgeSelfCollisionFreeSkipping(const JointVector& a, cons
   for (size_t f = 0; f < nf; ++f) step[np + f] = bound.boxMotion(fixed_pairs_[f].first, dq);
   // Tests one pair at sample i; returns false on collision, else schedules its next test.
   auto test = [&](size_t p, int i, Obb grown, const Obb& other) {
-    grown.half_extents_m.array() += 0.5 * step[p];
+    grown.half_extents_m.array() += 0.5 * step[p] + self_clearance_m_;
     const double gap = gapLowerBound(grown, other);
     if (gap > 0.0) {
       next[p] = i + std::max(1, step[p] > 0.0 ? static_cast<int>(std::min(gap / step[p], 1e6)) : segments + 1);

@@ -348,7 +348,9 @@ Result<std::unique_ptr<CollisionModelArm>> pipelineArmModel(const std::string& r
   if (!model) return Error{robot->urdf_path + ": " + model.error()};
   if (robot_out) *robot_out = *robot;
   if (frames_out) *frames_out = *frames;
-  return std::make_unique<CollisionModelArm>(std::move(*model), urdf, robot->limits);
+  auto arm = std::make_unique<CollisionModelArm>(std::move(*model), urdf, robot->limits);
+  arm->setSelfClearance(robot->self_collision_clearance_m);
+  return arm;
 }
 
 Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const ProbeJobHooks& caller_hooks,

@@ -47,6 +47,44 @@ TEST_F(CollisionModelArmTest, MatchesTheRobotModel) {
   EXPECT_NE(arm_->identity().find("<robot"), std::string::npos);  // the URDF text is hashed into roadmaps
 }
 
+TEST_F(CollisionModelArmTest, ASelfClearanceKeepsLinksApartInEveryTest) {
+  // A configuration just free of self-collision (the boundary, found by bisection from a free sample to a colliding
+  // one): with a 3 mm clearance it is refused by every test, while configurations far from any contact are not.
+  std::mt19937 rng(5);
+  JointVector free_q, hit_q;
+  bool found = false;
+  for (int i = 0; i < 2000 && !found; ++i) {
+    free_q = sample(rng);
+    hit_q = sample(rng);
+    found = !arm_->inSelfCollision(free_q) && arm_->inSelfCollision(hit_q);
+  }
+  ASSERT_TRUE(found);
+  for (int i = 0; i < 60; ++i) {
+    const JointVector mid = 0.5 * (free_q + hit_q);
+    (arm_->inSelfCollision(mid) ? hit_q : free_q) = mid;
+  }
+  ASSERT_FALSE(arm_->inSelfCollision(free_q));
+  const std::string identity_without = arm_->identity();
+  const JointVector home = robot_.home_rad;
+  arm_->setSelfClearance(0.003);
+  EXPECT_NE(arm_->identity(), identity_without) << "a roadmap built without the clearance must not be reused";
+  EXPECT_TRUE(arm_->inSelfCollision(free_q)) << "within 3 mm of a contact";
+  std::vector<Obb> boxes;
+  arm_->boxesInBase(free_q, boxes);
+  EXPECT_TRUE(arm_->inSelfCollision(boxes));
+  EXPECT_FALSE(arm_->describeSelfCollision(free_q).empty());
+  const MotionBound bound(*arm_);
+  std::vector<Obb> scratch;
+  EXPECT_TRUE(arm_->inSelfCollisionNear(free_q, JointVector::Zero(), bound, scratch));
+  EXPECT_FALSE(arm_->edgeSelfCollisionFree(free_q, free_q, 1, bound, scratch));
+  EXPECT_FALSE(arm_->edgeSelfCollisionFreeSkipping(free_q, free_q, 1, bound, scratch));
+  EXPECT_FALSE(arm_->inSelfCollision(home)) << "home stays free";
+  EXPECT_TRUE(arm_->edgeSelfCollisionFree(home, home, 1, bound, scratch));
+  arm_->setSelfClearance(0.0);
+  EXPECT_EQ(arm_->identity(), identity_without);
+  EXPECT_FALSE(arm_->inSelfCollision(free_q));
+}
+
 TEST_F(CollisionModelArmTest, EdgeSelfCollisionTestIsConservative) {
   std::mt19937 rng(2);
   const SweptVolumeConfig config;

@@ -2,6 +2,7 @@
 // roadmap files is the URDF text plus the operating joint limits.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -22,7 +23,11 @@ class CollisionModelArm : public ArmModel {
 
   std::array<Isometry, kNumFrames> framesInBase(const JointVector& q) const override;
   const std::vector<ArmBox>& boxes() const override { return boxes_; }
-  bool inSelfCollision(const JointVector& q) const override { return model_.inSelfCollision(q); }
+  bool inSelfCollision(const JointVector& q) const override;
+  /// Every self-collision test (moving pairs and against the fixed parts) keeps the boxes this far apart; part of
+  /// identity() (a roadmap built with another clearance is refused). 0 (default): the boxes as they are.
+  void setSelfClearance(double clearance_m);
+  double selfClearance() const { return self_clearance_m_; }
   bool inSelfCollision(const std::vector<Obb>& moving_in_base) const override;
   /// Pairwise: for two moving boxes only the joints between their frames move one relative to the other, so only
   /// the distal box is grown, by half its relative motion bound; against fixed parts the moving box is grown by
@@ -47,7 +52,11 @@ class CollisionModelArm : public ArmModel {
   const std::vector<Obb>& fixedBoxes() const override { return model_.fixedBoxes(); }
   std::string describeSelfCollision(const JointVector& q) const override {
     auto pair = model_.firstCollision(q);
-    return pair ? pair->first + " touches " + pair->second : "";
+    if (pair) return pair->first + " touches " + pair->second;
+    return self_clearance_m_ > 0.0 && inSelfCollision(q)
+               ? "two links (or a link and a fixed part) closer than the self-collision clearance of " +
+                     std::to_string(static_cast<int>(std::lround(self_clearance_m_ * 1e3))) + " mm"
+               : "";
   }
 
   const CollisionModel& model() const { return model_; }
@@ -57,6 +66,7 @@ class CollisionModelArm : public ArmModel {
   JointLimits limits_;
   std::vector<ArmBox> boxes_;
   std::string identity_;
+  double self_clearance_m_ = 0.0;
   struct Pair {
     size_t proximal, distal;
   };

@@ -26,6 +26,10 @@ struct RobotConfig {
   JointLimits sampling;
   /// Collision-free configuration the arm starts from and returns to, rad.
   JointVector home_rad = JointVector::Zero();
+  /// The pipeline's arm keeps its links this far from each other and from the fixed parts (pipelineArmModel): the
+  /// real sensing unit sits within a calibration's residual of where the model puts it, and a path planned to the
+  /// model's exact touching limit may touch on the robot. (0: boxes may touch.)
+  double self_collision_clearance_m = 0.0;
 };
 
 /// Reads the `robot:` section. `file` labels errors and anchors the relative URDF path.
