@@ -15,7 +15,7 @@ robot:
   # Start and parking configuration: elbow up, tool pointing down above the open chamber front; collision-free.
   home_rad: [3.141593, -2.0, 1.9, -1.470796, -1.570796, 0.0]
   # The job's arm keeps its links this far apart and from the base, walls and mobile base (self-collision tests of
-  # the pose search, the planner and the validator; the sim's auditor tests the true arm without it). The sweeps fold
-  # the forearm close to the sensing unit: 3 mm leaves the mock-up's first plant no collision-free sweep; 1 mm costs
-  # one probed segment there (31 of 41) and keeps a margin for the controller's tracking.
-  self_collision_clearance_m: 0.001
+  # the pose search, the planner and the validator; the sim's auditor tests the true arm without it). Off: the
+  # sweeps fold the forearm to the sensing unit's boxes, and 1 mm already leaves a plant by the chamber wall (scene
+  # tall_plant_by_the_wall) without a collision-free sweep, 3 mm the mock-up's first plant (docs/robot.md).
+  self_collision_clearance_m: 0.0

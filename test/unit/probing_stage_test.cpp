@@ -3,6 +3,7 @@
 #include "leaf_probe/probing/probing_stage.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -18,13 +19,16 @@ using job_fakes::FakePlanner;
 
 const Eigen::Vector3d kTipInFlange(0.0, 0.0, 0.06);
 
+std::string dirOf(const std::string& name) {
+  // Per process: another checkout's run of this test (a worktree, CI beside a developer) must not share it.
+  return ::testing::TempDir() + "/probing_stage_test_" + std::to_string(::getpid()) + "_" + name;
+}
+
 std::string freshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/probing_stage_test_" + name;
+  const std::string dir = dirOf(name);
   std::filesystem::remove_all(dir);
   return dir;
 }
-
-std::string dirOf(const std::string& name) { return ::testing::TempDir() + "/probing_stage_test_" + name; }
 
 struct Rig {
   /// `resume`: the results folder of `name` is kept and its rows read back (an earlier run's).
