@@ -28,10 +28,14 @@ bool PointGrid::anyInRange(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
   return false;
 }
 
-bool PointGrid::anyInside(const Obb& box) const {
+std::optional<Eigen::Vector3d> PointGrid::firstInside(const Obb& box) const {
   const Eigen::Vector3d extent = box.axes.cwiseAbs() * box.half_extents_m;
-  return anyInRange(box.center - extent, box.center + extent,
-                    [&](const Eigen::Vector3d& p) { return box.contains(p); });
+  std::optional<Eigen::Vector3d> found;
+  anyInRange(box.center - extent, box.center + extent, [&](const Eigen::Vector3d& p) {
+    if (box.contains(p)) found = p;
+    return found.has_value();
+  });
+  return found;
 }
 
 bool PointGrid::anyWithin(const Eigen::Vector3d& p, double radius_m) const {

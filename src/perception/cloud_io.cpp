@@ -585,7 +585,8 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the ply file has no x/y/z fields"};
   // The bytes the elements up to the vertices can take, from the header, when no list comes before them (lists
-  // have their lengths in the data); the vertex count against the file's size before anything else is read.
+  // have their lengths in the data): only those are read, at most the file's size; the counts are then checked
+  // against what was read.
   const uint64_t available = head->size > pos ? head->size - pos : 0;
   uint64_t need = 0;
   bool bounded = true;
@@ -594,12 +595,6 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
     for (const auto& p : e.properties) {
       if (p.list) bounded = false;
       entry += format == "ascii" ? kMaxAsciiValueBytes : scalarSize(p.type);
-    }
-    if (&e == vertex && format != "ascii" && entry > 0 && e.count > (available - std::min(available, need)) / entry) {
-      if (bounded) {
-        return bad("the header says " + std::to_string(e.count) + " vertices but the data holds at most " +
-                   std::to_string((available - std::min(available, need)) / entry));
-      }
     }
     need += e.count * (entry + (format == "ascii" ? 2 : 0));
     if (&e == vertex || !bounded) break;

@@ -75,12 +75,10 @@ std::string ArmMotion::describeCollision(const JointVector& q) const {
   arm_.boxesInBase(q, boxes);
   for (size_t b = 0; b < boxes.size(); ++b) {
     boxes[b].half_extents_m.array() += config_.clearance_m;  // as isValid tests
-    for (const Eigen::Vector3d& p : obstacles_) {
-      if (boxes[b].contains(p)) {
-        return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " comes within " +
-               fmt(config_.clearance_m * 1e3, 0) + " mm of the map point (" + fmt(p.x()) + ", " + fmt(p.y()) + ", " +
-               fmt(p.z()) + ")";
-      }
+    if (const auto p = obstacle_index_->firstInside(boxes[b])) {
+      return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " comes within " +
+             fmt(config_.clearance_m * 1e3, 0) + " mm of the map point (" + fmt(p->x()) + ", " + fmt(p->y()) + ", " +
+             fmt(p->z()) + ")";
     }
   }
   return "no collision";

@@ -61,18 +61,17 @@ std::vector<ProbePose> ProbePoseSearch::candidatePoses(const Eigen::Vector3d& ta
   return poses;
 }
 
-std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const ProbePose& pose,
-                                                                       const JointVector& q_probe,
-                                                                       const ValidityCheck& is_valid,
-                                                                       std::optional<JointVector>* failed) const {
+std::optional<std::vector<JointVector>> ProbePoseSearch::walkUpAxis(const ProbePose& pose, const JointVector& q_from,
+                                                                    double from_m, double to_m,
+                                                                    const ValidityCheck& is_valid,
+                                                                    std::optional<JointVector>* failed) const {
   const Eigen::Vector3d axis = pose.T_base_probe.linear().col(2);
-  const int steps = std::max(1, static_cast<int>(std::ceil(config_.approach_distance_m / config_.approach_step_m)));
-  JointVector q_previous = q_probe;
-  std::vector<JointVector> path{q_probe};
+  const int steps = std::max(1, static_cast<int>(std::ceil((to_m - from_m) / config_.approach_step_m)));
+  JointVector q_previous = q_from;
+  std::vector<JointVector> walked;
   for (int i = 1; i <= steps; ++i) {
-    const double back_off_m = config_.approach_distance_m * i / steps;
     Isometry T_base_flange = pose.T_base_flange;
-    T_base_flange.translation() -= back_off_m * axis;
+    T_base_flange.translation() -= (from_m + (to_m - from_m) * i / steps) * axis;
     auto solutions = kinematics_.inverse(T_base_flange, limits_);
     if (!solutions) return std::nullopt;
     auto q = nearestSolution(*solutions, q_previous);
@@ -82,33 +81,31 @@ std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const Pro
       return std::nullopt;
     }
     q_previous = *q;
-    path.push_back(*q);
+    walked.push_back(*q);
   }
-  std::reverse(path.begin(), path.end());
+  return walked;
+}
+
+std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const ProbePose& pose,
+                                                                       const JointVector& q_probe,
+                                                                       const ValidityCheck& is_valid,
+                                                                       std::optional<JointVector>* failed) const {
+  auto up = walkUpAxis(pose, q_probe, 0.0, config_.approach_distance_m, is_valid, failed);
+  if (!up) return std::nullopt;
+  std::vector<JointVector> path(up->rbegin(), up->rend());
+  path.push_back(q_probe);
   return path;
 }
 
 std::optional<ProbePose> ProbePoseSearch::extendApproach(const ProbePose& pose, double extra_m,
                                                          const ValidityCheck& is_valid) const {
   if (pose.approach_path.empty() || !(extra_m > 0.0)) return std::nullopt;
-  const Eigen::Vector3d axis = pose.T_base_probe.linear().col(2);
-  const int steps = std::max(1, static_cast<int>(std::ceil(extra_m / config_.approach_step_m)));
-  std::vector<JointVector> above;  // from just above the current approach pose upwards
-  JointVector q_previous = pose.approach_path.front();
-  for (int i = 1; i <= steps; ++i) {
-    Isometry T_base_flange = pose.T_base_flange;
-    T_base_flange.translation() -= (config_.approach_distance_m + extra_m * i / steps) * axis;
-    auto solutions = kinematics_.inverse(T_base_flange, limits_);
-    if (!solutions) return std::nullopt;
-    auto q = nearestSolution(*solutions, q_previous);
-    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad || !is_valid(*q)) {
-      return std::nullopt;
-    }
-    q_previous = *q;
-    above.push_back(*q);
-  }
+  // From just above the current approach pose upwards.
+  auto above = walkUpAxis(pose, pose.approach_path.front(), config_.approach_distance_m,
+                          config_.approach_distance_m + extra_m, is_valid);
+  if (!above) return std::nullopt;
   ProbePose extended = pose;
-  extended.approach_path.assign(above.rbegin(), above.rend());
+  extended.approach_path.assign(above->rbegin(), above->rend());
   extended.approach_path.insert(extended.approach_path.end(), pose.approach_path.begin(), pose.approach_path.end());
   extended.q_approach = extended.approach_path.front();
   return extended;

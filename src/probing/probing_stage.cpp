@@ -342,18 +342,21 @@ void ProbingStage::placeEarlierRows(const ProbeJobSummary& summary) {
     plants[p].tree.setInputCloud(seg.cloud);
     plants[p].usable = true;
   }
+  // Today's segment of each study leaf id.
+  std::map<int64_t, std::pair<size_t, size_t>> segment_of_leaf;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    const PlantResult& plant = summary.plants[p];
+    for (size_t s = 0; s < plant.segmentation.segments.size(); ++s) {
+      const auto leaf = plant.leaf_ids.find(plant.segmentation.segments[s].id);
+      if (leaf != plant.leaf_ids.end()) segment_of_leaf.emplace(leaf->second, std::make_pair(p, s));
+    }
+  }
   size_t by_leaf = 0, by_position = 0, unplaced = 0;
   for (size_t r = 0; r < rows; ++r) {
     const ProbeAttempt& row = log_.attempts()[r];
     std::optional<std::pair<size_t, size_t>> at;
-    for (size_t p = 0; p < summary.plants.size() && !at && row.leaf_id >= 0; ++p) {
-      const PlantResult& plant = summary.plants[p];
-      for (size_t s = 0; s < plant.segmentation.segments.size() && !at; ++s) {
-        const auto leaf = plant.leaf_ids.find(plant.segmentation.segments[s].id);
-        if (leaf != plant.leaf_ids.end() && leaf->second == row.leaf_id) at = std::make_pair(p, s);
-      }
-    }
-    if (at) {
+    if (const auto known = segment_of_leaf.find(row.leaf_id); row.leaf_id >= 0 && known != segment_of_leaf.end()) {
+      at = known->second;
       ++by_leaf;
     } else {
       double best = kEarlierRowPlaceM * kEarlierRowPlaceM;

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -16,7 +17,9 @@ class PointGrid {
   /// Non-finite points are left out.
   explicit PointGrid(const std::vector<Eigen::Vector3d>& points, double bucket_m);
   /// True if any point lies inside (or on) the box.
-  bool anyInside(const Obb& box) const;
+  bool anyInside(const Obb& box) const { return firstInside(box).has_value(); }
+  /// A point inside (or on) the box, the first found; nullopt when none is.
+  std::optional<Eigen::Vector3d> firstInside(const Obb& box) const;
   /// True if any point lies within radius_m of p.
   bool anyWithin(const Eigen::Vector3d& p, double radius_m) const;
   size_t size() const { return size_; }

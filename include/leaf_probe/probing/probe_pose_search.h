@@ -105,6 +105,12 @@ class ProbePoseSearch {
   std::optional<std::vector<JointVector>> checkApproach(const ProbePose& pose, const JointVector& q_probe,
                                                         const ValidityCheck& is_valid,
                                                         std::optional<JointVector>* failed = nullptr) const;
+  /// The configurations with the tip backed off along the probe axis from `from_m` (exclusive, q_from there) to
+  /// `to_m`, one every approach_step_m on q_from's IK branch, each checked; nullopt on a collision (`failed` gets
+  /// that configuration), a branch jump or no IK.
+  std::optional<std::vector<JointVector>> walkUpAxis(const ProbePose& pose, const JointVector& q_from, double from_m,
+                                                     double to_m, const ValidityCheck& is_valid,
+                                                     std::optional<JointVector>* failed = nullptr) const;
 
   const UrKinematics& kinematics_;
   JointLimits limits_;
