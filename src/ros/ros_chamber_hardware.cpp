@@ -6,22 +6,21 @@
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_srvs/Trigger.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <memory>
+#include <thread>
 
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
-#include "leaf_probe/ros/service_call.h"
 
 namespace leaf_probe {
 
 namespace {
 
 constexpr double kPollS = 0.01;
-constexpr double kInstrumentAppearS = 5.0;  // an instrument node that is not there is not waited for longer
 constexpr double kMaxSweepJointStepRad = 0.2;
 constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)  // a larger step between
                                              // sweep waypoints is an IK branch switch
@@ -51,6 +50,42 @@ double timeAtDisplacement(double s, double length, double speed, double accel) {
   if (s <= ramp) return std::sqrt(2.0 * s / accel);
   if (s <= cruise_end) return speed / accel + (s - ramp) / speed;
   return speed / accel + (cruise_end - ramp) / speed + speed / accel - std::sqrt(2.0 * (length - s) / accel);
+}
+
+/// One-shot call of an idempotent service (asking twice does no harm: clearing the map, assembling a stamp range,
+/// capturing one more view from where the camera stands). roscpp's one-shot calls can fail although the server
+/// answered: the client sees the server close the connection before it reads the answer (ros/ros_comm#1976; seen
+/// here as a failed /clear_map with kinect_mapper alive and silent, on a busy CI machine). So a failed call to a
+/// service that is still there is asked once more. (Persistent connections avoid the race but made the nodes hang
+/// on SIGINT at the end of a launch.)
+template <typename Service>
+Status callIdempotent(const std::string& name, Service& srv, double timeout_s) {
+  if (!ros::service::waitForService(name, ros::Duration(timeout_s))) {
+    return Error{"service " + name + " is not available (is its node running?)"};
+  }
+  if (ros::service::call(name, srv)) return Status::Ok();
+  if (ros::service::exists(name, false)) {
+    ROS_WARN_STREAM("service " << name << ": the call failed with the service still there; asking once more");
+    if (ros::service::call(name, srv)) return Status::Ok();
+  }
+  return Error{"service " + name + " failed (its node died or refused the call)"};
+}
+
+/// Calls a service with a wall-clock limit: roscpp's calls have none, and an instrument that hangs must not hang the
+/// job. A call still under way at the limit is left to finish in its own thread (it owns the request).
+template <typename Service>
+Status callWithin(const std::string& name, std::shared_ptr<Service> srv, double timeout_s) {
+  if (!ros::service::waitForService(name, ros::Duration(std::min(timeout_s, 5.0)))) {
+    return Error{"service " + name + " is not available (is its node running?)"};
+  }
+  auto done = std::make_shared<std::promise<bool>>();
+  std::future<bool> answered = done->get_future();
+  std::thread([name, srv, done] { done->set_value(ros::service::call(name, *srv)); }).detach();
+  if (answered.wait_for(std::chrono::duration<double>(timeout_s)) != std::future_status::ready) {
+    return Error{"service " + name + " gave no answer within " + std::to_string(timeout_s) + " s"};
+  }
+  if (!answered.get()) return Error{"service " + name + " failed (its node died or refused the call)"};
+  return Status::Ok();
 }
 
 }  // namespace
@@ -183,8 +218,7 @@ Status RosChamberHardware::executePath(const std::vector<JointVector>& planned, 
 Status RosChamberHardware::newMap() {
   if (aborted_) return cancelled();
   std_srvs::Trigger srv;
-  if (auto status = callPersistent(nh_, clear_client_, config_.clear_map_service, srv, config_.service_timeout_s,
-                                   config_.service_timeout_s);
+  if (auto status = callIdempotent(nh_.resolveName(config_.clear_map_service), srv, config_.service_timeout_s);
       !status) {
     return status;
   }
@@ -195,9 +229,7 @@ Status RosChamberHardware::newMap() {
 Result<MapView> RosChamberHardware::captureView() {
   if (aborted_) return cancelled();
   leaf_probe::CaptureView srv;  // an empty imaging pose: the arm is already there
-  if (auto status = callPersistent(nh_, capture_client_, config_.capture_service, srv, config_.service_timeout_s,
-                                   config_.service_timeout_s);
-      !status) {
+  if (auto status = callIdempotent(nh_.resolveName(config_.capture_service), srv, config_.service_timeout_s); !status) {
     return Error{status.error()};
   }
   if (!srv.response.success) return Error{"kinect_mapper: " + srv.response.message};
@@ -246,8 +278,7 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
   srv.request.placement = "measured_poses";  // the lines where the arm really was (tf from the joint states)
   srv.request.crop_min = toRosPoint(crop.min_m);
   srv.request.crop_max = toRosPoint(crop.max_m);
-  if (auto status = callPersistent(nh_, assemble_client_, config_.assemble_service, srv, config_.service_timeout_s,
-                                   config_.service_timeout_s);
+  if (auto status = callIdempotent(nh_.resolveName(config_.assemble_service), srv, config_.service_timeout_s);
       !status) {
     return Error{status.error()};
   }
@@ -282,33 +313,23 @@ Result<InstrumentReading> RosChamberHardware::measure(const ProbeSpec& spec, con
   if (config_.instrument_service.empty()) return none;
   const std::string name = nh_.resolveName(config_.instrument_service);
   if (config_.instrument_type == "trigger") {
-    std_srvs::Trigger srv;
-    if (auto status =
-            callPersistent(nh_, instrument_client_, config_.instrument_service, srv, config_.instrument_timeout_s,
-                           std::min(config_.instrument_timeout_s, kInstrumentAppearS));
-        !status) {
-      return status.failure();
-    }
-    if (!srv.response.success) return Error{"instrument " + name + ": " + srv.response.message};
+    auto srv = std::make_shared<std_srvs::Trigger>();
+    if (auto status = callWithin(name, srv, config_.instrument_timeout_s); !status) return status.failure();
+    if (!srv->response.success) return Error{"instrument " + name + ": " + srv->response.message};
     none.instrument = name;
     return none;
   }
-  leaf_probe::Measure srv;
-  srv.request.probe = request.probe;
-  srv.request.plant_id = request.plant_id;
-  srv.request.leaf_id = request.leaf_id;
-  srv.request.segment_id = request.segment_id;
-  srv.request.tip_pose = toRos(request.T_base_tip);
-  srv.request.target = toRosPoint(request.target_m);
-  srv.request.normal = toRosVector(request.normal);
-  if (auto status =
-          callPersistent(nh_, instrument_client_, config_.instrument_service, srv, config_.instrument_timeout_s,
-                         std::min(config_.instrument_timeout_s, kInstrumentAppearS));
-      !status) {
-    return status.failure();
-  }
-  if (!srv.response.success) return Error{"instrument " + name + ": " + srv.response.message};
-  auto reading = fromRos(srv.response.measurement);
+  auto srv = std::make_shared<leaf_probe::Measure>();
+  srv->request.probe = request.probe;
+  srv->request.plant_id = request.plant_id;
+  srv->request.leaf_id = request.leaf_id;
+  srv->request.segment_id = request.segment_id;
+  srv->request.tip_pose = toRos(request.T_base_tip);
+  srv->request.target = toRosPoint(request.target_m);
+  srv->request.normal = toRosVector(request.normal);
+  if (auto status = callWithin(name, srv, config_.instrument_timeout_s); !status) return status.failure();
+  if (!srv->response.success) return Error{"instrument " + name + ": " + srv->response.message};
+  auto reading = fromRos(srv->response.measurement);
   if (!reading) return Error{"instrument " + name + ": " + reading.error()};
   if (reading->instrument.empty()) reading->instrument = name;
   return reading;

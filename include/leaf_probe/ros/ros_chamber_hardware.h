@@ -36,9 +36,8 @@ struct RosChamberHardwareConfig {
   double connect_timeout_s = 30.0;          ///< for the driver's action server and the services to appear (ROS time)
   /// A path must finish within its nominal duration times this plus the slack (ROS time).
   double path_timeout_slack_s = 60.0;
-  /// clear_map, capture_view and assemble_sweep: to appear (ROS time) and to answer (wall)
-  double service_timeout_s = 60.0;
-  double sweep_step_m = 0.005;  ///< waypoint spacing of the straight sweep sent to the driver
+  double service_timeout_s = 60.0;  ///< capture_view, clear_map and assemble_sweep to appear (ROS time)
+  double sweep_step_m = 0.005;      ///< waypoint spacing of the straight sweep sent to the driver
   /// After a sweep, wait this long (ROS time) for the profilometer's last lines to arrive before assembling.
   double sweep_settle_s = 0.3;
   double joint_state_max_age_s = 1.0;
@@ -82,8 +81,6 @@ class RosChamberHardware : public ChamberHardware {
   ros::Time joints_stamp_;
   std::atomic<bool> aborted_{false};
   ros::Time measured_at_;
-  // Persistent connections (service_call.h); reopened after a failed call.
-  ros::ServiceClient clear_client_, capture_client_, assemble_client_, instrument_client_;
 };
 
 }  // namespace leaf_probe
