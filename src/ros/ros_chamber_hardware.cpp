@@ -56,8 +56,7 @@ double timeAtDisplacement(double s, double length, double speed, double accel) {
 /// capturing one more view from where the camera stands). roscpp's one-shot calls can fail although the server
 /// answered: the client sees the server close the connection before it reads the answer (ros/ros_comm#1976; seen
 /// here as a failed /clear_map with kinect_mapper alive and silent, on a busy CI machine). So a failed call to a
-/// service that is still there is asked once more. (Persistent connections avoid the race but made the nodes hang
-/// on SIGINT at the end of a launch.)
+/// service that is still there is asked once more.
 template <typename Service>
 Status callIdempotent(const std::string& name, Service& srv, double timeout_s) {
   if (!ros::service::waitForService(name, ros::Duration(timeout_s))) {
