@@ -15,20 +15,23 @@
 namespace leaf_probe {
 
 Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& cloud_base, int num_plants,
-                                            const PlantClusteringConfig& config) {
+                                            const PlantClusteringConfig& config, std::vector<int>* labels) {
   if (num_plants < 1) return Error{"number of plants must be at least 1, got " + std::to_string(num_plants)};
   const Eigen::Vector3f lo = config.crop_min_m.cast<float>();
   const Eigen::Vector3f hi = config.crop_max_m.cast<float>();
   std::vector<float> cropped;
   cropped.reserve(3 * cloud_base.size());
+  std::vector<size_t> input_of_cropped;
   size_t non_finite = 0;
-  for (const Eigen::Vector3f& p : cloud_base) {
+  for (size_t i = 0; i < cloud_base.size(); ++i) {
+    const Eigen::Vector3f& p = cloud_base[i];
     if (!p.allFinite()) {
       ++non_finite;
       continue;
     }
     if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
     cropped.insert(cropped.end(), {p.x(), p.y(), p.z()});
+    if (labels) input_of_cropped.push_back(i);
   }
   const int n = static_cast<int>(cropped.size() / 3);
   const cv::Mat samples(n, 3, CV_32F, cropped.data());
@@ -64,6 +67,7 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
 
   std::vector<PlantBox> boxes(num_plants);
   std::vector<std::array<std::vector<float>, 3>> coordinates(num_plants);
+  std::vector<int> cluster_of_cropped(labels ? n : 0);
   for (int i = 0; i < n; ++i) {
     const float* p = samples.ptr<float>(i);
     int best = 0;
@@ -77,6 +81,7 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
         best = c;
       }
     }
+    if (labels) cluster_of_cropped[i] = best;
     PlantBox& b = boxes[best];
     b.centroid_m += Eigen::Vector3d(p[0], p[1], p[2]);
     ++b.points;
@@ -102,12 +107,23 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
                    std::to_string(num_plants) + ") right?"};
     }
   }
-  for (PlantBox& b : boxes) b.centroid_m /= b.points;
+  for (int c = 0; c < num_plants; ++c) {
+    boxes[c].centroid_m /= boxes[c].points;
+    boxes[c].id = c;  // the cluster, until renumbered below
+  }
   std::sort(boxes.begin(), boxes.end(), [](const PlantBox& a, const PlantBox& b) {
     return a.centroid_m.y() != b.centroid_m.y() ? a.centroid_m.y() < b.centroid_m.y()
                                                 : a.centroid_m.x() < b.centroid_m.x();
   });
-  for (size_t i = 0; i < boxes.size(); ++i) boxes[i].id = static_cast<int>(i);
+  std::vector<int> id_of_cluster(num_plants);
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    id_of_cluster[boxes[i].id] = static_cast<int>(i);
+    boxes[i].id = static_cast<int>(i);
+  }
+  if (labels) {
+    labels->assign(cloud_base.size(), -1);
+    for (int i = 0; i < n; ++i) (*labels)[input_of_cropped[i]] = id_of_cluster[cluster_of_cropped[i]];
+  }
   return boxes;
 }
 

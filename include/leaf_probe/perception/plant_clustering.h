@@ -44,9 +44,10 @@ struct PlantBox {
 };
 
 /// Fails (with the reason) for k < 1, too few points in the crop box, non-finite input only, or a cluster that
-/// is too small to be a plant.
+/// is too small to be a plant. With `labels`, it receives one entry per input point: the point's plant id
+/// (PlantBox::id), or -1 outside the crop box or non-finite.
 Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& cloud_base, int num_plants,
-                                            const PlantClusteringConfig& config);
+                                            const PlantClusteringConfig& config, std::vector<int>* labels = nullptr);
 
 /// An independent count for the user's number of plants (k-means always returns k clusters): the groups of
 /// cropped points that are separated from each other, seen from above, by at least config.separation_gap_m, with

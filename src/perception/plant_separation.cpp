@@ -1,0 +1,544 @@
+// Plant separation by connectivity. PCL's templates (Euclidean clustering, RANSAC circles, kd-tree) are
+// instantiated here (PCL_NO_PRECOMPILE, as leaf_segmenter_pcl.cpp): the perception library links PCL's small core.
+#define PCL_NO_PRECOMPILE
+#include "leaf_probe/perception/plant_separation.h"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_circle.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <boost/graph/adjacency_list.hpp>
+#include <boost/graph/dijkstra_shortest_paths.hpp>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+
+#include "leaf_probe/perception/voxel_neighbours.h"
+
+namespace leaf_probe {
+
+namespace {
+
+constexpr double kArcBinDeg = 5.0;       ///< arc coverage is counted in bins of this width
+constexpr double kRimBinM = 0.005;       ///< the wall's height profile is counted in bins of this height
+constexpr int kMaxCirclesPerGroup = 64;  ///< RANSAC rounds per group of slab points (pots in a touching row)
+
+std::string fmt(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
+  return buffer;
+}
+
+std::string where(const Eigen::Vector2d& p) { return "(" + fmt(p.x(), 3) + ", " + fmt(p.y(), 3) + ")"; }
+
+std::vector<std::vector<int>> euclideanClusters(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, double gap_m,
+                                                int min_size) {
+  std::vector<std::vector<int>> out;
+  if (cloud->empty()) return out;
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(cloud);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(gap_m);
+  ec.setMinClusterSize(std::max(1, min_size));
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  for (const pcl::PointIndices& c : clusters) out.push_back(c.indices);
+  return out;
+}
+
+/// Share of the circle (in kArcBinDeg bins) that inliers cover, in degrees.
+double arcCoverageDeg(const pcl::PointCloud<pcl::PointXYZ>& pts, const std::vector<int>& inliers, double cx,
+                      double cy) {
+  const int bins = static_cast<int>(std::lround(360.0 / kArcBinDeg));
+  std::vector<bool> hit(bins, false);
+  for (int i : inliers) {
+    const double a = std::atan2(pts[i].y - cy, pts[i].x - cx) * 180.0 / M_PI + 180.0;
+    hit[std::min(bins - 1, static_cast<int>(a / kArcBinDeg))] = true;
+  }
+  return kArcBinDeg * static_cast<double>(std::count(hit.begin(), hit.end(), true));
+}
+
+struct Circle {
+  Eigen::Vector2d centre;
+  double radius = 0.0;
+  int inliers = 0;
+  double slab_bottom_m = 0.0;  ///< the slab it was found in
+};
+
+/// Circles in one slab: per group of its points, RANSAC circles one after the other (a group may hold touching
+/// pots); a circle counts when it has enough inliers spread over enough of its arc.
+void slabCircles(const std::vector<Eigen::Vector3f>& cropped, double z0, double z1,
+                 const ConnectivitySeparationConfig& c, std::vector<Circle>& circles) {
+  auto slab = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const Eigen::Vector3f& p : cropped) {
+    if (p.z() >= z0 && p.z() < z1) slab->push_back(pcl::PointXYZ(p.x(), p.y(), 0.0f));  // top view
+  }
+  for (const std::vector<int>& group : euclideanClusters(slab, c.pot_cluster_gap_m, c.min_pot_points)) {
+    auto pts = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (int i : group) pts->push_back((*slab)[i]);
+    std::vector<int> remaining(pts->size());
+    std::iota(remaining.begin(), remaining.end(), 0);
+    for (int attempt = 0; attempt < kMaxCirclesPerGroup && static_cast<int>(remaining.size()) >= c.min_pot_points;
+         ++attempt) {
+      auto model = std::make_shared<pcl::SampleConsensusModelCircle2D<pcl::PointXYZ>>(pts, remaining, true);
+      model->setRadiusLimits(c.min_pot_radius_m, c.max_pot_radius_m);
+      pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, c.pot_fit_tolerance_m);
+      ransac.setMaxIterations(c.pot_ransac_iterations);
+      if (!ransac.computeModel()) break;
+      std::vector<int> inliers;
+      ransac.getInliers(inliers);
+      Eigen::VectorXf coefficients;
+      ransac.getModelCoefficients(coefficients);
+      if (static_cast<int>(inliers.size()) < c.min_pot_points) break;
+      if (arcCoverageDeg(*pts, inliers, coefficients[0], coefficients[1]) >= c.min_pot_arc_deg) {
+        circles.push_back(
+            {Eigen::Vector2d(coefficients[0], coefficients[1]), coefficients[2], static_cast<int>(inliers.size()), z0});
+      }
+      // The inliers leave the group either way: a spurious arc must not be found again and again.
+      std::sort(inliers.begin(), inliers.end());
+      std::vector<int> rest;
+      std::set_difference(remaining.begin(), remaining.end(), inliers.begin(), inliers.end(), std::back_inserter(rest));
+      remaining.swap(rest);
+    }
+  }
+}
+
+/// Pots: the circles of the slabs from the floor up, each kept unless it overlaps one found lower
+/// down or one with more inliers in the same slab.
+std::vector<Circle> potCircles(const std::vector<Eigen::Vector3f>& cropped, double slab_bottom_m,
+                               const ConnectivitySeparationConfig& c) {
+  std::vector<Circle> pots;
+  const double step = std::max(c.pot_slab_step_m, 1e-3);
+  for (double z0 = slab_bottom_m; z0 + c.pot_slab_height_m <= slab_bottom_m + c.pot_search_height_m + 1e-9;
+       z0 += step) {
+    std::vector<Circle> found;
+    slabCircles(cropped, z0, z0 + c.pot_slab_height_m, c, found);
+    std::sort(found.begin(), found.end(), [](const Circle& a, const Circle& b) { return a.inliers > b.inliers; });
+    for (const Circle& circle : found) {
+      // Pots are solid: a circle that reaches into a pot found lower down is that pot seen again (its rim, its
+      // soil) or leaves above it, never another pot.
+      bool overlaps = false;
+      for (const Circle& pot : pots) {
+        overlaps |= (pot.centre - circle.centre).norm() < pot.radius + circle.radius - c.pot_overlap_m;
+      }
+      if (!overlaps) pots.push_back(circle);
+    }
+  }
+  return pots;
+}
+
+/// The top of the pot's wall: from the slab it was found in up, the height bins in which the ring (the wall, the rim)
+/// is dense (rim_density_fraction of the densest bin of that slab), up to the first run of rim_gap_m without one:
+/// leaves hanging over the rim are sparse in the ring.
+double rimHeight(const std::vector<Eigen::Vector3f>& cropped, double slab_bottom_m, const PotInfo& pot,
+                 const ConnectivitySeparationConfig& c) {
+  std::map<int, int> bins;
+  double lowest_inside = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3f& p : cropped) {
+    if (p.z() < slab_bottom_m) continue;
+    const double r = (Eigen::Vector2d(p.x(), p.y()) - pot.centre_m).norm();
+    if (r < pot.radius_m) lowest_inside = std::min(lowest_inside, static_cast<double>(p.z()));
+    if (std::abs(r - pot.radius_m) > c.rim_ring_width_m) continue;
+    ++bins[static_cast<int>(std::floor((p.z() - slab_bottom_m) / kRimBinM))];
+  }
+  // A known pot the map does not show (hidden, or gone from the map): the plant starts at its lowest point.
+  if (bins.empty()) return std::isfinite(lowest_inside) ? lowest_inside : slab_bottom_m;
+  const int slab_bins = std::max(1, static_cast<int>(std::lround(c.pot_slab_height_m / kRimBinM)));
+  int densest = 0;
+  for (const auto& [bin, count] : bins) {
+    if (bin < slab_bins) densest = std::max(densest, count);
+  }
+  const double dense = c.rim_density_fraction * densest;
+  const int gap_bins = std::max(1, static_cast<int>(std::ceil(c.rim_gap_m / kRimBinM)));
+  int top = -1;
+  for (int bin = 0; bin <= bins.rbegin()->first; ++bin) {
+    auto it = bins.find(bin);
+    if (it != bins.end() && it->second >= dense && it->second > 0) {
+      top = bin;
+    } else if (top >= 0 && bin - top > gap_bins) {
+      break;
+    }
+  }
+  return slab_bottom_m + (top + 1) * kRimBinM;
+}
+
+/// Stems: clusters of the points in the band above the rim near the pot's axis, narrow enough to be a stem.
+std::vector<Eigen::Vector3d> stemsAbove(const std::vector<Eigen::Vector3f>& cropped, PotInfo& pot,
+                                        const ConnectivitySeparationConfig& c) {
+  auto band = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  const double search_r = c.stem_search_radius_fraction * pot.radius_m;
+  for (const Eigen::Vector3f& p : cropped) {
+    if (p.z() < pot.rim_z_m || p.z() > pot.rim_z_m + c.stem_band_height_m) continue;
+    if ((Eigen::Vector2d(p.x(), p.y()) - pot.centre_m).norm() > search_r) continue;
+    band->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  }
+  std::vector<Eigen::Vector3d> stems;
+  Eigen::Vector3d nearest = Eigen::Vector3d::Zero();
+  double nearest_r = std::numeric_limits<double>::infinity();
+  for (const std::vector<int>& cluster : euclideanClusters(band, c.stem_cluster_gap_m, c.min_stem_points)) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int i : cluster) {
+      const Eigen::Vector3d q((*band)[i].x, (*band)[i].y, (*band)[i].z);
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+      sum += q;
+    }
+    const Eigen::Vector3d centroid = sum / static_cast<double>(cluster.size());
+    // A stem is narrow and stands through the band; a leaf's base crossing the band is short or wide.
+    const bool narrow = (hi - lo).head<2>().maxCoeff() <= c.max_stem_width_m;
+    if (narrow && hi.z() - lo.z() >= c.min_stem_height_fraction * c.stem_band_height_m) stems.push_back(centroid);
+    if (const double r = (centroid.head<2>() - pot.centre_m).norm(); r < nearest_r) {
+      nearest_r = r;
+      nearest = centroid;
+    }
+  }
+  pot.stem_seen = !stems.empty();
+  if (stems.empty() && std::isfinite(nearest_r)) stems.push_back(nearest);
+  return stems;
+}
+
+}  // namespace
+
+Result<PlantSeparationMethod> plantSeparationMethodFromString(const std::string& text) {
+  if (text == "connectivity") return PlantSeparationMethod::kConnectivity;
+  if (text == "kmeans") return PlantSeparationMethod::kKmeans;
+  return Error{"unknown plant separation method '" + text + "' (connectivity or kmeans)", ErrorCode::kInvalidInput};
+}
+
+std::string toString(PlantSeparationMethod method) {
+  return method == PlantSeparationMethod::kKmeans ? "kmeans" : "connectivity";
+}
+
+std::vector<PotInfo> findPots(const std::vector<Eigen::Vector3f>& cropped_base, double slab_bottom_m,
+                              const std::vector<PotPrior>& priors, const ConnectivitySeparationConfig& config) {
+  std::vector<PotInfo> pots;
+  std::vector<double> found_at;
+  for (const Circle& circle : potCircles(cropped_base, slab_bottom_m, config)) {
+    PotInfo pot;
+    pot.centre_m = circle.centre;
+    pot.radius_m = circle.radius;
+    pot.inliers = circle.inliers;
+    pots.push_back(pot);
+    found_at.push_back(circle.slab_bottom_m);
+  }
+  for (const PotPrior& prior : priors) {
+    bool confirmed = false;
+    for (PotInfo& pot : pots) {
+      if ((pot.centre_m - prior.centre_m).norm() < std::max(pot.radius_m, prior.radius_m)) {
+        pot.from_prior = true;
+        confirmed = true;
+      }
+    }
+    if (confirmed) continue;
+    PotInfo pot;
+    pot.centre_m = prior.centre_m;
+    pot.radius_m = prior.radius_m;
+    pot.from_prior = true;
+    pots.push_back(pot);
+    found_at.push_back(slab_bottom_m);
+  }
+  for (size_t i = 0; i < pots.size(); ++i) {
+    pots[i].rim_z_m = rimHeight(cropped_base, found_at[i], pots[i], config);
+    pots[i].stems_m = stemsAbove(cropped_base, pots[i], config);
+  }
+  std::sort(pots.begin(), pots.end(), [](const PotInfo& a, const PotInfo& b) {
+    return a.centre_m.y() != b.centre_m.y() ? a.centre_m.y() < b.centre_m.y() : a.centre_m.x() < b.centre_m.x();
+  });
+  return pots;
+}
+
+namespace {
+
+using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
+                                    boost::property<boost::edge_weight_t, float>>;
+
+/// Boxes over each label's points (config.box_quantile per axis), numbered by y then x; relabels `labels`.
+std::vector<PlantBox> boxesOfLabels(const std::vector<Eigen::Vector3f>& cloud, std::vector<int>& labels, int count,
+                                    const PlantClusteringConfig& config) {
+  std::vector<PlantBox> boxes(count);
+  std::vector<std::array<std::vector<float>, 3>> coordinates(count);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (labels[i] < 0) continue;
+    PlantBox& b = boxes[labels[i]];
+    b.centroid_m += cloud[i].cast<double>();
+    ++b.points;
+    for (int a = 0; a < 3; ++a) coordinates[labels[i]][a].push_back(cloud[i][a]);
+  }
+  const double tail = std::clamp((1.0 - config.box_quantile) / 2.0, 0.0, 0.5);
+  for (int c = 0; c < count; ++c) {
+    boxes[c].id = c;
+    if (boxes[c].points > 0) boxes[c].centroid_m /= boxes[c].points;
+    for (int a = 0; a < 3; ++a) {
+      std::vector<float>& v = coordinates[c][a];
+      if (v.empty()) continue;
+      const size_t lo = static_cast<size_t>(tail * (v.size() - 1));
+      const size_t hi = v.size() - 1 - lo;
+      std::nth_element(v.begin(), v.begin() + lo, v.end());
+      boxes[c].min_m[a] = v[lo];
+      std::nth_element(v.begin(), v.begin() + hi, v.end());
+      boxes[c].max_m[a] = v[hi];
+    }
+  }
+  return boxes;
+}
+
+bool inCrop(const Eigen::Vector3f& p, const PlantClusteringConfig& config) {
+  return p.allFinite() && (p.array() >= config.crop_min_m.cast<float>().array()).all() &&
+         (p.array() <= config.crop_max_m.cast<float>().array()).all();
+}
+
+Result<PlantSeparation> byKmeans(const std::vector<Eigen::Vector3f>& cloud, int k,
+                                 const PlantClusteringConfig& config) {
+  PlantSeparation out;
+  out.method = PlantSeparationMethod::kKmeans;
+  auto boxes = clusterPlants(cloud, k, config, &out.labels);
+  if (!boxes) return boxes.failure();
+  out.plants = std::move(*boxes);
+  for (size_t i = 0; i < cloud.size(); ++i) out.unassigned_points += out.labels[i] < 0 && inCrop(cloud[i], config);
+  return out;
+}
+
+}  // namespace
+
+Result<PlantSeparation> separatePlants(const std::vector<Eigen::Vector3f>& cloud_base,
+                                       const PlantSeparationRequest& request, const PlantClusteringConfig& common,
+                                       const PlantSeparationConfig& separation) {
+  if (request.num_plants < 0) {
+    return Error{"the number of plants must be at least 1 (or 0: not given), got " + std::to_string(request.num_plants),
+                 ErrorCode::kInvalidInput};
+  }
+  if (separation.method == PlantSeparationMethod::kKmeans) {
+    if (request.num_plants < 1) {
+      return Error{"k-means plant separation needs the number of plants (--plants)", ErrorCode::kInvalidInput};
+    }
+    return byKmeans(cloud_base, request.num_plants, common);
+  }
+  const ConnectivitySeparationConfig& c = separation.connectivity;
+
+  // Crop (each cropped point remembers its input index).
+  std::vector<int> cropped_of_input(cloud_base.size(), -1);
+  std::vector<Eigen::Vector3f> cropped;
+  for (size_t i = 0; i < cloud_base.size(); ++i) {
+    if (!inCrop(cloud_base[i], common)) continue;
+    cropped_of_input[i] = static_cast<int>(cropped.size());
+    cropped.push_back(cloud_base[i]);
+  }
+  if (static_cast<int>(cropped.size()) < common.min_points_per_plant) {
+    return Error{"only " + std::to_string(cropped.size()) + " points inside the plant crop box"};
+  }
+  const double slab_bottom = common.crop_min_m.z();
+  std::vector<PotInfo> pots = findPots(cropped, slab_bottom, request.prior_pots, c);
+  PlantSeparation out;
+  out.method = PlantSeparationMethod::kConnectivity;
+  int with_stems = 0;
+  for (const PotInfo& pot : pots) with_stems += !pot.stems_m.empty();
+  if (with_stems == 0) {
+    const std::string why = pots.empty() ? "no pot found in the floor slab z " + fmt(slab_bottom, 2) + ".." +
+                                               fmt(slab_bottom + c.pot_slab_height_m, 2) + " m"
+                                         : std::to_string(pots.size()) + " pot(s) found but no stem above any rim";
+    if (request.num_plants < 1) {
+      return Error{"plant separation: " + why + "; give the number of plants (--plants) to separate by k-means",
+                   ErrorCode::kInvalidInput};
+    }
+    auto fallback = byKmeans(cloud_base, request.num_plants, common);
+    if (!fallback) return fallback.failure();
+    fallback->pots = pots;
+    fallback->warnings.push_back(why + ": separated by k-means with the given " + std::to_string(request.num_plants) +
+                                 " plants");
+    return fallback;
+  }
+
+  // Points inside a pot (up to its rim) are its plant's; the graph holds the rest, the canopy.
+  std::vector<int> plant_of_pot(pots.size(), -1);
+  int plants = 0;
+  for (size_t p = 0; p < pots.size(); ++p) {
+    if (!pots[p].stems_m.empty()) plant_of_pot[p] = plants++;
+  }
+  std::vector<int> pot_of_cropped(cropped.size(), -1);
+  pcl::PointCloud<pcl::PointXYZ> canopy;
+  std::vector<int> cropped_of_canopy;
+  for (size_t i = 0; i < cropped.size(); ++i) {
+    const Eigen::Vector3f& q = cropped[i];
+    for (size_t p = 0; p < pots.size() && pot_of_cropped[i] < 0; ++p) {
+      if (q.z() > pots[p].rim_z_m + c.pot_top_margin_m) continue;
+      const double r = (Eigen::Vector2d(q.x(), q.y()) - pots[p].centre_m).norm();
+      if (r <= pots[p].radius_m + c.rim_ring_width_m) pot_of_cropped[i] = static_cast<int>(p);
+    }
+    if (pot_of_cropped[i] >= 0) continue;
+    canopy.push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+    cropped_of_canopy.push_back(static_cast<int>(i));
+  }
+
+  // Voxel graph: centroids of the occupied voxels of the canopy, edges to the nearest voxels within max_edge_m.
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr voxels = voxelGridFast(canopy, c.graph_voxel_m);
+  const size_t nv = voxels->size();
+  // The voxel of every canopy point: the lattice cell floor(p / size), as voxelGridFast.
+  auto cellKey = [&](const Eigen::Vector3f& p) {
+    const int64_t x = static_cast<int64_t>(std::floor(p.x() / c.graph_voxel_m));
+    const int64_t y = static_cast<int64_t>(std::floor(p.y() / c.graph_voxel_m));
+    const int64_t z = static_cast<int64_t>(std::floor(p.z() / c.graph_voxel_m));
+    return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
+  };
+  std::unordered_map<int64_t, int> cell_to_voxel;
+  cell_to_voxel.reserve(nv * 2);
+  for (size_t v = 0; v < nv; ++v) {
+    const pcl::PointXYZ& q = (*voxels)[v];
+    cell_to_voxel.emplace(cellKey(Eigen::Vector3f(q.x, q.y, q.z)), static_cast<int>(v));
+  }
+  std::vector<int> voxel_of_cropped(cropped.size(), -1);
+  for (size_t j = 0; j < canopy.size(); ++j) {
+    const pcl::PointXYZ& q = canopy[j];
+    auto it = cell_to_voxel.find(cellKey(Eigen::Vector3f(q.x, q.y, q.z)));
+    if (it != cell_to_voxel.end()) voxel_of_cropped[cropped_of_canopy[j]] = it->second;
+  }
+  const int k_normal = std::max(c.normal_neighbours, c.graph_neighbours);
+  const NeighbourLists nn = computeNeighbourLists(*voxels, c.graph_voxel_m, k_normal, 1, true);
+  std::vector<Eigen::Vector3f> normals(nv, Eigen::Vector3f::UnitZ());
+  for (size_t v = 0; v < nv; ++v) {
+    const int count = std::min(nn.counts[v], c.normal_neighbours);
+    if (count < 3) continue;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (int j = 0; j < count; ++j) mean += (*voxels)[nn.row(v)[j]].getVector3fMap();
+    mean /= static_cast<float>(count);
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    for (int j = 0; j < count; ++j) {
+      const Eigen::Vector3f d = (*voxels)[nn.row(v)[j]].getVector3fMap() - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig(cov);
+    normals[v] = eig.eigenvectors().col(0);
+  }
+  // Vertex nv + p is plant p's source, joined to its stem voxels by zero edges; one Dijkstra from a root joined to
+  // every source (instead of one per plant) gives each voxel the source its shortest path starts at.
+  Graph g(nv + static_cast<size_t>(plants));
+  const float max_edge2 = static_cast<float>(c.max_edge_m * c.max_edge_m);
+  for (size_t v = 0; v < nv; ++v) {
+    const int count = std::min(nn.counts[v], c.graph_neighbours + 1);  // the row starts with the voxel itself
+    const Eigen::Vector3f a = (*voxels)[v].getVector3fMap();
+    for (int j = 0; j < count; ++j) {
+      const int u = nn.row(v)[j];
+      if (u <= static_cast<int>(v) || nn.sqrRow(v)[j] > max_edge2) continue;
+      const Eigen::Vector3f d = (*voxels)[u].getVector3fMap() - a;
+      const float off = 0.5f * (std::abs(d.dot(normals[v])) + std::abs(d.dot(normals[u])));
+      boost::add_edge(v, u, d.norm() + static_cast<float>(c.off_surface_weight) * off, g);
+    }
+  }
+  // Stem seeds: the voxels within a stem cluster's reach (the stem band above the rim, near the stem's centroid).
+  for (size_t p = 0; p < pots.size(); ++p) {
+    if (plant_of_pot[p] < 0) continue;
+    const size_t source = nv + static_cast<size_t>(plant_of_pot[p]);
+    for (size_t v = 0; v < nv; ++v) {
+      const Eigen::Vector3d q = (*voxels)[v].getVector3fMap().cast<double>();
+      if (q.z() < pots[p].rim_z_m || q.z() > pots[p].rim_z_m + c.stem_band_height_m) continue;
+      for (const Eigen::Vector3d& stem : pots[p].stems_m) {
+        if ((q.head<2>() - stem.head<2>()).norm() <= 0.5 * c.max_stem_width_m) {
+          boost::add_edge(source, v, 0.0f, g);
+          break;
+        }
+      }
+    }
+  }
+  const size_t root = boost::add_vertex(g);
+  for (int p = 0; p < plants; ++p) boost::add_edge(root, nv + static_cast<size_t>(p), 0.0f, g);
+  std::vector<size_t> predecessor(boost::num_vertices(g));
+  std::vector<float> distance(boost::num_vertices(g), std::numeric_limits<float>::infinity());
+  boost::dijkstra_shortest_paths(g, root,
+                                 boost::predecessor_map(predecessor.data())
+                                     .distance_map(distance.data())
+                                     .distance_inf(std::numeric_limits<float>::infinity()));
+  std::vector<int> voxel_label(boost::num_vertices(g), -2);  // -2: not yet resolved
+  voxel_label[root] = -1;
+  for (int p = 0; p < plants; ++p) voxel_label[nv + static_cast<size_t>(p)] = p;
+  for (size_t v = 0; v < nv; ++v) {
+    if (!(distance[v] <= c.max_geodesic_m)) {
+      voxel_label[v] = -1;
+      continue;
+    }
+    std::vector<size_t> chain;
+    size_t x = v;
+    while (voxel_label[x] == -2) {
+      chain.push_back(x);
+      x = predecessor[x];
+    }
+    for (size_t y : chain) voxel_label[y] = voxel_label[x];
+  }
+
+  out.labels.assign(cloud_base.size(), -1);
+  for (size_t i = 0; i < cloud_base.size(); ++i) {
+    const int ci = cropped_of_input[i];
+    if (ci < 0) continue;
+    const int v = voxel_of_cropped[ci];
+    if (pot_of_cropped[ci] >= 0) {
+      out.labels[i] = plant_of_pot[pot_of_cropped[ci]];
+    } else {
+      out.labels[i] = v < 0 ? -1 : voxel_label[static_cast<size_t>(v)];
+    }
+    out.unassigned_points += out.labels[i] < 0;
+  }
+  out.plants = boxesOfLabels(cloud_base, out.labels, plants, common);
+  // Visit order: by y, then x (as clusterPlants), the labels renumbered to match.
+  std::vector<int> order(plants);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const Eigen::Vector3d& ca = out.plants[a].centroid_m;
+    const Eigen::Vector3d& cb = out.plants[b].centroid_m;
+    return ca.y() != cb.y() ? ca.y() < cb.y() : ca.x() < cb.x();
+  });
+  std::vector<int> new_id(plants);
+  std::vector<PlantBox> sorted;
+  for (int i = 0; i < plants; ++i) {
+    new_id[order[i]] = i;
+    sorted.push_back(out.plants[order[i]]);
+    sorted.back().id = i;
+  }
+  out.plants = std::move(sorted);
+  for (int& l : out.labels) {
+    if (l >= 0) l = new_id[l];
+  }
+  for (size_t p = 0; p < pots.size(); ++p) {
+    if (plant_of_pot[p] >= 0) pots[p].plant = new_id[plant_of_pot[p]];
+  }
+
+  for (const PotInfo& pot : pots) {
+    if (pot.stems_m.empty()) {
+      out.warnings.push_back("pot at " + where(pot.centre_m) + " (" + (pot.from_prior ? "known" : "found") +
+                             "): no stem above its rim (z " + fmt(pot.rim_z_m, 3) + " m): not a plant");
+    } else if (pot.stem_seen && pot.stems_m.size() > 1) {
+      out.warnings.push_back("pot at " + where(pot.centre_m) + " holds " + std::to_string(pot.stems_m.size()) +
+                             " stems (closer than its radius " + fmt(pot.radius_m, 3) + " m): one plant, plant " +
+                             std::to_string(pot.plant) + "; check the pot");
+    }
+    if (pot.from_prior && pot.inliers == 0) {
+      out.warnings.push_back("known pot at " + where(pot.centre_m) + ": no circle found there in the map");
+    }
+  }
+  for (const PlantBox& b : out.plants) {
+    if (b.points < common.min_points_per_plant) {
+      out.warnings.push_back("plant " + std::to_string(b.id) + " has only " + std::to_string(b.points) +
+                             " points (minimum " + std::to_string(common.min_points_per_plant) + ")");
+    }
+  }
+  if (request.num_plants > 0 && request.num_plants != plants) {
+    out.warnings.push_back("asked for " + std::to_string(request.num_plants) + " plants, but " +
+                           std::to_string(plants) + " pots with a stem were found: separated into " +
+                           std::to_string(plants));
+  }
+  out.pots = std::move(pots);
+  return out;
+}
+
+}  // namespace leaf_probe
