@@ -1,6 +1,7 @@
 # A probing job (loader: include/leaf_probe/probing/probe_job.h). Units are in the key names; base_link frame.
 job:
-  num_plants: 4                    # k of the k-means plant separation (user-given, paper)
+  num_plants: 4                    # the user's plant count (--plants): k of k-means (paper); connectivity counts the
+                                   # pots and reports a different count (0 = not given: connectivity only)
   probe: raman_6mm                 # a name from config/probes.yaml
   probes_per_segment: 1            # successful probes wanted per leaf segment
   max_candidates_per_segment: 8    # candidates tried on one segment before moving on
@@ -51,6 +52,22 @@ job:
     seed: 1
     top_view: true                     # k-means on (x, y): a plant is a column seen from above; false = the
                                        # paper's XYZ (cuts a tall plant or pot next to short ones into top/bottom)
+    method: kmeans                     # kmeans (paper: k = num_plants, one top-view cell per plant) or connectivity
+                                       # (pots found near the floor, each canopy point to the stem it joins along
+                                       # the cloud, unjoined points unassigned; docs/perception.md)
+    connectivity:                      # method connectivity (defaults: perception/plant_separation.h)
+      pot_slab_height_m: 0.04          # pots: RANSAC circles in slabs this tall, every pot_slab_step_m from the
+      pot_slab_step_m: 0.02            # crop box's bottom up to pot_search_height_m (walls, rims, soil discs)
+      pot_search_height_m: 0.25
+      min_pot_radius_m: 0.05
+      max_pot_radius_m: 0.20
+      min_pot_arc_deg: 150             # a circle's inliers must cover this much of it (5 deg bins)
+      stem_band_height_m: 0.04         # stems: narrow clusters in this band above the rim, near the pot's axis
+      graph_voxel_m: 0.005             # canopy graph: voxel grid, edges up to max_edge_m (a wider gap separates)
+      max_edge_m: 0.015
+      off_surface_weight: 4.0          # edge cost = length + this x its part along the surface normals
+      turn_weight: 12.0                # ... + this x length x (1 - cos) of its turn from the path's direction
+      max_geodesic_m: 1.5              # further from every stem along the cloud: unassigned
 
   scanning:
     canopy_range_m: 0.25           # profilometer range to the canopy top under each pass (the highest map points

@@ -13,13 +13,12 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <boost/graph/adjacency_list.hpp>
-#include <boost/graph/dijkstra_shortest_paths.hpp>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
 #include <numeric>
+#include <queue>
 #include <string>
 #include <unordered_map>
 
@@ -93,7 +92,7 @@ void slabCircles(const std::vector<Eigen::Vector3f>& cropped, double z0, double 
     std::iota(remaining.begin(), remaining.end(), 0);
     for (int attempt = 0; attempt < kMaxCirclesPerGroup && static_cast<int>(remaining.size()) >= c.min_pot_points;
          ++attempt) {
-      auto model = std::make_shared<pcl::SampleConsensusModelCircle2D<pcl::PointXYZ>>(pts, remaining, true);
+      auto model = std::make_shared<pcl::SampleConsensusModelCircle2D<pcl::PointXYZ>>(pts, remaining, false);
       model->setRadiusLimits(c.min_pot_radius_m, c.max_pot_radius_m);
       pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, c.pot_fit_tolerance_m);
       ransac.setMaxIterations(c.pot_ransac_iterations);
@@ -175,35 +174,85 @@ double rimHeight(const std::vector<Eigen::Vector3f>& cropped, double slab_bottom
   return slab_bottom_m + (top + 1) * kRimBinM;
 }
 
-/// Stems: clusters of the points in the band above the rim near the pot's axis, narrow enough to be a stem.
+/// Stems: clusters of the points in the band above the rim near the pot's axis, narrow enough and standing through
+/// the band. A camera from above rarely sees the stem: with no cluster in the band, the band moves up to the lowest
+/// point near the axis (up to base_search_height_m above the rim), and the plant grows from the cluster there nearest
+/// the axis (stem_seen false).
 std::vector<Eigen::Vector3d> stemsAbove(const std::vector<Eigen::Vector3f>& cropped, PotInfo& pot,
                                         const ConnectivitySeparationConfig& c) {
-  auto band = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   const double search_r = c.stem_search_radius_fraction * pot.radius_m;
-  for (const Eigen::Vector3f& p : cropped) {
-    if (p.z() < pot.rim_z_m || p.z() > pot.rim_z_m + c.stem_band_height_m) continue;
-    if ((Eigen::Vector2d(p.x(), p.y()) - pot.centre_m).norm() > search_r) continue;
-    band->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  auto near_axis = [&](const Eigen::Vector3f& p) {
+    return (Eigen::Vector2d(p.x(), p.y()) - pot.centre_m).norm() <= search_r;
+  };
+  struct BandCluster {
+    Eigen::Vector3d centroid;
+    double height = 0.0;
+    std::vector<Eigen::Vector3d> cores;  ///< narrow groups of its points at the band's bottom: stems rising into it
+  };
+  auto clustersFrom = [&](double z0) {
+    auto band = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (const Eigen::Vector3f& p : cropped) {
+      if (p.z() >= z0 && p.z() <= z0 + c.stem_band_height_m && near_axis(p)) {
+        band->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      }
+    }
+    std::vector<BandCluster> out;
+    for (const std::vector<int>& cluster : euclideanClusters(band, c.stem_cluster_gap_m, c.min_stem_points)) {
+      BandCluster bc;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      auto bottom = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+      for (int i : cluster) {
+        const pcl::PointXYZ& q = (*band)[i];
+        lo = std::min(lo, static_cast<double>(q.z));
+        hi = std::max(hi, static_cast<double>(q.z));
+        sum += Eigen::Vector3d(q.x, q.y, q.z);
+        if (q.z <= z0 + c.stem_base_slice_m) bottom->push_back(q);
+      }
+      bc.centroid = sum / static_cast<double>(cluster.size());
+      bc.height = hi - lo;
+      for (const std::vector<int>& core : euclideanClusters(bottom, c.stem_cluster_gap_m, c.min_stem_points)) {
+        Eigen::Vector2d clo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
+        Eigen::Vector3d csum = Eigen::Vector3d::Zero();
+        for (int i : core) {
+          const Eigen::Vector3d q((*bottom)[i].x, (*bottom)[i].y, (*bottom)[i].z);
+          clo = clo.cwiseMin(q.head<2>());
+          chi = chi.cwiseMax(q.head<2>());
+          csum += q;
+        }
+        if ((chi - clo).maxCoeff() <= c.max_stem_width_m) bc.cores.push_back(csum / static_cast<double>(core.size()));
+      }
+      out.push_back(bc);
+    }
+    return out;
+  };
+  // Above the pot's own points (the soil's noise reaches the rim).
+  const double above = pot.rim_z_m + c.pot_top_margin_m;
+  auto clusters = clustersFrom(above);
+  if (clusters.empty()) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3f& p : cropped) {
+      if (p.z() > above + c.stem_cluster_gap_m && p.z() <= pot.rim_z_m + c.base_search_height_m && near_axis(p)) {
+        lowest = std::min(lowest, static_cast<double>(p.z()));
+      }
+    }
+    if (std::isfinite(lowest)) clusters = clustersFrom(lowest);
   }
   std::vector<Eigen::Vector3d> stems;
   Eigen::Vector3d nearest = Eigen::Vector3d::Zero();
   double nearest_r = std::numeric_limits<double>::infinity();
-  for (const std::vector<int>& cluster : euclideanClusters(band, c.stem_cluster_gap_m, c.min_stem_points)) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (int i : cluster) {
-      const Eigen::Vector3d q((*band)[i].x, (*band)[i].y, (*band)[i].z);
-      lo = lo.cwiseMin(q);
-      hi = hi.cwiseMax(q);
-      sum += q;
+  for (const BandCluster& bc : clusters) {
+    // Stems rise from below through the band, narrow at its bottom; leaves joining them higher up may make the
+    // cluster wide. A leaf's piece crossing the band is short, or has no narrow bottom.
+    if (bc.height >= c.min_stem_height_fraction * c.stem_band_height_m) {
+      for (const Eigen::Vector3d& core : bc.cores) {
+        // Seeds span the band around the stem: centred on it in height.
+        stems.emplace_back(core.x(), core.y(), bc.centroid.z());
+      }
     }
-    const Eigen::Vector3d centroid = sum / static_cast<double>(cluster.size());
-    // A stem is narrow and stands through the band; a leaf's base crossing the band is short or wide.
-    const bool narrow = (hi - lo).head<2>().maxCoeff() <= c.max_stem_width_m;
-    if (narrow && hi.z() - lo.z() >= c.min_stem_height_fraction * c.stem_band_height_m) stems.push_back(centroid);
-    if (const double r = (centroid.head<2>() - pot.centre_m).norm(); r < nearest_r) {
+    if (const double r = (bc.centroid.head<2>() - pot.centre_m).norm(); r < nearest_r) {
       nearest_r = r;
-      nearest = centroid;
+      nearest = bc.centroid;
     }
   }
   pot.stem_seen = !stems.empty();
@@ -262,9 +311,6 @@ std::vector<PotInfo> findPots(const std::vector<Eigen::Vector3f>& cropped_base, 
 }
 
 namespace {
-
-using Graph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property,
-                                    boost::property<boost::edge_weight_t, float>>;
 
 /// Boxes over each label's points (config.box_quantile per axis), numbered by y then x; relabels `labels`.
 std::vector<PlantBox> boxesOfLabels(const std::vector<Eigen::Vector3f>& cloud, std::vector<int>& labels, int count,
@@ -422,59 +468,92 @@ Result<PlantSeparation> separatePlants(const std::vector<Eigen::Vector3f>& cloud
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig(cov);
     normals[v] = eig.eigenvectors().col(0);
   }
-  // Vertex nv + p is plant p's source, joined to its stem voxels by zero edges; one Dijkstra from a root joined to
-  // every source (instead of one per plant) gives each voxel the source its shortest path starts at.
-  Graph g(nv + static_cast<size_t>(plants));
+  // Edges: the nearest voxels within max_edge_m, both ways.
   const float max_edge2 = static_cast<float>(c.max_edge_m * c.max_edge_m);
+  std::vector<std::vector<int>> adjacent(nv);
   for (size_t v = 0; v < nv; ++v) {
     const int count = std::min(nn.counts[v], c.graph_neighbours + 1);  // the row starts with the voxel itself
-    const Eigen::Vector3f a = (*voxels)[v].getVector3fMap();
     for (int j = 0; j < count; ++j) {
       const int u = nn.row(v)[j];
-      if (u <= static_cast<int>(v) || nn.sqrRow(v)[j] > max_edge2) continue;
-      const Eigen::Vector3f d = (*voxels)[u].getVector3fMap() - a;
-      const float off = 0.5f * (std::abs(d.dot(normals[v])) + std::abs(d.dot(normals[u])));
-      boost::add_edge(v, u, d.norm() + static_cast<float>(c.off_surface_weight) * off, g);
+      if (u == static_cast<int>(v) || nn.sqrRow(v)[j] > max_edge2) continue;
+      adjacent[v].push_back(u);
+      adjacent[u].push_back(static_cast<int>(v));
     }
   }
-  // Stem seeds: the voxels within a stem cluster's reach (the stem band above the rim, near the stem's centroid).
+  for (std::vector<int>& list : adjacent) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  // Growth from each plant's stems over the whole canopy, shortest first (Dijkstra's order); every voxel goes to the
+  // plant that reaches it cheapest. One growth per plant, not one front for all: where two leaves cross, their voxels
+  // are shared, and a voxel settled by one plant's front must not block the other's path along its own leaf. An edge
+  // costs its length, plus off_surface_weight x its mean component along the two voxels' normals (a step between
+  // two leaves lying on each other), plus turn_weight x length x (1 - cos) of its angle to the path's direction over
+  // the last turn_window_m: a leaf is followed along itself, while a path that reaches a crossing leaf has to turn
+  // onto it. The turn cost depends on the path, which Boost's Dijkstra cannot express; each growth keeps Dijkstra's
+  // order and settles each voxel once (a greedy front with inertia, not a provably shortest path).
+  std::vector<float> best(nv, std::numeric_limits<float>::infinity());
+  std::vector<int> voxel_label(nv, -1);
+  const float window = static_cast<float>(c.turn_window_m);
+  const float limit = static_cast<float>(c.max_geodesic_m);
+  std::vector<float> distance(nv);
+  std::vector<int> parent(nv);
+  std::vector<char> settled(nv);
+  using Entry = std::pair<float, int>;
   for (size_t p = 0; p < pots.size(); ++p) {
     if (plant_of_pot[p] < 0) continue;
-    const size_t source = nv + static_cast<size_t>(plant_of_pot[p]);
+    std::fill(distance.begin(), distance.end(), std::numeric_limits<float>::infinity());
+    std::fill(parent.begin(), parent.end(), -1);
+    std::fill(settled.begin(), settled.end(), 0);
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+    // Seeds: the voxels within a stem's band and width around its centroid.
     for (size_t v = 0; v < nv; ++v) {
       const Eigen::Vector3d q = (*voxels)[v].getVector3fMap().cast<double>();
-      if (q.z() < pots[p].rim_z_m || q.z() > pots[p].rim_z_m + c.stem_band_height_m) continue;
       for (const Eigen::Vector3d& stem : pots[p].stems_m) {
-        if ((q.head<2>() - stem.head<2>()).norm() <= 0.5 * c.max_stem_width_m) {
-          boost::add_edge(source, v, 0.0f, g);
+        if ((q.head<2>() - stem.head<2>()).norm() <= 0.5 * c.max_stem_width_m &&
+            std::abs(q.z() - stem.z()) <= 0.5 * c.stem_band_height_m) {
+          distance[v] = 0.0f;
+          queue.emplace(0.0f, static_cast<int>(v));
           break;
         }
       }
     }
-  }
-  const size_t root = boost::add_vertex(g);
-  for (int p = 0; p < plants; ++p) boost::add_edge(root, nv + static_cast<size_t>(p), 0.0f, g);
-  std::vector<size_t> predecessor(boost::num_vertices(g));
-  std::vector<float> distance(boost::num_vertices(g), std::numeric_limits<float>::infinity());
-  boost::dijkstra_shortest_paths(g, root,
-                                 boost::predecessor_map(predecessor.data())
-                                     .distance_map(distance.data())
-                                     .distance_inf(std::numeric_limits<float>::infinity()));
-  std::vector<int> voxel_label(boost::num_vertices(g), -2);  // -2: not yet resolved
-  voxel_label[root] = -1;
-  for (int p = 0; p < plants; ++p) voxel_label[nv + static_cast<size_t>(p)] = p;
-  for (size_t v = 0; v < nv; ++v) {
-    if (!(distance[v] <= c.max_geodesic_m)) {
-      voxel_label[v] = -1;
-      continue;
+    while (!queue.empty()) {
+      const auto [d, v] = queue.top();
+      queue.pop();
+      if (settled[v] || d > distance[v]) continue;
+      settled[v] = 1;
+      if (d < best[v]) {
+        best[v] = d;
+        voxel_label[v] = plant_of_pot[p];
+      }
+      const Eigen::Vector3f a = (*voxels)[v].getVector3fMap();
+      // The path's direction: from the ancestor about turn_window_m back along it.
+      int back = v;
+      float walked = 0.0f;
+      while (parent[back] >= 0 && walked < window) {
+        walked += ((*voxels)[back].getVector3fMap() - (*voxels)[parent[back]].getVector3fMap()).norm();
+        back = parent[back];
+      }
+      Eigen::Vector3f heading = a - (*voxels)[back].getVector3fMap();
+      const bool has_heading = heading.norm() > 0.5f * window;
+      if (has_heading) heading.normalize();
+      for (int u : adjacent[v]) {
+        if (settled[u]) continue;
+        const Eigen::Vector3f e = (*voxels)[u].getVector3fMap() - a;
+        const float length = e.norm();
+        float w = length + static_cast<float>(c.off_surface_weight) * 0.5f *
+                               (std::abs(e.dot(normals[v])) + std::abs(e.dot(normals[u])));
+        if (has_heading && length > 0.0f) {
+          w += static_cast<float>(c.turn_weight) * length * (1.0f - heading.dot(e) / length);
+        }
+        if (d + w < distance[u] && d + w <= limit) {
+          distance[u] = d + w;
+          parent[u] = v;
+          queue.emplace(d + w, u);
+        }
+      }
     }
-    std::vector<size_t> chain;
-    size_t x = v;
-    while (voxel_label[x] == -2) {
-      chain.push_back(x);
-      x = predecessor[x];
-    }
-    for (size_t y : chain) voxel_label[y] = voxel_label[x];
   }
 
   out.labels.assign(cloud_base.size(), -1);

@@ -21,7 +21,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   ProbeJobConfig c;
   YamlReader top(root, file, "");
   YamlReader r = top.child("job");
-  r.read("num_plants", c.num_plants, 1, 64);
+  r.read("num_plants", c.num_plants, 0, 64);
   r.read("probe", c.probe);
   r.read("max_candidates_per_segment", c.max_candidates_per_segment, 1, 1000);
   r.read("probes_per_segment", c.probes_per_segment, 1, 1000);
@@ -54,6 +54,45 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   plants.read("box_quantile", c.plants.box_quantile, 0.5, 1.0);
   plants.read("separation_gap_m", c.plants.separation_gap_m, 0.002, 0.5);
   plants.read("top_view", c.plants.top_view);
+  std::string method = toString(c.separation.method);
+  plants.readEnum("method", method, {"connectivity", "kmeans"});
+  if (auto m = plantSeparationMethodFromString(method)) c.separation.method = *m;
+  if (plants.has("connectivity")) {
+    YamlReader k = plants.child("connectivity");
+    ConnectivitySeparationConfig& cc = c.separation.connectivity;
+    k.read("pot_slab_height_m", cc.pot_slab_height_m, 0.005, 0.5);
+    k.read("pot_slab_step_m", cc.pot_slab_step_m, 0.002, 0.5);
+    k.read("pot_search_height_m", cc.pot_search_height_m, 0.01, 1.5);
+    k.read("min_pot_radius_m", cc.min_pot_radius_m, 0.01, 1.0);
+    k.read("max_pot_radius_m", cc.max_pot_radius_m, 0.01, 1.0);
+    if (cc.max_pot_radius_m < cc.min_pot_radius_m) k.fail("max_pot_radius_m", "must be at least min_pot_radius_m");
+    k.read("pot_fit_tolerance_m", cc.pot_fit_tolerance_m, 0.0005, 0.05);
+    k.read("min_pot_points", cc.min_pot_points, 3, 1000000);
+    k.read("min_pot_arc_deg", cc.min_pot_arc_deg, 10.0, 360.0);
+    k.read("pot_cluster_gap_m", cc.pot_cluster_gap_m, 0.001, 0.2);
+    k.read("pot_overlap_m", cc.pot_overlap_m, 0.0, 0.5);
+    k.read("pot_ransac_iterations", cc.pot_ransac_iterations, 10, 100000);
+    k.read("rim_ring_width_m", cc.rim_ring_width_m, 0.001, 0.2);
+    k.read("rim_density_fraction", cc.rim_density_fraction, 0.0, 1.0);
+    k.read("rim_gap_m", cc.rim_gap_m, 0.005, 0.5);
+    k.read("pot_top_margin_m", cc.pot_top_margin_m, 0.0, 0.1);
+    k.read("stem_band_height_m", cc.stem_band_height_m, 0.005, 0.5);
+    k.read("stem_search_radius_fraction", cc.stem_search_radius_fraction, 0.05, 1.0);
+    k.read("stem_cluster_gap_m", cc.stem_cluster_gap_m, 0.001, 0.1);
+    k.read("max_stem_width_m", cc.max_stem_width_m, 0.002, 0.3);
+    k.read("min_stem_height_fraction", cc.min_stem_height_fraction, 0.0, 1.0);
+    k.read("stem_base_slice_m", cc.stem_base_slice_m, 0.001, 0.5);
+    k.read("min_stem_points", cc.min_stem_points, 1, 100000);
+    k.read("base_search_height_m", cc.base_search_height_m, 0.0, 1.0);
+    k.read("graph_voxel_m", cc.graph_voxel_m, 0.001, 0.05);
+    k.read("graph_neighbours", cc.graph_neighbours, 1, 100);
+    k.read("max_edge_m", cc.max_edge_m, 0.001, 0.2);
+    k.read("normal_neighbours", cc.normal_neighbours, 3, 200);
+    k.read("off_surface_weight", cc.off_surface_weight, 0.0, 100.0);
+    k.read("turn_weight", cc.turn_weight, 0.0, 1000.0);
+    k.read("turn_window_m", cc.turn_window_m, 0.0, 0.5);
+    k.read("max_geodesic_m", cc.max_geodesic_m, 0.01, 100.0);
+  }
 
   YamlReader scan = r.child("scanning");
   scan.read("canopy_range_m", c.scan_canopy_range_m, 0.155, 0.445);

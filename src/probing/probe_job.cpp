@@ -108,14 +108,25 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
   std::vector<Eigen::Vector3f> map_f;
   map_f.reserve(map_points.size());
   for (const auto& p : map_points) map_f.push_back(p.cast<float>());
-  auto boxes = clusterPlants(map_f, config_.num_plants, config_.plants);
-  if (!boxes) return Error{boxes.error()};
-  // k-means returns as many plants as asked for. More groups separated by clear
-  // gaps than plants means a wrong
-  // --plants or something else inside the crop box (a wall strip, a stray
-  // object); fewer proves nothing (pots and leaves of neighbouring plants
-  // touch), so only more is reported.
-  if (const int seen = countSeparatePlants(map_f, config_.plants); seen > config_.num_plants) {
+  PlantSeparationRequest request;
+  request.num_plants = config_.num_plants;
+  auto separation = leaf_probe::separatePlants(map_f, request, config_.plants, config_.separation);
+  if (!separation) return separation.failure();
+  const std::vector<PlantBox>* boxes = &separation->plants;
+  for (const std::string& w : separation->warnings) events_.say("plants: WARNING: " + w);
+  if (separation->method == PlantSeparationMethod::kConnectivity) {
+    for (const PotInfo& pot : separation->pots) {
+      events_.say("plants: pot at (" + fmt(pot.centre_m.x(), 3) + ", " + fmt(pot.centre_m.y(), 3) + ") radius " +
+                  fmt(pot.radius_m, 3) + " m, rim z " + fmt(pot.rim_z_m, 3) + " m, " +
+                  std::to_string(pot.stems_m.size()) + (pot.stem_seen ? " stem(s)" : " base (no stem seen)") +
+                  " -> plant " + std::to_string(pot.plant));
+    }
+    events_.say("plants: " + std::to_string(separation->unassigned_points) +
+                " map points in the crop box joined to no stem (unassigned)");
+  } else if (const int seen = countSeparatePlants(map_f, config_.plants); seen > config_.num_plants) {
+    // k-means returns as many plants as asked for. More groups separated by clear gaps than plants means a wrong
+    // --plants or something else inside the crop box (a wall strip, a stray object); fewer proves nothing (pots and
+    // leaves of neighbouring plants touch), so only more is reported.
     events_.say("plants: WARNING: asked for " + std::to_string(config_.num_plants) + " plants, but the map shows " +
                 std::to_string(seen) + " groups of points " + fmt(config_.plants.separation_gap_m * 100.0, 0) +
                 " cm or more apart from above; check --plants, or the crop box for a "
@@ -123,13 +134,14 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
   }
   summary.plant_separation_ms = secondsSince(t) * 1e3;
   if (events_.hooks().plants_found) events_.hooks().plants_found(*boxes);
-  events_.say("plants: " + std::to_string(boxes->size()) + " found in " + fmt(summary.plant_separation_ms, 1) + " ms");
+  events_.say("plants: " + std::to_string(boxes->size()) + " found by " + toString(separation->method) + " in " +
+              fmt(summary.plant_separation_ms, 1) + " ms");
   for (const PlantBox& b : *boxes) {
     events_.say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) +
                 ", " + fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " +
                 fmt(b.max_m.z(), 2) + "), " + std::to_string(b.points) + " points");
   }
-  return boxes;
+  return *boxes;
 }
 
 void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {

@@ -1,11 +1,17 @@
-// segment_plants: plant separation (crop + k-means, one box per plant) of a recorded chamber cloud
-// (docs/perception.md). Prints JSON on stdout:
-//   {"plants": [{"id", "centroid": [x,y,z], "min": [x,y,z], "max": [x,y,z], "points"}], "timing_ms": {...}}
-//   segment_plants --cloud FILE --k N [--crop xmin,ymin,zmin,xmax,ymax,zmax] [--config config/job.yaml]
-// Exit status: 0 done, 1 the input cannot be separated (file, crop box, k, too few points), 2 bad arguments.
+// segment_plants: plant separation (crop, then pots + stems + connectivity, or k-means; one box per plant) of a
+// recorded chamber cloud (docs/perception.md). Prints JSON on stdout:
+//   {"method", "plants": [{"id", "centroid": [x,y,z], "min": [x,y,z], "max": [x,y,z], "points"}],
+//    "pots": [{"centre": [x,y], "radius", "rim_z", "stems", "stem_seen", "plant", "stem_centroids": [[x,y,z]]}],
+//    "unassigned", "warnings": [...],
+//    "timing_ms": {...}}
+//   segment_plants --cloud FILE [--k N] [--method connectivity|kmeans] [--labels OUT.txt]
+//                  [--crop xmin,ymin,zmin,xmax,ymax,zmax] [--config config/job.yaml]
+// Exit status: 0 done, 1 the input cannot be separated (file, crop box, k, too few points, no pot and no k),
+// 2 bad arguments.
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -15,6 +21,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/cloud_io.h"
 #include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/perception/plant_separation.h"
 #include "leaf_probe/probing/probe_job.h"
 
 namespace po = boost::program_options;
@@ -48,17 +55,33 @@ void vector3(std::ostream& os, const Eigen::Vector3d& v) {
   os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
 }
 
+std::string jsonString(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string cloud_path, crop_text, config_path = leaf_probe::packageDir() + "/config/job.yaml";
+  std::string cloud_path, crop_text, method_text, labels_path,
+      config_path = leaf_probe::packageDir() + "/config/job.yaml";
   int k = 0;
   po::options_description options(
-      "segment_plants: split a chamber cloud (base_link, metres) into k plants by k-means and print one box per plant "
-      "as JSON");
+      "segment_plants: split a chamber cloud (base_link, metres) into plants (by pots and what joins each stem, or "
+      "by k-means) and print one box per plant as JSON");
   options.add_options()("help,h", "show this help")("cloud", po::value(&cloud_path)->required(),
                                                     "input cloud: .pcd, .ply, or XYZ text (x y z per line, metres)")(
-      "k", po::value(&k)->required(), "number of plants (>= 1)")(
+      "k", po::value(&k),
+      "number of plants (>= 1); optional for connectivity (the pots found; a different count is reported), needed "
+      "by k-means")("method", po::value(&method_text),
+                    "connectivity or kmeans (default: the config's job.plant_separation.method)")(
+      "labels", po::value(&labels_path),
+      "write one plant id per input point, in input order, to this file (-1: outside the crop box or joined to no "
+      "plant)")(
       "crop", po::value(&crop_text),
       "plant volume xmin,ymin,zmin,xmax,ymax,zmax in metres (default: the config's plant_separation crop box)")(
       "config", po::value(&config_path),
@@ -87,6 +110,15 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   leaf_probe::PlantClusteringConfig config = job->plants;
+  leaf_probe::PlantSeparationConfig separation = job->separation;
+  if (vm.count("method")) {
+    auto method = leaf_probe::plantSeparationMethodFromString(method_text);
+    if (!method) {
+      std::cerr << kName << ": --method: " << method.error() << "\n";
+      return kExitUsage;
+    }
+    separation.method = *method;
+  }
   if (vm.count("crop")) {
     const std::vector<double> crop = parseCrop(crop_text);
     if (crop.empty()) {
@@ -100,9 +132,13 @@ int main(int argc, char** argv) {
       return kExitFailed;
     }
   }
-  if (k < 1) {
+  if (vm.count("k") && k < 1) {
     std::cerr << kName << ": --k " << k << ": the number of plants must be at least 1\n";
     return kExitFailed;
+  }
+  if (!vm.count("k") && separation.method == leaf_probe::PlantSeparationMethod::kKmeans) {
+    std::cerr << kName << ": --method kmeans needs --k (the number of plants)\n";
+    return kExitUsage;
   }
 
   auto cloud = leaf_probe::loadCloud(cloud_path);
@@ -120,20 +156,32 @@ int main(int argc, char** argv) {
     in_crop += points.back().allFinite() && (points.back().array() >= lo.array()).all() &&
                (points.back().array() <= hi.array()).all();
   }
-  if (static_cast<size_t>(k) > in_crop) {
+  if (vm.count("k") && static_cast<size_t>(k) > in_crop) {
     std::cerr << kName << ": " << cloud_path << ": more plants (" << k << ") than points inside the crop box ("
               << in_crop << " of " << points.size() << ")\n";
     return kExitFailed;
   }
   const Clock::time_point cluster_start = Clock::now();
-  auto boxes = leaf_probe::clusterPlants(points, k, config);
+  leaf_probe::PlantSeparationRequest request;
+  request.num_plants = k;
+  auto result = leaf_probe::separatePlants(points, request, config, separation);
   const double cluster_ms = msSince(cluster_start);
-  if (!boxes) {
-    std::cerr << kName << ": " << cloud_path << ": " << boxes.error() << "\n";
+  if (!result) {
+    std::cerr << kName << ": " << cloud_path << ": " << result.error() << "\n";
     return kExitFailed;
   }
+  for (const std::string& w : result->warnings) std::cerr << kName << ": warning: " << w << "\n";
+  if (!labels_path.empty()) {
+    std::ofstream out(labels_path);
+    for (int label : result->labels) out << label << "\n";
+    if (!out) {
+      std::cerr << kName << ": cannot write " << labels_path << "\n";
+      return kExitFailed;
+    }
+  }
+  const std::vector<leaf_probe::PlantBox>* boxes = &result->plants;
   std::ostringstream os;
-  os << std::setprecision(6) << "{\"plants\": [";
+  os << std::setprecision(6) << "{\"method\": \"" << leaf_probe::toString(result->method) << "\", \"plants\": [";
   for (size_t i = 0; i < boxes->size(); ++i) {
     const leaf_probe::PlantBox& b = (*boxes)[i];
     os << (i ? ", " : "") << "{\"id\": " << b.id << ", \"centroid\": ";
@@ -144,6 +192,21 @@ int main(int argc, char** argv) {
     vector3(os, b.max_m);
     os << ", \"points\": " << b.points << "}";
   }
+  os << "], \"pots\": [";
+  for (size_t i = 0; i < result->pots.size(); ++i) {
+    const leaf_probe::PotInfo& pot = result->pots[i];
+    os << (i ? ", " : "") << "{\"centre\": [" << pot.centre_m.x() << ", " << pot.centre_m.y()
+       << "], \"radius\": " << pot.radius_m << ", \"rim_z\": " << pot.rim_z_m << ", \"stems\": " << pot.stems_m.size()
+       << ", \"stem_seen\": " << (pot.stem_seen ? "true" : "false") << ", \"plant\": " << pot.plant
+       << ", \"stem_centroids\": [";
+    for (size_t j = 0; j < pot.stems_m.size(); ++j) {
+      os << (j ? ", " : "");
+      vector3(os, pot.stems_m[j]);
+    }
+    os << "]}";
+  }
+  os << "], \"unassigned\": " << result->unassigned_points << ", \"warnings\": [";
+  for (size_t i = 0; i < result->warnings.size(); ++i) os << (i ? ", " : "") << jsonString(result->warnings[i]);
   os << "], \"timing_ms\": {\"load\": " << load_ms << ", \"clustering\": " << cluster_ms
      << ", \"total\": " << msSince(start) << "}}";
   std::cout << os.str() << "\n";

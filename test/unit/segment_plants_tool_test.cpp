@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "../support/crossing_plants.h"
 #include "../support/tool_run.h"
 
 namespace {
@@ -112,11 +114,81 @@ TEST_F(SegmentPlantsTool, ErrorsSayWhatIsWrongWithTheirExitCodes) {
   expectFailure(run("--cloud " + cloud() + " --k 3 --crop 1,0,0,0.5,1,1"), 1, "below its maximum");
   expectFailure(run("--cloud " + cloud() + " --k 7000"), 1, "more plants (7000) than points inside the crop box");
   expectFailure(run("--cloud " + cloud() + " --k 3 --crop 2,2,2,3,3,3"), 1, "more plants (3) than points");
-  expectFailure(run("--cloud " + cloud()), 2, "--k");
+  expectFailure(run("--cloud " + cloud()), 2, "--k");  // the shipped method is kmeans
+  // Connectivity with no count: the blobs stand on no pot.
+  expectFailure(run("--cloud " + cloud() + " --method connectivity"), 1, "no pot found");
+  expectFailure(run("--cloud " + cloud() + " --method knn --k 3"), 2, "connectivity or kmeans");
   expectFailure(run("--cloud " + cloud() + " --k three"), 2, "three");
   const ToolRun help = run("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--crop"), std::string::npos);
+  EXPECT_NE(help.out.find("--labels"), std::string::npos);
+  EXPECT_NE(help.out.find("--method"), std::string::npos);
+}
+
+std::vector<int> readLabels(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<int> labels;
+  int v = 0;
+  while (in >> v) labels.push_back(v);
+  return labels;
+}
+
+TEST_F(SegmentPlantsTool, KmeansLabelsEveryInputPointInOrder) {
+  const fs::path labels = dir_ / "labels.txt";
+  const ToolRun r = run("--cloud " + cloud() + " --k 3 --method kmeans --labels " + labels.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"method\": \"kmeans\""), std::string::npos) << r.out;
+  const std::vector<int> l = readLabels(labels);
+  ASSERT_EQ(l.size(), 3u * kPointsPerBlob + 1000u);
+  // Input order: blob 0 (y 0.05: id 1), blob 1 (y -0.5: id 0), blob 2 (y 0.5: id 2), then the floor (-1).
+  const int expected[] = {1, 0, 2};
+  for (int b = 0; b < 3; ++b) {
+    int right = 0;
+    for (int i = 0; i < kPointsPerBlob; ++i) right += l[b * kPointsPerBlob + i] == expected[b];
+    EXPECT_EQ(right, kPointsPerBlob) << "blob " << b;
+  }
+  for (int i = 0; i < 1000; ++i) ASSERT_EQ(l[3 * kPointsPerBlob + i], -1) << i;
+}
+
+TEST_F(SegmentPlantsTool, ConnectivityCountsThePotsAndLabelsEveryPoint) {
+  // A generated chamber of plants whose leaves cross: no --k, the count is the pots found.
+  const leaf_probe::test::CrossingScene scene = leaf_probe::test::crossingScene(4);
+  const fs::path file = dir_ / "chamber.xyz", labels = dir_ / "chamber_labels.txt";
+  {
+    std::ofstream out(file);
+    for (const Eigen::Vector3f& p : scene.points) out << p.x() << " " << p.y() << " " << p.z() << "\n";
+  }
+  const int n = static_cast<int>(scene.pot_centres_m.size());
+  const ToolRun r = run("--cloud " + file.string() + " --method connectivity --labels " + labels.string());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"method\": \"connectivity\""), std::string::npos) << r.out;
+  EXPECT_EQ(static_cast<int>(integersOf(r.out, "points").size()), n) << r.out;
+  EXPECT_NE(r.out.find("\"warnings\": []"), std::string::npos) << r.out;
+  const std::vector<int> l = readLabels(labels);
+  ASSERT_EQ(l.size(), scene.points.size());
+  // Every truth plant's points mostly under one id, a different one per plant; the floor is -1.
+  std::vector<int> majority(n, -1);
+  for (int p = 0; p < n; ++p) {
+    std::vector<int> votes(n + 1, 0);
+    for (size_t i = 0; i < l.size(); ++i) {
+      if (scene.plant[i] == p && l[i] >= 0 && l[i] < n) ++votes[l[i]];
+    }
+    majority[p] = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+  }
+  std::vector<int> sorted = majority;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::unique(sorted.begin(), sorted.end()) - sorted.begin(), n);
+  for (size_t i = 0; i < l.size(); ++i) {
+    if (scene.kind[i] == leaf_probe::test::CrossingScene::kFloor) {
+      ASSERT_EQ(l[i], -1) << i;
+    }
+  }
+  // A count that disagrees is reported on stderr and in the JSON, and the pots win.
+  const ToolRun more = run("--cloud " + file.string() + " --method connectivity --k " + std::to_string(n + 2));
+  ASSERT_EQ(more.exit_code, 0) << more.err;
+  EXPECT_EQ(static_cast<int>(integersOf(more.out, "points").size()), n);
+  EXPECT_NE(more.err.find("asked for " + std::to_string(n + 2) + " plants"), std::string::npos) << more.err;
 }
 
 }  // namespace

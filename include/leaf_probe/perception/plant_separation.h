@@ -47,21 +47,26 @@ struct ConnectivitySeparationConfig {
   double rim_gap_m = 0.02;            ///< the wall ends below the first band this tall without wall
   /// Points inside the pot (within its radius + rim_ring_width_m, up to its rim + this) are the pot's: its plant's
   /// without a path, and never a bridge between plants.
-  double pot_top_margin_m = 0.005;
+  double pot_top_margin_m = 0.01;
   double stem_band_height_m = 0.04;          ///< stems are looked for in this band above the rim
   double stem_search_radius_fraction = 0.6;  ///< ... within this fraction of the pot radius from its axis
   double stem_cluster_gap_m = 0.008;         ///< band points closer than this are one stem
-  /// A band cluster wider than this (top view) is not a stem; a pot with no narrow cluster (a camera from above
-  /// rarely sees the stem) grows from the cluster nearest its axis.
+  /// A stem is at most this wide (top view) at the band's bottom; a pot with no stem seen (a camera from above
+  /// rarely sees it) grows from the band cluster nearest its axis.
   double max_stem_width_m = 0.04;
-  double min_stem_height_fraction = 0.6;  ///< a stem stands through this share of the band
-  int min_stem_points = 4;                ///< fewer band points than this are noise
+  double min_stem_height_fraction = 0.6;  ///< a stem's cluster stands through this share of the band ...
+  double stem_base_slice_m = 0.015;       ///< ... and is at most max_stem_width_m wide in this slice at its bottom
+  /// No stem in the band: the band moves up to the lowest point near the axis, up to this far above the rim.
+  double base_search_height_m = 0.10;
+  int min_stem_points = 4;  ///< fewer band points than this are noise
   // The graph.
   double graph_voxel_m = 0.005;     ///< the cloud is thinned to this voxel grid before the graph is built
   int graph_neighbours = 12;        ///< edges to the nearest voxels ...
   double max_edge_m = 0.015;        ///< ... no longer than this: a gap wider than this separates
   int normal_neighbours = 20;       ///< voxels in the local plane fit (surface normal)
   double off_surface_weight = 4.0;  ///< an edge costs length + this x its mean component along the two normals
+  double turn_weight = 12.0;        ///< ... + this x length x (1 - cos) of its turn from the path's direction
+  double turn_window_m = 0.02;      ///< the path's direction: over this much of it
   double max_geodesic_m = 1.5;      ///< points further than this from every stem along the cloud are unassigned
 };
 

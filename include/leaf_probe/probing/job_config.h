@@ -10,6 +10,7 @@
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/perception/plant_separation.h"
 #include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/probing/probe_pose_search.h"
@@ -24,6 +25,7 @@ struct ImagingView {
 };
 
 struct ProbeJobConfig {
+  /// The user's plant count (`--plants`); 0 = not given: connectivity counts the pots, k-means cannot run.
   int num_plants = 4;
   std::string probe = "raman_6mm";
   int max_candidates_per_segment = 8;  ///< attempts on one leaf segment before moving on
@@ -35,8 +37,9 @@ struct ProbeJobConfig {
 
   // Mapping (paper: three views from about 1.3 m, 2 mm voxel grid).
   std::vector<ImagingView> views;
-  ChamberMapperConfig mapper;  ///< depth filter, 2 mm voxel map, self-filter, OctoMap (also kinect_mapper's)
-  PlantClusteringConfig plants;
+  ChamberMapperConfig mapper;        ///< depth filter, 2 mm voxel map, self-filter, OctoMap (also kinect_mapper's)
+  PlantClusteringConfig plants;      ///< crop box, k-means, box quantile (`plant_separation`)
+  PlantSeparationConfig separation;  ///< `plant_separation.method` and `plant_separation.connectivity`
 
   // Scanning (paper: 0.1 m/s sweeps at 2000 Hz from above).
   double scan_canopy_range_m = 0.25;  ///< profilometer range to the canopy top under a pass (map points)
