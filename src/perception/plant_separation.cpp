@@ -214,13 +214,37 @@ std::vector<Eigen::Vector3d> stemsAbove(const std::vector<Eigen::Vector3f>& crop
       for (const std::vector<int>& core : euclideanClusters(bottom, c.stem_cluster_gap_m, c.min_stem_points)) {
         Eigen::Vector2d clo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()), chi = -clo;
         Eigen::Vector3d csum = Eigen::Vector3d::Zero();
+        double zsum = 0.0;
         for (int i : core) {
           const Eigen::Vector3d q((*bottom)[i].x, (*bottom)[i].y, (*bottom)[i].z);
           clo = clo.cwiseMin(q.head<2>());
           chi = chi.cwiseMax(q.head<2>());
           csum += q;
+          zsum += q.z();
         }
-        if ((chi - clo).maxCoeff() <= c.max_stem_width_m) bc.cores.push_back(csum / static_cast<double>(core.size()));
+        // Upright: the lower and the upper half of the core stand over each other (a leaf rising through the slice
+        // moves sideways).
+        const double zmid = zsum / static_cast<double>(core.size());
+        Eigen::Vector3d lower = Eigen::Vector3d::Zero(), upper = Eigen::Vector3d::Zero();
+        int nl = 0, nu = 0;
+        for (int i : core) {
+          const Eigen::Vector3d q((*bottom)[i].x, (*bottom)[i].y, (*bottom)[i].z);
+          if (q.z() < zmid) {
+            lower += q;
+            ++nl;
+          } else {
+            upper += q;
+            ++nu;
+          }
+        }
+        bool upright = nl > 0 && nu > 0;
+        if (upright) {
+          const Eigen::Vector3d d = upper / nu - lower / nl;
+          upright = d.head<2>().norm() <= std::tan(c.max_stem_tilt_deg * M_PI / 180.0) * std::abs(d.z());
+        }
+        if ((chi - clo).maxCoeff() <= c.max_stem_width_m && upright) {
+          bc.cores.push_back(csum / static_cast<double>(core.size()));
+        }
       }
       out.push_back(bc);
     }

@@ -82,6 +82,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
     k.read("max_stem_width_m", cc.max_stem_width_m, 0.002, 0.3);
     k.read("min_stem_height_fraction", cc.min_stem_height_fraction, 0.0, 1.0);
     k.read("stem_base_slice_m", cc.stem_base_slice_m, 0.001, 0.5);
+    k.read("max_stem_tilt_deg", cc.max_stem_tilt_deg, 0.0, 89.0);
     k.read("min_stem_points", cc.min_stem_points, 1, 100000);
     k.read("base_search_height_m", cc.base_search_height_m, 0.0, 1.0);
     k.read("graph_voxel_m", cc.graph_voxel_m, 0.001, 0.05);

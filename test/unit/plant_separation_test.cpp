@@ -142,7 +142,7 @@ void separateCrossingScenes(int scenes, double target, bool beat_kmeans) {
 TEST(PlantSeparation, CrossingLeavesRightCountAndBetterThanKmeansOnEveryScene) {
   // What the method reaches today: on every scene the pots give the right count, every pot is found, no warning,
   // and more plant points go to their own plant than k-means gives them with the true count. Measured (12 seeds):
-  // median 95.6 %, 92.1..99.3 % (k-means 91.7 %, 88.3..94.7 %).
+  // median 95.5 %, 92.4..99.3 % (k-means 91.7 %, 88.3..94.7 %).
   separateCrossingScenes(12, 0.0, true);
 }
 

@@ -115,8 +115,9 @@ TEST_F(SegmentPlantsTool, ErrorsSayWhatIsWrongWithTheirExitCodes) {
   expectFailure(run("--cloud " + cloud() + " --k 7000"), 1, "more plants (7000) than points inside the crop box");
   expectFailure(run("--cloud " + cloud() + " --k 3 --crop 2,2,2,3,3,3"), 1, "more plants (3) than points");
   expectFailure(run("--cloud " + cloud()), 2, "--k");  // the shipped method is kmeans
-  // Connectivity with no count: the blobs stand on no pot.
-  expectFailure(run("--cloud " + cloud() + " --method connectivity"), 1, "no pot found");
+  // Connectivity with no count: the blobs stand on no pot with a stem (a dense blob can hold a circle, which has
+  // nothing above its "rim"): k-means needs the count.
+  expectFailure(run("--cloud " + cloud() + " --method connectivity"), 1, "give the number of plants (--plants)");
   expectFailure(run("--cloud " + cloud() + " --method knn --k 3"), 2, "connectivity or kmeans");
   expectFailure(run("--cloud " + cloud() + " --k three"), 2, "three");
   const ToolRun help = run("--help");

@@ -55,7 +55,8 @@ struct ConnectivitySeparationConfig {
   /// rarely sees it) grows from the band cluster nearest its axis.
   double max_stem_width_m = 0.04;
   double min_stem_height_fraction = 0.6;  ///< a stem's cluster stands through this share of the band ...
-  double stem_base_slice_m = 0.015;       ///< ... and is at most max_stem_width_m wide in this slice at its bottom
+  double stem_base_slice_m = 0.015;       ///< ... and is at most max_stem_width_m wide in this slice at its bottom,
+  double max_stem_tilt_deg = 30.0;        ///< ... and upright there (a leaf rising through the slice is not)
   /// No stem in the band: the band moves up to the lowest point near the axis, up to this far above the rim.
   double base_search_height_m = 0.10;
   int min_stem_points = 4;  ///< fewer band points than this are noise
