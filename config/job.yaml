@@ -81,6 +81,8 @@ job:
     line_coverage_m: 0.14          # usable line width near the canopy; wider plants get more passes
     max_missing_fraction: 0.02     # a pass whose placed lines leave more of its length than this unobserved is swept
     sweep_retries: 2               # again, up to this many times; the lines of all its sweeps are kept
+    strict: false                  # true (or probe_job --strict): a scan still degraded after the retries stops
+                                   # the job (arm home) instead of probing a map with filled-in gaps
     fusion_radius_m: 0.015         # Kinect points observed by a line, with a scanned point this close, are replaced
     unobserved_lattice_m: 0.008    # space no line observed (after the retries) is filled with obstacle points this
     unobserved_top_margin_m: 0.02  # far apart, up to this far above the Kinect's highest point over it
@@ -90,5 +92,7 @@ job:
     tilt_azimuth_step_deg: 30.0    # oblique probes: lean directions tried
     approach_distance_m: 0.15      # the planner plans to the tip backed off this far along the probe axis
     approach_step_m: 0.005         # the straight final approach is checked every 5 mm
+    approach_extensions_m: [0.10, 0.20]  # no plan to the approach pose (it sits in the planner's occupied cells
+                                   # among leaves): the approach backed off this much further, checked exactly
     max_wrist_rotation_rad: 3.1416 # the last joint turns at most this far per move (sensor cables)
     motion_time_weight_m_per_s: 0.5  # continuity: ranking adds this x the joint motion time from where the arm is

@@ -14,3 +14,8 @@ robot:
   sampling_upper_rad: [4.0, 0.0, 2.7, -0.9, -0.4, 0.392699]
   # Start and parking configuration: elbow up, tool pointing down above the open chamber front; collision-free.
   home_rad: [3.141593, -2.0, 1.9, -1.470796, -1.570796, 0.0]
+  # The job's arm keeps its links this far apart and from the base, walls and mobile base (self-collision tests of
+  # the pose search, the planner and the validator; the sim's auditor tests the true arm without it). Off: the
+  # sweeps fold the forearm to the sensing unit's boxes, and 1 mm already leaves a plant by the chamber wall (scene
+  # tall_plant_by_the_wall) without a collision-free sweep, 3 mm the mock-up's first plant (docs/robot.md).
+  self_collision_clearance_m: 0.0

@@ -61,28 +61,54 @@ std::vector<ProbePose> ProbePoseSearch::candidatePoses(const Eigen::Vector3d& ta
   return poses;
 }
 
-std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const ProbePose& pose,
-                                                                       const JointVector& q_probe,
-                                                                       const ValidityCheck& is_valid) const {
+std::optional<std::vector<JointVector>> ProbePoseSearch::walkUpAxis(const ProbePose& pose, const JointVector& q_from,
+                                                                    double from_m, double to_m,
+                                                                    const ValidityCheck& is_valid,
+                                                                    std::optional<JointVector>* failed) const {
   const Eigen::Vector3d axis = pose.T_base_probe.linear().col(2);
-  const int steps = std::max(1, static_cast<int>(std::ceil(config_.approach_distance_m / config_.approach_step_m)));
-  JointVector q_previous = q_probe;
-  std::vector<JointVector> path{q_probe};
+  const int steps = std::max(1, static_cast<int>(std::ceil((to_m - from_m) / config_.approach_step_m)));
+  JointVector q_previous = q_from;
+  std::vector<JointVector> walked;
   for (int i = 1; i <= steps; ++i) {
-    const double back_off_m = config_.approach_distance_m * i / steps;
     Isometry T_base_flange = pose.T_base_flange;
-    T_base_flange.translation() -= back_off_m * axis;
+    T_base_flange.translation() -= (from_m + (to_m - from_m) * i / steps) * axis;
     auto solutions = kinematics_.inverse(T_base_flange, limits_);
     if (!solutions) return std::nullopt;
     auto q = nearestSolution(*solutions, q_previous);
-    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad || !is_valid(*q)) {
+    if (!q || (*q - q_previous).cwiseAbs().maxCoeff() > config_.max_joint_step_rad) return std::nullopt;
+    if (!is_valid(*q)) {
+      if (failed) *failed = *q;
       return std::nullopt;
     }
     q_previous = *q;
-    path.push_back(*q);
+    walked.push_back(*q);
   }
-  std::reverse(path.begin(), path.end());
+  return walked;
+}
+
+std::optional<std::vector<JointVector>> ProbePoseSearch::checkApproach(const ProbePose& pose,
+                                                                       const JointVector& q_probe,
+                                                                       const ValidityCheck& is_valid,
+                                                                       std::optional<JointVector>* failed) const {
+  auto up = walkUpAxis(pose, q_probe, 0.0, config_.approach_distance_m, is_valid, failed);
+  if (!up) return std::nullopt;
+  std::vector<JointVector> path(up->rbegin(), up->rend());
+  path.push_back(q_probe);
   return path;
+}
+
+std::optional<ProbePose> ProbePoseSearch::extendApproach(const ProbePose& pose, double extra_m,
+                                                         const ValidityCheck& is_valid) const {
+  if (pose.approach_path.empty() || !(extra_m > 0.0)) return std::nullopt;
+  // From just above the current approach pose upwards.
+  auto above = walkUpAxis(pose, pose.approach_path.front(), config_.approach_distance_m,
+                          config_.approach_distance_m + extra_m, is_valid);
+  if (!above) return std::nullopt;
+  ProbePose extended = pose;
+  extended.approach_path.assign(above->rbegin(), above->rend());
+  extended.approach_path.insert(extended.approach_path.end(), pose.approach_path.begin(), pose.approach_path.end());
+  extended.q_approach = extended.approach_path.front();
+  return extended;
 }
 
 Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d& target, const Eigen::Vector3d& normal,
@@ -142,11 +168,17 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
     }
     if (!is_valid(r.q)) {
       ++s.invalid_solutions;
+      if (!s.first_rejected) s.first_rejected = r.q;
       continue;
     }
-    auto approach = checkApproach(poses[r.pose], r.q, is_valid);
+    std::optional<JointVector> failed_step;
+    auto approach = checkApproach(poses[r.pose], r.q, is_valid, &failed_step);
     if (!approach) {
       ++s.invalid_solutions;
+      if (!s.first_rejected && failed_step) {
+        s.first_rejected = failed_step;
+        s.first_rejected_on_approach = true;
+      }
       continue;
     }
     ProbePose pose = poses[r.pose];

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
+
+#include <pcl/kdtree/kdtree_flann.h>
 
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
@@ -18,6 +21,12 @@ constexpr int kElbowFrame = 2;  // DH frame 2 sits at the elbow joint
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
+
+/// Resume: an earlier row belongs to the segment of today's scan point nearest its target, if that is this close
+/// (the target is a point of the leaf's surface; a rescan samples it again within a few mm).
+constexpr double kEarlierRowPlaceM = 0.005;
+/// ... and it tried a candidate of today's if their targets are this close (the same spot of the leaf).
+constexpr double kSameSpotM = 0.002;
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;
@@ -87,18 +96,45 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   if (auto leaf = plant.leaf_ids.find(segment.id); leaf != plant.leaf_ids.end()) attempt.leaf_id = leaf->second;
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
+  ProbePoseSearchStats search;
   auto poses = pose_search_.findRanked(
       candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
-      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, nullptr,
+      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, &search,
       preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
     attempt.reason = poses.error();
+    if (search.first_rejected) {  // what is in the way, for the operator (and for a rescan from elsewhere)
+      attempt.reason += "; the best-ranked one " +
+                        std::string(search.first_rejected_on_approach ? "on its approach: " : "at the leaf: ") +
+                        motion_.describeCollision(*search.first_rejected);
+    }
     return attempt;
   }
   PlannedMove move;
   PlanningStageTimes planning;
   const ProbePose* pose = choosePose(*poses, move, planning);
+  // The planner's occupancy is coarser than the exact tests: an approach pose among leaves can sit in a cell it
+  // holds occupied (or where no roadmap edge is free). The same poses with the approach backed off further up the
+  // probe axis, the straight line checked exactly, give it a goal above them.
+  std::vector<ProbePose> extended;
+  if (!motion_.plannerUnavailable() && !move.ok() &&
+      (move.plan.status == PlanStatus::kGoalInCollision || move.plan.status == PlanStatus::kGoalNotConnected)) {
+    const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+    for (double extra_m : config_.approach_extensions_m) {
+      for (const ProbePose& p : *poses) {
+        if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
+      }
+    }
+    if (!extended.empty()) {
+      PlannedMove extended_move;
+      const ProbePose* extended_pose = choosePose(extended, extended_move, planning);
+      if (motion_.plannerUnavailable() || extended_move.ok()) {
+        pose = extended_pose;
+        move = std::move(extended_move);
+      }
+    }
+  }
   if (motion_.plannerUnavailable()) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;  // stops the job; the row is not logged (nothing was tried)
     attempt.reason = move.error;
@@ -108,7 +144,9 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   attempt.planning = planning;  // every query of this attempt
   if (!move.ok()) {
     attempt.outcome = ProbeOutcome::kNoPath;
-    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried)";
+    attempt.reason = move.error + " (" + std::to_string(poses->size()) + " probing poses tried" +
+                     (extended.empty() ? "" : ", and " + std::to_string(extended.size()) + " with longer approaches") +
+                     ")";
     return attempt;
   }
   executeAttempt(attempt, *pose, move, candidate);
@@ -211,6 +249,7 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
 Status ProbingStage::run(ProbeJobSummary& summary) {
   const auto started = Clock::now();
   attempt_number_ = 0;
+  placeEarlierRows(summary);
   std::vector<SegmentWork> work = planWork(summary);
   events_.startProbing(work.size());
   if (config_.order == VisitOrderKind::kPaper) {
@@ -237,7 +276,7 @@ std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& s
     w.plant = plant_index;
     w.segment = segment_index;
     w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
-    revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
+    w.revisit_spot = revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
     hintedFirst(w, summary);
     work.push_back(std::move(w));
     ++summary.segments;
@@ -282,21 +321,80 @@ Status ProbingStage::runTour(std::vector<SegmentWork>& work, ProbeJobSummary& su
   return Status::Ok();
 }
 
-int ProbingStage::earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const {
-  const PlantResult& plant = summary.plants[w.plant];
-  const LeafSegmentation& seg = plant.segmentation;
-  int probed = 0;
-  for (const ProbeTarget* candidate : w.candidates) {
-    ProbeAttempt key;
-    key.plant_id = plant.box.id;
-    key.segment_id = static_cast<int>(seg.segments[w.segment].id);
-    key.candidate_id = static_cast<int>(candidate - seg.candidates.data());
-    if (!log_.done(key)) continue;
-    for (const auto& previous : log_.attempts()) {
-      if (previous.key() == key.key() && previous.outcome == ProbeOutcome::kProbed) ++probed;
+void ProbingStage::placeEarlierRows(const ProbeJobSummary& summary) {
+  earlier_.clear();
+  const size_t rows = log_.earlierRows();
+  if (rows == 0) return;
+  // Per plant: its scan's points with the segment each belongs to (-1: none), and a tree over them.
+  struct PlantPoints {
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    std::vector<int> segment_of_point;
+    bool usable = false;
+  };
+  std::vector<PlantPoints> plants(summary.plants.size());
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    const LeafSegmentation& seg = summary.plants[p].segmentation;
+    if (!seg.cloud || seg.cloud->empty()) continue;
+    plants[p].segment_of_point.assign(seg.cloud->size(), -1);
+    for (size_t s = 0; s < seg.segments.size(); ++s) {
+      for (int i : seg.segments[s].indices) plants[p].segment_of_point[static_cast<size_t>(i)] = static_cast<int>(s);
+    }
+    plants[p].tree.setInputCloud(seg.cloud);
+    plants[p].usable = true;
+  }
+  // Today's segment of each study leaf id.
+  std::map<int64_t, std::pair<size_t, size_t>> segment_of_leaf;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    const PlantResult& plant = summary.plants[p];
+    for (size_t s = 0; s < plant.segmentation.segments.size(); ++s) {
+      const auto leaf = plant.leaf_ids.find(plant.segmentation.segments[s].id);
+      if (leaf != plant.leaf_ids.end()) segment_of_leaf.emplace(leaf->second, std::make_pair(p, s));
     }
   }
-  return probed;
+  size_t by_leaf = 0, by_position = 0, unplaced = 0;
+  for (size_t r = 0; r < rows; ++r) {
+    const ProbeAttempt& row = log_.attempts()[r];
+    std::optional<std::pair<size_t, size_t>> at;
+    if (const auto known = segment_of_leaf.find(row.leaf_id); row.leaf_id >= 0 && known != segment_of_leaf.end()) {
+      at = known->second;
+      ++by_leaf;
+    } else {
+      double best = kEarlierRowPlaceM * kEarlierRowPlaceM;
+      pcl::Indices nearest(1);
+      std::vector<float> sq(1);
+      const pcl::PointXYZ q(static_cast<float>(row.target_m.x()), static_cast<float>(row.target_m.y()),
+                            static_cast<float>(row.target_m.z()));
+      for (size_t p = 0; p < plants.size(); ++p) {
+        if (!plants[p].usable || plants[p].tree.nearestKSearch(q, 1, nearest, sq) < 1) continue;
+        const int s = plants[p].segment_of_point[static_cast<size_t>(nearest[0])];
+        if (s >= 0 && sq[0] <= best) {
+          best = sq[0];
+          at = std::make_pair(p, static_cast<size_t>(s));
+        }
+      }
+      at ? ++by_position : ++unplaced;
+    }
+    if (at) earlier_[*at].push_back(&row);
+  }
+  events_.say("probing: resume: " + std::to_string(rows) + " earlier rows placed on today's segments (" +
+              std::to_string(by_leaf) + " by leaf id, " + std::to_string(by_position) + " by position" +
+              (unplaced ? ", " + std::to_string(unplaced) + " on no segment found today" : "") + ")");
+}
+
+int ProbingStage::earlierProbes(const SegmentWork& w) const {
+  const auto it = earlier_.find({w.plant, w.segment});
+  if (it == earlier_.end()) return 0;
+  return static_cast<int>(std::count_if(it->second.begin(), it->second.end(),
+                                        [](const ProbeAttempt* a) { return a->outcome == ProbeOutcome::kProbed; }));
+}
+
+bool ProbingStage::triedEarlier(const SegmentWork& w, const ProbeTarget& candidate) const {
+  const auto it = earlier_.find({w.plant, w.segment});
+  if (it == earlier_.end()) return false;
+  // A row cut short while the arm moved said nothing about its target: tried again.
+  return std::any_of(it->second.begin(), it->second.end(), [&](const ProbeAttempt* a) {
+    return a->outcome != ProbeOutcome::kExecutionFailed && (a->target_m - candidate.position).norm() <= kSameSpotM;
+  });
 }
 
 Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only) {
@@ -309,7 +407,7 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
   w.second_pass = w.second_pass || !preferred_only;
   // On resume, what an earlier run probed counts before anything is tried (the tour may put another candidate first
   // this time); only pass 1 counts it, once.
-  if (preferred_only) w.probed += earlierProbes(w, summary);
+  if (preferred_only) w.probed += earlierProbes(w);
   for (const ProbeTarget* candidate : w.candidates) {
     if (w.probed >= config_.probes_per_segment) break;
     const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
@@ -317,7 +415,7 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
     key.plant_id = plant.box.id;
     key.segment_id = static_cast<int>(segment.id);
     key.candidate_id = static_cast<int>(index);
-    if (log_.done(key)) continue;  // recorded by pass 1 or by an earlier run
+    if (log_.done(key) || triedEarlier(w, *candidate)) continue;  // recorded by pass 1 or by an earlier run
     // Pass 1 tries the tour's choice first (the candidate leads w.candidates), ranked near the chosen pose. Pass 2
     // ranks near where the arm is (other IK branches: a choice ranked near the tour's pose may sit a 2 pi wrist
     // turn or a base swing away from the arm when an earlier target of the tour was not probed).
@@ -325,6 +423,16 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
     const bool hinted = preferred_only && hint != order_hints_.end() && hint->second.first == index;
     ProbeAttempt attempt =
         attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
+    if (w.revisit_spot) {
+      const double off_m = (candidate->position - *w.revisit_spot).norm();
+      const std::string where = "revisit: " + fmt(off_m * 1e3, 1) + " mm from last time's spot";
+      const bool near = off_m <= plant.visit_tolerance_m;
+      attempt.reason = attempt.reason.empty() ? where : where + "; " + attempt.reason;
+      if (!near && attempt.outcome == ProbeOutcome::kProbed) {
+        attempt.reason += " (outside the " + fmt(plant.visit_tolerance_m * 1e3, 1) +
+                          " mm tolerance: no candidate within it was reachable)";
+      }
+    }
     if (motion_.plannerUnavailable()) {
       return Error{"planner unavailable (" + motion_.plannerError() + "); plant " + std::to_string(attempt.plant_id) +
                    " segment " + std::to_string(attempt.segment_id) +
@@ -431,25 +539,24 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
   return out;
 }
-void ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
-                               std::vector<const ProbeTarget*>& candidates) const {
-  if (!plant.visit) return;
+std::optional<Eigen::Vector3d> ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
+                                                         std::vector<const ProbeTarget*>& candidates) const {
+  if (!plant.visit) return std::nullopt;
   const auto it = plant.visit->find(plant.segmentation.segments[segment_index].id);
-  if (it == plant.visit->end() || !it->second) return;
-  // The same spot as last time: candidates within the tolerance of it, nearest first (none: the segment is reported
-  // with no candidate rather than probed elsewhere).
+  if (it == plant.visit->end() || !it->second) return std::nullopt;
   const Eigen::Vector3d spot = *it->second;
-  std::vector<const ProbeTarget*> near;
+  std::vector<const ProbeTarget*> all;
   for (const ProbeTarget& c : plant.segmentation.candidates) {
-    if (c.segment == it->first && (c.position - spot).norm() <= plant.visit_tolerance_m) near.push_back(&c);
+    if (c.segment == it->first) all.push_back(&c);
   }
-  std::stable_sort(near.begin(), near.end(), [&](const ProbeTarget* a, const ProbeTarget* b) {
+  // Nearest first puts those within the tolerance first, in order; the rest follow as the fallback.
+  std::stable_sort(all.begin(), all.end(), [&](const ProbeTarget* a, const ProbeTarget* b) {
     return (a->position - spot).norm() < (b->position - spot).norm();
   });
-  if (near.size() > static_cast<size_t>(config_.max_candidates_per_segment)) {
-    near.resize(config_.max_candidates_per_segment);
-  }
-  candidates = std::move(near);
+  const size_t cap = 3 * static_cast<size_t>(std::max(1, config_.max_candidates_per_segment));
+  if (all.size() > cap) all.resize(cap);
+  candidates = std::move(all);
+  return spot;
 }
 
 std::vector<const ProbeTarget*> ProbingStage::segmentCandidates(const LeafSegmentation& seg,

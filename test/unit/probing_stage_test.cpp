@@ -3,6 +3,7 @@
 #include "leaf_probe/probing/probing_stage.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -18,16 +19,22 @@ using job_fakes::FakePlanner;
 
 const Eigen::Vector3d kTipInFlange(0.0, 0.0, 0.06);
 
+std::string dirOf(const std::string& name) {
+  // Per process: another checkout's run of this test (a worktree, CI beside a developer) must not share it.
+  return ::testing::TempDir() + "/probing_stage_test_" + std::to_string(::getpid()) + "_" + name;
+}
+
 std::string freshDir(const std::string& name) {
-  const std::string dir = ::testing::TempDir() + "/probing_stage_test_" + name;
+  const std::string dir = dirOf(name);
   std::filesystem::remove_all(dir);
   return dir;
 }
 
 struct Rig {
+  /// `resume`: the results folder of `name` is kept and its rows read back (an earlier run's).
   explicit Rig(const std::string& name, VisitOrderKind order = VisitOrderKind::kPaper,
-               JointLimits preferred = FakeArm().limits())
-      : log_result(ResultsLog::open(freshDir(name), false)), log(*log_result) {
+               JointLimits preferred = FakeArm().limits(), bool resume = false)
+      : log_result(ResultsLog::open(resume ? dirOf(name) : freshDir(name), resume)), log(*log_result) {
     config.order = order;
     motion.setHome(hardware.joints());
     stage = std::make_unique<ProbingStage>(config, probe, preferred, kTipInFlange, motion, log, events);
@@ -41,8 +48,10 @@ struct Rig {
   ResultsLog& log;
   std::vector<JobStageEvent> stages;
   std::vector<std::string> details;
+  std::vector<std::string> said;
   JobEvents events{[this] {
     ProbeJobHooks h;
+    h.progress = [this](const std::string& s) { said.push_back(s); };
     h.stage = [this](const JobStageEvent& e) { stages.push_back(e); };
     h.detail = [this](const std::string& s) { details.push_back(s); };
     return h;
@@ -179,14 +188,17 @@ TEST(ProbingStage, PosesOutsideThePreferredRangesAreTriedInPassTwo) {
   EXPECT_EQ(summary.segments_probed, 1u);
 }
 
+/// A planner answer that refuses every query with `status` and `message`.
+PlanResult refusal(PlanStatus status, const std::string& message) {
+  PlanResult r;
+  r.status = status;
+  r.message = message;
+  return r;
+}
+
 TEST(ProbingStage, NoPathIsRecordedWithThePosesTried) {
   Rig rig("nopath");
-  rig.planner.answer = [](const JointVector&, const JointVector&) {
-    PlanResult r;
-    r.status = PlanStatus::kNoPath;
-    r.message = "blocked";
-    return r;
-  };
+  rig.planner.answer = [](const JointVector&, const JointVector&) { return refusal(PlanStatus::kNoPath, "blocked"); };
   ProbeJobSummary summary;
   summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
   ASSERT_TRUE(rig.stage->run(summary));
@@ -196,6 +208,40 @@ TEST(ProbingStage, NoPathIsRecordedWithThePosesTried) {
   EXPECT_EQ(a.reason.rfind("no path: blocked (", 0), 0u) << a.reason;
   EXPECT_NE(a.reason.find("probing poses tried)"), std::string::npos);
   EXPECT_TRUE(a.joint_goal.has_value());
+}
+
+TEST(ProbingStage, AnApproachPoseThePlannerHoldsOccupiedGetsALongerApproach) {
+  Rig rig("longer_approach");
+  // The planner's coarse cells hold everything up to 20 cm above the leaf: approach poses below are refused.
+  rig.planner.answer = [&rig](const JointVector& start, const JointVector& goal) {
+    const double tip_z = (rig.motion.kinematics().forward(goal) * kTipInFlange).z();
+    if (tip_z < kReachable.z() + 0.20) return refusal(PlanStatus::kGoalInCollision, "goal touches occupied cells");
+    return FakePlanner::straight(start, goal);
+  };
+  ProbeJobSummary summary;
+  summary.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  const ProbeAttempt& a = rig.log.attempts()[0];
+  EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  // 0.10 m (the default) + 0.10 m: the first extension whose approach pose the planner takes; the log line gives
+  // the approach's tool travel.
+  const double approach_m = rig.config.pose_search.approach_distance_m + rig.config.approach_extensions_m.at(0);
+  ASSERT_NEAR(approach_m, 0.20, 1e-12);
+  EXPECT_NE(a.reason.find(" s 0.200 m"), std::string::npos) << a.reason;
+
+  // Refused at every height: no path, and the reason counts the longer approaches tried.
+  Rig never("longer_approach_refused");
+  never.planner.answer = [](const JointVector&, const JointVector&) {
+    return refusal(PlanStatus::kGoalInCollision, "goal touches occupied cells");
+  };
+  ProbeJobSummary refused;
+  refused.plants.push_back(plantWith(1, {0}, {target(0, kReachable, 0.0001)}));
+  ASSERT_TRUE(never.stage->run(refused));
+  ASSERT_EQ(never.log.attempts().size(), 1u);
+  EXPECT_EQ(never.log.attempts()[0].outcome, ProbeOutcome::kNoPath);
+  EXPECT_NE(never.log.attempts()[0].reason.find("with longer approaches"), std::string::npos)
+      << never.log.attempts()[0].reason;
 }
 
 TEST(ProbingStage, AnUnavailablePlannerStopsTheStageWithoutARow) {
@@ -267,6 +313,80 @@ TEST(ProbingStage, RevisitVisitsOnlyLastTimesLeavesAtTheirSpot) {
   EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
   // The candidate 3 mm from last time's spot, although another has the lower plane-fit RMS (it is 2 cm away).
   EXPECT_LT((a.target_m - spot).norm(), 0.005);
+}
+
+TEST(ProbingStage, ARevisitWhoseSpotIsBlockedTodayProbesTheLeafElsewhereAndSaysSo) {
+  Rig rig("revisit_fallback");
+  ProbeJobSummary summary;
+  // Last time's spot is out of reach today (kFar: no IK); the leaf's other candidate, 3 cm off it, is not.
+  const Eigen::Vector3d spot = kFar;
+  PlantResult plant =
+      plantWith(1, {1}, {target(1, kReachable, 0.0001), target(1, spot + Eigen::Vector3d(0.002, 0.0, 0.0), 0.0009)});
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{1, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  // Both rows: the one at the spot (tried first, then recorded as skipped once the other probed the leaf).
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  const bool spot_first = (rig.log.attempts()[0].target_m - spot).norm() < 0.005;
+  const ProbeAttempt& near = rig.log.attempts()[spot_first ? 0 : 1];
+  const ProbeAttempt& fallback = rig.log.attempts()[spot_first ? 1 : 0];
+  EXPECT_LT((near.target_m - spot).norm(), 0.005);
+  EXPECT_NE(near.outcome, ProbeOutcome::kProbed);
+  EXPECT_EQ(near.candidate_id, 1) << "the spot's candidate, although its plane-fit RMS is the higher";
+  EXPECT_EQ(fallback.outcome, ProbeOutcome::kProbed) << fallback.reason;
+  EXPECT_EQ((fallback.target_m - kReachable).norm(), 0.0);
+  EXPECT_NE(fallback.reason.find("outside the 5.0 mm tolerance"), std::string::npos) << fallback.reason;
+  EXPECT_NE(near.reason.find("revisit: 2.0 mm from last time's spot"), std::string::npos) << near.reason;
+}
+
+TEST(ProbingStage, AResumePlacesEarlierRowsByWhereTheyWereTakenNotByTheirNumbers) {
+  // The earlier run probed the leaf at leaf_b, then numbered segment 0. Today's rescan numbers it 1, and segment 0
+  // is the leaf at leaf_a, never probed.
+  const Eigen::Vector3d leaf_a = kReachable, leaf_b = kReachable + Eigen::Vector3d(0.05, 0.0, 0.0);
+  {
+    auto earlier = ResultsLog::open(freshDir("resume_by_position"), false);
+    ASSERT_TRUE(earlier.ok()) << earlier.error();
+    ProbeAttempt row;
+    row.plant_id = 1;
+    row.segment_id = 0;
+    row.candidate_id = 0;
+    row.target_m = leaf_b;
+    row.outcome = ProbeOutcome::kProbed;
+    ASSERT_TRUE(earlier->append(row));
+    // Then leaf_a, cut short while the arm moved (a cancel): tried again today.
+    row.segment_id = 1;
+    row.target_m = leaf_a;
+    row.outcome = ProbeOutcome::kExecutionFailed;
+    ASSERT_TRUE(earlier->append(row));
+  }
+  Rig rig("resume_by_position", VisitOrderKind::kPaper, FakeArm().limits(), true);
+  ASSERT_EQ(rig.log.earlierRows(), 2u);
+  ProbeJobSummary summary;
+  PlantResult plant =
+      plantWith(1, {0, 1}, {target(0, leaf_a, 0.0001), target(1, leaf_b + Eigen::Vector3d(0.0005, 0, 0), 0.0001)});
+  // Today's scan: a patch of points around each leaf's spot, 1 mm apart, each patch its segment.
+  plant.segmentation.cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int s = 0; s < 2; ++s) {
+    const Eigen::Vector3d centre = s == 0 ? leaf_a : leaf_b;
+    for (int i = -3; i <= 3; ++i) {
+      for (int j = -3; j <= 3; ++j) {
+        plant.segmentation.segments[s].indices.push_back(static_cast<int>(plant.segmentation.cloud->size()));
+        const Eigen::Vector3d p = centre + Eigen::Vector3d(0.001 * i, 0.001 * j, 0.0);
+        plant.segmentation.cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      }
+    }
+  }
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 3u) << "two rows of the earlier run, one of today";
+  const ProbeAttempt& today = rig.log.attempts()[2];
+  EXPECT_EQ(today.segment_id, 0) << "today's segment 0 (leaf_a) was never probed";
+  EXPECT_EQ(today.outcome, ProbeOutcome::kProbed) << today.reason;
+  EXPECT_LT((today.target_m - leaf_a).norm(), 1e-9);
+  bool said = false;
+  for (const std::string& line : rig.said) said |= line.find("2 earlier rows placed") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(ProbingStage, TheShortestOrderVisitsEverySegmentOnceWithItsChoice) {

@@ -31,6 +31,9 @@ struct ProbeJobConfig {
   int max_candidates_per_segment = 8;  ///< attempts on one leaf segment before moving on
   int probes_per_segment = 1;          ///< successful probes wanted per segment
   int poses_per_candidate = 4;         ///< best-ranked probing poses tried with the planner per candidate
+  /// When the planner takes no approach pose (it lies in cells its occupancy holds, or no roadmap edge from it is
+  /// free): the same poses with the straight approach this much longer, in this order (pose_search).
+  std::vector<double> approach_extensions_m{0.10, 0.20};
   /// Exact collision tests (probing poses, approaches, sweeps) keep the robot's boxes this far from every point:
   /// points sample surfaces ~1-2 mm apart, and a box can graze a surface between two samples.
   double clearance_m = 0.003;
@@ -57,6 +60,10 @@ struct ProbeJobConfig {
   /// sweep is kept, and a pass still short of lines is reported.
   double scan_max_missing_fraction = 0.02;
   int scan_sweep_retries = 2;
+  /// A scan still degraded after the retries (a pass short of lines, a plant with unobserved stretches: the stage's
+  /// warnings) stops the job, the arm sent home, instead of probing a map that is partly filled-in guesses
+  /// (`scanning.strict`, `probe_job --strict`).
+  bool scan_strict = false;
   /// Space of a plant's region that no placed line observed (lines lost after the retries, passes not swept) is
   /// filled with obstacle points: unobserved is not free (perception/scan_coverage.h).
   ScanCoverageConfig coverage;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "leaf_probe/common/result.h"
@@ -61,6 +62,10 @@ struct ProbePoseSearchStats {
   int poses_tried = 0;        ///< probe poses generated
   int ik_solutions = 0;       ///< IK solutions found over all poses
   int invalid_solutions = 0;  ///< rejected: in collision (probing pose or approach)
+  /// The configuration that failed first, in ranking order: the best-ranked solution at its probing pose, or the
+  /// step of its approach that collided (on_approach). Lets a caller say what is in the way.
+  std::optional<JointVector> first_rejected;
+  bool first_rejected_on_approach = false;
 };
 
 class ProbePoseSearch {
@@ -84,6 +89,11 @@ class ProbePoseSearch {
                                             ProbePoseSearchStats* stats = nullptr, bool preferred_only = false,
                                             double min_separation_rad = 0.0) const;
 
+  /// The pose with its straight approach backed off `extra_m` further along the probe axis (same steps, same IK
+  /// branch, every step checked), so the approach pose can stand above what the planner's coarser occupancy
+  /// holds around a leaf under other leaves; nullopt when a step collides or leaves the branch.
+  std::optional<ProbePose> extendApproach(const ProbePose& pose, double extra_m, const ValidityCheck& is_valid) const;
+
   /// The best collision-free probing pose, or the reason there is none (unreachable, all in collision, bad input).
   Result<ProbePose> find(const Eigen::Vector3d& target, const Eigen::Vector3d& normal, const ProbeSpec& spec,
                          const JointVector& reference, const ValidityCheck& is_valid,
@@ -91,8 +101,16 @@ class ProbePoseSearch {
 
  private:
   /// Follows the straight approach from the probing configuration back to the approach pose on one IK branch.
+  /// `failed` (optional) gets the step's configuration that collided, if one did.
   std::optional<std::vector<JointVector>> checkApproach(const ProbePose& pose, const JointVector& q_probe,
-                                                        const ValidityCheck& is_valid) const;
+                                                        const ValidityCheck& is_valid,
+                                                        std::optional<JointVector>* failed = nullptr) const;
+  /// The configurations with the tip backed off along the probe axis from `from_m` (exclusive, q_from there) to
+  /// `to_m`, one every approach_step_m on q_from's IK branch, each checked; nullopt on a collision (`failed` gets
+  /// that configuration), a branch jump or no IK.
+  std::optional<std::vector<JointVector>> walkUpAxis(const ProbePose& pose, const JointVector& q_from, double from_m,
+                                                     double to_m, const ValidityCheck& is_valid,
+                                                     std::optional<JointVector>* failed = nullptr) const;
 
   const UrKinematics& kinematics_;
   JointLimits limits_;

@@ -46,8 +46,12 @@ class ProbingStage {
   /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
   /// max_candidates_per_segment.
   std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
-  /// Revisit: keeps the candidates within plant.visit_tolerance_m of the spot probed last time, nearest first.
-  void revisitSpot(const PlantResult& plant, size_t segment_index, std::vector<const ProbeTarget*>& candidates) const;
+  /// Revisit: the candidates within plant.visit_tolerance_m of the spot probed last time come first, nearest first;
+  /// then, so that the leaf's series goes on when that spot is blocked today (a grown leaf above it, the pot
+  /// turned), the leaf's other candidates by distance from the spot, up to 3x max_candidates_per_segment in all.
+  /// Returns the spot (nullopt: not a revisit, candidates unchanged).
+  std::optional<Eigen::Vector3d> revisitSpot(const PlantResult& plant, size_t segment_index,
+                                             std::vector<const ProbeTarget*>& candidates) const;
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
@@ -67,6 +71,7 @@ class ProbingStage {
   struct SegmentWork {
     size_t plant = 0, segment = 0;
     std::vector<const ProbeTarget*> candidates;
+    std::optional<Eigen::Vector3d> revisit_spot;  ///< revisit: where the leaf was probed last time (today's frame)
     int probed = 0;
     bool second_pass = false;
     bool reported = false;               ///< its line of the terminal stream was printed
@@ -78,8 +83,13 @@ class ProbingStage {
   void hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const;
   /// Pass 1 (`preferred_only`) records successes and defers failures; pass 2 records every attempt.
   Status runPass(SegmentWork& w, const ProbeJobSummary& summary, bool preferred_only);
-  /// What an earlier run (resume) probed of w's candidates.
-  int earlierProbes(const SegmentWork& w, const ProbeJobSummary& summary) const;
+  /// Resume: places the earlier run's rows on today's segments (earlier_): by study leaf id when both have one, else
+  /// on the segment holding today's scan point nearest the row's target (within kEarlierRowPlaceM); says how many.
+  void placeEarlierRows(const ProbeJobSummary& summary);
+  /// What an earlier run (resume) probed on w's leaf.
+  int earlierProbes(const SegmentWork& w) const;
+  /// An earlier run tried this spot of w's leaf (a row within kSameSpotM of the candidate, not cut short).
+  bool triedEarlier(const SegmentWork& w, const ProbeTarget& candidate) const;
   /// Writes one attempt's row, tells the observers and the detail log.
   Status record(const ProbeAttempt& attempt);
   /// Pass-1 failures of a segment pass 2 never saw become skipped rows; counts the segment if probed.
@@ -103,6 +113,9 @@ class ProbingStage {
   JobEvents& events_;
   ProbePoseSearch pose_search_;
   OrderHints order_hints_;
+  /// Resume: the earlier run's rows on today's segments (plant index, segment index), placed by the leaf's study id
+  /// or by where they were taken, never by their numbers (the rescan numbers segments anew).
+  std::map<std::pair<size_t, size_t>, std::vector<const ProbeAttempt*>> earlier_;
   AttemptMotion last_motion_;
   size_t attempt_number_ = 0;  ///< attempts recorded by the current run()
 };
