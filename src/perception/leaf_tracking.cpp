@@ -1,20 +1,22 @@
-// Leaf tracking across days: registration (coarse turn search + trimmed 4-DoF ICP) and segment assignment. PCL's
-// kd-tree template is instantiated here (PCL_NO_PRECOMPILE, as leaf_segmenter_pcl.cpp): the perception library
-// links PCL's small core only.
-#define PCL_NO_PRECOMPILE
+// Leaf tracking across days: registration (coarse turn search + trimmed 4-DoF ICP) and segment assignment. The
+// nearest-point queries go to FLANN's k-d tree directly (header-only), with a result set that neither allocates nor
+// walks past the distance the caller caps at.
 #include "leaf_probe/perception/leaf_tracking.h"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+#include <flann/algorithms/dist.h>
+#include <flann/algorithms/kdtree_single_index.h>
+#include <flann/util/result_set.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <string>
+#include <thread>
 #include <unordered_map>
 
 #include "leaf_probe/perception/leaf_segmenter.h"
@@ -39,15 +41,6 @@ constexpr double kStartSeparationDeg = 10.0;
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
-
-using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-
-Cloud::Ptr toPcl(const std::vector<Eigen::Vector3f>& points) {
-  Cloud::Ptr cloud(new Cloud);
-  cloud->reserve(points.size());
-  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  return cloud;
-}
 
 /// One point per occupied voxel (the first), so that dense and sparse parts weigh by area, not by sampling.
 std::vector<Eigen::Vector3f> thin(const std::vector<Eigen::Vector3f>& points, double voxel_m) {
@@ -172,25 +165,62 @@ Eigen::Isometry3d fitTurnAndShift(const std::vector<WeightedPair>& pairs, const 
   return T;
 }
 
+/// FLANN's result set for the single nearest point closer than a bound: no allocation per query (PCL's searches
+/// allocate their answers), and the bound prunes the tree walk from the start.
+class NearestWithinResult : public flann::ResultSet<float> {
+ public:
+  explicit NearestWithinResult(float max_sqr) : best_sqr_(max_sqr) {}
+  bool full() const override { return true; }
+  void addPoint(float sqr, size_t index) override {
+    if (sqr < best_sqr_) {
+      best_sqr_ = sqr;
+      index_ = static_cast<int>(index);
+    }
+  }
+  float worstDist() const override { return best_sqr_; }
+  int index() const { return index_; }
+  float sqr() const { return best_sqr_; }
+
+ private:
+  float best_sqr_;
+  int index_ = -1;
+};
+
+/// Exact nearest-point queries on a fixed cloud (a FLANN k-d tree; read-only, so threads may share it).
 class NearestPoints {
  public:
-  explicit NearestPoints(const std::vector<Eigen::Vector3f>& points) : cloud_(toPcl(points)) {
-    tree_.setInputCloud(cloud_);
+  explicit NearestPoints(const std::vector<Eigen::Vector3f>& points) : xyz_(3 * points.size()) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      for (int c = 0; c < 3; ++c) xyz_[3 * i + c] = points[i][c];
+    }
+    if (points.empty()) return;
+    index_ = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
+        flann::Matrix<float>(xyz_.data(), points.size(), 3), flann::KDTreeSingleIndexParams(kKdLeafSize));
+    index_->buildIndex();
   }
   /// Index and squared distance of the nearest point (-1 when the cloud is empty).
   std::pair<int, float> nearest(const Eigen::Vector3d& p) const {
-    if (cloud_->empty()) return {-1, std::numeric_limits<float>::max()};
-    pcl::Indices index(1);
-    std::vector<float> sqr(1);
-    tree_.nearestKSearch(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())),
-                         1, index, sqr);
-    return {index[0], sqr[0]};
+    return nearestWithin(p, std::numeric_limits<double>::infinity());
   }
-  Eigen::Vector3d point(int index) const { return (*cloud_)[index].getVector3fMap().cast<double>(); }
+  /// The same, but only within `radius` (-1 and max beyond it): what a caller that caps or gates the distance
+  /// needs; the walk stops at the radius instead of going on to a far nearest point.
+  std::pair<int, float> nearestWithin(const Eigen::Vector3d& p, double radius) const {
+    if (!index_) return {-1, std::numeric_limits<float>::max()};
+    const float bound = std::isfinite(radius) ? static_cast<float>(radius * radius) : std::numeric_limits<float>::max();
+    NearestWithinResult result(bound);
+    const float q[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())};
+    index_->findNeighbors(result, q, flann::SearchParams());
+    if (result.index() < 0) return {-1, std::numeric_limits<float>::max()};
+    return {result.index(), result.sqr()};
+  }
+  Eigen::Vector3d point(int index) const {
+    return Eigen::Vector3d(xyz_[3 * index], xyz_[3 * index + 1], xyz_[3 * index + 2]);
+  }
 
  private:
-  Cloud::Ptr cloud_;
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree_;
+  static constexpr int kKdLeafSize = 15;  // PCL's choice for its FLANN trees
+  std::vector<float> xyz_;
+  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index_;
 };
 
 /// Trimmed mean closest-point distance (capped) of `samples` under T: the coarse search's score.
@@ -199,7 +229,8 @@ double trimmedScore(const NearestPoints& before, const std::vector<Eigen::Vector
   std::vector<double> d;
   d.reserve(samples.size());
   for (const auto& p : samples)
-    d.push_back(std::min(cap_m, std::sqrt(static_cast<double>(before.nearest(T * p.cast<double>()).second))));
+    d.push_back(
+        std::min(cap_m, std::sqrt(static_cast<double>(before.nearestWithin(T * p.cast<double>(), cap_m).second))));
   const size_t keep = std::max<size_t>(1, static_cast<size_t>(trim * d.size()));
   std::nth_element(d.begin(), d.begin() + (keep - 1), d.end());
   return std::accumulate(d.begin(), d.begin() + keep, 0.0) / keep;
@@ -215,7 +246,7 @@ Eigen::Isometry3d shiftOnly(const NearestPoints& before, const std::vector<Eigen
     offsets.clear();
     for (const auto& a : samples) {
       const Eigen::Vector3d p = T * a.cast<double>();
-      const auto [index, sqr] = before.nearest(p);
+      const auto [index, sqr] = before.nearestWithin(p, config.icp_max_correspondence_m);
       if (index >= 0 && sqr <= max_d2) offsets.push_back({sqr, before.point(index) - p});
     }
     if (offsets.size() < 3) break;
@@ -248,7 +279,7 @@ IcpResult trimmedIcp(const NearestPoints& before, const std::vector<Eigen::Vecto
     candidates.clear();
     for (size_t i = 0; i < after.size(); ++i) {
       const Eigen::Vector3d p = T * after[i].cast<double>();
-      const auto [index, sqr] = before.nearest(p);
+      const auto [index, sqr] = before.nearestWithin(p, max_d);
       if (index < 0 || sqr > max_d * max_d) continue;
       candidates.push_back({sqr, {p, before.point(index), weights[i]}});
     }
@@ -582,8 +613,6 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   // Coarse: the turn about the vertical axis through the pivots, scored by the trimmed closest-point distance.
   const std::vector<Eigen::Vector3f> samples = everyKth(a, kCoarseSamples);
   const std::vector<Eigen::Vector3f> grid_samples = everyKth(a, kShiftGridSamples);
-  std::vector<std::pair<double, double>> scored;  // score, turn (rad)
-  std::vector<Eigen::Isometry3d> shifts;          // per turn of the grid, in grid order
   const int steps = static_cast<int>(std::floor(config.yaw_search_range_deg / config.yaw_search_step_deg));
   const int shift_steps = config.coarse_shift_step_m > 0.0
                               ? static_cast<int>(std::floor(config.coarse_shift_range_m / config.coarse_shift_step_m))
@@ -592,7 +621,11 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   const int lift_steps = config.coarse_shift_step_m > 0.0
                              ? static_cast<int>(std::floor(config.coarse_lift_range_m / config.coarse_shift_step_m))
                              : 0;
-  for (int k = -steps; k <= steps; ++k) {
+  const size_t turns = static_cast<size_t>(2 * steps + 1);
+  std::vector<std::pair<double, double>> scored(turns);  // score, turn (rad)
+  std::vector<Eigen::Isometry3d> shifts(turns);          // per turn of the grid, in grid order
+  auto coarseTurn = [&](size_t index) {
+    const int k = static_cast<int>(index) - steps;
     const double turn = k * config.yaw_search_step_deg * kDegToRad;
     const Eigen::Isometry3d T0 = turnAbout(pivot_b, pivot_a, up, turn);
     // The pivots are only estimates: growth and occlusion move the plant's centre by a few cm, and the floors they
@@ -623,15 +656,27 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
     across(shift_steps);
     {
       const Eigen::Isometry3d from = T;
-      for (int k = -lift_steps; k <= lift_steps; ++k) {
-        if (k != 0) tryShift(from, k * config.coarse_shift_step_m * up, T);
+      for (int l = -lift_steps; l <= lift_steps; ++l) {
+        if (l != 0) tryShift(from, l * config.coarse_shift_step_m * up, T);
       }
     }
     across(std::min(1, shift_steps));  // the neighbours of the best only
     T = shiftOnly(tree, samples, T, config);
-    scored.push_back({trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn});
-    shifts.push_back(T);
-  }
+    scored[index] = {trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn};
+    shifts[index] = T;
+  };
+  // The turns are independent (the tree is only read): spread over the cores, the same result in any order.
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    for (size_t index = next++; index < turns; index = next++) coarseTurn(index);
+  };
+  const size_t workers = std::min(
+      turns, static_cast<size_t>(std::max(
+                 1, config.threads > 0 ? config.threads : static_cast<int>(std::thread::hardware_concurrency()))));
+  std::vector<std::thread> pool;
+  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
   std::vector<size_t> order(scored.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return scored[x].first < scored[y].first; });

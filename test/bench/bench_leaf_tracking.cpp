@@ -41,22 +41,31 @@ void BM_MatchLeaves(benchmark::State& state) {
   world.day = 3;
   const PlantLeaves after =
       segmented(test::scanDay(sceneOnDay(test::onePotScene(plant), world), 2, -1, pot_points), anchored);
-  const LeafTrackingConfig config;
+  LeafTrackingConfig config;
+  config.threads = static_cast<int>(state.range(3));  // 1: the single-thread baseline; 0: every core
   size_t pairs = 0;
+  double registration_ms = 0.0, assignment_ms = 0.0;
   for (auto _ : state) {
     auto matching = matchLeaves(before, after, config);
     pairs = matching->pairs.size();
+    registration_ms += matching->timings.registration_ms;
+    assignment_ms += matching->timings.matching_ms;
     benchmark::DoNotOptimize(matching);
   }
+  // Where the time goes (mean per run): the plant's registration, then the leaves' assignment.
+  state.counters["registration_ms"] = registration_ms / static_cast<double>(state.iterations());
+  state.counters["assignment_ms"] = assignment_ms / static_cast<double>(state.iterations());
   state.counters["pairs"] = static_cast<double>(pairs);
   state.counters["points"] = static_cast<double>(before.points.size() + after.points.size());
 }
-// {pot scanned, pot centre given, species 0 = artificial / 1 = maize}
+// {pot scanned, pot centre given, species 0 = artificial / 1 = maize, threads (1, or 0 = every core)}
 BENCHMARK(BM_MatchLeaves)
-    ->Args({1, 1, 0})
-    ->Args({1, 0, 0})
-    ->Args({0, 0, 0})
-    ->Args({1, 0, 1})
+    ->Args({1, 1, 0, 1})
+    ->Args({1, 1, 0, 0})
+    ->Args({1, 0, 0, 0})
+    ->Args({0, 0, 0, 0})
+    ->Args({1, 0, 1, 1})
+    ->Args({1, 0, 1, 0})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(5);
 

@@ -380,6 +380,36 @@ TEST(LeafTrackingTest, RegistrationRecoversAKnownTurnAndShift) {
   }
 }
 
+TEST(LeafTrackingTest, RegistrationDoesNotDependOnTheThreads) {
+  // The coarse search's turns are spread over threads; the registration must be the same with one thread or more.
+  PlantSpec plant;
+  plant.species = "artificial";
+  plant.seed = 21;
+  plant.leaf_count = 8;
+  WorldConfig world;
+  world.day = 1;
+  world.pot_turn_deg = 25.0;
+  world.pot_shift_m = 0.01;
+  PlantLeaves before, after;
+  before.points = scanDay(sceneOnDay(onePotScene(plant), world), 1).points;
+  world.day = 2;
+  after.points = scanDay(sceneOnDay(onePotScene(plant), world), 2).points;
+  ASSERT_GT(before.points.size(), 1000u);
+  ASSERT_GT(after.points.size(), 1000u);
+  LeafTrackingConfig one;
+  one.threads = 1;
+  LeafTrackingConfig three;
+  three.threads = 3;
+  auto a = registerPlant(before, after, one);
+  auto b = registerPlant(before, after, three);
+  ASSERT_TRUE(a.ok()) << a.error();
+  ASSERT_TRUE(b.ok()) << b.error();
+  EXPECT_TRUE(a->T_before_after.matrix() == b->T_before_after.matrix()) << a->T_before_after.matrix() << "\nvs\n"
+                                                                        << b->T_before_after.matrix();
+  EXPECT_EQ(a->iterations, b->iterations);
+  EXPECT_EQ(a->fitness_rms_m, b->fitness_rms_m);
+}
+
 TEST(LeafTrackingTest, BadInputIsAClearError) {
   PlantLeaves empty, plant, millimetres, leafless;
   plant.points = {Eigen::Vector3f(0.1f, 0.0f, 0.0f), Eigen::Vector3f(0.1f, 0.01f, 0.0f),

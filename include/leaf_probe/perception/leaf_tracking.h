@@ -43,6 +43,8 @@ struct LeafTrackingConfig {
   /// The best this many turns of the coarse search are refined by ICP; the best fit wins.
   int icp_starts = 3;
   int icp_max_iterations = 40;
+  /// Threads of the coarse search (0: one per core); the result does not depend on it.
+  int threads = 0;
   /// Correspondence distance: starts here and shrinks to the minimum as the fit converges.
   double icp_max_correspondence_m = 0.02;
   double icp_min_correspondence_m = 0.004;
