@@ -87,19 +87,7 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
     ++b.points;
     for (int a = 0; a < 3; ++a) coordinates[best][a].push_back(p[a]);
   }
-  const double tail = std::clamp((1.0 - config.box_quantile) / 2.0, 0.0, 0.5);  // per side
-  for (int c = 0; c < num_plants; ++c) {
-    for (int a = 0; a < 3; ++a) {
-      std::vector<float>& v = coordinates[c][a];
-      if (v.empty()) continue;
-      const size_t lo = static_cast<size_t>(tail * (v.size() - 1));
-      const size_t hi = v.size() - 1 - lo;
-      std::nth_element(v.begin(), v.begin() + lo, v.end());
-      boxes[c].min_m[a] = v[lo];
-      std::nth_element(v.begin(), v.begin() + hi, v.end());
-      boxes[c].max_m[a] = v[hi];
-    }
-  }
+  for (int c = 0; c < num_plants; ++c) setQuantileExtent(coordinates[c], config.box_quantile, boxes[c]);
   for (const PlantBox& b : boxes) {
     if (b.points < config.min_points_per_plant) {
       return Error{"a cluster has only " + std::to_string(b.points) + " points (minimum " +
@@ -125,6 +113,20 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
     for (int i = 0; i < n; ++i) (*labels)[input_of_cropped[i]] = id_of_cluster[cluster_of_cropped[i]];
   }
   return boxes;
+}
+
+void setQuantileExtent(std::array<std::vector<float>, 3>& coordinates, double box_quantile, PlantBox& box) {
+  const double tail = std::clamp((1.0 - box_quantile) / 2.0, 0.0, 0.5);  // per side
+  for (int a = 0; a < 3; ++a) {
+    std::vector<float>& v = coordinates[a];
+    if (v.empty()) continue;
+    const size_t lo = static_cast<size_t>(tail * (v.size() - 1));
+    const size_t hi = v.size() - 1 - lo;
+    std::nth_element(v.begin(), v.begin() + lo, v.end());
+    box.min_m[a] = v[lo];
+    std::nth_element(v.begin(), v.begin() + hi, v.end());
+    box.max_m[a] = v[hi];
+  }
 }
 
 int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const PlantClusteringConfig& config) {

@@ -348,20 +348,10 @@ std::vector<PlantBox> boxesOfLabels(const std::vector<Eigen::Vector3f>& cloud, s
     ++b.points;
     for (int a = 0; a < 3; ++a) coordinates[labels[i]][a].push_back(cloud[i][a]);
   }
-  const double tail = std::clamp((1.0 - config.box_quantile) / 2.0, 0.0, 0.5);
   for (int c = 0; c < count; ++c) {
     boxes[c].id = c;
     if (boxes[c].points > 0) boxes[c].centroid_m /= boxes[c].points;
-    for (int a = 0; a < 3; ++a) {
-      std::vector<float>& v = coordinates[c][a];
-      if (v.empty()) continue;
-      const size_t lo = static_cast<size_t>(tail * (v.size() - 1));
-      const size_t hi = v.size() - 1 - lo;
-      std::nth_element(v.begin(), v.begin() + lo, v.end());
-      boxes[c].min_m[a] = v[lo];
-      std::nth_element(v.begin(), v.begin() + hi, v.end());
-      boxes[c].max_m[a] = v[hi];
-    }
+    setQuantileExtent(coordinates[c], config.box_quantile, boxes[c]);
   }
   return boxes;
 }

@@ -69,6 +69,15 @@ std::string describe(const CrossingScene& scene, const PlantSeparation& result) 
   return out;
 }
 
+/// The scene separated by k-means given `num_plants` (0: no count), as a user choosing `method: kmeans` would.
+Result<PlantSeparation> byKmeans(const CrossingScene& scene, int num_plants) {
+  PlantSeparationConfig k;
+  k.method = PlantSeparationMethod::kKmeans;
+  PlantSeparationRequest request;
+  request.num_plants = num_plants;
+  return separatePlants(scene.points, request, PlantClusteringConfig{}, k);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
@@ -105,11 +114,7 @@ void separateCrossingScenes(int scenes, double target, bool beat_kmeans) {
       }
     }
 
-    PlantSeparationConfig k;
-    k.method = PlantSeparationMethod::kKmeans;
-    PlantSeparationRequest request;
-    request.num_plants = n;
-    auto by_kmeans = separatePlants(scene.points, request, PlantClusteringConfig{}, k);
+    auto by_kmeans = byKmeans(scene, n);
     ASSERT_TRUE(by_kmeans.ok()) << by_kmeans.error();
     // k-means has no pots: its plants are matched to the truth by the box centroid nearest each pot.
     PlantSeparation matched = *by_kmeans;
@@ -150,11 +155,7 @@ TEST(PlantSeparation, CrossingLeavesRightCountAndBetterThanKmeansOnEveryScene) {
 TEST(PlantSeparation, KmeansIsStillSelectableAndGivesTheOldResult) {
   const CrossingScene scene = test::crossingScene(3);
   const int n = static_cast<int>(scene.pot_centres_m.size());
-  PlantSeparationConfig k;
-  k.method = PlantSeparationMethod::kKmeans;
-  PlantSeparationRequest request;
-  request.num_plants = n;
-  auto result = separatePlants(scene.points, request, PlantClusteringConfig{}, k);
+  auto result = byKmeans(scene, n);
   ASSERT_TRUE(result.ok()) << result.error();
   auto old = clusterPlants(scene.points, n, PlantClusteringConfig{});
   ASSERT_TRUE(old.ok()) << old.error();
@@ -175,7 +176,7 @@ TEST(PlantSeparation, KmeansIsStillSelectableAndGivesTheOldResult) {
   for (int i = 0; i < n; ++i) EXPECT_EQ(counts[i], (*old)[i].points);
   EXPECT_EQ(result->unassigned_points, 0);
   // k-means needs the count.
-  auto no_count = separatePlants(scene.points, {}, PlantClusteringConfig{}, k);
+  auto no_count = byKmeans(scene, 0);
   ASSERT_FALSE(no_count.ok());
   EXPECT_NE(no_count.error().find("number of plants"), std::string::npos) << no_count.error();
 }

@@ -4,6 +4,7 @@
 // cluster; its top face is the profilometer's scan region.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include <Eigen/Core>
@@ -55,5 +56,10 @@ Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& 
 /// count above k says something (a wrong k, or a wall strip or stray object inside the crop box): a warning, never
 /// an override of the user's k.
 int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const PlantClusteringConfig& config);
+
+/// A plant box's extent from its points' coordinates per axis: the quantiles that keep `box_quantile` of them
+/// inside (trimmed evenly on both sides, so a stray point does not stretch the box). Reorders the lists; an empty
+/// list leaves that axis as it is.
+void setQuantileExtent(std::array<std::vector<float>, 3>& coordinates, double box_quantile, PlantBox& box);
 
 }  // namespace leaf_probe
