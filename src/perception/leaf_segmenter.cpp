@@ -12,6 +12,7 @@
 #include <thread>
 #include <utility>
 
+#include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/sweep_assembler.h"
@@ -39,29 +40,6 @@ std::string fmt(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
-}
-
-int threadCount(int configured) {
-  if (configured > 0) return configured;
-  return std::max(1u, std::thread::hardware_concurrency());
-}
-
-template <typename Fn>
-void parallelFor(size_t n, int threads, Fn fn) {
-  const size_t workers = std::min<size_t>(n, static_cast<size_t>(std::max(1, threads)));
-  if (workers <= 1) {
-    for (size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<size_t> next{0};
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  auto work = [&]() {
-    for (size_t i = next++; i < n; i = next++) fn(i);
-  };
-  for (size_t w = 0; w + 1 < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
 }
 
 detail::PclStageParams pclParams(const LeafSegmenterConfig& c) {

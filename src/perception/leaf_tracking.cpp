@@ -9,16 +9,15 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <numeric>
 #include <string>
-#include <thread>
 #include <unordered_map>
 
+#include "leaf_probe/common/parallel.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 
 namespace leaf_probe {
@@ -666,17 +665,7 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
     shifts[index] = T;
   };
   // The turns are independent (the tree is only read): spread over the cores, the same result in any order.
-  std::atomic<size_t> next{0};
-  auto work = [&]() {
-    for (size_t index = next++; index < turns; index = next++) coarseTurn(index);
-  };
-  const size_t workers = std::min(
-      turns, static_cast<size_t>(std::max(
-                 1, config.threads > 0 ? config.threads : static_cast<int>(std::thread::hardware_concurrency()))));
-  std::vector<std::thread> pool;
-  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  parallelFor(turns, threadCount(config.threads), coarseTurn);
   std::vector<size_t> order(scored.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return scored[x].first < scored[y].first; });

@@ -2,12 +2,12 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <iterator>
 #include <limits>
-#include <thread>
 #include <utility>
+
+#include "leaf_probe/common/parallel.h"
 
 namespace leaf_probe {
 
@@ -210,18 +210,10 @@ NeighbourLists computeNeighbourLists(const pcl::PointCloud<pcl::PointXYZ>& cloud
   };
 
   const size_t blocks = (n + kBlock - 1) / kBlock;
-  std::atomic<size_t> next{0};
-  auto work = [&]() {
-    for (size_t b = next++; b < blocks; b = next++) {
-      // Queries in column order keep the visited columns in cache.
-      for (size_t j = b * kBlock; j < std::min(n, (b + 1) * kBlock); ++j) query(j);
-    }
-  };
-  const size_t workers = std::min<size_t>(blocks, static_cast<size_t>(std::max(1, threads)));
-  std::vector<std::thread> pool;
-  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  parallelFor(blocks, threads, [&](size_t b) {
+    // Queries in column order keep the visited columns in cache.
+    for (size_t j = b * kBlock; j < std::min(n, (b + 1) * kBlock); ++j) query(j);
+  });
   return lists;
 }
 
