@@ -8,6 +8,7 @@
 #include <cmath>
 #include <utility>
 
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 
 namespace leaf_probe {
@@ -15,9 +16,6 @@ namespace leaf_probe {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 /// A known box grown by the margin, with a bounding sphere for a cheap rejection first.
 struct GrownBox {

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "leaf_probe/common/parallel.h"
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/sweep_assembler.h"
@@ -31,10 +32,6 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr size_t kSpacingSamples = 2000;
 constexpr float kMaxCoordinateM = 1000.0f;  // keeps voxel indices far from int overflow
 constexpr char kCoarsePreset[] = "coarse";  // what auto_resolution picks for noisy data
-
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 std::string fmt(double v) {
   std::ostringstream os;

@@ -18,6 +18,7 @@
 #include <unordered_map>
 
 #include "leaf_probe/common/parallel.h"
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 
 namespace leaf_probe {
@@ -39,7 +40,6 @@ constexpr double kBaseShare = 0.05;
 constexpr double kStartSeparationDeg = 10.0;
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 /// One point per occupied voxel (the first), so that dense and sparse parts weigh by area, not by sampling.
 std::vector<Eigen::Vector3f> thin(const std::vector<Eigen::Vector3f>& points, double voxel_m) {

@@ -11,13 +11,14 @@
 #include <limits>
 #include <sstream>
 
+#include "leaf_probe/common/stopwatch.h"
+
 namespace leaf_probe {
 
 namespace {
 using Clock = std::chrono::steady_clock;
 // Guard refinement for connection and retreat edges found occupied at the normal guard.
 constexpr double kRefineFactor = 4.0;
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 using EdgeProps = boost::property<boost::edge_weight_t, double, boost::property<boost::edge_index_t, uint32_t>>;
 using BoostGraph = boost::adjacency_list<boost::vecS, boost::vecS, boost::undirectedS, boost::no_property, EdgeProps>;

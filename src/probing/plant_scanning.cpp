@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/planning/motion_time.h"
 
@@ -16,7 +17,6 @@ constexpr int kScanRotations = 2;    // the line may run either way along y
 constexpr int kMaxStartsToPlan = 8;  // sweep starts (IK branches) tried with the planner before giving up
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;

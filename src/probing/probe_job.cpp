@@ -8,6 +8,7 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/probing/segmentation_export.h"
 
 namespace leaf_probe {
@@ -17,7 +18,6 @@ namespace {
 constexpr int kViewRotations = 12;
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 std::string fmt(double v, int precision = 3) {
   std::ostringstream os;

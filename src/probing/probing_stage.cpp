@@ -8,6 +8,7 @@
 
 #include <pcl/kdtree/kdtree_flann.h>
 
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
 #include "leaf_probe/probing/job_report.h"
@@ -17,10 +18,6 @@ namespace leaf_probe {
 namespace {
 
 constexpr int kElbowFrame = 2;  // DH frame 2 sits at the elbow joint
-
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 /// Resume: an earlier row belongs to the segment of today's scan point nearest its target, if that is this close
 /// (the target is a point of the leaf's surface; a rescan samples it again within a few mm).

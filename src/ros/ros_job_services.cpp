@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/service_call.h"
 #include "leaf_probe/ros/service_conversions.h"
@@ -18,8 +19,6 @@ namespace leaf_probe {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string fmtMs(double ms) {
   char text[32];

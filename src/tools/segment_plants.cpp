@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/cloud_io.h"
 #include "leaf_probe/perception/plant_clustering.h"
@@ -33,7 +34,6 @@ constexpr int kExitUsage = 2;
 constexpr char kName[] = "segment_plants";
 
 using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 /// "xmin,ymin,zmin,xmax,ymax,zmax" (commas or spaces) -> 6 finite numbers, or an empty vector.
 std::vector<double> parseCrop(std::string text) {
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
     std::cerr << kName << ": " << cloud.error() << "\n";
     return kExitFailed;
   }
-  const double load_ms = msSince(start);
+  const double load_ms = leaf_probe::msSince(start);
   std::vector<Eigen::Vector3f> points;
   points.reserve((*cloud)->size());
   size_t in_crop = 0;
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
   leaf_probe::PlantSeparationRequest request;
   request.num_plants = k;
   auto result = leaf_probe::separatePlants(points, request, config, separation);
-  const double cluster_ms = msSince(cluster_start);
+  const double cluster_ms = leaf_probe::msSince(cluster_start);
   if (!result) {
     std::cerr << kName << ": " << cloud_path << ": " << result.error() << "\n";
     return kExitFailed;
@@ -208,7 +208,7 @@ int main(int argc, char** argv) {
   os << "], \"unassigned\": " << result->unassigned_points << ", \"warnings\": [";
   for (size_t i = 0; i < result->warnings.size(); ++i) os << (i ? ", " : "") << jsonString(result->warnings[i]);
   os << "], \"timing_ms\": {\"load\": " << load_ms << ", \"clustering\": " << cluster_ms
-     << ", \"total\": " << msSince(start) << "}}";
+     << ", \"total\": " << leaf_probe::msSince(start) << "}}";
   std::cout << os.str() << "\n";
   return 0;
 }
