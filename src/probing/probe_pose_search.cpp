@@ -1,12 +1,32 @@
 #include "leaf_probe/probing/probe_pose_search.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <unordered_set>
 
 namespace leaf_probe {
 
 namespace {
+
+/// An arm shape: the joints wrapped to (-pi, pi] on a 1e-6 rad grid (2 pi variants of one shape share it).
+using ShapeKey = std::array<int64_t, kNumJoints>;
+struct ShapeKeyHash {
+  size_t operator()(const ShapeKey& k) const {
+    size_t h = 0;
+    for (int64_t v : k) h = h * 1000003u ^ static_cast<size_t>(v);
+    return h;
+  }
+};
+ShapeKey shapeOf(const JointVector& q) {
+  constexpr double kGridRad = 1e-6;
+  ShapeKey key;
+  for (int j = 0; j < kNumJoints; ++j) key[j] = std::llround(std::remainder(q[j], 2.0 * M_PI) / kGridRad);
+  return key;
+}
+
 constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kMinNormalNorm = 1e-6;
 /// Weight of joint motion in the ranking, metres per radian: small, it separates solutions whose frame origins
@@ -158,6 +178,12 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
     }
   }
   std::sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) { return a.cost < b.cost; });
+  // The joint limits span 4 pi, so most solutions come as 2 pi variants of one arm shape (up to 32 each: 9,216 of
+  // 18,432 solutions of 36 poses within the wrist band are ~290 shapes). The collision tests see only the shape, so
+  // a shape found colliding (at the probing pose, or on the approach, which walks up the axis the same way from
+  // each variant) is not tested again; a variant that fails for its own reasons (the walk leaving the limits) is
+  // not remembered. Unreachable targets cost a thirtieth of what they did, and the result is the same.
+  std::unordered_set<ShapeKey, ShapeKeyHash> colliding_shapes;
   std::vector<ProbePose> found;
   for (const Ranked& r : ranked) {
     if (found.size() >= max_results) break;
@@ -166,15 +192,22 @@ Result<std::vector<ProbePose>> ProbePoseSearch::findRanked(const Eigen::Vector3d
         })) {
       continue;
     }
+    const ShapeKey shape = shapeOf(r.q);
+    if (colliding_shapes.count(shape) != 0) {
+      ++s.invalid_solutions;
+      continue;
+    }
     if (!is_valid(r.q)) {
       ++s.invalid_solutions;
       if (!s.first_rejected) s.first_rejected = r.q;
+      colliding_shapes.insert(shape);
       continue;
     }
     std::optional<JointVector> failed_step;
     auto approach = checkApproach(poses[r.pose], r.q, is_valid, &failed_step);
     if (!approach) {
       ++s.invalid_solutions;
+      if (failed_step) colliding_shapes.insert(shape);
       if (!s.first_rejected && failed_step) {
         s.first_rejected = failed_step;
         s.first_rejected_on_approach = true;

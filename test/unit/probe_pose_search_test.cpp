@@ -194,6 +194,34 @@ TEST_F(ProbePoseSearchTest, ApproachMustBeCollisionFreeAllTheWay) {
   EXPECT_NE(pose.error().find("approach"), std::string::npos) << pose.error();
 }
 
+TEST_F(ProbePoseSearchTest, AShapeFoundCollidingIsTestedOnce) {
+  // The 2 pi variants of one arm shape collide alike: an unreachable target tests each shape once, not each of its
+  // up to 32 variants, and still reports every solution as tried.
+  ProbePoseSearch search(kinematics_, limits_, config_);
+  const Eigen::Vector3d target(0.85, 0.0, -0.1), normal = Eigen::Vector3d::UnitZ();
+  std::vector<JointVector> tested;
+  auto blocked = [&](const JointVector& q) {
+    tested.push_back(q);
+    return false;
+  };
+  ProbePoseSearchStats stats;
+  auto none = search.findRanked(target, normal, ProbeSpec{}, home_, blocked, 1, &stats);
+  ASSERT_FALSE(none.ok());
+  const size_t invalid = static_cast<size_t>(stats.invalid_solutions);
+  ASSERT_GT(invalid, 1000u) << "the joint limits give many variants per shape";
+  EXPECT_LT(tested.size() * 4, invalid) << "variants were tested again";
+  // No two tests were of one shape.
+  for (size_t a = 0; a < tested.size(); ++a) {
+    for (size_t b = a + 1; b < tested.size(); ++b) {
+      JointVector d = tested[a] - tested[b];
+      for (int j = 0; j < kNumJoints; ++j) d[j] = std::remainder(d[j], 2.0 * M_PI);
+      ASSERT_GT(d.cwiseAbs().maxCoeff(), 1e-6) << "shape tested twice: " << a << " and " << b;
+    }
+  }
+  EXPECT_NE(none.error().find("all " + std::to_string(stats.invalid_solutions) + " IK solutions"), std::string::npos)
+      << none.error();
+}
+
 TEST(ProbeSpecs, ShippedFileLoadsAndBadValuesAreNamed) {
   const std::string file = packageDir() + "/config/probes.yaml";
   auto yaml = loadYamlFile(file);

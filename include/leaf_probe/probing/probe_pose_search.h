@@ -70,7 +70,9 @@ struct ProbePoseSearchStats {
 
 class ProbePoseSearch {
  public:
-  /// True if the configuration is collision-free (self, chamber and obstacles). Must be thread-safe.
+  /// True if the configuration is collision-free (self, chamber and obstacles). Must be thread-safe, and must see
+  /// only the arm's shape: 2 pi variants of a configuration get the same answer (findRanked tests a colliding
+  /// shape once).
   using ValidityCheck = std::function<bool(const JointVector&)>;
 
   ProbePoseSearch(const UrKinematics& kinematics, const JointLimits& limits, const ProbePoseSearchConfig& config);
