@@ -7,11 +7,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
+#include <thread>
 
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/ros/conversions.h"
-#include "leaf_probe/ros/service_call.h"
 #include "leaf_probe/ros/service_conversions.h"
 
 namespace leaf_probe {
@@ -37,6 +39,44 @@ std::pair<double, double> medianP95(std::vector<double> values) {
   const size_t n = values.size();
   const double median = n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
   return {median, at(0.95)};
+}
+
+/// Calls a persistent service client with a wall-clock timeout. A call still running when the timeout expires is
+/// abandoned (its thread finishes on its own) and the client is replaced, so a later call starts afresh.
+template <typename Service>
+Status callWithTimeout(ros::NodeHandle& nh, ros::ServiceClient& client, const std::string& name, Service& srv,
+                       double timeout_s) {
+  struct Call {
+    std::mutex mutex;
+    std::condition_variable done_cv;
+    bool done = false;
+    bool ok = false;
+    Service srv;
+  };
+  if (!client.isValid()) client = nh.serviceClient<Service>(name, true);
+  auto call = std::make_shared<Call>();
+  call->srv.request = std::move(srv.request);
+  std::thread([call, client]() mutable {
+    const bool ok = client.call(call->srv);
+    std::lock_guard<std::mutex> lock(call->mutex);
+    call->ok = ok;
+    call->done = true;
+    call->done_cv.notify_all();
+  }).detach();
+  std::unique_lock<std::mutex> lock(call->mutex);
+  if (!call->done_cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return call->done; })) {
+    client = nh.serviceClient<Service>(name, true);
+    return Error{"service " + nh.resolveName(name) + " did not answer within " + fmtMs(timeout_s) + " s"};
+  }
+  if (!call->ok) {
+    client = nh.serviceClient<Service>(name, true);
+    if (!ros::service::exists(nh.resolveName(name), false)) {
+      return Error{"service " + nh.resolveName(name) + " is not available (is its node running?)"};
+    }
+    return Error{"service " + nh.resolveName(name) + " failed (its node died or refused the call)"};
+  }
+  srv.response = std::move(call->srv.response);
+  return Status::Ok();
 }
 
 Status waitFor(ros::NodeHandle& nh, const std::string& name, double timeout_s, const std::string& node) {
@@ -86,7 +126,8 @@ Result<RosMotionPlanner::Update> RosMotionPlanner::update(bool clear_first,
   srv.request.clear_first = clear_first;
   srv.request.points_xyz = toRosXyz(points);
   const Clock::time_point t0 = Clock::now();
-  if (auto status = callPersistent(nh_, obstacles_client_, config_.obstacles_service, srv, config_.obstacles_timeout_s);
+  if (auto status =
+          callWithTimeout(nh_, obstacles_client_, config_.obstacles_service, srv, config_.obstacles_timeout_s);
       !status) {
     occupancy_error_ = status.error();
     return Error{status.error()};
@@ -168,7 +209,7 @@ PlanResult RosMotionPlanner::plan(const JointVector& start, const JointVector& g
     srv.request.goal = toRos(goal);
     srv.request.occupancy_revision = revision_;
     const Clock::time_point t0 = Clock::now();
-    if (auto status = callPersistent(nh_, plan_client_, config_.plan_service, srv, config_.plan_timeout_s); !status) {
+    if (auto status = callWithTimeout(nh_, plan_client_, config_.plan_service, srv, config_.plan_timeout_s); !status) {
       failed.message = "prmce_planner: " + status.error();
       return failed;
     }
@@ -210,7 +251,7 @@ Result<LeafSegmentation> RosLeafSegmentation::segment(const pcl::PointCloud<pcl:
   const Clock::time_point t0 = Clock::now();
   pcl::toROSMsg(cloud, srv.request.cloud);
   srv.request.cloud.header.frame_id = "base_link";
-  if (auto status = callPersistent(nh_, client_, config_.segment_service, srv, config_.segment_timeout_s); !status) {
+  if (auto status = callWithTimeout(nh_, client_, config_.segment_service, srv, config_.segment_timeout_s); !status) {
     return Error{status.error()};
   }
   auto result = fromRos(srv.response);
