@@ -19,6 +19,7 @@
   <arg name="ground_truth_prefix" default="none" doc="write the true leaves and scene as PREFIX_{leaves,scene}.ply and PREFIX_labels.yaml; none = not written"/>
   <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
   <arg name="pipeline_required" default="true" doc="false: a pipeline node may die without ending the launch (fault tests)"/>
+  <arg name="controller_required" default="true" doc="false: the fake UR controller may die without ending the launch (a robot's power loss, fault tests)"/>
   <arg name="world" default="$(find leaf_probe)/config/sim.yaml"
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
@@ -41,6 +42,7 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="encoders" value="$(arg encoders)"/>
     <arg name="day" value="$(arg day)"/>
+    <arg name="controller_required" value="$(arg controller_required)"/>
   </include>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="127.0.0.1"/>

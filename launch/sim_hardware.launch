@@ -23,7 +23,8 @@
        doc="sim_world: the accuracy test's nominal faces and the operator's placement error"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints (exact encoders)"/>
   <arg name="day" default="0" doc="the simulated world's day: plants that many days older, pots turned and moved"/>
-  <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="true">
+  <arg name="controller_required" default="true" doc="false: the fake controller may die without ending the launch (a robot's power loss, fault tests)"/>
+  <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="$(arg controller_required)">
     <param name="port_base" value="$(arg port_base)"/>
     <param if="$(arg encoders)" name="world" value="$(arg world)"/>
     <param name="time_scale" value="$(arg time_scale)"/>

@@ -1,6 +1,7 @@
 # State of the UR controller as seen by ur_driver (published on robot_status at ~status_rate_hz).
 std_msgs/Header header
 bool connected                 # the state stream is up
+bool state_stale               # connected, but the last state is older than the driver's ~stale_after_s
 bool ready                     # a path goal would be accepted now
 string not_ready_reason        # why not (empty when ready): not connected (and why), state stale, robot mode, ...
 string robot_mode              # RUNNING, POWER_OFF, IDLE, ... (UNKNOWN before any state)

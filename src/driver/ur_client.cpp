@@ -140,7 +140,7 @@ void UrClient::setDisconnected(const std::string& reason) {
     const bool was = status_.connected;
     status_.connected = false;
     status_.reason = reason;
-    if (was) log("error", "state stream lost: " + reason);
+    if (was) log("error", "robot connection lost (state stream): " + reason);
   }
   cv_.notify_all();
 }

@@ -196,7 +196,9 @@ void ArmMotion::tryViaHome(const JointVector& start, const JointVector& goal, Pl
 Status ArmMotion::execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind) {
   if (events_.hooks().executing) events_.hooks().executing(path, what);
   robot_motion_s_ += pathTime(path, config_.motion);
-  return hardware_.executePath(path, kind);
+  Status status = hardware_.executePath(path, kind);
+  if (!status && !execution_error_) execution_error_ = status.failure();
+  return status;
 }
 
 std::optional<JointVector> ArmMotion::nearestValidSolution(

@@ -144,7 +144,7 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
       error = "no path to the sweep start: " + move.error;
       continue;
     }
-    if (auto status = motion_.execute(move.path, "move to a sweep start"); !status) return Error{status.error()};
+    if (auto status = motion_.execute(move.path, "move to a sweep start"); !status) return status.failure();
     return candidate;
   }
   const Eigen::Vector3d o = pass.T_base_scanner.translation();
@@ -158,7 +158,7 @@ Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, s
     SweepPass pass = sweepPasses(box, sweep_axis, raise)[index];
     auto q_start = moveToSweepStart(pass);
     if (!q_start) {
-      if (motion_.plannerUnavailable()) return Error{q_start.error()};
+      if (motion_.mustStop()) return q_start.failure();
       if (first_error.empty()) first_error = q_start.error();
       continue;
     }
@@ -186,7 +186,7 @@ Status PlantScanner::checkSweepLine(const JointVector& q_start, double length_m,
 
 Result<SweepScan> PlantScanner::sweepAlong(const SweepPass& pass, const CropBox& crop) {
   auto swept = motion_.hardware().sweep(pass.motion, crop);
-  if (!swept) return Error{"profilometer: " + swept.error()};
+  if (!swept) return Error{"profilometer: " + swept.error(), swept.code()};
   motion_.addMotionTime(trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2));
   return swept;
 }
@@ -222,7 +222,7 @@ Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ
       strip.half_width_m = half_width_m;
       auto pass = reachPass(box, axis, i, 0.0);
       if (!pass) {
-        if (motion_.plannerUnavailable()) return Error{pass.error()};  // no other pass or axis helps
+        if (motion_.mustStop()) return pass.failure();  // no other pass or axis helps
         skipped.push_back("pass " + std::to_string(i + 1) + "/" + std::to_string(passes) + " " + pass.error());
         plant.coverage.strips.push_back(strip);
         continue;
@@ -259,7 +259,7 @@ Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t inde
   // A placed line stands for the sheet half-way to its neighbours (<= 0.5 mm apart at the sparsest accepted spacing).
   constexpr double kLineSheetPadM = 0.001;
   auto swept = sweepAlong(pass, crop);
-  if (!swept) return Error{swept.error()};
+  if (!swept) return swept.failure();
   const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1);
   strip.addCovered(swept->covered, kLineSheetPadM);
   // A stretch no line covered leaves part of the plant unobserved; the sweep is taken again and every sweep's
@@ -277,12 +277,12 @@ Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t inde
                 std::to_string(config_.scan_sweep_retries) + ")");
     auto again_pass = reachPass(box, axis, index, 0.0);
     if (!again_pass) {
-      if (motion_.plannerUnavailable()) return Error{again_pass.error()};
+      if (motion_.mustStop()) return again_pass.failure();
       events_.say(where + ": warning: cannot return to the start of the pass: " + again_pass.error());
       break;
     }
     auto again = sweepAlong(*again_pass, crop);
-    if (!again) return Error{again.error()};
+    if (!again) return again.failure();
     strip.addCovered(again->covered, kLineSheetPadM);
     sweeps.push_back(std::move(*again));
     if (!short_of_lines()) events_.say(where + ": complete on sweep " + std::to_string(sweeps.size()));
@@ -309,7 +309,7 @@ Status PlantScanner::scanPlants(ProbeJobSummary& summary, const std::vector<Plan
     events_.report(JobStageEvent::Stage::kScanning, static_cast<int>(i + 1), static_cast<int>(boxes.size()), 0, 0,
                    plant.box.id);
     if (auto status = scanPlant(plant, scans[i]); !status) {
-      return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error()};
+      return Error{"plant " + std::to_string(plant.box.id) + ": " + status.error(), status.code()};
     }
     events_.say("scan: plant " + std::to_string(i + 1) + "/" + std::to_string(boxes.size()) + ": " +
                 std::to_string(plant.scan_lines) + " lines, " + std::to_string(plant.scan_points) + " points");

@@ -177,7 +177,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
   std::vector<Eigen::Vector3d> map_points;
   // A job's map is its own: the mapper forgets whatever an earlier job left in it.
   if (auto status = hardware_.newMap(); !status) return Error{"mapping: " + status.error(), status.code()};
-  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error()};
+  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error(), status.code()};
   summary.mapping_s = secondsSince(t);
   // Stage 2: one box per plant.
   events_.report(JobStageEvent::Stage::kSeparating);
@@ -186,7 +186,9 @@ Result<ProbeJobSummary> ProbeJob::run() {
   // Stage 3: profilometer sweeps over each plant, fused with the map.
   std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
   events_.report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
-  if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) return Error{"scanning " + status.error()};
+  if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) {
+    return Error{"scanning " + status.error(), status.code()};
+  }
   scanner_.fuse(summary, map_points, scans);
   if (config_.scan_strict && !events_.warnings().empty()) {
     std::string why;
@@ -206,7 +208,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
     }
   }
   // Stage 5: probe every segment that can be reached.
-  if (auto status = probing_.run(summary); !status) return Error{"probing: " + status.error()};
+  if (auto status = probing_.run(summary); !status) return Error{"probing: " + status.error(), status.code()};
   events_.report(JobStageEvent::Stage::kFinishing);
   if (auto status = motion_.returnHome(); !status) return Error{"returning home: " + status.error()};
   summary.validator_rejections = motion_.validatorRejections();

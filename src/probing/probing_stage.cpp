@@ -224,6 +224,7 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
   if (!status) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;
     attempt.reason = status.error();
+    execution_code_ = status.code();  // the job ends with it (a lost robot, a cancel)
     return;
   }
   if (!instrument_error.empty()) {
@@ -443,7 +444,9 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
     }
     if (attempt.outcome == ProbeOutcome::kProbed) ++w.probed;
     if (auto status = record(attempt); !status) return status;
-    if (attempt.outcome == ProbeOutcome::kExecutionFailed) return Error{"execution failed: " + attempt.reason};
+    if (attempt.outcome == ProbeOutcome::kExecutionFailed) {
+      return Error{"execution failed: " + attempt.reason, execution_code_};
+    }
   }
   return Status::Ok();
 }

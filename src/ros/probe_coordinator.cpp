@@ -39,8 +39,12 @@ uint8_t toRos(JobStageEvent::Stage stage) {
 }
 
 /// What the operator must do after a fault the job cannot clear itself (appended to the job's error), or "".
-std::string remedyFor(const std::string& error) {
-  if (error.find("protective stop") != std::string::npos) {
+std::string remedyFor(const Error& error) {
+  if (error.code == ErrorCode::kRobotLost) {
+    return "; check the robot's power, its emergency stop and the network cable to the controller; once ur_driver's "
+           "robot_status says ready again, send the goal again with resume: true";
+  }
+  if (error.message.find("protective stop") != std::string::npos) {
     return "; clear the cause, unlock the stop (service unlock_protective_stop of ur_driver), then send the goal "
            "again with resume: true";
   }
@@ -258,7 +262,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   }
   auto hardware = RosChamberHardware::connect(nh_, ros_config_);
   if (!hardware) {
-    result.message = "hardware: " + hardware.error();
+    result.message = "hardware: " + hardware.error() + remedyFor(hardware.failure());
     return result;
   }
   {
@@ -295,7 +299,7 @@ leaf_probe::RunJobResult ProbeCoordinator::runOverRos(const leaf_probe::RunJobGo
   }
   reportTransport(services, *setup);
   if (!run) {
-    result.message = run.error() + remedyFor(run.error());
+    result.message = run.error() + remedyFor(run.failure());
     return result;
   }
   result.attempted = static_cast<uint32_t>(run->summary.attempts.size());

@@ -21,11 +21,20 @@ namespace leaf_probe {
 namespace {
 
 constexpr double kPollS = 0.01;
+constexpr double kStatusWaitS = 3.0;  // wall: for ur_driver's latched robot_status when a job connects
 constexpr double kMaxSweepJointStepRad = 0.2;
 constexpr double kMaxWaypointStepRad = 1.5;  // below the driver's max_waypoint_jump_rad (pi)  // a larger step between
                                              // sweep waypoints is an IK branch switch
 
 Error cancelled() { return Error{"the job was cancelled", ErrorCode::kCancelled}; }
+
+constexpr char kRobotLost[] = "robot connection lost";
+
+Error robotLost(const std::string& why) {
+  // ur_driver's reasons already say it; other drivers' may not.
+  if (why.find(kRobotLost) != std::string::npos) return Error{why, ErrorCode::kRobotLost};
+  return Error{std::string(kRobotLost) + ": " + why, ErrorCode::kRobotLost};
+}
 
 std::vector<Eigen::Vector3d> pointsOf(const sensor_msgs::PointCloud2& cloud) {
   std::vector<Eigen::Vector3d> points;
@@ -113,13 +122,25 @@ Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle&
 Result<std::unique_ptr<RosChamberHardware>> RosChamberHardware::connect(ros::NodeHandle& nh,
                                                                         const RosChamberHardwareConfig& config) {
   std::unique_ptr<RosChamberHardware> hw(new RosChamberHardware(nh, config));
-  if (!hw->execute_->waitForServer(ros::Duration(config.connect_timeout_s))) {
+  // Every wait here is on the wall clock: in simulation a lost controller takes the clock with it.
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(config.connect_timeout_s);
+  const auto waitUntil = [&](const ros::WallTime& until, const auto& ready) {
+    while (ros::ok() && !ready() && ros::WallTime::now() < until) ros::WallDuration(kPollS).sleep();
+    return ready();
+  };
+  // The driver's status first (latched, so it comes at once): a robot the driver cannot reach is named as such, not
+  // as an action server or joint states that do not appear.
+  waitUntil(std::min(deadline, ros::WallTime::now() + ros::WallDuration(kStatusWaitS)), [&] {
+    std::lock_guard<std::mutex> lock(hw->mutex_);
+    return hw->robot_status_.has_value();
+  });
+  if (auto link = hw->robotLink(); !link) return link.failure();
+  if (!waitUntil(deadline, [&] { return hw->execute_->isServerConnected(); })) {
     return Error{"the driver's action " + nh.resolveName(config.execute_action) + " did not appear within " +
                  std::to_string(config.connect_timeout_s) + " s (is ur_driver running?)"};
   }
-  const ros::Time deadline = ros::Time::now() + ros::Duration(config.connect_timeout_s);
-  while (!hw->latestJoints() && ros::ok() && ros::Time::now() < deadline) ros::Duration(kPollS).sleep();
-  if (!hw->latestJoints()) {
+  if (!waitUntil(deadline, [&] { return hw->latestJoints().has_value(); })) {
+    if (auto link = hw->robotLink(); !link) return link.failure();
     return Error{"no joint state on " + nh.resolveName(config.joint_states_topic) + " within " +
                  std::to_string(config.connect_timeout_s) + " s"};
   }
@@ -135,6 +156,7 @@ Result<std::unique_ptr<RosChamberHardware>> RosChamberHardware::connect(ros::Nod
 RosChamberHardware::RosChamberHardware(ros::NodeHandle& nh, const RosChamberHardwareConfig& config)
     : nh_(nh), config_(config) {
   joint_sub_ = nh_.subscribe(config_.joint_states_topic, 10, &RosChamberHardware::onJointState, this);
+  status_sub_ = nh_.subscribe(config_.robot_status_topic, 10, &RosChamberHardware::onRobotStatus, this);
   // The client spins its own thread, so results arrive while the job's thread waits for them.
   execute_ =
       std::make_unique<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>>(nh_, config_.execute_action, true);
@@ -146,6 +168,37 @@ void RosChamberHardware::onJointState(const sensor_msgs::JointState::ConstPtr& m
   std::lock_guard<std::mutex> lock(mutex_);
   joints_ = *q;
   joints_stamp_ = msg->header.stamp;
+}
+
+void RosChamberHardware::onRobotStatus(const leaf_probe::RobotStatus::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  robot_status_ = *msg;
+  robot_status_received_ = ros::WallTime::now();
+}
+
+Status RosChamberHardware::robotLink() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!robot_status_) return Status::Ok();  // a driver without a status topic: its path results still tell
+  if (!robot_status_->connected || robot_status_->state_stale) {
+    return robotLost(robot_status_->not_ready_reason.empty() ? "ur_driver reports no state stream"
+                                                             : robot_status_->not_ready_reason);
+  }
+  const double silent_s = (ros::WallTime::now() - robot_status_received_).toSec();
+  if (config_.robot_status_timeout_s > 0.0 && silent_s > config_.robot_status_timeout_s) {
+    return robotLost("no " + nh_.resolveName(config_.robot_status_topic) + " for " +
+                     std::to_string(static_cast<int>(silent_s)) + " s (did ur_driver die?)");
+  }
+  return Status::Ok();
+}
+
+Status RosChamberHardware::waitRosTime(double seconds) {
+  const ros::Time until = ros::Time::now() + ros::Duration(seconds);
+  while (ros::ok() && ros::Time::now() < until) {
+    if (aborted_) return cancelled();
+    if (auto link = robotLink(); !link) return link;
+    ros::WallDuration(kPollS).sleep();
+  }
+  return Status::Ok();
 }
 
 std::optional<JointVector> RosChamberHardware::latestJoints(ros::Time* stamp) const {
@@ -163,6 +216,7 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
                                    uint8_t mode) {
   if (aborted_) return cancelled();
   if (path.empty()) return Error{"empty path"};
+  if (auto link = robotLink(); !link) return link;
   leaf_probe::ExecutePathGoal goal;
   goal.mode = mode;
   goal.speed_scale = 1.0;
@@ -177,13 +231,18 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
   // The driver times the motion out itself; this bound only catches a driver that never answers.
   const double nominal_s = times_s.empty() ? 0.0 : times_s.back();
   const ros::Time deadline = ros::Time::now() + ros::Duration(nominal_s * 2.0 + config_.path_timeout_slack_s);
-  while (ros::ok()) {
-    if (execute_->waitForResult(ros::Duration(kPollS * 10))) break;
+  // Polled on the wall clock: actionlib's waitForResult counts ROS time, which stops with a lost simulated robot.
+  while (ros::ok() && !execute_->getState().isDone()) {
+    ros::WallDuration(kPollS).sleep();
     if (aborted_) {
       execute_->cancelGoal();
       return cancelled();
     }
-    if (!execute_->isServerConnected()) return Error{"the driver's action server went away (ur_driver died?)"};
+    if (!execute_->isServerConnected()) return robotLost("the driver's action server went away (ur_driver died?)");
+    if (auto link = robotLink(); !link) {
+      execute_->cancelGoal();  // the driver stops the arm if it still can (stopj)
+      return link;
+    }
     if (ros::Time::now() > deadline) {
       execute_->cancelGoal();
       return Error{"the driver did not finish the path within " +
@@ -194,6 +253,7 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
   const auto result = execute_->getResult();
   if (state == actionlib::SimpleClientGoalState::SUCCEEDED && result && result->success) return Status::Ok();
   std::string why = result && !result->message.empty() ? result->message : state.toString() + " " + state.getText();
+  if (result && result->code == leaf_probe::ExecutePathResult::CONNECTION_LOST) return robotLost("ur_driver: " + why);
   return Error{"ur_driver: " + why};
 }
 
@@ -267,10 +327,11 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
   }
   const ros::Time start = ros::Time::now();
   if (auto status = runPath(path, times, leaf_probe::ExecutePathGoal::MODE_SERVOJ); !status) {
-    return Error{"sweep motion: " + status.error()};
+    return Error{"sweep motion: " + status.error(), status.code()};
   }
   const ros::Time end = ros::Time::now();
-  ros::Duration(config_.sweep_settle_s).sleep();  // the sensor's last lines are still on their way
+  // The sensor's last lines are still on their way.
+  if (auto waited = waitRosTime(config_.sweep_settle_s); !waited) return waited.failure();
   leaf_probe::AssembleSweep srv;
   srv.request.start_stamp = start;
   srv.request.end_stamp = end;
@@ -304,7 +365,7 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
 Result<InstrumentReading> RosChamberHardware::measure(const ProbeSpec& spec, const ReadingRequest& request) {
   if (aborted_) return cancelled();
   measured_at_ = ros::Time::now() + ros::Duration(spec.dwell_s / 2.0);
-  ros::Duration(spec.dwell_s).sleep();  // ROS time: follows the simulation's clock
+  if (auto waited = waitRosTime(spec.dwell_s); !waited) return waited.failure();  // ROS time: the simulation's clock
   if (aborted_) return cancelled();
   InstrumentReading none;
   none.instrument = "none";

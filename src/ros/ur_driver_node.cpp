@@ -221,12 +221,12 @@ void UrDriverNode::onState(const ur::RobotState& state, Clock::time_point /*rece
 }
 
 std::string UrDriverNode::notReadyReason(const UrClientStatus& s) const {
-  if (!s.connected) return "not connected to " + config_.client.robot_ip + ": " + s.reason;
+  if (!s.connected) return "robot connection lost: not connected to " + config_.client.robot_ip + ": " + s.reason;
   if (!s.state) return "connected, no state received yet";
   const double age = ageOf(s);
   if (age > config_.stale_after_s) {
-    return "state stale: last state " + std::to_string(age) + " s old (limit " + std::to_string(config_.stale_after_s) +
-           " s)";
+    return "robot connection lost: state stale: last state " + std::to_string(age) + " s old (limit " +
+           std::to_string(config_.stale_after_s) + " s)";
   }
   if (s.state->robot_mode != ur::RobotMode::kRunning && s.state->robot_mode != ur::RobotMode::kUnknown) {
     return "robot mode is " + ur::robotModeName(s.state->robot_mode) +
@@ -248,6 +248,7 @@ void UrDriverNode::publishStatus(const ros::WallTimerEvent&) {
   leaf_probe::RobotStatus msg;
   msg.header.stamp = ros::Time::now();
   msg.connected = s.connected;
+  msg.state_stale = s.connected && s.state && ageOf(s) > config_.stale_after_s;
   msg.not_ready_reason = notReadyReason(s);
   msg.ready = msg.not_ready_reason.empty();
   msg.robot_mode = s.state ? ur::robotModeName(s.state->robot_mode) : "UNKNOWN";
@@ -408,7 +409,8 @@ void UrDriverNode::execute(GoalHandle goal) {
   const double timeout_s = config_.timeout_factor * expected_s + config_.timeout_margin_s;
   if (cancel_requested_) return finish(goal, Result_::CANCELLED, "cancelled before sending", -1, 0);
   if (auto s = client_->sendScript(program); !s) {
-    return finish(goal, Result_::CONNECTION_LOST, "program not sent: " + s.error(), -1, elapsed());
+    return finish(goal, Result_::CONNECTION_LOST, "robot connection lost: program not sent: " + s.error(), -1,
+                  elapsed());
   }
   ROS_INFO_STREAM("ur_driver: sent " << (linear  ? "movel"
                                          : servo ? "servoj"
@@ -452,8 +454,8 @@ void UrDriverNode::execute(GoalHandle goal) {
                                                                   : "state stale (" + std::to_string(age) + " s old)";
       const Status stopped = sendStop();  // best effort: the URScript port may still be reachable
       return finish(goal, Result_::CONNECTION_LOST,
-                    "connection lost mid-path: " + why + (stopped.ok() ? "; stopj sent" : "; stopj not sent"), error,
-                    elapsed());
+                    "robot connection lost mid-path: " + why + (stopped.ok() ? "; stopj sent" : "; stopj not sent"),
+                    error, elapsed());
     }
     const ur::RobotState& st = *status.state;
     error = (st.q_actual - last).cwiseAbs().maxCoeff();

@@ -1,6 +1,6 @@
 // Faults during a reduced job through the whole node suite (sim.launch with one plant, see sim_faults_*.test): a
 // pipeline node dying mid-job, the planner node dying while scanning, a protective stop as probing starts, a silent
-// Kinect while mapping. Each must end the
+// Kinect while mapping, the robot's controller lost (a power loss) between two attempts. Each must end the
 // job with an error that names the cause, keep every row written, leave the arm standing, and leave the coordinator
 // ready for the next goal. One test per .test file (--gtest_filter).
 #include <actionlib/client/simple_action_client.h>
@@ -32,6 +32,7 @@ using Feedback = leaf_probe::RunJobFeedback;
 constexpr double kStartupTimeoutS = 120.0;  // wall: the coordinator may build the roadmap first
 constexpr double kStageTimeoutS = 200.0;    // wall
 constexpr double kJobTimeoutS = 300.0;      // wall
+constexpr double kLostTimeoutS = 20.0;      // wall: a lost robot ends the job within this, not at a job timeout
 constexpr double kStandstillSimS = 1.0;     // how long (sim time) the arm must stand still after a failed job
 constexpr double kStandstillRad = 1e-6;
 
@@ -263,6 +264,43 @@ TEST_F(SimFaults, SilentKinectWhileMapping) {
   EXPECT_EQ(stage_, Feedback::STAGE_MAPPING) << "the job went past mapping without a map";
   EXPECT_EQ(rowsOf(readFile(dir / "probe_attempts.csv")), 0u);
   expectArmStandsStill();
+  fs::remove_all(dir);
+}
+
+TEST_F(SimFaults, ControllerLostBetweenAttempts) {
+  // A power loss: the controller process dies (SIGKILL), its sockets close, and the simulation's clock (/clock)
+  // stops with it, so nothing may wait in ROS time. Killed as the first attempt's row is written: the job is then
+  // between two moves (planning the next one, or already on its way).
+  const fs::path dir = fs::temp_directory_path() / "leaf_probe_fault_controller";
+  fs::remove_all(dir);
+  send(dir, false);
+  ASSERT_TRUE(waitFor([&] { return attempted_ >= 1; }, kStageTimeoutS)) << message();
+  const int pid = pidOf("/fake_ur_controller");
+  ASSERT_GT(pid, 0) << "no pid for /fake_ur_controller";
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  const ros::WallTime killed = ros::WallTime::now();
+  while (!client_->getState().isDone() && (ros::WallTime::now() - killed).toSec() < kLostTimeoutS) {
+    ros::WallDuration(0.05).sleep();
+  }
+  ASSERT_TRUE(client_->getState().isDone()) << "the job still runs " << kLostTimeoutS << " s after the robot was lost";
+  EXPECT_EQ(client_->getState(), State::ABORTED) << message();
+  EXPECT_NE(message().find("robot connection lost"), std::string::npos) << message();
+  EXPECT_NE(message().find("resume"), std::string::npos) << "the user is told what to do: " << message();
+  const std::string csv = readFile(dir / "probe_attempts.csv");
+  EXPECT_GE(rowsOf(csv), 1u) << "the rows written before the loss are kept";
+  if (csv.find("execution_failed") != std::string::npos) {
+    EXPECT_NE(csv.find("robot connection lost"), std::string::npos) << "a cut attempt names the cause:\n" << csv;
+  }
+  // The coordinator takes the next goal and refuses to move a robot it cannot see, at once and saying why.
+  send(dir, true);
+  const ros::WallTime resumed = ros::WallTime::now();
+  while (!client_->getState().isDone() && (ros::WallTime::now() - resumed).toSec() < kLostTimeoutS) {
+    ros::WallDuration(0.05).sleep();
+  }
+  ASSERT_TRUE(client_->getState().isDone()) << "a job without a robot still runs after " << kLostTimeoutS << " s";
+  EXPECT_EQ(client_->getState(), State::ABORTED) << message();
+  EXPECT_NE(message().find("robot connection lost"), std::string::npos) << message();
+  EXPECT_EQ(readFile(dir / "probe_attempts.csv").compare(0, csv.size(), csv), 0) << "the earlier rows are unchanged";
   fs::remove_all(dir);
 }
 

@@ -83,6 +83,11 @@ class ArmMotion {
   /// Set when the planner could not be asked (kPlannerUnavailable): the job stops.
   bool plannerUnavailable() const { return !planner_error_.empty(); }
   const std::string& plannerError() const { return planner_error_; }
+  /// Set when the hardware did not execute a path (a lost robot, a protective stop, a cancel): where the arm is,
+  /// is not known, so no stage may try another move as if a plan had just failed.
+  bool executionFailed() const { return execution_error_.has_value(); }
+  /// Either of the two: every stage stops.
+  bool mustStop() const { return plannerUnavailable() || executionFailed(); }
   /// Planned paths the exact validator refused (never executed).
   size_t validatorRejections() const { return validator_rejections_; }
   /// Estimated duration of every executed path and sweep.
@@ -107,6 +112,7 @@ class ArmMotion {
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
   std::string planner_error_;
+  std::optional<Error> execution_error_;
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();
 };

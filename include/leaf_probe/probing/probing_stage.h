@@ -117,7 +117,8 @@ class ProbingStage {
   /// or by where they were taken, never by their numbers (the rescan numbers segments anew).
   std::map<std::pair<size_t, size_t>, std::vector<const ProbeAttempt*>> earlier_;
   AttemptMotion last_motion_;
-  size_t attempt_number_ = 0;  ///< attempts recorded by the current run()
+  size_t attempt_number_ = 0;                      ///< attempts recorded by the current run()
+  ErrorCode execution_code_ = ErrorCode::kFailed;  ///< why the last execution failure ended the job
 };
 
 }  // namespace leaf_probe

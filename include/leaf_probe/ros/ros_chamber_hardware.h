@@ -7,6 +7,7 @@
 
 #include <actionlib/client/simple_action_client.h>
 #include <leaf_probe/ExecutePathAction.h>
+#include <leaf_probe/RobotStatus.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 
@@ -23,6 +24,10 @@ namespace leaf_probe {
 
 struct RosChamberHardwareConfig {
   std::string joint_states_topic = "joint_states";
+  std::string robot_status_topic = "robot_status";  ///< ur_driver's leaf_probe/RobotStatus (10 Hz, wall timer)
+  /// Wall seconds without a robot_status (once one arrived) after which the robot counts as lost: ur_driver died or
+  /// hangs. 0: not watched.
+  double robot_status_timeout_s = 5.0;
   std::string execute_action = "execute_path";
   std::string stop_service = "stop";
   std::string capture_service = "capture_view";
@@ -33,10 +38,10 @@ struct RosChamberHardwareConfig {
   std::string instrument_service;
   std::string instrument_type = "measure";  ///< "measure" or "trigger"
   double instrument_timeout_s = 30.0;       ///< wall: a reading that takes longer is an instrument failure
-  double connect_timeout_s = 30.0;          ///< for the driver's action server and the services to appear (ROS time)
+  double connect_timeout_s = 30.0;          ///< wall: for the driver's status, action server, joint states and services
   /// A path must finish within its nominal duration times this plus the slack (ROS time).
   double path_timeout_slack_s = 60.0;
-  double service_timeout_s = 60.0;  ///< capture_view, clear_map and assemble_sweep to appear (ROS time)
+  double service_timeout_s = 60.0;  ///< wall: capture_view, clear_map and assemble_sweep to appear
   double sweep_step_m = 0.005;      ///< waypoint spacing of the straight sweep sent to the driver
   /// After a sweep, wait this long (ROS time) for the profilometer's last lines to arrive before assembling.
   double sweep_settle_s = 0.3;
@@ -67,6 +72,14 @@ class RosChamberHardware : public ChamberHardware {
  private:
   RosChamberHardware(ros::NodeHandle& nh, const RosChamberHardwareConfig& config);
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
+  void onRobotStatus(const leaf_probe::RobotStatus::ConstPtr& msg);
+  /// An error (ErrorCode::kRobotLost, "robot connection lost: ...") when ur_driver says the controller's connection
+  /// or state stream is gone, or ur_driver itself went silent. Checked before and during every wait: in simulation
+  /// the clock stops with the controller, and a wait in ROS time would never end.
+  Status robotLink() const;
+  /// Waits `seconds` of ROS time (the simulation's clock in simulation) in wall-clock steps, ending early on a lost
+  /// robot or a cancel.
+  Status waitRosTime(double seconds);
   /// Sends the path and waits for the result; `times_s` (optional) are the waypoints' times from the start.
   Status runPath(const std::vector<JointVector>& path, const std::vector<double>& times_s, uint8_t mode);
   std::optional<JointVector> latestJoints(ros::Time* stamp = nullptr) const;
@@ -75,10 +88,13 @@ class RosChamberHardware : public ChamberHardware {
   RosChamberHardwareConfig config_;
   UrKinematics kinematics_;
   ros::Subscriber joint_sub_;
+  ros::Subscriber status_sub_;
   std::unique_ptr<actionlib::SimpleActionClient<leaf_probe::ExecutePathAction>> execute_;
   mutable std::mutex mutex_;
   std::optional<JointVector> joints_;
   ros::Time joints_stamp_;
+  std::optional<leaf_probe::RobotStatus> robot_status_;
+  ros::WallTime robot_status_received_;
   std::atomic<bool> aborted_{false};
   ros::Time measured_at_;
 };
