@@ -1,5 +1,6 @@
 #include "leaf_probe/ros/probe_coordinator.h"
 
+#include <malloc.h>
 #include <ros/package.h>
 
 #include <algorithm>
@@ -44,7 +45,7 @@ std::string remedyFor(const Error& error) {
     return "; check the robot's power, its emergency stop and the network cable to the controller; once ur_driver's "
            "robot_status says ready again, send the goal again with resume: true";
   }
-  if (error.message.find("protective stop") != std::string::npos) {
+  if (error.code == ErrorCode::kProtectiveStop) {
     return "; clear the cause, unlock the stop (service unlock_protective_stop of ur_driver), then send the goal "
            "again with resume: true";
   }
@@ -437,6 +438,9 @@ void ProbeCoordinator::run(Server::GoalHandle goal) {
   }
   publishMarkers(false);  // what the job ended with, before the result goes out
   reportMarkerTimes();
+  // The node runs job after job for weeks: what the job freed goes back to the system instead of staying in
+  // the allocator's free lists, where fragmentation would make the resident size creep up job by job.
+  malloc_trim(0);
   running_ = false;
   if (cancelled) {
     result.success = false;

@@ -113,6 +113,9 @@ Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle&
   auto connect = doubleParam(pnh, "connect_timeout_s", config.connect_timeout_s, 0.1, 3600.0);
   if (!connect) return Error{connect.error()};
   config.connect_timeout_s = *connect;
+  auto status_timeout = doubleParam(pnh, "robot_status_timeout_s", config.robot_status_timeout_s, 0.0, 3600.0);
+  if (!status_timeout) return Error{status_timeout.error()};
+  config.robot_status_timeout_s = *status_timeout;
   auto robot = loadRobotConfigFile(config_dir + "/robot.yaml");
   if (!robot) return Error{robot.error()};
   config.limits = robot->limits;
@@ -254,7 +257,13 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
   if (state == actionlib::SimpleClientGoalState::SUCCEEDED && result && result->success) return Status::Ok();
   std::string why = result && !result->message.empty() ? result->message : state.toString() + " " + state.getText();
   if (result && result->code == leaf_probe::ExecutePathResult::CONNECTION_LOST) return robotLost("ur_driver: " + why);
-  return Error{"ur_driver: " + why};
+  const bool protective_stop = [&] {
+    if (result && result->code == leaf_probe::ExecutePathResult::PROTECTIVE_STOP) return true;
+    std::lock_guard<std::mutex> lock(mutex_);  // refused as not ready: is it the stop?
+    return result && result->code == leaf_probe::ExecutePathResult::NOT_READY && robot_status_ &&
+           robot_status_->safety_mode == "PROTECTIVE_STOP";
+  }();
+  return Error{"ur_driver: " + why, protective_stop ? ErrorCode::kProtectiveStop : ErrorCode::kFailed};
 }
 
 Status RosChamberHardware::executePath(const std::vector<JointVector>& planned, PathKind kind) {

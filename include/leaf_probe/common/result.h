@@ -16,6 +16,7 @@ enum class ErrorCode {
   kFailed,              ///< anything else
   kCancelled,           ///< the job was cancelled (stop service, Ctrl-C, the action's cancel)
   kRobotLost,           ///< the robot's connection or state stream is gone
+  kProtectiveStop,      ///< the robot is in a protective stop: the operator clears the cause and unlocks it
   kPlannerUnavailable,  ///< the planner could not be asked
   kInvalidInput,        ///< the caller's input is malformed
 };
