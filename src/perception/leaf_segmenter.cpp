@@ -455,6 +455,89 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
   return distance;
 }
 
+// The probe-scale test of a candidate at `candidate.position` (a point of `segment`, `edge_m` from its edge): edge
+// distance, patch flatness, curvature, tilt and organ shape; on success fills the patch fields, the patch normal and
+// the score. The segmenter's supervoxel candidates and ProbeSpotTester's spots both go through it.
+SpotRejection probeScaleTest(const Cloud& cloud, const PointGrid& grid, float edge_m, const LeafSegmentInfo& segment,
+                             const LeafSegmenterConfig& config, const Eigen::Vector3d& up, double noise_m,
+                             ProbeTarget& candidate, std::vector<Eigen::Vector3d>& patch) {
+  const double radius = config.patchRadius();
+  const double cos_tilt = std::cos(config.max_normal_tilt_deg * kDegToRad);
+  candidate.edge_distance_m = std::isfinite(edge_m) ? edge_m : segment.length_m;
+  if (candidate.edge_distance_m < radius) return SpotRejection::kNearEdge;
+  // The patch holds every point of the cloud within the radius, whatever its segment: another organ inside the
+  // footprint makes it rough.
+  auto gather = [&](double r) {
+    patch.clear();
+    grid.forEachWithin(candidate.position.cast<float>(), r,
+                       [&](int j, float) { patch.push_back(cloud[j].getVector3fMap().cast<double>()); });
+  };
+  gather(radius);
+  const PlaneFit fit = fitPlanePoints(patch);
+  candidate.patch_rms_m = fit.rms_m;
+  const PatchCurvature curvature = patchCurvature(patch, fit, noise_m);
+  candidate.patch_curvature_per_m = curvature.per_m;
+  const Eigen::Vector3d normal = fit.normal.dot(up) < 0.0 ? -fit.normal : fit.normal;
+  // A noisy sample is off the surface by the noise; its foot on the patch's plane is off by noise / sqrt(n).
+  if (config.project_target_to_patch) {
+    candidate.position -= (candidate.position - fit.centroid).dot(fit.normal) * fit.normal;
+  }
+  if (!(fit.rms_m < config.max_plane_rms_m)) return SpotRejection::kRoughPatch;
+  // Curved beyond the limit by more than the noise can bend a quadric (curvature_noise_z standard errors).
+  if (!(candidate.patch_curvature_per_m - config.curvature_noise_z * curvature.standard_error_per_m <=
+        config.max_patch_curvature_per_m)) {
+    return SpotRejection::kCurvedPatch;
+  }
+  if (normal.dot(up) < cos_tilt) return SpotRejection::kTilted;
+  // Organ scale: around a stem, sheath, stake or rim the surface turns about the organ's axis (principal
+  // curvature 1 / radius) even where a probe-sized patch of noisy points looks flat; a blade bends gently.
+  if (config.organ_radius_m > radius) {
+    gather(config.organ_radius_m);
+    const PatchCurvature organ = patchCurvature(patch, fitPlanePoints(patch), noise_m);
+    if (!(organ.per_m - config.curvature_noise_z * organ.standard_error_per_m <= config.max_organ_curvature_per_m)) {
+      return SpotRejection::kRoundOrgan;
+    }
+  }
+  candidate.normal = normal;
+  candidate.patch_radius_m = radius;
+  // Grow the patch while it stays flat and inside the leaf (up to twice the required radius); the direction is
+  // the normal of the largest flat patch (a probe-sized average, steadier than the required radius alone).
+  for (double r = radius * 1.25; r <= 2.0 * radius + 1e-9 && r <= candidate.edge_distance_m; r += 0.25 * radius) {
+    gather(r);
+    const PlaneFit grown = fitPlanePoints(patch);
+    if (!(grown.rms_m < config.max_plane_rms_m)) break;
+    candidate.patch_radius_m = r;
+    candidate.normal = grown.normal.dot(up) < 0.0 ? -grown.normal : grown.normal;
+  }
+  candidate.score = candidate.patch_radius_m / radius + std::min(candidate.edge_distance_m, 3.0 * radius) / radius -
+                    candidate.patch_rms_m / config.max_plane_rms_m -
+                    candidate.patch_curvature_per_m / config.max_patch_curvature_per_m;
+  return SpotRejection::kNone;
+}
+
+void countRejection(SpotRejection rejection, CandidateRejections& rejected) {
+  switch (rejection) {
+    case SpotRejection::kNearEdge:
+      ++rejected.near_edge;
+      break;
+    case SpotRejection::kRoughPatch:
+      ++rejected.rough_patch;
+      break;
+    case SpotRejection::kCurvedPatch:
+      ++rejected.curved_patch;
+      break;
+    case SpotRejection::kTilted:
+      ++rejected.tilted;
+      break;
+    case SpotRejection::kRoundOrgan:
+      ++rejected.round_organ;
+      break;
+    case SpotRejection::kNone:
+    case SpotRejection::kOffSegment:
+      break;
+  }
+}
+
 struct SegmentCandidates {
   std::vector<ProbeTarget> targets;
   CandidateRejections rejected;
@@ -482,7 +565,6 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
   static const std::vector<float> kNoEdges;
   const std::vector<float>& edge = probe_scale ? *edges : kNoEdges;
   const double radius = config.patchRadius();
-  const double cos_tilt = std::cos(config.max_normal_tilt_deg * kDegToRad);
   std::vector<Eigen::Vector3d> patch;
   for (const auto& indices : supervoxels) {
     if (indices.size() < static_cast<size_t>(std::max(3, config.sv_min_points))) {
@@ -519,66 +601,12 @@ SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, 
       out.targets.push_back(candidate);
       continue;
     }
-    candidate.edge_distance_m = std::isfinite(edge[chosen]) ? edge[chosen] : segment.length_m;
-    if (candidate.edge_distance_m < radius) {
-      ++out.rejected.near_edge;
+    const SpotRejection rejection =
+        probeScaleTest(cloud, *grid, edge[chosen], segment, config, up, noise_m, candidate, patch);
+    if (rejection != SpotRejection::kNone) {
+      countRejection(rejection, out.rejected);
       continue;
     }
-    // The patch holds every point of the cloud within the radius, whatever its segment: another organ inside the
-    // footprint makes it rough.
-    auto gather = [&](double r) {
-      patch.clear();
-      grid->forEachWithin(candidate.position.cast<float>(), r,
-                          [&](int j, float) { patch.push_back(cloud[j].getVector3fMap().cast<double>()); });
-    };
-    gather(radius);
-    const PlaneFit fit = fitPlanePoints(patch);
-    candidate.patch_rms_m = fit.rms_m;
-    const PatchCurvature curvature = patchCurvature(patch, fit, noise_m);
-    candidate.patch_curvature_per_m = curvature.per_m;
-    const Eigen::Vector3d normal = fit.normal.dot(up) < 0.0 ? -fit.normal : fit.normal;
-    // A noisy sample is off the surface by the noise; its foot on the patch's plane is off by noise / sqrt(n).
-    if (config.project_target_to_patch) {
-      candidate.position -= (candidate.position - fit.centroid).dot(fit.normal) * fit.normal;
-    }
-    if (!(fit.rms_m < config.max_plane_rms_m)) {
-      ++out.rejected.rough_patch;
-      continue;
-    }
-    // Curved beyond the limit by more than the noise can bend a quadric (curvature_noise_z standard errors).
-    if (!(candidate.patch_curvature_per_m - config.curvature_noise_z * curvature.standard_error_per_m <=
-          config.max_patch_curvature_per_m)) {
-      ++out.rejected.curved_patch;
-      continue;
-    }
-    if (normal.dot(up) < cos_tilt) {
-      ++out.rejected.tilted;
-      continue;
-    }
-    // Organ scale: around a stem, sheath, stake or rim the surface turns about the organ's axis (principal
-    // curvature 1 / radius) even where a probe-sized patch of noisy points looks flat; a blade bends gently.
-    if (config.organ_radius_m > radius) {
-      gather(config.organ_radius_m);
-      const PatchCurvature organ = patchCurvature(patch, fitPlanePoints(patch), noise_m);
-      if (!(organ.per_m - config.curvature_noise_z * organ.standard_error_per_m <= config.max_organ_curvature_per_m)) {
-        ++out.rejected.round_organ;
-        continue;
-      }
-    }
-    candidate.normal = normal;
-    candidate.patch_radius_m = radius;
-    // Grow the patch while it stays flat and inside the leaf (up to twice the required radius); the direction is
-    // the normal of the largest flat patch (a probe-sized average, steadier than the required radius alone).
-    for (double r = radius * 1.25; r <= 2.0 * radius + 1e-9 && r <= candidate.edge_distance_m; r += 0.25 * radius) {
-      gather(r);
-      const PlaneFit grown = fitPlanePoints(patch);
-      if (!(grown.rms_m < config.max_plane_rms_m)) break;
-      candidate.patch_radius_m = r;
-      candidate.normal = grown.normal.dot(up) < 0.0 ? -grown.normal : grown.normal;
-    }
-    candidate.score = candidate.patch_radius_m / radius + std::min(candidate.edge_distance_m, 3.0 * radius) / radius -
-                      candidate.patch_rms_m / config.max_plane_rms_m -
-                      candidate.patch_curvature_per_m / config.max_patch_curvature_per_m;
     out.targets.push_back(candidate);
   }
   std::stable_sort(out.targets.begin(), out.targets.end(),
@@ -689,6 +717,107 @@ void explainEmpty(LeafSegmentation& result, const Clusters& clusters, const Leaf
 }
 
 }  // namespace
+
+struct ProbeSpotTester::Data {
+  Cloud::Ptr cloud;
+  std::vector<int> labels;    ///< per point of cloud: segment id or -1
+  std::vector<float> edge_m;  ///< per point of cloud: distance to its segment's edge (0 off every segment)
+  std::vector<LeafSegmentInfo> segments;
+  LeafSegmenterConfig config;  ///< as the segmentation ran (presets and derived parameters applied)
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  double noise_m = 0.0;
+  std::unique_ptr<PointGrid> grid;  ///< every point of cloud, cells of a patch radius
+};
+
+std::string toString(SpotRejection rejection) {
+  switch (rejection) {
+    case SpotRejection::kNone:
+      return "candidate";
+    case SpotRejection::kOffSegment:
+      return "off the segment";
+    case SpotRejection::kNearEdge:
+      return "near the edge";
+    case SpotRejection::kRoughPatch:
+      return "rough patch";
+    case SpotRejection::kCurvedPatch:
+      return "curved patch";
+    case SpotRejection::kTilted:
+      return "tilted";
+    case SpotRejection::kRoundOrgan:
+      return "round organ";
+  }
+  return "?";
+}
+
+double ProbeSpotTester::patchRadius() const { return data_->config.patchRadius(); }
+
+ProbeSpotTester::Spot ProbeSpotTester::test(uint32_t segment, const Eigen::Vector3d& point) const {
+  const Data& d = *data_;
+  Spot spot;
+  const auto info =
+      std::find_if(d.segments.begin(), d.segments.end(), [&](const LeafSegmentInfo& s) { return s.id == segment; });
+  int nearest = -1;
+  float best = std::numeric_limits<float>::max();
+  if (info != d.segments.end()) {
+    d.grid->forEachWithin(point.cast<float>(), d.config.patchRadius(), [&](int j, float d2) {
+      if (d.labels[static_cast<size_t>(j)] == static_cast<int>(segment) && d2 < best) {
+        best = d2;
+        nearest = j;
+      }
+    });
+  }
+  if (nearest < 0) {
+    spot.rejection = SpotRejection::kOffSegment;
+    return spot;
+  }
+  ProbeTarget candidate;
+  candidate.segment = segment;
+  candidate.position = (*d.cloud)[static_cast<size_t>(nearest)].getVector3fMap().cast<double>();
+  candidate.normal = d.up;
+  std::vector<Eigen::Vector3d> patch;
+  spot.rejection = probeScaleTest(*d.cloud, *d.grid, d.edge_m[static_cast<size_t>(nearest)], *info, d.config, d.up,
+                                  d.noise_m, candidate, patch);
+  if (spot.rejection == SpotRejection::kNone) {
+    candidate.rms_m = candidate.patch_rms_m;  // no supervoxel: the patch's fit is the plane fit at this spot
+    spot.target = candidate;
+  }
+  return spot;
+}
+
+std::vector<ProbeTarget> ProbeSpotTester::candidatesAround(uint32_t segment, const Eigen::Vector3d& centre,
+                                                           double spacing_m, double max_distance_m,
+                                                           AroundCounts* counts) const {
+  const Data& d = *data_;
+  std::vector<ProbeTarget> out;
+  const auto info =
+      std::find_if(d.segments.begin(), d.segments.end(), [&](const LeafSegmentInfo& s) { return s.id == segment; });
+  if (info == d.segments.end()) return out;
+  // The segment's points by distance from the centre; each point farther than spacing_m from every spot picked
+  // before is the next spot (the first: the point nearest the centre).
+  std::vector<std::pair<double, int>> by_distance;
+  for (int i : info->indices) {
+    const double r = ((*d.cloud)[static_cast<size_t>(i)].getVector3fMap().cast<double>() - centre).norm();
+    if (r <= max_distance_m) by_distance.emplace_back(r, i);
+  }
+  std::sort(by_distance.begin(), by_distance.end());
+  std::vector<Eigen::Vector3d> picked;
+  const double spacing2 = spacing_m * spacing_m;
+  for (const auto& [r, i] : by_distance) {
+    const Eigen::Vector3d p = (*d.cloud)[static_cast<size_t>(i)].getVector3fMap().cast<double>();
+    if (std::any_of(picked.begin(), picked.end(),
+                    [&](const Eigen::Vector3d& q) { return (q - p).squaredNorm() < spacing2; })) {
+      continue;
+    }
+    picked.push_back(p);
+    Spot spot = test(segment, p);
+    if (counts) {
+      ++counts->spots;
+      spot.target ? ++counts->passed : ++counts->rejected[spot.rejection];
+    }
+    if (spot.target) out.push_back(std::move(*spot.target));
+  }
+  return out;
+}
 
 LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const CloudFigures& figures,
                                          std::vector<std::string>* warnings) {
@@ -1034,12 +1163,28 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   std::vector<SegmentCandidates> per_segment(result.segments.size());
   std::vector<int> all(cloud->size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  const PointGrid grid(*cloud, all, config.patchRadius());
+  // What the candidate test needs at any point later (ProbeSpotTester): the same grid, edge distances and config.
+  auto spot_data = std::make_shared<ProbeSpotTester::Data>();
+  spot_data->cloud = cloud;
+  spot_data->labels = result.labels;
+  spot_data->edge_m.assign(cloud->size(), 0.0f);
+  for (size_t s = 0; s < result.segments.size(); ++s) {
+    for (size_t k = 0; k < result.segments[s].indices.size(); ++k) {
+      spot_data->edge_m[static_cast<size_t>(result.segments[s].indices[k])] = edges[s][k];
+    }
+  }
+  spot_data->segments = result.segments;
+  spot_data->config = config;
+  spot_data->up = up;
+  spot_data->noise_m = result.figures.noise_m;
+  spot_data->grid = std::make_unique<PointGrid>(*cloud, all, config.patchRadius());
+  const PointGrid& grid = *spot_data->grid;
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
     per_segment[s] = segmentCandidates(*cloud, normals.get(), &edges[s], &grid, result.segments[s], config, up,
                                        result.figures.noise_m);
   });
+  result.spot_tester = std::make_shared<ProbeSpotTester>(std::move(spot_data));
   for (auto& found : per_segment) {
     result.candidates.insert(result.candidates.end(), found.targets.begin(), found.targets.end());
     CandidateRejections& r = result.rejected_candidates;

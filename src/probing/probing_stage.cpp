@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -267,13 +268,16 @@ Status ProbingStage::run(ProbeJobSummary& summary) {
 }
 
 std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& summary) {
+  prepareRevisits(summary);
   std::vector<SegmentWork> work;
   for (const auto& [plant_index, segment_index] : visitOrder(summary)) {
     SegmentWork w;
     w.plant = plant_index;
     w.segment = segment_index;
-    w.candidates = segmentCandidates(summary.plants[plant_index].segmentation, segment_index);
-    w.revisit_spot = revisitSpot(summary.plants[plant_index], segment_index, w.candidates);
+    w.candidates = candidatesOf(summary, plant_index, segment_index);
+    if (const auto spot = revisit_spots_.find({plant_index, segment_index}); spot != revisit_spots_.end()) {
+      w.revisit_spot = spot->second;
+    }
     hintedFirst(w, summary);
     work.push_back(std::move(w));
     ++summary.segments;
@@ -284,7 +288,7 @@ std::vector<ProbingStage::SegmentWork> ProbingStage::planWork(ProbeJobSummary& s
 void ProbingStage::hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const {
   const auto hint = order_hints_.find({w.plant, w.segment});
   if (hint == order_hints_.end()) return;
-  const ProbeTarget* chosen = &summary.plants[w.plant].segmentation.candidates[hint->second.first];
+  const ProbeTarget* chosen = candidateAt(summary, w.plant, hint->second.first);
   std::stable_partition(w.candidates.begin(), w.candidates.end(), [&](const ProbeTarget* c) { return c == chosen; });
 }
 
@@ -407,7 +411,7 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
   if (preferred_only) w.probed += earlierProbes(w);
   for (const ProbeTarget* candidate : w.candidates) {
     if (w.probed >= config_.probes_per_segment) break;
-    const size_t index = static_cast<size_t>(candidate - seg.candidates.data());
+    const size_t index = candidateIndex(summary, w.plant, candidate);
     ProbeAttempt key;
     key.plant_id = plant.box.id;
     key.segment_id = static_cast<int>(segment.id);
@@ -422,7 +426,9 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
         attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
     if (w.revisit_spot) {
       const double off_m = (candidate->position - *w.revisit_spot).norm();
-      const std::string where = "revisit: " + fmt(off_m * 1e3, 1) + " mm from last time's spot";
+      const std::string where = "revisit: " + fmt(off_m * 1e3, 1) + " mm from last time's spot" +
+                                (index >= seg.candidates.size() ? " (a candidate evaluated there on today's leaf)"
+                                                                : " (a supervoxel candidate)");
       const bool near = off_m <= plant.visit_tolerance_m;
       attempt.reason = attempt.reason.empty() ? where : where + "; " + attempt.reason;
       if (!near && attempt.outcome == ProbeOutcome::kProbed) {
@@ -537,7 +543,8 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   return out;
 }
 std::optional<Eigen::Vector3d> ProbingStage::revisitSpot(const PlantResult& plant, size_t segment_index,
-                                                         std::vector<const ProbeTarget*>& candidates) const {
+                                                         std::vector<const ProbeTarget*>& candidates,
+                                                         const std::vector<const ProbeTarget*>& spots) const {
   if (!plant.visit) return std::nullopt;
   const auto it = plant.visit->find(plant.segmentation.segments[segment_index].id);
   if (it == plant.visit->end() || !it->second) return std::nullopt;
@@ -552,8 +559,129 @@ std::optional<Eigen::Vector3d> ProbingStage::revisitSpot(const PlantResult& plan
   });
   const size_t cap = 3 * static_cast<size_t>(std::max(1, config_.max_candidates_per_segment));
   if (all.size() > cap) all.resize(cap);
+  // The candidates evaluated at and around the spot come first (nearest first, each with a collision-free pose).
+  all.insert(all.begin(), spots.begin(), spots.end());
   candidates = std::move(all);
   return spot;
+}
+
+std::vector<ProbeTarget> ProbingStage::revisitSpotCandidates(const PlantResult& plant, size_t segment_index,
+                                                             std::string* note) const {
+  std::vector<ProbeTarget> kept;
+  const LeafSegmentation& seg = plant.segmentation;
+  if (!plant.visit || !seg.spot_tester) return kept;
+  const uint32_t id = seg.segments[segment_index].id;
+  const auto it = plant.visit->find(id);
+  if (it == plant.visit->end() || !it->second) return kept;
+  const auto started = Clock::now();
+  const Eigen::Vector3d spot = *it->second;
+  const ProbeSpotTester& tester = *seg.spot_tester;
+  // Within the tolerance every sample of today's leaf, nearest first: a neighbour grown over the leaf can leave the
+  // probe's wrist box inside its clearance at one point and outside it a millimetre away (the patch normal tilts
+  // the box, 66 mm above the leaf, by ~1 mm per degree). Beyond, rings a patch radius apart across the whole leaf:
+  // one grown over most of its surface may be free only far from the spot. The search below stops at the first
+  // few with a pose.
+  ProbeSpotTester::AroundCounts near_counts, counts;
+  std::vector<ProbeTarget> around = tester.candidatesAround(id, spot, 0.0, plant.visit_tolerance_m, &near_counts);
+  for (ProbeTarget& c :
+       tester.candidatesAround(id, spot, tester.patchRadius(), std::numeric_limits<double>::infinity(), &counts)) {
+    if ((c.position - spot).norm() > plant.visit_tolerance_m) around.push_back(std::move(c));
+  }
+  const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+  const size_t wanted = static_cast<size_t>(std::max(1, config_.max_candidates_per_segment));
+  size_t searched = 0, free = 0;
+  std::optional<double> nearest_free_m;
+  std::string blocked;  // what is in the way of the nearest candidate, when it has no pose
+  for (size_t k = 0; k < around.size() && free < wanted; ++k) {
+    const ProbeTarget& c = around[k];
+    ProbePoseSearchStats stats;
+    const auto poses =
+        pose_search_.findRanked(c.position, c.normal, probe_, motion_.hardware().joints(), valid, 1, &stats, false);
+    ++searched;
+    if (poses) {
+      ++free;
+      if (!nearest_free_m) nearest_free_m = (c.position - spot).norm();
+      kept.push_back(c);
+    } else if (k == 0) {
+      kept.push_back(c);  // the nearest: its row says why the leaf is not probed at the spot
+      blocked = poses.error();
+      if (stats.first_rejected) blocked += " (" + motion_.describeCollision(*stats.first_rejected) + ")";
+    }
+  }
+  if (note) {
+    const ProbeSpotTester::Spot at = tester.test(id, spot);
+    std::string rejected;
+    std::map<SpotRejection, size_t> why_not = near_counts.rejected;
+    for (const auto& [why, n] : counts.rejected) why_not[why] += n;
+    for (const auto& [why, n] : why_not) {
+      rejected += (rejected.empty() ? "" : ", ") + toString(why) + " " + std::to_string(n);
+    }
+    *note = "revisit: plant " + std::to_string(plant.box.id) + " segment " + std::to_string(id) +
+            (plant.leaf_ids.count(id) ? " (leaf " + std::to_string(plant.leaf_ids.at(id)) + ")" : "") +
+            ": at last time's spot " + (at.target ? "a candidate" : toString(at.rejection)) + "; " +
+            std::to_string(near_counts.spots) + " spots within " + fmt(plant.visit_tolerance_m * 1e3, 1) + " mm (" +
+            std::to_string(near_counts.passed) + " candidates), " + std::to_string(counts.spots) + " spots " +
+            fmt(tester.patchRadius() * 1e3, 1) + " mm apart across the leaf (" + std::to_string(counts.passed) +
+            " candidates)" + (rejected.empty() ? "" : " (rejected: " + rejected + ")") + "; " + std::to_string(free) +
+            " of the " + std::to_string(searched) + " nearest have a collision-free probing pose" +
+            (nearest_free_m ? ", the nearest " + fmt(*nearest_free_m * 1e3, 1) + " mm from the spot" : "") +
+            (blocked.empty()
+                 ? ""
+                 : "; the nearest (" + fmt((around.front().position - spot).norm() * 1e3, 1) + " mm): " + blocked) +
+            " (" + fmt(secondsSince(started) * 1e3, 0) + " ms)";
+  }
+  return kept;
+}
+
+void ProbingStage::prepareRevisits(const ProbeJobSummary& summary) {
+  spots_.clear();
+  revisit_lists_.clear();
+  revisit_spots_.clear();
+  // First every spot candidate (the vectors grow), then the lists that point into them.
+  std::map<std::pair<size_t, size_t>, std::pair<size_t, size_t>> ranges;
+  for (size_t p = 0; p < summary.plants.size(); ++p) {
+    const PlantResult& plant = summary.plants[p];
+    if (!plant.visit) continue;
+    for (size_t s = 0; s < plant.segmentation.segments.size(); ++s) {
+      if (!plant.visit->count(plant.segmentation.segments[s].id)) continue;
+      std::string note;
+      std::vector<ProbeTarget> found = revisitSpotCandidates(plant, s, &note);
+      if (!note.empty()) events_.detail(note);
+      std::vector<ProbeTarget>& all = spots_[p];
+      ranges[{p, s}] = {all.size(), all.size() + found.size()};
+      all.insert(all.end(), found.begin(), found.end());
+    }
+  }
+  for (const auto& [key, range] : ranges) {
+    const std::vector<ProbeTarget>& all = spots_[key.first];
+    std::vector<const ProbeTarget*> spots;
+    for (size_t k = range.first; k < range.second; ++k) spots.push_back(&all[k]);
+    std::vector<const ProbeTarget*> list;
+    const auto spot = revisitSpot(summary.plants[key.first], key.second, list, spots);
+    revisit_spots_[key] = spot;
+    if (spot) revisit_lists_[key] = std::move(list);
+  }
+}
+
+std::vector<const ProbeTarget*> ProbingStage::candidatesOf(const ProbeJobSummary& summary, size_t plant,
+                                                           size_t segment) const {
+  if (const auto list = revisit_lists_.find({plant, segment}); list != revisit_lists_.end()) return list->second;
+  return segmentCandidates(summary.plants[plant].segmentation, segment);
+}
+
+size_t ProbingStage::candidateIndex(const ProbeJobSummary& summary, size_t plant, const ProbeTarget* candidate) const {
+  const std::vector<ProbeTarget>& own = summary.plants[plant].segmentation.candidates;
+  const std::less<const ProbeTarget*> before;
+  if (!before(candidate, own.data()) && before(candidate, own.data() + own.size())) {
+    return static_cast<size_t>(candidate - own.data());
+  }
+  return own.size() + static_cast<size_t>(candidate - spots_.at(plant).data());
+}
+
+const ProbeTarget* ProbingStage::candidateAt(const ProbeJobSummary& summary, size_t plant, size_t index) const {
+  const std::vector<ProbeTarget>& own = summary.plants[plant].segmentation.candidates;
+  if (index < own.size()) return &own[index];
+  return &spots_.at(plant).at(index - own.size());
 }
 
 std::vector<const ProbeTarget*> ProbingStage::segmentCandidates(const LeafSegmentation& seg,
@@ -584,10 +712,9 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
   ClusteredVisitProblem problem;
   problem.first_node.push_back(0);
   for (size_t t = 0; t < paper.size(); ++t) {
-    const LeafSegmentation& seg = summary.plants[paper[t].first].segmentation;
     order_hints_.erase(paper[t]);
     int with_pose = 0;
-    for (const ProbeTarget* c : segmentCandidates(seg, paper[t].second)) {
+    for (const ProbeTarget* c : candidatesOf(summary, paper[t].first, paper[t].second)) {
       if (with_pose >= config_.order_candidates_per_target) break;
       auto poses = pose_search_.findRanked(c->position, c->normal, probe_, q_now, valid,
                                            static_cast<size_t>(config_.order_choices_per_target), nullptr,
@@ -595,7 +722,7 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
       if (!poses) continue;
       ++with_pose;
       for (const ProbePose& p : *poses) {
-        nodes.push_back({static_cast<size_t>(c - seg.candidates.data()), p.q_probe, p.q_approach,
+        nodes.push_back({candidateIndex(summary, paper[t].first, c), p.q_probe, p.q_approach,
                          motion_.kinematics().forward(p.q_approach) * tip_in_flange_m_});
       }
     }

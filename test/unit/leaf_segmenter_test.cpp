@@ -343,6 +343,80 @@ TEST(LeafSegmenter, ProbeFootprintDecidesWhereCandidatesFit) {
   EXPECT_GT(result->rejected_candidates.tilted, 0u);
 }
 
+TEST(LeafSegmenter, TheSpotTesterReproducesEveryCandidateOfTheSegmenter) {
+  // The test at any point is the segmenter's own: at each candidate's position it gives that candidate, field by
+  // field (a plant with stem, pot and leaves of both kinds: edges, curvature and rough patches all take part).
+  SyntheticPlantOptions options;
+  options.seed = 11;
+  options.narrow_leaves = 3;
+  options.broad_leaves = 3;
+  const SyntheticPlant plant = test::makeSyntheticPlant(options);
+  const auto result = LeafSegmenter(plantConfig(plant)).segment(plant.cloud);
+  ASSERT_TRUE(result.ok()) << result.error();
+  ASSERT_TRUE(result->spot_tester);
+  ASSERT_GT(result->candidates.size(), 5u);
+  const ProbeSpotTester& tester = *result->spot_tester;
+  for (const ProbeTarget& c : result->candidates) {
+    const ProbeSpotTester::Spot spot = tester.test(c.segment, c.position);
+    ASSERT_TRUE(spot.target) << toString(spot.rejection);
+    EXPECT_EQ(spot.target->position, c.position);
+    EXPECT_EQ(spot.target->normal, c.normal);
+    EXPECT_EQ(spot.target->patch_rms_m, c.patch_rms_m);
+    EXPECT_EQ(spot.target->patch_radius_m, c.patch_radius_m);
+    EXPECT_EQ(spot.target->edge_distance_m, c.edge_distance_m);
+    EXPECT_EQ(spot.target->score, c.score);
+    EXPECT_EQ(spot.target->segment, c.segment);
+  }
+  // Off every segment (the pot's centre, below the leaves), and on another segment's point.
+  EXPECT_EQ(tester.test(result->candidates[0].segment, plant.pot_centre).rejection, SpotRejection::kOffSegment);
+  const ProbeTarget& a = result->candidates[0];
+  const auto other = std::find_if(result->candidates.begin(), result->candidates.end(),
+                                  [&](const ProbeTarget& c) { return c.segment != a.segment; });
+  ASSERT_NE(other, result->candidates.end());
+  EXPECT_EQ(tester.test(a.segment, other->position).rejection, SpotRejection::kOffSegment);
+}
+
+TEST(LeafSegmenter, CandidatesAroundASpotCoverTheLeafNearestFirstAndKeepOffItsEdge) {
+  LeafSegmenterConfig config;
+  const auto result = LeafSegmenter(config).segment(strip(0.03, 0.0));
+  ASSERT_TRUE(result.ok()) << result.error();
+  ASSERT_EQ(result->segments.size(), 1u);
+  const ProbeSpotTester& tester = *result->spot_tester;
+  const double radius = tester.patchRadius();
+  EXPECT_DOUBLE_EQ(radius, config.patchRadius());
+  // A spot on the edge is rejected there; one a patch radius and more inside is a candidate at the spot.
+  const uint32_t id = result->segments[0].id;
+  EXPECT_EQ(tester.test(id, Eigen::Vector3d(0.56, 0.0005, 0.1)).rejection, SpotRejection::kNearEdge);
+  const Eigen::Vector3d inside(0.5605, 0.0085, 0.1);
+  const ProbeSpotTester::Spot at = tester.test(id, inside);
+  ASSERT_TRUE(at.target) << toString(at.rejection);
+  EXPECT_LT((at.target->position - inside).norm(), 1e-6);
+  EXPECT_NEAR(at.target->normal.z(), 1.0, 1e-6);
+  ProbeSpotTester::AroundCounts counts;
+  const auto around = tester.candidatesAround(id, inside, radius, 1.0, &counts);
+  ASSERT_FALSE(around.empty());
+  EXPECT_LT((around.front().position - inside).norm(), 1e-6) << "the spot itself first";
+  // Nearest first, a patch radius apart, inside the strip by the radius, and across the whole 120 x 30 mm strip:
+  // about (120 - 2 r) x (30 - 2 r) / (r^2 sqrt(3) / 2) spots pass, on a hexagon-like packing at best.
+  double previous = 0.0;
+  double farthest_x = 0.0;
+  for (size_t k = 0; k < around.size(); ++k) {
+    const double r = (around[k].position - inside).norm();
+    EXPECT_GE(r + 1e-9, previous);
+    previous = r;
+    EXPECT_GE(around[k].edge_distance_m, radius);
+    EXPECT_GE(around[k].position.y(), radius - 1e-6);
+    EXPECT_LE(around[k].position.y(), 0.03 - radius + 1e-6);
+    for (size_t j = 0; j < k; ++j) EXPECT_GE((around[k].position - around[j].position).norm(), radius - 1e-9);
+    farthest_x = std::max(farthest_x, around[k].position.x());
+  }
+  EXPECT_GT(farthest_x, 0.5 + 0.12 - 2.0 * radius) << "to the strip's far end";
+  EXPECT_EQ(counts.passed, around.size());
+  EXPECT_GT(counts.spots, counts.passed) << "the spots near the edge are tested and rejected";
+  EXPECT_GT(counts.rejected[SpotRejection::kNearEdge], 0u);
+  EXPECT_GT(around.size(), 30u);
+}
+
 TEST(LeafSegmenter, ShippedConfigLoadsAndTyposFail) {
   auto yaml = loadYamlFile(packageDir() + "/config/perception.yaml");
   ASSERT_TRUE(yaml.ok()) << yaml.error();

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 
 #include "job_fakes.h"
 
@@ -338,6 +339,148 @@ TEST(ProbingStage, ARevisitWhoseSpotIsBlockedTodayProbesTheLeafElsewhereAndSaysS
   EXPECT_EQ((fallback.target_m - kReachable).norm(), 0.0);
   EXPECT_NE(fallback.reason.find("outside the 5.0 mm tolerance"), std::string::npos) << fallback.reason;
   EXPECT_NE(near.reason.find("revisit: 2.0 mm from last time's spot"), std::string::npos) << near.reason;
+}
+
+/// A flat leaf of 120 x 40 mm (1 mm samples) centred at kReachable, segmented by the real segmenter: its candidates
+/// and the spot tester of its segmentation.
+PlantResult segmentedLeaf() {
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  for (double x = -0.0595; x < 0.06; x += 0.001) {
+    for (double y = -0.0195; y < 0.02; y += 0.001) {
+      cloud.push_back(pcl::PointXYZ(static_cast<float>(kReachable.x() + x), static_cast<float>(kReachable.y() + y),
+                                    static_cast<float>(kReachable.z())));
+    }
+  }
+  LeafSegmenterConfig config;
+  config.threads = 1;
+  auto seg = LeafSegmenter(config).segment(cloud);
+  EXPECT_TRUE(seg.ok()) << seg.error();
+  PlantResult plant;
+  plant.box.id = 1;
+  plant.segmentation = std::move(*seg);
+  EXPECT_EQ(plant.segmentation.segments.size(), 1u);
+  return plant;
+}
+
+/// Points of a horizontal plate `height_m` above the leaf over x in [x_min, x_max] (base_link), wider than the leaf:
+/// a grown neighbour leaf overhanging part of it.
+std::vector<Eigen::Vector3d> overhang(double x_min, double x_max, double height_m) {
+  std::vector<Eigen::Vector3d> points;
+  for (double x = x_min; x <= x_max; x += 0.002) {
+    for (double y = -0.08; y <= 0.08; y += 0.002) points.emplace_back(x, kReachable.y() + y, kReachable.z() + height_m);
+  }
+  return points;
+}
+
+TEST(ProbingStage, ARevisitWhoseCandidatesAreAllCoveredProbesTheLeafAtAFreeSpotOfItsExposedPart) {
+  // The leaf spans x = kReachable.x() -/+ 60 mm. A plate 45 mm above it covers x up to kReachable.x() + 10 mm: the
+  // flange and tool box (6 cm wide, 3 mm clearance) clears it only beyond ~ +43 mm. The segmenter's candidates on
+  // the covered part are kept (on the mock-up, every candidate the segmenter gives such a leaf is covered).
+  PlantResult plant = segmentedLeaf();
+  ASSERT_TRUE(plant.segmentation.spot_tester);
+  const double covered_to_x = kReachable.x() + 0.010;
+  std::vector<ProbeTarget>& own = plant.segmentation.candidates;
+  own.erase(std::remove_if(own.begin(), own.end(), [&](const ProbeTarget& c) { return c.position.x() > covered_to_x; }),
+            own.end());
+  ASSERT_GE(own.size(), 2u);
+  std::vector<Eigen::Vector3d> obstacles = overhang(kReachable.x() - 0.1, covered_to_x, 0.045);
+  for (const auto& p : *plant.segmentation.cloud) obstacles.push_back(p.getVector3fMap().cast<double>());
+  // Last time's spot on the exposed end, 50 mm from the centre: no candidate of the segmenter's within 5 mm.
+  const Eigen::Vector3d spot = kReachable + Eigen::Vector3d(0.050, 0.0005, 0.0);
+  for (const ProbeTarget& c : own) ASSERT_GT((c.position - spot).norm(), 0.03);
+  {
+    // Without a revisit the leaf cannot be probed: every candidate of the segmenter's is covered.
+    Rig rig("revisit_covered_plain");
+    rig.motion.setObstacles(obstacles);
+    ProbeJobSummary summary;
+    summary.plants.push_back(plant);
+    ASSERT_TRUE(rig.stage->run(summary));
+    ASSERT_EQ(rig.log.attempts().size(), std::min<size_t>(own.size(), rig.config.max_candidates_per_segment));
+    for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kUnreachable) << a.reason;
+  }
+  Rig rig("revisit_covered");
+  rig.motion.setObstacles(obstacles);
+  ProbeJobSummary summary;
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  const auto probed = std::find_if(rig.log.attempts().begin(), rig.log.attempts().end(),
+                                   [](const ProbeAttempt& a) { return a.outcome == ProbeOutcome::kProbed; });
+  ASSERT_NE(probed, rig.log.attempts().end()) << "the exposed part holds a free spot";
+  EXPECT_LT((probed->target_m - spot).norm(), 0.005) << probed->reason;
+  EXPECT_GT(probed->target_m.x(), covered_to_x + 0.03) << "on the exposed part";
+  EXPECT_NEAR(probed->target_m.z(), kReachable.z(), 1e-6) << "a point of the leaf";
+  EXPECT_GE(probed->candidate_id, static_cast<int>(own.size())) << "a candidate evaluated at the spot";
+  EXPECT_EQ(probed->reason.rfind("revisit: ", 0), 0u) << probed->reason;
+  EXPECT_NE(probed->reason.find("evaluated there"), std::string::npos) << probed->reason;
+  EXPECT_EQ(rig.hardware.requests.size(), 1u) << "one probe, at the spot";
+  // The job log says what the revisit found on the leaf.
+  EXPECT_TRUE(std::any_of(rig.details.begin(), rig.details.end(), [](const std::string& d) {
+    return d.find("revisit: plant 1 segment") != std::string::npos &&
+           d.find("have a collision-free probing pose") != std::string::npos;
+  }));
+}
+
+TEST(ProbingStage, ARevisitWhoseSpotIsCoveredProbesTheNearestFreeSpotAndSaysHowFar) {
+  // Last time's spot is under the plate now; the nearest free part of the leaf is ~33 mm beyond the plate's edge.
+  PlantResult plant = segmentedLeaf();
+  const double covered_to_x = kReachable.x() + 0.0;
+  const std::vector<Eigen::Vector3d> obstacles = overhang(kReachable.x() - 0.1, covered_to_x, 0.045);
+  const Eigen::Vector3d spot = kReachable + Eigen::Vector3d(-0.0205, 0.0005, 0.0);
+  Rig rig("revisit_spot_covered");
+  rig.motion.setObstacles(obstacles);
+  ProbeJobSummary summary;
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  // The job log says the candidate at the spot has no collision-free pose, and how far the nearest free one is.
+  EXPECT_TRUE(std::any_of(rig.details.begin(), rig.details.end(), [](const std::string& d) {
+    return d.find("revisit: plant 1 segment") != std::string::npos && d.find("the nearest (0.") != std::string::npos;
+  })) << "a line on what is in the way at the spot";
+  const auto probed = std::find_if(rig.log.attempts().begin(), rig.log.attempts().end(),
+                                   [](const ProbeAttempt& a) { return a.outcome == ProbeOutcome::kProbed; });
+  ASSERT_NE(probed, rig.log.attempts().end());
+  const double off_m = (probed->target_m - spot).norm();
+  EXPECT_GT(probed->target_m.x(), covered_to_x + 0.03);
+  EXPECT_LT(probed->target_m.x(), covered_to_x + 0.03 + 2.0 * plant.segmentation.spot_tester->patchRadius())
+      << "the nearest free spot, not any";
+  EXPECT_NE(probed->reason.find("revisit: " + std::to_string(static_cast<int>(off_m * 1e3))), std::string::npos)
+      << probed->reason;
+  EXPECT_NE(probed->reason.find("outside the 5.0 mm tolerance"), std::string::npos) << probed->reason;
+}
+
+TEST(ProbingStage, ARevisitOfAFreeLeafProbesAtLastTimesSpotEvenFarFromEverySupervoxelCandidate) {
+  PlantResult plant = segmentedLeaf();
+  // The point of the leaf (a patch radius and 1 mm inside its edge) farthest from every candidate of the segmenter.
+  const double inset = plant.segmentation.spot_tester->patchRadius() + 0.001;
+  Eigen::Vector3d spot = kReachable;
+  double farthest = 0.0;
+  for (const auto& p : *plant.segmentation.cloud) {
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>();
+    if (std::abs(q.x() - kReachable.x()) > 0.06 - inset || std::abs(q.y() - kReachable.y()) > 0.02 - inset) continue;
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const ProbeTarget& c : plant.segmentation.candidates) nearest = std::min(nearest, (c.position - q).norm());
+    if (nearest > farthest) {
+      farthest = nearest;
+      spot = q;
+    }
+  }
+  ASSERT_GT(farthest, 0.005) << "no supervoxel candidate within the tolerance of the spot";
+  spot.z() += 0.0008;  // last time's leaf, mapped into today's frame, is not exactly on today's samples
+  Rig rig("revisit_free_spot");
+  ProbeJobSummary summary;
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
+  plant.visit_tolerance_m = 0.005;
+  summary.plants.push_back(plant);
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 1u);
+  const ProbeAttempt& a = rig.log.attempts()[0];
+  EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  EXPECT_LT((a.target_m - spot).norm(), 0.001) << a.reason;
+  EXPECT_EQ(a.reason.rfind("revisit: 0.", 0), 0u) << a.reason;
+  EXPECT_EQ(a.reason.find("outside"), std::string::npos) << a.reason;
 }
 
 TEST(ProbingStage, AResumePlacesEarlierRowsByWhereTheyWereTakenNotByTheirNumbers) {

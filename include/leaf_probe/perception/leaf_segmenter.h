@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -199,6 +200,55 @@ struct CandidateRejections {
   size_t round_organ = 0;                ///< organ-scale shape test: part of a tube (stem, sheath, stake, rim)
 };
 
+/// Why a spot is not a probing candidate (ProbeSpotTester; the same tests as the segmenter's candidates).
+enum class SpotRejection {
+  kNone,         ///< it is a candidate
+  kOffSegment,   ///< no point of the segment within a patch radius of the spot
+  kNearEdge,     ///< edge distance below the patch radius
+  kRoughPatch,   ///< patch RMS above the limit
+  kCurvedPatch,  ///< tube-like: principal curvature above the limit
+  kTilted,       ///< normal too far from normal_up
+  kRoundOrgan,   ///< organ-scale shape test: part of a tube
+};
+std::string toString(SpotRejection rejection);
+
+/// The segmenter's probe-scale candidate test at any point of a segment, not only at supervoxel centres (a revisit
+/// evaluates candidates at the spot probed last time and around it). A spot is the segment's point nearest the
+/// query (within a patch radius), tested exactly as the segmenter tests the most central member of a supervoxel:
+/// edge distance (from the segmentation's own edge distances), patch flatness, curvature, tilt and organ shape, with
+/// the configuration the segmentation ran with. Made by LeafSegmenter::segment; immutable and thread-safe.
+class ProbeSpotTester {
+ public:
+  struct Data;
+  explicit ProbeSpotTester(std::shared_ptr<const Data> data) : data_(std::move(data)) {}
+
+  struct Spot {
+    std::optional<ProbeTarget> target;  ///< the candidate there (rms_m = its patch RMS, supervoxel_points = 0)
+    SpotRejection rejection = SpotRejection::kNone;
+  };
+  /// The candidate at `point` of segment `segment` (a LeafSegmentInfo::id), or why there is none.
+  Spot test(uint32_t segment, const Eigen::Vector3d& point) const;
+
+  /// What candidatesAround tested.
+  struct AroundCounts {
+    size_t spots = 0;   ///< spots tested
+    size_t passed = 0;  ///< of those, candidates
+    std::map<SpotRejection, size_t> rejected;
+  };
+  /// Candidates of the segment at and around `centre`, nearest first: the spot nearest the centre, then the
+  /// segment's points picked by distance from the centre, each at least `spacing_m` from every spot picked before
+  /// (rings of growing radius across the leaf's surface), up to `max_distance_m` from the centre; each tested by
+  /// test(). Only the candidates are returned; `counts` (optional) says what was tested.
+  std::vector<ProbeTarget> candidatesAround(uint32_t segment, const Eigen::Vector3d& centre, double spacing_m,
+                                            double max_distance_m, AroundCounts* counts = nullptr) const;
+
+  /// The patch radius of the test (the probe's footprint / 2 + margin, as the segmentation ran).
+  double patchRadius() const;
+
+ private:
+  std::shared_ptr<const Data> data_;
+};
+
 struct SegmentationTimings {
   double preprocess_ms = 0.0;  ///< validation, scale checks, voxel grid
   double neighbours_ms = 0.0;  ///< shared k-nearest-neighbour lists (ours only; PCL's are inside its stages)
@@ -226,6 +276,9 @@ struct LeafSegmentation {
   /// Why there are no segments or no candidates (empty otherwise), and other non-fatal findings.
   std::string empty_reason;
   std::vector<std::string> warnings;
+  /// The candidate test at any point of a segment; null when the segmentation came from elsewhere (another process,
+  /// the plain PCL pipeline).
+  std::shared_ptr<const ProbeSpotTester> spot_tester;
 };
 
 class LeafSegmenter {

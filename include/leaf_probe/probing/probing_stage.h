@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -46,12 +47,21 @@ class ProbingStage {
   /// A segment's candidates in the order they are tried (lowest plane-fit RMS first), at most
   /// max_candidates_per_segment.
   std::vector<const ProbeTarget*> segmentCandidates(const LeafSegmentation& seg, size_t segment_index) const;
-  /// Revisit: the candidates within plant.visit_tolerance_m of the spot probed last time come first, nearest first;
-  /// then, so that the leaf's series goes on when that spot is blocked today (a grown leaf above it, the pot
-  /// turned), the leaf's other candidates by distance from the spot, up to 3x max_candidates_per_segment in all.
-  /// Returns the spot (nullopt: not a revisit, candidates unchanged).
+  /// Revisit: `spots` first (candidates evaluated at last time's spot and around it on today's leaf, nearest
+  /// first; see revisitSpotCandidates), then the segmenter's candidates by distance from the spot (those within
+  /// plant.visit_tolerance_m first), so that the leaf's series goes on when that spot is blocked today (a grown leaf
+  /// above it, the pot turned); up to 3x max_candidates_per_segment in all besides the spots. Returns the spot
+  /// (nullopt: not a revisit, candidates unchanged).
   std::optional<Eigen::Vector3d> revisitSpot(const PlantResult& plant, size_t segment_index,
-                                             std::vector<const ProbeTarget*>& candidates) const;
+                                             std::vector<const ProbeTarget*>& candidates,
+                                             const std::vector<const ProbeTarget*>& spots = {}) const;
+  /// Revisit: candidates made and tested as the segmenter makes its own (LeafSegmentation::spot_tester) at last
+  /// time's spot and at points of today's segment around it (rings a patch radius apart, across the whole leaf),
+  /// nearest first; of those, the one at the spot and the nearest max_candidates_per_segment that have a
+  /// collision-free probing pose (on any IK branch) are kept. `note` says what was found (for the job log). Empty
+  /// when the segment is not revisited or the segmentation has no spot tester.
+  std::vector<ProbeTarget> revisitSpotCandidates(const PlantResult& plant, size_t segment_index,
+                                                 std::string* note = nullptr) const;
   /// Why a probe move is long (via home, IK branch change, wrist turn, detour), for the log.
   std::string longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const;
   /// Pose search, planning and (on success) execution for one candidate; the attempt says what happened.
@@ -79,6 +89,16 @@ class ProbingStage {
   };
   /// The segments in the visit order, the tour's choice first among each one's candidates.
   std::vector<SegmentWork> planWork(ProbeJobSummary& summary);
+  /// Revisit: each revisited segment's candidates at and around last time's spot (spots_) and its candidate list
+  /// (revisit_lists_), before the tour chooses among them.
+  void prepareRevisits(const ProbeJobSummary& summary);
+  /// The candidates of (plant index, segment index) in the order they are tried: the revisit list, or
+  /// segmentCandidates.
+  std::vector<const ProbeTarget*> candidatesOf(const ProbeJobSummary& summary, size_t plant, size_t segment) const;
+  /// A candidate's number in the plant's results rows: its index in the segmentation's candidates, or after them
+  /// for a revisit spot (spots_); and back.
+  size_t candidateIndex(const ProbeJobSummary& summary, size_t plant, const ProbeTarget* candidate) const;
+  const ProbeTarget* candidateAt(const ProbeJobSummary& summary, size_t plant, size_t index) const;
   /// Puts the candidate the tour chose for w first.
   void hintedFirst(SegmentWork& w, const ProbeJobSummary& summary) const;
   /// Pass 1 (`preferred_only`) records successes and defers failures; pass 2 records every attempt.
@@ -116,6 +136,11 @@ class ProbingStage {
   /// Resume: the earlier run's rows on today's segments (plant index, segment index), placed by the leaf's study id
   /// or by where they were taken, never by their numbers (the rescan numbers segments anew).
   std::map<std::pair<size_t, size_t>, std::vector<const ProbeAttempt*>> earlier_;
+  /// Revisit: per plant index, the candidates evaluated at and around last time's spots (every revisited segment's,
+  /// filled before any pointer into them is taken), and per (plant index, segment index) the list tried.
+  std::map<size_t, std::vector<ProbeTarget>> spots_;
+  std::map<std::pair<size_t, size_t>, std::vector<const ProbeTarget*>> revisit_lists_;
+  std::map<std::pair<size_t, size_t>, std::optional<Eigen::Vector3d>> revisit_spots_;
   AttemptMotion last_motion_;
   size_t attempt_number_ = 0;  ///< attempts recorded by the current run()
 };
