@@ -9,6 +9,7 @@
 
 #include <pcl/kdtree/kdtree_flann.h>
 
+#include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/planning/path_validator.h"
@@ -588,24 +589,36 @@ std::vector<ProbeTarget> ProbingStage::revisitSpotCandidates(const PlantResult& 
     if ((c.position - spot).norm() > plant.visit_tolerance_m) around.push_back(std::move(c));
   }
   const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
-  const size_t wanted = static_cast<size_t>(std::max(1, config_.max_candidates_per_segment));
+  // The tour takes the first with a pose inside the roadmap ranges; a few more stand by for a failed plan.
+  const size_t wanted = static_cast<size_t>(std::max(1, config_.probes_per_segment)) + 2;
   size_t searched = 0, free = 0;
   std::optional<double> nearest_free_m;
   std::string blocked;  // what is in the way of the nearest candidate, when it has no pose
-  for (size_t k = 0; k < around.size() && free < wanted; ++k) {
-    const ProbeTarget& c = around[k];
-    ProbePoseSearchStats stats;
-    const auto poses =
-        pose_search_.findRanked(c.position, c.normal, probe_, motion_.hardware().joints(), valid, 1, &stats, false);
-    ++searched;
-    if (poses) {
-      ++free;
-      if (!nearest_free_m) nearest_free_m = (c.position - spot).norm();
-      kept.push_back(c);
-    } else if (k == 0) {
-      kept.push_back(c);  // the nearest: its row says why the leaf is not probed at the spot
-      blocked = poses.error();
-      if (stats.first_rejected) blocked += " (" + motion_.describeCollision(*stats.first_rejected) + ")";
+  // In batches on every core (the validity check is thread-safe), taken in order: the result does not depend on
+  // the thread count.
+  const int threads = threadCount(0);
+  const size_t batch = 4 * static_cast<size_t>(threads);
+  const JointVector q_now = motion_.hardware().joints();
+  for (size_t first = 0; first < around.size() && free < wanted; first += batch) {
+    const size_t n = std::min(batch, around.size() - first);
+    std::vector<std::optional<Result<std::vector<ProbePose>>>> found(n);
+    std::vector<ProbePoseSearchStats> stats(n);
+    parallelFor(n, threads, [&](size_t i) {
+      const ProbeTarget& c = around[first + i];
+      found[i] = pose_search_.findRanked(c.position, c.normal, probe_, q_now, valid, 1, &stats[i], false);
+    });
+    for (size_t i = 0; i < n && free < wanted; ++i) {
+      const ProbeTarget& c = around[first + i];
+      ++searched;
+      if (*found[i]) {
+        ++free;
+        if (!nearest_free_m) nearest_free_m = (c.position - spot).norm();
+        kept.push_back(c);
+      } else if (first + i == 0) {
+        kept.push_back(c);  // the nearest: its row says why the leaf is not probed at the spot
+        blocked = found[i]->error();
+        if (stats[i].first_rejected) blocked += " (" + motion_.describeCollision(*stats[i].first_rejected) + ")";
+      }
     }
   }
   if (note) {
