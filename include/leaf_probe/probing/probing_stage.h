@@ -55,10 +55,10 @@ class ProbingStage {
   std::optional<Eigen::Vector3d> revisitSpot(const PlantResult& plant, size_t segment_index,
                                              std::vector<const ProbeTarget*>& candidates,
                                              const std::vector<const ProbeTarget*>& spots = {}) const;
-  /// Revisit: candidates made and tested as the segmenter makes its own (LeafSegmentation::spot_tester) at last
-  /// time's spot and at points of today's segment around it (rings a patch radius apart, across the whole leaf),
-  /// nearest first; of those, the one at the spot and the nearest max_candidates_per_segment that have a
-  /// collision-free probing pose (on any IK branch) are kept. `note` says what was found (for the job log). Empty
+  /// Revisit: candidates made and tested as the segmenter makes its own (LeafSegmentation::spot_tester) at every
+  /// sample of today's segment within plant.visit_tolerance_m of last time's spot, then on rings a patch radius apart
+  /// across the whole leaf, nearest first; of those, the nearest one and the nearest probes_per_segment + 2 that have
+  /// a collision-free probing pose (on any IK branch) are kept. `note` says what was found (for the job log). Empty
   /// when the segment is not revisited or the segmentation has no spot tester.
   std::vector<ProbeTarget> revisitSpotCandidates(const PlantResult& plant, size_t segment_index,
                                                  std::string* note = nullptr) const;
