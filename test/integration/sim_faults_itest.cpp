@@ -125,8 +125,8 @@ class SimFaults : public testing::Test {
     return false;
   }
 
-  State finish() {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(kJobTimeoutS);
+  State finish(double timeout_s = kJobTimeoutS) {
+    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
     while (!client_->getState().isDone() && ros::WallTime::now() < deadline) ros::WallDuration(0.05).sleep();
     return client_->getState();
   }
@@ -278,12 +278,9 @@ TEST_F(SimFaults, ControllerLostBetweenAttempts) {
   const int pid = pidOf("/fake_ur_controller");
   ASSERT_GT(pid, 0) << "no pid for /fake_ur_controller";
   ASSERT_EQ(kill(pid, SIGKILL), 0);
-  const ros::WallTime killed = ros::WallTime::now();
-  while (!client_->getState().isDone() && (ros::WallTime::now() - killed).toSec() < kLostTimeoutS) {
-    ros::WallDuration(0.05).sleep();
-  }
-  ASSERT_TRUE(client_->getState().isDone()) << "the job still runs " << kLostTimeoutS << " s after the robot was lost";
-  EXPECT_EQ(client_->getState(), State::ABORTED) << message();
+  const State lost = finish(kLostTimeoutS);
+  ASSERT_TRUE(lost.isDone()) << "the job still runs " << kLostTimeoutS << " s after the robot was lost";
+  EXPECT_EQ(lost, State::ABORTED) << message();
   EXPECT_NE(message().find("robot connection lost"), std::string::npos) << message();
   EXPECT_NE(message().find("resume"), std::string::npos) << "the user is told what to do: " << message();
   const std::string csv = readFile(dir / "probe_attempts.csv");
@@ -293,12 +290,9 @@ TEST_F(SimFaults, ControllerLostBetweenAttempts) {
   }
   // The coordinator takes the next goal and refuses to move a robot it cannot see, at once and saying why.
   send(dir, true);
-  const ros::WallTime resumed = ros::WallTime::now();
-  while (!client_->getState().isDone() && (ros::WallTime::now() - resumed).toSec() < kLostTimeoutS) {
-    ros::WallDuration(0.05).sleep();
-  }
-  ASSERT_TRUE(client_->getState().isDone()) << "a job without a robot still runs after " << kLostTimeoutS << " s";
-  EXPECT_EQ(client_->getState(), State::ABORTED) << message();
+  const State refused = finish(kLostTimeoutS);
+  ASSERT_TRUE(refused.isDone()) << "a job without a robot still runs after " << kLostTimeoutS << " s";
+  EXPECT_EQ(refused, State::ABORTED) << message();
   EXPECT_NE(message().find("robot connection lost"), std::string::npos) << message();
   EXPECT_EQ(readFile(dir / "probe_attempts.csv").compare(0, csv.size(), csv), 0) << "the earlier rows are unchanged";
   fs::remove_all(dir);

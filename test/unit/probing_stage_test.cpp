@@ -372,6 +372,17 @@ std::vector<Eigen::Vector3d> overhang(double x_min, double x_max, double height_
   return points;
 }
 
+/// Runs the stage on `plant`, revisiting `spot` on its first segment (5 mm tolerance) with `obstacles` in the way.
+Status runRevisit(Rig& rig, PlantResult plant, const Eigen::Vector3d& spot,
+                  const std::vector<Eigen::Vector3d>& obstacles) {
+  rig.motion.setObstacles(obstacles);
+  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
+  plant.visit_tolerance_m = 0.005;
+  ProbeJobSummary summary;
+  summary.plants.push_back(plant);
+  return rig.stage->run(summary);
+}
+
 TEST(ProbingStage, ARevisitWhoseCandidatesAreAllCoveredProbesTheLeafAtAFreeSpotOfItsExposedPart) {
   // The leaf spans x = kReachable.x() -/+ 60 mm. A plate 45 mm above it covers x up to kReachable.x() + 10 mm: the
   // flange and tool box (6 cm wide, 3 mm clearance) clears it only beyond ~ +43 mm. The segmenter's candidates on
@@ -399,12 +410,7 @@ TEST(ProbingStage, ARevisitWhoseCandidatesAreAllCoveredProbesTheLeafAtAFreeSpotO
     for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kUnreachable) << a.reason;
   }
   Rig rig("revisit_covered");
-  rig.motion.setObstacles(obstacles);
-  ProbeJobSummary summary;
-  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
-  plant.visit_tolerance_m = 0.005;
-  summary.plants.push_back(plant);
-  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_TRUE(runRevisit(rig, plant, spot, obstacles));
   const auto probed = std::find_if(rig.log.attempts().begin(), rig.log.attempts().end(),
                                    [](const ProbeAttempt& a) { return a.outcome == ProbeOutcome::kProbed; });
   ASSERT_NE(probed, rig.log.attempts().end()) << "the exposed part holds a free spot";
@@ -429,12 +435,7 @@ TEST(ProbingStage, ARevisitWhoseSpotIsCoveredProbesTheNearestFreeSpotAndSaysHowF
   const std::vector<Eigen::Vector3d> obstacles = overhang(kReachable.x() - 0.1, covered_to_x, 0.045);
   const Eigen::Vector3d spot = kReachable + Eigen::Vector3d(-0.0205, 0.0005, 0.0);
   Rig rig("revisit_spot_covered");
-  rig.motion.setObstacles(obstacles);
-  ProbeJobSummary summary;
-  plant.visit = std::map<uint32_t, std::optional<Eigen::Vector3d>>{{plant.segmentation.segments[0].id, spot}};
-  plant.visit_tolerance_m = 0.005;
-  summary.plants.push_back(plant);
-  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_TRUE(runRevisit(rig, plant, spot, obstacles));
   // The job log says the candidate at the spot has no collision-free pose, and how far the nearest free one is.
   EXPECT_TRUE(std::any_of(rig.details.begin(), rig.details.end(), [](const std::string& d) {
     return d.find("revisit: plant 1 segment") != std::string::npos && d.find("the nearest (0.") != std::string::npos;
