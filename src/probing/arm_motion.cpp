@@ -197,7 +197,7 @@ Status ArmMotion::execute(const std::vector<JointVector>& path, const std::strin
   if (events_.hooks().executing) events_.hooks().executing(path, what);
   robot_motion_s_ += pathTime(path, config_.motion);
   Status status = hardware_.executePath(path, kind);
-  if (!status && !execution_error_) execution_error_ = status.failure();
+  if (!status) execution_failed_ = true;
   return status;
 }
 

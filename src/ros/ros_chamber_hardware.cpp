@@ -194,6 +194,11 @@ Status RosChamberHardware::robotLink() const {
   return Status::Ok();
 }
 
+bool RosChamberHardware::inProtectiveStop() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return robot_status_ && robot_status_->safety_mode == "PROTECTIVE_STOP";
+}
+
 Status RosChamberHardware::waitRosTime(double seconds) {
   const ros::Time until = ros::Time::now() + ros::Duration(seconds);
   while (ros::ok() && ros::Time::now() < until) {
@@ -257,12 +262,10 @@ Status RosChamberHardware::runPath(const std::vector<JointVector>& path, const s
   if (state == actionlib::SimpleClientGoalState::SUCCEEDED && result && result->success) return Status::Ok();
   std::string why = result && !result->message.empty() ? result->message : state.toString() + " " + state.getText();
   if (result && result->code == leaf_probe::ExecutePathResult::CONNECTION_LOST) return robotLost("ur_driver: " + why);
-  const bool protective_stop = [&] {
-    if (result && result->code == leaf_probe::ExecutePathResult::PROTECTIVE_STOP) return true;
-    std::lock_guard<std::mutex> lock(mutex_);  // refused as not ready: is it the stop?
-    return result && result->code == leaf_probe::ExecutePathResult::NOT_READY && robot_status_ &&
-           robot_status_->safety_mode == "PROTECTIVE_STOP";
-  }();
+  // A goal refused as not ready may be refused for the stop: the driver's status says.
+  const bool protective_stop =
+      result && (result->code == leaf_probe::ExecutePathResult::PROTECTIVE_STOP ||
+                 (result->code == leaf_probe::ExecutePathResult::NOT_READY && inProtectiveStop()));
   return Error{"ur_driver: " + why, protective_stop ? ErrorCode::kProtectiveStop : ErrorCode::kFailed};
 }
 

@@ -85,7 +85,7 @@ class ArmMotion {
   const std::string& plannerError() const { return planner_error_; }
   /// Set when the hardware did not execute a path (a lost robot, a protective stop, a cancel): where the arm is,
   /// is not known, so no stage may try another move as if a plan had just failed.
-  bool executionFailed() const { return execution_error_.has_value(); }
+  bool executionFailed() const { return execution_failed_; }
   /// Either of the two: every stage stops.
   bool mustStop() const { return plannerUnavailable() || executionFailed(); }
   /// Planned paths the exact validator refused (never executed).
@@ -112,7 +112,7 @@ class ArmMotion {
   std::unique_ptr<ObstaclePoints> obstacle_index_;
   size_t validator_rejections_ = 0;
   std::string planner_error_;
-  std::optional<Error> execution_error_;
+  bool execution_failed_ = false;
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();
 };

@@ -77,6 +77,8 @@ class RosChamberHardware : public ChamberHardware {
   /// or state stream is gone, or ur_driver itself went silent. Checked before and during every wait: in simulation
   /// the clock stops with the controller, and a wait in ROS time would never end.
   Status robotLink() const;
+  /// ur_driver's last status says the robot is in a protective stop.
+  bool inProtectiveStop() const;
   /// Waits `seconds` of ROS time (the simulation's clock in simulation) in wall-clock steps, ending early on a lost
   /// robot or a cancel.
   Status waitRosTime(double seconds);
