@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -78,33 +79,26 @@ double quantile(std::vector<double> v, double q) {
   return v[k];
 }
 
-/// Where the plant stands: pot centre if given, else the median across the up axis of the points above the
-/// lowest ones (more than `above_m` over the lowest 1 %), at the lowest level. Not the lowest points themselves: seen
-/// from above, the soil and the rim show through the leaves in patches that change from day to day (on the mock-up
-/// their median moved 5-13 cm between two days while the pots moved 1-2 cm); the plant above them is balanced about
-/// its stem to within a few cm, and the coarse search's shift grid takes up the rest.
+/// Where the plant stands: pot centre if given, else the median across the up axis of the points above `cut_h`, at
+/// height `floor_h`. Not the lowest points themselves: seen from above, the soil and the rim show through the leaves
+/// in patches that change from day to day (on the mock-up their median moved 5-13 cm between two days while the pots
+/// moved 1-2 cm); the plant above them is balanced about its stem to within a few cm, and the coarse search's shift
+/// grid takes up the rest.
 Eigen::Vector3d plantPivot(const std::vector<Eigen::Vector3f>& points, const std::optional<PotAnchor>& pot,
-                           const Eigen::Vector3d& up, double above_m) {
+                           const Eigen::Vector3d& up, double floor_h, double cut_h) {
   if (pot) return pot->centre_m;
   const Eigen::Vector3d e1 = up.unitOrthogonal();
   const Eigen::Vector3d e2 = up.cross(e1);
-  std::vector<double> a, b, h;
-  a.reserve(points.size());
-  b.reserve(points.size());
-  h.reserve(points.size());
+  std::vector<double> la, lb, a, b;
+  la.reserve(points.size());
+  lb.reserve(points.size());
   for (const auto& pf : points) {
     const Eigen::Vector3d p = pf.cast<double>();
     a.push_back(p.dot(e1));
     b.push_back(p.dot(e2));
-    h.push_back(p.dot(up));
-  }
-  constexpr double kLowQuantile = 0.01;
-  const double floor_h = quantile(h, kLowQuantile);
-  std::vector<double> la, lb;
-  for (size_t i = 0; i < h.size(); ++i) {
-    if (h[i] <= floor_h + above_m) continue;
-    la.push_back(a[i]);
-    lb.push_back(b[i]);
+    if (p.dot(up) <= cut_h) continue;
+    la.push_back(a.back());
+    lb.push_back(b.back());
   }
   if (la.empty()) {  // a flat cloud: all of it
     la = a;
@@ -122,6 +116,13 @@ double lowestOf(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3
   h.reserve(points.size());
   for (const auto& p : points) h.push_back(p.cast<double>().dot(up));
   return quantile(h, q);
+}
+
+/// A cloud's floor for registration: its lowest 1 %, or the pot centre's height when that is higher.
+double floorOf(const std::vector<Eigen::Vector3f>& points, const std::optional<PotAnchor>& pot,
+               const Eigen::Vector3d& up) {
+  const double lowest = lowestOf(points, up, kFloorQuantile);
+  return pot ? std::max(pot->centre_m.dot(up), lowest) : lowest;
 }
 
 Eigen::Isometry3d turnAbout(const Eigen::Vector3d& pivot_before, const Eigen::Vector3d& pivot_after,
@@ -592,20 +593,26 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   const Eigen::Vector3d up = upOf(before, after, config);
   // The soil, the rim and the stem's foot are round about the axis: they hold no turn, only a shift, and a scanned
   // soil disc outweighs the plant. The turn and shift are fitted on what stands above them.
-  const Eigen::Vector3d pivot_b = plantPivot(before.points, before.pot, up, config.registration_floor_m);
-  const Eigen::Vector3d pivot_a = plantPivot(after.points, after.pot, up, config.registration_floor_m);
-  auto above = [&](const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3d& pivot) {
-    const double floor_h = std::max(pivot.dot(up), lowestOf(pts, up, kFloorQuantile)) + config.registration_floor_m;
+  // One cut for both days: the two scans share the vertical reference (the chamber's frame; a pot is turned and
+  // moved on its shelf, not lifted). Each day's own floor is not enough: seen from above, the soil shows through one
+  // day's leaves and not through the next day's grown ones, and then the lowest points of the two days lie 4-9 cm
+  // apart (soybean, 3 pots over 3 days). Cut at each, one day keeps its lowest leaves and the other does not, and the
+  // search starts that far off in height: turns of 40 deg instead of -23 were fitted, 2 cm RMS. The higher of the two
+  // floors cuts both alike.
+  const double floor_h = std::max(floorOf(before.points, before.pot, up), floorOf(after.points, after.pot, up));
+  const double cut_h = floor_h + config.registration_floor_m;
+  const Eigen::Vector3d pivot_b = plantPivot(before.points, before.pot, up, floor_h, cut_h);
+  const Eigen::Vector3d pivot_a = plantPivot(after.points, after.pot, up, floor_h, cut_h);
+  auto above = [&](const std::vector<Eigen::Vector3f>& pts) {
     std::vector<Eigen::Vector3f> out;
     out.reserve(pts.size());
     for (const auto& p : pts) {
-      if (p.cast<double>().dot(up) > floor_h) out.push_back(p);
+      if (p.cast<double>().dot(up) > cut_h) out.push_back(p);
     }
     return out.size() >= kMinRegistrationPoints ? out : pts;
   };
-  const std::vector<Eigen::Vector3f> b = thin(above(before.points, pivot_b), config.registration_voxel_m);
-  const std::vector<Eigen::Vector3f> a =
-      everyKth(thin(above(after.points, pivot_a), config.registration_voxel_m), kIcpSamples);
+  const std::vector<Eigen::Vector3f> b = thin(above(before.points), config.registration_voxel_m);
+  const std::vector<Eigen::Vector3f> a = everyKth(thin(above(after.points), config.registration_voxel_m), kIcpSamples);
   const std::vector<Eigen::Vector3f> a_start = everyKth(a, kStartSamples);
   const NearestPoints tree(b);
 
@@ -717,6 +724,16 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   out.fitness_rms_m = best.rms_m;
   out.inlier_fraction = best.inliers;
   out.iterations = best.iterations;
+  if (out.fitness_rms_m > config.max_registration_rms_m || out.inlier_fraction < config.min_registration_inliers) {
+    out.accepted = false;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "registration refused: fit %.2f mm RMS with %.0f %% inliers (limits %.1f mm, %.0f %%); the "
+                  "leaves are not re-identified",
+                  out.fitness_rms_m * 1e3, out.inlier_fraction * 100.0, config.max_registration_rms_m * 1e3,
+                  config.min_registration_inliers * 100.0);
+    out.refusal = text;
+  }
   return out;
 }
 
@@ -736,7 +753,9 @@ Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& a
 
   const Eigen::Vector3d up = upOf(before, after, config);
   const Eigen::Isometry3d& T = registration->T_before_after;
-  const Eigen::Vector3d axis_point = plantPivot(before.points, before.pot, up, config.registration_floor_m);
+  const double floor_b = floorOf(before.points, before.pot, up);
+  const Eigen::Vector3d axis_point =
+      plantPivot(before.points, before.pot, up, floor_b, floor_b + config.registration_floor_m);
   const size_t nb = before.segments.size(), na = after.segments.size();
   std::vector<SegmentFigures> fb, fa;
   for (const auto& s : before.segments)
@@ -797,7 +816,7 @@ Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& a
                config.weight_normal * q.normal_angle_deg / config.max_normal_angle_deg +
                config.weight_area * std::abs(std::log(q.area_ratio)) / log_area_gate +
                config.weight_base * q.base_distance_m / config.max_base_distance_m;
-      cost(i, j) = gated ? forbidden : q.cost;
+      cost(i, j) = gated || !registration->accepted ? forbidden : q.cost;
     }
   }
   const std::vector<int> assignment = solveAssignment(cost, forbidden);

@@ -367,7 +367,8 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
                        std::to_string(p.study_plant) + (p.new_plant ? " (new)" : "") + ": " +
                        std::to_string(p.matched) + " leaves known, " + std::to_string(p.new_leaves) + " new, " +
                        std::to_string(p.missing) + " missing (turn " + fixedText(p.turn_deg, 1) + " deg, fit " +
-                       fixedText(p.fitness_rms_m * 1e3, 2) + " mm, " + fixedText(p.matching_ms, 0) + " ms)");
+                       fixedText(p.fitness_rms_m * 1e3, 2) + " mm, " + fixedText(p.matching_ms, 0) + " ms)" +
+                       (p.refusal.empty() ? "" : "; warning: " + p.refusal));
       }
       setup.progress("study: leaves identified in " +
                      fixedText(std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(), 2) + " s");
@@ -398,6 +399,15 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
     return Error{why, summary.code()};
   }
   summary->transport = context.transport;
+  if (setup.study) {
+    // A refused registration breaks the plant's series (its leaves got new ids): the job says so at the end too.
+    for (const PlantIdentity& p : setup.study->identities()) {
+      if (!p.refusal.empty()) {
+        summary->warnings.push_back("study plant " + std::to_string(p.study_plant) + ": " + p.refusal +
+                                    " (today's leaves got new ids; yesterday's are marked missing)");
+      }
+    }
+  }
   if (context.finish_audit) context.finish_audit(context.audit);
   // Clouds beside the rows, so every run can be inspected and scored again.
   for (const PlantResult& plant : summary->plants) {

@@ -109,6 +109,7 @@ Status StudyRecorder::identifyPlant(PlantResult& plant) {
       for (const LeafPair& p : matching->pairs) known_leaf_of_segment[p.after_id] = static_cast<int64_t>(p.before_id);
       identity.turn_deg = matching->registration.turn_deg;
       identity.fitness_rms_m = matching->registration.fitness_rms_m;
+      identity.refusal = matching->registration.refusal;
       identity.matching_ms = matching->timings.total_ms;
       for (uint32_t missing : matching->missing_ids) {
         if (auto status = db_.markMissing(static_cast<int64_t>(missing)); !status) return status;

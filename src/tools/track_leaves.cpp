@@ -172,7 +172,8 @@ int trackLeaves(int argc, char** argv) {
   const PlantRegistration& r = matching->registration;
   const Eigen::Matrix4d T = r.T_before_after.matrix();
   json << "\n],\n\"registration\": {\"turn_deg\": " << r.turn_deg << ", \"fitness_rms_m\": " << r.fitness_rms_m
-       << ", \"inlier_fraction\": " << r.inlier_fraction << ", \"T_before_after\": [";
+       << ", \"inlier_fraction\": " << r.inlier_fraction << ", \"accepted\": " << (r.accepted ? "true" : "false")
+       << ", \"T_before_after\": [";
   for (int i = 0; i < 4; ++i) {
     json << (i ? ", " : "") << "[" << T(i, 0) << ", " << T(i, 1) << ", " << T(i, 2) << ", " << T(i, 3) << "]";
   }
@@ -185,6 +186,8 @@ int trackLeaves(int argc, char** argv) {
     std::cerr << "track_leaves: cannot write " << out_path << "\n";
     return 1;
   }
+  // A refused registration pairs nothing: every leaf is listed as new or missing, and the user is told why.
+  if (!r.accepted) std::cerr << "track_leaves: warning: " << r.refusal << "\n";
   if (verbose) {
     std::printf("registration: turn %.2f deg, shift [%.4f %.4f %.4f] m, fit %.2f mm, inliers %.0f %%, %d iterations\n",
                 r.turn_deg, T(0, 3), T(1, 3), T(2, 3), r.fitness_rms_m * 1e3, r.inlier_fraction * 100.0, r.iterations);

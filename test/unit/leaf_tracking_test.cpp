@@ -114,6 +114,9 @@ struct Tally {
 struct View {
   bool pot_points = true;  // the scan shows the pot's rim and soil
   bool anchored = true;    // the pot centre is given
+  /// The day after, the grown leaves hide the rim and soil (the lowest points of the two days are then centimetres
+  /// apart in height).
+  bool pot_hidden_after = false;
 };
 
 void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_leaf, View view, Tally& tally) {
@@ -127,10 +130,11 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
   world.day = day + 1;
   const SceneConfig scene_after = sceneOnDay(scene, world);
   const DayScan before = scanDay(scene_before, 1000 + world_seed, -1, view.pot_points);
-  const DayScan after = scanDay(scene_after, 2000 + world_seed, cut_leaf, view.pot_points);
+  const DayScan after = scanDay(scene_after, 2000 + world_seed, cut_leaf, view.pot_points && !view.pot_hidden_after);
   const SegmentedDay sb = segmentDay(before, view.anchored), sa = segmentDay(after, view.anchored);
   auto matching = matchLeaves(sb.leaves, sa.leaves, LeafTrackingConfig());
   ASSERT_TRUE(matching.ok()) << matching.error();
+  EXPECT_TRUE(matching->registration.accepted) << matching->registration.refusal;
   ++tally.plants;
   tally.ms.push_back(matching->timings.total_ms);
   const PotMove move = potMoveOnDay(world, day + 1, 0);
@@ -139,7 +143,10 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
       "%s seed %u day %d->%d (%s): pot turned %.1f deg (registered %.1f), %zu / %zu segments, %zu pairs, %zu new, %zu "
       "missing, fit %.2f mm, inliers %.0f %%, %.0f ms (registration %.0f)\n",
       plant.species.c_str(), plant.seed, day, day + 1,
-      view.anchored ? "pot anchor" : (view.pot_points ? "pot scanned, no anchor" : "plant only"),
+      view.anchored           ? "pot anchor"
+      : view.pot_hidden_after ? "pot scanned before only"
+      : view.pot_points       ? "pot scanned, no anchor"
+                              : "plant only",
       move.turn_deg - previous.turn_deg, -matching->registration.turn_deg, sb.leaves.segments.size(),
       sa.leaves.segments.size(), matching->pairs.size(), matching->new_ids.size(), matching->missing_ids.size(),
       matching->registration.fitness_rms_m * 1e3, matching->registration.inlier_fraction * 100.0,
@@ -266,10 +273,11 @@ TEST(LeafTrackingTest, GrownPlantsKeepTheirLeaves) {
   unsigned world_seed = 1;
   for (const auto& [plant, cut] : testPlants()) {
     // Day 0 -> 1 with the pot scanned and its centre given, 2 -> 3 with the pot scanned only and a leaf cut,
-    // 4 -> 5 with the plant alone (cropped above the pot).
+    // 4 -> 5 with the plant alone (cropped above the pot), 6 -> 7 with the pot seen on the first day only.
     trackPlant(plant, 0, world_seed++, -1, {true, true}, tally);
     trackPlant(plant, 2, world_seed++, cut, {true, false}, tally);
     trackPlant(plant, 4, world_seed++, -1, {false, false}, tally);
+    trackPlant(plant, 6, world_seed++, -1, {true, false, true}, tally);
   }
   std::vector<double> ms = tally.ms;
   std::sort(ms.begin(), ms.end());
@@ -408,6 +416,33 @@ TEST(LeafTrackingTest, RegistrationDoesNotDependOnTheThreads) {
                                                                         << b->T_before_after.matrix();
   EXPECT_EQ(a->iterations, b->iterations);
   EXPECT_EQ(a->fitness_rms_m, b->fitness_rms_m);
+}
+
+TEST(LeafTrackingTest, AnotherPlantIsRefusedNotMatched) {
+  // Yesterday's scan of one plant against today's of another (a pot swapped, or a wrong plant association): no turn
+  // fits, and no leaf may be filed under a leaf of the other plant.
+  PlantSpec maize;
+  maize.species = "maize";
+  maize.seed = 31;
+  maize.leaf_count = 6;
+  PlantSpec broad;
+  broad.species = "artificial";
+  broad.seed = 32;
+  broad.leaf_count = 9;
+  broad.leaf_width_scale = 1.5;
+  const SegmentedDay before = segmentDay(scanDay(onePotScene(maize), 5), false);
+  const SegmentedDay after = segmentDay(scanDay(onePotScene(broad), 6), false);
+  ASSERT_FALSE(before.leaves.segments.empty());
+  ASSERT_FALSE(after.leaves.segments.empty());
+  auto matching = matchLeaves(before.leaves, after.leaves, LeafTrackingConfig());
+  ASSERT_TRUE(matching.ok()) << matching.error();
+  std::printf("another plant: fit %.2f mm, inliers %.0f %%: %s\n", matching->registration.fitness_rms_m * 1e3,
+              matching->registration.inlier_fraction * 100.0, matching->registration.refusal.c_str());
+  EXPECT_FALSE(matching->registration.accepted);
+  EXPECT_NE(matching->registration.refusal.find("registration refused"), std::string::npos);
+  EXPECT_TRUE(matching->pairs.empty());
+  EXPECT_EQ(matching->new_ids.size(), after.leaves.segments.size());
+  EXPECT_EQ(matching->missing_ids.size(), before.leaves.segments.size());
 }
 
 TEST(LeafTrackingTest, BadInputIsAClearError) {

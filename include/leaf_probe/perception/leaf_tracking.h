@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "leaf_probe/common/result.h"
@@ -58,6 +59,12 @@ struct LeafTrackingConfig {
   /// lower leaves move least between days).
   double low_band_m = 0.06;
   double icp_low_weight = 2.0;
+  /// A registration is refused (no leaf is re-identified: today's are new, the known ones missing) when its trimmed
+  /// RMS is above this or its inlier share below the next: a wrong turn files leaves under another leaf's id, which
+  /// is worse for a series than a new id. Right registrations of grown plants fit 1.2-3.6 mm with 46-96 % inliers
+  /// (the unit test's 16 plants, 3 soybean pots over 3 days); wrong ones 4.6-22 mm with 13-35 %.
+  double max_registration_rms_m = 0.004;
+  double min_registration_inliers = 0.4;
 
   // Matching (in the before frame, after registration).
   /// A point of one segment overlaps the other when the other has a point within this.
@@ -125,6 +132,10 @@ struct PlantRegistration {
   double fitness_rms_m = 0.0;                                        ///< RMS of the trimmed closest-point distances
   double inlier_fraction = 0.0;  ///< share of after points within icp_min_correspondence_m of a before point
   int iterations = 0;
+  /// False: too poor a fit to trust (max_registration_rms_m, min_registration_inliers); `refusal` says why, and
+  /// matchLeaves pairs nothing.
+  bool accepted = true;
+  std::string refusal;
 };
 
 struct LeafPair {

@@ -46,6 +46,7 @@ struct PlantIdentity {
   bool new_plant = false;
   size_t matched = 0, new_leaves = 0, missing = 0;
   double turn_deg = 0.0, fitness_rms_m = 0.0, matching_ms = 0.0;
+  std::string refusal;  ///< the registration's, when it was refused (PlantRegistration::refusal)
 };
 
 class StudyRecorder {
