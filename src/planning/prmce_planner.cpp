@@ -641,9 +641,13 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   };
   std::vector<QueryEdge> query_edges;
   std::vector<char> removed;
-  auto addCandidates = [&](Vertex v, const JointVector& q) {
+  std::vector<uint32_t> offered_start, offered_goal;  // nodes each end has been offered (connected or not)
+  auto addCandidates = [&](Vertex v, const JointVector& q, int k) {
+    std::vector<uint32_t>& offered = v == sv ? offered_start : offered_goal;
     size_t added = 0;
-    for (uint32_t node : nearestNodes(q, config_.connect_neighbours)) {
+    for (uint32_t node : nearestNodes(q, k)) {
+      if (std::find(offered.begin(), offered.end(), node) != offered.end()) continue;
+      offered.push_back(node);
       if (!hasFreeEdge(node)) continue;  // a dead end: all its roadmap edges are blocked
       const int cached = cachedSegmentFree(q, roadmap_.nodes[node], true);
       if (cached == 0) continue;  // known to collide
@@ -674,8 +678,23 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       boost::clear_vertex(b, G.g);
     }
   } cleanup{G, sv, gv, csr, query_edges};
-  const size_t start_candidates = addCandidates(sv, start);
-  const size_t goal_candidates = addCandidates(gv, goal);
+  size_t start_candidates = addCandidates(sv, start, config_.connect_neighbours);
+  size_t goal_candidates = addCandidates(gv, goal, config_.connect_neighbours);
+  // An end cut off from its nearest nodes gets, once, the nodes out to kWiderConnection x connect_neighbours before
+  // it is given up: an arm just retreated from a leaf among leaves can have every edge to its 20 nearest nodes
+  // (all on the plant's side of it, in joint space) blocked and still a free edge a little farther (the mock-up,
+  // day 3 of a study: 13 probing attempts on one leaf refused "start not connected" from one retreat pose). Only a
+  // failing end pays for it.
+  constexpr int kWiderConnection = 4;
+  bool start_widened = false, goal_widened = false;
+  auto widen = [&](Vertex end) {
+    bool& done = end == sv ? start_widened : goal_widened;
+    if (done) return false;
+    done = true;
+    const size_t more = addCandidates(end, end == sv ? start : goal, kWiderConnection * config_.connect_neighbours);
+    (end == sv ? start_candidates : goal_candidates) += more;
+    return more > 0;
+  };
   // Checks a query edge (through the segment cache: a verdict for (q, node) holds whichever end q was).
   auto check = [&](size_t e) {
     QueryEdge& qe = query_edges[e];
@@ -768,10 +787,12 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   };
   for (;;) {
     if (!hasLiveEdge(sv, true)) {
+      if (widen(sv)) continue;
       return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
                                                         std::to_string(start_candidates) + " nearest roadmap nodes");
     }
     if (!hasLiveEdge(gv, true)) {
+      if (widen(gv)) continue;
       return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
                                                        std::to_string(goal_candidates) + " nearest roadmap nodes");
     }
@@ -816,6 +837,8 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       const bool start_ok = connectable(sv);
       const bool goal_ok = start_ok && connectable(gv);
       r.connect_ms += msSince(ts);
+      if (!start_ok && widen(sv)) continue;
+      if (start_ok && !goal_ok && widen(gv)) continue;
       if (!start_ok) {
         return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
                                                           std::to_string(start_candidates) + " nearest roadmap nodes");

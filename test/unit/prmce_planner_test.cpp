@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <random>
 
 #include "leaf_probe/planning/motion_time.h"
@@ -278,6 +280,53 @@ TEST_F(PlannerTest, BlockedDirectPathIsAvoidedAndClearingRestoresIt) {
     EXPECT_TRUE(planner.plan(start, goal).direct);
   }
   EXPECT_GE(avoided, 1);
+}
+
+TEST_F(PlannerTest, AnEndCutOffFromItsNearestNodesIsConnectedFartherOut) {
+  // An arm just retreated from a leaf can have every edge to its nearest roadmap nodes blocked and a free one a
+  // little farther out: such an end gets more nodes before it is given up. With 2 neighbours and no retreat
+  // waypoints, a plan that succeeds (not directly) from a start whose 2 nearest nodes are both cut off proves it.
+  PlannerOnlineConfig config;
+  config.connect_neighbours = 2;
+  config.escape_lifts_m.clear();
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<size_t> node(0, roadmap_->nodes.size() - 1);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  PathValidator validator(*arm_);
+  int cut_off = 0, rescued = 0;
+  for (int scene = 0; scene < 8; ++scene) {
+    PrmcePlanner planner(*arm_, *roadmap_, config);
+    const std::vector<Eigen::Vector3d> obstacles = blobsAboveTheProbe(rng, node);
+    planner.addObstaclePoints(obstacles);
+    const ObstaclePoints index(obstacles);
+    std::vector<Obb> scratch;
+    for (int q = 0; q < 40; ++q) {
+      // A start between two roadmap nodes (a roadmap node would be its own nearest node).
+      const JointVector start = roadmap_->nodes[node(rng)] + 0.3 * unit(rng) * JointVector::Ones();
+      const JointVector goal = roadmap_->nodes[node(rng)];
+      if (!arm_->limits().contains(start) || !validator.validate({start, start}, index).ok()) continue;
+      std::vector<std::pair<double, size_t>> by_distance;
+      for (size_t n = 0; n < roadmap_->nodes.size(); ++n)
+        by_distance.push_back({(roadmap_->nodes[n] - start).squaredNorm(), n});
+      std::partial_sort(by_distance.begin(), by_distance.begin() + 2, by_distance.end());
+      // Blocked even with boxes grown for a fine step (so blocked for the planner's refined check too).
+      constexpr double kFineGuardM = 0.0005;
+      bool both_cut = true;
+      for (int k = 0; k < 2; ++k) {
+        both_cut &= planner.checker().checkEdge(start, roadmap_->nodes[by_distance[k].second], planner.occupancy(),
+                                                scratch, kFineGuardM) != EdgeChecker::Verdict::kFree;
+      }
+      if (!both_cut) continue;
+      ++cut_off;
+      const PlanResult r = planner.plan(start, goal);
+      if (!r.ok() || r.direct) continue;
+      ++rescued;
+      EXPECT_TRUE(validator.validate(r.path, index).ok());
+    }
+  }
+  std::printf("%d starts cut off from their 2 nearest nodes, %d of them planned through farther ones\n", cut_off,
+              rescued);
+  EXPECT_GT(rescued, 0);
 }
 
 TEST_F(PlannerTest, ClearingCellsUnblocksOnlyWhatNoOtherCellBlocks) {
