@@ -86,6 +86,19 @@ job:
     fusion_radius_m: 0.015         # Kinect points observed by a line, with a scanned point this close, are replaced
     unobserved_lattice_m: 0.008    # space no line observed (after the retries) is filled with obstacle points this
     unobserved_top_margin_m: 0.02  # far apart, up to this far above the Kinect's highest point over it
+    profilometer:                  # its field of view as the pipeline believes it (Keyence LJ-V7300 data sheet)
+      min_range_m: 0.155
+      max_range_m: 0.445
+      near_width_m: 0.110          # line width at min_range_m
+      far_width_m: 0.240           # ... and at max_range_m
+    extra_views:                   # after a plant's top passes: sweeps that see what they did not (docs/perception.md)
+      budget_s: 0.0                # robot motion per plant for them (0 = off: the top passes only, the paper's scan;
+                                   # 20 on the mock-up: more segments, fewer leaves re-probed on later days, docs)
+      tilt_deg: 30.0               # candidates: each pass tilted this far either way about its sweep direction ...
+      lowering_m: 0.08             # ... and lowered this much (a leaf deeper than the line's range under a tall canopy)
+      min_area_m2: 0.0005          # a sweep must be predicted to see at least this much map area the scan has not
+      seen_within_m: 0.03          # a map point with a scan point this close counts as seen
+      voxel_m: 0.01                # the grid of that prediction (rays through the line's fan)
 
   pose_search:
     rotation_step_deg: 10.0        # paper: candidates rotate about the probe axis in 10 deg steps

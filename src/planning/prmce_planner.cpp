@@ -680,21 +680,6 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   } cleanup{G, sv, gv, csr, query_edges};
   size_t start_candidates = addCandidates(sv, start, config_.connect_neighbours);
   size_t goal_candidates = addCandidates(gv, goal, config_.connect_neighbours);
-  // An end cut off from its nearest nodes gets, once, the nodes out to kWiderConnection x connect_neighbours before
-  // it is given up: an arm just retreated from a leaf among leaves can have every edge to its 20 nearest nodes
-  // (all on the plant's side of it, in joint space) blocked and still a free edge a little farther (the mock-up,
-  // day 3 of a study: 13 probing attempts on one leaf refused "start not connected" from one retreat pose). Only a
-  // failing end pays for it.
-  constexpr int kWiderConnection = 4;
-  bool start_widened = false, goal_widened = false;
-  auto widen = [&](Vertex end) {
-    bool& done = end == sv ? start_widened : goal_widened;
-    if (done) return false;
-    done = true;
-    const size_t more = addCandidates(end, end == sv ? start : goal, kWiderConnection * config_.connect_neighbours);
-    (end == sv ? start_candidates : goal_candidates) += more;
-    return more > 0;
-  };
   // Checks a query edge (through the segment cache: a verdict for (q, node) holds whichever end q was).
   auto check = [&](size_t e) {
     QueryEdge& qe = query_edges[e];
@@ -784,6 +769,33 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       if (counting_set_aside ? query_edges[e].state != QueryEdge::kRemoved : !removed[e]) return true;
     }
     return false;
+  };
+  // An end cut off from its nearest nodes gets, once, the nodes out to kWiderConnection x connect_neighbours before
+  // it is given up: an arm just retreated from a leaf among leaves can have every edge to its 20 nearest nodes
+  // (all on the plant's side of it, in joint space) blocked and still a free edge a little farther (the mock-up,
+  // day 3 of a study: 13 probing attempts on one leaf refused "start not connected" from one retreat pose). Only a
+  // failing end pays for it.
+  constexpr int kWiderConnection = 4;
+  bool start_widened = false, goal_widened = false;
+  auto widen = [&](Vertex end) {
+    bool& done = end == sv ? start_widened : goal_widened;
+    if (done) return false;
+    done = true;
+    const size_t first_new = query_edges.size();
+    const size_t more = addCandidates(end, end == sv ? start : goal, kWiderConnection * config_.connect_neighbours);
+    (end == sv ? start_candidates : goal_candidates) += more;
+    // Checked at once, nearest first, up to kEagerEdges free ones; the rest set aside (refusing them lazily, one
+    // A* run over most of the roadmap each, cost seconds per query where many collide).
+    int free = 0;
+    for (size_t e = first_new; e < query_edges.size(); ++e) {
+      if (free < kEagerEdges) {
+        free += check(e);
+      } else if (query_edges[e].state == QueryEdge::kUnchecked) {
+        removed[e] = 1;
+        set_aside = true;
+      }
+    }
+    return free > 0;
   };
   for (;;) {
     if (!hasLiveEdge(sv, true)) {

@@ -112,6 +112,21 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
   scan.read("unobserved_lattice_m", c.coverage.lattice_m, 0.002, 0.05);
   scan.read("unobserved_top_margin_m", c.coverage.top_margin_m, 0.0, 0.2);
+  YamlReader fan = scan.child("profilometer");
+  fan.read("min_range_m", c.profilometer.min_range_m, 0.01, 2.0);
+  fan.read("max_range_m", c.profilometer.max_range_m, 0.02, 3.0);
+  fan.read("near_width_m", c.profilometer.near_width_m, 0.001, 2.0);
+  fan.read("far_width_m", c.profilometer.far_width_m, 0.001, 2.0);
+  if (c.profilometer.max_range_m <= c.profilometer.min_range_m) {
+    fan.fail("max_range_m", "must be more than min_range_m (" + std::to_string(c.profilometer.min_range_m) + ")");
+  }
+  YamlReader extra = scan.child("extra_views");
+  extra.read("budget_s", c.extra_views_budget_s, 0.0, 600.0);
+  extra.read("tilt_deg", c.extra_view_tilt_deg, 0.0, 80.0);
+  extra.read("lowering_m", c.extra_view_lowering_m, 0.0, 0.3);
+  extra.read("min_area_m2", c.extra_view_min_area_m2, 0.0, 1.0);
+  extra.read("seen_within_m", c.extra_view_seen_within_m, 0.001, 0.2);
+  extra.read("voxel_m", c.extra_view_voxel_m, 0.002, 0.1);
 
   YamlReader pose = r.child("pose_search");
   pose.read("rotation_step_deg", c.pose_search.rotation_step_deg, 1.0, 180.0);

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 #include "leaf_probe/common/json_text.h"
@@ -112,6 +113,24 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
       out += line("               %.0f mm of passes unobserved, blocked by %zu obstacle points", p.unobserved_m * 1e3,
                   p.unobserved_points);
     }
+    const ExtraViewsResult& x = p.extra_views;
+    if (x.candidates > 0) {
+      std::string segments;
+      if (x.segments_before >= 0) {
+        size_t with = 0;
+        std::set<uint32_t> ids;
+        for (const auto& c : p.segmentation.candidates) ids.insert(c.segment);
+        with = ids.size();
+        segments = "; segments " + std::to_string(x.segments_before) + " -> " +
+                   std::to_string(p.segmentation.segments.size()) + ", with a candidate " +
+                   std::to_string(x.segments_with_candidates_before) + " -> " + std::to_string(with);
+      }
+      out += line(
+          "               extra views: %zu of %zu candidate sweeps, %.1f s, +%zu points; map area unseen by "
+          "the scan %.0f -> %.0f cm^2%s",
+          x.swept, x.candidates, x.motion_s, x.points, x.unseen_before_m2 * 1e4, x.unseen_after_m2 * 1e4,
+          segments.c_str());
+    }
   }
   out += line("segments       %zu probed of %zu found (paper: 16 of 35)", s.segments_probed, s.segments);
   std::string outcomes;
@@ -185,7 +204,16 @@ Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, cons
      << ", \"real_time_factor\": "
      << (audit.clock_seconds > 0.0 && audit.hardware_seconds > 0.0 ? audit.clock_seconds / audit.hardware_seconds : 0.0)
      << ", \"transport\": \"" << s.transport << "\"";
-  os << ", \"unobserved\": [";
+  os << ", \"extra_views\": [";
+  for (size_t i = 0; i < s.plants.size(); ++i) {
+    const ExtraViewsResult& x = s.plants[i].extra_views;
+    os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"candidates\": " << x.candidates
+       << ", \"tried\": " << x.tried << ", \"swept\": " << x.swept << ", \"points\": " << x.points
+       << ", \"motion_s\": " << x.motion_s << ", \"unseen_before_m2\": " << x.unseen_before_m2
+       << ", \"unseen_after_m2\": " << x.unseen_after_m2 << ", \"segments_before\": " << x.segments_before
+       << ", \"segments_with_candidates_before\": " << x.segments_with_candidates_before << "}";
+  }
+  os << "], \"unobserved\": [";
   for (size_t i = 0; i < s.plants.size(); ++i) {
     os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"length_m\": " << s.plants[i].unobserved_m
        << ", \"points\": " << s.plants[i].unobserved_points << "}";

@@ -7,6 +7,7 @@
 
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/scan_coverage.h"
+#include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/planning/motion_time.h"
 
 namespace leaf_probe {
@@ -185,6 +186,15 @@ Status PlantScanner::checkSweepLine(const JointVector& q_start, double length_m,
 }
 
 Result<SweepScan> PlantScanner::sweepAlong(const SweepPass& pass, const CropBox& crop) {
+  // The sweep is a motion like any other: whoever watches executed paths (the simulation's audit against the true
+  // scene) sees its line too.
+  if (events_.hooks().executing && pass.motion.q_start) {
+    std::vector<JointVector> line;
+    if (motion_.checkStraightLine(*pass.motion.q_start, pass.motion.length_m, pass.motion.direction_base, nullptr,
+                                  &line)) {
+      events_.hooks().executing(line, "sweep");
+    }
+  }
   auto swept = motion_.hardware().sweep(pass.motion, crop);
   if (!swept) return Error{"profilometer: " + swept.error(), swept.code()};
   motion_.addMotionTime(trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2));
@@ -209,7 +219,9 @@ Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ
   // unobserved) as long as another pass of the plant is swept.
   std::string errors;
   size_t done = 0, passes = 0;
+  int swept_axis = 0;
   for (int axis : {0, 1}) {
+    swept_axis = axis;
     const std::vector<SweepPass> planned = sweepPasses(box, axis);
     passes = planned.size();
     std::vector<std::string> skipped;
@@ -246,10 +258,17 @@ Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ
   if (scan.empty()) {
     return Error{"no pass saw the plant (" + std::to_string(done) + " of " + std::to_string(passes) + " swept)"};
   }
+  if (config_.extra_views_budget_s > 0.0) {
+    if (auto status = extraViews(plant, swept_axis, crop, scan); !status) return status;
+  }
   auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
   if (!regular) return Error{"voxel grid: " + regular.error()};
   scan = **regular;
   plant.scan_points = scan.size();
+  if (auto it = top_pass_scans_.find(box.id); it != top_pass_scans_.end()) {
+    auto top = voxelGridSafe(it->second, config_.scan_voxel_size_m);
+    if (top) it->second = **top;
+  }
   return Status::Ok();
 }
 
@@ -342,6 +361,161 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
   }
   motion_.setObstacles(fused);
   summary.fused_points = fused.size();
+}
+
+std::vector<CandidateSweep> PlantScanner::extraViewCandidates(const PlantBox& box, int sweep_axis) const {
+  // The pivot of a tilt: a line this far under the canopy top, along the pass, stays at its distance from the
+  // scanner; the strip under the top leaves is seen from the side instead of from above.
+  constexpr double kPivotBelowCanopyM = 0.10;
+  std::vector<CandidateSweep> out;
+  const std::vector<SweepPass> passes = sweepPasses(box, sweep_axis);
+  for (size_t i = 0; i < passes.size(); ++i) {
+    const SweepPass& pass = passes[i];
+    const std::string over = " over pass " + std::to_string(i + 1);
+    if (config_.extra_view_tilt_deg > 0.0) {
+      const Eigen::Vector3d axis = pass.motion.direction_base.normalized();
+      const double depth = pass.T_base_scanner.translation().z() - (pass.canopy_top_m - kPivotBelowCanopyM);
+      const Eigen::Vector3d pivot = pass.T_base_scanner * Eigen::Vector3d(0.0, 0.0, depth);
+      for (double sign : {-1.0, 1.0}) {
+        const double angle = sign * config_.extra_view_tilt_deg * M_PI / 180.0;
+        Isometry turn = Isometry::Identity();
+        turn.translate(pivot);
+        turn.rotate(Eigen::AngleAxisd(angle, axis));
+        turn.translate(-pivot);
+        CandidateSweep c;
+        c.T_base_scanner = turn * pass.T_base_scanner;
+        c.direction = axis;
+        c.length_m = pass.motion.length_m;
+        c.kind = "tilted " + std::string(sign > 0 ? "+" : "-") + fmt(config_.extra_view_tilt_deg, 0) + " deg" + over;
+        out.push_back(c);
+      }
+    }
+    if (config_.extra_view_lowering_m > 0.0) {
+      CandidateSweep c;
+      c.T_base_scanner = pass.T_base_scanner;
+      c.T_base_scanner.translation().z() -= config_.extra_view_lowering_m;
+      c.direction = pass.motion.direction_base.normalized();
+      c.length_m = pass.motion.length_m;
+      c.kind = "lowered " + fmt(config_.extra_view_lowering_m, 2) + " m" + over;
+      out.push_back(c);
+    }
+  }
+  return out;
+}
+
+Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBox& crop,
+                                pcl::PointCloud<pcl::PointXYZ>& scan) {
+  // Approach moves are ranked at this tool speed (a rough figure: only the order of the candidates depends on it).
+  constexpr double kApproachSpeedMps = 0.25;
+  ExtraViewsResult& result = plant.extra_views;
+  const PlantBox& box = plant.box;
+  const std::string where = "scan: plant " + std::to_string(box.id) + " extra views";
+  // The extra sweeps come closer to the plant than the top passes (lowered, or from the side): they are checked
+  // against the top passes' scan too, not only the coarse map (a thin leaf edge the Kinect missed, found by a
+  // lowered pass with the wrist: the mock-up, in simulation). The scan stays among the obstacles until fusion.
+  const std::vector<Eigen::Vector3d> map = motion_.obstacles();
+  std::vector<Eigen::Vector3d> obstacles = map;
+  obstacles.reserve(obstacles.size() + scan.size());
+  for (const auto& p : scan) obstacles.emplace_back(p.x, p.y, p.z);
+  motion_.setObstacles(obstacles);
+  ViewGainModel model(config_.extra_view_voxel_m, config_.extra_view_seen_within_m, config_.profilometer);
+  model.addOccupied(motion_.obstacles());
+  // What lies in the plant's region and the scan has not seen: the region is the box the passes cover, from its
+  // lowest map point up (the pot's rim and the soil under the canopy included: they are what a view under the
+  // leaves also sees, and they stop rays alike).
+  model.addTargets(map, box.min_m, box.max_m);
+  std::vector<Eigen::Vector3d> seen;
+  seen.reserve(scan.size());
+  for (const auto& p : scan) seen.emplace_back(p.x, p.y, p.z);
+  model.markSeen(seen);
+  result.unseen_before_m2 = result.unseen_after_m2 = model.targets() * model.voxelArea();
+  std::vector<CandidateSweep> candidates = extraViewCandidates(box, sweep_axis);
+  result.candidates = candidates.size();
+  std::vector<char> tried(candidates.size(), 0);
+  const pcl::PointCloud<pcl::PointXYZ> top_only = scan;
+  const double motion_at_start = motion_.robotMotionS();
+  Eigen::Vector3d last_line = Eigen::Vector3d::Zero();  // the last sweep's displacement
+  for (;;) {
+    const double left_s = config_.extra_views_budget_s - (motion_.robotMotionS() - motion_at_start);
+    const Eigen::Vector3d scanner_now =
+        (motion_.kinematics().forward(motion_.hardware().joints()) * T_flange_profilometer_).translation();
+    int best = -1;
+    double best_rate = 0.0, best_area = 0.0, best_time = 0.0;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      if (tried[i]) continue;
+      const double area = model.predictedTargets(candidates[i]) * model.voxelArea();
+      const double time_s = (candidates[i].T_base_scanner.translation() - scanner_now).norm() / kApproachSpeedMps +
+                            trapezoidTime(candidates[i].length_m, config_.scan_speed_mps, config_.scan_accel_mps2);
+      if (area < config_.extra_view_min_area_m2 || area <= 0.0 || time_s > left_s) continue;
+      if (area / time_s > best_rate) {
+        best = static_cast<int>(i);
+        best_rate = area / time_s;
+        best_area = area;
+        best_time = time_s;
+      }
+    }
+    if (best < 0) break;
+    tried[best] = 1;
+    ++result.tried;
+    const CandidateSweep& c = candidates[best];
+    SweepMotion sweep;
+    sweep.direction_base = c.direction;
+    sweep.length_m = c.length_m;
+    sweep.speed_mps = config_.scan_speed_mps;
+    sweep.accel_mps2 = sweep.decel_mps2 = config_.scan_accel_mps2;
+    auto swept = sweepFrom(c.T_base_scanner, sweep, crop);
+    if (!swept) {
+      if (motion_.mustStop()) return swept.failure();
+      events_.say(where + ": " + c.kind + " not swept: " + swept.error());
+      continue;
+    }
+    ++result.swept;
+    last_line = c.length_m * c.direction.normalized();
+    std::vector<Eigen::Vector3d> added;
+    added.reserve(swept->points.size());
+    for (const Eigen::Vector3f& p : swept->points) {
+      scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      added.push_back(p.cast<double>());
+    }
+    plant.scan_lines += swept->lines;
+    result.points += added.size();
+    const double unseen_before = model.targets() * model.voxelArea();
+    model.markSeen(added);
+    result.unseen_after_m2 = model.targets() * model.voxelArea();
+    const std::string text = c.kind + ": predicted " + fmt(best_area * 1e4, 0) + " cm^2 in ~" + fmt(best_time, 1) +
+                             " s; " + std::to_string(added.size()) + " points, " +
+                             fmt((unseen_before - result.unseen_after_m2) * 1e4, 0) + " cm^2 of unseen map now seen";
+    result.sweeps.push_back(text);
+    events_.say(where + ": " + text);
+  }
+  // A lowered or tilted sweep can end deep among the plants, where the planner's grid cuts the arm off from the
+  // roadmap: every later move (the next plant, the whole probing stage) would then fail "start not connected".
+  // The last sweep is retraced to its start, a pose the planner reached (the same straight line, checked again).
+  if (result.swept > 0 && !last_line.isZero()) {
+    std::vector<JointVector> back;
+    const Status line = motion_.checkStraightLine(motion_.hardware().joints(), last_line.norm(),
+                                                  -last_line.normalized(), nullptr, &back);
+    if (line) {
+      if (auto status = motion_.execute(back, "retrace the last extra view", PathKind::kDense); !status) {
+        if (motion_.mustStop()) return status;
+      }
+    } else {
+      events_.say(where + ": the last sweep cannot be retraced (" + line.error() +
+                  "); the next move plans from its end");
+    }
+  }
+  result.motion_s = motion_.robotMotionS() - motion_at_start;
+  if (result.swept > 0) top_pass_scans_[box.id] = top_only;
+  events_.say(where + ": " + std::to_string(result.swept) + " of " + std::to_string(result.candidates) +
+              " candidate sweeps swept (" + std::to_string(result.tried) + " tried) in " + fmt(result.motion_s, 1) +
+              " s of motion; map area the scan has not seen " + fmt(result.unseen_before_m2 * 1e4, 0) + " -> " +
+              fmt(result.unseen_after_m2 * 1e4, 0) + " cm^2");
+  return Status::Ok();
+}
+
+const pcl::PointCloud<pcl::PointXYZ>* PlantScanner::topPassScan(int box_id) const {
+  auto it = top_pass_scans_.find(box_id);
+  return it == top_pass_scans_.end() ? nullptr : &it->second;
 }
 
 Result<SweepScan> PlantScanner::sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop) {

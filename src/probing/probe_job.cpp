@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include <pcl/io/pcd_io.h>
@@ -146,6 +147,17 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
 
 void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
   for (size_t i = 0; i < summary.plants.size(); ++i) {
+    // Extra views added to the scan: its top passes alone are segmented first, for the before/after figures.
+    ExtraViewsResult& extra = summary.plants[i].extra_views;
+    if (const auto* top = scanner_.topPassScan(summary.plants[i].box.id)) {
+      auto before = segmenter_.segment(*top, static_cast<uint32_t>(summary.plants[i].box.id));
+      if (before) {
+        std::set<uint32_t> with_candidates;
+        for (const auto& c : before->candidates) with_candidates.insert(c.segment);
+        extra.segments_before = static_cast<int>(before->segments.size());
+        extra.segments_with_candidates_before = static_cast<int>(with_candidates.size());
+      }
+    }
     auto segmentation = segmenter_.segment(scans[i], static_cast<uint32_t>(summary.plants[i].box.id));
     if (!segmentation) {
       events_.say("leaves: plant " + std::to_string(i) + ": " + segmentation.error());
@@ -159,6 +171,14 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
     events_.say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
                 std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
                 (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
+    if (extra.segments_before >= 0) {
+      std::set<uint32_t> with_candidates;
+      for (const auto& c : s.candidates) with_candidates.insert(c.segment);
+      events_.say("leaves: plant " + std::to_string(i) + ": with its extra views " +
+                  std::to_string(extra.segments_before) + " -> " + std::to_string(s.segments.size()) + " segments, " +
+                  std::to_string(extra.segments_with_candidates_before) + " -> " +
+                  std::to_string(with_candidates.size()) + " with a candidate");
+    }
   }
   std::vector<PlantSegmentation> exported;  // for the report's Figure 10
   for (const PlantResult& plant : summary.plants) exported.push_back({plant.box.id, &plant.segmentation});

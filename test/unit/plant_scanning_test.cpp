@@ -286,5 +286,88 @@ TEST(PlantScanner, SweepFromSetsTheStartAndSweeps) {
               0.0, 1e-9);
 }
 
+/// The map the Kinect gave: a canopy sheet at z 0.25 over the far half of the box, and a leaf at z 0.0 under the
+/// near half, 0.50 m below the top passes (beyond the line's 0.445 m): the top passes cannot see it.
+std::vector<Eigen::Vector3d> mapWithADeepLeaf() {
+  std::vector<Eigen::Vector3d> map;
+  for (double x = 0.70; x <= 0.85; x += 0.005)
+    for (double y = 0.05; y <= 0.30; y += 0.005) map.emplace_back(x, y, 0.25);
+  for (double x = 0.58; x <= 0.66; x += 0.005)
+    for (double y = 0.08; y <= 0.16; y += 0.005) map.emplace_back(x, y, 0.0);
+  return map;
+}
+
+TEST(PlantScanner, ExtraViewsSweepWhereTheMapHoldsWhatTheScanDidNot) {
+  Rig rig;
+  rig.config.extra_views_budget_s = 20.0;
+  rig.motion.setObstacles(mapWithADeepLeaf());
+  // Every sweep sees the canopy sheet where it is; a lowered line also reaches the deep leaf.
+  rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
+    SweepScan scan = rig.hardware.fullSweep(m);
+    scan.points.erase(
+        std::remove_if(scan.points.begin(), scan.points.end(), [](const Eigen::Vector3f& p) { return p.x() < 0.70f; }),
+        scan.points.end());
+    if (rig.hardware.scannerAt(m, 0.0).z() < 0.45) {
+      for (double x = 0.58; x <= 0.66; x += 0.002)
+        for (double y = 0.08; y <= 0.16; y += 0.002) scan.points.emplace_back(x, y, 0.0);
+    }
+    return scan;
+  };
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  const ExtraViewsResult& x = plant.extra_views;
+  for (const std::string& line : rig.said) {
+    if (line.find("extra views") != std::string::npos) std::printf("%s\n", line.c_str());
+  }
+  EXPECT_EQ(x.candidates, 6u);  // two passes, each tilted both ways and lowered
+  ASSERT_GE(x.swept, 1u);
+  ASSERT_EQ(x.sweeps.size(), x.swept);
+  EXPECT_NE(x.sweeps[0].find("lowered"), std::string::npos) << x.sweeps[0];
+  EXPECT_EQ(rig.hardware.sweeps.size(), 2u + x.swept);
+  EXPECT_GT(x.unseen_before_m2, 0.005);  // the deep leaf, about 0.8 x 0.8 dm
+  EXPECT_LT(x.unseen_after_m2, 0.2 * x.unseen_before_m2);
+  EXPECT_GT(x.points, 0u);
+  EXPECT_LE(x.motion_s, rig.config.extra_views_budget_s + 1e-9);
+  EXPECT_NE(rig.scanner.topPassScan(plant.box.id), nullptr);
+  // The deep leaf is in the plant's scan now.
+  const bool deep = std::any_of(scan.begin(), scan.end(), [](const pcl::PointXYZ& p) { return std::abs(p.z) < 0.001; });
+  EXPECT_TRUE(deep);
+  EXPECT_TRUE(rig.events.warnings().empty());
+}
+
+/// testPlant() scanned by the rig over `map`.
+PlantResult scanOver(Rig& rig, const std::vector<Eigen::Vector3d>& map) {
+  rig.motion.setObstacles(map);
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  EXPECT_TRUE(rig.scanner.scanPlant(plant, scan));
+  return plant;
+}
+
+TEST(PlantScanner, NoExtraViewWithoutBudgetOrWithNothingUnseen) {
+  {
+    Rig rig;
+    rig.config.extra_views_budget_s = 0.0;  // the paper's scan, the default
+    const PlantResult plant = scanOver(rig, mapWithADeepLeaf());
+    EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
+    EXPECT_EQ(plant.extra_views.candidates, 0u);
+    EXPECT_EQ(rig.scanner.topPassScan(plant.box.id), nullptr);
+  }
+  {
+    Rig rig;  // the map holds only what the top passes see
+    rig.config.extra_views_budget_s = 20.0;
+    std::vector<Eigen::Vector3d> canopy;
+    for (double x = 0.55; x <= 0.85; x += 0.005)
+      for (double y = 0.05; y <= 0.30; y += 0.005) canopy.emplace_back(x, y, 0.25);
+    const PlantResult plant = scanOver(rig, canopy);
+    EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
+    EXPECT_EQ(plant.extra_views.swept, 0u);
+    EXPECT_LT(plant.extra_views.unseen_before_m2, rig.config.extra_view_min_area_m2);
+  }
+}
+
 }  // namespace
 }  // namespace leaf_probe

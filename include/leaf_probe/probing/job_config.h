@@ -12,6 +12,7 @@
 #include "leaf_probe/perception/plant_clustering.h"
 #include "leaf_probe/perception/plant_separation.h"
 #include "leaf_probe/perception/scan_coverage.h"
+#include "leaf_probe/perception/view_gain.h"
 #include "leaf_probe/planning/motion_time.h"
 #include "leaf_probe/probing/probe_pose_search.h"
 #include "leaf_probe/probing/visit_order.h"
@@ -67,6 +68,18 @@ struct ProbeJobConfig {
   /// Space of a plant's region that no placed line observed (lines lost after the retries, passes not swept) is
   /// filled with obstacle points: unobserved is not free (perception/scan_coverage.h).
   ScanCoverageConfig coverage;
+  /// Extra views after a plant's top passes (scanning.extra_views; probing/plant_scanning.h): sweeps tilted by
+  /// +-extra_view_tilt_deg about the sweep direction and passes lowered by extra_view_lowering_m, ranked by the map
+  /// area only the Kinect saw (no scan point within extra_view_seen_within_m) that each would see per second of
+  /// motion, while the plant's budget of robot motion lasts and a sweep would see at least extra_view_min_area_m2.
+  double extra_views_budget_s = 0.0;  ///< per plant; 0 = the top passes only (the paper's scan, the default)
+  double extra_view_tilt_deg = 30.0;
+  double extra_view_lowering_m = 0.08;
+  double extra_view_min_area_m2 = 0.0005;
+  double extra_view_seen_within_m = 0.03;
+  double extra_view_voxel_m = 0.01;
+  /// The profilometer's field of view as the pipeline believes it (scanning.profilometer; the data sheet).
+  ProfilometerFan profilometer;
   /// A Kinect point with a scanned point this close is replaced by the scan (Kinect noise is ~1 cm at 1.3 m).
   double fusion_radius_m = 0.015;
   /// Voxel grid over a plant's passes (perception.yaml sweep_assembly.voxel_size_m; not a job.yaml key).

@@ -18,6 +18,22 @@
 
 namespace leaf_probe {
 
+/// What the extra views after the top passes did for one plant (PlantScanner::extraViews).
+struct ExtraViewsResult {
+  size_t candidates = 0;  ///< candidate sweeps considered
+  size_t tried = 0;       ///< chosen and planned
+  size_t swept = 0;       ///< swept
+  size_t points = 0;      ///< scan points they added (before the plant's voxel grid)
+  double motion_s = 0.0;  ///< robot motion they took
+  /// Map area inside the plant's region that no scan point had seen, before and after them (voxel faces).
+  double unseen_before_m2 = 0.0;
+  double unseen_after_m2 = 0.0;
+  std::vector<std::string> sweeps;  ///< each swept one: its kind and what it was predicted to see
+  /// The segmentation of the top passes alone, for the before/after figures (-1: no extra sweep, not segmented).
+  int segments_before = -1;
+  int segments_with_candidates_before = -1;
+};
+
 struct PlantResult {
   PlantBox box;
   size_t scan_lines = 0;
@@ -32,6 +48,7 @@ struct PlantResult {
   std::optional<std::map<uint32_t, std::optional<Eigen::Vector3d>>> visit;
   double visit_tolerance_m = 0.005;
   LeafSegmentation segmentation;
+  ExtraViewsResult extra_views;
 };
 
 struct ProbeJobSummary {

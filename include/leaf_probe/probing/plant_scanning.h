@@ -4,6 +4,7 @@
 // (perception/scan_coverage.h: unobserved is not free).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/perception/plant_clustering.h"
 #include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/perception/view_gain.h"
 #include "leaf_probe/probing/arm_motion.h"
 #include "leaf_probe/probing/job_config.h"
 #include "leaf_probe/probing/job_events.h"
@@ -62,6 +64,16 @@ class PlantScanner {
   /// turn about its optical axis), moves there and sweeps `motion` (its T_base_flange_start is set here).
   Result<SweepScan> sweepFrom(const Isometry& T_base_scanner, SweepMotion motion, const CropBox& crop);
 
+  /// Candidate extra sweeps over the plant's passes along `sweep_axis`: each tilted both ways about its sweep
+  /// direction (pivoting on a line 0.1 m under the canopy top, so the strip stays in view) and each lowered.
+  std::vector<CandidateSweep> extraViewCandidates(const PlantBox& box, int sweep_axis) const;
+  /// After the top passes: the candidates ranked by the unseen map area each would see per second of motion,
+  /// swept best first while the plant's budget lasts (each planned and checked as a top pass), their points added
+  /// to `scan`; plant.extra_views says what they did. Fails only when the job must stop (the robot is lost).
+  Status extraViews(PlantResult& plant, int sweep_axis, const CropBox& crop, pcl::PointCloud<pcl::PointXYZ>& scan);
+  /// The plant's scan of its top passes alone, when extra views added to it (for the before/after figures).
+  const pcl::PointCloud<pcl::PointXYZ>* topPassScan(int box_id) const;
+
  private:
   /// The hardware's sweep of a reached pass; its duration counts as robot motion.
   Result<SweepScan> sweepAlong(const SweepPass& pass, const CropBox& crop);
@@ -71,6 +83,7 @@ class PlantScanner {
                           SweepStrip& strip, PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan);
 
   const ProbeJobConfig& config_;
+  std::map<int, pcl::PointCloud<pcl::PointXYZ>> top_pass_scans_;  ///< by PlantBox::id, plants with extra sweeps
   Isometry T_flange_profilometer_;
   ArmMotion& motion_;
   JobEvents& events_;
