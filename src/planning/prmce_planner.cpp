@@ -761,6 +761,21 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   constexpr int kEagerEdges = 3;
   int refusals = 0;
   bool set_aside = false;
+  // The connections of `end` from query edge `first` on, nearest first: checked until kEagerEdges are free, the
+  // rest set aside (unchecked, brought back only if A* then finds no path). Returns how many are free.
+  auto keepNearestFree = [&](Vertex end, size_t first) {
+    int free = 0;
+    for (size_t e = first; e < query_edges.size(); ++e) {
+      if (query_edges[e].end != end) continue;
+      if (free < kEagerEdges) {
+        free += check(e);
+      } else if (query_edges[e].state == QueryEdge::kUnchecked) {
+        removed[e] = 1;
+        set_aside = true;
+      }
+    }
+    return free;
+  };
   // An end none of whose connections is free or unchecked is cut off: say so at once (an A* towards it would
   // explore the whole reachable roadmap before giving up, once per remaining round).
   auto hasLiveEdge = [&](Vertex end, bool counting_set_aside) {
@@ -784,18 +799,9 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     const size_t first_new = query_edges.size();
     const size_t more = addCandidates(end, end == sv ? start : goal, kWiderConnection * config_.connect_neighbours);
     (end == sv ? start_candidates : goal_candidates) += more;
-    // Checked at once, nearest first, up to kEagerEdges free ones; the rest set aside (refusing them lazily, one
-    // A* run over most of the roadmap each, cost seconds per query where many collide).
-    int free = 0;
-    for (size_t e = first_new; e < query_edges.size(); ++e) {
-      if (free < kEagerEdges) {
-        free += check(e);
-      } else if (query_edges[e].state == QueryEdge::kUnchecked) {
-        removed[e] = 1;
-        set_aside = true;
-      }
-    }
-    return free > 0;
+    // Checked at once (refusing them lazily, one A* run over most of the roadmap each, cost seconds per query where
+    // many collide).
+    return keepNearestFree(end, first_new) > 0;
   };
   for (;;) {
     if (!hasLiveEdge(sv, true)) {
@@ -886,18 +892,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       return finish(PlanStatus::kNoPath, "internal error: the path does not start and end on query edges");
     }
     if (++refusals == kMaxLazyRefusals) {
-      for (Vertex end : {sv, gv}) {
-        int free = 0;
-        for (size_t e = 0; e < query_edges.size(); ++e) {
-          if (query_edges[e].end != end) continue;
-          if (free < kEagerEdges) {
-            free += check(e);
-          } else if (query_edges[e].state == QueryEdge::kUnchecked) {
-            removed[e] = 1;  // set aside
-            set_aside = true;
-          }
-        }
-      }
+      for (Vertex end : {sv, gv}) keepNearestFree(end, 0);
     }
     r.connect_ms += msSince(ts);
   }

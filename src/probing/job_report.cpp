@@ -117,13 +117,11 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
     if (x.candidates > 0) {
       std::string segments;
       if (x.segments_before >= 0) {
-        size_t with = 0;
-        std::set<uint32_t> ids;
-        for (const auto& c : p.segmentation.candidates) ids.insert(c.segment);
-        with = ids.size();
+        std::set<uint32_t> with_candidates;
+        for (const auto& c : p.segmentation.candidates) with_candidates.insert(c.segment);
         segments = "; segments " + std::to_string(x.segments_before) + " -> " +
                    std::to_string(p.segmentation.segments.size()) + ", with a candidate " +
-                   std::to_string(x.segments_with_candidates_before) + " -> " + std::to_string(with);
+                   std::to_string(x.segments_with_candidates_before) + " -> " + std::to_string(with_candidates.size());
       }
       out += line(
           "               extra views: %zu of %zu candidate sweeps, %.1f s, +%zu points; map area unseen by "

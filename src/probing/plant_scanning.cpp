@@ -414,27 +414,26 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
   // against the top passes' scan too, not only the coarse map (a thin leaf edge the Kinect missed, found by a
   // lowered pass with the wrist: the mock-up, in simulation). The scan stays among the obstacles until fusion.
   const std::vector<Eigen::Vector3d> map = motion_.obstacles();
+  std::vector<Eigen::Vector3d> seen;
+  seen.reserve(scan.size());
+  for (const auto& p : scan) seen.emplace_back(p.x, p.y, p.z);
   std::vector<Eigen::Vector3d> obstacles = map;
-  obstacles.reserve(obstacles.size() + scan.size());
-  for (const auto& p : scan) obstacles.emplace_back(p.x, p.y, p.z);
+  obstacles.insert(obstacles.end(), seen.begin(), seen.end());
   motion_.setObstacles(obstacles);
   ViewGainModel model(config_.extra_view_voxel_m, config_.extra_view_seen_within_m, config_.profilometer);
-  model.addOccupied(motion_.obstacles());
+  model.addOccupied(map);
   // What lies in the plant's region and the scan has not seen: the region is the box the passes cover, from its
   // lowest map point up (the pot's rim and the soil under the canopy included: they are what a view under the
   // leaves also sees, and they stop rays alike).
   model.addTargets(map, box.min_m, box.max_m);
-  std::vector<Eigen::Vector3d> seen;
-  seen.reserve(scan.size());
-  for (const auto& p : scan) seen.emplace_back(p.x, p.y, p.z);
-  model.markSeen(seen);
+  model.markSeen(seen);  // occupied, and the targets it explains are none
   result.unseen_before_m2 = result.unseen_after_m2 = model.targets() * model.voxelArea();
   std::vector<CandidateSweep> candidates = extraViewCandidates(box, sweep_axis);
   result.candidates = candidates.size();
   std::vector<char> tried(candidates.size(), 0);
-  const pcl::PointCloud<pcl::PointXYZ> top_only = scan;
+  const size_t top_points = scan.size();  // the extra sweeps' points are appended after the top passes'
   const double motion_at_start = motion_.robotMotionS();
-  Eigen::Vector3d last_line = Eigen::Vector3d::Zero();  // the last sweep's displacement
+  const CandidateSweep* last_swept = nullptr;
   for (;;) {
     const double left_s = config_.extra_views_budget_s - (motion_.robotMotionS() - motion_at_start);
     const Eigen::Vector3d scanner_now =
@@ -470,7 +469,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
       continue;
     }
     ++result.swept;
-    last_line = c.length_m * c.direction.normalized();
+    last_swept = &c;
     std::vector<Eigen::Vector3d> added;
     added.reserve(swept->points.size());
     for (const Eigen::Vector3f& p : swept->points) {
@@ -491,10 +490,10 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
   // A lowered or tilted sweep can end deep among the plants, where the planner's grid cuts the arm off from the
   // roadmap: every later move (the next plant, the whole probing stage) would then fail "start not connected".
   // The last sweep is retraced to its start, a pose the planner reached (the same straight line, checked again).
-  if (result.swept > 0 && !last_line.isZero()) {
+  if (last_swept) {
     std::vector<JointVector> back;
-    const Status line = motion_.checkStraightLine(motion_.hardware().joints(), last_line.norm(),
-                                                  -last_line.normalized(), nullptr, &back);
+    const Status line = motion_.checkStraightLine(motion_.hardware().joints(), last_swept->length_m,
+                                                  -last_swept->direction.normalized(), nullptr, &back);
     if (line) {
       if (auto status = motion_.execute(back, "retrace the last extra view", PathKind::kDense); !status) {
         if (motion_.mustStop()) return status;
@@ -505,7 +504,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     }
   }
   result.motion_s = motion_.robotMotionS() - motion_at_start;
-  if (result.swept > 0) top_pass_scans_[box.id] = top_only;
+  if (last_swept) top_pass_scans_[box.id].assign(scan.begin(), scan.begin() + top_points);
   events_.say(where + ": " + std::to_string(result.swept) + " of " + std::to_string(result.candidates) +
               " candidate sweeps swept (" + std::to_string(result.tried) + " tried) in " + fmt(result.motion_s, 1) +
               " s of motion; map area the scan has not seen " + fmt(result.unseen_before_m2 * 1e4, 0) + " -> " +

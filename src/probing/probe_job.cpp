@@ -28,6 +28,13 @@ std::string fmt(double v, int precision = 3) {
   return os.str();
 }
 
+/// Segments that hold at least one probing candidate.
+size_t segmentsWithCandidates(const LeafSegmentation& segmentation) {
+  std::set<uint32_t> ids;
+  for (const ProbeTarget& c : segmentation.candidates) ids.insert(c.segment);
+  return ids.size();
+}
+
 /// Camera pose looking from `eye` at `target` (optical frame: z forward),
 /// rolled by `roll_rad` about z.
 Isometry lookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target, double roll_rad) {
@@ -152,10 +159,8 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
     if (const auto* top = scanner_.topPassScan(summary.plants[i].box.id)) {
       auto before = segmenter_.segment(*top, static_cast<uint32_t>(summary.plants[i].box.id));
       if (before) {
-        std::set<uint32_t> with_candidates;
-        for (const auto& c : before->candidates) with_candidates.insert(c.segment);
         extra.segments_before = static_cast<int>(before->segments.size());
-        extra.segments_with_candidates_before = static_cast<int>(with_candidates.size());
+        extra.segments_with_candidates_before = static_cast<int>(segmentsWithCandidates(*before));
       }
     }
     auto segmentation = segmenter_.segment(scans[i], static_cast<uint32_t>(summary.plants[i].box.id));
@@ -172,12 +177,10 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
                 std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
                 (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
     if (extra.segments_before >= 0) {
-      std::set<uint32_t> with_candidates;
-      for (const auto& c : s.candidates) with_candidates.insert(c.segment);
       events_.say("leaves: plant " + std::to_string(i) + ": with its extra views " +
                   std::to_string(extra.segments_before) + " -> " + std::to_string(s.segments.size()) + " segments, " +
                   std::to_string(extra.segments_with_candidates_before) + " -> " +
-                  std::to_string(with_candidates.size()) + " with a candidate");
+                  std::to_string(segmentsWithCandidates(s)) + " with a candidate");
     }
   }
   std::vector<PlantSegmentation> exported;  // for the report's Figure 10

@@ -228,38 +228,35 @@ void trackPlant(const PlantSpec& plant, int day, unsigned world_seed, int cut_le
   }
 }
 
+/// A test plant: its species, seed and leaf count (the rest as PlantSpec's defaults).
+PlantSpec plantSpec(const std::string& species, unsigned seed, int leaf_count) {
+  PlantSpec p;
+  p.species = species;
+  p.seed = seed;
+  p.leaf_count = leaf_count;
+  return p;
+}
+
 /// Plants unlike the shipped scenes: other seeds, leaf counts, sizes, droop, ages.
 std::vector<std::pair<PlantSpec, int>> testPlants() {
   std::vector<std::pair<PlantSpec, int>> plants;  // spec, cut leaf
-  PlantSpec a;
-  a.species = "artificial";
-  a.seed = 101;
-  a.leaf_count = 8;
+  PlantSpec a = plantSpec("artificial", 101, 8);
   a.leaf_length_scale = 1.3;
   a.leaf_width_scale = 1.6;
   a.droop_scale = 0.6;
   a.age_days = referenceAgeDays("artificial") - 2.0;
   plants.push_back({a, 2});
-  PlantSpec s;
-  s.species = "soybean";
-  s.seed = 102;
-  s.leaf_count = 3;
+  PlantSpec s = plantSpec("soybean", 102, 3);
   s.leaf_length_scale = 1.25;
   s.leaf_width_scale = 1.2;
   s.age_days = referenceAgeDays("soybean") - 1.0;
   plants.push_back({s, 1});
-  PlantSpec m;
-  m.species = "maize";
-  m.seed = 103;
-  m.leaf_count = 5;
+  PlantSpec m = plantSpec("maize", 103, 5);
   m.leaf_length_scale = 0.8;
   m.leaf_width_scale = 1.3;
   m.droop_scale = 1.3;
   plants.push_back({m, 0});
-  PlantSpec d;
-  d.species = "artificial";
-  d.seed = 104;
-  d.leaf_count = 10;
+  PlantSpec d = plantSpec("artificial", 104, 10);
   d.leaf_length_scale = 1.1;
   d.leaf_width_scale = 1.4;
   d.droop_scale = 1.5;
@@ -362,10 +359,7 @@ TEST(LeafTrackingTest, AssignmentIsOptimal) {
 }
 
 TEST(LeafTrackingTest, RegistrationRecoversAKnownTurnAndShift) {
-  PlantSpec plant;
-  plant.species = "maize";
-  plant.seed = 7;
-  plant.leaf_count = 6;
+  PlantSpec plant = plantSpec("maize", 7, 6);
   const DayScan scan = scanDay(onePotScene(plant), 3);
   const Eigen::Vector3d axis_point = scan.pot_centre;
   for (double turn_deg : {-28.0, 12.0, 35.0}) {
@@ -390,10 +384,7 @@ TEST(LeafTrackingTest, RegistrationRecoversAKnownTurnAndShift) {
 
 TEST(LeafTrackingTest, RegistrationDoesNotDependOnTheThreads) {
   // The coarse search's turns are spread over threads; the registration must be the same with one thread or more.
-  PlantSpec plant;
-  plant.species = "artificial";
-  plant.seed = 21;
-  plant.leaf_count = 8;
+  PlantSpec plant = plantSpec("artificial", 21, 8);
   WorldConfig world;
   world.day = 1;
   world.pot_turn_deg = 25.0;
@@ -421,14 +412,8 @@ TEST(LeafTrackingTest, RegistrationDoesNotDependOnTheThreads) {
 TEST(LeafTrackingTest, AnotherPlantIsRefusedNotMatched) {
   // Yesterday's scan of one plant against today's of another (a pot swapped, or a wrong plant association): no turn
   // fits, and no leaf may be filed under a leaf of the other plant.
-  PlantSpec maize;
-  maize.species = "maize";
-  maize.seed = 31;
-  maize.leaf_count = 6;
-  PlantSpec broad;
-  broad.species = "artificial";
-  broad.seed = 32;
-  broad.leaf_count = 9;
+  PlantSpec maize = plantSpec("maize", 31, 6);
+  PlantSpec broad = plantSpec("artificial", 32, 9);
   broad.leaf_width_scale = 1.5;
   const SegmentedDay before = segmentDay(scanDay(onePotScene(maize), 5), false);
   const SegmentedDay after = segmentDay(scanDay(onePotScene(broad), 6), false);
