@@ -3,6 +3,9 @@
 # Profilometer sweep assembly (paper Eq. 1 and 2).
 sweep_assembly:
   scan_rate_hz: 2000.0            # Keyence LJ-V7300 at its maximum rate
+  stamps: acquisition             # acquisition (the line's stamp is when it was taken) | arrival (the driver stamps
+                                  # it on receipt, keyence_experimental): re-timed from arrival order and the
+                                  # measured period; calibrate the time offset through that driver (docs/driver.md)
   placement: measured_poses       # speed_profile (paper Eq. 1) | measured_poses (flange poses at each stamp): the
                                   # ROS transport always asks for measured_poses; the controller's own sweep profile
                                   # puts Eq. 1 ~2 mm off along the sweep (scripts/accuracy, docs/probing.md)

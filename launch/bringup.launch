@@ -12,6 +12,8 @@
   <arg name="depth_topic" default="/kinect2/sd/image_depth_rect" doc="the Kinect's depth images (kinect2_bridge)"/>
   <arg name="info_topic" default="/kinect2/sd/camera_info" doc="the Kinect's camera_info"/>
   <arg name="profiles_topic" default="/profiles" doc="the profilometer's lines (one PointCloud2 per line, frame profilometer_optical_frame)"/>
+  <arg name="profile_stamps" default="none" doc="acquisition (lines stamped when taken) | arrival (the driver stamps them on receipt: keyence_experimental; docs/driver.md); none = perception.yaml's sweep_assembly.stamps (acquisition)"/>
+  <arg name="profile_frame" default="none" doc="the URDF frame the profiles are in, for a driver that names its own frame (keyence_experimental: sensor_optical_frame -> profilometer_optical_frame); none = each line's frame_id"/>
   <arg name="instrument_service" default="none" doc="std_srvs/Trigger called at every probing pose after the dwell; none = no instrument"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration" doc="calibration files the pipeline believes (tf of the sensors and the probe tip); empty: the URDF's CAD values"/>
   <arg name="rviz" default="false" doc="true: also start rviz with config/rviz/leaf_probe.rviz"/>
@@ -29,6 +31,8 @@
     <arg name="hardware" value="ros"/>
     <arg name="world" value="robot $(arg robot_ip)"/>
     <arg name="instrument_service" value="$(arg instrument_service)"/>
+    <arg name="profile_stamps" value="$(arg profile_stamps)"/>
+    <arg name="profile_frame" value="$(arg profile_frame)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="leaf_probe" type="leaf_probe_rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz">
     <!-- Debian has no media_export, which rviz asks rospack for at start: config/rviz/packages has a stand-in. -->

@@ -22,6 +22,7 @@
   <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
   <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
   <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
+  <arg name="profile_stamps" default="acquisition" doc="acquisition (lines stamped when taken) | arrival (the profilometer driver stamps them on receipt: keyence_experimental; the sweeps are re-timed as sweep_assembler does)"/>
   <arg name="start_driver" default="true" doc="false: a ur_driver is already running"/>
   <arg name="routine_node" default="calibration_routine" doc="calibration_routine (the product) or sim_calibration_routine (the same, its results compared with world_truth; sim_calibrate.launch)"/>
 
@@ -43,6 +44,7 @@
     <param name="handeye_poses" value="$(arg handeye_poses)"/>
     <param name="lines_per_plate" value="$(arg lines_per_plate)"/>
     <param name="time_offset_plates" value="$(arg time_offset_plates)"/>
+    <param name="profile_stamps" value="$(arg profile_stamps)"/>
     <param name="execute_action" value="execute_path"/>
   </node>
 </launch>

@@ -21,6 +21,8 @@
   <arg name="score_service" default="none" doc="simulation only: sim_auditor's score_probe service; none = not scored"/>
   <arg name="world_truth" default="none" doc="simulation only: the sim.yaml whose world (error sources) summary.json states; none = not stated"/>
   <arg name="world_encoders" default="true" doc="simulation only: false = the fake controller's encoders are exact"/>
+  <arg name="profile_stamps" default="none" doc="acquisition | arrival (a driver that stamps lines on receipt, keyence_experimental); none = perception.yaml's sweep_assembly.stamps"/>
+  <arg name="profile_frame" default="none" doc="the profilometer frame to place lines in, for a driver that names its own (keyence_experimental: sensor_optical_frame); none = each line's frame_id"/>
   <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
   <arg name="coordinator_type" default="probe_coordinator" doc="the coordinator's executable: probe_coordinator (the product) or sim_coordinator (the same with the simulation's audit, scores and world; sim.launch)"/>
 
@@ -31,6 +33,8 @@
   <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
     <param name="calibration_dir" value="$(arg config_dir)/calibration"/>
+    <param name="profile_stamps" value="$(eval '' if arg('profile_stamps') == 'none' else arg('profile_stamps'))"/>
+    <param name="profile_frame" value="$(eval '' if arg('profile_frame') == 'none' else arg('profile_frame'))"/>
   </node>
   <!-- The job's roadmap: the same planner.yaml, robot.yaml and size as probe_coordinator's prepareJob (the
        coordinator checks the hash); built once if missing, then kept in the roadmap cache. -->

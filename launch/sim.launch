@@ -24,6 +24,7 @@
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
   <arg name="day" default="0" doc="the simulated world's day (growing plants, pots turned and moved)"/>
+  <arg name="driver_style" default="sensor" doc="the simulated profilometer publishes as: sensor (lines stamped when taken) | keyence_experimental (as that ROS driver; the pipeline then takes arrival stamps and its frame; calibrate the time offset this way too: docs/driver.md)"/>
 
   <param name="/use_sim_time" value="true"/>
   <arg name="calibration" default="$(find leaf_probe)/config/calibration"
@@ -43,6 +44,7 @@
     <arg name="encoders" value="$(arg encoders)"/>
     <arg name="day" value="$(arg day)"/>
     <arg name="controller_required" value="$(arg controller_required)"/>
+    <arg name="driver_style" value="$(arg driver_style)"/>
   </include>
   <include file="$(find leaf_probe)/launch/ur_driver.launch">
     <arg name="robot_ip" value="127.0.0.1"/>
@@ -67,6 +69,8 @@
     <arg name="segmentation" value="$(arg segmentation)"/>
     <arg name="required" value="$(arg pipeline_required)"/>
     <arg name="coordinator_type" value="sim_coordinator"/>
+    <arg name="profile_stamps" value="$(eval 'arrival' if arg('driver_style') == 'keyence_experimental' else 'none')"/>
+    <arg name="profile_frame" value="$(eval 'profilometer_optical_frame' if arg('driver_style') == 'keyence_experimental' else 'none')"/>
     <arg name="audit_service" value="/sim_auditor/report"/>
     <arg name="score_service" value="/sim_auditor/score_probe"/>
     <arg name="world_truth" value="$(arg world)"/>

@@ -16,6 +16,7 @@
   <arg name="handeye_poses" default="0" doc="0 = routine_config"/>
   <arg name="lines_per_plate" default="0" doc="0 = routine_config"/>
   <arg name="time_offset_plates" default="-1" doc="plates swept there and back for the time offset; -1 = routine_config"/>
+  <arg name="driver_style" default="sensor" doc="the simulated profilometer publishes as: sensor | keyence_experimental (stamped on arrival: the routine re-times the sweeps)"/>
   <arg name="encoders" default="true"
        doc="the fake controller reports the joints with sim.yaml's encoder offsets and noise (false: the true joints)"/>
 
@@ -30,6 +31,7 @@
     <arg name="kinect_rate_hz" value="5"/>
     <arg name="audit" value="false"/>  <!-- no leaves to score; the routine checks its own moves -->
     <arg name="encoders" value="$(arg encoders)"/>
+    <arg name="driver_style" value="$(arg driver_style)"/>
   </include>
   <!-- As sim.launch: the fake controller shares this PC's cores; under load its state stream can pause a few hundred
        ms without the link being dead (the real controller keeps config/ur_driver.yaml's limit). -->
@@ -48,5 +50,6 @@
     <arg name="handeye_poses" value="$(arg handeye_poses)"/>
     <arg name="lines_per_plate" value="$(arg lines_per_plate)"/>
     <arg name="time_offset_plates" value="$(arg time_offset_plates)"/>
+    <arg name="profile_stamps" value="$(eval 'arrival' if arg('driver_style') == 'keyence_experimental' else 'acquisition')"/>
   </include>
 </launch>

@@ -23,6 +23,7 @@
        doc="sim_world: the accuracy test's nominal faces and the operator's placement error"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints (exact encoders)"/>
   <arg name="day" default="0" doc="the simulated world's day: plants that many days older, pots turned and moved"/>
+  <arg name="driver_style" default="sensor" doc="how sim_profilometer publishes: sensor (lines stamped when taken) | keyence_experimental (as that ROS driver: every other line, PCL layout, its own frame, stamped on arrival 8 +- 3 ms late)"/>
   <arg name="controller_required" default="true" doc="false: the fake controller may die without ending the launch (a robot's power loss, fault tests)"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="$(arg controller_required)">
     <param name="port_base" value="$(arg port_base)"/>
@@ -59,5 +60,6 @@
     <param name="scene" value="$(arg scene)"/>
     <param name="pose_source" value="$(arg pose_source)"/>
     <param name="fixture" value="$(eval '' if arg('fixture') == 'none' else arg('fixture'))"/>
+    <param name="driver_style" value="$(arg driver_style)"/>
   </node>
 </launch>

@@ -80,6 +80,7 @@ Result<SweepAssemblerConfig> loadSweepAssemblerConfig(const YAML::Node& node, co
   YamlReader r(node, file, "sweep_assembly");
   r.read("scan_rate_hz", config.scan_rate_hz, 1.0, 1e5);
   r.readEnum("placement", config.placement, {"speed_profile", "measured_poses"});
+  r.readEnum("stamps", config.stamps, {"acquisition", "arrival"});
   r.read("min_range_m", config.min_range_m, 0.0, 10.0);
   r.read("max_range_m", config.max_range_m, 0.0, 10.0);
   r.read("voxel_size_m", config.voxel_size_m, 1e-5, 0.1);

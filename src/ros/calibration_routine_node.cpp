@@ -24,6 +24,7 @@
 #include "leaf_probe/robot/robot_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/ros/profile_messages.h"
 
 namespace leaf_probe {
 
@@ -68,6 +69,13 @@ class RosCalibrationRig : public CalibrationRig {
     ir_topic_ = nh.resolveName(stringParam(pnh, "ir_image", "kinect2/sd/image_ir_rect"));
     info_topic_ = nh.resolveName(stringParam(pnh, "camera_info", "kinect2/sd/camera_info"));
     profile_topic_ = nh.resolveName(stringParam(pnh, "profiles", "profiles"));
+    // A driver that stamps lines on arrival (keyence_experimental): each sweep is re-timed as sweep_assembler does,
+    // so the time offset measured here is the one the job's placement needs.
+    const std::string stamps = stringParam(pnh, "profile_stamps", "acquisition");
+    if (stamps != "acquisition" && stamps != "arrival") {
+      throw std::invalid_argument("~profile_stamps must be acquisition or arrival, not '" + stamps + "'");
+    }
+    arrival_stamps_ = stamps == "arrival";
     spinner_ = std::make_unique<ros::AsyncSpinner>(kSensorSpinnerThreads, &queue_);
     spinner_->start();
     action_name_ = nh.resolveName(stringParam(pnh, "execute_action", "execute_path"));
@@ -201,12 +209,9 @@ class RosCalibrationRig : public CalibrationRig {
     auto msg = waitFor<sensor_msgs::PointCloud2>(profile_topic_, profile_, &RosCalibrationRig::onProfile, 200);
     if (!msg) return Error{msg.error()};
     std::vector<Eigen::Vector3d> points;
-    const sensor_msgs::PointCloud2& cloud = **msg;
-    if (cloud.width * cloud.height == 0) return points;
-    for (sensor_msgs::PointCloud2ConstIterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z"); x != x.end();
-         ++x, ++y, ++z) {
-      if (std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z)) points.emplace_back(*x, *y, *z);
-    }
+    auto decoded = decodeProfile(**msg);
+    if (!decoded) return Error{profile_topic_ + ": " + decoded.error()};
+    for (const auto& p : decoded->points) points.push_back(p.cast<double>());
     return points;
   }
 
@@ -265,6 +270,13 @@ class RosCalibrationRig : public CalibrationRig {
     stop();
     stopped_at_ = ros::Time::now();
     std::lock_guard<std::mutex> lock(mutex_);
+    if (arrival_stamps_) {
+      std::vector<ScanProfile> stamps(recorded_.lines.size());
+      for (size_t i = 0; i < stamps.size(); ++i) stamps[i].stamp_s = recorded_.lines[i].stamp_s;
+      auto retimed = retimeArrivalStamps(stamps);
+      if (!retimed) return Error{"re-timing the sweep's arrival stamps: " + retimed.error()};
+      for (size_t i = 0; i < stamps.size(); ++i) recorded_.lines[i].stamp_s = stamps[i].stamp_s;
+    }
     return recorded_;
   }
 
@@ -275,12 +287,12 @@ class RosCalibrationRig : public CalibrationRig {
   void onSweepProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     TimedProfileLine line;
     line.stamp_s = msg->header.stamp.toSec();
-    if (msg->width * msg->height > 0) {
-      for (sensor_msgs::PointCloud2ConstIterator<float> x(*msg, "x"), y(*msg, "y"), z(*msg, "z"); x != x.end();
-           ++x, ++y, ++z) {
-        if (std::isfinite(*x) && std::isfinite(*y) && std::isfinite(*z)) line.points.emplace_back(*x, *y, *z);
-      }
+    auto decoded = decodeProfile(*msg);
+    if (!decoded) {
+      ROS_WARN_STREAM_THROTTLE(5.0, "calibration_routine: " << profile_topic_ << ": " << decoded.error());
+      return;
     }
+    for (const auto& p : decoded->points) line.points.push_back(p.cast<double>());
     std::lock_guard<std::mutex> lock(mutex_);
     if (recording_) recorded_.lines.push_back(std::move(line));
   }
@@ -338,6 +350,7 @@ class RosCalibrationRig : public CalibrationRig {
   }
 
   double settle_s_;
+  bool arrival_stamps_ = false;
   double wait_s_ = 30.0;
   std::string action_name_;
   ros::CallbackQueue queue_;

@@ -12,6 +12,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/ros/params.h"
+#include "leaf_probe/ros/profile_messages.h"
 
 namespace leaf_probe {
 
@@ -30,17 +31,17 @@ SweepAssemblerConfig loadConfig(const ros::NodeHandle& pnh) {
   return *config;
 }
 
-Result<ScanProfile> toProfile(const sensor_msgs::PointCloud2& msg) {
-  int found = 0;
-  for (const auto& field : msg.fields) found += field.name == "x" || field.name == "y" || field.name == "z";
-  if (found != 3) return Error{"profile without x/y/z fields"};
-  ScanProfile profile;
-  profile.stamp_s = msg.header.stamp.toSec();
-  profile.points.reserve(static_cast<size_t>(msg.width) * msg.height);
-  sensor_msgs::PointCloud2ConstIterator<float> x(msg, "x"), y(msg, "y"), z(msg, "z");
-  for (; x != x.end(); ++x, ++y, ++z) profile.points.emplace_back(*x, *y, *z);
-  return profile;
-}
+// The frame whose placement the config's T_flange_scanner describes: a profile in this frame that tf does not know is
+// placed with the config's mount; any other unknown frame is refused.
+const std::string kConfigScannerFrame = "profilometer_optical_frame";
+
+// A jitter in the stamps beyond this (and two line periods) with `stamps: acquisition` says the driver stamps on
+// arrival. Our simulated sensor's own jitter is 0.2 ms.
+constexpr double kArrivalJitterS = 0.001;
+// Lines arriving this long after they were taken (median) are late.
+constexpr double kLateS = 0.1;
+constexpr double kDriverWarnPeriodS = 60.0;
+constexpr double kBackwardsToleranceS = 0.05;
 
 }  // namespace
 
@@ -49,6 +50,20 @@ SweepAssemblerNode::SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh
   pnh.param("base_frame", base_frame_, base_frame_);
   pnh.param("flange_frame", flange_frame_, flange_frame_);
   pnh.param("use_tf_scanner_transform", use_tf_scanner_transform_, use_tf_scanner_transform_);
+  pnh.param("profile_frame", profile_frame_, profile_frame_);
+  std::string stamps;
+  pnh.param("profile_stamps", stamps, stamps);
+  if (!stamps.empty()) {
+    if (stamps != "acquisition" && stamps != "arrival") {
+      throw std::invalid_argument("~profile_stamps must be acquisition or arrival, not '" + stamps + "'");
+    }
+    config_.stamps = stamps;
+  }
+  if (config_.stamps == "arrival") {
+    ROS_INFO_STREAM(
+        "sweep_assembler: profiles are stamped on arrival; each sweep is re-timed from the arrival order "
+        "and the measured line period");
+  }
   // The profilometer's calibrated start delay (config/calibration/profilometer.yaml time_offset_s); none: 0.
   std::string calibration_dir;
   pnh.param("calibration_dir", calibration_dir, calibration_dir);
@@ -79,19 +94,75 @@ SweepAssemblerNode::~SweepAssemblerNode() {
 }
 
 void SweepAssemblerNode::onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+  const double stamp_s = msg->header.stamp.toSec();
+  const double received_s = ros::Time::now().toSec();
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    buffer_.push_back(msg);
+    // A stamp well before the latest one (a clock that jumped back, a restarted driver): never placed, counted for
+    // the next sweep. Less than that is a sensor's stamp jitter, which the assembly sorts out.
+    if (stamp_s < latest_stamp_s_ - kBackwardsToleranceS) {
+      ++backwards_;
+      return;
+    }
+    buffer_.push_back({msg, received_s});
     while (buffer_.size() > buffer_lines_) buffer_.pop_front();
-    latest_stamp_s_ = std::max(latest_stamp_s_, msg->header.stamp.toSec());
+    latest_stamp_s_ = std::max(latest_stamp_s_, stamp_s);
   }
   arrived_.notify_all();
+}
+
+void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, const LineRetiming* retiming) {
+  if (window.size() < 16) return;
+  std::vector<double> delays;
+  delays.reserve(window.size());
+  for (const auto& line : window) {
+    delays.push_back(line.received_s - (line.msg->header.stamp.toSec() + config_.time_offset_s));
+  }
+  std::nth_element(delays.begin(), delays.begin() + delays.size() / 2, delays.end());
+  const double late_s = delays[delays.size() / 2];
+  const double now = ros::WallTime::now().toSec();
+  if (now < next_driver_warning_s_) return;
+  if (late_s > kLateS) {
+    ROS_WARN_STREAM("sweep_assembler: profiles arrive " << late_s * 1e3
+                                                        << " ms (median) after they were taken. A sweep waits up to "
+                                                           "~window_wait_s ("
+                                                        << window_wait_s_
+                                                        << " s) for its last lines; check the driver's polling and "
+                                                           "the PC's load, or raise window_wait_s.");
+    next_driver_warning_s_ = now + kDriverWarnPeriodS;
+  }
+  if (config_.stamps == "acquisition") {
+    std::vector<ScanProfile> stamps(window.size());
+    for (size_t i = 0; i < window.size(); ++i) stamps[i].stamp_s = window[i].msg->header.stamp.toSec();
+    auto fit = retimeArrivalStamps(stamps);
+    if (fit && fit->period_s > 0.0 && fit->jitter_s > std::max(kArrivalJitterS, 2.0 * fit->period_s)) {
+      ROS_WARN_STREAM("sweep_assembler: profile stamps scatter "
+                      << fit->jitter_s * 1e3 << " ms RMS about a steady line rate of " << 1.0 / fit->period_s
+                      << " Hz: the driver seems to stamp lines when they arrive, not when they are taken. Set "
+                         "profile_stamps:=arrival (bringup.launch) and calibrate the profilometer's time offset "
+                         "through this driver (docs/driver.md).");
+      next_driver_warning_s_ = now + kDriverWarnPeriodS;
+    }
+  } else if (retiming && retiming->jitter_s > 0.5 * std::abs(config_.time_offset_s) && config_.time_offset_s != 0.0) {
+    ROS_WARN_STREAM("sweep_assembler: arrival stamps scatter "
+                    << retiming->jitter_s * 1e3 << " ms RMS, against a calibrated latency of "
+                    << -config_.time_offset_s * 1e3
+                    << " ms; lines are re-timed, but an uneven driver costs accuracy: check its polling and the load.");
+    next_driver_warning_s_ = now + kDriverWarnPeriodS;
+  } else if (retiming && config_.time_offset_s == 0.0) {
+    ROS_WARN_STREAM(
+        "sweep_assembler: profiles are stamped on arrival but the profilometer has no calibrated time "
+        "offset: lines are placed late by the driver's whole latency. Run the time-offset calibration "
+        "through this driver (calibrate.launch, docs/driver.md).");
+    next_driver_warning_s_ = now + kDriverWarnPeriodS;
+  }
 }
 
 bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
                                     leaf_probe::AssembleSweep::Response& response) {
   response.success = false;
-  std::vector<sensor_msgs::PointCloud2::ConstPtr> window;
+  std::vector<BufferedLine> window;
+  size_t backwards = 0;
   {
     std::unique_lock<std::mutex> lock(mutex_);
     // The lines up to the window's end may still be on their way (a sensor or a simulation that lags): wait until
@@ -108,13 +179,21 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
             " ms before the end");
       }
     }
-    // Lines taken in the window: a line stamped t was taken at t + time_offset_s.
-    for (const auto& msg : buffer_) {
-      const double taken_s = msg->header.stamp.toSec() + config_.time_offset_s;
+    // Lines taken in the window: a line stamped t was taken at t + time_offset_s (for arrival stamps, roughly: the
+    // re-timing below moves a line by the jitter only).
+    for (const auto& line : buffer_) {
+      const double taken_s = line.msg->header.stamp.toSec() + config_.time_offset_s;
       const bool after_start = request.start_stamp.isZero() || taken_s >= request.start_stamp.toSec();
       const bool before_end = request.end_stamp.isZero() || taken_s <= request.end_stamp.toSec();
-      if (after_start && before_end) window.push_back(msg);
+      if (after_start && before_end) window.push_back(line);
     }
+    backwards = backwards_;
+    backwards_ = 0;
+  }
+  if (backwards > 0) {
+    response.warnings.push_back(std::to_string(backwards) +
+                                " profile(s) stamped before the line received ahead of them (a clock that jumped "
+                                "back, a restarted driver) were dropped, not placed");
   }
   if (window.empty()) {
     response.message = "assemble_sweep: no profile buffered in the requested time window";
@@ -126,32 +205,80 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     response.message = "assemble_sweep: unknown placement '" + request.placement + "'";
     return true;
   }
-  const std::string scanner_frame = window.front()->header.frame_id;
+  // The scanner's frame: the parameter's (a driver whose frame_id is its own), else the first line's. Lines in
+  // another frame are not placed.
+  const std::string scanner_frame = !profile_frame_.empty() ? profile_frame_ : window.front().msg->header.frame_id;
   if (use_tf_scanner_transform_ && !scanner_frame.empty()) {
     try {
       config.T_flange_scanner =
           tf2::transformToEigen(tf_buffer_.lookupTransform(flange_frame_, scanner_frame, ros::Time(0)));
     } catch (const tf2::TransformException& e) {
+      if (scanner_frame != kConfigScannerFrame) {
+        response.message = "assemble_sweep: the profiles are in frame '" + scanner_frame +
+                           "', which tf does not know (" + flange_frame_ + " -> " + scanner_frame +
+                           "); none placed. Set ~profile_frame (launch arg profile_frame) to the URDF's profilometer "
+                           "frame, " +
+                           kConfigScannerFrame;
+        ROS_WARN_STREAM(response.message);
+        return true;
+      }
       response.warnings.push_back("no tf " + flange_frame_ + " -> " + scanner_frame +
                                   "; using T_flange_scanner from the config (" + e.what() + ")");
     }
   }
-  // Line index n - 1 of Eq. 1 from the stamp relative to the first line, so dropped lines leave gaps.
-  const double period_s = 1.0 / config.scan_rate_hz;
-  const double t0 = request.start_stamp.isZero() ? window.front()->header.stamp.toSec() : request.start_stamp.toSec();
   std::vector<ScanProfile> profiles;
   profiles.reserve(window.size());
-  size_t malformed = 0;
-  for (const auto& msg : window) {
-    auto profile = toProfile(*msg);
-    if (!profile) {
-      ++malformed;
+  std::vector<BufferedLine> placed;
+  placed.reserve(window.size());
+  size_t malformed = 0, other_frame = 0, empty = 0;
+  std::string malformed_reason;
+  for (const auto& line : window) {
+    if (profile_frame_.empty() && line.msg->header.frame_id != scanner_frame) {
+      ++other_frame;
       continue;
     }
-    profile->line_index = std::llround((profile->stamp_s - t0) / period_s);
-    profiles.push_back(std::move(*profile));
+    auto decoded = decodeProfile(*line.msg);
+    if (!decoded) {
+      if (malformed++ == 0) malformed_reason = decoded.error();
+      continue;
+    }
+    if (decoded->points.empty()) ++empty;
+    ScanProfile profile;
+    profile.stamp_s = line.msg->header.stamp.toSec();
+    profile.points = std::move(decoded->points);
+    profiles.push_back(std::move(profile));
+    placed.push_back(line);
   }
-  if (malformed > 0) response.warnings.push_back(std::to_string(malformed) + " malformed profile(s) skipped");
+  if (malformed > 0) {
+    response.warnings.push_back(std::to_string(malformed) + " malformed profile(s) skipped (" + malformed_reason + ")");
+  }
+  if (other_frame > 0) {
+    response.warnings.push_back(std::to_string(other_frame) + " profile(s) in another frame than '" + scanner_frame +
+                                "' skipped");
+  }
+  if (profiles.empty()) {
+    response.message = "assemble_sweep: no readable profile in the window";
+    if (!response.warnings.empty()) response.message += " (" + response.warnings.front() + ")";
+    return true;
+  }
+  LineRetiming retiming;
+  const bool arrival = config.stamps == "arrival";
+  if (arrival) {
+    auto fit = retimeArrivalStamps(profiles);
+    if (!fit) {
+      response.message = "assemble_sweep: re-timing the arrival stamps: " + fit.error();
+      return true;
+    }
+    retiming = *fit;
+    // The core counts lost lines from the re-timed span at the measured period.
+    if (retiming.period_s > 0.0) config.scan_rate_hz = 1.0 / retiming.period_s;
+  } else {
+    // Line index n - 1 of Eq. 1 from the stamp relative to the first line, so dropped lines leave gaps.
+    const double period_s = 1.0 / config.scan_rate_hz;
+    const double t0 = request.start_stamp.isZero() ? profiles.front().stamp_s : request.start_stamp.toSec();
+    for (auto& profile : profiles) profile.line_index = std::llround((profile.stamp_s - t0) / period_s);
+  }
+  checkDelivery(placed, arrival ? &retiming : nullptr);
 
   CropBox crop;
   const Eigen::Vector3d crop_min = fromRos(request.crop_min), crop_max = fromRos(request.crop_max);
@@ -201,16 +328,23 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   response.warnings.insert(response.warnings.end(), result->warnings.begin(), result->warnings.end());
   pcl::toROSMsg(*result->cloud, response.cloud);
   response.cloud.header.frame_id = base_frame_;
-  response.cloud.header.stamp = window.back()->header.stamp;
+  response.cloud.header.stamp = window.back().msg->header.stamp;
   response.lines = static_cast<uint32_t>(result->lines_used);
   response.missing_lines = static_cast<uint32_t>(result->missing_lines);
+  response.line_period_s = 1.0 / config.scan_rate_hz;
+  response.stamp_jitter_s = retiming.jitter_s;
   for (const CoveredStretch& stretch : result->covered) {
     response.covered_from.push_back(toRosPoint(stretch.from_m));
     response.covered_to.push_back(toRosPoint(stretch.to_m));
   }
   response.success = true;
-  response.message = std::to_string(result->lines_used) + " line(s), " + std::to_string(result->raw_points) +
-                     " valid point(s) -> " + std::to_string(result->cloud->size()) + " voxel(s)";
+  response.message = std::to_string(result->lines_used) + " line(s) (" + std::to_string(empty) +
+                     " with no valid point), " + std::to_string(result->raw_points) + " valid point(s) -> " +
+                     std::to_string(result->cloud->size()) + " voxel(s)";
+  if (arrival) {
+    response.message += "; re-timed at " + std::to_string(1.0 / config.scan_rate_hz) + " Hz, arrival jitter " +
+                        std::to_string(retiming.jitter_s * 1e3) + " ms RMS";
+  }
   for (const auto& w : response.warnings) ROS_WARN_STREAM("assemble_sweep: " << w);
   cloud_pub_.publish(response.cloud);
   return true;

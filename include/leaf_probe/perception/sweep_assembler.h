@@ -71,7 +71,12 @@ struct CropBox {
 enum class SweepPlacement { kSpeedProfile, kMeasuredPoses };
 
 struct SweepAssemblerConfig {
+  /// The sensor's line rate. With `stamps: arrival` the rate the driver delivers is measured instead.
   double scan_rate_hz = 2000.0;
+  /// "acquisition": a line's stamp is when it was taken (our simulated profilometer, drivers that pass the sensor's
+  /// clock); "arrival": when it reached the driver (keyence_experimental's ros::Time::now()), re-timed from arrival
+  /// order and the measured period before placing (perception/profile_input.h).
+  std::string stamps = "acquisition";
   /// "speed_profile" (paper Eq. 1) or "measured_poses".
   std::string placement = "speed_profile";
   /// Valid depth window of the profilometer along its optical z (Keyence LJ-V7300: 0.155..0.445 m).

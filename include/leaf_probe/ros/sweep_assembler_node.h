@@ -1,7 +1,8 @@
-// sweep_assembler node: buffers profilometer lines from `profiles` (sensor_msgs/PointCloud2, one line each, in
-// profilometer_optical_frame, stamped at acquisition) and, on the `assemble_sweep` service
-// (leaf_probe/AssembleSweep), places the lines of a time window in base_link with the core SweepAssembler (paper
-// Eq. 1 + 2, or flange poses from tf at each stamp), publishes the result on `plant_cloud` (latched) and returns it.
+// sweep_assembler node: buffers profilometer lines from `profiles` (sensor_msgs/PointCloud2, one line each, any field
+// layout: ros/profile_messages.h; stamped when taken, or on arrival with `stamps: arrival`) and, on the
+// `assemble_sweep` service (leaf_probe/AssembleSweep), places the lines of a time window in base_link with the core
+// SweepAssembler (paper Eq. 1 + 2, or flange poses from tf at each stamp), publishes the result on `plant_cloud`
+// (latched) and returns it.
 #pragma once
 
 #include <leaf_probe/AssembleSweep.h>
@@ -16,7 +17,9 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
+#include "leaf_probe/perception/profile_input.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 
 namespace leaf_probe {
@@ -28,12 +31,22 @@ class SweepAssemblerNode {
   /// T_flange_scanner from tf when available, else the config's), ~calibration_dir (the profilometer's time offset
   /// from its profilometer.yaml; empty: none), ~window_wait_s (2.0, wall: how long a request waits for the lines up
   /// to the end of its window, which are still on their way from a sensor that lags; then it assembles what came,
-  /// with a warning). Lines are received on their own thread, so they keep arriving while a request waits.
+  /// with a warning), ~profile_frame (empty: each line's frame_id; set it for a driver that names its frame itself,
+  /// e.g. keyence_experimental's sensor_optical_frame), ~profile_stamps (empty: perception.yaml's
+  /// sweep_assembly.stamps; acquisition | arrival). Lines are received on their own thread, so they keep arriving
+  /// while a request waits. The node warns (every 60 s at most) when lines arrive late, or when their stamps scatter
+  /// like arrival stamps while `acquisition` is set.
   SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   ~SweepAssemblerNode();
 
  private:
+  struct BufferedLine {
+    sensor_msgs::PointCloud2::ConstPtr msg;
+    double received_s = 0.0;  ///< ROS time when it arrived here
+  };
   void onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg);
+  /// Warns when the window's lines arrived late, or unevenly for their stamping.
+  void checkDelivery(const std::vector<BufferedLine>& window, const LineRetiming* retiming);
   bool onAssemble(leaf_probe::AssembleSweep::Request& request, leaf_probe::AssembleSweep::Response& response);
 
   SweepAssemblerConfig config_;
@@ -41,13 +54,16 @@ class SweepAssemblerNode {
   std::string flange_frame_ = "flange";
   size_t buffer_lines_ = 40000;
   bool use_tf_scanner_transform_ = true;
+  std::string profile_frame_;
+  double next_driver_warning_s_ = 0.0;
 
   double window_wait_s_ = 2.0;
 
   std::mutex mutex_;
   std::condition_variable arrived_;
-  std::deque<sensor_msgs::PointCloud2::ConstPtr> buffer_;
+  std::deque<BufferedLine> buffer_;
   double latest_stamp_s_ = -1.0;  ///< the latest line stamp received
+  size_t backwards_ = 0;          ///< lines dropped since the last sweep: stamped before the line ahead of them
   ros::CallbackQueue profile_queue_;
   std::unique_ptr<ros::AsyncSpinner> profile_spinner_;
 

@@ -1,11 +1,13 @@
 #include "leaf_probe/ros/sim/sim_sensors.h"
 
+#include <pcl_conversions/pcl_conversions.h>
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_eigen/tf2_eigen.h>
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "leaf_probe/common/yaml_config.h"
@@ -353,6 +355,28 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
   pnh.param("always_render", always_render_, false);
   base_frame_ = stringParam(pnh, "base_frame", "base_link");
   sensor_frame_ = stringParam(pnh, "sensor_frame", "profilometer_optical_frame");
+  driver_style_ = stringParam(pnh, "driver_style", "sensor");
+  if (driver_style_ != "sensor" && driver_style_ != "keyence_experimental") {
+    throw std::runtime_error("~driver_style must be sensor or keyence_experimental, not '" + driver_style_ + "'");
+  }
+  if (driver_style_ == "keyence_experimental") {
+    driver_frame_ = stringParam(pnh, "driver_frame", "sensor_optical_frame");
+    auto every = doubleParam(pnh, "driver_poll_every", driver_poll_every_, 1.0, 100.0);
+    auto driver_latency = doubleParam(pnh, "driver_latency_s", driver_latency_s_, 0.0, 1.0);
+    auto driver_jitter = doubleParam(pnh, "driver_jitter_s", driver_jitter_s_, 0.0, 1.0);
+    if (!every || !driver_latency || !driver_jitter) {
+      throw std::runtime_error(!every            ? every.error()
+                               : !driver_latency ? driver_latency.error()
+                                                 : driver_jitter.error());
+    }
+    driver_poll_every_ = *every;
+    driver_latency_s_ = *driver_latency;
+    driver_jitter_s_ = *driver_jitter;
+    ROS_INFO_STREAM("sim_profilometer: publishing as keyence_experimental does: every "
+                    << driver_poll_every_ << " line(s), PCL PointXYZ layout, frame " << driver_frame_
+                    << ", stamped on arrival " << driver_latency_s_ * 1e3 << " +- " << driver_jitter_s_ * 1e3
+                    << " ms late");
+  }
   model_ = std::make_unique<ProfilometerModel>(*config, *world_->caster);
   fixed_pose_ = fixedPoseParam(pnh);
   if (!fixed_pose_ && useTruth(pnh)) {
@@ -409,6 +433,32 @@ std::optional<Isometry> SimProfilometer::scriptedPose(const ros::Time& t) const 
   return T;
 }
 
+void SimProfilometer::publishLine(const ProfileLine& line, const ros::Time& taken, const ros::Time& sensor_stamp) {
+  if (driver_style_ == "sensor") {
+    profile_pub_.publish(toRosProfile(line, sensor_frame_, sensor_stamp));
+    return;
+  }
+  // keyence_experimental: it polls one profile at a time, slower than the sensor takes them, and stamps each with
+  // ros::Time::now() when it arrives (in microseconds, PCL's stamp), as a pcl::PointXYZ cloud: x across the line,
+  // y = 0, z = +Inf out of range.
+  if (lines_seen_++ % static_cast<uint64_t>(driver_poll_every_) != 0) return;
+  const double late =
+      std::max(0.0005, driver_latency_s_ + driver_jitter_s_ * std::normal_distribution<double>(0.0, 1.0)(rng_));
+  last_arrival_s_ = std::max(last_arrival_s_ + 1e-6, taken.toSec() + late);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  cloud.reserve(line.points.size());
+  for (const auto& p : line.points) {
+    const bool valid = p.allFinite();
+    cloud.push_back(pcl::PointXYZ(valid ? p.x() : 0.0f, 0.0f, valid ? p.z() : std::numeric_limits<float>::infinity()));
+  }
+  cloud.header.frame_id = driver_frame_;
+  cloud.header.stamp = static_cast<uint64_t>(std::llround(last_arrival_s_ * 1e6));
+  cloud.is_dense = false;
+  sensor_msgs::PointCloud2 msg;
+  pcl::toROSMsg(cloud, msg);
+  profile_pub_.publish(msg);
+}
+
 void SimProfilometer::run() {
   // Under simulated time the clock is zero until the first /clock message.
   while (running_ && ros::ok() && !ros::Time::waitForValid(ros::WallDuration(0.1))) {
@@ -435,7 +485,7 @@ void SimProfilometer::run() {
     for (; next_line <= horizon; next_line += ros::Duration(period)) {
       if (const auto scripted = scriptedPose(next_line)) {
         const ProfileLine line = model_->scan(*scripted);
-        profile_pub_.publish(toRosProfile(line, sensor_frame_, ros::Time(model_->reportedStamp(next_line.toSec()))));
+        publishLine(line, next_line, ros::Time(model_->reportedStamp(next_line.toSec())));
         continue;
       }
       if (arm_) {
@@ -455,7 +505,7 @@ void SimProfilometer::run() {
         const ProfileLine line = model_->scan(*flange * w.T_flange_profilometer);
         const double jitter = w.profilometer_jitter_s * std::normal_distribution<double>(0.0, 1.0)(rng_);
         const ros::Time stamp(std::max(0.0, next_line.toSec() - w.profilometer_start_delay_s + jitter));
-        profile_pub_.publish(toRosProfile(line, sensor_frame_, stamp));
+        publishLine(line, next_line, stamp);
         continue;
       }
       // The scanner pose at the line's true acquisition time (tf interpolates between joint states).
@@ -472,7 +522,7 @@ void SimProfilometer::run() {
         }
       }
       const ProfileLine line = model_->scan(tf2::transformToEigen(T));
-      profile_pub_.publish(toRosProfile(line, sensor_frame_, ros::Time(model_->reportedStamp(next_line.toSec()))));
+      publishLine(line, next_line, ros::Time(model_->reportedStamp(next_line.toSec())));
     }
     if (!waiting_for_truth && next_line < horizon) next_line = horizon;
     progress_.delivered_until = next_line;

@@ -129,12 +129,17 @@ class SimProfilometer {
   /// is known at their time), ~always_render (false: only while someone subscribes), ~fixed_pose (as sim_kinect),
   /// ~sweep_velocity_m_s ([vx, vy, vz]; with ~fixed_pose the scanner moves from it at this velocity and starts over
   /// every ~sweep_length_m, broadcasting its pose on tf at 100 Hz: a stand-alone sweep without an arm),
-  /// ~pose_source (truth | tf), ~truth_joint_states, ~world_topic (as sim_kinect).
+  /// ~pose_source (truth | tf), ~truth_joint_states, ~world_topic (as sim_kinect), ~driver_style (sensor: lines
+  /// stamped when taken, our layout; keyence_experimental: as that ROS driver publishes, every ~driver_poll_every
+  /// (2) line, pcl::PointXYZ layout, frame ~driver_frame (sensor_optical_frame), stamped on arrival ~driver_latency_s
+  /// (0.008) +- ~driver_jitter_s (0.003, normal) after the line was taken, in order).
   SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh);
   ~SimProfilometer();
 
  private:
   void run();
+  /// Publishes a line taken at `taken` as the configured driver does (sensor style: stamped `sensor_stamp`).
+  void publishLine(const ProfileLine& line, const ros::Time& taken, const ros::Time& sensor_stamp);
   /// The scanner pose at time t from the parameters, or nullopt to use tf.
   std::optional<Isometry> scriptedPose(const ros::Time& t) const;
 
@@ -143,6 +148,13 @@ class SimProfilometer {
   std::string base_frame_, sensor_frame_;
   double tf_latency_s_ = 0.1;
   bool always_render_ = false;
+  std::string driver_style_ = "sensor";
+  std::string driver_frame_;
+  double driver_poll_every_ = 2.0;
+  double driver_latency_s_ = 0.008;
+  double driver_jitter_s_ = 0.003;
+  uint64_t lines_seen_ = 0;
+  double last_arrival_s_ = 0.0;
   std::optional<Isometry> fixed_pose_;
   std::unique_ptr<TrueArm> arm_;  ///< set when ~pose_source is truth
   std::mt19937 rng_{1};
