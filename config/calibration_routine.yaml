@@ -33,9 +33,9 @@ routine:
   spot_offset_m: 0.03
   plane_tolerance_m: 0.015
   min_points_per_line: 100
-  time_offset_plates: 0              # > 0: the first plates also swept there and back (the job's 0.1 m/s, 0.12 m,
-                                     # crossing the plate at 25 deg) for the profilometer's time offset
-                                     # (calibrate.launch time_offset_plates:=2); docs/calibration.md
+  time_offset_plates: 2              # the first plates also swept there and back (the job's 0.1 m/s, 0.12 m,
+                                     # crossing the plate at 25 deg) for the profilometer's time offset, through
+                                     # the driver as the job's lines come (0: none); docs/calibration.md
   tcp_approach_m: 0.05
   clearance_m: 0.02
   obstacle_spacing_m: 0.01

@@ -76,6 +76,8 @@ job:
                                    # raised up to this range; higher, the canopy leaves the useful depth: an error
     raise_step_m: 0.03             # ... in steps of this
     speed_mps: 0.1                 # paper: 0.1 m/s at 2000 Hz
+    max_line_spacing_m: 0.0005     # lines at most this far apart: a driver that delivers fewer lines (keyence_
+                                   # experimental polls at 200 Hz..1 kHz) gets slower sweeps from the first one
     accel_mps2: 0.5
     margin_m: 0.03                 # sweeps start and end this far beyond the plant box
     line_coverage_m: 0.14          # usable line width near the canopy; wider plants get more passes

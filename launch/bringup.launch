@@ -32,6 +32,7 @@
     <arg name="world" value="robot $(arg robot_ip)"/>
     <arg name="instrument_service" value="$(arg instrument_service)"/>
     <arg name="profile_stamps" value="$(arg profile_stamps)"/>
+    <arg name="calibration" value="$(eval 'cad' if arg('calibration') == '' else arg('calibration'))"/>
     <arg name="profile_frame" value="$(arg profile_frame)"/>
   </include>
   <node if="$(arg rviz)" name="rviz" pkg="leaf_probe" type="leaf_probe_rviz" args="-d $(find leaf_probe)/config/rviz/leaf_probe.rviz">

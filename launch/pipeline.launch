@@ -13,6 +13,8 @@
   <arg name="instrument_service" default="none" doc="called at every probing pose after the dwell; none = no instrument"/>
   <arg name="instrument_type" default="measure" doc="measure (leaf_probe/Measure: the reading is stored) | trigger (std_srvs/Trigger: the instrument only fires)"/>
   <arg name="config_dir" default="$(find leaf_probe)/config" doc="job, planner, perception and calibration configuration"/>
+  <arg name="calibration" default="none" doc="the calibration files every node believes (the same folder as the URDF's); cad = the URDF's CAD values; none = config_dir/calibration"/>
+  <arg name="calibration_dir" value="$(eval arg('config_dir') + '/calibration' if arg('calibration') == 'none' else arg('calibration'))"/>
   <arg name="report" default="true" doc="scripts/report at the end of each job (report.html, figures)"/>
   <arg name="planning" default="service" doc="service: prmce_planner's plan_path; in_process: inside probe_coordinator"/>
   <arg name="segmentation" default="service" doc="service: leaf_segmenter's segment_leaves; in_process: inside probe_coordinator"/>
@@ -32,7 +34,7 @@
   </node>
   <node name="sweep_assembler" pkg="leaf_probe" type="sweep_assembler" required="$(arg required)" output="screen">
     <param name="config_file" value="$(arg config_dir)/perception.yaml"/>
-    <param name="calibration_dir" value="$(arg config_dir)/calibration"/>
+    <param name="calibration_dir" value="$(arg calibration_dir)"/>
     <param name="profile_stamps" value="$(eval '' if arg('profile_stamps') == 'none' else arg('profile_stamps'))"/>
     <param name="profile_frame" value="$(eval '' if arg('profile_frame') == 'none' else arg('profile_frame'))"/>
   </node>
@@ -42,7 +44,7 @@
         type="prmce_planner" required="$(arg required)" output="screen">
     <param name="planner_config" value="$(arg config_dir)/planner.yaml"/>
     <param name="robot_config" value="$(arg config_dir)/robot.yaml"/>
-    <param name="calibration_dir" value="$(arg config_dir)/calibration"/>
+    <param name="calibration_dir" value="$(arg calibration_dir)"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="build_missing_roadmap" value="true"/>
     <rosparam param="cloud_topics">[]</rosparam>
@@ -56,6 +58,7 @@
     <param name="world" value="$(arg world)"/>
     <param name="chamber" value="$(arg chamber)"/>
     <param name="config_dir" value="$(arg config_dir)"/>
+    <param name="calibration_dir" value="$(eval '' if arg('calibration') == 'none' else arg('calibration'))"/>
     <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
     <param name="max_candidates_per_segment" value="$(arg max_candidates_per_segment)"/>
     <param name="instrument_service" value="$(eval '' if arg('instrument_service') == 'none' else arg('instrument_service'))"/>

@@ -69,6 +69,7 @@
     <arg name="segmentation" value="$(arg segmentation)"/>
     <arg name="required" value="$(arg pipeline_required)"/>
     <arg name="coordinator_type" value="sim_coordinator"/>
+    <arg name="calibration" value="$(eval 'cad' if arg('calibration') == '' else arg('calibration'))"/>
     <arg name="profile_stamps" value="$(eval 'arrival' if arg('driver_style') == 'keyence_experimental' else 'none')"/>
     <arg name="profile_frame" value="$(eval 'profilometer_optical_frame' if arg('driver_style') == 'keyence_experimental' else 'none')"/>
     <arg name="audit_service" value="/sim_auditor/report"/>

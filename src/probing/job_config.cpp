@@ -103,6 +103,7 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
     scan.fail("max_canopy_range_m", "must be at least canopy_range_m (" + std::to_string(c.scan_canopy_range_m) + ")");
   }
   scan.read("speed_mps", c.scan_speed_mps, 0.001, 1.0);
+  scan.read("max_line_spacing_m", c.scan_max_line_spacing_m, 1e-5, 0.01);
   scan.read("accel_mps2", c.scan_accel_mps2, 0.01, 10.0);
   scan.read("margin_m", c.scan_margin_m, 0.0, 0.5);
   scan.read("line_coverage_m", c.scan_line_coverage_m, 0.02, 0.24);

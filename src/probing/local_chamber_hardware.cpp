@@ -68,6 +68,7 @@ Result<SweepScan> LocalChamberHardware::sweep(const SweepMotion& motion, const C
   }
   scan.lines = assembled->lines_used;
   scan.missing_lines = assembled->missing_lines;
+  scan.line_period_s = 1.0 / assembler_.config().scan_rate_hz;
   scan.covered = assembled->covered;
   scan.warnings = assembled->warnings;
   scan.points.reserve(assembled->cloud->size());

@@ -31,7 +31,11 @@ std::string fmt(double v, int precision = 3) {
 
 PlantScanner::PlantScanner(const ProbeJobConfig& config, const Isometry& T_flange_profilometer, ArmMotion& motion,
                            JobEvents& events)
-    : config_(config), T_flange_profilometer_(T_flange_profilometer), motion_(motion), events_(events) {}
+    : config_(config),
+      T_flange_profilometer_(T_flange_profilometer),
+      motion_(motion),
+      events_(events),
+      sweep_speed_mps_(config.scan_speed_mps) {}
 
 double PlantScanner::canopyTopUnder(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double fallback) const {
   std::vector<double> z;
@@ -71,7 +75,7 @@ std::vector<SweepPass> PlantScanner::sweepPasses(const PlantBox& box, int sweep_
     p.T_base_scanner.translation() = origin;
     p.motion.direction_base = Eigen::Vector3d::Unit(sweep_axis);
     p.motion.length_m = (box.max_m[sweep_axis] - box.min_m[sweep_axis]) + 2.0 * config_.scan_margin_m;
-    p.motion.speed_mps = config_.scan_speed_mps;
+    p.motion.speed_mps = sweep_speed_mps_;
     p.motion.accel_mps2 = p.motion.decel_mps2 = config_.scan_accel_mps2;
     out.push_back(p);
   }
@@ -272,6 +276,20 @@ Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ
   return Status::Ok();
 }
 
+bool PlantScanner::tooSparse(const SweepScan& swept, double speed_mps, const std::string& where) {
+  if (!(swept.line_period_s > 0.0)) return false;
+  const double spacing_m = speed_mps * swept.line_period_s;
+  constexpr double kTolerance = 1.02;  // a measured period scatters by a fraction of a percent
+  if (spacing_m <= config_.scan_max_line_spacing_m * kTolerance) return false;
+  const double slower_mps = config_.scan_max_line_spacing_m / swept.line_period_s;
+  events_.say(where + ": lines came every " + fmt(swept.line_period_s * 1e3, 2) + " ms, " + fmt(spacing_m * 1e3, 2) +
+              " mm apart at " + fmt(speed_mps, 3) + " m/s (job.scanning.max_line_spacing_m " +
+              fmt(config_.scan_max_line_spacing_m * 1e3, 2) + " mm): sweeping at " + fmt(slower_mps, 3) +
+              " m/s from now on, this pass again");
+  sweep_speed_mps_ = std::min(sweep_speed_mps_, slower_mps);
+  return true;
+}
+
 Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t index, const SweepPass& pass,
                                       const CropBox& crop, SweepStrip& strip, PlantResult& plant,
                                       pcl::PointCloud<pcl::PointXYZ>& scan) {
@@ -280,6 +298,20 @@ Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t inde
   auto swept = sweepAlong(pass, crop);
   if (!swept) return swept.failure();
   const std::string where = "scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1);
+  std::vector<SweepScan> sparse;
+  if (tooSparse(*swept, pass.motion.speed_mps, where)) {
+    // Swept again at the speed the measured line rate allows; the sparse sweep's lines are kept as well.
+    auto slower_pass = reachPass(box, axis, index, 0.0);
+    if (!slower_pass) {
+      if (motion_.mustStop()) return slower_pass.failure();
+      events_.warn(where + ": cannot return to the start of the pass to sweep it slower: " + slower_pass.error());
+    } else {
+      auto slower = sweepAlong(*slower_pass, crop);
+      if (!slower) return slower.failure();
+      sparse.push_back(std::move(*swept));
+      swept = std::move(slower);
+    }
+  }
   strip.addCovered(swept->covered, kLineSheetPadM);
   // A stretch no line covered leaves part of the plant unobserved; the sweep is taken again and every sweep's
   // lines are kept (a burst lost in one sweep is rarely lost at the same place in the next).
@@ -310,6 +342,7 @@ Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t inde
     events_.warn(where + ": still " + lost() + " after " + std::to_string(sweeps.size()) +
                  " sweep(s); that space is kept as an obstacle");
   }
+  for (SweepScan& s : sparse) sweeps.push_back(std::move(s));
   for (const SweepScan& s : sweeps) {
     for (const auto& w : s.warnings) events_.say(where + ": warning: " + w);
     plant.scan_lines += s.lines;
@@ -444,7 +477,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
       if (tried[i]) continue;
       const double area = model.predictedTargets(candidates[i]) * model.voxelArea();
       const double time_s = (candidates[i].T_base_scanner.translation() - scanner_now).norm() / kApproachSpeedMps +
-                            trapezoidTime(candidates[i].length_m, config_.scan_speed_mps, config_.scan_accel_mps2);
+                            trapezoidTime(candidates[i].length_m, sweep_speed_mps_, config_.scan_accel_mps2);
       if (area < config_.extra_view_min_area_m2 || area <= 0.0 || time_s > left_s) continue;
       if (area / time_s > best_rate) {
         best = static_cast<int>(i);
@@ -460,7 +493,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     SweepMotion sweep;
     sweep.direction_base = c.direction;
     sweep.length_m = c.length_m;
-    sweep.speed_mps = config_.scan_speed_mps;
+    sweep.speed_mps = sweep_speed_mps_;
     sweep.accel_mps2 = sweep.decel_mps2 = config_.scan_accel_mps2;
     auto swept = sweepFrom(c.T_base_scanner, sweep, crop);
     if (!swept) {

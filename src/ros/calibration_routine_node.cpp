@@ -399,6 +399,7 @@ CalibrationRoutineNode::CalibrationRoutineNode(ros::NodeHandle& nh, ros::NodeHan
   install_dir_ = stringParam(pnh, "install_dir", configDir() + "/calibration");
   tcp_taught_file_ = stringParam(pnh, "tcp_taught_file", out_dir_ + "/tcp_taught_joints.yaml");
   pnh.param("force", force_, false);
+  arrival_stamps_ = stringParam(pnh, "profile_stamps", "acquisition") == "arrival";
   check_ = std::make_unique<CalibrationMotionCheck>(
       *arm_, fixtureSurfacePoints(routine_.fixture, routine_.routine.obstacle_spacing_m), routine_.routine.clearance_m);
   rig_ = std::make_unique<RosCalibrationRig>(nh, pnh, routine_.routine.settle_s);
@@ -484,7 +485,9 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
            << prof->time_offset->standard_error_s * 1e3 << " ms, " << prof->time_offset->sweeps << " sweeps)";
       json << ", \"time_offset_s\": " << prof->time_offset->time_offset_s
            << ", \"sweeps\": " << prof->time_offset->sweeps;
-      if (truth_) {
+      // The world's truth is the sensor's start delay; arrival stamps carry the driver's latency instead, which the
+      // world does not define (it is the driver's), so there is nothing to score the offset against.
+      if (truth_ && !arrival_stamps_) {
         json << ", \"time_offset_error_s\": " << prof->time_offset->time_offset_s - truth_->profilometer_start_delay_s;
       }
     }

@@ -77,6 +77,12 @@ Result<DepthImage> depthImageFromRos(const sensor_msgs::Image& image, const sens
   if (!millimetres && !metres) {
     return Error{"depth image encoding '" + image.encoding + "' is not supported (16UC1 millimetres or 32FC1 metres)"};
   }
+  // A depth image registered to another camera than its camera_info describes (iai_kinect2's sd images are in the
+  // IR frame, qhd and hd in the colour frame) would be back-projected with the wrong intrinsics.
+  if (!info.header.frame_id.empty() && image.header.frame_id != info.header.frame_id) {
+    return Error{"depth image in frame '" + image.header.frame_id + "' but its camera_info in '" +
+                 info.header.frame_id + "': subscribe the camera_info of the same resolution (sd, qhd or hd)"};
+  }
   if (image.width != info.width || image.height != info.height) {
     return Error{"depth image is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                  " but camera_info says " + std::to_string(info.width) + "x" + std::to_string(info.height)};

@@ -76,6 +76,9 @@ ProbeCoordinator::ProbeCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh,
   world_ = pnh.param<std::string>("world", hardware_mode_ == "ros" ? "robot" : simulation_->world());
   chamber_ = pnh.param<std::string>("chamber", world_);
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
+  // The calibration files the job believes; empty: config_dir's calibration/ (the launch gives the same folder to
+  // the URDF, sweep_assembler and prmce_planner).
+  calibration_dir_ = pnh.param<std::string>("calibration_dir", "");
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   pnh.param("max_candidates_per_segment", max_candidates_per_segment_, 0);
   pnh.param("report", report_, true);
@@ -203,6 +206,7 @@ void ProbeCoordinator::stageEvent(const JobStageEvent& e, Server::GoalHandle& ha
 
 void ProbeCoordinator::fillOptions(const leaf_probe::RunJobGoal& goal, JobSetupOptions& options) {
   options.config_dir = config_dir_;
+  options.calibration_dir = calibration_dir_;
   options.out = goal.results_dir;
   options.resume = goal.resume;
   options.study = goal.study;

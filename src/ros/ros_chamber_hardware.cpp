@@ -362,6 +362,7 @@ Result<SweepScan> RosChamberHardware::sweep(const SweepMotion& motion, const Cro
   }
   scan.lines = srv.response.lines;
   scan.missing_lines = srv.response.missing_lines;
+  scan.line_period_s = srv.response.line_period_s;
   scan.warnings = srv.response.warnings;
   if (srv.response.covered_from.size() != srv.response.covered_to.size()) {
     return Error{"sweep_assembler: malformed answer (" + std::to_string(srv.response.covered_from.size()) +

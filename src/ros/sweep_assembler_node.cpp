@@ -38,8 +38,10 @@ const std::string kConfigScannerFrame = "profilometer_optical_frame";
 // A jitter in the stamps beyond this (and two line periods) with `stamps: acquisition` says the driver stamps on
 // arrival. Our simulated sensor's own jitter is 0.2 ms.
 constexpr double kArrivalJitterS = 0.001;
-// Lines arriving this long after they were taken (median) are late.
-constexpr double kLateS = 0.1;
+// Lines arriving (median) more than this share of ~window_wait_s after they were taken are late: a sweep's last
+// lines then keep its request waiting, and a little more delay loses them. (Our simulated profilometer's lines
+// come 0.1-0.2 s late in simulated time: it renders behind the clock, in batches.)
+constexpr double kLateShareOfWait = 0.25;
 constexpr double kDriverWarnPeriodS = 60.0;
 constexpr double kBackwardsToleranceS = 0.05;
 
@@ -122,7 +124,7 @@ void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, 
   const double late_s = delays[delays.size() / 2];
   const double now = ros::WallTime::now().toSec();
   if (now < next_driver_warning_s_) return;
-  if (late_s > kLateS) {
+  if (late_s > kLateShareOfWait * window_wait_s_) {
     ROS_WARN_STREAM("sweep_assembler: profiles arrive " << late_s * 1e3
                                                         << " ms (median) after they were taken. A sweep waits up to "
                                                            "~window_wait_s ("
@@ -143,17 +145,25 @@ void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, 
                          "through this driver (docs/driver.md).");
       next_driver_warning_s_ = now + kDriverWarnPeriodS;
     }
-  } else if (retiming && retiming->jitter_s > 0.5 * std::abs(config_.time_offset_s) && config_.time_offset_s != 0.0) {
-    ROS_WARN_STREAM("sweep_assembler: arrival stamps scatter "
-                    << retiming->jitter_s * 1e3 << " ms RMS, against a calibrated latency of "
-                    << -config_.time_offset_s * 1e3
-                    << " ms; lines are re-timed, but an uneven driver costs accuracy: check its polling and the load.");
-    next_driver_warning_s_ = now + kDriverWarnPeriodS;
   } else if (retiming && config_.time_offset_s == 0.0) {
     ROS_WARN_STREAM(
         "sweep_assembler: profiles are stamped on arrival but the profilometer has no calibrated time "
         "offset: lines are placed late by the driver's whole latency. Run the time-offset calibration "
-        "through this driver (calibrate.launch, docs/driver.md).");
+        "through this driver (calibrate.launch profile_stamps:=arrival, docs/driver.md).");
+    next_driver_warning_s_ = now + kDriverWarnPeriodS;
+  } else if (retiming && config_.time_offset_s > 0.0) {
+    // A line stamped when it arrived was taken before its stamp: the offset must be negative.
+    ROS_WARN_STREAM("sweep_assembler: profiles are stamped on arrival, but the calibrated time offset is +"
+                    << config_.time_offset_s * 1e3
+                    << " ms, which only a sensor's own stamps can have: the calibration was made through another "
+                       "driver. Run the time-offset calibration through this one (calibrate.launch "
+                       "profile_stamps:=arrival, docs/driver.md).");
+    next_driver_warning_s_ = now + kDriverWarnPeriodS;
+  } else if (retiming && retiming->jitter_s > 0.5 * -config_.time_offset_s) {
+    ROS_WARN_STREAM("sweep_assembler: arrival stamps scatter "
+                    << retiming->jitter_s * 1e3 << " ms RMS, against a calibrated latency of "
+                    << -config_.time_offset_s * 1e3
+                    << " ms; lines are re-timed, but an uneven driver costs accuracy: check its polling and the load.");
     next_driver_warning_s_ = now + kDriverWarnPeriodS;
   }
 }

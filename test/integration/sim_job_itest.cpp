@@ -136,11 +136,21 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   // Every probe says which true leaf the simulated instrument read (sim_auditor's score), as in process.
   auto rows = leaf_probe::ResultsLog::readCsv((dir / "probe_attempts.csv").string());
   ASSERT_TRUE(rows.ok()) << rows.error();
+  double error_sum_m = 0.0;
+  size_t scored = 0;
   for (const leaf_probe::ProbeAttempt& row : *rows) {
     if (row.outcome != leaf_probe::ProbeOutcome::kProbed) continue;
     EXPECT_FALSE(row.true_leaf.empty()) << "plant " << row.plant_id << " segment " << row.segment_id
                                         << ": probed, but no true leaf under the true tip";
+    if (row.position_error_m) {
+      error_sum_m += *row.position_error_m;
+      ++scored;
+    }
   }
+  // The probes land where the pipeline believes the leaves are (issue 22's figure for a driver stamping on arrival:
+  // a mean of 0.5 mm at most; our own profilometer's stamps give ~0.04 mm).
+  ASSERT_GT(scored, 0u) << "no probe was scored";
+  EXPECT_LE(error_sum_m / scored, 0.5e-3) << "mean probing position error over " << scored << " probes";
   EXPECT_TRUE(fs::exists(dir / "chamber_map.pcd"));
   EXPECT_TRUE(fs::exists(dir / "job.log"));
   size_t scans = 0;

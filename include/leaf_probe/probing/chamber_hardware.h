@@ -35,6 +35,9 @@ struct SweepScan {
   size_t missing_lines = 0;  ///< lines of the sweep that never arrived (or could not be placed)
   /// Where lines were placed (scanner origins, base_link); the rest of the sweep observed nothing.
   std::vector<CoveredStretch> covered;
+  /// The period the lines came at (the sensor's, or the measured delivery period of a driver that stamps on arrival);
+  /// 0: not known.
+  double line_period_s = 0.0;
   std::vector<std::string> warnings;
 };
 

@@ -53,6 +53,10 @@ struct ProbeJobConfig {
   double scan_max_canopy_range_m = 0.37;
   double scan_raise_step_m = 0.03;
   double scan_speed_mps = 0.1;
+  /// Lines may lie at most this far apart along a sweep. A profilometer driver that delivers fewer lines a second
+  /// than speed / spacing (keyence_experimental polls at 200 Hz to 1 kHz) gets slower sweeps: the first sweep that
+  /// measures such a line period is taken again at max_line_spacing_m / period, and so is every later one.
+  double scan_max_line_spacing_m = 0.0005;
   double scan_accel_mps2 = 0.5;
   double scan_margin_m = 0.03;         ///< sweeps start and end this far beyond the plant box
   double scan_line_coverage_m = 0.14;  ///< usable line width at the canopy; more passes for wider plants

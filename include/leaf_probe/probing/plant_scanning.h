@@ -82,11 +82,16 @@ class PlantScanner {
   Status sweepWithRetries(const PlantBox& box, int axis, size_t index, const SweepPass& pass, const CropBox& crop,
                           SweepStrip& strip, PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan);
 
+  /// True (and the sweep speed lowered for this and every later sweep) when `swept`'s lines lie farther apart than
+  /// job.scanning.max_line_spacing_m at `speed_mps`.
+  bool tooSparse(const SweepScan& swept, double speed_mps, const std::string& where);
+
   const ProbeJobConfig& config_;
   std::map<int, pcl::PointCloud<pcl::PointXYZ>> top_pass_scans_;  ///< by PlantBox::id, plants with extra sweeps
   Isometry T_flange_profilometer_;
   ArmMotion& motion_;
   JobEvents& events_;
+  double sweep_speed_mps_;  ///< job.scanning.speed_mps, lowered when the profilometer delivers too few lines
 };
 
 }  // namespace leaf_probe

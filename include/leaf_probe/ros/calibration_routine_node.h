@@ -68,6 +68,7 @@ class CalibrationRoutineNode {
   std::string install_dir_, tcp_taught_file_;
   bool force_ = false;
   std::optional<CalibrationTruth> truth_;
+  bool arrival_stamps_ = false;  ///< ~profile_stamps arrival: the time offset is the driver's latency
   std::map<std::string, std::string> truth_report_;  ///< calibration_report.json's sections
   std::mutex busy_;
   std::vector<ros::ServiceServer> services_;

@@ -97,6 +97,7 @@ class ProbeCoordinator {
   std::string world_;    ///< ~world: what the job runs against, recorded with the results
   std::string chamber_;  ///< ~chamber: the chamber a study belongs to (default ~world)
   std::string config_dir_;
+  std::string calibration_dir_;
   int roadmap_nodes_ = 0;
   int max_candidates_per_segment_ = 0;
   bool report_ = true;  ///< ~report: scripts/report at the end of each job
