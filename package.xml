@@ -42,6 +42,7 @@
   <depend>embree</depend>
   <depend>urdfdom</depend>
   <depend>flann</depend>
+  <build_depend>nlohmann-json</build_depend>
 
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>rviz</exec_depend>

@@ -17,7 +17,7 @@
 #include <sstream>
 #include <vector>
 
-#include "leaf_probe/common/json_text.h"
+#include "leaf_probe/common/json.h"
 
 namespace leaf_probe {
 
@@ -693,10 +693,6 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
 
 // ------------------------------------------------------------------------------------------------ JSON, PNG
 
-void appendVector(std::ostringstream& os, const Eigen::Vector3d& v) {
-  os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
-}
-
 using Rgb = std::array<uint8_t, 3>;
 
 Rgb segmentColour(uint32_t id) {
@@ -807,60 +803,68 @@ Result<Cloud::Ptr> loadCloud(const std::string& path) {
 }
 
 std::string toJson(const LeafSegmentation& result) {
-  std::ostringstream os;
-  os << std::setprecision(9);
-  os << "{\n  \"segments\": [";
-  for (size_t i = 0; i < result.segments.size(); ++i) {
-    const auto& s = result.segments[i];
-    os << (i ? ",\n" : "\n") << "    {\"id\": " << s.id << ", \"points\": " << s.points
-       << ", \"area_m2\": " << s.area_m2 << ", \"centroid\": ";
-    appendVector(os, s.centroid);
-    os << ", \"length_m\": " << s.length_m << ", \"width_m\": " << s.width_m << ", \"elongation\": " << s.elongation
-       << '}';
+  Json j;
+  j["segments"] = Json::array();
+  for (const auto& s : result.segments) {
+    j["segments"].push_back({{"id", s.id},
+                             {"points", s.points},
+                             {"area_m2", s.area_m2},
+                             {"centroid", jsonArray(s.centroid)},
+                             {"length_m", s.length_m},
+                             {"width_m", s.width_m},
+                             {"elongation", s.elongation}});
   }
-  os << (result.segments.empty() ? "],\n" : "\n  ],\n") << "  \"candidates\": [";
-  for (size_t i = 0; i < result.candidates.size(); ++i) {
-    const auto& c = result.candidates[i];
-    os << (i ? ",\n" : "\n") << "    {\"segment\": " << c.segment << ", \"position\": ";
-    appendVector(os, c.position);
-    os << ", \"normal\": ";
-    appendVector(os, c.normal);
-    os << ", \"rms_m\": " << c.rms_m << ", \"supervoxel_points\": " << c.supervoxel_points
-       << ", \"patch_radius_m\": " << c.patch_radius_m << ", \"patch_rms_m\": " << c.patch_rms_m
-       << ", \"patch_curvature_per_m\": " << c.patch_curvature_per_m << ", \"edge_distance_m\": " << c.edge_distance_m
-       << ", \"score\": " << c.score << '}';
+  j["candidates"] = Json::array();
+  for (const auto& c : result.candidates) {
+    j["candidates"].push_back({{"segment", c.segment},
+                               {"position", jsonArray(c.position)},
+                               {"normal", jsonArray(c.normal)},
+                               {"rms_m", c.rms_m},
+                               {"supervoxel_points", c.supervoxel_points},
+                               {"patch_radius_m", c.patch_radius_m},
+                               {"patch_rms_m", c.patch_rms_m},
+                               {"patch_curvature_per_m", c.patch_curvature_per_m},
+                               {"edge_distance_m", c.edge_distance_m},
+                               {"score", c.score}});
   }
   const auto& t = result.timings;
-  os << (result.candidates.empty() ? "],\n" : "\n  ],\n") << "  \"timing_ms\": {\"preprocess\": " << t.preprocess_ms
-     << ", \"neighbours\": " << t.neighbours_ms << ", \"normals\": " << t.normals_ms
-     << ", \"region_growing\": " << t.region_growing_ms << ", \"supervoxels\": " << t.supervoxels_ms
-     << ", \"total\": " << t.total_ms << "},\n";
-  os << "  \"points\": " << (result.cloud ? result.cloud->size() : 0) << ",\n";
-  os << "  \"rejected_clusters\": {\"size\": " << result.rejected_clusters_size
-     << ", \"position\": " << result.rejected_clusters_position << ", \"shape\": " << result.rejected_clusters_shape
-     << ", \"soil\": " << result.rejected_clusters_soil << "},\n";
+  j["timing_ms"] = {{"preprocess", t.preprocess_ms},   {"neighbours", t.neighbours_ms},
+                    {"normals", t.normals_ms},         {"region_growing", t.region_growing_ms},
+                    {"supervoxels", t.supervoxels_ms}, {"total", t.total_ms}};
+  j["points"] = result.cloud ? result.cloud->size() : 0;
+  j["rejected_clusters"] = {{"size", result.rejected_clusters_size},
+                            {"position", result.rejected_clusters_position},
+                            {"shape", result.rejected_clusters_shape},
+                            {"soil", result.rejected_clusters_soil}};
   const auto& r = result.rejected_candidates;
-  os << "  \"rejected_candidates\": {\"small_or_rough_supervoxel\": " << r.small_or_rough_supervoxel
-     << ", \"near_edge\": " << r.near_edge << ", \"rough_patch\": " << r.rough_patch
-     << ", \"curved_patch\": " << r.curved_patch << ", \"tilted\": " << r.tilted
-     << ", \"round_organ\": " << r.round_organ << "},\n";
+  j["rejected_candidates"] = {{"small_or_rough_supervoxel", r.small_or_rough_supervoxel},
+                              {"near_edge", r.near_edge},
+                              {"rough_patch", r.rough_patch},
+                              {"curved_patch", r.curved_patch},
+                              {"tilted", r.tilted},
+                              {"round_organ", r.round_organ}};
   const auto& f = result.figures;
-  os << "  \"measured\": {\"spacing_m\": " << f.spacing_m << ", \"noise_m\": " << f.noise_m
-     << ", \"soil_found\": " << (f.soil_found ? "true" : "false") << ", \"soil_height_m\": " << f.soil_height_m
-     << ", \"samples\": " << f.samples << "},\n";
+  j["measured"] = {{"spacing_m", f.spacing_m},
+                   {"noise_m", f.noise_m},
+                   {"soil_found", f.soil_found},
+                   {"soil_height_m", f.soil_height_m},
+                   {"samples", f.samples}};
   const auto& u = result.parameters;
-  os << "  \"parameters\": {\"auto_resolution\": " << (u.auto_resolution ? "true" : "false") << ", \"preset\": \""
-     << jsonEscaped(u.preset) << '"' << ", \"voxel_size_m\": " << u.voxel_size_m
-     << ", \"normal_neighbours\": " << u.normal_neighbours << ", \"rg_neighbours\": " << u.rg_neighbours
-     << ", \"min_cluster_points\": " << u.min_cluster_points << ", \"max_cluster_points\": " << u.max_cluster_points
-     << ", \"sv_voxel_resolution_m\": " << u.sv_voxel_resolution_m
-     << ", \"sv_seed_resolution_m\": " << u.sv_seed_resolution_m << ", \"sv_min_points\": " << u.sv_min_points
-     << ", \"max_plane_rms_m\": " << u.max_plane_rms_m << ", \"patch_radius_m\": " << u.patch_radius_m << "},\n";
-  os << "  \"warnings\": [";
-  for (size_t i = 0; i < result.warnings.size(); ++i)
-    os << (i ? ", " : "") << '"' << jsonEscaped(result.warnings[i]) << '"';
-  os << "],\n  \"empty_reason\": \"" << jsonEscaped(result.empty_reason) << "\"\n}\n";
-  return os.str();
+  j["parameters"] = {{"auto_resolution", u.auto_resolution},
+                     {"preset", u.preset},
+                     {"voxel_size_m", u.voxel_size_m},
+                     {"normal_neighbours", u.normal_neighbours},
+                     {"rg_neighbours", u.rg_neighbours},
+                     {"min_cluster_points", u.min_cluster_points},
+                     {"max_cluster_points", u.max_cluster_points},
+                     {"sv_voxel_resolution_m", u.sv_voxel_resolution_m},
+                     {"sv_seed_resolution_m", u.sv_seed_resolution_m},
+                     {"sv_min_points", u.sv_min_points},
+                     {"max_plane_rms_m", u.max_plane_rms_m},
+                     {"patch_radius_m", u.patch_radius_m}};
+  j["warnings"] = result.warnings;
+  j["empty_reason"] = result.empty_reason;
+  return jsonText(j) + "\n";
 }
 
 Status writeTopViewPng(const LeafSegmentation& result, const std::string& path, double pixel_m) {

@@ -10,7 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "leaf_probe/common/json_text.h"
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -35,22 +35,7 @@ std::string fmt(double v, int precision) {
   return os.str();
 }
 
-std::string jsonNumber(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream os;
-  os << std::setprecision(6) << v;
-  return os.str();
-}
-
-std::string jsonString(const std::string& s) { return "\"" + jsonEscaped(s) + "\""; }
-
-std::string vectorJson(const Eigen::Vector3d& v) {
-  return "[" + jsonNumber(v.x()) + ", " + jsonNumber(v.y()) + ", " + jsonNumber(v.z()) + "]";
-}
-
-std::string meanCiJson(const MeanCi& m) {
-  return "{\"mean\": " + jsonNumber(m.mean) + ", \"ci95\": " + jsonNumber(m.ci95) + "}";
-}
+Json meanCiJson(const MeanCi& m) { return Json{{"mean", jsonNumber(m.mean)}, {"ci95", jsonNumber(m.ci95)}}; }
 
 /// Least-squares plane through `points`: centroid and unit normal (smallest principal axis), RMS distance.
 void fitPlane(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d& centroid, Eigen::Vector3d& normal,
@@ -304,39 +289,44 @@ void summarizeAccuracy(AccuracyReport& report) {
   report.angle_deg = meanCi95(all_angle);
 }
 
-std::string accuracyJson(const AccuracyReport& report, const std::string& extra) {
-  std::ostringstream os;
-  os << "{\"orientations\": [";
-  for (size_t i = 0; i < report.orientations.size(); ++i) {
-    const OrientationResult& o = report.orientations[i];
-    os << (i ? ",\n  " : "\n  ") << "{\"axis\": \"" << o.orientation.axis
-       << "\", \"angle_deg\": " << jsonNumber(o.orientation.angle_deg) << ", \"repeats\": " << o.trials.size()
-       << ", \"position_error_mm\": " << meanCiJson(o.position_mm)
-       << ", \"angle_error_deg\": " << meanCiJson(o.angle_deg) << ", \"probed\": " << o.probed
-       << ", \"scored\": " << o.position_mm.n << ", \"error\": " << (o.error.empty() ? "null" : jsonString(o.error))
-       << ", \"trials\": [";
-    for (size_t k = 0; k < o.trials.size(); ++k) {
-      const AccuracyTrial& t = o.trials[k];
-      os << (k ? ", " : "") << "{\"ok\": " << (t.ok() ? "true" : "false")
-         << ", \"position_error_mm\": " << (t.errors ? jsonNumber(t.errors->position_m * 1e3) : "null")
-         << ", \"angle_error_deg\": " << (t.errors ? jsonNumber(t.errors->angle_deg) : "null")
-         << ", \"face_centroid_error_mm\": " << (t.face_errors ? jsonNumber(t.face_errors->position_m * 1e3) : "null")
-         << ", \"face_normal_error_deg\": " << (t.face_errors ? jsonNumber(t.face_errors->angle_deg) : "null")
-         << ", \"true_face_centroid_m\": " << (t.truth ? vectorJson(t.truth->centroid_m) : "null")
-         << ", \"true_face_normal\": " << (t.truth ? vectorJson(t.truth->normal) : "null")
-         << ", \"face_inliers\": " << t.face.inliers << ", \"face_rms_mm\": " << jsonNumber(t.face.rms_m * 1e3)
-         << ", \"seconds\": " << jsonNumber(t.seconds) << ", \"error\": " << (t.ok() ? "null" : jsonString(t.error))
-         << "}";
+std::string accuracyJson(const AccuracyReport& report, const Json& extra) {
+  Json orientations = Json::array();
+  for (const OrientationResult& o : report.orientations) {
+    Json trials = Json::array();
+    for (const AccuracyTrial& t : o.trials) {
+      trials.push_back(
+          {{"ok", t.ok()},
+           {"position_error_mm", t.errors ? jsonNumber(t.errors->position_m * 1e3) : Json(nullptr)},
+           {"angle_error_deg", t.errors ? jsonNumber(t.errors->angle_deg) : Json(nullptr)},
+           {"face_centroid_error_mm", t.face_errors ? jsonNumber(t.face_errors->position_m * 1e3) : Json(nullptr)},
+           {"face_normal_error_deg", t.face_errors ? jsonNumber(t.face_errors->angle_deg) : Json(nullptr)},
+           {"true_face_centroid_m", t.truth ? jsonArray(t.truth->centroid_m) : Json(nullptr)},
+           {"true_face_normal", t.truth ? jsonArray(t.truth->normal) : Json(nullptr)},
+           {"face_inliers", t.face.inliers},
+           {"face_rms_mm", jsonNumber(t.face.rms_m * 1e3)},
+           {"seconds", jsonNumber(t.seconds)},
+           {"error", t.ok() ? Json(nullptr) : Json(t.error)}});
     }
-    os << "]}";
+    orientations.push_back({{"axis", std::string(1, o.orientation.axis)},
+                            {"angle_deg", jsonNumber(o.orientation.angle_deg)},
+                            {"repeats", o.trials.size()},
+                            {"position_error_mm", meanCiJson(o.position_mm)},
+                            {"angle_error_deg", meanCiJson(o.angle_deg)},
+                            {"probed", o.probed},
+                            {"scored", o.position_mm.n},
+                            {"error", o.error.empty() ? Json(nullptr) : Json(o.error)},
+                            {"trials", std::move(trials)}});
   }
-  os << "\n],\n\"overall\": {\"position_error_mm\": " << meanCiJson(report.position_mm)
-     << ", \"angle_error_deg\": " << meanCiJson(report.angle_deg)
-     << "},\n\"paper\": {\"position_error_mm\": {\"mean\": " << kPaperPositionMm << ", \"ci95\": " << kPaperPositionCiMm
-     << "}, \"angle_error_deg\": {\"mean\": " << kPaperAngleDeg << ", \"ci95\": " << kPaperAngleCiDeg << "}}";
-  if (!extra.empty()) os << ",\n" << extra;
-  os << "\n}\n";
-  return os.str();
+  Json j;
+  j["orientations"] = std::move(orientations);
+  j["overall"] = {{"position_error_mm", meanCiJson(report.position_mm)},
+                  {"angle_error_deg", meanCiJson(report.angle_deg)}};
+  j["paper"] = {{"position_error_mm", {{"mean", kPaperPositionMm}, {"ci95", kPaperPositionCiMm}}},
+                {"angle_error_deg", {{"mean", kPaperAngleDeg}, {"ci95", kPaperAngleCiDeg}}}};
+  if (extra.is_object()) {
+    for (const auto& [key, value] : extra.items()) j[key] = value;
+  }
+  return jsonText(j) + "\n";
 }
 
 std::string formatAccuracyTable(const AccuracyReport& report) {

@@ -10,8 +10,6 @@
 #include <set>
 #include <sstream>
 
-#include "leaf_probe/common/json_text.h"
-
 namespace leaf_probe {
 
 namespace {
@@ -68,9 +66,8 @@ Figures figuresOf(const ProbeJobSummary& s) {
   return f;
 }
 
-void jsonDistribution(std::ostream& os, const char* name, const Distribution& d, bool comma = true) {
-  os << "\"" << name << "\": {\"count\": " << d.count << ", \"median\": " << d.median << ", \"p95\": " << d.p95
-     << ", \"mean\": " << d.mean << ", \"max\": " << d.max << "}" << (comma ? ", " : "");
+Json jsonDistribution(const Distribution& d) {
+  return Json{{"count", d.count}, {"median", d.median}, {"p95", d.p95}, {"mean", d.mean}, {"max", d.max}};
 }
 
 }  // namespace
@@ -163,67 +160,75 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
   return out;
 }
 
-Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const std::string& path,
-                           const std::string& extra_fields) {
+Json jobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const Json& extra_fields) {
   const Figures f = figuresOf(s);
-  std::ofstream os(path);
-  if (!os) return Error{path + ": cannot write"};
-  os << "{\"plants\": " << s.plants.size() << ", \"segments\": " << s.segments
-     << ", \"segments_probed\": " << s.segments_probed << ", \"attempts\": " << s.attempts.size()
-     << ", \"outcomes\": {";
-  bool first = true;
-  for (const auto& [name, n] : f.outcomes) {
-    os << (first ? "" : ", ") << "\"" << name << "\": " << n;
-    first = false;
+  Json j;
+  j["plants"] = s.plants.size();
+  j["segments"] = s.segments;
+  j["segments_probed"] = s.segments_probed;
+  j["attempts"] = s.attempts.size();
+  j["outcomes"] = Json::object();
+  for (const auto& [name, n] : f.outcomes) j["outcomes"][name] = n;
+  j["map_points"] = s.map_points;
+  j["fused_points"] = s.fused_points;
+  j["mapping_s"] = s.mapping_s;
+  j["plant_separation_ms"] = s.plant_separation_ms;
+  j["scanning_s"] = s.scanning_s;
+  j["probing_s"] = s.probing_s;
+  j["leaf_segmentation_ms"] = s.leaf_segmentation_ms;
+  j["planning_ms"] = {{"total", jsonDistribution(f.total)},
+                      {"connect", jsonDistribution(f.connect)},
+                      {"search", jsonDistribution(f.search)},
+                      {"smoothing", jsonDistribution(f.smoothing)}};
+  j["travel_m"] = {{"tool", jsonDistribution(f.tool)},
+                   {"elbow", jsonDistribution(f.elbow)},
+                   {"tool_total", f.tool_total_m},
+                   {"long_moves", f.long_moves}};
+  j["order"] = toString(s.order);
+  j["order_unplaced"] = s.order_unplaced;
+  j["order_ms"] = s.order_ms;
+  j["motion_s"] = {{"total", f.motion_total_s}, {"mean", f.motion.mean}, {"p95", f.motion.p95},
+                   {"median", f.motion.median}, {"max", f.motion.max},   {"job_total", s.robot_motion_s}};
+  j["probing_error"] = {{"position_mm", jsonDistribution(f.position_mm)}, {"angle_deg", jsonDistribution(f.angle_deg)}};
+  j["audit"] = {{"paths", audit.paths},
+                {"samples", audit.samples},
+                {"colliding_paths", audit.colliding_paths},
+                {"validator_rejections", s.validator_rejections}};
+  j["run_s"] = audit.hardware_seconds;
+  j["clock_s"] = audit.clock_seconds;
+  j["real_time_factor"] =
+      audit.clock_seconds > 0.0 && audit.hardware_seconds > 0.0 ? audit.clock_seconds / audit.hardware_seconds : 0.0;
+  j["transport"] = s.transport;
+  j["extra_views"] = Json::array();
+  for (const PlantResult& p : s.plants) {
+    const ExtraViewsResult& x = p.extra_views;
+    j["extra_views"].push_back({{"plant", p.box.id},
+                                {"candidates", x.candidates},
+                                {"tried", x.tried},
+                                {"swept", x.swept},
+                                {"points", x.points},
+                                {"motion_s", x.motion_s},
+                                {"unseen_before_m2", x.unseen_before_m2},
+                                {"unseen_after_m2", x.unseen_after_m2},
+                                {"segments_before", x.segments_before},
+                                {"segments_with_candidates_before", x.segments_with_candidates_before}});
   }
-  os << "}, \"map_points\": " << s.map_points << ", \"fused_points\": " << s.fused_points
-     << ", \"mapping_s\": " << s.mapping_s << ", \"plant_separation_ms\": " << s.plant_separation_ms
-     << ", \"scanning_s\": " << s.scanning_s << ", \"probing_s\": " << s.probing_s << ", \"leaf_segmentation_ms\": [";
-  for (size_t i = 0; i < s.leaf_segmentation_ms.size(); ++i) os << (i ? ", " : "") << s.leaf_segmentation_ms[i];
-  os << "], \"planning_ms\": {";
-  jsonDistribution(os, "total", f.total);
-  jsonDistribution(os, "connect", f.connect);
-  jsonDistribution(os, "search", f.search);
-  jsonDistribution(os, "smoothing", f.smoothing, false);
-  os << "}, \"travel_m\": {";
-  jsonDistribution(os, "tool", f.tool);
-  jsonDistribution(os, "elbow", f.elbow, false);
-  os << ", \"tool_total\": " << f.tool_total_m << ", \"long_moves\": " << f.long_moves;
-  os << "}, \"order\": \"" << toString(s.order) << "\", \"order_unplaced\": " << s.order_unplaced
-     << ", \"order_ms\": " << s.order_ms << ", \"motion_s\": {\"total\": " << f.motion_total_s
-     << ", \"mean\": " << f.motion.mean << ", \"p95\": " << f.motion.p95 << ", \"median\": " << f.motion.median
-     << ", \"max\": " << f.motion.max << ", \"job_total\": " << s.robot_motion_s << "}";
-  os << ", \"probing_error\": {";
-  jsonDistribution(os, "position_mm", f.position_mm);
-  jsonDistribution(os, "angle_deg", f.angle_deg, false);
-  os << "}, \"audit\": {\"paths\": " << audit.paths << ", \"samples\": " << audit.samples
-     << ", \"colliding_paths\": " << audit.colliding_paths << ", \"validator_rejections\": " << s.validator_rejections
-     << "}, \"run_s\": " << audit.hardware_seconds << ", \"clock_s\": " << audit.clock_seconds
-     << ", \"real_time_factor\": "
-     << (audit.clock_seconds > 0.0 && audit.hardware_seconds > 0.0 ? audit.clock_seconds / audit.hardware_seconds : 0.0)
-     << ", \"transport\": \"" << s.transport << "\"";
-  os << ", \"extra_views\": [";
-  for (size_t i = 0; i < s.plants.size(); ++i) {
-    const ExtraViewsResult& x = s.plants[i].extra_views;
-    os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"candidates\": " << x.candidates
-       << ", \"tried\": " << x.tried << ", \"swept\": " << x.swept << ", \"points\": " << x.points
-       << ", \"motion_s\": " << x.motion_s << ", \"unseen_before_m2\": " << x.unseen_before_m2
-       << ", \"unseen_after_m2\": " << x.unseen_after_m2 << ", \"segments_before\": " << x.segments_before
-       << ", \"segments_with_candidates_before\": " << x.segments_with_candidates_before << "}";
-  }
-  os << "], \"unobserved\": [";
-  for (size_t i = 0; i < s.plants.size(); ++i) {
-    os << (i ? ", " : "") << "{\"plant\": " << s.plants[i].box.id << ", \"length_m\": " << s.plants[i].unobserved_m
-       << ", \"points\": " << s.plants[i].unobserved_points << "}";
+  j["unobserved"] = Json::array();
+  for (const PlantResult& p : s.plants) {
+    j["unobserved"].push_back({{"plant", p.box.id}, {"length_m", p.unobserved_m}, {"points", p.unobserved_points}});
   }
   // "warnings": what the job lost or could not do (ProbeJobSummary::warnings); "degraded": the list is not empty.
-  os << "], \"degraded\": " << (s.warnings.empty() ? "false" : "true") << ", \"warnings\": [";
-  for (size_t i = 0; i < s.warnings.size(); ++i) os << (i ? ", " : "") << "\"" << jsonEscaped(s.warnings[i]) << "\"";
-  os << "]";
-  if (!extra_fields.empty()) os << ", " << extra_fields;
-  os << "}\n";
-  if (!os) return Error{path + ": write failed"};
-  return Status::Ok();
+  j["degraded"] = !s.warnings.empty();
+  j["warnings"] = s.warnings;
+  if (extra_fields.is_object()) {
+    for (const auto& [key, value] : extra_fields.items()) j[key] = value;
+  }
+  return j;
+}
+
+Status writeJobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const std::string& path,
+                           const Json& extra_fields) {
+  return writeJsonFile(path, jobSummaryJson(s, audit, extra_fields));
 }
 
 }  // namespace leaf_probe

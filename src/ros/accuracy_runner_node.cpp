@@ -259,9 +259,10 @@ Status AccuracyRunnerNode::runTest() {
   if (stopping_) return Error{"stopped before the test finished; nothing written"};
   summarizeAccuracy(report);
   const std::string table = formatAccuracyTable(report);
-  const std::string extra =
-      "\"probe\": \"" + config->probe + "\", \"transport\": \"ros\", \"scored\": " + (simulated ? "true" : "false") +
-      ", \"calibration\": \"" + (setup->calibration_files.empty() ? std::string("cad") : std::string("files")) + "\"";
+  const Json extra = {{"probe", config->probe},
+                      {"transport", "ros"},
+                      {"scored", simulated},
+                      {"calibration", setup->calibration_files.empty() ? "cad" : "files"}};
   // Written aside and renamed: whoever waits for accuracy.json never reads half of it.
   const std::string json_path = out_dir_ + "/accuracy.json";
   {

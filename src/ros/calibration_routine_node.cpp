@@ -409,7 +409,8 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
   std::filesystem::remove_all(session, ec);
   if (auto s = record(session); !s) return Error{s.error()};
   const std::string source = "guided routine through ur_driver, session " + session;
-  std::ostringstream text, json;
+  std::ostringstream text;
+  Json json;
   std::optional<InstallDecision> decision;
   if (name == "tcp") {
     auto tcp = solveTcpSession(session);
@@ -421,11 +422,12 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
     const Eigen::Vector3d& p = tcp->result.tip_in_flange_m;
     text << "tip in flange [" << p.x() << ", " << p.y() << ", " << p.z() << "] m, residual "
          << tcp->file.residual_rms_mm << " mm, standard errors " << tcp->file.standard_error_mm.transpose() << " mm";
-    json << "\"residual_mm\": " << tcp->file.residual_rms_mm << ", \"poses\": " << tcp->file.poses;
+    json["residual_mm"] = tcp->file.residual_rms_mm;
+    json["poses"] = tcp->file.poses;
     if (truth_) {
       const double e = (p - truth_->tip_in_flange_m).norm() * 1e3;
       text << "; against the world truth " << e << " mm";
-      json << ", \"error_mm\": " << e;
+      json["error_mm"] = e;
     }
   } else if (name == "handeye") {
     auto he = solveHandEyeSession(session);
@@ -439,14 +441,17 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
     decision = *d;
     text << he->result.samples << " poses, residual " << he->result.residual_mm << " mm / " << he->result.residual_deg
          << " deg, reprojection " << he->reprojection_rms_px << " px";
-    json << "\"residual_mm\": " << he->result.residual_mm << ", \"residual_deg\": " << he->result.residual_deg
-         << ", \"poses\": " << he->result.samples;
+    json["residual_mm"] = he->result.residual_mm;
+    json["residual_deg"] = he->result.residual_deg;
+    json["poses"] = he->result.samples;
     if (truth_) {
       const double mm = translationError(he->result.T_flange_camera, truth_->T_flange_kinect) * 1e3;
       const double deg = rotationErrorDeg(he->result.T_flange_camera, truth_->T_flange_kinect);
       const double cad_mm = translationError(cad_.T_flange_kinect, truth_->T_flange_kinect) * 1e3;
       text << "; against the world truth " << mm << " mm, " << deg << " deg (CAD: " << cad_mm << " mm)";
-      json << ", \"error_mm\": " << mm << ", \"error_deg\": " << deg << ", \"cad_error_mm\": " << cad_mm;
+      json["error_mm"] = mm;
+      json["error_deg"] = deg;
+      json["cad_error_mm"] = cad_mm;
     }
   } else {
     auto prof = solveProfilometerSession(session);
@@ -464,15 +469,17 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
     const double rms_mm = prof->result.iterations.back().rms_m * 1e3;
     text << prof->result.planes << " plates, " << prof->result.lines << " lines, " << prof->result.solver_iterations
          << " iterations, RMS " << rms_mm << " mm";
-    json << "\"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
-         << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines;
+    json["iterations"] = prof->result.solver_iterations;
+    json["rms_mm"] = rms_mm;
+    json["planes"] = prof->result.planes;
+    json["lines"] = prof->result.lines;
     if (prof->time_offset) {
       text << "; time offset " << prof->time_offset->time_offset_s * 1e3 << " ms (SE "
            << prof->time_offset->standard_error_s * 1e3 << " ms, " << prof->time_offset->sweeps << " sweeps)";
-      json << ", \"time_offset_s\": " << prof->time_offset->time_offset_s
-           << ", \"sweeps\": " << prof->time_offset->sweeps;
+      json["time_offset_s"] = prof->time_offset->time_offset_s;
+      json["sweeps"] = prof->time_offset->sweeps;
       if (truth_) {
-        json << ", \"time_offset_error_s\": " << prof->time_offset->time_offset_s - truth_->profilometer_start_delay_s;
+        json["time_offset_error_s"] = prof->time_offset->time_offset_s - truth_->profilometer_start_delay_s;
       }
     }
     if (truth_) {
@@ -481,25 +488,24 @@ Result<std::string> CalibrationRoutineNode::guided(const std::string& name,
       const double deg = rotationErrorDeg(X, truth_->T_flange_profilometer);
       const double cad_mm = translationError(cad_.T_flange_profilometer, truth_->T_flange_profilometer) * 1e3;
       text << "; against the world truth " << mm << " mm, " << deg << " deg (CAD: " << cad_mm << " mm)";
-      json << ", \"error_mm\": " << mm << ", \"error_deg\": " << deg << ", \"cad_error_mm\": " << cad_mm;
+      json["error_mm"] = mm;
+      json["error_deg"] = deg;
+      json["cad_error_mm"] = cad_mm;
     }
   }
-  json << ", \"installed\": " << (decision->written ? "true" : "false");
-  writeTruthReport(name, json.str());
+  json["installed"] = decision->written;
+  writeTruthReport(name, json);
   text << "\n" << decision->what;
   return text.str();
 }
 
-void CalibrationRoutineNode::writeTruthReport(const std::string& key, const std::string& fields) {
-  truth_report_[key] = fields;
-  std::ofstream json(out_dir_ + "/calibration_report.json");
-  json << "{";
-  bool first = true;
-  for (const auto& [k, v] : truth_report_) {
-    json << (first ? "" : ", ") << "\"" << k << "\": {" << v << "}";
-    first = false;
+void CalibrationRoutineNode::writeTruthReport(const std::string& key, const Json& section) {
+  truth_report_[key] = section;
+  Json report = Json::object();
+  for (const auto& [k, v] : truth_report_) report[k] = v;  // sorted by name, as the map keeps them
+  if (auto s = writeJsonFile(out_dir_ + "/calibration_report.json", report); !s) {
+    ROS_WARN_STREAM("calibration_routine: " << s.error());
   }
-  json << "}\n";
 }
 
 namespace {

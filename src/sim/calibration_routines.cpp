@@ -10,6 +10,7 @@
 #include <random>
 
 #include "leaf_probe/calibration/guided_routine.h"
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/sim/chamber_rig.h"
 #include "leaf_probe/sim/simulated_chamber.h"
 
@@ -511,19 +512,29 @@ Result<SimCalibrationReport> solveSimulatedSessions(const CalibrationRoutineSetu
             prof->time_offset->rms_m * 1e3);
   }
 
-  std::ofstream json(out_dir + "/calibration_report.json");
-  json << "{\"tcp\": {\"error_mm\": " << tcp_mm << ", \"cad_error_mm\": " << tcp_cad_mm << ", \"standard_error_mm\": ["
-       << tcp->file.standard_error_mm.x() << ", " << tcp->file.standard_error_mm.y() << ", "
-       << tcp->file.standard_error_mm.z() << "]}, \"handeye\": {\"error_mm\": " << he_mm
-       << ", \"error_deg\": " << he_deg << ", \"residual_mm\": " << handeye->result.residual_mm
-       << ", \"residual_deg\": " << handeye->result.residual_deg << ", \"poses\": " << handeye->result.samples
-       << "}, \"profilometer\": {\"error_mm\": " << pr_mm << ", \"error_deg\": " << pr_deg
-       << ", \"iterations\": " << prof->result.solver_iterations << ", \"rms_mm\": " << rms_mm
-       << ", \"planes\": " << prof->result.planes << ", \"lines\": " << prof->result.lines
-       << ", \"time_offset_s\": " << offset_s << ", \"time_offset_error_s\": " << offset_error_s
-       << ", \"time_offset_standard_error_s\": " << (prof->time_offset ? prof->time_offset->standard_error_s : 0.0)
-       << ", \"sweeps\": " << (prof->time_offset ? prof->time_offset->sweeps : 0) << "}}\n";
-  if (!json) return Error{out_dir + "/calibration_report.json: write failed"};
+  Json json;
+  json["tcp"] = {{"error_mm", tcp_mm},
+                 {"cad_error_mm", tcp_cad_mm},
+                 {"standard_error_mm", jsonArray(tcp->file.standard_error_mm)}};
+  json["handeye"] = {{"error_mm", he_mm},
+                     {"error_deg", he_deg},
+                     {"residual_mm", handeye->result.residual_mm},
+                     {"residual_deg", handeye->result.residual_deg},
+                     {"poses", handeye->result.samples}};
+  json["profilometer"] = {
+      {"error_mm", pr_mm},
+      {"error_deg", pr_deg},
+      {"iterations", prof->result.solver_iterations},
+      {"rms_mm", rms_mm},
+      {"planes", prof->result.planes},
+      {"lines", prof->result.lines},
+      {"time_offset_s", offset_s},
+      {"time_offset_error_s", offset_error_s},
+      {"time_offset_standard_error_s", prof->time_offset ? prof->time_offset->standard_error_s : 0.0},
+      {"sweeps", prof->time_offset ? prof->time_offset->sweeps : 0}};
+  if (!writeJsonFile(out_dir + "/calibration_report.json", json)) {
+    return Error{out_dir + "/calibration_report.json: write failed"};
+  }
   report.tcp = *tcp;
   report.handeye = *handeye;
   report.profilometer = *prof;

@@ -198,13 +198,7 @@ AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingU
   return report;
 }
 
-std::string sourcesJson(const std::vector<ErrorSourceRow>& rows) {
-  auto number = [](double v) {
-    if (!std::isfinite(v)) return std::string("null");
-    std::ostringstream os;
-    os << std::setprecision(6) << v;
-    return os.str();
-  };
+Json sourcesJson(const std::vector<ErrorSourceRow>& rows) {
   auto side = [&](const AccuracyReport& r) {
     double worst_mm = 0.0, worst_deg = 0.0;
     for (const auto& o : r.orientations) {
@@ -212,17 +206,17 @@ std::string sourcesJson(const std::vector<ErrorSourceRow>& rows) {
       worst_mm = std::max(worst_mm, o.position_mm.mean);
       worst_deg = std::max(worst_deg, o.angle_deg.mean);
     }
-    return "{\"position_error_mm\": " + number(r.position_mm.mean) +
-           ", \"angle_error_deg\": " + number(r.angle_deg.mean) + ", \"worst_position_error_mm\": " + number(worst_mm) +
-           ", \"worst_angle_error_deg\": " + number(worst_deg) + ", \"scored\": " + std::to_string(r.position_mm.n) +
-           "}";
+    return Json{{"position_error_mm", jsonNumber(r.position_mm.mean)},
+                {"angle_error_deg", jsonNumber(r.angle_deg.mean)},
+                {"worst_position_error_mm", jsonNumber(worst_mm)},
+                {"worst_angle_error_deg", jsonNumber(worst_deg)},
+                {"scored", r.position_mm.n}};
   };
-  std::string out = "\"error_sources\": [";
-  for (size_t i = 0; i < rows.size(); ++i) {
-    out += std::string(i ? ",\n  " : "\n  ") + "{\"source\": \"" + rows[i].source +
-           "\", \"calibrated\": " + side(rows[i].calibrated) + ", \"cad\": " + side(rows[i].cad) + "}";
+  Json out = Json::array();
+  for (const ErrorSourceRow& row : rows) {
+    out.push_back({{"source", row.source}, {"calibrated", side(row.calibrated)}, {"cad", side(row.cad)}});
   }
-  return out + "\n]";
+  return out;
 }
 
 }  // namespace
@@ -364,11 +358,10 @@ Result<SimulatedAccuracyResult> runSimulatedAccuracy(const SimulatedAccuracyOpti
     }
     result.sources_table = formatErrorSourceTable(result.sources);
   }
-  std::string extra = "\"probe\": \"" + config->probe + "\", \"sweep_placement\": \"" +
-                      (options.placement.empty() ? setup->sweep.placement : options.placement) +
-                      "\", \"calibration\": \"" +
-                      (setup->calibration_files.empty() ? std::string("cad") : std::string("files")) + "\"";
-  if (!result.sources.empty()) extra += ",\n" + sourcesJson(result.sources);
+  Json extra = {{"probe", config->probe},
+                {"sweep_placement", options.placement.empty() ? setup->sweep.placement : options.placement},
+                {"calibration", setup->calibration_files.empty() ? "cad" : "files"}};
+  if (!result.sources.empty()) extra["error_sources"] = sourcesJson(result.sources);
   result.json = accuracyJson(result.report, extra);
   std::ofstream json(options.out + "/accuracy.json");
   json << result.json;

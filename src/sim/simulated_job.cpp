@@ -6,8 +6,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
-#include <sstream>
 
 #include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/yaml_config.h"
@@ -32,47 +30,36 @@ Result<T> loadSection(const std::string& file, const std::string& section,
   return loader((*yaml)[section], file);
 }
 
-std::string jsonNumber(double v) {
-  std::ostringstream os;
-  os << std::setprecision(6) << v;
-  return os.str();
-}
-
 }  // namespace
 
-std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
-                             const std::vector<std::string>& files, double time_offset_s,
-                             const std::string& controller) {
-  std::ostringstream os;
-  os << "\"calibration\": {\"files\": [";
-  for (size_t i = 0; i < files.size(); ++i) os << (i ? ", " : "") << "\"" << files[i] << "\"";
-  os << "], \"cad\": " << (files.empty() ? "true" : "false")
-     << ", \"tcp_error_mm\": " << jsonNumber((belief.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
-     << ", \"kinect_error_mm\": " << jsonNumber(translationError(belief.T_flange_kinect, world.T_flange_kinect) * 1e3)
-     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(belief.T_flange_kinect, world.T_flange_kinect))
-     << ", \"profilometer_error_mm\": "
-     << jsonNumber(translationError(belief.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
-     << ", \"profilometer_error_deg\": "
-     << jsonNumber(rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer))
-     << ", \"profilometer_time_offset_s\": " << jsonNumber(time_offset_s)
-     << ", \"profilometer_time_offset_error_s\": " << jsonNumber(time_offset_s - world.profilometer_start_delay_s)
-     << "}";
-  os << ", \"world\": {\"tcp_error_mm\": " << jsonNumber((cad.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3)
-     << ", \"kinect_error_mm\": " << jsonNumber(translationError(cad.T_flange_kinect, world.T_flange_kinect) * 1e3)
-     << ", \"kinect_error_deg\": " << jsonNumber(rotationErrorDeg(cad.T_flange_kinect, world.T_flange_kinect))
-     << ", \"profilometer_error_mm\": "
-     << jsonNumber(translationError(cad.T_flange_profilometer, world.T_flange_profilometer) * 1e3)
-     << ", \"profilometer_error_deg\": "
-     << jsonNumber(rotationErrorDeg(cad.T_flange_profilometer, world.T_flange_profilometer))
-     << ", \"start_delay_s\": " << jsonNumber(world.profilometer_start_delay_s)
-     << ", \"jitter_s\": " << jsonNumber(world.profilometer_jitter_s)
-     << ", \"encoder_noise_rad\": " << jsonNumber(world.encoder_noise_rad)
-     << ", \"encoder_offset_max_rad\": " << jsonNumber(world.encoder_offset_rad.cwiseAbs().maxCoeff())
-     << ", \"controller_accel_mps2\": " << (controller.empty() ? jsonNumber(world.controller_accel_mps2) : "null")
-     << ", \"controller_blend_s\": " << (controller.empty() ? jsonNumber(world.controller_blend_s) : "null")
-     << (controller.empty() ? "" : ", \"controller\": \"" + controller + "\"")
-     << ", \"kinect_depth_bias_mm\": " << jsonNumber(world.kinect_depth_bias_m * 1e3) << "}";
-  return os.str();
+Json worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
+                      const std::vector<std::string>& files, double time_offset_s, const std::string& controller) {
+  Json calibration;
+  calibration["files"] = files;
+  calibration["cad"] = files.empty();
+  calibration["tcp_error_mm"] = (belief.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3;
+  calibration["kinect_error_mm"] = translationError(belief.T_flange_kinect, world.T_flange_kinect) * 1e3;
+  calibration["kinect_error_deg"] = rotationErrorDeg(belief.T_flange_kinect, world.T_flange_kinect);
+  calibration["profilometer_error_mm"] =
+      translationError(belief.T_flange_profilometer, world.T_flange_profilometer) * 1e3;
+  calibration["profilometer_error_deg"] = rotationErrorDeg(belief.T_flange_profilometer, world.T_flange_profilometer);
+  calibration["profilometer_time_offset_s"] = time_offset_s;
+  calibration["profilometer_time_offset_error_s"] = time_offset_s - world.profilometer_start_delay_s;
+  Json truth;
+  truth["tcp_error_mm"] = (cad.tip_in_flange_m - world.tip_in_flange_m).norm() * 1e3;
+  truth["kinect_error_mm"] = translationError(cad.T_flange_kinect, world.T_flange_kinect) * 1e3;
+  truth["kinect_error_deg"] = rotationErrorDeg(cad.T_flange_kinect, world.T_flange_kinect);
+  truth["profilometer_error_mm"] = translationError(cad.T_flange_profilometer, world.T_flange_profilometer) * 1e3;
+  truth["profilometer_error_deg"] = rotationErrorDeg(cad.T_flange_profilometer, world.T_flange_profilometer);
+  truth["start_delay_s"] = world.profilometer_start_delay_s;
+  truth["jitter_s"] = world.profilometer_jitter_s;
+  truth["encoder_noise_rad"] = world.encoder_noise_rad;
+  truth["encoder_offset_max_rad"] = world.encoder_offset_rad.cwiseAbs().maxCoeff();
+  truth["controller_accel_mps2"] = controller.empty() ? Json(world.controller_accel_mps2) : Json(nullptr);
+  truth["controller_blend_s"] = controller.empty() ? Json(world.controller_blend_s) : Json(nullptr);
+  if (!controller.empty()) truth["controller"] = controller;
+  truth["kinect_depth_bias_mm"] = world.kinect_depth_bias_m * 1e3;
+  return Json{{"calibration", calibration}, {"world", truth}};
 }
 
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {

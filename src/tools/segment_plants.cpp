@@ -12,11 +12,11 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
-#include <iomanip>
 #include <iostream>
 #include <sstream>
 #include <vector>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
@@ -49,19 +49,6 @@ std::vector<double> parseCrop(std::string text) {
     if (!std::isfinite(x)) return {};
   }
   return values;
-}
-
-void vector3(std::ostream& os, const Eigen::Vector3d& v) {
-  os << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']';
-}
-
-std::string jsonString(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
 }
 
 }  // namespace
@@ -180,35 +167,32 @@ int main(int argc, char** argv) {
     }
   }
   const std::vector<leaf_probe::PlantBox>* boxes = &result->plants;
-  std::ostringstream os;
-  os << std::setprecision(6) << "{\"method\": \"" << leaf_probe::toString(result->method) << "\", \"plants\": [";
-  for (size_t i = 0; i < boxes->size(); ++i) {
-    const leaf_probe::PlantBox& b = (*boxes)[i];
-    os << (i ? ", " : "") << "{\"id\": " << b.id << ", \"centroid\": ";
-    vector3(os, b.centroid_m);
-    os << ", \"min\": ";
-    vector3(os, b.min_m);
-    os << ", \"max\": ";
-    vector3(os, b.max_m);
-    os << ", \"points\": " << b.points << "}";
+  using leaf_probe::Json;
+  Json json;
+  json["method"] = leaf_probe::toString(result->method);
+  json["plants"] = Json::array();
+  for (const leaf_probe::PlantBox& b : *boxes) {
+    json["plants"].push_back({{"id", b.id},
+                              {"centroid", leaf_probe::jsonArray(b.centroid_m)},
+                              {"min", leaf_probe::jsonArray(b.min_m)},
+                              {"max", leaf_probe::jsonArray(b.max_m)},
+                              {"points", b.points}});
   }
-  os << "], \"pots\": [";
-  for (size_t i = 0; i < result->pots.size(); ++i) {
-    const leaf_probe::PotInfo& pot = result->pots[i];
-    os << (i ? ", " : "") << "{\"centre\": [" << pot.centre_m.x() << ", " << pot.centre_m.y()
-       << "], \"radius\": " << pot.radius_m << ", \"rim_z\": " << pot.rim_z_m << ", \"stems\": " << pot.stems_m.size()
-       << ", \"stem_seen\": " << (pot.stem_seen ? "true" : "false") << ", \"plant\": " << pot.plant
-       << ", \"stem_centroids\": [";
-    for (size_t j = 0; j < pot.stems_m.size(); ++j) {
-      os << (j ? ", " : "");
-      vector3(os, pot.stems_m[j]);
-    }
-    os << "]}";
+  json["pots"] = Json::array();
+  for (const leaf_probe::PotInfo& pot : result->pots) {
+    Json stems = Json::array();
+    for (const Eigen::Vector3d& stem : pot.stems_m) stems.push_back(leaf_probe::jsonArray(stem));
+    json["pots"].push_back({{"centre", {pot.centre_m.x(), pot.centre_m.y()}},
+                            {"radius", pot.radius_m},
+                            {"rim_z", pot.rim_z_m},
+                            {"stems", pot.stems_m.size()},
+                            {"stem_seen", pot.stem_seen},
+                            {"plant", pot.plant},
+                            {"stem_centroids", std::move(stems)}});
   }
-  os << "], \"unassigned\": " << result->unassigned_points << ", \"warnings\": [";
-  for (size_t i = 0; i < result->warnings.size(); ++i) os << (i ? ", " : "") << jsonString(result->warnings[i]);
-  os << "], \"timing_ms\": {\"load\": " << load_ms << ", \"clustering\": " << cluster_ms
-     << ", \"total\": " << leaf_probe::msSince(start) << "}}";
-  std::cout << os.str() << "\n";
+  json["unassigned"] = result->unassigned_points;
+  json["warnings"] = result->warnings;
+  json["timing_ms"] = {{"load", load_ms}, {"clustering", cluster_ms}, {"total", leaf_probe::msSince(start)}};
+  std::cout << leaf_probe::jsonText(json) << "\n";
   return 0;
 }

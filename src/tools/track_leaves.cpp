@@ -6,6 +6,7 @@
 // {...}, "timing_ms": {...}}; each position is an input point on that leaf in that day's cloud.
 #include <boost/program_options.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include <optional>
 #include <sstream>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/cloud_io.h"
@@ -56,12 +58,12 @@ Eigen::Vector3f nearestInput(const std::vector<Eigen::Vector3f>& input, const Ei
   return input[best];
 }
 
-std::string point(const std::vector<Eigen::Vector3f>& input, const std::optional<Eigen::Vector3d>& p) {
-  if (!p) return "null";
+/// The input point nearest `p` at micrometres (the input's own precision as text), or null.
+Json point(const std::vector<Eigen::Vector3f>& input, const std::optional<Eigen::Vector3d>& p) {
+  if (!p) return nullptr;
   const Eigen::Vector3f q = nearestInput(input, *p);
-  char text[96];
-  std::snprintf(text, sizeof(text), "[%.6f, %.6f, %.6f]", q.x(), q.y(), q.z());
-  return text;
+  auto micrometres = [](float v) { return std::round(static_cast<double>(v) * 1e6) / 1e6; };
+  return Json::array({micrometres(q.x()), micrometres(q.y()), micrometres(q.z())});
 }
 
 }  // namespace
@@ -157,13 +159,15 @@ int trackLeaves(int argc, char** argv) {
   const double segment_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
 
   // One entry per leaf identity: pairs (by before segment), then leaves missing after, then new ones.
-  std::ostringstream json;
-  json << "{\"leaves\": [";
+  Json json;
+  json["leaves"] = Json::array();
   int id = 0;
   auto entry = [&](const char* status, const std::optional<Eigen::Vector3d>& before,
                    const std::optional<Eigen::Vector3d>& after) {
-    json << (id ? ",\n  " : "\n  ") << "{\"id\": " << id << ", \"status\": \"" << status
-         << "\", \"before\": " << point(days[0].input, before) << ", \"after\": " << point(days[1].input, after) << "}";
+    json["leaves"].push_back({{"id", id},
+                              {"status", status},
+                              {"before", point(days[0].input, before)},
+                              {"after", point(days[1].input, after)}});
     ++id;
   };
   for (const auto& p : matching->pairs) entry("matched", p.before_point, p.after_point);
@@ -171,17 +175,18 @@ int trackLeaves(int argc, char** argv) {
   for (const auto& n : matching->new_leaves) entry("new", std::nullopt, n.point);
   const PlantRegistration& r = matching->registration;
   const Eigen::Matrix4d T = r.T_before_after.matrix();
-  json << "\n],\n\"registration\": {\"turn_deg\": " << r.turn_deg << ", \"fitness_rms_m\": " << r.fitness_rms_m
-       << ", \"inlier_fraction\": " << r.inlier_fraction << ", \"accepted\": " << (r.accepted ? "true" : "false")
-       << ", \"T_before_after\": [";
-  for (int i = 0; i < 4; ++i) {
-    json << (i ? ", " : "") << "[" << T(i, 0) << ", " << T(i, 1) << ", " << T(i, 2) << ", " << T(i, 3) << "]";
-  }
-  json << "]},\n\"timing_ms\": {\"segmentation\": " << segment_ms
-       << ", \"registration\": " << matching->timings.registration_ms
-       << ", \"matching\": " << matching->timings.matching_ms << "}}\n";
+  Json rows = Json::array();
+  for (int i = 0; i < 4; ++i) rows.push_back({T(i, 0), T(i, 1), T(i, 2), T(i, 3)});
+  json["registration"] = {{"turn_deg", r.turn_deg},
+                          {"fitness_rms_m", r.fitness_rms_m},
+                          {"inlier_fraction", r.inlier_fraction},
+                          {"accepted", r.accepted},
+                          {"T_before_after", rows}};
+  json["timing_ms"] = {{"segmentation", segment_ms},
+                       {"registration", matching->timings.registration_ms},
+                       {"matching", matching->timings.matching_ms}};
   std::ofstream out(out_path);
-  out << json.str();
+  out << jsonText(json) << "\n";
   if (!out) {
     std::cerr << "track_leaves: cannot write " << out_path << "\n";
     return 1;

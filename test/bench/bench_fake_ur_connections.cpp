@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/fake_ur/fake_ur_controller.h"
 
 namespace {
@@ -59,32 +60,37 @@ int main(int argc, char** argv) {
     return 1;
   }
   const FakeUrPort ports[] = {FakeUrPort::kUrScript, FakeUrPort::kRealtime, FakeUrPort::kRtde, FakeUrPort::kDashboard};
-  std::ostringstream json;
-  json << "{\n  \"cycles\": " << cycles << ",\n  \"samples\": [\n";
+  leaf_probe::Json json;
+  json["cycles"] = cycles;
+  json["samples"] = leaf_probe::Json::array();
   const auto start = std::chrono::steady_clock::now();
-  auto sample = [&](int done, bool last) {
+  auto sample = [&](int done) {
     // Let the controller join what has finished before sampling (its listeners reap every <= 50 ms).
     for (int i = 0; i < 200 && (*controller)->clientThreadCount() > 0; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    json << "    {\"cycles\": " << done << ", \"rss_kb\": " << statusKb("VmRSS")
-         << ", \"vm_size_kb\": " << statusKb("VmSize") << ", \"threads\": " << statusKb("Threads")
-         << ", \"client_threads\": " << (*controller)->clientThreadCount() << ", \"elapsed_s\": " << s << "}"
-         << (last ? "\n" : ",\n");
+    json["samples"].push_back({{"cycles", done},
+                               {"rss_kb", statusKb("VmRSS")},
+                               {"vm_size_kb", statusKb("VmSize")},
+                               {"threads", statusKb("Threads")},
+                               {"client_threads", (*controller)->clientThreadCount()},
+                               {"elapsed_s", s}});
   };
-  sample(0, false);
+  sample(0);
   int failures = 0;
   const int block = std::max(1, cycles / 10);
   for (int c = 1; c <= cycles; ++c) {
     // Keep well fewer connections in flight than the per-port bound, so every one is served (none refused).
     while ((*controller)->clientCount() >= 16) std::this_thread::sleep_for(std::chrono::microseconds(100));
     for (FakeUrPort p : ports) failures += connectAndClose((*controller)->port(p)) ? 0 : 1;
-    if (c % block == 0) sample(c, c == cycles);
+    if (c % block == 0) sample(c);
   }
-  if (cycles % block != 0) sample(cycles, true);
-  json << "  ],\n  \"failed_connections\": " << failures << ",\n  \"refused_connections\": " << refused << "\n}\n";
-  std::cout << json.str();
-  if (!out_path.empty()) std::ofstream(out_path) << json.str();
+  if (cycles % block != 0) sample(cycles);
+  json["failed_connections"] = failures;
+  json["refused_connections"] = refused.load();
+  const std::string text = leaf_probe::jsonText(json) + "\n";
+  std::cout << text;
+  if (!out_path.empty()) std::ofstream(out_path) << text;
   return 0;
 }

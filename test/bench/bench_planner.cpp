@@ -29,6 +29,7 @@
 #include <sstream>
 #include <string>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/motion_time.h"
@@ -78,11 +79,7 @@ Stats stats(std::vector<double> v) {
   s.mean = sum / static_cast<double>(v.size());
   return s;
 }
-std::string json(const Stats& s) {
-  std::ostringstream os;
-  os << "{\"median\": " << s.median << ", \"p95\": " << s.p95 << ", \"mean\": " << s.mean << "}";
-  return os.str();
-}
+Json json(const Stats& s) { return {{"median", s.median}, {"p95", s.p95}, {"mean", s.mean}}; }
 
 // Synthetic plants: pot wall and soil disc, a stem, and elliptic leaves (0.13 x 0.03 m) fanning out and up.
 std::vector<Eigen::Vector3d> makeScene(std::mt19937& rng) {
@@ -491,7 +488,7 @@ int main(int argc, char** argv) {
 
   // --variants: the same moves on the same roadmap and scene with the online stages switched, side by side (thread
   // CPU time, waypoints, motion time, tool travel, validator collisions).
-  std::ostringstream variant_json;
+  Json variant_json = Json::object();
   if (variants) {
     struct Variant {
       const char* name;
@@ -502,8 +499,6 @@ int main(int argc, char** argv) {
                             {"corner_cutting", config->online.corner_cutting_passes, false},
                             {"farthest_shortcut", 0, true},
                             {"corner_cutting_and_farthest_shortcut", config->online.corner_cutting_passes, true}};
-    variant_json << "{";
-    bool first_variant = true;
     for (const Variant& v : list) {
       PlannerOnlineConfig c = online;
       c.corner_cutting_passes = v.corner_passes;
@@ -527,13 +522,10 @@ int main(int argc, char** argv) {
       std::cerr << "variant " << v.name << ": cpu median " << cs.median << " p95 " << cs.p95 << " ms, waypoints mean "
                 << ws.mean << ", motion mean " << ms_.mean << " s, tool mean " << ts.mean << " m, successes " << ok
                 << ", validator collisions " << bad << "\n";
-      variant_json << (first_variant ? "" : ", ") << "\"" << v.name << "\": {\"total_cpu_ms\": " << json(cs)
-                   << ", \"waypoints\": " << json(ws) << ", \"motion_s\": " << json(ms_) << ", \"tool_m\": " << json(ts)
-                   << ", \"successes\": " << ok << ", \"validator_collisions\": " << bad << "}";
-      first_variant = false;
+      variant_json[v.name] = {{"total_cpu_ms", json(cs)}, {"waypoints", json(ws)}, {"motion_s", json(ms_)},
+                              {"tool_m", json(ts)},       {"successes", ok},       {"validator_collisions", bad}};
       collisions += bad;
     }
-    variant_json << "}";
   }
 
   // --compare: the baseline (session 4's planner: boost::astar_search, the edge test without the early exit at
@@ -543,7 +535,7 @@ int main(int argc, char** argv) {
   // and the default planner on the same roadmap, scene and moves, interleaved move by move (the order rotating), so
   // that the load of a shared machine falls on both alike. Thread CPU time per query, path quality, and every path of
   // both validated; BENCH_SLOW=MS prints the default planner's queries above MS ms of CPU with the baseline's time.
-  std::ostringstream compare_json;
+  Json compare_json = Json::object();
   int compare_mismatches = 0, compare_collisions = 0;
   if (compare) {
     PlannerOnlineConfig previous = online;
@@ -648,10 +640,11 @@ int main(int argc, char** argv) {
                 << " cached segments): clear + refill " << refill_ms << " ms, " << refill_kept
                 << " kept; setObstaclePoints " << incremental_ms << " ms, " << incremental_kept << " kept\n";
     }
-    compare_json << "{\"update_clear_refill_ms\": " << refill_ms << ", \"update_incremental_ms\": " << incremental_ms
-                 << ", \"cached_segments_before_updates\": " << cached_before
-                 << ", \"kept_after_clear_refill\": " << refill_kept
-                 << ", \"kept_after_incremental\": " << incremental_kept << ", ";
+    compare_json["update_clear_refill_ms"] = refill_ms;
+    compare_json["update_incremental_ms"] = incremental_ms;
+    compare_json["cached_segments_before_updates"] = cached_before;
+    compare_json["kept_after_clear_refill"] = refill_kept;
+    compare_json["kept_after_incremental"] = incremental_kept;
     for (size_t v = 0; v < kEntries; ++v) {
       const Stats cs = stats(list[v].cpu);
       std::cerr << "compare " << list[v].name << ": cpu median " << cs.median << " p95 " << cs.p95 << " mean "
@@ -659,14 +652,16 @@ int main(int argc, char** argv) {
                 << stats(list[v].cached).mean << ", successes " << list[v].successes << ", tool mean "
                 << stats(list[v].tool).mean << " m, motion mean " << stats(list[v].motion).mean << " s, waypoints mean "
                 << stats(list[v].waypoints).mean << "\n";
-      compare_json << (v ? ", " : "") << "\"" << list[v].name << "\": {\"total_cpu_ms\": " << json(cs)
-                   << ", \"edge_checks\": " << json(stats(list[v].checks))
-                   << ", \"cached_checks\": " << json(stats(list[v].cached)) << ", \"successes\": " << list[v].successes
-                   << ", \"tool_m\": " << json(stats(list[v].tool)) << ", \"motion_s\": " << json(stats(list[v].motion))
-                   << ", \"waypoints\": " << json(stats(list[v].waypoints)) << "}";
+      compare_json[list[v].name] = {{"total_cpu_ms", json(cs)},
+                                    {"edge_checks", json(stats(list[v].checks))},
+                                    {"cached_checks", json(stats(list[v].cached))},
+                                    {"successes", list[v].successes},
+                                    {"tool_m", json(stats(list[v].tool))},
+                                    {"motion_s", json(stats(list[v].motion))},
+                                    {"waypoints", json(stats(list[v].waypoints))}};
     }
-    compare_json << ", \"path_mismatches\": " << compare_mismatches
-                 << ", \"validator_collisions\": " << compare_collisions << "}";
+    compare_json["path_mismatches"] = compare_mismatches;
+    compare_json["validator_collisions"] = compare_collisions;
     std::cerr << "compare: " << compare_mismatches << " moves differ from the baseline (" << compare_collisions
               << " validator collisions)\n";
     collisions += compare_collisions;
@@ -703,8 +698,7 @@ int main(int argc, char** argv) {
   std::vector<std::pair<JointVector, JointVector>> peer_moves(
       moves.begin(), moves.begin() + std::min<long>(peer_queries, static_cast<long>(moves.size())));
   std::vector<double> ours_subset(total.begin(), total.begin() + static_cast<long>(peer_moves.size()));
-  std::ostringstream peers;
-  peers << "{";
+  Json peers = Json::object();
   const char* names[] = {"RRTConnect", "PRM", "LazyPRM"};
   for (int i = 0; i < 3; ++i) {
     std::cerr << "peer " << names[i] << " on " << peer_moves.size() << " moves\n";
@@ -719,61 +713,64 @@ int main(int argc, char** argv) {
       both_peer.push_back(pr.tool_per_query[q]);
     }
     const double ours_both = stats(both_ours).mean, peer_both = stats(both_peer).mean;
-    peers << (i ? ", " : "") << "\"" << names[i] << "\": {\"queries\": " << pr.queries << ", \"total_ms\": " << json(ts)
-          << ", \"success_rate\": " << (pr.queries ? static_cast<double>(pr.successes) / pr.queries : 0.0)
-          << ", \"tool_mean_m\": " << tools.mean << ", \"validator_collisions\": " << pr.collisions
-          << ", \"median_ratio_to_ours\": "
-          << (stats(ours_subset).median > 0 ? ts.median / stats(ours_subset).median : 0.0)
-          << ", \"tool_mean_both_solved_m\": " << peer_both << ", \"ours_tool_mean_both_solved_m\": " << ours_both
-          << ", \"tool_ratio_to_ours\": " << (ours_both > 0 ? peer_both / ours_both : 0.0)
-          << ", \"ours_median_ms_same_moves\": " << stats(ours_subset).median << "}";
+    peers[names[i]] = {
+        {"queries", pr.queries},
+        {"total_ms", json(ts)},
+        {"success_rate", pr.queries ? static_cast<double>(pr.successes) / pr.queries : 0.0},
+        {"tool_mean_m", tools.mean},
+        {"validator_collisions", pr.collisions},
+        {"median_ratio_to_ours", stats(ours_subset).median > 0 ? ts.median / stats(ours_subset).median : 0.0},
+        {"tool_mean_both_solved_m", peer_both},
+        {"ours_tool_mean_both_solved_m", ours_both},
+        {"tool_ratio_to_ours", ours_both > 0 ? peer_both / ours_both : 0.0},
+        {"ours_median_ms_same_moves", stats(ours_subset).median}};
   }
-  peers << "}";
 
-  std::ostringstream out;
-  std::map<std::string, int> f = failures;
-  std::ostringstream fails;
-  fails << "{";
-  bool first = true;
-  for (const auto& [k, v] : f) {
-    fails << (first ? "" : ", ") << "\"" << k << "\": " << v;
-    first = false;
-  }
-  fails << "}";
-  out << "{\n  \"mode\": \"" << (quick ? "quick" : "full") << "\",\n"
-      << "  \"roadmap_entries\": " << planner.roadmap().numEntries() << ",\n"
-      << "  \"roadmap\": {\"nodes\": " << num_nodes << ", \"edges\": " << num_edges
-      << ", \"neighbours\": " << build.neighbours << ", \"build_s\": " << build_s << ", \"file_bytes\": " << file_bytes
-      << ", \"load_s\": " << load_s << ", \"threads\": " << build.threads << "},\n"
-      << "  \"peak_rss_bytes\": " << peakRssBytes() << ",\n"
-      << "  \"occupancy\": {\"block_5000_cells_ms\": " << block_ms
-      << ", \"block_5000_cells_first_ms\": " << block_first_ms
-      << ", \"block_5000_cells_min_ms\": " << *std::min_element(block_times.begin(), block_times.end())
-      << ", \"unblock_5000_cells_ms\": " << unblock_ms
-      << ", \"edges_blocked_by_5000_random_cells\": " << blocked_by_5000 << ", \"scene_points\": " << scene.size()
-      << ", \"scene_insert_ms\": " << scene_ms << ", \"scene_occupied_cells\": " << planner.occupancy().numOccupied()
-      << ", \"scene_blocked_edges\": " << planner.numBlockedEdges() << ", \"rebuild_after_queries_ms\": " << rebuild_ms
-      << ", \"cached_segments_before_rebuild\": " << cached_segments
-      << ", \"cached_segments_after_rebuild\": " << cached_after_rebuild << "},\n"
-      << "  \"planning\": {\"queries\": " << moves.size()
-      << ", \"success_rate\": " << static_cast<double>(successes) / static_cast<double>(moves.size())
-      << ", \"direct_paths\": " << direct << ", \"failures\": " << fails.str() << ", \"total_ms\": " << json(total_s)
-      << ", \"total_cpu_ms\": " << json(stats(total_cpu)) << ", \"connect_ms\": " << json(stats(connect))
-      << ", \"search_ms\": " << json(stats(search)) << ", \"smoothing_ms\": " << json(stats(smoothing))
-      << ", \"edge_checks\": " << json(stats(checks)) << ", \"cached_checks\": " << json(stats(cached_checks)) << "},\n"
-      << "  \"direct_test_us\": {\"full\": " << json(stats(direct_full_us))
-      << ", \"self_collision_only\": " << json(stats(direct_self_us))
-      << ", \"self_collision_only_skipping\": " << json(stats(direct_self_skipping_us))
-      << ", \"self_verdict_mismatches\": " << self_verdict_mismatches << "},\n"
-      << "  \"travel_m\": {\"tool_mean\": " << tool_s.mean << ", \"elbow_mean\": " << elbow_s.mean
-      << ", \"tool_median\": " << tool_s.median << "},\n"
-      << "  \"motion_s\": " << json(stats(motion)) << ", \"waypoints\": " << json(stats(waypoints)) << ",\n"
-      << "  \"validator_collisions\": " << collisions << ",\n"
-      << (variants ? "  \"variants\": " + variant_json.str() + ",\n" : std::string())
-      << (compare ? "  \"compare\": " + compare_json.str() + ",\n" : std::string()) << "  \"peers\": " << peers.str()
-      << ",\n"
-      << "  \"peer_queries\": " << peer_moves.size() << ", \"peer_time_limit_s\": " << peer_time_s << "\n}\n";
-  std::cout << out.str();
-  if (!json_file.empty()) std::ofstream(json_file) << out.str();
+  Json out;
+  out["mode"] = quick ? "quick" : "full";
+  out["roadmap_entries"] = planner.roadmap().numEntries();
+  out["roadmap"] = {{"nodes", num_nodes},      {"edges", num_edges},       {"neighbours", build.neighbours},
+                    {"build_s", build_s},      {"file_bytes", file_bytes}, {"load_s", load_s},
+                    {"threads", build.threads}};
+  out["peak_rss_bytes"] = peakRssBytes();
+  out["occupancy"] = {{"block_5000_cells_ms", block_ms},
+                      {"block_5000_cells_first_ms", block_first_ms},
+                      {"block_5000_cells_min_ms", *std::min_element(block_times.begin(), block_times.end())},
+                      {"unblock_5000_cells_ms", unblock_ms},
+                      {"edges_blocked_by_5000_random_cells", blocked_by_5000},
+                      {"scene_points", scene.size()},
+                      {"scene_insert_ms", scene_ms},
+                      {"scene_occupied_cells", planner.occupancy().numOccupied()},
+                      {"scene_blocked_edges", planner.numBlockedEdges()},
+                      {"rebuild_after_queries_ms", rebuild_ms},
+                      {"cached_segments_before_rebuild", cached_segments},
+                      {"cached_segments_after_rebuild", cached_after_rebuild}};
+  out["planning"] = {{"queries", moves.size()},
+                     {"success_rate", static_cast<double>(successes) / static_cast<double>(moves.size())},
+                     {"direct_paths", direct},
+                     {"failures", failures},
+                     {"total_ms", json(total_s)},
+                     {"total_cpu_ms", json(stats(total_cpu))},
+                     {"connect_ms", json(stats(connect))},
+                     {"search_ms", json(stats(search))},
+                     {"smoothing_ms", json(stats(smoothing))},
+                     {"edge_checks", json(stats(checks))},
+                     {"cached_checks", json(stats(cached_checks))}};
+  out["direct_test_us"] = {{"full", json(stats(direct_full_us))},
+                           {"self_collision_only", json(stats(direct_self_us))},
+                           {"self_collision_only_skipping", json(stats(direct_self_skipping_us))},
+                           {"self_verdict_mismatches", self_verdict_mismatches}};
+  out["travel_m"] = {{"tool_mean", tool_s.mean}, {"elbow_mean", elbow_s.mean}, {"tool_median", tool_s.median}};
+  out["motion_s"] = json(stats(motion));
+  out["waypoints"] = json(stats(waypoints));
+  out["validator_collisions"] = collisions;
+  if (variants) out["variants"] = variant_json;
+  if (compare) out["compare"] = compare_json;
+  out["peers"] = peers;
+  out["peer_queries"] = peer_moves.size();
+  out["peer_time_limit_s"] = peer_time_s;
+  const std::string text = jsonText(out) + "\n";
+  std::cout << text;
+  if (!json_file.empty()) std::ofstream(json_file) << text;
   return collisions == 0 && self_verdict_mismatches == 0 ? 0 : 3;
 }

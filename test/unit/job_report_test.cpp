@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "leaf_probe/probing/segmentation_export.h"
@@ -253,6 +254,72 @@ TEST(SegmentationExport, LabelsThatDoNotMatchTheCloudAreAnError) {
   auto status = writeSegmentCloud((std::filesystem::temp_directory_path() / "never.pcd").string(), s);
   ASSERT_FALSE(status.ok());
   EXPECT_NE(status.error().find("0 labels for 1 points"), std::string::npos) << status.error();
+}
+
+}  // namespace
+}  // namespace leaf_probe
+
+namespace leaf_probe {
+namespace {
+
+// summary.json through its real writer: a job whose figures hold NaN and +-Inf (a failed timing, an empty division)
+// still writes JSON every parser reads, the non-finite numbers as null.
+TEST(JobSummaryJson, NonFiniteNumbersAreNullAndTheFileParses) {
+  ProbeJobSummary s;
+  s.mapping_s = std::numeric_limits<double>::quiet_NaN();
+  s.scanning_s = std::numeric_limits<double>::infinity();
+  s.probing_s = 12.5;
+  s.leaf_segmentation_ms = {3.0, -std::numeric_limits<double>::infinity(), 4.25};
+  s.plants.resize(1);
+  s.plants[0].box.id = 7;
+  s.plants[0].unobserved_m = std::numeric_limits<double>::quiet_NaN();
+  s.attempts = {probed(1, std::numeric_limits<double>::infinity(), 0.5, 40.0), probed(2, 1.0, 0.5, 60.0)};
+  s.warnings = {"scan: plant 7: \"quoted\"\nsecond line"};
+  JobAudit audit;
+  audit.hardware_seconds = 3.0;
+  const std::string path = (std::filesystem::temp_directory_path() / "leaf_probe_summary_nan.json").string();
+  ASSERT_TRUE(writeJobSummaryJson(s, audit, path, Json{{"world", {{"jitter_s", std::nan("")}}}}).ok());
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::filesystem::remove(path);
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  EXPECT_EQ(text.find("inf"), std::string::npos) << text;
+  const Json j = Json::parse(text);  // throws on invalid JSON
+  EXPECT_TRUE(j["mapping_s"].is_null());
+  EXPECT_TRUE(j["scanning_s"].is_null());
+  EXPECT_DOUBLE_EQ(j["probing_s"].get<double>(), 12.5);
+  ASSERT_EQ(j["leaf_segmentation_ms"].size(), 3u);
+  EXPECT_DOUBLE_EQ(j["leaf_segmentation_ms"][0].get<double>(), 3.0);
+  EXPECT_TRUE(j["leaf_segmentation_ms"][1].is_null());
+  EXPECT_DOUBLE_EQ(j["leaf_segmentation_ms"][2].get<double>(), 4.25);
+  EXPECT_TRUE(j["unobserved"][0]["length_m"].is_null());
+  EXPECT_EQ(j["unobserved"][0]["plant"].get<int>(), 7);
+  EXPECT_TRUE(j["travel_m"]["tool"]["max"].is_null());  // the infinite move
+  EXPECT_TRUE(j["travel_m"]["tool_total"].is_null());
+  EXPECT_EQ(j["outcomes"]["probed"].get<int>(), 2);
+  EXPECT_TRUE(j["degraded"].get<bool>());
+  EXPECT_EQ(j["warnings"][0].get<std::string>(), s.warnings[0]);
+  EXPECT_TRUE(j["world"]["jitter_s"].is_null());
+  // The layout the readers of the text have always seen: one line, "key": value.
+  EXPECT_NE(text.find("{\"plants\": 1, \"segments\": 0, "), std::string::npos) << text;
+  EXPECT_NE(text.find("\"degraded\": true"), std::string::npos) << text;
+}
+
+TEST(JsonText, OneLineWithTheOldSeparatorsAndReadableNumbers) {
+  const Json j = {{"a", 30.0},
+                  {"b", 2e-05},
+                  {"c", 0.1 + 0.2},
+                  {"d", {1, 2}},
+                  {"e", "x\"y"},
+                  {"f", nullptr},
+                  {"g", std::numeric_limits<double>::infinity()},
+                  {"h", Json::object()},
+                  {"i", Json::array()}};
+  EXPECT_EQ(jsonText(j),
+            "{\"a\": 30, \"b\": 2e-05, \"c\": 0.3, \"d\": [1, 2], \"e\": \"x\\\"y\", \"f\": null, \"g\": null, "
+            "\"h\": {}, \"i\": []}");
+  EXPECT_EQ(jsonText(Json(std::string("\xff"))), "\"\xef\xbf\xbd\"");  // invalid UTF-8 replaced, not thrown
+  EXPECT_EQ(Json::parse(jsonText(Json(1234567.891))).get<double>(), 1234567.891);
 }
 
 }  // namespace

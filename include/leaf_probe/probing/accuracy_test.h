@@ -16,6 +16,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
 #include "leaf_probe/probing/probe_job.h"
@@ -135,9 +136,9 @@ void summarizeAccuracy(AccuracyReport& report);
 /// accuracy.json: {"orientations": [{"axis", "angle_deg", "repeats", "position_error_mm": {"mean", "ci95"},
 /// "angle_error_deg": {"mean", "ci95"}, "probed", "error", "trials": [{"ok", errors, face estimate,
 /// "true_face_centroid_m", "true_face_normal" (the truth that scored it, null without), ...}]}], "overall":
-/// {"position_error_mm", "angle_error_deg"}}; NaN becomes null. `extra`: more `"key": value` pairs at the top level
-/// (may be empty).
-std::string accuracyJson(const AccuracyReport& report, const std::string& extra = "");
+/// {"position_error_mm", "angle_error_deg"}}; NaN and Inf become null. `extra`: an object whose members are added at
+/// the top level (may be empty).
+std::string accuracyJson(const AccuracyReport& report, const Json& extra = Json::object());
 /// The per-orientation table next to the paper's figures (paper: 1.5 +- 0.20 mm, 0.84 +- 0.18 deg overall).
 std::string formatAccuracyTable(const AccuracyReport& report);
 

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/probe_job.h"
 
@@ -27,9 +28,12 @@ Distribution distributionOf(std::vector<double> values);
 
 std::string formatJobReport(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& scene,
                             const std::string& probe);
-/// `extra_fields`: further top-level members, already JSON (`"key": value, ...`), e.g. the calibration and world.
+/// summary.json's content. `extra_fields`: an object whose members are added at the top level, e.g. the calibration
+/// and world (worldSummaryJson).
+Json jobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const Json& extra_fields = Json::object());
+/// jobSummaryJson written to `path` (jsonText: NaN and Inf as null).
 Status writeJobSummaryJson(const ProbeJobSummary& summary, const JobAudit& audit, const std::string& path,
-                           const std::string& extra_fields = "");
+                           const Json& extra_fields = Json::object());
 
 /// Which probed moves the outcome table (and scripts/report) flag: tool or elbow travel above `median_factor` times
 /// the median over the probed moves, or above `absolute_m`.

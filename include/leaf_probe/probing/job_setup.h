@@ -120,9 +120,9 @@ Result<std::unique_ptr<CollisionModelArm>> pipelineArmModel(const std::string& r
 
 /// Where the job ran and what audited it, for the summary.
 struct JobRunContext {
-  std::string transport = "in_process";  ///< "in_process" or "ros"
-  JobAudit audit;                        ///< what an independent audit found (simulation); zeros elsewhere
-  std::string summary_json_extra;        ///< more `"key": value` pairs for summary.json (the simulated world)
+  std::string transport = "in_process";      ///< "in_process" or "ros"
+  JobAudit audit;                            ///< what an independent audit found (simulation); zeros elsewhere
+  Json summary_json_extra = Json::object();  ///< more top-level members for summary.json (the simulated world)
   /// Called once the job has run, before the summary is written: an audit kept outside this process (the
   /// simulation's sim_auditor node) fills `audit` here.
   std::function<void(JobAudit&)> finish_audit;

@@ -27,6 +27,7 @@
 #include <optional>
 
 #include "leaf_probe/calibration/guided_routine.h"
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/robot/urdf_frames.h"
 
@@ -56,7 +57,7 @@ class CalibrationRoutineNode {
   bool recordTcpPose(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   /// One guided routine: record (`record`), solve and install; the answer's text.
   Result<std::string> guided(const std::string& name, const std::function<Status(const std::string&)>& record);
-  void writeTruthReport(const std::string& key, const std::string& json_fields);
+  void writeTruthReport(const std::string& key, const Json& section);
 
   std::string out_dir_;
   std::unique_ptr<RosCalibrationRig> rig_;
@@ -68,7 +69,7 @@ class CalibrationRoutineNode {
   std::string install_dir_, tcp_taught_file_;
   bool force_ = false;
   std::optional<CalibrationTruth> truth_;
-  std::map<std::string, std::string> truth_report_;  ///< calibration_report.json's sections
+  std::map<std::string, Json> truth_report_;  ///< calibration_report.json's sections
   std::mutex busy_;
   std::vector<ros::ServiceServer> services_;
 };

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/probing/job_report.h"
@@ -68,13 +69,12 @@ struct SimulatedJobResult {
 Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options);
 
 /// summary.json's "calibration" (the files the pipeline believed and how far they are from the truth) and "world"
-/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders), as `"key": {..}`
-/// members; also written by probe_coordinator over ROS when it is given the world (~world_truth). `controller`
+/// (the error sources in force: the true mounts' distance from the CAD values, timing, encoders), as the members of
+/// an object; also written by probe_coordinator over ROS when it is given the world (~world_truth). `controller`
 /// non-empty: the arm does not follow the world's controller profile (the fake UR controller has its own), so
 /// controller_accel_mps2 / controller_blend_s are null and "controller" says what moves the arm. `time_offset_s`: the
 /// profilometer time offset the pipeline applies (its calibration), scored against the world's start delay.
-std::string worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
-                             const std::vector<std::string>& files, double time_offset_s,
-                             const std::string& controller = "");
+Json worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,
+                      const std::vector<std::string>& files, double time_offset_s, const std::string& controller = "");
 
 }  // namespace leaf_probe

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <nlohmann/json.hpp>
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -56,7 +57,7 @@ int main(int argc, char** argv) {
   rg.extract(clusters);
 
   std::ofstream out(argv[2]);
-  out << "{\"segments\": " << clusters.size() << ", \"candidates\": [";
+  nlohmann::json json = {{"segments", clusters.size()}, {"candidates", nlohmann::json::array()}};
   size_t candidates = 0;
   for (size_t s = 0; s < clusters.size(); ++s) {
     auto segment = std::make_shared<Cloud>();
@@ -88,12 +89,14 @@ int main(int argc, char** argv) {
       const double rms = std::sqrt(std::max(0.0, solver.eigenvalues()(0)));
       if (!(rms < 0.0005)) continue;
       const Eigen::Vector3d n = solver.eigenvectors().col(0);
-      out << (candidates++ ? ", " : "") << "{\"segment\": " << s << ", \"position\": [" << mean.x() << ", " << mean.y()
-          << ", " << mean.z() << "], \"normal\": [" << n.x() << ", " << n.y() << ", " << n.z()
-          << "], \"rms_m\": " << rms << "}";
+      ++candidates;
+      json["candidates"].push_back({{"segment", s},
+                                    {"position", {mean.x(), mean.y(), mean.z()}},
+                                    {"normal", {n.x(), n.y(), n.z()}},
+                                    {"rms_m", rms}});
     }
   }
-  out << "]}\n";
+  out << json.dump() << "\n";  // non-finite numbers as null
   std::cout << input->size() << " points -> " << cloud->size() << " voxels, " << clusters.size() << " segments, "
             << candidates << " candidates\n";
   return out ? 0 : 1;

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "../../support/synthetic_plant.h"
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -27,21 +28,17 @@ using namespace leaf_probe;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-std::string stats(std::vector<double> v) {
+leaf_probe::Json stats(std::vector<double> v) {
   std::sort(v.begin(), v.end());
-  std::ostringstream o;
-  if (v.empty()) return "{\"n\": 0}";
+  if (v.empty()) return {{"n", 0}};
   const auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5))]; };
-  o << "{\"n\": " << v.size() << ", \"median_ms\": " << at(0.5) << ", \"p95_ms\": " << at(0.95)
-    << ", \"min_ms\": " << v.front() << ", \"max_ms\": " << v.back() << "}";
-  return o.str();
+  return {{"n", v.size()}, {"median_ms", at(0.5)}, {"p95_ms", at(0.95)}, {"min_ms", v.front()}, {"max_ms", v.back()}};
 }
 
-std::string block(const std::string& name, const std::vector<double>& local, const std::vector<double>& ros_ms) {
+leaf_probe::Json block(const std::vector<double>& local, const std::vector<double>& ros_ms) {
   std::vector<double> diff(local.size());
   for (size_t i = 0; i < local.size(); ++i) diff[i] = ros_ms[i] - local[i];
-  return "  \"" + name + "\": {\"in_process\": " + stats(local) + ", \"ros\": " + stats(ros_ms) +
-         ", \"transport\": " + stats(diff) + "}";
+  return {{"in_process", stats(local)}, {"ros", stats(ros_ms)}, {"transport", stats(diff)}};
 }
 
 int run(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
@@ -171,15 +168,17 @@ int run(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     seg_ros.push_back(tr);
   }
 
-  std::ostringstream json;
-  json << "{\n  \"roadmap_nodes\": " << nodes << ", \"obstacle_points\": " << points.size()
-       << ", \"plan_queries\": " << plan_local.size() << ", \"plans_identical\": " << same
-       << ", \"plant_points\": " << plant.cloud.size() << ",\n"
-       << block("plan_path", plan_local, plan_ros) << ",\n"
-       << block("add_obstacle_points", add_local, add_ros) << ",\n"
-       << block("segment_leaves", seg_local, seg_ros) << "\n}\n";
-  std::ofstream(output) << json.str();
-  std::cout << json.str();
+  const leaf_probe::Json json = {{"roadmap_nodes", nodes},
+                                 {"obstacle_points", points.size()},
+                                 {"plan_queries", plan_local.size()},
+                                 {"plans_identical", same},
+                                 {"plant_points", plant.cloud.size()},
+                                 {"plan_path", block(plan_local, plan_ros)},
+                                 {"add_obstacle_points", block(add_local, add_ros)},
+                                 {"segment_leaves", block(seg_local, seg_ros)}};
+  const std::string text = leaf_probe::jsonText(json) + "\n";
+  std::ofstream(output) << text;
+  std::cout << text;
   ROS_INFO_STREAM("bench: wrote " << output);
   return 0;
 }

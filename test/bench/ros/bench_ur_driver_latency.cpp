@@ -23,6 +23,7 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "leaf_probe/common/json.h"
 #include "leaf_probe/fake_ur/fake_ur_controller.h"
 
 namespace {
@@ -47,11 +48,8 @@ Stats stats(std::vector<double> v) {
   return s;
 }
 
-std::string json(const Stats& s) {
-  std::ostringstream o;
-  o << "{\"n\": " << s.n << ", \"median_ms\": " << s.median_ms << ", \"p1_ms\": " << s.p1_ms
-    << ", \"p99_ms\": " << s.p99_ms << ", \"max_ms\": " << s.max_ms << "}";
-  return o.str();
+leaf_probe::Json statsJson(const Stats& s) {
+  return {{"n", s.n}, {"median_ms", s.median_ms}, {"p1_ms", s.p1_ms}, {"p99_ms", s.p99_ms}, {"max_ms", s.max_ms}};
 }
 
 class TickClock {
@@ -183,12 +181,14 @@ int main(int argc, char** argv) {
   spinner.stop();
   std::lock_guard<std::mutex> lock(mutex);
   const Stats d = stats(driver_latency), s = stats(socket_latency);
-  std::ostringstream out;
-  out << "{\n  \"benchmark\": \"ur_driver state-to-joint_states latency\",\n  \"duration_s\": " << duration_s
-      << ",\n  \"driver_joint_states\": " << json(d) << ",\n  \"baseline_raw_socket\": " << json(s)
-      << ",\n  \"goal\": {\"median_ms\": 1.0, \"p99_ms\": 4.0}\n}\n";
-  std::cout << out.str();
-  if (!output.empty()) std::ofstream(output) << out.str();
+  const leaf_probe::Json json = {{"benchmark", "ur_driver state-to-joint_states latency"},
+                                 {"duration_s", duration_s},
+                                 {"driver_joint_states", statsJson(d)},
+                                 {"baseline_raw_socket", statsJson(s)},
+                                 {"goal", {{"median_ms", 1.0}, {"p99_ms", 4.0}}}};
+  const std::string text = leaf_probe::jsonText(json) + "\n";
+  std::cout << text;
+  if (!output.empty()) std::ofstream(output) << text;
   (*controller)->stop();
   return d.n > 0 ? 0 : 1;
 }
