@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "leaf_probe/calibration/handeye_views.h"
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -74,12 +75,6 @@ void sampleRectangle(const Isometry& T, double x0, double y0, double x1, double 
       out.push_back(T * Eigen::Vector3d(x0 + (x1 - x0) * i / (nx - 1), y0 + (y1 - y0) * j / (ny - 1), 0.0));
     }
   }
-}
-
-std::string fmt(double v, int digits = 3) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << v;
-  return os.str();
 }
 
 void say(const GuidedRoutineContext& c, const std::string& text) {
@@ -254,11 +249,12 @@ Result<std::vector<CalibrationSweep>> guidedSweepPair(const GuidedRoutineContext
       }
       if (gap <= kMaxLineGapS) return out;
       worst_gap = gap;
-      say(c, "profilometer sweep, plate " + std::to_string(k) + ": a gap of " + fmt(gap) +
+      say(c, "profilometer sweep, plate " + std::to_string(k) + ": a gap of " + formatFixed(gap) +
                  " s in the profiles while crossing the plate; taken again");
     }
-    return Error{"profilometer sweep, plate " + std::to_string(k) + ": the profiles had a gap of " + fmt(worst_gap) +
-                 " s (> " + fmt(kMaxLineGapS) + " s) while crossing the plate in " + std::to_string(kSweepRepeats) +
+    return Error{"profilometer sweep, plate " + std::to_string(k) + ": the profiles had a gap of " +
+                 formatFixed(worst_gap) + " s (> " + formatFixed(kMaxLineGapS) + " s) while crossing the plate in " +
+                 std::to_string(kSweepRepeats) +
                  " tries: too few lines to time the profilometer (is its stream stalling? the PC's load)"};
   }
   return Error{"profilometer routine: no reachable, collision-free sweep across plate " + std::to_string(k) + " (" +
@@ -427,8 +423,8 @@ std::string CalibrationMotionCheck::why(const JointVector& q) const {
     Obb grown = boxes[b];
     grown.half_extents_m.array() += clearance_m_;
     if (index_.anyInside(grown)) {
-      return "the box on DH frame " + std::to_string(arm_->boxes()[b].frame) + " is within " + fmt(clearance_m_) +
-             " m of the fixture or the map";
+      return "the box on DH frame " + std::to_string(arm_->boxes()[b].frame) + " is within " +
+             formatFixed(clearance_m_) + " m of the fixture or the map";
     }
   }
   return "";
@@ -592,7 +588,7 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
         !det || det->reprojection_rms_px > kMaxViewReprojectionPx) {
       excluded[*next] = true;
       ++unclean;
-      last_error = det ? "reprojection " + fmt(det->reprojection_rms_px) + " px" : det.error();
+      last_error = det ? "reprojection " + formatFixed(det->reprojection_rms_px) + " px" : det.error();
       continue;
     }
     visited.push_back(*next);
@@ -608,7 +604,7 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
   say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images, chosen from " +
              std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) + " candidate views, " +
              std::to_string(occluded) + " with the board hidden by the fixture (conditioning " +
-             fmt(handEyeConditioning(planned)) + "; " + std::to_string(rejected) + " moves refused, " +
+             formatFixed(handEyeConditioning(planned)) + "; " + std::to_string(rejected) + " moves refused, " +
              std::to_string(unclean) + " views without a clean board, replaced)");
   return writeHandEyeSession(dir, session);
 }
@@ -712,10 +708,11 @@ Status runGuidedTcp(const GuidedRoutineContext& c, const std::vector<JointVector
     T_above.translation().z() += config.tcp_approach_m;
     T_clear.translation().z() += kTcpClearFactor * config.tcp_approach_m;
     const auto above = validSolution(c, kinematics, T_above, taught[i]);
-    if (!above) return Error{which + ": no collision-free pose " + fmt(config.tcp_approach_m) + " m above it"};
+    if (!above) return Error{which + ": no collision-free pose " + formatFixed(config.tcp_approach_m) + " m above it"};
     const auto clear = validSolution(c, kinematics, T_clear, *above);
     if (!clear || !c.check->path(*clear, *above, c.home)) {
-      return Error{which + ": no collision-free pose " + fmt(kTcpClearFactor * config.tcp_approach_m) + " m above it"};
+      return Error{which + ": no collision-free pose " + formatFixed(kTcpClearFactor * config.tcp_approach_m) +
+                   " m above it"};
     }
     // The last centimetres touch the calibration post by design: checked against the arm and the chamber only.
     if (!c.check->armOnlyFree(*above, taught[i])) return Error{which + ": the approach from above collides"};
@@ -781,15 +778,15 @@ InstallDecision decide(bool exists, bool readable, double old_residual, double n
     d.what = path + (exists ? ": the old file does not load; written" : ": written (no previous file)");
   } else if (new_residual <= old_residual) {
     d.written = true;
-    d.what = path + ": written (residual " + fmt(new_residual) + " " + unit + " <= " + fmt(old_residual) + " " + unit +
-             " of the previous file)";
+    d.what = path + ": written (residual " + formatFixed(new_residual) + " " + unit +
+             " <= " + formatFixed(old_residual) + " " + unit + " of the previous file)";
   } else if (force) {
     d.written = true;
-    d.what = path + ": written because forced (residual " + fmt(new_residual) + " " + unit + " > " + fmt(old_residual) +
-             " " + unit + " of the previous file)";
+    d.what = path + ": written because forced (residual " + formatFixed(new_residual) + " " + unit + " > " +
+             formatFixed(old_residual) + " " + unit + " of the previous file)";
   } else {
-    d.what = path + ": kept, the previous file is better by its residual (" + fmt(old_residual) + " " + unit + " < " +
-             fmt(new_residual) + " " + unit + "); force to replace it";
+    d.what = path + ": kept, the previous file is better by its residual (" + formatFixed(old_residual) + " " + unit +
+             " < " + formatFixed(new_residual) + " " + unit + "); force to replace it";
   }
   return d;
 }

@@ -119,6 +119,12 @@ void YamlReader::read(const std::string& key, std::vector<double>& out, size_t e
   out = std::move(values);
 }
 
+void YamlReader::read(const std::string& key, Eigen::Vector3d& out) {
+  std::array<double, 3> v{out.x(), out.y(), out.z()};
+  read(key, v);
+  out = Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
 void YamlReader::readEnum(const std::string& key, std::string& out, const std::vector<std::string>& allowed) {
   std::string v = out;
   read(key, v);

@@ -14,24 +14,14 @@
 #include <cstring>
 #include <iostream>
 
+#include "leaf_probe/robot/ur_socket.h"
+
 namespace leaf_probe {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
 int millis(double seconds) { return static_cast<int>(std::ceil(std::max(0.0, seconds) * 1000.0)); }
-
-bool sendAll(int fd, const void* data, size_t size) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  while (size > 0) {
-    const ssize_t n = ::send(fd, p, size, MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    p += n;
-    size -= static_cast<size_t>(n);
-  }
-  return true;
-}
 
 std::string address(const std::string& ip, int port) { return ip + ":" + std::to_string(port); }
 
@@ -198,7 +188,7 @@ void UrClient::stateLoop() {
 Status UrClient::rtdeHandshake(int fd, ur::rtde::Recipe& recipe, ur::rtde::StreamFramer& framer) {
   namespace rtde = ur::rtde;
   auto request = [&](const std::vector<uint8_t>& bytes, uint8_t type) -> Result<rtde::Package> {
-    if (!sendAll(fd, bytes.data(), bytes.size())) return Error{"RTDE: send failed"};
+    if (!ur::sendAll(fd, bytes.data(), bytes.size())) return Error{"RTDE: send failed"};
     const auto deadline = Clock::now() + std::chrono::duration<double>(config_.receive_timeout_s * 4.0);
     std::vector<rtde::Package> packages;
     while (Clock::now() < deadline && running_) {
@@ -324,7 +314,7 @@ void UrClient::session(int fd) {
 Status UrClient::sendScript(const std::string& program) const {
   auto fd = connectTcp(config_.robot_ip, config_.urscript_port, config_.connect_timeout_s);
   if (!fd) return Error{"URScript: " + fd.error()};
-  const bool ok = sendAll(*fd, program.data(), program.size());
+  const bool ok = ur::sendAll(*fd, program.data(), program.size());
   const std::string why = ok ? "" : std::strerror(errno);
   ::shutdown(*fd, SHUT_WR);
   ::close(*fd);
@@ -382,7 +372,7 @@ Result<std::string> UrClient::dashboard(const std::string& command) {
     }
     const std::string line = command + "\n";
     std::string reply;
-    if (!sendAll(dashboard_fd_, line.data(), line.size())) {
+    if (!ur::sendAll(dashboard_fd_, line.data(), line.size())) {
       error = "dashboard " + where + ": send failed";
       closeDashboard();
       continue;

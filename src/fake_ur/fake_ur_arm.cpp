@@ -8,44 +8,6 @@ namespace {
 constexpr double kMinMoveRad = 1e-9;
 }  // namespace
 
-const char* toString(UrRobotMode mode) {
-  switch (mode) {
-    case UrRobotMode::kDisconnected:
-      return "DISCONNECTED";
-    case UrRobotMode::kConfirmSafety:
-      return "CONFIRM_SAFETY";
-    case UrRobotMode::kBooting:
-      return "BOOTING";
-    case UrRobotMode::kPowerOff:
-      return "POWER_OFF";
-    case UrRobotMode::kPowerOn:
-      return "POWER_ON";
-    case UrRobotMode::kIdle:
-      return "IDLE";
-    case UrRobotMode::kBackdrive:
-      return "BACKDRIVE";
-    case UrRobotMode::kRunning:
-      return "RUNNING";
-  }
-  return "UNKNOWN";
-}
-
-const char* toString(UrSafetyMode mode) {
-  switch (mode) {
-    case UrSafetyMode::kNormal:
-      return "NORMAL";
-    case UrSafetyMode::kReduced:
-      return "REDUCED";
-    case UrSafetyMode::kProtectiveStop:
-      return "PROTECTIVE_STOP";
-    case UrSafetyMode::kRecovery:
-      return "RECOVERY";
-    case UrSafetyMode::kSafeguardStop:
-      return "SAFEGUARD_STOP";
-  }
-  return "UNKNOWN";
-}
-
 FakeUrArm::FakeUrArm(const FakeUrArmConfig& config) : config_(config) {
   state_.q_actual = config.initial_q;
   state_.q_target = config.initial_q;
@@ -54,9 +16,9 @@ FakeUrArm::FakeUrArm(const FakeUrArmConfig& config) : config_(config) {
 bool FakeUrArm::canMove(std::string* reason) const {
   std::string why;
   if (state_.robot_mode != UrRobotMode::kRunning) {
-    why = std::string("robot mode is ") + toString(state_.robot_mode);
+    why = std::string("robot mode is ") + ur::robotModeName(state_.robot_mode);
   } else if (state_.safety_mode != UrSafetyMode::kNormal && state_.safety_mode != UrSafetyMode::kReduced) {
-    why = std::string("safety mode is ") + toString(state_.safety_mode);
+    why = std::string("safety mode is ") + ur::safetyModeName(state_.safety_mode);
   }
   if (reason) *reason = why;
   return why.empty();

@@ -26,6 +26,7 @@
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/fake_ur/fake_ur_protocol.h"
 #include "leaf_probe/fake_ur/fake_ur_script.h"
+#include "leaf_probe/robot/ur_socket.h"
 
 namespace leaf_probe {
 namespace {
@@ -46,19 +47,7 @@ const char* kPolyscopeVersion = "URSoftware 3.15.7.106331 (Jun 28 2021)";
 constexpr uint32_t kControllerVersion[4] = {3, 15, 7, 106331};
 constexpr uint8_t kRtdeWarningLevel = 2;  // RTDE text message levels: 0 exception, 1 error, 2 warning, 3 info
 
-bool sendAll(int fd, const void* data, size_t size) {
-  const auto* p = static_cast<const uint8_t*>(data);
-  while (size > 0) {
-    const ssize_t n = ::send(fd, p, size, MSG_NOSIGNAL);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;
-    p += n;
-    size -= static_cast<size_t>(n);
-  }
-  return true;
-}
-
-bool sendText(int fd, const std::string& text) { return sendAll(fd, text.data(), text.size()); }
+bool sendText(int fd, const std::string& text) { return ur::sendAll(fd, text.data(), text.size()); }
 
 /// Waits up to timeout_ms for data; returns bytes read (0 = nothing yet), -1 on close or error.
 ssize_t receiveSome(int fd, std::string& buffer, int timeout_ms) {
@@ -574,7 +563,7 @@ struct FakeUrController::Impl {
         if (streams_paused) continue;
         packet = encodeRealtimePacket(reported, extras);
       }
-      if (!sendAll(fd, packet.data(), packet.size())) break;
+      if (!ur::sendAll(fd, packet.data(), packet.size())) break;
     }
   }
 
@@ -592,7 +581,7 @@ struct FakeUrController::Impl {
       payload.insert(payload.end(), message.begin(), message.end());
     }
     const auto package = rtdePackage(rtde::kTextMessage, payload);
-    sendAll(fd, package.data(), package.size());
+    ur::sendAll(fd, package.data(), package.size());
   }
 
   void serveRtde(int fd) {
@@ -605,7 +594,7 @@ struct FakeUrController::Impl {
     uint64_t last_tick = 0;
     auto reply = [fd](uint8_t type, const std::vector<uint8_t>& payload) {
       const auto package = rtdePackage(type, payload);
-      return sendAll(fd, package.data(), package.size());
+      return ur::sendAll(fd, package.data(), package.size());
     };
     auto splitNames = [](const std::string& s) {
       std::vector<std::string> names;
@@ -749,7 +738,7 @@ struct FakeUrController::Impl {
         }
       }
       bool sent = true;
-      for (const auto& package : packages) sent = sent && sendAll(fd, package.data(), package.size());
+      for (const auto& package : packages) sent = sent && ur::sendAll(fd, package.data(), package.size());
       if (!sent) break;
     }
   }
@@ -759,9 +748,9 @@ struct FakeUrController::Impl {
     while (!cmd.empty() && (cmd.back() == ' ' || cmd.back() == '\r')) cmd.pop_back();
     std::lock_guard<std::mutex> lock(mutex);
     const FakeUrArmState& s = arm.state();
-    if (cmd == "robotmode") return std::string("Robotmode: ") + toString(s.robot_mode);
-    if (cmd == "safetymode") return std::string("Safetymode: ") + toString(s.safety_mode);
-    if (cmd == "safetystatus") return std::string("Safetystatus: ") + toString(s.safety_mode);
+    if (cmd == "robotmode") return "Robotmode: " + ur::robotModeName(s.robot_mode);
+    if (cmd == "safetymode") return "Safetymode: " + ur::safetyModeName(s.safety_mode);
+    if (cmd == "safetystatus") return "Safetystatus: " + ur::safetyModeName(s.safety_mode);
     if (cmd == "running") return std::string("Program running: ") + (program_active && !paused ? "true" : "false");
     if (cmd == "programState") {
       return std::string(program_active ? (paused ? "PAUSED " : "PLAYING ") : "STOPPED ") +

@@ -12,6 +12,7 @@
 #include <thread>
 #include <utility>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
@@ -32,12 +33,6 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr size_t kSpacingSamples = 2000;
 constexpr float kMaxCoordinateM = 1000.0f;  // keeps voxel indices far from int overflow
 constexpr char kCoarsePreset[] = "coarse";  // what auto_resolution picks for noisy data
-
-std::string fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 detail::PclStageParams pclParams(const LeafSegmenterConfig& c) {
   detail::PclStageParams p;
@@ -88,13 +83,15 @@ Result<Prepared> prepare(const Cloud& input, const LeafSegmenterConfig& config, 
   Eigen::Array3f extent = hi - lo;
   const float largest = extent.maxCoeff();
   if (largest > config.max_extent_m) {
-    return Error{"leaf segmentation: the cloud spans " + fmt(largest) + " m (limit " + fmt(config.max_extent_m) +
+    return Error{"leaf segmentation: the cloud spans " + formatShort(largest) + " m (limit " +
+                 formatShort(config.max_extent_m) +
                  " m); it looks like millimetres, but coordinates must be in metres (scale by 0.001)"};
   }
   const float farthest = std::max(lo.abs().maxCoeff(), hi.abs().maxCoeff());
   if (farthest > kMaxCoordinateM) {
-    return Error{"leaf segmentation: a point lies " + fmt(farthest) + " m from the origin (limit " +
-                 fmt(kMaxCoordinateM) + " m); coordinates must be metres in base_link (millimetres by mistake?)"};
+    return Error{"leaf segmentation: a point lies " + formatShort(farthest) + " m from the origin (limit " +
+                 formatShort(kMaxCoordinateM) +
+                 " m); coordinates must be metres in base_link (millimetres by mistake?)"};
   }
   // Spacing from the area of the two largest extents; an overestimate for sparse surfaces, so only a gross
   // mismatch (e.g. millimetre data of a small object) trips it.
@@ -102,8 +99,8 @@ Result<Prepared> prepare(const Cloud& input, const LeafSegmenterConfig& config, 
   const double area = std::max(1e-12, static_cast<double>(extent[1]) * extent[2]);
   const double area_spacing = std::sqrt(area / static_cast<double>(finite_points));
   if (finite_points > 100 && area_spacing > config.max_median_spacing_m) {
-    return Error{"leaf segmentation: typical point spacing is about " + fmt(area_spacing) + " (limit " +
-                 fmt(config.max_median_spacing_m) +
+    return Error{"leaf segmentation: typical point spacing is about " + formatShort(area_spacing) + " (limit " +
+                 formatShort(config.max_median_spacing_m) +
                  " m); the cloud looks like millimetres, but coordinates must be in metres (scale by 0.001)"};
   }
   if (!pcl_voxel_grid) {
@@ -118,12 +115,13 @@ Result<Prepared> prepare(const Cloud& input, const LeafSegmenterConfig& config, 
 
 Status checkSpacing(double spacing, const LeafSegmenterConfig& config, std::vector<std::string>& warnings) {
   if (spacing > config.max_median_spacing_m) {
-    return Error{"leaf segmentation: median point spacing is " + fmt(spacing) + " (limit " +
-                 fmt(config.max_median_spacing_m) + " m); is the cloud in millimetres? coordinates must be metres"};
+    return Error{"leaf segmentation: median point spacing is " + formatShort(spacing) + " (limit " +
+                 formatShort(config.max_median_spacing_m) +
+                 " m); is the cloud in millimetres? coordinates must be metres"};
   }
   if (spacing > 2.0 * config.voxel_size_m) {
-    warnings.push_back("median point spacing " + fmt(spacing) + " m is much coarser than voxel_size_m " +
-                       fmt(config.voxel_size_m) + " m; set voxel_size_m to the scan resolution");
+    warnings.push_back("median point spacing " + formatShort(spacing) + " m is much coarser than voxel_size_m " +
+                       formatShort(config.voxel_size_m) + " m; set voxel_size_m to the scan resolution");
   }
   return Status::Ok();
 }
@@ -709,8 +707,8 @@ void explainEmpty(LeafSegmentation& result, const Clusters& clusters, const Leaf
     const CandidateRejections& r = result.rejected_candidates;
     result.empty_reason = "no probing candidate in " + std::to_string(result.segments.size()) +
                           " segment(s): supervoxels too small or with a plane-fit RMS above " +
-                          fmt(config.max_plane_rms_m) + " m: " + std::to_string(r.small_or_rough_supervoxel) +
-                          "; probe patch (radius " + fmt(config.patchRadius()) + " m) near the edge " +
+                          formatShort(config.max_plane_rms_m) + " m: " + std::to_string(r.small_or_rough_supervoxel) +
+                          "; probe patch (radius " + formatShort(config.patchRadius()) + " m) near the edge " +
                           std::to_string(r.near_edge) + ", rough " + std::to_string(r.rough_patch) + ", curved " +
                           std::to_string(r.curved_patch) + ", tilted " + std::to_string(r.tilted);
   }
@@ -849,23 +847,23 @@ LeafSegmenterConfig deriveConfigFromData(const LeafSegmenterConfig& base, const 
   // Flatness cannot be checked below the noise.
   c.max_plane_rms_m = std::max(base.max_plane_rms_m, base.noise_rms_factor * figures.noise_m);
   if (c.max_plane_rms_m > base.max_plane_rms_m) {
-    warn("auto resolution: measured noise " + fmt(figures.noise_m) + " m exceeds what the " +
-         fmt(base.max_plane_rms_m) + " m flatness limit can tell apart; the RMS limit is raised to " +
-         fmt(c.max_plane_rms_m) + " m (flatness is checked only to the noise)");
+    warn("auto resolution: measured noise " + formatShort(figures.noise_m) + " m exceeds what the " +
+         formatShort(base.max_plane_rms_m) + " m flatness limit can tell apart; the RMS limit is raised to " +
+         formatShort(c.max_plane_rms_m) + " m (flatness is checked only to the noise)");
   }
   // Outside what the method can handle.
   const double radius = base.patchRadius();
   if (c.patchRadius() > radius) {
-    warn("point spacing " + fmt(c.voxel_size_m) + " m is coarse for the probe patch (radius " + fmt(radius) +
-         " m): the patch radius is raised to " + fmt(c.patchRadius()) +
+    warn("point spacing " + formatShort(c.voxel_size_m) + " m is coarse for the probe patch (radius " +
+         formatShort(radius) + " m): the patch radius is raised to " + formatShort(c.patchRadius()) +
          " m (2.5 voxels) so that its flatness and curvature can be measured");
   }
   if (figures.noise_m > 0.25 * radius) {
-    warn("noise " + fmt(figures.noise_m) + " m is large against the probe patch (radius " + fmt(radius) +
-         " m): tubes and leaves cannot be told apart reliably");
+    warn("noise " + formatShort(figures.noise_m) + " m is large against the probe patch (radius " +
+         formatShort(radius) + " m): tubes and leaves cannot be told apart reliably");
   }
   if (c.normal_neighbours >= 80) {
-    warn("noise " + fmt(figures.noise_m) + " m against spacing " + fmt(c.voxel_size_m) +
+    warn("noise " + formatShort(figures.noise_m) + " m against spacing " + formatShort(c.voxel_size_m) +
          " m needs more than 80 neighbours per normal; region growing will fragment");
   }
   return c;
@@ -995,8 +993,8 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
     auto coarse = applyLeafSegmenterPreset(config_, kCoarsePreset);
     if (!coarse) return Error{coarse.error()};
     config_used = std::move(*coarse);
-    result.warnings.push_back("auto resolution: measured noise " + fmt(result.figures.noise_m) +
-                              " m needs an RMS limit above " + fmt(config_.max_plane_rms_m) + " m: the '" +
+    result.warnings.push_back("auto resolution: measured noise " + formatShort(result.figures.noise_m) +
+                              " m needs an RMS limit above " + formatShort(config_.max_plane_rms_m) + " m: the '" +
                               kCoarsePreset + "' preset is used");
   }
   if (config_used.auto_resolution) {
@@ -1006,17 +1004,18 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   } else if (result.figures.samples > 0) {
     if (result.figures.spacing_m > 1.5 * config_.voxel_size_m ||
         config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
-      result.warnings.push_back("measured spacing " + fmt(result.figures.spacing_m) + " m and noise " +
-                                fmt(result.figures.noise_m) + " m do not suit voxel_size_m " +
-                                fmt(config_.voxel_size_m) + " m / max_plane_rms_m " + fmt(config_.max_plane_rms_m) +
+      result.warnings.push_back("measured spacing " + formatShort(result.figures.spacing_m) + " m and noise " +
+                                formatShort(result.figures.noise_m) + " m do not suit voxel_size_m " +
+                                formatShort(config_.voxel_size_m) + " m / max_plane_rms_m " +
+                                formatShort(config_.max_plane_rms_m) +
                                 " m; run with auto_resolution (segment_leaves --auto)");
     }
   }
   if (config_used.patchRadius() < 2.5 * config_used.voxel_size_m) {
     // The patch must hold enough points (~20) to measure its flatness and curvature.
     config_used.patch_margin_m = 2.5 * config_used.voxel_size_m - 0.5 * config_used.probe_footprint_m;
-    result.warnings.push_back("the probe patch is raised to a radius of " + fmt(config_used.patchRadius()) +
-                              " m (2.5 voxels of " + fmt(config_used.voxel_size_m) +
+    result.warnings.push_back("the probe patch is raised to a radius of " + formatShort(config_used.patchRadius()) +
+                              " m (2.5 voxels of " + formatShort(config_used.voxel_size_m) +
                               " m) so that its flatness and curvature can be measured");
   }
   const LeafSegmenterConfig& config = config_used;
@@ -1053,8 +1052,8 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   // Without exact neighbours the search stops a few voxels out: many lonely points mean a much coarser scan.
   if (spacing.size() * 2 < sampled) {
     result.warnings.push_back(std::to_string(sampled - spacing.size()) + " of " + std::to_string(sampled) +
-                              " sampled points have no neighbour within a few voxels of " + fmt(config.voxel_size_m) +
-                              " m; set voxel_size_m to the scan resolution");
+                              " sampled points have no neighbour within a few voxels of " +
+                              formatShort(config.voxel_size_m) + " m; set voxel_size_m to the scan resolution");
   } else if (!spacing.empty()) {
     std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
     if (auto status = checkSpacing(spacing[spacing.size() / 2], config, result.warnings); !status) {

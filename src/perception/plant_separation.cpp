@@ -22,6 +22,7 @@
 #include <string>
 #include <unordered_map>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace leaf_probe {
@@ -32,13 +33,7 @@ constexpr double kArcBinDeg = 5.0;       ///< arc coverage is counted in bins of
 constexpr double kRimBinM = 0.005;       ///< the wall's height profile is counted in bins of this height
 constexpr int kMaxCirclesPerGroup = 64;  ///< RANSAC rounds per group of slab points (pots in a touching row)
 
-std::string fmt(double v, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, v);
-  return buffer;
-}
-
-std::string where(const Eigen::Vector2d& p) { return "(" + fmt(p.x(), 3) + ", " + fmt(p.y(), 3) + ")"; }
+std::string where(const Eigen::Vector2d& p) { return "(" + formatFixed(p.x(), 3) + ", " + formatFixed(p.y(), 3) + ")"; }
 
 std::vector<std::vector<int>> euclideanClusters(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, double gap_m,
                                                 int min_size) {
@@ -407,8 +402,8 @@ Result<PlantSeparation> separatePlants(const std::vector<Eigen::Vector3f>& cloud
   int with_stems = 0;
   for (const PotInfo& pot : pots) with_stems += !pot.stems_m.empty();
   if (with_stems == 0) {
-    const std::string why = pots.empty() ? "no pot found in the floor slab z " + fmt(slab_bottom, 2) + ".." +
-                                               fmt(slab_bottom + c.pot_slab_height_m, 2) + " m"
+    const std::string why = pots.empty() ? "no pot found in the floor slab z " + formatFixed(slab_bottom, 2) + ".." +
+                                               formatFixed(slab_bottom + c.pot_slab_height_m, 2) + " m"
                                          : std::to_string(pots.size()) + " pot(s) found but no stem above any rim";
     if (request.num_plants < 1) {
       return Error{"plant separation: " + why + "; give the number of plants (--plants) to separate by k-means",
@@ -609,11 +604,11 @@ Result<PlantSeparation> separatePlants(const std::vector<Eigen::Vector3f>& cloud
   for (const PotInfo& pot : pots) {
     if (pot.stems_m.empty()) {
       out.warnings.push_back("pot at " + where(pot.centre_m) + " (" + (pot.from_prior ? "known" : "found") +
-                             "): no stem above its rim (z " + fmt(pot.rim_z_m, 3) + " m): not a plant");
+                             "): no stem above its rim (z " + formatFixed(pot.rim_z_m, 3) + " m): not a plant");
     } else if (pot.stem_seen && pot.stems_m.size() > 1) {
       out.warnings.push_back("pot at " + where(pot.centre_m) + " holds " + std::to_string(pot.stems_m.size()) +
-                             " stems (closer than its radius " + fmt(pot.radius_m, 3) + " m): one plant, plant " +
-                             std::to_string(pot.plant) + "; check the pot");
+                             " stems (closer than its radius " + formatFixed(pot.radius_m, 3) +
+                             " m): one plant, plant " + std::to_string(pot.plant) + "; check the pot");
     }
     if (pot.from_prior && pot.inliers == 0) {
       out.warnings.push_back("known pot at " + where(pot.centre_m) + ": no circle found there in the map");

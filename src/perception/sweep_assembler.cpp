@@ -13,6 +13,7 @@
 #include <sstream>
 #include <utility>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -27,12 +28,6 @@ bool finitePoint(const Eigen::Vector3f& p) {
 }
 
 bool finiteIsometry(const Isometry& T) { return T.matrix().allFinite(); }
-
-std::string fmt(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
 
 // Integer voxel coordinate exactly as pcl::VoxelGrid computes it (float maths), so slab borders never cut a voxel.
 int voxelCoord(float value, float inverse_leaf) { return static_cast<int>(std::floor(value * inverse_leaf)); }
@@ -145,8 +140,8 @@ double sweepDisplacement(const SweepMotion& motion, double t_s) {
 Result<Isometry> interpolatePose(const std::vector<StampedPose>& poses, double stamp_s, double tolerance_s) {
   if (poses.empty()) return Error{"no measured flange poses"};
   if (stamp_s < poses.front().stamp_s - tolerance_s || stamp_s > poses.back().stamp_s + tolerance_s) {
-    return Error{"stamp " + fmt(stamp_s) + " s is outside the measured poses [" + fmt(poses.front().stamp_s) + ", " +
-                 fmt(poses.back().stamp_s) + "] s"};
+    return Error{"stamp " + formatShort(stamp_s) + " s is outside the measured poses [" +
+                 formatShort(poses.front().stamp_s) + ", " + formatShort(poses.back().stamp_s) + "] s"};
   }
   if (poses.size() == 1 || stamp_s <= poses.front().stamp_s) return poses.front().T_base_flange;
   if (stamp_s >= poses.back().stamp_s) return poses.back().T_base_flange;
@@ -175,8 +170,8 @@ Result<Cloud::Ptr> voxelGridSafe(const Cloud& cloud, double voxel_size_m, size_t
   for (const auto& p : cloud) {
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
     if (std::abs(p.x) > max_coordinate || std::abs(p.y) > max_coordinate || std::abs(p.z) > max_coordinate) {
-      return Error{"a point lies " + fmt(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)})) +
-                   " m from the origin, too far for a " + fmt(voxel_size_m) + " m voxel grid (crop first)"};
+      return Error{"a point lies " + formatShort(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)})) +
+                   " m from the origin, too far for a " + formatShort(voxel_size_m) + " m voxel grid (crop first)"};
     }
     finite.push_back(p);
   }
@@ -383,7 +378,7 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   }
   if (outside > 0) {
     warnings.push_back(std::to_string(outside) + " profile(s) fall outside the measured pose interval [" +
-                       fmt(sorted_poses.front().stamp_s) + ", " + fmt(sorted_poses.back().stamp_s) +
+                       formatShort(sorted_poses.front().stamp_s) + ", " + formatShort(sorted_poses.back().stamp_s) +
                        "] s and were dropped");
   }
   if (used == 0) return Error{"sweep assembly: no profile lies within the measured pose interval"};
@@ -401,9 +396,9 @@ Result<AssembledSweep> SweepAssembler::finish(Cloud::Ptr raw, size_t lines, size
   result.warnings = std::move(warnings);
   if (raw->empty()) {
     // The lines arrived and saw nothing there: observed free space, not a failure (a pass over a gap between leaves).
-    result.warnings.push_back("no valid point in " + std::to_string(lines) +
-                              " profile(s) (all invalid, out of the scanner range [" + fmt(config_.min_range_m) + ", " +
-                              fmt(config_.max_range_m) + "] m, or outside the crop box)");
+    result.warnings.push_back(
+        "no valid point in " + std::to_string(lines) + " profile(s) (all invalid, out of the scanner range [" +
+        formatShort(config_.min_range_m) + ", " + formatShort(config_.max_range_m) + "] m, or outside the crop box)");
     result.cloud = std::move(raw);
     return result;
   }

@@ -10,6 +10,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/json.h"
 #include "leaf_probe/common/yaml_config.h"
 
@@ -25,15 +26,6 @@ constexpr double kPaperPositionMm = 1.5;
 constexpr double kPaperPositionCiMm = 0.20;
 constexpr double kPaperAngleDeg = 0.84;
 constexpr double kPaperAngleCiDeg = 0.18;
-
-std::string fmt(double v, int precision) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 Json meanCiJson(const MeanCi& m) { return Json{{"mean", jsonNumber(m.mean)}, {"ci95", jsonNumber(m.ci95)}}; }
 
@@ -180,9 +172,9 @@ Result<FaceEstimate> extractFace(const std::vector<Eigen::Vector3f>& points_f, c
     }
   }
   if (best_count * stride < std::max<size_t>(3, needed)) {
-    return Error{"no plane within " + fmt(config.max_normal_deviation_deg, 0) + " deg of the nominal face holds " +
-                 std::to_string(needed) + " of the " + std::to_string(points.size()) + " scan points (best " +
-                 std::to_string(best_count * stride) + ")"};
+    return Error{"no plane within " + formatFixedOrDash(config.max_normal_deviation_deg, 0) +
+                 " deg of the nominal face holds " + std::to_string(needed) + " of the " +
+                 std::to_string(points.size()) + " scan points (best " + std::to_string(best_count * stride) + ")"};
   }
   // Least squares on the inliers, twice (the refined plane may gather a few more).
   Eigen::Vector3d centre = best_p, normal = best_n;
@@ -332,7 +324,8 @@ std::string accuracyJson(const AccuracyReport& report, const Json& extra) {
 std::string formatAccuracyTable(const AccuracyReport& report) {
   std::ostringstream os;
   os << "Probing accuracy (paper Figure 13; mean +- 95% CI; paper on hardware overall: " << kPaperPositionMm << " +- "
-     << fmt(kPaperPositionCiMm, 2) << " mm, " << kPaperAngleDeg << " +- " << fmt(kPaperAngleCiDeg, 2) << " deg)\n";
+     << formatFixedOrDash(kPaperPositionCiMm, 2) << " mm, " << kPaperAngleDeg << " +- "
+     << formatFixedOrDash(kPaperAngleCiDeg, 2) << " deg)\n";
   os << "orientation  probed  position error (mm)  angle error (deg)\n";
   for (const OrientationResult& o : report.orientations) {
     os << std::left << std::setw(13) << o.orientation.name() << std::setw(8)
@@ -341,15 +334,16 @@ std::string formatAccuracyTable(const AccuracyReport& report) {
       os << (o.error.empty() ? "not scored (no truth)" : "not probed: " + o.error) << "\n";
       continue;
     }
-    os << std::setw(21) << (fmt(o.position_mm.mean, 3) + " +- " + fmt(o.position_mm.ci95, 3))
-       << fmt(o.angle_deg.mean, 3) << " +- " << fmt(o.angle_deg.ci95, 3) << "\n";
+    os << std::setw(21)
+       << (formatFixedOrDash(o.position_mm.mean, 3) + " +- " + formatFixedOrDash(o.position_mm.ci95, 3))
+       << formatFixedOrDash(o.angle_deg.mean, 3) << " +- " << formatFixedOrDash(o.angle_deg.ci95, 3) << "\n";
   }
   os << std::left << std::setw(13) << "overall" << std::setw(8) << std::to_string(report.position_mm.n) << std::setw(21)
-     << (fmt(report.position_mm.mean, 3) + " +- " + fmt(report.position_mm.ci95, 3)) << fmt(report.angle_deg.mean, 3)
-     << " +- " << fmt(report.angle_deg.ci95, 3) << "\n";
+     << (formatFixedOrDash(report.position_mm.mean, 3) + " +- " + formatFixedOrDash(report.position_mm.ci95, 3))
+     << formatFixedOrDash(report.angle_deg.mean, 3) << " +- " << formatFixedOrDash(report.angle_deg.ci95, 3) << "\n";
   os << std::left << std::setw(13) << "paper" << std::setw(8) << "" << std::setw(21)
-     << (fmt(kPaperPositionMm, 2) + " +- " + fmt(kPaperPositionCiMm, 2)) << fmt(kPaperAngleDeg, 2) << " +- "
-     << fmt(kPaperAngleCiDeg, 2) << "\n";
+     << (formatFixedOrDash(kPaperPositionMm, 2) + " +- " + formatFixedOrDash(kPaperPositionCiMm, 2))
+     << formatFixedOrDash(kPaperAngleDeg, 2) << " +- " << formatFixedOrDash(kPaperAngleCiDeg, 2) << "\n";
   return os.str();
 }
 

@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/planning/motion_time.h"
 
 namespace leaf_probe {
@@ -17,14 +18,6 @@ constexpr double kMaxLineJointStepRad = 0.2;  // larger jumps between samples me
 // A sweep starts and ends with the arm's boxes this far apart (and from the walls): the arm reaches the ends within
 // encoder and controller error, and a sweep ending a hair inside self-collision leaves the planner no start.
 constexpr double kSweepSelfClearanceM = 0.002;
-
-std::string fmt(double v, int precision = 3) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 bool differs(const JointVector& a, const JointVector& b) { return (a - b).cwiseAbs().maxCoeff() > 1e-9; }
 
@@ -77,8 +70,8 @@ std::string ArmMotion::describeCollision(const JointVector& q) const {
     boxes[b].half_extents_m.array() += config_.clearance_m;  // as isValid tests
     if (const auto p = obstacle_index_->firstInside(boxes[b])) {
       return "the box on DH frame " + std::to_string(arm_.boxes()[b].frame) + " comes within " +
-             fmt(config_.clearance_m * 1e3, 0) + " mm of the map point (" + fmt(p->x()) + ", " + fmt(p->y()) + ", " +
-             fmt(p->z()) + ")";
+             formatFixed(config_.clearance_m * 1e3, 0) + " mm of the map point (" + formatFixed(p->x()) + ", " +
+             formatFixed(p->y()) + ", " + formatFixed(p->z()) + ")";
     }
   }
   return "no collision";
@@ -232,7 +225,7 @@ Status ArmMotion::checkStraightLine(const JointVector& q_start, double length_m,
   };
   if (!path && near_self(q_start)) {  // a lift (path wanted) starts where the arm already is
     if (geometric) *geometric = true;
-    return Error{"the sweep start is within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
+    return Error{"the sweep start is within " + formatFixed(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
   }
   const Isometry T_start = kinematics_.forward(q_start);
   const int samples = std::max(2, static_cast<int>(std::ceil(length_m / kStraightLineStepM)));
@@ -244,15 +237,16 @@ Status ArmMotion::checkStraightLine(const JointVector& q_start, double length_m,
     if (!solutions) return Error{"sweep line leaves the workspace"};
     const JointVector q = *nearestSolution(*solutions, q_previous);
     if ((q - q_previous).cwiseAbs().maxCoeff() > kMaxLineJointStepRad) {
-      return Error{"sweep line passes a singularity " + fmt(length_m * i / samples, 2) + " m along"};
+      return Error{"sweep line passes a singularity " + formatFixed(length_m * i / samples, 2) + " m along"};
     }
     if (!isValid(q)) {
       if (geometric) *geometric = true;
-      return Error{"sweep line collides " + fmt(length_m * i / samples, 2) + " m along: " + describeCollision(q)};
+      return Error{"sweep line collides " + formatFixed(length_m * i / samples, 2) +
+                   " m along: " + describeCollision(q)};
     }
     if (i == samples && near_self(q)) {
       if (geometric) *geometric = true;
-      return Error{"the sweep ends within " + fmt(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
+      return Error{"the sweep ends within " + formatFixed(kSweepSelfClearanceM * 1e3, 0) + " mm of self-collision"};
     }
     if (path) path->push_back(q);
     q_previous = q;
@@ -265,12 +259,13 @@ bool ArmMotion::liftTool(const std::string& stage) {
   for (double h : {0.10, 0.20, 0.05}) {
     std::vector<JointVector> path;
     if (auto line = checkStraightLine(q, h, Eigen::Vector3d::UnitZ(), nullptr, &path); !line) {
-      events_.say(stage + ": lifting the tool " + fmt(h, 2) + " m is not possible: " + line.error());
+      events_.say(stage + ": lifting the tool " + formatFixed(h, 2) + " m is not possible: " + line.error());
       continue;
     }
-    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; lifting the tool " + fmt(h, 2) +
-                " m");
-    if (auto status = execute(path, "lift the tool " + fmt(h, 2) + " m", PathKind::kDense); !status) return false;
+    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; lifting the tool " +
+                formatFixed(h, 2) + " m");
+    if (auto status = execute(path, "lift the tool " + formatFixed(h, 2) + " m", PathKind::kDense); !status)
+      return false;
     return true;
   }
   return false;

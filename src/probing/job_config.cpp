@@ -7,16 +7,6 @@
 
 namespace leaf_probe {
 
-namespace {
-
-Eigen::Vector3d readVector3(YamlReader& r, const std::string& key, const Eigen::Vector3d& fallback) {
-  std::array<double, 3> v{fallback.x(), fallback.y(), fallback.z()};
-  r.read(key, v);
-  return Eigen::Vector3d(v[0], v[1], v[2]);
-}
-
-}  // namespace
-
 Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::string& file) {
   ProbeJobConfig c;
   YamlReader top(root, file, "");
@@ -36,8 +26,8 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
     for (size_t i = 0; i < views.size(); ++i) {
       YamlReader v(views[i], file, "job.mapping.views[" + std::to_string(i) + "]");
       ImagingView view;
-      view.eye_m = readVector3(v, "eye_m", view.eye_m);
-      view.target_m = readVector3(v, "target_m", view.target_m);
+      v.read("eye_m", view.eye_m);
+      v.read("target_m", view.target_m);
       if ((view.target_m - view.eye_m).norm() < 0.1) v.fail("target_m", "must be at least 0.1 m from eye_m");
       if (auto status = v.finish(); !status) return Error{status.error()};
       c.views.push_back(view);
@@ -45,8 +35,8 @@ Result<ProbeJobConfig> loadProbeJobConfig(const YAML::Node& root, const std::str
   }
 
   YamlReader plants = r.child("plant_separation");
-  c.plants.crop_min_m = readVector3(plants, "crop_min_m", c.plants.crop_min_m);
-  c.plants.crop_max_m = readVector3(plants, "crop_max_m", c.plants.crop_max_m);
+  plants.read("crop_min_m", c.plants.crop_min_m);
+  plants.read("crop_max_m", c.plants.crop_max_m);
   plants.read("kmeans_attempts", c.plants.kmeans_attempts, 1, 100);
   plants.read("min_points_per_plant", c.plants.min_points_per_plant, 1, 1000000);
   plants.read("seed", c.plants.seed);

@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "leaf_probe/common/format.h"
+
 namespace leaf_probe {
 
 namespace {
@@ -244,12 +246,6 @@ double medianOf(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-std::string fixed(double v, int precision) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", precision, v);
-  return buffer;
-}
-
 bool contains(const std::string& text, const char* what) { return text.find(what) != std::string::npos; }
 
 /// The number right after `prefix` in `text`, or empty.
@@ -279,10 +275,11 @@ std::vector<std::string> outlierFlags(const std::vector<ProbeAttempt>& attempts,
     const ProbeAttempt& a = attempts[i];
     if (a.outcome != ProbeOutcome::kProbed) continue;
     std::string flag;
-    if (a.tool_travel_m > tool_limit) flag = "tool " + fixed(a.tool_travel_m, 2) + " m > " + fixed(tool_limit, 2);
+    if (a.tool_travel_m > tool_limit)
+      flag = "tool " + formatFixed(a.tool_travel_m, 2) + " m > " + formatFixed(tool_limit, 2);
     if (a.elbow_travel_m > elbow_limit) {
-      flag += (flag.empty() ? "" : ", ") + std::string("elbow ") + fixed(a.elbow_travel_m, 2) + " m > " +
-              fixed(elbow_limit, 2);
+      flag += (flag.empty() ? "" : ", ") + std::string("elbow ") + formatFixed(a.elbow_travel_m, 2) + " m > " +
+              formatFixed(elbow_limit, 2);
     }
     flags[i] = flag;
   }
@@ -350,11 +347,11 @@ std::string formatOutcomeTable(const std::vector<ProbeAttempt>& attempts, const 
     const ProbeAttempt& a = attempts[i];
     const bool probed = a.outcome == ProbeOutcome::kProbed;
     const bool planned = probed || a.outcome == ProbeOutcome::kNoPath || a.outcome == ProbeOutcome::kExecutionFailed;
-    const std::string plan = planned ? fixed(a.planning.total_ms, 2) : "-";
-    const std::string tool = probed ? fixed(a.tool_travel_m, 2) : "-";
-    const std::string elbow = probed ? fixed(a.elbow_travel_m, 2) : "-";
-    const std::string pos = a.position_error_m ? fixed(*a.position_error_m * 1e3, 3) : "-";
-    const std::string ang = a.angle_error_deg ? fixed(*a.angle_error_deg, 2) : "-";
+    const std::string plan = planned ? formatFixed(a.planning.total_ms, 2) : "-";
+    const std::string tool = probed ? formatFixed(a.tool_travel_m, 2) : "-";
+    const std::string elbow = probed ? formatFixed(a.elbow_travel_m, 2) : "-";
+    const std::string pos = a.position_error_m ? formatFixed(*a.position_error_m * 1e3, 3) : "-";
+    const std::string ang = a.angle_error_deg ? formatFixed(*a.angle_error_deg, 2) : "-";
     const std::string flag = flags[i].empty() ? "" : "! " + flags[i];
     std::string row = line("%4zu %5d %4d %4d  %-16s %-*s %8s %7s %7s %7s %7s  %s", i + 1, a.plant_id, a.segment_id,
                            a.candidate_id, toString(a.outcome), static_cast<int>(kReasonWidth), shortReason(a).c_str(),
@@ -406,7 +403,7 @@ std::string formatSegmentProgress(size_t k, size_t n, int plant_id, int segment_
   } else if (probed && success) {
     outcome = "probed";
     what = "candidate " + std::to_string(success->candidate_id) + " (" + of + "), plan " +
-           fixed(success->planning.total_ms, 1) + " ms, tool " + fixed(success->tool_travel_m, 2) + " m";
+           formatFixed(success->planning.total_ms, 1) + " ms, tool " + formatFixed(success->tool_travel_m, 2) + " m";
   } else if (probed || tried == 0) {
     outcome = probed ? "probed" : "not probed";
     what = "recorded by an earlier run";
@@ -425,7 +422,7 @@ std::string formatSegmentProgress(size_t k, size_t n, int plant_id, int segment_
                 outcome.c_str());
   std::string out = head;
   if (!what.empty()) out += " " + what;
-  out += " | " + fixed(elapsed_s, 0) + " s, ~" + fixed(remaining_s, 0) + " s left";
+  out += " | " + formatFixed(elapsed_s, 0) + " s, ~" + formatFixed(remaining_s, 0) + " s left";
   return out;
 }
 

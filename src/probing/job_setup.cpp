@@ -29,14 +29,6 @@ std::string fixedText(double v, int precision) {
 
 constexpr const char* kIdentityFile = "job_identity.yaml";
 
-template <typename T>
-Result<T> loadSection(const std::string& file, const std::string& section,
-                      Result<T> (*loader)(const YAML::Node&, const std::string&)) {
-  auto yaml = loadYamlFile(file);
-  if (!yaml) return Error{yaml.error()};
-  return loader((*yaml)[section], file);
-}
-
 std::string readText(const std::string& path) {
   std::ifstream in(path);
   std::stringstream text;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/perception/sweep_assembler.h"
@@ -18,14 +19,6 @@ constexpr int kScanRotations = 2;    // the line may run either way along y
 constexpr int kMaxStartsToPlan = 8;  // sweep starts (IK branches) tried with the planner before giving up
 
 using Clock = std::chrono::steady_clock;
-
-std::string fmt(double v, int precision = 3) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 }  // namespace
 
@@ -149,8 +142,8 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
     return candidate;
   }
   const Eigen::Vector3d o = pass.T_base_scanner.translation();
-  return Error{"no collision-free sweep with the scanner at (" + fmt(o.x()) + ", " + fmt(o.y()) + ", " + fmt(o.z()) +
-               ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
+  return Error{"no collision-free sweep with the scanner at (" + formatFixed(o.x()) + ", " + formatFixed(o.y()) + ", " +
+               formatFixed(o.z()) + ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
 }
 Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, size_t index, double first_raise_m) {
   const double max_raise = config_.scan_max_canopy_range_m - config_.scan_canopy_range_m + 1e-9;
@@ -165,9 +158,10 @@ Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, s
     }
     if (raise > first_raise_m) {
       events_.say("scan: plant " + std::to_string(box.id) + " pass " + std::to_string(index + 1) + " along " +
-                  (sweep_axis == 0 ? "x" : "y") + ": scanner raised by " + fmt(raise - first_raise_m, 2) + " m to " +
-                  fmt(pass.T_base_scanner.translation().z(), 3) + " (" + fmt(config_.scan_canopy_range_m + raise, 2) +
-                  " m above the canopy top) because " + first_error);
+                  (sweep_axis == 0 ? "x" : "y") + ": scanner raised by " + formatFixed(raise - first_raise_m, 2) +
+                  " m to " + formatFixed(pass.T_base_scanner.translation().z(), 3) + " (" +
+                  formatFixed(config_.scan_canopy_range_m + raise, 2) + " m above the canopy top) because " +
+                  first_error);
     }
     pass.motion.T_base_flange_start = motion_.kinematics().forward(*q_start);
     pass.motion.q_start = *q_start;
@@ -175,8 +169,9 @@ Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, s
   }
   const SweepPass lowest = sweepPasses(box, sweep_axis, first_raise_m)[index];
   return Error{"along " + std::string(sweep_axis == 0 ? "x" : "y") + " with the scanner " +
-               fmt(config_.scan_canopy_range_m + first_raise_m, 2) + ".." + fmt(config_.scan_max_canopy_range_m, 2) +
-               " m above the canopy top at z " + fmt(lowest.canopy_top_m, 3) + " (job.scanning.canopy_range_m.." +
+               formatFixed(config_.scan_canopy_range_m + first_raise_m, 2) + ".." +
+               formatFixed(config_.scan_max_canopy_range_m, 2) + " m above the canopy top at z " +
+               formatFixed(lowest.canopy_top_m, 3) + " (job.scanning.canopy_range_m.." +
                "max_canopy_range_m; the profilometer sees 0.155..0.445 m): " + first_error};
 }
 
@@ -288,8 +283,9 @@ Status PlantScanner::sweepWithRetries(const PlantBox& box, int axis, size_t inde
   };
   std::vector<SweepScan> sweeps{std::move(*swept)};
   auto lost = [&] {
-    return fmt(strip.uncoveredLength(config_.coverage.min_gap_m) * 1e3, 0) + " mm of " + fmt(strip.length_m * 1e3, 0) +
-           " mm unobserved (" + std::to_string(sweeps.back().missing_lines) + " lines missing in the last sweep)";
+    return formatFixed(strip.uncoveredLength(config_.coverage.min_gap_m) * 1e3, 0) + " mm of " +
+           formatFixed(strip.length_m * 1e3, 0) + " mm unobserved (" + std::to_string(sweeps.back().missing_lines) +
+           " lines missing in the last sweep)";
   };
   for (int retry = 1; retry <= config_.scan_sweep_retries && short_of_lines(); ++retry) {
     events_.say(where + ": " + lost() + "; sweeping it again (" + std::to_string(retry) + " of " +
@@ -353,7 +349,7 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
     const std::vector<Eigen::Vector3d> blocked = plant.coverage.unobservedPoints(map_points, config_.coverage);
     plant.unobserved_points = blocked.size();
     if (!blocked.empty()) {
-      events_.warn("scan: plant " + std::to_string(plant.box.id) + ": " + fmt(plant.unobserved_m * 1e3, 0) +
+      events_.warn("scan: plant " + std::to_string(plant.box.id) + ": " + formatFixed(plant.unobserved_m * 1e3, 0) +
                    " mm of its passes were not observed; " + std::to_string(blocked.size()) +
                    " obstacle points keep the arm out of that space (leaves there are not probed)");
     }
@@ -386,7 +382,8 @@ std::vector<CandidateSweep> PlantScanner::extraViewCandidates(const PlantBox& bo
         c.T_base_scanner = turn * pass.T_base_scanner;
         c.direction = axis;
         c.length_m = pass.motion.length_m;
-        c.kind = "tilted " + std::string(sign > 0 ? "+" : "-") + fmt(config_.extra_view_tilt_deg, 0) + " deg" + over;
+        c.kind =
+            "tilted " + std::string(sign > 0 ? "+" : "-") + formatFixed(config_.extra_view_tilt_deg, 0) + " deg" + over;
         out.push_back(c);
       }
     }
@@ -396,7 +393,7 @@ std::vector<CandidateSweep> PlantScanner::extraViewCandidates(const PlantBox& bo
       c.T_base_scanner.translation().z() -= config_.extra_view_lowering_m;
       c.direction = pass.motion.direction_base.normalized();
       c.length_m = pass.motion.length_m;
-      c.kind = "lowered " + fmt(config_.extra_view_lowering_m, 2) + " m" + over;
+      c.kind = "lowered " + formatFixed(config_.extra_view_lowering_m, 2) + " m" + over;
       out.push_back(c);
     }
   }
@@ -481,9 +478,10 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     const double unseen_before = model.targets() * model.voxelArea();
     model.markSeen(added);
     result.unseen_after_m2 = model.targets() * model.voxelArea();
-    const std::string text = c.kind + ": predicted " + fmt(best_area * 1e4, 0) + " cm^2 in ~" + fmt(best_time, 1) +
-                             " s; " + std::to_string(added.size()) + " points, " +
-                             fmt((unseen_before - result.unseen_after_m2) * 1e4, 0) + " cm^2 of unseen map now seen";
+    const std::string text = c.kind + ": predicted " + formatFixed(best_area * 1e4, 0) + " cm^2 in ~" +
+                             formatFixed(best_time, 1) + " s; " + std::to_string(added.size()) + " points, " +
+                             formatFixed((unseen_before - result.unseen_after_m2) * 1e4, 0) +
+                             " cm^2 of unseen map now seen";
     result.sweeps.push_back(text);
     events_.say(where + ": " + text);
   }
@@ -506,9 +504,10 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
   result.motion_s = motion_.robotMotionS() - motion_at_start;
   if (last_swept) top_pass_scans_[box.id].assign(scan.begin(), scan.begin() + top_points);
   events_.say(where + ": " + std::to_string(result.swept) + " of " + std::to_string(result.candidates) +
-              " candidate sweeps swept (" + std::to_string(result.tried) + " tried) in " + fmt(result.motion_s, 1) +
-              " s of motion; map area the scan has not seen " + fmt(result.unseen_before_m2 * 1e4, 0) + " -> " +
-              fmt(result.unseen_after_m2 * 1e4, 0) + " cm^2");
+              " candidate sweeps swept (" + std::to_string(result.tried) + " tried) in " +
+              formatFixed(result.motion_s, 1) + " s of motion; map area the scan has not seen " +
+              formatFixed(result.unseen_before_m2 * 1e4, 0) + " -> " + formatFixed(result.unseen_after_m2 * 1e4, 0) +
+              " cm^2");
   return Status::Ok();
 }
 

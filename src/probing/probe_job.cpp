@@ -9,6 +9,7 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/probing/segmentation_export.h"
 
@@ -19,14 +20,6 @@ namespace {
 constexpr int kViewRotations = 12;
 
 using Clock = std::chrono::steady_clock;
-
-std::string fmt(double v, int precision = 3) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 /// Segments that hold at least one probing candidate.
 size_t segmentsWithCandidates(const LeafSegmentation& segmentation) {
@@ -88,7 +81,7 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
     // What the arm has seen so far is an obstacle for the next move.
     motion_.setObstacles(view_update->map_points);
     std::string joints;
-    for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + fmt((*q_view)[j], 2);
+    for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + formatFixed((*q_view)[j], 2);
     events_.say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" +
                 joints + "], " + std::to_string(view_update->view_points) + " points (" +
                 std::to_string(view_update->flying_pixels) + " flying pixels, " +
@@ -124,8 +117,8 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
   for (const std::string& w : separation->warnings) events_.say("plants: WARNING: " + w);
   if (separation->method == PlantSeparationMethod::kConnectivity) {
     for (const PotInfo& pot : separation->pots) {
-      events_.say("plants: pot at (" + fmt(pot.centre_m.x(), 3) + ", " + fmt(pot.centre_m.y(), 3) + ") radius " +
-                  fmt(pot.radius_m, 3) + " m, rim z " + fmt(pot.rim_z_m, 3) + " m, " +
+      events_.say("plants: pot at (" + formatFixed(pot.centre_m.x(), 3) + ", " + formatFixed(pot.centre_m.y(), 3) +
+                  ") radius " + formatFixed(pot.radius_m, 3) + " m, rim z " + formatFixed(pot.rim_z_m, 3) + " m, " +
                   std::to_string(pot.stems_m.size()) + (pot.stem_seen ? " stem(s)" : " base (no stem seen)") +
                   " -> plant " + std::to_string(pot.plant));
     }
@@ -136,18 +129,19 @@ Result<std::vector<PlantBox>> ProbeJob::separatePlants(ProbeJobSummary& summary,
     // --plants or something else inside the crop box (a wall strip, a stray object); fewer proves nothing (pots and
     // leaves of neighbouring plants touch), so only more is reported.
     events_.say("plants: WARNING: asked for " + std::to_string(config_.num_plants) + " plants, but the map shows " +
-                std::to_string(seen) + " groups of points " + fmt(config_.plants.separation_gap_m * 100.0, 0) +
+                std::to_string(seen) + " groups of points " + formatFixed(config_.plants.separation_gap_m * 100.0, 0) +
                 " cm or more apart from above; check --plants, or the crop box for a "
                 "wall or stray object inside it");
   }
   summary.plant_separation_ms = secondsSince(t) * 1e3;
   if (events_.hooks().plants_found) events_.hooks().plants_found(*boxes);
   events_.say("plants: " + std::to_string(boxes->size()) + " found by " + toString(separation->method) + " in " +
-              fmt(summary.plant_separation_ms, 1) + " ms");
+              formatFixed(summary.plant_separation_ms, 1) + " ms");
   for (const PlantBox& b : *boxes) {
-    events_.say("plants: " + std::to_string(b.id) + ": box (" + fmt(b.min_m.x(), 2) + ", " + fmt(b.min_m.y(), 2) +
-                ", " + fmt(b.min_m.z(), 2) + ") .. (" + fmt(b.max_m.x(), 2) + ", " + fmt(b.max_m.y(), 2) + ", " +
-                fmt(b.max_m.z(), 2) + "), " + std::to_string(b.points) + " points");
+    events_.say("plants: " + std::to_string(b.id) + ": box (" + formatFixed(b.min_m.x(), 2) + ", " +
+                formatFixed(b.min_m.y(), 2) + ", " + formatFixed(b.min_m.z(), 2) + ") .. (" +
+                formatFixed(b.max_m.x(), 2) + ", " + formatFixed(b.max_m.y(), 2) + ", " + formatFixed(b.max_m.z(), 2) +
+                "), " + std::to_string(b.points) + " points");
   }
   return *boxes;
 }
@@ -174,7 +168,7 @@ void ProbeJob::segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::Po
     summary.leaf_segmentation_ms.push_back(s.timings.total_ms);
     if (events_.hooks().plant_segmented) events_.hooks().plant_segmented(summary.plants[i]);
     events_.say("leaves: plant " + std::to_string(i) + ": " + std::to_string(s.segments.size()) + " segments, " +
-                std::to_string(s.candidates.size()) + " candidates in " + fmt(s.timings.total_ms, 1) + " ms" +
+                std::to_string(s.candidates.size()) + " candidates in " + formatFixed(s.timings.total_ms, 1) + " ms" +
                 (s.empty_reason.empty() ? "" : " (" + s.empty_reason + ")"));
     if (extra.segments_before >= 0) {
       events_.say("leaves: plant " + std::to_string(i) + ": with its extra views " +

@@ -9,6 +9,7 @@
 
 #include <pcl/kdtree/kdtree_flann.h>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/planning/motion_time.h"
@@ -26,14 +27,6 @@ constexpr int kElbowFrame = 2;  // DH frame 2 sits at the elbow joint
 constexpr double kEarlierRowPlaceM = 0.005;
 /// ... and it tried a candidate of today's if their targets are this close (the same spot of the leaf).
 constexpr double kSameSpotM = 0.002;
-
-std::string fmt(double v, int precision = 3) {
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 /// One probing-pose choice of a tour target.
 struct TourChoice {
@@ -240,9 +233,10 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
   attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
                    (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "") +
                    (plan.message == "over the top" ? " (over the top)" : "") + "; move " +
-                   fmt(pathTime(move.path, config_.motion), 2) + " s " + fmt(motion_.toolTravel(move.path), 3) +
-                   " m, approach " + fmt(pathTime(pose.approach_path, config_.motion), 2) + " s " +
-                   fmt(motion_.toolTravel(pose.approach_path), 3) + " m";
+                   formatFixed(pathTime(move.path, config_.motion), 2) + " s " +
+                   formatFixed(motion_.toolTravel(move.path), 3) + " m, approach " +
+                   formatFixed(pathTime(pose.approach_path, config_.motion), 2) + " s " +
+                   formatFixed(motion_.toolTravel(pose.approach_path), 3) + " m";
   if (events_.hooks().score) events_.hooks().score(attempt, pose.q_probe);
 }
 
@@ -428,13 +422,13 @@ Status ProbingStage::runPass(SegmentWork& w, const ProbeJobSummary& summary, boo
         attemptCandidate(plant, segment, index, *candidate, preferred_only, hinted ? &hint->second.second : nullptr);
     if (w.revisit_spot) {
       const double off_m = (candidate->position - *w.revisit_spot).norm();
-      const std::string where = "revisit: " + fmt(off_m * 1e3, 1) + " mm from last time's spot" +
+      const std::string where = "revisit: " + formatFixed(off_m * 1e3, 1) + " mm from last time's spot" +
                                 (index >= seg.candidates.size() ? " (a candidate evaluated there on today's leaf)"
                                                                 : " (a supervoxel candidate)");
       const bool near = off_m <= plant.visit_tolerance_m;
       attempt.reason = attempt.reason.empty() ? where : where + "; " + attempt.reason;
       if (!near && attempt.outcome == ProbeOutcome::kProbed) {
-        attempt.reason += " (outside the " + fmt(plant.visit_tolerance_m * 1e3, 1) +
+        attempt.reason += " (outside the " + formatFixed(plant.visit_tolerance_m * 1e3, 1) +
                           " mm tolerance: no candidate within it was reachable)";
       }
     }
@@ -467,8 +461,8 @@ Status ProbingStage::record(const ProbeAttempt& attempt) {
                  " segment " + std::to_string(attempt.segment_id) + " candidate " +
                  std::to_string(attempt.candidate_id) + ": " + toString(attempt.outcome) +
                  (attempt.outcome == ProbeOutcome::kProbed
-                      ? " (planning " + fmt(attempt.planning.total_ms) + " ms, tool " + fmt(attempt.tool_travel_m, 2) +
-                            " m, " + fmt(attempt.motion_s, 2) + " s)"
+                      ? " (planning " + formatFixed(attempt.planning.total_ms) + " ms, tool " +
+                            formatFixed(attempt.tool_travel_m, 2) + " m, " + formatFixed(attempt.motion_s, 2) + " s)"
                       : " - " + attempt.reason) +
                  (attempt.long_move.empty() ? "" : "; long move: " + attempt.long_move));
   return Status::Ok();
@@ -531,7 +525,7 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   for (int j = 0; j < kNumJoints; ++j) {
     if (std::abs(b[j] - a[j]) > kBranchChangeRad) {
       why.push_back(std::string(j >= 3 ? "wrist " + std::to_string(j - 2) : "joint " + std::to_string(j + 1)) +
-                    " turns " + fmt(b[j] - a[j], 2) + " rad");
+                    " turns " + formatFixed(b[j] - a[j], 2) + " rad");
     }
   }
   const Eigen::Vector3d tip_a = motion_.kinematics().forward(a) * tip_in_flange_m_;
@@ -539,9 +533,10 @@ std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, c
   const double straight_m = (tip_b - tip_a).norm();
   const double travel_m = motion_.toolTravel(path);
   if (!plan.direct && travel_m > 1.5 * straight_m + 0.2) {
-    why.push_back("detour: " + std::to_string(path.size()) + " waypoints for a tip " + fmt(straight_m, 2) + " m away");
+    why.push_back("detour: " + std::to_string(path.size()) + " waypoints for a tip " + formatFixed(straight_m, 2) +
+                  " m away");
   }
-  if (why.empty()) why.push_back("the target is " + fmt(straight_m, 2) + " m from the previous pose");
+  if (why.empty()) why.push_back("the target is " + formatFixed(straight_m, 2) + " m from the previous pose");
   std::string out;
   for (const std::string& w : why) out += (out.empty() ? "" : "; ") + w;
   return out;
@@ -635,16 +630,16 @@ std::vector<ProbeTarget> ProbingStage::revisitSpotCandidates(const PlantResult& 
     *note = "revisit: plant " + std::to_string(plant.box.id) + " segment " + std::to_string(id) +
             (plant.leaf_ids.count(id) ? " (leaf " + std::to_string(plant.leaf_ids.at(id)) + ")" : "") +
             ": at last time's spot " + (at.target ? "a candidate" : toString(at.rejection)) + "; " +
-            std::to_string(near_counts.spots) + " spots within " + fmt(plant.visit_tolerance_m * 1e3, 1) + " mm (" +
-            std::to_string(near_counts.passed) + " candidates), " + std::to_string(counts.spots) + " spots " +
-            fmt(tester.patchRadius() * 1e3, 1) + " mm apart across the leaf (" + std::to_string(counts.passed) +
+            std::to_string(near_counts.spots) + " spots within " + formatFixed(plant.visit_tolerance_m * 1e3, 1) +
+            " mm (" + std::to_string(near_counts.passed) + " candidates), " + std::to_string(counts.spots) + " spots " +
+            formatFixed(tester.patchRadius() * 1e3, 1) + " mm apart across the leaf (" + std::to_string(counts.passed) +
             " candidates)" + (rejected.empty() ? "" : " (rejected: " + rejected + ")") + "; " + std::to_string(free) +
             " of the " + std::to_string(searched) + " nearest have a collision-free probing pose" +
-            (nearest_free_m ? ", the nearest " + fmt(*nearest_free_m * 1e3, 1) + " mm from the spot" : "") +
-            (blocked.empty()
-                 ? ""
-                 : "; the nearest (" + fmt((around.front().position - spot).norm() * 1e3, 1) + " mm): " + blocked) +
-            " (" + fmt(secondsSince(started) * 1e3, 0) + " ms)";
+            (nearest_free_m ? ", the nearest " + formatFixed(*nearest_free_m * 1e3, 1) + " mm from the spot" : "") +
+            (blocked.empty() ? ""
+                             : "; the nearest (" + formatFixed((around.front().position - spot).norm() * 1e3, 1) +
+                                   " mm): " + blocked) +
+            " (" + formatFixed(secondsSince(started) * 1e3, 0) + " ms)";
   }
   return kept;
 }
@@ -774,12 +769,12 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
                               config_.motion);
   }
   events_.say("order: " + what + ": " + std::to_string(tour->order.size()) + " targets, " +
-              std::to_string(nodes.size()) + " probing-pose choices, estimated motion " + fmt(tour->cost, 1) +
-              " s (nearest neighbour " + fmt(tour->nearest_neighbour_cost, 1) +
-              " s, paper order with the best choices " + fmt(clusteredTourCost(problem, placed), 1) + " s), " +
-              std::to_string(tour->improvements) + " improvements in " + fmt(tour->elapsed_ms, 1) + " ms" +
+              std::to_string(nodes.size()) + " probing-pose choices, estimated motion " + formatFixed(tour->cost, 1) +
+              " s (nearest neighbour " + formatFixed(tour->nearest_neighbour_cost, 1) +
+              " s, paper order with the best choices " + formatFixed(clusteredTourCost(problem, placed), 1) + " s), " +
+              std::to_string(tour->improvements) + " improvements in " + formatFixed(tour->elapsed_ms, 1) + " ms" +
               (tour->converged ? "" : " (time limit: best tour so far)") + "; its joint motion " +
-              fmt(tour_motion_s, 1) + " s, any order over these choices >= " + fmt(bound_s, 1) + " s");
+              formatFixed(tour_motion_s, 1) + " s, any order over these choices >= " + formatFixed(bound_s, 1) + " s");
   std::vector<size_t> ordered;
   for (size_t k = 0; k < tour->order.size(); ++k) {
     ordered.push_back(tour->order[k]);

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/job_setup.h"
@@ -20,32 +21,20 @@
 
 namespace leaf_probe {
 
-namespace {
-
-std::string fmt(double v, int precision) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
-
-}  // namespace
-
 std::string operatorInstruction(const AccuracyOrientation& orientation, const AccuracyTestConfig& config,
                                 const std::string& continue_service, const std::string& skip_service) {
   const Eigen::Vector3d& c = config.face_centre_m;
-  std::string how = "place the block with its " + fmt(config.face_size_m * 1e3, 0) + " mm face levelled";
+  std::string how = "place the block with its " + formatFixedOrDash(config.face_size_m * 1e3, 0) + " mm face levelled";
   if (std::abs(orientation.angle_deg) > 1e-9) {
     how += " and rotated about base " + std::string(1, orientation.axis) + " by " +
-           (orientation.angle_deg > 0 ? "+" : "") + fmt(orientation.angle_deg, 0) + " deg";
+           (orientation.angle_deg > 0 ? "+" : "") + formatFixedOrDash(orientation.angle_deg, 0) + " deg";
   } else {
     how += " (edges along base x and y)";
   }
-  return "orientation " + orientation.name() + ": " + how + ", face centroid at (" + fmt(c.x(), 3) + ", " +
-         fmt(c.y(), 3) + ", " + fmt(c.z(), 3) + ") m in base_link, then call `rosservice call " + continue_service +
-         "` (or `rosservice call " + skip_service + "` to skip this orientation)";
+  return "orientation " + orientation.name() + ": " + how + ", face centroid at (" + formatFixedOrDash(c.x(), 3) +
+         ", " + formatFixedOrDash(c.y(), 3) + ", " + formatFixedOrDash(c.z(), 3) +
+         ") m in base_link, then call `rosservice call " + continue_service + "` (or `rosservice call " + skip_service +
+         "` to skip this orientation)";
 }
 
 AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
@@ -113,7 +102,8 @@ std::string AccuracyRunnerNode::askOperator(const AccuracyOrientation& orientati
   prompt_pub_.publish(msg);
   ROS_WARN_STREAM("accuracy_runner: OPERATOR: "
                   << text
-                  << (prompt_timeout_s_ > 0.0 ? " [skipped in " + fmt(prompt_timeout_s_, 0) + " s]" : std::string()));
+                  << (prompt_timeout_s_ > 0.0 ? " [skipped in " + formatFixedOrDash(prompt_timeout_s_, 0) + " s]"
+                                              : std::string()));
   // Wall time: the operator's clock, not the simulated one.
   const OperatorGate::Answer answer = gate_.wait(prompt_timeout_s_, [this] { return stopping_ || !ros::ok(); });
   msg.data = "";
@@ -125,7 +115,7 @@ std::string AccuracyRunnerNode::askOperator(const AccuracyOrientation& orientati
     case OperatorGate::Answer::kSkip:
       return "skipped by the operator";
     case OperatorGate::Answer::kTimeout:
-      return "skipped: no operator answer within " + fmt(prompt_timeout_s_, 0) + " s";
+      return "skipped: no operator answer within " + formatFixedOrDash(prompt_timeout_s_, 0) + " s";
     case OperatorGate::Answer::kStopped:
       stopping_ = true;
       return "";
@@ -195,7 +185,7 @@ Status AccuracyRunnerNode::runTest() {
   if (!setup) return Error{setup.error()};
   if (std::abs(setup->probe.approach_angle_deg - 90.0) > 1e-9) {
     return Error{"the accuracy test probes perpendicularly: probe '" + config->probe + "' approaches at " +
-                 fmt(setup->probe.approach_angle_deg, 1) + " deg"};
+                 formatFixedOrDash(setup->probe.approach_angle_deg, 1) + " deg"};
   }
   auto hardware = RosChamberHardware::connect(nh_, hardware_config_);
   if (!hardware) return Error{"hardware: " + hardware.error()};
@@ -242,8 +232,9 @@ Status AccuracyRunnerNode::runTest() {
           orientation, [&]() { return trueProbe(hw.lastMeasureStamp()); }, face_truth);
       std::string line = orientation.name() + " repeat " + std::to_string(k + 1) + ": ";
       if (trial.ok() && trial.errors) {
-        line += fmt(trial.errors->position_m * 1e3, 3) + " mm, " + fmt(trial.errors->angle_deg, 3) + " deg (" +
-                std::to_string(trial.face.inliers) + " face points, " + fmt(trial.seconds, 1) + " s)";
+        line += formatFixedOrDash(trial.errors->position_m * 1e3, 3) + " mm, " +
+                formatFixedOrDash(trial.errors->angle_deg, 3) + " deg (" + std::to_string(trial.face.inliers) +
+                " face points, " + formatFixedOrDash(trial.seconds, 1) + " s)";
       } else {
         line += trial.ok() ? "probed, not scored" : "FAILED: " + trial.error;
       }

@@ -11,13 +11,6 @@ namespace {
 constexpr int kPotSides = 32;
 constexpr double kPotWallThicknessM = 0.005;
 
-bool readVector3(YamlReader& r, const std::string& key, Eigen::Vector3d& out) {
-  std::array<double, 3> v{out.x(), out.y(), out.z()};
-  r.read(key, v);
-  out = Eigen::Vector3d(v[0], v[1], v[2]);
-  return true;
-}
-
 void readPot(const YAML::Node& node, const std::string& file, const std::string& prefix, PotConfig& pot,
              std::vector<std::string>& errors) {
   YamlReader r(node, file, prefix);
@@ -65,13 +58,13 @@ Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& f
   r.read("name", config.name);
   YamlReader c = r.child("chamber");
   ChamberConfig& ch = config.chamber;
-  readVector3(c, "interior_min_m", ch.interior_min_m);
-  readVector3(c, "interior_max_m", ch.interior_max_m);
+  c.read("interior_min_m", ch.interior_min_m);
+  c.read("interior_max_m", ch.interior_max_m);
   c.read("wall_thickness_m", ch.wall_thickness_m, 0.001, 0.5);
   c.read("open_front", ch.open_front);
   c.read("mobile_base", ch.mobile_base);
-  readVector3(c, "mobile_base_min_m", ch.mobile_base_min_m);
-  readVector3(c, "mobile_base_max_m", ch.mobile_base_max_m);
+  c.read("mobile_base_min_m", ch.mobile_base_min_m);
+  c.read("mobile_base_max_m", ch.mobile_base_max_m);
   if (!(ch.interior_min_m.array() < ch.interior_max_m.array()).all()) {
     c.fail("interior_max_m", "must exceed interior_min_m on every axis");
   }
@@ -111,9 +104,9 @@ Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& f
       YamlReader b(blocks[i], file, "scene.blocks[" + std::to_string(i) + "]");
       BlockConfig block;
       b.read("name", block.name);
-      readVector3(b, "size_m", block.size_m);
-      readVector3(b, "centre_m", block.centre_m);
-      readVector3(b, "rpy_deg", block.rpy_deg);
+      b.read("size_m", block.size_m);
+      b.read("centre_m", block.centre_m);
+      b.read("rpy_deg", block.rpy_deg);
       if (!(block.size_m.array() > 0.0).all()) b.fail("size_m", "must be positive on every axis");
       if (auto status = b.finish(); !status) errors.push_back(status.error());
       config.blocks.push_back(block);

@@ -7,6 +7,7 @@
 #include <random>
 #include <sstream>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/probing/leaf_segmentation_provider.h"
@@ -18,23 +19,6 @@ namespace leaf_probe {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
-
-template <typename T>
-Result<T> loadSection(const std::string& file, const std::string& section,
-                      Result<T> (*loader)(const YAML::Node&, const std::string&)) {
-  auto yaml = loadYamlFile(file);
-  if (!yaml) return Error{yaml.error()};
-  return loader((*yaml)[section], file);
-}
-
-std::string fmt(double v, int precision) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os.setf(std::ios::fixed);
-  os.precision(precision);
-  os << v;
-  return os.str();
-}
 
 /// The world's error sources, one at a time.
 enum class Source { kNone, kTcp, kKinect, kProfilometer, kTiming, kController, kEncoders, kAll };
@@ -178,14 +162,15 @@ AccuracyReport runReport(Context& c, const WorldConfig& world_in, const SensingU
           truth);
       std::string line = what + ": " + orientation.name() + " repeat " + std::to_string(k + 1) + ": ";
       if (trial.ok() && trial.errors) {
-        line += fmt(trial.errors->position_m * 1e3, 3) + " mm, " + fmt(trial.errors->angle_deg, 3) +
-                " deg (face centroid " +
-                (trial.face_errors ? fmt(trial.face_errors->position_m * 1e3, 3) + " mm, normal " +
-                                         fmt(trial.face_errors->angle_deg, 3) + " deg off; "
+        line += formatFixedOrDash(trial.errors->position_m * 1e3, 3) + " mm, " +
+                formatFixedOrDash(trial.errors->angle_deg, 3) + " deg (face centroid " +
+                (trial.face_errors ? formatFixedOrDash(trial.face_errors->position_m * 1e3, 3) + " mm, normal " +
+                                         formatFixedOrDash(trial.face_errors->angle_deg, 3) + " deg off; "
                                    : std::string()) +
-                std::to_string(trial.face.inliers) + " points, rms " + fmt(trial.face.rms_m * 1e3, 3) + " mm, " +
-                fmt(trial.face.size_m.x() * 1e3, 1) + " x " + fmt(trial.face.size_m.y() * 1e3, 1) + " mm; " +
-                fmt(trial.seconds, 1) + " s)";
+                std::to_string(trial.face.inliers) + " points, rms " + formatFixedOrDash(trial.face.rms_m * 1e3, 3) +
+                " mm, " + formatFixedOrDash(trial.face.size_m.x() * 1e3, 1) + " x " +
+                formatFixedOrDash(trial.face.size_m.y() * 1e3, 1) + " mm; " + formatFixedOrDash(trial.seconds, 1) +
+                " s)";
       } else {
         line += trial.ok() ? "probed, not scored" : "FAILED: " + trial.error;
       }
@@ -275,8 +260,8 @@ std::string formatErrorSourceTable(const std::vector<ErrorSourceRow>& rows) {
       worst_deg = std::max(worst_deg, o.angle_deg.mean);
     }
     if (r.position_mm.n == 0) return std::string("not scored");
-    return fmt(r.position_mm.mean, 3) + " (" + fmt(worst_mm, 2) + "), " + fmt(r.angle_deg.mean, 3) + " (" +
-           fmt(worst_deg, 2) + ")";
+    return formatFixedOrDash(r.position_mm.mean, 3) + " (" + formatFixedOrDash(worst_mm, 2) + "), " +
+           formatFixedOrDash(r.angle_deg.mean, 3) + " (" + formatFixedOrDash(worst_deg, 2) + ")";
   };
   for (const ErrorSourceRow& row : rows) {
     os << std::left << std::setw(36) << row.source << std::setw(32) << side(row.calibrated) << side(row.cad) << "\n";
@@ -325,7 +310,7 @@ Result<SimulatedAccuracyResult> runSimulatedAccuracy(const SimulatedAccuracyOpti
   if (!setup) return Error{setup.error()};
   if (std::abs(setup->probe.approach_angle_deg - 90.0) > 1e-9) {
     return Error{"the accuracy test probes perpendicularly: probe '" + config->probe + "' approaches at " +
-                 fmt(setup->probe.approach_angle_deg, 1) + " deg"};
+                 formatFixedOrDash(setup->probe.approach_angle_deg, 1) + " deg"};
   }
   if (!options.placement.empty() && options.placement != "speed_profile" && options.placement != "measured_poses") {
     return Error{"unknown sweep placement '" + options.placement + "' (speed_profile or measured_poses)"};

@@ -22,14 +22,6 @@ namespace {
 
 constexpr double kAuditSpacingM = 0.004;  // ground-truth surface sampling for the collision audit
 
-template <typename T>
-Result<T> loadSection(const std::string& file, const std::string& section,
-                      Result<T> (*loader)(const YAML::Node&, const std::string&)) {
-  auto yaml = loadYamlFile(file);
-  if (!yaml) return Error{yaml.error()};
-  return loader((*yaml)[section], file);
-}
-
 }  // namespace
 
 Json worldSummaryJson(const WorldConfig& world, const SensingUnitFrames& cad, const SensingUnitFrames& belief,

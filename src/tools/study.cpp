@@ -17,12 +17,15 @@
 #include <string>
 #include <vector>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/study/study_db.h"
 
 namespace po = boost::program_options;
 using namespace leaf_probe::study;
 
 namespace {
+
+using leaf_probe::formatFixedOrDash;
 
 constexpr int kExitFailed = 1;
 constexpr int kExitUsage = 2;
@@ -51,13 +54,6 @@ void printTable(const Row& header, const std::vector<Row>& rows) {
   for (const Row& row : rows) print(row);
 }
 
-std::string number(double value, int precision) {
-  if (!std::isfinite(value)) return "-";
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(precision) << value;
-  return os.str();
-}
-
 std::string shortest(double value) {
   if (!std::isfinite(value)) return "nan";
   std::ostringstream os;
@@ -77,8 +73,8 @@ int listPlants(const StudyDb& db) {
   if (!plants) return fail(plants.error());
   std::vector<Row> rows;
   for (const PlantRecord& p : *plants) {
-    rows.push_back({std::to_string(p.id), p.label, orDash(p.species), number(p.pot_position_m.x(), 3),
-                    number(p.pot_position_m.y(), 3), number(p.pot_position_m.z(), 3)});
+    rows.push_back({std::to_string(p.id), p.label, orDash(p.species), formatFixedOrDash(p.pot_position_m.x(), 3),
+                    formatFixedOrDash(p.pot_position_m.y(), 3), formatFixedOrDash(p.pot_position_m.z(), 3)});
   }
   printTable({"id", "label", "species", "pot_x_m", "pot_y_m", "pot_z_m"}, rows);
   return 0;
@@ -126,10 +122,10 @@ int printSeries(const StudyDb& db, int64_t leaf_id) {
     Row row = {e.job_id, e.job_started_utc};
     if (e.observation) {
       const ObservationRecord& o = *e.observation;
-      row.insert(row.end(),
-                 {std::to_string(o.segment_id), number(o.area_m2 * kCm2PerM2, 2),
-                  o.point_indices.empty() ? "-" : std::to_string(o.point_indices.size()),
-                  number(o.centroid_m.x(), 3) + "," + number(o.centroid_m.y(), 3) + "," + number(o.centroid_m.z(), 3)});
+      row.insert(row.end(), {std::to_string(o.segment_id), formatFixedOrDash(o.area_m2 * kCm2PerM2, 2),
+                             o.point_indices.empty() ? "-" : std::to_string(o.point_indices.size()),
+                             formatFixedOrDash(o.centroid_m.x(), 3) + "," + formatFixedOrDash(o.centroid_m.y(), 3) +
+                                 "," + formatFixedOrDash(o.centroid_m.z(), 3)});
     } else {
       row.insert(row.end(), {"-", "-", "-", "not seen"});
     }
@@ -178,7 +174,7 @@ int printTable(const StudyDb& db, const std::string& scalar) {
       for (const StoredAttempt& a : it->second->attempts) {
         if (!a.measurement) continue;
         for (const auto& [name, value] : a.measurement->record.scalars) {
-          if (name == scalar) cell = number(value, 3);
+          if (name == scalar) cell = formatFixedOrDash(value, 3);
         }
       }
       measured += cell != ".";

@@ -85,5 +85,20 @@ TEST(YamlReader, AMissingSectionKeepsDefaultsAndLaterKeysStillRead) {
   EXPECT_FALSE(s.verbose);
 }
 
+TEST(YamlReader, ReadsEigenVectorsAndKeepsTheDefaultOnAnError) {
+  YamlReader r(YAML::Load("eye_m: [0.5, -1, 2]\nshort_m: [1, 2]\n"), "sample.yaml", "view");
+  Eigen::Vector3d eye(9, 9, 9), short_m(4, 5, 6), absent(7, 8, 9);
+  r.read("eye_m", eye);
+  r.read("short_m", short_m);
+  r.read("absent_m", absent);
+  EXPECT_EQ(eye, Eigen::Vector3d(0.5, -1.0, 2.0));
+  EXPECT_EQ(short_m, Eigen::Vector3d(4, 5, 6));
+  EXPECT_EQ(absent, Eigen::Vector3d(7, 8, 9));
+  const Status st = r.finish();
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.error().find("view.short_m"), std::string::npos) << st.error();
+  EXPECT_NE(st.error().find("expected 3 numbers, got 2"), std::string::npos) << st.error();
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -10,6 +10,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Core>
+
 #include <array>
 #include <memory>
 #include <set>
@@ -23,6 +25,16 @@ namespace leaf_probe {
 
 /// Loads a YAML file; a missing file or a syntax error becomes an Error that names the file.
 Result<YAML::Node> loadYamlFile(const std::string& path);
+
+/// `loader` applied to the top-level `section` of the YAML file `file` (e.g. loadSection(sim_yaml, "world",
+/// &loadWorldConfig)); the file's errors and the loader's are returned as they are.
+template <typename T>
+Result<T> loadSection(const std::string& file, const std::string& section,
+                      Result<T> (*loader)(const YAML::Node&, const std::string&)) {
+  auto yaml = loadYamlFile(file);
+  if (!yaml) return Error{yaml.error()};
+  return loader((*yaml)[section], file);
+}
 
 class YamlReader {
  public:
@@ -42,6 +54,8 @@ class YamlReader {
     read(key, values, N);
     if (values.size() == N) std::copy(values.begin(), values.end(), out.begin());
   }
+  /// Reads a list of 3 finite numbers, e.g. `[0.1, 0.2, 0.3]`, into `out`.
+  void read(const std::string& key, Eigen::Vector3d& out);
   /// Reads one of `allowed` values.
   void readEnum(const std::string& key, std::string& out, const std::vector<std::string>& allowed);
 

@@ -13,42 +13,11 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/robot/ur_modes.h"
 
 namespace leaf_probe {
 namespace ur {
 
-/// Robot modes (CB3 / e-Series numbering; the real-time interface of 1.x software used another set, mapped here).
-enum class RobotMode : int {
-  kUnknown = -2,
-  kNoController = -1,
-  kDisconnected = 0,
-  kConfirmSafety = 1,
-  kBooting = 2,
-  kPowerOff = 3,
-  kPowerOn = 4,
-  kIdle = 5,
-  kBackdrive = 6,
-  kRunning = 7,
-  kUpdatingFirmware = 8
-};
-enum class SafetyMode : int {
-  kUnknown = 0,
-  kNormal = 1,
-  kReduced = 2,
-  kProtectiveStop = 3,
-  kRecovery = 4,
-  kSafeguardStop = 5,
-  kSystemEmergencyStop = 6,
-  kRobotEmergencyStop = 7,
-  kViolation = 8,
-  kFault = 9,
-  kValidateJointId = 10,
-  kUndefined = 11,
-  kAutomaticModeSafeguardStop = 12,
-  kSystemThreePositionEnablingStop = 13
-};
-std::string robotModeName(RobotMode mode);
-std::string safetyModeName(SafetyMode mode);
 RobotMode robotModeFromCode(double code);
 SafetyMode safetyModeFromCode(double code);
 bool isEmergencyStop(SafetyMode mode);

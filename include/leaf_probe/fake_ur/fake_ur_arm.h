@@ -9,25 +9,13 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
+#include "leaf_probe/robot/ur_modes.h"
 
 namespace leaf_probe {
 
-/// Robot modes as the UR controller reports them (real-time interface and RTDE robot_mode).
-enum class UrRobotMode : int {
-  kDisconnected = 0,
-  kConfirmSafety = 1,
-  kBooting = 2,
-  kPowerOff = 3,
-  kPowerOn = 4,
-  kIdle = 5,
-  kBackdrive = 6,
-  kRunning = 7
-};
-/// Safety modes (real-time interface and RTDE safety_mode).
-enum class UrSafetyMode : int { kNormal = 1, kReduced = 2, kProtectiveStop = 3, kRecovery = 4, kSafeguardStop = 5 };
-
-const char* toString(UrRobotMode mode);
-const char* toString(UrSafetyMode mode);
+/// Robot and safety modes as the UR controller reports them (real-time interface, RTDE, dashboard).
+using UrRobotMode = ur::RobotMode;
+using UrSafetyMode = ur::SafetyMode;
 
 struct FakeUrArmConfig {
   JointVector max_speed_rad_s = (JointVector() << 2.094, 2.094, 3.142, 3.142, 3.142, 3.142).finished();
