@@ -69,12 +69,8 @@ class CalibrationRoutineNode {
   std::string install_dir_, tcp_taught_file_;
   bool force_ = false;
   std::optional<CalibrationTruth> truth_;
-<<<<<<< HEAD
-  bool arrival_stamps_ = false;  ///< ~profile_stamps arrival: the time offset is the driver's latency
-  std::map<std::string, std::string> truth_report_;  ///< calibration_report.json's sections
-=======
+  bool arrival_stamps_ = false;               ///< ~profile_stamps arrival: the offset is the driver's latency
   std::map<std::string, Json> truth_report_;  ///< calibration_report.json's sections
->>>>>>> json
   std::mutex busy_;
   std::vector<ros::ServiceServer> services_;
 };
