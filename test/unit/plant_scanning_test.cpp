@@ -125,19 +125,26 @@ TEST(PlantScanner, CompleteSweepsAreTakenOnce) {
   EXPECT_NEAR(rig.motion.robotMotionS(), expected_s, 1e-9);
 }
 
-// A driver that delivers 100 lines a second puts lines 1 mm apart at 0.1 m/s: the first pass is swept again at
-// 0.05 m/s (0.5 mm), the second pass at that speed from the start, and both sweeps' lines of the first pass are kept.
-TEST(PlantScanner, SparseLinesSlowTheSweepsDown) {
-  Rig rig;
-  rig.hardware.scripted_sweep = [&rig](const SweepMotion& motion, size_t) {
+// Scans the test plant with every line `line_period_s` apart in time; false when the scan failed.
+bool scanWithLinePeriod(Rig& rig, double line_period_s) {
+  rig.hardware.scripted_sweep = [&rig, line_period_s](const SweepMotion& motion, size_t) {
     SweepScan scan = rig.hardware.fullSweep(motion);
-    scan.line_period_s = 0.01;
+    scan.line_period_s = line_period_s;
     return scan;
   };
   PlantResult plant;
   plant.box = testPlant();
   pcl::PointCloud<pcl::PointXYZ> scan;
-  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  const bool ok = static_cast<bool>(rig.scanner.scanPlant(plant, scan));
+  EXPECT_EQ(plant.scan_lines, rig.hardware.sweeps.size() * 361u) << "every sweep's lines are kept";
+  return ok;
+}
+
+// A driver that delivers 100 lines a second puts lines 1 mm apart at 0.1 m/s: the first pass is swept again at
+// 0.05 m/s (0.5 mm), the second pass at that speed from the start, and both sweeps' lines of the first pass are kept.
+TEST(PlantScanner, SparseLinesSlowTheSweepsDown) {
+  Rig rig;
+  ASSERT_TRUE(scanWithLinePeriod(rig, 0.01));
   ASSERT_EQ(rig.hardware.sweeps.size(), 3u);
   EXPECT_NEAR(rig.hardware.sweeps[0].motion.speed_mps, 0.1, 1e-12);
   EXPECT_NEAR(rig.hardware.sweeps[1].motion.speed_mps, 0.05, 1e-12);
@@ -147,21 +154,12 @@ TEST(PlantScanner, SparseLinesSlowTheSweepsDown) {
                   .norm(),
               0.0, 1e-9)
       << "the sparse pass is swept again from its own start";
-  EXPECT_EQ(plant.scan_lines, 3u * 361u);
   EXPECT_TRUE(rig.saidSomething("sweeping at 0.050 m/s from now on"));
   EXPECT_TRUE(rig.events.warnings().empty());
 
   // Lines at the limit (5 ms at 0.1 m/s: 0.5 mm) are dense enough.
   Rig at_limit;
-  at_limit.hardware.scripted_sweep = [&at_limit](const SweepMotion& motion, size_t) {
-    SweepScan scan = at_limit.hardware.fullSweep(motion);
-    scan.line_period_s = 0.005;
-    return scan;
-  };
-  PlantResult other;
-  other.box = testPlant();
-  pcl::PointCloud<pcl::PointXYZ> other_scan;
-  ASSERT_TRUE(at_limit.scanner.scanPlant(other, other_scan));
+  ASSERT_TRUE(scanWithLinePeriod(at_limit, 0.005));
   EXPECT_EQ(at_limit.hardware.sweeps.size(), 2u);
 }
 
