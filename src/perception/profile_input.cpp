@@ -5,18 +5,13 @@
 #include <cstring>
 #include <string>
 
+#include "leaf_probe/common/byte_order.h"
+
 namespace leaf_probe {
 
 namespace {
 
 size_t scalarSize(PointScalar type) { return type == PointScalar::kFloat64 ? 8 : 4; }
-
-bool hostBigEndian() {
-  const uint16_t probe = 1;
-  uint8_t first = 0;
-  std::memcpy(&first, &probe, 1);
-  return first == 0;
-}
 
 double readScalar(const uint8_t* at, PointScalar type, bool swap) {
   uint8_t bytes[8];
@@ -129,13 +124,10 @@ Result<LineRetiming> retimeArrivalStamps(std::vector<ScanProfile>& profiles, con
   std::vector<double> mean_a(out.runs), mean_j(out.runs);
   for (size_t r = 0; r < out.runs; ++r) {
     const size_t b = run_start[r], e = run_start[r + 1];
-    double sa = 0.0, sj = 0.0;
-    for (size_t i = b; i < e; ++i) {
-      sa += profiles[i].stamp_s;
-      sj += static_cast<double>(i - b);
-    }
+    double sa = 0.0;
+    for (size_t i = b; i < e; ++i) sa += profiles[i].stamp_s;
     mean_a[r] = sa / (e - b);
-    mean_j[r] = sj / (e - b);
+    mean_j[r] = 0.5 * static_cast<double>(e - b - 1);  // the mean of 0 .. n - 1
     for (size_t i = b; i < e; ++i) {
       const double dj = static_cast<double>(i - b) - mean_j[r];
       sxy += dj * (profiles[i].stamp_s - mean_a[r]);

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "leaf_probe/common/byte_order.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/probing/probe_job.h"
 #include "leaf_probe/ros/conversions.h"
@@ -98,13 +99,7 @@ Result<DepthImage> depthImageFromRos(const sensor_msgs::Image& image, const sens
   out.intrinsics = PinholeIntrinsics{
       static_cast<int>(image.width), static_cast<int>(image.height), info.K[0], info.K[4], info.K[2], info.K[5]};
   out.depth_mm.resize(static_cast<size_t>(image.width) * image.height);
-  const bool host_big_endian = [] {
-    const uint16_t probe = 1;
-    uint8_t first = 0;
-    std::memcpy(&first, &probe, 1);
-    return first == 0;
-  }();
-  const bool swap = (image.is_bigendian != 0) != host_big_endian;
+  const bool swap = (image.is_bigendian != 0) != hostBigEndian();
   for (uint32_t v = 0; v < image.height; ++v) {
     const uint8_t* row = image.data.data() + static_cast<size_t>(v) * image.step;
     for (uint32_t u = 0; u < image.width; ++u) {

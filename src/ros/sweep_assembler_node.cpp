@@ -114,7 +114,8 @@ void SweepAssemblerNode::onProfile(const sensor_msgs::PointCloud2::ConstPtr& msg
 }
 
 void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, const LineRetiming* retiming) {
-  if (window.size() < 16) return;
+  const double now = ros::WallTime::now().toSec();
+  if (window.size() < 16 || now < next_driver_warning_s_) return;
   std::vector<double> delays;
   delays.reserve(window.size());
   for (const auto& line : window) {
@@ -122,8 +123,6 @@ void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, 
   }
   std::nth_element(delays.begin(), delays.begin() + delays.size() / 2, delays.end());
   const double late_s = delays[delays.size() / 2];
-  const double now = ros::WallTime::now().toSec();
-  if (now < next_driver_warning_s_) return;
   if (late_s > kLateShareOfWait * window_wait_s_) {
     ROS_WARN_STREAM("sweep_assembler: profiles arrive " << late_s * 1e3
                                                         << " ms (median) after they were taken. A sweep waits up to "
@@ -238,8 +237,6 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   }
   std::vector<ScanProfile> profiles;
   profiles.reserve(window.size());
-  std::vector<BufferedLine> placed;
-  placed.reserve(window.size());
   size_t malformed = 0, other_frame = 0, empty = 0;
   std::string malformed_reason;
   for (const auto& line : window) {
@@ -257,7 +254,6 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     profile.stamp_s = line.msg->header.stamp.toSec();
     profile.points = std::move(decoded->points);
     profiles.push_back(std::move(profile));
-    placed.push_back(line);
   }
   if (malformed > 0) {
     response.warnings.push_back(std::to_string(malformed) + " malformed profile(s) skipped (" + malformed_reason + ")");
@@ -288,7 +284,7 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     const double t0 = request.start_stamp.isZero() ? profiles.front().stamp_s : request.start_stamp.toSec();
     for (auto& profile : profiles) profile.line_index = std::llround((profile.stamp_s - t0) / period_s);
   }
-  checkDelivery(placed, arrival ? &retiming : nullptr);
+  checkDelivery(window, arrival ? &retiming : nullptr);
 
   CropBox crop;
   const Eigen::Vector3d crop_min = fromRos(request.crop_min), crop_max = fromRos(request.crop_max);
