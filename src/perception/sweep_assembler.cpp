@@ -198,20 +198,30 @@ Status SweepAssembler::checkProfiles(const std::vector<ScanProfile>& profiles) c
 
 namespace {
 
+// A sensor's own stamps scatter by its jitter (0.2 ms against a 0.5 ms period: one line in twenty-five steps back a
+// little). That is sorted without a word; only a line stamped well before the one received ahead of it (more than this
+// many line periods) says that lines really arrived out of order.
+constexpr double kStampJitterPeriods = 2.0;
+
 // Sorts line order, drops duplicates and reports gaps and disorder. Returns the order in which to use profiles.
 std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool by_stamp, double period_s,
                                   double max_gap_periods, std::vector<std::string>& warnings, size_t& missing) {
   std::vector<size_t> order(profiles.size());
   std::iota(order.begin(), order.end(), 0);
+  size_t backwards = 0;
   size_t disorder = 0;
   for (size_t i = 1; i < profiles.size(); ++i) {
-    const bool backwards =
-        by_stamp ? profiles[i].stamp_s < profiles[i - 1].stamp_s : profiles[i].line_index < profiles[i - 1].line_index;
-    if (backwards) ++disorder;
+    if (by_stamp ? profiles[i].stamp_s < profiles[i - 1].stamp_s
+                 : profiles[i].line_index < profiles[i - 1].line_index) {
+      ++backwards;
+      if (!by_stamp || profiles[i].stamp_s < profiles[i - 1].stamp_s - kStampJitterPeriods * period_s) ++disorder;
+    }
   }
   if (disorder > 0) {
     warnings.push_back(std::to_string(disorder) + " profile(s) arrived out of order (by " +
                        (by_stamp ? std::string("stamp") : std::string("line index")) + "); sorted");
+  }
+  if (backwards > 0) {
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
       return by_stamp ? profiles[a].stamp_s < profiles[b].stamp_s : profiles[a].line_index < profiles[b].line_index;
     });
@@ -340,9 +350,16 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
   if (poses.empty()) return Error{"sweep assembly: measured_poses placement needs flange poses, got none"};
   std::vector<std::string> warnings;
   std::vector<StampedPose> sorted_poses = poses;
+  const double period_s = 1.0 / config_.scan_rate_hz;
   if (!std::is_sorted(sorted_poses.begin(), sorted_poses.end(),
                       [](const StampedPose& a, const StampedPose& b) { return a.stamp_s < b.stamp_s; })) {
-    warnings.push_back("measured flange poses were out of order; sorted by stamp");
+    // Poses looked up at each line's stamp scatter as those stamps do (orderProfiles): only a larger step back is news.
+    for (size_t i = 1; i < sorted_poses.size(); ++i) {
+      if (sorted_poses[i].stamp_s < sorted_poses[i - 1].stamp_s - kStampJitterPeriods * period_s) {
+        warnings.push_back("measured flange poses were out of order; sorted by stamp");
+        break;
+      }
+    }
     std::stable_sort(sorted_poses.begin(), sorted_poses.end(),
                      [](const StampedPose& a, const StampedPose& b) { return a.stamp_s < b.stamp_s; });
   }
@@ -351,7 +368,6 @@ Result<AssembledSweep> SweepAssembler::assemble(const std::vector<ScanProfile>& 
       return Error{"sweep assembly: a measured flange pose is not finite"};
     }
   }
-  const double period_s = 1.0 / config_.scan_rate_hz;
   size_t missing = 0;
   const std::vector<size_t> order = orderProfiles(profiles, true, period_s, config_.max_gap_periods, warnings, missing);
   size_t outside = 0;

@@ -217,6 +217,47 @@ TEST(SweepAssembler, MissingLinesAreCountedDespiteStampJitter) {
   EXPECT_EQ(by_index->missing_lines, 100u);
 }
 
+bool hasWarning(const AssembledSweep& sweep, const std::string& text) {
+  return std::any_of(sweep.warnings.begin(), sweep.warnings.end(),
+                     [&](const std::string& w) { return w.find(text) != std::string::npos; });
+}
+
+TEST(SweepAssembler, StampJitterIsSortedWithoutAWarningButLateLinesAreNamed) {
+  // A sensor's stamps with 0.4 periods of jitter, and the flange poses looked up at each line's stamp in the order the
+  // lines came (as sweep_assembler_node does): both step back now and then. That is the sensor's jitter, not news.
+  const Plane plane;
+  SweepAssemblerConfig config = testConfig();
+  config.placement = "measured_poses";
+  const SweepMotion motion = testMotion();
+  auto profiles = sweepOf(plane, motion, config, 1.4);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> jitter(0.0, 0.4 / config.scan_rate_hz);
+  for (ScanProfile& p : profiles) p.stamp_s += jitter(rng);
+  auto posesAtStamps = [&](const std::vector<ScanProfile>& lines) {
+    std::vector<StampedPose> poses;
+    for (const ScanProfile& p : lines) poses.push_back({p.stamp_s, flangeAt(motion, p.stamp_s)});
+    return poses;
+  };
+  size_t backwards = 0;
+  for (size_t i = 1; i < profiles.size(); ++i) backwards += profiles[i].stamp_s < profiles[i - 1].stamp_s ? 1 : 0;
+  ASSERT_GT(backwards, 50u);  // the case is real: ~4 % of the steps go back
+  const SweepAssembler assembler(config);
+  const auto jittered = assembler.assemble(profiles, posesAtStamps(profiles));
+  ASSERT_TRUE(jittered.ok()) << jittered.error();
+  EXPECT_TRUE(jittered->warnings.empty()) << jittered->warnings.front();
+  EXPECT_EQ(jittered->lines_used, profiles.size());
+
+  // Twenty lines delivered 10 periods late: they are named, sorted in, and used.
+  auto late = profiles;
+  std::rotate(late.begin() + 500, late.begin() + 520, late.begin() + 530);
+  const auto sorted = assembler.assemble(late, posesAtStamps(late));
+  ASSERT_TRUE(sorted.ok()) << sorted.error();
+  EXPECT_TRUE(hasWarning(*sorted, "arrived out of order"));
+  EXPECT_TRUE(hasWarning(*sorted, "flange poses were out of order"));
+  EXPECT_EQ(sorted->lines_used, profiles.size());
+  EXPECT_EQ(sorted->cloud->size(), jittered->cloud->size());
+}
+
 TEST(SweepAssembler, TheCalibratedTimeOffsetPlacesLinesWhereTheyWereTaken) {
   // One line stamped 0.5 s into the sweep but taken 4 ms later: both placements put it at the pose of 0.504 s.
   SweepAssemblerConfig config = testConfig();
@@ -285,11 +326,6 @@ TEST(SweepAssembler, CropBoxLimitsTheCloud) {
     ASSERT_TRUE(crop.contains(p.getVector3fMap())) << p;
   }
   EXPECT_GT(result->cloud->size(), 1000u);
-}
-
-bool hasWarning(const AssembledSweep& sweep, const std::string& text) {
-  return std::any_of(sweep.warnings.begin(), sweep.warnings.end(),
-                     [&](const std::string& w) { return w.find(text) != std::string::npos; });
 }
 
 TEST(SweepAssembler, BadSweepsGiveErrorsOrWarnings) {
