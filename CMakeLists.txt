@@ -27,7 +27,7 @@ find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
-find_package(Boost REQUIRED COMPONENTS serialization program_options)
+find_package(Boost REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_package(MPI COMPONENTS C)
 find_package(PCL REQUIRED COMPONENTS common io kdtree search features filters segmentation sample_consensus octree)
