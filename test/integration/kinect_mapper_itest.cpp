@@ -35,6 +35,7 @@ namespace {
 constexpr double kStartupTimeoutS = 60.0;
 const char kSyntheticFrame[] = "synthetic_camera";
 const char kFrameWithoutTf[] = "camera_without_tf";
+const char kOtherCameraFrame[] = "kinect2_ir_optical_frame";
 
 std::vector<Eigen::Vector3f> pointsOf(const sensor_msgs::PointCloud2& cloud) {
   std::vector<Eigen::Vector3f> out;
@@ -151,20 +152,34 @@ TEST(KinectMapperMockup, CaptureViewMapsTheSceneAndSegmentPlantsFindsTheFourPlan
 // ------------------------------------------------------------------------------------------------------------------
 // Synthetic frames: a floor and a box, seen from 0.9 m above (the second mapper, namespace /synthetic).
 
+/// Where the fake camera publishes and what it is: the mapper in namespace `ns` reads `topics`/image_depth_rect and
+/// `topics`/camera_info (by its own name or a remap, as bringup.launch's depth_topic and info_topic make).
+struct SyntheticCamera {
+  std::string ns;
+  std::string topics;
+  std::string frame;
+  PinholeIntrinsics intrinsics;
+};
+
 class KinectMapperSynthetic : public ::testing::Test {
  protected:
   static constexpr double kBoxTopM = 0.3;
+  /// iai_kinect2's sd images (the IR camera), at half size to keep the test quick.
+  virtual SyntheticCamera camera() const {
+    return {"/synthetic", "/synthetic/kinect2/sd", kSyntheticFrame, test::kinectIntrinsics(0.5)};
+  }
   const std::vector<test::Aabb> scene_ = {{{-3.0, -3.0, -0.05}, {3.0, 3.0, 0.0}},
                                           {{0.05, -0.1, 0.0}, {0.25, 0.1, kBoxTopM}}};
 
   void SetUp() override {
+    camera_ = camera();
     T_base_camera_ = test::lookAt({0.0, 0.0, 0.9}, {0.1, 0.0, 0.0});
     geometry_msgs::TransformStamped t = tf2::eigenToTransform(T_base_camera_);
     t.header.frame_id = "base_link";
     t.header.stamp = ros::Time::now();
-    t.child_frame_id = kSyntheticFrame;
+    t.child_frame_id = camera_.frame;
     broadcaster_.sendTransform(t);
-    const DepthImage depth = test::renderBoxes(scene_, T_base_camera_, test::kinectIntrinsics(0.5));
+    const DepthImage depth = test::renderBoxes(scene_, T_base_camera_, camera_.intrinsics);
     image_.encoding = sensor_msgs::image_encodings::TYPE_16UC1;
     image_.width = static_cast<uint32_t>(depth.intrinsics.width_px);
     image_.height = static_cast<uint32_t>(depth.intrinsics.height_px);
@@ -185,8 +200,8 @@ class KinectMapperSynthetic : public ::testing::Test {
     info_.width = image_.width;
     info_.height = image_.height;
     info_.K = {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0};
-    image_pub_ = nh_.advertise<sensor_msgs::Image>("/synthetic/kinect2/sd/image_depth_rect", 2);
-    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>("/synthetic/kinect2/sd/camera_info", 2);
+    image_pub_ = nh_.advertise<sensor_msgs::Image>(camera_.topics + "/image_depth_rect", 2);
+    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>(camera_.topics + "/camera_info", 2);
     publisher_ = std::thread([this] {
       ros::WallRate rate(10.0);
       while (running_ && ros::ok()) {
@@ -194,16 +209,17 @@ class KinectMapperSynthetic : public ::testing::Test {
           sensor_msgs::Image image = metres_ ? image_metres_ : image_;
           sensor_msgs::CameraInfo info = info_;
           image.header.stamp = info.header.stamp = ros::Time::now();
-          image.header.frame_id = info.header.frame_id = frame_.load() ? kSyntheticFrame : kFrameWithoutTf;
+          image.header.frame_id = info.header.frame_id = frame_.load() ? camera_.frame : kFrameWithoutTf;
+          if (info_of_other_frame_) info.header.frame_id = kOtherCameraFrame;
           info_pub_.publish(info);
           image_pub_.publish(image);
         }
         rate.sleep();  // the frame clock of this fake camera, not a wait for a result
       }
     });
-    ASSERT_TRUE(waitForService("/synthetic/capture_view"));
+    ASSERT_TRUE(waitForService(camera_.ns + "/capture_view"));
     std_srvs::Trigger clear;
-    ASSERT_TRUE(ros::service::call("/synthetic/clear_map", clear));
+    ASSERT_TRUE(ros::service::call(camera_.ns + "/clear_map", clear));
     ASSERT_TRUE(clear.response.success);
   }
   void TearDown() override {
@@ -214,17 +230,18 @@ class KinectMapperSynthetic : public ::testing::Test {
   void checkGeometry(const leaf_probe::CaptureView& srv) const;
   leaf_probe::CaptureView capture() {
     leaf_probe::CaptureView srv;
-    EXPECT_TRUE(ros::service::call("/synthetic/capture_view", srv));
+    EXPECT_TRUE(ros::service::call(camera_.ns + "/capture_view", srv));
     return srv;
   }
 
+  SyntheticCamera camera_;
   ros::NodeHandle nh_;
   tf2_ros::StaticTransformBroadcaster broadcaster_;
   Isometry T_base_camera_;
   sensor_msgs::Image image_, image_metres_;
   sensor_msgs::CameraInfo info_;
   ros::Publisher image_pub_, info_pub_;
-  std::atomic<bool> running_{true}, publishing_{true}, frame_{true}, metres_{false};
+  std::atomic<bool> running_{true}, publishing_{true}, frame_{true}, metres_{false}, info_of_other_frame_{false};
   std::thread publisher_;
 };
 
@@ -238,6 +255,53 @@ TEST_F(KinectMapperSynthetic, DepthInMetresGivesTheSameMap) {
   const leaf_probe::CaptureView srv = capture();
   checkGeometry(srv);
   EXPECT_EQ(srv.response.total_points, millimetres);
+}
+
+// iai_kinect2's qhd (960x540) and hd (1920x1080) depth images are registered to the colour camera: its frame and
+// its intrinsics (the bridge's defaults: f = 1081.37 px at hd). The mappers in /qhd and /hd read them through the
+// remaps bringup.launch's depth_topic and info_topic make (kinect_mapper.test).
+PinholeIntrinsics kinect2ColourIntrinsics(double scale) {
+  return PinholeIntrinsics{static_cast<int>(std::lround(1920 * scale)),
+                           static_cast<int>(std::lround(1080 * scale)),
+                           1081.37 * scale,
+                           1081.37 * scale,
+                           959.5 * scale,
+                           539.5 * scale};
+}
+
+class KinectMapperQhd : public KinectMapperSynthetic {
+ protected:
+  SyntheticCamera camera() const override {
+    return {"/qhd", "/kinect2/qhd", "kinect2_rgb_optical_frame", kinect2ColourIntrinsics(0.5)};
+  }
+};
+
+class KinectMapperHd : public KinectMapperSynthetic {
+ protected:
+  SyntheticCamera camera() const override {
+    return {"/hd", "/kinect2/hd", "kinect2_rgb_optical_frame", kinect2ColourIntrinsics(1.0)};
+  }
+};
+
+TEST_F(KinectMapperQhd, TheFusedCloudLiesOnTheBoxesSurfaces) {
+  const leaf_probe::CaptureView srv = capture();
+  checkGeometry(srv);
+  // Roughly the pixels on the scene at this resolution (over 4x the half-size sd image's), before fusion thins them.
+  EXPECT_GT(srv.response.total_points, 100000u);
+}
+
+TEST_F(KinectMapperHd, TheFusedCloudLiesOnTheBoxesSurfaces) { checkGeometry(capture()); }
+
+TEST_F(KinectMapperQhd, ACameraInfoOfAnotherCameraIsRefusedNamingBothFrames) {
+  // The qhd image with the sd camera_info (the IR camera's): back-projected with the wrong intrinsics, it would put
+  // every point off. It is refused, naming both frames.
+  info_of_other_frame_ = true;
+  const leaf_probe::CaptureView srv = capture();
+  EXPECT_FALSE(srv.response.success);
+  EXPECT_NE(srv.response.message.find("depth image in frame 'kinect2_rgb_optical_frame' but its camera_info in '" +
+                                      std::string(kOtherCameraFrame) + "'"),
+            std::string::npos)
+      << srv.response.message;
 }
 
 void KinectMapperSynthetic::checkGeometry(const leaf_probe::CaptureView& srv) const {
