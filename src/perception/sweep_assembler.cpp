@@ -235,7 +235,11 @@ std::vector<size_t> orderProfiles(const std::vector<ScanProfile>& profiles, bool
     const ScanProfile& p = profiles[order[k]];
     if (!unique.empty()) {
       const ScanProfile& prev = profiles[unique.back()];
-      const bool same = by_stamp ? p.stamp_s == prev.stamp_s : p.line_index == prev.line_index;
+      // By stamp, a duplicate is one message delivered twice: the same stamp and the same points. Two lines whose
+      // jittered stamps merely meet (a double holds epoch seconds to ~0.2 us: at 2 kHz with 0.2 ms of jitter, about
+      // one line in 7000) are both kept.
+      const bool same =
+          by_stamp ? p.stamp_s == prev.stamp_s && p.points == prev.points : p.line_index == prev.line_index;
       if (same) {
         ++duplicates;
         continue;

@@ -238,6 +238,9 @@ TEST(SweepAssembler, StampJitterIsSortedWithoutAWarningButLateLinesAreNamed) {
     for (const ScanProfile& p : lines) poses.push_back({p.stamp_s, flangeAt(motion, p.stamp_s)});
     return poses;
   };
+  // Two lines whose jittered stamps meet to the last digit of a double (as they do about once in 7000 lines at
+  // epoch seconds): two lines, not one delivered twice.
+  profiles[701].stamp_s = profiles[700].stamp_s;
   size_t backwards = 0;
   for (size_t i = 1; i < profiles.size(); ++i) backwards += profiles[i].stamp_s < profiles[i - 1].stamp_s ? 1 : 0;
   ASSERT_GT(backwards, 50u);  // the case is real: ~4 % of the steps go back
