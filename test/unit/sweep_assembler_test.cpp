@@ -189,17 +189,27 @@ TEST(SweepAssembler, MeasuredPosesGiveTheSameCloud) {
               0.01 * reference->cloud->size());
 }
 
+/// A plane swept with measured-pose placement, its line stamps given 0.4 periods of jitter (0.2 ms at 2 kHz).
+std::vector<ScanProfile> jitteredSweep(const SweepAssemblerConfig& config, const SweepMotion& motion, unsigned seed) {
+  auto profiles = sweepOf(Plane(), motion, config, 1.4);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> jitter(0.0, 0.4 / config.scan_rate_hz);
+  for (ScanProfile& p : profiles) p.stamp_s += jitter(rng);
+  return profiles;
+}
+
+SweepAssemblerConfig measuredPosesConfig() {
+  SweepAssemblerConfig config = testConfig();
+  config.placement = "measured_poses";
+  return config;
+}
+
 TEST(SweepAssembler, MissingLinesAreCountedDespiteStampJitter) {
   // Stamps from a driver that stamps on receipt: 0.4 periods of jitter (0.2 ms at 2 kHz). No line is lost, then a
   // burst of 100 is.
-  const Plane plane;
-  SweepAssemblerConfig config = testConfig();
-  config.placement = "measured_poses";
+  const SweepAssemblerConfig config = measuredPosesConfig();
   const SweepMotion motion = testMotion();
-  auto profiles = sweepOf(plane, motion, config, 1.4);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> jitter(0.0, 0.4 / config.scan_rate_hz);
-  for (ScanProfile& p : profiles) p.stamp_s += jitter(rng);
+  auto profiles = jitteredSweep(config, motion, 5);
   std::vector<StampedPose> poses;
   for (double t = -0.01; t < 1.42; t += 1.0 / 125.0) poses.push_back({t, flangeAt(motion, t)});
   const SweepAssembler assembler(config);
@@ -225,14 +235,9 @@ bool hasWarning(const AssembledSweep& sweep, const std::string& text) {
 TEST(SweepAssembler, StampJitterIsSortedWithoutAWarningButLateLinesAreNamed) {
   // A sensor's stamps with 0.4 periods of jitter, and the flange poses looked up at each line's stamp in the order the
   // lines came (as sweep_assembler_node does): both step back now and then. That is the sensor's jitter, not news.
-  const Plane plane;
-  SweepAssemblerConfig config = testConfig();
-  config.placement = "measured_poses";
+  const SweepAssemblerConfig config = measuredPosesConfig();
   const SweepMotion motion = testMotion();
-  auto profiles = sweepOf(plane, motion, config, 1.4);
-  std::mt19937 rng(11);
-  std::normal_distribution<double> jitter(0.0, 0.4 / config.scan_rate_hz);
-  for (ScanProfile& p : profiles) p.stamp_s += jitter(rng);
+  auto profiles = jitteredSweep(config, motion, 11);
   auto posesAtStamps = [&](const std::vector<ScanProfile>& lines) {
     std::vector<StampedPose> poses;
     for (const ScanProfile& p : lines) poses.push_back({p.stamp_s, flangeAt(motion, p.stamp_s)});
