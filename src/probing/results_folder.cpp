@@ -159,12 +159,12 @@ std::vector<ProbeAttempt> readAttemptsLenient(const std::string& path, std::vect
   for (std::string line; std::getline(in, line);) rows.push_back(line);
   size_t data_rows = 0;
   for (const std::string& r : rows) data_rows += r.empty() ? 0 : 1;
-  // The whole file through the log's own reader first (the usual case: every row good).
-  auto all = ResultsLog::readCsv(path);
-  if (!all && all.error().find("header differs") != std::string::npos) {
-    warnings.push_back(all.error() + " (no attempts shown)");
+  if (!ResultsLog::isAttemptsHeader(header)) {
+    warnings.push_back(path + ": not a probe attempts file (header differs) (no attempts shown)");
     return {};
   }
+  // The whole file through the log's own reader first (the usual case: every row good).
+  auto all = ResultsLog::readCsv(path);
   if (all && all->size() == data_rows) return *all;
   // Else row by row, each on its own through the same reader, so that one bad row costs only itself.
   static int counter = 0;

@@ -101,11 +101,15 @@ std::optional<ProbeOutcome> probeOutcomeFromString(const std::string& text) {
   return std::nullopt;
 }
 
+bool ResultsLog::isAttemptsHeader(const std::string& first_line) {
+  return first_line == kHeader || first_line == kHeaderV3 || first_line == kHeaderV2 || first_line == kHeaderV1;
+}
+
 Result<std::vector<ProbeAttempt>> ResultsLog::readCsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open"};
   std::string line;
-  if (!std::getline(in, line) || (line != kHeader && line != kHeaderV3 && line != kHeaderV2 && line != kHeaderV1)) {
+  if (!std::getline(in, line) || !isAttemptsHeader(line)) {
     return Error{path + ": not a probe attempts file (header differs)"};
   }
   const size_t columns = line == kHeader     ? kColumns

@@ -308,6 +308,20 @@ TEST_F(ResultsFolderTest, BadFilesAreAWarningEachAndTheRestIsShown) {
   EXPECT_EQ(byNamespace(markers.markers())[job_markers::kOutcomes].size(), 3u);
 }
 
+TEST_F(ResultsFolderTest, AnotherFileUnderTheAttemptsNameIsOneWarningAndNoRows) {
+  {
+    std::ofstream out(file("probe_attempts.csv"), std::ios::trunc);
+    out << "time,temperature_c\n2026-12-24T10:00:00Z,21.5\n";
+  }
+  auto folder = readResultsFolder(dir_.string());
+  ASSERT_TRUE(folder.ok()) << folder.error();
+  ASSERT_EQ(folder->warnings.size(), 1u);
+  EXPECT_EQ(folder->warnings[0],
+            file("probe_attempts.csv") + ": not a probe attempts file (header differs) (no attempts shown)");
+  EXPECT_TRUE(folder->attempts.empty());
+  EXPECT_EQ(folder->plants.size(), 2u);
+}
+
 TEST_F(ResultsFolderTest, AFolderWithNothingGivesWarningsNotAFailure) {
   for (const auto& entry : fs::directory_iterator(dir_)) fs::remove(entry.path());
   auto folder = readResultsFolder(dir_.string());

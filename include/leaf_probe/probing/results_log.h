@@ -99,6 +99,8 @@ class ResultsLog {
 
   /// Parses a CSV written by append(); exposed for tools and tests.
   static Result<std::vector<ProbeAttempt>> readCsv(const std::string& path);
+  /// True for the first line of a probe attempts file of this or an earlier version (what readCsv reads).
+  static bool isAttemptsHeader(const std::string& first_line);
 
  private:
   Status appendReading(const ProbeAttempt& attempt);
