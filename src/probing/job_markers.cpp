@@ -63,6 +63,222 @@ Rgba outcomeColour(ProbeOutcome outcome) {
   return hex(0xb0b0b0);
 }
 
+namespace {
+
+using MarkerType = MarkerData::Type;
+
+// A box per plant and its name above it.
+void appendPlantBoxes(const std::vector<PlantBox>& boxes, const JobMarkerConfig& config, std::vector<MarkerData>& out) {
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const PlantBox& b = boxes[i];
+    MarkerData box;
+    box.ns = job_markers::kPlantBoxes;
+    box.id = b.id;
+    box.type = MarkerType::kCube;
+    box.position = (b.min_m + b.max_m) / 2.0;
+    box.scale = (b.max_m - b.min_m).cwiseMax(Eigen::Vector3d::Constant(1e-3));
+    box.colour = distinctColour(b.id);  // as kinect_mapper's plant boxes
+    box.colour.a = static_cast<float>(config.box_alpha);
+    out.push_back(box);
+    MarkerData label;
+    label.ns = job_markers::kPlantLabels;
+    label.id = b.id;
+    label.type = MarkerType::kText;
+    label.position = Eigen::Vector3d(box.position.x(), box.position.y(), b.max_m.z() + 0.04);
+    label.scale = Eigen::Vector3d::Constant(0.04);  // text height in z
+    label.text = "plant " + std::to_string(b.id);
+    out.push_back(label);
+  }
+}
+
+// Colour by rank of the segment id, as the report's Figure 10 does.
+std::map<int, Rgba> segmentColours(const std::vector<int>& labels) {
+  std::set<int> ids;
+  for (int l : labels) {
+    if (l >= 0) ids.insert(l);
+  }
+  const std::vector<Rgba> palette = distinctColours(static_cast<int>(ids.size()));
+  std::map<int, Rgba> colour_of;
+  int rank = 0;
+  for (int id : ids) colour_of[id] = palette[rank++];
+  return colour_of;
+}
+
+// The plant's points, thinned to at most max_points_per_plant, each in its segment's colour.
+MarkerData segmentPoints(int plant_id, const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
+                         std::map<int, Rgba>& colour_of, const JobMarkerConfig& config) {
+  MarkerData marker;
+  marker.ns = job_markers::kSegments;
+  marker.id = plant_id;
+  marker.type = MarkerType::kPoints;
+  marker.scale = Eigen::Vector3d::Constant(config.point_size_m);
+  const size_t limit = std::max<size_t>(1, config.max_points_per_plant);
+  const size_t stride = (points.size() + limit - 1) / limit;
+  for (size_t i = 0; i < points.size(); i += stride) {
+    marker.points.push_back(points[i].cast<double>());
+    marker.colours.push_back(labels[i] >= 0 ? colour_of[labels[i]] : rejectedColour());
+  }
+  return marker;
+}
+
+// Each segment's id (as in the results files) above its points, in its colour.
+void appendSegmentLabels(int plant_id, const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
+                         std::map<int, Rgba>& colour_of, std::vector<MarkerData>& out) {
+  std::map<int, std::pair<Eigen::Vector3d, size_t>> sum_of;
+  std::map<int, double> top_of;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const int l = labels[i];
+    if (l < 0) continue;
+    auto& [sum, n] = sum_of[l];
+    if (n == 0) sum.setZero();
+    sum += points[i].cast<double>();
+    ++n;
+    auto top = top_of.find(l);
+    if (top == top_of.end() || points[i].z() > top->second) top_of[l] = points[i].z();
+  }
+  for (const auto& [id, s] : sum_of) {
+    MarkerData label;
+    label.ns = job_markers::kSegmentLabels;
+    label.id = plant_id * 1000 + id;
+    label.type = MarkerType::kText;
+    const Eigen::Vector3d centre = s.first / static_cast<double>(s.second);
+    label.position = Eigen::Vector3d(centre.x(), centre.y(), top_of[id] + 0.015);
+    label.scale = Eigen::Vector3d::Constant(0.02);  // text height in z
+    label.colour = colour_of[id];
+    label.text = "seg " + std::to_string(id);
+    out.push_back(std::move(label));
+  }
+}
+
+// A plant's segmented points and its segments' names; labels must be one per point.
+void appendSegments(int plant_id, const std::vector<Eigen::Vector3f>& points, const std::vector<int>& labels,
+                    const JobMarkerConfig& config, std::vector<MarkerData>& out) {
+  std::map<int, Rgba> colour_of = segmentColours(labels);
+  out.push_back(segmentPoints(plant_id, points, labels, colour_of, config));
+  appendSegmentLabels(plant_id, points, labels, colour_of, out);
+}
+
+// A plant's candidate targets as spheres, and their normals as short lines.
+void appendCandidates(int plant_id, const std::vector<ProbeTarget>& candidates, const JobMarkerConfig& config,
+                      std::vector<MarkerData>& out) {
+  MarkerData spheres;
+  spheres.ns = job_markers::kCandidates;
+  spheres.id = plant_id;
+  spheres.type = MarkerType::kSphereList;
+  spheres.scale = Eigen::Vector3d::Constant(config.candidate_size_m);
+  MarkerData normals;
+  normals.ns = job_markers::kCandidateNormals;
+  normals.id = plant_id;
+  normals.type = MarkerType::kLineList;
+  normals.scale = Eigen::Vector3d::Constant(config.line_width_m / 2.0);
+  for (const ProbeTarget& c : candidates) {
+    spheres.points.push_back(c.position);
+    normals.points.push_back(c.position);
+    normals.points.push_back(c.position + config.normal_length_m * c.normal.normalized());
+  }
+  out.push_back(std::move(spheres));
+  out.push_back(std::move(normals));
+}
+
+// The attempts' markers, gathered over all attempts: a sphere list per outcome, the probe poses and the approaches.
+struct AttemptMarkers {
+  std::map<ProbeOutcome, MarkerData> outcomes;
+  MarkerData poses;
+  MarkerData approaches;
+
+  explicit AttemptMarkers(const JobMarkerConfig& config) {
+    poses.ns = job_markers::kProbePoses;
+    poses.type = MarkerType::kLineList;
+    poses.scale = Eigen::Vector3d::Constant(config.line_width_m);
+    approaches.ns = job_markers::kApproaches;
+    approaches.type = MarkerType::kLineList;
+    approaches.scale = Eigen::Vector3d::Constant(config.line_width_m);
+  }
+
+  void add(const ProbeAttempt& row, const std::optional<Eigen::Vector3d>& approach_tip, const UrKinematics& kinematics,
+           const JobMarkerConfig& config) {
+    auto it = outcomes.find(row.outcome);
+    if (it == outcomes.end()) {
+      MarkerData m;
+      m.ns = job_markers::kOutcomes;
+      m.id = static_cast<int>(row.outcome);
+      m.type = MarkerType::kSphereList;
+      m.scale = Eigen::Vector3d::Constant(config.outcome_size_m);
+      m.colour = outcomeColour(row.outcome);  // no text: rviz ignores it on a sphere list, with a warning
+      it = outcomes.emplace(row.outcome, m).first;
+    }
+    it->second.points.push_back(row.target_m);
+    const Rgba colour = outcomeColour(row.outcome);
+    if (row.joint_goal) {
+      const Isometry T = kinematics.forward(*row.joint_goal);
+      const Eigen::Vector3d tip = T * config.tip_in_flange_m;
+      poses.points.push_back(T.translation());
+      poses.points.push_back(tip);
+      poses.colours.push_back(colour);
+      poses.colours.push_back(colour);
+    }
+    if (row.outcome != ProbeOutcome::kSkipped) {
+      const Eigen::Vector3d from =
+          approach_tip ? *approach_tip : Eigen::Vector3d(row.target_m + config.approach_distance_m * row.normal);
+      approaches.points.push_back(from);
+      approaches.points.push_back(row.target_m);
+      approaches.colours.push_back(colour);
+      approaches.colours.push_back(colour);
+    }
+  }
+};
+
+// The legend: beyond the last plant (most negative y, the plant side), top down, a sphere and a name each.
+void appendOutcomeLegend(const std::vector<PlantBox>& boxes, const JobMarkerConfig& config,
+                         std::vector<MarkerData>& out) {
+  Eigen::Vector3d corner = boxes.front().min_m;
+  double top = boxes.front().max_m.z();
+  for (const PlantBox& b : boxes) {
+    corner = corner.cwiseMin(b.min_m);
+    top = std::max(top, b.max_m.z());
+  }
+  const Eigen::Vector3d at(corner.x(), corner.y() - 0.12, top + 0.10);
+  constexpr ProbeOutcome kAll[] = {ProbeOutcome::kProbed,          ProbeOutcome::kSkipped,
+                                   ProbeOutcome::kUnreachable,     ProbeOutcome::kNoPath,
+                                   ProbeOutcome::kExecutionFailed, ProbeOutcome::kInstrumentFailed};
+  MarkerData spheres;
+  spheres.ns = job_markers::kOutcomeLegend;
+  spheres.id = 100;
+  spheres.type = MarkerType::kSphereList;
+  spheres.scale = Eigen::Vector3d::Constant(2.0 * config.outcome_size_m);
+  int row = 0;
+  for (ProbeOutcome o : kAll) {
+    const Eigen::Vector3d p = at - Eigen::Vector3d(0.0, 0.0, 0.035 * row);
+    spheres.points.push_back(p);
+    spheres.colours.push_back(outcomeColour(o));
+    MarkerData name;
+    name.ns = job_markers::kOutcomeLegend;
+    name.id = static_cast<int>(o);
+    name.type = MarkerType::kText;
+    name.position = p - Eigen::Vector3d(0.0, 0.09, 0.0);  // to the right of its sphere, seen from the plant side
+    name.scale = Eigen::Vector3d::Constant(0.025);
+    name.colour = {0.9f, 0.9f, 0.9f, 1.0f};
+    name.text = toString(o);
+    out.push_back(std::move(name));
+    ++row;
+  }
+  out.push_back(std::move(spheres));
+}
+
+// A tip path as one line strip.
+MarkerData pathLine(const char* ns, const std::vector<Eigen::Vector3d>& tips, const Rgba& colour,
+                    const JobMarkerConfig& config) {
+  MarkerData line;
+  line.ns = ns;
+  line.type = MarkerType::kLineStrip;
+  line.scale = Eigen::Vector3d::Constant(config.path_width_m);
+  line.colour = colour;
+  line.points = tips;
+  return line;
+}
+
+}  // namespace
+
 JobMarkers::JobMarkers(const JobMarkerConfig& config) : config_(config) {}
 
 void JobMarkers::setPlants(const std::vector<PlantBox>& boxes) { boxes_ = boxes; }
@@ -117,194 +333,25 @@ std::vector<Eigen::Vector3d> JobMarkers::tipPath(const std::vector<JointVector>&
 }
 
 std::vector<MarkerData> JobMarkers::markers() const {
-  using Type = MarkerData::Type;
   std::vector<MarkerData> out;
-  for (size_t i = 0; i < boxes_.size(); ++i) {
-    const PlantBox& b = boxes_[i];
-    MarkerData box;
-    box.ns = job_markers::kPlantBoxes;
-    box.id = b.id;
-    box.type = Type::kCube;
-    box.position = (b.min_m + b.max_m) / 2.0;
-    box.scale = (b.max_m - b.min_m).cwiseMax(Eigen::Vector3d::Constant(1e-3));
-    box.colour = distinctColour(b.id);  // as kinect_mapper's plant boxes
-    box.colour.a = static_cast<float>(config_.box_alpha);
-    out.push_back(box);
-    MarkerData label;
-    label.ns = job_markers::kPlantLabels;
-    label.id = b.id;
-    label.type = Type::kText;
-    label.position = Eigen::Vector3d(box.position.x(), box.position.y(), b.max_m.z() + 0.04);
-    label.scale = Eigen::Vector3d::Constant(0.04);  // text height in z
-    label.text = "plant " + std::to_string(b.id);
-    out.push_back(label);
-  }
-
+  appendPlantBoxes(boxes_, config_, out);
   for (const auto& [plant_id, plant] : plants_) {
     if (!plant.points.empty() && plant.labels.size() == plant.points.size()) {
-      // Colour by rank of the segment id, as the report's Figure 10 does.
-      std::set<int> ids;
-      for (int l : plant.labels) {
-        if (l >= 0) ids.insert(l);
-      }
-      const std::vector<Rgba> palette = distinctColours(static_cast<int>(ids.size()));
-      std::map<int, Rgba> colour_of;
-      int rank = 0;
-      for (int id : ids) colour_of[id] = palette[rank++];
-      MarkerData points;
-      points.ns = job_markers::kSegments;
-      points.id = plant_id;
-      points.type = Type::kPoints;
-      points.scale = Eigen::Vector3d::Constant(config_.point_size_m);
-      const size_t limit = std::max<size_t>(1, config_.max_points_per_plant);
-      const size_t stride = (plant.points.size() + limit - 1) / limit;
-      for (size_t i = 0; i < plant.points.size(); i += stride) {
-        points.points.push_back(plant.points[i].cast<double>());
-        points.colours.push_back(plant.labels[i] >= 0 ? colour_of[plant.labels[i]] : rejectedColour());
-      }
-      out.push_back(std::move(points));
-      // Each segment's id (as in the results files) above its points, in its colour.
-      std::map<int, std::pair<Eigen::Vector3d, size_t>> sum_of;
-      std::map<int, double> top_of;
-      for (size_t i = 0; i < plant.points.size(); ++i) {
-        const int l = plant.labels[i];
-        if (l < 0) continue;
-        auto& [sum, n] = sum_of[l];
-        if (n == 0) sum.setZero();
-        sum += plant.points[i].cast<double>();
-        ++n;
-        auto top = top_of.find(l);
-        if (top == top_of.end() || plant.points[i].z() > top->second) top_of[l] = plant.points[i].z();
-      }
-      for (const auto& [id, s] : sum_of) {
-        MarkerData label;
-        label.ns = job_markers::kSegmentLabels;
-        label.id = plant_id * 1000 + id;
-        label.type = Type::kText;
-        const Eigen::Vector3d centre = s.first / static_cast<double>(s.second);
-        label.position = Eigen::Vector3d(centre.x(), centre.y(), top_of[id] + 0.015);
-        label.scale = Eigen::Vector3d::Constant(0.02);  // text height in z
-        label.colour = colour_of[id];
-        label.text = "seg " + std::to_string(id);
-        out.push_back(std::move(label));
-      }
+      appendSegments(plant_id, plant.points, plant.labels, config_, out);
     }
-    if (!plant.candidates.empty()) {
-      MarkerData spheres;
-      spheres.ns = job_markers::kCandidates;
-      spheres.id = plant_id;
-      spheres.type = Type::kSphereList;
-      spheres.scale = Eigen::Vector3d::Constant(config_.candidate_size_m);
-      MarkerData normals;
-      normals.ns = job_markers::kCandidateNormals;
-      normals.id = plant_id;
-      normals.type = Type::kLineList;
-      normals.scale = Eigen::Vector3d::Constant(config_.line_width_m / 2.0);
-      for (const ProbeTarget& c : plant.candidates) {
-        spheres.points.push_back(c.position);
-        normals.points.push_back(c.position);
-        normals.points.push_back(c.position + config_.normal_length_m * c.normal.normalized());
-      }
-      out.push_back(std::move(spheres));
-      out.push_back(std::move(normals));
-    }
+    if (!plant.candidates.empty()) appendCandidates(plant_id, plant.candidates, config_, out);
   }
-
-  std::map<ProbeOutcome, MarkerData> outcomes;
-  MarkerData poses;
-  poses.ns = job_markers::kProbePoses;
-  poses.type = Type::kLineList;
-  poses.scale = Eigen::Vector3d::Constant(config_.line_width_m);
-  MarkerData approaches;
-  approaches.ns = job_markers::kApproaches;
-  approaches.type = Type::kLineList;
-  approaches.scale = Eigen::Vector3d::Constant(config_.line_width_m);
-  for (const auto& [key, a] : attempts_) {
-    const ProbeAttempt& row = a.row;
-    auto it = outcomes.find(row.outcome);
-    if (it == outcomes.end()) {
-      MarkerData m;
-      m.ns = job_markers::kOutcomes;
-      m.id = static_cast<int>(row.outcome);
-      m.type = Type::kSphereList;
-      m.scale = Eigen::Vector3d::Constant(config_.outcome_size_m);
-      m.colour = outcomeColour(row.outcome);  // no text: rviz ignores it on a sphere list, with a warning
-      it = outcomes.emplace(row.outcome, m).first;
-    }
-    it->second.points.push_back(row.target_m);
-    const Rgba colour = outcomeColour(row.outcome);
-    if (row.joint_goal) {
-      const Isometry T = kinematics_.forward(*row.joint_goal);
-      const Eigen::Vector3d tip = T * config_.tip_in_flange_m;
-      poses.points.push_back(T.translation());
-      poses.points.push_back(tip);
-      poses.colours.push_back(colour);
-      poses.colours.push_back(colour);
-    }
-    if (row.outcome != ProbeOutcome::kSkipped) {
-      const Eigen::Vector3d from =
-          a.approach_tip ? *a.approach_tip : Eigen::Vector3d(row.target_m + config_.approach_distance_m * row.normal);
-      approaches.points.push_back(from);
-      approaches.points.push_back(row.target_m);
-      approaches.colours.push_back(colour);
-      approaches.colours.push_back(colour);
-    }
-  }
-  for (auto& [outcome, m] : outcomes) out.push_back(std::move(m));
-  if (!boxes_.empty()) {
-    // The legend: beyond the last plant (most negative y, the plant side), top down, a sphere and a name each.
-    Eigen::Vector3d corner = boxes_.front().min_m;
-    double top = boxes_.front().max_m.z();
-    for (const PlantBox& b : boxes_) {
-      corner = corner.cwiseMin(b.min_m);
-      top = std::max(top, b.max_m.z());
-    }
-    const Eigen::Vector3d at(corner.x(), corner.y() - 0.12, top + 0.10);
-    constexpr ProbeOutcome kAll[] = {ProbeOutcome::kProbed,          ProbeOutcome::kSkipped,
-                                     ProbeOutcome::kUnreachable,     ProbeOutcome::kNoPath,
-                                     ProbeOutcome::kExecutionFailed, ProbeOutcome::kInstrumentFailed};
-    MarkerData spheres;
-    spheres.ns = job_markers::kOutcomeLegend;
-    spheres.id = 100;
-    spheres.type = Type::kSphereList;
-    spheres.scale = Eigen::Vector3d::Constant(2.0 * config_.outcome_size_m);
-    int row = 0;
-    for (ProbeOutcome o : kAll) {
-      const Eigen::Vector3d p = at - Eigen::Vector3d(0.0, 0.0, 0.035 * row);
-      spheres.points.push_back(p);
-      spheres.colours.push_back(outcomeColour(o));
-      MarkerData name;
-      name.ns = job_markers::kOutcomeLegend;
-      name.id = static_cast<int>(o);
-      name.type = Type::kText;
-      name.position = p - Eigen::Vector3d(0.0, 0.09, 0.0);  // to the right of its sphere, seen from the plant side
-      name.scale = Eigen::Vector3d::Constant(0.025);
-      name.colour = {0.9f, 0.9f, 0.9f, 1.0f};
-      name.text = toString(o);
-      out.push_back(std::move(name));
-      ++row;
-    }
-    out.push_back(std::move(spheres));
-  }
-  if (!poses.points.empty()) out.push_back(std::move(poses));
-  if (!approaches.points.empty()) out.push_back(std::move(approaches));
+  AttemptMarkers attempts(config_);
+  for (const auto& [key, a] : attempts_) attempts.add(a.row, a.approach_tip, kinematics_, config_);
+  for (auto& [outcome, m] : attempts.outcomes) out.push_back(std::move(m));
+  if (!boxes_.empty()) appendOutcomeLegend(boxes_, config_, out);
+  if (!attempts.poses.points.empty()) out.push_back(std::move(attempts.poses));
+  if (!attempts.approaches.points.empty()) out.push_back(std::move(attempts.approaches));
   if (current_path_.size() >= 2) {
-    MarkerData line;
-    line.ns = job_markers::kCurrentPath;
-    line.type = Type::kLineStrip;
-    line.scale = Eigen::Vector3d::Constant(config_.path_width_m);
-    line.colour = {0.0f, 0.9f, 1.0f, 1.0f};
-    line.points = current_path_;
-    out.push_back(std::move(line));
+    out.push_back(pathLine(job_markers::kCurrentPath, current_path_, {0.0f, 0.9f, 1.0f, 1.0f}, config_));
   }
   if (probe_path_.size() >= 2) {
-    MarkerData line;
-    line.ns = job_markers::kProbePath;
-    line.type = Type::kLineStrip;
-    line.scale = Eigen::Vector3d::Constant(config_.path_width_m);
-    line.colour = {1.0f, 0.84f, 0.0f, 1.0f};
-    line.points = probe_path_;
-    out.push_back(std::move(line));
+    out.push_back(pathLine(job_markers::kProbePath, probe_path_, {1.0f, 0.84f, 0.0f, 1.0f}, config_));
   }
   return out;
 }

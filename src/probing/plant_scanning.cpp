@@ -20,6 +20,56 @@ constexpr int kMaxStartsToPlan = 8;  // sweep starts (IK branches) tried with th
 
 using Clock = std::chrono::steady_clock;
 
+/// The extra view to sweep next: the untried candidate that sees the most unseen area per second (area at least
+/// extra_view_min_area_m2, time within what is left of the budget); index -1 when none is left.
+struct ExtraViewChoice {
+  int index = -1;
+  double area_m2 = 0.0;
+  double time_s = 0.0;
+};
+
+ExtraViewChoice nextExtraView(const std::vector<CandidateSweep>& candidates, const std::vector<char>& tried,
+                              const ViewGainModel& model, const Eigen::Vector3d& scanner_now, double left_s,
+                              double sweep_speed_mps, const ProbeJobConfig& config) {
+  // Approach moves are ranked at this tool speed (a rough figure: only the order of the candidates depends on it).
+  constexpr double kApproachSpeedMps = 0.25;
+  ExtraViewChoice best;
+  double best_rate = 0.0;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    if (tried[i]) continue;
+    const double area = model.predictedTargets(candidates[i]) * model.voxelArea();
+    const double time_s = (candidates[i].T_base_scanner.translation() - scanner_now).norm() / kApproachSpeedMps +
+                          trapezoidTime(candidates[i].length_m, sweep_speed_mps, config.scan_accel_mps2);
+    if (area < config.extra_view_min_area_m2 || area <= 0.0 || time_s > left_s) continue;
+    if (area / time_s > best_rate) {
+      best.index = static_cast<int>(i);
+      best_rate = area / time_s;
+      best.area_m2 = area;
+      best.time_s = time_s;
+    }
+  }
+  return best;
+}
+
+/// A lowered or tilted sweep can end deep among the plants, where the planner's grid cuts the arm off from the
+/// roadmap: every later move (the next plant, the whole probing stage) would then fail "start not connected".
+/// The last sweep is retraced to its start, a pose the planner reached (the same straight line, checked again).
+/// Fails only when the job must stop; otherwise a sweep that cannot be retraced is said and the job goes on.
+Status retraceLastSweep(ArmMotion& motion, JobEvents& events, const CandidateSweep& last_swept,
+                        const std::string& where) {
+  std::vector<JointVector> back;
+  const Status line = motion.checkStraightLine(motion.hardware().joints(), last_swept.length_m,
+                                               -last_swept.direction.normalized(), nullptr, &back);
+  if (line) {
+    if (auto status = motion.execute(back, "retrace the last extra view", PathKind::kDense); !status) {
+      if (motion.mustStop()) return status;
+    }
+  } else {
+    events.say(where + ": the last sweep cannot be retraced (" + line.error() + "); the next move plans from its end");
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 PlantScanner::PlantScanner(const ProbeJobConfig& config, const Isometry& T_flange_profilometer, ArmMotion& motion,
@@ -435,8 +485,6 @@ std::vector<CandidateSweep> PlantScanner::extraViewCandidates(const PlantBox& bo
 
 Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBox& crop,
                                 pcl::PointCloud<pcl::PointXYZ>& scan) {
-  // Approach moves are ranked at this tool speed (a rough figure: only the order of the candidates depends on it).
-  constexpr double kApproachSpeedMps = 0.25;
   ExtraViewsResult& result = plant.extra_views;
   const PlantBox& box = plant.box;
   const std::string where = "scan: plant " + std::to_string(box.id) + " extra views";
@@ -468,25 +516,12 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     const double left_s = config_.extra_views_budget_s - (motion_.robotMotionS() - motion_at_start);
     const Eigen::Vector3d scanner_now =
         (motion_.kinematics().forward(motion_.hardware().joints()) * T_flange_profilometer_).translation();
-    int best = -1;
-    double best_rate = 0.0, best_area = 0.0, best_time = 0.0;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      if (tried[i]) continue;
-      const double area = model.predictedTargets(candidates[i]) * model.voxelArea();
-      const double time_s = (candidates[i].T_base_scanner.translation() - scanner_now).norm() / kApproachSpeedMps +
-                            trapezoidTime(candidates[i].length_m, sweep_speed_mps_, config_.scan_accel_mps2);
-      if (area < config_.extra_view_min_area_m2 || area <= 0.0 || time_s > left_s) continue;
-      if (area / time_s > best_rate) {
-        best = static_cast<int>(i);
-        best_rate = area / time_s;
-        best_area = area;
-        best_time = time_s;
-      }
-    }
-    if (best < 0) break;
-    tried[best] = 1;
+    const ExtraViewChoice next =
+        nextExtraView(candidates, tried, model, scanner_now, left_s, sweep_speed_mps_, config_);
+    if (next.index < 0) break;
+    tried[next.index] = 1;
     ++result.tried;
-    const CandidateSweep& c = candidates[best];
+    const CandidateSweep& c = candidates[next.index];
     SweepMotion sweep;
     sweep.direction_base = c.direction;
     sweep.length_m = c.length_m;
@@ -511,8 +546,8 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     const double unseen_before = model.targets() * model.voxelArea();
     model.markSeen(added);
     result.unseen_after_m2 = model.targets() * model.voxelArea();
-    const std::string text = c.kind + ": predicted " + formatFixed(best_area * 1e4, 0) + " cm^2 in ~" +
-                             formatFixed(best_time, 1) + " s; " + std::to_string(added.size()) + " points, " +
+    const std::string text = c.kind + ": predicted " + formatFixed(next.area_m2 * 1e4, 0) + " cm^2 in ~" +
+                             formatFixed(next.time_s, 1) + " s; " + std::to_string(added.size()) + " points, " +
                              formatFixed((unseen_before - result.unseen_after_m2) * 1e4, 0) +
                              " cm^2 of unseen map now seen";
     result.sweeps.push_back(text);
@@ -522,17 +557,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
   // roadmap: every later move (the next plant, the whole probing stage) would then fail "start not connected".
   // The last sweep is retraced to its start, a pose the planner reached (the same straight line, checked again).
   if (last_swept) {
-    std::vector<JointVector> back;
-    const Status line = motion_.checkStraightLine(motion_.hardware().joints(), last_swept->length_m,
-                                                  -last_swept->direction.normalized(), nullptr, &back);
-    if (line) {
-      if (auto status = motion_.execute(back, "retrace the last extra view", PathKind::kDense); !status) {
-        if (motion_.mustStop()) return status;
-      }
-    } else {
-      events_.say(where + ": the last sweep cannot be retraced (" + line.error() +
-                  "); the next move plans from its end");
-    }
+    if (auto status = retraceLastSweep(motion_, events_, *last_swept, where); !status) return status;
   }
   result.motion_s = motion_.robotMotionS() - motion_at_start;
   if (last_swept) top_pass_scans_[box.id].assign(scan.begin(), scan.begin() + top_points);

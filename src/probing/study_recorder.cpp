@@ -25,6 +25,78 @@ study::MeasurementRecord toRecord(const InstrumentReading& r) {
   return m;
 }
 
+/// The leaves of a plant's last scan, as the tracker takes them (a leaf without points is left out).
+PlantLeaves leavesOf(const study::PlantHistory& history) {
+  PlantLeaves before;
+  before.points = history.scan.points_m;
+  for (const study::ObservationRecord& o : history.observations) {
+    TrackedSegment s;
+    s.id = static_cast<uint32_t>(o.leaf_id);
+    s.indices.assign(o.point_indices.begin(), o.point_indices.end());
+    s.centroid = o.centroid_m;
+    s.normal = o.normal;
+    s.area_m2 = o.area_m2;
+    if (!s.indices.empty()) before.segments.push_back(std::move(s));
+  }
+  return before;
+}
+
+/// Today's leaves into the study (today's scan is stored already): a matched segment is its known leaf, any other a
+/// new leaf; each with its observation. Counts them in `identity`, fills `leaf_ids` (segment -> leaf).
+Status recordObservations(study::StudyDb& db, const std::string& job_id, int64_t study_plant,
+                          const LeafSegmentation& seg, const PlantLeaves& today,
+                          const std::map<uint32_t, int64_t>& known_leaf_of_segment, PlantIdentity& identity,
+                          std::map<uint32_t, int64_t>& leaf_ids) {
+  std::map<uint32_t, const TrackedSegment*> tracked_of;
+  for (const TrackedSegment& t : today.segments) tracked_of[t.id] = &t;
+  for (const LeafSegmentInfo& info : seg.segments) {
+    auto tracked_it = tracked_of.find(info.id);
+    if (tracked_it == tracked_of.end()) continue;  // not a trackable segment (no points)
+    const TrackedSegment& tracked = *tracked_it->second;
+    int64_t leaf = 0;
+    if (auto known = known_leaf_of_segment.find(info.id); known != known_leaf_of_segment.end()) {
+      leaf = known->second;
+      ++identity.matched;
+    } else {
+      auto created = db.newLeaf(study_plant, job_id);
+      if (!created) return Error{created.error()};
+      leaf = *created;
+      ++identity.new_leaves;
+    }
+    leaf_ids[info.id] = leaf;
+    study::ObservationRecord o;
+    o.job_id = job_id;
+    o.leaf_id = leaf;
+    o.plant_id = study_plant;
+    o.segment_id = static_cast<int>(info.id);
+    o.centroid_m = tracked.centroid;
+    o.normal = tracked.normal;
+    o.area_m2 = info.area_m2;
+    o.point_indices.assign(tracked.indices.begin(), tracked.indices.end());
+    if (auto status = db.addObservation(o); !status) return status;
+  }
+  return Status::Ok();
+}
+
+/// The leaves probed in the matched job, at the spots probed then, mapped into today's frame (none without a match).
+Result<std::map<uint32_t, std::optional<Eigen::Vector3d>>> revisitSpots(
+    const study::StudyDb& db, const std::optional<study::PlantHistory>& history,
+    const std::optional<LeafMatching>& matching) {
+  std::map<uint32_t, std::optional<Eigen::Vector3d>> visit;
+  if (history && matching) {
+    auto attempts = db.attempts(history->scan.job_id);
+    if (!attempts) return Error{attempts.error()};
+    const Eigen::Isometry3d T_after_before = matching->registration.T_before_after.inverse();
+    for (const LeafPair& p : matching->pairs) {
+      for (const study::StoredAttempt& a : *attempts) {
+        if (a.record.outcome != "probed" || a.record.leaf_id != static_cast<int64_t>(p.before_id)) continue;
+        visit[p.after_id] = T_after_before * a.record.target_m;
+      }
+    }
+  }
+  return visit;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<StudyRecorder>> StudyRecorder::open(const std::string& path, StudyRecorderConfig config) {
@@ -91,17 +163,7 @@ Status StudyRecorder::identifyPlant(PlantResult& plant) {
   std::map<uint32_t, int64_t> known_leaf_of_segment;  // today's segment -> known leaf
   std::optional<LeafMatching> matching;
   if (*history && !(*history)->observations.empty()) {
-    PlantLeaves before;
-    before.points = (*history)->scan.points_m;
-    for (const study::ObservationRecord& o : (*history)->observations) {
-      TrackedSegment s;
-      s.id = static_cast<uint32_t>(o.leaf_id);
-      s.indices.assign(o.point_indices.begin(), o.point_indices.end());
-      s.centroid = o.centroid_m;
-      s.normal = o.normal;
-      s.area_m2 = o.area_m2;
-      if (!s.indices.empty()) before.segments.push_back(std::move(s));
-    }
+    const PlantLeaves before = leavesOf(**history);
     if (!before.segments.empty()) {
       auto m = matchLeaves(before, today, config_.tracking);
       if (!m) return Error{"plant " + std::to_string(plant.box.id) + ": leaf matching: " + m.error()};
@@ -124,50 +186,16 @@ Status StudyRecorder::identifyPlant(PlantResult& plant) {
   scan.plant_id = *study_plant;
   scan.points_m = today.points;
   if (auto status = db_.addPlantScan(scan); !status) return status;
-  std::map<uint32_t, const TrackedSegment*> tracked_of;
-  for (const TrackedSegment& t : today.segments) tracked_of[t.id] = &t;
-  for (const LeafSegmentInfo& info : seg.segments) {
-    auto tracked_it = tracked_of.find(info.id);
-    if (tracked_it == tracked_of.end()) continue;  // not a trackable segment (no points)
-    const TrackedSegment& tracked = *tracked_it->second;
-    int64_t leaf = 0;
-    if (auto known = known_leaf_of_segment.find(info.id); known != known_leaf_of_segment.end()) {
-      leaf = known->second;
-      ++identity.matched;
-    } else {
-      auto created = db_.newLeaf(*study_plant, config_.job_id);
-      if (!created) return Error{created.error()};
-      leaf = *created;
-      ++identity.new_leaves;
-    }
-    plant.leaf_ids[info.id] = leaf;
-    study::ObservationRecord o;
-    o.job_id = config_.job_id;
-    o.leaf_id = leaf;
-    o.plant_id = *study_plant;
-    o.segment_id = static_cast<int>(info.id);
-    o.centroid_m = tracked.centroid;
-    o.normal = tracked.normal;
-    o.area_m2 = info.area_m2;
-    o.point_indices.assign(tracked.indices.begin(), tracked.indices.end());
-    if (auto status = db_.addObservation(o); !status) return status;
+  if (auto status = recordObservations(db_, config_.job_id, *study_plant, seg, today, known_leaf_of_segment, identity,
+                                       plant.leaf_ids);
+      !status) {
+    return status;
   }
 
   if (config_.revisit) {
-    // The leaves probed in that job, at the spots probed then, mapped into today's frame.
-    std::map<uint32_t, std::optional<Eigen::Vector3d>> visit;
-    if (*history && matching) {
-      auto attempts = db_.attempts((*history)->scan.job_id);
-      if (!attempts) return Error{attempts.error()};
-      const Eigen::Isometry3d T_after_before = matching->registration.T_before_after.inverse();
-      for (const LeafPair& p : matching->pairs) {
-        for (const study::StoredAttempt& a : *attempts) {
-          if (a.record.outcome != "probed" || a.record.leaf_id != static_cast<int64_t>(p.before_id)) continue;
-          visit[p.after_id] = T_after_before * a.record.target_m;
-        }
-      }
-    }
-    plant.visit = std::move(visit);
+    auto visit = revisitSpots(db_, *history, matching);
+    if (!visit) return visit.failure();
+    plant.visit = std::move(*visit);
     plant.visit_tolerance_m = config_.revisit_tolerance_m;
   }
   identities_.push_back(identity);
