@@ -37,6 +37,67 @@ std::string operatorInstruction(const AccuracyOrientation& orientation, const Ac
          "` to skip this orientation)";
 }
 
+namespace {
+
+/// accuracy.yaml, with the node's ~repeats and ~orientations over its own (when set).
+Result<AccuracyTestConfig> loadTestConfig(const std::string& config_dir, int repeats,
+                                          const std::vector<AccuracyOrientation>& orientations) {
+  const std::string file = config_dir + "/accuracy.yaml";
+  auto yaml = loadYamlFile(file);
+  if (!yaml) return Error{yaml.error()};
+  auto config = loadAccuracyTestConfig((*yaml)["accuracy"], file);
+  if (!config) return Error{config.error()};
+  if (repeats > 0) config->repeats = repeats;
+  if (!orientations.empty()) config->orientations = orientations;
+  return config;
+}
+
+/// The job the test probes with: the test's probe, no report, progress on rosout.
+JobSetupOptions jobOptions(const std::string& config_dir, const std::string& out_dir, const std::string& probe,
+                           bool simulated, int roadmap_nodes) {
+  JobSetupOptions options;
+  options.config_dir = config_dir;
+  options.out = out_dir;
+  options.probe = probe;
+  options.world = simulated ? "accuracy block (simulated, node suite)" : "robot (accuracy block)";
+  if (roadmap_nodes > 0) options.roadmap_nodes = roadmap_nodes;
+  options.report = false;
+  options.progress = [](const std::string& text) { ROS_INFO_STREAM("accuracy_runner: " << text); };
+  return options;
+}
+
+/// One trial's progress line: its errors, or why it has none.
+std::string trialLine(const AccuracyOrientation& orientation, int k, const AccuracyTrial& trial) {
+  std::string line = orientation.name() + " repeat " + std::to_string(k + 1) + ": ";
+  if (trial.ok() && trial.errors) {
+    line += formatFixedOrDash(trial.errors->position_m * 1e3, 3) + " mm, " +
+            formatFixedOrDash(trial.errors->angle_deg, 3) + " deg (" + std::to_string(trial.face.inliers) +
+            " face points, " + formatFixedOrDash(trial.seconds, 1) + " s)";
+  } else {
+    line += trial.ok() ? "probed, not scored" : "FAILED: " + trial.error;
+  }
+  return line;
+}
+
+/// accuracy.json and accuracy.txt in the results folder.
+Status writeResults(const AccuracyReport& report, const Json& extra, const std::string& table,
+                    const std::string& out_dir) {
+  // Written aside and renamed: whoever waits for accuracy.json never reads half of it.
+  const std::string json_path = out_dir + "/accuracy.json";
+  {
+    std::ofstream json(json_path + ".partial");
+    json << accuracyJson(report, extra);
+    if (!json) return Error{json_path + ": cannot write"};
+  }
+  std::error_code renamed;
+  std::filesystem::rename(json_path + ".partial", json_path, renamed);
+  if (renamed) return Error{json_path + ": " + renamed.message()};
+  std::ofstream(out_dir + "/accuracy.txt") << table;
+  return Status::Ok();
+}
+
+}  // namespace
+
 AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
   out_dir_ = pnh.param<std::string>("out_dir", "");
   if (out_dir_.empty()) throw std::invalid_argument("~out_dir must be set (a new results folder)");
@@ -164,24 +225,10 @@ std::optional<ProbeTruth> AccuracyRunnerNode::trueProbe(const ros::Time& stamp) 
 }
 
 Status AccuracyRunnerNode::runTest() {
-  const std::string file = config_dir_ + "/accuracy.yaml";
-  auto yaml = loadYamlFile(file);
-  if (!yaml) return Error{yaml.error()};
-  auto config = loadAccuracyTestConfig((*yaml)["accuracy"], file);
+  auto config = loadTestConfig(config_dir_, repeats_, orientations_);
   if (!config) return Error{config.error()};
-  if (repeats_ > 0) config->repeats = repeats_;
-  if (!orientations_.empty()) config->orientations = orientations_;
   const bool simulated = !place_block_service_.empty();
-
-  JobSetupOptions options;
-  options.config_dir = config_dir_;
-  options.out = out_dir_;
-  options.probe = config->probe;
-  options.world = simulated ? "accuracy block (simulated, node suite)" : "robot (accuracy block)";
-  if (roadmap_nodes_ > 0) options.roadmap_nodes = roadmap_nodes_;
-  options.report = false;
-  options.progress = [](const std::string& text) { ROS_INFO_STREAM("accuracy_runner: " << text); };
-  auto setup = prepareJob(options);
+  auto setup = prepareJob(jobOptions(config_dir_, out_dir_, config->probe, simulated, roadmap_nodes_));
   if (!setup) return Error{setup.error()};
   if (std::abs(setup->probe.approach_angle_deg - 90.0) > 1e-9) {
     return Error{"the accuracy test probes perpendicularly: probe '" + config->probe + "' approaches at " +
@@ -230,15 +277,7 @@ Status AccuracyRunnerNode::runTest() {
     for (int k = 0; k < config->repeats && !stopping_; ++k) {
       AccuracyTrial trial = routine.runTrial(
           orientation, [&]() { return trueProbe(hw.lastMeasureStamp()); }, face_truth);
-      std::string line = orientation.name() + " repeat " + std::to_string(k + 1) + ": ";
-      if (trial.ok() && trial.errors) {
-        line += formatFixedOrDash(trial.errors->position_m * 1e3, 3) + " mm, " +
-                formatFixedOrDash(trial.errors->angle_deg, 3) + " deg (" + std::to_string(trial.face.inliers) +
-                " face points, " + formatFixedOrDash(trial.seconds, 1) + " s)";
-      } else {
-        line += trial.ok() ? "probed, not scored" : "FAILED: " + trial.error;
-      }
-      setup->progress("accuracy: " + line);
+      setup->progress("accuracy: " + trialLine(orientation, k, trial));
       result.trials.push_back(std::move(trial));
     }
     report.orientations.push_back(std::move(result));
@@ -254,17 +293,7 @@ Status AccuracyRunnerNode::runTest() {
                       {"transport", "ros"},
                       {"scored", simulated},
                       {"calibration", setup->calibration_files.empty() ? "cad" : "files"}};
-  // Written aside and renamed: whoever waits for accuracy.json never reads half of it.
-  const std::string json_path = out_dir_ + "/accuracy.json";
-  {
-    std::ofstream json(json_path + ".partial");
-    json << accuracyJson(report, extra);
-    if (!json) return Error{json_path + ": cannot write"};
-  }
-  std::error_code renamed;
-  std::filesystem::rename(json_path + ".partial", json_path, renamed);
-  if (renamed) return Error{json_path + ": " + renamed.message()};
-  std::ofstream(out_dir_ + "/accuracy.txt") << table;
+  if (auto status = writeResults(report, extra, table, out_dir_); !status) return status;
   ROS_INFO_STREAM("accuracy_runner: results in " << out_dir_ << "\n" << table);
   if (figure_) {
     const std::string command = "'" + packageDir() + "/scripts/accuracy_figure' '" + out_dir_ + "'";

@@ -45,6 +45,75 @@ constexpr double kLateShareOfWait = 0.25;
 constexpr double kDriverWarnPeriodS = 60.0;
 constexpr double kBackwardsToleranceS = 0.05;
 
+/// The lines' timing: with arrival stamps, re-timed from the arrival order (and the scan rate set to the measured
+/// period); else each line's index from its stamp. False (response.message set) when the re-timing fails.
+bool timeLines(const leaf_probe::AssembleSweep::Request& request, std::vector<ScanProfile>& profiles,
+               SweepAssemblerConfig& config, LineRetiming& retiming, leaf_probe::AssembleSweep::Response& response) {
+  if (config.stamps == "arrival") {
+    auto fit = retimeArrivalStamps(profiles);
+    if (!fit) {
+      response.message = "assemble_sweep: re-timing the arrival stamps: " + fit.error();
+      return false;
+    }
+    retiming = *fit;
+    // The core counts lost lines from the re-timed span at the measured period.
+    if (retiming.period_s > 0.0) config.scan_rate_hz = 1.0 / retiming.period_s;
+  } else {
+    // Line index n - 1 of Eq. 1 from the stamp relative to the first line, so dropped lines leave gaps.
+    const double period_s = 1.0 / config.scan_rate_hz;
+    const double t0 = request.start_stamp.isZero() ? profiles.front().stamp_s : request.start_stamp.toSec();
+    for (auto& profile : profiles) profile.line_index = std::llround((profile.stamp_s - t0) / period_s);
+  }
+  return true;
+}
+
+/// The request's crop box; both corners zero: none.
+CropBox requestedCrop(const leaf_probe::AssembleSweep::Request& request) {
+  CropBox crop;
+  const Eigen::Vector3d crop_min = fromRos(request.crop_min), crop_max = fromRos(request.crop_max);
+  if (!(crop_min.isZero() && crop_max.isZero())) {
+    crop.min_m = crop_min;
+    crop.max_m = crop_max;
+  }
+  return crop;
+}
+
+/// The sweep's commanded motion, for the speed-profile placement.
+SweepMotion requestedMotion(const leaf_probe::AssembleSweep::Request& request) {
+  SweepMotion motion;
+  motion.T_base_flange_start = fromRos(request.T_base_flange_start);
+  motion.direction_base = fromRos(request.direction);
+  motion.length_m = request.length_m;
+  motion.speed_mps = request.speed_mps;
+  motion.accel_mps2 = request.accel_mps2;
+  motion.decel_mps2 = request.decel_mps2;
+  return motion;
+}
+
+/// The assembled sweep into the response: its warnings, cloud (header left to the caller), counts, timing and
+/// covered stretches, and the summary message.
+void fillAssembled(const AssembledSweep& result, const SweepAssemblerConfig& config, const LineRetiming& retiming,
+                   size_t empty, leaf_probe::AssembleSweep::Response& response) {
+  response.warnings.insert(response.warnings.end(), result.warnings.begin(), result.warnings.end());
+  pcl::toROSMsg(*result.cloud, response.cloud);
+  response.lines = static_cast<uint32_t>(result.lines_used);
+  response.missing_lines = static_cast<uint32_t>(result.missing_lines);
+  response.line_period_s = 1.0 / config.scan_rate_hz;
+  response.stamp_jitter_s = retiming.jitter_s;
+  for (const CoveredStretch& stretch : result.covered) {
+    response.covered_from.push_back(toRosPoint(stretch.from_m));
+    response.covered_to.push_back(toRosPoint(stretch.to_m));
+  }
+  response.success = true;
+  response.message = std::to_string(result.lines_used) + " line(s) (" + std::to_string(empty) +
+                     " with no valid point), " + std::to_string(result.raw_points) + " valid point(s) -> " +
+                     std::to_string(result.cloud->size()) + " voxel(s)";
+  if (config.stamps == "arrival") {
+    response.message += "; re-timed at " + std::to_string(1.0 / config.scan_rate_hz) + " Hz, arrival jitter " +
+                        std::to_string(retiming.jitter_s * 1e3) + " ms RMS";
+  }
+}
+
 }  // namespace
 
 SweepAssemblerNode::SweepAssemblerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
@@ -167,9 +236,8 @@ void SweepAssemblerNode::checkDelivery(const std::vector<BufferedLine>& window, 
   }
 }
 
-bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
-                                    leaf_probe::AssembleSweep::Response& response) {
-  response.success = false;
+std::vector<SweepAssemblerNode::BufferedLine> SweepAssemblerNode::takeWindow(
+    const leaf_probe::AssembleSweep::Request& request, leaf_probe::AssembleSweep::Response& response) {
   std::vector<BufferedLine> window;
   size_t backwards = 0;
   {
@@ -204,40 +272,36 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
                                 " profile(s) stamped before the line received ahead of them (a clock that jumped "
                                 "back, a restarted driver) were dropped, not placed");
   }
-  if (window.empty()) {
-    response.message = "assemble_sweep: no profile buffered in the requested time window";
-    return true;
-  }
-  SweepAssemblerConfig config = config_;
-  if (!request.placement.empty()) config.placement = request.placement;
-  if (config.placement != "speed_profile" && config.placement != "measured_poses") {
-    response.message = "assemble_sweep: unknown placement '" + request.placement + "'";
-    return true;
-  }
-  // The scanner's frame: the parameter's (a driver whose frame_id is its own), else the first line's. Lines in
-  // another frame are not placed.
-  const std::string scanner_frame = !profile_frame_.empty() ? profile_frame_ : window.front().msg->header.frame_id;
-  if (use_tf_scanner_transform_ && !scanner_frame.empty()) {
-    try {
-      config.T_flange_scanner =
-          tf2::transformToEigen(tf_buffer_.lookupTransform(flange_frame_, scanner_frame, ros::Time(0)));
-    } catch (const tf2::TransformException& e) {
-      if (scanner_frame != kConfigScannerFrame) {
-        response.message = "assemble_sweep: the profiles are in frame '" + scanner_frame +
-                           "', which tf does not know (" + flange_frame_ + " -> " + scanner_frame +
-                           "); none placed. Set ~profile_frame (launch arg profile_frame) to the URDF's profilometer "
-                           "frame, " +
-                           kConfigScannerFrame;
-        ROS_WARN_STREAM(response.message);
-        return true;
-      }
-      response.warnings.push_back("no tf " + flange_frame_ + " -> " + scanner_frame +
-                                  "; using T_flange_scanner from the config (" + e.what() + ")");
+  return window;
+}
+
+bool SweepAssemblerNode::lookUpScannerMount(const std::string& scanner_frame, SweepAssemblerConfig& config,
+                                            leaf_probe::AssembleSweep::Response& response) {
+  try {
+    config.T_flange_scanner =
+        tf2::transformToEigen(tf_buffer_.lookupTransform(flange_frame_, scanner_frame, ros::Time(0)));
+  } catch (const tf2::TransformException& e) {
+    if (scanner_frame != kConfigScannerFrame) {
+      response.message = "assemble_sweep: the profiles are in frame '" + scanner_frame + "', which tf does not know (" +
+                         flange_frame_ + " -> " + scanner_frame +
+                         "); none placed. Set ~profile_frame (launch arg profile_frame) to the URDF's profilometer "
+                         "frame, " +
+                         kConfigScannerFrame;
+      ROS_WARN_STREAM(response.message);
+      return false;
     }
+    response.warnings.push_back("no tf " + flange_frame_ + " -> " + scanner_frame +
+                                "; using T_flange_scanner from the config (" + e.what() + ")");
   }
+  return true;
+}
+
+std::vector<ScanProfile> SweepAssemblerNode::decodeWindow(const std::vector<BufferedLine>& window,
+                                                          const std::string& scanner_frame, size_t& empty,
+                                                          leaf_probe::AssembleSweep::Response& response) const {
   std::vector<ScanProfile> profiles;
   profiles.reserve(window.size());
-  size_t malformed = 0, other_frame = 0, empty = 0;
+  size_t malformed = 0, other_frame = 0;
   std::string malformed_reason;
   for (const auto& line : window) {
     if (profile_frame_.empty() && line.msg->header.frame_id != scanner_frame) {
@@ -262,6 +326,56 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     response.warnings.push_back(std::to_string(other_frame) + " profile(s) in another frame than '" + scanner_frame +
                                 "' skipped");
   }
+  return profiles;
+}
+
+std::vector<StampedPose> SweepAssemblerNode::flangePoses(const std::vector<ScanProfile>& profiles, double time_offset_s,
+                                                         leaf_probe::AssembleSweep::Response& response) {
+  std::vector<StampedPose> poses;
+  size_t missing = 0;
+  for (const auto& profile : profiles) {
+    try {
+      // The flange where the line was taken (its stamp + the calibrated offset).
+      const double taken_s = profile.stamp_s + time_offset_s;
+      if (taken_s <= 0.0) {
+        ++missing;
+        continue;
+      }
+      const auto T = tf_buffer_.lookupTransform(base_frame_, flange_frame_, ros::Time(taken_s));
+      poses.push_back({taken_s, tf2::transformToEigen(T)});
+    } catch (const tf2::TransformException&) {
+      ++missing;
+    }
+  }
+  if (missing > 0) {
+    response.warnings.push_back(std::to_string(missing) + " line(s) without a tf " + base_frame_ + " -> " +
+                                flange_frame_ + " at their stamp");
+  }
+  return poses;
+}
+
+bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
+                                    leaf_probe::AssembleSweep::Response& response) {
+  response.success = false;
+  const std::vector<BufferedLine> window = takeWindow(request, response);
+  if (window.empty()) {
+    response.message = "assemble_sweep: no profile buffered in the requested time window";
+    return true;
+  }
+  SweepAssemblerConfig config = config_;
+  if (!request.placement.empty()) config.placement = request.placement;
+  if (config.placement != "speed_profile" && config.placement != "measured_poses") {
+    response.message = "assemble_sweep: unknown placement '" + request.placement + "'";
+    return true;
+  }
+  // The scanner's frame: the parameter's (a driver whose frame_id is its own), else the first line's. Lines in
+  // another frame are not placed.
+  const std::string scanner_frame = !profile_frame_.empty() ? profile_frame_ : window.front().msg->header.frame_id;
+  if (use_tf_scanner_transform_ && !scanner_frame.empty()) {
+    if (!lookUpScannerMount(scanner_frame, config, response)) return true;
+  }
+  size_t empty = 0;
+  std::vector<ScanProfile> profiles = decodeWindow(window, scanner_frame, empty, response);
   if (profiles.empty()) {
     response.message = "assemble_sweep: no readable profile in the window";
     if (!response.warnings.empty()) response.message += " (" + response.warnings.front() + ")";
@@ -269,61 +383,16 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
   }
   LineRetiming retiming;
   const bool arrival = config.stamps == "arrival";
-  if (arrival) {
-    auto fit = retimeArrivalStamps(profiles);
-    if (!fit) {
-      response.message = "assemble_sweep: re-timing the arrival stamps: " + fit.error();
-      return true;
-    }
-    retiming = *fit;
-    // The core counts lost lines from the re-timed span at the measured period.
-    if (retiming.period_s > 0.0) config.scan_rate_hz = 1.0 / retiming.period_s;
-  } else {
-    // Line index n - 1 of Eq. 1 from the stamp relative to the first line, so dropped lines leave gaps.
-    const double period_s = 1.0 / config.scan_rate_hz;
-    const double t0 = request.start_stamp.isZero() ? profiles.front().stamp_s : request.start_stamp.toSec();
-    for (auto& profile : profiles) profile.line_index = std::llround((profile.stamp_s - t0) / period_s);
-  }
+  if (!timeLines(request, profiles, config, retiming, response)) return true;
   checkDelivery(window, arrival ? &retiming : nullptr);
 
-  CropBox crop;
-  const Eigen::Vector3d crop_min = fromRos(request.crop_min), crop_max = fromRos(request.crop_max);
-  if (!(crop_min.isZero() && crop_max.isZero())) {
-    crop.min_m = crop_min;
-    crop.max_m = crop_max;
-  }
   const SweepAssembler assembler(config);
+  const CropBox crop = requestedCrop(request);
   Result<AssembledSweep> result = Error{"not run"};
   if (assembler.placement() == SweepPlacement::kSpeedProfile) {
-    SweepMotion motion;
-    motion.T_base_flange_start = fromRos(request.T_base_flange_start);
-    motion.direction_base = fromRos(request.direction);
-    motion.length_m = request.length_m;
-    motion.speed_mps = request.speed_mps;
-    motion.accel_mps2 = request.accel_mps2;
-    motion.decel_mps2 = request.decel_mps2;
-    result = assembler.assemble(profiles, motion, crop);
+    result = assembler.assemble(profiles, requestedMotion(request), crop);
   } else {
-    std::vector<StampedPose> poses;
-    size_t missing = 0;
-    for (const auto& profile : profiles) {
-      try {
-        // The flange where the line was taken (its stamp + the calibrated offset).
-        const double taken_s = profile.stamp_s + config.time_offset_s;
-        if (taken_s <= 0.0) {
-          ++missing;
-          continue;
-        }
-        const auto T = tf_buffer_.lookupTransform(base_frame_, flange_frame_, ros::Time(taken_s));
-        poses.push_back({taken_s, tf2::transformToEigen(T)});
-      } catch (const tf2::TransformException&) {
-        ++missing;
-      }
-    }
-    if (missing > 0) {
-      response.warnings.push_back(std::to_string(missing) + " line(s) without a tf " + base_frame_ + " -> " +
-                                  flange_frame_ + " at their stamp");
-    }
+    const std::vector<StampedPose> poses = flangePoses(profiles, config.time_offset_s, response);
     result = assembler.assemble(profiles, poses, crop);
   }
   if (!result) {
@@ -331,26 +400,9 @@ bool SweepAssemblerNode::onAssemble(leaf_probe::AssembleSweep::Request& request,
     ROS_WARN_STREAM(response.message);
     return true;
   }
-  response.warnings.insert(response.warnings.end(), result->warnings.begin(), result->warnings.end());
-  pcl::toROSMsg(*result->cloud, response.cloud);
+  fillAssembled(*result, config, retiming, empty, response);
   response.cloud.header.frame_id = base_frame_;
   response.cloud.header.stamp = window.back().msg->header.stamp;
-  response.lines = static_cast<uint32_t>(result->lines_used);
-  response.missing_lines = static_cast<uint32_t>(result->missing_lines);
-  response.line_period_s = 1.0 / config.scan_rate_hz;
-  response.stamp_jitter_s = retiming.jitter_s;
-  for (const CoveredStretch& stretch : result->covered) {
-    response.covered_from.push_back(toRosPoint(stretch.from_m));
-    response.covered_to.push_back(toRosPoint(stretch.to_m));
-  }
-  response.success = true;
-  response.message = std::to_string(result->lines_used) + " line(s) (" + std::to_string(empty) +
-                     " with no valid point), " + std::to_string(result->raw_points) + " valid point(s) -> " +
-                     std::to_string(result->cloud->size()) + " voxel(s)";
-  if (arrival) {
-    response.message += "; re-timed at " + std::to_string(1.0 / config.scan_rate_hz) + " Hz, arrival jitter " +
-                        std::to_string(retiming.jitter_s * 1e3) + " ms RMS";
-  }
   for (const auto& w : response.warnings) ROS_WARN_STREAM("assemble_sweep: " << w);
   cloud_pub_.publish(response.cloud);
   return true;

@@ -50,10 +50,180 @@ std::string readFile(const std::string& path) {
   return ss.str();
 }
 
+/// A goal's waypoints in the UR's joint order, and each one's time after the one before (the first: 0).
+struct GoalPath {
+  std::vector<JointVector> path;
+  std::vector<double> times;
+};
+
+/// The goal's trajectory as a path; the error is the rejection's message.
+Result<GoalPath> goalPath(const trajectory_msgs::JointTrajectory& traj, const std::vector<std::string>& joint_names) {
+  // Joint order: the goal's names (any order, the URDF names) or empty = the URDF / UR order.
+  std::vector<int> index(kNumJoints);
+  if (traj.joint_names.empty()) {
+    for (int j = 0; j < kNumJoints; ++j) index[j] = j;
+  } else {
+    if (traj.joint_names.size() != static_cast<size_t>(kNumJoints)) {
+      return Error{"rejected: " + std::to_string(traj.joint_names.size()) + " joint names, the UR10 has 6"};
+    }
+    for (int j = 0; j < kNumJoints; ++j) {
+      auto it = std::find(traj.joint_names.begin(), traj.joint_names.end(), joint_names[j]);
+      if (it == traj.joint_names.end())
+        return Error{"rejected: joint '" + joint_names[j] + "' missing from joint_names"};
+      index[j] = static_cast<int>(it - traj.joint_names.begin());
+    }
+  }
+  GoalPath out;
+  for (size_t i = 0; i < traj.points.size(); ++i) {
+    const auto& p = traj.points[i];
+    if (p.positions.size() != static_cast<size_t>(kNumJoints)) {
+      return Error{"rejected: waypoint " + std::to_string(i) + " has " + std::to_string(p.positions.size()) +
+                   " joint positions, the UR10 has 6"};
+    }
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = p.positions[index[j]];
+    out.path.push_back(q);
+    const double t = p.time_from_start.toSec();
+    out.times.push_back(i == 0 ? 0.0 : t - traj.points[i - 1].time_from_start.toSec());
+  }
+  return out;
+}
+
+/// The URScript program for a path, what kind it is, and a generous bound of how long it runs.
+struct UrProgram {
+  std::string script;
+  const char* kind = "";
+  double expected_s = 0.0;
+};
+
+UrProgram urProgram(const GoalPath& goal_path, const ur::MotionParameters& motion, double scale, bool linear,
+                    bool servo) {
+  const std::vector<JointVector>& path = goal_path.path;
+  UrProgram program;
+  if (linear) {
+    program.kind = "movel";
+    program.script = ur::movelProgram(path, motion, scale);
+    // Tool travel per joint radian is below ~1.3 m on a UR10: a generous bound of the straight-line time.
+    for (size_t i = 1; i < path.size(); ++i) {
+      program.expected_s += 1.3 * (path[i] - path[i - 1]).cwiseAbs().maxCoeff() / (motion.tool_speed_m_s * scale) +
+                            motion.tool_speed_m_s / motion.tool_acceleration_m_s2;
+    }
+  } else if (servo) {
+    program.kind = "servoj";
+    program.script = ur::servojProgram(path, goal_path.times, motion, scale);
+    for (double t : ur::servoStepTimes(path, goal_path.times, motion, scale)) program.expected_s += t;
+  } else {
+    program.kind = "movej";
+    program.script = ur::movejProgram(path, motion, scale);
+    program.expected_s = ur::estimateMovejDuration(path, motion, scale);
+  }
+  return program;
+}
+
+/// A safety or robot mode that ends the path: the result's code and message.
+struct PathFailure {
+  uint8_t code;
+  std::string message;
+};
+
+std::optional<PathFailure> modeFailure(const ur::RobotState& st, size_t nearest) {
+  if (st.safety_mode == ur::SafetyMode::kProtectiveStop) {
+    return PathFailure{Result_::PROTECTIVE_STOP, "protective stop at waypoint " + std::to_string(nearest)};
+  }
+  if (ur::isEmergencyStop(st.safety_mode))
+    return PathFailure{Result_::EMERGENCY_STOP, ur::safetyModeName(st.safety_mode)};
+  if (st.safety_mode != ur::SafetyMode::kNormal && st.safety_mode != ur::SafetyMode::kReduced &&
+      st.safety_mode != ur::SafetyMode::kUnknown) {
+    return PathFailure{Result_::PROTECTIVE_STOP, "safety mode " + ur::safetyModeName(st.safety_mode)};
+  }
+  if (st.robot_mode != ur::RobotMode::kRunning && st.robot_mode != ur::RobotMode::kUnknown) {
+    return PathFailure{Result_::PROGRAM_FAILED, "robot mode became " + ur::robotModeName(st.robot_mode)};
+  }
+  return std::nullopt;
+}
+
+/// Nearest waypoint, searched forward from the last one so the index never runs back along a looping path.
+size_t nearestWaypoint(const std::vector<JointVector>& path, const JointVector& q, size_t from) {
+  size_t nearest = from;
+  double best = (q - path[nearest]).cwiseAbs().maxCoeff();
+  for (size_t i = nearest + 1; i < path.size(); ++i) {
+    const double d = (q - path[i]).cwiseAbs().maxCoeff();
+    if (d <= best) {
+      best = d;
+      nearest = i;
+    }
+  }
+  return nearest;
+}
+
 template <typename T>
 void overrideParam(const ros::NodeHandle& pnh, const std::string& key, T& value) {
   T v;
   if (pnh.getParam(key, v)) value = v;
+}
+
+/// ur_driver.yaml (~config) with the node's parameter overrides, checked; throws on a bad value.
+UrDriverConfig loadDriverConfig(const ros::NodeHandle& pnh) {
+  const std::string file = configFilePath(pnh, "config", "ur_driver.yaml");
+  auto root = loadYamlFile(file);
+  if (!root) throw std::runtime_error(root.error());
+  YamlReader top(*root, file, "");
+  const YAML::Node section = top.raw("ur_driver");
+  if (auto s = top.finish(); !s) throw std::runtime_error(s.error());
+  auto config = loadUrDriverConfig(section, file);
+  if (!config) throw std::runtime_error(config.error());
+  UrDriverConfig driver = *config;
+  UrClientConfig& c = driver.client;
+  overrideParam(pnh, "robot_ip", c.robot_ip);
+  overrideParam(pnh, "urscript_port", c.urscript_port);
+  overrideParam(pnh, "realtime_port", c.realtime_port);
+  overrideParam(pnh, "rtde_port", c.rtde_port);
+  overrideParam(pnh, "dashboard_port", c.dashboard_port);
+  std::string interface;
+  if (pnh.getParam("state_interface", interface)) {
+    auto parsed = parseStateInterface(interface);
+    if (!parsed) throw std::runtime_error("~state_interface: " + parsed.error());
+    c.state_interface = *parsed;
+  }
+  for (int port : {c.urscript_port, c.realtime_port, c.rtde_port, c.dashboard_port}) {
+    if (port < 1 || port > 65535) throw std::runtime_error("port " + std::to_string(port) + " is not a TCP port");
+  }
+  overrideParam(pnh, "stale_after_s", driver.stale_after_s);
+  overrideParam(pnh, "receive_timeout_s", c.receive_timeout_s);
+  if (!(c.receive_timeout_s > 0.0)) throw std::runtime_error("~receive_timeout_s must be positive");
+  overrideParam(pnh, "joint_speed_rad_s", driver.motion.joint_speed_rad_s);
+  overrideParam(pnh, "joint_acceleration_rad_s2", driver.motion.joint_acceleration_rad_s2);
+  overrideParam(pnh, "blend_radius_m", driver.motion.blend_radius_m);
+  if (!(driver.stale_after_s > 0.0) || !(driver.motion.joint_speed_rad_s > 0.0) ||
+      !(driver.motion.joint_acceleration_rad_s2 > 0.0) || !(driver.motion.blend_radius_m >= 0.0)) {
+    throw std::runtime_error(
+        "~stale_after_s, ~joint_speed_rad_s and ~joint_acceleration_rad_s2 must be positive, "
+        "~blend_radius_m non-negative");
+  }
+  return driver;
+}
+
+/// The URDF: /robot_description, else the file ~urdf (default config/urdf/ur10_leaf_probe.urdf).
+std::string robotDescription(const ros::NodeHandle& nh, const ros::NodeHandle& pnh) {
+  std::string urdf_xml;
+  if (!nh.getParam("robot_description", urdf_xml)) {
+    std::string urdf_path = packageDir() + "/config/urdf/ur10_leaf_probe.urdf";
+    pnh.getParam("urdf", urdf_path);
+    urdf_xml = readFile(urdf_path);
+    if (urdf_xml.empty()) throw std::runtime_error("cannot read the URDF " + urdf_path);
+  }
+  return urdf_xml;
+}
+
+/// The client's log lines, at their level, on rosout.
+void logToRos(const std::string& level, const std::string& message) {
+  if (level == "error") {
+    ROS_ERROR_STREAM("ur_driver: " << message);
+  } else if (level == "warn") {
+    ROS_WARN_STREAM("ur_driver: " << message);
+  } else {
+    ROS_INFO_STREAM("ur_driver: " << message);
+  }
 }
 
 }  // namespace
@@ -70,64 +240,15 @@ Result<std::vector<std::string>> armJointNamesFromUrdf(const std::string& urdf_x
 }
 
 UrDriverNode::UrDriverNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : updater_(nh, pnh) {
-  const std::string file = configFilePath(pnh, "config", "ur_driver.yaml");
-  auto root = loadYamlFile(file);
-  if (!root) throw std::runtime_error(root.error());
-  YamlReader top(*root, file, "");
-  const YAML::Node section = top.raw("ur_driver");
-  if (auto s = top.finish(); !s) throw std::runtime_error(s.error());
-  auto config = loadUrDriverConfig(section, file);
-  if (!config) throw std::runtime_error(config.error());
-  config_ = *config;
+  config_ = loadDriverConfig(pnh);
   UrClientConfig& c = config_.client;
-  overrideParam(pnh, "robot_ip", c.robot_ip);
-  overrideParam(pnh, "urscript_port", c.urscript_port);
-  overrideParam(pnh, "realtime_port", c.realtime_port);
-  overrideParam(pnh, "rtde_port", c.rtde_port);
-  overrideParam(pnh, "dashboard_port", c.dashboard_port);
-  std::string interface;
-  if (pnh.getParam("state_interface", interface)) {
-    auto parsed = parseStateInterface(interface);
-    if (!parsed) throw std::runtime_error("~state_interface: " + parsed.error());
-    c.state_interface = *parsed;
-  }
-  for (int port : {c.urscript_port, c.realtime_port, c.rtde_port, c.dashboard_port}) {
-    if (port < 1 || port > 65535) throw std::runtime_error("port " + std::to_string(port) + " is not a TCP port");
-  }
-  overrideParam(pnh, "stale_after_s", config_.stale_after_s);
   pnh.param<std::string>("clock_epoch_param", clock_epoch_param_, "");
-  overrideParam(pnh, "receive_timeout_s", c.receive_timeout_s);
-  if (!(c.receive_timeout_s > 0.0)) throw std::runtime_error("~receive_timeout_s must be positive");
-  overrideParam(pnh, "joint_speed_rad_s", config_.motion.joint_speed_rad_s);
-  overrideParam(pnh, "joint_acceleration_rad_s2", config_.motion.joint_acceleration_rad_s2);
-  overrideParam(pnh, "blend_radius_m", config_.motion.blend_radius_m);
-  if (!(config_.stale_after_s > 0.0) || !(config_.motion.joint_speed_rad_s > 0.0) ||
-      !(config_.motion.joint_acceleration_rad_s2 > 0.0) || !(config_.motion.blend_radius_m >= 0.0)) {
-    throw std::runtime_error(
-        "~stale_after_s, ~joint_speed_rad_s and ~joint_acceleration_rad_s2 must be positive, "
-        "~blend_radius_m non-negative");
-  }
-
-  std::string urdf_xml;
-  if (!nh.getParam("robot_description", urdf_xml)) {
-    std::string urdf_path = packageDir() + "/config/urdf/ur10_leaf_probe.urdf";
-    pnh.getParam("urdf", urdf_path);
-    urdf_xml = readFile(urdf_path);
-    if (urdf_xml.empty()) throw std::runtime_error("cannot read the URDF " + urdf_path);
-  }
+  const std::string urdf_xml = robotDescription(nh, pnh);
   auto names = armJointNamesFromUrdf(urdf_xml);
   if (!names) throw std::runtime_error("joint names: " + names.error());
   joint_names_ = *names;
 
-  c.log = [](const std::string& level, const std::string& message) {
-    if (level == "error") {
-      ROS_ERROR_STREAM("ur_driver: " << message);
-    } else if (level == "warn") {
-      ROS_WARN_STREAM("ur_driver: " << message);
-    } else {
-      ROS_INFO_STREAM("ur_driver: " << message);
-    }
-  };
+  c.log = &logToRos;
   joint_states_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 50);
   status_pub_ = nh.advertise<leaf_probe::RobotStatus>("robot_status", 10, true);
   updater_.setHardwareID("ur10@" + c.robot_ip);
@@ -339,41 +460,9 @@ void UrDriverNode::execute(GoalHandle goal) {
   const auto g = goal.getGoal();
   const ros::Time start = ros::Time::now();
   const auto elapsed = [&] { return (ros::Time::now() - start).toSec(); };
-  const trajectory_msgs::JointTrajectory& traj = g->trajectory;
-  // Joint order: the goal's names (any order, the URDF names) or empty = the URDF / UR order.
-  std::vector<int> index(kNumJoints);
-  if (traj.joint_names.empty()) {
-    for (int j = 0; j < kNumJoints; ++j) index[j] = j;
-  } else {
-    if (traj.joint_names.size() != static_cast<size_t>(kNumJoints)) {
-      return finish(goal, Result_::REJECTED,
-                    "rejected: " + std::to_string(traj.joint_names.size()) + " joint names, the UR10 has 6", -1, 0);
-    }
-    for (int j = 0; j < kNumJoints; ++j) {
-      auto it = std::find(traj.joint_names.begin(), traj.joint_names.end(), joint_names_[j]);
-      if (it == traj.joint_names.end()) {
-        return finish(goal, Result_::REJECTED, "rejected: joint '" + joint_names_[j] + "' missing from joint_names", -1,
-                      0);
-      }
-      index[j] = static_cast<int>(it - traj.joint_names.begin());
-    }
-  }
-  std::vector<JointVector> path;
-  std::vector<double> times;
-  for (size_t i = 0; i < traj.points.size(); ++i) {
-    const auto& p = traj.points[i];
-    if (p.positions.size() != static_cast<size_t>(kNumJoints)) {
-      return finish(goal, Result_::REJECTED,
-                    "rejected: waypoint " + std::to_string(i) + " has " + std::to_string(p.positions.size()) +
-                        " joint positions, the UR10 has 6",
-                    -1, 0);
-    }
-    JointVector q;
-    for (int j = 0; j < kNumJoints; ++j) q[j] = p.positions[index[j]];
-    path.push_back(q);
-    const double t = p.time_from_start.toSec();
-    times.push_back(i == 0 ? 0.0 : t - traj.points[i - 1].time_from_start.toSec());
-  }
+  auto goal_path = goalPath(g->trajectory, joint_names_);
+  if (!goal_path) return finish(goal, Result_::REJECTED, goal_path.error(), -1, 0);
+  const std::vector<JointVector>& path = goal_path->path;
   UrClientStatus status = client_->status();
   if (const std::string why = notReadyReason(status); !why.empty()) {
     return finish(goal, Result_::NOT_READY, "not ready, nothing sent: " + why, -1, 0);
@@ -389,35 +478,22 @@ void UrDriverNode::execute(GoalHandle goal) {
   } else if (g->mode > leaf_probe::ExecutePathGoal::MODE_MOVEL) {
     return finish(goal, Result_::REJECTED, "rejected: unknown mode " + std::to_string(g->mode), -1, 0);
   }
-  std::string program;
-  double expected_s = 0.0;
   const bool linear = g->mode == leaf_probe::ExecutePathGoal::MODE_MOVEL;
-  if (linear) {
-    program = ur::movelProgram(path, config_.motion, scale);
-    // Tool travel per joint radian is below ~1.3 m on a UR10: a generous bound of the straight-line time.
-    for (size_t i = 1; i < path.size(); ++i) {
-      expected_s += 1.3 * (path[i] - path[i - 1]).cwiseAbs().maxCoeff() / (config_.motion.tool_speed_m_s * scale) +
-                    config_.motion.tool_speed_m_s / config_.motion.tool_acceleration_m_s2;
-    }
-  } else if (servo) {
-    program = ur::servojProgram(path, times, config_.motion, scale);
-    for (double t : ur::servoStepTimes(path, times, config_.motion, scale)) expected_s += t;
-  } else {
-    program = ur::movejProgram(path, config_.motion, scale);
-    expected_s = ur::estimateMovejDuration(path, config_.motion, scale);
-  }
-  const double timeout_s = config_.timeout_factor * expected_s + config_.timeout_margin_s;
+  const UrProgram program = urProgram(*goal_path, config_.motion, scale, linear, servo);
+  const double timeout_s = config_.timeout_factor * program.expected_s + config_.timeout_margin_s;
   if (cancel_requested_) return finish(goal, Result_::CANCELLED, "cancelled before sending", -1, 0);
-  if (auto s = client_->sendScript(program); !s) {
+  if (auto s = client_->sendScript(program.script); !s) {
     return finish(goal, Result_::CONNECTION_LOST, "robot connection lost: program not sent: " + s.error(), -1,
                   elapsed());
   }
-  ROS_INFO_STREAM("ur_driver: sent " << (linear  ? "movel"
-                                         : servo ? "servoj"
-                                                 : "movej")
-                                     << " program, " << path.size() << " waypoints, expected " << expected_s
-                                     << " s, timeout " << timeout_s << " s");
+  ROS_INFO_STREAM("ur_driver: sent " << program.kind << " program, " << path.size() << " waypoints, expected "
+                                     << program.expected_s << " s, timeout " << timeout_s << " s");
+  monitorPath(goal, path, status, timeout_s, start);
+}
 
+void UrDriverNode::monitorPath(GoalHandle& goal, const std::vector<JointVector>& path, UrClientStatus status,
+                               double timeout_s, const ros::Time& start) {
+  const auto elapsed = [&] { return (ros::Time::now() - start).toSec(); };
   const JointVector& last = path.back();
   leaf_probe::ExecutePathFeedback feedback;
   feedback.waypoints = static_cast<uint32_t>(path.size());
@@ -459,31 +535,8 @@ void UrDriverNode::execute(GoalHandle goal) {
     }
     const ur::RobotState& st = *status.state;
     error = (st.q_actual - last).cwiseAbs().maxCoeff();
-    if (st.safety_mode == ur::SafetyMode::kProtectiveStop) {
-      return finish(goal, Result_::PROTECTIVE_STOP, "protective stop at waypoint " + std::to_string(nearest), error,
-                    elapsed());
-    }
-    if (ur::isEmergencyStop(st.safety_mode)) {
-      return finish(goal, Result_::EMERGENCY_STOP, ur::safetyModeName(st.safety_mode), error, elapsed());
-    }
-    if (st.safety_mode != ur::SafetyMode::kNormal && st.safety_mode != ur::SafetyMode::kReduced &&
-        st.safety_mode != ur::SafetyMode::kUnknown) {
-      return finish(goal, Result_::PROTECTIVE_STOP, "safety mode " + ur::safetyModeName(st.safety_mode), error,
-                    elapsed());
-    }
-    if (st.robot_mode != ur::RobotMode::kRunning && st.robot_mode != ur::RobotMode::kUnknown) {
-      return finish(goal, Result_::PROGRAM_FAILED, "robot mode became " + ur::robotModeName(st.robot_mode), error,
-                    elapsed());
-    }
-    // Nearest waypoint, searched forward from the last one so the index never runs back along a looping path.
-    double best = (st.q_actual - path[nearest]).cwiseAbs().maxCoeff();
-    for (size_t i = nearest + 1; i < path.size(); ++i) {
-      const double d = (st.q_actual - path[i]).cwiseAbs().maxCoeff();
-      if (d <= best) {
-        best = d;
-        nearest = i;
-      }
-    }
+    if (auto failure = modeFailure(st, nearest)) return finish(goal, failure->code, failure->message, error, elapsed());
+    nearest = nearestWaypoint(path, st.q_actual, nearest);
     const bool still = st.qd_actual.cwiseAbs().maxCoeff() < config_.still_speed_rad_s;
     settled = (error <= config_.goal_tolerance_rad && still) ? settled + 1 : 0;
     if (settled >= config_.settle_samples) {

@@ -66,6 +66,89 @@ Json point(const std::vector<Eigen::Vector3f>& input, const std::optional<Eigen:
   return Json::array({micrometres(q.x()), micrometres(q.y()), micrometres(q.z())});
 }
 
+/// Reads a day's cloud; false (said on stderr) when it cannot be read or is not in metres.
+bool loadDay(Day& day, const LeafTrackingConfig& tracking) {
+  auto cloud = loadCloud(day.path);
+  if (!cloud) {
+    std::cerr << "track_leaves: " << cloud.error() << "\n";
+    return false;
+  }
+  for (const auto& p : **cloud) day.input.emplace_back(p.x, p.y, p.z);
+  // Scale first: a cloud in millimetres gets this message, not the segmenter's.
+  if (auto s = checkPlantCloudMetres(day.input, tracking); !s) {
+    std::cerr << "track_leaves: " << day.path << ": " << s.error() << "\n";
+    return false;
+  }
+  day.cloud = *cloud;
+  return true;
+}
+
+/// Segments a day's cloud; false (said on stderr) when it fails or finds no leaf. Warnings go to stderr.
+bool segmentDay(Day& day, const LeafSegmenter& segmenter) {
+  auto segmentation = segmenter.segment(*day.cloud);
+  if (!segmentation) {
+    std::cerr << "track_leaves: " << day.path << ": " << segmentation.error() << "\n";
+    return false;
+  }
+  if (segmentation->segments.empty()) {
+    std::cerr << "track_leaves: " << day.path << ": no leaves found"
+              << (segmentation->empty_reason.empty() ? "" : " (" + segmentation->empty_reason + ")") << "\n";
+    return false;
+  }
+  for (const auto& w : segmentation->warnings) std::cerr << "track_leaves: " << day.path << ": warning: " << w << "\n";
+  day.segmentation = std::move(*segmentation);
+  return true;
+}
+
+/// OUT.json: the leaves, the registration and the timing.
+Json trackingJson(const Day (&days)[2], const LeafMatching& matching, double segment_ms) {
+  // One entry per leaf identity: pairs (by before segment), then leaves missing after, then new ones.
+  Json json;
+  json["leaves"] = Json::array();
+  int id = 0;
+  auto entry = [&](const char* status, const std::optional<Eigen::Vector3d>& before,
+                   const std::optional<Eigen::Vector3d>& after) {
+    json["leaves"].push_back({{"id", id},
+                              {"status", status},
+                              {"before", point(days[0].input, before)},
+                              {"after", point(days[1].input, after)}});
+    ++id;
+  };
+  for (const auto& p : matching.pairs) entry("matched", p.before_point, p.after_point);
+  for (const auto& m : matching.missing_leaves) entry("missing", m.point, std::nullopt);
+  for (const auto& n : matching.new_leaves) entry("new", std::nullopt, n.point);
+  const PlantRegistration& r = matching.registration;
+  const Eigen::Matrix4d T = r.T_before_after.matrix();
+  Json rows = Json::array();
+  for (int i = 0; i < 4; ++i) rows.push_back({T(i, 0), T(i, 1), T(i, 2), T(i, 3)});
+  json["registration"] = {{"turn_deg", r.turn_deg},
+                          {"fitness_rms_m", r.fitness_rms_m},
+                          {"inlier_fraction", r.inlier_fraction},
+                          {"accepted", r.accepted},
+                          {"T_before_after", rows}};
+  json["timing_ms"] = {{"segmentation", segment_ms},
+                       {"registration", matching.timings.registration_ms},
+                       {"matching", matching.timings.matching_ms}};
+  return json;
+}
+
+/// --verbose: the registration, each pair's cost terms and the time taken.
+void printDetails(const LeafMatching& matching, double segment_ms) {
+  const PlantRegistration& r = matching.registration;
+  const Eigen::Matrix4d T = r.T_before_after.matrix();
+  std::printf("registration: turn %.2f deg, shift [%.4f %.4f %.4f] m, fit %.2f mm, inliers %.0f %%, %d iterations\n",
+              r.turn_deg, T(0, 3), T(1, 3), T(2, 3), r.fitness_rms_m * 1e3, r.inlier_fraction * 100.0, r.iterations);
+  for (const auto& p : matching.pairs) {
+    std::printf(
+        "  segment %u -> %u: cost %.2f (overlap %.2f, centroid %.1f mm, normal %.1f deg, area x%.2f, stem "
+        "junction %.1f mm)\n",
+        p.before_id, p.after_id, p.cost, p.overlap, p.centroid_distance_m * 1e3, p.normal_angle_deg, p.area_ratio,
+        p.base_distance_m * 1e3);
+  }
+  std::printf("time: segmentation %.0f ms (both clouds), matching %.0f ms (registration %.0f)\n", segment_ms,
+              matching.timings.total_ms, matching.timings.registration_ms);
+}
+
 }  // namespace
 
 int trackLeaves(int argc, char** argv) {
@@ -121,33 +204,10 @@ int trackLeaves(int argc, char** argv) {
   days[0].path = before_path;
   days[1].path = after_path;
   for (Day& day : days) {
-    auto cloud = loadCloud(day.path);
-    if (!cloud) {
-      std::cerr << "track_leaves: " << cloud.error() << "\n";
-      return 1;
-    }
-    for (const auto& p : **cloud) day.input.emplace_back(p.x, p.y, p.z);
-    // Scale first: a cloud in millimetres gets this message, not the segmenter's.
-    if (auto s = checkPlantCloudMetres(day.input, tracking); !s) {
-      std::cerr << "track_leaves: " << day.path << ": " << s.error() << "\n";
-      return 1;
-    }
-    day.cloud = *cloud;
+    if (!loadDay(day, tracking)) return 1;
   }
   for (Day& day : days) {
-    auto segmentation = segmenter.segment(*day.cloud);
-    if (!segmentation) {
-      std::cerr << "track_leaves: " << day.path << ": " << segmentation.error() << "\n";
-      return 1;
-    }
-    if (segmentation->segments.empty()) {
-      std::cerr << "track_leaves: " << day.path << ": no leaves found"
-                << (segmentation->empty_reason.empty() ? "" : " (" + segmentation->empty_reason + ")") << "\n";
-      return 1;
-    }
-    for (const auto& w : segmentation->warnings)
-      std::cerr << "track_leaves: " << day.path << ": warning: " << w << "\n";
-    day.segmentation = std::move(*segmentation);
+    if (!segmentDay(day, segmenter)) return 1;
   }
   const auto t1 = std::chrono::steady_clock::now();
   auto matching = matchLeaves(plantLeavesFromSegmentation(days[0].segmentation, pot_before),
@@ -158,33 +218,8 @@ int trackLeaves(int argc, char** argv) {
   }
   const double segment_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
 
-  // One entry per leaf identity: pairs (by before segment), then leaves missing after, then new ones.
-  Json json;
-  json["leaves"] = Json::array();
-  int id = 0;
-  auto entry = [&](const char* status, const std::optional<Eigen::Vector3d>& before,
-                   const std::optional<Eigen::Vector3d>& after) {
-    json["leaves"].push_back({{"id", id},
-                              {"status", status},
-                              {"before", point(days[0].input, before)},
-                              {"after", point(days[1].input, after)}});
-    ++id;
-  };
-  for (const auto& p : matching->pairs) entry("matched", p.before_point, p.after_point);
-  for (const auto& m : matching->missing_leaves) entry("missing", m.point, std::nullopt);
-  for (const auto& n : matching->new_leaves) entry("new", std::nullopt, n.point);
+  const Json json = trackingJson(days, *matching, segment_ms);
   const PlantRegistration& r = matching->registration;
-  const Eigen::Matrix4d T = r.T_before_after.matrix();
-  Json rows = Json::array();
-  for (int i = 0; i < 4; ++i) rows.push_back({T(i, 0), T(i, 1), T(i, 2), T(i, 3)});
-  json["registration"] = {{"turn_deg", r.turn_deg},
-                          {"fitness_rms_m", r.fitness_rms_m},
-                          {"inlier_fraction", r.inlier_fraction},
-                          {"accepted", r.accepted},
-                          {"T_before_after", rows}};
-  json["timing_ms"] = {{"segmentation", segment_ms},
-                       {"registration", matching->timings.registration_ms},
-                       {"matching", matching->timings.matching_ms}};
   std::ofstream out(out_path);
   out << jsonText(json) << "\n";
   if (!out) {
@@ -193,19 +228,7 @@ int trackLeaves(int argc, char** argv) {
   }
   // A refused registration pairs nothing: every leaf is listed as new or missing, and the user is told why.
   if (!r.accepted) std::cerr << "track_leaves: warning: " << r.refusal << "\n";
-  if (verbose) {
-    std::printf("registration: turn %.2f deg, shift [%.4f %.4f %.4f] m, fit %.2f mm, inliers %.0f %%, %d iterations\n",
-                r.turn_deg, T(0, 3), T(1, 3), T(2, 3), r.fitness_rms_m * 1e3, r.inlier_fraction * 100.0, r.iterations);
-    for (const auto& p : matching->pairs) {
-      std::printf(
-          "  segment %u -> %u: cost %.2f (overlap %.2f, centroid %.1f mm, normal %.1f deg, area x%.2f, stem "
-          "junction %.1f mm)\n",
-          p.before_id, p.after_id, p.cost, p.overlap, p.centroid_distance_m * 1e3, p.normal_angle_deg, p.area_ratio,
-          p.base_distance_m * 1e3);
-    }
-    std::printf("time: segmentation %.0f ms (both clouds), matching %.0f ms (registration %.0f)\n", segment_ms,
-                matching->timings.total_ms, matching->timings.registration_ms);
-  }
+  if (verbose) printDetails(*matching, segment_ms);
   std::printf("%zu + %zu segments: %zu matched, %zu new, %zu missing -> %s\n", days[0].segmentation.segments.size(),
               days[1].segmentation.segments.size(), matching->pairs.size(), matching->new_leaves.size(),
               matching->missing_leaves.size(), out_path.c_str());

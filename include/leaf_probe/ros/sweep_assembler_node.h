@@ -48,6 +48,20 @@ class SweepAssemblerNode {
   /// Warns when the window's lines arrived late, or unevenly for their stamping.
   void checkDelivery(const std::vector<BufferedLine>& window, const LineRetiming* retiming);
   bool onAssemble(leaf_probe::AssembleSweep::Request& request, leaf_probe::AssembleSweep::Response& response);
+  /// The buffered lines taken in the request's window, once the last of them has arrived (at most ~window_wait_s);
+  /// warns of lines dropped for going back in time.
+  std::vector<BufferedLine> takeWindow(const leaf_probe::AssembleSweep::Request& request,
+                                       leaf_probe::AssembleSweep::Response& response);
+  /// T_flange_scanner from tf (else the config's, with a warning); false (message set) when tf does not know the
+  /// profiles' frame and it is not the one the config describes.
+  bool lookUpScannerMount(const std::string& scanner_frame, SweepAssemblerConfig& config,
+                          leaf_probe::AssembleSweep::Response& response);
+  /// The window's lines in the scanner's frame, decoded; `empty` counts those with no valid point.
+  std::vector<ScanProfile> decodeWindow(const std::vector<BufferedLine>& window, const std::string& scanner_frame,
+                                        size_t& empty, leaf_probe::AssembleSweep::Response& response) const;
+  /// The flange's pose from tf where each line was taken (measured-poses placement).
+  std::vector<StampedPose> flangePoses(const std::vector<ScanProfile>& profiles, double time_offset_s,
+                                       leaf_probe::AssembleSweep::Response& response);
 
   SweepAssemblerConfig config_;
   std::string base_frame_ = "base_link";

@@ -51,6 +51,10 @@ class UrDriverNode {
   void onGoal(GoalHandle goal);
   void onCancel(GoalHandle goal);
   void execute(GoalHandle goal);
+  /// Follows a sent path on the state stream until it ends (reached, cancelled, stopped, lost, failed or timed out)
+  /// and finishes the goal; `status` is the one the path was checked against.
+  void monitorPath(GoalHandle& goal, const std::vector<JointVector>& path, UrClientStatus status, double timeout_s,
+                   const ros::Time& start);
   void finish(GoalHandle& goal, uint8_t code, const std::string& message, double error_rad, double duration_s);
 
   bool stop(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
