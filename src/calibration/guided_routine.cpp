@@ -501,82 +501,103 @@ Result<std::vector<JointVector>> CalibrationMotionCheck::path(const JointVector&
                " in self-collision; nor straight in Cartesian space, nor via home" + planned + ")"};
 }
 
-Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture& fixture,
-                        const GuidedRoutineConfig& config, const std::string& dir) {
-  if (!fixture.chessboard) return Error{"hand-eye routine: the fixture has no chessboard (fixture.chessboard)"};
+namespace {
+
+/// The views a hand-eye set is chosen from.
+struct HandEyeViewPool {
+  std::vector<Isometry> views;     ///< every candidate camera pose
+  std::vector<Isometry> flanges;   ///< the flange poses of the usable ones (board in sight, reachable, free)
+  std::vector<JointVector> goals;  ///< and their joints
+  int occluded = 0;                ///< candidates with the board hidden by the fixture
+};
+
+/// Many candidate views (the board well inside the image with the CAD mount); the reachable, collision-free ones
+/// (IK nearest home) are the pool the best-conditioned set is taken from.
+HandEyeViewPool handEyeViewPool(const GuidedRoutineContext& c, const CalibrationFixture& fixture,
+                                const GuidedRoutineConfig& config, const PinholeIntrinsics& intrinsics) {
   const FixtureChessboard& board = *fixture.chessboard;
   const UrKinematics kinematics;
-  auto intrinsics = c.rig->irIntrinsics();
-  if (!intrinsics) return Error{"hand-eye routine: " + intrinsics.error()};
-  // Many candidate views (the board well inside the image with the CAD mount); the reachable, collision-free ones
-  // (IK nearest home) are the pool the best-conditioned set is taken from.
   HandEyeViewRanges ranges;
   ranges.min_distance_m = config.handeye_min_distance_m;
   ranges.max_distance_m = config.handeye_max_distance_m;
   ranges.min_tilt_deg = config.handeye_min_tilt_deg;
   ranges.max_tilt_deg = config.handeye_max_tilt_deg;
   ranges.max_spin_deg = config.handeye_max_spin_deg;
-  const std::vector<Isometry> views = handEyeCandidateViews(board.spec, board.T_base_target, *intrinsics, ranges,
-                                                            config.handeye_candidates, config.seed);
+  HandEyeViewPool pool;
+  pool.views = handEyeCandidateViews(board.spec, board.T_base_target, intrinsics, ranges, config.handeye_candidates,
+                                     config.seed);
   // The other fixture objects (plates, the TCP post) must not hide the board.
   CalibrationFixture others = fixture;
   others.chessboard.reset();
   const std::vector<Eigen::Vector3d> occluders = fixtureSurfacePoints(others, config.obstacle_spacing_m);
   constexpr double kSightClearanceM = 0.02;
-  std::vector<Isometry> flanges;
-  std::vector<JointVector> goals;
-  int occluded = 0;
-  for (const Isometry& T_base_camera : views) {
+  for (const Isometry& T_base_camera : pool.views) {
     if (handEyeViewOccluded(board.spec, board.T_base_target, T_base_camera, occluders, kSightClearanceM)) {
-      ++occluded;
+      ++pool.occluded;
       continue;
     }
     const Isometry T_base_flange = T_base_camera * c.cad.T_flange_kinect.inverse();
     if (const auto q = validSolution(c, kinematics, T_base_flange, c.home)) {
-      flanges.push_back(T_base_flange);
-      goals.push_back(*q);
+      pool.flanges.push_back(T_base_flange);
+      pool.goals.push_back(*q);
     }
   }
-  const size_t wanted = static_cast<size_t>(config.handeye_poses);
-  if (flanges.size() < wanted) {
-    return Error{"hand-eye routine: only " + std::to_string(flanges.size()) + " of " + std::to_string(views.size()) +
-                 " candidate views are reachable and collision-free, " + std::to_string(wanted) +
-                 " wanted (handeye_candidates, the fixture's chessboard pose)"};
-  }
-  HandEyeSession session;
-  session.target = board.spec;
-  session.intrinsics = *intrinsics;
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
+  return pool;
+}
+
+/// Where the hand-eye routine stands: the views taken (indices into the pool) and those given up on.
+struct HandEyeTour {
   std::vector<size_t> visited;
-  std::vector<bool> excluded(flanges.size(), false);
-  int rejected = 0, unclean = 0;
+  std::vector<bool> excluded;
+  int rejected = 0;  ///< moves the motion check refused
+  int unclean = 0;   ///< views reached without a clean board
   std::string last_error;
-  while (visited.size() < wanted) {
+};
+
+/// The view to go to next: of the best completion of the set, the one nearest the joints `now`; nullopt if none.
+/// Re-selected after every view and every refused move: the views taken stay, the rest is the best completion.
+std::optional<size_t> nextHandEyeView(const HandEyeViewPool& pool, const GuidedRoutineConfig& config,
+                                      const HandEyeTour& tour, const JointVector& now) {
+  const std::vector<size_t> chosen =
+      selectHandEyeViews(pool.flanges, config.handeye_poses, tour.visited, tour.excluded);
+  std::optional<size_t> next;
+  for (size_t k = tour.visited.size(); k < chosen.size(); ++k) {
+    const size_t i = chosen[k];
+    if (!next || (pool.goals[i] - now).cwiseAbs().maxCoeff() < (pool.goals[*next] - now).cwiseAbs().maxCoeff()) {
+      next = i;
+    }
+  }
+  return next;
+}
+
+/// Moves to views of the pool until `wanted` have shown a clean board: each IR image written to `dir`, it and the
+/// flange pose at rest added to `session`. A refused move or an unclean board drops that view for another.
+Status takeHandEyeViews(const GuidedRoutineContext& c, const FixtureChessboard& board,
+                        const GuidedRoutineConfig& config, const PinholeIntrinsics& intrinsics,
+                        const HandEyeViewPool& pool, const std::string& dir, HandEyeSession& session,
+                        HandEyeTour& tour) {
+  const UrKinematics kinematics;
+  const size_t wanted = static_cast<size_t>(config.handeye_poses);
+  tour.excluded.assign(pool.flanges.size(), false);
+  while (tour.visited.size() < wanted) {
     auto now = c.rig->joints();
     if (!now) return Error{now.error()};
-    // Re-selected after every view and every refused move: the views taken stay, the rest is the best completion.
-    const std::vector<size_t> chosen = selectHandEyeViews(flanges, config.handeye_poses, visited, excluded);
-    std::optional<size_t> next;
-    for (size_t k = visited.size(); k < chosen.size(); ++k) {
-      const size_t i = chosen[k];
-      if (!next || (goals[i] - *now).cwiseAbs().maxCoeff() < (goals[*next] - *now).cwiseAbs().maxCoeff()) next = i;
-    }
+    const std::optional<size_t> next = nextHandEyeView(pool, config, tour, *now);
     if (!next) {
-      return Error{"hand-eye routine: no collision-free move to " + std::to_string(wanted - visited.size()) +
-                   " more views (" + std::to_string(visited.size()) + " taken; last: " + last_error + ")"};
+      return Error{"hand-eye routine: no collision-free move to " + std::to_string(wanted - tour.visited.size()) +
+                   " more views (" + std::to_string(tour.visited.size()) + " taken; last: " + tour.last_error + ")"};
     }
-    auto path = c.check->path(*now, goals[*next], c.home);
+    auto path = c.check->path(*now, pool.goals[*next], c.home);
     if (!path) {
-      last_error = path.error();
-      excluded[*next] = true;
-      ++rejected;
+      tour.last_error = path.error();
+      tour.excluded[*next] = true;
+      ++tour.rejected;
       continue;
     }
     if (auto s = c.rig->move(*path); !s) {
-      return Error{"hand-eye routine, view " + std::to_string(visited.size()) + ": " + s.error()};
+      return Error{"hand-eye routine, view " + std::to_string(tour.visited.size()) + ": " + s.error()};
     }
-    const size_t i = visited.size();
+    const size_t i = tour.visited.size();
     auto q = c.rig->jointsAtRest(config.joint_average_s);
     if (!q) return Error{q.error()};
     auto image = c.rig->irImage();
@@ -584,14 +605,14 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
     // The board must be seen whole and clean (something the routine does not know of may hide part of it): else
     // the view is dropped and another chosen.
     constexpr double kMaxViewReprojectionPx = 0.3;
-    if (auto det = detectChessboard(*image, board.spec, *intrinsics);
+    if (auto det = detectChessboard(*image, board.spec, intrinsics);
         !det || det->reprojection_rms_px > kMaxViewReprojectionPx) {
-      excluded[*next] = true;
-      ++unclean;
-      last_error = det ? "reprojection " + formatFixed(det->reprojection_rms_px) + " px" : det.error();
+      tour.excluded[*next] = true;
+      ++tour.unclean;
+      tour.last_error = det ? "reprojection " + formatFixed(det->reprojection_rms_px) + " px" : det.error();
       continue;
     }
-    visited.push_back(*next);
+    tour.visited.push_back(*next);
     char name[32];
     std::snprintf(name, sizeof(name), "ir_%03zu.png", i);
     if (!cv::imwrite(dir + "/" + name, *image)) return Error{dir + "/" + name + ": cannot write"};
@@ -599,13 +620,39 @@ Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture&
     session.T_base_flange.push_back(kinematics.forward(*q));
     say(c, "hand-eye: view " + std::to_string(i + 1) + "/" + std::to_string(wanted));
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status runGuidedHandEye(const GuidedRoutineContext& c, const CalibrationFixture& fixture,
+                        const GuidedRoutineConfig& config, const std::string& dir) {
+  if (!fixture.chessboard) return Error{"hand-eye routine: the fixture has no chessboard (fixture.chessboard)"};
+  const FixtureChessboard& board = *fixture.chessboard;
+  auto intrinsics = c.rig->irIntrinsics();
+  if (!intrinsics) return Error{"hand-eye routine: " + intrinsics.error()};
+  const HandEyeViewPool pool = handEyeViewPool(c, fixture, config, *intrinsics);
+  const size_t wanted = static_cast<size_t>(config.handeye_poses);
+  if (pool.flanges.size() < wanted) {
+    return Error{"hand-eye routine: only " + std::to_string(pool.flanges.size()) + " of " +
+                 std::to_string(pool.views.size()) + " candidate views are reachable and collision-free, " +
+                 std::to_string(wanted) + " wanted (handeye_candidates, the fixture's chessboard pose)"};
+  }
+  HandEyeSession session;
+  session.target = board.spec;
+  session.intrinsics = *intrinsics;
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  HandEyeTour tour;
+  if (auto s = takeHandEyeViews(c, board, config, *intrinsics, pool, dir, session, tour); !s) return s;
   std::vector<Isometry> planned;
-  for (size_t i : visited) planned.push_back(flanges[i]);
+  for (size_t i : tour.visited) planned.push_back(pool.flanges[i]);
   say(c, "hand-eye: " + std::to_string(session.images.size()) + " IR images, chosen from " +
-             std::to_string(flanges.size()) + " reachable of " + std::to_string(views.size()) + " candidate views, " +
-             std::to_string(occluded) + " with the board hidden by the fixture (conditioning " +
-             formatFixed(handEyeConditioning(planned)) + "; " + std::to_string(rejected) + " moves refused, " +
-             std::to_string(unclean) + " views without a clean board, replaced)");
+             std::to_string(pool.flanges.size()) + " reachable of " + std::to_string(pool.views.size()) +
+             " candidate views, " + std::to_string(pool.occluded) +
+             " with the board hidden by the fixture (conditioning " + formatFixed(handEyeConditioning(planned)) + "; " +
+             std::to_string(tour.rejected) + " moves refused, " + std::to_string(tour.unclean) +
+             " views without a clean board, replaced)");
   return writeHandEyeSession(dir, session);
 }
 

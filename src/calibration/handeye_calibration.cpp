@@ -119,20 +119,12 @@ Result<TargetDetection> detectChessboard(const cv::Mat& image, const ChessboardS
   return det;
 }
 
-Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& samples, const HandEyeConfig& config) {
+namespace {
+
+/// How much the poses can tell: the largest rotation between two of them, the spread of the relative rotations' axes
+/// (all about one axis is degenerate) and the conditioning of the set.
+void measurePoseDiversity(const std::vector<HandEyeSample>& samples, HandEyeResult& result) {
   const int n = static_cast<int>(samples.size());
-  if (n < config.min_poses) {
-    return Error{"hand-eye calibration needs at least " + std::to_string(config.min_poses) +
-                 " poses with the target seen, got " + std::to_string(n)};
-  }
-  for (int i = 0; i < n; ++i) {
-    if (!samples[i].T_base_flange.matrix().allFinite() || !samples[i].T_camera_target.matrix().allFinite()) {
-      return Error{"hand-eye calibration: sample " + std::to_string(i) + " has a non-finite pose"};
-    }
-  }
-  HandEyeResult result;
-  result.samples = n;
-  // Degenerate sets: too little rotation, or all rotations about one axis.
   std::vector<Eigen::Vector3d> axes;
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
@@ -147,11 +139,13 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A);
     result.axis_spread = svd.singularValues()(1) / std::sqrt(static_cast<double>(axes.size()));
   }
-  {
-    std::vector<Isometry> flanges;
-    for (const HandEyeSample& s : samples) flanges.push_back(s.T_base_flange);
-    result.conditioning = handEyeConditioning(flanges);
-  }
+  std::vector<Isometry> flanges;
+  for (const HandEyeSample& s : samples) flanges.push_back(s.T_base_flange);
+  result.conditioning = handEyeConditioning(flanges);
+}
+
+/// Warnings for a set that solves but says little: few poses, small rotations, one axis, poor conditioning.
+void warnAboutPoses(int n, const HandEyeConfig& config, HandEyeResult& result) {
   char buf[200];
   if (n < config.recommended_poses) {
     std::snprintf(buf, sizeof(buf), "only %d poses (%d or more recommended)", n, config.recommended_poses);
@@ -173,7 +167,10 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
                   result.conditioning, config.min_conditioning);
     result.warnings.emplace_back(buf);
   }
+}
 
+/// T_flange_camera by OpenCV's Park-Martin solver.
+Result<Isometry> solveParkHandEye(const std::vector<HandEyeSample>& samples) {
   std::vector<cv::Mat> R_gripper2base, t_gripper2base, R_target2cam, t_target2cam;
   for (const HandEyeSample& s : samples) {
     cv::Mat R, t;
@@ -199,9 +196,16 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
   cv::cv2eigen(R_cam2gripper, R);
   cv::cv2eigen(t_cam2gripper, t);
   if (!R.allFinite() || !t.allFinite()) return Error{"hand-eye calibration: no solution (degenerate poses)"};
-  result.T_flange_camera.linear() = R;
-  result.T_flange_camera.translation() = t;
+  Isometry T_flange_camera = Isometry::Identity();
+  T_flange_camera.linear() = R;
+  T_flange_camera.translation() = t;
+  return T_flange_camera;
+}
 
+/// The residuals: how far the target's pose through each sample (base -> flange -> camera -> target) lies from
+/// their mean, in position (per sample and RMS) and rotation (RMS).
+void measureTargetSpread(const std::vector<HandEyeSample>& samples, HandEyeResult& result) {
+  const int n = static_cast<int>(samples.size());
   std::vector<Eigen::Matrix3d> rotations;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   std::vector<Isometry> targets;
@@ -220,6 +224,30 @@ Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& sam
   }
   result.residual_mm = std::sqrt(sum_d / n) * 1e3;
   result.residual_deg = std::sqrt(sum_a / n);
+}
+
+}  // namespace
+
+Result<HandEyeResult> calibrateHandEyePark(const std::vector<HandEyeSample>& samples, const HandEyeConfig& config) {
+  const int n = static_cast<int>(samples.size());
+  if (n < config.min_poses) {
+    return Error{"hand-eye calibration needs at least " + std::to_string(config.min_poses) +
+                 " poses with the target seen, got " + std::to_string(n)};
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!samples[i].T_base_flange.matrix().allFinite() || !samples[i].T_camera_target.matrix().allFinite()) {
+      return Error{"hand-eye calibration: sample " + std::to_string(i) + " has a non-finite pose"};
+    }
+  }
+  HandEyeResult result;
+  result.samples = n;
+  // Degenerate sets (too little rotation, or all rotations about one axis) are warned about, not refused.
+  measurePoseDiversity(samples, result);
+  warnAboutPoses(n, config, result);
+  auto T_flange_camera = solveParkHandEye(samples);
+  if (!T_flange_camera) return T_flange_camera.failure();
+  result.T_flange_camera = *T_flange_camera;
+  measureTargetSpread(samples, result);
   return result;
 }
 

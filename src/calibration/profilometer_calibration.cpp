@@ -71,20 +71,11 @@ CalibrationIteration evaluate(const std::vector<std::vector<Eigen::Vector3d>>& b
   return it;
 }
 
-}  // namespace
-
-Result<ProfilometerCalibrationResult> calibrateProfilometerPlanar(const std::vector<PlateObservation>& plates,
-                                                                  const Isometry& initial,
-                                                                  const ProfilometerCalibrationConfig& config) {
-  const int planes = static_cast<int>(plates.size());
-  if (planes < config.min_planes) {
-    return Error{"profilometer calibration needs at least " + std::to_string(config.min_planes) + " plate poses, got " +
-                 std::to_string(planes)};
-  }
-  if (!initial.matrix().allFinite()) return Error{"profilometer calibration: the initial guess is not finite"};
-  ProfilometerCalibrationResult result;
-  result.planes = planes;
-  for (int k = 0; k < planes; ++k) {
+/// Checks every plate pose's lines (enough of them, finite flange poses, enough finite points) and counts the lines
+/// and points into `result`.
+Status checkPlates(const std::vector<PlateObservation>& plates, const ProfilometerCalibrationConfig& config,
+                   ProfilometerCalibrationResult& result) {
+  for (size_t k = 0; k < plates.size(); ++k) {
     const auto& lines = plates[k].lines;
     if (static_cast<int>(lines.size()) < config.min_lines_per_plane) {
       return Error{"profilometer calibration: plate pose " + std::to_string(k) + " has " +
@@ -107,12 +98,13 @@ Result<ProfilometerCalibrationResult> calibrateProfilometerPlanar(const std::vec
       result.points += static_cast<int>(lines[j].points.size());
     }
   }
+  return Status::Ok();
+}
 
-  Isometry X = initial;
-  std::vector<PlaneFit> fits;
-  auto base = toBase(plates, X);
-  result.iterations.push_back(evaluate(base, fits, 0));
-  // Degenerate sets, judged with the initial guess (a few mm / degrees off does not change them).
+/// Degenerate sets, judged on the planes fitted with the initial guess (a few mm / degrees off does not change
+/// them): lines collinear on a plate, or plate normals that do not span three directions.
+Status checkGeometry(const std::vector<PlaneFit>& fits, const ProfilometerCalibrationConfig& config) {
+  const int planes = static_cast<int>(fits.size());
   Eigen::MatrixXd normals(planes, 3);
   for (int k = 0; k < planes; ++k) {
     const double spread = std::sqrt(std::max(0.0, fits[k].eigenvalues(1)));
@@ -134,54 +126,85 @@ Result<ProfilometerCalibrationResult> calibrateProfilometerPlanar(const std::vec
                              "one axis (normal spread ") +
                  buf + "): tilt the plate in at least three different directions"};
   }
+  return Status::Ok();
+}
 
-  for (int iteration = 1; iteration <= config.max_iterations; ++iteration) {
-    // Least-squares update of X and of the planes together, linearised at the current X and PCA planes:
-    //   r = n_k . (T_base_flange (R_X q + t_X)) - d_k,
-    //   dr = (q x R_X^T R_bf^T n) . w + (R_bf^T n) . dt + (B_k^T p) . a_k - dd_k
-    // with R_X <- R_X (I + [w]x) projected onto SO(3), t_X <- t_X + dt, n_k <- n_k + B_k a_k.
-    const int unknowns = 6 + 3 * planes;
-    Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(unknowns, unknowns);
-    Eigen::VectorXd Jtr = Eigen::VectorXd::Zero(unknowns);
-    const Eigen::Matrix3d& R = X.linear();
-    Eigen::VectorXd row = Eigen::VectorXd::Zero(unknowns);
-    for (int k = 0; k < planes; ++k) {
-      const Eigen::Vector3d& n = fits[k].normal;
-      Eigen::Matrix<double, 3, 2> B;
-      B.col(0) = n.unitOrthogonal();
-      B.col(1) = n.cross(B.col(0));
-      const int pk = 6 + 3 * k;
-      for (const ProfileSample& line : plates[k].lines) {
-        const Eigen::Vector3d a = line.T_base_flange.linear().transpose() * n;
-        const Eigen::Vector3d a_scanner = R.transpose() * a;
-        const Isometry T = line.T_base_flange * X;
-        for (const auto& q : line.points) {
-          const Eigen::Vector3d p = T * q;
-          const double r = n.dot(p) - fits[k].d;
-          row.setZero();
-          row.segment<3>(0) = q.cross(a_scanner);
-          row.segment<3>(3) = a;
-          row.segment<2>(pk) = B.transpose() * p;
-          row(pk + 2) = -1.0;
-          // Only the 6 + 3 non-zero columns contribute; accumulate those blocks.
-          for (int i : {0, 1, 2, 3, 4, 5, pk, pk + 1, pk + 2}) {
-            Jtr(i) += row(i) * r;
-            for (int j : {0, 1, 2, 3, 4, 5, pk, pk + 1, pk + 2}) JtJ(i, j) += row(i) * row(j);
-          }
+/// One least-squares update of X and of the planes together, linearised at the current X and PCA planes:
+///   r = n_k . (T_base_flange (R_X q + t_X)) - d_k,
+///   dr = (q x R_X^T R_bf^T n) . w + (R_bf^T n) . dt + (B_k^T p) . a_k - dd_k
+/// with R_X <- R_X (I + [w]x) projected onto SO(3), t_X <- t_X + dt, n_k <- n_k + B_k a_k. Returns the new X.
+Result<Isometry> gaussNewtonStep(const std::vector<PlateObservation>& plates, const std::vector<PlaneFit>& fits,
+                                 const Isometry& X) {
+  const int planes = static_cast<int>(plates.size());
+  const int unknowns = 6 + 3 * planes;
+  Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  Eigen::VectorXd Jtr = Eigen::VectorXd::Zero(unknowns);
+  const Eigen::Matrix3d& R = X.linear();
+  Eigen::VectorXd row = Eigen::VectorXd::Zero(unknowns);
+  for (int k = 0; k < planes; ++k) {
+    const Eigen::Vector3d& n = fits[k].normal;
+    Eigen::Matrix<double, 3, 2> B;
+    B.col(0) = n.unitOrthogonal();
+    B.col(1) = n.cross(B.col(0));
+    const int pk = 6 + 3 * k;
+    for (const ProfileSample& line : plates[k].lines) {
+      const Eigen::Vector3d a = line.T_base_flange.linear().transpose() * n;
+      const Eigen::Vector3d a_scanner = R.transpose() * a;
+      const Isometry T = line.T_base_flange * X;
+      for (const auto& q : line.points) {
+        const Eigen::Vector3d p = T * q;
+        const double r = n.dot(p) - fits[k].d;
+        row.setZero();
+        row.segment<3>(0) = q.cross(a_scanner);
+        row.segment<3>(3) = a;
+        row.segment<2>(pk) = B.transpose() * p;
+        row(pk + 2) = -1.0;
+        // Only the 6 + 3 non-zero columns contribute; accumulate those blocks.
+        for (int i : {0, 1, 2, 3, 4, 5, pk, pk + 1, pk + 2}) {
+          Jtr(i) += row(i) * r;
+          for (int j : {0, 1, 2, 3, 4, 5, pk, pk + 1, pk + 2}) JtJ(i, j) += row(i) * row(j);
         }
       }
     }
-    const Eigen::VectorXd delta = -JtJ.ldlt().solve(Jtr);
-    if (!delta.allFinite()) return Error{"profilometer calibration: the least-squares update failed (degenerate data)"};
-    const Eigen::Vector3d w = delta.segment<3>(0);
-    Eigen::Matrix3d W;
-    W << 0.0, -w.z(), w.y(), w.z(), 0.0, -w.x(), -w.y(), w.x(), 0.0;
-    Isometry X_new = Isometry::Identity();
-    X_new.linear() = projectToSO3(R * (Eigen::Matrix3d::Identity() + W));
-    X_new.translation() = X.translation() + delta.segment<3>(3);
-    const double dt = (X_new.translation() - X.translation()).norm();
-    const double dr = Eigen::AngleAxisd(X_new.linear().transpose() * X.linear()).angle();
-    X = X_new;
+  }
+  const Eigen::VectorXd delta = -JtJ.ldlt().solve(Jtr);
+  if (!delta.allFinite()) return Error{"profilometer calibration: the least-squares update failed (degenerate data)"};
+  const Eigen::Vector3d w = delta.segment<3>(0);
+  Eigen::Matrix3d W;
+  W << 0.0, -w.z(), w.y(), w.z(), 0.0, -w.x(), -w.y(), w.x(), 0.0;
+  Isometry X_new = Isometry::Identity();
+  X_new.linear() = projectToSO3(R * (Eigen::Matrix3d::Identity() + W));
+  X_new.translation() = X.translation() + delta.segment<3>(3);
+  return X_new;
+}
+
+}  // namespace
+
+Result<ProfilometerCalibrationResult> calibrateProfilometerPlanar(const std::vector<PlateObservation>& plates,
+                                                                  const Isometry& initial,
+                                                                  const ProfilometerCalibrationConfig& config) {
+  const int planes = static_cast<int>(plates.size());
+  if (planes < config.min_planes) {
+    return Error{"profilometer calibration needs at least " + std::to_string(config.min_planes) + " plate poses, got " +
+                 std::to_string(planes)};
+  }
+  if (!initial.matrix().allFinite()) return Error{"profilometer calibration: the initial guess is not finite"};
+  ProfilometerCalibrationResult result;
+  result.planes = planes;
+  if (auto s = checkPlates(plates, config, result); !s) return s.failure();
+
+  Isometry X = initial;
+  std::vector<PlaneFit> fits;
+  auto base = toBase(plates, X);
+  result.iterations.push_back(evaluate(base, fits, 0));
+  if (auto s = checkGeometry(fits, config); !s) return s.failure();
+
+  for (int iteration = 1; iteration <= config.max_iterations; ++iteration) {
+    auto X_new = gaussNewtonStep(plates, fits, X);
+    if (!X_new) return X_new.failure();
+    const double dt = (X_new->translation() - X.translation()).norm();
+    const double dr = Eigen::AngleAxisd(X_new->linear().transpose() * X.linear()).angle();
+    X = *X_new;
     // The planes again by PCA at the new X (the least-squares plane for given points).
     base = toBase(plates, X);
     result.iterations.push_back(evaluate(base, fits, iteration));

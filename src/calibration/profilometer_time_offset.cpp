@@ -170,13 +170,11 @@ bool interpolateFlangePose(const std::vector<StampedFlangePose>& poses, double s
   return true;
 }
 
-Result<TimeOffsetResult> calibrateProfilometerTimeOffset(const std::vector<CalibrationSweep>& sweeps, const Isometry& X,
-                                                         const TimeOffsetConfig& config) {
-  if (sweeps.empty()) return Error{"time offset calibration: no sweeps"};
-  if (!(config.max_abs_s > 0.0) || !(config.coarse_step_s > 0.0) || !(config.tolerance_s > 0.0)) {
-    return Error{"time offset calibration: max_abs_s, coarse_step_s and tolerance_s must be positive"};
-  }
-  TimeOffsetResult result;
+namespace {
+
+/// Checks every sweep (a plate index, at least two finite flange poses sorted by stamp, finite lines) and counts
+/// their lines and points into `result`.
+Status checkSweeps(const std::vector<CalibrationSweep>& sweeps, TimeOffsetResult& result) {
   for (size_t i = 0; i < sweeps.size(); ++i) {
     const CalibrationSweep& s = sweeps[i];
     const std::string name = "time offset calibration: sweep " + std::to_string(i);
@@ -200,46 +198,36 @@ Result<TimeOffsetResult> calibrateProfilometerTimeOffset(const std::vector<Calib
       result.points += static_cast<int>(l.points.size());
     }
   }
-  if (result.points < config.min_points) {
-    return Error{"time offset calibration: " + std::to_string(result.points) + " points in all sweeps, need " +
-                 std::to_string(config.min_points)};
-  }
-  Problem problem(sweeps, X, config);
-  result.sweeps = static_cast<int>(sweeps.size());
-  result.plates = problem.plates();
+  return Status::Ok();
+}
 
-  // Coarse scan: mean squared distance (the line set changes with dt near the sweep ends).
-  double best_dt = 0.0, best_cost = INFINITY;
+struct CoarseMinimum {
+  double dt = 0.0;
+  double cost = INFINITY;  ///< mean squared distance; infinite: no offset had enough points on their plates
+};
+
+/// The coarse scan over +-max_abs_s: mean squared distance (the line set changes with dt near the sweep ends).
+CoarseMinimum coarseScan(const Problem& problem, const TimeOffsetConfig& config) {
+  CoarseMinimum best;
   const int steps = static_cast<int>(std::ceil(config.max_abs_s / config.coarse_step_s));
   for (int i = -steps; i <= steps; ++i) {
     const double dt = i * config.coarse_step_s;
     const Evaluation e = problem.evaluate(dt, problem.linesInside(dt, dt), nullptr);
     if (e.inliers < static_cast<size_t>(config.min_points)) continue;
     const double cost = e.sse_m2 / static_cast<double>(e.inliers);
-    if (cost < best_cost) best_cost = cost, best_dt = dt;
+    if (cost < best.cost) best.cost = cost, best.dt = dt;
   }
-  if (!std::isfinite(best_cost)) {
-    return Error{"time offset calibration: fewer than " + std::to_string(config.min_points) +
-                 " points lie on their plates at any offset in +-" + fmtMs(config.max_abs_s)};
-  }
-  {
-    const LineSet all = problem.linesInside(0.0, 0.0);
-    const Evaluation zero = problem.evaluate(0.0, all, nullptr);
-    result.rms_zero_m = zero.inliers ? std::sqrt(zero.sse_m2 / zero.inliers) : NAN;
-  }
+  return best;
+}
 
-  // Refinement on a fixed line set and inlier mask (a smooth cost), golden section in the coarse basin.
-  const double lo = best_dt - 2.0 * config.coarse_step_s, hi = best_dt + 2.0 * config.coarse_step_s;
-  const double margin = 0.5 * config.coarse_step_s;
-  const LineSet lines = problem.linesInside(lo - margin, hi + margin);
-  const Evaluation at_best = problem.evaluate(best_dt, lines, nullptr);
-  const auto* mask = &at_best.mask;
-  auto cost = [&](double dt) { return problem.evaluate(dt, lines, mask).sse_m2; };
+/// Golden-section search for the minimum of `cost` in [lo, hi], until the interval is below `tolerance`: its centre.
+template <typename Cost>
+double goldenSectionMinimum(const Cost& cost, double lo, double hi, double tolerance) {
   const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
   double a = lo, b = hi;
   double c = b - phi * (b - a), d = a + phi * (b - a);
   double fc = cost(c), fd = cost(d);
-  while (b - a > config.tolerance_s) {
+  while (b - a > tolerance) {
     if (fc < fd) {
       b = d, d = c, fd = fc;
       c = b - phi * (b - a);
@@ -250,50 +238,97 @@ Result<TimeOffsetResult> calibrateProfilometerTimeOffset(const std::vector<Calib
       fd = cost(d);
     }
   }
-  const double dt = 0.5 * (a + b);
+  return 0.5 * (a + b);
+}
+
+/// What one plate's inliers tell about dt: the points' motion along the plate's normal per second of offset, less
+/// what a change of the plane (offset, tilt) explains. 0 for a plate with fewer than 3 inliers.
+double plateOffsetInformation(const std::vector<Eigen::Vector3d>& here, const std::vector<Eigen::Vector3d>& velocity,
+                              const std::vector<char>& in) {
+  if (here.size() < 3 || velocity.size() != here.size() || in.size() != here.size()) return 0.0;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  size_t count = 0;
+  for (size_t i = 0; i < here.size(); ++i) {
+    if (in[i]) mean += here[i], ++count;
+  }
+  if (count < 3) return 0.0;
+  mean /= static_cast<double>(count);
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < here.size(); ++i) {
+    if (in[i]) cov += (here[i] - mean) * (here[i] - mean).transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d normal = eig.eigenvectors().col(0), t1 = eig.eigenvectors().col(1),
+                        t2 = eig.eigenvectors().col(2);
+  // Regress the sensitivity on the plane's own parameters (1, t1.p, t2.p) and keep the rest.
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  double btb = 0.0;
+  for (size_t i = 0; i < here.size(); ++i) {
+    if (!in[i]) continue;
+    const double sensitivity = normal.dot(velocity[i]);
+    const Eigen::Vector3d row(1.0, t1.dot(here[i] - mean), t2.dot(here[i] - mean));
+    AtA += row * row.transpose();
+    Atb += row * sensitivity;
+    btb += sensitivity * sensitivity;
+  }
+  const Eigen::Vector3d coef = AtA.ldlt().solve(Atb);
+  return std::max(0.0, btb - coef.dot(Atb));
+}
+
+/// The information all sweeps carry about dt at the offset found (the points as placed there, their inlier mask).
+double offsetInformation(const Problem& problem, double dt, const LineSet& lines,
+                         const std::vector<std::vector<char>>& mask) {
+  const auto here = problem.place(dt, lines), velocity = problem.velocities(dt, lines, kVelocityWindowS);
+  double information = 0.0;
+  for (size_t k = 0; k < here.size(); ++k) information += plateOffsetInformation(here[k], velocity[k], mask[k]);
+  return information;
+}
+
+}  // namespace
+
+Result<TimeOffsetResult> calibrateProfilometerTimeOffset(const std::vector<CalibrationSweep>& sweeps, const Isometry& X,
+                                                         const TimeOffsetConfig& config) {
+  if (sweeps.empty()) return Error{"time offset calibration: no sweeps"};
+  if (!(config.max_abs_s > 0.0) || !(config.coarse_step_s > 0.0) || !(config.tolerance_s > 0.0)) {
+    return Error{"time offset calibration: max_abs_s, coarse_step_s and tolerance_s must be positive"};
+  }
+  TimeOffsetResult result;
+  if (auto s = checkSweeps(sweeps, result); !s) return s.failure();
+  if (result.points < config.min_points) {
+    return Error{"time offset calibration: " + std::to_string(result.points) + " points in all sweeps, need " +
+                 std::to_string(config.min_points)};
+  }
+  Problem problem(sweeps, X, config);
+  result.sweeps = static_cast<int>(sweeps.size());
+  result.plates = problem.plates();
+
+  const CoarseMinimum coarse = coarseScan(problem, config);
+  if (!std::isfinite(coarse.cost)) {
+    return Error{"time offset calibration: fewer than " + std::to_string(config.min_points) +
+                 " points lie on their plates at any offset in +-" + fmtMs(config.max_abs_s)};
+  }
+  {
+    const LineSet all = problem.linesInside(0.0, 0.0);
+    const Evaluation zero = problem.evaluate(0.0, all, nullptr);
+    result.rms_zero_m = zero.inliers ? std::sqrt(zero.sse_m2 / zero.inliers) : NAN;
+  }
+
+  // Refinement on a fixed line set and inlier mask (a smooth cost), golden section in the coarse basin.
+  const double lo = coarse.dt - 2.0 * config.coarse_step_s, hi = coarse.dt + 2.0 * config.coarse_step_s;
+  const double margin = 0.5 * config.coarse_step_s;
+  const LineSet lines = problem.linesInside(lo - margin, hi + margin);
+  const Evaluation at_best = problem.evaluate(coarse.dt, lines, nullptr);
+  const auto* mask = &at_best.mask;
+  auto cost = [&](double dt) { return problem.evaluate(dt, lines, mask).sse_m2; };
+  const double dt = goldenSectionMinimum(cost, lo, hi, config.tolerance_s);
   const Evaluation final_eval = problem.evaluate(dt, lines, mask);
   const double n = static_cast<double>(final_eval.inliers);
   result.time_offset_s = dt;
   result.rms_m = std::sqrt(final_eval.sse_m2 / n);
 
-  // Standard error from the information the sweeps carry about dt: the points' motion along their plate's normal
-  // per second of offset, less what a change of the plane (offset, tilt) explains; var = sigma^2 / information.
-  const auto here = problem.place(dt, lines), velocity = problem.velocities(dt, lines, kVelocityWindowS);
-  double information = 0.0;
-  for (size_t k = 0; k < here.size(); ++k) {
-    const std::vector<char>& in = (*mask)[k];
-    if (here[k].size() < 3 || velocity[k].size() != here[k].size() || in.size() != here[k].size()) {
-      continue;
-    }
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    size_t count = 0;
-    for (size_t i = 0; i < here[k].size(); ++i) {
-      if (in[i]) mean += here[k][i], ++count;
-    }
-    if (count < 3) continue;
-    mean /= static_cast<double>(count);
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (size_t i = 0; i < here[k].size(); ++i) {
-      if (in[i]) cov += (here[k][i] - mean) * (here[k][i] - mean).transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    const Eigen::Vector3d normal = eig.eigenvectors().col(0), t1 = eig.eigenvectors().col(1),
-                          t2 = eig.eigenvectors().col(2);
-    // Regress the sensitivity on the plane's own parameters (1, t1.p, t2.p) and keep the rest.
-    Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
-    double btb = 0.0;
-    for (size_t i = 0; i < here[k].size(); ++i) {
-      if (!in[i]) continue;
-      const double sensitivity = normal.dot(velocity[k][i]);
-      const Eigen::Vector3d row(1.0, t1.dot(here[k][i] - mean), t2.dot(here[k][i] - mean));
-      AtA += row * row.transpose();
-      Atb += row * sensitivity;
-      btb += sensitivity * sensitivity;
-    }
-    const Eigen::Vector3d coef = AtA.ldlt().solve(Atb);
-    information += std::max(0.0, btb - coef.dot(Atb));
-  }
+  // Standard error from the information the sweeps carry about dt: var = sigma^2 / information.
+  const double information = offsetInformation(problem, dt, lines, *mask);
   const double dof = n - 1.0 - 3.0 * result.plates;
   const double sigma2 = dof > 0.0 ? final_eval.sse_m2 / dof : INFINITY;
   result.standard_error_s = information > 0.0 ? std::sqrt(sigma2 / information) : INFINITY;

@@ -157,6 +157,32 @@ struct RtdeRecipe {
   double phase = 0.0;
 };
 
+/// One RTDE connection: the protocol version agreed, the recipes set up, and where the output stream stands.
+struct RtdeSession {
+  std::string buffer;  // bytes received that do not make a whole package yet
+  int version = 1;
+  std::map<uint8_t, RtdeRecipe> outputs;
+  std::set<uint8_t> inputs;
+  uint8_t next_recipe = 1;
+  bool streaming = false;
+  uint64_t last_tick = 0;  // the control tick last streamed
+};
+
+/// Sends one RTDE package; false when the client is gone.
+bool sendRtdePackage(int fd, uint8_t type, const std::vector<uint8_t>& payload) {
+  const auto package = rtdePackage(type, payload);
+  return ur::sendAll(fd, package.data(), package.size());
+}
+
+/// A recipe's variable names (comma-separated).
+std::vector<std::string> splitRtdeNames(const std::string& s) {
+  std::vector<std::string> names;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) names.push_back(item);
+  return names;
+}
+
 }  // namespace
 
 void setPortBase(FakeUrControllerConfig& config, int base) {
@@ -584,163 +610,170 @@ struct FakeUrController::Impl {
     ur::sendAll(fd, package.data(), package.size());
   }
 
+  /// The RTDE port: answers the client's requests and, once it has started its outputs, streams them on the control
+  /// ticks.
   void serveRtde(int fd) {
-    std::string buffer;
-    int version = 1;
-    std::map<uint8_t, RtdeRecipe> outputs;
-    std::set<uint8_t> inputs;
-    uint8_t next_recipe = 1;
-    bool streaming = false;
-    uint64_t last_tick = 0;
-    auto reply = [fd](uint8_t type, const std::vector<uint8_t>& payload) {
-      const auto package = rtdePackage(type, payload);
-      return ur::sendAll(fd, package.data(), package.size());
-    };
-    auto splitNames = [](const std::string& s) {
-      std::vector<std::string> names;
-      std::stringstream ss(s);
-      std::string item;
-      while (std::getline(ss, item, ',')) names.push_back(item);
-      return names;
-    };
+    RtdeSession session;
     while (running) {
-      if (receiveSome(fd, buffer, kPollTimeoutMs) < 0) break;
-      bool alive = true;
-      while (buffer.size() >= rtde::kHeaderSize && alive) {
-        const auto* b = reinterpret_cast<const uint8_t*>(buffer.data());
-        const size_t size = (static_cast<size_t>(b[0]) << 8) | b[1];
-        if (size < rtde::kHeaderSize) {
-          log("error", "RTDE: malformed package (size " + std::to_string(size) + "); connection closed");
-          alive = false;
-          break;
-        }
-        if (buffer.size() < size) break;
-        const uint8_t type = b[2];
-        const std::string payload = buffer.substr(rtde::kHeaderSize, size - rtde::kHeaderSize);
-        buffer.erase(0, size);
-        const auto* p = reinterpret_cast<const uint8_t*>(payload.data());
-        std::vector<uint8_t> out;
-        switch (type) {
-          case rtde::kRequestProtocolVersion: {
-            const int requested = payload.size() >= 2 ? ((p[0] << 8) | p[1]) : -1;
-            const bool accepted = requested == 1 || requested == 2;
-            if (accepted) version = requested;
-            putU8(out, accepted ? 1 : 0);
-            alive = reply(type, out);
-            break;
-          }
-          case rtde::kGetUrControlVersion:
-            for (uint32_t v : kControllerVersion) putU32(out, v);
-            alive = reply(type, out);
-            break;
-          case rtde::kControlPackageSetupOutputs: {
-            RtdeRecipe recipe;
-            size_t names_at = 0;
-            if (version >= 2) {
-              if (payload.size() < 8) {
-                log("error", "RTDE: setup outputs without a frequency");
-                putU8(out, 0);
-                alive = reply(type, out);
-                break;
-              }
-              recipe.frequency_hz = readBigEndianDouble(p);
-              names_at = 8;
-            }
-            recipe.names = splitNames(payload.substr(names_at));
-            std::string types;
-            bool ok = !recipe.names.empty();
-            for (const auto& name : recipe.names) {
-              const auto t = rtdeOutputType(name);
-              types += (types.empty() ? "" : ",") + std::string(t ? toString(*t) : "NOT_FOUND");
-              if (t) {
-                recipe.types.push_back(*t);
-              } else {
-                ok = false;
-                log("error", "RTDE: unknown output variable '" + name + "'");
-              }
-            }
-            if (!(recipe.frequency_hz > 0.0 && recipe.frequency_hz <= rtde::kMaxFrequencyHz)) {
-              log("error", "RTDE: output frequency " + std::to_string(recipe.frequency_hz) + " Hz outside (0, 125]");
-              ok = false;
-            }
-            const uint8_t id = ok ? next_recipe++ : 0;
-            if (ok) outputs[id] = recipe;
-            if (version >= 2) putU8(out, id);
-            out.insert(out.end(), types.begin(), types.end());
-            alive = reply(type, out);
-            break;
-          }
-          case rtde::kControlPackageSetupInputs: {
-            const auto names = splitNames(payload);
-            std::string types;
-            bool ok = !names.empty();
-            for (const auto& name : names) {
-              const auto t = rtdeInputType(name);
-              types += (types.empty() ? "" : ",") + std::string(t ? toString(*t) : "NOT_FOUND");
-              ok = ok && t.has_value();
-            }
-            const uint8_t id = ok ? next_recipe++ : 0;
-            if (ok) inputs.insert(id);
-            putU8(out, id);
-            out.insert(out.end(), types.begin(), types.end());
-            alive = reply(type, out);
-            break;
-          }
-          case rtde::kControlPackageStart:
-            streaming = !outputs.empty();
-            if (!streaming) log("error", "RTDE: start without an output recipe");
-            putU8(out, streaming ? 1 : 0);
-            alive = reply(type, out);
-            break;
-          case rtde::kControlPackagePause:
-            streaming = false;
-            putU8(out, 1);
-            alive = reply(type, out);
-            break;
-          case rtde::kTextMessage:
-            // v2: uint8 length, message, uint8 length, source, uint8 level; v1: level, message.
-            if (version >= 2 && !payload.empty()) {
-              log("info", "RTDE client message: " + payload.substr(1, std::min<size_t>(p[0], payload.size() - 1)));
-            } else if (!payload.empty()) {
-              log("info", "RTDE client message: " + payload.substr(1));
-            }
-            break;
-          case rtde::kDataPackage:
-            if (payload.empty() || !inputs.count(p[0])) {
-              log("error", "RTDE: data package for an unknown input recipe");
-              sendRtdeText(fd, version, "unknown input recipe");
-            }
-            break;
-          default:
-            log("error", "RTDE: unknown package type " + std::to_string(type));
-            sendRtdeText(fd, version, "unknown package type " + std::to_string(type));
-            break;
-        }
-      }
-      if (!alive) break;
-      if (!streaming) continue;
-      std::vector<std::vector<uint8_t>> packages;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (tick == last_tick) continue;
-        last_tick = tick;
-        if (streams_paused) continue;
-        for (auto& [id, recipe] : outputs) {
-          recipe.phase += recipe.frequency_hz / config.control_rate_hz;
-          if (recipe.phase < 1.0 - 1e-9) continue;
-          recipe.phase -= 1.0;
-          std::vector<uint8_t> payload;
-          if (version >= 2) putU8(payload, id);
-          for (size_t i = 0; i < recipe.names.size(); ++i) {
-            appendRtdeValue(recipe.names[i], recipe.types[i], reported, extras, payload);
-          }
-          packages.push_back(rtdePackage(rtde::kDataPackage, payload));
-        }
-      }
-      bool sent = true;
-      for (const auto& package : packages) sent = sent && ur::sendAll(fd, package.data(), package.size());
-      if (!sent) break;
+      if (receiveSome(fd, session.buffer, kPollTimeoutMs) < 0) break;
+      if (!handleRtdePackages(fd, session)) break;
+      if (!session.streaming) continue;
+      if (!streamRtdeOutputs(fd, session)) break;
     }
+  }
+
+  /// Answers every whole package in the session's buffer; false when the connection is to close (a malformed
+  /// package, or a reply that could not be sent).
+  bool handleRtdePackages(int fd, RtdeSession& session) {
+    std::string& buffer = session.buffer;
+    bool alive = true;
+    while (buffer.size() >= rtde::kHeaderSize && alive) {
+      const auto* b = reinterpret_cast<const uint8_t*>(buffer.data());
+      const size_t size = (static_cast<size_t>(b[0]) << 8) | b[1];
+      if (size < rtde::kHeaderSize) {
+        log("error", "RTDE: malformed package (size " + std::to_string(size) + "); connection closed");
+        return false;
+      }
+      if (buffer.size() < size) break;
+      const uint8_t type = b[2];
+      const std::string payload = buffer.substr(rtde::kHeaderSize, size - rtde::kHeaderSize);
+      buffer.erase(0, size);
+      alive = handleRtdePackage(fd, session, type, payload);
+    }
+    return alive;
+  }
+
+  /// One package from the client and its reply, if it has one; false when the reply could not be sent.
+  bool handleRtdePackage(int fd, RtdeSession& session, uint8_t type, const std::string& payload) {
+    const auto* p = reinterpret_cast<const uint8_t*>(payload.data());
+    std::vector<uint8_t> out;
+    switch (type) {
+      case rtde::kRequestProtocolVersion: {
+        const int requested = payload.size() >= 2 ? ((p[0] << 8) | p[1]) : -1;
+        const bool accepted = requested == 1 || requested == 2;
+        if (accepted) session.version = requested;
+        putU8(out, accepted ? 1 : 0);
+        return sendRtdePackage(fd, type, out);
+      }
+      case rtde::kGetUrControlVersion:
+        for (uint32_t v : kControllerVersion) putU32(out, v);
+        return sendRtdePackage(fd, type, out);
+      case rtde::kControlPackageSetupOutputs:
+        return sendRtdePackage(fd, type, setupRtdeOutputs(session, payload));
+      case rtde::kControlPackageSetupInputs:
+        return sendRtdePackage(fd, type, setupRtdeInputs(session, payload));
+      case rtde::kControlPackageStart:
+        session.streaming = !session.outputs.empty();
+        if (!session.streaming) log("error", "RTDE: start without an output recipe");
+        putU8(out, session.streaming ? 1 : 0);
+        return sendRtdePackage(fd, type, out);
+      case rtde::kControlPackagePause:
+        session.streaming = false;
+        putU8(out, 1);
+        return sendRtdePackage(fd, type, out);
+      case rtde::kTextMessage:
+        // v2: uint8 length, message, uint8 length, source, uint8 level; v1: level, message.
+        if (session.version >= 2 && !payload.empty()) {
+          log("info", "RTDE client message: " + payload.substr(1, std::min<size_t>(p[0], payload.size() - 1)));
+        } else if (!payload.empty()) {
+          log("info", "RTDE client message: " + payload.substr(1));
+        }
+        return true;
+      case rtde::kDataPackage:
+        if (payload.empty() || !session.inputs.count(p[0])) {
+          log("error", "RTDE: data package for an unknown input recipe");
+          sendRtdeText(fd, session.version, "unknown input recipe");
+        }
+        return true;
+      default:
+        log("error", "RTDE: unknown package type " + std::to_string(type));
+        sendRtdeText(fd, session.version, "unknown package type " + std::to_string(type));
+        return true;
+    }
+  }
+
+  /// The reply to a setup of outputs: the recipe's id (v2 only; 0 = refused) and the variables' types. The recipe is
+  /// kept when every variable is known and its frequency lies in (0, 125] Hz.
+  std::vector<uint8_t> setupRtdeOutputs(RtdeSession& session, const std::string& payload) {
+    std::vector<uint8_t> out;
+    RtdeRecipe recipe;
+    size_t names_at = 0;
+    if (session.version >= 2) {
+      if (payload.size() < 8) {
+        log("error", "RTDE: setup outputs without a frequency");
+        putU8(out, 0);
+        return out;
+      }
+      recipe.frequency_hz = readBigEndianDouble(reinterpret_cast<const uint8_t*>(payload.data()));
+      names_at = 8;
+    }
+    recipe.names = splitRtdeNames(payload.substr(names_at));
+    std::string types;
+    bool ok = !recipe.names.empty();
+    for (const auto& name : recipe.names) {
+      const auto t = rtdeOutputType(name);
+      types += (types.empty() ? "" : ",") + std::string(t ? toString(*t) : "NOT_FOUND");
+      if (t) {
+        recipe.types.push_back(*t);
+      } else {
+        ok = false;
+        log("error", "RTDE: unknown output variable '" + name + "'");
+      }
+    }
+    if (!(recipe.frequency_hz > 0.0 && recipe.frequency_hz <= rtde::kMaxFrequencyHz)) {
+      log("error", "RTDE: output frequency " + std::to_string(recipe.frequency_hz) + " Hz outside (0, 125]");
+      ok = false;
+    }
+    const uint8_t id = ok ? session.next_recipe++ : 0;
+    if (ok) session.outputs[id] = recipe;
+    if (session.version >= 2) putU8(out, id);
+    out.insert(out.end(), types.begin(), types.end());
+    return out;
+  }
+
+  /// The reply to a setup of inputs: the recipe's id (0 = refused: a variable unknown) and the variables' types. The
+  /// inputs are accepted and ignored; only their recipe ids are kept, to check the data packages against.
+  std::vector<uint8_t> setupRtdeInputs(RtdeSession& session, const std::string& payload) {
+    std::vector<uint8_t> out;
+    const auto names = splitRtdeNames(payload);
+    std::string types;
+    bool ok = !names.empty();
+    for (const auto& name : names) {
+      const auto t = rtdeInputType(name);
+      types += (types.empty() ? "" : ",") + std::string(t ? toString(*t) : "NOT_FOUND");
+      ok = ok && t.has_value();
+    }
+    const uint8_t id = ok ? session.next_recipe++ : 0;
+    if (ok) session.inputs.insert(id);
+    putU8(out, id);
+    out.insert(out.end(), types.begin(), types.end());
+    return out;
+  }
+
+  /// On a new control tick, the data package of every output recipe whose frequency falls due on it (built under the
+  /// lock, sent after it); false when the client is gone.
+  bool streamRtdeOutputs(int fd, RtdeSession& session) {
+    std::vector<std::vector<uint8_t>> packages;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (tick == session.last_tick) return true;
+      session.last_tick = tick;
+      if (streams_paused) return true;
+      for (auto& [id, recipe] : session.outputs) {
+        recipe.phase += recipe.frequency_hz / config.control_rate_hz;
+        if (recipe.phase < 1.0 - 1e-9) continue;
+        recipe.phase -= 1.0;
+        std::vector<uint8_t> payload;
+        if (session.version >= 2) putU8(payload, id);
+        for (size_t i = 0; i < recipe.names.size(); ++i) {
+          appendRtdeValue(recipe.names[i], recipe.types[i], reported, extras, payload);
+        }
+        packages.push_back(rtdePackage(rtde::kDataPackage, payload));
+      }
+    }
+    bool sent = true;
+    for (const auto& package : packages) sent = sent && ur::sendAll(fd, package.data(), package.size());
+    return sent;
   }
 
   std::string dashboardCommand(const std::string& raw, bool& quit) {

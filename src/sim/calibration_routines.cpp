@@ -421,6 +421,126 @@ void appendf(std::string& out, const char* format, ...) {
   va_end(args);
   out += buf;
 }
+
+/// The solvers' warnings and views left out, and the solutions far from the CAD values, as lines of the table.
+void appendSolutionWarnings(const CalibrationRoutineSetup& setup, SimCalibrationReport& report) {
+  for (const std::string& w : report.handeye.result.warnings)
+    appendf(report.table, "hand-eye warning: %s\n", w.c_str());
+  for (const std::string& v : report.handeye.rejected) appendf(report.table, "hand-eye view left out: %s\n", v.c_str());
+  for (const std::string& w : report.profilometer.result.warnings) {
+    appendf(report.table, "profilometer warning: %s\n", w.c_str());
+  }
+  Isometry tip_cad = Isometry::Identity(), tip_new = Isometry::Identity();
+  tip_cad.translation() = setup.cad.tip_in_flange_m;
+  tip_new.translation() = report.tcp.result.tip_in_flange_m;
+  for (const std::string& w :
+       {farFromCadWarning("the probe tip", tip_new, tip_cad),
+        farFromCadWarning("the Kinect mount", report.handeye.result.T_flange_camera, setup.cad.T_flange_kinect)}) {
+    if (!w.empty()) appendf(report.table, "warning: %s\n", w.c_str());
+  }
+}
+
+/// The calibration files (tcp, kinect_handeye, profilometer .yaml) and the profilometer's convergence table and plot;
+/// returns the table.
+Result<std::string> writeSolutionFiles(const SimCalibrationReport& report, const std::string& out_dir) {
+  if (auto s = writeTcpCalibration(report.tcp.file, out_dir + "/" + kTcpCalibrationFile); !s) return Error{s.error()};
+  if (auto s = writeMountCalibration(report.handeye.file, "kinect_handeye", out_dir + "/" + kKinectCalibrationFile);
+      !s) {
+    return Error{s.error()};
+  }
+  if (auto s =
+          writeMountCalibration(report.profilometer.file, "profilometer", out_dir + "/" + kProfilometerCalibrationFile);
+      !s) {
+    return Error{s.error()};
+  }
+  const std::string convergence = formatConvergenceTable(report.profilometer.result);
+  std::ofstream(out_dir + "/profilometer_convergence.txt") << convergence;
+  if (auto s = writeConvergencePlot(report.profilometer.result, out_dir + "/profilometer_convergence.png"); !s)
+    return Error{s.error()};
+  return convergence;
+}
+
+/// How far each solution lies from the world's truth (the report's error fields).
+void scoreAgainstWorld(const CalibrationRoutineSetup& setup, SimCalibrationReport& report) {
+  const WorldConfig& w = setup.world;
+  report.tcp_error_mm = (report.tcp.result.tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
+  report.tcp_cad_error_mm = (setup.cad.tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
+  const Isometry& X_k = report.handeye.result.T_flange_camera;
+  const Isometry& X_p = report.profilometer.result.T_flange_scanner;
+  report.handeye_error_mm = translationError(X_k, w.T_flange_kinect) * 1e3;
+  report.handeye_error_deg = rotationErrorDeg(X_k, w.T_flange_kinect);
+  report.profilometer_error_mm = translationError(X_p, w.T_flange_profilometer) * 1e3;
+  report.profilometer_error_deg = rotationErrorDeg(X_p, w.T_flange_profilometer);
+  // The start delay: the world's against the calibrated one (uncalibrated: 0).
+  const auto& time_offset = report.profilometer.time_offset;
+  report.time_offset_error_s = (time_offset ? time_offset->time_offset_s : 0.0) - w.profilometer_start_delay_s;
+}
+
+/// The printed comparison: the convergence table, then each calibration's error against the world and the CAD
+/// values' (and the start delay's, when calibrated) with the solver's own figures.
+void appendComparisonTable(const CalibrationRoutineSetup& setup, const std::string& convergence,
+                           SimCalibrationReport& report) {
+  const WorldConfig& w = setup.world;
+  const SensingUnitFrames* cad = &setup.cad;
+  const TcpSolution& tcp = report.tcp;
+  const HandEyeSolution& handeye = report.handeye;
+  const ProfilometerSolution& prof = report.profilometer;
+  const double rms_mm = prof.result.iterations.back().rms_m * 1e3;
+  report.table += "\nprofilometer convergence (RMS point-to-plane, mm):\n" + convergence;
+  appendf(report.table, "\n%-14s %12s %12s %12s %12s  %s\n", "calibration", "error mm", "error deg", "CAD mm",
+          "CAD deg", "figures");
+  appendf(report.table, "%-14s %12.3f %12s %12.3f %12s  SE %.3f/%.3f/%.3f mm (paper 0.16/0.16/0.17)\n", "tcp",
+          report.tcp_error_mm, "-", report.tcp_cad_error_mm, "-", tcp.file.standard_error_mm.x(),
+          tcp.file.standard_error_mm.y(), tcp.file.standard_error_mm.z());
+  appendf(report.table,
+          "%-14s %12.3f %12.3f %12.3f %12.3f  %d poses, residual %.3f mm / %.3f deg, reprojection %.3f px\n", "kinect",
+          report.handeye_error_mm, report.handeye_error_deg,
+          translationError(cad->T_flange_kinect, w.T_flange_kinect) * 1e3,
+          rotationErrorDeg(cad->T_flange_kinect, w.T_flange_kinect), handeye.result.samples, handeye.result.residual_mm,
+          handeye.result.residual_deg, handeye.reprojection_rms_px);
+  appendf(report.table, "%-14s %12.3f %12.3f %12.3f %12.3f  %d iterations, RMS %.3f mm (paper 0.39)\n", "profilometer",
+          report.profilometer_error_mm, report.profilometer_error_deg,
+          translationError(cad->T_flange_profilometer, w.T_flange_profilometer) * 1e3,
+          rotationErrorDeg(cad->T_flange_profilometer, w.T_flange_profilometer), prof.result.solver_iterations, rms_mm);
+  if (prof.time_offset) {
+    const double offset_s = prof.time_offset->time_offset_s;
+    appendf(report.table,
+            "%-14s %9.4f ms %12s %9.4f ms %12s  %.4f ms (SE %.4f ms, world %.4f ms, jitter %.3f ms), %d sweeps, RMS "
+            "%.4f -> %.4f mm\n",
+            "start delay", report.time_offset_error_s * 1e3, "-", -w.profilometer_start_delay_s * 1e3, "-",
+            offset_s * 1e3, prof.time_offset->standard_error_s * 1e3, w.profilometer_start_delay_s * 1e3,
+            w.profilometer_jitter_s * 1e3, prof.time_offset->sweeps, prof.time_offset->rms_zero_m * 1e3,
+            prof.time_offset->rms_m * 1e3);
+  }
+}
+
+/// calibration_report.json's figures.
+Json calibrationReportJson(const SimCalibrationReport& report) {
+  const TcpSolution& tcp = report.tcp;
+  const HandEyeSolution& handeye = report.handeye;
+  const ProfilometerSolution& prof = report.profilometer;
+  Json json;
+  json["tcp"] = {{"error_mm", report.tcp_error_mm},
+                 {"cad_error_mm", report.tcp_cad_error_mm},
+                 {"standard_error_mm", jsonArray(tcp.file.standard_error_mm)}};
+  json["handeye"] = {{"error_mm", report.handeye_error_mm},
+                     {"error_deg", report.handeye_error_deg},
+                     {"residual_mm", handeye.result.residual_mm},
+                     {"residual_deg", handeye.result.residual_deg},
+                     {"poses", handeye.result.samples}};
+  json["profilometer"] = {{"error_mm", report.profilometer_error_mm},
+                          {"error_deg", report.profilometer_error_deg},
+                          {"iterations", prof.result.solver_iterations},
+                          {"rms_mm", prof.result.iterations.back().rms_m * 1e3},
+                          {"planes", prof.result.planes},
+                          {"lines", prof.result.lines},
+                          {"time_offset_s", prof.time_offset ? prof.time_offset->time_offset_s : 0.0},
+                          {"time_offset_error_s", report.time_offset_error_s},
+                          {"time_offset_standard_error_s", prof.time_offset ? prof.time_offset->standard_error_s : 0.0},
+                          {"sweeps", prof.time_offset ? prof.time_offset->sweeps : 0}};
+  return json;
+}
+
 }  // namespace
 
 Result<SimCalibrationReport> runSimulatedCalibration(const CalibrationRoutineSetup& setup,
@@ -443,108 +563,20 @@ Result<SimCalibrationReport> solveSimulatedSessions(const CalibrationRoutineSetu
   if (!handeye) return Error{handeye.error()};
   auto prof = solveProfilometerSession(sessions + "/profilometer");
   if (!prof) return Error{prof.error()};
-  for (const std::string& w : handeye->result.warnings) appendf(report.table, "hand-eye warning: %s\n", w.c_str());
-  for (const std::string& v : handeye->rejected) appendf(report.table, "hand-eye view left out: %s\n", v.c_str());
-  for (const std::string& w : prof->result.warnings) appendf(report.table, "profilometer warning: %s\n", w.c_str());
-
-  {
-    Isometry tip_cad = Isometry::Identity(), tip_new = Isometry::Identity();
-    tip_cad.translation() = setup.cad.tip_in_flange_m;
-    tip_new.translation() = tcp->result.tip_in_flange_m;
-    for (const std::string& w :
-         {farFromCadWarning("the probe tip", tip_new, tip_cad),
-          farFromCadWarning("the Kinect mount", handeye->result.T_flange_camera, setup.cad.T_flange_kinect)}) {
-      if (!w.empty()) appendf(report.table, "warning: %s\n", w.c_str());
-    }
-  }
-  tcp->file.source = source + ", session " + sessions + "/tcp";
-  handeye->file.source = source + ", session " + sessions + "/handeye";
-  prof->file.source = source + ", session " + sessions + "/profilometer";
-  if (auto s = writeTcpCalibration(tcp->file, out_dir + "/" + kTcpCalibrationFile); !s) return Error{s.error()};
-  if (auto s = writeMountCalibration(handeye->file, "kinect_handeye", out_dir + "/" + kKinectCalibrationFile); !s) {
-    return Error{s.error()};
-  }
-  if (auto s = writeMountCalibration(prof->file, "profilometer", out_dir + "/" + kProfilometerCalibrationFile); !s) {
-    return Error{s.error()};
-  }
-  const std::string convergence = formatConvergenceTable(prof->result);
-  std::ofstream(out_dir + "/profilometer_convergence.txt") << convergence;
-  if (auto s = writeConvergencePlot(prof->result, out_dir + "/profilometer_convergence.png"); !s)
-    return Error{s.error()};
-
-  const WorldConfig& w = setup.world;
-  const SensingUnitFrames* cad = &setup.cad;
-  const double tcp_mm = (tcp->result.tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
-  const double tcp_cad_mm = (cad->tip_in_flange_m - w.tip_in_flange_m).norm() * 1e3;
-  const Isometry& X_k = handeye->result.T_flange_camera;
-  const Isometry& X_p = prof->result.T_flange_scanner;
-  const double he_mm = translationError(X_k, w.T_flange_kinect) * 1e3;
-  const double he_deg = rotationErrorDeg(X_k, w.T_flange_kinect);
-  const double pr_mm = translationError(X_p, w.T_flange_profilometer) * 1e3;
-  const double pr_deg = rotationErrorDeg(X_p, w.T_flange_profilometer);
-  const double rms_mm = prof->result.iterations.back().rms_m * 1e3;
-
-  report.table += "\nprofilometer convergence (RMS point-to-plane, mm):\n" + convergence;
-  appendf(report.table, "\n%-14s %12s %12s %12s %12s  %s\n", "calibration", "error mm", "error deg", "CAD mm",
-          "CAD deg", "figures");
-  appendf(report.table, "%-14s %12.3f %12s %12.3f %12s  SE %.3f/%.3f/%.3f mm (paper 0.16/0.16/0.17)\n", "tcp", tcp_mm,
-          "-", tcp_cad_mm, "-", tcp->file.standard_error_mm.x(), tcp->file.standard_error_mm.y(),
-          tcp->file.standard_error_mm.z());
-  appendf(report.table,
-          "%-14s %12.3f %12.3f %12.3f %12.3f  %d poses, residual %.3f mm / %.3f deg, reprojection %.3f px\n", "kinect",
-          he_mm, he_deg, translationError(cad->T_flange_kinect, w.T_flange_kinect) * 1e3,
-          rotationErrorDeg(cad->T_flange_kinect, w.T_flange_kinect), handeye->result.samples,
-          handeye->result.residual_mm, handeye->result.residual_deg, handeye->reprojection_rms_px);
-  appendf(report.table, "%-14s %12.3f %12.3f %12.3f %12.3f  %d iterations, RMS %.3f mm (paper 0.39)\n", "profilometer",
-          pr_mm, pr_deg, translationError(cad->T_flange_profilometer, w.T_flange_profilometer) * 1e3,
-          rotationErrorDeg(cad->T_flange_profilometer, w.T_flange_profilometer), prof->result.solver_iterations,
-          rms_mm);
-  // The start delay: the world's against the calibrated one (uncalibrated: 0).
-  const double offset_s = prof->time_offset ? prof->time_offset->time_offset_s : 0.0;
-  const double offset_error_s = offset_s - w.profilometer_start_delay_s;
-  if (prof->time_offset) {
-    appendf(report.table,
-            "%-14s %9.4f ms %12s %9.4f ms %12s  %.4f ms (SE %.4f ms, world %.4f ms, jitter %.3f ms), %d sweeps, RMS "
-            "%.4f -> %.4f mm\n",
-            "start delay", offset_error_s * 1e3, "-", -w.profilometer_start_delay_s * 1e3, "-", offset_s * 1e3,
-            prof->time_offset->standard_error_s * 1e3, w.profilometer_start_delay_s * 1e3,
-            w.profilometer_jitter_s * 1e3, prof->time_offset->sweeps, prof->time_offset->rms_zero_m * 1e3,
-            prof->time_offset->rms_m * 1e3);
-  }
-
-  Json json;
-  json["tcp"] = {{"error_mm", tcp_mm},
-                 {"cad_error_mm", tcp_cad_mm},
-                 {"standard_error_mm", jsonArray(tcp->file.standard_error_mm)}};
-  json["handeye"] = {{"error_mm", he_mm},
-                     {"error_deg", he_deg},
-                     {"residual_mm", handeye->result.residual_mm},
-                     {"residual_deg", handeye->result.residual_deg},
-                     {"poses", handeye->result.samples}};
-  json["profilometer"] = {
-      {"error_mm", pr_mm},
-      {"error_deg", pr_deg},
-      {"iterations", prof->result.solver_iterations},
-      {"rms_mm", rms_mm},
-      {"planes", prof->result.planes},
-      {"lines", prof->result.lines},
-      {"time_offset_s", offset_s},
-      {"time_offset_error_s", offset_error_s},
-      {"time_offset_standard_error_s", prof->time_offset ? prof->time_offset->standard_error_s : 0.0},
-      {"sweeps", prof->time_offset ? prof->time_offset->sweeps : 0}};
-  if (!writeJsonFile(out_dir + "/calibration_report.json", json)) {
+  report.tcp = std::move(*tcp);
+  report.handeye = std::move(*handeye);
+  report.profilometer = std::move(*prof);
+  appendSolutionWarnings(setup, report);
+  report.tcp.file.source = source + ", session " + sessions + "/tcp";
+  report.handeye.file.source = source + ", session " + sessions + "/handeye";
+  report.profilometer.file.source = source + ", session " + sessions + "/profilometer";
+  auto convergence = writeSolutionFiles(report, out_dir);
+  if (!convergence) return convergence.failure();
+  scoreAgainstWorld(setup, report);
+  appendComparisonTable(setup, *convergence, report);
+  if (!writeJsonFile(out_dir + "/calibration_report.json", calibrationReportJson(report))) {
     return Error{out_dir + "/calibration_report.json: write failed"};
   }
-  report.tcp = *tcp;
-  report.handeye = *handeye;
-  report.profilometer = *prof;
-  report.tcp_error_mm = tcp_mm;
-  report.tcp_cad_error_mm = tcp_cad_mm;
-  report.handeye_error_mm = he_mm;
-  report.handeye_error_deg = he_deg;
-  report.profilometer_error_mm = pr_mm;
-  report.profilometer_error_deg = pr_deg;
-  report.time_offset_error_s = offset_error_s;
   return report;
 }
 

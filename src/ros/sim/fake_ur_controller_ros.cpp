@@ -13,7 +13,41 @@
 
 namespace leaf_probe {
 
-FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+namespace {
+
+/// ~port_base, when set, over the file's ports: 0 = ephemeral ports for all four.
+void applyPortBase(ros::NodeHandle& pnh, FakeUrControllerConfig& config) {
+  int port_base = -1;
+  if (!pnh.getParam("port_base", port_base)) return;
+  if (port_base == 0) {
+    config.urscript_port = config.realtime_port = config.rtde_port = config.dashboard_port = 0;
+  } else if (port_base >= 3 && port_base <= 65532) {
+    setPortBase(config, port_base);
+  } else {
+    throw std::runtime_error("parameter ~port_base = " + std::to_string(port_base) + " is outside {0} u [3, 65532]");
+  }
+}
+
+/// ~world: a sim.yaml whose `world` section's encoder offsets and noise the controller reports with (the truth stays
+/// on ~joint_states for the simulated sensors and the auditor); empty: exact encoders.
+void applyWorldEncoders(ros::NodeHandle& pnh, FakeUrControllerConfig& config) {
+  const std::string world_file = pnh.param<std::string>("world", "");
+  if (world_file.empty()) return;
+  auto sim = loadYamlFile(world_file);
+  if (!sim) throw std::runtime_error(sim.error());
+  auto world = loadWorldConfig((*sim)["world"], world_file);
+  if (!world) throw std::runtime_error(world.error());
+  config.encoder_offset_rad = world->encoder_offset_rad;
+  config.encoder_noise_rad = world->encoder_noise_rad;
+  config.encoder_seed = world->seed;
+  ROS_INFO_STREAM("fake_ur_controller: encoders of " << world_file << ": offsets up to "
+                                                     << world->encoder_offset_rad.cwiseAbs().maxCoeff()
+                                                     << " rad, noise " << world->encoder_noise_rad << " rad");
+}
+
+/// The controller's configuration: ~config's fake_ur_controller section, then the ports, the UR kinematics, the
+/// world's encoders and ~time_scale over it.
+FakeUrControllerConfig controllerConfig(ros::NodeHandle& pnh) {
   const std::string file = configFilePath(pnh, "config", "fake_ur_controller.yaml");
   auto root = loadYamlFile(file);
   if (!root) throw std::runtime_error(root.error());
@@ -22,35 +56,28 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   if (auto s = top.finish(); !s) throw std::runtime_error(s.error());
   auto config = loadFakeUrControllerConfig(section, file);
   if (!config) throw std::runtime_error(config.error());
-  int port_base = -1;
-  if (pnh.getParam("port_base", port_base)) {
-    if (port_base == 0) {
-      config->urscript_port = config->realtime_port = config->rtde_port = config->dashboard_port = 0;
-    } else if (port_base >= 3 && port_base <= 65532) {
-      setPortBase(*config, port_base);
-    } else {
-      throw std::runtime_error("parameter ~port_base = " + std::to_string(port_base) + " is outside {0} u [3, 65532]");
-    }
-  }
+  applyPortBase(pnh, *config);
   useUrKinematics(*config);
-  // ~world: a sim.yaml whose `world` section's encoder offsets and noise the controller reports with (the truth stays
-  // on ~joint_states for the simulated sensors and the auditor); empty: exact encoders.
-  const std::string world_file = pnh.param<std::string>("world", "");
-  if (!world_file.empty()) {
-    auto sim = loadYamlFile(world_file);
-    if (!sim) throw std::runtime_error(sim.error());
-    auto world = loadWorldConfig((*sim)["world"], world_file);
-    if (!world) throw std::runtime_error(world.error());
-    config->encoder_offset_rad = world->encoder_offset_rad;
-    config->encoder_noise_rad = world->encoder_noise_rad;
-    config->encoder_seed = world->seed;
-    ROS_INFO_STREAM("fake_ur_controller: encoders of " << world_file << ": offsets up to "
-                                                       << world->encoder_offset_rad.cwiseAbs().maxCoeff()
-                                                       << " rad, noise " << world->encoder_noise_rad << " rad");
-  }
+  applyWorldEncoders(pnh, *config);
   auto time_scale = doubleParam(pnh, "time_scale", config->time_scale, 0.01, 100.0);
   if (!time_scale) throw std::runtime_error(time_scale.error());
   config->time_scale = *time_scale;
+  return std::move(*config);
+}
+
+/// The controller's log lines to rosout, errors as errors.
+void logToRos(const std::string& line) {
+  if (line.rfind("[error]", 0) == 0) {
+    ROS_ERROR_STREAM(line);
+  } else {
+    ROS_INFO_STREAM(line);
+  }
+}
+
+}  // namespace
+
+FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  FakeUrControllerConfig config = controllerConfig(pnh);
   constexpr double kDefaultJointStatesRateHz = 125.0;
   auto rate_hz = doubleParam(pnh, "joint_states_rate_hz", kDefaultJointStatesRateHz, 0.0, 1000.0);
   if (!rate_hz) throw std::runtime_error(rate_hz.error());
@@ -59,14 +86,14 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   if (use_sim_time) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
   if (*rate_hz > 0.0) {
     joint_states_pub_ = pnh.advertise<sensor_msgs::JointState>("joint_states", 10);
-    joint_states_every_ = std::max(1, static_cast<int>(std::lround(config->control_rate_hz / *rate_hz)));
+    joint_states_every_ = std::max(1, static_cast<int>(std::lround(config.control_rate_hz / *rate_hz)));
   }
   // Simulated time starts at the wall time of start-up: /clock = start + controller time.
   start_wall_s_ = ros::WallTime::now().toSec();
   use_sim_time_ = use_sim_time;
   // The controller is the clock: a driver told this parameter (ur_driver ~clock_epoch_param) stamps its states exactly.
   if (use_sim_time) pnh.setParam("clock_epoch_s", start_wall_s_);
-  config->on_tick = [this](const FakeUrArmState& state) { onTick(state); };
+  config.on_tick = [this](const FakeUrArmState& state) { onTick(state); };
   bool lockstep = use_sim_time;
   pnh.param("lockstep", lockstep, lockstep);
   if (lockstep && use_sim_time) {
@@ -81,7 +108,7 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
     for (const std::string& name : names) sources_[name] = Source{};
     progress_sub_ =
         nh.subscribe("/sim/progress", 100, &FakeUrControllerRos::onProgress, this, ros::TransportHints().tcpNoDelay());
-    config->may_advance = [this](double next_time_s) { return mayAdvance(next_time_s); };
+    config.may_advance = [this](double next_time_s) { return mayAdvance(next_time_s); };
     constexpr double kLockstepReportS = 10.0;
     lockstep_report_timer_ =
         nh.createWallTimer(ros::WallDuration(kLockstepReportS), [this](const ros::WallTimerEvent&) {
@@ -95,14 +122,8 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
     ROS_INFO_STREAM("fake_ur_controller: lockstep: the clock waits for " << names.size() << " source(s) on "
                                                                          << nh.resolveName("/sim/progress"));
   }
-  config->log = [](const std::string& line) {
-    if (line.rfind("[error]", 0) == 0) {
-      ROS_ERROR_STREAM(line);
-    } else {
-      ROS_INFO_STREAM(line);
-    }
-  };
-  auto controller = FakeUrController::start(*config);
+  config.log = logToRos;
+  auto controller = FakeUrController::start(config);
   if (!controller) throw std::runtime_error(controller.error());
   controller_ = std::move(*controller);
   pnh.setParam("urscript_port", controller_->port(FakeUrPort::kUrScript));
