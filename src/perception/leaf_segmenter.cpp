@@ -257,6 +257,80 @@ class PointGrid {
   std::vector<Entry> entries_;
 };
 
+// The cells of PointGrid (same cell coordinates, so a query visits the same points) held densely over the subset's
+// box of cells, points bucketed by a counting sort: a query reads each row of cells as one range where PointGrid
+// binary-searches every cell. Within a cell the points come in subset order (PointGrid's order is its sort's), so it
+// serves the queries whose result does not depend on the order of the points. Falls back to a PointGrid when the
+// box holds far more cells than points (a sparse, sprawling subset).
+class DenseCellGrid {
+ public:
+  DenseCellGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
+    if (subset.empty()) return;
+    std::vector<Eigen::Array3i> cells;
+    cells.reserve(subset.size());
+    lo_ = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
+    Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::lowest());
+    for (int i : subset) {
+      cells.push_back(cellOf(cloud[i].getVector3fMap()));
+      lo_ = lo_.min(cells.back());
+      hi = hi.max(cells.back());
+    }
+    const Eigen::Array3<int64_t> dims = (hi - lo_).cast<int64_t>() + 1;
+    const int64_t count = dims.prod();
+    if (count > kMaxCellsPerPoint * static_cast<int64_t>(subset.size()) + kMinCells) {
+      fallback_ = std::make_unique<PointGrid>(cloud, subset, cell);
+      return;
+    }
+    dims_ = dims.cast<int>();
+    start_.assign(static_cast<size_t>(count) + 1, 0);
+    for (const auto& c : cells) ++start_[linear(c) + 1];
+    for (size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
+    members_.resize(subset.size());
+    std::vector<int> fill(start_.begin(), start_.end() - 1);
+    for (size_t k = 0; k < subset.size(); ++k) members_[static_cast<size_t>(fill[linear(cells[k])]++)] = subset[k];
+  }
+  /// Calls fn(index, squared distance) for every point within `radius` of q (the points PointGrid visits).
+  template <typename Fn>
+  void forEachWithin(const Eigen::Vector3f& q, double radius, Fn fn) const {
+    if (fallback_) return fallback_->forEachWithin(q, radius, fn);
+    if (members_.empty()) return;
+    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius))).max(lo_) - lo_;
+    const Eigen::Array3i hi =
+        cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius))).min(lo_ + dims_ - 1) - lo_;
+    if ((hi < lo).any()) return;
+    const float r2 = static_cast<float>(radius * radius);
+    for (int z = lo.z(); z <= hi.z(); ++z) {
+      for (int y = lo.y(); y <= hi.y(); ++y) {
+        const size_t row = (static_cast<size_t>(z) * dims_.y() + y) * dims_.x();
+        const int end = start_[row + hi.x() + 1];
+        for (int m = start_[row + lo.x()]; m < end; ++m) {
+          const int j = members_[static_cast<size_t>(m)];
+          const float d2 = (cloud_[j].getVector3fMap() - q).squaredNorm();
+          if (d2 <= r2) fn(j, d2);
+        }
+      }
+    }
+  }
+
+ private:
+  static constexpr int64_t kMaxCellsPerPoint = 64;
+  static constexpr int64_t kMinCells = 1 << 16;
+  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const {
+    return (p.array().cast<double>() / cell_).floor().cast<int>();
+  }
+  size_t linear(const Eigen::Array3i& c) const {
+    const Eigen::Array3i d = c - lo_;
+    return (static_cast<size_t>(d.z()) * dims_.y() + d.y()) * dims_.x() + d.x();
+  }
+  const Cloud& cloud_;
+  double cell_;
+  Eigen::Array3i lo_ = Eigen::Array3i::Zero();
+  Eigen::Array3i dims_ = Eigen::Array3i::Zero();
+  std::vector<int> start_;    ///< per cell (z, y, x order), its first place in members_; one past the end last
+  std::vector<int> members_;  ///< subset indices, cell by cell
+  std::unique_ptr<PointGrid> fallback_;
+};
+
 // Median spacing and noise of a sample of points: the surface area per point and the RMS distance of the 16
 // nearest neighbours from their least-squares plane (corrected for the 3 fitted degrees of freedom).
 CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
@@ -268,7 +342,7 @@ CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
   const size_t step = std::max<size_t>(1, cloud.size() / kSpacingSamples);
   double cell = std::max(1e-4, cell_guess_m) * 4.0;
   for (int attempt = 0; attempt < 5; ++attempt, cell *= 2.0) {
-    const PointGrid grid(cloud, all, cell);
+    const DenseCellGrid grid(cloud, all, cell);
     std::vector<double> spacing, noise;
     size_t short_of_neighbours = 0;
     std::vector<std::pair<float, int>> near;
@@ -397,7 +471,7 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
   const int id = static_cast<int>(segment.id);
   std::vector<float> distance(n, std::numeric_limits<float>::infinity());
   const double base_radius = 2.5 * voxel_m;
-  const PointGrid grid(cloud, segment.indices, base_radius);
+  const DenseCellGrid grid(cloud, segment.indices, base_radius);
   using Item = std::pair<float, int>;  // distance, position in segment.indices
   std::vector<Item> heap;
   std::vector<float> angles;
@@ -975,51 +1049,52 @@ Result<LeafSegmenterConfig> applyLeafSegmenterPreset(const LeafSegmenterConfig& 
   return applyPresetNode(base, *found->second, base.presets_file, name);
 }
 
-LeafSegmenter::LeafSegmenter(LeafSegmenterConfig config) : config_(std::move(config)) {}
+namespace {
 
-Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
-  const auto start = Clock::now();
-  LeafSegmentation result;
-  auto prepared = prepare(input, config_, false);
-  if (!prepared) return Error{prepared.error()};
-  result.cloud = prepared->cloud;
-  result.warnings = std::move(prepared->warnings);
-  // The data's own spacing and noise decide the resolution-dependent parameters (auto) or are checked against them.
-  result.figures = measureFigures(*result.cloud, config_.voxel_size_m);
-  LeafSegmenterConfig config_used = config_;
-  if (config_.auto_resolution && config_.preset.empty() && config_.presets.count(kCoarsePreset) &&
-      result.figures.samples > 0 && config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
+// The stages of LeafSegmenter::segment, in order; each fills its part of the result.
+
+// The configuration the data asks for: the coarse preset for noise the paper's flatness limit cannot tell apart
+// (auto), parameters derived from the measured spacing and noise (auto), a patch large enough to measure. May
+// re-voxelise result.cloud at the derived voxel size.
+Result<LeafSegmenterConfig> configForData(const Cloud& input, const LeafSegmenterConfig& configured,
+                                          LeafSegmentation& result) {
+  LeafSegmenterConfig config = configured;
+  if (configured.auto_resolution && configured.preset.empty() && configured.presets.count(kCoarsePreset) &&
+      result.figures.samples > 0 && configured.noise_rms_factor * result.figures.noise_m > configured.max_plane_rms_m) {
     // Noise the paper's flatness limit cannot tell apart: coarse data (photogrammetry, depth cameras).
-    auto coarse = applyLeafSegmenterPreset(config_, kCoarsePreset);
+    auto coarse = applyLeafSegmenterPreset(configured, kCoarsePreset);
     if (!coarse) return Error{coarse.error()};
-    config_used = std::move(*coarse);
+    config = std::move(*coarse);
     result.warnings.push_back("auto resolution: measured noise " + formatShort(result.figures.noise_m) +
-                              " m needs an RMS limit above " + formatShort(config_.max_plane_rms_m) + " m: the '" +
+                              " m needs an RMS limit above " + formatShort(configured.max_plane_rms_m) + " m: the '" +
                               kCoarsePreset + "' preset is used");
   }
-  if (config_used.auto_resolution) {
-    const double configured_voxel_m = config_used.voxel_size_m;
-    config_used = deriveConfigFromData(config_used, result.figures, &result.warnings);
-    if (config_used.voxel_size_m != configured_voxel_m) result.cloud = voxelGridFast(input, config_used.voxel_size_m);
+  if (config.auto_resolution) {
+    const double configured_voxel_m = config.voxel_size_m;
+    config = deriveConfigFromData(config, result.figures, &result.warnings);
+    if (config.voxel_size_m != configured_voxel_m) result.cloud = voxelGridFast(input, config.voxel_size_m);
   } else if (result.figures.samples > 0) {
-    if (result.figures.spacing_m > 1.5 * config_.voxel_size_m ||
-        config_.noise_rms_factor * result.figures.noise_m > config_.max_plane_rms_m) {
+    if (result.figures.spacing_m > 1.5 * configured.voxel_size_m ||
+        configured.noise_rms_factor * result.figures.noise_m > configured.max_plane_rms_m) {
       result.warnings.push_back("measured spacing " + formatShort(result.figures.spacing_m) + " m and noise " +
                                 formatShort(result.figures.noise_m) + " m do not suit voxel_size_m " +
-                                formatShort(config_.voxel_size_m) + " m / max_plane_rms_m " +
-                                formatShort(config_.max_plane_rms_m) +
+                                formatShort(configured.voxel_size_m) + " m / max_plane_rms_m " +
+                                formatShort(configured.max_plane_rms_m) +
                                 " m; run with auto_resolution (segment_leaves --auto)");
     }
   }
-  if (config_used.patchRadius() < 2.5 * config_used.voxel_size_m) {
+  if (config.patchRadius() < 2.5 * config.voxel_size_m) {
     // The patch must hold enough points (~20) to measure its flatness and curvature.
-    config_used.patch_margin_m = 2.5 * config_used.voxel_size_m - 0.5 * config_used.probe_footprint_m;
-    result.warnings.push_back("the probe patch is raised to a radius of " + formatShort(config_used.patchRadius()) +
-                              " m (2.5 voxels of " + formatShort(config_used.voxel_size_m) +
+    config.patch_margin_m = 2.5 * config.voxel_size_m - 0.5 * config.probe_footprint_m;
+    result.warnings.push_back("the probe patch is raised to a radius of " + formatShort(config.patchRadius()) +
+                              " m (2.5 voxels of " + formatShort(config.voxel_size_m) +
                               " m) so that its flatness and curvature can be measured");
   }
-  const LeafSegmenterConfig& config = config_used;
-  EffectiveParameters& used = result.parameters;
+  return config;
+}
+
+EffectiveParameters effectiveParameters(const LeafSegmenterConfig& config) {
+  EffectiveParameters used;
   used.auto_resolution = config.auto_resolution;
   used.preset = config.preset;
   used.voxel_size_m = config.voxel_size_m;
@@ -1032,54 +1107,42 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   used.sv_min_points = config.sv_min_points;
   used.max_plane_rms_m = config.max_plane_rms_m;
   used.patch_radius_m = config.patchRadius();
-  const Cloud::Ptr& cloud = result.cloud;
-  result.labels.assign(cloud->size(), -1);
-  const int threads = threadCount(config.threads);
-  const Eigen::Vector3d up = upVector(config);
+  return used;
+}
 
-  result.timings.preprocess_ms = msSince(start);
-  auto t = Clock::now();
-  // One set of neighbour lists serves the spacing check, the normals and region growing.
-  const NeighbourLists lists =
-      computeNeighbourLists(*cloud, config.voxel_size_m, std::max(config.normal_neighbours, config.rg_neighbours),
-                            threads, config.exact_neighbours);
+// The median nearest-neighbour distance of a sample, from the shared neighbour lists, against the configured
+// voxel size: an error for millimetre data, a warning for a much coarser scan.
+Status checkListSpacing(const NeighbourLists& lists, size_t points, const LeafSegmenterConfig& config,
+                        std::vector<std::string>& warnings) {
   std::vector<float> spacing;
   size_t sampled = 0;
-  for (size_t i = 0; i < cloud->size(); i += std::max<size_t>(1, cloud->size() / kSpacingSamples)) {
+  for (size_t i = 0; i < points; i += std::max<size_t>(1, points / kSpacingSamples)) {
     ++sampled;
     if (lists.counts[i] > 1) spacing.push_back(std::sqrt(lists.sqrRow(i)[1]));
   }
   // Without exact neighbours the search stops a few voxels out: many lonely points mean a much coarser scan.
   if (spacing.size() * 2 < sampled) {
-    result.warnings.push_back(std::to_string(sampled - spacing.size()) + " of " + std::to_string(sampled) +
-                              " sampled points have no neighbour within a few voxels of " +
-                              formatShort(config.voxel_size_m) + " m; set voxel_size_m to the scan resolution");
-  } else if (!spacing.empty()) {
-    std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
-    if (auto status = checkSpacing(spacing[spacing.size() / 2], config, result.warnings); !status) {
-      return Error{status.error()};
-    }
+    warnings.push_back(std::to_string(sampled - spacing.size()) + " of " + std::to_string(sampled) +
+                       " sampled points have no neighbour within a few voxels of " + formatShort(config.voxel_size_m) +
+                       " m; set voxel_size_m to the scan resolution");
+    return Status::Ok();
   }
-  if (cloud->size() < static_cast<size_t>(config.normal_neighbours) + 1) {
-    result.empty_reason = "no leaf segment: only " + std::to_string(cloud->size()) + " point(s) after the voxel grid";
-    result.timings.total_ms = msSince(start);
-    return result;
-  }
-  result.timings.neighbours_ms = msSince(t);
+  if (spacing.empty()) return Status::Ok();
+  std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+  return checkSpacing(spacing[spacing.size() / 2], config, warnings);
+}
 
-  t = Clock::now();
-  auto normals = std::make_shared<Normals>();
-  normalsFromLists(*cloud, lists, config.normal_neighbours, up, threads, *normals);
-  findSoil(*cloud, *normals, up, std::max(0.002, 3.0 * result.figures.noise_m), result.figures);
-  result.timings.normals_ms = msSince(t);
-
-  t = Clock::now();
+// Region growing over the shared lists; the regions within the size limits and the box become segments unless
+// they lie on the soil or are narrower than the probe patch. Fills result.segments and result.labels.
+Clusters growSegments(const Normals& normals, const NeighbourLists& lists, const LeafSegmenterConfig& config,
+                      const Eigen::Vector3d& up, LeafSegmentation& result) {
+  const Cloud::Ptr& cloud = result.cloud;
   RegionGrowingParams params;
   params.neighbours = config.rg_neighbours;
   params.smoothness_deg = config.rg_smoothness_deg;
   params.curvature_threshold = config.rg_curvature_threshold;
   params.residual_threshold_m = config.rg_residual_threshold_m;
-  const SmoothRegions regions = growSmoothRegionLabels(*cloud, *normals, lists, params);
+  const SmoothRegions regions = growSmoothRegionLabels(*cloud, normals, lists, params);
   // Only regions within the size limits become index lists (most regions are a few points of rough surfaces).
   std::vector<pcl::PointIndices> sized;
   std::vector<int> slot(regions.sizes.size(), -1);
@@ -1114,55 +1177,63 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
     for (int i : segment.indices) result.labels[i] = static_cast<int>(id);
     result.segments.push_back(std::move(segment));
   }
-  result.timings.region_growing_ms = msSince(t);
+  return clusters;
+}
 
-  t = Clock::now();
-  // Largest segments first so the parallel workers finish together.
-  auto largestFirst = [&]() {
-    std::vector<size_t> order(result.segments.size());
-    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-    std::sort(order.begin(), order.end(),
-              [&](size_t a, size_t b) { return result.segments[a].points > result.segments[b].points; });
-    return order;
-  };
-  // Distances to each segment's edge; a segment with no point a patch radius inside it (a rim ring, a strip)
-  // is narrow wherever it is and cannot hold a candidate.
-  std::vector<int> position(cloud->size(), -1);  // place of each point in its segment's index list
+// Segment indices, largest segment first, so that the parallel workers finish together.
+std::vector<size_t> largestFirst(const std::vector<LeafSegmentInfo>& segments) {
+  std::vector<size_t> order(segments.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return segments[a].points > segments[b].points; });
+  return order;
+}
+
+// Distances to each segment's edge (per segment, per point in its index order). A segment with no point a patch
+// radius inside it (a rim ring, a strip) is narrow wherever it is and cannot hold a candidate: it is dropped
+// (reject_narrow_segments) and the others renumbered.
+std::vector<std::vector<float>> segmentEdges(const Normals& normals, const NeighbourLists& lists,
+                                             const LeafSegmenterConfig& config, int threads, LeafSegmentation& result) {
+  const Cloud& cloud = *result.cloud;
+  std::vector<int> position(cloud.size(), -1);  // place of each point in its segment's index list
   for (const auto& segment : result.segments) {
     for (size_t k = 0; k < segment.indices.size(); ++k) position[segment.indices[k]] = static_cast<int>(k);
   }
   std::vector<std::vector<float>> edges(result.segments.size());
-  std::vector<size_t> order = largestFirst();
+  const std::vector<size_t> order = largestFirst(result.segments);
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    edges[s] = edgeDistances(*cloud, *normals, lists, result.labels, position, result.segments[s], config.voxel_size_m,
+    edges[s] = edgeDistances(cloud, normals, lists, result.labels, position, result.segments[s], config.voxel_size_m,
                              config.edge_neighbours);
   });
-  if (config.reject_narrow_segments) {
-    std::vector<LeafSegmentInfo> kept;
-    std::vector<std::vector<float>> kept_edges;
-    for (size_t s = 0; s < result.segments.size(); ++s) {
-      float deepest = 0.0f;
-      for (float e : edges[s]) deepest = std::max(deepest, std::isfinite(e) ? e : std::numeric_limits<float>::max());
-      LeafSegmentInfo& segment = result.segments[s];
-      if (deepest < config.patchRadius()) {
-        ++result.rejected_clusters_shape;
-        for (int i : segment.indices) result.labels[i] = -1;
-        continue;
-      }
-      segment.id = static_cast<uint32_t>(kept.size());
-      for (int i : segment.indices) result.labels[i] = static_cast<int>(segment.id);
-      kept.push_back(std::move(segment));
-      kept_edges.push_back(std::move(edges[s]));
+  if (!config.reject_narrow_segments) return edges;
+  std::vector<LeafSegmentInfo> kept;
+  std::vector<std::vector<float>> kept_edges;
+  for (size_t s = 0; s < result.segments.size(); ++s) {
+    float deepest = 0.0f;
+    for (float e : edges[s]) deepest = std::max(deepest, std::isfinite(e) ? e : std::numeric_limits<float>::max());
+    LeafSegmentInfo& segment = result.segments[s];
+    if (deepest < config.patchRadius()) {
+      ++result.rejected_clusters_shape;
+      for (int i : segment.indices) result.labels[i] = -1;
+      continue;
     }
-    result.segments = std::move(kept);
-    edges = std::move(kept_edges);
-    order = largestFirst();
+    segment.id = static_cast<uint32_t>(kept.size());
+    for (int i : segment.indices) result.labels[i] = static_cast<int>(segment.id);
+    kept.push_back(std::move(segment));
+    kept_edges.push_back(std::move(edges[s]));
   }
-  std::vector<SegmentCandidates> per_segment(result.segments.size());
+  result.segments = std::move(kept);
+  return kept_edges;
+}
+
+// Supervoxels and the probe-scale test on every segment (in parallel), and the ProbeSpotTester that repeats the test
+// anywhere later on the same grid, edge distances and config. Fills result.candidates and their rejection counts.
+void findCandidates(const Normals& normals, const std::vector<std::vector<float>>& edges,
+                    const LeafSegmenterConfig& config, const Eigen::Vector3d& up, int threads,
+                    LeafSegmentation& result) {
+  const Cloud::Ptr& cloud = result.cloud;
   std::vector<int> all(cloud->size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  // What the candidate test needs at any point later (ProbeSpotTester): the same grid, edge distances and config.
   auto spot_data = std::make_shared<ProbeSpotTester::Data>();
   spot_data->cloud = cloud;
   spot_data->labels = result.labels;
@@ -1178,10 +1249,12 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   spot_data->noise_m = result.figures.noise_m;
   spot_data->grid = std::make_unique<PointGrid>(*cloud, all, config.patchRadius());
   const PointGrid& grid = *spot_data->grid;
+  std::vector<SegmentCandidates> per_segment(result.segments.size());
+  const std::vector<size_t> order = largestFirst(result.segments);
   parallelFor(order.size(), threads, [&](size_t k) {
     const size_t s = order[k];
-    per_segment[s] = segmentCandidates(*cloud, normals.get(), &edges[s], &grid, result.segments[s], config, up,
-                                       result.figures.noise_m);
+    per_segment[s] =
+        segmentCandidates(*cloud, &normals, &edges[s], &grid, result.segments[s], config, up, result.figures.noise_m);
   });
   result.spot_tester = std::make_shared<ProbeSpotTester>(std::move(spot_data));
   for (auto& found : per_segment) {
@@ -1194,6 +1267,59 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
     r.tilted += found.rejected.tilted;
     r.round_organ += found.rejected.round_organ;
   }
+}
+
+}  // namespace
+
+LeafSegmenter::LeafSegmenter(LeafSegmenterConfig config) : config_(std::move(config)) {}
+
+Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
+  const auto start = Clock::now();
+  LeafSegmentation result;
+  auto prepared = prepare(input, config_, false);
+  if (!prepared) return Error{prepared.error()};
+  result.cloud = prepared->cloud;
+  result.warnings = std::move(prepared->warnings);
+  // The data's own spacing and noise decide the resolution-dependent parameters (auto) or are checked against them.
+  result.figures = measureFigures(*result.cloud, config_.voxel_size_m);
+  auto config_used = configForData(input, config_, result);
+  if (!config_used) return Error{config_used.error()};
+  const LeafSegmenterConfig& config = *config_used;
+  result.parameters = effectiveParameters(config);
+  const Cloud::Ptr& cloud = result.cloud;
+  result.labels.assign(cloud->size(), -1);
+  const int threads = threadCount(config.threads);
+  const Eigen::Vector3d up = upVector(config);
+  result.timings.preprocess_ms = msSince(start);
+
+  auto t = Clock::now();
+  // One set of neighbour lists serves the spacing check, the normals and region growing.
+  const NeighbourLists lists =
+      computeNeighbourLists(*cloud, config.voxel_size_m, std::max(config.normal_neighbours, config.rg_neighbours),
+                            threads, config.exact_neighbours);
+  if (auto status = checkListSpacing(lists, cloud->size(), config, result.warnings); !status) {
+    return Error{status.error()};
+  }
+  if (cloud->size() < static_cast<size_t>(config.normal_neighbours) + 1) {
+    result.empty_reason = "no leaf segment: only " + std::to_string(cloud->size()) + " point(s) after the voxel grid";
+    result.timings.total_ms = msSince(start);
+    return result;
+  }
+  result.timings.neighbours_ms = msSince(t);
+
+  t = Clock::now();
+  auto normals = std::make_shared<Normals>();
+  normalsFromLists(*cloud, lists, config.normal_neighbours, up, threads, *normals);
+  findSoil(*cloud, *normals, up, std::max(0.002, 3.0 * result.figures.noise_m), result.figures);
+  result.timings.normals_ms = msSince(t);
+
+  t = Clock::now();
+  const Clusters clusters = growSegments(*normals, lists, config, up, result);
+  result.timings.region_growing_ms = msSince(t);
+
+  t = Clock::now();
+  const std::vector<std::vector<float>> edges = segmentEdges(*normals, lists, config, threads, result);
+  findCandidates(*normals, edges, config, up, threads, result);
   result.timings.supervoxels_ms = msSince(t);
   explainEmpty(result, clusters, config);
   result.timings.total_ms = msSince(start);
