@@ -10,12 +10,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 #include <map>
 #include <memory>
+#include <vector>
 
 // VCCS's voxel container for PointXYZ is an explicit specialisation that PCL defines in libpcl_segmentation
 // (declared in supervoxel_clustering.hpp); without that library it is defined here: a voxel's data is the mean of
-// its points.
+// its points. Its adjacency octree's filling is specialised below as well.
 namespace pcl {
 namespace octree {
 template <>
@@ -29,6 +32,90 @@ template <>
 void OctreePointCloudAdjacencyContainer<pcl::PointXYZ,
                                         pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>::computeData() {
   data_.xyz_ /= static_cast<float>(num_points_);
+}
+
+// VCCS's adjacency octree, filled as PCL's OctreePointCloudAdjacency does it (the same leaves in the same depth-first
+// order, the same neighbour lists in the same order: dx, dy, dz from -1 to 1, the leaf itself included), but each
+// leaf's neighbours are looked up in columns of leaf keys instead of descending the octree 27 times per leaf, which
+// was a sixth of a segment_leaves run.
+using SvLeaf = OctreePointCloudAdjacencyContainer<pcl::PointXYZ, pcl::SupervoxelClustering<pcl::PointXYZ>::VoxelData>;
+
+template <>
+void OctreePointCloudAdjacency<pcl::PointXYZ, SvLeaf, OctreeContainerEmpty>::addPointsFromInputCloud() {
+  float min_x = std::numeric_limits<float>::max(), min_y = min_x, min_z = min_x;
+  float max_x = -std::numeric_limits<float>::max(), max_y = max_x, max_z = max_x;
+  for (const pcl::PointXYZ& point : *input_) {
+    pcl::PointXYZ p(point);
+    if (transform_func_) transform_func_(p);
+    if (!pcl::isFinite(p)) continue;
+    min_x = std::min(min_x, p.x);
+    min_y = std::min(min_y, p.y);
+    min_z = std::min(min_z, p.z);
+    max_x = std::max(max_x, p.x);
+    max_y = std::max(max_y, p.y);
+    max_z = std::max(max_z, p.z);
+  }
+  this->defineBoundingBox(min_x, min_y, min_z, max_x, max_y, max_z);
+  OctreePointCloud<pcl::PointXYZ, SvLeaf, OctreeContainerEmpty>::addPointsFromInputCloud();
+
+  struct KeyedLeaf {
+    OctreeKey key;
+    SvLeaf* leaf;
+  };
+  std::vector<KeyedLeaf> leaves;
+  leaves.reserve(this->getLeafCount());
+  for (auto it = this->leaf_depth_begin(); it != this->leaf_depth_end(); ++it) {
+    leaves.push_back({it.getCurrentOctreeKey(), &it.getLeafContainer()});
+  }
+  if (leaves.empty()) return;
+  // Leaves bucketed by their (x, y) key column, each column sorted by z.
+  uindex_t x0 = leaves.front().key.x, x1 = x0, y0 = leaves.front().key.y, y1 = y0;
+  for (const auto& l : leaves) {
+    x0 = std::min(x0, l.key.x);
+    x1 = std::max(x1, l.key.x);
+    y0 = std::min(y0, l.key.y);
+    y1 = std::max(y1, l.key.y);
+  }
+  const size_t nx = static_cast<size_t>(x1 - x0) + 1, ny = static_cast<size_t>(y1 - y0) + 1;
+  auto column = [&](uindex_t x, uindex_t y) { return static_cast<size_t>(y - y0) * nx + (x - x0); };
+  std::vector<size_t> start(nx * ny + 1, 0);
+  for (const auto& l : leaves) ++start[column(l.key.x, l.key.y) + 1];
+  for (size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<const KeyedLeaf*> by_column(leaves.size());
+  {
+    std::vector<size_t> fill(start.begin(), start.end() - 1);
+    for (const auto& l : leaves) by_column[fill[column(l.key.x, l.key.y)]++] = &l;
+  }
+  for (size_t c = 0; c + 1 < start.size(); ++c) {
+    std::sort(by_column.begin() + static_cast<std::ptrdiff_t>(start[c]),
+              by_column.begin() + static_cast<std::ptrdiff_t>(start[c + 1]),
+              [](const KeyedLeaf* a, const KeyedLeaf* b) { return a->key.z < b->key.z; });
+  }
+
+  leaf_vector_.reserve(leaves.size());
+  for (const auto& [key, leaf] : leaves) {
+    leaf->computeData();
+    // computeNeighbors' bounds: no key below 0 or above max_key_.
+    const int dx_min = key.x > 0 ? -1 : 0, dy_min = key.y > 0 ? -1 : 0, dz_min = key.z > 0 ? -1 : 0;
+    const int dx_max = key.x == this->max_key_.x ? 0 : 1, dy_max = key.y == this->max_key_.y ? 0 : 1;
+    const int dz_max = key.z == this->max_key_.z ? 0 : 1;
+    for (int dx = dx_min; dx <= dx_max; ++dx) {
+      const auto x = static_cast<uindex_t>(key.x + dx);
+      if (x < x0 || x > x1) continue;
+      for (int dy = dy_min; dy <= dy_max; ++dy) {
+        const auto y = static_cast<uindex_t>(key.y + dy);
+        if (y < y0 || y > y1) continue;
+        const size_t c = column(x, y);
+        size_t m = start[c];
+        for (int dz = dz_min; dz <= dz_max; ++dz) {
+          const auto z = static_cast<uindex_t>(key.z + dz);
+          while (m < start[c + 1] && by_column[m]->key.z < z) ++m;
+          if (m < start[c + 1] && by_column[m]->key.z == z) leaf->addNeighbor(by_column[m]->leaf);
+        }
+      }
+    }
+    leaf_vector_.push_back(leaf);
+  }
 }
 }  // namespace octree
 }  // namespace pcl
