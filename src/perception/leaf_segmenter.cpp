@@ -210,6 +210,11 @@ Clusters filterClusters(std::vector<pcl::PointIndices> clusters, const Cloud::Pt
   return result;
 }
 
+// The cubic cell of side `cell` holding p (PointGrid's and ColumnGrid's cells).
+Eigen::Array3i gridCell(const Eigen::Vector3f& p, double cell) {
+  return (p.array().cast<double>() / cell).floor().cast<int>();
+}
+
 // Points bucketed in cubic cells (sorted by cell key) for radius queries.
 class PointGrid {
  public:
@@ -244,9 +249,7 @@ class PointGrid {
     uint64_t key;
     int index;
   };
-  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const {
-    return (p.array().cast<double>() / cell_).floor().cast<int>();
-  }
+  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const { return gridCell(p, cell_); }
   static uint64_t key(const Eigen::Array3i& c) {
     constexpr int64_t kOffset = 1 << 20;
     auto part = [](int v) { return static_cast<uint64_t>((static_cast<int64_t>(v) + kOffset) & 0x1fffff); };
@@ -257,116 +260,137 @@ class PointGrid {
   std::vector<Entry> entries_;
 };
 
-// The cells of PointGrid (same cell coordinates, so a query visits the same points) held densely over the subset's
-// box of cells, points bucketed by a counting sort: a query reads each row of cells as one range where PointGrid
-// binary-searches every cell. Within a cell the points come in subset order (PointGrid's order is its sort's), so it
-// serves the queries whose result does not depend on the order of the points. Falls back to a PointGrid when the
-// box holds far more cells than points (a sparse, sprawling subset).
-class DenseCellGrid {
+// The cells of PointGrid (same cell coordinates, so a query visits the same points), bucketed by a counting sort into
+// columns (x, y) held densely over the subset's box: a query reads each row of columns as one range and skips the
+// points of other z cells, where PointGrid binary-searches every cell. Within a column the points come in subset order
+// (PointGrid's order is its sort's), so it serves the queries whose result does not depend on the order of the
+// points. Falls back to a PointGrid when the box holds far more columns than points (a sparse, sprawling subset).
+class ColumnGrid {
  public:
-  DenseCellGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
+  ColumnGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
     if (subset.empty()) return;
     std::vector<Eigen::Array3i> cells;
     cells.reserve(subset.size());
-    lo_ = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
-    Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::lowest());
+    lo_ = Eigen::Array2i::Constant(std::numeric_limits<int>::max());
+    Eigen::Array2i hi = Eigen::Array2i::Constant(std::numeric_limits<int>::lowest());
     for (int i : subset) {
       cells.push_back(cellOf(cloud[i].getVector3fMap()));
-      lo_ = lo_.min(cells.back());
-      hi = hi.max(cells.back());
+      lo_ = lo_.min(cells.back().head<2>());
+      hi = hi.max(cells.back().head<2>());
     }
-    const Eigen::Array3<int64_t> dims = (hi - lo_).cast<int64_t>() + 1;
-    const int64_t count = dims.prod();
-    if (count > kMaxCellsPerPoint * static_cast<int64_t>(subset.size()) + kMinCells) {
+    const int64_t nx = static_cast<int64_t>(hi.x()) - lo_.x() + 1, ny = static_cast<int64_t>(hi.y()) - lo_.y() + 1;
+    if (nx * ny > kMaxColumnsPerPoint * static_cast<int64_t>(subset.size()) + kMinColumns) {
       fallback_ = std::make_unique<PointGrid>(cloud, subset, cell);
       return;
     }
-    dims_ = dims.cast<int>();
-    start_.assign(static_cast<size_t>(count) + 1, 0);
-    for (const auto& c : cells) ++start_[linear(c) + 1];
+    dims_ = Eigen::Array2i(static_cast<int>(nx), static_cast<int>(ny));
+    start_.assign(static_cast<size_t>(nx * ny) + 1, 0);
+    for (const auto& c : cells) ++start_[column(c) + 1];
     for (size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
     members_.resize(subset.size());
-    std::vector<int> fill(start_.begin(), start_.end() - 1);
-    for (size_t k = 0; k < subset.size(); ++k) members_[static_cast<size_t>(fill[linear(cells[k])]++)] = subset[k];
+    for (size_t k = 0; k < subset.size(); ++k) {
+      members_[static_cast<size_t>(start_[column(cells[k])]++)] = {cells[k].z(), subset[k]};
+    }
+    // The placing loop moved every column's start to the next column's; move them back.
+    for (size_t k = start_.size() - 1; k > 0; --k) start_[k] = start_[k - 1];
+    start_[0] = 0;
   }
   /// Calls fn(index, squared distance) for every point within `radius` of q (the points PointGrid visits).
   template <typename Fn>
   void forEachWithin(const Eigen::Vector3f& q, double radius, Fn fn) const {
     if (fallback_) return fallback_->forEachWithin(q, radius, fn);
     if (members_.empty()) return;
-    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius))).max(lo_) - lo_;
-    const Eigen::Array3i hi =
-        cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius))).min(lo_ + dims_ - 1) - lo_;
-    if ((hi < lo).any()) return;
+    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius)));
+    const Eigen::Array3i hi = cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius)));
+    const int x0 = std::max(lo.x(), lo_.x()) - lo_.x(), x1 = std::min(hi.x(), lo_.x() + dims_.x() - 1) - lo_.x();
+    const int y0 = std::max(lo.y(), lo_.y()) - lo_.y(), y1 = std::min(hi.y(), lo_.y() + dims_.y() - 1) - lo_.y();
+    if (x1 < x0 || y1 < y0) return;
     const float r2 = static_cast<float>(radius * radius);
-    for (int z = lo.z(); z <= hi.z(); ++z) {
-      for (int y = lo.y(); y <= hi.y(); ++y) {
-        const size_t row = (static_cast<size_t>(z) * dims_.y() + y) * dims_.x();
-        const int end = start_[row + hi.x() + 1];
-        for (int m = start_[row + lo.x()]; m < end; ++m) {
-          const int j = members_[static_cast<size_t>(m)];
-          const float d2 = (cloud_[j].getVector3fMap() - q).squaredNorm();
-          if (d2 <= r2) fn(j, d2);
-        }
+    for (int y = y0; y <= y1; ++y) {
+      const size_t row = static_cast<size_t>(y) * dims_.x();
+      const int end = start_[row + x1 + 1];
+      for (int m = start_[row + x0]; m < end; ++m) {
+        const Member& member = members_[static_cast<size_t>(m)];
+        if (member.z < lo.z() || member.z > hi.z()) continue;
+        const float d2 = (cloud_[member.index].getVector3fMap() - q).squaredNorm();
+        if (d2 <= r2) fn(member.index, d2);
       }
     }
   }
 
  private:
-  static constexpr int64_t kMaxCellsPerPoint = 64;
-  static constexpr int64_t kMinCells = 1 << 16;
-  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const {
-    return (p.array().cast<double>() / cell_).floor().cast<int>();
-  }
-  size_t linear(const Eigen::Array3i& c) const {
-    const Eigen::Array3i d = c - lo_;
-    return (static_cast<size_t>(d.z()) * dims_.y() + d.y()) * dims_.x() + d.x();
+  static constexpr int64_t kMaxColumnsPerPoint = 16;
+  static constexpr int64_t kMinColumns = 1 << 14;
+  struct Member {
+    int z;  ///< z cell
+    int index;
+  };
+  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const { return gridCell(p, cell_); }
+  size_t column(const Eigen::Array3i& c) const {
+    return static_cast<size_t>(c.y() - lo_.y()) * dims_.x() + static_cast<size_t>(c.x() - lo_.x());
   }
   const Cloud& cloud_;
   double cell_;
-  Eigen::Array3i lo_ = Eigen::Array3i::Zero();
-  Eigen::Array3i dims_ = Eigen::Array3i::Zero();
-  std::vector<int> start_;    ///< per cell (z, y, x order), its first place in members_; one past the end last
-  std::vector<int> members_;  ///< subset indices, cell by cell
+  Eigen::Array2i lo_ = Eigen::Array2i::Zero();
+  Eigen::Array2i dims_ = Eigen::Array2i::Zero();
+  std::vector<int> start_;       ///< per column (y, x order), its first place in members_; one past the end last
+  std::vector<Member> members_;  ///< column by column
   std::unique_ptr<PointGrid> fallback_;
 };
 
 // Median spacing and noise of a sample of points: the surface area per point and the RMS distance of the 16
 // nearest neighbours from their least-squares plane (corrected for the 3 fitted degrees of freedom).
-CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m) {
+CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m, int threads) {
   constexpr int kNoiseNeighbours = 16;
+  constexpr size_t kSamplesPerBlock = 256;
   CloudFigures figures;
   if (cloud.size() < static_cast<size_t>(kNoiseNeighbours) + 1) return figures;
   std::vector<int> all(cloud.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const size_t step = std::max<size_t>(1, cloud.size() / kSpacingSamples);
+  const size_t samples = (cloud.size() + step - 1) / step;  // points 0, step, 2 step, ...
   double cell = std::max(1e-4, cell_guess_m) * 4.0;
   for (int attempt = 0; attempt < 5; ++attempt, cell *= 2.0) {
-    const DenseCellGrid grid(cloud, all, cell);
+    const ColumnGrid grid(cloud, all, cell);
+    // Blocks of samples in parallel; the figures are medians and counts, whatever the order of the samples.
+    struct Block {
+      std::vector<double> spacing, noise;
+      size_t short_of_neighbours = 0;
+    };
+    std::vector<Block> blocks((samples + kSamplesPerBlock - 1) / kSamplesPerBlock);
+    parallelFor(blocks.size(), threads, [&](size_t b) {
+      Block& block = blocks[b];
+      std::vector<std::pair<float, int>> near;
+      for (size_t s = b * kSamplesPerBlock; s < std::min(samples, (b + 1) * kSamplesPerBlock); ++s) {
+        const size_t i = s * step;
+        near.clear();
+        grid.forEachWithin(cloud[i].getVector3fMap(), cell, [&](int j, float d2) { near.emplace_back(d2, j); });
+        if (near.size() < static_cast<size_t>(kNoiseNeighbours)) {
+          ++block.short_of_neighbours;
+          continue;
+        }
+        std::partial_sort(near.begin(), near.begin() + kNoiseNeighbours, near.end());
+        // Area per point: 16 neighbours within the 16th neighbour's distance r cover pi r^2 of surface (the nearest
+        // neighbour distance of irregular samples is well below their spacing).
+        block.spacing.push_back(std::sqrt(M_PI * near[kNoiseNeighbours - 1].first / kNoiseNeighbours));
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (int k = 0; k < kNoiseNeighbours; ++k) mean += cloud[near[k].second].getVector3fMap().cast<double>();
+        mean /= kNoiseNeighbours;
+        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+        for (int k = 0; k < kNoiseNeighbours; ++k) {
+          const Eigen::Vector3d d = cloud[near[k].second].getVector3fMap().cast<double>() - mean;
+          cov.noalias() += d * d.transpose();
+        }
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+        block.noise.push_back(std::sqrt(std::max(0.0, solver.eigenvalues()(0)) / (kNoiseNeighbours - 3)));
+      }
+    });
     std::vector<double> spacing, noise;
     size_t short_of_neighbours = 0;
-    std::vector<std::pair<float, int>> near;
-    for (size_t i = 0; i < cloud.size(); i += step) {
-      near.clear();
-      grid.forEachWithin(cloud[i].getVector3fMap(), cell, [&](int j, float d2) { near.emplace_back(d2, j); });
-      if (near.size() < static_cast<size_t>(kNoiseNeighbours)) {
-        ++short_of_neighbours;
-        continue;
-      }
-      std::partial_sort(near.begin(), near.begin() + kNoiseNeighbours, near.end());
-      // Area per point: 16 neighbours within the 16th neighbour's distance r cover pi r^2 of surface (the nearest
-      // neighbour distance of irregular samples is well below their spacing).
-      spacing.push_back(std::sqrt(M_PI * near[kNoiseNeighbours - 1].first / kNoiseNeighbours));
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (int k = 0; k < kNoiseNeighbours; ++k) mean += cloud[near[k].second].getVector3fMap().cast<double>();
-      mean /= kNoiseNeighbours;
-      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-      for (int k = 0; k < kNoiseNeighbours; ++k) {
-        const Eigen::Vector3d d = cloud[near[k].second].getVector3fMap().cast<double>() - mean;
-        cov.noalias() += d * d.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
-      noise.push_back(std::sqrt(std::max(0.0, solver.eigenvalues()(0)) / (kNoiseNeighbours - 3)));
+    for (const Block& block : blocks) {
+      spacing.insert(spacing.end(), block.spacing.begin(), block.spacing.end());
+      noise.insert(noise.end(), block.noise.begin(), block.noise.end());
+      short_of_neighbours += block.short_of_neighbours;
     }
     // Most samples need their 16 neighbours inside the cell cube; otherwise the cells are too small.
     if (short_of_neighbours * 4 > spacing.size() + short_of_neighbours) continue;
@@ -460,6 +484,50 @@ PatchCurvature patchCurvature(const std::vector<Eigen::Vector3d>& points, const 
   return out;
 }
 
+constexpr float kRightAngle = 0.5f * static_cast<float>(M_PI);
+// Far above approxAtan2's error (1e-5 rad) and float rounding, so that a gap it puts past the limit is past it.
+constexpr float kApproxGapMargin = 1e-3f;
+
+// atan2(y, x) to within 1e-5 rad (Abramowitz & Stegun 4.4.47 on [0, 1], then by octant): std::atan2 took most of
+// the edge test's time. The axes' signs follow std::atan2 (-pi for y = -0, x < 0).
+float approxAtan2(float y, float x) {
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float longer = std::max(ax, ay);
+  if (!(longer > 0.0f) || !std::isfinite(longer)) return std::atan2(y, x);
+  const float t = std::min(ax, ay) / longer;
+  const float t2 = t * t;
+  float angle = t * (0.9998660f + t2 * (-0.3302995f + t2 * (0.1801410f + t2 * (-0.0851330f + t2 * 0.0208351f))));
+  if (ay > ax) angle = kRightAngle - angle;
+  if (std::signbit(x)) angle = static_cast<float>(M_PI) - angle;
+  return std::copysign(angle, y);
+}
+
+// The largest gap between neighbouring directions (angles in radians, sorted here), the wrap-around included.
+float largestAngularGap(std::vector<float>& angles) {
+  std::sort(angles.begin(), angles.end());
+  float gap = angles.front() + 2.0f * static_cast<float>(M_PI) - angles.back();
+  for (size_t a = 1; a < angles.size(); ++a) gap = std::max(gap, angles[a] - angles[a - 1]);
+  return gap;
+}
+
+// The largest gap between the directions (offsets on a tangent plane: along e1, along e2), from approxAtan2: within
+// 2 x 1e-5 rad of the gap of std::atan2's angles.
+float approxLargestGap(const std::vector<std::pair<float, float>>& planar, std::vector<float>& angles) {
+  angles.clear();
+  for (const auto& [along_e1, along_e2] : planar) angles.push_back(approxAtan2(along_e2, along_e1));
+  return largestAngularGap(angles);
+}
+
+// Whether the directions leave a gap of more than 90 degrees between std::atan2's angles. The approximate gap decides
+// unless it is near the limit; there the exact angles do.
+bool hasWideGap(const std::vector<std::pair<float, float>>& planar, std::vector<float>& angles) {
+  const float gap = approxLargestGap(planar, angles);
+  if (std::abs(gap - kRightAngle) > kApproxGapMargin) return gap > kRightAngle;
+  angles.clear();
+  for (const auto& [along_e1, along_e2] : planar) angles.push_back(std::atan2(along_e2, along_e1));
+  return largestAngularGap(angles) > kRightAngle;
+}
+
 // Per point of the segment (same order as segment.indices): the distance to the segment's edge along the
 // surface. Edge points have an angular gap of more than 90 degrees among their segment neighbours within 2.5
 // voxels, projected on their tangent plane (the test of pcl::BoundaryEstimation); distances spread from them by
@@ -471,9 +539,10 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
   const int id = static_cast<int>(segment.id);
   std::vector<float> distance(n, std::numeric_limits<float>::infinity());
   const double base_radius = 2.5 * voxel_m;
-  const DenseCellGrid grid(cloud, segment.indices, base_radius);
+  const ColumnGrid grid(cloud, segment.indices, base_radius);
   using Item = std::pair<float, int>;  // distance, position in segment.indices
   std::vector<Item> heap;
+  std::vector<std::pair<float, float>> planar;  // neighbour offsets on the tangent plane (along e1, e2)
   std::vector<float> angles;
   for (size_t k = 0; k < n; ++k) {
     const int i = segment.indices[k];
@@ -488,19 +557,13 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
       const int k = std::min(edge_neighbours, lists.counts[i] - 1);
       radius = std::max(radius, static_cast<double>(std::sqrt(lists.sqrRow(i)[k])));
     }
-    angles.clear();
+    planar.clear();
     grid.forEachWithin(p, radius, [&](int j, float d2) {
       if (d2 <= 0.0f) return;
       const Eigen::Vector3f d = cloud[j].getVector3fMap() - p;
-      angles.push_back(std::atan2(d.dot(e2), d.dot(e1)));
+      planar.push_back({d.dot(e1), d.dot(e2)});
     });
-    bool edge = angles.size() < 3;
-    if (!edge) {
-      std::sort(angles.begin(), angles.end());
-      float gap = angles.front() + 2.0f * static_cast<float>(M_PI) - angles.back();
-      for (size_t a = 1; a < angles.size(); ++a) gap = std::max(gap, angles[a] - angles[a - 1]);
-      edge = gap > 0.5f * static_cast<float>(M_PI);
-    }
+    const bool edge = planar.size() < 3 || hasWideGap(planar, angles);
     if (edge) {
       distance[k] = 0.0f;
       heap.push_back({0.0f, static_cast<int>(k)});
@@ -1281,7 +1344,7 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   result.cloud = prepared->cloud;
   result.warnings = std::move(prepared->warnings);
   // The data's own spacing and noise decide the resolution-dependent parameters (auto) or are checked against them.
-  result.figures = measureFigures(*result.cloud, config_.voxel_size_m);
+  result.figures = measureFigures(*result.cloud, config_.voxel_size_m, threadCount(config_.threads));
   auto config_used = configForData(input, config_, result);
   if (!config_used) return Error{config_used.error()};
   const LeafSegmenterConfig& config = *config_used;
