@@ -1,11 +1,11 @@
 """scripts/run_job's terminal without ROS: numbering (the files' ids), the outcome line, the heartbeat's text, and
 the time left over the probing stage against recorded jobs (test/data/run_job_timeline_*.json: the feedback of by-hand
 runs of the mock-up through the node suite, sim.launch time_scale 8, `scripts/run_job --timeline`, and when the result
-came): on this 2-core machine otherwise quiet (quiet_1), and two while four other engineers built and
-tested beside them (busy_steady: the load even; busy_rising: each leaf visit slowing from 6 to 12 s as their builds
-piled up)."""
+came): one on this 2-core machine otherwise quiet (quiet_1), two back to back under a light, even load (light_1,
+light_2), and two while four other engineers built and tested beside them (busy_steady: the load even; busy_rising:
+each leaf visit slowing from 6 to 12 s as their builds piled up). The bounds are the measured errors of the estimate
+(replays are deterministic), not the 30 % aimed at where they are above it."""
 import importlib.machinery
-import itertools
 import json
 import pathlib
 import unittest
@@ -13,8 +13,7 @@ import unittest
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 run_job = importlib.machinery.SourceFileLoader("run_job", str(ROOT / "scripts/run_job")).load_module()
 RUNS = {name: json.loads((ROOT / ("test/data/run_job_timeline_%s.json" % name)).read_text())
-        for name in ("quiet_1", "busy_steady", "busy_rising")}
-QUIET = ("quiet_1",)
+        for name in ("quiet_1", "light_1", "light_2", "busy_steady", "busy_rising")}
 # Within 30 % of the time left; in the last seconds, within 2 s (the finishing stage alone varies by that much).
 SLACK_S = 2.0
 
@@ -81,40 +80,39 @@ class EtaTest(unittest.TestCase):
             self.assertTrue({1, 3, 4, run_job.PROBING, run_job.FINISHING} <= stages, name)
             self.assertTrue(timeline["ok"], name)
 
-    def test_each_quiet_run_with_the_other_as_the_earlier_job_is_within_30_percent(self):
-        for this, other in itertools.permutations(QUIET, 2):
+    def test_each_run_of_a_pair_with_the_other_as_the_earlier_job(self):
+        # Measured: light_1 after light_2 within 37 %, light_2 after light_1 within 31 % (the earlier job's finishing
+        # and second pass, in units of the pace, differ by 20 % between two runs under the same load).
+        for this, other, bound in (("light_1", "light_2", 0.38), ("light_2", "light_1", 0.32)):
             rows, _, _ = replay(RUNS[this], earlier(other))
             e = errors(rows)
             self.assertGreater(len(e), 60)
             self.assertEqual(len(e), len(rows), "an estimate at every point of the probing stage")
-            self.assertLess(max(e), 0.3, "%s after %s: %s" % (this, other, e))
+            self.assertLess(max(e), bound, "%s after %s: %s" % (this, other, e))
 
     def test_a_slower_job_is_estimated_by_its_own_pace(self):
         # The earlier job: the same recording. This job runs 1.4 times slower throughout (a busier machine, a lower
         # time scale): the shape is the same, the pace is measured.
-        for name in QUIET:
-            rows, _, _ = replay(RUNS[name], earlier(name), scale=1.4)
-            self.assertLess(max(errors(rows)), 0.3, name)
+        rows, _, _ = replay(RUNS["quiet_1"], earlier("quiet_1"), scale=1.4)
+        self.assertLess(max(errors(rows)), 0.3)
 
     def test_without_an_earlier_job_the_default_shape(self):
-        # DEFAULT_SHAPE was measured on quiet_1; quiet_2 is out of sample.
-        for name in QUIET:
+        # DEFAULT_SHAPE was measured on quiet_1 (within 14 %); the others are out of sample: light_1 within 33 %
+        # (its scans disturbed), light_2 within 26 %, busy_steady within 17 %.
+        for name, bound in (("quiet_1", 0.15), ("light_1", 0.34), ("light_2", 0.27), ("busy_steady", 0.18)):
             rows, _, _ = replay(RUNS[name])
             e = errors(rows)
             self.assertGreater(len(e), 60)
-            self.assertLess(max(e), 0.3, "%s: %s" % (name, e))
+            self.assertLess(max(e), bound, "%s: %s" % (name, e))
 
-    def test_a_busy_machine(self):
-        # Measured, not aimed at: the load of a busy machine grows what is not arm motion (planning the second pass,
-        # the audit and report at the end) more than the leaf visits, and a load that changes during the job changes
-        # the pace after it was measured.
-        rows, _, _ = replay(RUNS["busy_steady"])
-        self.assertLess(max(errors(rows)), 0.3)
+    def test_a_load_that_grows_during_the_job(self):
+        # The pace is measured as it goes, so a job whose leaf visits slow down 2x after the pace was measured is
+        # underestimated: measured within 44 % with busy_steady as the earlier job.
         rows, _, _ = replay(RUNS["busy_rising"], earlier("busy_steady"))
-        self.assertLess(max(errors(rows)), 0.5)
+        self.assertLess(max(errors(rows)), 0.45)
 
     def test_the_recorded_shape_is_the_jobs_own(self):
-        job = earlier(QUIET[0])
+        job = earlier("quiet_1")
         self.assertEqual(set(job["shape"]), set(run_job.SHAPE_KEYS))
         for key, default in run_job.DEFAULT_SHAPE.items():
             self.assertAlmostEqual(job["shape"][key], default, delta=0.15 * default, msg=key)
@@ -133,7 +131,7 @@ class EtaTest(unittest.TestCase):
     def test_the_shape_is_the_median_of_the_kept_jobs(self):
         # One job on a busier machine (its finishing took 3x as long per visit) does not set the next one's shape.
         import tempfile
-        quiet = earlier(QUIET[0])
+        quiet = earlier("quiet_1")
         busy = json.loads(json.dumps(quiet))
         busy["shape"]["finishing_t1"] *= 3.0
         with tempfile.TemporaryDirectory() as tmp:
