@@ -41,6 +41,55 @@ bool intrinsicsFinite(const PinholeIntrinsics& k) {
   return std::isfinite(k.fx) && std::isfinite(k.fy) && std::isfinite(k.cx) && std::isfinite(k.cy);
 }
 
+// Self-filter: the robot and the chamber parts are in the planner's model already. Splits `points` into those
+// outside every known box grown by margin_m (`accepted`, and as `scan`) and those inside one (`known_scan`);
+// returns how many were inside.
+size_t selfFilter(const std::vector<Eigen::Vector3f>& points, const std::vector<Obb>& known_boxes, double margin_m,
+                  octomap::Pointcloud& scan, octomap::Pointcloud& known_scan, std::vector<Eigen::Vector3f>& accepted) {
+  std::vector<GrownBox> boxes;
+  boxes.reserve(known_boxes.size());
+  for (const Obb& box : known_boxes) boxes.emplace_back(box, margin_m);
+  scan.reserve(points.size());
+  accepted.reserve(points.size());
+  size_t self_filtered = 0;
+  for (const Eigen::Vector3f& p : points) {
+    bool known = false;
+    for (const GrownBox& box : boxes) {
+      if (box.contains(p)) {
+        known = true;
+        break;
+      }
+    }
+    if (known) {
+      ++self_filtered;
+      known_scan.push_back(p.x(), p.y(), p.z());
+      continue;
+    }
+    accepted.push_back(p);
+    scan.push_back(p.x(), p.y(), p.z());
+  }
+  return self_filtered;
+}
+
+// The rays of one view from origin_m into `tree` (see addView); the rays to known points only free cells.
+void fuseRays(octomap::OcTree& tree, const Eigen::Vector3d& origin_m, const octomap::Pointcloud& scan,
+              const octomap::Pointcloud& known_scan, double max_range_m) {
+  const octomap::point3d origin(origin_m.x(), origin_m.y(), origin_m.z());
+  octomap::KeySet free_cells, occupied_cells;
+  tree.computeDiscreteUpdate(scan, origin, free_cells, occupied_cells, max_range_m);
+  if (known_scan.size() > 0) {
+    octomap::KeySet known_free, known_ends;
+    tree.computeDiscreteUpdate(known_scan, origin, known_free, known_ends, max_range_m);
+    for (const octomap::OcTreeKey& key : known_free) {
+      if (!occupied_cells.count(key)) free_cells.insert(key);
+    }
+  }
+  for (const octomap::OcTreeKey& key : free_cells) tree.updateNode(key, false, /*lazy_eval=*/true);
+  for (const octomap::OcTreeKey& key : occupied_cells) tree.updateNode(key, true, /*lazy_eval=*/true);
+  tree.updateInnerOccupancy();  // once per view instead of once per updated cell
+  tree.prune();                 // merges the clamped free space: fewer nodes to search and keep
+}
+
 }  // namespace
 
 void readChamberMapperConfig(YamlReader& mapping, ChamberMapperConfig& c) {
@@ -124,30 +173,9 @@ Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometr
                  std::to_string(update.flying_pixels) + " flying pixels removed): is the camera covered or blind?"};
   }
 
-  // Self-filter: the robot and the chamber parts are in the planner's model already.
-  std::vector<GrownBox> boxes;
-  boxes.reserve(known_boxes.size());
-  for (const Obb& box : known_boxes) boxes.emplace_back(box, config_.self_filter_margin_m);
   octomap::Pointcloud scan, known_scan;
-  scan.reserve(projected->size());
   std::vector<Eigen::Vector3f> accepted;
-  accepted.reserve(projected->size());
-  for (const Eigen::Vector3f& p : *projected) {
-    bool known = false;
-    for (const GrownBox& box : boxes) {
-      if (box.contains(p)) {
-        known = true;
-        break;
-      }
-    }
-    if (known) {
-      ++update.self_filtered;
-      known_scan.push_back(p.x(), p.y(), p.z());
-      continue;
-    }
-    accepted.push_back(p);
-    scan.push_back(p.x(), p.y(), p.z());
-  }
+  update.self_filtered = selfFilter(*projected, known_boxes, config_.self_filter_margin_m, scan, known_scan, accepted);
   update.inserted = accepted.size();
   update.filter_ms = msSince(start);
 
@@ -156,22 +184,7 @@ Result<ViewUpdate> ChamberMapper::addView(const DepthImage& image, const Isometr
   // surface in cells, not the pixel count. Rays to self-filtered points (the floor, a wall, the arm) are free space
   // as well, up to their end cell, which is left as it was: most of what clears a moved object ends on the chamber.
   const Clock::time_point fuse_start = Clock::now();
-  const Eigen::Vector3d origin_m = T_base_camera.translation();
-  const octomap::point3d origin(origin_m.x(), origin_m.y(), origin_m.z());
-  octomap::KeySet free_cells, occupied_cells;
-  octomap::OcTree& tree = tree_->octree;
-  tree.computeDiscreteUpdate(scan, origin, free_cells, occupied_cells, config_.octomap.max_range_m);
-  if (known_scan.size() > 0) {
-    octomap::KeySet known_free, known_ends;
-    tree.computeDiscreteUpdate(known_scan, origin, known_free, known_ends, config_.octomap.max_range_m);
-    for (const octomap::OcTreeKey& key : known_free) {
-      if (!occupied_cells.count(key)) free_cells.insert(key);
-    }
-  }
-  for (const octomap::OcTreeKey& key : free_cells) tree.updateNode(key, false, /*lazy_eval=*/true);
-  for (const octomap::OcTreeKey& key : occupied_cells) tree.updateNode(key, true, /*lazy_eval=*/true);
-  tree.updateInnerOccupancy();  // once per view instead of once per updated cell
-  tree.prune();                 // merges the clamped free space: fewer nodes to search and keep
+  fuseRays(tree_->octree, T_base_camera.translation(), scan, known_scan, config_.octomap.max_range_m);
   pcl::PointCloud<pcl::PointXYZ> merged;
   merged.reserve(points_.size() + accepted.size());
   for (const Eigen::Vector3f& p : points_) {

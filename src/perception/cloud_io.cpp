@@ -301,18 +301,29 @@ struct PcdField {
   size_t offset = 0;  ///< bytes from the start of a point record
 };
 
-Result<Cloud::Ptr> loadPcd(const std::string& path) {
-  auto head = readHead(path);
-  if (!head) return Error{head.error()};
-  std::string d = std::move(head->data);
-  auto bad = [&](const std::string& why) { return Error{path + ": not a valid PCD file: " + why}; };
+Error notPcd(const std::string& path, const std::string& why) { return Error{path + ": not a valid PCD file: " + why}; }
+
+Error pcdTooMany(const std::string& path, uint64_t points, uint64_t at_most) {
+  return notPcd(path, "the header says " + std::to_string(points) + " points but the data holds at most " +
+                          std::to_string(at_most));
+}
+
+/// A PCD header's lines as given, and where the data starts.
+struct PcdHeader {
   std::vector<std::string> names, sizes, types, counts;
   uint64_t width = 0, height = 1, points = 0;
-  bool have_width = false, have_points = false, have_version = false;
   std::string format;
+  size_t data_pos = 0;
+};
+
+// Parses the header in `d` up to its DATA line and checks its counts against each other.
+Result<PcdHeader> readPcdHeader(const std::string& d, const std::string& path) {
+  auto bad = [&](const std::string& why) { return notPcd(path, why); };
+  PcdHeader h;
+  bool have_width = false, have_points = false, have_version = false;
   size_t pos = 0;
   std::string line;
-  for (int n = 0; format.empty(); ++n) {
+  for (int n = 0; h.format.empty(); ++n) {
     if (n >= kMaxHeaderLines || !nextLine(d, pos, line)) return bad("header without a DATA line");
     std::vector<std::string> t = tokens(line);
     if (t.empty() || t[0][0] == '#') continue;
@@ -321,53 +332,69 @@ Result<Cloud::Ptr> loadPcd(const std::string& path) {
     if (key == "VERSION") {
       have_version = true;
     } else if (key == "FIELDS") {
-      names = t;
+      h.names = t;
     } else if (key == "SIZE") {
-      sizes = t;
+      h.sizes = t;
     } else if (key == "TYPE") {
-      types = t;
+      h.types = t;
     } else if (key == "COUNT") {
-      counts = t;
+      h.counts = t;
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       uint64_t v = 0;
       if (t.size() != 1 || !parseCount(t[0], v))
         return bad(key + " must be one non-negative integer, not " + quoteLine(line));
-      (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = v;
+      (key == "WIDTH" ? h.width : key == "HEIGHT" ? h.height : h.points) = v;
       have_width |= key == "WIDTH";
       have_points |= key == "POINTS";
     } else if (key == "VIEWPOINT") {
       continue;
     } else if (key == "DATA") {
       if (t.size() != 1) return bad("DATA needs one of ascii, binary, binary_compressed");
-      format = t[0];
+      h.format = t[0];
     } else {
       return bad("unknown header line " + quoteLine(line));
     }
   }
-  if (!have_version && names.empty()) return bad("header not recognised");
-  if (names.empty()) return bad("no FIELDS line");
-  if (counts.empty()) counts.assign(names.size(), "1");
-  if (sizes.size() != names.size() || types.size() != names.size() || counts.size() != names.size()) {
+  h.data_pos = pos;
+  if (!have_version && h.names.empty()) return bad("header not recognised");
+  if (h.names.empty()) return bad("no FIELDS line");
+  if (h.counts.empty()) h.counts.assign(h.names.size(), "1");
+  if (h.sizes.size() != h.names.size() || h.types.size() != h.names.size() || h.counts.size() != h.names.size()) {
     return bad("FIELDS, SIZE, TYPE and COUNT must list the same number of entries");
   }
   if (!have_width) return bad("no WIDTH line");
-  if (width > kMaxPoints || height > kMaxPoints || width * height > kMaxPoints) return bad("WIDTH x HEIGHT too large");
-  if (!have_points) points = width * height;
-  if (points != width * height) {
-    return bad("POINTS " + std::to_string(points) + " differs from WIDTH x HEIGHT = " + std::to_string(width * height));
+  if (h.width > kMaxPoints || h.height > kMaxPoints || h.width * h.height > kMaxPoints) {
+    return bad("WIDTH x HEIGHT too large");
   }
-  std::vector<PcdField> fields(names.size());
+  if (!have_points) h.points = h.width * h.height;
+  if (h.points != h.width * h.height) {
+    return bad("POINTS " + std::to_string(h.points) +
+               " differs from WIDTH x HEIGHT = " + std::to_string(h.width * h.height));
+  }
+  return h;
+}
+
+/// A PCD point record: its fields, its size in bytes, which fields are x, y and z, and how many values it holds.
+struct PcdLayout {
+  std::vector<PcdField> fields;
   size_t stride = 0;
   int xyz[3] = {-1, -1, -1};
-  for (size_t i = 0; i < names.size(); ++i) {
-    PcdField& f = fields[i];
-    f.name = names[i];
+  uint64_t values = 0;
+};
+
+// The point record the header's FIELDS, SIZE, TYPE and COUNT describe; it must hold x, y and z.
+Result<PcdLayout> pcdLayout(const PcdHeader& h, const std::string& path) {
+  PcdLayout l;
+  l.fields.resize(h.names.size());
+  for (size_t i = 0; i < h.names.size(); ++i) {
+    PcdField& f = l.fields[i];
+    f.name = h.names[i];
     uint64_t size = 0;
-    if (!parseCount(sizes[i], size) || !parseCount(counts[i], f.count) || f.count == 0 || f.count > 100000 ||
-        types[i].size() != 1) {
-      return bad("field '" + f.name + "' has a bad SIZE, TYPE or COUNT");
+    if (!parseCount(h.sizes[i], size) || !parseCount(h.counts[i], f.count) || f.count == 0 || f.count > 100000 ||
+        h.types[i].size() != 1) {
+      return notPcd(path, "field '" + f.name + "' has a bad SIZE, TYPE or COUNT");
     }
-    const char type = types[i][0];
+    const char type = h.types[i][0];
     if (type == 'F' && size == 4)
       f.type = ScalarType::kFloat32;
     else if (type == 'F' && size == 8)
@@ -389,103 +416,145 @@ Result<Cloud::Ptr> loadPcd(const std::string& path) {
     else if (type == 'U' && size == 8)
       f.type = ScalarType::kUint64;
     else
-      return bad("field '" + f.name + "' has an unsupported TYPE " + types[i] + " / SIZE " + sizes[i]);
-    f.offset = stride;
-    stride += static_cast<size_t>(size * f.count);
+      return notPcd(path, "field '" + f.name + "' has an unsupported TYPE " + h.types[i] + " / SIZE " + h.sizes[i]);
+    f.offset = l.stride;
+    l.stride += static_cast<size_t>(size * f.count);
     for (int a = 0; a < 3; ++a) {
-      if (f.name == std::string(1, static_cast<char>('x' + a))) xyz[a] = static_cast<int>(i);
+      if (f.name == std::string(1, static_cast<char>('x' + a))) l.xyz[a] = static_cast<int>(i);
     }
   }
-  if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the pcd file has no x/y/z fields"};
-  auto tooMany = [&](uint64_t at_most) {
-    return bad("the header says " + std::to_string(points) + " points but the data holds at most " +
-               std::to_string(at_most));
-  };
-  // The header's counts against the file's size, then only the bytes they need.
-  const uint64_t available = head->size > pos ? head->size - pos : 0;
-  uint64_t values = 0;
-  for (const auto& f : fields) values += f.count;
+  if (l.xyz[0] < 0 || l.xyz[1] < 0 || l.xyz[2] < 0) return Error{path + ": the pcd file has no x/y/z fields"};
+  for (const auto& f : l.fields) l.values += f.count;
+  return l;
+}
+
+// The header's counts against the file's size (`available` bytes after the header): the data bytes to read.
+Result<uint64_t> pcdDataBytes(const std::string& path, const PcdHeader& h, const PcdLayout& l, uint64_t available,
+                              std::string& d) {
+  const size_t pos = h.data_pos;
   uint64_t need = available;
-  if (format == "ascii") {
-    need = std::min(available, points * values * kMaxAsciiValueBytes + 2);
-  } else if (format == "binary") {
-    if (stride == 0 || points > available / stride) return tooMany(stride ? available / stride : 0);
-    need = points * stride;
-  } else if (format == "binary_compressed" && available >= 8) {
+  if (h.format == "ascii") {
+    need = std::min(available, h.points * l.values * kMaxAsciiValueBytes + 2);
+  } else if (h.format == "binary") {
+    if (l.stride == 0 || h.points > available / l.stride) {
+      return pcdTooMany(path, h.points, l.stride ? available / l.stride : 0);
+    }
+    need = h.points * l.stride;
+  } else if (h.format == "binary_compressed" && available >= 8) {
     if (auto status = readUpTo(path, pos + 8, d); !status) return Error{status.error()};
     uint32_t compressed = 0;
     std::memcpy(&compressed, d.data() + pos, 4);
     need = std::min<uint64_t>(available, 8ull + compressed);
   }
-  if (auto status = readUpTo(path, pos + need, d); !status) return Error{status.error()};
-  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
-  Cloud::Ptr cloud;
-  if (format == "ascii") {
-    // Each point needs at least one character and a separator per value.
-    if (points > remaining / (2 * values) + 1) return tooMany(remaining / (2 * values) + 1);
-    cloud = *makeCloud(points);
-    TextScanner scan(d, pos);
-    for (uint64_t p = 0; p < points; ++p) {
-      float out[3] = {0, 0, 0};
-      for (size_t i = 0; i < fields.size(); ++i) {
-        for (uint64_t c = 0; c < fields[i].count; ++c) {
-          double v = 0.0;
-          if (!scan.number(v))
-            return bad("point " + std::to_string(p) + " of " + std::to_string(points) +
-                       " is missing or not a number (truncated file?)");
-          for (int a = 0; a < 3; ++a) {
-            if (static_cast<int>(i) == xyz[a] && c == 0) out[a] = static_cast<float>(v);
-          }
+  return need;
+}
+
+// DATA ascii: the values of each point in field order; x, y and z are the first value of their fields.
+Result<Cloud::Ptr> pcdAscii(const std::string& path, const std::string& d, size_t pos, size_t remaining,
+                            uint64_t points, const PcdLayout& l) {
+  // Each point needs at least one character and a separator per value.
+  if (points > remaining / (2 * l.values) + 1) return pcdTooMany(path, points, remaining / (2 * l.values) + 1);
+  Cloud::Ptr cloud = *makeCloud(points);
+  TextScanner scan(d, pos);
+  for (uint64_t p = 0; p < points; ++p) {
+    float out[3] = {0, 0, 0};
+    for (size_t i = 0; i < l.fields.size(); ++i) {
+      for (uint64_t c = 0; c < l.fields[i].count; ++c) {
+        double v = 0.0;
+        if (!scan.number(v))
+          return notPcd(path, "point " + std::to_string(p) + " of " + std::to_string(points) +
+                                  " is missing or not a number (truncated file?)");
+        for (int a = 0; a < 3; ++a) {
+          if (static_cast<int>(i) == l.xyz[a] && c == 0) out[a] = static_cast<float>(v);
         }
       }
-      (*cloud)[p] = pcl::PointXYZ(out[0], out[1], out[2]);
     }
-  } else if (format == "binary") {
-    if (stride == 0 || points > remaining / stride) return tooMany(stride ? remaining / stride : 0);
-    cloud = *makeCloud(points);
-    const auto* base = reinterpret_cast<const unsigned char*>(d.data() + pos);
-    for (uint64_t p = 0; p < points; ++p) {
-      const unsigned char* rec = base + p * stride;
-      (*cloud)[p] =
-          pcl::PointXYZ(static_cast<float>(readScalar(rec + fields[xyz[0]].offset, fields[xyz[0]].type, false)),
-                        static_cast<float>(readScalar(rec + fields[xyz[1]].offset, fields[xyz[1]].type, false)),
-                        static_cast<float>(readScalar(rec + fields[xyz[2]].offset, fields[xyz[2]].type, false)));
-    }
-  } else if (format == "binary_compressed") {
-    if (remaining < 8) return bad("binary_compressed data without its sizes");
-    uint32_t compressed = 0, uncompressed = 0;
-    std::memcpy(&compressed, d.data() + pos, 4);
-    std::memcpy(&uncompressed, d.data() + pos + 4, 4);
-    if (compressed > remaining - 8) return bad("compressed size " + std::to_string(compressed) + " exceeds the file");
-    if (static_cast<uint64_t>(uncompressed) != points * stride) {
-      return bad("uncompressed size " + std::to_string(uncompressed) + " is not POINTS x point size " +
-                 std::to_string(points * stride));
-    }
-    // LZF expands at most ~ 1 + 1/32 per input byte ... and compresses at most 256:1 (back references).
-    if (static_cast<uint64_t>(uncompressed) > 300ull * compressed + 64) return bad("implausible compression ratio");
-    std::vector<unsigned char> raw(uncompressed);
-    if (!lzfDecompress(reinterpret_cast<const unsigned char*>(d.data() + pos + 8), compressed, raw.data(),
-                       raw.size())) {
-      return bad("corrupt compressed data");
-    }
-    cloud = *makeCloud(points);
-    // Column-major: all values of field 0, then of field 1, ...
-    float* out[3] = {nullptr, nullptr, nullptr};
-    (void)out;
-    for (int a = 0; a < 3; ++a) {
-      const PcdField& f = fields[xyz[a]];
-      const size_t size = scalarSize(f.type);
-      const unsigned char* column = raw.data() + f.offset * points;
-      for (uint64_t p = 0; p < points; ++p) {
-        (*cloud)[p].data[a] = static_cast<float>(readScalar(column + p * size * f.count, f.type, false));
-      }
-    }
-  } else {
-    return bad("unknown DATA format '" + format + "'");
+    (*cloud)[p] = pcl::PointXYZ(out[0], out[1], out[2]);
   }
-  if (height > 1 && cloud->size() == width * height) {
-    cloud->width = static_cast<uint32_t>(width);
-    cloud->height = static_cast<uint32_t>(height);
+  return cloud;
+}
+
+// DATA binary: one record of `stride` bytes per point, little-endian.
+Result<Cloud::Ptr> pcdBinary(const std::string& path, const std::string& d, size_t pos, size_t remaining,
+                             uint64_t points, const PcdLayout& l) {
+  const size_t stride = l.stride;
+  if (stride == 0 || points > remaining / stride) return pcdTooMany(path, points, stride ? remaining / stride : 0);
+  Cloud::Ptr cloud = *makeCloud(points);
+  const PcdField& fx = l.fields[l.xyz[0]];
+  const PcdField& fy = l.fields[l.xyz[1]];
+  const PcdField& fz = l.fields[l.xyz[2]];
+  const auto* base = reinterpret_cast<const unsigned char*>(d.data() + pos);
+  for (uint64_t p = 0; p < points; ++p) {
+    const unsigned char* rec = base + p * stride;
+    (*cloud)[p] = pcl::PointXYZ(static_cast<float>(readScalar(rec + fx.offset, fx.type, false)),
+                                static_cast<float>(readScalar(rec + fy.offset, fy.type, false)),
+                                static_cast<float>(readScalar(rec + fz.offset, fz.type, false)));
+  }
+  return cloud;
+}
+
+// DATA binary_compressed: the compressed and uncompressed sizes, then LZF data holding the fields column by column.
+Result<Cloud::Ptr> pcdCompressed(const std::string& path, const std::string& d, size_t pos, size_t remaining,
+                                 uint64_t points, const PcdLayout& l) {
+  auto bad = [&](const std::string& why) { return notPcd(path, why); };
+  if (remaining < 8) return bad("binary_compressed data without its sizes");
+  uint32_t compressed = 0, uncompressed = 0;
+  std::memcpy(&compressed, d.data() + pos, 4);
+  std::memcpy(&uncompressed, d.data() + pos + 4, 4);
+  if (compressed > remaining - 8) return bad("compressed size " + std::to_string(compressed) + " exceeds the file");
+  if (static_cast<uint64_t>(uncompressed) != points * l.stride) {
+    return bad("uncompressed size " + std::to_string(uncompressed) + " is not POINTS x point size " +
+               std::to_string(points * l.stride));
+  }
+  // LZF expands at most ~ 1 + 1/32 per input byte ... and compresses at most 256:1 (back references).
+  if (static_cast<uint64_t>(uncompressed) > 300ull * compressed + 64) return bad("implausible compression ratio");
+  std::vector<unsigned char> raw(uncompressed);
+  if (!lzfDecompress(reinterpret_cast<const unsigned char*>(d.data() + pos + 8), compressed, raw.data(), raw.size())) {
+    return bad("corrupt compressed data");
+  }
+  Cloud::Ptr cloud = *makeCloud(points);
+  // Column-major: all values of field 0, then of field 1, ...
+  for (int a = 0; a < 3; ++a) {
+    const PcdField& f = l.fields[l.xyz[a]];
+    const size_t size = scalarSize(f.type);
+    const unsigned char* column = raw.data() + f.offset * points;
+    for (uint64_t p = 0; p < points; ++p) {
+      (*cloud)[p].data[a] = static_cast<float>(readScalar(column + p * size * f.count, f.type, false));
+    }
+  }
+  return cloud;
+}
+
+// The points of the data after the header (`d` holds the file's bytes read so far), by the header's DATA format.
+Result<Cloud::Ptr> decodePcdData(const std::string& path, const PcdHeader& h, const PcdLayout& l,
+                                 const std::string& d) {
+  const size_t pos = h.data_pos;
+  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
+  if (h.format == "ascii") return pcdAscii(path, d, pos, remaining, h.points, l);
+  if (h.format == "binary") return pcdBinary(path, d, pos, remaining, h.points, l);
+  if (h.format == "binary_compressed") return pcdCompressed(path, d, pos, remaining, h.points, l);
+  return notPcd(path, "unknown DATA format '" + h.format + "'");
+}
+
+Result<Cloud::Ptr> loadPcd(const std::string& path) {
+  auto head = readHead(path);
+  if (!head) return Error{head.error()};
+  std::string d = std::move(head->data);
+  const auto header = readPcdHeader(d, path);
+  if (!header) return header.failure();
+  const PcdHeader& h = *header;
+  const auto layout = pcdLayout(h, path);
+  if (!layout) return layout.failure();
+  // The header's counts against the file's size, then only the bytes they need.
+  const uint64_t available = head->size > h.data_pos ? head->size - h.data_pos : 0;
+  const auto need = pcdDataBytes(path, h, *layout, available, d);
+  if (!need) return need.failure();
+  if (auto status = readUpTo(path, h.data_pos + *need, d); !status) return Error{status.error()};
+  auto cloud = decodePcdData(path, h, *layout, d);
+  if (!cloud) return cloud;
+  if (h.height > 1 && (*cloud)->size() == h.width * h.height) {
+    (*cloud)->width = static_cast<uint32_t>(h.width);
+    (*cloud)->height = static_cast<uint32_t>(h.height);
   }
   return cloud;
 }
@@ -522,16 +591,22 @@ bool plyType(const std::string& name, ScalarType& type) {
   return false;
 }
 
-Result<Cloud::Ptr> loadPly(const std::string& path) {
-  auto head = readHead(path);
-  if (!head) return Error{head.error()};
-  std::string d = std::move(head->data);
-  auto bad = [&](const std::string& why) { return Error{path + ": not a valid PLY file: " + why}; };
+Error notPly(const std::string& path, const std::string& why) { return Error{path + ": not a valid PLY file: " + why}; }
+
+/// A PLY header: its format, its elements in file order, and where the data starts.
+struct PlyHeader {
+  std::string format;
+  std::vector<PlyElement> elements;
+  size_t data_pos = 0;
+};
+
+// Parses the header in `d` from its 'ply' line to end_header.
+Result<PlyHeader> readPlyHeader(const std::string& d, const std::string& path) {
+  auto bad = [&](const std::string& why) { return notPly(path, why); };
+  PlyHeader h;
   size_t pos = 0;
   std::string line;
   if (!nextLine(d, pos, line) || line != "ply") return bad("header not recognised (no 'ply' line)");
-  std::string format;
-  std::vector<PlyElement> elements;
   for (int n = 0;; ++n) {
     if (n >= kMaxHeaderLines || !nextLine(d, pos, line)) return bad("header without end_header");
     const std::vector<std::string> t = tokens(line);
@@ -542,7 +617,7 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian")) {
         return bad("unsupported format line " + quoteLine(line));
       }
-      format = t[1];
+      h.format = t[1];
     } else if (t[0] == "element") {
       PlyElement e;
       if (t.size() != 3 || !parseCount(t[2], e.count)) {
@@ -550,9 +625,9 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
       }
       if (e.count > kMaxPoints) return bad(quoteLine(line) + ": more than " + std::to_string(kMaxPoints) + " entries");
       e.name = t[1];
-      elements.push_back(e);
+      h.elements.push_back(e);
     } else if (t[0] == "property") {
-      if (elements.empty()) return bad("property before any element");
+      if (h.elements.empty()) return bad("property before any element");
       PlyProperty p;
       bool ok = false;
       if (t.size() == 5 && t[1] == "list") {
@@ -564,92 +639,116 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
         p.name = t[2];
       }
       if (!ok) return bad("unsupported property line " + quoteLine(line));
-      elements.back().properties.push_back(p);
+      h.elements.back().properties.push_back(p);
     } else {
       return bad("unknown header line " + quoteLine(line));
     }
   }
-  if (format.empty()) return bad("no format line");
-  const PlyElement* vertex = nullptr;
-  for (const auto& e : elements) {
-    if (e.name == "vertex") vertex = &e;
-  }
-  if (!vertex) return bad("no vertex element");
+  h.data_pos = pos;
+  if (h.format.empty()) return bad("no format line");
+  return h;
+}
+
+/// The vertex element (the last of that name) and which of its properties are x, y and z.
+struct PlyVertex {
+  const PlyElement* element = nullptr;
   int xyz[3] = {-1, -1, -1};
-  for (size_t i = 0; i < vertex->properties.size(); ++i) {
+};
+
+Result<PlyVertex> plyVertex(const PlyHeader& h, const std::string& path) {
+  PlyVertex v;
+  for (const auto& e : h.elements) {
+    if (e.name == "vertex") v.element = &e;
+  }
+  if (!v.element) return notPly(path, "no vertex element");
+  const std::vector<PlyProperty>& properties = v.element->properties;
+  for (size_t i = 0; i < properties.size(); ++i) {
     for (int a = 0; a < 3; ++a) {
-      if (!vertex->properties[i].list && vertex->properties[i].name == std::string(1, static_cast<char>('x' + a))) {
-        xyz[a] = static_cast<int>(i);
+      if (!properties[i].list && properties[i].name == std::string(1, static_cast<char>('x' + a))) {
+        v.xyz[a] = static_cast<int>(i);
       }
     }
   }
-  if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0) return Error{path + ": the ply file has no x/y/z fields"};
-  // The bytes the elements up to the vertices can take, from the header, when no list comes before them (lists
-  // have their lengths in the data): only those are read, at most the file's size; the counts are then checked
-  // against what was read.
-  const uint64_t available = head->size > pos ? head->size - pos : 0;
+  if (v.xyz[0] < 0 || v.xyz[1] < 0 || v.xyz[2] < 0) return Error{path + ": the ply file has no x/y/z fields"};
+  return v;
+}
+
+// The bytes the elements up to the vertices can take, from the header, when no list comes before them (lists
+// have their lengths in the data): only those are read, at most the file's size (`available` bytes after the
+// header); the counts are then checked against what was read.
+uint64_t plyDataBytes(const PlyHeader& h, const PlyElement* vertex, uint64_t available) {
   uint64_t need = 0;
   bool bounded = true;
-  for (const auto& e : elements) {
+  for (const auto& e : h.elements) {
     uint64_t entry = 0;
     for (const auto& p : e.properties) {
       if (p.list) bounded = false;
-      entry += format == "ascii" ? kMaxAsciiValueBytes : scalarSize(p.type);
+      entry += h.format == "ascii" ? kMaxAsciiValueBytes : scalarSize(p.type);
     }
-    need += e.count * (entry + (format == "ascii" ? 2 : 0));
+    need += e.count * (entry + (h.format == "ascii" ? 2 : 0));
     if (&e == vertex || !bounded) break;
   }
-  if (auto status = readUpTo(path, pos + (bounded ? std::min(available, need) : available), d); !status) {
-    return Error{status.error()};
-  }
-  const size_t remaining = pos <= d.size() ? d.size() - pos : 0;
-  Cloud::Ptr cloud;
-  auto tooMany = [&](uint64_t at_most) {
-    return bad("the header says " + std::to_string(vertex->count) + " vertices but the data holds at most " +
-               std::to_string(at_most));
-  };
-  if (format == "ascii") {
-    const uint64_t at_most = remaining / (2 * vertex->properties.size()) + 1;
-    if (vertex->count > at_most) return tooMany(at_most);
-    cloud = *makeCloud(vertex->count);
-    TextScanner scan(d, pos);
-    for (const auto& e : elements) {
-      for (uint64_t k = 0; k < e.count; ++k) {
-        if (&e != vertex) {  // one line per entry
-          if (scan.atEnd()) return bad("element '" + e.name + "' is truncated");
-          scan.endLine();
+  return bounded ? std::min(available, need) : available;
+}
+
+Error plyTooMany(const std::string& path, const PlyElement& vertex, uint64_t at_most) {
+  return notPly(path, "the header says " + std::to_string(vertex.count) + " vertices but the data holds at most " +
+                          std::to_string(at_most));
+}
+
+// ASCII data: one line per entry; the elements before the vertices are skipped line by line.
+Result<Cloud::Ptr> plyAscii(const std::string& path, const PlyHeader& h, const PlyVertex& v, const std::string& d,
+                            size_t remaining) {
+  auto bad = [&](const std::string& why) { return notPly(path, why); };
+  const PlyElement* vertex = v.element;
+  const uint64_t at_most = remaining / (2 * vertex->properties.size()) + 1;
+  if (vertex->count > at_most) return plyTooMany(path, *vertex, at_most);
+  Cloud::Ptr cloud = *makeCloud(vertex->count);
+  TextScanner scan(d, h.data_pos);
+  for (const auto& e : h.elements) {
+    for (uint64_t k = 0; k < e.count; ++k) {
+      if (&e != vertex) {  // one line per entry
+        if (scan.atEnd()) return bad("element '" + e.name + "' is truncated");
+        scan.endLine();
+        continue;
+      }
+      float out[3] = {0, 0, 0};
+      for (size_t i = 0; i < e.properties.size(); ++i) {
+        double value = 0.0;
+        if (!scan.number(value)) {
+          return bad("vertex " + std::to_string(k) + " of " + std::to_string(e.count) +
+                     " is missing or not a number (truncated file?)");
+        }
+        uint64_t items = 0;
+        if (e.properties[i].list) {
+          if (!(value >= 0.0 && value < 1e6)) return bad("bad list length");
+          items = static_cast<uint64_t>(value);
+          for (uint64_t j = 0; j < items; ++j) {
+            if (!scan.number(value)) return bad("truncated list");
+          }
           continue;
         }
-        float out[3] = {0, 0, 0};
-        for (size_t i = 0; i < e.properties.size(); ++i) {
-          double v = 0.0;
-          if (!scan.number(v)) {
-            return bad("vertex " + std::to_string(k) + " of " + std::to_string(e.count) +
-                       " is missing or not a number (truncated file?)");
-          }
-          uint64_t items = 0;
-          if (e.properties[i].list) {
-            if (!(v >= 0.0 && v < 1e6)) return bad("bad list length");
-            items = static_cast<uint64_t>(v);
-            for (uint64_t j = 0; j < items; ++j) {
-              if (!scan.number(v)) return bad("truncated list");
-            }
-            continue;
-          }
-          for (int a = 0; a < 3; ++a) {
-            if (static_cast<int>(i) == xyz[a]) out[a] = static_cast<float>(v);
-          }
+        for (int a = 0; a < 3; ++a) {
+          if (static_cast<int>(i) == v.xyz[a]) out[a] = static_cast<float>(value);
         }
-        (*cloud)[k] = pcl::PointXYZ(out[0], out[1], out[2]);
       }
-      if (&e == vertex) break;
+      (*cloud)[k] = pcl::PointXYZ(out[0], out[1], out[2]);
     }
-    return cloud;
+    if (&e == vertex) break;
   }
-  const bool swap = format == "binary_big_endian";
-  const auto* base = reinterpret_cast<const unsigned char*>(d.data() + pos);
+  return cloud;
+}
+
+// Binary data (little or big endian): the elements before the vertices are skipped, whole when they hold no list.
+Result<Cloud::Ptr> plyBinary(const std::string& path, const PlyHeader& h, const PlyVertex& v, const std::string& d,
+                             size_t remaining) {
+  auto bad = [&](const std::string& why) { return notPly(path, why); };
+  const PlyElement* vertex = v.element;
+  Cloud::Ptr cloud;
+  const bool swap = h.format == "binary_big_endian";
+  const auto* base = reinterpret_cast<const unsigned char*>(d.data() + h.data_pos);
   size_t at = 0;
-  for (const auto& e : elements) {
+  for (const auto& e : h.elements) {
     size_t fixed = 0;
     bool has_list = false;
     for (const auto& p : e.properties) {
@@ -657,8 +756,8 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
       has_list |= p.list;
     }
     if (&e == vertex) {
-      if (fixed == 0) return tooMany(0);
-      if (vertex->count > (remaining - at) / fixed) return tooMany((remaining - at) / fixed);
+      if (fixed == 0) return plyTooMany(path, *vertex, 0);
+      if (vertex->count > (remaining - at) / fixed) return plyTooMany(path, *vertex, (remaining - at) / fixed);
       cloud = *makeCloud(vertex->count);
     } else if (!has_list) {
       if (fixed != 0 && e.count > (remaining - at) / fixed) return bad("element '" + e.name + "' is truncated");
@@ -671,17 +770,17 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
         const PlyProperty& p = e.properties[i];
         const size_t size = p.list ? scalarSize(p.count_type) : scalarSize(p.type);
         if (size > remaining - at) return bad("element '" + e.name + "' is truncated");
-        const double v = readScalar(base + at, p.list ? p.count_type : p.type, swap);
+        const double value = readScalar(base + at, p.list ? p.count_type : p.type, swap);
         at += size;
         if (p.list) {
-          if (!(v >= 0.0)) return bad("bad list length in element '" + e.name + "'");
-          const double bytes = v * static_cast<double>(scalarSize(p.type));
+          if (!(value >= 0.0)) return bad("bad list length in element '" + e.name + "'");
+          const double bytes = value * static_cast<double>(scalarSize(p.type));
           if (bytes > static_cast<double>(remaining - at)) return bad("element '" + e.name + "' is truncated");
           at += static_cast<size_t>(bytes);
           continue;
         }
         for (int a = 0; a < 3; ++a) {
-          if (static_cast<int>(i) == xyz[a]) out[a] = static_cast<float>(v);
+          if (static_cast<int>(i) == v.xyz[a]) out[a] = static_cast<float>(value);
         }
       }
       if (&e == vertex) (*cloud)[k] = pcl::PointXYZ(out[0], out[1], out[2]);
@@ -689,6 +788,24 @@ Result<Cloud::Ptr> loadPly(const std::string& path) {
     if (&e == vertex) break;
   }
   return cloud;
+}
+
+Result<Cloud::Ptr> loadPly(const std::string& path) {
+  auto head = readHead(path);
+  if (!head) return Error{head.error()};
+  std::string d = std::move(head->data);
+  const auto header = readPlyHeader(d, path);
+  if (!header) return header.failure();
+  const PlyHeader& h = *header;
+  const auto vertex = plyVertex(h, path);
+  if (!vertex) return vertex.failure();
+  const uint64_t available = head->size > h.data_pos ? head->size - h.data_pos : 0;
+  if (auto status = readUpTo(path, h.data_pos + plyDataBytes(h, vertex->element, available), d); !status) {
+    return Error{status.error()};
+  }
+  const size_t remaining = h.data_pos <= d.size() ? d.size() - h.data_pos : 0;
+  if (h.format == "ascii") return plyAscii(path, h, *vertex, d, remaining);
+  return plyBinary(path, h, *vertex, d, remaining);
 }
 
 // ------------------------------------------------------------------------------------------------ JSON, PNG

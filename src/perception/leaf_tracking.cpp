@@ -580,6 +580,150 @@ std::vector<int> solveAssignment(const Eigen::MatrixXd& cost, double forbidden) 
   return assignment;
 }
 
+namespace {
+
+/// What the coarse turn search works on: the before day's tree, the after day's samples, the pivots, the vertical
+/// and the shift grids' axes and reach.
+struct CoarseSearch {
+  const NearestPoints& tree;
+  const std::vector<Eigen::Vector3f>& samples;       ///< for the closest-point shift and the turn's score
+  const std::vector<Eigen::Vector3f>& grid_samples;  ///< for the shift grids
+  Eigen::Vector3d pivot_b, pivot_a, up;
+  Eigen::Vector3d e1, e2;  ///< across the axis
+  int shift_steps = 0;     ///< grid steps across the axis, each way
+  int lift_steps = 0;      ///< grid steps along it, each way
+};
+
+// The turn by `turn` rad about the vertical through the pivots, with its best shift (T); returns its score. The
+// pivots are only estimates: growth and occlusion move the plant's centre by a few cm, and the floors they stand on
+// differ too (soil seen through the leaves on one day, not the next: 2.5 cm on the mock-up). So each turn gets its
+// best shift on grids first (across the axis, along it, across again next to the best; the closest-point steps
+// after them only reach ~2 cm).
+double shiftedTurn(const CoarseSearch& s, double turn, const LeafTrackingConfig& config, Eigen::Isometry3d& T) {
+  const Eigen::Isometry3d T0 = turnAbout(s.pivot_b, s.pivot_a, s.up, turn);
+  T = T0;
+  double best_grid = std::numeric_limits<double>::max();
+  auto tryShift = [&](const Eigen::Isometry3d& from, const Eigen::Vector3d& shift, Eigen::Isometry3d& to) {
+    Eigen::Isometry3d C = from;
+    C.pretranslate(shift);
+    const double score =
+        trimmedScore(s.tree, s.grid_samples, C, config.icp_max_correspondence_m, config.icp_trim_fraction);
+    if (score < best_grid) {
+      best_grid = score;
+      to = C;
+    }
+  };
+  auto across = [&](int reach) {
+    const Eigen::Isometry3d from = T;
+    for (int i = -reach; i <= reach; ++i) {
+      for (int j = -reach; j <= reach; ++j) {
+        if (i != 0 || j != 0) tryShift(from, (i * s.e1 + j * s.e2) * config.coarse_shift_step_m, T);
+      }
+    }
+  };
+  tryShift(T0, Eigen::Vector3d::Zero(), T);
+  across(s.shift_steps);
+  {
+    const Eigen::Isometry3d from = T;
+    for (int l = -s.lift_steps; l <= s.lift_steps; ++l) {
+      if (l != 0) tryShift(from, l * config.coarse_shift_step_m * s.up, T);
+    }
+  }
+  across(std::min(1, s.shift_steps));  // the neighbours of the best only
+  T = shiftOnly(s.tree, s.samples, T, config);
+  return trimmedScore(s.tree, s.samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction);
+}
+
+// Coarse: the turn about the vertical axis through the pivots, scored by the trimmed closest-point distance. The
+// best-scoring turns, kStartSeparationDeg apart, with their shifts: the ICP starts (at most icp_starts).
+std::vector<Eigen::Isometry3d> coarseStarts(const CoarseSearch& s, const LeafTrackingConfig& config) {
+  const int steps = static_cast<int>(std::floor(config.yaw_search_range_deg / config.yaw_search_step_deg));
+  const size_t turns = static_cast<size_t>(2 * steps + 1);
+  std::vector<std::pair<double, double>> scored(turns);  // score, turn (rad)
+  std::vector<Eigen::Isometry3d> shifts(turns);          // per turn of the grid, in grid order
+  auto coarseTurn = [&](size_t index) {
+    const int k = static_cast<int>(index) - steps;
+    const double turn = k * config.yaw_search_step_deg * kDegToRad;
+    scored[index] = {shiftedTurn(s, turn, config, shifts[index]), turn};
+  };
+  // The turns are independent (the tree is only read): spread over the cores, the same result in any order.
+  parallelFor(turns, threadCount(config.threads), coarseTurn);
+  std::vector<size_t> order(scored.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return scored[x].first < scored[y].first; });
+  std::vector<double> start_turns;
+  std::vector<Eigen::Isometry3d> starts;
+  for (size_t k : order) {
+    if (static_cast<int>(starts.size()) >= config.icp_starts) break;
+    const double turn = scored[k].second;
+    bool separate = true;
+    for (double st : start_turns) separate &= std::abs(st - turn) * kRadToDeg >= kStartSeparationDeg;
+    if (!separate) continue;
+    start_turns.push_back(turn);
+    starts.push_back(shifts[k]);
+  }
+  return starts;
+}
+
+// Fine: trimmed ICP from each start; the lower structure weighs more. A short ICP from every start on few points
+// (a_start) picks the basin; the best is refined on more (a).
+IcpResult fineRegistration(const NearestPoints& tree, const std::vector<Eigen::Vector3f>& a,
+                           const std::vector<Eigen::Vector3f>& a_start, const std::vector<Eigen::Isometry3d>& starts,
+                           const Eigen::Vector3d& up, const LeafTrackingConfig& config) {
+  double lowest = std::numeric_limits<double>::max();
+  for (const auto& p : a) lowest = std::min(lowest, p.cast<double>().dot(up));
+  auto weightsOf = [&](const std::vector<Eigen::Vector3f>& pts) {
+    std::vector<double> w(pts.size(), 1.0);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      if (pts[i].cast<double>().dot(up) - lowest <= config.low_band_m) w[i] = config.icp_low_weight;
+    }
+    return w;
+  };
+  LeafTrackingConfig short_run = config;
+  short_run.icp_max_iterations = std::min(config.icp_max_iterations, kStartIterations);
+  const std::vector<double> start_weights = weightsOf(a_start);
+  IcpResult best;
+  bool have = false;
+  for (const Eigen::Isometry3d& start : starts) {
+    const IcpResult r = trimmedIcp(tree, a_start, start_weights, start, up, short_run);
+    if (!have || r.inliers > best.inliers + 1e-9 ||
+        (std::abs(r.inliers - best.inliers) <= 1e-9 && r.rms_m < best.rms_m)) {
+      best = r;
+      have = true;
+    }
+  }
+  LeafTrackingConfig refine = config;
+  refine.icp_max_correspondence_m = std::max(config.icp_min_correspondence_m, 2.0 * best.rms_m);
+  const int start_iterations = best.iterations;
+  best = trimmedIcp(tree, a, weightsOf(a), best.T, up, refine);
+  best.iterations += start_iterations;
+  return best;
+}
+
+// The registration the fit gives: its turn about the vertical, its figures, and a refusal past the limits.
+PlantRegistration registrationOf(const IcpResult& best, const Eigen::Vector3d& up, const LeafTrackingConfig& config) {
+  PlantRegistration out;
+  out.T_before_after = best.T;
+  const Eigen::AngleAxisd turn(best.T.linear());
+  out.turn_deg = turn.angle() * kRadToDeg * (turn.axis().dot(up) < 0.0 ? -1.0 : 1.0);
+  out.fitness_rms_m = best.rms_m;
+  out.inlier_fraction = best.inliers;
+  out.iterations = best.iterations;
+  if (out.fitness_rms_m > config.max_registration_rms_m || out.inlier_fraction < config.min_registration_inliers) {
+    out.accepted = false;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "registration refused: fit %.2f mm RMS with %.0f %% inliers (limits %.1f mm, %.0f %%); the "
+                  "leaves are not re-identified",
+                  out.fitness_rms_m * 1e3, out.inlier_fraction * 100.0, config.max_registration_rms_m * 1e3,
+                  config.min_registration_inliers * 100.0);
+    out.refusal = text;
+  }
+  return out;
+}
+
+}  // namespace
+
 Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLeaves& after,
                                         const LeafTrackingConfig& config) {
   if (auto s = checkPlantCloudMetres(before.points, config); !s) return Error{"before: " + s.error()};
@@ -616,126 +760,156 @@ Result<PlantRegistration> registerPlant(const PlantLeaves& before, const PlantLe
   const std::vector<Eigen::Vector3f> a_start = everyKth(a, kStartSamples);
   const NearestPoints tree(b);
 
-  // Coarse: the turn about the vertical axis through the pivots, scored by the trimmed closest-point distance.
   const std::vector<Eigen::Vector3f> samples = everyKth(a, kCoarseSamples);
   const std::vector<Eigen::Vector3f> grid_samples = everyKth(a, kShiftGridSamples);
-  const int steps = static_cast<int>(std::floor(config.yaw_search_range_deg / config.yaw_search_step_deg));
-  const int shift_steps = config.coarse_shift_step_m > 0.0
-                              ? static_cast<int>(std::floor(config.coarse_shift_range_m / config.coarse_shift_step_m))
-                              : 0;
-  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
-  const int lift_steps = config.coarse_shift_step_m > 0.0
-                             ? static_cast<int>(std::floor(config.coarse_lift_range_m / config.coarse_shift_step_m))
-                             : 0;
-  const size_t turns = static_cast<size_t>(2 * steps + 1);
-  std::vector<std::pair<double, double>> scored(turns);  // score, turn (rad)
-  std::vector<Eigen::Isometry3d> shifts(turns);          // per turn of the grid, in grid order
-  auto coarseTurn = [&](size_t index) {
-    const int k = static_cast<int>(index) - steps;
-    const double turn = k * config.yaw_search_step_deg * kDegToRad;
-    const Eigen::Isometry3d T0 = turnAbout(pivot_b, pivot_a, up, turn);
-    // The pivots are only estimates: growth and occlusion move the plant's centre by a few cm, and the floors they
-    // stand on differ too (soil seen through the leaves on one day, not the next: 2.5 cm on the mock-up). So each
-    // turn gets its best shift on grids first (across the axis, along it, across again next to the best; the
-    // closest-point steps after them only reach ~2 cm).
-    Eigen::Isometry3d T = T0;
-    double best_grid = std::numeric_limits<double>::max();
-    auto tryShift = [&](const Eigen::Isometry3d& from, const Eigen::Vector3d& shift, Eigen::Isometry3d& to) {
-      Eigen::Isometry3d C = from;
-      C.pretranslate(shift);
-      const double score =
-          trimmedScore(tree, grid_samples, C, config.icp_max_correspondence_m, config.icp_trim_fraction);
-      if (score < best_grid) {
-        best_grid = score;
-        to = C;
-      }
-    };
-    auto across = [&](int reach) {
-      const Eigen::Isometry3d from = T;
-      for (int i = -reach; i <= reach; ++i) {
-        for (int j = -reach; j <= reach; ++j) {
-          if (i != 0 || j != 0) tryShift(from, (i * e1 + j * e2) * config.coarse_shift_step_m, T);
-        }
-      }
-    };
-    tryShift(T0, Eigen::Vector3d::Zero(), T);
-    across(shift_steps);
-    {
-      const Eigen::Isometry3d from = T;
-      for (int l = -lift_steps; l <= lift_steps; ++l) {
-        if (l != 0) tryShift(from, l * config.coarse_shift_step_m * up, T);
-      }
-    }
-    across(std::min(1, shift_steps));  // the neighbours of the best only
-    T = shiftOnly(tree, samples, T, config);
-    scored[index] = {trimmedScore(tree, samples, T, config.icp_max_correspondence_m, config.icp_trim_fraction), turn};
-    shifts[index] = T;
-  };
-  // The turns are independent (the tree is only read): spread over the cores, the same result in any order.
-  parallelFor(turns, threadCount(config.threads), coarseTurn);
-  std::vector<size_t> order(scored.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return scored[x].first < scored[y].first; });
-  std::vector<double> start_turns;
-  std::vector<Eigen::Isometry3d> starts;
-  for (size_t k : order) {
-    if (static_cast<int>(starts.size()) >= config.icp_starts) break;
-    const double turn = scored[k].second;
-    bool separate = true;
-    for (double s : start_turns) separate &= std::abs(s - turn) * kRadToDeg >= kStartSeparationDeg;
-    if (!separate) continue;
-    start_turns.push_back(turn);
-    starts.push_back(shifts[k]);
+  CoarseSearch coarse{tree, samples, grid_samples, pivot_b, pivot_a, up, up.unitOrthogonal(), Eigen::Vector3d::Zero()};
+  coarse.e2 = up.cross(coarse.e1);
+  if (config.coarse_shift_step_m > 0.0) {
+    coarse.shift_steps = static_cast<int>(std::floor(config.coarse_shift_range_m / config.coarse_shift_step_m));
+    coarse.lift_steps = static_cast<int>(std::floor(config.coarse_lift_range_m / config.coarse_shift_step_m));
   }
-
-  // Fine: trimmed ICP from each start; the lower structure weighs more.
-  double lowest = std::numeric_limits<double>::max();
-  for (const auto& p : a) lowest = std::min(lowest, p.cast<double>().dot(up));
-  auto weightsOf = [&](const std::vector<Eigen::Vector3f>& pts) {
-    std::vector<double> w(pts.size(), 1.0);
-    for (size_t i = 0; i < pts.size(); ++i) {
-      if (pts[i].cast<double>().dot(up) - lowest <= config.low_band_m) w[i] = config.icp_low_weight;
-    }
-    return w;
-  };
-  // A short ICP from every start on few points picks the basin; the best is refined on more points.
-  LeafTrackingConfig short_run = config;
-  short_run.icp_max_iterations = std::min(config.icp_max_iterations, kStartIterations);
-  const std::vector<double> start_weights = weightsOf(a_start);
-  IcpResult best;
-  bool have = false;
-  for (const Eigen::Isometry3d& start : starts) {
-    const IcpResult r = trimmedIcp(tree, a_start, start_weights, start, up, short_run);
-    if (!have || r.inliers > best.inliers + 1e-9 ||
-        (std::abs(r.inliers - best.inliers) <= 1e-9 && r.rms_m < best.rms_m)) {
-      best = r;
-      have = true;
-    }
-  }
-  LeafTrackingConfig refine = config;
-  refine.icp_max_correspondence_m = std::max(config.icp_min_correspondence_m, 2.0 * best.rms_m);
-  const int start_iterations = best.iterations;
-  best = trimmedIcp(tree, a, weightsOf(a), best.T, up, refine);
-  best.iterations += start_iterations;
-  PlantRegistration out;
-  out.T_before_after = best.T;
-  const Eigen::AngleAxisd turn(best.T.linear());
-  out.turn_deg = turn.angle() * kRadToDeg * (turn.axis().dot(up) < 0.0 ? -1.0 : 1.0);
-  out.fitness_rms_m = best.rms_m;
-  out.inlier_fraction = best.inliers;
-  out.iterations = best.iterations;
-  if (out.fitness_rms_m > config.max_registration_rms_m || out.inlier_fraction < config.min_registration_inliers) {
-    out.accepted = false;
-    char text[200];
-    std::snprintf(text, sizeof text,
-                  "registration refused: fit %.2f mm RMS with %.0f %% inliers (limits %.1f mm, %.0f %%); the "
-                  "leaves are not re-identified",
-                  out.fitness_rms_m * 1e3, out.inlier_fraction * 100.0, config.max_registration_rms_m * 1e3,
-                  config.min_registration_inliers * 100.0);
-    out.refusal = text;
-  }
-  return out;
+  const std::vector<Eigen::Isometry3d> starts = coarseStarts(coarse, config);
+  return registrationOf(fineRegistration(tree, a, a_start, starts, up, config), up, config);
 }
+
+namespace {
+
+// Per point of the plant: the index of its segment, or -1.
+std::vector<int> segmentLabels(const PlantLeaves& plant) {
+  std::vector<int> labels(plant.points.size(), -1);
+  for (size_t k = 0; k < plant.segments.size(); ++k) {
+    for (int i : plant.segments[k].indices) labels[i] = static_cast<int>(k);
+  }
+  return labels;
+}
+
+/// Overlap both ways, per (before, after) segment pair: the share of the after segment's samples whose nearest
+/// before point lies in the before segment (share_a), and the other way round (share_b), within
+/// overlap_distance_m.
+struct Overlaps {
+  Eigen::MatrixXd share_a, share_b;
+};
+
+Overlaps overlapShares(const std::vector<SegmentFigures>& fb, const std::vector<SegmentFigures>& fa,
+                       const PlantLeaves& before, const std::vector<Eigen::Vector3f>& after_in_before,
+                       const NearestPoints& tree_b, const NearestPoints& tree_a, const std::vector<int>& labels_b,
+                       const std::vector<int>& labels_a, double overlap_distance_m) {
+  const size_t nb = fb.size(), na = fa.size();
+  const double d2 = overlap_distance_m * overlap_distance_m;
+  Overlaps o{Eigen::MatrixXd::Zero(nb, na), Eigen::MatrixXd::Zero(nb, na)};
+  for (size_t j = 0; j < na; ++j) {
+    for (int i : fa[j].samples) {
+      const auto [k, sqr] = tree_b.nearest(after_in_before[i].cast<double>());
+      if (k >= 0 && sqr <= d2 && labels_b[k] >= 0) o.share_a(labels_b[k], j) += 1.0 / fa[j].samples.size();
+    }
+  }
+  for (size_t i = 0; i < nb; ++i) {
+    for (int k0 : fb[i].samples) {
+      const auto [k, sqr] = tree_a.nearest(before.points[k0].cast<double>());
+      if (k >= 0 && sqr <= d2 && labels_a[k] >= 0) o.share_b(i, labels_a[k]) += 1.0 / fb[i].samples.size();
+    }
+  }
+  return o;
+}
+
+// The figures and the cost of every (before, after) pair into `pairs`, and the assignment's cost matrix: a pair
+// past a gate, or any pair when the registration was refused, is `forbidden`; columns na.. are "not seen today"
+// for any before segment, at the price of the costliest acceptable pair.
+Eigen::MatrixXd pairCosts(const PlantLeaves& before, const PlantLeaves& after, const std::vector<SegmentFigures>& fb,
+                          const std::vector<SegmentFigures>& fa, const Overlaps& o, bool registration_accepted,
+                          double forbidden, const LeafTrackingConfig& config,
+                          std::vector<std::vector<LeafPair>>& pairs) {
+  const size_t nb = fb.size(), na = fa.size();
+  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(nb, na + nb, config.max_pair_cost);
+  pairs.assign(nb, std::vector<LeafPair>(na));
+  const double log_area_gate = std::log(std::max(config.max_area_ratio, 1.0 / config.min_area_ratio));
+  for (size_t i = 0; i < nb; ++i) {
+    for (size_t j = 0; j < na; ++j) {
+      LeafPair& q = pairs[i][j];
+      q.before_id = before.segments[i].id;
+      q.after_id = after.segments[j].id;
+      q.overlap = std::max(o.share_a(i, j), o.share_b(i, j));
+      q.centroid_distance_m = (fa[j].centroid - fb[i].centroid).norm();
+      q.normal_angle_deg = std::acos(std::clamp(std::abs(fa[j].normal.dot(fb[i].normal)), 0.0, 1.0)) * kRadToDeg;
+      const bool areas = fb[i].area_m2 > 0.0 && fa[j].area_m2 > 0.0;
+      q.area_ratio = areas ? fa[j].area_m2 / fb[i].area_m2 : 1.0;
+      q.base_distance_m = (fa[j].base - fb[i].base).norm();
+      const bool gated = q.centroid_distance_m > config.max_centroid_distance_m ||
+                         q.normal_angle_deg > config.max_normal_angle_deg ||
+                         q.base_distance_m > config.max_base_distance_m || q.area_ratio < config.min_area_ratio ||
+                         q.area_ratio > config.max_area_ratio ||
+                         (q.overlap < config.min_overlap && q.centroid_distance_m > config.close_centroid_m);
+      q.cost = config.weight_overlap * (1.0 - q.overlap) +
+               config.weight_centroid * q.centroid_distance_m / config.max_centroid_distance_m +
+               config.weight_normal * q.normal_angle_deg / config.max_normal_angle_deg +
+               config.weight_area * std::abs(std::log(q.area_ratio)) / log_area_gate +
+               config.weight_base * q.base_distance_m / config.max_base_distance_m;
+      cost(i, j) = gated || !registration_accepted ? forbidden : q.cost;
+    }
+  }
+  return cost;
+}
+
+// The segment point nearest `target` (given in the before frame; to_before maps the segment's points there).
+Eigen::Vector3d nearestSegmentPoint(const PlantLeaves& plant, const TrackedSegment& segment,
+                                    const Eigen::Isometry3d& to_before, const Eigen::Vector3d& target) {
+  int best = segment.indices.front();
+  double best_d = std::numeric_limits<double>::max();
+  for (int k : segment.indices) {
+    const double d = (to_before * plant.points[k].cast<double>() - target).squaredNorm();
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return plant.points[best].cast<double>();
+}
+
+/// The after day as the same-spot search sees it: its points in the before frame (as a tree, T: after -> before),
+/// their segment labels.
+struct AfterDay {
+  const PlantLeaves& plant;
+  const Eigen::Isometry3d& T;
+  const NearestPoints& tree;
+  const std::vector<int>& labels;
+};
+
+// The two points of matched pair (before segment i, after segment j): the deepest spot of the before segment where
+// today's surface lies on yesterday's (the leaf did not move there): the two points then name the same spot, also
+// when a segment holds several leaves.
+void placeSameSpot(const PlantLeaves& before, size_t i, const SegmentFigures& fb_i, const AfterDay& after, int j,
+                   const SegmentFigures& fa_j, const LeafTrackingConfig& config, LeafPair& pair) {
+  const TrackedSegment& seg = before.segments[i];
+  const std::vector<int> depth = interiorDepths(before, seg, config.interior_cell_m, config.interior_layer_m);
+  std::vector<size_t> order(depth.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return depth[x] > depth[y]; });
+  // The spot must lie inside one leaf on both days: deep in the after segment too (not where a neighbouring
+  // leaf grew over it).
+  const TrackedSegment& seg_a = after.plant.segments[j];
+  const std::vector<int> depth_a = interiorDepths(after.plant, seg_a, config.interior_cell_m, config.interior_layer_m);
+  std::unordered_map<int, int> depth_at;
+  for (size_t k = 0; k < seg_a.indices.size(); ++k) depth_at[seg_a.indices[k]] = depth_a[k];
+  constexpr int kMinAfterDepth = 9;  // chamfer units: 3 per cell, so 3 cells from the outline or an overlap
+  const double stable2 = config.same_spot_m * config.same_spot_m;
+  for (size_t k : order) {
+    const Eigen::Vector3d p = before.points[seg.indices[k]].cast<double>();
+    const auto [q, sqr] = after.tree.nearest(p);
+    if (q < 0 || sqr > stable2 || after.labels[q] != j) continue;
+    if (depth_at[q] < std::min(kMinAfterDepth, depth[k])) continue;
+    pair.before_point = p;
+    pair.after_point = after.plant.points[q].cast<double>();
+    return;
+  }
+  // Nowhere the same surface: the deepest spot, moved as the leaf grows out from where it joins the stem.
+  pair.before_point = before.points[seg.indices[order.front()]].cast<double>();
+  constexpr double kMaxLinearGrowth = 1.6;
+  const double scale = std::clamp(std::sqrt(pair.area_ratio), 1.0 / kMaxLinearGrowth, kMaxLinearGrowth);
+  const Eigen::Vector3d expected = fa_j.base + scale * (pair.before_point - fb_i.base);
+  pair.after_point = nearestSegmentPoint(after.plant, seg_a, after.T, expected);
+}
+
+}  // namespace
 
 Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& after,
                                  const LeafTrackingConfig& config) {
@@ -762,117 +936,26 @@ Result<LeafMatching> matchLeaves(const PlantLeaves& before, const PlantLeaves& a
     fb.push_back(figuresOf(before, s, Eigen::Isometry3d::Identity(), axis_point, up));
   for (const auto& s : after.segments) fa.push_back(figuresOf(after, s, T, axis_point, up));
 
-  // Overlap both ways: which segment the nearest point of the other day belongs to, within overlap_distance_m.
-  auto labelsOf = [](const PlantLeaves& plant) {
-    std::vector<int> labels(plant.points.size(), -1);
-    for (size_t k = 0; k < plant.segments.size(); ++k) {
-      for (int i : plant.segments[k].indices) labels[i] = static_cast<int>(k);
-    }
-    return labels;
-  };
-  const std::vector<int> labels_b = labelsOf(before), labels_a = labelsOf(after);
+  const std::vector<int> labels_b = segmentLabels(before), labels_a = segmentLabels(after);
   std::vector<Eigen::Vector3f> after_in_before;
   after_in_before.reserve(after.points.size());
   for (const auto& p : after.points) after_in_before.push_back((T * p.cast<double>()).cast<float>());
   const NearestPoints tree_b(before.points), tree_a(after_in_before);
-  const double d2 = config.overlap_distance_m * config.overlap_distance_m;
-  Eigen::MatrixXd share_a = Eigen::MatrixXd::Zero(nb, na), share_b = Eigen::MatrixXd::Zero(nb, na);
-  for (size_t j = 0; j < na; ++j) {
-    for (int i : fa[j].samples) {
-      const auto [k, sqr] = tree_b.nearest(after_in_before[i].cast<double>());
-      if (k >= 0 && sqr <= d2 && labels_b[k] >= 0) share_a(labels_b[k], j) += 1.0 / fa[j].samples.size();
-    }
-  }
-  for (size_t i = 0; i < nb; ++i) {
-    for (int k0 : fb[i].samples) {
-      const auto [k, sqr] = tree_a.nearest(before.points[k0].cast<double>());
-      if (k >= 0 && sqr <= d2 && labels_a[k] >= 0) share_b(i, labels_a[k]) += 1.0 / fb[i].samples.size();
-    }
-  }
+  const Overlaps overlaps =
+      overlapShares(fb, fa, before, after_in_before, tree_b, tree_a, labels_b, labels_a, config.overlap_distance_m);
 
   const double forbidden = 1e9;
-  // Columns na.. are "not seen today" for any before segment, at the price of the costliest acceptable pair.
-  Eigen::MatrixXd cost = Eigen::MatrixXd::Constant(nb, na + nb, config.max_pair_cost);
-  std::vector<std::vector<LeafPair>> pairs(nb, std::vector<LeafPair>(na));
-  const double log_area_gate = std::log(std::max(config.max_area_ratio, 1.0 / config.min_area_ratio));
-  for (size_t i = 0; i < nb; ++i) {
-    for (size_t j = 0; j < na; ++j) {
-      LeafPair& q = pairs[i][j];
-      q.before_id = before.segments[i].id;
-      q.after_id = after.segments[j].id;
-      q.overlap = std::max(share_a(i, j), share_b(i, j));
-      q.centroid_distance_m = (fa[j].centroid - fb[i].centroid).norm();
-      q.normal_angle_deg = std::acos(std::clamp(std::abs(fa[j].normal.dot(fb[i].normal)), 0.0, 1.0)) * kRadToDeg;
-      const bool areas = fb[i].area_m2 > 0.0 && fa[j].area_m2 > 0.0;
-      q.area_ratio = areas ? fa[j].area_m2 / fb[i].area_m2 : 1.0;
-      q.base_distance_m = (fa[j].base - fb[i].base).norm();
-      const bool gated = q.centroid_distance_m > config.max_centroid_distance_m ||
-                         q.normal_angle_deg > config.max_normal_angle_deg ||
-                         q.base_distance_m > config.max_base_distance_m || q.area_ratio < config.min_area_ratio ||
-                         q.area_ratio > config.max_area_ratio ||
-                         (q.overlap < config.min_overlap && q.centroid_distance_m > config.close_centroid_m);
-      q.cost = config.weight_overlap * (1.0 - q.overlap) +
-               config.weight_centroid * q.centroid_distance_m / config.max_centroid_distance_m +
-               config.weight_normal * q.normal_angle_deg / config.max_normal_angle_deg +
-               config.weight_area * std::abs(std::log(q.area_ratio)) / log_area_gate +
-               config.weight_base * q.base_distance_m / config.max_base_distance_m;
-      cost(i, j) = gated || !registration->accepted ? forbidden : q.cost;
-    }
-  }
+  std::vector<std::vector<LeafPair>> pairs;
+  const Eigen::MatrixXd cost =
+      pairCosts(before, after, fb, fa, overlaps, registration->accepted, forbidden, config, pairs);
   const std::vector<int> assignment = solveAssignment(cost, forbidden);
-  // The segment point nearest `target` (given in the before frame; T maps the segment's points there).
-  auto nearestOf = [](const PlantLeaves& plant, const TrackedSegment& segment, const Eigen::Isometry3d& to_before,
-                      const Eigen::Vector3d& target) {
-    int best = segment.indices.front();
-    double best_d = std::numeric_limits<double>::max();
-    for (int k : segment.indices) {
-      const double d = (to_before * plant.points[k].cast<double>() - target).squaredNorm();
-      if (d < best_d) {
-        best_d = d;
-        best = k;
-      }
-    }
-    return plant.points[best].cast<double>();
-  };
+  const AfterDay after_day{after, T, tree_a, labels_a};
   std::vector<char> taken(na, 0);
   for (size_t i = 0; i < nb; ++i) {
     const int j = assignment[i];
     if (j >= 0 && static_cast<size_t>(j) < na) {
       LeafPair pair = pairs[i][j];
-      // The deepest spot of the before segment where today's surface lies on yesterday's (the leaf did not move
-      // there): the two points then name the same spot, also when a segment holds several leaves.
-      const TrackedSegment& seg = before.segments[i];
-      const std::vector<int> depth = interiorDepths(before, seg, config.interior_cell_m, config.interior_layer_m);
-      std::vector<size_t> order(depth.size());
-      std::iota(order.begin(), order.end(), 0);
-      std::sort(order.begin(), order.end(), [&](size_t x, size_t y) { return depth[x] > depth[y]; });
-      // The spot must lie inside one leaf on both days: deep in the after segment too (not where a neighbouring
-      // leaf grew over it).
-      const TrackedSegment& seg_a = after.segments[j];
-      const std::vector<int> depth_a = interiorDepths(after, seg_a, config.interior_cell_m, config.interior_layer_m);
-      std::unordered_map<int, int> depth_at;
-      for (size_t k = 0; k < seg_a.indices.size(); ++k) depth_at[seg_a.indices[k]] = depth_a[k];
-      constexpr int kMinAfterDepth = 9;  // chamfer units: 3 per cell, so 3 cells from the outline or an overlap
-      bool found = false;
-      const double stable2 = config.same_spot_m * config.same_spot_m;
-      for (size_t k : order) {
-        const Eigen::Vector3d p = before.points[seg.indices[k]].cast<double>();
-        const auto [q, sqr] = tree_a.nearest(p);
-        if (q < 0 || sqr > stable2 || labels_a[q] != j) continue;
-        if (depth_at[q] < std::min(kMinAfterDepth, depth[k])) continue;
-        pair.before_point = p;
-        pair.after_point = after.points[q].cast<double>();
-        found = true;
-        break;
-      }
-      if (!found) {
-        // Nowhere the same surface: the deepest spot, moved as the leaf grows out from where it joins the stem.
-        pair.before_point = before.points[seg.indices[order.front()]].cast<double>();
-        constexpr double kMaxLinearGrowth = 1.6;
-        const double scale = std::clamp(std::sqrt(pair.area_ratio), 1.0 / kMaxLinearGrowth, kMaxLinearGrowth);
-        const Eigen::Vector3d expected = fa[j].base + scale * (pair.before_point - fb[i].base);
-        pair.after_point = nearestOf(after, after.segments[j], T, expected);
-      }
+      placeSameSpot(before, i, fb[i], after_day, j, fa[j], config, pair);
       out.pairs.push_back(pair);
       taken[j] = 1;
     } else {

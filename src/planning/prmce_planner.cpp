@@ -601,110 +601,120 @@ std::vector<JointVector> PrmcePlanner::escapes(const JointVector& q, PlanResult&
   return out;
 }
 
-void PrmcePlanner::planValidated(const JointVector& start, const JointVector& goal, PlanResult& r) {
-  auto finish = [&](PlanStatus status, std::string message) {
-    r.status = status;
-    r.message = std::move(message);
-    if (status != PlanStatus::kSuccess) r.path.clear();
-  };
-  // Stage 1: direct path, else connect both ends to the roadmap.
-  Clock::time_point ts = Clock::now();
-  if (segmentFree(start, goal, r)) {
-    r.direct = true;
-    r.path = {start, goal};
-    r.roadmap_waypoints = 2;
-    r.connect_ms = msSince(ts);
-    return finish(PlanStatus::kSuccess, "direct path");
-  }
-  const size_t n = roadmap_.nodes.size();
-  const Vertex sv = n, gv = n + 1;
-  const uint32_t num_edges = static_cast<uint32_t>(roadmap_.edges.size());
-  uint32_t next_query_edge = num_edges;
-  node_refs_[sv] = arm_->referencePoints(start);
-  node_refs_[gv] = arm_->referencePoints(goal);
-  Graph& G = *graph_;
-  const bool csr = config_.csr_search;
-  auto hasFreeEdge = [&](uint32_t node) {
-    for (uint32_t k = G.adj_offsets[node]; k < G.adj_offsets[node + 1]; ++k) {
-      if (block_count_[G.adj_edge[k]] == 0) return true;
-    }
-    return false;
-  };
-  // Lazy connections: both ends get an unchecked edge to each of their nearest roadmap nodes that still has a free
-  // roadmap edge; A* runs on them and only the connection edges on the path it finds are checked (a refused one
-  // is removed and the search repeated). So a query checks about one connection per end, not every candidate.
+namespace {
+// Ends a planValidated call with its status and message; a failed one keeps no path.
+void finishPlan(PlanResult& r, PlanStatus status, std::string message) {
+  r.status = status;
+  r.message = std::move(message);
+  if (status != PlanStatus::kSuccess) r.path.clear();
+}
+}  // namespace
+
+// One planValidated query past the direct test. Lazy connections: both ends get an unchecked edge to each of their
+// nearest roadmap nodes that still has a free roadmap edge; A* runs on them and only the connection edges on the
+// path it finds are checked (a refused one is removed and the search repeated). So a query checks about one
+// connection per end, not every candidate. A nested class, so that its steps reach the planner's roadmap, segment
+// cache and graph; it lives for one query, and its end takes the query edges out of the graph again.
+struct PrmcePlanner::Query {
   struct QueryEdge {
     Vertex end;
     uint32_t node;
     double weight = 0.0;
     enum State : char { kUnchecked, kFree, kRemoved } state = kUnchecked;
   };
-  std::vector<QueryEdge> query_edges;
-  std::vector<char> removed;
-  std::vector<uint32_t> offered_start, offered_goal;  // nodes each end has been offered (connected or not)
-  auto addCandidates = [&](Vertex v, const JointVector& q, int k) {
+  // What a step of the search loop decides: go on with this round, start the next one, stop with r finished as a
+  // failure, or stop with a path whose connections are free.
+  enum class Step { kGo, kRetry, kFail, kDone };
+
+  // Each refused connection costs one more A* run; after a few, each end keeps only its nearest kEagerEdges free
+  // connections, checked at once as an eager connection would (the others are set aside, unchecked, and brought
+  // back only if A* then finds no path), so that searches and checks stay bounded where many connections collide.
+  static constexpr int kMaxLazyRefusals = 2;
+  static constexpr int kEagerEdges = 3;
+  // An end cut off from its nearest nodes gets, once, the nodes out to kWiderConnection x connect_neighbours before
+  // it is given up: an arm just retreated from a leaf among leaves can have every edge to its 20 nearest nodes
+  // (all on the plant's side of it, in joint space) blocked and still a free edge a little farther (the mock-up,
+  // day 3 of a study: 13 probing attempts on one leaf refused "start not connected" from one retreat pose). Only a
+  // failing end pays for it.
+  static constexpr int kWiderConnection = 4;
+
+  Query(PrmcePlanner& owner, const JointVector& q_start, const JointVector& q_goal, PlanResult& result)
+      : planner(owner),
+        G(*owner.graph_),
+        start(q_start),
+        goal(q_goal),
+        r(result),
+        sv(owner.roadmap_.nodes.size()),
+        gv(owner.roadmap_.nodes.size() + 1),
+        num_edges(static_cast<uint32_t>(owner.roadmap_.edges.size())),
+        next_query_edge(num_edges),
+        csr(owner.config_.csr_search) {}
+  Query(const Query&) = delete;
+  Query& operator=(const Query&) = delete;
+  ~Query() {
+    if (csr) {
+      for (const QueryEdge& e : query_edges) G.goal_link[e.node] = -1;
+      return;
+    }
+    boost::clear_vertex(sv, G.g);
+    boost::clear_vertex(gv, G.g);
+  }
+
+  bool hasFreeEdge(uint32_t node) const {
+    for (uint32_t k = G.adj_offsets[node]; k < G.adj_offsets[node + 1]; ++k) {
+      if (planner.block_count_[G.adj_edge[k]] == 0) return true;
+    }
+    return false;
+  }
+
+  // Offers end v (at q) its k nearest roadmap nodes not offered yet: an unchecked query edge to each that has a
+  // free roadmap edge and is not known to collide. Returns how many were added.
+  size_t addCandidates(Vertex v, const JointVector& q, int k) {
     std::vector<uint32_t>& offered = v == sv ? offered_start : offered_goal;
     size_t added = 0;
-    for (uint32_t node : nearestNodes(q, k)) {
+    for (uint32_t node : planner.nearestNodes(q, k)) {
       if (std::find(offered.begin(), offered.end(), node) != offered.end()) continue;
       offered.push_back(node);
       if (!hasFreeEdge(node)) continue;  // a dead end: all its roadmap edges are blocked
-      const int cached = cachedSegmentFree(q, roadmap_.nodes[node], true);
+      const int cached = planner.cachedSegmentFree(q, planner.roadmap_.nodes[node], true);
       if (cached == 0) continue;  // known to collide
-      QueryEdge e{v, node, referenceDistance(node_refs_[v], node_refs_[node])};
+      QueryEdge e{v, node, referenceDistance(planner.node_refs_[v], planner.node_refs_[node])};
       if (cached == 1) e.state = QueryEdge::kFree;
       if (csr) {
         if (v == gv) G.goal_link[node] = static_cast<int32_t>(query_edges.size());
       } else {
-        boost::add_edge(v, node, EdgeProps(e.weight, next_query_edge++), graph_->g);
+        boost::add_edge(v, node, EdgeProps(e.weight, next_query_edge++), G.g);
       }
       query_edges.push_back(e);
       removed.push_back(0);
       ++added;
     }
     return added;
-  };
-  struct Cleanup {
-    Graph& G;
-    Vertex a, b;
-    bool csr;
-    const std::vector<QueryEdge>& query_edges;
-    ~Cleanup() {
-      if (csr) {
-        for (const QueryEdge& e : query_edges) G.goal_link[e.node] = -1;
-        return;
-      }
-      boost::clear_vertex(a, G.g);
-      boost::clear_vertex(b, G.g);
-    }
-  } cleanup{G, sv, gv, csr, query_edges};
-  size_t start_candidates = addCandidates(sv, start, config_.connect_neighbours);
-  size_t goal_candidates = addCandidates(gv, goal, config_.connect_neighbours);
+  }
+
   // Checks a query edge (through the segment cache: a verdict for (q, node) holds whichever end q was).
-  auto check = [&](size_t e) {
+  bool check(size_t e) {
     QueryEdge& qe = query_edges[e];
     if (qe.state != QueryEdge::kUnchecked) return qe.state == QueryEdge::kFree;
     const JointVector& q = qe.end == sv ? start : goal;
-    const bool free = segmentFree(q, roadmap_.nodes[qe.node], r, true);
+    const bool free = planner.segmentFree(q, planner.roadmap_.nodes[qe.node], r, true);
     qe.state = free ? QueryEdge::kFree : QueryEdge::kRemoved;
     removed[e] = !free;
     return free;
-  };
+  }
+
   // True if some edge of `end` is free, checking its unchecked ones nearest first until one is.
-  auto connectable = [&](Vertex end) {
+  bool connectable(Vertex end) {
     for (size_t e = 0; e < query_edges.size(); ++e) {
       if (query_edges[e].end == end && check(e)) return true;
     }
     return false;
-  };
-  r.connect_ms = msSince(ts);
+  }
 
-  EdgeUnblocked pred{block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(graph_->g)), &removed};
-  boost::filtered_graph<BoostGraph, EdgeUnblocked> fg(graph_->g, pred);
   // A* over the CSR roadmap and the live query edges (the same search as boost::astar_search on the filtered
   // graph: the same heuristic, relaxation and goal test at expansion), without per-run initialisation or
-  // allocation: the state arrays are valid where they hold the run's epoch. Fills graph_->pred.
-  auto searchCsr = [&]() -> bool {
+  // allocation: the state arrays are valid where they hold the run's epoch. Fills G.pred.
+  bool searchCsr() {
     if (++G.epoch == 0) {
       std::fill(G.seen.begin(), G.seen.end(), 0u);
       std::fill(G.closed.begin(), G.closed.end(), 0u);
@@ -718,7 +728,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
     auto relax = [&](uint32_t v, double d, uint32_t from) {
       if (G.seen[v] != ep) {
         G.seen[v] = ep;
-        G.h[v] = referenceDistance(node_refs_[v], node_refs_[gv]);
+        G.h[v] = referenceDistance(planner.node_refs_[v], planner.node_refs_[gv]);
       } else if (d >= G.dist[v]) {
         return;
       }
@@ -744,7 +754,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       }
       for (uint32_t k = G.adj_offsets[u]; k < G.adj_offsets[u + 1]; ++k) {
         const uint32_t v = G.adj_node[k];
-        if (block_count_[G.adj_edge[k]] != 0 || G.closed[v] == ep) continue;
+        if (planner.block_count_[G.adj_edge[k]] != 0 || G.closed[v] == ep) continue;
         relax(v, du + G.adj_weight[k], u);
       }
       const int32_t link = G.goal_link[u];
@@ -753,17 +763,31 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       }
     }
     return false;
-  };
-  // Each refused connection costs one more A* run; after a few, each end keeps only its nearest kEagerEdges free
-  // connections, checked at once as an eager connection would (the others are set aside, unchecked, and brought
-  // back only if A* then finds no path), so that searches and checks stay bounded where many connections collide.
-  constexpr int kMaxLazyRefusals = 2;
-  constexpr int kEagerEdges = 3;
-  int refusals = 0;
-  bool set_aside = false;
+  }
+
+  // The reference search (PlannerOnlineConfig::csr_search false): boost::astar_search on the graph filtered to the
+  // unblocked roadmap edges and the live query edges. Fills G.pred.
+  bool searchBoost() {
+    EdgeUnblocked unblocked{planner.block_count_.data(), num_edges, boost::get(boost::edge_index, std::as_const(G.g)),
+                            &removed};
+    boost::filtered_graph<BoostGraph, EdgeUnblocked> fg(G.g, unblocked);
+    try {
+      boost::astar_search(
+          fg, sv, RefHeuristic(&planner.node_refs_, planner.node_refs_[gv]),
+          boost::predecessor_map(
+              boost::make_iterator_property_map(G.pred.begin(), boost::get(boost::vertex_index, G.g)))
+              .distance_map(boost::make_iterator_property_map(G.dist.begin(), boost::get(boost::vertex_index, G.g)))
+              .rank_map(boost::make_iterator_property_map(G.cost.begin(), boost::get(boost::vertex_index, G.g)))
+              .visitor(GoalVisitor(gv)));
+    } catch (const FoundGoal&) {
+      return true;
+    }
+    return false;
+  }
+
   // The connections of `end` from query edge `first` on, nearest first: checked until kEagerEdges are free, the
   // rest set aside (unchecked, brought back only if A* then finds no path). Returns how many are free.
-  auto keepNearestFree = [&](Vertex end, size_t first) {
+  int keepNearestFree(Vertex end, size_t first) {
     int free = 0;
     for (size_t e = first; e < query_edges.size(); ++e) {
       if (query_edges[e].end != end) continue;
@@ -775,132 +799,181 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
       }
     }
     return free;
-  };
+  }
+
+  // Brings the set-aside (unchecked) connections back into the search.
+  void bringBackSetAside() {
+    set_aside = false;
+    for (size_t e = 0; e < query_edges.size(); ++e) {
+      if (query_edges[e].state == QueryEdge::kUnchecked) removed[e] = 0;
+    }
+  }
+
   // An end none of whose connections is free or unchecked is cut off: say so at once (an A* towards it would
   // explore the whole reachable roadmap before giving up, once per remaining round).
-  auto hasLiveEdge = [&](Vertex end, bool counting_set_aside) {
+  bool hasLiveEdge(Vertex end, bool counting_set_aside) const {
     for (size_t e = 0; e < query_edges.size(); ++e) {
       if (query_edges[e].end != end) continue;
       if (counting_set_aside ? query_edges[e].state != QueryEdge::kRemoved : !removed[e]) return true;
     }
     return false;
-  };
-  // An end cut off from its nearest nodes gets, once, the nodes out to kWiderConnection x connect_neighbours before
-  // it is given up: an arm just retreated from a leaf among leaves can have every edge to its 20 nearest nodes
-  // (all on the plant's side of it, in joint space) blocked and still a free edge a little farther (the mock-up,
-  // day 3 of a study: 13 probing attempts on one leaf refused "start not connected" from one retreat pose). Only a
-  // failing end pays for it.
-  constexpr int kWiderConnection = 4;
-  bool start_widened = false, goal_widened = false;
-  auto widen = [&](Vertex end) {
+  }
+
+  // Offers a failing end, once, its nodes out to kWiderConnection x connect_neighbours; true if one of the new
+  // connections is free.
+  bool widen(Vertex end) {
     bool& done = end == sv ? start_widened : goal_widened;
     if (done) return false;
     done = true;
     const size_t first_new = query_edges.size();
-    const size_t more = addCandidates(end, end == sv ? start : goal, kWiderConnection * config_.connect_neighbours);
+    const size_t more =
+        addCandidates(end, end == sv ? start : goal, kWiderConnection * planner.config_.connect_neighbours);
     (end == sv ? start_candidates : goal_candidates) += more;
     // Checked at once (refusing them lazily, one A* run over most of the roadmap each, cost seconds per query where
     // many collide).
     return keepNearestFree(end, first_new) > 0;
-  };
-  for (;;) {
-    if (!hasLiveEdge(sv, true)) {
-      if (widen(sv)) continue;
-      return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
-                                                        std::to_string(start_candidates) + " nearest roadmap nodes");
-    }
-    if (!hasLiveEdge(gv, true)) {
-      if (widen(gv)) continue;
-      return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
-                                                       std::to_string(goal_candidates) + " nearest roadmap nodes");
-    }
-    if (set_aside && (!hasLiveEdge(sv, false) || !hasLiveEdge(gv, false))) {
-      // An end left with set-aside connections only: bring them back rather than search without that end.
-      set_aside = false;
-      for (size_t e = 0; e < query_edges.size(); ++e) {
-        if (query_edges[e].state == QueryEdge::kUnchecked) removed[e] = 0;
-      }
-    }
-    ts = Clock::now();
-    bool found = false;
-    if (csr) {
-      found = searchCsr();
+  }
+
+  // Finishes r: `end` has no collision-free connection.
+  void cutOff(Vertex end) {
+    if (end == sv) {
+      finishPlan(r, PlanStatus::kStartNotConnected,
+                 "no collision-free edge from the start to its " + std::to_string(start_candidates) +
+                     " nearest roadmap nodes");
     } else {
-      try {
-        boost::astar_search(
-            fg, sv, RefHeuristic(&node_refs_, node_refs_[gv]),
-            boost::predecessor_map(
-                boost::make_iterator_property_map(graph_->pred.begin(), boost::get(boost::vertex_index, graph_->g)))
-                .distance_map(
-                    boost::make_iterator_property_map(graph_->dist.begin(), boost::get(boost::vertex_index, graph_->g)))
-                .rank_map(
-                    boost::make_iterator_property_map(graph_->cost.begin(), boost::get(boost::vertex_index, graph_->g)))
-                .visitor(GoalVisitor(gv)));
-      } catch (const FoundGoal&) {
-        found = true;
-      }
+      finishPlan(
+          r, PlanStatus::kGoalNotConnected,
+          "no collision-free edge from the goal to its " + std::to_string(goal_candidates) + " nearest roadmap nodes");
     }
-    r.search_ms += msSince(ts);
-    ts = Clock::now();
-    if (!found && set_aside) {
-      set_aside = false;
-      for (size_t e = 0; e < query_edges.size(); ++e) {
-        if (query_edges[e].state == QueryEdge::kUnchecked) removed[e] = 0;
-      }
+  }
+
+  // Before a search: an end with no live connection is widened or cut off; an end left with set-aside connections
+  // only gets them back rather than search without that end.
+  Step checkEnds() {
+    for (Vertex end : {sv, gv}) {
+      if (hasLiveEdge(end, true)) continue;
+      if (widen(end)) return Step::kRetry;
+      cutOff(end);
+      return Step::kFail;
+    }
+    if (set_aside && (!hasLiveEdge(sv, false) || !hasLiveEdge(gv, false))) bringBackSetAside();
+    return Step::kGo;
+  }
+
+  // After a search that found no path (`ts`: when it ended): the set-aside connections come back, or a cut-off end
+  // is widened, or the query fails saying which end is cut off, as the eager connection did (an end none of whose
+  // candidates is free), or that the unblocked roadmap does not connect them.
+  Step afterNoPath(Clock::time_point ts) {
+    if (set_aside) {
+      bringBackSetAside();
       r.connect_ms += msSince(ts);
-      continue;
+      return Step::kRetry;
     }
-    if (!found) {
-      // Say which end is cut off, as the eager connection did: an end none of whose candidates is free.
-      const bool start_ok = connectable(sv);
-      const bool goal_ok = start_ok && connectable(gv);
-      r.connect_ms += msSince(ts);
-      if (!start_ok && widen(sv)) continue;
-      if (start_ok && !goal_ok && widen(gv)) continue;
-      if (!start_ok) {
-        return finish(PlanStatus::kStartNotConnected, "no collision-free edge from the start to its " +
-                                                          std::to_string(start_candidates) + " nearest roadmap nodes");
-      }
-      if (!goal_ok) {
-        return finish(PlanStatus::kGoalNotConnected, "no collision-free edge from the goal to its " +
-                                                         std::to_string(goal_candidates) + " nearest roadmap nodes");
-      }
-      return finish(PlanStatus::kNoPath, "the unblocked roadmap does not connect start and goal (" +
-                                             std::to_string(blocked_edges_) + " of " + std::to_string(num_edges) +
-                                             " edges blocked)");
+    const bool start_ok = connectable(sv);
+    const bool goal_ok = start_ok && connectable(gv);
+    r.connect_ms += msSince(ts);
+    if (!start_ok && widen(sv)) return Step::kRetry;
+    if (start_ok && !goal_ok && widen(gv)) return Step::kRetry;
+    if (!start_ok || !goal_ok) {
+      cutOff(start_ok ? gv : sv);
+      return Step::kFail;
     }
-    // The path's first and last edges are query edges: check them (each at most once per query).
-    const Vertex first = [&] {
-      Vertex v = gv;
-      while (graph_->pred[v] != sv) v = graph_->pred[v];
-      return v;
-    }();
-    const Vertex last = graph_->pred[gv];
-    auto edgeOf = [&](Vertex end, Vertex node) {
-      for (size_t e = 0; e < query_edges.size(); ++e) {
-        if (query_edges[e].end == end && query_edges[e].node == node && !removed[e]) return e;
-      }
-      return query_edges.size();
-    };
+    finishPlan(r, PlanStatus::kNoPath,
+               "the unblocked roadmap does not connect start and goal (" + std::to_string(planner.blocked_edges_) +
+                   " of " + std::to_string(num_edges) + " edges blocked)");
+    return Step::kFail;
+  }
+
+  // The live query edge from `end` to `node`, or query_edges.size().
+  size_t edgeOf(Vertex end, Vertex node) const {
+    for (size_t e = 0; e < query_edges.size(); ++e) {
+      if (query_edges[e].end == end && query_edges[e].node == node && !removed[e]) return e;
+    }
+    return query_edges.size();
+  }
+
+  // After a search that found a path (`ts`: when it ended): its first and last edges are query edges; checks them
+  // (each at most once per query). Done if both are free; else the next round, the ends kept to their nearest free
+  // connections after kMaxLazyRefusals refusals.
+  Step checkPathEnds(Clock::time_point ts) {
+    Vertex first = gv;
+    while (G.pred[first] != sv) first = G.pred[first];
+    const Vertex last = G.pred[gv];
     const size_t e_start = edgeOf(sv, first), e_goal = edgeOf(gv, last);
     const bool ok = e_start < query_edges.size() && e_goal < query_edges.size() && check(e_start) && check(e_goal);
     if (ok) {
       r.connect_ms += msSince(ts);
-      break;
+      return Step::kDone;
     }
     if (e_start >= query_edges.size() || e_goal >= query_edges.size()) {
-      return finish(PlanStatus::kNoPath, "internal error: the path does not start and end on query edges");
+      finishPlan(r, PlanStatus::kNoPath, "internal error: the path does not start and end on query edges");
+      return Step::kFail;
     }
     if (++refusals == kMaxLazyRefusals) {
       for (Vertex end : {sv, gv}) keepNearestFree(end, 0);
     }
     r.connect_ms += msSince(ts);
+    return Step::kRetry;
   }
+
+  // Searches until a path's connections are free: true, the path in G.pred; false with r finished as a failure.
+  bool findPath() {
+    for (;;) {
+      const Step ends = checkEnds();
+      if (ends == Step::kRetry) continue;
+      if (ends == Step::kFail) return false;
+      Clock::time_point ts = Clock::now();
+      const bool found = csr ? searchCsr() : searchBoost();
+      r.search_ms += msSince(ts);
+      ts = Clock::now();
+      const Step step = found ? checkPathEnds(ts) : afterNoPath(ts);
+      if (step == Step::kDone) return true;
+      if (step == Step::kFail) return false;
+    }
+  }
+
+  PrmcePlanner& planner;
+  Graph& G;
+  const JointVector& start;
+  const JointVector& goal;
+  PlanResult& r;
+  const Vertex sv, gv;  ///< the two ends' vertices, after the roadmap's nodes
+  const uint32_t num_edges;
+  uint32_t next_query_edge;  ///< the edge index of the next query edge in the Boost graph
+  const bool csr;
+  std::vector<QueryEdge> query_edges;
+  std::vector<char> removed;                          ///< per query edge: found in collision, or set aside
+  std::vector<uint32_t> offered_start, offered_goal;  ///< nodes each end has been offered (connected or not)
+  size_t start_candidates = 0, goal_candidates = 0;
+  int refusals = 0;
+  bool set_aside = false;
+  bool start_widened = false, goal_widened = false;
+};
+
+void PrmcePlanner::planValidated(const JointVector& start, const JointVector& goal, PlanResult& r) {
+  // Stage 1: direct path, else connect both ends to the roadmap.
+  Clock::time_point ts = Clock::now();
+  if (segmentFree(start, goal, r)) {
+    r.direct = true;
+    r.path = {start, goal};
+    r.roadmap_waypoints = 2;
+    r.connect_ms = msSince(ts);
+    return finishPlan(r, PlanStatus::kSuccess, "direct path");
+  }
+  const size_t n = roadmap_.nodes.size();
+  const Vertex sv = n, gv = n + 1;
+  node_refs_[sv] = arm_->referencePoints(start);
+  node_refs_[gv] = arm_->referencePoints(goal);
+  Query query(*this, start, goal, r);
+  query.start_candidates = query.addCandidates(sv, start, config_.connect_neighbours);
+  query.goal_candidates = query.addCandidates(gv, goal, config_.connect_neighbours);
+  r.connect_ms = msSince(ts);
+  if (!query.findPath()) return;
 
   std::vector<Vertex> vertices;
   for (Vertex v = gv; v != sv; v = graph_->pred[v]) {
     vertices.push_back(v);
-    if (vertices.size() > n + 2) return finish(PlanStatus::kNoPath, "internal error: broken predecessor chain");
+    if (vertices.size() > n + 2) return finishPlan(r, PlanStatus::kNoPath, "internal error: broken predecessor chain");
   }
   vertices.push_back(sv);
   r.path.clear();
@@ -915,7 +988,7 @@ void PrmcePlanner::planValidated(const JointVector& start, const JointVector& go
   if (farthest_first && r.path.size() > 3) shortcutFarthest(r.path, r);
   cutCorners(r.path, r);
   r.smoothing_ms = msSince(ts);
-  return finish(PlanStatus::kSuccess, "roadmap path");
+  return finishPlan(r, PlanStatus::kSuccess, "roadmap path");
 }
 
 }  // namespace leaf_probe

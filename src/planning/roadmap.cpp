@@ -207,15 +207,11 @@ std::string rebuildCommand(const RoadmapBuildConfig& c, const std::string& out_p
   return os.str();
 }
 
-Result<Roadmap> buildRoadmap(const ArmModel& arm, const RoadmapBuildConfig& config, const ProgressFn& progress) {
-  if (Status s = validateBuildConfig(config, arm.limits()); !s) return Error{s.error()};
-  const auto t_start = std::chrono::steady_clock::now();
-  Roadmap rm;
-  rm.config = config;
-  rm.hash = roadmapHash(arm, config);
+namespace {
 
-  // 1. Nodes: uniform samples inside the ranges, rejecting self-collisions (sequential, so the seed alone fixes
-  // the node set).
+// 1. Nodes: uniform samples inside the ranges, rejecting self-collisions (sequential, so the seed alone fixes the
+// node set).
+Status sampleNodes(const ArmModel& arm, const RoadmapBuildConfig& config, const ProgressFn& progress, Roadmap& rm) {
   std::mt19937_64 rng(config.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const JointVector span = config.sample_upper_rad - config.sample_lower_rad;
@@ -235,12 +231,15 @@ Result<Roadmap> buildRoadmap(const ArmModel& arm, const RoadmapBuildConfig& conf
     if (progress && rm.nodes.size() % 256 == 0) progress("nodes", rm.nodes.size(), static_cast<size_t>(config.nodes));
   }
   if (progress) progress("nodes", rm.nodes.size(), rm.nodes.size());
+  return Status::Ok();
+}
 
-  // 2. Candidate edges: K nearest neighbours in joint space (exact FLANN kd-tree), undirected, deduplicated.
-  const size_t n = rm.nodes.size();
-  const int k = std::min<int>(config.neighbours, static_cast<int>(n) - 1);
+// 2. Candidate edges: K nearest neighbours in joint space (exact FLANN kd-tree), undirected, deduplicated, sorted.
+std::vector<std::array<uint32_t, 2>> candidateEdges(const std::vector<JointVector>& nodes, int neighbours) {
+  const size_t n = nodes.size();
+  const int k = std::min<int>(neighbours, static_cast<int>(n) - 1);
   std::vector<double> data(n * kNumJoints);
-  for (size_t i = 0; i < n; ++i) std::copy(rm.nodes[i].data(), rm.nodes[i].data() + kNumJoints, &data[i * kNumJoints]);
+  for (size_t i = 0; i < n; ++i) std::copy(nodes[i].data(), nodes[i].data() + kNumJoints, &data[i * kNumJoints]);
   flann::Matrix<double> points(data.data(), n, kNumJoints);
   flann::Index<flann::L2<double>> index(points, flann::KDTreeSingleIndexParams(10));
   index.buildIndex();
@@ -262,14 +261,22 @@ Result<Roadmap> buildRoadmap(const ArmModel& arm, const RoadmapBuildConfig& conf
   }
   std::sort(candidates.begin(), candidates.end());
   candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
-  rm.stats.candidate_edges = candidates.size();
+  return candidates;
+}
 
-  // 3. Swept volumes (and self-collision along each edge) in parallel; results land in per-edge slots, so the
-  // outcome does not depend on the number of threads or their timing.
-  const GridGeometry grid(config.grid);
-  const SweptVolume swept(arm, grid, config.swept);
-  std::vector<std::vector<uint32_t>> edge_cells(candidates.size());
-  std::vector<char> edge_ok(candidates.size(), 0);
+/// Per candidate edge: free of self-collision, and the grid cells its swept volume touches.
+struct EdgeSweeps {
+  std::vector<std::vector<uint32_t>> cells;
+  std::vector<char> ok;
+};
+
+// 3. Swept volumes (and self-collision along each edge) in parallel; results land in per-edge slots, so the outcome
+// does not depend on the number of threads or their timing.
+EdgeSweeps sweepEdges(const SweptVolume& swept, const std::vector<JointVector>& nodes,
+                      const std::vector<std::array<uint32_t, 2>>& candidates, int threads, const ProgressFn& progress) {
+  EdgeSweeps out;
+  out.cells.resize(candidates.size());
+  out.ok.assign(candidates.size(), 0);
   std::atomic<size_t> next{0}, done{0};
   constexpr size_t kChunk = 16;
   auto worker = [&]() {
@@ -280,50 +287,71 @@ Result<Roadmap> buildRoadmap(const ArmModel& arm, const RoadmapBuildConfig& conf
       if (begin >= candidates.size()) break;
       const size_t end = std::min(candidates.size(), begin + kChunk);
       for (size_t e = begin; e < end; ++e) {
-        const JointVector& a = rm.nodes[candidates[e][0]];
-        const JointVector& b = rm.nodes[candidates[e][1]];
+        const JointVector& a = nodes[candidates[e][0]];
+        const JointVector& b = nodes[candidates[e][1]];
         if (swept.edgeCells(a, b, true, scratch, cells)) {
-          edge_ok[e] = 1;
-          edge_cells[e].assign(cells.begin(), cells.end());
+          out.ok[e] = 1;
+          out.cells[e].assign(cells.begin(), cells.end());
         }
       }
       done.fetch_add(end - begin);
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 0; t < config.threads; ++t) pool.emplace_back(worker);
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
   while (progress && done.load() < candidates.size()) {
     progress("edges", done.load(), candidates.size());
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   for (std::thread& t : pool) t.join();
   if (progress) progress("edges", candidates.size(), candidates.size());
+  return out;
+}
 
-  // 4. Keep the self-collision-free edges; weights; cell -> edge CSR (edge indices ascend within each cell
-  // because edges are visited in order).
+// 4. Keep the self-collision-free edges; weights; cell -> edge CSR (edge indices ascend within each cell because
+// edges are visited in order). Frees each edge's cells once they are in the CSR.
+void keepFreeEdges(const ArmModel& arm, const GridGeometry& grid,
+                   const std::vector<std::array<uint32_t, 2>>& candidates, EdgeSweeps& sweeps, Roadmap& rm) {
   std::vector<uint64_t> counts(grid.numCells() + 1, 0);
   for (size_t e = 0; e < candidates.size(); ++e) {
-    if (!edge_ok[e]) {
+    if (!sweeps.ok[e]) {
       ++rm.stats.self_colliding_edges;
       continue;
     }
     rm.edges.push_back(candidates[e]);
     rm.weights.push_back(referenceDistance(arm.referencePoints(rm.nodes[candidates[e][0]]),
                                            arm.referencePoints(rm.nodes[candidates[e][1]])));
-    for (uint32_t c : edge_cells[e]) ++counts[c + 1];
+    for (uint32_t c : sweeps.cells[e]) ++counts[c + 1];
   }
   for (size_t c = 1; c < counts.size(); ++c) counts[c] += counts[c - 1];
   const std::vector<uint64_t> offsets = counts;
   std::vector<uint32_t> entries(offsets.back());
   uint32_t id = 0;
   for (size_t e = 0; e < candidates.size(); ++e) {
-    if (!edge_ok[e]) continue;
-    for (uint32_t c : edge_cells[e]) entries[counts[c]++] = id;
-    std::vector<uint32_t>().swap(edge_cells[e]);
+    if (!sweeps.ok[e]) continue;
+    for (uint32_t c : sweeps.cells[e]) entries[counts[c]++] = id;
+    std::vector<uint32_t>().swap(sweeps.cells[e]);
     ++id;
   }
   rm.cell_offsets = offsets;
   rm.cell_edges = std::move(entries);
+}
+
+}  // namespace
+
+Result<Roadmap> buildRoadmap(const ArmModel& arm, const RoadmapBuildConfig& config, const ProgressFn& progress) {
+  if (Status s = validateBuildConfig(config, arm.limits()); !s) return Error{s.error()};
+  const auto t_start = std::chrono::steady_clock::now();
+  Roadmap rm;
+  rm.config = config;
+  rm.hash = roadmapHash(arm, config);
+  if (Status s = sampleNodes(arm, config, progress, rm); !s) return s.failure();
+  const std::vector<std::array<uint32_t, 2>> candidates = candidateEdges(rm.nodes, config.neighbours);
+  rm.stats.candidate_edges = candidates.size();
+  const GridGeometry grid(config.grid);
+  const SweptVolume swept(arm, grid, config.swept);
+  EdgeSweeps sweeps = sweepEdges(swept, rm.nodes, candidates, config.threads, progress);
+  keepFreeEdges(arm, grid, candidates, sweeps, rm);
   rm.stats.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return rm;
 }
@@ -392,45 +420,35 @@ Status saveRoadmap(const Roadmap& rm, const std::string& path) {
   return Status::Ok();
 }
 
-Result<Roadmap> loadRoadmap(const std::string& path, uint64_t expected_hash, const std::string& rebuild_hint) {
-  const std::string refuse = "refusing roadmap file " + path + ": ";
-  const std::string how = "; rebuild it with: " + rebuild_hint;
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return Error{refuse + "cannot open it" + how};
-  struct Closer {
-    std::FILE* f;
-    ~Closer() { std::fclose(f); }
-  } closer{f};
-  std::fseek(f, 0, SEEK_END);
-  const long file_size = std::ftell(f);
-  std::fseek(f, 0, SEEK_SET);
-  FileHeader h{};
-  if (file_size < static_cast<long>(sizeof(h)) || std::fread(&h, 1, sizeof(h), f) != sizeof(h)) {
-    return Error{refuse + "too short to be a roadmap (truncated?)" + how};
-  }
-  if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) return Error{refuse + "not a leaf_probe roadmap file" + how};
+namespace {
+
+// Why a roadmap file's header does not fit this build, the hash asked for or the file's size; empty if it fits.
+std::string headerMismatch(const FileHeader& h, uint64_t expected_hash, long file_size) {
+  if (std::memcmp(h.magic, kMagic, sizeof(kMagic)) != 0) return "not a leaf_probe roadmap file";
   if (h.version != kRoadmapFormatVersion || h.header_bytes != sizeof(FileHeader)) {
-    return Error{refuse + "format version " + std::to_string(h.version) + ", this build reads version " +
-                 std::to_string(kRoadmapFormatVersion) + how};
+    return "format version " + std::to_string(h.version) + ", this build reads version " +
+           std::to_string(kRoadmapFormatVersion);
   }
   if (h.hash != expected_hash) {
-    return Error{refuse + "built for another robot model (URDF) or other build parameters (file: N=" +
-                 std::to_string(h.nodes_param) + " K=" + std::to_string(h.neighbours) +
-                 " seed=" + std::to_string(h.seed) + ")" + how};
+    return "built for another robot model (URDF) or other build parameters (file: N=" + std::to_string(h.nodes_param) +
+           " K=" + std::to_string(h.neighbours) + " seed=" + std::to_string(h.seed) + ")";
   }
   // Every count is bounded by the file size first, so the byte arithmetic below cannot overflow.
   const uint64_t fsize = static_cast<uint64_t>(file_size);
   if (h.num_nodes > fsize || h.num_edges > fsize || h.num_cells > fsize || h.num_entries > fsize ||
       h.encoded_bytes > fsize) {
-    return Error{refuse + "header sizes exceed the file size (truncated or corrupt)" + how};
+    return "header sizes exceed the file size (truncated or corrupt)";
   }
   const uint64_t expected_bytes = sizeof(h) + h.num_nodes * sizeof(JointVector) +
                                   h.num_edges * (2 * sizeof(uint32_t) + sizeof(double)) +
                                   2 * h.num_cells * sizeof(uint32_t) + h.encoded_bytes + sizeof(uint64_t);
-  if (expected_bytes != fsize) {
-    return Error{refuse + "size " + std::to_string(file_size) + " bytes does not match its header (truncated?)" + how};
-  }
-  Roadmap rm;
+  if (expected_bytes != fsize)
+    return "size " + std::to_string(file_size) + " bytes does not match its header (truncated?)";
+  return "";
+}
+
+// The build parameters and build time the header records (its hash covers the parameters).
+void configFromHeader(const FileHeader& h, Roadmap& rm) {
   rm.hash = h.hash;
   rm.config.nodes = h.nodes_param;
   rm.config.neighbours = h.neighbours;
@@ -448,6 +466,17 @@ Result<Roadmap> loadRoadmap(const std::string& path, uint64_t expected_hash, con
     rm.config.sample_upper_rad[j] = h.sample_upper[j];
   }
   rm.stats.build_s = h.build_s;
+}
+
+/// The cell -> edge lists as stored: per cell its entry count and coded length, then the coded bytes.
+struct StoredCellLists {
+  std::vector<uint32_t> counts, lengths;
+  std::vector<uint8_t> coded;
+};
+
+// Reads the body after the header `h` (nodes, edges, weights, the coded cell lists) and checks the checksum over
+// header and body; why not, or empty.
+std::string readBody(std::FILE* f, const FileHeader& h, Roadmap& rm, StoredCellLists& cells) {
   Checksum sum;
   sum.add(&h, sizeof(h));
   bool ok = true;
@@ -459,38 +488,70 @@ Result<Roadmap> loadRoadmap(const std::string& path, uint64_t expected_hash, con
   rm.nodes.resize(h.num_nodes);
   rm.edges.resize(h.num_edges);
   rm.weights.resize(h.num_edges);
-  std::vector<uint32_t> counts(h.num_cells), lengths(h.num_cells);
-  std::vector<uint8_t> coded(h.encoded_bytes);
+  cells.counts.resize(h.num_cells);
+  cells.lengths.resize(h.num_cells);
+  cells.coded.resize(h.encoded_bytes);
   get(rm.nodes.data(), rm.nodes.size() * sizeof(JointVector));
   get(rm.edges.data(), rm.edges.size() * sizeof(rm.edges[0]));
   get(rm.weights.data(), rm.weights.size() * sizeof(double));
-  get(counts.data(), counts.size() * sizeof(uint32_t));
-  get(lengths.data(), lengths.size() * sizeof(uint32_t));
-  get(coded.data(), coded.size());
+  get(cells.counts.data(), cells.counts.size() * sizeof(uint32_t));
+  get(cells.lengths.data(), cells.lengths.size() * sizeof(uint32_t));
+  get(cells.coded.data(), cells.coded.size());
   uint64_t stored = 0;
   ok = ok && std::fread(&stored, 1, sizeof(stored), f) == sizeof(stored);
-  if (!ok) return Error{refuse + "read error (truncated?)" + how};
-  if (stored != sum.value()) return Error{refuse + "checksum mismatch (corrupt file)" + how};
-  // Structural sanity, so that a file with a forged checksum still cannot index out of bounds.
+  if (!ok) return "read error (truncated?)";
+  if (stored != sum.value()) return "checksum mismatch (corrupt file)";
+  return "";
+}
+
+// Structural sanity, so that a file with a forged checksum still cannot index out of bounds; decodes the cell
+// lists into rm. Why not, or empty.
+std::string decodeStructure(const FileHeader& h, const StoredCellLists& cells, Roadmap& rm) {
   for (const auto& e : rm.edges) {
-    if (e[0] >= rm.nodes.size() || e[1] >= rm.nodes.size())
-      return Error{refuse + "edge refers to a missing node" + how};
+    if (e[0] >= rm.nodes.size() || e[1] >= rm.nodes.size()) return "edge refers to a missing node";
   }
   rm.cell_offsets.assign(h.num_cells + 1, 0);
   uint64_t coded_total = 0;
-  for (size_t c = 0; c < counts.size(); ++c) {
-    rm.cell_offsets[c + 1] = rm.cell_offsets[c] + counts[c];
-    coded_total += lengths[c];
+  for (size_t c = 0; c < cells.counts.size(); ++c) {
+    rm.cell_offsets[c + 1] = rm.cell_offsets[c] + cells.counts[c];
+    coded_total += cells.lengths[c];
   }
-  bool lists_ok = rm.cell_offsets.back() == h.num_entries && coded_total == coded.size();
+  bool lists_ok = rm.cell_offsets.back() == h.num_entries && coded_total == cells.coded.size();
   if (lists_ok) {
     rm.cell_edges.resize(h.num_entries);
-    lists_ok = decodeCellLists(lengths, coded, rm.edges.size(), rm);
+    lists_ok = decodeCellLists(cells.lengths, cells.coded, rm.edges.size(), rm);
   }
-  if (!lists_ok) {
-    return Error{refuse + "inconsistent cell -> edge lists (corrupt file)" + how};
+  if (!lists_ok) return "inconsistent cell -> edge lists (corrupt file)";
+  if (GridGeometry(rm.config.grid).numCells() != rm.numCells()) return "grid size mismatch";
+  return "";
+}
+
+}  // namespace
+
+Result<Roadmap> loadRoadmap(const std::string& path, uint64_t expected_hash, const std::string& rebuild_hint) {
+  const std::string refuse = "refusing roadmap file " + path + ": ";
+  const std::string how = "; rebuild it with: " + rebuild_hint;
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return Error{refuse + "cannot open it" + how};
+  struct Closer {
+    std::FILE* f;
+    ~Closer() { std::fclose(f); }
+  } closer{f};
+  std::fseek(f, 0, SEEK_END);
+  const long file_size = std::ftell(f);
+  std::fseek(f, 0, SEEK_SET);
+  FileHeader h{};
+  if (file_size < static_cast<long>(sizeof(h)) || std::fread(&h, 1, sizeof(h), f) != sizeof(h)) {
+    return Error{refuse + "too short to be a roadmap (truncated?)" + how};
   }
-  if (GridGeometry(rm.config.grid).numCells() != rm.numCells()) return Error{refuse + "grid size mismatch" + how};
+  if (const std::string why = headerMismatch(h, expected_hash, file_size); !why.empty()) {
+    return Error{refuse + why + how};
+  }
+  Roadmap rm;
+  configFromHeader(h, rm);
+  StoredCellLists cells;
+  if (const std::string why = readBody(f, h, rm, cells); !why.empty()) return Error{refuse + why + how};
+  if (const std::string why = decodeStructure(h, cells, rm); !why.empty()) return Error{refuse + why + how};
   return rm;
 }
 

@@ -71,6 +71,77 @@ bool aabbsOverlap(const Eigen::Vector3d& center_a, const Eigen::Vector3d& half_a
   return ((center_a - center_b).cwiseAbs().array() <= (half_a + half_b).array()).all();
 }
 
+// The six arm joints of the URDF, each revolute with limits (lower <= upper, a positive velocity); every other
+// joint must be fixed.
+Result<std::array<urdf::JointConstSharedPtr, kNumJoints>> armJoints(const urdf::ModelInterface& model) {
+  std::array<urdf::JointConstSharedPtr, kNumJoints> joints;
+  for (int i = 0; i < kNumJoints; ++i) {
+    urdf::JointConstSharedPtr joint = model.getJoint(kUrdfJointNames[i]);
+    if (!joint) return Error{"URDF joint '" + kUrdfJointNames[i] + "' is missing"};
+    if (joint->type != urdf::Joint::REVOLUTE) return Error{"URDF joint '" + kUrdfJointNames[i] + "' must be revolute"};
+    if (!joint->limits) return Error{"URDF joint '" + kUrdfJointNames[i] + "' has no <limit>"};
+    if (!(joint->limits->lower <= joint->limits->upper) || !(joint->limits->velocity > 0.0)) {
+      return Error{"URDF joint '" + kUrdfJointNames[i] + "' needs lower <= upper and a positive velocity limit"};
+    }
+    joints[i] = joint;
+  }
+  for (const auto& [name, joint] : model.joints_) {
+    if (jointIndex(name) < 0 && joint->type != urdf::Joint::FIXED) {
+      return Error{"URDF joint '" + name + "' is neither an arm joint nor fixed"};
+    }
+  }
+  return joints;
+}
+
+// Box collision geometries per link (a link with several gets numbered box names).
+std::map<std::string, int> boxCountsPerLink(const urdf::ModelInterface& model) {
+  std::map<std::string, int> boxes_per_link;
+  for (const auto& [name, link] : model.links_) {
+    for (const auto& collision : link->collision_array) {
+      if (collision->geometry && collision->geometry->type == urdf::Geometry::BOX) ++boxes_per_link[name];
+    }
+  }
+  return boxes_per_link;
+}
+
+// The DH frame a link moves with: the nearest arm joint above it (0 = fixed to base_link).
+int dhFrameOf(const urdf::ModelInterface& model, const urdf::LinkConstSharedPtr& link) {
+  for (urdf::LinkConstSharedPtr l = link; l && l->parent_joint; l = model.getLink(l->parent_joint->parent_link_name)) {
+    const int index = jointIndex(l->parent_joint->name);
+    if (index >= 0) return index + 1;
+  }
+  return 0;
+}
+
+// The collision boxes of link `name` in its DH frame (T_frame_link: the link in that frame); only boxes are
+// supported, each with a positive size. `numbered`: the link has several, named name#0, name#1, ...
+Result<std::vector<LinkBox>> boxesOfLink(const std::string& name, const urdf::Link& link, int frame,
+                                         const Isometry& T_frame_link, bool numbered) {
+  std::vector<LinkBox> out;
+  int box_index = 0;
+  for (const auto& collision : link.collision_array) {
+    if (!collision->geometry) continue;
+    if (collision->geometry->type != urdf::Geometry::BOX) {
+      return Error{"URDF link '" + name + "' has a non-box collision geometry (only boxes are supported)"};
+    }
+    const auto& box = static_cast<const urdf::Box&>(*collision->geometry);
+    const Eigen::Vector3d size(box.dim.x, box.dim.y, box.dim.z);
+    if (!size.allFinite() || (size.array() <= 0.0).any()) {
+      return Error{"URDF link '" + name + "' has a box with a non-positive size"};
+    }
+    const Isometry T_frame_box = T_frame_link * toIsometry(collision->origin);
+    LinkBox lb;
+    lb.name = numbered ? name + "#" + std::to_string(box_index) : name;
+    lb.frame = frame;
+    lb.box_in_frame.center = T_frame_box.translation();
+    lb.box_in_frame.axes = T_frame_box.linear();
+    lb.box_in_frame.half_extents_m = 0.5 * size;
+    ++box_index;
+    out.push_back(lb);
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<CollisionModel> CollisionModel::fromUrdfFile(const std::string& urdf_path) {
@@ -95,24 +166,15 @@ Result<CollisionModel> CollisionModel::fromModel(const urdf::ModelInterface& mod
   if (!root || root->name != "base_link") return Error{"the URDF root link must be 'base_link'"};
 
   // Arm joints: limits, speeds and the links they join.
+  auto joints = armJoints(model);
+  if (!joints) return joints.failure();
   for (int i = 0; i < kNumJoints; ++i) {
-    urdf::JointConstSharedPtr joint = model.getJoint(kUrdfJointNames[i]);
-    if (!joint) return Error{"URDF joint '" + kUrdfJointNames[i] + "' is missing"};
-    if (joint->type != urdf::Joint::REVOLUTE) return Error{"URDF joint '" + kUrdfJointNames[i] + "' must be revolute"};
-    if (!joint->limits) return Error{"URDF joint '" + kUrdfJointNames[i] + "' has no <limit>"};
-    if (!(joint->limits->lower <= joint->limits->upper) || !(joint->limits->velocity > 0.0)) {
-      return Error{"URDF joint '" + kUrdfJointNames[i] + "' needs lower <= upper and a positive velocity limit"};
-    }
-    out.limits_.lower[i] = joint->limits->lower;
-    out.limits_.upper[i] = joint->limits->upper;
-    out.max_velocity_rad_s_[i] = joint->limits->velocity;
-    out.joint_parent_link_[i] = joint->parent_link_name;
-    out.joint_child_link_[i] = joint->child_link_name;
-  }
-  for (const auto& [name, joint] : model.joints_) {
-    if (jointIndex(name) < 0 && joint->type != urdf::Joint::FIXED) {
-      return Error{"URDF joint '" + name + "' is neither an arm joint nor fixed"};
-    }
+    const urdf::Joint& joint = *(*joints)[i];
+    out.limits_.lower[i] = joint.limits->lower;
+    out.limits_.upper[i] = joint.limits->upper;
+    out.max_velocity_rad_s_[i] = joint.limits->velocity;
+    out.joint_parent_link_[i] = joint.parent_link_name;
+    out.joint_child_link_[i] = joint.child_link_name;
   }
 
   // Two configurations: the link-to-DH-frame offset must be the same in both, or the URDF chain is not the DH arm.
@@ -125,23 +187,9 @@ Result<CollisionModel> CollisionModel::fromModel(const urdf::ModelInterface& mod
 
   std::vector<BoxMeta> moving_meta;
   std::vector<BoxMeta> fixed_meta;
-  std::map<std::string, int> boxes_per_link;
+  std::map<std::string, int> boxes_per_link = boxCountsPerLink(model);
   for (const auto& [name, link] : model.links_) {
-    for (const auto& collision : link->collision_array) {
-      if (collision->geometry && collision->geometry->type == urdf::Geometry::BOX) ++boxes_per_link[name];
-    }
-  }
-  for (const auto& [name, link] : model.links_) {
-    // The DH frame a link moves with: the nearest arm joint above it (0 = fixed to base_link).
-    int frame = 0;
-    for (urdf::LinkConstSharedPtr l = link; l && l->parent_joint;
-         l = model.getLink(l->parent_joint->parent_link_name)) {
-      const int index = jointIndex(l->parent_joint->name);
-      if (index >= 0) {
-        frame = index + 1;
-        break;
-      }
-    }
+    const int frame = dhFrameOf(model, link);
     const Isometry& F_zero = frame == 0 ? identity : frames_zero[frame - 1];
     const Isometry& F_probe = frame == 0 ? identity : frames_probe[frame - 1];
     const Isometry T_frame_link = F_zero.inverse() * urdfChain(model, name, q_zero);
@@ -150,25 +198,9 @@ Result<CollisionModel> CollisionModel::fromModel(const urdf::ModelInterface& mod
       return Error{"URDF link '" + name + "' does not move rigidly with DH frame " + std::to_string(frame) +
                    ": the joint chain does not match the UR10 DH parameters"};
     }
-    int box_index = 0;
-    for (const auto& collision : link->collision_array) {
-      if (!collision->geometry) continue;
-      if (collision->geometry->type != urdf::Geometry::BOX) {
-        return Error{"URDF link '" + name + "' has a non-box collision geometry (only boxes are supported)"};
-      }
-      const auto& box = static_cast<const urdf::Box&>(*collision->geometry);
-      const Eigen::Vector3d size(box.dim.x, box.dim.y, box.dim.z);
-      if (!size.allFinite() || (size.array() <= 0.0).any()) {
-        return Error{"URDF link '" + name + "' has a box with a non-positive size"};
-      }
-      const Isometry T_frame_box = T_frame_link * toIsometry(collision->origin);
-      LinkBox lb;
-      lb.name = boxes_per_link[name] > 1 ? name + "#" + std::to_string(box_index) : name;
-      lb.frame = frame;
-      lb.box_in_frame.center = T_frame_box.translation();
-      lb.box_in_frame.axes = T_frame_box.linear();
-      lb.box_in_frame.half_extents_m = 0.5 * size;
-      ++box_index;
+    auto boxes = boxesOfLink(name, *link, frame, T_frame_link, boxes_per_link[name] > 1);
+    if (!boxes) return boxes.failure();
+    for (const LinkBox& lb : *boxes) {
       (frame == 0 ? out.fixed_ : out.moving_).push_back(lb);
       (frame == 0 ? fixed_meta : moving_meta).push_back(BoxMeta{name, frame});
     }

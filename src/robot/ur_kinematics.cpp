@@ -122,6 +122,42 @@ void appendUnrolled(const JointVector& q, const JointLimits& limits, std::vector
   }
 }
 
+// The IK target's checks: finite, with an orthonormal right-handed rotation R and a last row (0, 0, 0, 1); and a
+// finite q6 for the singular wrist.
+Status checkTarget(const Eigen::Matrix4d& m, const Eigen::Matrix3d& R, double q6_if_singular_rad) {
+  if (!m.allFinite()) return Error{"inverse kinematics: the target pose contains non-finite values"};
+  if (!std::isfinite(q6_if_singular_rad)) return Error{"inverse kinematics: the singular-wrist q6 is not finite"};
+  const double orthonormality_error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (orthonormality_error > kOrthonormalTolerance || R.determinant() < 0.0) {
+    std::ostringstream msg;
+    msg << "inverse kinematics: the target rotation is not orthonormal and right-handed (|R^T R - I| = "
+        << orthonormality_error << ", det = " << R.determinant() << ")";
+    return Error{msg.str()};
+  }
+  if (std::abs(m(3, 0)) + std::abs(m(3, 1)) + std::abs(m(3, 2)) + std::abs(m(3, 3) - 1.0) > kOrthonormalTolerance) {
+    return Error{"inverse kinematics: the target pose's last row is not (0, 0, 0, 1)"};
+  }
+  return Status::Ok();
+}
+
+// Shoulder pan: the origin of frame 5 (p05, the wrist centre) lies at distance d4 from the plane of the arm (along
+// z1, Hawkins 2013). The two candidates for q1 (unwrapped), or why there is none.
+Status shoulderPanCandidates(const Eigen::Vector3d& p05, double d4, std::array<double, 2>& q1_candidates) {
+  const double radius = std::hypot(p05.x(), p05.y());
+  if (radius < std::abs(d4) * (1.0 - kClampTolerance)) {
+    std::ostringstream msg;
+    msg << "inverse kinematics: no solution, the wrist centre lies inside the d4 cylinder (distance " << radius
+        << " m from the base axis < d4 = " << std::abs(d4) << " m)";
+    return Error{msg.str()};
+  }
+  double ratio = radius > 0.0 ? d4 / radius : 1.0;
+  clampUnit(ratio);
+  const double phi = std::atan2(p05.y(), p05.x());
+  const double shoulder_offset = std::asin(ratio);
+  q1_candidates = {phi + shoulder_offset, phi + M_PI - shoulder_offset};
+  return Status::Ok();
+}
+
 }  // namespace
 
 DhParameters DhParameters::ur10() {
@@ -217,21 +253,9 @@ Status UrKinematics::analyticSolutions(const Isometry& T, double q6_if_singular_
                                        std::vector<JointVector>& out) const {
   out.clear();
   out.reserve(8);
-  const Eigen::Matrix4d& m = T.matrix();
-  if (!m.allFinite()) return Error{"inverse kinematics: the target pose contains non-finite values"};
-  if (!std::isfinite(q6_if_singular_rad)) return Error{"inverse kinematics: the singular-wrist q6 is not finite"};
   const Eigen::Matrix3d R = T.linear();
+  if (Status status = checkTarget(T.matrix(), R, q6_if_singular_rad); !status) return status;
   const Rigid target{R, T.translation()};
-  const double orthonormality_error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (orthonormality_error > kOrthonormalTolerance || R.determinant() < 0.0) {
-    std::ostringstream msg;
-    msg << "inverse kinematics: the target rotation is not orthonormal and right-handed (|R^T R - I| = "
-        << orthonormality_error << ", det = " << R.determinant() << ")";
-    return Error{msg.str()};
-  }
-  if (std::abs(m(3, 0)) + std::abs(m(3, 1)) + std::abs(m(3, 2)) + std::abs(m(3, 3) - 1.0) > kOrthonormalTolerance) {
-    return Error{"inverse kinematics: the target pose's last row is not (0, 0, 0, 1)"};
-  }
 
   const double a2 = dh_.a_m[1];
   const double a3 = dh_.a_m[2];
@@ -242,20 +266,8 @@ Status UrKinematics::analyticSolutions(const Isometry& T, double q6_if_singular_
   const Eigen::Vector3d x6 = R.col(0);
   const Eigen::Vector3d y6 = R.col(1);
 
-  // Shoulder pan: the origin of frame 5 lies at distance d4 from the plane of the arm (along z1, Hawkins 2013).
-  const Eigen::Vector3d p05 = p06 - d6 * z6;
-  const double radius = std::hypot(p05.x(), p05.y());
-  if (radius < std::abs(d4) * (1.0 - kClampTolerance)) {
-    std::ostringstream msg;
-    msg << "inverse kinematics: no solution, the wrist centre lies inside the d4 cylinder (distance " << radius
-        << " m from the base axis < d4 = " << std::abs(d4) << " m)";
-    return Error{msg.str()};
-  }
-  double ratio = radius > 0.0 ? d4 / radius : 1.0;
-  clampUnit(ratio);
-  const double phi = std::atan2(p05.y(), p05.x());
-  const double shoulder_offset = std::asin(ratio);
-  const std::array<double, 2> q1_candidates = {phi + shoulder_offset, phi + M_PI - shoulder_offset};
+  std::array<double, 2> q1_candidates{};
+  if (Status status = shoulderPanCandidates(p06 - d6 * z6, d4, q1_candidates); !status) return status;
 
   bool reach_failed = false;
   // Joint sines and cosines of the candidate being built; the FK check evaluates them from the returned angles.

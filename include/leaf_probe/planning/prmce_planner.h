@@ -151,6 +151,8 @@ class PrmcePlanner {
   void shortcutFarthest(std::vector<JointVector>& path, PlanResult& result);
 
   struct Graph;
+  /// One planValidated query: its connections to the roadmap, their checks and the A* runs (prmce_planner.cpp).
+  struct Query;
   const ArmModel* arm_;
   Roadmap roadmap_;
   PlannerOnlineConfig config_;
