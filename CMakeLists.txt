@@ -195,6 +195,7 @@ if(CATKIN_ENABLE_TESTING)
 
   set(LEAF_PROBE_TEST_AREAS_study_db_test common study)
   set(LEAF_PROBE_TEST_AREAS_profile_input_test common perception)
+  set(LEAF_PROBE_TEST_AREAS_parallel_test common)
   # The job's stages are tested over fakes: the probing area alone (it links its own dependencies).
   foreach(stage_test arm_motion_test job_config_test job_events_test plant_scanning_test probing_stage_test)
     set(LEAF_PROBE_TEST_AREAS_${stage_test} probing)

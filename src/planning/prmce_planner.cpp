@@ -558,6 +558,7 @@ PlanResult PrmcePlanner::plan(const JointVector& start, const JointVector& goal)
     if (goal_escape) r.path.push_back(goal);
     if (start_escape || goal_escape) {
       r.direct = false;
+      r.retreat_waypoints = size_t{start_escape} + size_t{goal_escape};
       r.message += " via a retreat waypoint";
     }
     if (config_.farthest_shortcut && r.path.size() > 3) {

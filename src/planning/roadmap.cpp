@@ -3,7 +3,6 @@
 #include <flann/flann.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -14,7 +13,8 @@
 #include <mutex>
 #include <random>
 #include <sstream>
-#include <thread>
+
+#include "leaf_probe/common/parallel.h"
 
 namespace leaf_probe {
 
@@ -277,34 +277,23 @@ EdgeSweeps sweepEdges(const SweptVolume& swept, const std::vector<JointVector>& 
   EdgeSweeps out;
   out.cells.resize(candidates.size());
   out.ok.assign(candidates.size(), 0);
-  std::atomic<size_t> next{0}, done{0};
+  const size_t workers = workerCount(candidates.size(), threads);
+  std::vector<SweptScratch> scratch(workers);
+  std::vector<std::vector<uint32_t>> cells(workers);
+  ParallelProgress report;
+  if (progress) report = [&](size_t done, size_t total) { progress("edges", done, total); };
   constexpr size_t kChunk = 16;
-  auto worker = [&]() {
-    SweptScratch scratch;
-    std::vector<uint32_t> cells;
-    for (;;) {
-      const size_t begin = next.fetch_add(kChunk);
-      if (begin >= candidates.size()) break;
-      const size_t end = std::min(candidates.size(), begin + kChunk);
-      for (size_t e = begin; e < end; ++e) {
+  parallelForWorkers(
+      candidates.size(), threads,
+      [&](size_t worker, size_t e) {
         const JointVector& a = nodes[candidates[e][0]];
         const JointVector& b = nodes[candidates[e][1]];
-        if (swept.edgeCells(a, b, true, scratch, cells)) {
+        if (swept.edgeCells(a, b, true, scratch[worker], cells[worker])) {
           out.ok[e] = 1;
-          out.cells[e].assign(cells.begin(), cells.end());
+          out.cells[e].assign(cells[worker].begin(), cells[worker].end());
         }
-      }
-      done.fetch_add(end - begin);
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  while (progress && done.load() < candidates.size()) {
-    progress("edges", done.load(), candidates.size());
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  for (std::thread& t : pool) t.join();
-  if (progress) progress("edges", candidates.size(), candidates.size());
+      },
+      kChunk, report);
   return out;
 }
 

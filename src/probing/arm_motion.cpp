@@ -160,6 +160,7 @@ void ArmMotion::tryOverTheTop(const JointVector& start, const JointVector& goal,
     }
     if (!ok) continue;
     over.direct = false;
+    over.detour = PlanDetour::kOverTheTop;
     over.message = "over the top";
     if (cost(over) < cost(move.plan)) {
       move.plan = over;
@@ -182,6 +183,7 @@ void ArmMotion::tryViaHome(const JointVector& start, const JointVector& goal, Pl
   via.smoothing_ms += from_home.smoothing_ms;
   via.total_ms += from_home.total_ms + move.plan.total_ms;
   via.direct = false;
+  via.detour = PlanDetour::kViaHome;
   via.message = "via home";
   move.plan = via;
 }

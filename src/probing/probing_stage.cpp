@@ -231,8 +231,8 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
   }
   attempt.outcome = ProbeOutcome::kProbed;
   attempt.reason = "probed; planned path of " + std::to_string(move.path.size()) + " waypoints" +
-                   (plan.direct ? " (direct)" : "") + (plan.message == "via home" ? " (via home)" : "") +
-                   (plan.message == "over the top" ? " (over the top)" : "") + "; move " +
+                   (plan.direct ? " (direct)" : "") + (plan.detour == PlanDetour::kViaHome ? " (via home)" : "") +
+                   (plan.detour == PlanDetour::kOverTheTop ? " (over the top)" : "") + "; move " +
                    formatFixed(pathTime(move.path, config_.motion), 2) + " s " +
                    formatFixed(motion_.toolTravel(move.path), 3) + " m, approach " +
                    formatFixed(pathTime(pose.approach_path, config_.motion), 2) + " s " +
@@ -514,9 +514,10 @@ ProbeAttempt ProbingStage::probeTarget(const ProbeTarget& target) {
 
 std::string ProbingStage::longMoveReason(const std::vector<JointVector>& path, const PlanResult& plan) const {
   std::vector<std::string> why;
-  if (plan.message == "via home") why.push_back("via home (start or goal not connected to the roadmap)");
-  if (plan.message == "over the top") why.push_back("over the top (start or goal not connected to the roadmap)");
-  if (plan.message.find("retreat") != std::string::npos) why.push_back("via a retreat waypoint");
+  if (plan.detour == PlanDetour::kViaHome) why.push_back("via home (start or goal not connected to the roadmap)");
+  if (plan.detour == PlanDetour::kOverTheTop)
+    why.push_back("over the top (start or goal not connected to the roadmap)");
+  if (plan.retreat_waypoints > 0) why.push_back("via a retreat waypoint");
   const JointVector& a = path.front();
   const JointVector& b = path.back();
   // A joint that turns by more than a quarter turn between two probing poses changes the IK branch (shoulder,

@@ -54,6 +54,7 @@ void toRos(const PlanResult& r, PlanResponse& res) {
   res.times.smoothing_ms = r.smoothing_ms;
   res.times.total_ms = r.total_ms;
   res.direct = r.direct;
+  res.retreat_waypoints = static_cast<uint8_t>(r.retreat_waypoints);
   res.roadmap_waypoints = r.roadmap_waypoints;
   res.edge_checks = r.edge_checks;
 }
@@ -74,7 +75,11 @@ Result<PlanResult> fromRos(const PlanResponse& res) {
     if (!q) return Error{"path waypoint " + std::to_string(i) + ": " + q.error()};
     r.path.push_back(*q);
   }
+  if (res.retreat_waypoints > 2) {
+    return Error{"retreat_waypoints " + std::to_string(res.retreat_waypoints) + " (a path has two ends)"};
+  }
   r.direct = res.direct;
+  r.retreat_waypoints = res.retreat_waypoints;
   r.roadmap_waypoints = res.roadmap_waypoints;
   r.edge_checks = res.edge_checks;
   r.connect_ms = res.times.connect_ms;

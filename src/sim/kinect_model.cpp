@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
+#include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/yaml_config.h"
 
 namespace leaf_probe {
@@ -66,27 +66,29 @@ DepthFrame KinectModel::renderTrue(const Isometry& T_base_camera, cv::Mat& depth
   const Eigen::Vector3f origin = T_base_camera.translation().cast<float>();
   // Rays beyond max range along z can be longer than max_range (off-axis), hence the slack factor.
   const float t_max = static_cast<float>(config_.max_range_m * 2.0);
-  auto work = [&](int row_begin, int row_end) {
-    std::vector<Eigen::Vector3f> directions(w);
-    std::vector<RayHit> hits;
-    for (int v = row_begin; v < row_end; ++v) {
-      for (int u = 0; u < w; ++u) directions[u] = R * rays_camera_[static_cast<size_t>(v) * w + u];
-      caster_.intersectFan(origin, directions, 0.0f, t_max, hits);
-      float* depth_row = depth_m.ptr<float>(v);
-      int* label_row = frame.labels.ptr<int>(v);
-      for (int u = 0; u < w; ++u) {
-        if (!hits[u].hit) continue;
-        const float z = hits[u].distance_m / rays_camera_[static_cast<size_t>(v) * w + u].norm();
-        label_row[u] = static_cast<int>(hits[u].label);
-        if (z >= config_.min_range_m && z <= config_.max_range_m) depth_row[u] = z;
-      }
-    }
-  };
-  const int threads = std::max(1, std::min(config_.threads, h));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work, h * t / threads, h * (t + 1) / threads);
-  work(0, h / threads);
-  for (auto& th : pool) th.join();
+  // One fan of rays per image row; each row writes only its own pixels.
+  const size_t workers = workerCount(static_cast<size_t>(h), config_.threads);
+  std::vector<std::vector<Eigen::Vector3f>> directions(workers, std::vector<Eigen::Vector3f>(w));
+  std::vector<std::vector<RayHit>> hits(workers);
+  constexpr size_t kRowsPerChunk = 8;
+  parallelForWorkers(
+      static_cast<size_t>(h), config_.threads,
+      [&](size_t worker, size_t row) {
+        const int v = static_cast<int>(row);
+        std::vector<Eigen::Vector3f>& dirs = directions[worker];
+        std::vector<RayHit>& row_hits = hits[worker];
+        for (int u = 0; u < w; ++u) dirs[u] = R * rays_camera_[static_cast<size_t>(v) * w + u];
+        caster_.intersectFan(origin, dirs, 0.0f, t_max, row_hits);
+        float* depth_row = depth_m.ptr<float>(v);
+        int* label_row = frame.labels.ptr<int>(v);
+        for (int u = 0; u < w; ++u) {
+          if (!row_hits[u].hit) continue;
+          const float z = row_hits[u].distance_m / rays_camera_[static_cast<size_t>(v) * w + u].norm();
+          label_row[u] = static_cast<int>(row_hits[u].label);
+          if (z >= config_.min_range_m && z <= config_.max_range_m) depth_row[u] = z;
+        }
+      },
+      kRowsPerChunk);
   return frame;
 }
 

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "command_line.h"
 #include "leaf_probe/sim/simulated_accuracy.h"
 
 namespace po = boost::program_options;
@@ -32,16 +33,8 @@ int main(int argc, char** argv) {
       "config-dir", po::value(&options.config_dir), "folder with the YAML files")(
       "nodes", po::value<int>(), "roadmap nodes (default: planner.yaml)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "accuracy_test: " << e.what() << "\n" << desc;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "accuracy_test", desc, vm)) {
+    return *exit;
   }
   if (options.out.empty()) {
     std::cerr << "accuracy_test: --out DIR is required\n";

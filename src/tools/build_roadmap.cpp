@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/planning/planner_config.h"
@@ -32,16 +33,8 @@ int main(int argc, char** argv) {
       "neighbours", po::value(&neighbours), "K")("seed", po::value(&seed), "random seed")(
       "threads", po::value(&threads), "worker threads")("out", po::value(&out), "output file (default: config)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "build_roadmap: " << e.what() << "\n" << desc;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "build_roadmap", desc, vm)) {
+    return *exit;
   }
   Result<PlannerConfig> config = loadPlannerConfigFile(config_file);
   if (!config) {

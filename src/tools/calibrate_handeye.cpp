@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/calibration/calibration_session.h"
 #include "leaf_probe/geometry/pose.h"
 
@@ -18,16 +19,9 @@ int main(int argc, char** argv) {
   options.add_options()("help,h", "this help")("session", po::value(&session), "session folder")(
       "out", po::value(&out), "calibration file to write, e.g. config/calibration/kinect_handeye.yaml");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "calibrate_handeye: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit =
+          leaf_probe::tools::parseCommandLine(argc, argv, "calibrate_handeye", options, vm)) {
+    return *exit;
   }
   if (session.empty() || out.empty()) {
     std::cerr << "calibrate_handeye: --session and --out are required\n" << options;

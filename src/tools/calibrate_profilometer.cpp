@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/calibration/calibration_session.h"
 #include "leaf_probe/geometry/pose.h"
 
@@ -20,16 +21,9 @@ int main(int argc, char** argv) {
       "out", po::value(&out), "calibration file to write, e.g. config/calibration/profilometer.yaml")(
       "plot", po::value(&plot), "also write the convergence plot (PNG, like the paper's Figure 8)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "calibrate_profilometer: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit =
+          leaf_probe::tools::parseCommandLine(argc, argv, "calibrate_profilometer", options, vm)) {
+    return *exit;
   }
   if (session.empty() || out.empty()) {
     std::cerr << "calibrate_profilometer: --session and --out are required\n" << options;

@@ -21,6 +21,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "command_line.h"
 #include "leaf_probe/calibration/calibration_session.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
@@ -68,16 +69,8 @@ int main(int argc, char** argv) {
       "scene", po::value(&scene_name)->default_value(scene_name),
       "with --guided: the scene the fixture stands in (a name in CONFIG/scenes or a YAML path)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "calibrate_sim: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "calibrate_sim", options, vm)) {
+    return *exit;
   }
   if (out.empty() && teach.empty()) {
     std::cerr << "calibrate_sim: --out is required\n" << options;

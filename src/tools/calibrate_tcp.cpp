@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/calibration/calibration_session.h"
 
 namespace po = boost::program_options;
@@ -17,16 +18,8 @@ int main(int argc, char** argv) {
   options.add_options()("help,h", "this help")("session", po::value(&session), "session folder (tcp_poses.yaml)")(
       "out", po::value(&out), "calibration file to write, e.g. config/calibration/tcp.yaml");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "calibrate_tcp: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "calibrate_tcp", options, vm)) {
+    return *exit;
   }
   if (session.empty() || out.empty()) {
     std::cerr << "calibrate_tcp: --session and --out are required\n" << options;

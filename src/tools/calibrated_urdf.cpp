@@ -6,6 +6,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "command_line.h"
 #include "leaf_probe/calibration/calibration_files.h"
 #include "leaf_probe/common/package_paths.h"
 
@@ -19,16 +20,8 @@ int main(int argc, char** argv) {
   options.add_options()("help,h", "this help")("urdf", po::value(&urdf_path)->default_value(urdf_path), "URDF")(
       "calibration", po::value(&calibration)->default_value(calibration), "folder with the calibration files");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "calibrated_urdf: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "calibrated_urdf", options, vm)) {
+    return *exit;
   }
   std::ifstream in(urdf_path);
   if (!in) {

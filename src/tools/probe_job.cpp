@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/sim/simulated_job.h"
 
 namespace po = boost::program_options;
@@ -54,16 +55,8 @@ int main(int argc, char** argv) {
       "day", po::value<int>(),
       "the simulated world's day (plants that many days older, pots turned; default sim.yaml)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "probe_job: " << e.what() << "\n" << desc;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "probe_job", desc, vm)) {
+    return *exit;
   }
   // Given values are checked, never silently replaced by defaults.
   if (vm.count("plants")) options.plants = vm["plants"].as<int>();

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "command_line.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/cloud_io.h"
@@ -30,16 +31,8 @@ int main(int argc, char** argv) {
                 "probe name in the probes file: its footprint_diameter_m sets the patch size")(
       "probes", po::value(&probes_path), "probe specifications (default config/probes.yaml)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    if (vm.count("help")) {
-      std::cout << options << "\n";
-      return 0;
-    }
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "segment_leaves: " << e.what() << "\n" << options << "\n";
-    return 2;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "segment_leaves", options, vm)) {
+    return *exit;
   }
   auto yaml = leaf_probe::loadYamlFile(config_path);
   if (!yaml) {

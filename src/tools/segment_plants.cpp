@@ -17,6 +17,7 @@
 #include <sstream>
 #include <vector>
 
+#include "command_line.h"
 #include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/stopwatch.h"
@@ -31,7 +32,7 @@ namespace po = boost::program_options;
 namespace {
 
 constexpr int kExitFailed = 1;
-constexpr int kExitUsage = 2;
+using leaf_probe::tools::kExitUsage;
 constexpr char kName[] = "segment_plants";
 
 using Clock = std::chrono::steady_clock;
@@ -188,16 +189,8 @@ int main(int argc, char** argv) {
       "config", po::value(&config_path),
       "job YAML whose job.plant_separation section is used (default config/job.yaml)");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    if (vm.count("help")) {
-      std::cout << options << "\n";
-      return 0;
-    }
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << kName << ": " << e.what() << "\n" << options << "\n";
-    return kExitUsage;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, kName, options, vm)) {
+    return *exit;
   }
   const Clock::time_point start = Clock::now();
   Settings settings;

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "command_line.h"
 #include "leaf_probe/sim/ground_truth.h"
 #include "leaf_probe/sim/kinect_model.h"
 #include "leaf_probe/sim/scene.h"
@@ -39,16 +40,8 @@ int main(int argc, char** argv) {
       "camera", po::value(&camera)->default_value("0.75,0,0.75"), "camera position x,y,z (looking down), base_link")(
       "query", po::value(&query), "closest leaf point to x,y,z");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "sim_scene: " << e.what() << "\n" << options;
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << options;
-    return 0;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "sim_scene", options, vm)) {
+    return *exit;
   }
   const bool is_path = scene_name.find('/') != std::string::npos || scene_name.find(".yaml") != std::string::npos;
   auto config = loadSceneFile(is_path ? scene_name : sceneFilePath(scene_name));

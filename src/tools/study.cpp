@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.h"
 #include "leaf_probe/common/format.h"
 #include "leaf_probe/study/study_db.h"
 
@@ -28,7 +29,7 @@ namespace {
 using leaf_probe::formatFixedOrDash;
 
 constexpr int kExitFailed = 1;
-constexpr int kExitUsage = 2;
+using leaf_probe::tools::kExitUsage;
 constexpr char kName[] = "study";
 constexpr double kCm2PerM2 = 1e4;
 constexpr int kColumnGap = 2;
@@ -211,8 +212,6 @@ int main(int argc, char** argv) {
       "scalar", po::value(&scalar)->default_value("chlorophyll_index"), "the measured scalar shown (table)");
   po::options_description hidden;
   hidden.add_options()("command", po::value(&command))("file", po::value(&file));
-  po::options_description all;
-  all.add(options).add(hidden);
   po::positional_options_description positional;
   positional.add("command", 1).add("file", 1);
   po::variables_map vm;
@@ -220,15 +219,9 @@ int main(int argc, char** argv) {
     std::cerr << kName << ": " << message << "\n" << options << "\n";
     return kExitUsage;
   };
-  try {
-    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
-    if (vm.count("help")) {
-      std::cout << options << "\n";
-      return 0;
-    }
-    po::notify(vm);
-  } catch (const po::error& e) {
-    return usage(e.what());
+  if (const std::optional<int> exit =
+          leaf_probe::tools::parseCommandLine(argc, argv, kName, options, vm, &hidden, &positional)) {
+    return *exit;
   }
   static const std::vector<std::string> kCommands = {"init", "plants", "leaves", "jobs", "series", "table", "export"};
   if (command.empty()) return usage("no command given");

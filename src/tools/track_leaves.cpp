@@ -14,6 +14,7 @@
 #include <optional>
 #include <sstream>
 
+#include "command_line.h"
 #include "leaf_probe/common/json.h"
 #include "leaf_probe/common/package_paths.h"
 #include "leaf_probe/common/yaml_config.h"
@@ -165,16 +166,8 @@ int trackLeaves(int argc, char** argv) {
       "pot-after", po::value(&pot_after_text), "pot rim centre x,y,z in the after cloud")(
       "verbose,v", "print the registration, each pair's cost terms and the time taken");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, options), vm);
-    if (vm.count("help")) {
-      std::cout << options << "\n";
-      return 0;
-    }
-    po::notify(vm);
-  } catch (const po::error& e) {
-    std::cerr << "track_leaves: " << e.what() << "\n" << options << "\n";
-    return 2;
+  if (const std::optional<int> exit = leaf_probe::tools::parseCommandLine(argc, argv, "track_leaves", options, vm)) {
+    return *exit;
   }
   const bool verbose = vm.count("verbose") > 0;
   std::string pot_error;

@@ -20,6 +20,7 @@ PlanResult samplePlan() {
   r.path = {JointVector::Constant(0.1), JointVector::Constant(-0.25), (JointVector() << 1, 2, 3, 4, 5, 6).finished()};
   r.path[1][3] = 1.0 / 3.0;  // not representable in float: must cross as float64
   r.direct = true;
+  r.retreat_waypoints = 2;
   r.roadmap_waypoints = 17;
   r.edge_checks = 123456789012ull;
   r.connect_ms = 0.125;
@@ -35,6 +36,7 @@ void expectSamePlan(const PlanResult& a, const PlanResult& b) {
   ASSERT_EQ(a.path.size(), b.path.size());
   for (size_t i = 0; i < a.path.size(); ++i) EXPECT_EQ(a.path[i], b.path[i]) << "waypoint " << i;
   EXPECT_EQ(a.direct, b.direct);
+  EXPECT_EQ(a.retreat_waypoints, b.retreat_waypoints);
   EXPECT_EQ(a.roadmap_waypoints, b.roadmap_waypoints);
   EXPECT_EQ(a.edge_checks, b.edge_checks);
   EXPECT_EQ(a.connect_ms, b.connect_ms);
@@ -80,6 +82,11 @@ TEST(ServiceTransport, MalformedPlanAnswersAreRefused) {
   auto r = fromRos(short_q);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().find("waypoint 1"), std::string::npos) << r.error();
+  auto three_ends = res;
+  three_ends.retreat_waypoints = 3;
+  r = fromRos(three_ends);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("retreat_waypoints 3"), std::string::npos) << r.error();
   auto stale = res;
   stale.status = leaf_probe::PlanPath::Response::STALE_OCCUPANCY;
   stale.success = false;

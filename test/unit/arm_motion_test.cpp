@@ -124,6 +124,7 @@ TEST(ArmMotion, GoesViaHomeWhenStartAndGoalAreNotConnected) {
   const PlannedMove move = rig.motion.planMove(goal);
   ASSERT_TRUE(move.ok()) << move.error;
   EXPECT_EQ(move.plan.message, "via home");
+  EXPECT_EQ(move.plan.detour, PlanDetour::kViaHome);
   ASSERT_EQ(move.path.size(), 3u);
   EXPECT_EQ(move.path[1], home);
   EXPECT_FALSE(move.plan.direct);
@@ -145,6 +146,7 @@ TEST(ArmMotion, GoesOverTheTopWhenTheRoadmapPathHasManyStops) {
   const PlannedMove move = rig.motion.planMove(goal);
   ASSERT_TRUE(move.ok()) << move.error;
   EXPECT_EQ(move.plan.message, "over the top");
+  EXPECT_EQ(move.plan.detour, PlanDetour::kOverTheTop);
   ASSERT_EQ(move.path.size(), 4u);
   const UrKinematics& k = rig.motion.kinematics();
   // The tool is lifted straight up by the first lift (0.10 m) at both ends.

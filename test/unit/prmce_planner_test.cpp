@@ -322,6 +322,7 @@ TEST_F(PlannerTest, AnEndCutOffFromItsNearestNodesIsConnectedFartherOut) {
       if (!r.ok() || r.direct) continue;
       ++rescued;
       EXPECT_TRUE(validator.validate(r.path, index).ok());
+      EXPECT_EQ(r.retreat_waypoints, 0u) << "retreat waypoints are off in this test";
     }
   }
   std::printf("%d starts cut off from their 2 nearest nodes, %d of them planned through farther ones\n", cut_off,

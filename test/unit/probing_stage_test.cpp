@@ -561,11 +561,20 @@ TEST(ProbingStage, LongMoveReasons) {
   JointVector a = job_fakes::homeJoints(), b = a;
   b[5] += 2.0;
   PlanResult plan;
-  plan.message = "via home";
+  plan.detour = PlanDetour::kViaHome;
+  plan.message = "the planner's text, not read";
   const std::string why = rig.stage->longMoveReason({a, b}, plan);
   EXPECT_NE(why.find("via home (start or goal not connected to the roadmap)"), std::string::npos) << why;
   EXPECT_NE(why.find("wrist 3 turns 2.00 rad"), std::string::npos) << why;
-  plan.message.clear();
+  EXPECT_EQ(why.find("retreat"), std::string::npos) << why;
+  plan.detour = PlanDetour::kOverTheTop;
+  plan.retreat_waypoints = 1;
+  plan.message = "via home";  // text alone says nothing
+  const std::string over = rig.stage->longMoveReason({a, b}, plan);
+  EXPECT_NE(over.find("over the top"), std::string::npos) << over;
+  EXPECT_NE(over.find("via a retreat waypoint"), std::string::npos) << over;
+  EXPECT_EQ(over.find("via home"), std::string::npos) << over;
+  plan = PlanResult{};
   plan.direct = true;
   EXPECT_EQ(rig.stage->longMoveReason({a, a}, plan), "the target is 0.00 m from the previous pose");
 }

@@ -81,17 +81,27 @@ enum class PlanStatus {
 
 const char* toString(PlanStatus status);
 
+/// A path a caller composed from several PRMCE queries when one query found none (ArmMotion), so that the job's log
+/// and report can say how the arm went without reading `PlanResult::message`.
+enum class PlanDetour {
+  kNone,
+  kOverTheTop,  ///< the tool lifted straight up, across, and down again
+  kViaHome,     ///< to the home pose and on from there
+};
+
 struct PlanResult {
   PlanStatus status = PlanStatus::kInvalidInput;
   std::string message;
   std::vector<JointVector> path;  ///< start ... goal (empty unless kSuccess)
   bool direct = false;            ///< the straight joint-space path was free
-  size_t roadmap_waypoints = 0;   ///< path length before smoothing
-  size_t edge_checks = 0;         ///< online edge checks performed
-  size_t cached_checks = 0;       ///< segment verdicts taken from the segment cache instead (not in edge_checks)
-  double connect_ms = 0.0;        ///< direct-path test + connecting start and goal (paper stage 1)
-  double search_ms = 0.0;         ///< A* (stage 2)
-  double smoothing_ms = 0.0;      ///< shortcut smoothing (stage 3)
+  PlanDetour detour = PlanDetour::kNone;
+  size_t retreat_waypoints = 0;  ///< ends (0-2) connected to the roadmap through a retreat waypoint
+  size_t roadmap_waypoints = 0;  ///< path length before smoothing
+  size_t edge_checks = 0;        ///< online edge checks performed
+  size_t cached_checks = 0;      ///< segment verdicts taken from the segment cache instead (not in edge_checks)
+  double connect_ms = 0.0;       ///< direct-path test + connecting start and goal (paper stage 1)
+  double search_ms = 0.0;        ///< A* (stage 2)
+  double smoothing_ms = 0.0;     ///< shortcut smoothing (stage 3)
   double total_ms = 0.0;
   bool ok() const { return status == PlanStatus::kSuccess; }
 };
