@@ -101,6 +101,8 @@ job:
       min_area_m2: 0.0005          # a sweep must be predicted to see at least this much map area the scan has not
       seen_within_m: 0.03          # a map point with a scan point this close counts as seen
       voxel_m: 0.01                # the grid of that prediction (rays through the line's fan)
+      reach_revisited_leaves: true # revisit days (a study): a pass under which a leaf probed last time now lies beyond
+                                   # the line's range (the canopy grew over it) is swept again up to lowering_m lower
 
   pose_search:
     rotation_step_deg: 10.0        # paper: candidates rotate about the probe axis in 10 deg steps

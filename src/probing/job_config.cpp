@@ -123,6 +123,7 @@ void readScanning(YamlReader& r, ProbeJobConfig& c) {
   extra.read("min_area_m2", c.extra_view_min_area_m2, 0.0, 1.0);
   extra.read("seen_within_m", c.extra_view_seen_within_m, 0.001, 0.2);
   extra.read("voxel_m", c.extra_view_voxel_m, 0.002, 0.1);
+  extra.read("reach_revisited_leaves", c.reach_revisited_leaves);
 }
 
 /// job.pose_search and job.clearance_m (read between them, as ever: the order of the errors stays).

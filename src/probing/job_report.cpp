@@ -128,6 +128,13 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
           x.swept, x.candidates, x.motion_s, x.points, x.unseen_before_m2 * 1e4, x.unseen_after_m2 * 1e4,
           segments.c_str());
     }
+    const ReachSweepsResult& r = p.reach_sweeps;
+    if (r.too_deep > 0) {
+      out += line(
+          "               last time's leaves: %zu of %zu beyond the top passes' range, %zu lowered sweep(s), "
+          "%.1f s, +%zu points",
+          r.too_deep, r.leaves, r.swept, r.motion_s, r.points);
+    }
   }
   out += line("segments       %zu probed of %zu found (paper: 16 of 35)", s.segments_probed, s.segments);
   std::string outcomes;
@@ -214,6 +221,16 @@ Json jobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const Json&
                                 {"unseen_after_m2", x.unseen_after_m2},
                                 {"segments_before", x.segments_before},
                                 {"segments_with_candidates_before", x.segments_with_candidates_before}});
+  }
+  j["reach_sweeps"] = Json::array();
+  for (const PlantResult& p : s.plants) {
+    const ReachSweepsResult& r = p.reach_sweeps;
+    j["reach_sweeps"].push_back({{"plant", p.box.id},
+                                 {"leaves", r.leaves},
+                                 {"too_deep", r.too_deep},
+                                 {"swept", r.swept},
+                                 {"points", r.points},
+                                 {"motion_s", r.motion_s}});
   }
   j["unobserved"] = Json::array();
   for (const PlantResult& p : s.plants) {

@@ -310,6 +310,7 @@ ProbeJobHooks jobHooks(JobSetup& setup, const ProbeJobHooks& caller_hooks) {
                      fixedText(std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(), 2) + " s");
       return Status::Ok();
     };
+    hooks.leaves_to_reach = [&setup](const PlantBox& box) { return setup.study->leavesToReach(box); };
   }
   return hooks;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "leaf_probe/common/format.h"
@@ -68,6 +69,17 @@ Status retraceLastSweep(ArmMotion& motion, JobEvents& events, const CandidateSwe
     events.say(where + ": the last sweep cannot be retraced (" + line.error() + "); the next move plans from its end");
   }
   return Status::Ok();
+}
+
+/// Pass `index` again, its scanner `lowering_m` lower: the line reaches that much deeper under the canopy.
+CandidateSweep loweredSweep(const SweepPass& pass, double lowering_m, size_t index) {
+  CandidateSweep c;
+  c.T_base_scanner = pass.T_base_scanner;
+  c.T_base_scanner.translation().z() -= lowering_m;
+  c.direction = pass.motion.direction_base.normalized();
+  c.length_m = pass.motion.length_m;
+  c.kind = "lowered " + formatFixed(lowering_m, 2) + " m over pass " + std::to_string(index + 1);
+  return c;
 }
 
 }  // namespace
@@ -310,6 +322,16 @@ Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ
   if (config_.extra_views_budget_s > 0.0) {
     if (auto status = extraViews(plant, swept_axis, crop, scan); !status) return status;
   }
+  if (const auto& to_reach = events_.hooks().leaves_to_reach) {
+    // The study's answer only adds sweeps: without it the plant is scanned as on a first day, and the job says so.
+    auto leaves = to_reach(box);
+    if (!leaves) {
+      events_.warn("scan: plant " + std::to_string(box.id) + ": no lowered sweeps for last time's leaves (" +
+                   leaves.error() + ")");
+    } else if (auto status = reachLeaves(plant, swept_axis, *leaves, crop, scan); !status) {
+      return status;
+    }
+  }
   auto regular = voxelGridSafe(scan, config_.scan_voxel_size_m);
   if (!regular) return Error{"voxel grid: " + regular.error()};
   scan = **regular;
@@ -470,15 +492,7 @@ std::vector<CandidateSweep> PlantScanner::extraViewCandidates(const PlantBox& bo
         out.push_back(c);
       }
     }
-    if (config_.extra_view_lowering_m > 0.0) {
-      CandidateSweep c;
-      c.T_base_scanner = pass.T_base_scanner;
-      c.T_base_scanner.translation().z() -= config_.extra_view_lowering_m;
-      c.direction = pass.motion.direction_base.normalized();
-      c.length_m = pass.motion.length_m;
-      c.kind = "lowered " + formatFixed(config_.extra_view_lowering_m, 2) + " m" + over;
-      out.push_back(c);
-    }
+    if (config_.extra_view_lowering_m > 0.0) out.push_back(loweredSweep(pass, config_.extra_view_lowering_m, i));
   }
   return out;
 }
@@ -566,6 +580,109 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
               formatFixed(result.motion_s, 1) + " s of motion; map area the scan has not seen " +
               formatFixed(result.unseen_before_m2 * 1e4, 0) + " -> " + formatFixed(result.unseen_after_m2 * 1e4, 0) +
               " cm^2");
+  return Status::Ok();
+}
+
+Status PlantScanner::reachLeaves(PlantResult& plant, int sweep_axis, const std::vector<LeafToReach>& leaves,
+                                 const CropBox& crop, pcl::PointCloud<pcl::PointXYZ>& scan) {
+  ReachSweepsResult& result = plant.reach_sweeps;
+  result.leaves = leaves.size();
+  if (leaves.empty() || !config_.reach_revisited_leaves || !(config_.extra_view_lowering_m > 0.0)) {
+    return Status::Ok();
+  }
+  const std::string where = "scan: plant " + std::to_string(plant.box.id) + " leaves to reach";
+  // A leaf counts as out of reach when it lay this much above the far end of its pass's line: since it was scanned
+  // it may have drooped or its pot moved, and the line's far end is its noisiest part.
+  constexpr double kReachMarginM = 0.02;
+  const int line_axis = 1 - sweep_axis;
+  const std::vector<SweepPass> passes = sweepPasses(plant.box, sweep_axis);
+  std::vector<std::vector<int64_t>> deep_leaves(passes.size());
+  std::vector<double> needed_m(passes.size(), 0.0);  // how much lower the pass's line must reach
+  for (const LeafToReach& leaf : leaves) {
+    // The pass whose strip holds the leaf's centre (the nearest line, so a leaf between two strips has one).
+    size_t nearest = 0;
+    for (size_t i = 1; i < passes.size(); ++i) {
+      if (std::abs(passes[i].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis]) <
+          std::abs(passes[nearest].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis])) {
+        nearest = i;
+      }
+    }
+    const double reach_z =
+        passes[nearest].T_base_scanner.translation().z() - config_.profilometer.max_range_m + kReachMarginM;
+    if (leaf.centroid_m.z() < reach_z) {
+      deep_leaves[nearest].push_back(leaf.leaf_id);
+      needed_m[nearest] = std::max(needed_m[nearest], reach_z - leaf.centroid_m.z());
+    }
+  }
+  // The lowered sweeps come closer to the plant than the top passes: checked against the scan too (extraViews).
+  std::vector<Eigen::Vector3d> obstacles = motion_.obstacles();
+  obstacles.reserve(obstacles.size() + scan.size());
+  for (const auto& p : scan) obstacles.emplace_back(p.x, p.y, p.z);
+  bool obstacles_set = false;
+  const double motion_at_start = motion_.robotMotionS();
+  std::optional<CandidateSweep> last_swept;
+  for (size_t i = 0; i < passes.size(); ++i) {
+    if (deep_leaves[i].empty()) continue;
+    result.too_deep += deep_leaves[i].size();
+    if (!obstacles_set) {
+      motion_.setObstacles(obstacles);
+      obstacles_set = true;
+    }
+    std::string ids;
+    for (int64_t id : deep_leaves[i]) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+    // As little lower as reaches the leaves first (the top leaves stay farther from the scanner), then lower in
+    // steps up to extra_view_lowering_m: a height at which no start and line are free (a wrist singularity along the
+    // line, a leaf in the way) is often free a little higher or lower.
+    constexpr double kLoweringStepM = 0.02;
+    const double max_lowering = config_.extra_view_lowering_m;
+    std::vector<double> lowerings;
+    for (double l = std::min(std::ceil(needed_m[i] * 100.0) / 100.0, max_lowering); l < max_lowering - 1e-9;
+         l += kLoweringStepM) {
+      lowerings.push_back(l);
+    }
+    lowerings.push_back(max_lowering);
+    std::optional<CandidateSweep> chosen;
+    Result<SweepScan> swept = Error{"not tried"};
+    std::string failures;
+    for (double lowering : lowerings) {
+      const CandidateSweep c = loweredSweep(passes[i], lowering, i);
+      SweepMotion sweep;
+      sweep.direction_base = c.direction;
+      sweep.length_m = c.length_m;
+      sweep.speed_mps = sweep_speed_mps_;
+      sweep.accel_mps2 = sweep.decel_mps2 = config_.scan_accel_mps2;
+      swept = sweepFrom(c.T_base_scanner, sweep, crop);
+      if (swept) {
+        chosen = c;
+        break;
+      }
+      if (motion_.mustStop()) return swept.failure();
+      failures += (failures.empty() ? "" : "; ") + c.kind + ": " + swept.error();
+    }
+    if (!chosen) {
+      events_.say(where + ": pass " + std::to_string(i + 1) + " for leaf " + ids + " not swept lower: " + failures);
+      continue;
+    }
+    const CandidateSweep& c = *chosen;
+    const std::string what = c.kind + " for leaf " + ids;
+    ++result.swept;
+    last_swept = c;
+    for (const Eigen::Vector3f& p : swept->points) scan.push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    plant.scan_lines += swept->lines;
+    result.points += swept->points.size();
+    const std::string text = what + ": " + std::to_string(swept->points.size()) + " points";
+    result.sweeps.push_back(text);
+    events_.say(where + ": " + text);
+  }
+  if (last_swept) {
+    if (auto status = retraceLastSweep(motion_, events_, *last_swept, where); !status) return status;
+  }
+  result.motion_s = motion_.robotMotionS() - motion_at_start;
+  if (result.too_deep > 0) {
+    events_.say(where + ": " + std::to_string(result.too_deep) + " of " + std::to_string(result.leaves) +
+                " beyond the top passes' range, " + std::to_string(result.swept) + " lowered sweep(s) in " +
+                formatFixed(result.motion_s, 1) + " s of motion");
+  }
   return Status::Ok();
 }
 

@@ -143,6 +143,42 @@ Result<int64_t> StudyRecorder::studyPlant(const PlantResult& plant, bool& create
   return db_.upsertPlant(record);
 }
 
+Result<std::vector<LeafToReach>> StudyRecorder::leavesToReach(const PlantBox& box) const {
+  std::vector<LeafToReach> out;
+  if (!config_.revisit) return out;
+  auto known = db_.plants();
+  if (!known) return Error{known.error()};
+  const Eigen::Vector3d here = footprint(box);
+  const study::PlantRecord* nearest = nullptr;
+  double best = config_.plant_match_radius_m;
+  for (const study::PlantRecord& p : *known) {
+    const double d = (p.pot_position_m - here).head<2>().norm();
+    if (d <= best) {
+      best = d;
+      nearest = &p;
+    }
+  }
+  if (!nearest) return out;
+  auto history = db_.lastPlantScan(nearest->id, config_.job_id);
+  if (!history) return Error{history.error()};
+  if (!*history) return out;
+  auto attempts = db_.attempts((*history)->scan.job_id);
+  if (!attempts) return Error{attempts.error()};
+  std::set<int64_t> probed;
+  for (const study::StoredAttempt& a : *attempts) {
+    if (a.record.outcome == "probed" && a.record.leaf_id && a.record.plant_id == nearest->id) {
+      probed.insert(*a.record.leaf_id);
+    }
+  }
+  // The pot's move since then, across the floor only (its turn is what the registration finds, after the scan).
+  Eigen::Vector3d moved = here - nearest->pot_position_m;
+  moved.z() = 0.0;
+  for (const study::ObservationRecord& o : (*history)->observations) {
+    if (probed.count(o.leaf_id)) out.push_back({o.leaf_id, o.centroid_m + moved});
+  }
+  return out;
+}
+
 Status StudyRecorder::identifyPlant(PlantResult& plant) {
   PlantIdentity identity;
   identity.plant_box_id = plant.box.id;

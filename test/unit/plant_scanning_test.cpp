@@ -22,9 +22,15 @@ struct Rig {
   FakePlanner planner;
   FakeChamberHardware hardware;
   std::vector<std::string> said;
+  std::vector<LeafToReach> to_reach;  ///< what the leaves_to_reach hook answers
+  std::string to_reach_error;         ///< ... or this error, when set
   JobEvents events{[this] {
     ProbeJobHooks h;
     h.progress = [this](const std::string& s) { said.push_back(s); };
+    h.leaves_to_reach = [this](const PlantBox&) -> Result<std::vector<LeafToReach>> {
+      if (!to_reach_error.empty()) return Error{to_reach_error};
+      return to_reach;
+    };
     return h;
   }()};
   ArmMotion motion{config, arm, Eigen::Vector3d(0.0, 0.0, 0.06), planner, hardware, events};
@@ -405,6 +411,87 @@ TEST(PlantScanner, NoExtraViewWithoutBudgetOrWithNothingUnseen) {
     EXPECT_EQ(plant.extra_views.swept, 0u);
     EXPECT_LT(plant.extra_views.unseen_before_m2, rig.config.extra_view_min_area_m2);
   }
+}
+
+// A revisit day: leaf 7 lay 0.0 m high under pass 1, 0.5 m under its scanner, beyond the line's 0.445 m; leaf 9 at
+// 0.15 m under pass 2, within it. Pass 1 alone is swept again, 0.08 m lower, and the deep leaf is in the scan.
+TEST(PlantScanner, ALeafToReachBeyondItsPassesRangeGetsThePassLowered) {
+  Rig rig;
+  rig.to_reach = {{7, Eigen::Vector3d(0.62, 0.12, 0.0)}, {9, Eigen::Vector3d(0.75, 0.24, 0.15)}};
+  rig.motion.setObstacles(mapWithADeepLeaf());
+  rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
+    SweepScan scan = rig.hardware.fullSweep(m);
+    if (rig.hardware.scannerAt(m, 0.0).z() < 0.45) {
+      for (double x = 0.58; x <= 0.66; x += 0.002)
+        for (double y = 0.08; y <= 0.16; y += 0.002) scan.points.emplace_back(x, y, 0.0);
+    }
+    return scan;
+  };
+  PlantResult plant;
+  plant.box = testPlant();
+  pcl::PointCloud<pcl::PointXYZ> scan;
+  ASSERT_TRUE(rig.scanner.scanPlant(plant, scan));
+  const ReachSweepsResult& r = plant.reach_sweeps;
+  EXPECT_EQ(r.leaves, 2u);
+  EXPECT_EQ(r.too_deep, 1u);
+  ASSERT_EQ(r.swept, 1u);
+  ASSERT_EQ(r.sweeps.size(), 1u);
+  EXPECT_NE(r.sweeps[0].find("lowered 0.08 m over pass 1 for leaf 7"), std::string::npos) << r.sweeps[0];
+  ASSERT_EQ(rig.hardware.sweeps.size(), 3u);
+  const Eigen::Vector3d top = rig.hardware.scannerAt(rig.hardware.sweeps[0].motion, 0.0);
+  const Eigen::Vector3d lowered = rig.hardware.scannerAt(rig.hardware.sweeps[2].motion, 0.0);
+  EXPECT_NEAR(top.z() - lowered.z(), rig.config.extra_view_lowering_m, 1e-6);
+  EXPECT_NEAR(top.y(), lowered.y(), 1e-6) << "the same strip";
+  EXPECT_GT(r.points, 0u);
+  EXPECT_GT(r.motion_s, 0.0);
+  const bool deep = std::any_of(scan.begin(), scan.end(), [](const pcl::PointXYZ& p) { return std::abs(p.z) < 0.001; });
+  EXPECT_TRUE(deep);
+  EXPECT_TRUE(rig.events.warnings().empty());
+}
+
+// A leaf 0.025 m beyond the reach (0.05 m high: 0.45 m under the scanner, the margin included) gets its pass only as
+// much lower as it needs, 0.03 m, not the full extra_view_lowering_m.
+TEST(PlantScanner, APassIsLoweredOnlyAsFarAsTheLeafNeeds) {
+  Rig rig;
+  rig.to_reach = {{4, Eigen::Vector3d(0.62, 0.12, 0.05)}};
+  const PlantResult plant = scanOver(rig, mapWithADeepLeaf());
+  ASSERT_EQ(plant.reach_sweeps.swept, 1u);
+  ASSERT_EQ(rig.hardware.sweeps.size(), 3u);
+  const Eigen::Vector3d top = rig.hardware.scannerAt(rig.hardware.sweeps[0].motion, 0.0);
+  const Eigen::Vector3d lowered = rig.hardware.scannerAt(rig.hardware.sweeps[2].motion, 0.0);
+  EXPECT_NEAR(top.z() - lowered.z(), 0.03, 1e-6);
+  EXPECT_NE(plant.reach_sweeps.sweeps[0].find("lowered 0.03 m over pass 1 for leaf 4"), std::string::npos);
+}
+
+TEST(PlantScanner, ReachingRevisitedLeavesCanBeSwitchedOff) {
+  Rig rig;
+  rig.config.reach_revisited_leaves = false;
+  rig.to_reach = {{7, Eigen::Vector3d(0.62, 0.12, 0.0)}};
+  const PlantResult plant = scanOver(rig, mapWithADeepLeaf());
+  EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
+  EXPECT_EQ(plant.reach_sweeps.swept, 0u);
+}
+
+TEST(PlantScanner, LeavesWithinRangeOrNoneAddNoSweep) {
+  for (const std::vector<LeafToReach>& leaves :
+       {std::vector<LeafToReach>{}, std::vector<LeafToReach>{{3, Eigen::Vector3d(0.62, 0.12, 0.10)}}}) {
+    Rig rig;
+    rig.to_reach = leaves;
+    const PlantResult plant = scanOver(rig, mapWithADeepLeaf());
+    EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
+    EXPECT_EQ(plant.reach_sweeps.leaves, leaves.size());
+    EXPECT_EQ(plant.reach_sweeps.too_deep, 0u);
+    EXPECT_EQ(plant.reach_sweeps.swept, 0u);
+  }
+}
+
+TEST(PlantScanner, AStudyThatCannotSayTheLeavesIsWarnedAndThePlantScannedAsUsual) {
+  Rig rig;
+  rig.to_reach_error = "database is locked";
+  const PlantResult plant = scanOver(rig, mapWithADeepLeaf());
+  EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
+  EXPECT_EQ(plant.reach_sweeps.swept, 0u);
+  EXPECT_TRUE(rig.warned("no lowered sweeps for last time's leaves (database is locked)"));
 }
 
 }  // namespace

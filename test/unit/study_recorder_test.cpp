@@ -181,8 +181,9 @@ TEST_F(StudyRecorderTest, TheSameLeavesKeepTheirIdsFromOneJobToTheNext) {
 TEST_F(StudyRecorderTest, RevisitAsksForTheLeavesProbedLastTimeAtTheirSpot) {
   Day d0 = day(0), d1 = day(1);
   uint32_t probed_segment = 0;
-  Eigen::Vector3d probed_at = Eigen::Vector3d::Zero();
+  Eigen::Vector3d probed_at = Eigen::Vector3d::Zero(), probed_centroid = Eigen::Vector3d::Zero();
   int probed_truth = -1;
+  int64_t probed_leaf = -1;
   {
     auto recorder = StudyRecorder::open(path(), jobConfig("job-0", "2026-12-01T08:00:00.000Z"));
     ASSERT_TRUE(recorder.ok()) << recorder.error();
@@ -196,6 +197,8 @@ TEST_F(StudyRecorderTest, RevisitAsksForTheLeavesProbedLastTimeAtTheirSpot) {
     ASSERT_NE(best, nullptr);
     probed_segment = best->id;
     probed_truth = d0.truth.at(best->id);
+    probed_centroid = best->centroid;
+    probed_leaf = plants[0].leaf_ids.at(probed_segment);
     probed_at =
         (*plants[0].segmentation.cloud)[best->indices[best->indices.size() / 2]].getVector3fMap().cast<double>();
     ProbeAttempt a;
@@ -211,6 +214,21 @@ TEST_F(StudyRecorderTest, RevisitAsksForTheLeavesProbedLastTimeAtTheirSpot) {
   c.revisit = true;
   auto recorder = StudyRecorder::open(path(), c);
   ASSERT_TRUE(recorder.ok()) << recorder.error();
+  // Before today's scan: the leaf probed last time, where it was then moved with the pot (for the lowered sweeps).
+  auto to_reach = (*recorder)->leavesToReach(d1.plant.box);
+  ASSERT_TRUE(to_reach.ok()) << to_reach.error();
+  ASSERT_EQ(to_reach->size(), 1u);
+  EXPECT_EQ(to_reach->front().leaf_id, probed_leaf);
+  const auto footprint = [](const PlantBox& b) { return Eigen::Vector2d(0.5 * (b.min_m + b.max_m).head<2>()); };
+  const Eigen::Vector2d moved = footprint(d1.plant.box) - footprint(d0.plant.box);
+  EXPECT_LT((to_reach->front().centroid_m.head<2>() - (probed_centroid.head<2>() + moved)).norm(), 0.01);
+  EXPECT_NEAR(to_reach->front().centroid_m.z(), probed_centroid.z(), 0.01);
+  PlantBox elsewhere = d1.plant.box;  // a pot no job has seen
+  elsewhere.min_m.x() += 1.0;
+  elsewhere.max_m.x() += 1.0;
+  auto none = (*recorder)->leavesToReach(elsewhere);
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->empty());
   std::vector<PlantResult> plants{d1.plant};
   ASSERT_TRUE((*recorder)->identify(plants).ok());
   ASSERT_TRUE(plants[0].visit.has_value());

@@ -82,6 +82,9 @@ struct ProbeJobConfig {
   double extra_view_min_area_m2 = 0.0005;
   double extra_view_seen_within_m = 0.03;
   double extra_view_voxel_m = 0.01;
+  /// On a revisit day, a pass under which a leaf probed last time lies beyond the line's range is swept again lowered
+  /// (up to extra_view_lowering_m; PlantScanner::reachLeaves), whatever the budget above. False: the top passes only.
+  bool reach_revisited_leaves = true;
   /// The profilometer's field of view as the pipeline believes it (scanning.profilometer; the data sheet).
   ProfilometerFan profilometer;
   /// A Kinect point with a scanned point this close is replaced by the scan (Kinect noise is ~1 cm at 1.3 m).

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "leaf_probe/common/result.h"
 #include "leaf_probe/common/types.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 #include "leaf_probe/perception/plant_clustering.h"
@@ -34,6 +35,23 @@ struct ExtraViewsResult {
   int segments_with_candidates_before = -1;
 };
 
+/// A leaf the plant's scan must reach down to (a revisit day: one the plant's last job probed), as that job scanned it
+/// (base_link, the pot where it stood then).
+struct LeafToReach {
+  int64_t leaf_id = 0;
+  Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();
+};
+
+/// The lowered sweeps a plant got because a leaf to reach lay beyond the top passes' range (PlantScanner::reachLeaves).
+struct ReachSweepsResult {
+  size_t leaves = 0;                ///< leaves to reach on the plant
+  size_t too_deep = 0;              ///< of them, deeper than their pass's line reaches
+  size_t swept = 0;                 ///< lowered sweeps swept for them
+  size_t points = 0;                ///< scan points they added (before the plant's voxel grid)
+  double motion_s = 0.0;            ///< robot motion they took
+  std::vector<std::string> sweeps;  ///< each: which pass, for which leaves, what it added
+};
+
 struct PlantResult {
   PlantBox box;
   size_t scan_lines = 0;
@@ -49,6 +67,7 @@ struct PlantResult {
   double visit_tolerance_m = 0.005;
   LeafSegmentation segmentation;
   ExtraViewsResult extra_views;
+  ReachSweepsResult reach_sweeps;
 };
 
 struct ProbeJobSummary {
@@ -114,6 +133,9 @@ struct ProbeJobHooks {
   /// (PlantResult::leaf_ids; the study's leaf tracking) and may say which segments to visit (revisit: the same
   /// leaves as last time). Unset: every segment is visited, no leaf ids.
   std::function<Status(std::vector<PlantResult>&)> identify;
+  /// Called before each plant is scanned: the leaves its scan must reach (revisit: the ones probed last time). One the
+  /// canopy has grown over, beyond the range of its top pass's line, gets that pass again lowered. Unset: none.
+  std::function<Result<std::vector<LeafToReach>>(const PlantBox&)> leaves_to_reach;
   std::function<void(const ProbeAttempt&, const AttemptMotion&)> attempt_recorded;
 };
 

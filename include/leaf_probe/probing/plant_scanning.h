@@ -71,6 +71,13 @@ class PlantScanner {
   /// swept best first while the plant's budget lasts (each planned and checked as a top pass), their points added
   /// to `scan`; plant.extra_views says what they did. Fails only when the job must stop (the robot is lost).
   Status extraViews(PlantResult& plant, int sweep_axis, const CropBox& crop, pcl::PointCloud<pcl::PointXYZ>& scan);
+  /// After the top passes (and extra views): each pass along `sweep_axis` under whose strip a leaf to reach
+  /// (ProbeJobHooks::leaves_to_reach) lies deeper than the pass's line reaches is swept again, lowered by
+  /// extra_view_lowering_m (planned and checked against the map and the scan so far, as the extra views), its points
+  /// added to `scan`; plant.reach_sweeps says what they did. The rule is the leaves' depth, not a ranking, so a leaf
+  /// the grown canopy put out of range is reached on every later day alike. Fails only when the job must stop.
+  Status reachLeaves(PlantResult& plant, int sweep_axis, const std::vector<LeafToReach>& leaves, const CropBox& crop,
+                     pcl::PointCloud<pcl::PointXYZ>& scan);
   /// The plant's scan of its top passes alone, when extra views added to it (for the before/after figures).
   const pcl::PointCloud<pcl::PointXYZ>* topPassScan(int box_id) const;
 

@@ -58,6 +58,10 @@ class StudyRecorder {
   /// ProbeJobHooks::identify: stable leaf ids for every plant's segments (PlantResult::leaf_ids) and, with revisit,
   /// the segments to visit and their spots (PlantResult::visit).
   Status identify(std::vector<PlantResult>& plants);
+  /// ProbeJobHooks::leaves_to_reach, with revisit: the leaves the last job probed on the study plant whose pot stands
+  /// at `box` (as studyPlant matches it), each at that job's centroid moved with the pot; none without revisit, for a
+  /// new plant or one never probed.
+  Result<std::vector<LeafToReach>> leavesToReach(const PlantBox& box) const;
   /// Writes one attempt (and its reading) in one transaction.
   Status record(const ProbeAttempt& attempt);
   /// Ends the job: "done", "degraded", "failed" or "cancelled", with the summary.json text.
