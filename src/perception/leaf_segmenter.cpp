@@ -1289,28 +1289,38 @@ std::vector<std::vector<float>> segmentEdges(const Normals& normals, const Neigh
   return kept_edges;
 }
 
+// What the ProbeSpotTester of `result` repeats the probe-scale test on: its cloud, labels and segments, each point's
+// distance to its segment's edge, the config as the segmentation ran, and a grid of patch-radius cells.
+std::shared_ptr<ProbeSpotTester::Data> spotData(const LeafSegmentation& result,
+                                                const std::vector<std::vector<float>>& edges,
+                                                const LeafSegmenterConfig& config, const Eigen::Vector3d& up) {
+  const Cloud::Ptr& cloud = result.cloud;
+  std::vector<int> all(cloud->size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  auto data = std::make_shared<ProbeSpotTester::Data>();
+  data->cloud = cloud;
+  data->labels = result.labels;
+  data->edge_m.assign(cloud->size(), 0.0f);
+  for (size_t s = 0; s < result.segments.size(); ++s) {
+    for (size_t k = 0; k < result.segments[s].indices.size(); ++k) {
+      data->edge_m[static_cast<size_t>(result.segments[s].indices[k])] = edges[s][k];
+    }
+  }
+  data->segments = result.segments;
+  data->config = config;
+  data->up = up;
+  data->noise_m = result.figures.noise_m;
+  data->grid = std::make_unique<PointGrid>(*cloud, all, config.patchRadius());
+  return data;
+}
+
 // Supervoxels and the probe-scale test on every segment (in parallel), and the ProbeSpotTester that repeats the test
 // anywhere later on the same grid, edge distances and config. Fills result.candidates and their rejection counts.
 void findCandidates(const Normals& normals, const std::vector<std::vector<float>>& edges,
                     const LeafSegmenterConfig& config, const Eigen::Vector3d& up, int threads,
                     LeafSegmentation& result) {
   const Cloud::Ptr& cloud = result.cloud;
-  std::vector<int> all(cloud->size());
-  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  auto spot_data = std::make_shared<ProbeSpotTester::Data>();
-  spot_data->cloud = cloud;
-  spot_data->labels = result.labels;
-  spot_data->edge_m.assign(cloud->size(), 0.0f);
-  for (size_t s = 0; s < result.segments.size(); ++s) {
-    for (size_t k = 0; k < result.segments[s].indices.size(); ++k) {
-      spot_data->edge_m[static_cast<size_t>(result.segments[s].indices[k])] = edges[s][k];
-    }
-  }
-  spot_data->segments = result.segments;
-  spot_data->config = config;
-  spot_data->up = up;
-  spot_data->noise_m = result.figures.noise_m;
-  spot_data->grid = std::make_unique<PointGrid>(*cloud, all, config.patchRadius());
+  std::shared_ptr<ProbeSpotTester::Data> spot_data = spotData(result, edges, config, up);
   const PointGrid& grid = *spot_data->grid;
   std::vector<SegmentCandidates> per_segment(result.segments.size());
   const std::vector<size_t> order = largestFirst(result.segments);
@@ -1387,6 +1397,62 @@ Result<LeafSegmentation> LeafSegmenter::segment(const Cloud& input) const {
   explainEmpty(result, clusters, config);
   result.timings.total_ms = msSince(start);
   return result;
+}
+
+Result<std::shared_ptr<const ProbeSpotTester>> LeafSegmenter::spotTesterFor(const LeafSegmentation& received) const {
+  if (!received.cloud || received.cloud->empty()) return Error{"the segmentation holds no cloud"};
+  const Cloud::Ptr& cloud = received.cloud;
+  if (received.labels.size() != cloud->size()) {
+    return Error{std::to_string(received.labels.size()) + " labels for " + std::to_string(cloud->size()) + " points"};
+  }
+  for (const LeafSegmentInfo& segment : received.segments) {
+    for (int i : segment.indices) {
+      if (i < 0 || static_cast<size_t>(i) >= cloud->size()) {
+        return Error{"segment " + std::to_string(segment.id) + ": index " + std::to_string(i) + " outside the cloud"};
+      }
+    }
+  }
+  // The config segment() would have used for data of the answer's figures (its own cloud is voxelised already).
+  LeafSegmentation work;
+  work.cloud = cloud;
+  work.labels = received.labels;
+  work.segments = received.segments;
+  work.figures = received.figures;
+  auto config_used = configForData(*cloud, config_, work);
+  if (!config_used) return Error{config_used.error()};
+  work.cloud = cloud;  // configForData may have voxelised it again: the answer's indices refer to its own
+  LeafSegmenterConfig config = *config_used;
+  const EffectiveParameters mine = effectiveParameters(config);
+  const EffectiveParameters& theirs = received.parameters;
+  const auto differs = [](double a, double b) { return std::abs(a - b) > 1e-9 * std::max(1.0, std::abs(b)); };
+  std::string mismatch;
+  const auto check = [&](const char* name, double a, double b) {
+    if (mismatch.empty() && differs(a, b)) {
+      mismatch = std::string(name) + " " + formatShort(b) + " in the answer, " + formatShort(a) + " here";
+    }
+  };
+  check("voxel_size_m", mine.voxel_size_m, theirs.voxel_size_m);
+  check("normal_neighbours", mine.normal_neighbours, theirs.normal_neighbours);
+  check("rg_neighbours", mine.rg_neighbours, theirs.rg_neighbours);
+  check("max_plane_rms_m", mine.max_plane_rms_m, theirs.max_plane_rms_m);
+  check("patch_radius_m", mine.patch_radius_m, theirs.patch_radius_m);
+  check("sv_voxel_resolution_m", mine.sv_voxel_resolution_m, theirs.sv_voxel_resolution_m);
+  if (mismatch.empty() && mine.preset != theirs.preset) {
+    mismatch = "preset '" + theirs.preset + "' in the answer, '" + mine.preset + "' here";
+  }
+  if (!mismatch.empty()) return Error{"the segmentation ran with other parameters: " + mismatch};
+  // The same neighbour lists, normals and edge distances as segment() computes on this cloud. The segments passed
+  // the narrow-segment test already.
+  config.reject_narrow_segments = false;
+  const int threads = threadCount(config.threads);
+  const Eigen::Vector3d up = upVector(config);
+  const NeighbourLists lists =
+      computeNeighbourLists(*cloud, config.voxel_size_m, std::max(config.normal_neighbours, config.rg_neighbours),
+                            threads, config.exact_neighbours);
+  Normals normals;
+  normalsFromLists(*cloud, lists, config.normal_neighbours, up, threads, normals);
+  const std::vector<std::vector<float>> edges = segmentEdges(normals, lists, config, threads, work);
+  return std::shared_ptr<const ProbeSpotTester>(std::make_shared<ProbeSpotTester>(spotData(work, edges, config, up)));
 }
 
 Result<LeafSegmentation> segmentLeavesPlainPcl(const Cloud& input, const LeafSegmenterConfig& config) {

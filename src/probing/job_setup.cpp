@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iterator>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -280,6 +281,7 @@ Status openStudy(const JobSetupOptions& options, JobSetup& setup) {
   study.resume = options.resume;
   study.revisit = options.revisit;
   study.revisit_tolerance_m = options.revisit_tolerance_m;
+  setup.revisit = options.revisit;
   auto recorder = StudyRecorder::open(options.study, study);
   if (!recorder) return Error{recorder.error(), recorder.code()};
   setup.study = std::move(*recorder);
@@ -490,7 +492,12 @@ Result<JobRunResult> runJob(JobSetup& setup, ChamberHardware& hardware, const Pr
   InProcessMotionPlanner local_planner(*setup.planner);
   InProcessLeafSegmentation local_segmentation(*setup.segmenter);
   MotionPlanner& planner = setup.motion_planner ? *setup.motion_planner : local_planner;
-  LeafSegmentationProvider& segmentation = setup.leaf_segmentation ? *setup.leaf_segmentation : local_segmentation;
+  // Another process's segmentation carries no spot tester; a revisit day rebuilds it here (in process it is built).
+  std::optional<WithSpotTester> with_spot_tester;
+  if (setup.leaf_segmentation && setup.revisit) with_spot_tester.emplace(*setup.leaf_segmentation, *setup.segmenter);
+  LeafSegmentationProvider& segmentation = with_spot_tester          ? *with_spot_tester
+                                           : setup.leaf_segmentation ? *setup.leaf_segmentation
+                                                                     : local_segmentation;
   ProbeJob probe_job(setup.job, setup.probe, *setup.arm, setup.robot.sampling, setup.frames, planner, segmentation,
                      hardware, *setup.log, hooks);
   const double clock_start_s = context.clock_s ? context.clock_s() : 0.0;

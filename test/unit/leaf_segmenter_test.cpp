@@ -376,6 +376,73 @@ TEST(LeafSegmenter, TheSpotTesterReproducesEveryCandidateOfTheSegmenter) {
   EXPECT_EQ(tester.test(a.segment, other->position).rejection, SpotRejection::kOffSegment);
 }
 
+// Another process's answer (the leaf_segmenter node's) carries no spot tester: rebuilt from the answer's cloud,
+// labels, segments, figures and parameters it tests every spot as the segmenter's own, with auto resolution too.
+TEST(LeafSegmenter, TheSpotTesterOfAReceivedSegmentationIsTheSegmentersOwn) {
+  SyntheticPlantOptions options;
+  options.seed = 23;
+  options.narrow_leaves = 2;
+  options.broad_leaves = 4;
+  const SyntheticPlant plant = test::makeSyntheticPlant(options);
+  for (const bool auto_resolution : {false, true}) {
+    LeafSegmenterConfig config = plantConfig(plant);
+    config.auto_resolution = auto_resolution;
+    const LeafSegmenter segmenter(config);
+    const auto result = segmenter.segment(plant.cloud);
+    ASSERT_TRUE(result.ok()) << result.error();
+    ASSERT_TRUE(result->spot_tester);
+    ASSERT_GT(result->segments.size(), 3u);
+    LeafSegmentation received = *result;  // what fromRos(SegmentLeaves) gives: everything but the tester
+    received.spot_tester.reset();
+    auto rebuilt = segmenter.spotTesterFor(received);
+    ASSERT_TRUE(rebuilt.ok()) << rebuilt.error();
+    const ProbeSpotTester& own = *result->spot_tester;
+    const ProbeSpotTester& theirs = **rebuilt;
+    EXPECT_EQ(theirs.patchRadius(), own.patchRadius());
+    size_t tested = 0, candidates = 0;
+    for (const LeafSegmentInfo& segment : result->segments) {
+      for (size_t k = 0; k < segment.indices.size(); k += 7) {
+        const Eigen::Vector3d p = (*result->cloud)[segment.indices[k]].getVector3fMap().cast<double>();
+        const ProbeSpotTester::Spot a = own.test(segment.id, p), b = theirs.test(segment.id, p);
+        ++tested;
+        ASSERT_EQ(a.rejection, b.rejection) << "segment " << segment.id << " point " << k;
+        ASSERT_EQ(a.target.has_value(), b.target.has_value());
+        if (!a.target) continue;
+        ++candidates;
+        EXPECT_EQ(a.target->position, b.target->position);
+        EXPECT_EQ(a.target->normal, b.target->normal);
+        EXPECT_EQ(a.target->edge_distance_m, b.target->edge_distance_m);
+        EXPECT_EQ(a.target->score, b.target->score);
+      }
+    }
+    EXPECT_GT(tested, 100u);
+    EXPECT_GT(candidates, 10u);
+  }
+}
+
+TEST(LeafSegmenter, AReceivedSegmentationOfAnotherConfigurationGetsNoSpotTester) {
+  SyntheticPlantOptions options;
+  options.seed = 23;
+  const SyntheticPlant plant = test::makeSyntheticPlant(options);
+  const LeafSegmenterConfig config = plantConfig(plant);
+  const auto result = LeafSegmenter(config).segment(plant.cloud);
+  ASSERT_TRUE(result.ok()) << result.error();
+  LeafSegmentation received = *result;
+  received.spot_tester.reset();
+  LeafSegmenterConfig other = config;
+  other.max_plane_rms_m *= 2.0;
+  auto refused = LeafSegmenter(other).spotTesterFor(received);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().find("max_plane_rms_m"), std::string::npos) << refused.error();
+  // An answer whose labels do not fit its cloud, or without a cloud.
+  LeafSegmentation broken = received;
+  broken.labels.pop_back();
+  EXPECT_FALSE(LeafSegmenter(config).spotTesterFor(broken).ok());
+  broken = received;
+  broken.cloud.reset();
+  EXPECT_FALSE(LeafSegmenter(config).spotTesterFor(broken).ok());
+}
+
 TEST(LeafSegmenter, CandidatesAroundASpotCoverTheLeafNearestFirstAndKeepOffItsEdge) {
   LeafSegmenterConfig config;
   const auto result = LeafSegmenter(config).segment(strip(0.03, 0.0));

@@ -289,6 +289,13 @@ class LeafSegmenter {
   /// which nothing passes the filters gives an empty result whose empty_reason says why. Thread-safe.
   Result<LeafSegmentation> segment(const pcl::PointCloud<pcl::PointXYZ>& cloud) const;
 
+  /// The spot tester (LeafSegmentation::spot_tester) of a segmentation made in another process, whose answer cannot
+  /// carry one (the leaf_segmenter node's: voxel cloud, labels, segments, figures and effective parameters): the test
+  /// segment() builds, rebuilt with this segmenter's configuration. Fails, naming the parameter, when this
+  /// configuration would not have run with the answer's effective parameters for its figures (the node runs another
+  /// configuration), and for an answer without a cloud or whose labels and indices do not fit it.
+  Result<std::shared_ptr<const ProbeSpotTester>> spotTesterFor(const LeafSegmentation& received) const;
+
   const LeafSegmenterConfig& config() const { return config_; }
 
  private:

@@ -100,6 +100,7 @@ struct JobSetup {
   std::string config_hash;
   std::string started_utc;
   std::unique_ptr<StudyRecorder> study;  ///< null: no study
+  bool revisit = false;                  ///< the job visits the leaves of the study's last job (JobSetupOptions)
 
   /// The mapping settings for a LocalChamberHardware (job.yaml mapping section, the calibrated Kinect mount).
   LocalMappingConfig localMapping() const;
