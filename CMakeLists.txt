@@ -41,6 +41,11 @@ find_package(nlohmann_json 3 REQUIRED)
 
 add_message_files(DIRECTORY msg)
 add_service_files(DIRECTORY srv)
+# The simulation's messages and services (msg/sim/, srv/sim/; every type named Sim*): one message namespace per
+# package, so their headers are leaf_probe/Sim*.h; product code includes none but for accuracy_runner's two simulation
+# clients (scripts/checks/layers, docs/architecture.md section 4).
+add_message_files(DIRECTORY msg/sim)
+add_service_files(DIRECTORY srv/sim)
 add_action_files(DIRECTORY action)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs actionlib_msgs)
 

@@ -1,7 +1,9 @@
 #include "leaf_probe/ros/accuracy_runner_node.h"
 
-#include <leaf_probe/PlaceBlock.h>
-#include <leaf_probe/ScoreProbe.h>
+// The simulation's services (srv/sim/), called only when ~place_block_service and ~score_service are set (sim:=true);
+// the one product file scripts/checks/layers lets include them.
+#include <leaf_probe/SimPlaceBlock.h>
+#include <leaf_probe/SimScoreProbe.h>
 #include <ros/package.h>
 #include <std_msgs/String.h>
 
@@ -185,7 +187,7 @@ std::string AccuracyRunnerNode::askOperator(const AccuracyOrientation& orientati
 }
 
 Result<FaceTruth> AccuracyRunnerNode::placeBlock(const AccuracyOrientation& orientation) {
-  leaf_probe::PlaceBlock srv;
+  leaf_probe::SimPlaceBlock srv;
   srv.request.orientation = orientation.name();
   const std::string service = nh_.resolveName(place_block_service_);
   constexpr double kServiceWaitS = 60.0;  // sim_world starts with the simulated hardware
@@ -211,7 +213,7 @@ void AccuracyRunnerNode::run() {
 
 std::optional<ProbeTruth> AccuracyRunnerNode::trueProbe(const ros::Time& stamp) {
   if (score_service_.empty()) return std::nullopt;
-  leaf_probe::ScoreProbe srv;
+  leaf_probe::SimScoreProbe srv;
   srv.request.stamp = stamp;
   if (!ros::service::call(nh_.resolveName(score_service_), srv) || !srv.response.tip_known) {
     ROS_WARN_STREAM("accuracy_runner: no true probe pose from " << nh_.resolveName(score_service_) << ": "

@@ -1,5 +1,6 @@
 """scripts/checks/layers fails on an include outside the declared area graph, on a product area that links the
-simulation and on a product node that includes the simulation's ROS code; it passes the same tree without them."""
+simulation, on a product node that includes the simulation's ROS code and on product code that includes a
+simulation message or service header (leaf_probe/Sim*.h); it passes the same tree without them."""
 import os
 import pathlib
 import subprocess
@@ -61,6 +62,40 @@ class LayersCheckTest(unittest.TestCase):
         self.assertEqual(r.returncode, 1)
         self.assertIn("src/ros/node.cpp: includes leaf_probe/sim/", r.stdout)
         self.assertIn("src/nodes/mapper_node.cpp: includes leaf_probe/ros/sim/", r.stdout)
+
+    # The simulation's generated message and service headers (msg/sim/, srv/sim/) where they belong: simulation
+    # code, a simulation node, tests; the product's own message headers anywhere above the core.
+    SIM_MESSAGES = {
+        "src/ros/sim/sim_auditor.cpp": '#include <leaf_probe/SimAuditReport.h>\n#include "leaf_probe/ros/node.h"\n',
+        "include/leaf_probe/ros/sim/sim_world.h": '#include <leaf_probe/SimBlocks.h>\n',
+        "src/nodes/sim_world_node.cpp": '#include <leaf_probe/SimAuditReport.h>\n',
+        "test/integration/audit_itest.cpp": '#include <leaf_probe/SimAuditReport.h>\n',
+        "src/ros/node.cpp": '#include <leaf_probe/PlanPath.h>\n#include "leaf_probe/probing/job.h"\n',
+        "src/ros/accuracy_runner_node.cpp": ('#include <leaf_probe/SimPlaceBlock.h>\n'
+                                             '#include <leaf_probe/SimScoreProbe.h>\n'),
+    }
+
+    def test_simulation_messages_in_simulation_code_pass(self):
+        r = self.run_check(self.tree(dict(self.CLEAN, **self.SIM_MESSAGES)))
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+
+    def test_product_code_including_a_simulation_message_fails(self):
+        files = dict(self.CLEAN, **self.SIM_MESSAGES)
+        files["src/ros/node.cpp"] = '#include <leaf_probe/PlanPath.h>\n#include <leaf_probe/SimAuditReport.h>\n'
+        files["include/leaf_probe/ros/mapper.h"] = '#include "leaf_probe/SimBlocks.h"\n'
+        files["src/nodes/mapper_node.cpp"] = '#include <leaf_probe/SimAuditReport.h>\n'
+        # The accuracy runner may include the two services it calls in simulation, no other.
+        files["src/ros/accuracy_runner_node.cpp"] = ('#include <leaf_probe/SimPlaceBlock.h>\n'
+                                                     '#include <leaf_probe/SimAuditReport.h>\n')
+        r = self.run_check(self.tree(files))
+        self.assertEqual(r.returncode, 1)
+        for line in ("src/ros/node.cpp: includes leaf_probe/SimAuditReport.h",
+                     "include/leaf_probe/ros/mapper.h: includes leaf_probe/SimBlocks.h",
+                     "src/nodes/mapper_node.cpp: includes leaf_probe/SimAuditReport.h",
+                     "src/ros/accuracy_runner_node.cpp: includes leaf_probe/SimAuditReport.h"):
+            self.assertIn(line, r.stdout)
+        self.assertNotIn("SimPlaceBlock", r.stdout)
+        self.assertIn("4 layer violation(s)", r.stdout)
 
     def test_product_area_linking_the_simulation_fails(self):
         root = self.tree(self.CLEAN)

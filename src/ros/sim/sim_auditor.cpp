@@ -116,7 +116,7 @@ void SimAuditorNode::onJointState(const sensor_msgs::JointState::ConstPtr& msg) 
   }
 }
 
-bool SimAuditorNode::onReport(leaf_probe::AuditReport::Request& req, leaf_probe::AuditReport::Response& res) {
+bool SimAuditorNode::onReport(leaf_probe::SimAuditReport::Request& req, leaf_probe::SimAuditReport::Response& res) {
   const MotionAuditReport& r = auditor_->report();
   res.success = r.true_samples > 0;
   res.message = res.success ? "audited " + std::to_string(r.motions) + " motions, " +
@@ -141,7 +141,7 @@ bool SimAuditorNode::onReport(leaf_probe::AuditReport::Request& req, leaf_probe:
   return true;
 }
 
-bool SimAuditorNode::onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::ScoreProbe::Response& res) {
+bool SimAuditorNode::onScore(leaf_probe::SimScoreProbe::Request& req, leaf_probe::SimScoreProbe::Response& res) {
   ProbeSpec spec;
   spec.standoff_m = req.standoff_m;
   spec.approach_angle_deg = req.approach_angle_deg;

@@ -1,7 +1,7 @@
 #include "leaf_probe/ros/sim/sim_coordinator.h"
 
-#include <leaf_probe/AuditReport.h>
-#include <leaf_probe/ScoreProbe.h>
+#include <leaf_probe/SimAuditReport.h>
+#include <leaf_probe/SimScoreProbe.h>
 
 #include <cstdio>
 
@@ -93,7 +93,7 @@ Status SimulatedChamberForCoordinator::resetAudit() {
     return Error{"audit service " + name + " did not appear within " + std::to_string(connect_timeout_s_) +
                  " s (is sim_auditor running?)"};
   }
-  leaf_probe::AuditReport srv;
+  leaf_probe::SimAuditReport srv;
   srv.request.reset = true;
   if (!ros::service::call(name, srv)) return Error{"audit service " + name + " failed (sim_auditor died?)"};
   return Status::Ok();
@@ -101,7 +101,7 @@ Status SimulatedChamberForCoordinator::resetAudit() {
 
 void SimulatedChamberForCoordinator::fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say) {
   const std::string name = nh_.resolveName(audit_service_);
-  leaf_probe::AuditReport srv;
+  leaf_probe::SimAuditReport srv;
   if (!ros::service::call(name, srv) || !srv.response.success) {
     say("warning: audit: " + name + " did not answer" +
         (srv.response.message.empty() ? std::string() : ": " + srv.response.message) +
@@ -123,7 +123,7 @@ void SimulatedChamberForCoordinator::fetchAudit(JobAudit& audit, const std::func
 }
 
 void SimulatedChamberForCoordinator::scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec) {
-  leaf_probe::ScoreProbe srv;
+  leaf_probe::SimScoreProbe srv;
   srv.request.stamp = stamp;
   srv.request.target.x = attempt.target_m.x();
   srv.request.target.y = attempt.target_m.y();

@@ -400,7 +400,7 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
     });
   }
   profile_pub_ = nh.advertise<sensor_msgs::PointCloud2>("profiles", kProfileQueue);
-  // Lockstep: fake_ur_controller holds the clock until this sensor has delivered (msg/SimProgress.msg).
+  // Lockstep: fake_ur_controller holds the clock until this sensor has delivered (msg/sim/SimProgress.msg).
   progress_pub_ = nh.advertise<leaf_probe::SimProgress>("/sim/progress", 10);
   progress_.source = ros::this_node::getName().substr(ros::this_node::getName().rfind('/') + 1);
   // sim_world moved a block: built aside, swapped between two batches of lines.

@@ -134,7 +134,7 @@ void SimWorldNode::onApplied(const leaf_probe::SimWorldApplied& msg) {
   applied_cv_.notify_all();
 }
 
-bool SimWorldNode::onPlace(leaf_probe::PlaceBlock::Request& req, leaf_probe::PlaceBlock::Response& res) {
+bool SimWorldNode::onPlace(leaf_probe::SimPlaceBlock::Request& req, leaf_probe::SimPlaceBlock::Response& res) {
   auto fail = [&](const std::string& message) {
     res.success = false;
     res.message = message;

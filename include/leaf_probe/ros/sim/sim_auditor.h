@@ -3,8 +3,8 @@
 // to the fake controller's joint states (the arm's truth, not the driver's report), checks every sample, finely
 // interpolated, with the true robot geometry against every true surface (core: MotionAuditor, sim/motion_audit.h),
 // and answers
-//  - `~report` (leaf_probe/AuditReport): motions, checked samples, contacts and what each touched; reset on request;
-//  - `~score_probe` (leaf_probe/ScoreProbe): the probe's true position and angle error at a given instant.
+//  - `~report` (leaf_probe/SimAuditReport): motions, checked samples, contacts and what each touched; reset on request;
+//  - `~score_probe` (leaf_probe/SimScoreProbe): the probe's true position and angle error at a given instant.
 // The probe_coordinator of sim.launch asks both (its ~audit_service, ~score_service); the pipeline never sees the
 // truth otherwise.
 //
@@ -14,8 +14,8 @@
 // follows, ros/sim_world.h; "" = the start-up scene only).
 #pragma once
 
-#include <leaf_probe/AuditReport.h>
-#include <leaf_probe/ScoreProbe.h>
+#include <leaf_probe/SimAuditReport.h>
+#include <leaf_probe/SimScoreProbe.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
 
@@ -32,8 +32,8 @@ class SimAuditorNode {
 
  private:
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
-  bool onReport(leaf_probe::AuditReport::Request& req, leaf_probe::AuditReport::Response& res);
-  bool onScore(leaf_probe::ScoreProbe::Request& req, leaf_probe::ScoreProbe::Response& res);
+  bool onReport(leaf_probe::SimAuditReport::Request& req, leaf_probe::SimAuditReport::Response& res);
+  bool onScore(leaf_probe::SimScoreProbe::Request& req, leaf_probe::SimScoreProbe::Response& res);
   /// Builds the true scene, its surfaces and leaves from `config` and points the auditor at them.
   Status setScene(const SceneConfig& config);
 

@@ -4,7 +4,7 @@
 // (leaf_probe/SimBlocks: every block of the world, with a generation number): it rebuilds its world with those
 // blocks and answers on /sim_world/applied (SimWorldFollower below).
 //
-// Service ~place_block (leaf_probe/PlaceBlock): the simulated operator places a block, either at an accuracy-test
+// Service ~place_block (leaf_probe/SimPlaceBlock): the simulated operator places a block, either at an accuracy-test
 // orientation (the nominal face of config/accuracy.yaml, with the operator's placement error of its `placement`
 // section, the same model as the in-process test) or exactly at a given pose. The block is checked (buildScene)
 // before it is published, and the call returns only when every follower (~followers) has taken it: from the
@@ -16,9 +16,9 @@
 // ~apply_timeout_s (30).
 #pragma once
 
-#include <leaf_probe/PlaceBlock.h>
 #include <leaf_probe/SimBlock.h>
 #include <leaf_probe/SimBlocks.h>
+#include <leaf_probe/SimPlaceBlock.h>
 #include <leaf_probe/SimWorldApplied.h>
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
@@ -70,7 +70,7 @@ class SimWorldNode {
   ~SimWorldNode();
 
  private:
-  bool onPlace(leaf_probe::PlaceBlock::Request& req, leaf_probe::PlaceBlock::Response& res);
+  bool onPlace(leaf_probe::SimPlaceBlock::Request& req, leaf_probe::SimPlaceBlock::Response& res);
   void onApplied(const leaf_probe::SimWorldApplied& msg);
 
   SceneConfig scene_;
