@@ -12,6 +12,21 @@ Eigen::Vector3d footprint(const PlantBox& box) {
   return Eigen::Vector3d(0.5 * (box.min_m.x() + box.max_m.x()), 0.5 * (box.min_m.y() + box.max_m.y()), box.min_m.z());
 }
 
+/// The known plant whose pot stands nearest `here` across the floor, within `radius_m`; null when none does.
+const study::PlantRecord* nearestPot(const std::vector<study::PlantRecord>& known, const Eigen::Vector3d& here,
+                                     double radius_m) {
+  const study::PlantRecord* nearest = nullptr;
+  double best = radius_m;
+  for (const study::PlantRecord& p : known) {
+    const double d = (p.pot_position_m - here).head<2>().norm();
+    if (d <= best) {
+      best = d;
+      nearest = &p;
+    }
+  }
+  return nearest;
+}
+
 study::MeasurementRecord toRecord(const InstrumentReading& r) {
   study::MeasurementRecord m;
   m.instrument = r.instrument;
@@ -123,15 +138,7 @@ Result<int64_t> StudyRecorder::studyPlant(const PlantResult& plant, bool& create
   const Eigen::Vector3d here = footprint(plant.box);
   auto known = db_.plants();
   if (!known) return Error{known.error()};
-  const study::PlantRecord* nearest = nullptr;
-  double best = config_.plant_match_radius_m;
-  for (const study::PlantRecord& p : *known) {
-    const double d = (p.pot_position_m - here).head<2>().norm();
-    if (d <= best) {
-      best = d;
-      nearest = &p;
-    }
-  }
+  const study::PlantRecord* nearest = nearestPot(*known, here, config_.plant_match_radius_m);
   study::PlantRecord record;
   if (nearest) {
     record = *nearest;  // the pot as it stands today
@@ -149,15 +156,7 @@ Result<std::vector<LeafToReach>> StudyRecorder::leavesToReach(const PlantBox& bo
   auto known = db_.plants();
   if (!known) return Error{known.error()};
   const Eigen::Vector3d here = footprint(box);
-  const study::PlantRecord* nearest = nullptr;
-  double best = config_.plant_match_radius_m;
-  for (const study::PlantRecord& p : *known) {
-    const double d = (p.pot_position_m - here).head<2>().norm();
-    if (d <= best) {
-      best = d;
-      nearest = &p;
-    }
-  }
+  const study::PlantRecord* nearest = nearestPot(*known, here, config_.plant_match_radius_m);
   if (!nearest) return out;
   auto history = db_.lastPlantScan(nearest->id, config_.job_id);
   if (!history) return Error{history.error()};

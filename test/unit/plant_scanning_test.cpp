@@ -341,6 +341,14 @@ std::vector<Eigen::Vector3d> mapWithADeepLeaf() {
   return map;
 }
 
+/// The deep leaf of mapWithADeepLeaf(), 8 x 8 cm at z = 0, in the lines of a sweep lowered under 0.45 m: the
+/// top passes (0.50 m) do not reach it.
+void addDeepLeafIfLowered(Rig& rig, const SweepMotion& m, SweepScan& scan) {
+  if (rig.hardware.scannerAt(m, 0.0).z() >= 0.45) return;
+  for (double x = 0.58; x <= 0.66; x += 0.002)
+    for (double y = 0.08; y <= 0.16; y += 0.002) scan.points.emplace_back(x, y, 0.0);
+}
+
 TEST(PlantScanner, ExtraViewsSweepWhereTheMapHoldsWhatTheScanDidNot) {
   Rig rig;
   rig.config.extra_views_budget_s = 20.0;
@@ -351,10 +359,7 @@ TEST(PlantScanner, ExtraViewsSweepWhereTheMapHoldsWhatTheScanDidNot) {
     scan.points.erase(
         std::remove_if(scan.points.begin(), scan.points.end(), [](const Eigen::Vector3f& p) { return p.x() < 0.70f; }),
         scan.points.end());
-    if (rig.hardware.scannerAt(m, 0.0).z() < 0.45) {
-      for (double x = 0.58; x <= 0.66; x += 0.002)
-        for (double y = 0.08; y <= 0.16; y += 0.002) scan.points.emplace_back(x, y, 0.0);
-    }
+    addDeepLeafIfLowered(rig, m, scan);
     return scan;
   };
   PlantResult plant;
@@ -421,10 +426,7 @@ TEST(PlantScanner, ALeafToReachBeyondItsPassesRangeGetsThePassLowered) {
   rig.motion.setObstacles(mapWithADeepLeaf());
   rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
     SweepScan scan = rig.hardware.fullSweep(m);
-    if (rig.hardware.scannerAt(m, 0.0).z() < 0.45) {
-      for (double x = 0.58; x <= 0.66; x += 0.002)
-        for (double y = 0.08; y <= 0.16; y += 0.002) scan.points.emplace_back(x, y, 0.0);
-    }
+    addDeepLeafIfLowered(rig, m, scan);
     return scan;
   };
   PlantResult plant;
