@@ -235,7 +235,8 @@ Result<KinectMapperNode::Frame> KinectMapperNode::waitForFrameAfter(const ros::T
   } else if (last_info_wall_.isZero()) {
     why = "images arrive, but no camera_info on " + info_sub_->getSubscriber().getTopic();
   } else {
-    why = "the last image arrived " + seconds((now - last_image_wall_).toSec()) + " s ago";
+    why = "the last image arrived " + seconds((now - last_image_wall_).toSec()) + " s ago, the last camera_info " +
+          seconds((now - last_info_wall_).toSec()) + " s ago";
     if (latest_frame_) why += ", stamped " + stamped(latest_frame_->image->header.stamp);
   }
   return Error{"no Kinect frame on " + topic + " within " + seconds(capture_timeout_s_) + " s (" + why + ")"};

@@ -18,6 +18,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -161,6 +162,18 @@ struct SyntheticCamera {
   PinholeIntrinsics intrinsics;
 };
 
+/// One publisher per topic for the whole test process. A fixture that advertised its topics anew after the last one
+/// had unadvertised them left the mapper (the same publisher URI, its old connection still closing) without a
+/// connection to one of the two for over a second, about one run in four: a capture then timed out while the images
+/// kept arriving.
+template <typename M>
+ros::Publisher persistentPublisher(ros::NodeHandle& nh, const std::string& topic) {
+  static auto* publishers = new std::map<std::string, ros::Publisher>;  // never destroyed: outlives every fixture
+  auto it = publishers->find(topic);
+  if (it == publishers->end()) it = publishers->emplace(topic, nh.advertise<M>(topic, 2)).first;
+  return it->second;
+}
+
 class KinectMapperSynthetic : public ::testing::Test {
  protected:
   static constexpr double kBoxTopM = 0.3;
@@ -200,8 +213,8 @@ class KinectMapperSynthetic : public ::testing::Test {
     info_.width = image_.width;
     info_.height = image_.height;
     info_.K = {k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0};
-    image_pub_ = nh_.advertise<sensor_msgs::Image>(camera_.topics + "/image_depth_rect", 2);
-    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>(camera_.topics + "/camera_info", 2);
+    image_pub_ = persistentPublisher<sensor_msgs::Image>(nh_, camera_.topics + "/image_depth_rect");
+    info_pub_ = persistentPublisher<sensor_msgs::CameraInfo>(nh_, camera_.topics + "/camera_info");
     publisher_ = std::thread([this] {
       ros::WallRate rate(10.0);
       while (running_ && ros::ok()) {
