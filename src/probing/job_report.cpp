@@ -156,6 +156,19 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
         "(paper 1.5 mm, 0.84 deg)",
         f.position_mm.mean, f.position_mm.max, f.angle_deg.mean, f.angle_deg.max, f.scored);
   }
+  if (const LeafCoverageScore& c = audit.leaf_coverage; c.scored) {
+    auto share = [](size_t k, size_t n) { return n > 0 ? 100.0 * static_cast<double>(k) / n : 0.0; };
+    out += line(
+        "true leaves    %zu over %.0f cm^2: %zu with a candidate (%.0f %%), %zu probed (%.0f %%); leaf area "
+        "seen %.0f %% of %.0f cm^2 (simulation)",
+        c.leaves, c.min_leaf_area_m2 * 1e4, c.leaves_with_candidate, share(c.leaves_with_candidate, c.leaves),
+        c.leaves_probed, share(c.leaves_probed, c.leaves),
+        c.leaf_area_m2 > 0.0 ? 100.0 * c.leaf_area_seen_m2 / c.leaf_area_m2 : 0.0, c.leaf_area_m2 * 1e4);
+    if (c.steep_probes > 0) {
+      out += line("               %zu probes on leaves slanted over %.0f deg: angle error median %.2f, max %.2f deg",
+                  c.steep_probes, c.steep_slant_deg, c.steep_angle_error_median_deg, c.steep_angle_error_max_deg);
+    }
+  }
   out += line(
       "collisions     %zu of %zu executed paths touch the true scene (%zu samples audited); %zu planned "
       "paths refused by the validator",
@@ -203,6 +216,19 @@ Json jobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const Json&
                 {"samples", audit.samples},
                 {"colliding_paths", audit.colliding_paths},
                 {"validator_rejections", s.validator_rejections}};
+  if (const LeafCoverageScore& c = audit.leaf_coverage; c.scored) {
+    j["leaf_coverage"] = {{"min_leaf_area_m2", c.min_leaf_area_m2},
+                          {"leaves", c.leaves},
+                          {"leaves_with_candidate", c.leaves_with_candidate},
+                          {"leaves_probed", c.leaves_probed},
+                          {"leaf_area_m2", c.leaf_area_m2},
+                          {"leaf_area_seen_m2", c.leaf_area_seen_m2},
+                          {"seen_within_m", c.seen_within_m},
+                          {"steep_slant_deg", c.steep_slant_deg},
+                          {"steep_probes", c.steep_probes},
+                          {"steep_angle_error_median_deg", c.steep_angle_error_median_deg},
+                          {"steep_angle_error_max_deg", c.steep_angle_error_max_deg}};
+  }
   j["run_s"] = audit.hardware_seconds;
   j["clock_s"] = audit.clock_seconds;
   j["real_time_factor"] =

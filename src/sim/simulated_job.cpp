@@ -3,6 +3,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 #include "leaf_probe/planning/collision_model_arm.h"
 #include "leaf_probe/probing/job_setup.h"
 #include "leaf_probe/sim/ground_truth.h"
+#include "leaf_probe/sim/leaf_coverage.h"
 #include "leaf_probe/sim/motion_audit.h"
 #include "leaf_probe/sim/probe_scoring.h"
 #include "leaf_probe/sim/simulated_chamber.h"
@@ -132,16 +134,36 @@ std::function<void(const std::vector<JointVector>&, const std::string&)> auditHo
 
 /// Scores each probe against ground truth: where the probe really was when the instrument fired (true joints, true
 /// tip), not where the job thinks, and the true leaf under the true tip.
+/// Each probe is also kept in `scored` (the true leaf, its slant and the angle error) for the leaf coverage score.
 std::function<void(ProbeAttempt&, const JointVector&)> scoreHook(const SimulatedChamber& devices,
                                                                  const WorldConfig& world, const ProbeSpec& probe,
                                                                  const GroundTruth& truth,
-                                                                 const LeafInstrument& instrument) {
-  return [&devices, &world, &probe, &truth, &instrument](ProbeAttempt& attempt, const JointVector&) {
+                                                                 const LeafInstrument& instrument,
+                                                                 std::vector<ScoredProbe>& scored) {
+  return [&devices, &world, &probe, &truth, &instrument, &scored](ProbeAttempt& attempt, const JointVector&) {
     if (!devices.lastMeasurement()) return;
     scoreAgainstGroundTruth(attempt, devices.lastMeasurement()->T_base_flange, world.tip_in_flange_m, probe, truth);
     const TrueMeasurement& m = *devices.lastMeasurement();
     auto leaf = instrument.leafUnderTip(m.tip_m, m.T_base_flange.linear().col(2), probe.standoff_m);
     if (leaf) attempt.true_leaf = leaf->label_name;
+    if (!leaf || attempt.outcome != ProbeOutcome::kProbed || !attempt.angle_error_deg) return;
+    const SurfaceQuery at = truth.closest(attempt.target_m, kOnLeafToleranceM);
+    if (!at.found) return;
+    const Eigen::Vector3d n = truth.footprintNormal(at.point, at.normal, at.label, kFootprintRadiusM);
+    scored.push_back({leaf->label, std::acos(std::min(std::abs(n.z()), 1.0)) * 180.0 / M_PI, *attempt.angle_error_deg});
+  };
+}
+
+/// What the leaf coverage score needs of each segmented plant: its scan (the cloud segmented) and its candidates;
+/// the caller's observer is called after.
+std::function<void(const PlantResult&)> coverageHook(JobCoverageInput& coverage,
+                                                     std::function<void(const PlantResult&)> observer) {
+  return [&coverage, observer = std::move(observer)](const PlantResult& plant) {
+    if (const auto& cloud = plant.segmentation.cloud) {
+      for (const auto& p : *cloud) coverage.scan_points.emplace_back(p.x, p.y, p.z);
+    }
+    for (const ProbeTarget& c : plant.segmentation.candidates) coverage.candidate_positions.push_back(c.position);
+    if (observer) observer(plant);
   };
 }
 
@@ -234,8 +256,14 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   // The instrument reads the true leaf under the true tip; each leaf's age is its plant's on the world's day.
   const LeafInstrument instrument(*true_chamber->truth, world.seed);
   chamber.setInstrument(&instrument, [&scene](const std::string& label) { return leafAgeDays(scene, label); });
-  hooks.score = scoreHook(chamber, world, probe, *true_chamber->truth, instrument);
+  JobCoverageInput coverage;
+  hooks.score = scoreHook(chamber, world, probe, *true_chamber->truth, instrument, coverage.probes);
   addObservers(hooks, options.observers);
+  hooks.plant_segmented = coverageHook(coverage, hooks.plant_segmented);
+  // Scored before the summary is written: how much of the true leaves the scans saw, candidates and probes reached.
+  context.finish_audit = [&coverage, &scene, &true_chamber](JobAudit& audit) {
+    audit.leaf_coverage = scoreLeafCoverage(scene, *true_chamber->truth, coverage);
+  };
   std::unique_ptr<MotionPlanner> motion_planner;
   if (options.motion_planner) {
     motion_planner = options.motion_planner(*setup->planner);

@@ -11,6 +11,25 @@
 
 namespace leaf_probe {
 
+/// How much of the true leaves a job saw and reached: scored against the scene in simulation (issue 24's figures);
+/// `scored` stays false elsewhere. The leaves counted are those over `min_leaf_area_m2`.
+struct LeafCoverageScore {
+  bool scored = false;
+  double min_leaf_area_m2 = 0.0;
+  size_t leaves = 0;                 ///< true leaves over min_leaf_area_m2
+  size_t leaves_with_candidate = 0;  ///< of them, with a probing candidate on them
+  size_t leaves_probed = 0;          ///< of them, probed (the true leaf under the true tip)
+  double leaf_area_m2 = 0.0;         ///< every true leaf's area (one side of the sheet)
+  double leaf_area_seen_m2 = 0.0;    ///< of it, with a scan point within seen_within_m
+  double seen_within_m = 0.0;
+  /// Probes on leaves slanted more than steep_slant_deg from horizontal (the true footprint normal): count, median
+  /// and largest angle error.
+  double steep_slant_deg = 45.0;
+  size_t steep_probes = 0;
+  double steep_angle_error_median_deg = 0.0;
+  double steep_angle_error_max_deg = 0.0;
+};
+
 /// Independent audit of what was executed (in simulation: against the true scene surfaces).
 struct JobAudit {
   size_t paths = 0;
@@ -18,6 +37,7 @@ struct JobAudit {
   size_t colliding_paths = 0;
   double hardware_seconds = 0.0;  ///< wall time of the whole run
   double clock_seconds = 0.0;     ///< the same run on the hardware's clock (0: no clock of its own)
+  LeafCoverageScore leaf_coverage;
 };
 
 struct Distribution {
