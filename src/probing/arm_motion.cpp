@@ -192,8 +192,45 @@ Status ArmMotion::execute(const std::vector<JointVector>& path, const std::strin
   if (events_.hooks().executing) events_.hooks().executing(path, what);
   robot_motion_s_ += pathTime(path, config_.motion);
   Status status = hardware_.executePath(path, kind);
-  if (!status) execution_failed_ = true;
+  if (!status) {
+    execution_failed_ = true;
+    trail_.clear();
+  } else if (kind == PathKind::kPlanned && !path.empty()) {
+    trail_.assign(1, path.back());
+  } else {
+    extendTrail(path);
+  }
   return status;
+}
+
+void ArmMotion::extendTrail(const std::vector<JointVector>& path) {
+  // A motion that does not start where the trail ends (an unrecorded move) leaves no known way back.
+  constexpr double kSameJointsRad = 1e-2;
+  if (trail_.empty() || path.empty()) return;
+  if ((path.front() - trail_.back()).cwiseAbs().maxCoeff() > kSameJointsRad) {
+    trail_.clear();
+    return;
+  }
+  trail_.insert(trail_.end(), path.begin() + 1, path.end());
+}
+
+bool ArmMotion::backToPlannedPose(const std::string& stage) {
+  constexpr double kSameJointsRad = 1e-2;
+  const JointVector q = hardware_.joints();
+  if (trail_.size() < 2 || (trail_.back() - q).cwiseAbs().maxCoeff() > kSameJointsRad) return false;
+  std::vector<JointVector> back(trail_.rbegin(), trail_.rend());
+  back.front() = q;  // from where the arm is (the measured joints)
+  for (const JointVector& w : back) {
+    if (!isValid(w)) {
+      events_.say(stage + ": the way back to the last planned pose now collides: " + describeCollision(w));
+      return false;
+    }
+  }
+  events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; going back the way it came (" +
+              formatFixed(toolTravel(back), 2) + " m of tool travel) to where it last planned to");
+  if (!execute(back, "back the way it came", PathKind::kDense)) return false;
+  trail_.assign(1, back.back());
+  return true;
 }
 
 std::optional<JointVector> ArmMotion::nearestValidSolution(
@@ -280,7 +317,7 @@ Status ArmMotion::returnHome() {
   // as after a sweep, and plan again.
   const bool start_stuck =
       back.plan.status == PlanStatus::kStartNotConnected || back.plan.status == PlanStatus::kStartInCollision;
-  if (!back.ok() && start_stuck && liftTool("home")) {
+  if (!back.ok() && start_stuck && (backToPlannedPose("home") || liftTool("home"))) {
     back = planMove(home_);
     if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   }

@@ -173,7 +173,7 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
   };
   std::string error = "no IK solution";
   int planned = 0;
-  bool lifted = false;
+  bool unstick_tried = false;
   for (const JointVector& candidate : starts) {
     if (planned >= kMaxStartsToPlan) break;
     const JointVector w = wrapped(candidate);
@@ -195,10 +195,12 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
     if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
     const bool start_stuck = move.plan.status == PlanStatus::kStartNotConnected ||
                              move.plan.status == PlanStatus::kStartInCollision;  // the planner's coarser grid
-    if (!move.ok() && start_stuck && !lifted && motion_.liftTool()) {
-      lifted = true;  // once per pass: the arm ended the last sweep close to the canopy
-      move = motion_.planMove(candidate);
-      if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
+    if (!move.ok() && start_stuck && !unstick_tried) {
+      unstick_tried = true;  // the arm's own pose, the same for every start: once per pass
+      if (unstick()) {
+        move = motion_.planMove(candidate);
+        if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
+      }
     }
     if (!move.ok()) {
       error = "no path to the sweep start: " + move.error;
@@ -211,6 +213,13 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
   return Error{"no collision-free sweep with the scanner at (" + formatFixed(o.x()) + ", " + formatFixed(o.y()) + ", " +
                formatFixed(o.z()) + ") over " + std::to_string(starts.size()) + " IK solutions; last: " + error};
 }
+bool PlantScanner::unstick() {
+  // The arm ended the last sweep close to the canopy, where the planner's grid cuts it off from the roadmap: back the
+  // way it came to the sweep's start, which the planner reached (the far end of a pass at the arm's reach cannot be
+  // lifted: maize_twisted), or else lift the tool.
+  return motion_.backToPlannedPose("scan") || motion_.liftTool();
+}
+
 Result<SweepPass> PlantScanner::reachPass(const PlantBox& box, int sweep_axis, size_t index, double first_raise_m) {
   const double max_raise = config_.scan_max_canopy_range_m - config_.scan_canopy_range_m + 1e-9;
   std::string first_error;
@@ -248,22 +257,37 @@ Status PlantScanner::checkSweepLine(const JointVector& q_start, double length_m,
 
 Result<SweepScan> PlantScanner::sweepAlong(const SweepPass& pass, const CropBox& crop) {
   // The sweep is a motion like any other: whoever watches executed paths (the simulation's audit against the true
-  // scene) sees its line too.
-  if (events_.hooks().executing && pass.motion.q_start) {
-    std::vector<JointVector> line;
-    if (motion_.checkStraightLine(*pass.motion.q_start, pass.motion.length_m, pass.motion.direction_base, nullptr,
-                                  &line)) {
-      events_.hooks().executing(line, "sweep");
-    }
+  // scene) sees its line too, and it is part of the way back to the last planned pose.
+  std::vector<JointVector> line;
+  if (pass.motion.q_start && motion_.checkStraightLine(*pass.motion.q_start, pass.motion.length_m,
+                                                       pass.motion.direction_base, nullptr, &line)) {
+    if (events_.hooks().executing) events_.hooks().executing(line, "sweep");
   }
-  auto swept = motion_.hardware().sweep(pass.motion, crop);
+  // Everything the line saw is an obstacle, not only what lies in the plant's crop: a neighbour's leaf reaching over
+  // the crop's side or above its top is seen by this plant's lines and cut from its scan, the Kinect can miss a thin
+  // leaf tip there, and fusion drops the map points a line observed that a scan point explains. Without the points
+  // beyond the crop, that space was free (dense_six_plants: an approach touched a neighbour's leaf tip the plant's
+  // crop had cut). A line reaches at most half its far width (0.12 m) beside its pass, which lies inside the crop.
+  constexpr double kLineReachBesideCropM = 0.15;
+  CropBox seen = crop;
+  seen.min_m.head<2>() -= Eigen::Vector2d::Constant(kLineReachBesideCropM);
+  seen.max_m.head<2>() += Eigen::Vector2d::Constant(kLineReachBesideCropM);
+  seen.max_m.z() += 1.0;
+  auto swept = motion_.hardware().sweep(pass.motion, seen);
   if (!swept) return Error{"profilometer: " + swept.error(), swept.code()};
+  motion_.noteDenseMotion(line);
   motion_.addMotionTime(trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2));
+  std::vector<Eigen::Vector3f>& beyond = beyond_crop_[scanning_box_id_];
+  auto inside = std::stable_partition(swept->points.begin(), swept->points.end(),
+                                      [&crop](const Eigen::Vector3f& p) { return crop.contains(p); });
+  beyond.insert(beyond.end(), inside, swept->points.end());
+  swept->points.erase(inside, swept->points.end());
   return swept;
 }
 
 Status PlantScanner::scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan) {
   const PlantBox& box = plant.box;
+  scanning_box_id_ = box.id;
   CropBox crop;
   crop.min_m = box.min_m - Eigen::Vector3d::Constant(config_.scan_margin_m);
   crop.max_m = box.max_m + Eigen::Vector3d::Constant(config_.scan_margin_m);
@@ -447,6 +471,11 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
   std::vector<PlantCoverage> coverage;
   for (size_t i = 0; i < scans.size(); ++i) {
     for (const auto& p : scans[i]) scan_points[i].emplace_back(p.x, p.y, p.z);
+    if (i < summary.plants.size()) {
+      if (auto it = beyond_crop_.find(summary.plants[i].box.id); it != beyond_crop_.end()) {
+        scan_points[i].insert(scan_points[i].end(), it->second.begin(), it->second.end());
+      }
+    }
   }
   for (const PlantResult& plant : summary.plants) coverage.push_back(plant.coverage);
   std::vector<Eigen::Vector3d> fused = fuseScansIntoMap(map_points, scan_points, coverage, config_.fusion_radius_m);

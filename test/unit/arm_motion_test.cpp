@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "job_fakes.h"
 #include "leaf_probe/planning/motion_time.h"
 
@@ -205,6 +207,57 @@ TEST(ArmMotion, NoPathHomeIsAWarningAndTheArmStays) {
   EXPECT_EQ(rig.hardware.joints(), away);
   ASSERT_EQ(rig.events.warnings().size(), 1u);
   EXPECT_NE(rig.events.warnings()[0].find("no path back home"), std::string::npos);
+}
+
+// A sweep (dense, after a planned move to its start) ended where the planner does not connect: the arm goes back the
+// way it came, every waypoint checked again, to the start the planner reached, and plans from there; a move the trail
+// did not record (the hardware moved on its own) leaves no way back.
+TEST(ArmMotion, GoesBackTheWayItCameToTheLastPlannedPose) {
+  Rig rig;
+  const JointVector start = offset(homeJoints(), 0, 0.3);
+  ASSERT_TRUE(rig.motion.execute({homeJoints(), start}, "to the sweep start"));
+  std::vector<JointVector> line;
+  ASSERT_TRUE(rig.motion.checkStraightLine(start, 0.2, Eigen::Vector3d::UnitX(), nullptr, &line));
+  ASSERT_TRUE(rig.motion.execute(line, "sweep", PathKind::kDense));
+  rig.planner.answer = [start](const JointVector& from, const JointVector& goal) {
+    PlanResult r;
+    if ((from - start).norm() > 1e-9 && (from - homeJoints()).norm() > 1e-9) {
+      r.status = PlanStatus::kStartNotConnected;
+      r.message = "no collision-free edge from the start";
+      return r;
+    }
+    r.status = PlanStatus::kSuccess;
+    r.direct = true;
+    r.path = {from, goal};
+    return r;
+  };
+  ASSERT_TRUE(rig.motion.returnHome());
+  EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
+  EXPECT_EQ(rig.hardware.joints(), homeJoints());
+  ASSERT_EQ(rig.hardware.paths.size(), 4u);  // to the start, the sweep, back the way it came, home
+  EXPECT_EQ(rig.hardware.kinds[2], PathKind::kDense);
+  EXPECT_EQ(rig.hardware.paths[2].size(), line.size());
+  EXPECT_EQ(rig.hardware.paths[2].front(), line.back());
+  EXPECT_EQ(rig.hardware.paths[2].back(), start);
+  EXPECT_TRUE(std::any_of(rig.said.begin(), rig.said.end(), [](const std::string& s) {
+    return s.find("going back the way it came") != std::string::npos;
+  }));
+
+  // An obstacle on the way back: no way back (the lift is tried instead), nothing moves along it.
+  Rig blocked;
+  ASSERT_TRUE(blocked.motion.execute({homeJoints(), start}, "to the sweep start"));
+  ASSERT_TRUE(blocked.motion.execute(line, "sweep", PathKind::kDense));
+  const Eigen::Vector3d middle = blocked.motion.kinematics().forward(line[line.size() / 2]).translation();
+  blocked.motion.setObstacles({middle});
+  EXPECT_FALSE(blocked.motion.backToPlannedPose("test"));
+  EXPECT_EQ(blocked.hardware.paths.size(), 2u);
+
+  // The hardware moved without the trail: no way back is known.
+  Rig moved;
+  ASSERT_TRUE(moved.motion.execute({homeJoints(), start}, "to the sweep start"));
+  ASSERT_TRUE(moved.hardware.executePath({start, offset(start, 1, 0.2)}, PathKind::kPlanned));
+  ASSERT_TRUE(moved.motion.execute({offset(start, 1, 0.2), offset(start, 1, 0.25)}, "dense", PathKind::kDense));
+  EXPECT_FALSE(moved.motion.backToPlannedPose("test"));
 }
 
 // The last retreat ended where the roadmap does not reach: the tool is lifted straight up and home is planned from

@@ -111,7 +111,9 @@ TEST(PlantScanner, CompleteSweepsAreTakenOnce) {
   ASSERT_EQ(plant.coverage.strips.size(), 2u);
   EXPECT_NEAR(plant.unobserved_m, 0.0, 1e-12);
   EXPECT_TRUE(rig.events.warnings().empty());
-  // Each sweep starts where the arm was moved, at the pass's start, and its crop is the box and margins.
+  // Each sweep starts where the arm was moved, at the pass's start. The hardware is asked for what the line sees
+  // beside the plant's crop (box and margins) too, 0.15 m on each side and above: a neighbour's leaf there is kept
+  // as an obstacle (ASeenLeafBeyondTheCropIsAnObstacleNotPartOfTheScan).
   for (size_t i = 0; i < 2; ++i) {
     const FakeChamberHardware::Sweep& s = rig.hardware.sweeps[i];
     ASSERT_TRUE(s.motion.q_start.has_value());
@@ -121,9 +123,10 @@ TEST(PlantScanner, CompleteSweepsAreTakenOnce) {
         0.0, 1e-9);
     EXPECT_NEAR(s.motion.T_base_flange_start.translation().x(), 0.52, 1e-6);
     EXPECT_NEAR(s.motion.T_base_flange_start.translation().z(), 0.50, 1e-6);
-    EXPECT_NEAR(s.crop.min_m.x(), 0.52, 1e-12);
-    EXPECT_NEAR(s.crop.max_m.y(), 0.33, 1e-12);
+    EXPECT_NEAR(s.crop.min_m.x(), 0.52 - 0.15, 1e-12);
+    EXPECT_NEAR(s.crop.max_m.y(), 0.33 + 0.15, 1e-12);
     EXPECT_NEAR(s.crop.min_m.z(), -1.0, 1e-12);
+    EXPECT_NEAR(s.crop.max_m.z(), 0.28 + 1.0, 1e-12);
   }
   // Every path executed plus both sweeps count as robot motion.
   double expected_s = 2.0 * trapezoidTime(kPassLengthM, 0.1, 0.5);
@@ -227,6 +230,37 @@ TEST(PlantScanner, ALastingGapIsReportedAndBlockedAtFusion) {
     if (p.x() > 0.63 && p.x() < 0.71) ++in_gap;
   }
   EXPECT_GT(in_gap, 0u);
+}
+
+TEST(PlantScanner, ASeenLeafBeyondTheCropIsAnObstacleNotPartOfTheScan) {
+  Rig rig;
+  // Every sweep also sees a neighbour's leaf tip 2 cm beyond the crop's side (y 0.33) and one 5 cm above its top.
+  const Eigen::Vector3f beside(0.70f, 0.35f, 0.20f), above(0.70f, 0.20f, 0.33f);
+  rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
+    SweepScan s = rig.hardware.fullSweep(m);
+    s.points.push_back(beside);
+    s.points.push_back(above);
+    return s;
+  };
+  ProbeJobSummary summary;
+  std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
+  ASSERT_TRUE(rig.scanner.scanPlants(summary, {testPlant()}, scans));
+  ASSERT_EQ(scans.size(), 1u);
+  auto near = [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return (a - b).norm() < 1e-4f; };
+  for (const auto& p : scans[0]) {
+    ASSERT_FALSE(near(p.getVector3fMap(), beside));  // not the plant's: segmentation never sees it
+    ASSERT_FALSE(near(p.getVector3fMap(), above));
+  }
+  // The Kinect missed the tip; a map point 1 cm from it, observed by pass 2 and explained by the tip, is replaced.
+  const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.34, 0.20}};
+  rig.scanner.fuse(summary, map_points, scans);
+  size_t beside_found = 0, above_found = 0;
+  for (const Eigen::Vector3d& p : rig.motion.obstacles()) {
+    beside_found += near(p.cast<float>(), beside) ? 1 : 0;
+    above_found += near(p.cast<float>(), above) ? 1 : 0;
+  }
+  EXPECT_GE(beside_found, 1u);
+  EXPECT_GE(above_found, 1u);
 }
 
 TEST(PlantScanner, APassThatCannotBeSweptIsSkippedAndReported) {

@@ -40,7 +40,10 @@ class ArmMotion {
   ChamberHardware& hardware() { return hardware_; }
 
   /// Where the routine started: the fallback waypoint between far poses, and where returnHome() goes.
-  void setHome(const JointVector& q) { home_ = q; }
+  void setHome(const JointVector& q) {
+    home_ = q;
+    trail_.assign(1, q);
+  }
   const JointVector& home() const { return home_; }
 
   /// What every later move is planned and validated against (base_link); the planner's occupancy follows (only
@@ -59,6 +62,14 @@ class ArmMotion {
   Status execute(const std::vector<JointVector>& path, const std::string& what, PathKind kind = PathKind::kPlanned);
   /// Adds motion the hardware performs itself (a sweep) to robotMotionS().
   void addMotionTime(double seconds) { robot_motion_s_ += seconds; }
+  /// Motion the hardware performed itself along `path` (a sweep's line, sampled as checkStraightLine samples it):
+  /// part of the way back to the last planned pose (backToPlannedPose).
+  void noteDenseMotion(const std::vector<JointVector>& path) { extendTrail(path); }
+  /// Moves back the way the arm came since its last planned path (sweeps, lifts, approaches, each checked again)
+  /// to the pose that path ended at, which the planner connected: for a pose the planner's grid cuts off (the far
+  /// end of a sweep close to the canopy, at the arm's reach, where the tool cannot be lifted). False (nothing moved)
+  /// when there is no such way or it now collides.
+  bool backToPlannedPose(const std::string& stage);
   /// Over the given flange poses, the collision-free IK solution nearest to the current joints.
   std::optional<JointVector> nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates) const;
   /// The straight flange line from q_start (`length_m` along `direction`, base_link), sampled densely, stays on one
@@ -115,6 +126,9 @@ class ArmMotion {
   bool execution_failed_ = false;
   double robot_motion_s_ = 0.0;
   JointVector home_ = JointVector::Zero();
+  /// The last planned path's end, then every dense motion since, in order; empty when the way back is not known.
+  std::vector<JointVector> trail_;
+  void extendTrail(const std::vector<JointVector>& path);
 };
 
 }  // namespace leaf_probe

@@ -41,7 +41,8 @@ class PlantScanner {
   /// One plant: its passes (along x, else y), retries, coverage and 1 mm voxel grid into `scan`.
   Status scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan);
   /// The scans replace the Kinect points they observed and explain; space no line observed is blocked. The result
-  /// becomes the obstacles of every later move (summary.fused_points, each plant's unobserved_points).
+  /// becomes the obstacles of every later move (summary.fused_points, each plant's unobserved_points). What the lines
+  /// saw beyond each plant's crop (a neighbour's leaf over its edge) is among the obstacles too.
   void fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
             const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
 
@@ -84,6 +85,9 @@ class PlantScanner {
  private:
   /// The hardware's sweep of a reached pass; its duration counts as robot motion.
   Result<SweepScan> sweepAlong(const SweepPass& pass, const CropBox& crop);
+  /// The planner does not connect the arm's pose: back the way it came to the last planned pose, or else lifts the
+  /// tool; true if it moved.
+  bool unstick();
   /// Sweeps pass `index` (already reached) and again while it is short of lines, merging every sweep's lines into
   /// `strip`, the points into `scan` and the line count into `plant`.
   Status sweepWithRetries(const PlantBox& box, int axis, size_t index, const SweepPass& pass, const CropBox& crop,
@@ -95,6 +99,9 @@ class PlantScanner {
 
   const ProbeJobConfig& config_;
   std::map<int, pcl::PointCloud<pcl::PointXYZ>> top_pass_scans_;  ///< by PlantBox::id, plants with extra sweeps
+  /// By PlantBox::id: what its lines saw beyond its crop (neighbours' leaves): obstacles at fusion, not its scan.
+  std::map<int, std::vector<Eigen::Vector3f>> beyond_crop_;
+  int scanning_box_id_ = -1;  ///< the plant scanPlant is scanning
   Isometry T_flange_profilometer_;
   ArmMotion& motion_;
   JobEvents& events_;
