@@ -116,6 +116,57 @@ std::vector<Eigen::Vector3d> PlantCoverage::unobservedPoints(const std::vector<E
   return out;
 }
 
+namespace {
+constexpr int64_t kCellBits = 21;  // +-1,048,576 cells a coordinate: 8 km at 8 mm
+constexpr int64_t kCellMask = (int64_t{1} << kCellBits) - 1;
+constexpr int64_t kCellOffset = int64_t{1} << (kCellBits - 1);
+}  // namespace
+
+ObservedSpace::Key ObservedSpace::keyOf(const Eigen::Vector3d& p) const {
+  const auto c = [this](double v) { return (static_cast<int64_t>(std::floor(v / cell_m_)) + kCellOffset) & kCellMask; };
+  return (c(p.x()) << (2 * kCellBits)) | (c(p.y()) << kCellBits) | c(p.z());
+}
+
+Eigen::Vector3d ObservedSpace::centreOf(Key key) const {
+  const auto v = [this](int64_t c) { return (static_cast<double>((c & kCellMask) - kCellOffset) + 0.5) * cell_m_; };
+  return {v(key >> (2 * kCellBits)), v(key >> kCellBits), v(key)};
+}
+
+void ObservedSpace::addRay(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& hit_m) {
+  const Eigen::Vector3d d = hit_m - origin_m;
+  const double length = d.norm();
+  if (!(length > 0.0) || !hit_m.allFinite() || !origin_m.allFinite()) return;
+  const Eigen::Vector3d u = d / length;
+  // Half-cell steps: a cell the ray only grazes at a corner may be missed, which leaves it unknown (conservative
+  // for free space); behind the hit the same steps mark the shadow.
+  const double step = 0.5 * cell_m_;
+  const Key hit = keyOf(hit_m);
+  hit_.insert(hit);
+  for (double t = 0.0; t < length; t += step) {
+    const Key k = keyOf(origin_m + t * u);
+    if (k != hit) free_.insert(k);
+  }
+  for (double t = length + step; t <= length + max_depth_m_; t += step) {
+    const Key k = keyOf(origin_m + t * u);
+    if (k != hit) shadow_.insert(k);
+  }
+}
+
+std::vector<Eigen::Vector3d> ObservedSpace::unknownPoints(const CoverageRegion& region) const {
+  std::vector<Eigen::Vector3d> out;
+  for (const Key k : shadow_) {
+    if (free_.count(k) || hit_.count(k)) continue;
+    const Eigen::Vector3d c = centreOf(k);
+    if ((c.array() < region.min_m.array()).any() || (c.array() > region.max_m.array()).any()) continue;
+    out.push_back(c);
+  }
+  // Hash order is not an order: sorted, so that the same scans give the same obstacles in the same order.
+  std::sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return out;
+}
+
 std::vector<Eigen::Vector3d> fuseScansIntoMap(const std::vector<Eigen::Vector3d>& map_points,
                                               const std::vector<std::vector<Eigen::Vector3f>>& scans,
                                               const std::vector<PlantCoverage>& coverage, double radius_m) {

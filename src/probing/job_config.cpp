@@ -108,6 +108,7 @@ void readScanning(YamlReader& r, ProbeJobConfig& c) {
   scan.read("fusion_radius_m", c.fusion_radius_m, 0.001, 0.2);
   scan.read("unobserved_lattice_m", c.coverage.lattice_m, 0.002, 0.05);
   scan.read("unobserved_top_margin_m", c.coverage.top_margin_m, 0.0, 0.2);
+  scan.read("shadow_depth_m", c.coverage.shadow_depth_m, 0.0, 1.0);
   YamlReader fan = scan.child("profilometer");
   fan.read("min_range_m", c.profilometer.min_range_m, 0.01, 2.0);
   fan.read("max_range_m", c.profilometer.max_range_m, 0.02, 3.0);

@@ -90,7 +90,8 @@ PlantScanner::PlantScanner(const ProbeJobConfig& config, const Isometry& T_flang
       T_flange_profilometer_(T_flange_profilometer),
       motion_(motion),
       events_(events),
-      sweep_speed_mps_(config.scan_speed_mps) {}
+      sweep_speed_mps_(config.scan_speed_mps),
+      observed_(config.coverage.lattice_m, config.coverage.shadow_depth_m) {}
 
 double PlantScanner::canopyTopUnder(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double fallback) const {
   std::vector<double> z;
@@ -277,6 +278,16 @@ Result<SweepScan> PlantScanner::sweepAlong(const SweepPass& pass, const CropBox&
   if (!swept) return Error{"profilometer: " + swept.error(), swept.code()};
   motion_.noteDenseMotion(line);
   motion_.addMotionTime(trapezoidTime(pass.motion.length_m, pass.motion.speed_mps, pass.motion.accel_mps2));
+  // Every point's ray, from the scanner where the line was taken: the line's plane is normal to the sweep direction,
+  // so that is the start's origin moved along the sweep by the point's own offset along it.
+  if (config_.coverage.shadow_depth_m > 0.0 && pass.motion.q_start) {
+    const Eigen::Vector3d origin = (pass.motion.T_base_flange_start * T_flange_profilometer_).translation();
+    const Eigen::Vector3d along = pass.motion.direction_base.normalized();
+    for (const Eigen::Vector3f& p : swept->points) {
+      const Eigen::Vector3d hit = p.cast<double>();
+      observed_.addRay(origin + (hit - origin).dot(along) * along, hit);
+    }
+  }
   std::vector<Eigen::Vector3f>& beyond = beyond_crop_[scanning_box_id_];
   auto inside = std::stable_partition(swept->points.begin(), swept->points.end(),
                                       [&crop](const Eigen::Vector3f& p) { return crop.contains(p); });
@@ -488,6 +499,11 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
                    " obstacle points keep the arm out of that space (leaves there are not probed)");
     }
     fused.insert(fused.end(), blocked.begin(), blocked.end());
+    if (config_.coverage.shadow_depth_m > 0.0) {
+      const std::vector<Eigen::Vector3d> unknown = observed_.unknownPoints(plant.coverage.region);
+      plant.shadow_points = unknown.size();
+      fused.insert(fused.end(), unknown.begin(), unknown.end());
+    }
   }
   motion_.setObstacles(fused);
   summary.fused_points = fused.size();

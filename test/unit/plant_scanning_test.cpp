@@ -222,7 +222,8 @@ TEST(PlantScanner, ALastingGapIsReportedAndBlockedAtFusion) {
   EXPECT_TRUE(rig.warned("mm of its passes were not observed"));
   const std::vector<Eigen::Vector3d>& obstacles = rig.motion.obstacles();
   size_t in_gap = 0;
-  for (size_t i = obstacles.size() - fused.unobserved_points; i < obstacles.size(); ++i) {
+  const size_t unobserved_end = obstacles.size() - fused.shadow_points;  // the shadow's points come last
+  for (size_t i = unobserved_end - fused.unobserved_points; i < unobserved_end; ++i) {
     const Eigen::Vector3d& p = obstacles[i];
     EXPECT_GT(p.x(), 0.621 - 0.008);
     EXPECT_LT(p.x(), 0.719 + 0.008);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "leaf_probe/geometry/point_grid.h"
@@ -132,6 +133,45 @@ TEST(FuseScansIntoMap, KeepsKinectPointsWhereNoLineLookedAndBeyondTheRadius) {
   EXPECT_EQ(fused[1], kinect[2]);
   EXPECT_EQ(fused[2], kinect[3]);
   EXPECT_TRUE(fused[3].isApprox(Eigen::Vector3d(0.098, 0.0, 0.1), 1e-6));
+}
+
+// A leaf 0.1 m wide at z 0.2 over a floor at z 0, seen from a scanner 0.5 m up: under the leaf is its shadow and
+// unknown; beside it the rays reached the floor, free; a ray that passes under the leaf's edge from the side frees
+// what it crossed. Cells of 8 mm, shadows 0.3 m deep.
+TEST(ObservedSpace, BehindASurfaceWhatNoRayPassedIsUnknown) {
+  ObservedSpace space(0.008, 0.3);
+  for (double x = -0.2; x <= 0.2 + 1e-9; x += 0.002) {
+    for (double y = -0.05; y <= 0.05 + 1e-9; y += 0.002) {
+      const bool leaf = std::abs(x) <= 0.05;
+      space.addRay({x, y, 0.5}, {x, y, leaf ? 0.2 : 0.0});
+    }
+  }
+  CoverageRegion region;
+  region.min_m = Eigen::Vector3d(-0.2, -0.05, 0.01);
+  region.max_m = Eigen::Vector3d(0.2, 0.05, 0.4);
+  const std::vector<Eigen::Vector3d> unknown = space.unknownPoints(region);
+  ASSERT_FALSE(unknown.empty());
+  size_t under_leaf_middle = 0;
+  for (const Eigen::Vector3d& p : unknown) {
+    EXPECT_LE(std::abs(p.x()), 0.05 + 0.008) << p.transpose();  // only under the leaf
+    EXPECT_LT(p.z(), 0.2) << p.transpose();                     // below it, never above
+    if (std::abs(p.x()) < 0.04 && p.z() > 0.05 && p.z() < 0.18) ++under_leaf_middle;
+  }
+  // Under the middle of the leaf every cell is unknown: 10 x 12 columns (x, y) of 8 mm, 16 cells deep.
+  EXPECT_GE(under_leaf_middle, 10u * 12u * 16u);
+  // A slanted ray from beside the leaf to the floor under it frees the cells it crosses.
+  const Eigen::Vector3d origin(0.3, 0.0, 0.3), floor(0.0, 0.0, 0.0);
+  space.addRay(origin, floor);
+  const std::vector<Eigen::Vector3d> after = space.unknownPoints(region);
+  EXPECT_LT(after.size(), unknown.size());
+  for (const Eigen::Vector3d& p : after) {
+    const Eigen::Vector3d d = (floor - origin).normalized();
+    const double along = (p - origin).dot(d);
+    if (along > 0.0 && along < (floor - origin).norm() - 0.01) {
+      EXPECT_GT((p - (origin + along * d)).norm(), 0.002)
+          << "a cell the ray crossed is still unknown: " << p.transpose();
+    }
+  }
 }
 
 TEST(SweepAssemblerCoverage, ABurstOfLostLinesBreaksTheCoverage) {

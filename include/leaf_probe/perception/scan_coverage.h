@@ -9,6 +9,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -26,6 +28,9 @@ struct ScanCoverageConfig {
   /// Uncovered stretches of a pass shorter than this are not gaps: the surfaces seen on both sides bound whatever
   /// crosses them, and no robot box (the probe stick is the thinnest, ~1 cm) fits into one.
   double min_gap_m = 0.005;
+  /// Space behind a scanned surface, along the line's ray, up to this far, that no other ray passed through is
+  /// unknown and filled like unobserved space (ObservedSpace); 0 turns it off (the paper: unseen is free).
+  double shadow_depth_m = 0.30;
 };
 
 /// One pass of a plant's sweeps, as planned, and where its lines were placed (all of its sweeps together).
@@ -63,6 +68,29 @@ struct PlantCoverage {
   /// the stretch (the region's top + top_margin_m where the map has none).
   std::vector<Eigen::Vector3d> unobservedPoints(const std::vector<Eigen::Vector3d>& map_points,
                                                 const ScanCoverageConfig& config) const;
+};
+
+/// Which space the profilometer's rays observed, on a grid of `cell_m`: a cell a ray passed through before its hit is
+/// free; a cell behind a hit (along the ray, up to max_depth_m beyond it) is in that surface's shadow. A cell in some
+/// shadow that no ray passed through is unknown, and unknown is not free: under a top leaf, where a lower leaf may
+/// reach that neither the lines nor the Kinect saw (maize_twisted: a final approach under the top leaf touched one).
+class ObservedSpace {
+ public:
+  ObservedSpace(double cell_m, double max_depth_m) : cell_m_(cell_m), max_depth_m_(max_depth_m) {}
+  /// One ray of a line, from the scanner origin to the point it measured.
+  void addRay(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& hit_m);
+  /// Cell centres inside `region` in some shadow that no ray passed through and no ray ended in (the surfaces
+  /// themselves are their own points).
+  std::vector<Eigen::Vector3d> unknownPoints(const CoverageRegion& region) const;
+  double cellSize() const { return cell_m_; }
+
+ private:
+  using Key = int64_t;
+  Key keyOf(const Eigen::Vector3d& p) const;
+  Eigen::Vector3d centreOf(Key key) const;
+  double cell_m_;
+  double max_depth_m_;
+  std::unordered_set<Key> free_, hit_, shadow_;
 };
 
 /// The scans replace the map (Kinect) points they explain: a map point is dropped when a placed line of its plant

@@ -13,6 +13,7 @@
 
 #include "leaf_probe/common/result.h"
 #include "leaf_probe/perception/plant_clustering.h"
+#include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/perception/view_gain.h"
 #include "leaf_probe/probing/arm_motion.h"
@@ -106,6 +107,7 @@ class PlantScanner {
   ArmMotion& motion_;
   JobEvents& events_;
   double sweep_speed_mps_;  ///< job.scanning.speed_mps, lowered when the profilometer delivers too few lines
+  ObservedSpace observed_;  ///< every line's rays: behind a surface, what no ray passed through is unknown
 };
 
 }  // namespace leaf_probe
