@@ -19,3 +19,8 @@ robot:
   # sweeps fold the forearm to the sensing unit's boxes, and 1 mm already leaves a plant by the chamber wall (scene
   # tall_plant_by_the_wall) without a collision-free sweep, 3 mm the mock-up's first plant (docs/robot.md).
   self_collision_clearance_m: 0.0
+  # ... and from the fixed parts (mobile base, chamber walls), which do not move out of the way: the real arm stands
+  # within its encoder offsets and the calibration's residual of the model (maize_twisted: the true elbow grazed the
+  # mobile base's edge on a final approach planned with 0). 2 mm keeps 57,708 of the 57,748 roadmap edges; 3 mm
+  # already drops a fifth of them (45,103) and leaves the first imaging view unconnected (docs/robot.md).
+  fixed_parts_clearance_m: 0.002

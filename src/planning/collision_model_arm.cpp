@@ -27,7 +27,7 @@ CollisionModelArm::CollisionModelArm(CollisionModel model, const std::string& ur
   id.precision(17);
   id << urdf_text << "\nlimits";
   for (int j = 0; j < kNumJoints; ++j) id << ' ' << limits_.lower[j] << ' ' << limits_.upper[j];
-  identity_ = id.str();
+  identity_ = base_identity_ = id.str();
 }
 
 Result<std::unique_ptr<CollisionModelArm>> CollisionModelArm::fromRobotConfigFile(const std::string& robot_yaml,
@@ -68,17 +68,26 @@ double gapLowerBound(const Obb& a, const Obb& b) {
 
 void CollisionModelArm::setSelfClearance(double clearance_m) {
   self_clearance_m_ = std::max(0.0, clearance_m);
-  identity_ = identity_.substr(0, identity_.rfind("\nself_clearance "));
-  if (self_clearance_m_ > 0.0) {
-    std::ostringstream id;
-    id.precision(17);
-    id << "\nself_clearance " << self_clearance_m_;
-    identity_ += id.str();
-  }
+  updateIdentity();
+}
+
+void CollisionModelArm::setFixedClearance(double clearance_m) {
+  fixed_clearance_m_ = std::max(0.0, clearance_m);
+  fixed_clearance_set_ = true;
+  updateIdentity();
+}
+
+void CollisionModelArm::updateIdentity() {
+  std::ostringstream id;
+  id.precision(17);
+  id << base_identity_;
+  if (self_clearance_m_ > 0.0) id << "\nself_clearance " << self_clearance_m_;
+  if (fixed_clearance_set_) id << "\nfixed_clearance " << fixed_clearance_m_;
+  identity_ = id.str();
 }
 
 bool CollisionModelArm::inSelfCollision(const JointVector& q) const {
-  if (self_clearance_m_ <= 0.0) return model_.inSelfCollision(q);
+  if (self_clearance_m_ <= 0.0 && fixedClearance() <= 0.0) return model_.inSelfCollision(q);
   if (!q.allFinite()) return true;
   thread_local std::vector<Obb> boxes;
   boxesInBase(q, boxes);
@@ -96,7 +105,7 @@ bool CollisionModelArm::inSelfCollision(const std::vector<Obb>& moving_in_base) 
   for (const auto& [i, k] : fixed_pairs_) {
     const Obb& f = model_.fixedBoxes()[k];
     Obb m = moving_in_base[i];
-    m.half_extents_m.array() += self_clearance_m_;
+    m.half_extents_m.array() += fixedClearance();
     if (!spheresApart(m, f) && intersects(m, f)) return true;
   }
   return false;
@@ -115,7 +124,7 @@ bool CollisionModelArm::inSelfCollisionNear(const JointVector& q, const JointVec
   }
   for (const auto& [i, k] : fixed_pairs_) {
     Obb grown = scratch[i];
-    grown.half_extents_m.array() += 0.5 * bound.boxMotion(i, dq_segment) + self_clearance_m_;
+    grown.half_extents_m.array() += 0.5 * bound.boxMotion(i, dq_segment) + fixedClearance();
     const Obb& f = model_.fixedBoxes()[k];
     if (!spheresApart(grown, f) && intersects(grown, f)) return true;
   }
@@ -150,9 +159,9 @@ bool CollisionModelArm::edgeSelfCollisionFree(const JointVector& a, const JointV
     return {scratch[fixed_pairs_[p - np].first], model_.fixedBoxes()[fixed_pairs_[p - np].second]};
   };
   // True if the tested box grown by `grow` misses the other one.
-  auto apart = [this](const Obb& tested, const Obb& other, double grow) {
+  auto apart = [this, np](size_t p, const Obb& tested, const Obb& other, double grow) {
     Obb grown = tested;
-    grown.half_extents_m.array() += grow + self_clearance_m_;
+    grown.half_extents_m.array() += grow + (p < np ? self_clearance_m_ : fixedClearance());
     return gapLowerBound(grown, other) > 0.0 || !intersects(grown, other);
   };
   for (size_t head = 0; head < queue.size(); ++head) {
@@ -165,8 +174,8 @@ bool CollisionModelArm::edgeSelfCollisionFree(const JointVector& a, const JointV
     for (uint32_t k = span.first; k < span.first + span.count; ++k) {
       const uint32_t p = live[k];
       const auto [tested, other] = boxes(p);
-      if (apart(tested, other, step[p] * reach)) continue;                           // clear for the whole span
-      if (span.lo == span.hi || !apart(tested, other, 0.5 * step[p])) return false;  // the per-sample test at c
+      if (apart(p, tested, other, step[p] * reach)) continue;                           // clear for the whole span
+      if (span.lo == span.hi || !apart(p, tested, other, 0.5 * step[p])) return false;  // the per-sample test at c
       live.push_back(p);
     }
     const uint32_t count = static_cast<uint32_t>(live.size()) - first_out;
@@ -191,7 +200,7 @@ bool CollisionModelArm::edgeSelfCollisionFreeSkipping(const JointVector& a, cons
   for (size_t f = 0; f < nf; ++f) step[np + f] = bound.boxMotion(fixed_pairs_[f].first, dq);
   // Tests one pair at sample i; returns false on collision, else schedules its next test.
   auto test = [&](size_t p, int i, Obb grown, const Obb& other) {
-    grown.half_extents_m.array() += 0.5 * step[p] + self_clearance_m_;
+    grown.half_extents_m.array() += 0.5 * step[p] + (p < np ? self_clearance_m_ : fixedClearance());
     const double gap = gapLowerBound(grown, other);
     if (gap > 0.0) {
       next[p] = i + std::max(1, step[p] > 0.0 ? static_cast<int>(std::min(gap / step[p], 1e6)) : segments + 1);

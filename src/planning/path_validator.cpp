@@ -27,6 +27,7 @@ ValidationReport PathValidator::validate(const std::vector<JointVector>& path, c
     bool hit = false;
     for (const Obb& b : boxes) hit = hit || obstacles.anyInside(b);
     report.obstacle_collisions += hit;
+    if (hit && !report.first_obstacle_collision) report.first_obstacle_collision = q;
     report.self_collisions += arm_->inSelfCollision(q);
   };
   if (path.empty()) return report;

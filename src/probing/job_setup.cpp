@@ -483,6 +483,7 @@ Result<std::unique_ptr<CollisionModelArm>> pipelineArmModel(const std::string& r
   if (frames_out) *frames_out = *frames;
   auto arm = std::make_unique<CollisionModelArm>(std::move(*model), urdf, robot->limits);
   arm->setSelfClearance(robot->self_collision_clearance_m);
+  arm->setFixedClearance(robot->fixed_parts_clearance_m);
   return arm;
 }
 

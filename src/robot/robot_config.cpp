@@ -38,6 +38,7 @@ Result<RobotConfig> loadRobotConfig(const YAML::Node& root, const std::string& f
   readJoints(r, "sampling_upper_rad", config.sampling.upper);
   readJoints(r, "home_rad", config.home_rad);
   r.read("self_collision_clearance_m", config.self_collision_clearance_m, 0.0, 0.05);
+  r.read("fixed_parts_clearance_m", config.fixed_parts_clearance_m, 0.0, 0.05);
 
   for (int i = 0; i < kNumJoints; ++i) {
     const std::string joint = "joint " + std::to_string(i + 1);

@@ -118,14 +118,15 @@ std::function<void(const std::vector<JointVector>&, const std::string&)> auditHo
     totals.samples += report.samples;
     if (!report.ok()) {
       ++totals.colliding_paths;
+      // The first touching sample (between waypoints as often as at one), else the first touching waypoint.
       std::string detail;
-      for (const JointVector& q : path) {
-        detail = chamber.surfaces->describeContact(*chamber.arm, q);
-        if (!detail.empty()) {
-          detail = "; " + detail;
-          break;
-        }
+      if (report.first_obstacle_collision) {
+        detail = chamber.surfaces->describeContact(*chamber.arm, *report.first_obstacle_collision);
       }
+      for (size_t i = 0; i < path.size() && detail.empty(); ++i) {
+        detail = chamber.surfaces->describeContact(*chamber.arm, path[i]);
+      }
+      if (!detail.empty()) detail = "; " + detail;
       log_line("AUDIT: " + what + " touches the true scene (" + std::to_string(report.obstacle_collisions) + " of " +
                std::to_string(report.samples) + " samples)" + detail);
     }

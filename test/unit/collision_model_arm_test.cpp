@@ -85,6 +85,48 @@ TEST_F(CollisionModelArmTest, ASelfClearanceKeepsLinksApartInEveryTest) {
   EXPECT_FALSE(arm_->inSelfCollision(free_q));
 }
 
+// A configuration just free of a fixed part (the mobile base, a chamber wall: bisection from a free sample to one
+// whose first contact is with a fixed part): the fixed parts' clearance refuses it in every test, and is part of the
+// identity; the links' own clearance then no longer applies to the fixed parts.
+TEST_F(CollisionModelArmTest, AFixedPartsClearanceKeepsTheArmOffTheBaseAndWalls) {
+  std::mt19937 rng(7);
+  const auto fixedContact = [this](const JointVector& q) {
+    const auto pair = arm_->model().firstCollision(q);
+    if (!pair) return false;
+    for (const std::string& name : {pair->first, pair->second}) {
+      if (name.find("mobile_base") != std::string::npos || name.find("chamber") != std::string::npos) return true;
+    }
+    return false;
+  };
+  JointVector free_q, hit_q;
+  bool found = false;
+  for (int i = 0; i < 20000 && !found; ++i) {
+    free_q = sample(rng);
+    hit_q = sample(rng);
+    found = !arm_->inSelfCollision(free_q) && fixedContact(hit_q);
+  }
+  ASSERT_TRUE(found);
+  for (int i = 0; i < 60; ++i) {
+    const JointVector mid = 0.5 * (free_q + hit_q);
+    (arm_->inSelfCollision(mid) ? hit_q : free_q) = mid;
+  }
+  ASSERT_FALSE(arm_->inSelfCollision(free_q));
+  if (!fixedContact(hit_q)) GTEST_SKIP() << "the boundary found is between two links";
+  const std::string identity_without = arm_->identity();
+  arm_->setFixedClearance(0.002);
+  EXPECT_NE(arm_->identity(), identity_without);
+  EXPECT_TRUE(arm_->inSelfCollision(free_q)) << "within 2 mm of a fixed part";
+  const MotionBound bound(*arm_);
+  std::vector<Obb> scratch;
+  EXPECT_TRUE(arm_->inSelfCollisionNear(free_q, JointVector::Zero(), bound, scratch));
+  EXPECT_FALSE(arm_->edgeSelfCollisionFree(free_q, free_q, 1, bound, scratch));
+  EXPECT_FALSE(arm_->edgeSelfCollisionFreeSkipping(free_q, free_q, 1, bound, scratch));
+  EXPECT_FALSE(arm_->describeSelfCollision(free_q).empty());
+  EXPECT_FALSE(arm_->inSelfCollision(robot_.home_rad)) << "home stays free";
+  arm_->setFixedClearance(0.0);
+  EXPECT_FALSE(arm_->inSelfCollision(free_q));
+}
+
 TEST_F(CollisionModelArmTest, EdgeSelfCollisionTestIsConservative) {
   std::mt19937 rng(2);
   const SweptVolumeConfig config;

@@ -28,6 +28,10 @@ class CollisionModelArm : public ArmModel {
   /// identity() (a roadmap built with another clearance is refused). 0 (default): the boxes as they are.
   void setSelfClearance(double clearance_m);
   double selfClearance() const { return self_clearance_m_; }
+  /// The tests against the fixed parts (mobile base, chamber walls) keep the moving boxes this far from them instead
+  /// (the links' clearance is then between links only); part of identity(). Unset (default): the links'.
+  void setFixedClearance(double clearance_m);
+  double fixedClearance() const { return fixed_clearance_set_ ? fixed_clearance_m_ : self_clearance_m_; }
   bool inSelfCollision(const std::vector<Obb>& moving_in_base) const override;
   /// Pairwise: for two moving boxes only the joints between their frames move one relative to the other, so only
   /// the distal box is grown, by half its relative motion bound; against fixed parts the moving box is grown by
@@ -53,9 +57,11 @@ class CollisionModelArm : public ArmModel {
   std::string describeSelfCollision(const JointVector& q) const override {
     auto pair = model_.firstCollision(q);
     if (pair) return pair->first + " touches " + pair->second;
-    return self_clearance_m_ > 0.0 && inSelfCollision(q)
-               ? "two links (or a link and a fixed part) closer than the self-collision clearance of " +
-                     std::to_string(static_cast<int>(std::lround(self_clearance_m_ * 1e3))) + " mm"
+    return (self_clearance_m_ > 0.0 || fixedClearance() > 0.0) && inSelfCollision(q)
+               ? "two links closer than " + std::to_string(static_cast<int>(std::lround(self_clearance_m_ * 1e3))) +
+                     " mm or a link closer than " +
+                     std::to_string(static_cast<int>(std::lround(fixedClearance() * 1e3))) +
+                     " mm to a fixed part (mobile base, chamber walls)"
                : "";
   }
 
@@ -66,7 +72,11 @@ class CollisionModelArm : public ArmModel {
   JointLimits limits_;
   std::vector<ArmBox> boxes_;
   std::string identity_;
+  std::string base_identity_;  ///< the URDF and limits, before the clearances
   double self_clearance_m_ = 0.0;
+  double fixed_clearance_m_ = 0.0;
+  bool fixed_clearance_set_ = false;  ///< unset: the fixed parts get the links' clearance
+  void updateIdentity();
   struct Pair {
     size_t proximal, distal;
   };

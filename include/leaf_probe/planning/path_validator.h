@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -23,9 +24,10 @@ class ObstaclePoints : public PointGrid {
 
 struct ValidationReport {
   size_t samples = 0;
-  size_t obstacle_collisions = 0;  ///< samples with an obstacle point inside a link box
-  size_t self_collisions = 0;      ///< samples in self-collision
-  double max_step_m = 0.0;         ///< largest reference-point/corner displacement between samples
+  size_t obstacle_collisions = 0;                       ///< samples with an obstacle point inside a link box
+  size_t self_collisions = 0;                           ///< samples in self-collision
+  double max_step_m = 0.0;                              ///< largest reference-point/corner displacement between samples
+  std::optional<JointVector> first_obstacle_collision;  ///< the first sample with an obstacle point inside a box
   bool ok() const { return obstacle_collisions == 0 && self_collisions == 0; }
 };
 

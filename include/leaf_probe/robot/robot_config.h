@@ -30,6 +30,10 @@ struct RobotConfig {
   /// real sensing unit sits within a calibration's residual of where the model puts it, and a path planned to the
   /// model's exact touching limit may touch on the robot. (0: boxes may touch.)
   double self_collision_clearance_m = 0.0;
+  /// ... and its moving parts this far from the fixed parts (mobile base, chamber walls): the real arm stands within
+  /// its encoders' offsets and the calibration's residual of where the model puts it, and a fixed part does not move
+  /// out of the way (maize_twisted: the true elbow grazed the mobile base's edge on a final approach with 0).
+  double fixed_parts_clearance_m = 0.002;
 };
 
 /// Reads the `robot:` section. `file` labels errors and anchors the relative URDF path.
