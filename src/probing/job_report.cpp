@@ -108,6 +108,12 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
     out += line("  plant %d      %zu scan lines, %zu points, %zu leaf segments, %zu candidates, segmentation %.0f ms",
                 p.box.id, p.scan_lines, p.scan_points, p.segmentation.segments.size(), p.segmentation.candidates.size(),
                 i < s.leaf_segmentation_ms.size() ? s.leaf_segmentation_ms[i] : 0.0);
+    if (p.shadow_points > 0) {
+      out += line(
+          "               %zu obstacle points fill space behind its surfaces that no line's ray passed "
+          "(not probed through)",
+          p.shadow_points);
+    }
     if (p.unobserved_points > 0) {
       out += line("               %.0f mm of passes unobserved, blocked by %zu obstacle points", p.unobserved_m * 1e3,
                   p.unobserved_points);
@@ -260,7 +266,10 @@ Json jobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const Json&
   }
   j["unobserved"] = Json::array();
   for (const PlantResult& p : s.plants) {
-    j["unobserved"].push_back({{"plant", p.box.id}, {"length_m", p.unobserved_m}, {"points", p.unobserved_points}});
+    j["unobserved"].push_back({{"plant", p.box.id},
+                               {"length_m", p.unobserved_m},
+                               {"points", p.unobserved_points},
+                               {"shadow_points", p.shadow_points}});
   }
   // "warnings": what the job lost or could not do (ProbeJobSummary::warnings); "degraded": the list is not empty.
   j["degraded"] = !s.warnings.empty();
