@@ -1,5 +1,6 @@
 // The whole job on a chamber's plants unlike the shipped mock-up (test/data/scenes/tall_plant_by_the_wall.yaml): a
-// tall plant in a short pot by the side wall, a wide pot in the far corner at the arm's reach. The scanning stage
+// tall plant in a short pot by the side wall, a wide pot in the far corner at the arm's reach; and the shipped dense
+// and maize scenes, where end-to-end runs found contacts and a stop in the scanning stage. The scanning stage
 // must adapt to what the map shows (sweep heights from the canopy under each pass, raised where the sweep is
 // blocked, plants separated from above), so every plant is scanned, segments are probed, and no executed path
 // touches the true scene.
@@ -18,6 +19,7 @@ constexpr int kTestRoadmapNodes = 1500;  // the simulated_job_test roadmap (cach
 struct SceneCase {
   const char* scene;
   int plants;
+  bool shipped = false;  ///< config/scenes/ (else test/data/scenes/)
 };
 
 class SimulatedJobScenesTest : public ::testing::TestWithParam<SceneCase> {};
@@ -27,7 +29,7 @@ TEST_P(SimulatedJobScenesTest, ScansEveryPlantAndProbesWithoutContact) {
   const std::string out = (fs::temp_directory_path() / ("leaf_probe_scenes_test_" + std::string(c.scene))).string();
   fs::remove_all(out);
   SimulatedJobOptions o;
-  o.scene = packageDir() + "/test/data/scenes/" + c.scene + ".yaml";
+  o.scene = packageDir() + (c.shipped ? "/config/scenes/" : "/test/data/scenes/") + c.scene + ".yaml";
   o.out = out;
   o.plants = c.plants;
   o.roadmap_nodes = kTestRoadmapNodes;
@@ -48,7 +50,11 @@ TEST_P(SimulatedJobScenesTest, ScansEveryPlantAndProbesWithoutContact) {
 }
 
 INSTANTIATE_TEST_SUITE_P(UnlikeTheMockup, SimulatedJobScenesTest,
-                         ::testing::Values(SceneCase{"tall_plant_by_the_wall", 2}),
+                         // dense_six_plants: canopies touching (a neighbour's leaf over a plant's crop was free
+                         // space); maize_twisted: a pass ending at the arm's reach, approaches under the top leaves
+                         // and past the mobile base's edge (docs/probing.md, session 16).
+                         ::testing::Values(SceneCase{"tall_plant_by_the_wall", 2},
+                                           SceneCase{"dense_six_plants", 6, true}, SceneCase{"maize_twisted", 3, true}),
                          [](const ::testing::TestParamInfo<SceneCase>& info) { return std::string(info.param.scene); });
 
 }  // namespace
