@@ -5,6 +5,7 @@
 #include <limits>
 #include <unordered_set>
 
+#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/geometry/point_grid.h"
 
 namespace leaf_probe {
@@ -73,9 +74,6 @@ std::vector<Eigen::Vector3d> PlantCoverage::unobservedPoints(const std::vector<E
   const double h = config.lattice_m;
   auto cell = [h](double v) { return static_cast<int64_t>(std::floor(v / h)); };
   std::unordered_set<int64_t> taken;  // lattice cells already emitted (strips overlap)
-  auto key = [](int64_t i, int64_t j, int64_t k) {
-    return ((i & 0x1FFFFF) << 42) | ((j & 0x1FFFFF) << 21) | (k & 0x1FFFFF);
-  };
   std::vector<Eigen::Vector3d> out;
   for (const SweepStrip& strip : strips) {
     for (const Interval& gap : strip.uncovered(config.min_gap_m)) {
@@ -106,7 +104,7 @@ std::vector<Eigen::Vector3d> PlantCoverage::unobservedPoints(const std::vector<E
             const double s = d.dot(strip.direction);
             if (s < gap.first - h || s > gap.second + h) continue;
             if (std::abs(d.dot(strip.across)) > strip.half_width_m + h) continue;
-            if (observed(p) || !taken.insert(key(i, j, k)).second) continue;
+            if (observed(p) || !taken.insert(cellKey(i, j, k)).second) continue;
             out.push_back(p);
           }
         }
@@ -116,20 +114,12 @@ std::vector<Eigen::Vector3d> PlantCoverage::unobservedPoints(const std::vector<E
   return out;
 }
 
-namespace {
-constexpr int64_t kCellBits = 21;  // +-1,048,576 cells a coordinate: 8 km at 8 mm
-constexpr int64_t kCellMask = (int64_t{1} << kCellBits) - 1;
-constexpr int64_t kCellOffset = int64_t{1} << (kCellBits - 1);
-}  // namespace
-
 ObservedSpace::Key ObservedSpace::keyOf(const Eigen::Vector3d& p) const {
-  const auto c = [this](double v) { return (static_cast<int64_t>(std::floor(v / cell_m_)) + kCellOffset) & kCellMask; };
-  return (c(p.x()) << (2 * kCellBits)) | (c(p.y()) << kCellBits) | c(p.z());
+  return cellKey((p / cell_m_).array().floor().cast<int>().matrix());
 }
 
 Eigen::Vector3d ObservedSpace::centreOf(Key key) const {
-  const auto v = [this](int64_t c) { return (static_cast<double>((c & kCellMask) - kCellOffset) + 0.5) * cell_m_; };
-  return {v(key >> (2 * kCellBits)), v(key >> kCellBits), v(key)};
+  return (cellOfKey(key).cast<double>().array() + 0.5).matrix() * cell_m_;
 }
 
 void ObservedSpace::addRay(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& hit_m) {

@@ -2,13 +2,9 @@
 
 #include <cmath>
 
-namespace leaf_probe {
+#include "leaf_probe/geometry/cell_key.h"
 
-namespace {
-constexpr int kKeyBits = 21;  // per axis: +-1e6 voxels, far beyond a chamber at millimetre voxels
-constexpr int64_t kKeyOffset = int64_t{1} << (kKeyBits - 1);
-constexpr int64_t kKeyMask = (int64_t{1} << kKeyBits) - 1;
-}  // namespace
+namespace leaf_probe {
 
 ViewGainModel::ViewGainModel(double voxel_m, double explain_radius_m, ProfilometerFan fan)
     : voxel_m_(voxel_m), explain_radius_m_(explain_radius_m), fan_(fan) {}
@@ -17,10 +13,7 @@ Eigen::Vector3i ViewGainModel::cellOf(const Eigen::Vector3d& p) const {
   return (p / voxel_m_).array().floor().cast<int>();
 }
 
-ViewGainModel::Key ViewGainModel::keyOf(const Eigen::Vector3i& c) {
-  return (((c.x() + kKeyOffset) & kKeyMask) << (2 * kKeyBits)) | (((c.y() + kKeyOffset) & kKeyMask) << kKeyBits) |
-         ((c.z() + kKeyOffset) & kKeyMask);
-}
+ViewGainModel::Key ViewGainModel::keyOf(const Eigen::Vector3i& c) { return cellKey(c); }
 
 void ViewGainModel::addOccupied(const std::vector<Eigen::Vector3d>& points) {
   for (const Eigen::Vector3d& p : points) {

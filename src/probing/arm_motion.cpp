@@ -203,9 +203,13 @@ Status ArmMotion::execute(const std::vector<JointVector>& path, const std::strin
   return status;
 }
 
+namespace {
+// Two joint vectors this close are the same pose (the measured joints scatter by encoder noise).
+constexpr double kSameJointsRad = 1e-2;
+}  // namespace
+
 void ArmMotion::extendTrail(const std::vector<JointVector>& path) {
   // A motion that does not start where the trail ends (an unrecorded move) leaves no known way back.
-  constexpr double kSameJointsRad = 1e-2;
   if (trail_.empty() || path.empty()) return;
   if ((path.front() - trail_.back()).cwiseAbs().maxCoeff() > kSameJointsRad) {
     trail_.clear();
@@ -215,7 +219,6 @@ void ArmMotion::extendTrail(const std::vector<JointVector>& path) {
 }
 
 bool ArmMotion::backToPlannedPose(const std::string& stage) {
-  constexpr double kSameJointsRad = 1e-2;
   const JointVector q = hardware_.joints();
   if (trail_.size() < 2 || (trail_.back() - q).cwiseAbs().maxCoeff() > kSameJointsRad) return false;
   std::vector<JointVector> back(trail_.rbegin(), trail_.rend());
