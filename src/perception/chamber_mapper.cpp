@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <utility>
 
 #include "leaf_probe/common/stopwatch.h"
@@ -258,10 +259,42 @@ Status ChamberMapper::writeOctomap(const std::string& path) const {
   return Status::Ok();
 }
 
+std::string ChamberMapper::octomapBinary() const {
+  std::ostringstream out(std::ios::binary);
+  tree_->octree.writeBinaryConst(out);
+  return out.str();
+}
+
 void ChamberMapper::clear() {
   tree_->octree.clear();
   points_.clear();
   stats_ = MapperStats{};
 }
+
+struct KinectSpace::Tree {
+  octomap::OcTree octree{0.1};
+};
+
+KinectSpace::KinectSpace() : tree_(std::make_unique<Tree>()) {}
+KinectSpace::~KinectSpace() = default;
+KinectSpace::KinectSpace(KinectSpace&&) noexcept = default;
+KinectSpace& KinectSpace::operator=(KinectSpace&&) noexcept = default;
+
+Result<KinectSpace> KinectSpace::fromOctomapBinary(const std::string& bytes) {
+  if (bytes.empty()) return Error{"the Kinect map is empty (no OctoMap stream)"};
+  KinectSpace space;
+  std::istringstream in(bytes, std::ios::binary);
+  // readBinary takes the stream's own resolution and prints its complaints to stderr; a false return is the verdict.
+  if (!space.tree_->octree.readBinary(in)) return Error{"the Kinect map is not an OctoMap binary stream"};
+  return space;
+}
+
+bool KinectSpace::seenFree(const Eigen::Vector3d& p) const {
+  const octomap::OcTreeNode* node = tree_->octree.search(p.x(), p.y(), p.z());
+  return node != nullptr && !tree_->octree.isNodeOccupied(node);
+}
+
+double KinectSpace::resolution() const { return tree_->octree.getResolution(); }
+size_t KinectSpace::leafCells() const { return tree_->octree.getNumLeafNodes(); }
 
 }  // namespace leaf_probe

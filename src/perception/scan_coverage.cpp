@@ -142,18 +142,25 @@ void ObservedSpace::addRay(const Eigen::Vector3d& origin_m, const Eigen::Vector3
   }
 }
 
-std::vector<Eigen::Vector3d> ObservedSpace::unknownPoints(const CoverageRegion& region) const {
+std::vector<Eigen::Vector3d> ObservedSpace::unknownPoints(const CoverageRegion& region, const KinectSpace* kinect,
+                                                          size_t* seen_by_kinect) const {
   std::vector<Eigen::Vector3d> out;
+  size_t seen = 0;
   for (const Key k : shadow_) {
     if (free_.count(k) || hit_.count(k)) continue;
     const Eigen::Vector3d c = centreOf(k);
     if ((c.array() < region.min_m.array()).any() || (c.array() > region.max_m.array()).any()) continue;
+    if (kinect && kinect->seenFree(c)) {
+      ++seen;
+      continue;
+    }
     out.push_back(c);
   }
   // Hash order is not an order: sorted, so that the same scans give the same obstacles in the same order.
   std::sort(out.begin(), out.end(), [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
   });
+  if (seen_by_kinect) *seen_by_kinect = seen;
   return out;
 }
 

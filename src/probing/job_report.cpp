@@ -110,9 +110,9 @@ std::string formatJobReport(const ProbeJobSummary& s, const JobAudit& audit, con
                 i < s.leaf_segmentation_ms.size() ? s.leaf_segmentation_ms[i] : 0.0);
     if (p.shadow_points > 0) {
       out += line(
-          "               %zu obstacle points fill space behind its surfaces that no line's ray passed "
-          "(not probed through)",
-          p.shadow_points);
+          "               %zu obstacle points fill space behind its surfaces that no line's ray passed and the "
+          "Kinect did not see (not probed through; %zu more cells the Kinect saw free)",
+          p.shadow_points, p.shadow_seen_by_kinect);
     }
     if (p.unobserved_points > 0) {
       out += line("               %.0f mm of passes unobserved, blocked by %zu obstacle points", p.unobserved_m * 1e3,
@@ -269,7 +269,8 @@ Json jobSummaryJson(const ProbeJobSummary& s, const JobAudit& audit, const Json&
     j["unobserved"].push_back({{"plant", p.box.id},
                                {"length_m", p.unobserved_m},
                                {"points", p.unobserved_points},
-                               {"shadow_points", p.shadow_points}});
+                               {"shadow_points", p.shadow_points},
+                               {"shadow_seen_by_kinect", p.shadow_seen_by_kinect}});
   }
   // "warnings": what the job lost or could not do (ProbeJobSummary::warnings); "degraded": the list is not empty.
   j["degraded"] = !s.warnings.empty();

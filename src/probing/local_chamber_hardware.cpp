@@ -40,6 +40,7 @@ Result<MapView> LocalChamberHardware::captureView() {
   view.view_points = update->pixels_valid;
   view.flying_pixels = update->flying_pixels;
   view.self_filtered = update->self_filtered;
+  view.octomap_binary = mapper_.octomapBinary();
   return view;
 }
 

@@ -475,7 +475,7 @@ Status PlantScanner::scanPlants(ProbeJobSummary& summary, const std::vector<Plan
 }
 
 void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
-                        const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
+                        const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans, const KinectSpace* kinect) {
   // The scans replace the Kinect points they observed and explain; what the profilometer did not see stays (stems
   // under the canopy, undersides, laser shadows, lost lines), and space no line observed is blocked.
   std::vector<std::vector<Eigen::Vector3f>> scan_points(scans.size());
@@ -500,7 +500,8 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
     }
     fused.insert(fused.end(), blocked.begin(), blocked.end());
     if (config_.coverage.shadow_depth_m > 0.0) {
-      const std::vector<Eigen::Vector3d> unknown = observed_.unknownPoints(plant.coverage.region);
+      const std::vector<Eigen::Vector3d> unknown =
+          observed_.unknownPoints(plant.coverage.region, kinect, &plant.shadow_seen_by_kinect);
       plant.shadow_points = unknown.size();
       fused.insert(fused.end(), unknown.begin(), unknown.end());
     }

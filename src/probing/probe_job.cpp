@@ -60,7 +60,9 @@ ProbeJob::ProbeJob(const ProbeJobConfig& config, const ProbeSpec& probe, const A
 
 std::string ProbeJob::resultsDir() const { return std::filesystem::path(log_.path()).parent_path().string(); }
 
-Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points) {
+Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points,
+                            std::optional<KinectSpace>& kinect) {
+  std::string octomap_binary;
   for (size_t v = 0; v < config_.views.size(); ++v) {
     const ImagingView& view = config_.views[v];
     // The roll about the optical axis is free: take the collision-free solution
@@ -80,6 +82,7 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
     if (!view_update) return Error{"Kinect view " + std::to_string(v + 1) + ": " + view_update.error()};
     // What the arm has seen so far is an obstacle for the next move.
     motion_.setObstacles(view_update->map_points);
+    octomap_binary = std::move(view_update->octomap_binary);
     std::string joints;
     for (int j = 0; j < kNumJoints; ++j) joints += (j ? " " : "") + formatFixed((*q_view)[j], 2);
     events_.say("mapping: view " + std::to_string(v + 1) + "/" + std::to_string(config_.views.size()) + " at q [" +
@@ -90,6 +93,13 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
   }
   map_points = motion_.obstacles();
   summary.map_points = map_points.size();
+  // Without the Kinect's seen space the profilometer's shadows stay unknown even where the Kinect looked: safe, but
+  // leaves under others are not probed. Said, not fatal.
+  if (auto space = KinectSpace::fromOctomapBinary(octomap_binary)) {
+    kinect = std::move(*space);
+  } else if (config_.coverage.shadow_depth_m > 0.0) {
+    events_.warn("mapping: " + space.error() + "; space under leaves that no line saw stays blocked");
+  }
   // The results folder keeps the clouds the job used.
   const std::string map_file = (std::filesystem::path(resultsDir()) / "chamber_map.pcd").string();
   pcl::PointCloud<pcl::PointXYZ> map_cloud;
@@ -192,9 +202,11 @@ Result<ProbeJobSummary> ProbeJob::run() {
   events_.report(JobStageEvent::Stage::kMapping);
   auto t = Clock::now();
   std::vector<Eigen::Vector3d> map_points;
+  std::optional<KinectSpace> kinect;
   // A job's map is its own: the mapper forgets whatever an earlier job left in it.
   if (auto status = hardware_.newMap(); !status) return Error{"mapping: " + status.error(), status.code()};
-  if (auto status = mapChamber(summary, map_points); !status) return Error{"mapping: " + status.error(), status.code()};
+  if (auto status = mapChamber(summary, map_points, kinect); !status)
+    return Error{"mapping: " + status.error(), status.code()};
   summary.mapping_s = secondsSince(t);
   // Stage 2: one box per plant.
   events_.report(JobStageEvent::Stage::kSeparating);
@@ -206,7 +218,7 @@ Result<ProbeJobSummary> ProbeJob::run() {
   if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) {
     return Error{"scanning " + status.error(), status.code()};
   }
-  scanner_.fuse(summary, map_points, scans);
+  scanner_.fuse(summary, map_points, scans, kinect ? &*kinect : nullptr);
   if (config_.scan_strict && !events_.warnings().empty()) {
     std::string why;
     for (const std::string& w : events_.warnings()) why += (why.empty() ? "" : "; ") + w;

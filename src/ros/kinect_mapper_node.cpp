@@ -359,6 +359,8 @@ Status KinectMapperNode::capture(leaf_probe::CaptureView::Response& response) {
   response.camera_pose = toRos(*T_base_camera);
   response.stamp = stamp;
   response.cloud = toRosCloud(mapper_->pointsFloat(), base_frame_, stamp);
+  const std::string octomap = mapper_->octomapBinary();
+  response.octomap.assign(octomap.begin(), octomap.end());
   std::ostringstream message;
   message << "view " << mapper_->stats().views << ": " << update->pixels_valid << " points, " << update->flying_pixels
           << " flying pixels removed, " << update->self_filtered << " self-filtered, " << update->cleared

@@ -309,6 +309,7 @@ Result<MapView> RosChamberHardware::captureView() {
   view.view_points = srv.response.points_added;
   view.flying_pixels = srv.response.flying_pixels;
   view.self_filtered = srv.response.self_filtered;
+  view.octomap_binary.assign(srv.response.octomap.begin(), srv.response.octomap.end());
   return view;
 }
 

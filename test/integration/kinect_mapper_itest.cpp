@@ -25,6 +25,7 @@
 
 #include "../support/synthetic_depth.h"
 #include "leaf_probe/common/package_paths.h"
+#include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/ros/conversions.h"
 #include "leaf_probe/sim/ray_caster.h"
 #include "leaf_probe/sim/scene.h"
@@ -107,6 +108,21 @@ TEST(KinectMapperMockup, CaptureViewMapsTheSceneAndSegmentPlantsFindsTheFourPlan
     on_surface += hit.hit && std::abs(hit.distance_m - ray.norm()) < 0.03f;
   }
   EXPECT_GT(static_cast<double>(on_surface) / checked, 0.97) << on_surface << " of " << checked;
+
+  // The OctoMap comes along (the job's KinectSpace): halfway along each ray the camera saw free space; 6 cm behind
+  // a point, along its ray, mostly space it never saw (leaves' and pots' shadows).
+  auto seen =
+      KinectSpace::fromOctomapBinary(std::string(capture.response.octomap.begin(), capture.response.octomap.end()));
+  ASSERT_TRUE(seen.ok()) << seen.error();
+  EXPECT_DOUBLE_EQ(seen->resolution(), 0.02);
+  size_t midway_free = 0, behind_free = 0;
+  for (size_t i = 0; i < cloud.size(); i += 7) {
+    const Eigen::Vector3d p = cloud[i].cast<double>(), o = origin.cast<double>();
+    midway_free += seen->seenFree(o + 0.5 * (p - o));
+    behind_free += seen->seenFree(p + 0.06 * (p - o).normalized());
+  }
+  EXPECT_GT(static_cast<double>(midway_free) / checked, 0.99) << midway_free << " of " << checked;
+  EXPECT_LT(static_cast<double>(behind_free) / checked, 0.2) << behind_free << " of " << checked;
 
   ASSERT_TRUE(spinUntil(
       [&] {

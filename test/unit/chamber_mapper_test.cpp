@@ -187,6 +187,34 @@ TEST(ChamberMapper, AnObjectThatMovedIsClearedByTheViewsThatSeeThroughIt) {
   EXPECT_EQ(mapper.stats().cleared, second->cleared + third->cleared);
 }
 
+TEST(KinectSpace, ReadsTheMappersStreamAndRefusesAnythingElse) {
+  const Aabb object{{0.10, -0.05, 0.0}, {0.20, 0.05, 0.25}};
+  const Isometry T = lookAt(kEyeAbove, Eigen::Vector3d::Zero());
+  ChamberMapper mapper;
+  ASSERT_TRUE(mapper.addView(renderBoxes({kFloor, object}, T, kinectIntrinsics(kImageScale)), T, {}).ok());
+  auto space = KinectSpace::fromOctomapBinary(mapper.octomapBinary());
+  ASSERT_TRUE(space.ok()) << space.error();
+  EXPECT_GT(space->leafCells(), 1000u);
+  // The same verdict as the mapper's probabilities, on a column through the object and one beside it.
+  for (double x : {0.15, -0.2}) {
+    for (double z = -0.2; z < 0.8; z += 0.01) {
+      const Eigen::Vector3d p(x, 0.0, z);
+      const double occupancy = mapper.occupancy(p);
+      EXPECT_EQ(space->seenFree(p), occupancy >= 0.0 && occupancy < 0.5) << p.transpose() << ": " << occupancy;
+    }
+  }
+  EXPECT_FALSE(space->seenFree({0.15, 0.0, 0.1}));  // inside the object: never seen
+  EXPECT_TRUE(space->seenFree({0.15, 0.0, 0.5}));   // above it
+
+  auto empty = KinectSpace::fromOctomapBinary("");
+  ASSERT_FALSE(empty.ok());
+  EXPECT_NE(empty.error().find("empty"), std::string::npos);
+  std::string truncated = mapper.octomapBinary();
+  truncated.resize(truncated.size() / 2);
+  EXPECT_FALSE(KinectSpace::fromOctomapBinary(truncated).ok());
+  EXPECT_FALSE(KinectSpace::fromOctomapBinary("# not an octomap\n").ok());
+}
+
 TEST(ChamberMapper, RaysToSelfFilteredSurfacesClearToo) {
   // The floor is a known box (a fixed chamber part): its points never enter the map, but the rays that end on it
   // still show the space above it free, so an object that moved away is cleared.

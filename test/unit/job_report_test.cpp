@@ -274,6 +274,7 @@ TEST(JobSummaryJson, NonFiniteNumbersAreNullAndTheFileParses) {
   s.plants[0].box.id = 7;
   s.plants[0].unobserved_m = std::numeric_limits<double>::quiet_NaN();
   s.plants[0].shadow_points = 321;
+  s.plants[0].shadow_seen_by_kinect = 45;
   s.attempts = {probed(1, std::numeric_limits<double>::infinity(), 0.5, 40.0), probed(2, 1.0, 0.5, 60.0)};
   s.warnings = {"scan: plant 7: \"quoted\"\nsecond line"};
   JobAudit audit;
@@ -296,8 +297,10 @@ TEST(JobSummaryJson, NonFiniteNumbersAreNullAndTheFileParses) {
   EXPECT_TRUE(j["unobserved"][0]["length_m"].is_null());
   EXPECT_EQ(j["unobserved"][0]["plant"].get<int>(), 7);
   EXPECT_EQ(j["unobserved"][0]["shadow_points"].get<int>(), 321);
-  EXPECT_NE(formatJobReport(s, audit, "scene", "probe").find("321 obstacle points fill space behind its surfaces"),
-            std::string::npos);
+  EXPECT_EQ(j["unobserved"][0]["shadow_seen_by_kinect"].get<int>(), 45);
+  const std::string report = formatJobReport(s, audit, "scene", "probe");
+  EXPECT_NE(report.find("321 obstacle points fill space behind its surfaces"), std::string::npos) << report;
+  EXPECT_NE(report.find("45 more cells the Kinect saw free"), std::string::npos) << report;
   EXPECT_TRUE(j["travel_m"]["tool"]["max"].is_null());  // the infinite move
   EXPECT_TRUE(j["travel_m"]["tool_total"].is_null());
   EXPECT_EQ(j["outcomes"]["probed"].get<int>(), 2);

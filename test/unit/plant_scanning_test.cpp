@@ -214,7 +214,7 @@ TEST(PlantScanner, ALastingGapIsReportedAndBlockedAtFusion) {
   // Fusion: the gap becomes a lattice of obstacle points under pass 1 between x 0.621 and 0.719, and the planner
   // and the validity test get them.
   const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.10, 0.20}, {0.70, 0.24, 0.20}};
-  rig.scanner.fuse(summary, map_points, scans);
+  rig.scanner.fuse(summary, map_points, scans, nullptr);
   const PlantResult& fused = summary.plants[0];
   ASSERT_GT(fused.unobserved_points, 0u);
   EXPECT_EQ(summary.fused_points, rig.motion.obstacles().size());
@@ -254,7 +254,7 @@ TEST(PlantScanner, ASeenLeafBeyondTheCropIsAnObstacleNotPartOfTheScan) {
   }
   // The Kinect missed the tip; a map point 1 cm from it, observed by pass 2 and explained by the tip, is replaced.
   const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.34, 0.20}};
-  rig.scanner.fuse(summary, map_points, scans);
+  rig.scanner.fuse(summary, map_points, scans, nullptr);
   size_t beside_found = 0, above_found = 0;
   for (const Eigen::Vector3d& p : rig.motion.obstacles()) {
     beside_found += near(p.cast<float>(), beside) ? 1 : 0;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <random>
 
+#include "../support/synthetic_depth.h"
 #include "leaf_probe/geometry/point_grid.h"
 
 namespace leaf_probe {
@@ -172,6 +173,51 @@ TEST(ObservedSpace, BehindASurfaceWhatNoRayPassedIsUnknown) {
           << "a cell the ray crossed is still unknown: " << p.transpose();
     }
   }
+}
+
+// The same kind of leaf (0.12 m square at z 0.2 over a floor) under top-down lines, and a Kinect that looked at it
+// from above and from the side (0.6 m out, 0.6 m up): where the side view's rays passed under the leaf, the lines'
+// shadow is seen free and no obstacle; under the far edge, hidden from both, it stays unknown.
+TEST(ObservedSpace, WhatTheKinectSawFreeUnderALeafIsNotUnknown) {
+  const test::Aabb floor{{-1.0, -1.0, -0.05}, {1.0, 1.0, 0.0}};
+  const test::Aabb leaf{{-0.06, -0.06, 0.195}, {0.06, 0.06, 0.2}};
+  ChamberMapper mapper;
+  const PinholeIntrinsics k = test::kinectIntrinsics(0.5);
+  for (const Eigen::Vector3d& eye : {Eigen::Vector3d(0.0, 0.0, 0.9), Eigen::Vector3d(0.6, 0.0, 0.6)}) {
+    const Isometry T = test::lookAt(eye, {0.0, 0.0, 0.05});
+    ASSERT_TRUE(mapper.addView(test::renderBoxes({floor, leaf}, T, k), T, {}).ok());
+  }
+  auto kinect = KinectSpace::fromOctomapBinary(mapper.octomapBinary());
+  ASSERT_TRUE(kinect.ok()) << kinect.error();
+  EXPECT_DOUBLE_EQ(kinect->resolution(), mapper.config().octomap.resolution_m);
+  EXPECT_TRUE(kinect->seenFree({0.03, 0.0, 0.11}));    // the side view's rays pass the leaf's near edge to the floor
+  EXPECT_FALSE(kinect->seenFree({-0.04, 0.0, 0.17}));  // behind the leaf from both eyes: never seen
+  EXPECT_FALSE(kinect->seenFree({0.0, 0.0, 0.198}));   // the leaf itself: occupied
+  EXPECT_TRUE(kinect->seenFree({0.0, 0.0, 0.4}));      // above it
+
+  ObservedSpace space(0.008, 0.3);
+  for (double x = -0.15; x <= 0.15 + 1e-9; x += 0.002) {
+    for (double y = -0.05; y <= 0.05 + 1e-9; y += 0.002) {
+      space.addRay({x, y, 0.5}, {x, y, leaf.contains({x, y, 0.2}) ? 0.2 : 0.0});
+    }
+  }
+  CoverageRegion region;
+  region.min_m = Eigen::Vector3d(-0.15, -0.05, 0.01);
+  region.max_m = Eigen::Vector3d(0.15, 0.05, 0.4);
+  const std::vector<Eigen::Vector3d> lines_only = space.unknownPoints(region);
+  const std::vector<Eigen::Vector3d> with_kinect = space.unknownPoints(region, &*kinect);
+  ASSERT_FALSE(with_kinect.empty());
+  EXPECT_LT(with_kinect.size(), lines_only.size() * 3 / 4) << with_kinect.size() << " of " << lines_only.size();
+  size_t near_edge = 0, far_edge = 0;
+  for (const Eigen::Vector3d& p : with_kinect) {
+    EXPECT_FALSE(kinect->seenFree(p)) << p.transpose();
+    // Above the floor's own 2 cm Kinect cells (occupied: its surface is in them).
+    near_edge += p.x() > 0.02 && p.z() > 0.02 && p.z() < 0.12;
+    far_edge += p.x() < -0.02 && p.z() > 0.15;
+  }
+  EXPECT_EQ(near_edge, 0u);
+  // Under the far edge every 8 mm cell stays: 5 x 12 columns, 4 cells deep (z 0.152 .. 0.184).
+  EXPECT_GE(far_edge, 5u * 12u * 4u);
 }
 
 TEST(SweepAssemblerCoverage, ABurstOfLostLinesBreaksTheCoverage) {

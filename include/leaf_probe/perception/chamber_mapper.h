@@ -105,6 +105,8 @@ class ChamberMapper {
   double occupancy(const Eigen::Vector3d& p) const;
   /// Writes the OctoMap in OctoMap's binary format (.bt), for octovis or octomap_server.
   Status writeOctomap(const std::string& path) const;
+  /// The same binary stream in memory (maximum likelihood: each cell free, occupied or never seen), for KinectSpace.
+  std::string octomapBinary() const;
 
   /// Forgets every view.
   void clear();
@@ -118,6 +120,27 @@ class ChamberMapper {
   std::unique_ptr<Tree> tree_;
   std::vector<Eigen::Vector3f> points_;
   MapperStats stats_;
+};
+
+/// The Kinect's map as a job receives it (ChamberMapper::octomapBinary, also over ROS): which space its rays passed
+/// through. The profilometer's shadows (ObservedSpace) are unknown only where the Kinect did not see through them
+/// either: its oblique views look under leaves the top-down lines cannot.
+class KinectSpace {
+ public:
+  KinectSpace();
+  ~KinectSpace();
+  KinectSpace(KinectSpace&&) noexcept;
+  KinectSpace& operator=(KinectSpace&&) noexcept;
+  /// Reads OctoMap's binary stream; fails on anything else (an empty or truncated stream).
+  static Result<KinectSpace> fromOctomapBinary(const std::string& bytes);
+  /// The cell holding p was seen, and seen free (not occupied, not never observed).
+  bool seenFree(const Eigen::Vector3d& p) const;
+  double resolution() const;
+  size_t leafCells() const;
+
+ private:
+  struct Tree;
+  std::unique_ptr<Tree> tree_;
 };
 
 }  // namespace leaf_probe

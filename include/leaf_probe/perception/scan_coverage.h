@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "leaf_probe/perception/chamber_mapper.h"
 #include "leaf_probe/perception/sweep_assembler.h"
 
 namespace leaf_probe {
@@ -80,8 +81,10 @@ class ObservedSpace {
   /// One ray of a line, from the scanner origin to the point it measured.
   void addRay(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& hit_m);
   /// Cell centres inside `region` in some shadow that no ray passed through and no ray ended in (the surfaces
-  /// themselves are their own points).
-  std::vector<Eigen::Vector3d> unknownPoints(const CoverageRegion& region) const;
+  /// themselves are their own points), nor the Kinect saw free when it is given: its oblique views see under leaves.
+  /// `seen_by_kinect` counts the cells left out for that.
+  std::vector<Eigen::Vector3d> unknownPoints(const CoverageRegion& region, const KinectSpace* kinect = nullptr,
+                                             size_t* seen_by_kinect = nullptr) const;
   double cellSize() const { return cell_m_; }
 
  private:

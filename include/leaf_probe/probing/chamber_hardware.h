@@ -6,6 +6,7 @@
 // The job cannot tell them apart.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "leaf_probe/common/result.h"
@@ -26,6 +27,9 @@ struct MapView {
   size_t view_points = 0;                   ///< valid points of this view
   size_t flying_pixels = 0;                 ///< removed by the flying-pixel filter
   size_t self_filtered = 0;                 ///< on the robot or the known chamber parts
+  /// The mapper's OctoMap after the view, as OctoMap's binary stream (free, occupied, never seen): what space the
+  /// Kinect saw free (KinectSpace). Empty when the mapper does not give it.
+  std::string octomap_binary;
 };
 
 /// One assembled profilometer sweep.

@@ -56,10 +56,11 @@ struct PlantResult {
   PlantBox box;
   size_t scan_lines = 0;
   size_t scan_points = 0;
-  PlantCoverage coverage;        ///< the passes and where their lines were placed
-  double unobserved_m = 0.0;     ///< length of the passes no line covered (summed over passes)
-  size_t unobserved_points = 0;  ///< obstacle points filling the space those stretches left unobserved
-  size_t shadow_points = 0;      ///< obstacle points filling space behind its surfaces that no ray passed through
+  PlantCoverage coverage;            ///< the passes and where their lines were placed
+  double unobserved_m = 0.0;         ///< length of the passes no line covered (summed over passes)
+  size_t unobserved_points = 0;      ///< obstacle points filling the space those stretches left unobserved
+  size_t shadow_points = 0;          ///< obstacle points filling space behind its surfaces that no ray passed through
+  size_t shadow_seen_by_kinect = 0;  ///< cells of that space left free because the Kinect's rays passed through them
   /// Stable leaf id (the study's) per leaf segment id of this job; empty without a study (ProbeJobHooks::identify).
   std::map<uint32_t, int64_t> leaf_ids;
   /// Revisit (a study): only these segments are visited, each at the spot given (base_link, today: the candidates

@@ -43,9 +43,10 @@ class PlantScanner {
   Status scanPlant(PlantResult& plant, pcl::PointCloud<pcl::PointXYZ>& scan);
   /// The scans replace the Kinect points they observed and explain; space no line observed is blocked. The result
   /// becomes the obstacles of every later move (summary.fused_points, each plant's unobserved_points). What the lines
-  /// saw beyond each plant's crop (a neighbour's leaf over its edge) is among the obstacles too.
+  /// saw beyond each plant's crop (a neighbour's leaf over its edge) is among the obstacles too, and so is space in
+  /// the lines' shadows that no line and not the Kinect (`kinect`, when given) saw through.
   void fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
-            const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
+            const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans, const KinectSpace* kinect);
 
   /// Passes covering the plant box top, sweeping along base axis `sweep_axis` (0 = x, 1 = y), each with the
   /// scanner `raise_m` above its nominal height (scan_canopy_range_m above the canopy top under its strip).

@@ -23,6 +23,7 @@
 // (probing/job_config.h).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -93,7 +94,9 @@ class ProbeJob {
  private:
   // The stages of run() that are the sequencer's own; scanning and probing are
   // PlantScanner and ProbingStage.
-  Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points);
+  /// Also returns the Kinect's map of seen space (`kinect`), empty when the mapper did not give one.
+  Status mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3d>& map_points,
+                    std::optional<KinectSpace>& kinect);
   Result<std::vector<PlantBox>> separatePlants(ProbeJobSummary& summary,
                                                const std::vector<Eigen::Vector3d>& map_points);
   void segmentLeaves(ProbeJobSummary& summary, const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
