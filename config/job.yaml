@@ -89,7 +89,8 @@ job:
     unobserved_lattice_m: 0.008    # space no line observed (after the retries) is filled with obstacle points this
     unobserved_top_margin_m: 0.02  # far apart, up to this far above the Kinect's highest point over it
     shadow_depth_m: 0.30           # behind a scanned surface along the line's rays, up to this far, space no ray
-                                   # passed through is unknown and filled the same way (0: unseen is free, the paper)
+                                   # passed through, nor the Kinect's rays (its OctoMap), is unknown and filled the same
+                                   # way (0: unseen is free, the paper)
     profilometer:                  # its field of view as the pipeline believes it (Keyence LJ-V7300 data sheet)
       min_range_m: 0.155
       max_range_m: 0.445

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -97,6 +98,12 @@ Status ProbeJob::mapChamber(ProbeJobSummary& summary, std::vector<Eigen::Vector3
   // leaves under others are not probed. Said, not fatal.
   if (auto space = KinectSpace::fromOctomapBinary(octomap_binary)) {
     kinect = std::move(*space);
+    // Beside the map's points, its OctoMap (octovis, octomap_server): what the Kinect saw free, occupied, or not.
+    const std::string bt_file = (std::filesystem::path(resultsDir()) / "chamber_map.bt").string();
+    std::ofstream bt(bt_file, std::ios::binary);
+    if (!bt.write(octomap_binary.data(), static_cast<std::streamsize>(octomap_binary.size()))) {
+      events_.warn("could not write " + bt_file);
+    }
   } else if (config_.coverage.shadow_depth_m > 0.0) {
     events_.warn("mapping: " + space.error() + "; space under leaves that no line saw stays blocked");
   }

@@ -152,6 +152,7 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   ASSERT_GT(scored, 0u) << "no probe was scored";
   EXPECT_LE(error_sum_m / scored, 0.5e-3) << "mean probing position error over " << scored << " probes";
   EXPECT_TRUE(fs::exists(dir / "chamber_map.pcd"));
+  EXPECT_TRUE(fs::exists(dir / "chamber_map.bt"));  // the mapper's OctoMap came over ROS and was read
   EXPECT_TRUE(fs::exists(dir / "job.log"));
   size_t scans = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {

@@ -106,9 +106,9 @@ TEST(ProbeJobConfig, UnknownOrderNameIsAnError) {
 
 TEST_F(SimulatedJobTest, WritesTheResultsFolder) {
   ASSERT_TRUE(result_->ok()) << result_->error();
-  for (const char* file : {"probe_attempts.csv", "chamber_map.pcd", "plant_0_scan.pcd", "summary.txt", "summary.json",
-                           "ground_truth_leaves.ply", "plant_0_segments.pcd", "segments.csv", "candidates.csv",
-                           "job.log", "report.html", "fig10_plant_0.png", "travel_per_move.png"}) {
+  for (const char* file : {"probe_attempts.csv", "chamber_map.pcd", "chamber_map.bt", "plant_0_scan.pcd", "summary.txt",
+                           "summary.json", "ground_truth_leaves.ply", "plant_0_segments.pcd", "segments.csv",
+                           "candidates.csv", "job.log", "report.html", "fig10_plant_0.png", "travel_per_move.png"}) {
     EXPECT_TRUE(fs::exists(fs::path(out_) / file)) << file;
   }
   EXPECT_NE((*result_)->report_tables.find("Table 4"), std::string::npos) << (*result_)->report_tables;
