@@ -23,6 +23,8 @@
   <arg name="score_service" default="none" doc="simulation only: sim_auditor's score_probe service; none = not scored"/>
   <arg name="world_truth" default="none" doc="simulation only: the sim.yaml whose world (error sources) summary.json states; none = not stated"/>
   <arg name="world_encoders" default="true" doc="simulation only: false = the fake controller's encoders are exact"/>
+  <arg name="score_scene" default="none" doc="simulation only: the true scene (name or file) the job's leaf coverage is scored against, with world_truth's world on world_day; none = not scored"/>
+  <arg name="world_day" default="0" doc="simulation only: the simulated world's day of score_scene"/>
   <arg name="profile_stamps" default="none" doc="acquisition | arrival (a driver that stamps lines on receipt, keyence_experimental); none = perception.yaml's sweep_assembly.stamps"/>
   <arg name="profile_frame" default="none" doc="the profilometer frame to place lines in, for a driver that names its own (keyence_experimental: sensor_optical_frame); none = each line's frame_id"/>
   <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
@@ -70,5 +72,7 @@
     <param name="score_service" value="$(eval '' if arg('score_service') == 'none' else arg('score_service'))"/>
     <param name="world_truth" value="$(eval '' if arg('world_truth') == 'none' else arg('world_truth'))"/>
     <param name="world_encoders" value="$(arg world_encoders)"/>
+    <param name="score_scene" value="$(eval '' if arg('score_scene') == 'none' else arg('score_scene'))"/>
+    <param name="world_day" value="$(arg world_day)"/>
   </node>
 </launch>

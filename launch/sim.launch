@@ -76,6 +76,8 @@
     <arg name="score_service" value="/sim_auditor/score_probe"/>
     <arg name="world_truth" value="$(arg world)"/>
     <arg name="world_encoders" value="$(arg encoders)"/>
+    <arg name="score_scene" value="$(arg scene)"/>
+    <arg name="world_day" value="$(arg day)"/>
     <arg name="instrument_service" value="/sim_instrument/measure"/>
     <arg name="instrument_type" value="measure"/>
   </include>

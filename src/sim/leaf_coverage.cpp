@@ -5,6 +5,7 @@
 #include <set>
 
 #include "leaf_probe/geometry/point_grid.h"
+#include "leaf_probe/sim/probe_scoring.h"
 
 namespace leaf_probe {
 
@@ -86,6 +87,25 @@ LeafCoverageScore scoreLeafCoverage(const Scene& scene, const GroundTruth& truth
   score.steep_angle_error_max_deg =
       steep_errors.empty() ? 0.0 : *std::max_element(steep_errors.begin(), steep_errors.end());
   return score;
+}
+
+std::optional<ScoredProbe> scoredProbe(const GroundTruth& truth, LabelId leaf, const ProbeAttempt& attempt) {
+  if (attempt.outcome != ProbeOutcome::kProbed || !attempt.angle_error_deg) return std::nullopt;
+  const SurfaceQuery at = truth.closest(attempt.target_m, kOnLeafToleranceM);
+  if (!at.found) return std::nullopt;
+  const Eigen::Vector3d n = truth.footprintNormal(at.point, at.normal, at.label, kFootprintRadiusM);
+  return ScoredProbe{leaf, std::acos(std::min(std::abs(n.z()), 1.0)) * 180.0 / M_PI, *attempt.angle_error_deg};
+}
+
+std::function<void(const PlantResult&)> coverageCollector(JobCoverageInput& coverage,
+                                                          std::function<void(const PlantResult&)> observer) {
+  return [&coverage, observer = std::move(observer)](const PlantResult& plant) {
+    if (const auto& cloud = plant.segmentation.cloud) {
+      for (const auto& p : *cloud) coverage.scan_points.emplace_back(p.x, p.y, p.z);
+    }
+    for (const ProbeTarget& c : plant.segmentation.candidates) coverage.candidate_positions.push_back(c.position);
+    if (observer) observer(plant);
+  };
 }
 
 }  // namespace leaf_probe

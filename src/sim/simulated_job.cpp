@@ -146,25 +146,9 @@ std::function<void(ProbeAttempt&, const JointVector&)> scoreHook(const Simulated
     scoreAgainstGroundTruth(attempt, devices.lastMeasurement()->T_base_flange, world.tip_in_flange_m, probe, truth);
     const TrueMeasurement& m = *devices.lastMeasurement();
     auto leaf = instrument.leafUnderTip(m.tip_m, m.T_base_flange.linear().col(2), probe.standoff_m);
-    if (leaf) attempt.true_leaf = leaf->label_name;
-    if (!leaf || attempt.outcome != ProbeOutcome::kProbed || !attempt.angle_error_deg) return;
-    const SurfaceQuery at = truth.closest(attempt.target_m, kOnLeafToleranceM);
-    if (!at.found) return;
-    const Eigen::Vector3d n = truth.footprintNormal(at.point, at.normal, at.label, kFootprintRadiusM);
-    scored.push_back({leaf->label, std::acos(std::min(std::abs(n.z()), 1.0)) * 180.0 / M_PI, *attempt.angle_error_deg});
-  };
-}
-
-/// What the leaf coverage score needs of each segmented plant: its scan (the cloud segmented) and its candidates;
-/// the caller's observer is called after.
-std::function<void(const PlantResult&)> coverageHook(JobCoverageInput& coverage,
-                                                     std::function<void(const PlantResult&)> observer) {
-  return [&coverage, observer = std::move(observer)](const PlantResult& plant) {
-    if (const auto& cloud = plant.segmentation.cloud) {
-      for (const auto& p : *cloud) coverage.scan_points.emplace_back(p.x, p.y, p.z);
-    }
-    for (const ProbeTarget& c : plant.segmentation.candidates) coverage.candidate_positions.push_back(c.position);
-    if (observer) observer(plant);
+    if (!leaf) return;
+    attempt.true_leaf = leaf->label_name;
+    if (auto probe = scoredProbe(truth, leaf->label, attempt)) scored.push_back(*probe);
   };
 }
 
@@ -260,7 +244,7 @@ Result<SimulatedJobResult> runSimulatedJob(const SimulatedJobOptions& options) {
   JobCoverageInput coverage;
   hooks.score = scoreHook(chamber, world, probe, *true_chamber->truth, instrument, coverage.probes);
   addObservers(hooks, options.observers);
-  hooks.plant_segmented = coverageHook(coverage, hooks.plant_segmented);
+  hooks.plant_segmented = coverageCollector(coverage, hooks.plant_segmented);
   // Scored before the summary is written: how much of the true leaves the scans saw, candidates and probes reached.
   context.finish_audit = [&coverage, &scene, &true_chamber](JobAudit& audit) {
     audit.leaf_coverage = scoreLeafCoverage(scene, *true_chamber->truth, coverage);

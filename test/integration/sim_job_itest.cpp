@@ -5,6 +5,7 @@
 #include <leaf_probe/RunJobAction.h>
 #include <ros/ros.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <filesystem>
@@ -131,6 +132,17 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   // The world's error sources in force over ROS: the fake controller's encoders (config/sim.yaml: 2e-5 rad noise).
   EXPECT_NE(json.find("\"encoder_noise_rad\": 2e-05"), std::string::npos) << json;
   EXPECT_NE(json.find("\"controller\": \"fake_ur_controller"), std::string::npos) << json;
+  // The leaf coverage is scored over ROS as in process (sim_coordinator's true scene): the mock-up has 48 true leaves
+  // over 10 cm^2, most with a candidate, and what was probed among them.
+  const nlohmann::json summary = nlohmann::json::parse(json);
+  ASSERT_TRUE(summary.contains("leaf_coverage")) << json;
+  const nlohmann::json& coverage = summary["leaf_coverage"];
+  EXPECT_GE(coverage["leaves"].get<int>(), 40) << coverage.dump();
+  EXPECT_GT(coverage["leaves_with_candidate"].get<int>(), coverage["leaves"].get<int>() / 2) << coverage.dump();
+  EXPECT_GT(coverage["leaves_probed"].get<int>(), 0) << coverage.dump();
+  EXPECT_LE(coverage["leaves_probed"].get<int>(), static_cast<int>(result->probed)) << coverage.dump();
+  EXPECT_GT(coverage["leaf_area_seen_m2"].get<double>(), 0.5 * coverage["leaf_area_m2"].get<double>())
+      << coverage.dump();
   const std::string csv = readFile(dir / "probe_attempts.csv");
   EXPECT_EQ(static_cast<size_t>(std::count(csv.begin(), csv.end(), '\n')), result->attempted + 1) << "header + rows";
   // Every probe says which true leaf the simulated instrument read (sim_auditor's score), as in process.

@@ -86,5 +86,52 @@ TEST_F(LeafCoverageTest, LeavesOverTheSizeWithACandidateAndAProbe) {
   EXPECT_DOUBLE_EQ(score.steep_angle_error_max_deg, 3.0);
 }
 
+TEST_F(LeafCoverageTest, AProbedAttemptIsScoredWithTheSlantOfTheTrueLeafAtItsTarget) {
+  ProbeAttempt attempt;
+  attempt.outcome = ProbeOutcome::kProbed;
+  attempt.target_m = steep_;
+  attempt.angle_error_deg = 0.8;
+  const auto steep = scoredProbe(*truth_, 3, attempt);
+  ASSERT_TRUE(steep.has_value());
+  EXPECT_EQ(steep->leaf, 3u);  // the leaf under the tip, as the caller found it
+  EXPECT_NEAR(steep->slant_deg, 60.0, 0.1);
+  EXPECT_DOUBLE_EQ(steep->angle_error_deg, 0.8);
+  attempt.target_m = big_;
+  ASSERT_TRUE(scoredProbe(*truth_, 1, attempt).has_value());
+  EXPECT_NEAR(scoredProbe(*truth_, 1, attempt)->slant_deg, 0.0, 0.1);
+  // Not counted: a target 1 cm off every leaf, an attempt without an angle error, one not probed.
+  attempt.target_m = big_ + Eigen::Vector3d(0.0, 0.0, 0.01);
+  EXPECT_FALSE(scoredProbe(*truth_, 1, attempt).has_value());
+  attempt.target_m = big_;
+  attempt.angle_error_deg.reset();
+  EXPECT_FALSE(scoredProbe(*truth_, 1, attempt).has_value());
+  attempt.angle_error_deg = 0.8;
+  attempt.outcome = ProbeOutcome::kUnreachable;
+  EXPECT_FALSE(scoredProbe(*truth_, 1, attempt).has_value());
+}
+
+TEST(LeafCoverageCollector, GathersEachPlantsScanAndCandidatesThenCallsTheObserver) {
+  JobCoverageInput coverage;
+  int observed = 0;
+  const auto collect = coverageCollector(coverage, [&observed](const PlantResult&) { ++observed; });
+  PlantResult plant;
+  plant.segmentation.cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  plant.segmentation.cloud->push_back(pcl::PointXYZ(0.1f, 0.2f, 0.3f));
+  plant.segmentation.cloud->push_back(pcl::PointXYZ(0.4f, 0.5f, 0.6f));
+  ProbeTarget candidate;
+  candidate.position = Eigen::Vector3d(0.7, 0.8, 0.9);
+  plant.segmentation.candidates = {candidate};
+  collect(plant);
+  collect(plant);
+  EXPECT_EQ(observed, 2);
+  ASSERT_EQ(coverage.scan_points.size(), 4u);
+  EXPECT_NEAR((coverage.scan_points[1] - Eigen::Vector3d(0.4, 0.5, 0.6)).norm(), 0.0, 1e-6);
+  ASSERT_EQ(coverage.candidate_positions.size(), 2u);
+  EXPECT_EQ(coverage.candidate_positions[0], candidate.position);
+  PlantResult without_cloud;  // a plant whose segmentation failed: nothing to gather, the observer still hears it
+  coverageCollector(coverage, nullptr)(without_cloud);
+  EXPECT_EQ(coverage.scan_points.size(), 4u);
+}
+
 }  // namespace
 }  // namespace leaf_probe

@@ -4,8 +4,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
+#include <optional>
 #include <vector>
 
+#include "leaf_probe/probing/job_events.h"
 #include "leaf_probe/probing/job_report.h"
 #include "leaf_probe/sim/ground_truth.h"
 #include "leaf_probe/sim/scene.h"
@@ -38,5 +41,14 @@ struct JobCoverageInput {
 
 LeafCoverageScore scoreLeafCoverage(const Scene& scene, const GroundTruth& truth, const JobCoverageInput& job,
                                     const LeafCoverageRules& rules = {});
+
+/// A probed attempt's entry: `leaf` the true leaf under the true tip, the slant of the true footprint at its target.
+/// Nothing for an attempt not probed, not scored (no angle error) or whose target is on no true leaf.
+std::optional<ScoredProbe> scoredProbe(const GroundTruth& truth, LabelId leaf, const ProbeAttempt& attempt);
+
+/// The job's plant_segmented hook that gathers what the score needs of each plant (its scan: the cloud segmented, and
+/// its candidates), then calls `observer`. Both paths use it: in process and over ROS (sim_coordinator).
+std::function<void(const PlantResult&)> coverageCollector(JobCoverageInput& coverage,
+                                                          std::function<void(const PlantResult&)> observer);
 
 }  // namespace leaf_probe

@@ -4,11 +4,22 @@
 #include <leaf_probe/SimScoreProbe.h>
 
 #include <cstdio>
+#include <filesystem>
 
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/sim/ground_truth.h"
+#include "leaf_probe/sim/leaf_coverage.h"
+#include "leaf_probe/sim/scene.h"
 #include "leaf_probe/sim/simulated_job.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
+
+struct SimulatedChamberForCoordinator::ScoreWorld {
+  Scene scene;
+  std::unique_ptr<GroundTruth> truth;
+  JobCoverageInput coverage;
+};
 
 SimulatedChamberForCoordinator::SimulatedChamberForCoordinator(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
   scene_ = pnh.param<std::string>("scene", scene_);
@@ -16,6 +27,8 @@ SimulatedChamberForCoordinator::SimulatedChamberForCoordinator(ros::NodeHandle& 
   pnh.param("world_encoders", world_encoders_, true);
   audit_service_ = pnh.param<std::string>("audit_service", "");
   score_service_ = pnh.param<std::string>("score_service", "");
+  score_scene_ = pnh.param<std::string>("score_scene", "");
+  pnh.param("world_day", world_day_, world_day_);
   pnh.param("connect_timeout_s", connect_timeout_s_, connect_timeout_s_);
 }
 
@@ -73,17 +86,55 @@ Status SimulatedChamberForCoordinator::prepareRosJob(const JobSetup& setup, RosC
         worldSummaryJson(*world, setup.cad_frames, setup.frames, setup.calibration_files, setup.sweep.time_offset_s,
                          "fake_ur_controller (its own joint-space profile)");
   }
+  if (!score_scene_.empty()) {
+    if (auto status = loadScoreWorld(); !status) return status;
+    score_->coverage = JobCoverageInput{};
+    hooks.plant_segmented = coverageCollector(score_->coverage, hooks.plant_segmented);
+  }
   if (!audit_service_.empty()) {
     if (auto status = resetAudit(); !status) return status;
-    context.finish_audit = [this, say = setup.progress](JobAudit& audit) { fetchAudit(audit, say); };
   }
+  // Scored before the summary is written: the true arm's contacts, then (as in process) the leaf coverage.
+  context.finish_audit = [this, say = setup.progress](JobAudit& audit) {
+    if (!audit_service_.empty()) fetchAudit(audit, say);
+    if (score_) audit.leaf_coverage = scoreLeafCoverage(score_->scene, *score_->truth, score_->coverage);
+  };
   if (!score_service_.empty()) {
     RosChamberHardware* hw = &hardware;
     const ProbeSpec spec = setup.probe;
     hooks.score = [this, hw, spec](ProbeAttempt& attempt, const JointVector&) {
       scoreProbe(attempt, hw->lastMeasureStamp(), spec);
+      if (!score_ || attempt.true_leaf.empty()) return;
+      const std::vector<SurfaceLabel>& labels = score_->truth->labels();
+      for (LabelId id = 0; id < labels.size(); ++id) {
+        if (labels[id].name != attempt.true_leaf) continue;
+        if (auto probe = scoredProbe(*score_->truth, id, attempt)) score_->coverage.probes.push_back(*probe);
+        break;
+      }
     };
   }
+  return Status::Ok();
+}
+
+Status SimulatedChamberForCoordinator::loadScoreWorld() {
+  if (score_) return Status::Ok();
+  if (world_truth_.empty()) return Error{"~score_scene needs ~world_truth (the sim.yaml of the sim nodes' world)"};
+  auto sim = loadYamlFile(world_truth_);
+  auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
+  if (!world) return Error{"~world_truth: " + world.error(), ErrorCode::kInvalidInput};
+  if (world_day_ < 0) return Error{"~world_day must be 0 or more", ErrorCode::kInvalidInput};
+  world->day = world_day_;
+  const std::string file = std::filesystem::exists(score_scene_) ? score_scene_ : sceneFilePath(score_scene_);
+  auto config = loadSceneFile(file);
+  if (!config) return Error{"~score_scene: " + config.error(), ErrorCode::kInvalidInput};
+  auto scene = buildScene(sceneOnDay(*config, *world));
+  if (!scene) return Error{"~score_scene: " + scene.error()};
+  auto score = std::make_shared<ScoreWorld>();
+  score->scene = std::move(*scene);
+  auto truth = GroundTruth::create(score->scene);
+  if (!truth) return Error{"~score_scene: ground truth: " + truth.error()};
+  score->truth = std::move(*truth);
+  score_ = std::move(score);
   return Status::Ok();
 }
 

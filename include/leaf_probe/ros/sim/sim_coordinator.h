@@ -6,10 +6,13 @@
 //    job starts and fetched when it ends (summary "audit": motions of the true arm, contacts); every probe is scored
 //    at the instant the instrument fired (summary "probing_error"). ~world_truth is the sim.yaml whose world (the
 //    error sources in force) goes into summary.json; ~world_encoders false: the fake encoders are exact.
+//    ~score_scene (a scene name or file) and ~world_day: the true scene the sim nodes render (with ~world_truth's
+//    world on that day), against which the job's leaf coverage is scored (summary "true leaves", as in process).
 #pragma once
 
 #include <ros/ros.h>
 
+#include <memory>
 #include <string>
 
 #include "leaf_probe/ros/probe_coordinator.h"
@@ -31,6 +34,11 @@ class SimulatedChamberForCoordinator : public CoordinatorSimulation {
   void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
   /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
   void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
+  /// Builds the true scene of ~score_scene on ~world_day (once per node).
+  Status loadScoreWorld();
+
+  struct ScoreWorld;
+  std::shared_ptr<ScoreWorld> score_;  ///< the true scene and what this job gave the leaf coverage score
 
   ros::NodeHandle nh_;
   std::string scene_ = "mockup_four_plants";  ///< in_process: the simulated scene
@@ -38,6 +46,8 @@ class SimulatedChamberForCoordinator : public CoordinatorSimulation {
   bool world_encoders_ = true;                ///< false: its encoder errors are not in force (exact fake encoders)
   std::string audit_service_;                 ///< ~audit_service: sim_auditor's report; empty = none
   std::string score_service_;                 ///< ~score_service: sim_auditor's score_probe; empty = none
+  std::string score_scene_;                   ///< ~score_scene: the true scene for the leaf coverage; empty = none
+  int world_day_ = 0;                         ///< ~world_day: its day (as the sim nodes' ~day)
   double connect_timeout_s_ = 30.0;
 };
 
