@@ -60,8 +60,13 @@ void ViewGainModel::markSeen(const std::vector<Eigen::Vector3d>& scan_points) {
   }
 }
 
+void ViewGainModel::setUnknown(const std::vector<Eigen::Vector3d>& points) {
+  unknown_.clear();
+  for (const Eigen::Vector3d& p : points) unknown_.insert(keyOf(cellOf(p)));
+}
+
 size_t ViewGainModel::predictedTargets(const CandidateSweep& sweep, double line_step_m, int rays_per_line) const {
-  if (targets_.empty() || !(line_step_m > 0.0) || rays_per_line < 1) return 0;
+  if ((targets_.empty() && unknown_.empty()) || !(line_step_m > 0.0) || rays_per_line < 1) return 0;
   std::unordered_set<Key> hit;
   const Eigen::Vector3d direction = sweep.direction.normalized();
   const Eigen::Matrix3d& R = sweep.T_base_scanner.linear();
@@ -77,10 +82,16 @@ size_t ViewGainModel::predictedTargets(const CandidateSweep& sweep, double line_
         const double width = fan_.near_width_m + (d - fan_.min_range_m) * spread;
         const Eigen::Vector3d p = origin + R * Eigen::Vector3d(u * std::max(width, 0.0), 0.0, d);
         const Key k = keyOf(cellOf(p));
-        if (!occupied_.count(k)) continue;
-        // The first thing on the ray stops it; seen only inside the depth window.
-        if (d >= fan_.min_range_m && targets_.count(k)) hit.insert(k);
-        break;
+        if (occupied_.count(k)) {
+          // The first thing on the ray stops it; seen only inside the depth window.
+          if (d >= fan_.min_range_m && targets_.count(k)) hit.insert(k);
+          break;
+        }
+        // Unknown space reached: seen (what is there stops the ray; if nothing is, what lies behind is not counted).
+        if (unknown_.count(k)) {
+          if (d >= fan_.min_range_m) hit.insert(k);
+          break;
+        }
       }
     }
   }

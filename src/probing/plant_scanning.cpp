@@ -475,7 +475,7 @@ Status PlantScanner::scanPlants(ProbeJobSummary& summary, const std::vector<Plan
 }
 
 void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
-                        const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans, const KinectSpace* kinect) {
+                        const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans) {
   // The scans replace the Kinect points they observed and explain; what the profilometer did not see stays (stems
   // under the canopy, undersides, laser shadows, lost lines), and space no line observed is blocked.
   std::vector<std::vector<Eigen::Vector3f>> scan_points(scans.size());
@@ -501,7 +501,7 @@ void PlantScanner::fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vecto
     fused.insert(fused.end(), blocked.begin(), blocked.end());
     if (config_.coverage.shadow_depth_m > 0.0) {
       const std::vector<Eigen::Vector3d> unknown =
-          observed_.unknownPoints(plant.coverage.region, kinect, &plant.shadow_seen_by_kinect);
+          observed_.unknownPoints(plant.coverage.region, kinect(), &plant.shadow_seen_by_kinect);
       plant.shadow_points = unknown.size();
       fused.insert(fused.end(), unknown.begin(), unknown.end());
     }
@@ -565,6 +565,9 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
   // leaves also sees, and they stop rays alike).
   model.addTargets(map, box.min_m, box.max_m);
   model.markSeen(seen);  // occupied, and the targets it explains are none
+  // Space no sensor saw under the top leaves, where leaves neither map holds may be: a view that reaches it counts.
+  const bool unknown_counts = config_.coverage.shadow_depth_m > 0.0;
+  if (unknown_counts) model.setUnknown(observed_.unknownPoints(plant.coverage.region, kinect()));
   result.unseen_before_m2 = result.unseen_after_m2 = model.targets() * model.voxelArea();
   std::vector<CandidateSweep> candidates = extraViewCandidates(box, sweep_axis);
   result.candidates = candidates.size();
@@ -605,6 +608,7 @@ Status PlantScanner::extraViews(PlantResult& plant, int sweep_axis, const CropBo
     result.points += added.size();
     const double unseen_before = model.targets() * model.voxelArea();
     model.markSeen(added);
+    if (unknown_counts) model.setUnknown(observed_.unknownPoints(plant.coverage.region, kinect()));
     result.unseen_after_m2 = model.targets() * model.voxelArea();
     const std::string text = c.kind + ": predicted " + formatFixed(next.area_m2 * 1e4, 0) + " cm^2 in ~" +
                              formatFixed(next.time_s, 1) + " s; " + std::to_string(added.size()) + " points, " +

@@ -222,10 +222,11 @@ Result<ProbeJobSummary> ProbeJob::run() {
   // Stage 3: profilometer sweeps over each plant, fused with the map.
   std::vector<pcl::PointCloud<pcl::PointXYZ>> scans;
   events_.report(JobStageEvent::Stage::kScanning, 0, static_cast<int>(boxes->size()));
+  scanner_.setKinectSpace(std::move(kinect));
   if (auto status = scanner_.scanPlants(summary, *boxes, scans); !status) {
     return Error{"scanning " + status.error(), status.code()};
   }
-  scanner_.fuse(summary, map_points, scans, kinect ? &*kinect : nullptr);
+  scanner_.fuse(summary, map_points, scans);
   if (config_.scan_strict && !events_.warnings().empty()) {
     std::string why;
     for (const std::string& w : events_.warnings()) why += (why.empty() ? "" : "; ") + w;

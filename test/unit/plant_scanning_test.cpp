@@ -214,7 +214,7 @@ TEST(PlantScanner, ALastingGapIsReportedAndBlockedAtFusion) {
   // Fusion: the gap becomes a lattice of obstacle points under pass 1 between x 0.621 and 0.719, and the planner
   // and the validity test get them.
   const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.10, 0.20}, {0.70, 0.24, 0.20}};
-  rig.scanner.fuse(summary, map_points, scans, nullptr);
+  rig.scanner.fuse(summary, map_points, scans);
   const PlantResult& fused = summary.plants[0];
   ASSERT_GT(fused.unobserved_points, 0u);
   EXPECT_EQ(summary.fused_points, rig.motion.obstacles().size());
@@ -254,7 +254,7 @@ TEST(PlantScanner, ASeenLeafBeyondTheCropIsAnObstacleNotPartOfTheScan) {
   }
   // The Kinect missed the tip; a map point 1 cm from it, observed by pass 2 and explained by the tip, is replaced.
   const std::vector<Eigen::Vector3d> map_points = {{0.70, 0.34, 0.20}};
-  rig.scanner.fuse(summary, map_points, scans, nullptr);
+  rig.scanner.fuse(summary, map_points, scans);
   size_t beside_found = 0, above_found = 0;
   for (const Eigen::Vector3d& p : rig.motion.obstacles()) {
     beside_found += near(p.cast<float>(), beside) ? 1 : 0;
@@ -387,6 +387,7 @@ void addDeepLeafIfLowered(Rig& rig, const SweepMotion& m, SweepScan& scan) {
 TEST(PlantScanner, ExtraViewsSweepWhereTheMapHoldsWhatTheScanDidNot) {
   Rig rig;
   rig.config.extra_views_budget_s = 20.0;
+  rig.config.coverage.shadow_depth_m = 0.0;  // the map's targets alone (unknown space: the next test)
   rig.motion.setObstacles(mapWithADeepLeaf());
   // Every sweep sees the canopy sheet where it is; a lowered line also reaches the deep leaf.
   rig.hardware.scripted_sweep = [&](const SweepMotion& m, size_t) {
@@ -421,6 +422,14 @@ TEST(PlantScanner, ExtraViewsSweepWhereTheMapHoldsWhatTheScanDidNot) {
   EXPECT_TRUE(rig.events.warnings().empty());
 }
 
+/// A map of the canopy sheet the rig's sweeps see (z 0.25 over the plant box).
+std::vector<Eigen::Vector3d> canopySheet() {
+  std::vector<Eigen::Vector3d> canopy;
+  for (double x = 0.55; x <= 0.85; x += 0.005)
+    for (double y = 0.05; y <= 0.30; y += 0.005) canopy.emplace_back(x, y, 0.25);
+  return canopy;
+}
+
 /// testPlant() scanned by the rig over `map`.
 PlantResult scanOver(Rig& rig, const std::vector<Eigen::Vector3d>& map) {
   rig.motion.setObstacles(map);
@@ -441,16 +450,34 @@ TEST(PlantScanner, NoExtraViewWithoutBudgetOrWithNothingUnseen) {
     EXPECT_EQ(rig.scanner.topPassScan(plant.box.id), nullptr);
   }
   {
-    Rig rig;  // the map holds only what the top passes see
+    Rig rig;  // the map holds only what the top passes see, and unseen space under it is not asked about
     rig.config.extra_views_budget_s = 20.0;
-    std::vector<Eigen::Vector3d> canopy;
-    for (double x = 0.55; x <= 0.85; x += 0.005)
-      for (double y = 0.05; y <= 0.30; y += 0.005) canopy.emplace_back(x, y, 0.25);
-    const PlantResult plant = scanOver(rig, canopy);
+    rig.config.coverage.shadow_depth_m = 0.0;
+    const PlantResult plant = scanOver(rig, canopySheet());
     EXPECT_EQ(rig.hardware.sweeps.size(), 2u);
     EXPECT_EQ(plant.extra_views.swept, 0u);
     EXPECT_LT(plant.extra_views.unseen_before_m2, rig.config.extra_view_min_area_m2);
   }
+}
+
+TEST(PlantScanner, ExtraViewsLookIntoTheSpaceNoSensorSawUnderTheCanopy) {
+  // The same map, shadows on (the default) and no Kinect space: under the sheet the lines saw is space neither
+  // sensor saw, where leaves neither map holds may be. The extra views look there, tilted under its edges first,
+  // within the budget.
+  Rig rig;
+  rig.config.extra_views_budget_s = 20.0;
+  const PlantResult plant = scanOver(rig, canopySheet());
+  const ExtraViewsResult& x = plant.extra_views;
+  EXPECT_LT(x.unseen_before_m2, rig.config.extra_view_min_area_m2);  // nothing of the map is unseen
+  ASSERT_GE(x.swept, 1u);
+  EXPECT_EQ(rig.hardware.sweeps.size(), 2u + x.swept);
+  // First the views under the sheet's edges, each predicted to reach hundreds of cm^2 of it (the sheet is 750 cm^2).
+  ASSERT_GE(x.sweeps.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_NE(x.sweeps[i].find("tilted"), std::string::npos) << x.sweeps[i];
+    EXPECT_GT(std::stod(x.sweeps[i].substr(x.sweeps[i].find("predicted ") + 10)), 100.0) << x.sweeps[i];
+  }
+  EXPECT_LE(x.motion_s, rig.config.extra_views_budget_s + 1e-9);
 }
 
 // A revisit day: leaf 7 lay 0.0 m high under pass 1, 0.5 m under its scanner, beyond the line's 0.445 m; leaf 9 at

@@ -16,7 +16,8 @@ scene:
 )";
 
 TEST(SceneTest, ShippedScenesLoadAndBuild) {
-  for (const std::string name : {"mockup_four_plants", "soybean_trifoliate", "maize_twisted", "dense_six_plants"}) {
+  for (const std::string name :
+       {"mockup_four_plants", "soybean_trifoliate", "maize_twisted", "dense_six_plants", "layered_six_plants"}) {
     auto config = loadSceneFile(sceneFilePath(name));
     ASSERT_TRUE(config.ok()) << config.error();
     EXPECT_EQ(config->name, name);

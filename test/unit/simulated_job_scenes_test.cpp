@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 
 namespace leaf_probe {
@@ -56,6 +57,56 @@ INSTANTIATE_TEST_SUITE_P(UnlikeTheMockup, SimulatedJobScenesTest,
                          ::testing::Values(SceneCase{"tall_plant_by_the_wall", 2},
                                            SceneCase{"dense_six_plants", 6, true}, SceneCase{"maize_twisted", 3, true}),
                          [](const ::testing::TestParamInfo<SceneCase>& info) { return std::string(info.param.scene); });
+
+// Leaves under leaves (config/scenes/layered_six_plants.yaml): the top passes alone leave about a quarter of the true
+// leaves over 10 cm^2 without a probing candidate; extra views, ranked by the map the scan has not seen and the space
+// no sensor saw, find most of them (issue 24: +20 points; measured +18 with the job's roadmap, docs/perception.md),
+// within their budget and without a contact.
+TEST(SimulatedJobExtraViews, FindTheLeavesUnderLeavesWithinTheBudget) {
+  constexpr double kBudgetS = 20.0;
+  auto run = [](double budget_s) {
+    SimulatedJobOptions o;
+    o.scene = packageDir() + "/config/scenes/layered_six_plants.yaml";
+    o.out = (fs::temp_directory_path() / ("leaf_probe_extra_views_test_" + std::to_string(budget_s))).string();
+    fs::remove_all(o.out);
+    o.plants = 6;
+    o.roadmap_nodes = kTestRoadmapNodes;
+    o.report = false;
+    o.job_overrides = [budget_s](ProbeJobConfig& c) {
+      c.extra_views_budget_s = budget_s;
+      c.max_candidates_per_segment = 2;  // the figure is the scan's; fewer tries keep the probing stage short
+    };
+    auto result = runSimulatedJob(o);
+    fs::remove_all(o.out);
+    return result;
+  };
+  const auto top = run(0.0);
+  ASSERT_TRUE(top.ok()) << top.error();
+  const auto extra = run(kBudgetS);
+  ASSERT_TRUE(extra.ok()) << extra.error();
+  const LeafCoverageScore& before = top->audit.leaf_coverage;
+  const LeafCoverageScore& after = extra->audit.leaf_coverage;
+  ASSERT_TRUE(before.scored && after.scored);
+  ASSERT_EQ(before.leaves, after.leaves);
+  ASSERT_GT(before.leaves, 80u);
+  const double share_before = static_cast<double>(before.leaves_with_candidate) / before.leaves;
+  const double share_after = static_cast<double>(after.leaves_with_candidate) / after.leaves;
+  std::printf("true leaves over 10 cm^2 with a candidate: %zu -> %zu of %zu; probed segments %zu -> %zu\n",
+              before.leaves_with_candidate, after.leaves_with_candidate, after.leaves, top->summary.segments_probed,
+              extra->summary.segments_probed);
+  EXPECT_LT(share_before, 0.85) << top->report;  // the scene hides leaves from the top passes
+  EXPECT_GE(share_after - share_before, 0.15)
+      << before.leaves_with_candidate << " -> " << after.leaves_with_candidate << " of " << after.leaves << "\n"
+      << extra->report;
+  EXPECT_GT(after.leaf_area_seen_m2, before.leaf_area_seen_m2);
+  for (const PlantResult& plant : extra->summary.plants) {
+    EXPECT_GT(plant.extra_views.swept, 0u) << "plant " << plant.box.id;
+    EXPECT_LE(plant.extra_views.motion_s, kBudgetS + 1e-6) << "plant " << plant.box.id;
+  }
+  EXPECT_GE(extra->summary.segments_probed, top->summary.segments_probed) << extra->report;
+  EXPECT_EQ(top->audit.colliding_paths, 0u) << top->report;
+  EXPECT_EQ(extra->audit.colliding_paths, 0u) << extra->report;
+}
 
 }  // namespace
 }  // namespace leaf_probe

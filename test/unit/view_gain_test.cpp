@@ -76,6 +76,32 @@ TEST(ViewGainTest, ALeafUnderALeafIsSeenFromTheSideOnly) {
   EXPECT_GT(other_side, 10u);
 }
 
+TEST(ViewGainTest, SpaceNoSensorSawUnderALeafCountsForTheViewsThatReachIt) {
+  // A scanned leaf and, under it, a slab of unknown space (its shadow, which the Kinect did not see through either)
+  // where a leaf neither map holds may be: the top view cannot reach it, tilted views can, one voxel per ray at most.
+  ViewGainModel model(0.01, 0.03, ProfilometerFan());
+  const std::vector<Eigen::Vector3d> upper = patch({0.15, 0.0, 0.0}, 0.06, 0.003);
+  model.addOccupied(upper);
+  model.markSeen(upper);
+  std::vector<Eigen::Vector3d> unknown;
+  for (double z = -0.16; z <= -0.02 + 1e-9; z += 0.01) {
+    const std::vector<Eigen::Vector3d> layer = patch({0.15, 0.0, z}, 0.05, 0.01);
+    unknown.insert(unknown.end(), layer.begin(), layer.end());
+  }
+  const CandidateSweep top = downwards({0.0, 0.0, 0.25}, 0.3);
+  const CandidateSweep tilted = downwards({0.0, 0.0, 0.25}, 0.3, 45.0, 0.37);
+  ASSERT_EQ(model.predictedTargets(tilted), 0u);  // nothing to see without it: the map has no target
+  model.setUnknown(unknown);
+  EXPECT_GT(model.unknown(), 1000u);
+  EXPECT_EQ(model.predictedTargets(top), 0u);  // the scanned leaf stops every ray first
+  const size_t seen = model.predictedTargets(tilted);
+  EXPECT_GT(seen, 20u);
+  EXPECT_LT(seen, model.unknown() / 2);  // the first unknown voxel along each ray, not the volume behind it
+  // Seen since (the shadow shrank to nothing): no view is predicted to add anything.
+  model.setUnknown({});
+  EXPECT_EQ(model.predictedTargets(tilted), 0u);
+}
+
 TEST(ViewGainTest, WhatTheScanSawIsNoTarget) {
   ViewGainModel model(0.01, 0.03, ProfilometerFan());
   const std::vector<Eigen::Vector3d> leaf = patch({0.15, 0.0, 0.0}, 0.05, 0.005);

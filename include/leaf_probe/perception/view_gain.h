@@ -48,11 +48,16 @@ class ViewGainModel {
                   const Eigen::Vector3d& region_max);
   /// New scan points: occupied, and the targets they explain are no longer targets.
   void markSeen(const std::vector<Eigen::Vector3d>& scan_points);
+  /// Space no sensor has seen (the profilometer's shadows the Kinect did not see through either: ObservedSpace):
+  /// a ray that reaches such a voxel first sees it, finding a leaf hidden there or showing it free. Replaces the
+  /// previous set. Leaves under leaves are in neither map, so without this no view is predicted to find them.
+  void setUnknown(const std::vector<Eigen::Vector3d>& points);
 
-  /// Distinct target voxels the sweep's rays reach first, sampling a line every `line_step_m` along the sweep and
-  /// `rays_per_line` rays across the fan.
+  /// Distinct target or unknown voxels the sweep's rays reach first (inside the depth window), sampling a line every
+  /// `line_step_m` along the sweep and `rays_per_line` rays across the fan.
   size_t predictedTargets(const CandidateSweep& sweep, double line_step_m = 0.01, int rays_per_line = 24) const;
   size_t targets() const { return targets_.size(); }
+  size_t unknown() const { return unknown_.size(); }
   double voxelArea() const { return voxel_m_ * voxel_m_; }
 
  private:
@@ -64,6 +69,7 @@ class ViewGainModel {
   double explain_radius_m_;
   ProfilometerFan fan_;
   std::unordered_set<Key> occupied_;
+  std::unordered_set<Key> unknown_;
   /// Target voxel -> the map points in it (a target is explained when every one of them is).
   std::unordered_map<Key, std::vector<Eigen::Vector3d>> targets_;
 };

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,9 +45,12 @@ class PlantScanner {
   /// The scans replace the Kinect points they observed and explain; space no line observed is blocked. The result
   /// becomes the obstacles of every later move (summary.fused_points, each plant's unobserved_points). What the lines
   /// saw beyond each plant's crop (a neighbour's leaf over its edge) is among the obstacles too, and so is space in
-  /// the lines' shadows that no line and not the Kinect (`kinect`, when given) saw through.
+  /// the lines' shadows that no line and not the Kinect (setKinectSpace) saw through.
   void fuse(ProbeJobSummary& summary, const std::vector<Eigen::Vector3d>& map_points,
-            const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans, const KinectSpace* kinect);
+            const std::vector<pcl::PointCloud<pcl::PointXYZ>>& scans);
+  /// The Kinect's seen space (this job's map), for the shadows at fusion and the extra views' unknown space; none:
+  /// every shadow cell stays unknown.
+  void setKinectSpace(std::optional<KinectSpace> kinect) { kinect_ = std::move(kinect); }
 
   /// Passes covering the plant box top, sweeping along base axis `sweep_axis` (0 = x, 1 = y), each with the
   /// scanner `raise_m` above its nominal height (scan_canopy_range_m above the canopy top under its strip).
@@ -109,6 +113,8 @@ class PlantScanner {
   JobEvents& events_;
   double sweep_speed_mps_;  ///< job.scanning.speed_mps, lowered when the profilometer delivers too few lines
   ObservedSpace observed_;  ///< every line's rays: behind a surface, what no ray passed through is unknown
+  std::optional<KinectSpace> kinect_;
+  const KinectSpace* kinect() const { return kinect_ ? &*kinect_ : nullptr; }
 };
 
 }  // namespace leaf_probe
