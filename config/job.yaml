@@ -98,10 +98,12 @@ job:
       far_width_m: 0.240           # ... and at max_range_m
     extra_views:                   # after a plant's top passes: sweeps that see what they did not (docs/perception.md)
       budget_s: 0.0                # robot motion per plant for them (0 = off: the top passes only, the paper's scan;
-                                   # 20 on the mock-up: more segments, fewer leaves re-probed on later days, docs)
+                                   # 20 on the mock-up: more segments, fewer leaves re-probed on later days; on
+                                   # layered_six_plants +18 points of leaves with a candidate, docs)
       tilt_deg: 30.0               # candidates: each pass tilted this far either way about its sweep direction ...
       lowering_m: 0.08             # ... and lowered this much (a leaf deeper than the line's range under a tall canopy)
       min_area_m2: 0.0005          # a sweep must be predicted to see at least this much map area the scan has not
+                                   # seen, or space no sensor saw (the lines' shadows the Kinect did not see through)
       seen_within_m: 0.03          # a map point with a scan point this close counts as seen
       voxel_m: 0.01                # the grid of that prediction (rays through the line's fan)
       reach_revisited_leaves: true # revisit days (a study): a pass under which a leaf probed last time now lies beyond
