@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "leaf_probe/common/stopwatch.h"
-#include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace leaf_probe {
 

@@ -17,7 +17,6 @@
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/perception/region_growing.h"
-#include "leaf_probe/perception/sweep_assembler.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
 #include "leaf_segmenter_pcl.h"
 
@@ -103,8 +102,8 @@ Result<Prepared> prepare(const Cloud& input, const LeafSegmenterConfig& config, 
                  formatShort(config.max_median_spacing_m) +
                  " m); the cloud looks like millimetres, but coordinates must be in metres (scale by 0.001)"};
   }
-  if (!pcl_voxel_grid) {
-    prepared.cloud = voxelGridFast(input, config.voxel_size_m);
+  if (pcl_voxel_grid) {
+    prepared.cloud = detail::pclVoxelGrid(input, config.voxel_size_m);
     return prepared;
   }
   auto voxelised = voxelGridSafe(input, config.voxel_size_m);

@@ -4,6 +4,7 @@
 #include "leaf_segmenter_pcl.h"
 
 #include <pcl/features/normal_3d.h>
+#include <pcl/filters/voxel_grid.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/region_growing.h>
 #include <pcl/segmentation/supervoxel_clustering.h>
@@ -179,6 +180,21 @@ std::vector<pcl::PointIndices> pclRegionGrowing(const pcl::PointCloud<pcl::Point
   std::vector<pcl::PointIndices> clusters;
   rg.extract(clusters);
   return clusters;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr pclVoxelGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, double voxel_size_m) {
+  auto finite = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  finite->reserve(cloud.size());
+  for (const auto& p : cloud) {
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) finite->push_back(p);
+  }
+  auto out = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  const auto leaf = static_cast<float>(voxel_size_m);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.setInputCloud(finite);
+  grid.filter(*out);
+  return out;
 }
 
 double pclMedianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, size_t samples) {

@@ -43,6 +43,10 @@ std::vector<pcl::PointIndices> pclRegionGrowing(const pcl::PointCloud<pcl::Point
                                                 const pcl::PointCloud<pcl::Normal>::Ptr& normals,
                                                 const PclStageParams& config);
 
+/// pcl::VoxelGrid of the finite points (the plain pipeline's; the product uses voxelGridSafe, which gives the same
+/// voxels in linear time and without PCL's 32-bit index limit).
+pcl::PointCloud<pcl::PointXYZ>::Ptr pclVoxelGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, double voxel_size_m);
+
 /// Median nearest-neighbour distance of up to `samples` points, by a kd-tree.
 double pclMedianSpacing(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, size_t samples);
 

@@ -1,9 +1,4 @@
-// PCL's algorithm templates are instantiated here (not taken from libpcl_features/filters/segmentation, whose
-// load-time relocations cost ~50 ms per process start): the perception library links PCL's small core only.
-#define PCL_NO_PRECOMPILE
 #include "leaf_probe/perception/sweep_assembler.h"
-
-#include <pcl/filters/voxel_grid.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,58 +10,19 @@
 
 #include "leaf_probe/common/format.h"
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace leaf_probe {
 
 namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
-constexpr double kMaxVoxelIndex = 1 << 30;
 
 bool finitePoint(const Eigen::Vector3f& p) {
   return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z());
 }
 
 bool finiteIsometry(const Isometry& T) { return T.matrix().allFinite(); }
-
-// Integer voxel coordinate exactly as pcl::VoxelGrid computes it (float maths), so slab borders never cut a voxel.
-int voxelCoord(float value, float inverse_leaf) { return static_cast<int>(std::floor(value * inverse_leaf)); }
-
-void voxelGridRecursive(const Cloud& cloud, float leaf, Cloud& out, size_t& slabs) {
-  if (cloud.empty()) return;
-  const float inverse_leaf = 1.0f / leaf;
-  Eigen::Array3i lo = Eigen::Array3i::Constant(std::numeric_limits<int>::max());
-  Eigen::Array3i hi = Eigen::Array3i::Constant(std::numeric_limits<int>::min());
-  for (const auto& p : cloud) {
-    const Eigen::Array3i c(voxelCoord(p.x, inverse_leaf), voxelCoord(p.y, inverse_leaf), voxelCoord(p.z, inverse_leaf));
-    lo = lo.min(c);
-    hi = hi.max(c);
-  }
-  const Eigen::Array3d extent = (hi - lo).cast<double>() + 1.0;
-  // The same test pcl::VoxelGrid applies before refusing (and returning the input unfiltered).
-  const double cells = extent.prod();
-  if (cells <= static_cast<double>(std::numeric_limits<std::int32_t>::max()) || cloud.size() == 1) {
-    pcl::VoxelGrid<pcl::PointXYZ> grid;
-    grid.setLeafSize(leaf, leaf, leaf);
-    grid.setInputCloud(cloud.makeShared());
-    Cloud filtered;
-    grid.filter(filtered);
-    out += filtered;
-    ++slabs;
-    return;
-  }
-  int axis = 0;
-  extent.maxCoeff(&axis);
-  const int split = lo[axis] + static_cast<int>(extent[axis] / 2.0);
-  Cloud below;
-  Cloud above;
-  for (const auto& p : cloud) {
-    const float value = axis == 0 ? p.x : (axis == 1 ? p.y : p.z);
-    (voxelCoord(value, inverse_leaf) < split ? below : above).push_back(p);
-  }
-  voxelGridRecursive(below, leaf, out, slabs);
-  voxelGridRecursive(above, leaf, out, slabs);
-}
 
 }  // namespace
 
@@ -158,30 +114,6 @@ Result<Isometry> interpolatePose(const std::vector<StampedPose>& poses, double s
   const Eigen::Quaterniond q1(p1.T_base_flange.rotation());
   T.linear() = q0.slerp(w, q1).toRotationMatrix();
   return T;
-}
-
-Result<Cloud::Ptr> voxelGridSafe(const Cloud& cloud, double voxel_size_m, size_t* slabs) {
-  if (!(voxel_size_m > 0.0) || !std::isfinite(voxel_size_m)) return Error{"voxel size must be positive"};
-  auto out = std::make_shared<Cloud>();
-  size_t count = 0;
-  Cloud finite;
-  finite.reserve(cloud.size());
-  // Integer voxel coordinates must fit an int (PCL casts floor(p / leaf) to int without a check).
-  const double max_coordinate = kMaxVoxelIndex * voxel_size_m;
-  for (const auto& p : cloud) {
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
-    if (std::abs(p.x) > max_coordinate || std::abs(p.y) > max_coordinate || std::abs(p.z) > max_coordinate) {
-      return Error{"a point lies " + formatShort(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)})) +
-                   " m from the origin, too far for a " + formatShort(voxel_size_m) + " m voxel grid (crop first)"};
-    }
-    finite.push_back(p);
-  }
-  voxelGridRecursive(finite, static_cast<float>(voxel_size_m), *out, count);
-  if (slabs) *slabs = count;
-  out->width = static_cast<uint32_t>(out->size());
-  out->height = 1;
-  out->is_dense = true;
-  return out;
 }
 
 SweepAssembler::SweepAssembler(SweepAssemblerConfig config) : config_(std::move(config)) {}
@@ -423,12 +355,8 @@ Result<AssembledSweep> SweepAssembler::finish(Cloud::Ptr raw, size_t lines, size
     result.cloud = std::move(raw);
     return result;
   }
-  auto voxelised = voxelGridSafe(*raw, config_.voxel_size_m, &result.voxel_slabs);
+  auto voxelised = voxelGridSafe(*raw, config_.voxel_size_m);
   if (!voxelised) return Error{"sweep assembly: " + voxelised.error()};
-  if (result.voxel_slabs > 1) {
-    result.warnings.push_back("the voxel grid was split into " + std::to_string(result.voxel_slabs) +
-                              " slabs to fit PCL's 32-bit voxel index (is the crop box too large?)");
-  }
   result.cloud = std::move(*voxelised);
   return result;
 }

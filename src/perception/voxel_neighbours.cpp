@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "leaf_probe/common/format.h"
 #include "leaf_probe/common/parallel.h"
 
 namespace leaf_probe {
@@ -132,6 +133,22 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr voxelGridFast(const pcl::PointCloud<pcl::Poi
   out->height = 1;
   out->is_dense = true;
   return out;
+}
+
+Result<pcl::PointCloud<pcl::PointXYZ>::Ptr> voxelGridSafe(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                          double voxel_size_m) {
+  if (!(voxel_size_m > 0.0) || !std::isfinite(voxel_size_m)) return Error{"voxel size must be positive"};
+  // floor(p / size) is cast to int: keep it well inside the range (2^30 voxels from the origin).
+  const double max_coordinate = static_cast<double>(1 << 30) * voxel_size_m;
+  for (const auto& p : cloud) {
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;  // skipped by the grid
+    const double far = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    if (far > max_coordinate) {
+      return Error{"a point lies " + formatShort(far) + " m from the origin, too far for a " +
+                   formatShort(voxel_size_m) + " m voxel grid (crop first)"};
+    }
+  }
+  return voxelGridFast(cloud, voxel_size_m);
 }
 
 NeighbourLists computeNeighbourLists(const pcl::PointCloud<pcl::PointXYZ>& cloud, double cell_size_m, int k,

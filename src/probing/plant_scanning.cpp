@@ -10,6 +10,7 @@
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/perception/scan_coverage.h"
 #include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 #include "leaf_probe/planning/motion_time.h"
 
 namespace leaf_probe {

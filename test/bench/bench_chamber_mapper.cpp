@@ -8,7 +8,7 @@
 
 #include "../support/synthetic_depth.h"
 #include "leaf_probe/perception/chamber_mapper.h"
-#include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace {
 

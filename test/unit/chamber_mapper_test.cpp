@@ -10,7 +10,7 @@
 
 #include "../support/synthetic_depth.h"
 #include "leaf_probe/common/package_paths.h"
-#include "leaf_probe/perception/sweep_assembler.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 #include "leaf_probe/probing/probe_job.h"
 
 namespace leaf_probe {

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace leaf_probe {
 namespace {
@@ -142,7 +143,6 @@ TEST(SweepAssembler, SpeedProfileRecoversAKnownPlane) {
   EXPECT_GT(in_range, profiles.size() * kPointsPerLine * 99 / 100);
   EXPECT_EQ(result->raw_points, in_range);
   EXPECT_TRUE(result->warnings.empty()) << result->warnings.front();
-  EXPECT_EQ(result->voxel_slabs, 1u);
   const Fit fit = fitPlane(*result->cloud);
   EXPECT_LT(std::acos(std::min(1.0, fit.normal.dot(plane.normal))), 0.05 * M_PI / 180.0);
   EXPECT_NEAR(fit.offset, plane.offset, 1e-4);
@@ -396,38 +396,60 @@ TEST(SweepAssembler, BadSweepsGiveErrorsOrWarnings) {
   EXPECT_LT(partial->lines_used, profiles.size());
 }
 
-TEST(VoxelGridSafe, SplitsGridsThatOverflowPclsIndex) {
-  pcl::PointCloud<pcl::PointXYZ> cloud;
+// Point for point (PCL's order: z slowest, x fastest); centroids may differ in the last bits (summation order).
+void expectSameClouds(const pcl::PointCloud<pcl::PointXYZ>& a, const pcl::PointCloud<pcl::PointXYZ>& b, float tol) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    ASSERT_LT((a[i].getVector3fMap() - b[i].getVector3fMap()).norm(), tol) << "point " << i;
+  }
+}
+
+pcl::PointCloud<pcl::PointXYZ> pclGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float leaf) {
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.setInputCloud(cloud.makeShared());
+  pcl::PointCloud<pcl::PointXYZ> out;
+  grid.filter(out);
+  return out;
+}
+
+TEST(VoxelGridSafe, EqualsPclsGridWithoutItsIndexLimit) {
   std::mt19937 rng(4);
   std::uniform_real_distribution<float> u(0.0f, 0.02f);
-  for (int i = 0; i < 3000; ++i) cloud.push_back(pcl::PointXYZ(u(rng), u(rng), u(rng)));
-  for (int i = 0; i < 3000; ++i) cloud.push_back(pcl::PointXYZ(50.0f + u(rng), 40.0f + u(rng), 30.0f + u(rng)));
-  // PCL refuses (and returns the input unfiltered) when its 32-bit voxel index would overflow.
-  pcl::VoxelGrid<pcl::PointXYZ> grid;
-  grid.setLeafSize(0.005f, 0.005f, 0.005f);
-  grid.setInputCloud(cloud.makeShared());
-  pcl::PointCloud<pcl::PointXYZ> pcl_out;
-  grid.filter(pcl_out);
-  EXPECT_EQ(pcl_out.size(), cloud.size());
+  pcl::PointCloud<pcl::PointXYZ> near_cube;
+  pcl::PointCloud<pcl::PointXYZ> far_cube;
+  for (int i = 0; i < 3000; ++i) near_cube.push_back(pcl::PointXYZ(u(rng) - 0.01f, u(rng), u(rng) - 0.01f));
+  for (int i = 0; i < 3000; ++i) far_cube.push_back(pcl::PointXYZ(50.0f + u(rng), 40.0f + u(rng), 30.0f + u(rng)));
 
-  size_t slabs = 0;
-  auto ours = voxelGridSafe(cloud, 0.005, &slabs);
+  // A grid that fits PCL's index: the same voxels, in the same order, with or without non-finite points.
+  auto ours = voxelGridSafe(near_cube, 0.005);
   ASSERT_TRUE(ours.ok());
-  EXPECT_GT(slabs, 1u);
-  EXPECT_LE((*ours)->size(), 2u * 125u);  // each 20 mm cube touches at most 5^3 voxels of 5 mm
-  EXPECT_GT((*ours)->size(), 2u * 27u);
-  // On a grid that fits, the split and the plain filter agree voxel for voxel.
-  pcl::PointCloud<pcl::PointXYZ> small;
-  for (int i = 0; i < 3000; ++i) small.push_back(cloud[i]);
-  grid.setInputCloud(small.makeShared());
-  grid.filter(pcl_out);
-  auto same = voxelGridSafe(small, 0.005, &slabs);
-  ASSERT_TRUE(same.ok());
-  EXPECT_EQ(slabs, 1u);
-  EXPECT_EQ((*same)->size(), pcl_out.size());
-  EXPECT_FALSE(voxelGridSafe(small, 0.0).ok());
-  small.push_back(pcl::PointXYZ(1e7f, 0.0f, 0.0f));
-  EXPECT_FALSE(voxelGridSafe(small, 0.001).ok());
+  const auto pcl_near = pclGrid(near_cube, 0.005f);
+  EXPECT_GT(pcl_near.size(), 27u);
+  expectSameClouds(**ours, pcl_near, 1e-6f);
+  auto with_nan = near_cube;
+  with_nan.push_back(pcl::PointXYZ(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f));
+  with_nan.push_back(pcl::PointXYZ(0.0f, std::numeric_limits<float>::infinity(), 0.0f));
+  auto skipped = voxelGridSafe(with_nan, 0.005);
+  ASSERT_TRUE(skipped.ok());
+  expectSameClouds(**skipped, pcl_near, 1e-6f);
+
+  // Both cubes: PCL's 32-bit voxel index would overflow, and PCL returns the input unfiltered.
+  auto both = near_cube;
+  both += far_cube;
+  EXPECT_EQ(pclGrid(both, 0.005f).size(), both.size());
+  auto ours_both = voxelGridSafe(both, 0.005);
+  ASSERT_TRUE(ours_both.ok());
+  auto expected = pcl_near;
+  expected += pclGrid(far_cube, 0.005f);  // the far cube lies higher: its voxels come after the near cube's
+  expectSameClouds(**ours_both, expected, 1e-4f);
+
+  EXPECT_FALSE(voxelGridSafe(near_cube, 0.0).ok());
+  EXPECT_FALSE(voxelGridSafe(near_cube, std::numeric_limits<double>::quiet_NaN()).ok());
+  near_cube.push_back(pcl::PointXYZ(1e7f, 0.0f, 0.0f));
+  auto too_far = voxelGridSafe(near_cube, 0.001);
+  ASSERT_FALSE(too_far.ok());
+  EXPECT_NE(too_far.error().find("crop first"), std::string::npos) << too_far.error();
 }
 
 TEST(InterpolatePose, LinearAndSlerp) {

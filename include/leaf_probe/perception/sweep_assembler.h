@@ -9,7 +9,7 @@
 //  - kMeasuredPoses: each line's flange pose is interpolated (linear + slerp) from measured, stamped flange
 //    poses (joint states through forward kinematics, or tf) at the line's stamp.
 // Invalid points (+-Inf, NaN, outside the scanner's range) are dropped, the result is cropped to a box and
-// regularised by a VoxelGrid (split into slabs when the grid would overflow PCL's 32-bit voxel index).
+// regularised by a voxel grid (voxelGridSafe).
 #pragma once
 
 #include <pcl/point_cloud.h>
@@ -115,7 +115,6 @@ struct AssembledSweep {
   size_t lines_used = 0;
   size_t missing_lines = 0;  ///< lines the gaps in line indices (or stamps) say never arrived
   size_t raw_points = 0;     ///< valid points before crop and voxel grid
-  size_t voxel_slabs = 1;    ///< >1 when the voxel grid had to be split to fit PCL's index
   std::vector<std::string> warnings;
 };
 
@@ -127,11 +126,6 @@ double sweepDuration(const SweepMotion& motion);
 
 /// Interpolates the flange pose at `stamp_s` from poses sorted by stamp; fails outside [first, last] + tolerance.
 Result<Isometry> interpolatePose(const std::vector<StampedPose>& poses, double stamp_s, double tolerance_s);
-
-/// Voxel grid that splits the cloud into slabs along its longest axis when PCL's int32 voxel index would
-/// overflow; slab borders lie on voxel borders, so the result equals one big grid. `slabs` reports the count.
-Result<pcl::PointCloud<pcl::PointXYZ>::Ptr> voxelGridSafe(const pcl::PointCloud<pcl::PointXYZ>& cloud,
-                                                          double voxel_size_m, size_t* slabs = nullptr);
 
 class SweepAssembler {
  public:

@@ -9,6 +9,8 @@
 
 #include <vector>
 
+#include "leaf_probe/common/result.h"
+
 namespace leaf_probe {
 
 struct NeighbourLists {
@@ -25,6 +27,11 @@ struct NeighbourLists {
 /// PCL's output order) but linear-time (bucket sorts instead of a comparison sort) and without PCL's 32-bit index
 /// limit. Non-finite points are skipped.
 pcl::PointCloud<pcl::PointXYZ>::Ptr voxelGridFast(const pcl::PointCloud<pcl::PointXYZ>& cloud, double voxel_size_m);
+
+/// voxelGridFast behind the checks data from outside needs: a positive, finite voxel size, and coordinates whose
+/// integer voxel index fits an int (a point too far from the origin is an error that says to crop first).
+Result<pcl::PointCloud<pcl::PointXYZ>::Ptr> voxelGridSafe(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                                          double voxel_size_m);
 
 /// `cell_size_m` should be the point spacing (the voxel size); `threads` <= 1 runs serially. With `exact`, the
 /// lists equal a kd-tree's k nearest neighbours; without, they are the k nearest among the 26 adjacent cells (the
