@@ -7,7 +7,7 @@ namespace leaf_probe {
 PointGrid::PointGrid(const std::vector<Eigen::Vector3d>& points, double bucket_m) : bucket_m_(bucket_m) {
   for (const Eigen::Vector3d& p : points) {
     if (!p.allFinite()) continue;
-    buckets_[key(cell(p.x()), cell(p.y()), cell(p.z()))].push_back(p);
+    buckets_[cellKey(cell(p.x()), cell(p.y()), cell(p.z()))].push_back(p);
     ++size_;
   }
 }
@@ -17,7 +17,7 @@ bool PointGrid::anyInRange(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
   for (int64_t k = cell(lo.z()); k <= cell(hi.z()); ++k) {
     for (int64_t j = cell(lo.y()); j <= cell(hi.y()); ++j) {
       for (int64_t i = cell(lo.x()); i <= cell(hi.x()); ++i) {
-        auto it = buckets_.find(key(i, j, k));
+        auto it = buckets_.find(cellKey(i, j, k));
         if (it == buckets_.end()) continue;
         for (const Eigen::Vector3d& p : it->second) {
           if (visit(p)) return true;

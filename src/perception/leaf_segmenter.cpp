@@ -16,6 +16,7 @@
 #include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
+#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
 #include "leaf_segmenter_pcl.h"
@@ -249,11 +250,7 @@ class PointGrid {
     int index;
   };
   Eigen::Array3i cellOf(const Eigen::Vector3f& p) const { return gridCell(p, cell_); }
-  static uint64_t key(const Eigen::Array3i& c) {
-    constexpr int64_t kOffset = 1 << 20;
-    auto part = [](int v) { return static_cast<uint64_t>((static_cast<int64_t>(v) + kOffset) & 0x1fffff); };
-    return (part(c.x()) << 42) | (part(c.y()) << 21) | part(c.z());
-  }
+  static uint64_t key(const Eigen::Array3i& c) { return static_cast<uint64_t>(cellKey(c.x(), c.y(), c.z())); }
   const Cloud& cloud_;
   double cell_;
   std::vector<Entry> entries_;

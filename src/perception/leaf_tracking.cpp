@@ -17,9 +17,11 @@
 #include <numeric>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
+#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/perception/leaf_segmenter.h"
 
 namespace leaf_probe {
@@ -44,19 +46,12 @@ using Clock = std::chrono::steady_clock;
 
 /// One point per occupied voxel (the first), so that dense and sparse parts weigh by area, not by sampling.
 std::vector<Eigen::Vector3f> thin(const std::vector<Eigen::Vector3f>& points, double voxel_m) {
-  struct KeyHash {
-    size_t operator()(const Eigen::Vector3i& k) const {
-      return static_cast<size_t>(k.x()) * 73856093u ^ static_cast<size_t>(k.y()) * 19349663u ^
-             static_cast<size_t>(k.z()) * 83492791u;
-    }
-  };
-  std::unordered_map<Eigen::Vector3i, int, KeyHash> seen;
+  std::unordered_set<int64_t> seen;
   seen.reserve(points.size());
   std::vector<Eigen::Vector3f> out;
   const float inv = static_cast<float>(1.0 / voxel_m);
   for (const auto& p : points) {
-    const Eigen::Vector3i key = (p * inv).array().floor().cast<int>();
-    if (seen.emplace(key, 1).second) out.push_back(p);
+    if (seen.insert(cellKey((p * inv).array().floor().cast<int>().matrix())).second) out.push_back(p);
   }
   return out;
 }

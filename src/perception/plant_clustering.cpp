@@ -12,6 +12,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "leaf_probe/geometry/cell_key.h"
+
 namespace leaf_probe {
 
 Result<std::vector<PlantBox>> clusterPlants(const std::vector<Eigen::Vector3f>& cloud_base, int num_plants,
@@ -134,7 +136,7 @@ int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const Pl
   const double cell = std::max(config.separation_gap_m / 2.0, 1e-3);
   const Eigen::Vector3f lo = config.crop_min_m.cast<float>();
   const Eigen::Vector3f hi = config.crop_max_m.cast<float>();
-  auto key = [](int64_t x, int64_t y) { return (x << 32) ^ (y & 0xffffffff); };
+  auto key = [](int64_t x, int64_t y) { return cellKey(x, y, 0); };
   std::unordered_map<int64_t, int> cell_points;
   for (const Eigen::Vector3f& p : cloud_base) {
     if (!p.allFinite() || (p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
@@ -146,9 +148,8 @@ int countSeparatePlants(const std::vector<Eigen::Vector3f>& cloud_base, const Pl
   for (const auto& [start_key, unused] : cell_points) {
     (void)unused;
     if (visited[start_key]) continue;
-    const int64_t sx = start_key >> 32;
-    const int64_t sy = static_cast<int32_t>(start_key & 0xffffffff);
-    std::vector<std::pair<int64_t, int64_t>> stack{{sx, sy}};
+    const Eigen::Vector3i start = cellOfKey(start_key);
+    std::vector<std::pair<int64_t, int64_t>> stack{{start.x(), start.y()}};
     visited[start_key] = true;
     int points = 0;
     while (!stack.empty()) {

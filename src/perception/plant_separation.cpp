@@ -24,6 +24,7 @@
 #include <unordered_map>
 
 #include "leaf_probe/common/format.h"
+#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
 
 namespace leaf_probe {
@@ -461,22 +462,20 @@ struct VoxelGraph {
 // The voxel of every canopy point: the lattice cell floor(p / size), as voxelGridFast.
 std::vector<int> voxelOfCropped(const pcl::PointCloud<pcl::PointXYZ>& voxels, size_t cropped_points,
                                 const PotSplit& split, double voxel_m) {
-  auto cellKey = [&](const Eigen::Vector3f& p) {
-    const int64_t x = static_cast<int64_t>(std::floor(p.x() / voxel_m));
-    const int64_t y = static_cast<int64_t>(std::floor(p.y() / voxel_m));
-    const int64_t z = static_cast<int64_t>(std::floor(p.z() / voxel_m));
-    return (x & 0x1fffff) | ((y & 0x1fffff) << 21) | ((z & 0x1fffff) << 42);
+  auto keyOf = [&](const pcl::PointXYZ& p) {
+    const auto cell = [&](float v) { return static_cast<int64_t>(std::floor(v / voxel_m)); };
+    return cellKey(cell(p.x), cell(p.y), cell(p.z));
   };
   std::unordered_map<int64_t, int> cell_to_voxel;
   cell_to_voxel.reserve(voxels.size() * 2);
   for (size_t v = 0; v < voxels.size(); ++v) {
     const pcl::PointXYZ& q = voxels[v];
-    cell_to_voxel.emplace(cellKey(Eigen::Vector3f(q.x, q.y, q.z)), static_cast<int>(v));
+    cell_to_voxel.emplace(keyOf(q), static_cast<int>(v));
   }
   std::vector<int> voxel_of_cropped(cropped_points, -1);
   for (size_t j = 0; j < split.canopy.size(); ++j) {
     const pcl::PointXYZ& q = split.canopy[j];
-    auto it = cell_to_voxel.find(cellKey(Eigen::Vector3f(q.x, q.y, q.z)));
+    auto it = cell_to_voxel.find(keyOf(q));
     if (it != cell_to_voxel.end()) voxel_of_cropped[split.cropped_of_canopy[j]] = it->second;
   }
   return voxel_of_cropped;

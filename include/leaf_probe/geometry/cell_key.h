@@ -1,5 +1,6 @@
 // One 64-bit key per integer grid cell (21 bits an axis, offset so negative cells pack too: +-1,048,576 cells, far
-// beyond a chamber at millimetre cells), for the hash sets of voxel models (view gain, observed space, coverage).
+// beyond a chamber at millimetre cells): the one cell key of every grid and hash set (PointGrid, the segmenter's grids,
+// plant separation and clustering, leaf tracking, view gain, observed space, coverage).
 #pragma once
 
 #include <Eigen/Core>

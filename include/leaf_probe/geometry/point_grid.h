@@ -8,6 +8,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/geometry/obb.h"
 
 namespace leaf_probe {
@@ -26,7 +27,6 @@ class PointGrid {
 
  private:
   int64_t cell(double v) const { return static_cast<int64_t>(std::floor(v / bucket_m_)); }
-  static int64_t key(int64_t i, int64_t j, int64_t k) { return (i * 73856093) ^ (j * 19349663) ^ (k * 83492791); }
   /// Calls visit(point) for the points of every bucket overlapping [lo, hi] until it returns true.
   template <typename Visit>
   bool anyInRange(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, Visit visit) const;
