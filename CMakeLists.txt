@@ -42,8 +42,8 @@ find_package(nlohmann_json 3 REQUIRED)
 add_message_files(DIRECTORY msg)
 add_service_files(DIRECTORY srv)
 # The simulation's messages and services (msg/sim/, srv/sim/; every type named Sim*): one message namespace per
-# package, so their headers are leaf_probe/Sim*.h; product code includes none but for accuracy_runner's two simulation
-# clients (scripts/checks/layers, docs/architecture.md section 4).
+# package, so their headers are leaf_probe/Sim*.h; product code includes none (scripts/checks/layers,
+# docs/architecture.md section 4).
 add_message_files(DIRECTORY msg/sim)
 add_service_files(DIRECTORY srv/sim)
 add_action_files(DIRECTORY action)
@@ -128,7 +128,8 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/common/package_paths.cpp P
 # ---------------------------------------------------------------------------------------------------------------
 # leaf_probe_ros (src/ros/): the product's nodes, message conversions and parameter loading, over the product areas.
 # leaf_probe_ros_sim (src/ros/sim/): the simulation's nodes (sim sensors, world, auditor, instrument, fake UR
-# controller, sim_coordinator, sim_calibration_routine), over leaf_probe_ros and the simulation areas.
+# controller, sim_coordinator, sim_calibration_routine, sim_accuracy_runner), over leaf_probe_ros and the simulation
+# areas.
 file(GLOB ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
 add_library(leaf_probe_ros SHARED ${ROS_SOURCES})
 target_compile_options(leaf_probe_ros PRIVATE ${LEAF_PROBE_WARNINGS})
@@ -143,8 +144,8 @@ target_link_libraries(leaf_probe_ros_sim PUBLIC leaf_probe_ros leaf_probe_sim le
 
 # One executable per node: src/nodes/<name>_node.cpp -> <name>. A node whose name is in LEAF_PROBE_SIM_NODES is
 # the simulation's (leaf_probe_ros_sim); every other one is the product's and links leaf_probe_ros only.
-set(LEAF_PROBE_SIM_NODES fake_ur_controller sim_auditor sim_calibration_routine sim_coordinator sim_instrument
-                         sim_kinect sim_profilometer sim_world)
+set(LEAF_PROBE_SIM_NODES fake_ur_controller sim_accuracy_runner sim_auditor sim_calibration_routine sim_coordinator
+                         sim_instrument sim_kinect sim_profilometer sim_world)
 file(GLOB NODE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/nodes/*_node.cpp)
 foreach(source ${NODE_SOURCES})
   get_filename_component(name ${source} NAME_WE)

@@ -78,8 +78,10 @@
     <arg name="planning" value="in_process"/>
     <arg name="segmentation" value="in_process"/>
   </include>
-  <node name="accuracy_runner" pkg="leaf_probe" type="accuracy_runner" required="$(arg exit_when_done)"
-        output="screen">
+  <!-- The same runner; in simulation with the simulated operator and the world's truth to score it (sim_accuracy_runner:
+       /sim_world/place_block, /sim_auditor/score_probe). -->
+  <node if="$(arg sim)" name="accuracy_runner" pkg="leaf_probe" type="sim_accuracy_runner"
+        required="$(arg exit_when_done)" output="screen">
     <param name="out_dir" value="$(arg out_dir)"/>
     <param name="config_dir" value="$(arg config_dir)"/>
     <param name="orientations" value="$(arg orientations)"/>
@@ -90,7 +92,18 @@
     <param name="figure" value="$(arg figure)"/>
     <param name="operator_prompt" value="$(arg operator_prompt)"/>
     <param name="prompt_timeout_s" value="$(arg prompt_timeout_s)"/>
-    <param if="$(arg sim)" name="score_service" value="/sim_auditor/score_probe"/>
-    <param if="$(arg sim)" name="place_block_service" value="/sim_world/place_block"/>
+  </node>
+  <node unless="$(arg sim)" name="accuracy_runner" pkg="leaf_probe" type="accuracy_runner"
+        required="$(arg exit_when_done)" output="screen">
+    <param name="out_dir" value="$(arg out_dir)"/>
+    <param name="config_dir" value="$(arg config_dir)"/>
+    <param name="orientations" value="$(arg orientations)"/>
+    <param name="repeats" value="$(arg repeats)"/>
+    <param name="roadmap_nodes" value="$(arg roadmap_nodes)"/>
+    <param name="instrument_service" value="$(eval '' if arg('instrument_service') == 'none' else arg('instrument_service'))"/>
+    <param name="exit_when_done" value="$(arg exit_when_done)"/>
+    <param name="figure" value="$(arg figure)"/>
+    <param name="operator_prompt" value="$(arg operator_prompt)"/>
+    <param name="prompt_timeout_s" value="$(arg prompt_timeout_s)"/>
   </node>
 </launch>

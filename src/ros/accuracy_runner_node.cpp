@@ -1,9 +1,5 @@
 #include "leaf_probe/ros/accuracy_runner_node.h"
 
-// The simulation's services (srv/sim/), called only when ~place_block_service and ~score_service are set (sim:=true);
-// the one product file scripts/checks/layers lets include them.
-#include <leaf_probe/SimPlaceBlock.h>
-#include <leaf_probe/SimScoreProbe.h>
 #include <ros/package.h>
 #include <std_msgs/String.h>
 
@@ -13,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "leaf_probe/common/format.h"
 #include "leaf_probe/common/package_paths.h"
@@ -100,7 +97,11 @@ Status writeResults(const AccuracyReport& report, const Json& extra, const std::
 
 }  // namespace
 
-AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh) {
+AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, AccuracyTruth truth)
+    : nh_(nh), truth_(std::move(truth)) {
+  if (static_cast<bool>(truth_.place_block) != static_cast<bool>(truth_.true_probe)) {
+    throw std::invalid_argument("accuracy scoring needs both the block placement and the true probe pose, or neither");
+  }
   out_dir_ = pnh.param<std::string>("out_dir", "");
   if (out_dir_.empty()) throw std::invalid_argument("~out_dir must be set (a new results folder)");
   config_dir_ = pnh.param<std::string>("config_dir", ros::package::getPath("leaf_probe") + "/config");
@@ -114,13 +115,7 @@ AccuracyRunnerNode::AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh
   pnh.param("repeats", repeats_, 0);
   pnh.param("roadmap_nodes", roadmap_nodes_, 0);
   if (repeats_ < 0 || roadmap_nodes_ < 0) throw std::invalid_argument("~repeats and ~roadmap_nodes must be >= 0");
-  score_service_ = pnh.param<std::string>("score_service", "");
-  place_block_service_ = pnh.param<std::string>("place_block_service", "");
-  if (score_service_.empty() != place_block_service_.empty()) {
-    throw std::invalid_argument(
-        "~score_service and ~place_block_service go together (simulation) or are both unset (robot)");
-  }
-  pnh.param("operator_prompt", operator_prompt_, place_block_service_.empty());
+  pnh.param("operator_prompt", operator_prompt_, !truth_.place_block);
   pnh.param("prompt_timeout_s", prompt_timeout_s_, 0.0);
   if (!std::isfinite(prompt_timeout_s_) || prompt_timeout_s_ < 0.0) {
     throw std::invalid_argument("~prompt_timeout_s must be >= 0 (0: wait for the operator for ever)");
@@ -186,50 +181,16 @@ std::string AccuracyRunnerNode::askOperator(const AccuracyOrientation& orientati
   return "";
 }
 
-Result<FaceTruth> AccuracyRunnerNode::placeBlock(const AccuracyOrientation& orientation) {
-  leaf_probe::SimPlaceBlock srv;
-  srv.request.orientation = orientation.name();
-  const std::string service = nh_.resolveName(place_block_service_);
-  constexpr double kServiceWaitS = 60.0;  // sim_world starts with the simulated hardware
-  if (!ros::service::waitForService(service, ros::Duration(kServiceWaitS))) {
-    return Error{service + " is not offered (is sim_world running? sim_hardware.launch starts it)"};
-  }
-  if (!ros::service::call(service, srv)) return Error{service + " did not answer"};
-  if (!srv.response.success) return Error{service + ": " + srv.response.message};
-  ROS_INFO_STREAM("accuracy_runner: the simulated operator placed the block for " << orientation.name() << ": "
-                                                                                  << srv.response.message);
-  FaceTruth truth;  // the world's truth: it scores the trials and is never given to the routine
-  truth.centroid_m =
-      Eigen::Vector3d(srv.response.face_centroid_m.x, srv.response.face_centroid_m.y, srv.response.face_centroid_m.z);
-  truth.normal = Eigen::Vector3d(srv.response.face_normal.x, srv.response.face_normal.y, srv.response.face_normal.z);
-  return truth;
-}
-
 void AccuracyRunnerNode::run() {
   const Status status = runTest();
   if (!status) ROS_ERROR_STREAM("accuracy_runner: " << status.error());
   if (exit_when_done_) ros::shutdown();
 }
 
-std::optional<ProbeTruth> AccuracyRunnerNode::trueProbe(const ros::Time& stamp) {
-  if (score_service_.empty()) return std::nullopt;
-  leaf_probe::SimScoreProbe srv;
-  srv.request.stamp = stamp;
-  if (!ros::service::call(nh_.resolveName(score_service_), srv) || !srv.response.tip_known) {
-    ROS_WARN_STREAM("accuracy_runner: no true probe pose from " << nh_.resolveName(score_service_) << ": "
-                                                                << srv.response.message);
-    return std::nullopt;
-  }
-  ProbeTruth truth;
-  truth.tip_m = Eigen::Vector3d(srv.response.true_tip_m.x, srv.response.true_tip_m.y, srv.response.true_tip_m.z);
-  truth.axis = Eigen::Vector3d(srv.response.true_axis.x, srv.response.true_axis.y, srv.response.true_axis.z);
-  return truth;
-}
-
 Status AccuracyRunnerNode::runTest() {
   auto config = loadTestConfig(config_dir_, repeats_, orientations_);
   if (!config) return Error{config.error()};
-  const bool simulated = !place_block_service_.empty();
+  const bool simulated = static_cast<bool>(truth_.place_block);
   auto setup = prepareJob(jobOptions(config_dir_, out_dir_, config->probe, simulated, roadmap_nodes_));
   if (!setup) return Error{setup.error()};
   if (std::abs(setup->probe.approach_angle_deg - 90.0) > 1e-9) {
@@ -257,14 +218,14 @@ Status AccuracyRunnerNode::runTest() {
     if (stopping_) break;
     OrientationResult result;
     result.orientation = orientation;
-    // The operator's turn: on the robot a person places the block; in simulation the world does (place_block).
+    // The operator's turn: on the robot a person places the block; in simulation the simulated operator does.
     if (operator_prompt_) {
       result.error = askOperator(orientation, *config);
       if (stopping_) break;
     }
     std::optional<FaceTruth> face_truth;
     if (result.error.empty() && simulated) {
-      auto placed = placeBlock(orientation);
+      auto placed = truth_.place_block(orientation);
       if (placed) {
         face_truth = *placed;
       } else {
@@ -278,7 +239,12 @@ Status AccuracyRunnerNode::runTest() {
     }
     for (int k = 0; k < config->repeats && !stopping_; ++k) {
       AccuracyTrial trial = routine.runTrial(
-          orientation, [&]() { return trueProbe(hw.lastMeasureStamp()); }, face_truth);
+          orientation,
+          [&]() -> std::optional<ProbeTruth> {
+            if (!truth_.true_probe) return std::nullopt;
+            return truth_.true_probe(hw.lastMeasureStamp());
+          },
+          face_truth);
       setup->progress("accuracy: " + trialLine(orientation, k, trial));
       result.trials.push_back(std::move(trial));
     }

@@ -71,8 +71,8 @@ class LayersCheckTest(unittest.TestCase):
         "src/nodes/sim_world_node.cpp": '#include <leaf_probe/SimAuditReport.h>\n',
         "test/integration/audit_itest.cpp": '#include <leaf_probe/SimAuditReport.h>\n',
         "src/ros/node.cpp": '#include <leaf_probe/PlanPath.h>\n#include "leaf_probe/probing/job.h"\n',
-        "src/ros/accuracy_runner_node.cpp": ('#include <leaf_probe/SimPlaceBlock.h>\n'
-                                             '#include <leaf_probe/SimScoreProbe.h>\n'),
+        "src/ros/sim/sim_accuracy_runner.cpp": ('#include <leaf_probe/SimPlaceBlock.h>\n'
+                                                '#include <leaf_probe/SimScoreProbe.h>\n'),
     }
 
     def test_simulation_messages_in_simulation_code_pass(self):
@@ -84,17 +84,16 @@ class LayersCheckTest(unittest.TestCase):
         files["src/ros/node.cpp"] = '#include <leaf_probe/PlanPath.h>\n#include <leaf_probe/SimAuditReport.h>\n'
         files["include/leaf_probe/ros/mapper.h"] = '#include "leaf_probe/SimBlocks.h"\n'
         files["src/nodes/mapper_node.cpp"] = '#include <leaf_probe/SimAuditReport.h>\n'
-        # The accuracy runner may include the two services it calls in simulation, no other.
-        files["src/ros/accuracy_runner_node.cpp"] = ('#include <leaf_probe/SimPlaceBlock.h>\n'
-                                                     '#include <leaf_probe/SimAuditReport.h>\n')
+        # No product node is a client of the simulation: its truth comes in through ros/sim/ (sim_accuracy_runner).
+        files["src/ros/accuracy_runner_node.cpp"] = '#include <leaf_probe/SimPlaceBlock.h>\n'
         r = self.run_check(self.tree(files))
         self.assertEqual(r.returncode, 1)
         for line in ("src/ros/node.cpp: includes leaf_probe/SimAuditReport.h",
                      "include/leaf_probe/ros/mapper.h: includes leaf_probe/SimBlocks.h",
                      "src/nodes/mapper_node.cpp: includes leaf_probe/SimAuditReport.h",
-                     "src/ros/accuracy_runner_node.cpp: includes leaf_probe/SimAuditReport.h"):
+                     "src/ros/accuracy_runner_node.cpp: includes leaf_probe/SimPlaceBlock.h"):
             self.assertIn(line, r.stdout)
-        self.assertNotIn("SimPlaceBlock", r.stdout)
+        self.assertNotIn("sim_accuracy_runner", r.stdout)
         self.assertIn("4 layer violation(s)", r.stdout)
 
     def test_product_area_linking_the_simulation_fails(self):

@@ -5,29 +5,27 @@
 // It runs every orientation x repeat once, writes accuracy.json and accuracy.txt into ~out_dir (and the Figure 13
 // PNG with scripts/accuracy_figure), logs the table, and ends the node (~exit_when_done) or stays up.
 //
-// Simulation (~place_block_service, sim_world/place_block): before each orientation the runner asks the simulated
-// world to place the block there, as the operator would (the nominal face of accuracy.yaml with the operator's
-// placement error, ros/sim_world.h); every sim node renders and scores the new block when the call returns. The
-// answer's true face and ~score_service (sim_auditor/score_probe: the TRUE probe tip and axis at the measurement)
-// score the trials; the routine itself only scans, fits and probes. Both come from the simulated world; the
-// pipeline's belief never scores itself. Unset (robot): probed, not scored (the operator measures, as in the paper).
+// Scoring (AccuracyTruth): given by the simulation only (sim_accuracy_runner, ros/sim/sim_accuracy_runner.h: the
+// simulated operator places the block, the simulated world says where the probe truly was); the routine itself only
+// scans, fits and probes, and the pipeline's belief never scores itself. Without it (robot): probed, not scored (the
+// operator measures, as in the paper).
 //
-// Operator prompt (~operator_prompt, default on without ~place_block_service, i.e. on the robot): before each
+// Operator prompt (~operator_prompt, default on without AccuracyTruth, i.e. on the robot): before each
 // orientation the runner logs what to do ("place the block levelled and rotated about base y by +30 deg, then call
 // `rosservice call /accuracy_runner/continue`"), publishes it on ~prompt (std_msgs/String, latched) and waits for
 // the std_srvs/Trigger services ~continue or ~skip (that orientation is reported as skipped), or ~prompt_timeout_s
 // (0 = wait for ever; then skipped "no answer"). Shutdown ends the wait.
 //
 // Parameters: ~out_dir (required, a new folder), ~orientations (e.g. "x0,y+30"; empty: accuracy.yaml), ~repeats
-// (0: accuracy.yaml), ~config_dir, ~roadmap_nodes (0: planner.yaml), ~score_service and ~place_block_service
-// (simulation, together), ~operator_prompt, ~prompt_timeout_s, ~figure (true), ~exit_when_done (true),
-// ~instrument_service, ~connect_timeout_s (as probe_coordinator).
+// (0: accuracy.yaml), ~config_dir, ~roadmap_nodes (0: planner.yaml), ~operator_prompt, ~prompt_timeout_s, ~figure
+// (true), ~exit_when_done (true), ~instrument_service, ~connect_timeout_s (as probe_coordinator).
 #pragma once
 
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -45,19 +43,24 @@ namespace leaf_probe {
 std::string operatorInstruction(const AccuracyOrientation& orientation, const AccuracyTestConfig& config,
                                 const std::string& continue_service, const std::string& skip_service);
 
+/// The truth that scores the trials, from outside the pipeline: both set (a simulation) or both empty (the robot).
+struct AccuracyTruth {
+  /// The operator places the block at the orientation; its true face, or why it was not placed.
+  std::function<Result<FaceTruth>(const AccuracyOrientation&)> place_block;
+  /// The true probe tip and axis when the instrument fired at `stamp`; nullopt when unknown.
+  std::function<std::optional<ProbeTruth>(const ros::Time& stamp)> true_probe;
+};
+
 class AccuracyRunnerNode {
  public:
-  AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  AccuracyRunnerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, AccuracyTruth truth = {});
   ~AccuracyRunnerNode();
 
  private:
   void run();
   Status runTest();
-  std::optional<ProbeTruth> trueProbe(const ros::Time& stamp);
   /// The operator's turn before `orientation`: empty to go on, else why it is skipped ("" and stopping_ set: stop).
   std::string askOperator(const AccuracyOrientation& orientation, const AccuracyTestConfig& config);
-  /// sim_world places the block at `orientation` (the simulated operator); its true face, or the reason.
-  Result<FaceTruth> placeBlock(const AccuracyOrientation& orientation);
   bool onContinue(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool onSkip(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
 
@@ -67,8 +70,7 @@ class AccuracyRunnerNode {
   std::vector<AccuracyOrientation> orientations_;
   int repeats_ = 0;
   int roadmap_nodes_ = 0;
-  std::string score_service_;
-  std::string place_block_service_;
+  AccuracyTruth truth_;
   bool operator_prompt_ = false;
   double prompt_timeout_s_ = 0.0;
   OperatorGate gate_;
