@@ -195,8 +195,10 @@ Status ArmMotion::execute(const std::vector<JointVector>& path, const std::strin
   if (!status) {
     execution_failed_ = true;
     trail_.clear();
+    planned_path_.clear();
   } else if (kind == PathKind::kPlanned && !path.empty()) {
     trail_.assign(1, path.back());
+    planned_path_ = path;
   } else {
     extendTrail(path);
   }
@@ -218,11 +220,29 @@ void ArmMotion::extendTrail(const std::vector<JointVector>& path) {
   trail_.insert(trail_.end(), path.begin() + 1, path.end());
 }
 
+std::vector<JointVector> ArmMotion::wayBackToPlannedEnd(const JointVector& q) const {
+  if (trail_.empty() || (trail_.back() - q).cwiseAbs().maxCoeff() > kSameJointsRad) return {};
+  // Up to where the trail first passed q: a retreat that undid its approach leaves nothing to go back over (not
+  // down to the leaf and up again).
+  const auto here = [&](size_t i) { return (trail_[i] - q).cwiseAbs().maxCoeff() <= kSameJointsRad; };
+  size_t tail = trail_.size() - 1;  // the run of waypoints at the end that are where the arm is
+  while (tail > 0 && here(tail - 1)) --tail;
+  size_t end = trail_.size() - 1;
+  for (size_t i = 0; i < tail; ++i) {
+    if (here(i)) {
+      end = i;
+      break;
+    }
+  }
+  std::vector<JointVector> back(trail_.rend() - static_cast<std::ptrdiff_t>(end) - 1, trail_.rend());
+  back.front() = q;  // from where the arm is (the measured joints)
+  return back;
+}
+
 bool ArmMotion::backToPlannedPose(const std::string& stage) {
   const JointVector q = hardware_.joints();
-  if (trail_.size() < 2 || (trail_.back() - q).cwiseAbs().maxCoeff() > kSameJointsRad) return false;
-  std::vector<JointVector> back(trail_.rbegin(), trail_.rend());
-  back.front() = q;  // from where the arm is (the measured joints)
+  const std::vector<JointVector> back = wayBackToPlannedEnd(q);
+  if (back.size() < 2) return false;
   for (const JointVector& w : back) {
     if (!isValid(w)) {
       events_.say(stage + ": the way back to the last planned pose now collides: " + describeCollision(w));
@@ -234,6 +254,32 @@ bool ArmMotion::backToPlannedPose(const std::string& stage) {
   if (!execute(back, "back the way it came", PathKind::kDense)) return false;
   trail_.assign(1, back.back());
   return true;
+}
+
+bool ArmMotion::backUntilPlannable(const JointVector& goal, const std::string& stage) {
+  const JointVector q = hardware_.joints();
+  if (trail_.empty() || planned_path_.size() < 2 ||
+      (planned_path_.back() - trail_.front()).cwiseAbs().maxCoeff() > kSameJointsRad) {
+    return false;
+  }
+  const std::vector<JointVector> dense = wayBackToPlannedEnd(q);
+  if (dense.empty()) return false;
+  for (const JointVector& w : dense) {
+    if (!isValid(w)) return false;
+  }
+  // The planned path backwards, waypoint by waypoint: the first one the planner plans on from (a query each) ends it.
+  std::vector<JointVector> planned{planned_path_.back()};
+  for (size_t i = planned_path_.size() - 1; i-- > 0;) {
+    planned.push_back(planned_path_[i]);
+    if (!planner_.plan(planned.back(), goal).ok()) continue;
+    if (!validator_.validate(planned, *obstacle_index_).ok()) return false;
+    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; going back the way it came (" +
+                formatFixed(toolTravel(dense) + toolTravel(planned), 2) +
+                " m of tool travel) to a waypoint it plans on from");
+    if (dense.size() > 1 && !execute(dense, "back the way it came", PathKind::kDense)) return false;
+    return static_cast<bool>(execute(planned, "back the way it came", PathKind::kPlanned));
+  }
+  return false;
 }
 
 std::optional<JointVector> ArmMotion::nearestValidSolution(

@@ -105,26 +105,23 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   }
   PlannedMove move;
   PlanningStageTimes planning;
-  const ProbePose* pose = choosePose(*poses, move, planning);
-  // The planner's occupancy is coarser than the exact tests: an approach pose among leaves can sit in a cell it
-  // holds occupied (or where no roadmap edge is free). The same poses with the approach backed off further up the
-  // probe axis, the straight line checked exactly, give it a goal above them.
   std::vector<ProbePose> extended;
-  if (!motion_.plannerUnavailable() && !move.ok() &&
-      (move.plan.status == PlanStatus::kGoalInCollision || move.plan.status == PlanStatus::kGoalNotConnected)) {
-    const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
-    for (double extra_m : config_.approach_extensions_m) {
-      for (const ProbePose& p : *poses) {
-        if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
-      }
+  const ProbePose* pose = choosePoseOrExtended(*poses, move, planning, extended);
+  // The same on the start's side: the arm where the last retreat ended can sit where the planner's grid cuts it off
+  // (the denser the scan around a leaf, the likelier). Every later plan would fail the same way, so back off once.
+  const bool start_cut_off =
+      move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kStartInCollision;
+  if (!motion_.plannerUnavailable() && !move.ok() && start_cut_off) {
+    const Result<bool> moved = unstickStart(poses->front().q_approach);
+    if (!moved) {
+      attempt.outcome = ProbeOutcome::kExecutionFailed;
+      attempt.reason = moved.error();
+      execution_code_ = moved.code();
+      return attempt;
     }
-    if (!extended.empty()) {
-      PlannedMove extended_move;
-      const ProbePose* extended_pose = choosePose(extended, extended_move, planning);
-      if (motion_.plannerUnavailable() || extended_move.ok()) {
-        pose = extended_pose;
-        move = std::move(extended_move);
-      }
+    if (*moved) {
+      extended.clear();
+      pose = choosePoseOrExtended(*poses, move, planning, extended);  // `planning` keeps both rounds' queries
     }
   }
   if (motion_.plannerUnavailable()) {
@@ -143,6 +140,64 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   }
   executeAttempt(attempt, *pose, move, candidate);
   return attempt;
+}
+
+const ProbePose* ProbingStage::choosePoseOrExtended(const std::vector<ProbePose>& poses, PlannedMove& move,
+                                                    PlanningStageTimes& planning, std::vector<ProbePose>& extended) {
+  const ProbePose* pose = choosePose(poses, move, planning);
+  // The planner's occupancy is coarser than the exact tests: an approach pose among leaves can sit in a cell it
+  // holds occupied (or where no roadmap edge is free). The same poses with the approach backed off further up the
+  // probe axis, the straight line checked exactly, give it a goal above them.
+  if (motion_.plannerUnavailable() || move.ok() ||
+      (move.plan.status != PlanStatus::kGoalInCollision && move.plan.status != PlanStatus::kGoalNotConnected)) {
+    return pose;
+  }
+  const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+  for (double extra_m : config_.approach_extensions_m) {
+    for (const ProbePose& p : poses) {
+      if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
+    }
+  }
+  if (extended.empty()) return pose;
+  PlannedMove extended_move;
+  const ProbePose* extended_pose = choosePose(extended, extended_move, planning);
+  if (motion_.plannerUnavailable() || extended_move.ok()) {
+    pose = extended_pose;
+    move = std::move(extended_move);
+  }
+  return pose;
+}
+
+Result<bool> ProbingStage::unstickStart(const JointVector& goal) {
+  // Back the way the arm came to where the planner plans on from (known space), else off the leaf along the retreat.
+  if (motion_.backUntilPlannable(goal, "probing")) {
+    retreat_direction_.reset();
+    return true;
+  }
+  if (motion_.executionFailed()) return Error{"going back the way the arm came failed", ErrorCode::kFailed};
+  return backOffFromLastLeaf();
+}
+
+Result<bool> ProbingStage::backOffFromLastLeaf() {
+  if (!retreat_direction_) return false;
+  const Eigen::Vector3d direction = *retreat_direction_;
+  retreat_direction_.reset();  // once per retreat: a second cut-off start is not this leaf's doing
+  const JointVector q = motion_.hardware().joints();
+  for (double extra_m : config_.approach_extensions_m) {
+    std::vector<JointVector> path;
+    if (!motion_.checkStraightLine(q, extra_m, direction, nullptr, &path)) continue;
+    events_.say(
+        "probing: the planner does not connect the arm's pose after the retreat to its roadmap; backing the "
+        "tool off " +
+        formatFixed(extra_m, 2) + " m further along the retreat");
+    if (auto status = motion_.execute(path, "back off from the last leaf", PathKind::kDense); !status) {
+      return status.failure();
+    }
+    return true;
+  }
+  const bool lifted = motion_.liftTool("probing");
+  if (motion_.executionFailed()) return Error{"lifting the tool off the last leaf failed", ErrorCode::kFailed};
+  return lifted;
 }
 
 const ProbePose* ProbingStage::choosePose(const std::vector<ProbePose>& poses, PlannedMove& move,
@@ -187,6 +242,7 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
   std::vector<JointVector> path = move.path;
   path.insert(path.end(), pose.approach_path.begin() + 1, pose.approach_path.end());
   last_motion_ = {pose.q_approach, path};
+  retreat_direction_.reset();  // the arm leaves where the last retreat ended
   attempt.tool_travel_m = motion_.toolTravel(path);
   attempt.elbow_travel_m = pointTravel(motion_.arm(), path, kElbowFrame, Eigen::Vector3d::Zero());
   attempt.motion_s = pathTime(move.path, config_.motion) + pathTime(pose.approach_path, config_.motion);
@@ -216,6 +272,11 @@ void ProbingStage::executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, 
   }
   const std::vector<JointVector> retreat(pose.approach_path.rbegin(), pose.approach_path.rend());
   if (status) status = motion_.execute(retreat, "retreat from " + target, PathKind::kDense);
+  if (status && retreat.size() > 1) {
+    const auto tip = [&](const JointVector& q) { return motion_.kinematics().forward(q) * tip_in_flange_m_; };
+    const Eigen::Vector3d along = tip(retreat.back()) - tip(retreat.front());
+    if (along.norm() > 1e-6) retreat_direction_ = along.normalized();
+  }
   if (!status) {
     attempt.outcome = ProbeOutcome::kExecutionFailed;
     attempt.reason = status.error();

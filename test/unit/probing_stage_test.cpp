@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <functional>
 #include <limits>
 
 #include "job_fakes.h"
@@ -243,6 +244,94 @@ TEST(ProbingStage, AnApproachPoseThePlannerHoldsOccupiedGetsALongerApproach) {
   EXPECT_EQ(never.log.attempts()[0].outcome, ProbeOutcome::kNoPath);
   EXPECT_NE(never.log.attempts()[0].reason.find("with longer approaches"), std::string::npos)
       << never.log.attempts()[0].reason;
+}
+
+// The planner's coarse cells cut off every pose with the tip less than 20 cm above the leaves: the end of a retreat
+// (10.6 cm above the last leaf: the stand-off and the approach distance) among them. Home too, with `home_too`, once
+// the first leaf is probed.
+std::function<PlanResult(const JointVector&, const JointVector&)> cutOffNearLeaves(Rig& rig, bool home_too) {
+  const JointVector home = rig.hardware.joints();
+  return [&rig, home, home_too](const JointVector& start, const JointVector& goal) {
+    const bool at_home = (start - home).cwiseAbs().maxCoeff() < 1e-9;
+    const bool low = (rig.motion.kinematics().forward(start) * kTipInFlange).z() < kReachable.z() + 0.20;
+    if ((at_home && home_too && rig.hardware.measurements > 0) || (!at_home && low)) {
+      return refusal(PlanStatus::kStartNotConnected, "start not connected");
+    }
+    return FakePlanner::straight(start, goal);
+  };
+}
+
+PlantResult leavesApart(int leaves) {
+  std::vector<uint32_t> segments;
+  std::vector<ProbeTarget> candidates;
+  for (int i = 0; i < leaves; ++i) {
+    segments.push_back(static_cast<uint32_t>(i));
+    candidates.push_back(target(static_cast<uint32_t>(i), kReachable + Eigen::Vector3d(0.05 * i, 0.0, 0.0), 0.0001));
+  }
+  return plantWith(1, segments, candidates);
+}
+
+bool saidSomething(const Rig& rig, const std::string& text) {
+  return std::any_of(rig.said.begin(), rig.said.end(),
+                     [&](const std::string& s) { return s.find(text) != std::string::npos; });
+}
+
+TEST(ProbingStage, AStartThePlannerCutsOffAfterARetreatGoesBackTheWayItCame) {
+  Rig rig("way_back");
+  const JointVector home = rig.hardware.joints();
+  rig.planner.answer = cutOffNearLeaves(rig, false);
+  ProbeJobSummary summary;
+  summary.plants.push_back(leavesApart(2));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  // Move, approach, retreat; back along the planned move to its start (home, which the planner plans on from: not
+  // down to the leaf again), then the second probe from there.
+  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
+  EXPECT_EQ(rig.hardware.kinds[3], PathKind::kPlanned);
+  EXPECT_EQ(rig.hardware.paths[3].size(), 2u);
+  EXPECT_LT((rig.hardware.paths[3].back() - home).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_TRUE(saidSomething(rig, "going back the way it came"));
+}
+
+TEST(ProbingStage, AStartCutOffWithNoWayBackBacksOffAlongTheRetreatOnce) {
+  Rig rig("back_off");
+  rig.planner.answer = cutOffNearLeaves(rig, true);
+  ProbeJobSummary summary;
+  summary.plants.push_back(leavesApart(2));
+  ASSERT_TRUE(rig.stage->run(summary));
+  ASSERT_EQ(rig.log.attempts().size(), 2u);
+  for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  // Move, approach, retreat; the back-off (dense, straight up the probe axis by the first extension, 0.10 m), then
+  // the second probe from there.
+  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
+  EXPECT_EQ(rig.hardware.kinds[3], PathKind::kDense);
+  EXPECT_EQ(rig.hardware.kinds[4], PathKind::kPlanned);
+  const std::vector<JointVector>& back_off = rig.hardware.paths.at(3);
+  const UrKinematics& k = rig.motion.kinematics();
+  const Eigen::Vector3d from = k.forward(back_off.front()) * kTipInFlange;
+  const Eigen::Vector3d to = k.forward(back_off.back()) * kTipInFlange;
+  EXPECT_NEAR((to - from).z(), rig.config.approach_extensions_m.at(0), 1e-3);
+  EXPECT_NEAR((to - from).head<2>().norm(), 0.0, 1e-3);
+  EXPECT_TRUE(saidSomething(rig, "backing the tool off 0.10 m further along the retreat"));
+
+  // Cut off at every height: one back-off after the retreat, then no path, and no more motion for the third leaf.
+  Rig never("back_off_refused");
+  const JointVector never_home = never.hardware.joints();
+  never.planner.answer = [&never, never_home](const JointVector& start, const JointVector& goal) {
+    if ((start - never_home).cwiseAbs().maxCoeff() > 1e-9 || never.hardware.measurements > 0) {
+      return refusal(PlanStatus::kStartNotConnected, "start not connected");
+    }
+    return FakePlanner::straight(start, goal);
+  };
+  ProbeJobSummary refused;
+  refused.plants.push_back(leavesApart(3));
+  ASSERT_TRUE(never.stage->run(refused));
+  ASSERT_EQ(never.log.attempts().size(), 3u);
+  EXPECT_EQ(never.log.attempts()[0].outcome, ProbeOutcome::kProbed);
+  EXPECT_EQ(never.log.attempts()[1].outcome, ProbeOutcome::kNoPath);
+  EXPECT_EQ(never.log.attempts()[2].outcome, ProbeOutcome::kNoPath);
+  EXPECT_EQ(never.hardware.kinds.size(), 4u);  // move, approach, retreat, one back-off
 }
 
 TEST(ProbingStage, AnUnavailablePlannerStopsTheStageWithoutARow) {

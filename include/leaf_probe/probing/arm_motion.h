@@ -70,6 +70,11 @@ class ArmMotion {
   /// end of a sweep close to the canopy, at the arm's reach, where the tool cannot be lifted). False (nothing moved)
   /// when there is no such way or it now collides.
   bool backToPlannedPose(const std::string& stage);
+  /// Moves back the way the arm came (the dense motions since its last planned path, then that path backwards, each
+  /// checked again) to the nearest waypoint of that path from which the planner reaches `goal`: for a pose the
+  /// planner's grid cuts off that a planned path reached without connecting it (a direct or over-the-top leg to an
+  /// approach pose among leaves). False (nothing moved) when no waypoint does or the way back now collides.
+  bool backUntilPlannable(const JointVector& goal, const std::string& stage);
   /// Over the given flange poses, the collision-free IK solution nearest to the current joints.
   std::optional<JointVector> nearestValidSolution(const std::vector<Isometry>& T_base_flange_candidates) const;
   /// The straight flange line from q_start (`length_m` along `direction`, base_link), sampled densely, stays on one
@@ -128,7 +133,11 @@ class ArmMotion {
   JointVector home_ = JointVector::Zero();
   /// The last planned path's end, then every dense motion since, in order; empty when the way back is not known.
   std::vector<JointVector> trail_;
+  std::vector<JointVector> planned_path_;  ///< the last planned path executed (backUntilPlannable)
   void extendTrail(const std::vector<JointVector>& path);
+  /// The trail backwards from q (where it ends) to the last planned path's end, cut where it first passed q; empty
+  /// when the trail does not end at q.
+  std::vector<JointVector> wayBackToPlannedEnd(const JointVector& q) const;
 };
 
 }  // namespace leaf_probe

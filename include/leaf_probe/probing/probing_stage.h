@@ -121,6 +121,18 @@ class ProbingStage {
   /// Of the ranked poses the planner reaches, the one whose path costs least (ArmMotion::pathCost); the first
   /// pose with its failed move when none is reached. Adds every query's times to `planning`.
   const ProbePose* choosePose(const std::vector<ProbePose>& poses, PlannedMove& move, PlanningStageTimes& planning);
+  /// choosePose, then (goal cut off) the same poses with longer approaches (config.approach_extensions_m).
+  const ProbePose* choosePoseOrExtended(const std::vector<ProbePose>& poses, PlannedMove& move,
+                                        PlanningStageTimes& planning, std::vector<ProbePose>& extended);
+  /// The start of every plan is cut off: back the way the arm came to a waypoint the planner plans on from to `goal`
+  /// (ArmMotion::backUntilPlannable), else backOffFromLastLeaf. True when the arm moved; an error when the hardware
+  /// did not execute the motion.
+  Result<bool> unstickStart(const JointVector& goal);
+  /// The start of every plan is cut off (the arm where the last probe's retreat ended, among leaves the planner's
+  /// grid holds around it): backs the tool further off that leaf along the retreat's line, by the first of
+  /// config.approach_extensions_m whose straight line is free, else lifts it (ArmMotion::liftTool). Once per retreat.
+  /// True when the arm moved; an error when the hardware did not execute the motion (the job stops).
+  Result<bool> backOffFromLastLeaf();
   /// Moves, approaches, measures and retreats for a planned attempt; fills the outcome and reason.
   void executeAttempt(ProbeAttempt& attempt, const ProbePose& pose, const PlannedMove& move,
                       const ProbeTarget& candidate);
@@ -142,6 +154,9 @@ class ProbingStage {
   std::map<std::pair<size_t, size_t>, std::vector<const ProbeTarget*>> revisit_lists_;
   std::map<std::pair<size_t, size_t>, std::optional<Eigen::Vector3d>> revisit_spots_;
   AttemptMotion last_motion_;
+  /// Set by a retreat while the arm stays where it ended: the retreat's direction (base_link, unit), for
+  /// backOffFromLastLeaf.
+  std::optional<Eigen::Vector3d> retreat_direction_;
   size_t attempt_number_ = 0;                      ///< attempts recorded by the current run()
   ErrorCode execution_code_ = ErrorCode::kFailed;  ///< why the last execution failure ended the job
 };
