@@ -222,19 +222,23 @@ void ArmMotion::extendTrail(const std::vector<JointVector>& path) {
 
 std::vector<JointVector> ArmMotion::wayBackToPlannedEnd(const JointVector& q) const {
   if (trail_.empty() || (trail_.back() - q).cwiseAbs().maxCoeff() > kSameJointsRad) return {};
-  // Up to where the trail first passed q: a retreat that undid its approach leaves nothing to go back over (not
-  // down to the leaf and up again).
-  const auto here = [&](size_t i) { return (trail_[i] - q).cwiseAbs().maxCoeff() <= kSameJointsRad; };
-  size_t tail = trail_.size() - 1;  // the run of waypoints at the end that are where the arm is
-  while (tail > 0 && here(tail - 1)) --tail;
-  size_t end = trail_.size() - 1;
-  for (size_t i = 0; i < tail; ++i) {
-    if (here(i)) {
-      end = i;
-      break;
+  // Backwards, each waypoint replaced by its first visit: a retreat that undid its approach (the same waypoints
+  // reversed) is not gone over again, down to the leaf and up.
+  const auto same = [](const JointVector& a, const JointVector& b) { return (a - b).cwiseAbs().maxCoeff() < 1e-9; };
+  std::vector<JointVector> back;
+  size_t i = trail_.size() - 1;
+  while (true) {
+    size_t first = i;
+    for (size_t k = 0; k < i; ++k) {
+      if (same(trail_[k], trail_[i])) {
+        first = k;
+        break;
+      }
     }
+    back.push_back(trail_[first]);
+    if (first == 0) break;
+    i = first - 1;
   }
-  std::vector<JointVector> back(trail_.rend() - static_cast<std::ptrdiff_t>(end) - 1, trail_.rend());
   back.front() = q;  // from where the arm is (the measured joints)
   return back;
 }
@@ -364,9 +368,15 @@ Status ArmMotion::returnHome() {
   if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   // The last retreat can end where a small roadmap does not reach (close to the canopy): lift the tool straight up,
   // as after a sweep, and plan again.
-  const bool start_stuck =
-      back.plan.status == PlanStatus::kStartNotConnected || back.plan.status == PlanStatus::kStartInCollision;
-  if (!back.ok() && start_stuck && (backToPlannedPose("home") || liftTool("home"))) {
+  const auto start_stuck = [&] {
+    return back.plan.status == PlanStatus::kStartNotConnected || back.plan.status == PlanStatus::kStartInCollision;
+  };
+  if (!back.ok() && start_stuck() && (backToPlannedPose("home") || liftTool("home"))) {
+    back = planMove(home_);
+    if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
+  }
+  // Still cut off: back the way it came, to a waypoint of the last planned path from which home is planned.
+  if (!back.ok() && start_stuck() && !executionFailed() && backUntilPlannable(home_, "home")) {
     back = planMove(home_);
     if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   }

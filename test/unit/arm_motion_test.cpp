@@ -260,6 +260,46 @@ TEST(ArmMotion, GoesBackTheWayItCameToTheLastPlannedPose) {
   EXPECT_FALSE(moved.motion.backToPlannedPose("test"));
 }
 
+// An approach and its retreat after a planned move to a pose the planner reached without connecting it: home is cut
+// off from there and from the lift, so the arm goes back along the planned path (not down to the leaf again) to the
+// waypoint from which home is planned.
+TEST(ArmMotion, GoesBackAlongTheLastPlannedPathWhenNeitherTheTrailNorALiftReachesHome) {
+  Rig rig;
+  const JointVector mid = offset(homeJoints(), 0, 0.2);
+  const JointVector away = offset(homeJoints(), 0, 0.4);
+  ASSERT_TRUE(rig.motion.execute({homeJoints(), mid, away}, "to the approach pose"));
+  std::vector<JointVector> down;
+  ASSERT_TRUE(rig.motion.checkStraightLine(away, 0.05, -Eigen::Vector3d::UnitZ(), nullptr, &down));
+  ASSERT_TRUE(rig.motion.execute(down, "approach", PathKind::kDense));
+  ASSERT_TRUE(rig.motion.execute({down.rbegin(), down.rend()}, "retreat", PathKind::kDense));
+  rig.planner.answer = [mid](const JointVector& start, const JointVector& goal) {
+    PlanResult r;
+    if ((start - mid).norm() > 1e-9 && (start - homeJoints()).norm() > 1e-9) {
+      r.status = PlanStatus::kStartNotConnected;
+      r.message = "no collision-free edge from the start";
+      return r;
+    }
+    r.status = PlanStatus::kSuccess;
+    r.direct = true;
+    r.path = {start, goal};
+    return r;
+  };
+  ASSERT_TRUE(rig.motion.returnHome());
+  EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
+  EXPECT_EQ(rig.hardware.joints(), homeJoints());
+  // To the approach pose, approach, retreat, the lift, down the lift, back along the planned path to mid, home.
+  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
+  EXPECT_EQ(rig.hardware.kinds[3], PathKind::kDense);
+  EXPECT_EQ(rig.hardware.kinds[4], PathKind::kDense);
+  EXPECT_EQ(rig.hardware.paths[4].size(), rig.hardware.paths[3].size());  // the lift undone, nothing more
+  EXPECT_LT((rig.hardware.paths[4].back() - away).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(rig.hardware.kinds[5], PathKind::kPlanned);
+  EXPECT_EQ(rig.hardware.paths[5], (std::vector<JointVector>{away, mid}));
+  EXPECT_TRUE(std::any_of(rig.said.begin(), rig.said.end(), [](const std::string& s) {
+    return s.find("to a waypoint it plans on from") != std::string::npos;
+  }));
+}
+
 // The last retreat ended where the roadmap does not reach: the tool is lifted straight up and home is planned from
 // there, with no warning; a planner that cannot connect even after the lift leaves the warning.
 TEST(ArmMotion, LiftsTheToolWhenHomeIsNotConnectedFromTheLastPose) {
