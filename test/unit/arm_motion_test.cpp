@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 
 #include "job_fakes.h"
 #include "leaf_probe/planning/motion_time.h"
@@ -37,6 +38,30 @@ JointVector offset(const JointVector& q, int joint, double rad) {
   JointVector out = q;
   out[joint] += rad;
   return out;
+}
+
+/// A planner that plans a direct path from every start but those `cut_off` says it does not connect.
+std::function<PlanResult(const JointVector&, const JointVector&)> cutOffWhere(
+    std::function<bool(const JointVector&)> cut_off) {
+  return [cut_off](const JointVector& from, const JointVector& goal) {
+    PlanResult r;
+    if (cut_off(from)) {
+      r.status = PlanStatus::kStartNotConnected;
+      r.message = "no collision-free edge from the start";
+      return r;
+    }
+    r.status = PlanStatus::kSuccess;
+    r.direct = true;
+    r.path = {from, goal};
+    return r;
+  };
+}
+
+/// Connects only these starts.
+std::function<PlanResult(const JointVector&, const JointVector&)> plannedOnlyFrom(std::vector<JointVector> starts) {
+  return cutOffWhere([starts](const JointVector& q) {
+    return std::none_of(starts.begin(), starts.end(), [&](const JointVector& s) { return (q - s).norm() < 1e-9; });
+  });
 }
 
 TEST(ArmMotion, DirectMoveIsValidatedExecutedAndTimed) {
@@ -219,18 +244,7 @@ TEST(ArmMotion, GoesBackTheWayItCameToTheLastPlannedPose) {
   std::vector<JointVector> line;
   ASSERT_TRUE(rig.motion.checkStraightLine(start, 0.2, Eigen::Vector3d::UnitX(), nullptr, &line));
   ASSERT_TRUE(rig.motion.execute(line, "sweep", PathKind::kDense));
-  rig.planner.answer = [start](const JointVector& from, const JointVector& goal) {
-    PlanResult r;
-    if ((from - start).norm() > 1e-9 && (from - homeJoints()).norm() > 1e-9) {
-      r.status = PlanStatus::kStartNotConnected;
-      r.message = "no collision-free edge from the start";
-      return r;
-    }
-    r.status = PlanStatus::kSuccess;
-    r.direct = true;
-    r.path = {from, goal};
-    return r;
-  };
+  rig.planner.answer = plannedOnlyFrom({start, homeJoints()});
   ASSERT_TRUE(rig.motion.returnHome());
   EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
   EXPECT_EQ(rig.hardware.joints(), homeJoints());
@@ -272,18 +286,7 @@ TEST(ArmMotion, GoesBackAlongTheLastPlannedPathWhenNeitherTheTrailNorALiftReache
   ASSERT_TRUE(rig.motion.checkStraightLine(away, 0.05, -Eigen::Vector3d::UnitZ(), nullptr, &down));
   ASSERT_TRUE(rig.motion.execute(down, "approach", PathKind::kDense));
   ASSERT_TRUE(rig.motion.execute({down.rbegin(), down.rend()}, "retreat", PathKind::kDense));
-  rig.planner.answer = [mid](const JointVector& start, const JointVector& goal) {
-    PlanResult r;
-    if ((start - mid).norm() > 1e-9 && (start - homeJoints()).norm() > 1e-9) {
-      r.status = PlanStatus::kStartNotConnected;
-      r.message = "no collision-free edge from the start";
-      return r;
-    }
-    r.status = PlanStatus::kSuccess;
-    r.direct = true;
-    r.path = {start, goal};
-    return r;
-  };
+  rig.planner.answer = plannedOnlyFrom({mid, homeJoints()});
   ASSERT_TRUE(rig.motion.returnHome());
   EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
   EXPECT_EQ(rig.hardware.joints(), homeJoints());
@@ -307,18 +310,8 @@ TEST(ArmMotion, LiftsTheToolWhenHomeIsNotConnectedFromTheLastPose) {
   const JointVector away = offset(homeJoints(), 0, 0.4);
   ASSERT_TRUE(rig.hardware.executePath({homeJoints(), away}, PathKind::kPlanned));
   const double z_away = rig.motion.kinematics().forward(away).translation().z();
-  rig.planner.answer = [away](const JointVector& start, const JointVector& goal) {
-    PlanResult r;
-    if ((start - away).norm() < 1e-9) {  // stuck only at the pose the retreat ended in
-      r.status = PlanStatus::kStartNotConnected;
-      r.message = "no collision-free edge from the start";
-      return r;
-    }
-    r.status = PlanStatus::kSuccess;
-    r.direct = true;
-    r.path = {start, goal};
-    return r;
-  };
+  // Stuck only at the pose the retreat ended in.
+  rig.planner.answer = cutOffWhere([away](const JointVector& q) { return (q - away).norm() < 1e-9; });
   ASSERT_TRUE(rig.motion.returnHome());
   EXPECT_TRUE(rig.events.warnings().empty()) << rig.events.warnings()[0];
   EXPECT_EQ(rig.hardware.joints(), homeJoints());
@@ -328,12 +321,7 @@ TEST(ArmMotion, LiftsTheToolWhenHomeIsNotConnectedFromTheLastPose) {
 
   Rig stuck;
   ASSERT_TRUE(stuck.hardware.executePath({homeJoints(), away}, PathKind::kPlanned));
-  stuck.planner.answer = [](const JointVector&, const JointVector&) {
-    PlanResult r;
-    r.status = PlanStatus::kStartNotConnected;
-    r.message = "no collision-free edge from the start";
-    return r;
-  };
+  stuck.planner.answer = cutOffWhere([](const JointVector&) { return true; });
   EXPECT_TRUE(stuck.motion.returnHome());
   ASSERT_EQ(stuck.events.warnings().size(), 1u);
   EXPECT_NE(stuck.events.warnings()[0].find("no path back home"), std::string::npos);
