@@ -276,18 +276,25 @@ bool saidSomething(const Rig& rig, const std::string& text) {
                      [&](const std::string& s) { return s.find(text) != std::string::npos; });
 }
 
-TEST(ProbingStage, AStartThePlannerCutsOffAfterARetreatGoesBackTheWayItCame) {
-  Rig rig("way_back");
-  const JointVector home = rig.hardware.joints();
-  rig.planner.answer = cutOffNearLeaves(rig, false);
+/// Two leaves probed, the planner cutting off the starts near them (cutOffNearLeaves): both probed, seven motions
+/// (move, approach and retreat for each, and the one that unsticks the start between them).
+void probeTwoLeavesCutOffNearThem(Rig& rig, bool home_too) {
+  rig.planner.answer = cutOffNearLeaves(rig, home_too);
   ProbeJobSummary summary;
   summary.plants.push_back(leavesApart(2));
   ASSERT_TRUE(rig.stage->run(summary));
   ASSERT_EQ(rig.log.attempts().size(), 2u);
   for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
+}
+
+TEST(ProbingStage, AStartThePlannerCutsOffAfterARetreatGoesBackTheWayItCame) {
+  Rig rig("way_back");
+  const JointVector home = rig.hardware.joints();
+  probeTwoLeavesCutOffNearThem(rig, false);
+  if (HasFatalFailure()) return;
   // Move, approach, retreat; back along the planned move to its start (home, which the planner plans on from: not
   // down to the leaf again), then the second probe from there.
-  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
   EXPECT_EQ(rig.hardware.kinds[3], PathKind::kPlanned);
   EXPECT_EQ(rig.hardware.paths[3].size(), 2u);
   EXPECT_LT((rig.hardware.paths[3].back() - home).cwiseAbs().maxCoeff(), 1e-9);
@@ -296,15 +303,10 @@ TEST(ProbingStage, AStartThePlannerCutsOffAfterARetreatGoesBackTheWayItCame) {
 
 TEST(ProbingStage, AStartCutOffWithNoWayBackBacksOffAlongTheRetreatOnce) {
   Rig rig("back_off");
-  rig.planner.answer = cutOffNearLeaves(rig, true);
-  ProbeJobSummary summary;
-  summary.plants.push_back(leavesApart(2));
-  ASSERT_TRUE(rig.stage->run(summary));
-  ASSERT_EQ(rig.log.attempts().size(), 2u);
-  for (const ProbeAttempt& a : rig.log.attempts()) EXPECT_EQ(a.outcome, ProbeOutcome::kProbed) << a.reason;
+  probeTwoLeavesCutOffNearThem(rig, true);
+  if (HasFatalFailure()) return;
   // Move, approach, retreat; the back-off (dense, straight up the probe axis by the first extension, 0.10 m), then
   // the second probe from there.
-  ASSERT_EQ(rig.hardware.kinds.size(), 7u);
   EXPECT_EQ(rig.hardware.kinds[3], PathKind::kDense);
   EXPECT_EQ(rig.hardware.kinds[4], PathKind::kPlanned);
   const std::vector<JointVector>& back_off = rig.hardware.paths.at(3);
