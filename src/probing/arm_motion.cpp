@@ -347,17 +347,22 @@ Status ArmMotion::checkStraightLine(const JointVector& q_start, double length_m,
 }
 
 bool ArmMotion::liftTool(const std::string& stage) {
+  const Result<bool> lifted = moveToolStraight(Eigen::Vector3d::UnitZ(), {0.10, 0.20, 0.05}, stage, "lifting the tool");
+  return lifted.ok() && *lifted;
+}
+
+Result<bool> ArmMotion::moveToolStraight(const Eigen::Vector3d& direction, const std::vector<double>& lengths_m,
+                                         const std::string& stage, const std::string& what, const std::string& where) {
   const JointVector q = hardware_.joints();
-  for (double h : {0.10, 0.20, 0.05}) {
+  for (double length : lengths_m) {
+    const std::string motion = what + " " + formatFixed(length, 2) + " m" + where;
     std::vector<JointVector> path;
-    if (auto line = checkStraightLine(q, h, Eigen::Vector3d::UnitZ(), nullptr, &path); !line) {
-      events_.say(stage + ": lifting the tool " + formatFixed(h, 2) + " m is not possible: " + line.error());
+    if (auto line = checkStraightLine(q, length, direction, nullptr, &path); !line) {
+      events_.say(stage + ": " + motion + " is not possible: " + line.error());
       continue;
     }
-    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; lifting the tool " +
-                formatFixed(h, 2) + " m");
-    if (auto status = execute(path, "lift the tool " + formatFixed(h, 2) + " m", PathKind::kDense); !status)
-      return false;
+    events_.say(stage + ": the planner does not connect the arm's pose to its roadmap; " + motion);
+    if (auto status = execute(path, motion, PathKind::kDense); !status) return status.failure();
     return true;
   }
   return false;
@@ -368,15 +373,12 @@ Status ArmMotion::returnHome() {
   if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   // The last retreat can end where a small roadmap does not reach (close to the canopy): lift the tool straight up,
   // as after a sweep, and plan again.
-  const auto start_stuck = [&] {
-    return back.plan.status == PlanStatus::kStartNotConnected || back.plan.status == PlanStatus::kStartInCollision;
-  };
-  if (!back.ok() && start_stuck() && (backToPlannedPose("home") || liftTool("home"))) {
+  if (!back.ok() && back.startCutOff() && (backToPlannedPose("home") || liftTool("home"))) {
     back = planMove(home_);
     if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   }
   // Still cut off: back the way it came, to a waypoint of the last planned path from which home is planned.
-  if (!back.ok() && start_stuck() && !executionFailed() && backUntilPlannable(home_, "home")) {
+  if (!back.ok() && back.startCutOff() && !executionFailed() && backUntilPlannable(home_, "home")) {
     back = planMove(home_);
     if (plannerUnavailable()) return Error{"the arm stays where it is: " + back.error};
   }

@@ -195,9 +195,7 @@ Result<JointVector> PlantScanner::moveToSweepStart(const SweepPass& pass) {
     ++planned;
     PlannedMove move = motion_.planMove(candidate);
     if (motion_.plannerUnavailable()) return Error{"no path to the sweep start: " + move.error};
-    const bool start_stuck = move.plan.status == PlanStatus::kStartNotConnected ||
-                             move.plan.status == PlanStatus::kStartInCollision;  // the planner's coarser grid
-    if (!move.ok() && start_stuck && !unstick_tried) {
+    if (!move.ok() && move.startCutOff() && !unstick_tried) {  // the planner's coarser grid
       unstick_tried = true;  // the arm's own pose, the same for every start: once per pass
       if (unstick()) {
         move = motion_.planMove(candidate);

@@ -109,9 +109,7 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   const ProbePose* pose = choosePoseOrExtended(*poses, move, planning, extended);
   // The same on the start's side: the arm where the last retreat ended can sit where the planner's grid cuts it off
   // (the denser the scan around a leaf, the likelier). Every later plan would fail the same way, so back off once.
-  const bool start_cut_off =
-      move.plan.status == PlanStatus::kStartNotConnected || move.plan.status == PlanStatus::kStartInCollision;
-  if (!motion_.plannerUnavailable() && !move.ok() && start_cut_off) {
+  if (!motion_.plannerUnavailable() && !move.ok() && move.startCutOff()) {
     const Result<bool> moved = unstickStart(poses->front().q_approach);
     if (!moved) {
       attempt.outcome = ProbeOutcome::kExecutionFailed;
@@ -182,19 +180,9 @@ Result<bool> ProbingStage::backOffFromLastLeaf() {
   if (!retreat_direction_) return false;
   const Eigen::Vector3d direction = *retreat_direction_;
   retreat_direction_.reset();  // once per retreat: a second cut-off start is not this leaf's doing
-  const JointVector q = motion_.hardware().joints();
-  for (double extra_m : config_.approach_extensions_m) {
-    std::vector<JointVector> path;
-    if (!motion_.checkStraightLine(q, extra_m, direction, nullptr, &path)) continue;
-    events_.say(
-        "probing: the planner does not connect the arm's pose after the retreat to its roadmap; backing the "
-        "tool off " +
-        formatFixed(extra_m, 2) + " m further along the retreat");
-    if (auto status = motion_.execute(path, "back off from the last leaf", PathKind::kDense); !status) {
-      return status.failure();
-    }
-    return true;
-  }
+  const Result<bool> backed_off = motion_.moveToolStraight(direction, config_.approach_extensions_m, "probing",
+                                                           "backing the tool off", " further along the retreat");
+  if (!backed_off || *backed_off) return backed_off;
   const bool lifted = motion_.liftTool("probing");
   if (motion_.executionFailed()) return Error{"lifting the tool off the last leaf failed", ErrorCode::kFailed};
   return lifted;

@@ -2,6 +2,7 @@
 #include "leaf_probe/common/package_paths.h"
 
 #include <cmath>
+#include <filesystem>
 
 #include "leaf_probe/common/yaml_config.h"
 
@@ -48,6 +49,10 @@ void readPot(const YAML::Node& node, const std::string& file, const std::string&
 }  // namespace
 
 std::string sceneFilePath(const std::string& name) { return packageDir() + "/config/scenes/" + name + ".yaml"; }
+
+std::string sceneFileOf(const std::string& name_or_file) {
+  return std::filesystem::exists(name_or_file) ? name_or_file : sceneFilePath(name_or_file);
+}
 
 Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& file) {
   SceneConfig config;

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 
 #include "leaf_probe/calibration/calibration_files.h"
@@ -38,7 +37,7 @@ Result<TrueWorld> loadTrueWorld(const SimulatedJobOptions& options) {
   if (!world) return Error{world.error()};
   if (options.world_overrides) options.world_overrides(*world);
   if (options.day) world->day = *options.day;
-  const std::string scene_file = std::filesystem::exists(options.scene) ? options.scene : sceneFilePath(options.scene);
+  const std::string scene_file = sceneFileOf(options.scene);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) return Error{scene_config.error()};
   *scene_config = sceneOnDay(*scene_config, *world);  // world.day: plants aged, pots turned and moved

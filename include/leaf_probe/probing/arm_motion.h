@@ -27,6 +27,11 @@ struct PlannedMove {
   PlanResult plan;
   std::string error;  ///< why there is no path (planner or validator); empty when ok
   bool ok() const { return error.empty(); }
+  /// The planner could not leave the start (not connected to its roadmap, or in its occupied cells): every plan from
+  /// this pose would fail alike, so the caller moves the arm before it tries again.
+  bool startCutOff() const {
+    return plan.status == PlanStatus::kStartNotConnected || plan.status == PlanStatus::kStartInCollision;
+  }
 };
 
 class ArmMotion {
@@ -86,6 +91,11 @@ class ArmMotion {
   /// planner may not connect to its roadmap), by the first of 0.10, 0.20, 0.05 m whose straight line is free.
   /// `stage` prefixes the progress lines.
   bool liftTool(const std::string& stage = "scan");
+  /// Moves the tool straight along `direction` (base_link) by the first of `lengths_m` whose line checkStraightLine
+  /// finds free, as a dense motion; `what` ("lifting the tool") names it in the progress lines, `where` is added after
+  /// the length. True when it moved, false when no line is free, an error when the hardware did not execute it.
+  Result<bool> moveToolStraight(const Eigen::Vector3d& direction, const std::vector<double>& lengths_m,
+                                const std::string& stage, const std::string& what, const std::string& where = "");
   /// Plans and moves back home (lifting the tool first when the planner cannot connect where the arm is); no path
   /// is a warning (the arm stays), an unavailable planner an error.
   Status returnHome();

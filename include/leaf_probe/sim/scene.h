@@ -57,6 +57,8 @@ Result<SceneConfig> loadSceneConfig(const YAML::Node& node, const std::string& f
 Result<SceneConfig> loadSceneFile(const std::string& path);
 /// config/scenes/<name>.yaml of the source tree.
 std::string sceneFilePath(const std::string& name);
+/// A scene given as a file (an existing path, as it is) or by name (sceneFilePath), as the sim nodes and tools take it.
+std::string sceneFileOf(const std::string& name_or_file);
 
 struct Scene {
   SceneConfig config;

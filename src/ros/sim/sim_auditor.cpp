@@ -1,6 +1,5 @@
 #include "leaf_probe/ros/sim/sim_auditor.h"
 
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -40,7 +39,7 @@ YAML::Node sectionOf(const std::string& file, const std::string& section, const 
 
 SimAuditorNode::SimAuditorNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   const std::string scene_param = stringParam(pnh, "scene", "mockup_four_plants");
-  const std::string scene_file = std::filesystem::exists(scene_param) ? scene_param : sceneFilePath(scene_param);
+  const std::string scene_file = sceneFileOf(scene_param);
   auto scene_config = loadSceneFile(scene_file);
   if (!scene_config) throw std::runtime_error(scene_config.error());
 

@@ -4,7 +4,7 @@
 #include <leaf_probe/SimScoreProbe.h>
 
 #include <cstdio>
-#include <filesystem>
+#include <optional>
 
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/sim/ground_truth.h"
@@ -73,21 +73,25 @@ leaf_probe::RunJobResult SimulatedChamberForCoordinator::runInProcess(const InPr
 
 Status SimulatedChamberForCoordinator::prepareRosJob(const JobSetup& setup, RosChamberHardware& hardware,
                                                      ProbeJobHooks& hooks, JobRunContext& context) {
+  std::optional<WorldConfig> world;
   if (!world_truth_.empty()) {
     // The error sources in force (the same sim.yaml as the fake controller's encoders and the sensors').
     auto sim = loadYamlFile(world_truth_);
-    auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
-    if (!world) return Error{"~world_truth: " + world.error(), ErrorCode::kInvalidInput};
+    auto loaded = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
+    if (!loaded) return Error{"~world_truth: " + loaded.error(), ErrorCode::kInvalidInput};
+    world = *loaded;
+    WorldConfig in_force = *world;
     if (!world_encoders_) {  // the fake controller reports the true joints
-      world->encoder_offset_rad.setZero();
-      world->encoder_noise_rad = 0.0;
+      in_force.encoder_offset_rad.setZero();
+      in_force.encoder_noise_rad = 0.0;
     }
     context.summary_json_extra =
-        worldSummaryJson(*world, setup.cad_frames, setup.frames, setup.calibration_files, setup.sweep.time_offset_s,
+        worldSummaryJson(in_force, setup.cad_frames, setup.frames, setup.calibration_files, setup.sweep.time_offset_s,
                          "fake_ur_controller (its own joint-space profile)");
   }
   if (!score_scene_.empty()) {
-    if (auto status = loadScoreWorld(); !status) return status;
+    if (!world) return Error{"~score_scene needs ~world_truth (the sim.yaml of the sim nodes' world)"};
+    if (auto status = loadScoreWorld(*world); !status) return status;
     score_->coverage = JobCoverageInput{};
     hooks.plant_segmented = coverageCollector(score_->coverage, hooks.plant_segmented);
   }
@@ -116,18 +120,13 @@ Status SimulatedChamberForCoordinator::prepareRosJob(const JobSetup& setup, RosC
   return Status::Ok();
 }
 
-Status SimulatedChamberForCoordinator::loadScoreWorld() {
+Status SimulatedChamberForCoordinator::loadScoreWorld(WorldConfig world) {
   if (score_) return Status::Ok();
-  if (world_truth_.empty()) return Error{"~score_scene needs ~world_truth (the sim.yaml of the sim nodes' world)"};
-  auto sim = loadYamlFile(world_truth_);
-  auto world = sim ? loadWorldConfig((*sim)["world"], world_truth_) : Result<WorldConfig>(Error{sim.error()});
-  if (!world) return Error{"~world_truth: " + world.error(), ErrorCode::kInvalidInput};
   if (world_day_ < 0) return Error{"~world_day must be 0 or more", ErrorCode::kInvalidInput};
-  world->day = world_day_;
-  const std::string file = std::filesystem::exists(score_scene_) ? score_scene_ : sceneFilePath(score_scene_);
-  auto config = loadSceneFile(file);
+  world.day = world_day_;
+  auto config = loadSceneFile(sceneFileOf(score_scene_));
   if (!config) return Error{"~score_scene: " + config.error(), ErrorCode::kInvalidInput};
-  auto scene = buildScene(sceneOnDay(*config, *world));
+  auto scene = buildScene(sceneOnDay(*config, world));
   if (!scene) return Error{"~score_scene: " + scene.error()};
   auto score = std::make_shared<ScoreWorld>();
   score->scene = std::move(*scene);

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "leaf_probe/ros/probe_coordinator.h"
+#include "leaf_probe/sim/world.h"
 
 namespace leaf_probe {
 
@@ -34,8 +35,8 @@ class SimulatedChamberForCoordinator : public CoordinatorSimulation {
   void fetchAudit(JobAudit& audit, const std::function<void(const std::string&)>& say);
   /// Scores `attempt` at `stamp` (the measurement) through ~score_service; a failure is noted in its reason.
   void scoreProbe(ProbeAttempt& attempt, const ros::Time& stamp, const ProbeSpec& spec);
-  /// Builds the true scene of ~score_scene on ~world_day (once per node).
-  Status loadScoreWorld();
+  /// Builds the true scene of ~score_scene in `world` (~world_truth's) on ~world_day (once per node).
+  Status loadScoreWorld(WorldConfig world);
 
   struct ScoreWorld;
   std::shared_ptr<ScoreWorld> score_;  ///< the true scene and what this job gave the leaf coverage score
