@@ -117,4 +117,6 @@ job:
     approach_extensions_m: [0.10, 0.20]  # no plan to the approach pose (it sits in the planner's occupied cells
                                    # among leaves): the approach backed off this much further, checked exactly
     max_wrist_rotation_rad: 3.1416 # the last joint turns at most this far per move (sensor cables)
+    self_clearance_m: 0.001        # probing poses and approaches keep the links and the sensing unit this far apart
+                                   # (the true unit stands within the calibration's residual; sweeps: robot.yaml)
     motion_time_weight_m_per_s: 0.5  # continuity: ranking adds this x the joint motion time from where the arm is

@@ -59,6 +59,16 @@ bool ArmMotion::isValid(const JointVector& q) const {
   return true;
 }
 
+bool ArmMotion::isValidAtLeaf(const JointVector& q) const {
+  if (!isValid(q)) return false;
+  if (config_.probe_self_clearance_m <= 0.0) return true;
+  std::vector<Obb> boxes;
+  arm_.boxesInBase(q, boxes);
+  // Each box grown by half the clearance: two of them then stay the whole clearance apart.
+  for (Obb& box : boxes) box.half_extents_m.array() += 0.5 * config_.probe_self_clearance_m;
+  return !arm_.inSelfCollision(boxes);
+}
+
 std::string ArmMotion::describeCollision(const JointVector& q) const {
   if (arm_.inSelfCollision(q)) {
     const std::string detail = arm_.describeSelfCollision(q);

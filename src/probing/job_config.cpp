@@ -141,6 +141,7 @@ void readPoseSearch(YamlReader& r, ProbeJobConfig& c) {
   r.read("clearance_m", c.clearance_m, 0.0, 0.05);
   pose.read("max_wrist_rotation_rad", c.pose_search.max_wrist_rotation_rad, 0.1, 2.0 * M_PI);
   pose.read("motion_time_weight_m_per_s", c.pose_search.motion_time_weight_m_per_s, 0.0, 100.0);
+  pose.read("self_clearance_m", c.probe_self_clearance_m, 0.0, 0.05);
 }
 
 /// job.order* (the visit order) and job.motion (the joint limits, checked together).

@@ -91,7 +91,7 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   ProbePoseSearchStats search;
   auto poses = pose_search_.findRanked(
       candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
-      [this](const JointVector& q) { return motion_.isValid(q); }, config_.poses_per_candidate, &search,
+      [this](const JointVector& q) { return motion_.isValidAtLeaf(q); }, config_.poses_per_candidate, &search,
       preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
@@ -150,7 +150,7 @@ const ProbePose* ProbingStage::choosePoseOrExtended(const std::vector<ProbePose>
       (move.plan.status != PlanStatus::kGoalInCollision && move.plan.status != PlanStatus::kGoalNotConnected)) {
     return pose;
   }
-  const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+  const auto valid = [this](const JointVector& q) { return motion_.isValidAtLeaf(q); };
   for (double extra_m : config_.approach_extensions_m) {
     for (const ProbePose& p : poses) {
       if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
@@ -636,7 +636,7 @@ std::vector<ProbeTarget> ProbingStage::revisitSpotCandidates(const PlantResult& 
        tester.candidatesAround(id, spot, tester.patchRadius(), std::numeric_limits<double>::infinity(), &counts)) {
     if ((c.position - spot).norm() > plant.visit_tolerance_m) around.push_back(std::move(c));
   }
-  const auto valid = [this](const JointVector& q) { return motion_.isValid(q); };
+  const auto valid = [this](const JointVector& q) { return motion_.isValidAtLeaf(q); };
   // The tour takes the first with a pose inside the roadmap ranges; a few more stand by for a failed plan.
   const size_t wanted = static_cast<size_t>(std::max(1, config_.probes_per_segment)) + 2;
   size_t searched = 0, free = 0;
@@ -768,7 +768,7 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
   // tries the chosen pose first. No choice at all: visited last, and reported.
   const JointVector q_now = motion_.hardware().joints();
   const Eigen::Vector3d tip_now = motion_.kinematics().forward(q_now) * tip_in_flange_m_;
-  const auto valid = [this](const JointVector& x) { return motion_.isValid(x); };
+  const auto valid = [this](const JointVector& x) { return motion_.isValidAtLeaf(x); };
   std::vector<TourChoice> nodes;
   ClusteredVisitProblem problem;
   problem.first_node.push_back(0);

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 
 #include "job_fakes.h"
 #include "leaf_probe/planning/motion_time.h"
@@ -328,4 +329,37 @@ TEST(ArmMotion, LiftsTheToolWhenHomeIsNotConnectedFromTheLastPose) {
 }
 
 }  // namespace
+/// The lowest corner of the fake arm's boxes at q (its self-collision test is a corner below its floor).
+double lowestCorner(const JointVector& q) {
+  std::vector<Obb> boxes;
+  FakeArm().boxesInBase(q, boxes);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Obb& box : boxes) {
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d s((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? 1.0 : -1.0);
+      lowest = std::min(lowest, (box.center + box.axes * s.cwiseProduct(box.half_extents_m)).z());
+    }
+  }
+  return lowest;
+}
+
+TEST(ArmMotion, AtTheLeafTheLinksKeepTheProbingSelfClearance) {
+  const JointVector q = homeJoints();
+  for (const double below_m : {0.0004, 0.005}) {
+    FakeArm arm(lowestCorner(q) - below_m);  // free, with this much to spare
+    ProbeJobConfig config;
+    FakePlanner planner;
+    FakeChamberHardware hardware;
+    JobEvents events{ProbeJobHooks{}};
+    ArmMotion motion{config, arm, Eigen::Vector3d(0.0, 0.0, 0.06), planner, hardware, events};
+    motion.setObstacles({});
+    config.probe_self_clearance_m = 0.0;
+    EXPECT_TRUE(motion.isValid(q));
+    EXPECT_TRUE(motion.isValidAtLeaf(q));
+    config.probe_self_clearance_m = 0.001;
+    EXPECT_TRUE(motion.isValid(q)) << "the clearance is for probing poses only";
+    EXPECT_EQ(motion.isValidAtLeaf(q), below_m > 0.001) << below_m * 1e3 << " mm to spare";
+  }
+}
+
 }  // namespace leaf_probe

@@ -58,6 +58,8 @@ class ArmMotion {
 
   /// Collision-free (self, chamber, and config.clearance_m from every obstacle point).
   bool isValid(const JointVector& q) const;
+  /// isValid, and the links config.probe_self_clearance_m apart: a probing pose and its approach (see there).
+  bool isValidAtLeaf(const JointVector& q) const;
   /// What makes q invalid, for error messages (slow: brute force).
   std::string describeCollision(const JointVector& q) const;
 

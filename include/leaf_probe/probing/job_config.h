@@ -38,6 +38,15 @@ struct ProbeJobConfig {
   /// Exact collision tests (probing poses, approaches, sweeps) keep the robot's boxes this far from every point:
   /// points sample surfaces ~1-2 mm apart, and a box can graze a surface between two samples.
   double clearance_m = 0.003;
+  /// Probing poses and their approaches keep the arm's links (and the sensing unit on the flange) this far apart
+  /// (pose_search.self_clearance_m): the model's sensing unit stands where the calibration put it, the true one within
+  /// the calibration's residual, and among the many poses of a leaf the search can afford a margin that the fixed
+  /// sweeps cannot (robot.yaml's self_collision_clearance_m stays 0 for them). With 0, a second-pass pose of the
+  /// mock-up put the true forearm against the true Kinect over ROS (the pose search ranks by cost, and the best
+  /// pose can lie on the boundary of the valid ones). 1 mm is ten times the simulated model's error (hand-eye
+  /// residual 0.11 mm, encoder offsets 6e-5 rad) and keeps the mock-up's 31 of 41 (2 mm: 30); on the robot the
+  /// URDF's boxes also enclose the links.
+  double probe_self_clearance_m = 0.001;
 
   // Mapping (paper: three views from about 1.3 m, 2 mm voxel grid).
   std::vector<ImagingView> views;
