@@ -24,6 +24,7 @@
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
   <arg name="day" default="0" doc="the simulated world's day (growing plants, pots turned and moved)"/>
+  <arg name="clock_rate_hz" default="25" doc="/clock messages per simulated second (0 = every control tick, 125 Hz); every node receives each one, so at a high time_scale fewer cost less CPU"/>
   <arg name="driver_style" default="sensor" doc="the simulated profilometer publishes as: sensor (lines stamped when taken) | keyence_experimental (as that ROS driver; the pipeline then takes arrival stamps and its frame; calibrate the time offset this way too: docs/driver.md)"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -43,6 +44,7 @@
     <arg name="world" value="$(arg world)"/>
     <arg name="encoders" value="$(arg encoders)"/>
     <arg name="day" value="$(arg day)"/>
+    <arg name="clock_rate_hz" value="$(arg clock_rate_hz)"/>
     <arg name="controller_required" value="$(arg controller_required)"/>
     <arg name="driver_style" value="$(arg driver_style)"/>
   </include>

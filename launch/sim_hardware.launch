@@ -25,8 +25,10 @@
   <arg name="day" default="0" doc="the simulated world's day: plants that many days older, pots turned and moved"/>
   <arg name="driver_style" default="sensor" doc="how sim_profilometer publishes: sensor (lines stamped when taken) | keyence_experimental (as that ROS driver: every other line, PCL layout, its own frame, stamped on arrival 8 +- 3 ms late)"/>
   <arg name="controller_required" default="true" doc="false: the fake controller may die without ending the launch (a robot's power loss, fault tests)"/>
+  <arg name="clock_rate_hz" default="25" doc="/clock messages per simulated second (0 = every control tick, 125 Hz); every node receives each one"/>
   <node name="fake_ur_controller" pkg="leaf_probe" type="fake_ur_controller" required="$(arg controller_required)">
     <param name="port_base" value="$(arg port_base)"/>
+    <param name="clock_rate_hz" value="$(arg clock_rate_hz)"/>
     <param if="$(arg encoders)" name="world" value="$(arg world)"/>
     <param name="time_scale" value="$(arg time_scale)"/>
   </node>

@@ -84,6 +84,10 @@ FakeUrControllerRos::FakeUrControllerRos(ros::NodeHandle& nh, ros::NodeHandle& p
   bool use_sim_time = false;
   ros::param::get("/use_sim_time", use_sim_time);
   if (use_sim_time) clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+  auto clock_rate_hz = doubleParam(pnh, "clock_rate_hz", 0.0, 0.0, 10000.0);
+  if (!clock_rate_hz) throw std::runtime_error(clock_rate_hz.error());
+  if (*clock_rate_hz > 0.0) clock_period_s_ = 1.0 / *clock_rate_hz;
+  controller_period_s_ = 1.0 / config.control_rate_hz;
   if (*rate_hz > 0.0) {
     joint_states_pub_ = pnh.advertise<sensor_msgs::JointState>("joint_states", 10);
     joint_states_every_ = std::max(1, static_cast<int>(std::lround(config.control_rate_hz / *rate_hz)));
@@ -142,14 +146,18 @@ FakeUrControllerRos::~FakeUrControllerRos() {
   if (controller_) controller_->stop();
 }
 
+void FakeUrControllerRos::publishClock(double time_s) {
+  clock_published_s_ = time_s;
+  rosgraph_msgs::Clock clock;
+  clock.clock = ros::Time(start_wall_s_ + time_s);
+  clock_pub_.publish(clock);
+}
+
 void FakeUrControllerRos::onTick(const FakeUrArmState& state) {
   if (!ready_) return;  // the control thread starts before the constructor has finished
   const ros::Time sim_now(start_wall_s_ + state.time_s);
-  if (use_sim_time_) {
-    rosgraph_msgs::Clock clock;
-    clock.clock = sim_now;
-    clock_pub_.publish(clock);
-  }
+  // 1e-9: the ticks' float sum must not make a 5-tick period 6 ticks long.
+  if (use_sim_time_ && state.time_s - clock_published_s_ >= clock_period_s_ - 1e-9) publishClock(state.time_s);
   if (joint_states_every_ <= 0 || ++tick_count_ % joint_states_every_ != 0) return;
   sensor_msgs::JointState msg;
   msg.header.stamp = use_sim_time_ ? sim_now : ros::Time::now();
@@ -187,6 +195,9 @@ bool FakeUrControllerRos::mayAdvance(double next_time_s) {
     if (next_s > source.delivered_until_s + lockstep_lead_s_) {
       holding_for_ = name;
       ++held_ticks_;
+      // The clock stands: the sources must see where it stands, or they wait for a /clock that never comes.
+      const double now_s = next_time_s - controller_period_s_;
+      if (ready_ && now_s > clock_published_s_) publishClock(now_s);
       return false;
     }
   }
