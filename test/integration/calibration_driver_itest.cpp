@@ -23,8 +23,10 @@
 namespace leaf_probe {
 namespace {
 
-const std::string kOut = "/tmp/leaf_probe_calibration_driver_itest";
-const std::string kTaught = "/tmp/leaf_probe_calibration_driver_itest_taught.yaml";
+// In $TMPDIR as calibration_driver.test puts them (scripts/test gives each checkout its own).
+const std::string kOut = (std::filesystem::temp_directory_path() / "leaf_probe_calibration_driver_itest").string();
+const std::string kTaught =
+    (std::filesystem::temp_directory_path() / "leaf_probe_calibration_driver_itest_taught.yaml").string();
 constexpr double kStartupTimeoutS = 60.0;
 
 std_srvs::Trigger::Response call(const std::string& service) {
@@ -95,7 +97,7 @@ TEST(CalibrationDriver, TcpFromTaughtPosesThroughTheDriver) {
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "calibration_driver_itest");
-  std::filesystem::remove_all("/tmp/leaf_probe_calibration_driver_itest");
+  std::filesystem::remove_all(leaf_probe::kOut);
   ros::NodeHandle nh;
   return RUN_ALL_TESTS();
 }

@@ -6,13 +6,15 @@
 #include <std_srvs/Trigger.h>
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
 #include <string>
 
 #include "leaf_probe/calibration/calibration_session.h"
 
 namespace {
 
-const std::string kOut = "/tmp/leaf_probe_calibration_routine_itest";
+// In $TMPDIR as calibration_routine.test puts it (scripts/test gives each checkout its own).
+const std::string kOut = (std::filesystem::temp_directory_path() / "leaf_probe_calibration_routine_itest").string();
 constexpr double kStartupTimeoutS = 30.0;
 
 TEST(CalibrationRoutine, RunsAllThreeAgainstTheSimulatedWorld) {

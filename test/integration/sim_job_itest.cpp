@@ -10,6 +10,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -58,6 +59,13 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   double job_timeout_s = kJobTimeoutS;
   ros::NodeHandle("~").param("busy_loops", busy_loops, 0);
   ros::NodeHandle("~").param("job_timeout_s", job_timeout_s, kJobTimeoutS);
+  // What the scene holds (defaults: the mock-up): its plants, the segments the in-process job finds there, the
+  // probes it makes at least and its true leaves over 10 cm^2.
+  int plants = 4, min_segments = 38, min_probed = 8, true_leaves = 40;
+  ros::NodeHandle("~").param("plants", plants, plants);
+  ros::NodeHandle("~").param("min_segments", min_segments, min_segments);
+  ros::NodeHandle("~").param("min_probed", min_probed, min_probed);
+  ros::NodeHandle("~").param("true_leaves", true_leaves, true_leaves);
   BusyLoops load(busy_loops);
   // Simulated time: wait for the controller's /clock before any timeout is computed.
   const ros::WallTime clock_deadline = ros::WallTime::now() + ros::WallDuration(kStartupTimeoutS);
@@ -68,10 +76,12 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   while (!client.isServerConnected() && ros::WallTime::now() < server_deadline) ros::WallDuration(0.05).sleep();
   ASSERT_TRUE(client.isServerConnected()) << "run_job did not appear: probe_coordinator did not start";
 
-  const fs::path dir = fs::temp_directory_path() / "leaf_probe_sim_job_itest";
+  // Named after this test node: sim_job, sim_job_load and sim_job_keyence may run at once (scripts/test).
+  const fs::path dir = fs::temp_directory_path() / ("leaf_probe_" + ros::this_node::getName().substr(1));
   fs::remove_all(dir);
   leaf_probe::RunJobGoal goal;
   goal.results_dir = dir.string();
+  goal.num_plants = static_cast<uint32_t>(plants);  // the user's count (k-means, job.yaml's method)
   size_t feedback = 0;
   // job_markers (probe_coordinator): published while the job runs, the last one holding every attempt.
   std::mutex markers_mutex;
@@ -94,12 +104,12 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   ASSERT_TRUE(client.getState().isDone()) << "the job did not finish within " << job_timeout_s << " s";
   ASSERT_EQ(client.getState(), actionlib::SimpleClientGoalState::SUCCEEDED) << client.getResult()->message;
   const auto result = client.getResult();
-  EXPECT_GE(result->probed, 8u) << result->summary;
+  EXPECT_GE(result->probed, static_cast<uint32_t>(min_probed)) << result->summary;
   // No line was lost, whatever the load (lockstep time): the node suite sees the mock-up's ~41 segments, as the
   // in-process job does. A warning of the scan may only be a geometric gap of a few mm that no line crossed (0 lines
   // missing; lost lines left ~200 mm a plant before lockstep); the only other warning allowed is a last retreat
   // from which the small test roadmap does not connect home (seen in 2 of 6 loaded runs; the arm stays, reported).
-  EXPECT_GE(result->segments, 38u) << result->summary;
+  EXPECT_GE(result->segments, static_cast<uint32_t>(min_segments)) << result->summary;
   for (const std::string& w : result->warnings) {
     if (w.rfind("no path back home", 0) == 0) continue;
     ASSERT_EQ(w.rfind("scan: plant ", 0), 0u) << w;
@@ -119,7 +129,7 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
     ros::WallDuration(1.0).sleep();  // the last job_markers went out before the result; let it arrive
     std::lock_guard<std::mutex> lock(markers_mutex);
     EXPECT_GT(marker_msgs_with_outcomes, 1u) << "job_markers were not updated during probing";
-    EXPECT_EQ(last_boxes, 4u) << "plant boxes of the mock-up in job_markers";
+    EXPECT_EQ(last_boxes, static_cast<size_t>(plants)) << "plant boxes of the scene in job_markers";
     EXPECT_EQ(last_outcomes, result->attempted) << "one outcome marker point per attempt";
   }
 
@@ -137,7 +147,7 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
   const nlohmann::json summary = nlohmann::json::parse(json);
   ASSERT_TRUE(summary.contains("leaf_coverage")) << json;
   const nlohmann::json& coverage = summary["leaf_coverage"];
-  EXPECT_GE(coverage["leaves"].get<int>(), 40) << coverage.dump();
+  EXPECT_GE(coverage["leaves"].get<int>(), true_leaves) << coverage.dump();
   EXPECT_GT(coverage["leaves_with_candidate"].get<int>(), coverage["leaves"].get<int>() / 2) << coverage.dump();
   EXPECT_GT(coverage["leaves_probed"].get<int>(), 0) << coverage.dump();
   EXPECT_LE(coverage["leaves_probed"].get<int>(), static_cast<int>(result->probed)) << coverage.dump();
@@ -171,8 +181,12 @@ TEST(SimJob, RunsThroughTheNodeSuite) {
     const std::string name = entry.path().filename().string();
     scans += name.rfind("plant_", 0) == 0 && name.find("_scan.pcd") != std::string::npos;
   }
-  EXPECT_EQ(scans, 4u) << "one profilometer scan per plant of the mock-up";
-  fs::remove_all(dir);
+  EXPECT_EQ(scans, static_cast<size_t>(plants)) << "one profilometer scan per plant of the scene";
+  if (::testing::Test::HasFailure()) {
+    std::cout << "the job's results are kept in " << dir << std::endl;
+  } else {
+    fs::remove_all(dir);
+  }
 }
 
 }  // namespace
