@@ -27,6 +27,8 @@
   <arg name="world_day" default="0" doc="simulation only: the simulated world's day of score_scene"/>
   <arg name="profile_stamps" default="none" doc="acquisition | arrival (a driver that stamps lines on receipt, keyence_experimental); none = perception.yaml's sweep_assembly.stamps"/>
   <arg name="profile_frame" default="none" doc="the profilometer frame to place lines in, for a driver that names its own (keyence_experimental: sensor_optical_frame); none = each line's frame_id"/>
+  <arg name="connect_timeout_s" default="30" doc="probe_coordinator: wall seconds for the driver and the services to appear at a goal's start"/>
+  <arg name="service_timeout_s" default="60" doc="probe_coordinator: wall seconds for kinect_mapper's and sweep_assembler's services to appear during a job"/>
   <arg name="coordinator" default="true" doc="false: no probe_coordinator (accuracy.launch drives the hardware itself)"/>
   <arg name="coordinator_type" default="probe_coordinator" doc="the coordinator's executable: probe_coordinator (the product) or sim_coordinator (the same with the simulation's audit, scores and world; sim.launch)"/>
 
@@ -74,5 +76,7 @@
     <param name="world_encoders" value="$(arg world_encoders)"/>
     <param name="score_scene" value="$(eval '' if arg('score_scene') == 'none' else arg('score_scene'))"/>
     <param name="world_day" value="$(arg world_day)"/>
+    <param name="connect_timeout_s" value="$(arg connect_timeout_s)"/>
+    <param name="service_timeout_s" value="$(arg service_timeout_s)"/>
   </node>
 </launch>

@@ -24,6 +24,8 @@
        doc="the simulated world (truth): the fake controller's encoders, stated in summary.json's world"/>
   <arg name="encoders" default="true" doc="false: the fake controller reports the true joints"/>
   <arg name="day" default="0" doc="the simulated world's day (growing plants, pots turned and moved)"/>
+  <arg name="connect_timeout_s" default="30" doc="probe_coordinator: wall seconds for the driver and the services to appear at a goal's start"/>
+  <arg name="service_timeout_s" default="60" doc="probe_coordinator: wall seconds for kinect_mapper's and sweep_assembler's services to appear during a job"/>
   <arg name="clock_rate_hz" default="25" doc="/clock messages per simulated second (0 = every control tick, 125 Hz); every node receives each one, so at a high time_scale fewer cost less CPU"/>
   <arg name="driver_style" default="sensor" doc="the simulated profilometer publishes as: sensor (lines stamped when taken) | keyence_experimental (as that ROS driver; the pipeline then takes arrival stamps and its frame; calibrate the time offset this way too: docs/driver.md)"/>
 
@@ -62,6 +64,8 @@
   <param name="ur_driver/clock_epoch_param" value="/fake_ur_controller/clock_epoch_s"/>
   <include file="$(find leaf_probe)/launch/pipeline.launch">
     <arg name="hardware" value="ros"/>
+    <arg name="connect_timeout_s" value="$(arg connect_timeout_s)"/>
+    <arg name="service_timeout_s" value="$(arg service_timeout_s)"/>
     <arg name="world" value="$(arg scene) (simulated, node suite)"/>
     <arg name="chamber" value="$(arg scene)"/>
     <arg name="roadmap_nodes" value="$(arg roadmap_nodes)"/>

@@ -113,6 +113,9 @@ Result<RosChamberHardwareConfig> rosChamberHardwareConfig(const ros::NodeHandle&
   auto connect = doubleParam(pnh, "connect_timeout_s", config.connect_timeout_s, 0.1, 3600.0);
   if (!connect) return Error{connect.error()};
   config.connect_timeout_s = *connect;
+  auto service = doubleParam(pnh, "service_timeout_s", config.service_timeout_s, 0.1, 3600.0);
+  if (!service) return Error{service.error()};
+  config.service_timeout_s = *service;
   auto status_timeout = doubleParam(pnh, "robot_status_timeout_s", config.robot_status_timeout_s, 0.0, 3600.0);
   if (!status_timeout) return Error{status_timeout.error()};
   config.robot_status_timeout_s = *status_timeout;
