@@ -46,10 +46,20 @@ void ArmMotion::setObstacles(const std::vector<Eigen::Vector3d>& points) {
   }
 }
 
-bool ArmMotion::isValid(const JointVector& q) const {
+bool ArmMotion::isValid(const JointVector& q) const { return isValidKeeping(q, 0.0); }
+
+bool ArmMotion::isValidAtLeaf(const JointVector& q) const { return isValidKeeping(q, config_.probe_self_clearance_m); }
+
+bool ArmMotion::isValidKeeping(const JointVector& q, double self_clearance_m) const {
   if (arm_.inSelfCollision(q)) return false;
   std::vector<Obb> boxes;
   arm_.boxesInBase(q, boxes);
+  if (self_clearance_m > 0.0) {
+    // Each box grown by half the clearance: two of them then stay the whole clearance apart.
+    std::vector<Obb> grown = boxes;
+    for (Obb& box : grown) box.half_extents_m.array() += 0.5 * self_clearance_m;
+    if (arm_.inSelfCollision(grown)) return false;
+  }
   for (Obb& box : boxes) {
     // Points sample the surfaces; a box can graze a surface between samples, so the test keeps a clearance of
     // about the point spacing.
@@ -57,16 +67,6 @@ bool ArmMotion::isValid(const JointVector& q) const {
     if (obstacle_index_->anyInside(box)) return false;
   }
   return true;
-}
-
-bool ArmMotion::isValidAtLeaf(const JointVector& q) const {
-  if (!isValid(q)) return false;
-  if (config_.probe_self_clearance_m <= 0.0) return true;
-  std::vector<Obb> boxes;
-  arm_.boxesInBase(q, boxes);
-  // Each box grown by half the clearance: two of them then stay the whole clearance apart.
-  for (Obb& box : boxes) box.half_extents_m.array() += 0.5 * config_.probe_self_clearance_m;
-  return !arm_.inSelfCollision(boxes);
 }
 
 std::string ArmMotion::describeCollision(const JointVector& q) const {

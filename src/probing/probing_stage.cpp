@@ -69,13 +69,15 @@ ProbingStage::ProbingStage(const ProbeJobConfig& config, const ProbeSpec& probe,
       motion_(motion),
       log_(log),
       events_(events),
-      pose_search_(motion.kinematics(), motion.arm().limits(), [&] {
-        ProbePoseSearchConfig c = config.pose_search;
-        c.tip_in_flange_m = tip_in_flange_m;
-        c.preferred = preferred;
-        c.motion = config.motion;
-        return c;
-      }()) {}
+      pose_search_(motion.kinematics(), motion.arm().limits(),
+                   [&] {
+                     ProbePoseSearchConfig c = config.pose_search;
+                     c.tip_in_flange_m = tip_in_flange_m;
+                     c.preferred = preferred;
+                     c.motion = config.motion;
+                     return c;
+                   }()),
+      valid_at_leaf_([this](const JointVector& q) { return motion_.isValidAtLeaf(q); }) {}
 
 ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const LeafSegmentInfo& segment, size_t index,
                                             const ProbeTarget& candidate, bool preferred_only,
@@ -89,10 +91,9 @@ ProbeAttempt ProbingStage::attemptCandidate(const PlantResult& plant, const Leaf
   attempt.target_m = candidate.position;
   attempt.normal = candidate.normal;
   ProbePoseSearchStats search;
-  auto poses = pose_search_.findRanked(
-      candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
-      [this](const JointVector& q) { return motion_.isValidAtLeaf(q); }, config_.poses_per_candidate, &search,
-      preferred_only);
+  auto poses =
+      pose_search_.findRanked(candidate.position, candidate.normal, probe_, hint ? *hint : motion_.hardware().joints(),
+                              valid_at_leaf_, config_.poses_per_candidate, &search, preferred_only);
   if (!poses) {
     attempt.outcome = ProbeOutcome::kUnreachable;
     attempt.reason = poses.error();
@@ -150,7 +151,7 @@ const ProbePose* ProbingStage::choosePoseOrExtended(const std::vector<ProbePose>
       (move.plan.status != PlanStatus::kGoalInCollision && move.plan.status != PlanStatus::kGoalNotConnected)) {
     return pose;
   }
-  const auto valid = [this](const JointVector& q) { return motion_.isValidAtLeaf(q); };
+  const ProbePoseSearch::ValidityCheck& valid = valid_at_leaf_;
   for (double extra_m : config_.approach_extensions_m) {
     for (const ProbePose& p : poses) {
       if (auto e = pose_search_.extendApproach(p, extra_m, valid)) extended.push_back(std::move(*e));
@@ -636,7 +637,7 @@ std::vector<ProbeTarget> ProbingStage::revisitSpotCandidates(const PlantResult& 
        tester.candidatesAround(id, spot, tester.patchRadius(), std::numeric_limits<double>::infinity(), &counts)) {
     if ((c.position - spot).norm() > plant.visit_tolerance_m) around.push_back(std::move(c));
   }
-  const auto valid = [this](const JointVector& q) { return motion_.isValidAtLeaf(q); };
+  const ProbePoseSearch::ValidityCheck& valid = valid_at_leaf_;
   // The tour takes the first with a pose inside the roadmap ranges; a few more stand by for a failed plan.
   const size_t wanted = static_cast<size_t>(std::max(1, config_.probes_per_segment)) + 2;
   size_t searched = 0, free = 0;
@@ -768,7 +769,7 @@ std::vector<size_t> ProbingStage::choiceTour(const std::vector<std::pair<size_t,
   // tries the chosen pose first. No choice at all: visited last, and reported.
   const JointVector q_now = motion_.hardware().joints();
   const Eigen::Vector3d tip_now = motion_.kinematics().forward(q_now) * tip_in_flange_m_;
-  const auto valid = [this](const JointVector& x) { return motion_.isValidAtLeaf(x); };
+  const ProbePoseSearch::ValidityCheck& valid = valid_at_leaf_;
   std::vector<TourChoice> nodes;
   ClusteredVisitProblem problem;
   problem.first_node.push_back(0);

@@ -57,15 +57,16 @@ class BusyLoops {
 TEST(SimJob, RunsThroughTheNodeSuite) {
   int busy_loops = 0;
   double job_timeout_s = kJobTimeoutS;
-  ros::NodeHandle("~").param("busy_loops", busy_loops, 0);
-  ros::NodeHandle("~").param("job_timeout_s", job_timeout_s, kJobTimeoutS);
+  ros::NodeHandle pnh("~");
+  pnh.param("busy_loops", busy_loops, 0);
+  pnh.param("job_timeout_s", job_timeout_s, kJobTimeoutS);
   // What the scene holds (defaults: the mock-up): its plants, the segments the in-process job finds there, the
   // probes it makes at least and its true leaves over 10 cm^2.
   int plants = 4, min_segments = 38, min_probed = 8, true_leaves = 40;
-  ros::NodeHandle("~").param("plants", plants, plants);
-  ros::NodeHandle("~").param("min_segments", min_segments, min_segments);
-  ros::NodeHandle("~").param("min_probed", min_probed, min_probed);
-  ros::NodeHandle("~").param("true_leaves", true_leaves, true_leaves);
+  pnh.param("plants", plants, plants);
+  pnh.param("min_segments", min_segments, min_segments);
+  pnh.param("min_probed", min_probed, min_probed);
+  pnh.param("true_leaves", true_leaves, true_leaves);
   BusyLoops load(busy_loops);
   // Simulated time: wait for the controller's /clock before any timeout is computed.
   const ros::WallTime clock_deadline = ros::WallTime::now() + ros::WallDuration(kStartupTimeoutS);

@@ -122,6 +122,8 @@ class ArmMotion {
   double robotMotionS() const { return robot_motion_s_; }
 
  private:
+  /// isValid with the links also self_clearance_m apart (0: as the arm model keeps them); the boxes computed once.
+  bool isValidKeeping(const JointVector& q, double self_clearance_m) const;
   /// Over the top: the tool lifted straight up at both ends, three legs; replaces move.plan when it costs less.
   void tryOverTheTop(const JointVector& start, const JointVector& goal, PlannedMove& move);
   /// Through home, when start or goal is not connected to the roadmap.

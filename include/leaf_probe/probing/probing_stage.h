@@ -27,6 +27,8 @@ class ProbingStage {
   /// `preferred`: the roadmap's sampling ranges; probing poses inside them are preferred.
   ProbingStage(const ProbeJobConfig& config, const ProbeSpec& probe, const JointLimits& preferred,
                const Eigen::Vector3d& tip_in_flange_m, ArmMotion& motion, ResultsLog& log, JobEvents& events);
+  ProbingStage(const ProbingStage&) = delete;  // valid_at_leaf_ holds `this`
+  ProbingStage& operator=(const ProbingStage&) = delete;
 
   /// Probes every segment of summary.plants (summary.segments, segments_probed, order, order_unplaced, order_ms,
   /// probing_s). Fails when the job cannot go on: an execution failure, a failed write, an unavailable planner.
@@ -144,6 +146,8 @@ class ProbingStage {
   ResultsLog& log_;
   JobEvents& events_;
   ProbePoseSearch pose_search_;
+  /// Every probing pose and approach the stage searches is tested by this (ArmMotion::isValidAtLeaf).
+  const ProbePoseSearch::ValidityCheck valid_at_leaf_;
   OrderHints order_hints_;
   /// Resume: the earlier run's rows on today's segments (plant index, segment index), placed by the leaf's study id
   /// or by where they were taken, never by their numbers (the rescan numbers segments anew).
