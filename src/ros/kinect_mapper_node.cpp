@@ -170,12 +170,16 @@ KinectMapperNode::KinectMapperNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   cells_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("map_cells", 1, true);
   plants_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("plant_markers", 1, true);
 
-  ros::NodeHandle sensor_nh(nh);
-  sensor_nh.setCallbackQueue(&sensor_queue_);
-  image_sub_ =
-      std::make_unique<message_filters::Subscriber<sensor_msgs::Image>>(sensor_nh, "kinect2/sd/image_depth_rect", 2);
-  info_sub_ =
-      std::make_unique<message_filters::Subscriber<sensor_msgs::CameraInfo>>(sensor_nh, "kinect2/sd/camera_info", 2);
+  // Subscribed only while a capture waits for its frame (Listening): kinect2_bridge, like the simulated Kinect,
+  // processes depth only while someone subscribes, and joint_states arrives at the driver's 125 Hz (1,000 messages
+  // a wall second at time scale 8) that no one here reads between captures.
+  sensor_nh_ = ros::NodeHandle(nh);
+  sensor_nh_.setCallbackQueue(&sensor_queue_);
+  image_topic_ = sensor_nh_.resolveName("kinect2/sd/image_depth_rect");
+  info_topic_ = sensor_nh_.resolveName("kinect2/sd/camera_info");
+  joint_topic_ = sensor_nh_.resolveName("joint_states");
+  image_sub_ = std::make_unique<message_filters::Subscriber<sensor_msgs::Image>>();
+  info_sub_ = std::make_unique<message_filters::Subscriber<sensor_msgs::CameraInfo>>();
   image_sub_->registerCallback(
       boost::function<void(const sensor_msgs::ImageConstPtr&)>([this](const sensor_msgs::ImageConstPtr&) {
         std::lock_guard<std::mutex> lock(frame_mutex_);
@@ -189,8 +193,6 @@ KinectMapperNode::KinectMapperNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(kSyncQueue), *image_sub_, *info_sub_);
   sync_->registerCallback(
       boost::bind(&KinectMapperNode::onFrame, this, boost::placeholders::_1, boost::placeholders::_2));
-  if (self_filter_)
-    joint_sub_ = sensor_nh.subscribe("joint_states", kJointStateQueue, &KinectMapperNode::onJointState, this);
   sensor_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &sensor_queue_);
   sensor_spinner_->start();
 
@@ -200,12 +202,34 @@ KinectMapperNode::KinectMapperNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : 
   publishMap(ros::Time::now());
   ROS_INFO_STREAM("kinect_mapper: " << job_file << ", OctoMap " << mapper_config->octomap.resolution_m
                                     << " m, map voxel " << mapper_config->map_voxel_size_m << " m, self-filter "
-                                    << (self_filter_ ? "on" : "off") << ", depth on "
-                                    << image_sub_->getSubscriber().getTopic());
+                                    << (self_filter_ ? "on" : "off") << ", depth on " << image_topic_
+                                    << " (subscribed while capturing)");
 }
 
 KinectMapperNode::~KinectMapperNode() {
   if (sensor_spinner_) sensor_spinner_->stop();
+}
+
+KinectMapperNode::Listening::Listening(KinectMapperNode& node) : node_(node) {
+  {
+    std::lock_guard<std::mutex> lock(node_.frame_mutex_);
+    node_.latest_frame_.reset();
+    node_.latest_joints_.reset();
+    node_.last_image_wall_ = node_.last_info_wall_ = ros::WallTime();
+    node_.listening_since_ = ros::WallTime::now();
+  }
+  node_.image_sub_->subscribe(node_.sensor_nh_, node_.image_topic_, 2);
+  node_.info_sub_->subscribe(node_.sensor_nh_, node_.info_topic_, 2);
+  if (node_.self_filter_) {
+    node_.joint_sub_ =
+        node_.sensor_nh_.subscribe(node_.joint_topic_, kJointStateQueue, &KinectMapperNode::onJointState, &node_);
+  }
+}
+
+KinectMapperNode::Listening::~Listening() {
+  node_.image_sub_->unsubscribe();
+  node_.info_sub_->unsubscribe();
+  node_.joint_sub_.shutdown();
 }
 
 void KinectMapperNode::onFrame(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
@@ -227,13 +251,13 @@ Result<KinectMapperNode::Frame> KinectMapperNode::waitForFrameAfter(const ros::T
     return !ros::ok() || (latest_frame_ && latest_frame_->image->header.stamp > call_time);
   });
   if (arrived && latest_frame_ && latest_frame_->image->header.stamp > call_time) return *latest_frame_;
-  const std::string topic = image_sub_->getSubscriber().getTopic();
+  const std::string& topic = image_topic_;
   std::string why;
   const ros::WallTime now = ros::WallTime::now();
   if (last_image_wall_.isZero()) {
-    why = "no image has ever arrived";
+    why = "no image has arrived in the " + seconds((now - listening_since_).toSec()) + " s since subscribing";
   } else if (last_info_wall_.isZero()) {
-    why = "images arrive, but no camera_info on " + info_sub_->getSubscriber().getTopic();
+    why = "images arrive, but no camera_info on " + info_topic_;
   } else {
     why = "the last image arrived " + seconds((now - last_image_wall_).toSec()) + " s ago, the last camera_info " +
           seconds((now - last_info_wall_).toSec()) + " s ago";
@@ -276,7 +300,7 @@ Result<std::vector<Obb>> KinectMapperNode::knownBoxes(const ros::Time& stamp) {
     if (joints || !ros::ok() || ros::WallTime::now() >= deadline) break;
     ros::WallDuration(0.01).sleep();
   }
-  const std::string topic = joint_sub_.getTopic();
+  const std::string& topic = joint_topic_;
   if (!joints) {
     return Error{"self-filter: no joint state received on " + topic + " within " + seconds(capture_timeout_s_) +
                  " s (the robot's boxes need the joints; set ~self_filter false to map without it)"};
@@ -319,6 +343,7 @@ Status KinectMapperNode::capture(leaf_probe::CaptureView::Response& response) {
   // disagree; either way its points would land in the wrong place (walls not filtered, phantom plants).
   const ros::WallTime give_up = ros::WallTime::now() + ros::WallDuration(capture_timeout_s_);
   ros::Time after = ros::Time::now();
+  const Listening listening(*this);
   std::optional<Frame> frame;
   Result<Isometry> T_base_camera = Error{"no frame"};
   for (;;) {

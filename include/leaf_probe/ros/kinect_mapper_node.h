@@ -4,6 +4,7 @@
 //
 // Threads: the depth/camera_info/joint_states callbacks run on their own queue and spinner, so capture_view (on the
 // global queue) can wait for a frame; the mapper itself is used only from the global queue's service callbacks.
+// The three topics are subscribed only while capture_view waits for its frame.
 #pragma once
 
 #include <leaf_probe/CaptureView.h>
@@ -66,6 +67,19 @@ class KinectMapperNode {
   bool onClearMap(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
   bool onSegmentPlants(leaf_probe::SegmentPlants::Request& request, leaf_probe::SegmentPlants::Response& response);
 
+  /// Subscribes the depth image, camera_info and (with the self-filter) joint_states for its lifetime, forgetting
+  /// what arrived before.
+  class Listening {
+   public:
+    explicit Listening(KinectMapperNode& node);
+    ~Listening();
+    Listening(const Listening&) = delete;
+    Listening& operator=(const Listening&) = delete;
+
+   private:
+    KinectMapperNode& node_;
+  };
+
   Result<Frame> waitForFrameAfter(const ros::Time& call_time);
   Result<Isometry> cameraPose(const std::string& camera_frame, const ros::Time& stamp);
   Result<std::vector<Obb>> knownBoxes(const ros::Time& stamp);
@@ -91,6 +105,8 @@ class KinectMapperNode {
 
   // Sensor side: own queue and spinner (see the file comment).
   ros::CallbackQueue sensor_queue_;
+  ros::NodeHandle sensor_nh_;  // on sensor_queue_
+  std::string image_topic_, info_topic_, joint_topic_;
   using SyncPolicy = message_filters::sync_policies::ApproximateTime<sensor_msgs::Image, sensor_msgs::CameraInfo>;
   std::unique_ptr<message_filters::Subscriber<sensor_msgs::Image>> image_sub_;
   std::unique_ptr<message_filters::Subscriber<sensor_msgs::CameraInfo>> info_sub_;
@@ -102,6 +118,7 @@ class KinectMapperNode {
   std::condition_variable frame_arrived_;
   std::optional<Frame> latest_frame_;
   ros::WallTime last_image_wall_, last_info_wall_;  // zero until the first message (per topic, unsynchronised)
+  ros::WallTime listening_since_;                   // the current (or last) capture's subscription
   std::optional<sensor_msgs::JointState> latest_joints_;
 
   ros::ServiceServer capture_srv_, clear_srv_, segment_srv_;

@@ -245,7 +245,7 @@ std::unique_ptr<SimWorld> SimWorld::fromParams(ros::NodeHandle& pnh) {
   return world;
 }
 
-SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(tf_buffer_) {
+SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   world_ = SimWorld::fromParams(pnh);
   std::string file;
   const YAML::Node section = sensorSection(pnh, "kinect", file);
@@ -261,6 +261,8 @@ SimKinect::SimKinect(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(t
     arm_ = std::make_unique<TrueArm>(nh, pnh);
     kinect_->setDepthBias(arm_->world().kinect_depth_bias_m);
   }
+  // Every /tf message (robot_state_publisher at each joint state) would be buffered here for nothing.
+  if (!fixed_pose_ && !arm_) tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);
   if (fixed_pose_)
     static_broadcaster_.sendTransform(toTransform(*fixed_pose_, base_frame_, camera_frame_, ros::Time::now()));
   image_pub_ = nh.advertise<sensor_msgs::Image>("kinect2/sd/image_depth_rect", 2);
@@ -290,6 +292,11 @@ bool SimKinect::onPause(std_srvs::SetBool::Request& req, std_srvs::SetBool::Resp
 
 void SimKinect::render(const ros::TimerEvent& /*event*/) {
   if (paused_) return;
+  // As kinect2_bridge: nothing is processed while no one subscribes (kinect_mapper subscribes while capturing).
+  if (image_pub_.getNumSubscribers() == 0 && info_pub_.getNumSubscribers() == 0 &&
+      (!ir_pub_ || ir_pub_.getNumSubscribers() == 0)) {
+    return;
+  }
   if (fixed_pose_) {
     const ros::Time stamp = ros::Time::now();
     image_pub_.publish(toRosDepthImage(kinect_->render(*fixed_pose_).depth_mm, camera_frame_, stamp));
@@ -343,7 +350,7 @@ void SimKinect::publishIr(const Isometry& T_base_camera, const ros::Time& stamp)
   ir_pub_.publish(msg);
 }
 
-SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf_listener_(tf_buffer_) {
+SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
   world_ = SimWorld::fromParams(pnh);
   std::string file;
   const YAML::Node section = sensorSection(pnh, "profilometer", file);
@@ -383,6 +390,7 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) : tf
     arm_ = std::make_unique<TrueArm>(nh, pnh);
     rng_.seed(arm_->world().seed);
   }
+  if (!arm_) tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);
   auto velocity = doubleListParam(pnh, "sweep_velocity_m_s", {0.0, 0.0, 0.0}, 3);
   if (!velocity) throw std::runtime_error(velocity.error());
   sweep_velocity_m_s_ = Eigen::Vector3d((*velocity)[0], (*velocity)[1], (*velocity)[2]);

@@ -113,7 +113,7 @@ class SimKinect {
   std::unique_ptr<TrueArm> arm_;  ///< set when ~pose_source is truth
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
   tf2_ros::Buffer tf_buffer_;
-  tf2_ros::TransformListener tf_listener_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;  ///< only with ~pose_source tf (truth needs no /tf)
   ros::Publisher image_pub_, info_pub_, ir_pub_;
   std::mt19937 ir_rng_{7};
   ros::Timer timer_;
@@ -165,7 +165,7 @@ class SimProfilometer {
   tf2_ros::TransformBroadcaster broadcaster_;
   ros::Timer tf_timer_;
   tf2_ros::Buffer tf_buffer_;
-  tf2_ros::TransformListener tf_listener_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;  ///< only with ~pose_source tf (truth needs no /tf)
   ros::Publisher profile_pub_, progress_pub_;
   leaf_probe::SimProgress progress_;
   std::atomic<bool> running_{true};
