@@ -17,6 +17,7 @@
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
 #include "leaf_probe/geometry/cell_key.h"
+#include "leaf_probe/geometry/column_grid.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
 #include "leaf_segmenter_pcl.h"
@@ -210,129 +211,14 @@ Clusters filterClusters(std::vector<pcl::PointIndices> clusters, const Cloud::Pt
   return result;
 }
 
-// The cubic cell of side `cell` holding p (PointGrid's and ColumnGrid's cells).
-Eigen::Array3i gridCell(const Eigen::Vector3f& p, double cell) {
-  return (p.array().cast<double>() / cell).floor().cast<int>();
+// The points of `subset` in a ColumnGrid of `cell` cells, reported by their cloud index (the radius queries whose
+// result does not depend on the order of the points: medians, counts, angular gaps).
+ColumnGrid columnGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) {
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(subset.size());
+  for (int i : subset) points.push_back(cloud[i].getVector3fMap());
+  return ColumnGrid(points, subset, static_cast<float>(cell));
 }
-
-// Points bucketed in cubic cells (sorted by cell key) for radius queries.
-class PointGrid {
- public:
-  PointGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
-    entries_.reserve(subset.size());
-    for (int i : subset) entries_.push_back({key(cellOf(cloud[i].getVector3fMap())), i});
-    std::sort(entries_.begin(), entries_.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
-  }
-  /// Calls fn(index, squared distance) for every point within `radius` of q.
-  template <typename Fn>
-  void forEachWithin(const Eigen::Vector3f& q, double radius, Fn fn) const {
-    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius)));
-    const Eigen::Array3i hi = cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius)));
-    const float r2 = static_cast<float>(radius * radius);
-    for (int z = lo.z(); z <= hi.z(); ++z) {
-      for (int y = lo.y(); y <= hi.y(); ++y) {
-        for (int x = lo.x(); x <= hi.x(); ++x) {
-          const uint64_t k = key(Eigen::Array3i(x, y, z));
-          auto it = std::lower_bound(entries_.begin(), entries_.end(), k,
-                                     [](const Entry& e, uint64_t v) { return e.key < v; });
-          for (; it != entries_.end() && it->key == k; ++it) {
-            const float d2 = (cloud_[it->index].getVector3fMap() - q).squaredNorm();
-            if (d2 <= r2) fn(it->index, d2);
-          }
-        }
-      }
-    }
-  }
-
- private:
-  struct Entry {
-    uint64_t key;
-    int index;
-  };
-  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const { return gridCell(p, cell_); }
-  static uint64_t key(const Eigen::Array3i& c) { return static_cast<uint64_t>(cellKey(c.x(), c.y(), c.z())); }
-  const Cloud& cloud_;
-  double cell_;
-  std::vector<Entry> entries_;
-};
-
-// The cells of PointGrid (same cell coordinates, so a query visits the same points), bucketed by a counting sort into
-// columns (x, y) held densely over the subset's box: a query reads each row of columns as one range and skips the
-// points of other z cells, where PointGrid binary-searches every cell. Within a column the points come in subset order
-// (PointGrid's order is its sort's), so it serves the queries whose result does not depend on the order of the
-// points. Falls back to a PointGrid when the box holds far more columns than points (a sparse, sprawling subset).
-class ColumnGrid {
- public:
-  ColumnGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) : cloud_(cloud), cell_(cell) {
-    if (subset.empty()) return;
-    std::vector<Eigen::Array3i> cells;
-    cells.reserve(subset.size());
-    lo_ = Eigen::Array2i::Constant(std::numeric_limits<int>::max());
-    Eigen::Array2i hi = Eigen::Array2i::Constant(std::numeric_limits<int>::lowest());
-    for (int i : subset) {
-      cells.push_back(cellOf(cloud[i].getVector3fMap()));
-      lo_ = lo_.min(cells.back().head<2>());
-      hi = hi.max(cells.back().head<2>());
-    }
-    const int64_t nx = static_cast<int64_t>(hi.x()) - lo_.x() + 1, ny = static_cast<int64_t>(hi.y()) - lo_.y() + 1;
-    if (nx * ny > kMaxColumnsPerPoint * static_cast<int64_t>(subset.size()) + kMinColumns) {
-      fallback_ = std::make_unique<PointGrid>(cloud, subset, cell);
-      return;
-    }
-    dims_ = Eigen::Array2i(static_cast<int>(nx), static_cast<int>(ny));
-    start_.assign(static_cast<size_t>(nx * ny) + 1, 0);
-    for (const auto& c : cells) ++start_[column(c) + 1];
-    for (size_t k = 1; k < start_.size(); ++k) start_[k] += start_[k - 1];
-    members_.resize(subset.size());
-    for (size_t k = 0; k < subset.size(); ++k) {
-      members_[static_cast<size_t>(start_[column(cells[k])]++)] = {cells[k].z(), subset[k]};
-    }
-    // The placing loop moved every column's start to the next column's; move them back.
-    for (size_t k = start_.size() - 1; k > 0; --k) start_[k] = start_[k - 1];
-    start_[0] = 0;
-  }
-  /// Calls fn(index, squared distance) for every point within `radius` of q (the points PointGrid visits).
-  template <typename Fn>
-  void forEachWithin(const Eigen::Vector3f& q, double radius, Fn fn) const {
-    if (fallback_) return fallback_->forEachWithin(q, radius, fn);
-    if (members_.empty()) return;
-    const Eigen::Array3i lo = cellOf(q - Eigen::Vector3f::Constant(static_cast<float>(radius)));
-    const Eigen::Array3i hi = cellOf(q + Eigen::Vector3f::Constant(static_cast<float>(radius)));
-    const int x0 = std::max(lo.x(), lo_.x()) - lo_.x(), x1 = std::min(hi.x(), lo_.x() + dims_.x() - 1) - lo_.x();
-    const int y0 = std::max(lo.y(), lo_.y()) - lo_.y(), y1 = std::min(hi.y(), lo_.y() + dims_.y() - 1) - lo_.y();
-    if (x1 < x0 || y1 < y0) return;
-    const float r2 = static_cast<float>(radius * radius);
-    for (int y = y0; y <= y1; ++y) {
-      const size_t row = static_cast<size_t>(y) * dims_.x();
-      const int end = start_[row + x1 + 1];
-      for (int m = start_[row + x0]; m < end; ++m) {
-        const Member& member = members_[static_cast<size_t>(m)];
-        if (member.z < lo.z() || member.z > hi.z()) continue;
-        const float d2 = (cloud_[member.index].getVector3fMap() - q).squaredNorm();
-        if (d2 <= r2) fn(member.index, d2);
-      }
-    }
-  }
-
- private:
-  static constexpr int64_t kMaxColumnsPerPoint = 16;
-  static constexpr int64_t kMinColumns = 1 << 14;
-  struct Member {
-    int z;  ///< z cell
-    int index;
-  };
-  Eigen::Array3i cellOf(const Eigen::Vector3f& p) const { return gridCell(p, cell_); }
-  size_t column(const Eigen::Array3i& c) const {
-    return static_cast<size_t>(c.y() - lo_.y()) * dims_.x() + static_cast<size_t>(c.x() - lo_.x());
-  }
-  const Cloud& cloud_;
-  double cell_;
-  Eigen::Array2i lo_ = Eigen::Array2i::Zero();
-  Eigen::Array2i dims_ = Eigen::Array2i::Zero();
-  std::vector<int> start_;       ///< per column (y, x order), its first place in members_; one past the end last
-  std::vector<Member> members_;  ///< column by column
-  std::unique_ptr<PointGrid> fallback_;
-};
 
 // Median spacing and noise of a sample of points: the surface area per point and the RMS distance of the 16
 // nearest neighbours from their least-squares plane (corrected for the 3 fitted degrees of freedom).
@@ -347,7 +233,7 @@ CloudFigures measureFigures(const Cloud& cloud, double cell_guess_m, int threads
   const size_t samples = (cloud.size() + step - 1) / step;  // points 0, step, 2 step, ...
   double cell = std::max(1e-4, cell_guess_m) * 4.0;
   for (int attempt = 0; attempt < 5; ++attempt, cell *= 2.0) {
-    const ColumnGrid grid(cloud, all, cell);
+    const ColumnGrid grid = columnGrid(cloud, all, cell);
     // Blocks of samples in parallel; the figures are medians and counts, whatever the order of the samples.
     struct Block {
       std::vector<double> spacing, noise;
@@ -535,7 +421,7 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
   const int id = static_cast<int>(segment.id);
   std::vector<float> distance(n, std::numeric_limits<float>::infinity());
   const double base_radius = 2.5 * voxel_m;
-  const ColumnGrid grid(cloud, segment.indices, base_radius);
+  const ColumnGrid grid = columnGrid(cloud, segment.indices, base_radius);
   using Item = std::pair<float, int>;  // distance, position in segment.indices
   std::vector<Item> heap;
   std::vector<std::pair<float, float>> planar;  // neighbour offsets on the tangent plane (along e1, e2)
@@ -589,7 +475,7 @@ std::vector<float> edgeDistances(const Cloud& cloud, const Normals& normals, con
 // The probe-scale test of a candidate at `candidate.position` (a point of `segment`, `edge_m` from its edge): edge
 // distance, patch flatness, curvature, tilt and organ shape; on success fills the patch fields, the patch normal and
 // the score. The segmenter's supervoxel candidates and ProbeSpotTester's spots both go through it.
-SpotRejection probeScaleTest(const Cloud& cloud, const PointGrid& grid, float edge_m, const LeafSegmentInfo& segment,
+SpotRejection probeScaleTest(const Cloud& cloud, const ColumnGrid& grid, float edge_m, const LeafSegmentInfo& segment,
                              const LeafSegmenterConfig& config, const Eigen::Vector3d& up, double noise_m,
                              ProbeTarget& candidate, std::vector<Eigen::Vector3d>& patch) {
   const double radius = config.patchRadius();
@@ -678,7 +564,7 @@ struct SegmentCandidates {
 // central member: edge distance, patch flatness, curvature and tilt. `normals` may be null (plain pipeline: no
 // probe-scale test, the paper's target = the point closest to the supervoxel centroid).
 SegmentCandidates segmentCandidates(const Cloud& cloud, const Normals* normals, const std::vector<float>* edges,
-                                    const PointGrid* grid, const LeafSegmentInfo& segment,
+                                    const ColumnGrid* grid, const LeafSegmentInfo& segment,
                                     const LeafSegmenterConfig& config, const Eigen::Vector3d& up, double noise_m) {
   SegmentCandidates out;
   auto sub_cloud = std::make_shared<Cloud>();
@@ -857,7 +743,7 @@ struct ProbeSpotTester::Data {
   LeafSegmenterConfig config;  ///< as the segmentation ran (presets and derived parameters applied)
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   double noise_m = 0.0;
-  std::unique_ptr<PointGrid> grid;  ///< every point of cloud, cells of a patch radius
+  std::unique_ptr<ColumnGrid> grid;  ///< every point of cloud, cells of a patch radius
 };
 
 std::string toString(SpotRejection rejection) {
@@ -1306,7 +1192,7 @@ std::shared_ptr<ProbeSpotTester::Data> spotData(const LeafSegmentation& result,
   data->config = config;
   data->up = up;
   data->noise_m = result.figures.noise_m;
-  data->grid = std::make_unique<PointGrid>(*cloud, all, config.patchRadius());
+  data->grid = std::make_unique<ColumnGrid>(columnGrid(*cloud, all, config.patchRadius()));
   return data;
 }
 
@@ -1317,7 +1203,7 @@ void findCandidates(const Normals& normals, const std::vector<std::vector<float>
                     LeafSegmentation& result) {
   const Cloud::Ptr& cloud = result.cloud;
   std::shared_ptr<ProbeSpotTester::Data> spot_data = spotData(result, edges, config, up);
-  const PointGrid& grid = *spot_data->grid;
+  const ColumnGrid& grid = *spot_data->grid;
   std::vector<SegmentCandidates> per_segment(result.segments.size());
   const std::vector<size_t> order = largestFirst(result.segments);
   parallelFor(order.size(), threads, [&](size_t k) {

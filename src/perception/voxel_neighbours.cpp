@@ -9,6 +9,7 @@
 
 #include "leaf_probe/common/format.h"
 #include "leaf_probe/common/parallel.h"
+#include "leaf_probe/geometry/column_grid.h"
 
 namespace leaf_probe {
 
@@ -17,63 +18,6 @@ namespace {
 constexpr int kReachSteps[] = {1, 2, 3, 4, 6, 8, 12, 16};
 constexpr size_t kBlock = 2048;
 constexpr int kMaxAdjacencyReach = 2;
-constexpr double kMinColumnBudget = 1 << 20;
-
-struct ColumnGrid {
-  float cell = 0.0f;
-  int x0 = 0, y0 = 0, nx = 0, ny = 0;
-  std::vector<int> column_start;  // nx * ny + 1 offsets into `order`
-  std::vector<int> order;         // point indices sorted by column, then by z cell
-  std::vector<int> z_cell;        // per point
-  // Coordinates and z cells in `order`, so that a row of neighbouring columns is one contiguous scan.
-  std::vector<Eigen::Vector3f> sorted_xyz;
-  std::vector<int> sorted_z_cell;
-  int cellX(float x) const { return static_cast<int>(std::floor(x / cell)); }
-};
-
-ColumnGrid buildGrid(const pcl::PointCloud<pcl::PointXYZ>& cloud, float cell) {
-  ColumnGrid g;
-  g.cell = cell;
-  int x_lo = std::numeric_limits<int>::max(), y_lo = x_lo;
-  int x_hi = std::numeric_limits<int>::min(), y_hi = x_hi;
-  std::vector<int> cx(cloud.size()), cy(cloud.size());
-  g.z_cell.resize(cloud.size());
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    cx[i] = g.cellX(cloud[i].x);
-    cy[i] = g.cellX(cloud[i].y);
-    g.z_cell[i] = g.cellX(cloud[i].z);
-    x_lo = std::min(x_lo, cx[i]);
-    x_hi = std::max(x_hi, cx[i]);
-    y_lo = std::min(y_lo, cy[i]);
-    y_hi = std::max(y_hi, cy[i]);
-  }
-  g.x0 = x_lo;
-  g.y0 = y_lo;
-  g.nx = x_hi - x_lo + 1;
-  g.ny = y_hi - y_lo + 1;
-  const size_t columns = static_cast<size_t>(g.nx) * static_cast<size_t>(g.ny);
-  g.column_start.assign(columns + 1, 0);
-  std::vector<int> column(cloud.size());
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    column[i] = (cy[i] - g.y0) * g.nx + (cx[i] - g.x0);
-    ++g.column_start[column[i] + 1];
-  }
-  for (size_t c = 0; c < columns; ++c) g.column_start[c + 1] += g.column_start[c];
-  g.order.resize(cloud.size());
-  std::vector<int> fill(g.column_start.begin(), g.column_start.end() - 1);
-  for (size_t i = 0; i < cloud.size(); ++i) g.order[fill[column[i]]++] = static_cast<int>(i);
-  for (size_t c = 0; c < columns; ++c) {
-    std::sort(g.order.begin() + g.column_start[c], g.order.begin() + g.column_start[c + 1],
-              [&](int a, int b) { return g.z_cell[a] < g.z_cell[b]; });
-  }
-  g.sorted_xyz.resize(cloud.size());
-  g.sorted_z_cell.resize(cloud.size());
-  for (size_t j = 0; j < cloud.size(); ++j) {
-    g.sorted_xyz[j] = cloud[g.order[j]].getVector3fMap();
-    g.sorted_z_cell[j] = g.z_cell[g.order[j]];
-  }
-  return g;
-}
 
 }  // namespace
 
@@ -160,39 +104,25 @@ NeighbourLists computeNeighbourLists(const pcl::PointCloud<pcl::PointXYZ>& cloud
   lists.sqr_distances_m2.assign(n * lists.k, 0.0f);
   lists.counts.assign(n, 0);
   if (n == 0) return lists;
-  // A sparse cloud over a large area (a whole chamber at 1 mm) would need a huge column table: coarser columns
-  // keep it near the point count; the search stays correct, only with more candidates per query.
-  float cell = static_cast<float>(cell_size_m);
-  Eigen::Array2f lo(std::numeric_limits<float>::max(), std::numeric_limits<float>::max());
-  Eigen::Array2f hi(std::numeric_limits<float>::lowest(), std::numeric_limits<float>::lowest());
-  for (const auto& p : cloud) {
-    lo = lo.min(Eigen::Array2f(p.x, p.y));
-    hi = hi.max(Eigen::Array2f(p.x, p.y));
-  }
-  const double max_columns = 4.0 * static_cast<double>(n) + kMinColumnBudget;
-  while ((static_cast<double>(hi.x() - lo.x()) / cell + 2.0) * (static_cast<double>(hi.y() - lo.y()) / cell + 2.0) >
-         max_columns) {
-    cell *= 2.0f;
-  }
-  const ColumnGrid grid = buildGrid(cloud, cell);
+  std::vector<Eigen::Vector3f> points(n);
+  for (size_t i = 0; i < n; ++i) points[i] = cloud[i].getVector3fMap();
+  const ColumnGrid grid(points, {}, static_cast<float>(cell_size_m));
 
   // k points of a surface sampled on the voxel lattice lie within about sqrt(k / pi) cells.
   const int first_reach = exact ? std::max(2, static_cast<int>(std::ceil(std::sqrt(lists.k / M_PI)))) : 1;
   const size_t width = static_cast<size_t>(lists.k);
-  // Query j of the column order: its data sit in the sorted arrays, so consecutive queries touch nearby memory.
+  // Query j of the grid's order: its neighbours sit nearby in the grid's arrays, so consecutive queries touch
+  // nearby memory.
   auto query = [&](size_t j) {
-    const size_t i = static_cast<size_t>(grid.order[j]);
-    const Eigen::Vector3f qp = grid.sorted_xyz[j];
-    const int qx = grid.cellX(qp.x()) - grid.x0;
-    const int qy = grid.cellX(qp.y()) - grid.y0;
-    const int qz = grid.sorted_z_cell[j];
+    const size_t i = static_cast<size_t>(grid.id(j));
+    const Eigen::Vector3f qp = grid.position(j);
     int* row = lists.indices.data() + i * width;
     float* sqr = lists.sqr_distances_m2.data() + i * width;
     for (const int reach : kReachSteps) {
       if (reach < first_reach && reach != kReachSteps[std::size(kReachSteps) - 1]) continue;
       // The width best so far, sorted by (distance, index), kept by insertion: cheaper than sorting all candidates.
       size_t count = 0;
-      auto offer = [&](float d, int index) {
+      auto offer = [&](int index, float d) {
         if (count == width && !(d < sqr[width - 1] || (d == sqr[width - 1] && index < row[width - 1]))) return;
         size_t at = count < width ? count++ : width - 1;
         while (at > 0 && (d < sqr[at - 1] || (d == sqr[at - 1] && index < row[at - 1]))) {
@@ -203,19 +133,10 @@ NeighbourLists computeNeighbourLists(const pcl::PointCloud<pcl::PointXYZ>& cloud
         sqr[at] = d;
         row[at] = index;
       };
-      const int x_lo = std::max(0, qx - reach);
-      const int x_hi = std::min(grid.nx - 1, qx + reach);
-      for (int y = std::max(0, qy - reach); y <= std::min(grid.ny - 1, qy + reach); ++y) {
-        // Columns x_lo..x_hi of row y are adjacent in the sorted arrays.
-        const int end = grid.column_start[y * grid.nx + x_hi + 1];
-        for (int jj = grid.column_start[y * grid.nx + x_lo]; jj < end; ++jj) {
-          if (std::abs(grid.sorted_z_cell[jj] - qz) > reach) continue;
-          offer((grid.sorted_xyz[jj] - qp).squaredNorm(), grid.order[jj]);
-        }
-      }
+      grid.forEachNear(qp, reach, offer);
       // A point outside the visited cube is farther than reach cells along some axis, so the list is exact
       // when the width-th distance does not exceed that.
-      const float bound = static_cast<float>(reach) * grid.cell;
+      const float bound = static_cast<float>(reach) * grid.cell();
       const bool complete = count == width && (!exact || sqr[width - 1] <= bound * bound);
       // Adjacency mode widens once (5 x 5 x 5 voxels) for sparse spots and then keeps what it found.
       const bool last = reach == kReachSteps[std::size(kReachSteps) - 1] || (!exact && reach >= kMaxAdjacencyReach);

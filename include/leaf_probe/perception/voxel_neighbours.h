@@ -1,7 +1,7 @@
 // Exact k-nearest-neighbour lists for every point of a (voxelised) cloud, computed once and shared by normal
 // estimation and region growing. Points are bucketed into columns of a 2D grid of voxel-sized cells (sorted by
-// height inside each column), so a query visits a few neighbouring columns instead of a kd-tree; in exact mode a
-// query whose k-th neighbour could lie outside the visited cube widens the cube.
+// height inside each column: geometry/column_grid.h), so a query visits a few neighbouring columns instead of a
+// kd-tree; in exact mode a query whose k-th neighbour could lie outside the visited cube widens the cube.
 #pragma once
 
 #include <pcl/point_cloud.h>
