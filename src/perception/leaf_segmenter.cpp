@@ -1077,8 +1077,23 @@ Status checkListSpacing(const NeighbourLists& lists, size_t points, const LeafSe
   return checkSpacing(spacing[spacing.size() / 2], config, warnings);
 }
 
+// A segment more than this share of whose points is steeper than the tilt limit is a wall, not a leaf: a pot's
+// outer wall 98.5 % on a coarse Kinect-class cloud; leaf segments up to 66 % (maize_twisted), 51 % (dense_six_plants).
+constexpr double kMaxSteepShareOfALeaf = 0.9;
+
+// The share of a segment's points whose normal is steeper than max_tilt_deg from up (either side facing up).
+double steepShare(const Normals& normals, const LeafSegmentInfo& segment, const Eigen::Vector3d& up,
+                  double max_tilt_deg) {
+  if (segment.indices.empty()) return 0.0;
+  const Eigen::Vector3f upf = up.cast<float>();
+  const float cos_tilt = static_cast<float>(std::cos(max_tilt_deg * kDegToRad));
+  size_t steep = 0;
+  for (int i : segment.indices) steep += std::abs(normals[i].getNormalVector3fMap().dot(upf)) < cos_tilt;
+  return static_cast<double>(steep) / static_cast<double>(segment.indices.size());
+}
+
 // Region growing over the shared lists; the regions within the size limits and the box become segments unless
-// they lie on the soil or are narrower than the probe patch. Fills result.segments and result.labels.
+// they lie on the soil, are narrower than the probe patch or are walls. Fills result.segments and result.labels.
 Clusters growSegments(const Normals& normals, const NeighbourLists& lists, const LeafSegmenterConfig& config,
                       const Eigen::Vector3d& up, LeafSegmentation& result) {
   const Cloud::Ptr& cloud = result.cloud;
@@ -1116,6 +1131,15 @@ Clusters growSegments(const Normals& normals, const NeighbourLists& lists, const
     }
     // By shape: a segment narrower than the probe patch (rim strips, petioles, thin stems) cannot hold one.
     if (config.reject_narrow_segments && segment.width_m < 2.0 * config.patchRadius()) {
+      ++result.rejected_clusters_shape;
+      continue;
+    }
+    // By orientation: a wall (a pot's side, a stake's) is steeper than the probe's tilt limit almost all over; a
+    // patch of it passes the tilt test only where the noise tips its normal up (a coarse scan in which the soil,
+    // and with it the pot below it, was not found). Erect leaves are steep over much of their surface too (maize:
+    // up to 66 % of a segment's points), and their flatter parts can be probed.
+    if (config.reject_narrow_segments &&
+        steepShare(normals, segment, up, config.max_normal_tilt_deg) > kMaxSteepShareOfALeaf) {
       ++result.rejected_clusters_shape;
       continue;
     }

@@ -257,9 +257,12 @@ inline CoarsePlant makeCoarsePlant(const CoarsePlantOptions& o) {
       const Eigen::Vector3d origin = stem_axis(node) + heading * (r_node + 0.0008);
       const Eigen::Vector3d side0 = Eigen::Vector3d::UnitZ().cross(heading);
       const int label = i;
+      // Across the blade t runs over the widest width in metres (the sampling step is a length on the surface);
+      // tt, from 0 to 2, is where across the local width a point lies.
       coarse_detail::sampleSurface(
-          length, 2.0, step, rng, label,
+          length, width, step, rng, label,
           [&](double s, double t, bool&) {
+            const double tt = 2.0 * t / width;
             // Midrib in closed form: elevation falls linearly with arc length (rising, then drooping).
             const double e = elevation0 - bend * s;
             const Eigen::Vector3d mid = origin + heading * ((std::sin(elevation0) - std::sin(e)) / bend) +
@@ -270,9 +273,9 @@ inline CoarsePlant makeCoarsePlant(const CoarsePlantOptions& o) {
             const double u = s / length;
             const double w = width * (u < 0.4 ? 0.45 + 0.55 * std::sin(0.5 * M_PI * u / 0.4)
                                               : std::pow(std::max(0.0, 1.0 - (u - 0.4) / 0.6), 0.7) + 0.02);
-            const double v = (t - 1.0) * 0.5 * w;  // across, metres
+            const double v = (tt - 1.0) * 0.5 * w;  // across, metres
             const double lift =
-                gutter * v * v + wave_amp * std::sin(2.0 * M_PI * s / wave_len) * std::pow(std::abs(t - 1.0), 3.0);
+                gutter * v * v + wave_amp * std::sin(2.0 * M_PI * s / wave_len) * std::pow(std::abs(tt - 1.0), 3.0);
             return Eigen::Vector3d(mid + side * v + up * lift);
           },
           samples);
@@ -302,8 +305,9 @@ inline CoarsePlant makeCoarsePlant(const CoarsePlantOptions& o) {
       const Eigen::Vector3d side0 = Eigen::Vector3d::UnitZ().cross(heading);
       const int label = i;
       coarse_detail::sampleSurface(
-          length, 2.0, step, rng, label,
+          length, width, step, rng, label,
           [&](double s, double t, bool& inside) {
+            const double tt = 2.0 * t / width;  // as for strap leaves
             const double e = elevation0 - bend * s;
             const double b = std::abs(bend) > 1e-6 ? bend : 1e-6;
             const Eigen::Vector3d mid = origin + heading * ((std::sin(elevation0) - std::sin(e)) / b) +
@@ -312,7 +316,7 @@ inline CoarsePlant makeCoarsePlant(const CoarsePlantOptions& o) {
             const Eigen::Vector3d up = tangent.cross(side0).normalized();
             const double u = s / length;
             const double half = 0.5 * width * std::pow(std::sin(M_PI * std::pow(u, skew)), 0.6);
-            const double v = (t - 1.0) * 0.5 * width;
+            const double v = (tt - 1.0) * 0.5 * width;
             inside = std::abs(v) <= half;
             const double lift = cup * v * v + wave_amp * std::sin(40.0 * M_PI * u) * std::abs(v) / (0.5 * width);
             return Eigen::Vector3d(mid + side0 * v + up * lift);

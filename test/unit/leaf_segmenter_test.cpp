@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
 #include <set>
 #include <vector>
 
@@ -304,6 +305,64 @@ TEST(LeafSegmenter, NothingToFindComesWithAReason) {
   EXPECT_TRUE(result->empty_reason.empty());
 }
 
+// A pot's outer wall seen without its soil: half a cylinder of 70 mm radius, 40 mm tall, leaning in by 8 degrees
+// towards its foot as pots taper, 1 mm samples with 0.05 mm noise (the profilometer's). Every normal is ~82 deg from
+// up, so only patches tipped by the noise pass the 75 deg tilt test: the segment is a wall and holds no candidate. An
+// erect blade bending gently from 88 to 48 deg is steep over most of its surface but not all over: kept, with
+// candidates on its flatter part only.
+TEST(LeafSegmenter, AWallIsNotALeafButAnErectLeafIs) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.00005f);
+  pcl::PointCloud<pcl::PointXYZ> wall;
+  const double taper = std::tan(8.0 * M_PI / 180.0);
+  for (double z = 0.0; z < 0.04; z += 0.001) {
+    const double r = 0.07 - taper * (0.04 - z);
+    for (double phi = 0.0; phi < M_PI; phi += 0.001 / r) {
+      wall.push_back(pcl::PointXYZ(static_cast<float>(r * std::cos(phi)) + noise(rng),
+                                   static_cast<float>(r * std::sin(phi)) + noise(rng),
+                                   static_cast<float>(z) + noise(rng)));
+    }
+  }
+  const LeafSegmenter segmenter{LeafSegmenterConfig()};
+  auto result = segmenter.segment(wall);
+  ASSERT_TRUE(result.ok()) << result.error();
+  EXPECT_TRUE(result->segments.empty()) << result->segments.size() << " segment(s)";
+  EXPECT_TRUE(result->candidates.empty());
+  EXPECT_GE(result->rejected_clusters_shape, 1u);
+
+  pcl::PointCloud<pcl::PointXYZ> blade;
+  // Along the blade (100 mm): its angle from the horizontal falls from 88 deg as 88 - 40 u^2 (u = 0..1), so the
+  // lower 57 % is steeper than 75 deg, and it bends gently enough to stay one segment.
+  constexpr double kLengthM = 0.1, kStepM = 0.001;
+  double y = 0.0, z = 0.0;
+  for (double s = 0.0; s < kLengthM; s += kStepM) {
+    const double u = s / kLengthM, angle = (88.0 - 40.0 * u * u) * M_PI / 180.0;
+    for (double x = 0.0; x < 0.06; x += kStepM) {
+      blade.push_back(pcl::PointXYZ(static_cast<float>(x) + noise(rng), static_cast<float>(y) + noise(rng),
+                                    static_cast<float>(z) + noise(rng)));
+    }
+    y += kStepM * std::cos(angle);
+    z += kStepM * std::sin(angle);
+  }
+  const double steep_end_z = [&] {  // height where the blade is 75 deg steep
+    double h = 0.0;
+    for (double s = 0.0; s < kLengthM; s += kStepM) {
+      const double u = s / kLengthM, angle = 88.0 - 40.0 * u * u;
+      if (angle < 75.0) break;
+      h += kStepM * std::sin(angle * M_PI / 180.0);
+    }
+    return h;
+  }();
+  result = segmenter.segment(blade);
+  ASSERT_TRUE(result.ok()) << result.error();
+  ASSERT_EQ(result->segments.size(), 1u) << result->empty_reason;
+  ASSERT_FALSE(result->candidates.empty()) << result->empty_reason;
+  for (const ProbeTarget& c : result->candidates) {
+    EXPECT_GT(c.position.z(), steep_end_z - 0.005) << "a candidate on the steep part";
+  }
+  EXPECT_GT(result->rejected_candidates.tilted, 0u);  // the steep part's supervoxels
+}
+
 // A flat strip 30 mm wide: a 15 mm footprint (patch radius 9.5 mm) fits along its middle, a 30 mm one does not;
 // the same strip tilted 80 degrees from the horizontal faces away from a probe coming from above.
 pcl::PointCloud<pcl::PointXYZ> strip(double width, double tilt_rad) {
@@ -337,10 +396,13 @@ TEST(LeafSegmenter, ProbeFootprintDecidesWhereCandidatesFit) {
   EXPECT_TRUE(result->candidates.empty()) << "a 30 mm footprint plus margin does not fit on a 30 mm strip";
   EXPECT_FALSE(result->empty_reason.empty());
   config = LeafSegmenterConfig();
+  // Tilted 80 degrees all over, the strip is a wall: no segment, no candidate. A blade steep over only part of it
+  // keeps its segment and loses the steep part's candidates to the tilt test (AWallIsNotALeafButAnErectLeafIs).
   result = LeafSegmenter(config).segment(strip(0.05, 80.0 * M_PI / 180.0));
   ASSERT_TRUE(result.ok()) << result.error();
   EXPECT_TRUE(result->candidates.empty());
-  EXPECT_GT(result->rejected_candidates.tilted, 0u);
+  EXPECT_TRUE(result->segments.empty());
+  EXPECT_GT(result->rejected_clusters_shape, 0u);
 }
 
 TEST(LeafSegmenter, TheSpotTesterReproducesEveryCandidateOfTheSegmenter) {
