@@ -83,6 +83,38 @@ CandidateSweep loweredSweep(const SweepPass& pass, double lowering_m, size_t ind
   return c;
 }
 
+// Per top pass, the leaves to reach whose centre lies beyond its line's range, and how much lower the line must go.
+struct DeepLeaves {
+  std::vector<std::vector<int64_t>> ids;
+  std::vector<double> lowering_m;
+};
+
+DeepLeaves deepLeavesPerPass(const std::vector<SweepPass>& passes, const std::vector<LeafToReach>& leaves,
+                             int line_axis, double max_range_m) {
+  // A leaf counts as out of reach when it lay this much above the far end of its pass's line: since it was scanned
+  // it may have drooped or its pot moved, and the line's far end is its noisiest part.
+  constexpr double kReachMarginM = 0.02;
+  DeepLeaves deep;
+  deep.ids.resize(passes.size());
+  deep.lowering_m.assign(passes.size(), 0.0);
+  for (const LeafToReach& leaf : leaves) {
+    // The pass whose strip holds the leaf's centre (the nearest line, so a leaf between two strips has one).
+    size_t nearest = 0;
+    for (size_t i = 1; i < passes.size(); ++i) {
+      if (std::abs(passes[i].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis]) <
+          std::abs(passes[nearest].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis])) {
+        nearest = i;
+      }
+    }
+    const double reach_z = passes[nearest].T_base_scanner.translation().z() - max_range_m + kReachMarginM;
+    if (leaf.centroid_m.z() < reach_z) {
+      deep.ids[nearest].push_back(leaf.leaf_id);
+      deep.lowering_m[nearest] = std::max(deep.lowering_m[nearest], reach_z - leaf.centroid_m.z());
+    }
+  }
+  return deep;
+}
+
 }  // namespace
 
 PlantScanner::PlantScanner(const ProbeJobConfig& config, const Isometry& T_flange_profilometer, ArmMotion& motion,
@@ -640,29 +672,11 @@ Status PlantScanner::reachLeaves(PlantResult& plant, int sweep_axis, const std::
     return Status::Ok();
   }
   const std::string where = "scan: plant " + std::to_string(plant.box.id) + " leaves to reach";
-  // A leaf counts as out of reach when it lay this much above the far end of its pass's line: since it was scanned
-  // it may have drooped or its pot moved, and the line's far end is its noisiest part.
-  constexpr double kReachMarginM = 0.02;
   const int line_axis = 1 - sweep_axis;
   const std::vector<SweepPass> passes = sweepPasses(plant.box, sweep_axis);
-  std::vector<std::vector<int64_t>> deep_leaves(passes.size());
-  std::vector<double> needed_m(passes.size(), 0.0);  // how much lower the pass's line must reach
-  for (const LeafToReach& leaf : leaves) {
-    // The pass whose strip holds the leaf's centre (the nearest line, so a leaf between two strips has one).
-    size_t nearest = 0;
-    for (size_t i = 1; i < passes.size(); ++i) {
-      if (std::abs(passes[i].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis]) <
-          std::abs(passes[nearest].T_base_scanner.translation()[line_axis] - leaf.centroid_m[line_axis])) {
-        nearest = i;
-      }
-    }
-    const double reach_z =
-        passes[nearest].T_base_scanner.translation().z() - config_.profilometer.max_range_m + kReachMarginM;
-    if (leaf.centroid_m.z() < reach_z) {
-      deep_leaves[nearest].push_back(leaf.leaf_id);
-      needed_m[nearest] = std::max(needed_m[nearest], reach_z - leaf.centroid_m.z());
-    }
-  }
+  const DeepLeaves deep = deepLeavesPerPass(passes, leaves, line_axis, config_.profilometer.max_range_m);
+  const std::vector<std::vector<int64_t>>& deep_leaves = deep.ids;
+  const std::vector<double>& needed_m = deep.lowering_m;
   // The lowered sweeps come closer to the plant than the top passes: checked against the scan too (extraViews).
   std::vector<Eigen::Vector3d> obstacles = motion_.obstacles();
   obstacles.reserve(obstacles.size() + scan.size());
