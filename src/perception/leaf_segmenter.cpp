@@ -16,7 +16,6 @@
 #include "leaf_probe/common/parallel.h"
 #include "leaf_probe/common/stopwatch.h"
 #include "leaf_probe/common/yaml_config.h"
-#include "leaf_probe/geometry/cell_key.h"
 #include "leaf_probe/geometry/column_grid.h"
 #include "leaf_probe/perception/region_growing.h"
 #include "leaf_probe/perception/voxel_neighbours.h"
