@@ -210,8 +210,7 @@ Clusters filterClusters(std::vector<pcl::PointIndices> clusters, const Cloud::Pt
   return result;
 }
 
-// The points of `subset` in a ColumnGrid of `cell` cells, reported by their cloud index (the radius queries whose
-// result does not depend on the order of the points: medians, counts, angular gaps).
+// The points of `subset` in a ColumnGrid of `cell` cells, reported by their cloud index.
 ColumnGrid columnGrid(const Cloud& cloud, const std::vector<int>& subset, double cell) {
   std::vector<Eigen::Vector3f> points;
   points.reserve(subset.size());

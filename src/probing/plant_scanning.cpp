@@ -675,8 +675,6 @@ Status PlantScanner::reachLeaves(PlantResult& plant, int sweep_axis, const std::
   const int line_axis = 1 - sweep_axis;
   const std::vector<SweepPass> passes = sweepPasses(plant.box, sweep_axis);
   const DeepLeaves deep = deepLeavesPerPass(passes, leaves, line_axis, config_.profilometer.max_range_m);
-  const std::vector<std::vector<int64_t>>& deep_leaves = deep.ids;
-  const std::vector<double>& needed_m = deep.lowering_m;
   // The lowered sweeps come closer to the plant than the top passes: checked against the scan too (extraViews).
   std::vector<Eigen::Vector3d> obstacles = motion_.obstacles();
   obstacles.reserve(obstacles.size() + scan.size());
@@ -685,21 +683,21 @@ Status PlantScanner::reachLeaves(PlantResult& plant, int sweep_axis, const std::
   const double motion_at_start = motion_.robotMotionS();
   std::optional<CandidateSweep> last_swept;
   for (size_t i = 0; i < passes.size(); ++i) {
-    if (deep_leaves[i].empty()) continue;
-    result.too_deep += deep_leaves[i].size();
+    if (deep.ids[i].empty()) continue;
+    result.too_deep += deep.ids[i].size();
     if (!obstacles_set) {
       motion_.setObstacles(obstacles);
       obstacles_set = true;
     }
     std::string ids;
-    for (int64_t id : deep_leaves[i]) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
+    for (int64_t id : deep.ids[i]) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
     // As little lower as reaches the leaves first (the top leaves stay farther from the scanner), then lower in
     // steps up to extra_view_lowering_m: a height at which no start and line are free (a wrist singularity along the
     // line, a leaf in the way) is often free a little higher or lower.
     constexpr double kLoweringStepM = 0.02;
     const double max_lowering = config_.extra_view_lowering_m;
     std::vector<double> lowerings;
-    for (double l = std::min(std::ceil(needed_m[i] * 100.0) / 100.0, max_lowering); l < max_lowering - 1e-9;
+    for (double l = std::min(std::ceil(deep.lowering_m[i] * 100.0) / 100.0, max_lowering); l < max_lowering - 1e-9;
          l += kLoweringStepM) {
       lowerings.push_back(l);
     }

@@ -69,7 +69,10 @@ TEST(ColumnGrid, ASubsetIsReportedByItsIds) {
     slots.insert(grid.id(s));
     const size_t k = static_cast<size_t>((grid.id(s) - 1000) / 3);
     EXPECT_EQ(grid.position(s), points[k]);
-    EXPECT_EQ(grid.zCell(s), grid.cellOf(points[k].z()));
+    if (s > 0 && grid.cellOf(grid.position(s).x()) == grid.cellOf(grid.position(s - 1).x()) &&
+        grid.cellOf(grid.position(s).y()) == grid.cellOf(grid.position(s - 1).y())) {
+      EXPECT_GE(grid.cellOf(grid.position(s).z()), grid.cellOf(grid.position(s - 1).z())) << "z order in a column";
+    }
   }
   EXPECT_EQ(slots, std::multiset<int>(ids.begin(), ids.end()));
 }

@@ -25,10 +25,9 @@ class ColumnGrid {
   float cell() const { return cell_; }
   size_t size() const { return xyz_.size(); }
   bool empty() const { return xyz_.empty(); }
-  /// The points in the grid's order (column by column, z cells ascending): slot s's id, position and z cell.
+  /// The points in the grid's order (column by column, z cells ascending): slot s's id and position.
   int id(size_t s) const { return ids_[s]; }
   const Eigen::Vector3f& position(size_t s) const { return xyz_[s]; }
-  int zCell(size_t s) const { return z_cell_[s]; }
   /// The cell coordinate of v along any axis.
   int cellOf(float v) const { return static_cast<int>(std::floor(v / cell_)); }
 

@@ -268,8 +268,8 @@ struct LeafSegmentation {
   SegmentationTimings timings;
   size_t rejected_clusters_size = 0;
   size_t rejected_clusters_position = 0;
-  size_t rejected_clusters_shape =
-      0;  ///< narrower than the probe patch, or a wall (most of it steeper than the tilt limit)
+  /// Narrower than the probe patch, or a wall (almost all of it steeper than the tilt limit).
+  size_t rejected_clusters_shape = 0;
   size_t rejected_clusters_soil = 0;  ///< at the level of the soil found in the cloud
   CandidateRejections rejected_candidates;
   CloudFigures figures;

@@ -390,7 +390,8 @@ SimProfilometer::SimProfilometer(ros::NodeHandle& nh, ros::NodeHandle& pnh) {
     arm_ = std::make_unique<TrueArm>(nh, pnh);
     rng_.seed(arm_->world().seed);
   }
-  if (!arm_) tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);
+  // As sim_kinect: /tf only for a pose that comes from it.
+  if (!fixed_pose_ && !arm_) tf_listener_ = std::make_unique<tf2_ros::TransformListener>(tf_buffer_);
   auto velocity = doubleListParam(pnh, "sweep_velocity_m_s", {0.0, 0.0, 0.0}, 3);
   if (!velocity) throw std::runtime_error(velocity.error());
   sweep_velocity_m_s_ = Eigen::Vector3d((*velocity)[0], (*velocity)[1], (*velocity)[2]);
